@@ -1,0 +1,43 @@
+import numpy as np
+import pytest
+
+from workbench import plants
+from workbench.bounds import estimate_bounds
+
+
+def test_chebyshev_bounds_closed_form():
+    """Sups of the paper's plant: |β| ≤ A, |β_ν| = A θ|sin(mθ)| ≤ Aπ/2, β_x and β_xν peak at x = 1."""
+    A, g, B_nu = 5.0, 3.0, 0.1
+    b = estimate_bounds(plants.chebyshev(g, A), B_nu)
+    assert b.B_beta == pytest.approx(A, rel=1e-12)
+    # β_ν(0, ν) = -A (π/2) sin((γ+ν)π/2) ; at γ = 3, ν = 0 that is A π/2 exactly
+    assert b.B_beta_nu == pytest.approx(A * np.pi / 2, rel=1e-9)
+    assert b.B_beta_x == pytest.approx(A * (g + B_nu) ** 2, rel=1e-12)
+    assert b.B_beta_xnu == pytest.approx(2 * A * (g + B_nu), rel=1e-12)
+    assert b.vector == (b.B_beta, b.B_beta_nu, b.B_beta_x, b.B_beta_xnu)
+
+
+def test_lipschitz_of_exponential_plant():
+    """β = a e^{λx} with a = 1 + ν/2, λ = -1 + ν: sup|∇f| over the box, checked on a very fine grid."""
+    p = plants.exponential()
+    b = estimate_bounds(p, 0.5)
+    x = np.linspace(0, 1, 3001)[:, None]
+    nu = np.linspace(-0.5, 0.5, 1001)[None, :]
+    lip_beta = np.max(np.hypot(p.beta_x(x, nu), p.beta_nu(x, nu)))
+    assert b.lipschitz["beta"] == pytest.approx(lip_beta, rel=1e-3)
+    assert b.K >= b.lipschitz["beta"]
+    assert b.B_beta == pytest.approx(np.max(np.abs(p.beta(x, nu))), rel=1e-9)
+
+
+def test_refinement_finds_interior_peak_between_grid_points():
+    """A narrow interior peak between coarse grid nodes: refinement must raise the estimate."""
+    p = plants.expression("exp(-((x-0.5037)**2)/1e-4)*(1+nu)")
+    b = estimate_bounds(p, 0.2, nx=21, nnu=5)
+    assert b.B_beta == pytest.approx(1.2, rel=2e-3)
+    assert b.errors["B_beta"] > 0
+
+
+@pytest.mark.parametrize("B_nu", [0.0, -1.0, np.nan, np.inf])
+def test_bad_B_nu(B_nu):
+    with pytest.raises(ValueError, match="B_nu"):
+        estimate_bounds(plants.chebyshev(3.0), B_nu)

@@ -1,0 +1,68 @@
+import json
+
+import numpy as np
+import pytest
+
+from workbench import plants
+from workbench.cli import main
+
+
+def _json(capsys):
+    out = capsys.readouterr().out
+    return json.loads(out)
+
+
+def test_bounds_json(capsys):
+    assert main(["bounds", "--plant", "chebyshev", "--gamma", "3", "--B-nu", "0.1", "--json"]) == 0
+    d = _json(capsys)
+    assert d["B_beta_x"] == pytest.approx(5 * 3.1**2, rel=1e-12)
+    assert d["B_beta_xnu"] == pytest.approx(31.0, rel=1e-12)
+    assert d["K"] > 0
+
+
+def test_kernel_npz_chebyshev(tmp_path, capsys):
+    out = tmp_path / "k.npz"
+    png = tmp_path / "k.png"
+    assert main(["kernel", "--plant", "chebyshev", "--gamma", "3", "--nu", "0.4", "--n", "200",
+                 "--out", str(out), "--plot", str(png), "--json"]) == 0
+    d = _json(capsys)
+    z = np.load(out)
+    assert set(["x", "k", "k_nu", "k_x", "k_xnu", "l", "l_nu"]) <= set(z.files)
+    assert z["k"].shape == (201,)
+    assert np.allclose(z["l"], -plants.chebyshev(3.0).beta(z["x"], 0.4), atol=1e-12)
+    assert d["sup"]["k"] == pytest.approx(np.max(np.abs(z["k"])))
+    assert png.stat().st_size > 1000
+
+
+def test_kernel_expression_matches_closed_form(tmp_path):
+    out = tmp_path / "k.npz"
+    assert main(["kernel", "--beta", "(1+0.5*nu)*exp((-1+nu)*x)", "--nu", "0.3", "--n", "1000",
+                 "--out", str(out)]) == 0
+    z = np.load(out)
+    exact = plants.exponential().closed_form_kernel(z["x"], 0.3)[0]
+    assert np.max(np.abs(z["k"] - exact)) < 1e-5
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["kernel", "--n", "1"], "n must be"),
+    (["kernel", "--beta", "x*y"], "unknown symbols"),
+    (["bounds", "--B-nu", "0"], "--B-nu"),
+    (["bounds", "--B-nu", "nan"], "--B-nu"),
+    (["kernel", "--nu", "nan"], "--nu"),
+])
+def test_bad_arguments_exit_3(argv, word, capsys):
+    assert main(argv) == 3
+    err = capsys.readouterr().err
+    assert word in err and len(err.strip().splitlines()) == 1
+
+
+def test_report_kernels_quick(tmp_path):
+    assert main(["report", "kernels", "--quick", "--out", str(tmp_path)]) == 0
+    md = (tmp_path / "kernels.md").read_text()
+    assert "Bounds" in md and (tmp_path / "kernels_g3.png").exists()
+
+
+def test_bench_kernels_quick(capsys):
+    assert main(["bench", "kernels", "--quick"]) == 0
+    out = capsys.readouterr().out
+    assert "notebook" in out and "fft" in out

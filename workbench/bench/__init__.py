@@ -1,0 +1,9 @@
+"""Benchmarks: commands that print a table (never timed assertions in tests).
+
+A benchmark module exposes ``run(quick: bool) -> str`` returning the table as text.
+``BENCHES`` maps ``workbench bench NAME`` to its module.
+"""
+
+BENCHES: dict[str, str] = {
+    "kernels": "workbench.bench.kernels",
+}

@@ -1,0 +1,31 @@
+"""``workbench bounds``: B̆ = (B_β, B_βν, B_βx, B_βxν) and K of a plant over [0,1]×[-B_ν,B_ν]."""
+
+from __future__ import annotations
+
+import sys
+
+from ..bounds import estimate_bounds
+from .common import add_plant_arguments, plant_from_args, positive_float, print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bounds", help="bounds B̆ and Lipschitz constant K of β (Theorems 3 and 5)")
+    add_plant_arguments(p)
+    p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1, help="half-width of the ν range (default 0.1)")
+    p.add_argument("--nx", type=int, default=801, help="sampling points in x (default 801)")
+    p.add_argument("--nnu", type=int, default=201, help="sampling points in ν (default 201)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plant = plant_from_args(args)
+    b = estimate_bounds(plant, positive_float("--B-nu", args.B_nu), nx=args.nx, nnu=args.nnu)
+    if args.json:
+        print_json({"plant": plant.describe(), **b.to_json()})
+        return 0
+    print(f"plant {plant.describe()}  on [0,1] x [-{b.B_nu:g}, {b.B_nu:g}]", file=sys.stderr)
+    for name in ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu", "K"):
+        print(f"  {name:11s} = {getattr(b, name):.10g}   (refinement moved it by {b.errors[name]:.2g})", file=sys.stderr)
+    print(f"  bounds vector (for `workbench constants --bounds`): {','.join(f'{v:.10g}' for v in b.vector)}", file=sys.stderr)
+    return 0

@@ -1,0 +1,52 @@
+"""Shared matplotlib helpers (Agg backend). Plotting only: inputs are computed results."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def plot_kernel_family(sol, path, title: str = "") -> None:
+    """k(x, ν) as a surface over (x, ν) and as curves, like the paper's kernel figures."""
+    X, NU = np.meshgrid(sol.x, sol.nus)
+    fig = plt.figure(figsize=(11, 4.2))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot_surface(X, NU, sol.k, cmap="viridis", linewidth=0, antialiased=True)
+    ax.set_xlabel("x")
+    ax.set_ylabel("ν")
+    ax.set_zlabel("k(x, ν)")
+    ax2 = fig.add_subplot(1, 2, 2)
+    idx = np.unique(np.linspace(0, len(sol.nus) - 1, 6).astype(int))
+    for i in idx:
+        ax2.plot(sol.x, sol.k[i], label=f"ν = {sol.nus[i]:.3g}")
+    ax2.set_xlabel("x")
+    ax2.set_ylabel("k(x, ν)")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_convergence(ns, errors: dict, path, title: str = "") -> None:
+    """log-log error against n for each quantity, with an h² guide."""
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    ns = np.asarray(ns, dtype=float)
+    for name, err in errors.items():
+        ax.loglog(ns, err, "o-", label=name)
+    ref = max(max(e) for e in errors.values())
+    ax.loglog(ns, ref * (ns[0] / ns) ** 2, "k--", lw=1, label="O(h²)")
+    ax.set_xlabel("n (grid x_i = i/n)")
+    ax.set_ylabel("sup error")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,155 @@
+"""Boundary controllers U(t) = ∫₀¹ k̂(1-y, u(0,t)) u(y,t) dy (eq. `U_def`), one interface.
+
+A :class:`Controller` names the law; :func:`bind` ties it to a plant and a simulator grid
+and returns a :class:`BoundController` whose ``kernel(nu, beta_rows)`` gives the gain
+kernel rows k̂(x_i, ν_m) used by the scheme's boundary quadrature.
+
+* ``open``        — U = 0.
+* ``linear``      — k(·, 0) frozen: the paper's linearisation baseline (Fig. `gainScheduleLinear`).
+* ``gs-exact``    — eq. `kernel` re-solved at every step at ν = u(0,t) (exact gain scheduling).
+* ``gs-table``    — k tabulated once on a uniform ν-grid [ν_min, ν_max] and interpolated
+                    linearly in ν; outside the table the end row is held (classic GS).
+* ``gs-operator`` — any callable ``predict(beta_samples (m, p), nu (m,)) -> (m, p)`` on
+                    its own grid ``grid_x`` (p points covering [0, 1]); its output is
+                    interpolated linearly onto the simulator grid.  The trained DeepONet
+                    (``workbench.operator.io.load_model(path)``: ``model.grid``,
+                    ``model.predict``) plugs in here.
+
+``kernel`` chooses how k is computed on the simulator grid for linear / gs-exact /
+gs-table: ``"paper"`` = the notebook's recursion (paper scheme only), ``"accurate"`` =
+the project's trapezoid solver (``workbench.kernels``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..plants import Plant
+from . import schemes
+
+CONTROLLERS = ("open", "linear", "gs-exact", "gs-table", "gs-operator")
+KERNELS = ("paper", "accurate")
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A boundary feedback law (see the module docstring for the kinds)."""
+
+    kind: str
+    kernel: str | None = None  # "paper" | "accurate" | None = the scheme's default
+    table_range: tuple[float, float] = (-1.0, 1.0)
+    table_points: int = 201
+    predict: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = field(default=None, repr=False, compare=False)
+    grid_x: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.kind not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {self.kind!r}")
+        if self.kernel is not None and self.kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {self.kernel!r}")
+        if self.kind == "gs-table":
+            lo, hi = (float(v) for v in self.table_range)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ValueError(f"table_range must be finite (nu_min, nu_max) with nu_min < nu_max, got {self.table_range!r}")
+            if isinstance(self.table_points, bool) or not isinstance(self.table_points, (int, np.integer)) or self.table_points < 2:
+                raise ValueError(f"table_points must be an integer >= 2, got {self.table_points!r}")
+        if self.kind == "gs-operator":
+            if self.predict is None or not callable(self.predict):
+                raise ValueError("gs-operator needs predict: a callable (beta_samples (m, p), nu (m,)) -> (m, p)")
+            g = np.asarray(self.grid_x, dtype=float) if self.grid_x is not None else None
+            if g is None or g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0):
+                raise ValueError("gs-operator needs grid_x: a strictly increasing 1-D array of points in [0, 1]")
+            if abs(g[0]) > 1e-12 or abs(g[-1] - 1.0) > 1e-12:
+                raise ValueError(f"grid_x must span [0, 1] (first 0, last 1); got [{g[0]}, {g[-1]}]")
+
+    def describe(self) -> dict:
+        d = {"kind": self.kind, "kernel": self.kernel}
+        if self.kind == "gs-table":
+            d.update(table_range=list(self.table_range), table_points=int(self.table_points))
+        if self.kind == "gs-operator":
+            d.update(grid_points=int(len(self.grid_x)))
+        return d
+
+
+def from_name(name: str, **kw) -> Controller:
+    """Controller from its CLI name (``open``, ``linear``, ``gs-exact``, ``gs-table``, ``gs-operator``)."""
+    return Controller(kind=name, **kw)
+
+
+@dataclass(frozen=True)
+class BoundController:
+    """A controller tied to a plant and a grid.
+
+    ``mode``: 0 open, 1 fixed kernel (``fixed``), 2 kernel re-solved per step, 3 table
+    (``table`` rows at ``table_nu``), 4 operator (``kernel`` calls ``predict``).
+    """
+
+    controller: Controller
+    kernel_method: str
+    mode: int
+    x: np.ndarray
+    fixed: np.ndarray | None = None
+    table_nu: np.ndarray | None = None
+    table: np.ndarray | None = None
+
+    def kernel(self, nu: np.ndarray, beta_rows: np.ndarray, plant: Plant) -> np.ndarray | None:
+        """k̂(x_i, ν_m) rows (m, N) for the batch; ``beta_rows`` = β(x_i, ν_m). None for open loop."""
+        m = len(nu)
+        if self.mode == 0:
+            return None
+        if self.mode == 1:
+            return np.broadcast_to(self.fixed, (m, len(self.x)))
+        if self.mode == 2:
+            return solve_rows(beta_rows, self.kernel_method, self.x[1] - self.x[0])
+        if self.mode == 3:
+            return table_lookup(self.table_nu, self.table, nu)
+        return operator_rows(self.controller, plant, self.x, nu)
+
+
+def solve_rows(beta_rows: np.ndarray, method: str, h: float) -> np.ndarray:
+    if method == "paper":
+        return schemes.paper_kernel(beta_rows)
+    return schemes.accurate_kernel(beta_rows, h)
+
+
+def table_lookup(table_nu: np.ndarray, table: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """Linear interpolation of the table rows in ν, end rows held outside [ν_0, ν_last]."""
+    d = table_nu[1] - table_nu[0]
+    s = np.clip((nu - table_nu[0]) / d, 0.0, len(table_nu) - 1.0)
+    j = np.minimum(np.floor(s).astype(int), len(table_nu) - 2)
+    w = (s - j)[:, None]
+    return (1.0 - w) * table[j] + w * table[j + 1]
+
+
+def operator_rows(ctrl: Controller, plant: Plant, x: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    g = np.asarray(ctrl.grid_x, dtype=float)
+    beta = plant.beta(g[None, :], nu[:, None])
+    khat = np.asarray(ctrl.predict(beta, np.asarray(nu, dtype=float)), dtype=float)
+    if khat.shape != beta.shape:
+        raise ValueError(f"gs-operator predict returned shape {khat.shape}, expected {beta.shape}")
+    if not np.all(np.isfinite(khat)):
+        raise ValueError("gs-operator predict returned NaN or inf")
+    return np.stack([np.interp(x, g, row) for row in khat])
+
+
+def bind(ctrl: Controller, plant: Plant, scheme: str, x: np.ndarray) -> BoundController:
+    """Precompute what the controller needs on the grid ``x`` of ``scheme``."""
+    method = ctrl.kernel or ("paper" if scheme == "paper" else "accurate")
+    if method == "paper" and scheme != "paper":
+        raise ValueError("kernel='paper' (the notebook's recursion) exists only on the paper scheme's grid")
+    h = x[1] - x[0]
+    if ctrl.kind == "open":
+        return BoundController(ctrl, method, 0, x)
+    if ctrl.kind == "linear":
+        k0 = solve_rows(plant.beta(x[None, :], np.zeros((1, 1))), method, h)[0]
+        return BoundController(ctrl, method, 1, x, fixed=k0)
+    if ctrl.kind == "gs-exact":
+        return BoundController(ctrl, method, 2, x)
+    if ctrl.kind == "gs-table":
+        nus = np.linspace(ctrl.table_range[0], ctrl.table_range[1], int(ctrl.table_points))
+        table = solve_rows(plant.beta(x[None, :], nus[:, None]), method, h)
+        return BoundController(ctrl, method, 3, x, table_nu=nus, table=np.ascontiguousarray(table))
+    return BoundController(ctrl, method, 4, x)
