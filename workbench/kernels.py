@@ -44,7 +44,8 @@ import scipy.fft as sfft
 from .plants import Plant
 
 QUANTITIES = ("k", "k_nu", "k_x", "k_xnu", "l", "l_nu")
-_NEWTON_DIRECT = 32  # reciprocal coefficients computed by direct recursion before Newton
+_NEWTON_DIRECT = 32
+_ROUNDING_FLOOR = 64 * np.finfo(float).eps  # relative error floor of the reference mode  # reciprocal coefficients computed by direct recursion before Newton
 
 
 @dataclass(frozen=True)
@@ -315,8 +316,12 @@ def _romberg(plant, nus, n, tol, max_levels, quantities):
                     row[q].append(fine + (fine - coarse) / (4.0**order - 1.0))
         table.append(row)
         if level >= 2:
-            est = {q: float(np.max(np.abs(row[q][-1] - row[q][-2]))) for q in quantities}
             scale = {q: max(1.0, float(np.max(np.abs(row[q][-1])))) for q in quantities}
+            # last Romberg correction, floored at the rounding level of the FFT solves
+            est = {
+                q: max(float(np.max(np.abs(row[q][-1] - row[q][-2]))), _ROUNDING_FLOOR * scale[q])
+                for q in quantities
+            }
             if all(est[q] <= tol * scale[q] for q in quantities):
                 return {q: row[q][-1] for q in quantities}, est
     worst = max(est, key=lambda q: est[q])

@@ -55,6 +55,23 @@ def _best_time(fn, repeats: int) -> tuple[float, object]:
     return best, out
 
 
+def _error(plant, fn, n: int) -> float:
+    x = np.arange(n + 1) / n
+    return float(np.max(np.abs(fn(plant.beta(x, NU), 1.0 / n) - plant.closed_form_kernel(x, NU)[0])))
+
+
+def _smallest_n(plant, fn, target: float) -> int:
+    """Smallest n with sup error <= target (errors decrease monotonically in n here)."""
+    hi = 2
+    while _error(plant, fn, hi) > target:
+        hi *= 2
+    lo = hi // 2
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if _error(plant, fn, mid) <= target else (mid, hi)
+    return hi
+
+
 def _fmt_t(t: float) -> str:
     return f"{t * 1e3:10.3f} ms" if t < 10 else f"{t:10.2f} s "
 
@@ -80,14 +97,18 @@ def run(quick: bool = False) -> str:
             rows.append(f"| {name:8s} | {n:>7d} | {_fmt_t(t)} | {e:9.2e} |")
     out = ["| method   |       n |          time | max error |", "|---|---:|---:|---:|", *rows, ""]
 
-    # n needed for error 1e-3, from the observed order between the two largest n.
-    out.append("| method   | observed order | n for error 1e-3 (extrapolated from the observed order) |")
+    # n needed for error 1e-3: searched directly for the O(n²)/FFT trapezoid solvers; for the
+    # notebook loop (seconds per solve) extrapolated from its observed order.
+    out.append("| method   | observed order | n for error 1e-3 |")
     out.append("|---|---:|---:|")
     n1, n2 = ns[-2], ns[-1]
     for name in methods:
         p = np.log(errs[name, n1] / errs[name, n2]) / np.log(n2 / n1)
-        need = n2 * (errs[name, n2] / 1e-3) ** (1.0 / p)
-        out.append(f"| {name:8s} | {p:14.2f} | {int(np.ceil(need)):>10d} |")
+        if name == "notebook":
+            need = f"{int(np.ceil(n2 * (errs[name, n2] / 1e-3) ** (1.0 / p)))} (extrapolated)"
+        else:
+            need = f"{_smallest_n(plant, methods[name], 1e-3)} (searched)"
+        out.append(f"| {name:8s} | {p:14.2f} | {need} |")
     out.append("")
     nmax = ns[-1]
     out.append(
@@ -115,7 +136,9 @@ def run(quick: bool = False) -> str:
         nus = np.linspace(-0.5, 0.5, 100)
         t, sol = _best_time(lambda: kernels.solve_kernel(p, nus, 100, method="reference", tol=1e-12), 1)
         est = max(sol.error_estimate.values())
-        line = f"- reference mode, 100 ν values ({label}), n = 100: {t:.2f} s, estimated error {est:.1e}"
+        rel = max(sol.error_estimate[q] / max(1.0, sol.sup(q)) for q in sol.error_estimate)
+        line = (f"- reference mode, 100 ν values ({label}), n = 100: {t:.2f} s, estimated error {est:.1e} "
+                f"absolute, {rel:.1e} relative to max(1, sup|q|)")
         if p.closed_form_kernel is not None:
             ex = p.closed_form_kernel(sol.x[None, :], nus[:, None])
             true = max(float(np.max(np.abs(getattr(sol, q) - e))) for q, e in zip(("k", "k_nu", "k_x", "k_xnu"), ex))
