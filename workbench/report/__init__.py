@@ -10,4 +10,5 @@ module that writes it; ``workbench report`` with no name writes them all, in thi
 
 REPORTS: dict[str, str] = {
     "kernels": "workbench.report.kernels",
+    "proofs": "workbench.report.proofs",
 }
