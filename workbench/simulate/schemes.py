@@ -125,11 +125,13 @@ def paper_step(u: np.ndarray, beta_row: np.ndarray, U: np.ndarray, dt: float, h:
     return new
 
 
-def accurate_interior(u: np.ndarray, beta_at, h: float) -> np.ndarray:
+def accurate_interior(u: np.ndarray, beta_at, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Characteristic step for nodes 0..n-1 of the accurate scheme; node n is left for U.
 
     ``beta_at(nu)`` returns β(x_i, ν_m) on the grid for the batch of scheduling values
-    ``nu`` (shape (m,)), as an array (m, n+1).
+    ``nu`` (shape (m,)), as an array (m, n+1).  Returns (new state, β(x_i, v⁺), v⁺), where
+    v⁺ is the trapezoid fixed point for the new boundary trace, on which the controller
+    schedules its kernel.
     """
     h_half = 0.5 * h
     v = u[:, 0]
@@ -141,7 +143,7 @@ def accurate_interior(u: np.ndarray, beta_at, h: float) -> np.ndarray:
     b_new = beta_at(v_new)
     new = np.empty_like(u)
     new[:, :-1] = u[:, 1:] + h_half * (f_old + b_new[:, :-1] * v_new[:, None])
-    return new, b_new
+    return new, b_new, v_new
 
 
 # ---------------------------------------------------------------------------
