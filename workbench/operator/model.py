@@ -231,15 +231,18 @@ def branch_input(beta: np.ndarray | torch.Tensor, nu, nu_index: int):
     return np.concatenate([beta[:, :nu_index], nu, beta[:, nu_index:]], axis=1)
 
 
-def _check_batch(beta, nu, G: int) -> tuple[np.ndarray, np.ndarray]:
-    beta = np.asarray(beta, dtype=np.float64)
-    nu = np.asarray(nu, dtype=np.float64)
+def _check_batch(beta, nu, G: int, name: str = "beta") -> tuple[np.ndarray, np.ndarray]:
+    try:
+        beta = np.asarray(beta, dtype=np.float64)
+        nu = np.asarray(nu, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} and nu must be numeric arrays") from None
     if beta.ndim != 2 or beta.shape[1] != G:
-        raise ValueError(f"beta must have shape (m, {G}) (β samples on the model grid), got {beta.shape}")
+        raise ValueError(f"{name} must have shape (m, {G}) (samples on the model grid), got {beta.shape}")
     if nu.ndim != 1 or nu.shape[0] != beta.shape[0]:
-        raise ValueError(f"nu must have shape ({beta.shape[0]},) to match beta, got {nu.shape}")
+        raise ValueError(f"nu must have shape ({beta.shape[0]},) to match {name}, got {nu.shape}")
     if not np.all(np.isfinite(beta)):
-        raise ValueError("beta contains NaN or inf")
+        raise ValueError(f"{name} contains NaN or inf")
     if not np.all(np.isfinite(nu)):
         raise ValueError("nu contains NaN or inf")
     return beta, nu
@@ -352,11 +355,19 @@ def derivatives(model: OperatorModel, plant, nus, x=None) -> dict[str, np.ndarra
     nus = np.atleast_1d(np.asarray(nus, dtype=float))
     if nus.ndim != 1 or not np.all(np.isfinite(nus)):
         raise ValueError("nus must be a finite 1-D array")
-    x = model.grid if x is None else _check_points(x)
     s = plant.samples(model.grid, nus)
+    return derivatives_from_samples(model, s["beta"], s["beta_nu"], nus, x)
+
+
+def derivatives_from_samples(model: OperatorModel, beta, beta_nu, nu, x=None) -> dict[str, np.ndarray]:
+    """As :func:`derivatives`, from β and β_ν samples on ``model.grid`` (arrays (m, G)) and ν (m,)."""
+    G = len(model.config.grid)
+    beta, nu = _check_batch(beta, nu, G)
+    beta_nu, _ = _check_batch(beta_nu, nu, G, "beta_nu")
+    x = model.grid if x is None else _check_points(x)
     idx = model.config.nu_index
-    u = branch_input(s["beta"], nus, idx)
-    du = branch_input(s["beta_nu"], np.ones_like(nus), idx)
+    u = branch_input(beta, nu, idx)
+    du = branch_input(beta_nu, np.ones_like(nu), idx)
     net = model.net64()
     t = torch.from_numpy(model.trunk_points(x)).reshape(-1, 1)
     sign = -1.0 if model.config.output_reversed else 1.0

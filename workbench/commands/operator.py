@@ -1,0 +1,226 @@
+"""Neural-operator sub-commands: ``train``, ``predict``, ``evaluate``, ``import-deepxde``.
+
+All four are registered from this module (the issue asks for one module).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from .common import add_plant_arguments, plant_from_args, print_json
+
+# Tiny sizes for --quick (CI / smoke tests): seconds, not minutes.
+QUICK = {"n_gamma": 4, "n_nu": 10, "epochs": 3, "batch_size": 10, "branch": (64, 64), "trunk": (64, 64)}
+
+
+def _sizes(text: str, name: str) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise ValueError(f"{name} must be comma-separated positive integers, got {text!r}") from None
+    if not vals or any(v < 1 for v in vals):
+        raise ValueError(f"{name} must be comma-separated positive integers, got {text!r}")
+    return vals
+
+
+def _range(text: str, name: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise ValueError(f"{name} must be LO:HI with numbers, got {text!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise ValueError(f"{name} must satisfy LO <= HI (finite), got {text!r}")
+    return lo, hi
+
+
+def register(sub) -> None:
+    # -- train -----------------------------------------------------------------
+    p = sub.add_parser("train", help="train the DeepONet kernel operator (paper settings by default)")
+    p.add_argument("--out", required=True, metavar="MODEL", help="checkpoint directory to write")
+    p.add_argument("--resume", action="store_true", help="continue from MODEL's last saved epoch")
+    p.add_argument("--quick", action="store_true", help="tiny data, network and epoch count (smoke test)")
+    g = p.add_argument_group("data")
+    g.add_argument("--family", default="chebyshev",
+                   help="chebyshev (γ drawn from --gamma-range) or a fixed plant spec, e.g. exponential:1,0.5,-1,1")
+    g.add_argument("--gamma-range", default="3:8", metavar="LO:HI", help="γ ~ U(LO, HI) (default 3:8)")
+    g.add_argument("--n-gamma", type=int, default=None, help="number of γ draws (default 100)")
+    g.add_argument("--nu-range", default="-5:5", metavar="LO:HI", help="ν ~ U(LO, HI) (default -5:5)")
+    g.add_argument("--n-nu", type=int, default=None, help="ν draws per γ (default 200)")
+    g.add_argument("--amplitude", type=float, default=5.0, help="Chebyshev amplitude A (default 5)")
+    g.add_argument("--grid-points", type=int, default=100,
+                   help="G: sensor/output grid linspace(1/G, 1, G) (default 100, the notebook grid)")
+    g.add_argument("--targets", choices=["solver", "notebook"], default="solver",
+                   help="k from the project's solver (default) or the notebook's first-order recursion")
+    g.add_argument("--data-seed", type=int, default=0, help="seed of the (γ, ν) draws (default 0)")
+    g.add_argument("--cache", default=".workbench-cache/operator", help="dataset cache directory")
+    g.add_argument("--no-cache", action="store_true", help="do not read or write the dataset cache")
+    g = p.add_argument_group("network")
+    g.add_argument("--branch", default=None, metavar="H1,H2,..", help="branch hidden+output sizes (default 512,256,256)")
+    g.add_argument("--trunk", default=None, metavar="H1,H2,..", help="trunk hidden+output sizes (default 128,256)")
+    g.add_argument("--activation", choices=["relu", "tanh", "silu"], default="relu", help="default relu (the paper)")
+    g = p.add_argument_group("optimisation")
+    g.add_argument("--epochs", type=int, default=None, help="default 500")
+    g.add_argument("--batch-size", type=int, default=None, help="default 100")
+    g.add_argument("--lr", type=float, default=1e-3)
+    g.add_argument("--weight-decay", type=float, default=1e-4)
+    g.add_argument("--step-size", type=int, default=50, help="StepLR period in epochs (default 50)")
+    g.add_argument("--lr-gamma", type=float, default=0.5, help="StepLR factor (default 0.5)")
+    g.add_argument("--test-fraction", type=float, default=0.1)
+    g.add_argument("--seed", type=int, default=0, help="initialisation, split and shuffling seed")
+    g.add_argument("--loss", choices=["mse", "sobolev"], default="mse")
+    g.add_argument("--sobolev-terms", choices=["nu", "full"], default="nu",
+                   help="nu: k, k_ν (gain-only); full: k, k_ν, k_x, k_xν (full-kernel)")
+    g.add_argument("--no-normalise", action="store_true", help="naive Sobolev sum (no per-term weights)")
+    g.add_argument("--save-every", type=int, default=10, help="save resumable state every N epochs")
+    g.add_argument("--threads", type=int, default=None, help="torch.set_num_threads (default: torch's)")
+    p.add_argument("--json", action="store_true", help="print one JSON summary object")
+    p.set_defaults(func=run_train)
+
+    # -- predict ---------------------------------------------------------------
+    p = sub.add_parser("predict", help="k̂(x, ν) of a trained model for one plant and ν")
+    p.add_argument("model", metavar="MODEL", help="checkpoint directory")
+    add_plant_arguments(p)
+    p.add_argument("--nu", type=float, required=True, help="scheduling value ν")
+    p.add_argument("--json", action="store_true", help='print {"x": [...], "k": [...]}')
+    p.set_defaults(func=run_predict)
+
+    # -- evaluate --------------------------------------------------------------
+    p = sub.add_parser("evaluate", help="errors of a model against the kernel solver, per term")
+    p.add_argument("model", metavar="MODEL", help="checkpoint directory")
+    p.add_argument("--n-gamma", type=int, default=10, help="fresh γ draws (default 10)")
+    p.add_argument("--n-nu", type=int, default=20, help="fresh ν draws per γ (default 20)")
+    p.add_argument("--gamma-range", default=None, metavar="LO:HI", help="default: the model's training range")
+    p.add_argument("--nu-range", default=None, metavar="LO:HI", help="default: the model's training range")
+    p.add_argument("--targets", choices=["solver", "notebook"], default="solver",
+                   help="compare k with the solver (default) or the notebook recursion")
+    p.add_argument("--seed", type=int, default=12345, help="seed of the evaluation draws")
+    p.add_argument("--quick", action="store_true", help="2 γ × 5 ν")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run_evaluate)
+
+    # -- import-deepxde --------------------------------------------------------
+    p = sub.add_parser("import-deepxde", help="convert a DeepXDE DeepONetCartesianProd state_dict (no pickle)")
+    p.add_argument("state", metavar="STATE.pt", help="torch.save'd state_dict (loaded with weights_only=True)")
+    p.add_argument("--layout", default="paper-notebook", choices=["paper-notebook", "paper-notebook-unflipped"])
+    p.add_argument("--activation", choices=["relu", "tanh", "silu"], default="relu")
+    p.add_argument("--out", required=True, metavar="MODEL", help="checkpoint directory to write")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run_import)
+
+
+def _positive(name: str, v):
+    if v is not None and v < 1:
+        raise ValueError(f"{name} must be a positive integer, got {v}")
+    return v
+
+
+def run_train(args: argparse.Namespace) -> int:
+    import torch
+
+    from ..operator.data import DataConfig, generate
+    from ..operator.model import ModelConfig
+    from ..operator.train import TrainConfig, train
+
+    if args.threads is not None:
+        torch.set_num_threads(_positive("--threads", args.threads))
+    quick = QUICK if args.quick else {}
+    G = _positive("--grid-points", args.grid_points)
+    if G < 3:
+        raise ValueError(f"--grid-points must be >= 3, got {G}")
+    grid = tuple(np.linspace(1.0 / G, 1.0, G).tolist())
+    n_gamma = _positive("--n-gamma", args.n_gamma) or quick.get("n_gamma", 100)
+    if args.family != "chebyshev":
+        n_gamma = 1
+    data_cfg = DataConfig(
+        family=args.family, gamma_range=_range(args.gamma_range, "--gamma-range"), n_gamma=n_gamma,
+        amplitude=args.amplitude, nu_range=_range(args.nu_range, "--nu-range"),
+        n_nu=_positive("--n-nu", args.n_nu) or quick.get("n_nu", 200), grid=grid, targets=args.targets,
+        seed=args.data_seed,
+    )
+    branch = _sizes(args.branch, "--branch") if args.branch else quick.get("branch", (512, 256, 256))
+    trunk = _sizes(args.trunk, "--trunk") if args.trunk else quick.get("trunk", (128, 256))
+    model_cfg = ModelConfig(branch=(G + 1, *branch), trunk=(1, *trunk), activation=args.activation,
+                            grid=grid, nu_index=G - 1)
+    train_cfg = TrainConfig(
+        epochs=_positive("--epochs", args.epochs) or quick.get("epochs", 500),
+        batch_size=_positive("--batch-size", args.batch_size) or quick.get("batch_size", 100),
+        lr=args.lr, weight_decay=args.weight_decay, step_size=args.step_size, lr_gamma=args.lr_gamma,
+        test_fraction=args.test_fraction, seed=args.seed, loss=args.loss, sobolev_terms=args.sobolev_terms,
+        normalise=not args.no_normalise, save_every=args.save_every,
+    )
+    data = generate(data_cfg, cache_dir=None if args.no_cache else args.cache)
+    res = train(model_cfg, data, train_cfg, out_dir=args.out, resume=args.resume)
+    summary = {
+        "model": str(args.out),
+        "epochs": res.epochs,
+        "resumed_from": res.resumed_from,
+        "seconds": res.seconds,
+        "final": {k: v[-1] for k, v in res.history.items()},
+        "term_weights": res.weights,
+        "data_hash": data.hash,
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        f = summary["final"]
+        print(f"wrote {args.out}: {res.epochs} epochs in {res.seconds:.1f} s; "
+              f"train loss {f['train_loss']:.4g}, test MSE(k) {f['test_mse_k']:.4g}", file=sys.stderr)
+    return 0
+
+
+def run_predict(args: argparse.Namespace) -> int:
+    from ..operator.io import load_model
+
+    if not np.isfinite(args.nu):
+        raise ValueError(f"--nu must be finite, got {args.nu}")
+    model = load_model(args.model)
+    plant = plant_from_args(args)
+    k = model.predict_plant(plant, [args.nu])[0]
+    out = {"x": model.grid, "k": k, "nu": args.nu}
+    if args.json:
+        print_json(out)
+    else:
+        for x, v in zip(model.grid, k):
+            print(f"{x:.6g}\t{v:.10g}")
+    return 0
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    from ..operator.evaluate import default_eval_config, evaluate
+    from ..operator.io import load_model
+
+    model = load_model(args.model)
+    n_gamma, n_nu = (2, 5) if args.quick else (_positive("--n-gamma", args.n_gamma), _positive("--n-nu", args.n_nu))
+    cfg = default_eval_config(
+        model, n_gamma=n_gamma, n_nu=n_nu, seed=args.seed,
+        gamma_range=_range(args.gamma_range, "--gamma-range") if args.gamma_range else None,
+        nu_range=_range(args.nu_range, "--nu-range") if args.nu_range else None,
+        targets=args.targets,
+    )
+    ev = evaluate(model, cfg, progress=not args.json)
+    if args.json:
+        print_json({"model": str(args.model), **ev.to_json()})
+    else:
+        print(f"{ev.n_samples} samples, targets from {cfg.targets}", file=sys.stderr)
+        print(f"{'term':8s} {'MSE':>12s} {'rel L2':>12s} {'max abs':>12s} {'sup |q|':>12s}")
+        for q, e in ev.terms.items():
+            print(f"{q:8s} {e.mse:12.4e} {e.rel_l2:12.4e} {e.max_abs:12.4e} {e.sup_target:12.4e}")
+    return 0
+
+
+def run_import(args: argparse.Namespace) -> int:
+    from ..operator.deepxde import load_deepxde
+    from ..operator.io import save_model
+
+    model = load_deepxde(args.state, layout=args.layout, activation=args.activation)
+    path = save_model(model, args.out)
+    info = {"model": str(path), "layout": args.layout, "parameters": int(sum(p.numel() for p in model.net.parameters())),
+            "architecture": model.config.to_json() | {"grid": f"{len(model.config.grid)} points"}}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"wrote {path} ({info['parameters']} parameters, layout {args.layout})", file=sys.stderr)
+    return 0

@@ -1,0 +1,14 @@
+"""The neural operator: DeepONet model, data, training, safe checkpoints, DeepXDE import.
+
+Modules: :mod:`.model` (architecture, ``predict``, autograd-free exact derivatives),
+:mod:`.data` (datasets from the kernel solver), :mod:`.train`, :mod:`.evaluate`,
+:mod:`.io` (safetensors + JSON sidecar), :mod:`.deepxde` (import of DeepXDE state_dicts).
+"""
+
+from .io import load_model as load_model
+from .io import save_model as save_model
+from .model import ModelConfig as ModelConfig
+from .model import OperatorModel as OperatorModel
+from .model import derivatives as derivatives
+from .model import paper_config as paper_config
+from .model import paper_grid as paper_grid

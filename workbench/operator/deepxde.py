@@ -1,0 +1,126 @@
+"""Import of DeepXDE ``DeepONetCartesianProd`` (PyTorch backend) state_dicts, without DeepXDE.
+
+What such a state_dict holds: ``b`` (a scalar; ``b.0`` from DeepXDE 1.11 on, when ``b``
+became a ParameterList), ``branch.linears.{i}.{weight,bias}`` and
+``trunk.linears.{i}.{weight,bias}``.  DeepXDE's FNN applies the activation after every
+layer but its last; ``DeepONetCartesianProd`` then applies it once more to the trunk's
+output and returns ``einsum("bi,ni->bn", branch, act(trunk)) + b``.
+:class:`workbench.operator.model.DeepONet` is that forward pass, so importing is
+renaming ``b.0`` → ``b`` and reading the layer sizes off the weight shapes.
+
+The file is read with ``torch.load(..., weights_only=True)``: a pickle that would build
+any object other than tensors and plain containers is refused by torch's restricted
+unpickler before it can run.  A full DeepXDE checkpoint (``model.save``:
+``{"model_state_dict": …, "optimizer_state_dict": …}``) is accepted too.
+
+Layouts (the sidecar records which):
+
+* ``paper-notebook``: the published notebook — sensors and trunk points
+  x = linspace(0.01, 1, 100), ν inserted *before the last entry* of the branch input, and
+  targets ``np.flip(kappa)``, so the network at trunk point s_j returns k(s_{101-j});
+  the imported model has ``output_reversed=True`` and ``predict`` flips back.
+* ``paper-notebook-unflipped``: the same inputs, outputs in natural order.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import pickle
+import re
+from collections.abc import Mapping
+
+import torch
+
+from .model import ACTIVATIONS, DeepONet, ModelConfig, OperatorModel, paper_grid
+
+LAYOUTS = {
+    "paper-notebook": {"nu_index": 99, "output_reversed": True},
+    "paper-notebook-unflipped": {"nu_index": 99, "output_reversed": False},
+}
+_KEY = re.compile(r"^(branch|trunk)\.linears\.(\d+)\.(weight|bias)$")
+
+
+def _mlp_sizes(state: Mapping[str, torch.Tensor], part: str) -> tuple[int, ...]:
+    layers: dict[int, dict[str, torch.Tensor]] = {}
+    for key, t in state.items():
+        m = _KEY.match(key)
+        if m and m.group(1) == part:
+            layers.setdefault(int(m.group(2)), {})[m.group(3)] = t
+    if not layers:
+        raise ValueError(f"state_dict has no {part}.linears.* tensors")
+    if sorted(layers) != list(range(len(layers))):
+        raise ValueError(f"state_dict {part} layers must be numbered 0..{len(layers) - 1}, got {sorted(layers)}")
+    sizes: list[int] = []
+    for i in range(len(layers)):
+        w, b = layers[i].get("weight"), layers[i].get("bias")
+        if w is None or b is None:
+            raise ValueError(f"state_dict is missing {part}.linears.{i}.{'weight' if w is None else 'bias'}")
+        if w.ndim != 2 or b.ndim != 1 or b.shape[0] != w.shape[0]:
+            raise ValueError(f"{part}.linears.{i}: weight {tuple(w.shape)} and bias {tuple(b.shape)} do not form a Linear layer")
+        if sizes and sizes[-1] != w.shape[1]:
+            raise ValueError(f"{part}.linears.{i} takes {w.shape[1]} inputs but the previous layer gives {sizes[-1]}")
+        if not sizes:
+            sizes.append(int(w.shape[1]))
+        sizes.append(int(w.shape[0]))
+    return tuple(sizes)
+
+
+def convert_state_dict(state: Mapping, layout: str = "paper-notebook", activation: str = "relu") -> OperatorModel:
+    """Build an :class:`OperatorModel` from a DeepXDE ``DeepONetCartesianProd`` state_dict."""
+    if layout not in LAYOUTS:
+        raise ValueError(f"--layout must be one of {sorted(LAYOUTS)}, got {layout!r}")
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"--activation must be one of {ACTIVATIONS}, got {activation!r}")
+    if not isinstance(state, Mapping):
+        raise ValueError(f"expected a state_dict (a mapping of names to tensors), got {type(state).__name__}")
+    if "model_state_dict" in state and isinstance(state["model_state_dict"], Mapping):
+        state = state["model_state_dict"]
+    bad = [k for k, v in state.items() if not isinstance(k, str) or not isinstance(v, torch.Tensor)]
+    if bad:
+        raise ValueError(f"state_dict entries must be tensors keyed by name; offending keys {bad[:5]}")
+    b_keys = [k for k in state if k == "b" or re.fullmatch(r"b\.\d+", k)]
+    if b_keys not in (["b"], ["b.0"]):
+        raise ValueError(f"expected one scalar bias 'b' or 'b.0' (single-output DeepONet), found {sorted(b_keys)}")
+    b = state[b_keys[0]]
+    if b.numel() != 1:
+        raise ValueError(f"bias {b_keys[0]} must be a scalar, got shape {tuple(b.shape)}")
+    unexpected = [k for k in state if k not in b_keys and not _KEY.match(k)]
+    if unexpected:
+        raise ValueError(f"state_dict has keys a DeepONetCartesianProd does not: {sorted(unexpected)[:5]}")
+    branch, trunk = _mlp_sizes(state, "branch"), _mlp_sizes(state, "trunk")
+    grid = paper_grid()
+    if branch[0] != grid.size + 1:
+        raise ValueError(f"layout {layout!r} needs a branch input of {grid.size + 1} (100 β samples + ν), got {branch[0]}")
+    config = ModelConfig(
+        branch=branch, trunk=trunk, activation=activation, grid=tuple(grid.tolist()), **LAYOUTS[layout]
+    )
+    net = DeepONet(config)
+    ours = {k: v for k, v in state.items() if k not in b_keys}
+    ours["b"] = b.reshape(())
+    for k, v in ours.items():
+        if not torch.all(torch.isfinite(v)):
+            raise ValueError(f"state_dict tensor {k} contains NaN or inf")
+    net.load_state_dict({k: v.detach().to(torch.float32) for k, v in ours.items()}, strict=True)
+    net.eval()
+    meta = {
+        "input_layout": {"name": layout, **LAYOUTS[layout]},
+        "source": {"kind": "deepxde-DeepONetCartesianProd", "bias_key": b_keys[0], "dtype": str(b.dtype)},
+    }
+    return OperatorModel(config, net, meta)
+
+
+def load_deepxde(path, layout: str = "paper-notebook", activation: str = "relu") -> OperatorModel:
+    """Read a DeepXDE state_dict file with ``torch.load(weights_only=True)`` and convert it."""
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"STATE.pt: {p} does not exist")
+    try:
+        state = torch.load(str(p), map_location="cpu", weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, AttributeError, ImportError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(
+            f"STATE.pt: {p} refused: not a plain tensor state_dict loadable with weights_only=True ({first})"
+        ) from None
+    model = convert_state_dict(state, layout, activation)
+    model.metadata["source"]["file"] = p.name
+    return model

@@ -1,0 +1,270 @@
+"""Training the DeepONet (Section X): the paper's settings as defaults, optional Sobolev loss.
+
+Defaults (the paper notebook): Adam, lr 1e-3, weight decay 1e-4; StepLR, step 50 epochs,
+factor 0.5; batch 100; 500 epochs; a seeded random 90/10 split over all 20,000 pairs;
+loss = MSE of k̂ against k on the grid (``torch.nn.MSELoss``); float32.
+
+``loss="sobolev"`` also fits derivatives through the explicit forward-mode tangents of
+:mod:`workbench.operator.model` — ∂_ν k̂ through both the β samples (β_ν) and ν; with
+``sobolev_terms="full"`` also ∂_x k̂ and ∂_xν k̂ (the full-kernel approach, operator M of
+Definition `def-operatorK`; ``"nu"`` is the gain-only approach of Section IX):
+
+    L = Σ_q w_q · mean((q̂ − q)²),   q ∈ {k, k_ν[, k_x, k_xν]},
+    w_q = 1                          (``normalise=False``: the naive sum),
+    w_q = mean(k²) / mean(q²)        (``normalise=True``: every term a relative MSE,
+                                      scaled to k's units; means over the training set).
+
+The paper reports that derivative terms "dominate the loss … even when standard
+normalization techniques are applied"; the ``operator`` report measures that.
+
+Determinism: the weights are initialised after ``torch.manual_seed(seed)``; epoch e
+shuffles with ``numpy.random.default_rng([seed, e])``, so a run resumed from its last
+saved epoch (``resume=True``) reproduces the uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from . import io
+from .data import TARGETS, Dataset
+from .model import DeepONet, ModelConfig, OperatorModel, branch_input, count_parameters, sobolev_outputs
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 500
+    batch_size: int = 100
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    step_size: int = 50
+    lr_gamma: float = 0.5
+    test_fraction: float = 0.1
+    seed: int = 0
+    loss: str = "mse"
+    sobolev_terms: str = "nu"
+    normalise: bool = True
+    save_every: int = 10
+
+    def __post_init__(self):
+        for name in ("epochs", "batch_size", "step_size", "save_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        for name in ("lr", "lr_gamma"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+        if not (np.isfinite(self.weight_decay) and self.weight_decay >= 0):
+            raise ValueError(f"weight_decay must be >= 0, got {self.weight_decay!r}")
+        if self.loss not in ("mse", "sobolev"):
+            raise ValueError(f"loss must be 'mse' or 'sobolev', got {self.loss!r}")
+        if self.sobolev_terms not in ("nu", "full"):
+            raise ValueError(f"sobolev_terms must be 'nu' (k, k_ν) or 'full' (k, k_ν, k_x, k_xν), got {self.sobolev_terms!r}")
+
+    @property
+    def terms(self) -> tuple[str, ...]:
+        if self.loss == "mse":
+            return ("k",)
+        return ("k", "k_nu") if self.sobolev_terms == "nu" else TARGETS
+
+    def resume_key(self) -> dict:
+        """Everything that must match for a resume (all but the epoch count and save period)."""
+        d = asdict(self)
+        d.pop("epochs")
+        d.pop("save_every")
+        return d
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """The trained model and its loss history (one entry per epoch).
+
+    ``history`` keys: ``train_loss`` (the optimised loss, batch mean), ``test_loss`` (same
+    loss on the test split) and ``test_mse_<q>`` for every q in k, k_nu, k_x, k_xnu.
+    """
+
+    model: OperatorModel
+    history: dict
+    seconds: float
+    epochs: int
+    resumed_from: int
+    weights: dict = field(default_factory=dict)
+
+
+class _Tensors:
+    """The split dataset as float32 tensors: branch inputs u, their ν-tangents du, targets."""
+
+    def __init__(self, data: Dataset, idx: np.ndarray, nu_index: int):
+        self.u = torch.from_numpy(branch_input(data.beta[idx], data.nu[idx], nu_index).astype(np.float32))
+        ones = np.ones(idx.size)
+        self.du = torch.from_numpy(branch_input(data.beta_nu[idx], ones, nu_index).astype(np.float32))
+        self.y = {q: torch.from_numpy(getattr(data, q)[idx].astype(np.float32)) for q in TARGETS}
+
+    def __len__(self) -> int:
+        return self.u.shape[0]
+
+
+def _check_compatible(model_config: ModelConfig, data: Dataset) -> None:
+    if model_config.output_reversed:
+        raise ValueError("training needs a natural-order model (output_reversed=False)")
+    if len(model_config.grid) != len(data.config.grid) or not np.allclose(model_config.grid, data.config.grid, atol=1e-12):
+        raise ValueError("model grid and data grid differ: build the ModelConfig with grid=data.config.grid")
+
+
+def _outputs(net: DeepONet, u, du, t, terms) -> dict[str, torch.Tensor]:
+    if terms == ("k",):
+        return {"k": net(u, t)}
+    return sobolev_outputs(net, u, du, t, want_x="k_x" in terms)
+
+
+def _loss(out, y, terms, weights) -> torch.Tensor:
+    total = 0.0
+    for q in terms:
+        total = total + weights[q] * torch.mean((out[q] - y[q]) ** 2)
+    return total
+
+
+def _evaluate_split(net: DeepONet, T: _Tensors, t: torch.Tensor, terms, weights, chunk: int = 2000) -> dict[str, float]:
+    """Test loss and per-term MSE for all four quantities (no gradients)."""
+    sums = {q: 0.0 for q in TARGETS}
+    loss_sum = 0.0
+    n = len(T)
+    for s in range(0, n, chunk):
+        sl = slice(s, min(n, s + chunk))
+        out = sobolev_outputs(net, T.u[sl], T.du[sl], t, want_x=True)
+        y = {q: T.y[q][sl] for q in TARGETS}
+        m = sl.stop - sl.start
+        for q in TARGETS:
+            sums[q] += float(torch.mean((out[q] - y[q]) ** 2)) * m
+        loss_sum += float(_loss(out, y, terms, weights)) * m
+    res = {f"test_mse_{q}": sums[q] / n for q in TARGETS}
+    res["test_loss"] = loss_sum / n
+    return res
+
+
+def term_weights(data: Dataset, idx: np.ndarray, config: TrainConfig) -> dict[str, float]:
+    """w_q of the module docstring (from the training split only)."""
+    if not config.normalise or config.loss == "mse":
+        return {q: 1.0 for q in TARGETS}
+    ms = {q: float(np.mean(getattr(data, q)[idx] ** 2)) for q in TARGETS}
+    return {q: ms["k"] / ms[q] if ms[q] > 0 else 1.0 for q in TARGETS}
+
+
+def train(
+    model_config: ModelConfig,
+    data: Dataset,
+    config: TrainConfig = TrainConfig(),
+    out_dir=None,
+    resume: bool = False,
+    progress: bool = True,
+    metadata: dict | None = None,
+) -> TrainResult:
+    """Train a DeepONet on ``data``; with ``out_dir`` save the model and resumable state there.
+
+    ``resume=True`` continues from ``out_dir``'s last saved epoch (the configurations and
+    the data hash must match) up to ``config.epochs``.
+    """
+    if not isinstance(data, Dataset):
+        raise TypeError(f"data must be a workbench.operator.data.Dataset, got {type(data).__name__}")
+    _check_compatible(model_config, data)
+    if config.batch_size > len(data):
+        raise ValueError(f"batch_size {config.batch_size} exceeds the dataset size {len(data)}")
+    out = pathlib.Path(out_dir) if out_dir is not None else None
+    if resume and out is None:
+        raise ValueError("resume needs out_dir (the checkpoint directory to continue)")
+
+    train_idx, test_idx = data.split(config.test_fraction, config.seed)
+    torch.manual_seed(config.seed)
+    net = DeepONet(model_config)
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    sched = torch.optim.lr_scheduler.StepLR(opt, step_size=config.step_size, gamma=config.lr_gamma)
+    history: dict[str, list[float]] = {k: [] for k in ("train_loss", "test_loss", *(f"test_mse_{q}" for q in TARGETS))}
+    start, elapsed = 0, 0.0
+    key = {"model": model_config.to_json(), "train": config.resume_key(), "data_hash": data.hash}
+    if resume:
+        if not (out / io.STATE_JSON).exists():
+            raise FileNotFoundError(f"--resume: no training state in {out}")
+        info = io.load_train_state(out, net, opt, sched)
+        if info.get("key") != key:
+            raise ValueError(f"--resume: the state in {out} was made with another model, training or data configuration")
+        start = int(info["epoch"])
+        history = {k: list(v) for k, v in info["history"].items()}
+        elapsed = float(info.get("seconds", 0.0))
+    resumed_from = start
+
+    terms = config.terms
+    weights = term_weights(data, train_idx, config)
+    Tr = _Tensors(data, train_idx, model_config.nu_index)
+    Te = _Tensors(data, test_idx, model_config.nu_index)
+    t = torch.from_numpy(data.grid.astype(np.float32)).reshape(-1, 1)
+    n_train = len(Tr)
+
+    def save_state(epoch: int) -> None:
+        io.save_train_state(out, net, opt, sched, {"key": key, "epoch": epoch, "history": history, "seconds": elapsed})
+
+    bar = tqdm(range(start, config.epochs), desc="train", unit="epoch", file=sys.stderr, disable=not progress,
+               initial=start, total=config.epochs)
+    for epoch in bar:
+        t0 = time.perf_counter()
+        net.train()
+        perm = torch.from_numpy(np.random.default_rng([config.seed, epoch]).permutation(n_train))
+        total, batches = 0.0, 0
+        for s in range(0, n_train, config.batch_size):
+            b = perm[s : s + config.batch_size]
+            opt.zero_grad()
+            o = _outputs(net, Tr.u[b], Tr.du[b], t, terms)
+            loss = _loss(o, {q: Tr.y[q][b] for q in terms}, terms, weights)
+            loss.backward()
+            opt.step()
+            total += float(loss.detach())
+            batches += 1
+        sched.step()
+        net.eval()
+        with torch.no_grad():
+            ev = _evaluate_split(net, Te, t, terms, weights)
+        history["train_loss"].append(total / batches)
+        for k, v in ev.items():
+            history[k].append(v)
+        elapsed += time.perf_counter() - t0
+        bar.set_postfix(train=f"{history['train_loss'][-1]:.3g}", test=f"{ev['test_loss']:.3g}")
+        if not np.isfinite(history["train_loss"][-1]):
+            raise RuntimeError(f"training diverged at epoch {epoch} (loss {history['train_loss'][-1]}); lower the learning rate")
+        if out is not None and ((epoch + 1) % config.save_every == 0 or epoch + 1 == config.epochs):
+            save_state(epoch + 1)
+    bar.close()
+
+    meta = {
+        "input_layout": {"name": "custom", "nu_index": model_config.nu_index, "output_reversed": False},
+        "data": {"config": data.config.to_json(), "hash": data.hash, "target_error": data.target_error,
+                 "n_train": int(train_idx.size), "n_test": int(test_idx.size)},
+        "plant_family": data.config.family,
+        "training_ranges": {"gamma": list(data.config.gamma_range), "nu": list(data.config.nu_range)},
+        "seed": config.seed,
+        "train": asdict(config) | {"term_weights": {q: weights[q] for q in terms}},
+        "result": {
+            "epochs": config.epochs,
+            "seconds": elapsed,
+            "final_train_loss": history["train_loss"][-1] if history["train_loss"] else None,
+            **{k: v[-1] for k, v in history.items() if k != "train_loss" and v},
+        },
+        **(metadata or {}),
+    }
+    if model_config.nu_index == len(model_config.grid) - 1:
+        meta["input_layout"]["name"] = "paper-notebook-unflipped"
+    model = OperatorModel(model_config, net, meta)
+    model.net.eval()
+    if out is not None:
+        io.save_model(model, out)
+    return TrainResult(model=model, history=history, seconds=elapsed, epochs=config.epochs,
+                       resumed_from=resumed_from, weights={q: weights[q] for q in terms})
+
+
+__all__ = ["TrainConfig", "TrainResult", "train", "term_weights", "count_parameters"]
