@@ -19,6 +19,7 @@ import sys
 COMMAND_MODULES = [
     "workbench.commands.bounds",
     "workbench.commands.kernel",
+    "workbench.commands.constants",
     "workbench.commands.operator",
     "workbench.commands.report",
     "workbench.commands.bench",

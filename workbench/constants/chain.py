@@ -22,6 +22,7 @@ step and inequality, never turned into NaN.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import sympy as sp
 
@@ -68,9 +69,15 @@ class Step:
     var: sp.Symbol | None = None
 
     def latex(self) -> str:
-        if self.kind == "fixed_point":
-            return f"{sp.latex(self.symbol)} = \\text{{fixed point of }} {sp.latex(self.var)} \\mapsto {sp.latex(self.expr)}"
-        return f"{sp.latex(self.symbol)} = {sp.latex(self.expr)}"
+        return _latex(self)
+
+
+@lru_cache(maxsize=None)
+def _latex(step: Step) -> str:
+    """LaTeX of a step's definition (cached: sympy's printer is slow)."""
+    if step.kind == "fixed_point":
+        return f"{sp.latex(step.symbol)} = \\text{{fixed point of }} {sp.latex(step.var)} \\mapsto {sp.latex(step.expr)}"
+    return f"{sp.latex(step.symbol)} = {sp.latex(step.expr)}"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,99 @@
+"""``constants(approach, c, bounds, B_nu, variant, sups)``: the exact constants of a theorem.
+
+See ``full_kernel`` (Theorem 3) and ``gain_only`` (Theorem 5) for the formulas, and
+``evaluate`` for the ball arithmetic.  Inputs may be floats (taken exactly) or decimal
+strings (enclosed in a ball, so "7.85398" means exactly 7.85398).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import flint
+
+from . import full_kernel, gain_only
+from .chain import APPROACHES, BOUND_NAMES, SUP_NAMES, VARIANTS, Chain
+from .evaluate import decimal_string, enclosure_strings, log10_of, run_arb
+from .result import ConstantValue, Constants
+
+
+def _number(name: str, v, *, positive: bool = True) -> float | str:
+    """Validate one scalar input: a finite positive float or decimal string."""
+    if isinstance(v, bool):
+        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+    if isinstance(v, str):
+        try:
+            f = float(v)
+        except ValueError:
+            raise ValueError(f"{name} must be a positive finite number, got {v!r}") from None
+        keep = v.strip()
+    else:
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a positive finite number, got {v!r}") from None
+        keep = f
+    if not math.isfinite(f) or (positive and not f > 0):
+        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+    return keep
+
+
+def chain_for(approach: str, variant: str = "printed", with_sups: bool = False) -> Chain:
+    if approach not in APPROACHES:
+        raise ValueError(f"approach must be one of {', '.join(APPROACHES)}, got {approach!r}")
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    module = full_kernel if approach == "full-kernel" else gain_only
+    return module.chain(variant, with_sups)
+
+
+def check_inputs(approach, c, bounds, B_nu, variant, sups) -> dict:
+    """Validate and collect the inputs as name → float or decimal string."""
+    chain_for(approach, variant)  # validates approach / variant
+    cc = _number("c", c)
+    if approach == "gain-only" and float(cc) < 1:
+        raise ValueError(f"c must be ≥ 1 for the gain-only approach (Lemma 9), got {c!r}")
+    if isinstance(bounds, (str, bytes)) or not hasattr(bounds, "__len__") or len(bounds) != 4:
+        raise ValueError(f"bounds must be the 4 numbers (B_beta, B_beta_nu, B_beta_x, B_beta_xnu), got {bounds!r}")
+    numbers = {"c": cc, "B_nu": _number("B_nu", B_nu)}
+    for name, v in zip(BOUND_NAMES, bounds):
+        numbers[name] = _number(f"bounds[{name}]", v)
+    if sups is not None:
+        if variant != "tightened":
+            raise ValueError(f"sups are only used by variant 'tightened', got variant {variant!r}")
+        if not isinstance(sups, Mapping) or set(sups) != set(SUP_NAMES):
+            got = sorted(sups) if isinstance(sups, Mapping) else type(sups).__name__
+            raise ValueError(f"sups must be a mapping with exactly the keys {', '.join(SUP_NAMES)}, got {got}")
+        for k in SUP_NAMES:
+            numbers[f"sup_{k}"] = _number(f"sups[{k}]", sups[k])
+    return numbers
+
+
+def constants(approach: str, c, bounds, B_nu, variant: str = "printed", sups: Mapping | None = None) -> Constants:
+    """Every constant of Theorem 3 (``full-kernel``) or Theorem 5 (``gain-only``).
+
+    ``bounds`` = (B_β, B_βν, B_βx, B_βxν); ``sups`` (``tightened`` only) = measured
+    {"k", "k_nu", "k_x", "k_xnu", "l", "l_nu"} → sup-norm (solver error included).
+    Raises ValueError on bad input; a formula that cannot be evaluated (negative
+    radicand, ...) is returned with ``result.failure`` set, never as NaN.
+    """
+    numbers = check_inputs(approach, c, bounds, B_nu, variant, sups)
+    chain = chain_for(approach, variant, sups is not None)
+    balls, failure, prec = run_arb(chain, numbers)
+    values = {}
+    for step in chain.steps:
+        if step.name not in balls:
+            continue
+        x = balls[step.name]
+        lo, hi = enclosure_strings(x)
+        values[step.name] = ConstantValue(
+            name=step.name, value=decimal_string(x), log10=log10_of(x), lower=lo, upper=hi,
+            eq=step.eq, doc=step.doc, latex=step.latex(), correct_bits=int(x.rel_accuracy_bits()),
+        )
+    return Constants(
+        approach=approach, variant=variant, c=float(numbers["c"]), B_nu=float(numbers["B_nu"]),
+        bounds=tuple(float(numbers[n]) for n in BOUND_NAMES),
+        sups=None if sups is None else {k: float(sups[k]) for k in SUP_NAMES},
+        values=values, failure=failure, precision_bits=prec, order=chain.names, balls=balls,
+    )

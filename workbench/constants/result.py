@@ -1,0 +1,109 @@
+"""Result types of the constants engine: ``ConstantValue`` and ``Constants`` (frozen)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .evaluate import Failure
+
+
+@dataclass(frozen=True)
+class ConstantValue:
+    """One constant: decimal ``value`` (17 significant digits, the ball's midpoint),
+    ``log10`` (float), the guaranteed enclosure ``lower`` ≤ exact ≤ ``upper`` (decimal
+    strings rounded outward), the paper's equation label ``eq`` and the definition."""
+
+    name: str
+    value: str
+    log10: float
+    lower: str
+    upper: str
+    eq: str
+    doc: str
+    latex: str
+    correct_bits: int
+
+    def to_json(self) -> dict:
+        return {"value": self.value, "log10": self.log10, "enclosure": [self.lower, self.upper], "eq": self.eq}
+
+
+@dataclass(frozen=True)
+class Constants:
+    """Every constant of one theorem for one (approach, variant, c, B̆, B_ν[, sups]).
+
+    ``values`` maps names (``eps_star``, ``R0``, ``Omega0``, ``M``, ...) to
+    ``ConstantValue``; they are also attributes (``result.eps_star.log10``).  If a
+    precondition fails, ``failure`` says where and ``values`` holds the steps before it.
+    ``balls`` keeps the Arb balls for sound downstream decisions (``ball("eps_star")``).
+    """
+
+    approach: str
+    variant: str
+    c: float
+    B_nu: float
+    bounds: tuple[float, float, float, float]
+    sups: dict | None
+    values: dict
+    failure: Failure | None
+    precision_bits: int
+    order: tuple[str, ...]
+    balls: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+    def __getattr__(self, name):
+        values = object.__getattribute__(self, "values")
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+    def __getitem__(self, name: str) -> ConstantValue:
+        return self.values[name]
+
+    def ball(self, name: str):
+        return self.balls[name]
+
+    def to_json(self) -> dict:
+        out = {
+            "approach": self.approach,
+            "variant": self.variant,
+            "c": self.c,
+            "B_nu": self.B_nu,
+            "bounds": list(self.bounds),
+            "status": "ok" if self.failure is None else ("failed" if self.failure.status == "false" else "undecided"),
+            "failure": None if self.failure is None else self.failure.to_json(),
+            "precision_bits": self.precision_bits,
+        }
+        if self.sups is not None:
+            out["sups"] = dict(self.sups)
+        for name in self.order:
+            if name in self.values:
+                out[name] = self.values[name].to_json()
+        return out
+
+
+@dataclass(frozen=True)
+class OptimalC:
+    """The c maximising Ω₀ (optionally subject to ε < ε*(c)), found by IPOPT on the
+    CasADi log-domain functions and re-evaluated exactly (``constants``)."""
+
+    approach: str
+    variant: str
+    c: float
+    log10_Omega0: float
+    log10_eps_star: float
+    epsilon: float | str | None
+    solver_status: str
+    grid_c: float
+    grid_log10_Omega0: float
+    constants: Constants | None = field(default=None, repr=False)
+
+    def to_json(self) -> dict:
+        return {
+            "approach": self.approach, "variant": self.variant, "c": self.c,
+            "log10_Omega0": self.log10_Omega0, "log10_eps_star": self.log10_eps_star,
+            "epsilon": self.epsilon, "solver_status": self.solver_status,
+            "grid_check": {"c": self.grid_c, "log10_Omega0": self.grid_log10_Omega0},
+        }
