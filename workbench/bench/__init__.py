@@ -6,4 +6,5 @@ A benchmark module exposes ``run(quick: bool) -> str`` returning the table as te
 
 BENCHES: dict[str, str] = {
     "kernels": "workbench.bench.kernels",
+    "operator": "workbench.bench.operator",
 }
