@@ -21,6 +21,8 @@ COMMAND_MODULES = [
     "workbench.commands.kernel",
     "workbench.commands.constants",
     "workbench.commands.operator",
+    "workbench.commands.simulate",
+    "workbench.commands.roa",
     "workbench.commands.report",
     "workbench.commands.bench",
 ]

@@ -1,0 +1,163 @@
+"""ROA sweeps: bisection, executors (serial = processes = Dask), resume, failures as data, CLI."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from workbench import plants, roa
+from workbench.cli import main
+from workbench.simulate import grid, initial_condition, simulate
+
+FAST = roa.SimSettings(scheme="accurate", n=50)
+CRIT = roa.Criterion(horizon=5.0, fraction=1e-2)
+
+
+def _points(controllers=("linear", "gs-exact"), shapes=("const",), gammas=(3.0,)):
+    return roa.sweep_points([f"chebyshev:{g!r}:5.0" for g in gammas], list(shapes), list(controllers),
+                            settings=FAST, criterion=CRIT, rtol=2e-2)
+
+
+def test_bisection_brackets_the_boundary_by_direct_simulation():
+    (pt,) = _points(controllers=("gs-exact",))
+    r = roa.find_boundary(pt)
+    assert r.status == "ok" and r.bracket == "bracketed"
+    assert r.unstable_at / r.boundary <= 1 + pt.rtol
+    plant = plants.chebyshev(3.0)
+    x = grid("accurate", 50)
+    for a, want in ((r.boundary, True), (r.unstable_at, False)):
+        s = simulate(plant, "gs-exact", initial_condition(f"const:{a!r}", x), scheme="accurate", n=50,
+                     T=CRIT.horizon, converge_fraction=CRIT.fraction)
+        assert bool(s.converged[0]) is want
+    assert math.isclose(r.omega0_boundary, 2 * r.boundary**2, rel_tol=1e-12)  # Ω(const A) = A² + A²
+
+
+def test_brackets_at_the_ends():
+    open_pt = roa.RoaPoint("chebyshev:3.0:5.0", "const", "open", settings=FAST, criterion=CRIT)
+    r = roa.find_boundary(open_pt)
+    assert r.bracket == "unstable_at_min" and r.boundary is None and len(r.evaluations) == 1
+    # β independent of ν: the linear feedback is exact and the closed loop is w_t = w_x, w(1) = 0,
+    # which reaches zero at t = 1 from any amplitude
+    lin_pt = roa.RoaPoint("exponential:2.0,0.0,-1.0,0.0", "sin:1", "linear", settings=FAST, criterion=CRIT)
+    r = roa.find_boundary(lin_pt)
+    assert r.bracket == "stable_at_max" and r.boundary == lin_pt.amp_max
+
+
+def test_serial_equals_process_pool_equals_dask(tmp_path):
+    from distributed import LocalCluster
+
+    pts = _points(shapes=("const", "sin:1"))
+    serial = roa.roa_sweep(pts, workers=1, progress=False)
+    pool = roa.roa_sweep(pts, workers=2, progress=False)
+    with LocalCluster(n_workers=2, processes=False, threads_per_worker=1, dashboard_address=None) as cluster:
+        dask = roa.roa_sweep(pts, scheduler=cluster.scheduler_address, progress=False,
+                             results_path=tmp_path / "dask.jsonl")
+    for a, b, c in zip(serial.results, pool.results, dask.results):
+        assert a.status == b.status == c.status == "ok"
+        assert a.boundary == b.boundary == c.boundary
+        assert [e.amplitude for e in a.evaluations] == [e.amplitude for e in c.evaluations]
+    assert len((tmp_path / "dask.jsonl").read_text().splitlines()) == len(pts)
+
+
+def test_resume_reuses_finished_points_and_survives_a_truncated_line(tmp_path):
+    path = tmp_path / "r.jsonl"
+    first = roa.roa_sweep(_points(controllers=("linear",)), results_path=path, workers=1, progress=False)
+    assert first.computed == 1
+    both = roa.roa_sweep(_points(), results_path=path, workers=1, progress=False)
+    assert both.reused == 1 and both.computed == 1
+    assert both.results[0] == first.results[0] or both.results[0].boundary == first.results[0].boundary
+    assert len(path.read_text().splitlines()) == 2
+    # an interrupted write leaves half a line: ignored, that point is recomputed
+    text = path.read_text().splitlines()
+    path.write_text(text[0] + "\n" + text[1][: len(text[1]) // 2])
+    again = roa.roa_sweep(_points(), results_path=path, workers=1, progress=False)
+    assert again.reused == 1 and again.computed == 1
+    # a corrupt line in the middle is an error naming the file and line
+    lines = path.read_text().splitlines()
+    path.write_text(lines[0] + "\n{not json\n" + lines[-1] + "\n")
+    with pytest.raises(ValueError, match="line 2"):
+        roa.load_results(path)
+
+
+def test_a_failed_point_is_recorded_and_retried(tmp_path):
+    path = tmp_path / "r.jsonl"
+    pts = _points(controllers=("linear",)) + [
+        roa.RoaPoint("chebyshev:3.0:5.0", f"file:{tmp_path / 'missing.npy'}", "linear", settings=FAST, criterion=CRIT,
+                     rtol=2e-2)]
+    res = roa.roa_sweep(pts, results_path=path, workers=1, progress=False)
+    assert [r.status for r in res.results] == ["ok", "failed"]
+    assert "not found" in res.results[1].error
+    recs = [json.loads(line) for line in path.read_text().splitlines()]
+    assert sorted(r["status"] for r in recs) == ["failed", "ok"]
+    np.save(tmp_path / "missing.npy", np.ones(51))  # the file appears: the failed point is retried
+    res2 = roa.roa_sweep(pts, results_path=path, workers=1, progress=False)
+    assert res2.reused == 1 and res2.computed == 1
+    assert [r.status for r in res2.results] == ["ok", "ok"]
+    # a constant file shape is the const shape
+    assert res2.results[1].boundary == res2.results[0].boundary
+
+
+def test_horizon_verdicts_agree_with_direct_runs():
+    (pt,) = _points(controllers=("gs-exact",))
+    hv = roa.horizon_verdicts(pt, 0.36, horizons=(1.0, 2.0, 4.0))
+    plant = plants.chebyshev(3.0)
+    x = grid("accurate", 50)
+    for T, st in zip(hv.horizons, hv.stable):
+        s = simulate(plant, "gs-exact", initial_condition("const:0.36", x), scheme="accurate", n=50, T=T)
+        assert bool(s.converged[0]) is st
+    assert hv.stable[-1] and hv.settle_time is not None and hv.settle_time < 4.0
+
+
+def test_decay_constant():
+    t = np.linspace(0, 5, 51)
+    om = 3.0 * np.exp(-t)
+    assert math.isclose(roa.decay_constant(t, om, 3.0, 1.0), 1.0)  # max of e^{-t/2}
+    assert math.isclose(roa.decay_constant(t, om, 3.0, 4.0), math.exp(5.0))  # max of e^{t}
+    assert roa.decay_constant(t, [None] + list(om[1:]), 3.0, 1.0) is None
+
+
+def test_theory_omega0_is_tiny_and_decreases_with_gamma():
+    th3 = roa.theory_omega0(plants.chebyshev(3.0), B_nu_values=(0.1,))
+    th5 = roa.theory_omega0(plants.chebyshev(5.0), B_nu_values=(0.1,))
+    if th3["status"] != "ok":
+        pytest.skip(f"constants engine unavailable: {th3['error']}")
+    for approach in ("full-kernel", "gain-only"):
+        assert th3[approach]["log10_Omega0"] < math.log10(0.1**2)  # Ω₀ ≤ B_ν²
+        assert th5[approach]["log10_Omega0"] < th3[approach]["log10_Omega0"]
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="controller"):
+        roa.RoaPoint("chebyshev:3.0:5.0", "const", "pid")
+    with pytest.raises(ValueError, match="amp_min"):
+        roa.RoaPoint("chebyshev:3.0:5.0", "const", "linear", amp_min=1.0, amp_max=0.5)
+    with pytest.raises(ValueError, match="horizon"):
+        roa.Criterion(horizon=0.0)
+    with pytest.raises(ValueError, match="scheme"):
+        roa.SimSettings(scheme="rk4")
+    with pytest.raises(ValueError, match="non-empty"):
+        roa.roa_sweep([], workers=1)
+    r = roa.find_boundary(roa.RoaPoint("chebyshev:3.0:5.0", "tri:2", "linear", settings=FAST, criterion=CRIT))
+    assert r.status == "failed" and "unknown shape" in r.error
+
+
+def test_plant_spec_round_trip():
+    for p in (plants.chebyshev(3.3, 4.0), plants.exponential(1.0, 0.5, -1.0, 1.0), plants.expression("x*nu + 1")):
+        q = plants.from_spec(roa.plant_spec(p))
+        x = np.linspace(0, 1, 7)
+        np.testing.assert_array_equal(p.beta(x, 0.3), q.beta(x, 0.3))
+
+
+def test_cli_roa_quick(tmp_path, capsys):
+    path = tmp_path / "cli.jsonl"
+    argv = ["roa", "--gammas", "3", "--shapes", "const", "--controllers", "linear,gs-exact", "--n", "50",
+            "--horizon", "5", "--rtol", "0.05", "--workers", "1", "--results", str(path), "--B-nu-list", "0.1", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["criterion"]["horizon"] == 5.0 and len(out["points"]) == 2
+    assert all(p["status"] == "ok" and p["boundary"] > 0 for p in out["points"])
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["reused"] == 2
+    assert main(["roa", "--controllers", "pid", "--results", str(path)]) == 3
+    assert main(["roa", "--gammas", "x", "--results", str(path)]) == 3

@@ -1,0 +1,100 @@
+"""``workbench roa``: empirical region-of-attraction boundaries, side by side with Theorems 3 and 5.
+
+Exit code 0 when every point finished, 1 when some point failed (its error is in the
+output and in the results file; a rerun retries it), >= 3 on bad arguments.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .. import plants, roa
+from ..simulate import controllers as ctl
+from ..simulate import schemes
+from .common import add_plant_arguments, plant_from_args, print_json
+from .simulate import parse_range
+
+
+def _floats(text: str, name: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"{name} must be a comma-separated list of numbers, got {text!r}") from None
+    if not vals:
+        raise ValueError(f"{name} must list at least one number")
+    return vals
+
+
+def _names(text: str, name: str) -> list[str]:
+    vals = [v.strip() for v in text.split(",") if v.strip()]
+    if not vals:
+        raise ValueError(f"{name} must list at least one entry")
+    return vals
+
+
+def register(sub) -> None:
+    p = sub.add_parser("roa", help="stability-boundary amplitudes by bisection, vs the theorems' Ω₀")
+    add_plant_arguments(p)
+    p.add_argument("--gammas", default=None, metavar="G1,G2,...",
+                   help="sweep the Chebyshev plant over these γ (uses --amplitude); default: the single --plant")
+    p.add_argument("--shapes", default="const", help="comma list of shapes: const, sin:M, random:SEED, file:PATH.npy")
+    p.add_argument("--controllers", default="linear,gs-exact",
+                   help="comma list from open, linear, gs-exact, gs-table (default linear,gs-exact)")
+    p.add_argument("--scheme", choices=list(schemes.SCHEMES), default="accurate", help="default accurate")
+    p.add_argument("--n", type=int, default=None, help="accurate scheme grid (default 100)")
+    p.add_argument("--dt", type=float, default=None, help="paper scheme time step (default 1e-4)")
+    p.add_argument("--kernel", choices=list(ctl.KERNELS), default=None, help="kernel on the grid (scheme default)")
+    p.add_argument("--table-range", default="-1:1", metavar="LO:HI", help="gs-table ν-range (default -1:1)")
+    p.add_argument("--table-points", type=int, default=201, help="gs-table ν-points (default 201)")
+    p.add_argument("--horizon", type=float, default=10.0, help="stability horizon T (default 10)")
+    p.add_argument("--fraction", type=float, default=1e-2, help="stable if Ω(u(T)) <= fraction·Ω(u0) (default 1e-2)")
+    p.add_argument("--blowup-omega", type=float, default=1e8, help="blow-up threshold on Ω (default 1e8)")
+    p.add_argument("--amp-min", type=float, default=1e-3, help="bracket low end (default 1e-3)")
+    p.add_argument("--amp-max", type=float, default=2.0, help="bracket high end (default 2)")
+    p.add_argument("--rtol", type=float, default=1e-2, help="bisect until hi/lo <= 1 + rtol (default 1e-2)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores; 1 = serial)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on this Dask scheduler instead")
+    p.add_argument("--results", default="runs/roa.jsonl", metavar="PATH",
+                   help="JSONL results file, appended as points finish and reused on rerun (default runs/roa.jsonl)")
+    p.add_argument("--no-theory", action="store_true", help="skip the theoretical Ω₀ (constants engine)")
+    p.add_argument("--B-nu-list", default="0.01,0.05,0.1,0.2,0.5,1", metavar="LIST",
+                   help="B_ν values over which the theory's Ω₀ is maximised (default 0.01,...,1)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    if args.gammas is not None:
+        plant_list = [plants.chebyshev(g, args.amplitude) for g in _floats(args.gammas, "--gammas")]
+    else:
+        plant_list = [plant_from_args(args)]
+    specs = [roa.plant_spec(p) for p in plant_list]
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be a positive integer, got {args.workers}")
+    settings = roa.SimSettings(scheme=args.scheme, n=(args.n or 100) if args.scheme == "accurate" else args.n,
+                               dt=args.dt, kernel=args.kernel,
+                               table_range=parse_range(args.table_range, "--table-range"),
+                               table_points=args.table_points)
+    crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega)
+    controllers = _names(args.controllers, "--controllers")
+    points = roa.sweep_points(specs, _names(args.shapes, "--shapes"), controllers, settings=settings,
+                              criterion=crit, amp_min=args.amp_min, amp_max=args.amp_max, rtol=args.rtol)
+    res = roa.roa_sweep(points, results_path=args.results, workers=args.workers, scheduler=args.scheduler)
+    theory = {}
+    if not args.no_theory:
+        B_list = _floats(args.B_nu_list, "--B-nu-list")
+        for spec, plant in zip(specs, plant_list):
+            theory[spec] = roa.theory_omega0(plant, B_list)
+    rows = roa.summary_rows(res, theory)
+    print(f"criterion: stable = no blow-up (Ω <= {crit.blowup_omega:g}) and Ω(u(T)) <= {crit.fraction:g}·Ω(u0) "
+          f"at T = {crit.horizon:g}; scheme {settings.scheme}"
+          + (f", n = {settings.n}" if settings.scheme == "accurate" else f", dt = {settings.dt or 1e-4:g}")
+          + f"; bisection to hi/lo <= 1 + {args.rtol:g}; {res.reused} points reused, {res.computed} computed "
+          f"(results: {args.results})", file=sys.stderr)
+    print(roa.format_table(rows), file=sys.stderr)
+    if args.json:
+        print_json({"criterion": {"horizon": crit.horizon, "fraction": crit.fraction, "blowup_omega": crit.blowup_omega},
+                    "settings": {"scheme": settings.scheme, "n": settings.n, "dt": settings.dt, "kernel": settings.kernel},
+                    "rtol": args.rtol, "results_path": args.results, "reused": res.reused, "computed": res.computed,
+                    "points": rows, "theory": theory})
+    return 1 if res.failed else 0
