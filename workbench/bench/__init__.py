@@ -6,5 +6,6 @@ A benchmark module exposes ``run(quick: bool) -> str`` returning the table as te
 
 BENCHES: dict[str, str] = {
     "kernels": "workbench.bench.kernels",
+    "constants": "workbench.bench.constants",
     "operator": "workbench.bench.operator",
 }

@@ -18,7 +18,6 @@ nothing is ever turned into NaN, 0 or inf.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from decimal import Decimal, localcontext
 from functools import lru_cache
 
 import flint
@@ -333,15 +332,37 @@ def decimal_string(x, digits: int = 17) -> str:
 
 
 def _nudge(s: str, down: bool, digits: int) -> str:
-    """Move the decimal string s one unit in its last (``digits``-th) place outward."""
-    with localcontext() as ctx:
-        ctx.prec = digits + 5
-        ctx.Emax, ctx.Emin = 10**9, -(10**9)
-        d = Decimal(s)
-        if d == 0:
-            return s
-        ulp = Decimal(1).scaleb(d.adjusted() - digits + 1)
-        return str(d - ulp if down else d + ulp).replace("E", "e")
+    """Move the decimal string s one unit in its last (``digits``-th) place outward.
+
+    Pure integer arithmetic on mantissa and exponent, so exponents of any size work
+    (the gain-only constants reach 10^(10^23) for B_β = 50).
+    """
+    text = s.strip().lower()
+    neg = text.startswith("-")
+    text = text.lstrip("+-")
+    mant, _, exp = text.partition("e")
+    e10 = int(exp) if exp else 0
+    whole, _, frac = mant.partition(".")
+    digits_str = (whole + frac).lstrip("0")
+    if not digits_str:
+        return s
+    # value = int(digits_str) * 10^(e10 - len(frac))
+    n = int(digits_str)
+    scale = e10 - len(frac)
+    extra = len(digits_str) - digits
+    if extra < 0:  # pad to `digits` significant digits
+        n *= 10 ** (-extra)
+        scale += extra
+        extra = 0
+    ulp = 10**extra
+    away = (not down) != neg  # move away from zero?
+    n = n + ulp if away else n - ulp
+    sign = "-" if neg else ""
+    if n <= 0:
+        return "0"
+    d = str(n)
+    e_out = scale + len(d) - 1
+    return f"{sign}{d[0]}.{d[1:]}e{e_out:+d}"
 
 
 def enclosure_strings(x, digits: int = 17) -> tuple[str, str]:

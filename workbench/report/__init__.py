@@ -10,5 +10,6 @@ module that writes it; ``workbench report`` with no name writes them all, in thi
 
 REPORTS: dict[str, str] = {
     "kernels": "workbench.report.kernels",
+    "constants": "workbench.report.constants",
     "proofs": "workbench.report.proofs",
 }

@@ -1,0 +1,170 @@
+"""Computations behind the constants report: sweeps, asymptotic orders, monotonicity,
+tightening gains, printed-vs-measured bounds.  No plotting here (see report/constants.py).
+
+Every number is an exact (Arb) evaluation through ``constants``; CasADi is used only for
+elasticities and the optimisation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .api import constants
+from .chain import BOUND_NAMES
+
+KEY = ("eps_star", "R0", "Omega0", "M")
+
+# The paper's claimed orders as c → ∞: constant = O(c^p e^{b c}) → (b, p)
+CLAIMS = {
+    "full-kernel": {
+        "eps_star": ((-0.5, 0.0), "ε* = O(e^{-c/2}) (Theorem 3, Lemma 5)"),
+        "R0": ((-1.0, 1.0), "R₀ = O(c e^{-c}) (Lemma 5)"),
+        "Psi0": ((-2.0, 1.0), "Ψ₀ = O(c e^{-2c}) (Lemma 6)"),
+        "Omega0": ((-2.0, 1.0), "Ω₀ = O(c e^{-2c}) (Theorem 3)"),
+        "M": ((1.0, 0.0), "M = f(B̆) e^c (Theorem 3)"),
+    },
+    "gain-only": {
+        "eps_star": ((-0.5, 0.0), "ε* = O(e^{-c/2}) (Theorem 5, Lemma 9)"),
+        "R0": ((-1.0, 1.0), "R₀ = O(c e^{-c}) (Lemma 9)"),
+        "Psi0": ((-2.0, 0.0), "Ψ₀ = O(e^{-2c}) (Lemma 10)"),
+        "Omega0": ((-2.0, 0.0), "Ω₀ = O(e^{-2c}) (Theorem 5)"),
+        "M": ((1.0, 1.0), "M = f(B̆) c e^c (Theorem 5)"),
+    },
+}
+
+
+def log10_sweep(approach, variant, cs, bounds, B_nu, sups=None, names=KEY) -> dict[str, np.ndarray]:
+    """Exact log₁₀ of each constant in ``names`` for every c (NaN where a step failed)."""
+    out = {n: np.full(len(cs), np.nan) for n in names}
+    failures = []
+    for i, c in enumerate(cs):
+        r = constants(approach, float(c), bounds, B_nu, variant, sups)
+        if r.failure is not None:
+            failures.append((float(c), r.failure.message()))
+        for n in names:
+            if n in r.values:
+                out[n][i] = r.values[n].log10
+    out["failures"] = failures
+    return out
+
+
+def bound_sweep(approach, variant, c, bounds, B_nu, factors, sups=None, names=KEY) -> dict[str, dict[str, np.ndarray]]:
+    """log₁₀ of each constant when one bound B_i is scaled by each factor (others fixed)."""
+    res = {}
+    for i, b in enumerate(BOUND_NAMES):
+        cols = {n: np.full(len(factors), np.nan) for n in names}
+        for j, f in enumerate(factors):
+            B = [float(x) for x in bounds]
+            B[i] *= float(f)
+            r = constants(approach, c, B, B_nu, variant, sups)
+            for n in names:
+                if n in r.values:
+                    cols[n][j] = r.values[n].log10
+        res[b] = cols
+    return res
+
+
+@dataclass(frozen=True)
+class OrderFit:
+    """Fit of ln X = a + b c + p ln c over large c, against the paper's claim (b₀, p₀)."""
+
+    approach: str
+    variant: str
+    name: str
+    claim: str
+    claimed: tuple[float, float]
+    b: float
+    p: float
+    max_residual: float
+    c_range: tuple[float, float]
+    verdict: str
+
+
+def fit_order(approach, variant, name, bounds, B_nu, c_range=(30.0, 150.0), n=40, sups=None) -> OrderFit:
+    """Fit the large-c order of constant ``name`` and compare with the paper's claim."""
+    lo = max(c_range[0], 1.0 if approach == "gain-only" else c_range[0])
+    cs = np.linspace(lo, c_range[1], n)
+    y = log10_sweep(approach, variant, cs, bounds, B_nu, sups, names=(name,))[name] * math.log(10)
+    A = np.column_stack([np.ones_like(cs), cs, np.log(cs)])
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = float(np.max(np.abs(A @ coef - y)))
+    (b0, p0), claim = CLAIMS[approach][name]
+    b, p = float(coef[1]), float(coef[2])
+    tol_b, tol_p = 1e-3, 0.05
+    if b < b0 - tol_b:
+        verdict = f"holds, not tight: decays faster (e^{{{b:.3g}c}})"
+    elif abs(b - b0) <= tol_b:
+        if abs(p - p0) <= tol_p:
+            verdict = "holds, tight"
+        elif p < p0:
+            verdict = f"holds, not tight: actual order c^{p:.2g} e^{{{b0:g}c}}"
+        else:
+            verdict = f"stated O-bound false: actual order c^{p:.2g} e^{{{b0:g}c}}" + _direction(name)
+    else:
+        verdict = f"stated O-bound false: actual rate e^{{{b:.3g}c}}" + _direction(name)
+    return OrderFit(approach, variant, name, claim, (b0, p0), b, p, resid, (float(cs[0]), float(cs[-1])), verdict)
+
+
+def _direction(name: str) -> str:
+    return " (larger than stated: better for the guarantee)" if name != "M" else " (larger overshoot than stated)"
+
+
+@dataclass(frozen=True)
+class Violation:
+    """A guarantee that improves when a bound gets larger (or tightened < printed)."""
+
+    approach: str
+    variant: str
+    constant: str
+    what: str
+    c: float
+    bounds: tuple
+    log10_before: float
+    log10_after: float
+
+
+def monotonicity_scan(approach, variant, base_bounds, B_nu, cs, factors=(0.5, 2.0), names=("eps_star", "Omega0")) -> list[Violation]:
+    """Check that ε* and Ω₀ do not increase when any single bound increases.
+
+    For every c in ``cs``, every bound i and every factor f: compare the constant at
+    B and at B with B_i·f (f > 1) or B_i/f... (pairs ordered so the second is larger).
+    """
+    out = []
+    for c in cs:
+        for i, b in enumerate(BOUND_NAMES):
+            for f in factors:
+                small = [float(x) for x in base_bounds]
+                large = list(small)
+                if f > 1:
+                    large[i] *= f
+                else:
+                    small[i] *= f
+                r1 = constants(approach, c, small, B_nu, variant)
+                r2 = constants(approach, c, large, B_nu, variant)
+                for n in names:
+                    if n in r1.values and n in r2.values and r2.values[n].log10 > r1.values[n].log10 + 1e-12:
+                        out.append(Violation(approach, variant, n, f"increasing {b} ×{large[i] / small[i]:g} increases {n}",
+                                             float(c), tuple(small), r1.values[n].log10, r2.values[n].log10))
+    return out
+
+
+def tightened_vs_printed(approach, c, bounds, B_nu, sups=None, names=("eps_star", "R0", "Omega0", "M")) -> dict:
+    """Orders of magnitude gained by ``corrected`` and ``tightened`` over ``printed``.
+
+    Returns name → {"printed": log10, "corrected": log10, "tightened": log10,
+    "gain_tightened": log10(tightened/printed) (sign flipped for M, where smaller is better)}.
+    """
+    rs = {v: constants(approach, c, bounds, B_nu, v, sups if v == "tightened" else None)
+          for v in ("printed", "corrected", "tightened")}
+    out = {}
+    for n in names:
+        row = {v: (rs[v].values[n].log10 if n in rs[v].values else float("nan")) for v in rs}
+        sign = -1.0 if n == "M" else 1.0
+        row["gain_tightened"] = sign * (row["tightened"] - row["printed"])
+        row["gain_corrected"] = sign * (row["corrected"] - row["printed"])
+        out[n] = row
+    failures = {v: r.failure.message() for v, r in rs.items() if r.failure is not None}
+    return {"rows": out, "failures": failures}

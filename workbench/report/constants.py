@@ -1,0 +1,330 @@
+"""Report `constants`: every constant of Theorems 3 and 5 against c and against each bound.
+
+Writes ``constants.md`` and PNG figures:
+
+* the bound vector B̆ printed in the issue for γ = 3, B_ν = 0.1 against the measured one;
+* the headline constants at c = 1 (both approaches, three variants);
+* log₁₀ ε*, R₀, Ω₀, M against c (both approaches × printed / corrected / tightened);
+* the same against each bound B_i (scaled ×0.1 … ×10 at c = 1);
+* the claimed large-c orders checked by fitting ln X = a + b c + p ln c (two windows);
+* the optimal c (IPOPT, re-evaluated exactly) and the elasticities ∂ln X/∂ln B_i;
+* how many orders of magnitude each tightening gains; monotonicity findings; errata;
+* an appendix with every step's LaTeX and equation label.
+
+Plants: Chebyshev β = 5 cos((γ+ν) arccos x), γ = 3 and 5, B_ν = 0.1 and 0.5 (quick: γ = 3,
+B_ν = 0.1 only).  Full size takes about a minute on the 2-core machine.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from .. import plants  # noqa: E402
+from ..bounds import estimate_bounds  # noqa: E402
+from ..constants import ERRATA, chain_for, constants, measured_sups, optimal_c  # noqa: E402
+from ..constants.analysis import (  # noqa: E402
+    KEY, bound_sweep, fit_order, log10_sweep, monotonicity_scan, tightened_vs_printed,
+)
+from ..constants.casadi_ import elasticities  # noqa: E402
+from ..constants.chain import BOUND_NAMES  # noqa: E402
+
+ISSUE_BOUNDS = ("5", "7.85398", "48.0155", "30.9529")
+VARIANTS = ("printed", "corrected", "tightened")
+APPROACHES = ("full-kernel", "gain-only")
+LABEL = {"eps_star": "ε*", "R0": "R₀", "Omega0": "Ω₀", "M": "M", "Psi0": "Ψ₀"}
+STYLE = {("full-kernel", "printed"): ("C0", "-"), ("full-kernel", "corrected"): ("C0", ":"),
+         ("full-kernel", "tightened"): ("C0", "--"), ("gain-only", "printed"): ("C3", "-"),
+         ("gain-only", "corrected"): ("C3", ":"), ("gain-only", "tightened"): ("C3", "--")}
+
+
+def _fmt(x: float, nd: int = 3) -> str:
+    return "—" if x is None or not np.isfinite(x) else f"{x:.{nd}f}"
+
+
+def _plot_vs_c(curves, path, title):
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    for ax, name in zip(axes.ravel(), KEY):
+        for (ap, v), (cs, ys) in curves.items():
+            color, ls = STYLE[(ap, v)]
+            ax.plot(cs, ys[name], color=color, ls=ls, label=f"{ap} {v}")
+        ax.set_xlabel("c")
+        ax.set_ylabel(f"log₁₀ {LABEL[name]}")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _plot_vs_bounds(data, factors, path, title):
+    fig, axes = plt.subplots(2, 4, figsize=(15, 7))
+    for row, ap in enumerate(APPROACHES):
+        for col, name in enumerate(KEY):
+            ax = axes[row, col]
+            for b in BOUND_NAMES:
+                ax.plot(factors, data[ap][b][name], label=f"scale {b}")
+            ax.set_xscale("log")
+            ax.set_xlabel("factor on the bound")
+            ax.set_ylabel(f"log₁₀ {LABEL[name]} ({ap})")
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _configs(quick: bool):
+    if quick:
+        return [(3.0, 0.1)]
+    return [(3.0, 0.1), (5.0, 0.1), (3.0, 0.5)]
+
+
+def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
+    t0 = time.perf_counter()
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files: list[pathlib.Path] = []
+    md: list[str] = ["# Constants of Theorems 3 and 5 against c and the bounds", ""]
+    md += ["Regenerate with `workbench report constants` (`--quick` for a small version). Every number is an exact",
+           "Arb evaluation (≥ 53 correct bits) of the formulas in `workbench/constants/full_kernel.py` and",
+           "`gain_only.py`; variants: **printed** (as typeset), **corrected** (errata below applied),",
+           "**tightened** (corrected chain, a-priori kernel bounds replaced by sharper valid ones and, for a plant,",
+           "by the measured sups of the kernel solver, plus l = -β).", ""]
+    n_c = 24 if quick else 96
+    factors = np.geomspace(0.1, 10.0, 7 if quick else 25)
+    findings: list[str] = []
+
+    # ------------------------------------------------------------- bounds check
+    md += ["## The bound vector B̆ for the paper's plant", ""]
+    md += ["| plant | B_ν | B_β | B_βν | B_βx | B_βxν | K |", "|---|---|---|---|---|---|---|"]
+    plant_data = {}
+    for gamma, B_nu in tqdm(_configs(quick), desc="constants: bounds + sups", file=__import__("sys").stderr):
+        p = plants.chebyshev(gamma)
+        b = estimate_bounds(p, B_nu)
+        sups = measured_sups(p, B_nu, n=64 if quick else 128, m=21 if quick else 41)
+        plant_data[(gamma, B_nu)] = (b, sups)
+        md.append(f"| Chebyshev γ={gamma:g} | {B_nu:g} | {b.B_beta:.6g} | {b.B_beta_nu:.6g} | {b.B_beta_x:.6g} | "
+                  f"{b.B_beta_xnu:.6g} | {b.K:.4g} |")
+    md.append(f"| issue (γ=3, B_ν=0.1) | 0.1 | {' | '.join(ISSUE_BOUNDS)} | — |")
+    b3 = plant_data[(3.0, 0.1)][0]
+    gap_x = b3.B_beta_x - 48.0155
+    gap_xnu = b3.B_beta_xnu - 30.9529
+    findings.append(f"The issue's B̆ for γ = 3, B_ν = 0.1 is (5, 7.85398, 48.0155, 30.9529); the exact sups are "
+                    f"B_βx = 5·3.1² = {b3.B_beta_x:.6g} and B_βxν = 2·5·3.1 = {b3.B_beta_xnu:.6g} (at x = 1, ν = 0.1), so the "
+                    f"printed B_βx, B_βxν are {gap_x:.4g} and {gap_xnu:.4g} *below* the sup — sampled values, not bounds "
+                    f"(B_βν = 5π/2 = 7.853981… is correct to the digits shown).")
+    md += ["", findings[-1], ""]
+    md += ["Measured kernel sups (Romberg reference solver, two nested grids, error added) used by `tightened`:", ""]
+    md += ["| plant | B_ν | sup|k| | sup|k_ν| | sup|k_x| | sup|k_xν| | sup|l| = B_β | sup|l_ν| = B_βν |", "|---|---|---|---|---|---|---|---|"]
+    for (gamma, B_nu), (b, s) in plant_data.items():
+        md.append(f"| γ={gamma:g} | {B_nu:g} | " + " | ".join(f"{s[k]:.6g}" for k in ("k", "k_nu", "k_x", "k_xnu", "l", "l_nu")) + " |")
+    md.append("")
+
+    # ------------------------------------------------------------- headline at c = 1
+    md += ["## Headline constants at c = 1 (issue bounds, B_ν = 0.1)", ""]
+    md += ["| approach | variant | ε* | R₀ | Ψ₀ | Ω₀ | M | δ | ρ |", "|---|---|---|---|---|---|---|---|---|"]
+    sups3 = plant_data[(3.0, 0.1)][1]
+    for ap in APPROACHES:
+        for v in VARIANTS:
+            r = constants(ap, 1.0, ISSUE_BOUNDS, "0.1", v)
+            cells = [(f"{r.values[n].value[:8]}e… (10^{r.values[n].log10:.2f})" if n in r.values else "—")
+                     for n in ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")]
+            cells = [f"10^{r.values[n].log10:.3f}" if n in r.values else "fails" for n in
+                     ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")]
+            md.append(f"| {ap} | {v} | " + " | ".join(cells) + " |")
+    go = constants("gain-only", 1.0, ISSUE_BOUNDS, "0.1")
+    findings.append(f"Gain-only ε* at c = 1 (γ = 3, B_ν = 0.1, issue bounds, printed) = {go.eps_star.value} "
+                    f"(10^{go.eps_star.log10:.4f}), enclosure [{go.eps_star.lower}, {go.eps_star.upper}]: "
+                    f"the issue's \"about 1e-326\" is confirmed. The culprit is Lemma 8's l̄ = k̄e^{{k̄}} with "
+                    f"k̄ = 5e⁵ = 742.07 (l̄ = 10^{go.l_bar.log10:.1f}).")
+    md += ["", "(tightened here: a-priori tightenings only, no plant.)", "", findings[-1], ""]
+
+    # ------------------------------------------------------------- against c
+    md += ["## Constants against c", ""]
+    for (gamma, B_nu), (b, sups) in tqdm(plant_data.items(), desc="constants: c sweeps", file=__import__("sys").stderr):
+        bounds = tuple(float(x) for x in b.vector)
+        curves = {}
+        fails = []
+        for ap in APPROACHES:
+            cs = np.linspace(1.0 if ap == "gain-only" else 0.05, 10.0, n_c)
+            for v in VARIANTS:
+                ys = log10_sweep(ap, v, cs, bounds, B_nu, sups if v == "tightened" else None)
+                fails += [(ap, v, c, m) for c, m in ys["failures"]]
+                curves[(ap, v)] = (cs, ys)
+        name = f"constants_vs_c_gamma{gamma:g}_Bnu{B_nu:g}.png"
+        _plot_vs_c(curves, out_dir / name, f"Chebyshev γ={gamma:g}, B_ν={B_nu:g} (tightened: measured sups)")
+        files.append(out_dir / name)
+        md += [f"### γ = {gamma:g}, B_ν = {B_nu:g}", "", f"![constants vs c]({name})", ""]
+        if fails:
+            md.append(f"{len(fails)} sweep points could not be evaluated, e.g. {fails[0][0]} {fails[0][1]} c={fails[0][2]:.3g}: {fails[0][3]}")
+            md.append("")
+
+    # ------------------------------------------------------------- against bounds
+    b, sups = plant_data[(3.0, 0.1)]
+    bounds3 = tuple(float(x) for x in b.vector)
+    data = {ap: bound_sweep(ap, "printed", 1.0, bounds3, 0.1, factors) for ap in APPROACHES}
+    name = "constants_vs_bounds.png"
+    _plot_vs_bounds(data, factors, out_dir / name, "printed constants at c = 1 when one bound is scaled (γ=3, B_ν=0.1)")
+    files.append(out_dir / name)
+    md += ["## Constants against each bound", "", f"![constants vs bounds]({name})", ""]
+    md += ["Slope of log₁₀ X against log₁₀(factor) between ×1 and ×10 (printed, c = 1):", "",
+           "| approach | constant | " + " | ".join(BOUND_NAMES) + " |", "|---|---|---|---|---|---|"]
+    i1, i10 = int(np.argmin(abs(factors - 1))), len(factors) - 1
+    for ap in APPROACHES:
+        for n in KEY:
+            md.append(f"| {ap} | {LABEL[n]} | " + " | ".join(
+                _fmt(data[ap][bn][n][i10] - data[ap][bn][n][i1], 2) for bn in BOUND_NAMES) + " |")
+    md.append("")
+
+    # ------------------------------------------------------------- asymptotics
+    md += ["## Claimed large-c orders", "",
+           "Fit of ln X = a + b c + p ln c on exact values; claim O(c^{p₀} e^{b₀ c}). Two windows: c ∈ [30, 150]",
+           "(practical) and c ∈ [2000, 4000] (asymptotic). For ε*, R₀, Ψ₀, Ω₀ larger is better, so a larger-than-claimed",
+           "order makes the stated O-bound false but the guarantee better than advertised.", "",
+           "| approach | variant | claim | window | fitted b | fitted p | max resid | verdict |", "|---|---|---|---|---|---|---|---|"]
+    windows = [(30.0, 150.0)] if quick else [(30.0, 150.0), (2000.0, 4000.0)]
+    for ap in APPROACHES:
+        for v in (("printed",) if quick else VARIANTS):
+            for n in ("eps_star", "R0", "Psi0", "Omega0", "M"):
+                for w in windows:
+                    f = fit_order(ap, v, n, bounds3, 0.1, c_range=w, n=12 if quick else 30,
+                                  sups=sups if v == "tightened" else None)
+                    md.append(f"| {ap} | {v} | {f.claim} | [{w[0]:g}, {w[1]:g}] | {f.b:.4f} | {f.p:.3f} | "
+                              f"{f.max_residual:.1e} | {f.verdict} |")
+                    if v == "printed" and not f.verdict.startswith("holds, tight"):
+                        findings.append(f"{ap}: {f.claim}: on c ∈ [{w[0]:g}, {w[1]:g}] the exact values fit "
+                                        f"c^{f.p:.2f} e^{{{f.b:.3f} c}} — {f.verdict}.")
+    md.append("")
+
+    # ------------------------------------------------------------- optimal c
+    md += ["## Optimal c (IPOPT on the CasADi log-domain functions, re-evaluated exactly)", "",
+           "| plant | B_ν | approach | variant | c* | log₁₀ Ω₀(c*) | log₁₀ ε*(c*) | IPOPT | grid best c |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    opt = {}
+    for (gamma, B_nu), (b, sups) in plant_data.items():
+        bounds = tuple(float(x) for x in b.vector)
+        for ap in APPROACHES:
+            for v in VARIANTS:
+                o = optimal_c(ap, bounds, B_nu, v, sups if v == "tightened" else None)
+                opt[(gamma, B_nu, ap, v)] = o
+                md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {v} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | "
+                          f"{_fmt(o.log10_eps_star)} | {o.solver_status} | {o.grid_c:.4g} |")
+    md.append("")
+    # constrained example
+    md += ["Given a network accuracy ε, the best c subject to ε < ε*(c) (γ = 3, B_ν = 0.1, tightened with measured sups):", "",
+           "| approach | ε | c* | log₁₀ Ω₀ | log₁₀ ε*(c*) | status |", "|---|---|---|---|---|---|"]
+    for ap in APPROACHES:
+        for eps in (1e-2, 1e-3):
+            o = optimal_c(ap, bounds3, 0.1, "tightened", sups, epsilon=eps)
+            md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | {_fmt(o.log10_eps_star)} | {o.solver_status} |")
+    md.append("")
+
+    # ------------------------------------------------------------- elasticities
+    md += ["## Elasticities ∂ln X/∂ln B_i (which bound drives the conservatism)", "",
+           "At the optimal c of each approach (γ = 3, B_ν = 0.1). α = max(B̆) means only the largest bound (B_βx here)",
+           "enters k̄_ν, k̄_xν: the others have elasticity 0 through them.", "",
+           "| approach | variant | c | constant | " + " | ".join(BOUND_NAMES) + " | c | B_ν |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for ap in APPROACHES:
+        for v in ("printed", "tightened"):
+            o = opt[(3.0, 0.1, ap, v)]
+            el = elasticities(ap, o.c, bounds3, 0.1, v, sups if v == "tightened" else None)
+            for n in KEY:
+                e = el[n]
+                md.append(f"| {ap} | {v} | {o.c:.3g} | {LABEL[n]} | " + " | ".join(f"{e[k]:.4g}" for k in BOUND_NAMES)
+                          + f" | {e['c']:.4g} | {e['B_nu']:.4g} |")
+    md.append("")
+
+    # ------------------------------------------------------------- tightening gains
+    md += ["## Orders of magnitude gained by correcting and tightening (c = 1 and the printed optimal c)", "",
+           "| plant | B_ν | approach | c | constant | printed | corrected | tightened | gain (decades) |", "|---|---|---|---|---|---|---|---|---|"]
+    for (gamma, B_nu), (b, sups) in plant_data.items():
+        bounds = tuple(float(x) for x in b.vector)
+        for ap in APPROACHES:
+            for c in sorted({1.0, round(opt[(gamma, B_nu, ap, 'printed')].c, 4)}):
+                t = tightened_vs_printed(ap, c, bounds, B_nu, sups)
+                for n, row in t["rows"].items():
+                    md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {c:g} | {LABEL[n]} | {_fmt(row['printed'])} | "
+                              f"{_fmt(row['corrected'])} | {_fmt(row['tightened'])} | {_fmt(row['gain_tightened'], 1)} |")
+    t = tightened_vs_printed("gain-only", 1.0, bounds3, 0.1, sups)["rows"]
+    findings.append(f"Tightening (l = -β, α_ν, measured sups) moves gain-only Ω₀ at c = 1 from 10^{t['Omega0']['printed']:.1f} "
+                    f"to 10^{t['Omega0']['tightened']:.1f} ({t['Omega0']['gain_tightened']:.0f} decades) and ε* from "
+                    f"10^{t['eps_star']['printed']:.1f} to 10^{t['eps_star']['tightened']:.2f} (γ = 3, B_ν = 0.1).")
+    md.append("")
+
+    # ------------------------------------------------------------- monotonicity
+    md += ["## Monotonicity in the bounds (bigger bounds must never buy a better guarantee)", ""]
+    bases = [bounds3, (0.1, 0.1, 0.1, 0.1), (2.0, 0.3, 9.0, 1.5)]
+    cs_mono = (1.0, 2.0, 5.0) if quick else (1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
+    viol = []
+    for ap in APPROACHES:
+        for v in VARIANTS:
+            for base in bases:
+                viol += monotonicity_scan(ap, v, base, 0.1, cs_mono)
+    md.append(f"Scanned {len(bases)} base points × c ∈ {list(cs_mono)} × each bound ×2 and ×½, all variants: "
+              f"{len(viol)} violations.")
+    if viol:
+        md += ["", "| approach | variant | constant | change | c | bounds (before) | log₁₀ before | log₁₀ after |",
+               "|---|---|---|---|---|---|---|---|"]
+        for x in viol[:40]:
+            md.append(f"| {x.approach} | {x.variant} | {LABEL.get(x.constant, x.constant)} | {x.what} | {x.c:g} | "
+                      f"{tuple(round(b, 4) for b in x.bounds)} | {x.log10_before:.4f} | {x.log10_after:.4f} |")
+        ex = viol[0]
+        kinds = sorted({f"{x.approach} {LABEL.get(x.constant, x.constant)}" for x in viol})
+        findings.append(f"Monotonicity fails: {ex.approach} ({ex.variant}) at c = {ex.c:g}, B̆ = {ex.bounds}: {ex.what} "
+                        f"from 10^{ex.log10_before:.4f} to 10^{ex.log10_after:.4f}; {len(viol)} such cases on the grid, "
+                        f"affecting: {', '.join(kinds)}. Cause (gain-only ε*): at small bounds ε* is ε₂'s own branch, which *grows* with the bounds — printed: "
+                        f"e^{{-c/2}}√(c/(32R₁(2+Ω̄²))) = Ω̄/√(2+Ω̄²) with R₁ = ce^{{-c}}/(32Ω̄²), which vanishes as Ω̄ → 0; "
+                        f"corrected: ∝ 1/√R₂. Smaller recirculation bounds thus give a smaller admissible ε.")
+    md.append("")
+    # tightened ≥ corrected / printed
+    worse = []
+    for ap in APPROACHES:
+        for c in cs_mono:
+            for base in bases:
+                rp = constants(ap, c, base, 0.1, "printed")
+                rc = constants(ap, c, base, 0.1, "corrected")
+                rt = constants(ap, c, base, 0.1, "tightened")
+                for n in ("eps_star", "Omega0"):
+                    if rt.values[n].log10 < rc.values[n].log10 - 1e-12:
+                        worse.append(f"{ap} c={c:g} {base}: tightened {LABEL[n]} < corrected")
+                    if rt.values[n].log10 < rp.values[n].log10 - 1e-12:
+                        worse.append(f"{ap} c={c:g} {base}: tightened {LABEL[n]} 10^{rt.values[n].log10:.4f} < printed 10^{rp.values[n].log10:.4f}")
+    md.append(f"Tightened ≥ corrected and ≥ printed (ε*, Ω₀) on the same grid: {len(worse)} exceptions.")
+    md += [f"- {w}" for w in worse[:20]]
+    if worse:
+        findings.append(f"{len(worse)} grid points where tightened is below printed/corrected, e.g. {worse[0]} "
+                        f"(the corrected gain-only ε₂ — with the Γ̄₁² term restored — can be smaller than the printed one).")
+    md.append("")
+
+    # ------------------------------------------------------------- findings, errata, appendix
+    md += ["## Findings", ""] + [f"{i + 1}. {f}" for i, f in enumerate(findings)] + [""]
+    md += ["## Errata (applied by `corrected` where marked)", "",
+           "| eq | approach | printed | corrected | reason | changes | in corrected |", "|---|---|---|---|---|---|---|"]
+    for e in ERRATA:
+        md.append(f"| `{e.eq}` | {e.approach} | {e.printed} | {e.corrected} | {e.reason} | {e.affects} | "
+                  f"{'yes' if e.in_corrected else 'no (reported)'} |")
+    md += ["", "## Appendix: the transcribed formulas", ""]
+    for ap in APPROACHES:
+        for v in VARIANTS:
+            ch = chain_for(ap, v)
+            md += [f"### {ap}, {v}", "", "| name | eq | definition |", "|---|---|---|"]
+            for n, eq, tex in ch.latex_table():
+                tex = tex.replace("|", r"\vert ")
+                md.append(f"| {n} | `{eq}` | ${tex}$ |")
+            md.append("")
+    md.append(f"_Generated in {time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")
+    path = out_dir / "constants.md"
+    path.write_text("\n".join(md) + "\n")
+    files.insert(0, path)
+    return files
