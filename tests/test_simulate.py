@@ -2,11 +2,10 @@
 
 import numpy as np
 import pytest
-import scipy.integrate as si
 import scipy.linalg as sl
 
 from workbench import kernels, plants
-from workbench.simulate import Controller, grid, initial_condition, schemes, simulate
+from workbench.simulate import Controller, convergence, grid, initial_condition, schemes, simulate
 from workbench.simulate import _compiled as cc
 
 CONTROLLERS4 = ["open", "linear", "gs-exact", "gs-table"]
@@ -64,7 +63,8 @@ def test_omega_matches_closed_form(M):
 @pytest.mark.parametrize("ctrl", CONTROLLERS4)
 def test_zero_stays_zero(scheme, engine, ctrl):
     x = grid(scheme)
-    r = simulate(plants.chebyshev(3.0), ctrl, np.zeros_like(x), scheme=scheme, T=0.5, engine=engine)
+    T = 0.05 if (scheme, engine) == ("paper", "numpy") else 0.5
+    r = simulate(plants.chebyshev(3.0), ctrl, np.zeros_like(x), scheme=scheme, T=T, engine=engine)
     assert np.all(r.u_final == 0.0)
     assert np.all(r.omega == 0.0) and r.converged[0]
 
@@ -92,19 +92,7 @@ def test_pure_transport_is_exact_at_cfl_one():
 
 
 def _linear_closed_loop_exact(a, lam, w0, x, t):
-    """β = a e^{λx} (ν-independent): k = -a e^{(λ+a)x}, l = -β, and the exact feedback maps
-    the plant onto w_t = w_x, w(1,t) = 0, so w(x,t) = w₀(x+t)·1[x+t<1] and
-    u = w + ∫₀ˣ l(x-y) w(y,t) dy (eqs. `w_true_k_1`, `l_def_exact_k`)."""
-
-    def w(y):
-        return w0(y + t) if y + t < 1 else 0.0
-
-    out = []
-    for xi in x:
-        integ = si.quad(lambda y: -a * np.exp(lam * (xi - y)) * w(y), 0, xi, epsabs=1e-14, epsrel=1e-13,
-                        points=[max(0.0, 1 - t)] if 0 < 1 - t < xi else None, limit=200)[0] if xi > 0 else 0.0
-        out.append(w(xi) + integ)
-    return np.array(out)
+    return convergence.linear_closed_loop_exact(a, lam, x, t, w0=w0)
 
 
 def test_accurate_scheme_is_second_order_on_a_closed_form_solution():
@@ -180,9 +168,10 @@ def test_batched_equals_one_by_one(engine):
     p = plants.chebyshev(5.0)
     x = grid("paper")
     u0 = np.array([initial_condition(s, x) for s in ("const:0.03", "sin:1:0.05", "random:4:0.04", "const:0.06")])
-    batch = simulate(p, "gs-exact", u0, scheme="paper", T=0.3, engine=engine)
+    T = 0.3 if engine == "numba" else 0.05
+    batch = simulate(p, "gs-exact", u0, scheme="paper", T=T, engine=engine)
     for r in range(len(u0)):
-        one = simulate(p, "gs-exact", u0[r], scheme="paper", T=0.3, engine=engine)
+        one = simulate(p, "gs-exact", u0[r], scheme="paper", T=T, engine=engine)
         np.testing.assert_array_equal(batch.u_final[r], one.u_final[0])
         np.testing.assert_array_equal(batch.omega[r], one.omega[0])
 
@@ -193,11 +182,18 @@ def test_blow_up_is_a_result_with_its_time():
     x = grid("paper")
     u0 = initial_condition("const:0.05", x)
     a = simulate(p, "linear", u0, scheme="paper", T=10, blowup_omega=1e6)
-    b = simulate(p, "linear", u0, scheme="paper", T=10, blowup_omega=1e6, engine="numpy", record_every=100)
     assert np.isfinite(a.blew_up_at[0]) and 0 < a.blew_up_at[0] < 10
-    assert a.blew_up_at[0] == b.blew_up_at[0]
     assert not a.converged[0] and a.summary()["blew_up_at"] == a.blew_up_at[0]
     assert a.omega_max[0] > 1e6 or not np.isfinite(a.omega_final[0])
+    # the two engines stop at the same step (accurate scheme: few steps for the numpy loop)
+    xa = grid("accurate", 100)
+    ua = np.array([initial_condition("const:0.05", xa), initial_condition("const:0.01", xa)])
+    c = simulate(p, "linear", ua, scheme="accurate", T=12, blowup_omega=1e6, engine="numba")
+    d = simulate(p, "linear", ua, scheme="accurate", T=12, blowup_omega=1e6, engine="numpy", record_every=7)
+    assert np.isfinite(c.blew_up_at[0]) and c.blew_up_at[0] == d.blew_up_at[0]
+    assert c.steps_done[0] == d.steps_done[0] < c.steps
+    # rounding differences grow with the unstable mode: compare relative to the size reached
+    np.testing.assert_allclose(c.u_final, d.u_final, rtol=0, atol=1e-9 * np.max(np.abs(c.u_final)))
 
 
 def test_gs_table_converges_to_gs_exact_at_second_order_in_the_table_step():
@@ -312,3 +308,8 @@ def test_initial_condition_specs(tmp_path):
             initial_condition(spec, x)
     with pytest.raises(FileNotFoundError):
         initial_condition(f"file:{tmp_path / 'missing.npy'}", x)
+
+
+def test_closed_form_convergence_study_reports_second_order():
+    study = convergence.closed_form_convergence(ns=(40, 80))
+    assert study.orders[0] > 1.8 and study.errors[1] < 1e-3

@@ -279,7 +279,7 @@ def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blo
     table = bound.table if bound.table is not None else empty2
     m = u.shape[0]
     chunk = max(1, min(m, 8))
-    with _progress(m, progress, f"simulate {scheme}/{bound.controller.kind}") as bar:
+    with _progress(m, progress and m > 1, f"simulate {scheme}/{bound.controller.kind}") as bar:
         for r0 in range(0, m, chunk):
             r1 = min(m, r0 + chunk)
             cc.run_loop(0 if scheme == "paper" else 1, u[r0:r1], x, theta, code, p, bound.mode, method,
