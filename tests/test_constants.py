@@ -256,3 +256,18 @@ def test_optimal_c_with_accuracy_constraint():
     assert o.log10_Omega0 >= max(sw["Omega0"][feasible]) / math.log(10) - 1e-9
     infeasible = optimal_c("full-kernel", B, 0.1, "printed", epsilon=10 ** (top + 0.1))
     assert math.isnan(infeasible.c) and "infeasible" in infeasible.solver_status
+
+
+def test_printed_gain_only_constants_violate_the_restored_bracket():
+    """Finding: with Γ̄₁² restored in eq. I21_bound_pbc, the printed (R₀, ε*) make the w_x(0)² bracket
+    negative at small bounds and large B_ν; the corrected ε* brings it to exactly 0 (boundary)."""
+    from workbench.constants.analysis import printed_gain_only_bracket
+
+    p = printed_gain_only_bracket(1.0, SMALL, 100.0, "printed")
+    q = printed_gain_only_bracket(1.0, SMALL, 100.0, "corrected")
+    assert p.holds is False
+    assert q.holds is not False  # exactly 0 up to rounding: ε₂ is defined by equality
+    # recompute the printed bracket in double from the hand-computed chain
+    h = _gain_only_by_hand(1.0, SMALL, 100.0, corrected=False)
+    val = 1 / 16 - math.e * h["R0"] * (4 * h["eps_star"] ** 2 * h["Gamma1_bar"] ** 2 + 2 * h["Omega_bar"] ** 2)
+    assert val < 0 and float(p.value.split()[0].strip("[")) == pytest.approx(val, rel=1e-6)

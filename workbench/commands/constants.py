@@ -148,7 +148,12 @@ def _optimize(args, bounds, sups, plant) -> int:
                    positive_float("--c-range HI", _float("--c-range", parts[1])))
     eps = args.epsilon
     if eps is not None:
-        positive_float("--epsilon", _float("--epsilon", eps)) if float(eps) != 0 else positive_float("--epsilon", 0.0)
+        from ..constants.casadi_ import _log_positive
+
+        try:
+            _log_positive("--epsilon", eps)
+        except ValueError:
+            raise ValueError(f"--epsilon must be a positive number (decimal, may be below 1e-308), got {eps!r}") from None
     o = optimal_c(args.approach, bounds, float(args.B_nu), args.variant, sups, epsilon=eps, c_range=c_range)
     obj = {"approach": args.approach, "variant": args.variant, "B_nu": float(args.B_nu), "bounds": list(bounds),
            "optimum": o.to_json()}

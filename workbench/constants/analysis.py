@@ -95,16 +95,16 @@ def fit_order(approach, variant, name, bounds, B_nu, c_range=(30.0, 150.0), n=40
     b, p = float(coef[1]), float(coef[2])
     tol_b, tol_p = 1e-3, 0.05
     if b < b0 - tol_b:
-        verdict = f"holds, not tight: decays faster (e^{{{b:.3g}c}})"
+        verdict = f"holds, not tight: decays faster (e^{{{b:.3f}c}})"
     elif abs(b - b0) <= tol_b:
         if abs(p - p0) <= tol_p:
             verdict = "holds, tight"
         elif p < p0:
-            verdict = f"holds, not tight: actual order c^{p:.2g} e^{{{b0:g}c}}"
+            verdict = f"holds, not tight: actual order c^{p:.2f} e^{{{b0:g}c}}"
         else:
-            verdict = f"stated O-bound false: actual order c^{p:.2g} e^{{{b0:g}c}}" + _direction(name)
+            verdict = f"stated O-bound false: actual order c^{p:.2f} e^{{{b0:g}c}}" + _direction(name)
     else:
-        verdict = f"stated O-bound false: actual rate e^{{{b:.3g}c}}" + _direction(name)
+        verdict = f"stated O-bound false: actual rate e^{{{b:.3f}c}}" + _direction(name)
     return OrderFit(approach, variant, name, claim, (b0, p0), b, p, resid, (float(cs[0]), float(cs[-1])), verdict)
 
 
@@ -168,3 +168,75 @@ def tightened_vs_printed(approach, c, bounds, B_nu, sups=None, names=("eps_star"
         out[n] = row
     failures = {v: r.failure.message() for v, r in rs.items() if r.failure is not None}
     return {"rows": out, "failures": failures}
+
+
+@dataclass(frozen=True)
+class BracketCheck:
+    """The corrected w_x(0,t)² bracket of Lemma 9 evaluated at the printed (R₀, ε*).
+
+    value = c/16 - e^c R₀ (4 ε*² Γ̄₁² + 2 Ω̄²) (Arb ball); ``holds`` is True / False / None
+    (undecided).  If it fails, the printed ε* is not justified by the proof as written.
+    """
+
+    c: float
+    bounds: tuple
+    value: str
+    holds: bool | None
+    printed_log10_eps_star: float
+    corrected_log10_eps_star: float
+
+
+def printed_gain_only_bracket(c, bounds, B_nu, variant: str = "printed") -> BracketCheck:
+    """Does the gain-only (R₀, ε*) of ``variant`` satisfy the corrected bracket of eq. `wx0_pbc_final_bound`?"""
+    import flint
+
+    from .evaluate import decide_less
+
+    r = constants("gain-only", c, bounds, B_nu, variant)
+    rc = constants("gain-only", c, bounds, B_nu, "corrected")
+    old = flint.ctx.prec
+    flint.ctx.prec = max(old, r.precision_bits)
+    try:
+        cc = flint.arb(float(c))
+        val = cc / 16 - cc.exp() * r.ball("R0") * (4 * r.ball("eps_star") ** 2 * r.ball("Gamma1_bar") ** 2
+                                                  + 2 * r.ball("Omega_bar") ** 2)
+        holds = decide_less(flint.arb(0), val)
+        if holds is False and val.contains(0):
+            holds = None
+        text = val.str(8)
+    finally:
+        flint.ctx.prec = old
+    return BracketCheck(float(c), tuple(float(b) for b in bounds), text, holds, r.eps_star.log10, rc.eps_star.log10)
+
+
+@dataclass(frozen=True)
+class BnuOptimum:
+    """Best (c, B_ν) for a plant: B̆ (and sups) re-measured at every B_ν of the grid."""
+
+    approach: str
+    variant: str
+    rows: tuple  # (B_nu, c*, log10 Ω₀, log10 ε*, status)
+    best_B_nu: float
+    best_c: float
+    best_log10_Omega0: float
+
+
+def optimal_c_and_B_nu(approach, plant, B_nus, variant="printed") -> BnuOptimum:
+    """Maximise Ω₀ over c (IPOPT) for each B_ν in ``B_nus``, with B̆ = estimate_bounds(plant, B_ν).
+
+    With B̆ fixed, Ω₀ is nondecreasing in B_ν (R₀ = min(R₃, B_ν²/2)), so B_ν is only a
+    real trade-off through the plant: larger B_ν means larger sups of β and its derivatives.
+    """
+    from ..bounds import estimate_bounds
+    from .casadi_ import optimal_c
+    from .sups import measured_sups
+
+    rows = []
+    for B_nu in B_nus:
+        b = estimate_bounds(plant, float(B_nu))
+        bounds = tuple(float(v + b.errors.get(n, 0.0)) for v, n in zip(b.vector, BOUND_NAMES))
+        sups = measured_sups(plant, float(B_nu), n=64, m=21) if variant == "tightened" else None
+        o = optimal_c(approach, bounds, float(B_nu), variant, sups)
+        rows.append((float(B_nu), o.c, o.log10_Omega0, o.log10_eps_star, o.solver_status))
+    best = max(rows, key=lambda r: r[2])
+    return BnuOptimum(approach, variant, tuple(rows), best[0], best[1], best[2])

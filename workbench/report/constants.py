@@ -32,7 +32,8 @@ from .. import plants  # noqa: E402
 from ..bounds import estimate_bounds  # noqa: E402
 from ..constants import ERRATA, chain_for, constants, measured_sups, optimal_c  # noqa: E402
 from ..constants.analysis import (  # noqa: E402
-    KEY, bound_sweep, fit_order, log10_sweep, monotonicity_scan, tightened_vs_printed,
+    KEY, bound_sweep, fit_order, log10_sweep, monotonicity_scan, optimal_c_and_B_nu, printed_gain_only_bracket,
+    tightened_vs_printed,
 )
 from ..constants.casadi_ import elasticities  # noqa: E402
 from ..constants.chain import BOUND_NAMES  # noqa: E402
@@ -51,18 +52,31 @@ def _fmt(x: float, nd: int = 3) -> str:
 
 
 def _plot_vs_c(curves, path, title):
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
-    for ax, name in zip(axes.ravel(), KEY):
-        for (ap, v), (cs, ys) in curves.items():
-            color, ls = STYLE[(ap, v)]
-            ax.plot(cs, ys[name], color=color, ls=ls, label=f"{ap} {v}")
-        ax.set_xlabel("c")
-        ax.set_ylabel(f"log₁₀ {LABEL[name]}")
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
+    """Rows: ε*, R₀, Ω₀, M; columns: approach.  printed/corrected on the left axis,
+    tightened (often hundreds of decades higher) on a twin right axis."""
+    fig, axes = plt.subplots(len(KEY), 2, figsize=(11, 12), sharex="col")
+    for col, ap in enumerate(APPROACHES):
+        for row, name in enumerate(KEY):
+            ax = axes[row, col]
+            twin = ax.twinx()
+            for v in VARIANTS:
+                cs, ys = curves[(ap, v)]
+                color, ls = STYLE[(ap, v)]
+                target = twin if v == "tightened" else ax
+                target.plot(cs, ys[name], color="C2" if v == "tightened" else color, ls=ls, label=f"{v}")
+            ax.set_ylabel(f"log₁₀ {LABEL[name]} (printed, corrected)")
+            twin.set_ylabel("tightened", color="C2")
+            twin.tick_params(axis="y", colors="C2")
+            ax.grid(alpha=0.3)
+            if row == 0:
+                ax.set_title(ap)
+                h1, l1 = ax.get_legend_handles_labels()
+                h2, l2 = twin.get_legend_handles_labels()
+                ax.legend(h1 + h2, l1 + l2, fontsize=7)
+        axes[-1, col].set_xlabel("c")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
@@ -138,8 +152,6 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     for ap in APPROACHES:
         for v in VARIANTS:
             r = constants(ap, 1.0, ISSUE_BOUNDS, "0.1", v)
-            cells = [(f"{r.values[n].value[:8]}e… (10^{r.values[n].log10:.2f})" if n in r.values else "—")
-                     for n in ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")]
             cells = [f"10^{r.values[n].log10:.3f}" if n in r.values else "fails" for n in
                      ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")]
             md.append(f"| {ap} | {v} | " + " | ".join(cells) + " |")
@@ -260,6 +272,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     findings.append(f"Tightening (l = -β, α_ν, measured sups) moves gain-only Ω₀ at c = 1 from 10^{t['Omega0']['printed']:.1f} "
                     f"to 10^{t['Omega0']['tightened']:.1f} ({t['Omega0']['gain_tightened']:.0f} decades) and ε* from "
                     f"10^{t['eps_star']['printed']:.1f} to 10^{t['eps_star']['tightened']:.2f} (γ = 3, B_ν = 0.1).")
+    rho_gap = t["M"]["printed"] - t["M"]["corrected"]
+    findings.append(f"The gain-only errata cost {-rho_gap:.1f} decades in M at c = 1 (γ = 3, B_ν = 0.1): ρ with l̄_x² instead of "
+                    f"l̄² and the missing factor 4 give M = 10^{t['M']['corrected']:.2f} instead of the printed 10^{t['M']['printed']:.2f}.")
     md.append("")
 
     # ------------------------------------------------------------- monotonicity
@@ -305,6 +320,49 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     if worse:
         findings.append(f"{len(worse)} grid points where tightened is below printed/corrected, e.g. {worse[0]} "
                         f"(the corrected gain-only ε₂ — with the Γ̄₁² term restored — can be smaller than the printed one).")
+    md.append("")
+
+    # ------------------------------------------------------------- proof check of Lemma 9
+    md += ["## Proof check: Lemma 9's w_x(0,t)² bracket at the printed constants", "",
+           "Restoring the Γ̄₁² that eq. `I21_bound_pbc` drops, the bracket of eq. `wx0_pbc_final_bound` is",
+           "c/16 - e^c V (4ε²Γ̄₁² + 2Ω̄²); it must be ≥ 0 for V ≤ R₀, ε ≤ ε*. Evaluated (Arb) at the printed and at",
+           "the corrected (R₀, ε*). `None` means the ball contains 0: the corrected ε₂ is defined by equality in",
+           "this bracket, so where ε* = ε₂ and R₀ = R₂ its exact value is 0 (allowed: ≥ 0), which a ball cannot certify.", "",
+           "| B̆ | B_ν | c | printed: bracket | holds | corrected: bracket | holds | log₁₀ ε* printed | corrected |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    bad = []
+    for base, bnu in [((0.1, 0.1, 0.1, 0.1), 100.0), ((0.05, 0.05, 0.05, 0.05), 100.0), ((0.1, 0.1, 0.1, 0.1), 0.1),
+                      ((0.5, 0.5, 0.5, 0.5), 100.0), (bounds3, 0.1)]:
+        for c in (1.0, 2.0):
+            p_ = printed_gain_only_bracket(c, base, bnu, "printed")
+            q_ = printed_gain_only_bracket(c, base, bnu, "corrected")
+            md.append(f"| {tuple(round(b, 4) for b in base)} | {bnu:g} | {c:g} | {p_.value} | {p_.holds} | {q_.value} | "
+                      f"{q_.holds} | {p_.printed_log10_eps_star:.4f} | {p_.corrected_log10_eps_star:.4f} |")
+            if p_.holds is False:
+                bad.append(p_)
+    md.append("")
+    if bad:
+        x = bad[0]
+        findings.append(f"Lemma 9 as printed does not establish V̇ ≤ -cV/2: at B̆ = {x.bounds}, B_ν = 100, c = {x.c:g} the "
+                        f"printed (R₀, ε* = 10^{x.printed_log10_eps_star:.4f}) make the (Γ̄₁²-restored) w_x(0)² bracket "
+                        f"{x.value} < 0; the corrected ε* = 10^{x.corrected_log10_eps_star:.4f} restores it. "
+                        f"({len(bad)} of the checked points fail; at the paper's plant the printed values happen to pass.)")
+
+    # ------------------------------------------------------------- B_nu trade-off for the plant
+    md += ["## B_ν for the paper's plant (bounds re-measured at each B_ν; IPOPT over c)", "",
+           "With B̆ fixed, Ω₀ is nondecreasing in B_ν (R₀ = min(R₃, B_ν²/2)); for a plant, a larger B_ν enlarges",
+           "B̆ (B_βx = 5(γ+B_ν)² …), so this is the real trade-off:", "",
+           "| approach | variant | B_ν | c* | log₁₀ Ω₀ | log₁₀ ε* |", "|---|---|---|---|---|---|"]
+    bnus = np.geomspace(0.02, 2.0, 4 if quick else 8)
+    for ap in APPROACHES:
+        for v in ("printed", "tightened"):
+            o = optimal_c_and_B_nu(ap, plants.chebyshev(3.0), bnus, v)
+            for (bnu, cst, lo, le, _st) in o.rows:
+                md.append(f"| {ap} | {v} | {bnu:.4g} | {cst:.4g} | {_fmt(lo)} | {_fmt(le)} |")
+            if ap == "full-kernel" and v == "printed":
+                findings.append(f"For the γ = 3 plant the best B_ν on [{bnus[0]:g}, {bnus[-1]:g}] is the smallest one "
+                                f"({o.best_B_nu:g}, Ω₀ = 10^{o.best_log10_Omega0:.2f} at c = {o.best_c:.3g}): the guaranteed "
+                                f"region shrinks as the scheduling range grows, while Ω₀ ≪ B_ν² throughout.")
     md.append("")
 
     # ------------------------------------------------------------- findings, errata, appendix
