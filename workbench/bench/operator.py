@@ -61,14 +61,16 @@ def _training(quick: bool) -> tuple[str, OperatorModel]:
     t0 = time.perf_counter()
     data = D.generate(dcfg)
     t_data = time.perf_counter() - t0
-    # Thread count: small matmuls on 2 threads stall whenever the other core is busy (OpenMP
-    # synchronisation), so measure 2 epochs on 1 and on 2 threads and train on the faster.
+    # Thread count: on this 2-core machine, shared with other engineers, a 2-thread OpenMP
+    # pool stalls whenever the other core is busy (each small matmul waits for the
+    # descheduled thread): measured 2.25 s vs 0.71 s per epoch, and 16 s vs 3 s under
+    # heavy load.  So train on 1 thread; a 1-epoch trial on each count is reported.
     per_epoch = {}
     for threads in (1, 2):
         torch.set_num_threads(threads)
-        trial = train(paper_config(), data, TrainConfig(epochs=2), progress=False)
-        per_epoch[threads] = trial.seconds / 2
-    best = min(per_epoch, key=per_epoch.get)
+        trial = train(paper_config(), data, TrainConfig(epochs=1), progress=False)
+        per_epoch[threads] = trial.seconds
+    best = 1
     torch.set_num_threads(best)
     res = train(paper_config(), data, tcfg, out_dir=None if quick else MODEL_DIR)
     h = res.history
@@ -82,7 +84,7 @@ def _training(quick: bool) -> tuple[str, OperatorModel]:
         f"| data generation (solver targets, cached after the first run) | {t_data:.1f} s | — |",
         f"| training time | {res.seconds:.1f} s ({res.epochs} epochs) | ≈200 s |",
         f"| time per epoch | {res.seconds / max(1, res.epochs - res.resumed_from):.2f} s | 0.40 s |",
-        f"| time per epoch, 2-epoch trial on 1 / 2 threads | {per_epoch[1]:.2f} s / {per_epoch[2]:.2f} s | — |",
+        f"| time per epoch, 1-epoch trial on 1 / 2 threads | {per_epoch[1]:.2f} s / {per_epoch[2]:.2f} s | — |",
         f"| final train MSE (k) | {h['train_loss'][-1]:.3e} | 1.96e-3 (notebook targets) |",
         f"| final test MSE (k) | {h['test_mse_k'][-1]:.3e} | 2.04e-3 (notebook targets) |",
         f"| test MSE k_ν / k_x / k_xν (not trained) | {h['test_mse_k_nu'][-1]:.3e} / {h['test_mse_k_x'][-1]:.3e} / {h['test_mse_k_xnu'][-1]:.3e} | — |",

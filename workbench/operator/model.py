@@ -312,6 +312,10 @@ class OperatorModel:
         ``beta``: (m, len(grid)) β(grid_j, ν_i) samples; ``nu``: (m,).  ν is inserted into the
         branch input at ``nu_index`` here (the paper notebook: before the last entry).
         Returns (m, len(grid)) float64, k̂[i, j] ≈ k(grid_j, ν_i) in natural order.
+        The trunk features on the grid are computed once and cached, so a call costs one
+        branch pass and one (m, p)×(p, G) product (≈0.2 ms for m = 1 on one CPU thread).
+        For one call per time step on a shared CPU use ``torch.set_num_threads(1)``: a
+        2-thread pool stalls on such small products when the other core is busy.
         """
         G = len(self.config.grid)
         beta, nu = _check_batch(beta, nu, G)

@@ -12,4 +12,5 @@ REPORTS: dict[str, str] = {
     "kernels": "workbench.report.kernels",
     "constants": "workbench.report.constants",
     "proofs": "workbench.report.proofs",
+    "operator": "workbench.report.operator",
 }
