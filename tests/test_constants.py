@@ -140,6 +140,24 @@ def test_arb_encloses_mpmath_and_casadi_agrees(approach, variant, bounds, B_nu, 
             assert abs(lv[name] - float(ln)) <= 1e-8 * max(1.0, abs(float(ln))), name
 
 
+@pytest.mark.parametrize("approach", ["full-kernel", "gain-only"])
+def test_cross_check_with_measured_sups(approach):
+    from workbench.constants import cross_check
+
+    sups = {"k": 9.2, "k_nu": 32.5, "k_x": 29.3, "k_xnu": 151.5, "l": 5.0, "l_nu": 7.854}
+    for c in (1.0, 4.0):
+        cc = cross_check(approach, c, PAPER, "0.1", "tightened", sups)
+        assert cc["mpmath_in_enclosure"] and cc["max_rel_log_casadi"] <= 1e-8, cc
+
+
+def test_bounds_object_is_accepted():
+    from workbench.bounds import estimate_bounds
+    from workbench.plants import chebyshev
+
+    b = estimate_bounds(chebyshev(3.0), 0.1)
+    assert constants("full-kernel", 1.0, b, 0.1).to_json()["bounds"] == list(b.vector)
+
+
 def test_tightened_with_sups_uses_the_smaller_bound():
     sups = {"k": 1.0, "k_nu": 1.0, "k_x": 1.0, "k_xnu": 1.0, "l": 5.0, "l_nu": 7.85398}
     a = constants("gain-only", 1.0, PAPER, 0.1, "tightened")

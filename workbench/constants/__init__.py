@@ -6,6 +6,7 @@ Public API (explicit re-exports):
 * ``optimal_c(approach, bounds, B_nu, variant="printed", sups=None, epsilon=None) -> OptimalC``
 * ``measured_sups(plant, B_nu, n=...) -> dict`` (for the ``tightened`` variant)
 * ``chain_for(approach, variant)``: the sympy steps (LaTeX, equation labels)
+* ``cross_check(...)``: Arb vs mpmath vs CasADi for one point
 * ``ERRATA``: the errata table (``errata`` module)
 
 Modules: ``chain`` (symbols, Step), ``full_kernel`` and ``gain_only`` (the sympy
@@ -15,6 +16,7 @@ elasticities, IPOPT), ``sups`` (measured kernel sups), ``errata``, ``result``.
 
 from .api import chain_for as chain_for
 from .api import constants as constants
+from .api import cross_check as cross_check
 from .chain import APPROACHES as APPROACHES
 from .chain import VARIANTS as VARIANTS
 from .errata import ERRATA as ERRATA

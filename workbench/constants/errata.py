@@ -58,6 +58,8 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum("lemma:V_bound", "full-kernel", "R₀ = O_{c→∞}(c e^{-c}); Ψ₀, Ω₀ = O(c e^{-2c})", "Θ(e^{-c}); Θ(e^{-2c})",
             "R₁ = β₂⁻¹(1/8) ~ e^{-c}/(8Ω̄²(1+(1+B_β)²)) is the active branch of R₃ for large c; the stated orders hold as upper bounds but are not tight (see the asymptotics table)",
             "none", False),
+    Erratum("theorem:loc_stability_base", "full-kernel", "ε*(c, B̆, Ω₀)", "ε*(c, B̆)",
+            "eq:eps_star defines ε* from c and B̆ only (Theorem 5 has the same ε*(c, B̆, Ω₀))", "none", True),
     Erratum("eq:k_nu_lyap", "both", "k̄_ν = α e^α(1+α) with α = max of all four bounds",
             "Lemma 1 (eq:knu_bound_1) allows α_ν = max(B_β, B_βν)", "valid but loose; used by 'tightened'", "k_nu_bar and everything after", False),
     Erratum("eq:regular_lbar_def", "gain-only", "l̄ = k̄ e^{k̄}", "l = -β exactly, so l̄ = B_β",

@@ -30,7 +30,7 @@ from tqdm import tqdm  # noqa: E402
 
 from .. import plants  # noqa: E402
 from ..bounds import estimate_bounds  # noqa: E402
-from ..constants import ERRATA, chain_for, constants, measured_sups, optimal_c  # noqa: E402
+from ..constants import ERRATA, chain_for, constants, cross_check, measured_sups, optimal_c  # noqa: E402
 from ..constants.analysis import (  # noqa: E402
     KEY, bound_sweep, fit_order, log10_sweep, monotonicity_scan, optimal_c_and_B_nu, printed_gain_only_bracket,
     tightened_vs_printed,
@@ -161,6 +161,16 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                     f"the issue's \"about 1e-326\" is confirmed. The culprit is Lemma 8's l̄ = k̄e^{{k̄}} with "
                     f"k̄ = 5e⁵ = 742.07 (l̄ = 10^{go.l_bar.log10:.1f}).")
     md += ["", "(tightened here: a-priori tightenings only, no plant.)", "", findings[-1], ""]
+
+    md += ["Cross-check of these points (`cross_check`): mpmath (60 digits) inside every Arb enclosure, and the largest",
+           "relative difference of CasADi's ln X from mpmath's:", "", "| approach | variant | mpmath in enclosure | max rel. ln diff | worst |",
+           "|---|---|---|---|---|"]
+    for ap in APPROACHES:
+        for v in VARIANTS:
+            cc = cross_check(ap, 1.0, ISSUE_BOUNDS, "0.1", v)
+            md.append(f"| {ap} | {v} | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |")
+    cc = cross_check("gain-only", 1.0, plant_data[(3.0, 0.1)][0].vector, 0.1, "tightened", sups3)
+    md += [f"| gain-only | tightened + measured sups (γ=3) | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |", ""]
 
     # ------------------------------------------------------------- against c
     md += ["## Constants against c", ""]
