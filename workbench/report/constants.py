@@ -88,6 +88,8 @@ def _plot_vs_bounds(data, factors, path, title):
             for b in BOUND_NAMES:
                 ax.plot(factors, data[ap][b][name], label=f"scale {b}")
             ax.set_xscale("log")
+            if ap == "gain-only":  # l̄ = k̄e^{k̄}: B_β ×10 reaches 10^(10^23)
+                ax.set_yscale("symlog", linthresh=10.0)
             ax.set_xlabel("factor on the bound")
             ax.set_ylabel(f"log₁₀ {LABEL[name]} ({ap})")
             ax.grid(alpha=0.3)
