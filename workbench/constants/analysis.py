@@ -240,3 +240,22 @@ def optimal_c_and_B_nu(approach, plant, B_nus, variant="printed") -> BnuOptimum:
         rows.append((float(B_nu), o.c, o.log10_Omega0, o.log10_eps_star, o.solver_status))
     best = max(rows, key=lambda r: r[2])
     return BnuOptimum(approach, variant, tuple(rows), best[0], best[1], best[2])
+
+
+def full_kernel_R1_crossover(bounds, B_nu, c_lo: float = 1.0, c_hi: float = 5000.0, iterations: int = 40) -> float | None:
+    """The c beyond which R₃ = R₁ = β₂⁻¹(1/8) (~e^{-c}) instead of c e^{-c}/(64(Ω̄_x1²+Ω̄_x2²)).
+
+    Past it R₀, Ψ₀, Ω₀ lose the factor c of the orders claimed in Lemma 5, Lemma 6 and
+    Theorem 3.  Bisection on which branch is active (None if it does not switch in range).
+    """
+    def r1_active(c):
+        r = constants("full-kernel", c, bounds, B_nu)
+        return r.R3.value == r.R1.value
+
+    if r1_active(c_lo) or not r1_active(c_hi):
+        return None
+    lo, hi = c_lo, c_hi
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if r1_active(mid) else (mid, hi)
+    return hi

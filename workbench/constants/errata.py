@@ -56,7 +56,7 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum("eq:knux_lyap", "full-kernel", "(B_β+δ̄)e^{δ̄} := l̄", "=: l̄", "definition arrow reversed; the label names k_xν but the line defines l̄", "none", True),
     Erratum("eq:w_true_k_1", "full-kernel", "... dy\\,, )", "... dy", "stray parenthesis", "none", True),
     Erratum("lemma:V_bound", "full-kernel", "R₀ = O_{c→∞}(c e^{-c}); Ψ₀, Ω₀ = O(c e^{-2c})", "Θ(e^{-c}); Θ(e^{-2c})",
-            "R₁ = β₂⁻¹(1/8) ~ e^{-c}/(8Ω̄²(1+(1+B_β)²)) is the active branch of R₃ for large c; the stated orders hold as upper bounds but are not tight (see the asymptotics table)",
+            "R₁ = β₂⁻¹(1/8) ~ e^{-c}/(8Ω̄²(1+(1+B_β)²)) becomes the active branch of R₃ beyond a bound-dependent c (≈ 563 for γ = 3, B_ν = 0.1); the stated orders hold as upper bounds but are not tight as c → ∞ (see the asymptotics table)",
             "none", False),
     Erratum("theorem:loc_stability_base", "full-kernel", "ε*(c, B̆, Ω₀)", "ε*(c, B̆)",
             "eq:eps_star defines ε* from c and B̆ only (Theorem 5 has the same ε*(c, B̆, Ω₀))", "none", True),

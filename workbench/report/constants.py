@@ -32,7 +32,7 @@ from .. import plants  # noqa: E402
 from ..bounds import estimate_bounds  # noqa: E402
 from ..constants import ERRATA, chain_for, constants, cross_check, measured_sups, optimal_c  # noqa: E402
 from ..constants.analysis import (  # noqa: E402
-    KEY, bound_sweep, fit_order, log10_sweep, monotonicity_scan, optimal_c_and_B_nu, printed_gain_only_bracket,
+    KEY, bound_sweep, fit_order, full_kernel_R1_crossover, log10_sweep, monotonicity_scan, optimal_c_and_B_nu, printed_gain_only_bracket,
     tightened_vs_printed,
 )
 from ..constants.casadi_ import elasticities  # noqa: E402
@@ -229,6 +229,12 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                     if v == "printed" and not f.verdict.startswith("holds, tight"):
                         findings.append(f"{ap}: {f.claim}: on c ∈ [{w[0]:g}, {w[1]:g}] the exact values fit "
                                         f"c^{f.p:.2f} e^{{{f.b:.3f} c}} — {f.verdict}.")
+    cross = full_kernel_R1_crossover(bounds3, 0.1)
+    if cross is not None:
+        findings.append(f"Full-kernel R₀, Ψ₀, Ω₀ have the claimed orders c e^{{-c}}, c e^{{-2c}} only up to c ≈ {cross:.0f} "
+                        f"(γ = 3, B_ν = 0.1); beyond it R₃ = R₁ = β₂⁻¹(1/8) ≈ e^{{-c}}/(8Ω̄²(1+(1+B_β)²)) is the active "
+                        f"branch and the orders are e^{{-c}}, e^{{-2c}} (the O-claims still hold as upper bounds).")
+        md += ["", findings[-1]]
     md.append("")
 
     # ------------------------------------------------------------- optimal c
