@@ -13,4 +13,5 @@ REPORTS: dict[str, str] = {
     "constants": "workbench.report.constants",
     "proofs": "workbench.report.proofs",
     "operator": "workbench.report.operator",
+    "roa": "workbench.report.roa",
 }

@@ -1,0 +1,127 @@
+"""The studies behind the ``roa`` report (computing only; ``report/roa.py`` draws them).
+
+* the paper's cases (Section X, Figs. `gs-openloop`, `gainScheduleROA`, `gainScheduleLinear`):
+  γ = 3 with u₀ ∈ {0.37, 0.38, 0.39}, γ = 5 with u₀ ∈ {0.03, 0.04, 0.05}, open loop at
+  0.38 / 0.04, linear vs gain-scheduled feedback, on both schemes, with the verdict at
+  several horizons (the paper calls 0.39 and 0.05 failures without naming a horizon);
+* the boundary amplitude against the horizon;
+* the compatibility jump of constant initial data: u₀(1) = A but the feedback sets
+  u(1, 0⁺) = U(0) = ∫₀¹ k(1-y, A) A dy, so the solution has a jump travelling at speed 1
+  and Ω(u(t)) (an H¹ norm, eq. `u_norm_def`) is infinite until the jump leaves; on a grid
+  its ‖u_x‖² part grows like jump²/h.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import plants, roa
+from .simulate import controllers as ctl
+from .simulate import initial, schemes
+from .simulate.run import simulate
+
+PAPER_CASES = {3.0: (0.37, 0.38, 0.39), 5.0: (0.03, 0.04, 0.05)}
+OPEN_LOOP_CASES = {3.0: 0.38, 5.0: 0.04}
+PAPER_SETTINGS = roa.SimSettings(scheme="paper", n=None)
+
+
+def spec(gamma: float) -> str:
+    return roa.plant_spec(plants.chebyshev(gamma))
+
+
+def open_loop_runs(T: float = 10.0) -> dict:
+    """The open-loop runs of Fig. `gs-openloop` (paper scheme), with the state recorded."""
+    out = {}
+    x = schemes.grid("paper")
+    for g, a in OPEN_LOOP_CASES.items():
+        out[g] = simulate(plants.chebyshev(g), "open", initial.initial_condition(f"const:{a}", x), scheme="paper",
+                          T=T, record_state=True)
+    return out
+
+
+def paper_case_runs(controller: str, T: float = 10.0) -> dict:
+    """The three amplitudes of each γ under ``controller`` on the paper scheme (state recorded)."""
+    out = {}
+    x = schemes.grid("paper")
+    for g, amps in PAPER_CASES.items():
+        u0 = np.array([initial.initial_condition(f"const:{a}", x) for a in amps])
+        out[g] = simulate(plants.chebyshev(g), controller, u0, scheme="paper", T=T, record_state=True)
+    return out
+
+
+@dataclass(frozen=True)
+class CaseVerdict:
+    gamma: float
+    amplitude: float
+    controller: str
+    scheme: str
+    verdicts: roa.HorizonVerdicts
+
+
+def paper_case_verdicts(horizons, settings_list, controllers=("linear", "gs-exact"),
+                        fraction: float = 1e-2) -> list[CaseVerdict]:
+    """Verdict at each horizon for every paper case, controller and scheme setting."""
+    out = []
+    for s in settings_list:
+        for g, amps in PAPER_CASES.items():
+            for c in controllers:
+                pt = roa.RoaPoint(spec(g), "const", c, settings=s, criterion=roa.Criterion(max(horizons), fraction))
+                for a in amps:
+                    out.append(CaseVerdict(g, a, c, s.scheme if s.scheme == "paper" else f"accurate n={s.n}",
+                                           roa.horizon_verdicts(pt, a, horizons)))
+    return out
+
+
+def boundary_vs_horizon(gammas, horizons, settings_list, controller: str = "gs-exact", shape: str = "const",
+                        rtol: float = 5e-3, workers: int | None = None) -> roa.RoaResult:
+    """Bisection boundary for each (γ, horizon, scheme setting)."""
+    pts = [roa.RoaPoint(spec(g), shape, controller, settings=s, criterion=roa.Criterion(T), rtol=rtol)
+           for s in settings_list for g in gammas for T in horizons]
+    return roa.roa_sweep(pts, workers=workers)
+
+
+def boundary_vs_n(gammas, ns, controller: str = "gs-exact", shape: str = "const", rtol: float = 2e-3,
+                  workers: int | None = None, include_paper: bool = True) -> roa.RoaResult:
+    """Bisection boundary on the accurate scheme for each grid n (is the ROA converged in n?),
+    and on the paper scheme with its own and with the project's kernel."""
+    pts = [roa.RoaPoint(spec(g), shape, controller, settings=roa.SimSettings("accurate", n), rtol=rtol)
+           for g in gammas for n in ns]
+    if include_paper:
+        pts += [roa.RoaPoint(spec(g), shape, controller, settings=PAPER_SETTINGS, rtol=rtol) for g in gammas]
+        # the paper scheme with the project's kernel: separates the kernel recursion's error
+        # from the scheme's numerical diffusion
+        pts += [roa.RoaPoint(spec(g), shape, controller, settings=roa.SimSettings("paper", None, kernel="accurate"),
+                             rtol=rtol) for g in gammas]
+    return roa.roa_sweep(pts, workers=workers)
+
+
+@dataclass(frozen=True)
+class JumpStudy:
+    """Compatibility jump of u₀ = A and the growth of max_t Ω with the grid."""
+
+    gamma: float
+    amplitude: float
+    controller: str
+    u0_at_1: float
+    U0: float
+    ns: tuple[int, ...]
+    omega_max: tuple[float, ...]
+    omega_initial: float
+
+
+def jump_study(gamma: float = 3.0, amplitude: float = 0.37, controller: str = "gs-exact",
+               ns=(100, 200, 400, 800), T: float = 2.0) -> JumpStudy:
+    plant = plants.chebyshev(gamma)
+    n_ref = ns[-1]
+    x = schemes.grid("accurate", n_ref)
+    u0 = np.full((1, n_ref + 1), amplitude)
+    bound = ctl.bind(ctl.Controller(controller), plant, "accurate", x)
+    k = bound.kernel(np.array([amplitude]), plant.beta(x[None, :], np.array([[amplitude]])), plant)
+    U0 = float(schemes.trapezoid_boundary(k, u0, 1.0 / n_ref)[0])
+    oms = []
+    for n in ns:
+        r = simulate(plant, controller, np.full(n + 1, amplitude), scheme="accurate", n=n, T=T)
+        oms.append(float(r.omega_max[0]))
+    return JumpStudy(gamma, amplitude, controller, amplitude, U0, tuple(ns), tuple(oms), 2 * amplitude**2)
