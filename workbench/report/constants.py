@@ -128,8 +128,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     for gamma, B_nu in tqdm(_configs(quick), desc="constants: bounds + sups", file=__import__("sys").stderr):
         p = plants.chebyshev(gamma)
         b = estimate_bounds(p, B_nu)
-        sups = measured_sups(p, B_nu, n=64 if quick else 128, m=21 if quick else 41)
-        plant_data[(gamma, B_nu)] = (b, sups)
+        plant_data[(gamma, B_nu)] = (b, measured_sups(p, B_nu, n=64 if quick else 128, m=21 if quick else 41))
         md.append(f"| Chebyshev γ={gamma:g} | {B_nu:g} | {b.B_beta:.6g} | {b.B_beta_nu:.6g} | {b.B_beta_x:.6g} | "
                   f"{b.B_beta_xnu:.6g} | {b.K:.4g} |")
     md.append(f"| issue (γ=3, B_ν=0.1) | 0.1 | {' | '.join(ISSUE_BOUNDS)} | — |")
@@ -176,14 +175,14 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
 
     # ------------------------------------------------------------- against c
     md += ["## Constants against c", ""]
-    for (gamma, B_nu), (b, sups) in tqdm(plant_data.items(), desc="constants: c sweeps", file=__import__("sys").stderr):
+    for (gamma, B_nu), (b, sups_p) in tqdm(plant_data.items(), desc="constants: c sweeps", file=__import__("sys").stderr):
         bounds = tuple(float(x) for x in b.vector)
         curves = {}
         fails = []
         for ap in APPROACHES:
             cs = np.linspace(1.0 if ap == "gain-only" else 0.05, 10.0, n_c)
             for v in VARIANTS:
-                ys = log10_sweep(ap, v, cs, bounds, B_nu, sups if v == "tightened" else None)
+                ys = log10_sweep(ap, v, cs, bounds, B_nu, sups_p if v == "tightened" else None)
                 fails += [(ap, v, c, m) for c, m in ys["failures"]]
                 curves[(ap, v)] = (cs, ys)
         name = f"constants_vs_c_gamma{gamma:g}_Bnu{B_nu:g}.png"
@@ -195,8 +194,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             md.append("")
 
     # ------------------------------------------------------------- against bounds
-    b, sups = plant_data[(3.0, 0.1)]
-    bounds3 = tuple(float(x) for x in b.vector)
+    bounds3 = tuple(float(x) for x in plant_data[(3.0, 0.1)][0].vector)
     data = {ap: bound_sweep(ap, "printed", 1.0, bounds3, 0.1, factors) for ap in APPROACHES}
     name = "constants_vs_bounds.png"
     _plot_vs_bounds(data, factors, out_dir / name, "printed constants at c = 1 when one bound is scaled (γ=3, B_ν=0.1)")
@@ -223,7 +221,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             for n in ("eps_star", "R0", "Psi0", "Omega0", "M"):
                 for w in windows:
                     f = fit_order(ap, v, n, bounds3, 0.1, c_range=w, n=12 if quick else 30,
-                                  sups=sups if v == "tightened" else None)
+                                  sups=sups3 if v == "tightened" else None)
                     md.append(f"| {ap} | {v} | {f.claim} | [{w[0]:g}, {w[1]:g}] | {f.b:.4f} | {f.p:.3f} | "
                               f"{f.max_residual:.1e} | {f.verdict} |")
                     if v == "printed" and not f.verdict.startswith("holds, tight"):
@@ -242,11 +240,11 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "| plant | B_ν | approach | variant | c* | log₁₀ Ω₀(c*) | log₁₀ ε*(c*) | IPOPT | grid best c |",
            "|---|---|---|---|---|---|---|---|---|"]
     opt = {}
-    for (gamma, B_nu), (b, sups) in plant_data.items():
+    for (gamma, B_nu), (b, sups_p) in plant_data.items():
         bounds = tuple(float(x) for x in b.vector)
         for ap in APPROACHES:
             for v in VARIANTS:
-                o = optimal_c(ap, bounds, B_nu, v, sups if v == "tightened" else None)
+                o = optimal_c(ap, bounds, B_nu, v, sups_p if v == "tightened" else None)
                 opt[(gamma, B_nu, ap, v)] = o
                 md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {v} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | "
                           f"{_fmt(o.log10_eps_star)} | {o.solver_status} | {o.grid_c:.4g} |")
@@ -256,7 +254,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "| approach | ε | c* | log₁₀ Ω₀ | log₁₀ ε*(c*) | status |", "|---|---|---|---|---|---|"]
     for ap in APPROACHES:
         for eps in (1e-2, 1e-3):
-            o = optimal_c(ap, bounds3, 0.1, "tightened", sups, epsilon=eps)
+            o = optimal_c(ap, bounds3, 0.1, "tightened", sups3, epsilon=eps)
             md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | {_fmt(o.log10_eps_star)} | {o.solver_status} |")
     md.append("")
 
@@ -268,7 +266,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     for ap in APPROACHES:
         for v in ("printed", "tightened"):
             o = opt[(3.0, 0.1, ap, v)]
-            el = elasticities(ap, o.c, bounds3, 0.1, v, sups if v == "tightened" else None)
+            el = elasticities(ap, o.c, bounds3, 0.1, v, sups3 if v == "tightened" else None)
             for n in KEY:
                 e = el[n]
                 md.append(f"| {ap} | {v} | {o.c:.3g} | {LABEL[n]} | " + " | ".join(f"{e[k]:.4g}" for k in BOUND_NAMES)
@@ -278,15 +276,15 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     # ------------------------------------------------------------- tightening gains
     md += ["## Orders of magnitude gained by correcting and tightening (c = 1 and the printed optimal c)", "",
            "| plant | B_ν | approach | c | constant | printed | corrected | tightened | gain (decades) |", "|---|---|---|---|---|---|---|---|---|"]
-    for (gamma, B_nu), (b, sups) in plant_data.items():
+    for (gamma, B_nu), (b, sups_p) in plant_data.items():
         bounds = tuple(float(x) for x in b.vector)
         for ap in APPROACHES:
             for c in sorted({1.0, round(opt[(gamma, B_nu, ap, 'printed')].c, 4)}):
-                t = tightened_vs_printed(ap, c, bounds, B_nu, sups)
+                t = tightened_vs_printed(ap, c, bounds, B_nu, sups_p)
                 for n, row in t["rows"].items():
                     md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {c:g} | {LABEL[n]} | {_fmt(row['printed'])} | "
                               f"{_fmt(row['corrected'])} | {_fmt(row['tightened'])} | {_fmt(row['gain_tightened'], 1)} |")
-    t = tightened_vs_printed("gain-only", 1.0, bounds3, 0.1, sups)["rows"]
+    t = tightened_vs_printed("gain-only", 1.0, bounds3, 0.1, sups3)["rows"]
     findings.append(f"Tightening (l = -β, α_ν, measured sups) moves gain-only Ω₀ at c = 1 from 10^{t['Omega0']['printed']:.1f} "
                     f"to 10^{t['Omega0']['tightened']:.1f} ({t['Omega0']['gain_tightened']:.0f} decades) and ε* from "
                     f"10^{t['eps_star']['printed']:.1f} to 10^{t['eps_star']['tightened']:.2f} (γ = 3, B_ν = 0.1).")
