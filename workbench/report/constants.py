@@ -48,7 +48,9 @@ STYLE = {("full-kernel", "printed"): ("C0", "-"), ("full-kernel", "corrected"): 
 
 
 def _fmt(x: float, nd: int = 3) -> str:
-    return "—" if x is None or not np.isfinite(x) else f"{x:.{nd}f}"
+    if x is None or not np.isfinite(x):
+        return "—"
+    return f"{x:.{nd}f}" if abs(x) < 1e6 else f"{x:.3e}"
 
 
 def _plot_vs_c(curves, path, title):
