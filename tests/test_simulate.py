@@ -234,6 +234,18 @@ def test_gs_operator_with_the_exact_kernel_equals_gs_exact():
     r2 = simulate(p, Controller("gs-operator", predict=predict_fine, grid_x=g), u0, scheme="accurate", n=n, T=2.0)
     assert 0 < np.max(np.abs(r2.u_final - ref.u_final)) < 1e-3 * np.max(np.abs(u0))
 
+    # the paper's DeepONet grid, linspace(0.01, 1, 100), omits x = 0: linear extension there
+    gp = np.linspace(0.01, 1.0, 100)
+    xf = np.arange(2001) / 2000
+
+    def predict_paper_grid(beta, nu):
+        kf = kernels.kernel_from_samples(p.beta(xf[None, :], nu[:, None]), 1 / 2000)
+        return np.stack([np.interp(gp, xf, row) for row in kf])
+
+    r3 = simulate(p, Controller("gs-operator", predict=predict_paper_grid, grid_x=gp), u0, scheme="accurate",
+                  n=n, T=2.0)
+    assert np.max(np.abs(r3.u_final - ref.u_final)) < 1e-3 * np.max(np.abs(u0))
+
 
 # ---------------------------------------------------------------------------
 # Bad input
@@ -271,7 +283,7 @@ def test_bad_input_gives_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="engine='numba'"):
         simulate(plants.expression("x*nu"), "linear", u0, engine="numba")
     with pytest.raises(ValueError, match="grid_x"):
-        Controller("gs-operator", predict=lambda b, nu: b, grid_x=np.linspace(0.1, 1, 5))
+        Controller("gs-operator", predict=lambda b, nu: b, grid_x=np.linspace(-0.1, 1, 5))
     with pytest.raises(ValueError, match="predict returned shape"):
         simulate(p, Controller("gs-operator", predict=lambda b, nu: b[:, :3], grid_x=x), u0, T=0.01, engine="numpy")
 

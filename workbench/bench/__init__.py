@@ -8,4 +8,5 @@ BENCHES: dict[str, str] = {
     "kernels": "workbench.bench.kernels",
     "constants": "workbench.bench.constants",
     "operator": "workbench.bench.operator",
+    "simulate": "workbench.bench.simulate",
 }

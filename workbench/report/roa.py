@@ -128,8 +128,9 @@ def _fig_surfaces(runs: dict, labels, path: pathlib.Path, suptitle: str) -> None
         ax = fig.add_subplot(1, n, i + 1, projection="3d")
         _surface(ax, runs[g], r, title)
     fig.suptitle(suptitle)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    with np.errstate(over="ignore"):  # mplot3d's projection can overflow on degenerate views (seen once)
+        fig.tight_layout()
+        fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
@@ -264,10 +265,20 @@ def _n_convergence_text(d) -> list[str]:
         acc = sorted((r for r in d["bvn"].results if r.point.settings.scheme == "accurate" and r.boundary
                       and dict(plants.from_spec(r.point.plant).params)["gamma"] == g), key=lambda r: r.point.settings.n)
         if len(acc) >= 2:
-            a, b = acc[-2], acc[-1]
-            out.append(f"- γ = {g:g}: A* changes by {abs(b.boundary / a.boundary - 1) * 100:.2f} % from n = "
-                       f"{a.point.settings.n} to n = {b.point.settings.n} (bisection tolerance "
-                       f"{a.point.rtol * 100:g} %).")
+            vals = [r.boundary for r in acc]
+            spread = (max(vals) / min(vals) - 1) * 100
+            out.append(f"- γ = {g:g}: A* over n = {[r.point.settings.n for r in acc]} lies in "
+                       f"[{min(vals):.5g}, {max(vals):.5g}] (spread {spread:.2f} %, bisection tolerance "
+                       f"{acc[0].point.rtol * 100:g} %).")
+    evals = [(r, e) for r in d["bvn"].results for e in r.evaluations]
+    late = max((e.blew_up_at for _, e in evals if e.blew_up_at is not None), default=None)
+    nonmono = sum(1 for r in d["bvn"].results
+                  if any(a.stable and not b.stable and b.amplitude < a.amplitude
+                         for a in r.evaluations for b in r.evaluations))
+    out.append(f"- Near the boundary the runs linger before deciding: the latest blow-up among these bisection "
+               f"runs (horizon 10) came at t = {_fmt(late, '.3g')}; {nonmono} of {len(d['bvn'].results)} "
+               "bisections met a stable amplitude above an unstable one (stability is not exactly monotone "
+               "in the amplitude near the boundary).")
     return out
 
 

@@ -10,8 +10,9 @@ kernel rows k̂(x_i, ν_m) used by the scheme's boundary quadrature.
 * ``gs-table``    — k tabulated once on a uniform ν-grid [ν_min, ν_max] and interpolated
                     linearly in ν; outside the table the end row is held (classic GS).
 * ``gs-operator`` — any callable ``predict(beta_samples (m, p), nu (m,)) -> (m, p)`` on
-                    its own grid ``grid_x`` (p points covering [0, 1]); its output is
-                    interpolated linearly onto the simulator grid.  The trained DeepONet
+                    its own grid ``grid_x`` (p increasing points in [0, 1]); its output is
+                    interpolated linearly onto the simulator grid (extended linearly past
+                    the grid's end points).  The trained DeepONet
                     (``workbench.operator.io.load_model(path)``: ``model.grid``,
                     ``model.predict``) plugs in here.
 
@@ -62,8 +63,8 @@ class Controller:
             g = np.asarray(self.grid_x, dtype=float) if self.grid_x is not None else None
             if g is None or g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0):
                 raise ValueError("gs-operator needs grid_x: a strictly increasing 1-D array of points in [0, 1]")
-            if abs(g[0]) > 1e-12 or abs(g[-1] - 1.0) > 1e-12:
-                raise ValueError(f"grid_x must span [0, 1] (first 0, last 1); got [{g[0]}, {g[-1]}]")
+            if g[0] < 0.0 or g[-1] > 1.0:
+                raise ValueError(f"grid_x must lie in [0, 1]; got [{g[0]}, {g[-1]}]")
 
     def describe(self) -> dict:
         d = {"kind": self.kind, "kernel": self.kernel}
@@ -132,7 +133,19 @@ def operator_rows(ctrl: Controller, plant: Plant, x: np.ndarray, nu: np.ndarray)
         raise ValueError(f"gs-operator predict returned shape {khat.shape}, expected {beta.shape}")
     if not np.all(np.isfinite(khat)):
         raise ValueError("gs-operator predict returned NaN or inf")
-    return np.stack([np.interp(x, g, row) for row in khat])
+    return np.stack([interpolate(x, g, row) for row in khat])
+
+
+def interpolate(x: np.ndarray, g: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Piecewise-linear interpolation of ``values`` on ``g`` at ``x``, extended linearly beyond
+    the end points (the paper's DeepONet grid, linspace(0.01, 1, 100), omits x = 0)."""
+    out = np.interp(x, g, values)
+    lo, hi = x < g[0], x > g[-1]
+    if np.any(lo):
+        out[lo] = values[0] + (x[lo] - g[0]) * (values[1] - values[0]) / (g[1] - g[0])
+    if np.any(hi):
+        out[hi] = values[-1] + (x[hi] - g[-1]) * (values[-1] - values[-2]) / (g[-1] - g[-2])
+    return out
 
 
 def bind(ctrl: Controller, plant: Plant, scheme: str, x: np.ndarray) -> BoundController:
