@@ -47,7 +47,7 @@ def register(sub) -> None:
                    help="chebyshev (γ drawn from --gamma-range) or a fixed plant spec, e.g. exponential:1,0.5,-1,1")
     g.add_argument("--gamma-range", default="3:8", metavar="LO:HI", help="γ ~ U(LO, HI) (default 3:8)")
     g.add_argument("--n-gamma", type=int, default=None, help="number of γ draws (default 100)")
-    g.add_argument("--nu-range", default="-5:5", metavar="LO:HI", help="ν ~ U(LO, HI) (default -5:5)")
+    g.add_argument("--nu-range", default="-5:5", metavar="LO:HI", help="ν ~ U(LO, HI) (default -5:5; write --nu-range=-1:1 when LO < 0)")
     g.add_argument("--n-nu", type=int, default=None, help="ν draws per γ (default 200)")
     g.add_argument("--amplitude", type=float, default=5.0, help="Chebyshev amplitude A (default 5)")
     g.add_argument("--grid-points", type=int, default=100,
@@ -93,7 +93,7 @@ def register(sub) -> None:
     p.add_argument("--n-gamma", type=int, default=10, help="fresh γ draws (default 10)")
     p.add_argument("--n-nu", type=int, default=20, help="fresh ν draws per γ (default 20)")
     p.add_argument("--gamma-range", default=None, metavar="LO:HI", help="default: the model's training range")
-    p.add_argument("--nu-range", default=None, metavar="LO:HI", help="default: the model's training range")
+    p.add_argument("--nu-range", default=None, metavar="LO:HI", help="default: the model's training range (--nu-range=-1:1 when LO < 0)")
     p.add_argument("--targets", choices=["solver", "notebook"], default="solver",
                    help="compare k with the solver (default) or the notebook recursion")
     p.add_argument("--seed", type=int, default=12345, help="seed of the evaluation draws")
