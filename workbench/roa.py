@@ -503,12 +503,16 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
         from .constants import optimal_c
     except Exception as exc:  # the constants engine is another part of the project
         return {"status": "unavailable", "error": f"{type(exc).__name__}: {exc}"}
-    out: dict = {"status": "ok", "variant": variant, "B_nu_values": list(B_nu_values)}
+    out: dict = {"status": "ok", "variant": variant, "B_nu_values": list(B_nu_values), "errors": []}
     for approach in ("full-kernel", "gain-only"):
         best = None
         for B in B_nu_values:
-            b = estimate_bounds(plant, B)
-            o = optimal_c(approach, b.vector, B, variant=variant)
+            try:
+                b = estimate_bounds(plant, B)
+                o = optimal_c(approach, b.vector, B, variant=variant)
+            except Exception as exc:  # recorded, the other B_ν values still count
+                out["errors"].append(f"{approach}, B_nu={B}: {type(exc).__name__}: {exc}")
+                continue
             if math.isfinite(o.log10_Omega0) and (best is None or o.log10_Omega0 > best["log10_Omega0"]):
                 best = {"log10_Omega0": float(o.log10_Omega0), "c": float(o.c), "B_nu": float(B),
                         "solver_status": o.solver_status}
