@@ -299,6 +299,14 @@ def _findings(d) -> list[str]:
         for scheme in ("paper", "accurate n=200"):
             v = cv[(g, a, "gs-exact", scheme)]
             out.append(f"- GS, γ = {g:g}, u₀ = {a:g}, {scheme}: stable at T = 10: {v.stable[hz.index(10.0)]}.")
+    if 4.0 in hz:
+        for scheme in ("paper", "accurate n=200"):
+            lin, gs = cv[(3.0, 0.38, "linear", scheme)], cv[(3.0, 0.38, "gs-exact", scheme)]
+            j = hz.index(4.0)
+            out.append(f"- γ = 3, u₀ = 0.38 (Fig. `gainScheduleLinear`, left, where the paper calls the linear "
+                       f"controller poor next to GS), {scheme}: Ω(u(4)) = {_fmt(lin.omega_at[j], '.3g')} (linear) vs "
+                       f"{_fmt(gs.omega_at[j], '.3g')} (GS); blow-up linear {_fmt(lin.blew_up_at, '.4g')}, "
+                       f"GS {_fmt(gs.blew_up_at, '.4g')}.")
     for a in (0.03, 0.04, 0.05):
         for scheme in ("paper", "accurate n=200"):
             v = cv[(5.0, a, "linear", scheme)]
