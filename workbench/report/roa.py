@@ -275,10 +275,11 @@ def _n_convergence_text(d) -> list[str]:
     nonmono = sum(1 for r in d["bvn"].results
                   if any(a.stable and not b.stable and b.amplitude < a.amplitude
                          for a in r.evaluations for b in r.evaluations))
-    out.append(f"- Near the boundary the runs linger before deciding: the latest blow-up among these bisection "
-               f"runs (horizon 10) came at t = {_fmt(late, '.3g')}; {nonmono} of {len(d['bvn'].results)} "
-               "bisections met a stable amplitude above an unstable one (stability is not exactly monotone "
-               "in the amplitude near the boundary).")
+    mono = ("none of them met a stable amplitude above an unstable one" if nonmono == 0 else
+            f"{nonmono} of them met a stable amplitude above an unstable one: stability is not monotone in "
+            "the amplitude near the boundary, so A* is only meaningful to about the spread above")
+    out.append(f"- Near the boundary the runs linger before deciding: the latest blow-up among these "
+               f"{len(d['bvn'].results)} bisections (horizon 10) came at t = {_fmt(late, '.3g')}; {mono}.")
     return out
 
 
