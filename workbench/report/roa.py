@@ -332,6 +332,12 @@ def _findings(d) -> list[str]:
                f"max_t Ω on the grid grows with n: " + ", ".join(f"n={n}: {o:.4g}" for n, o in zip(j.ns, j.omega_max))
                + f" (Ω(u₀) = {j.omega_initial:.4g}). The H¹ norm Ω of the theorems is infinite along these "
                "trajectories until the jump has left the domain, so Theorems 3/5 do not apply to the paper's own cases.")
+    open_ok = [r for r in d["rows"] if r["controller"] == "open" and r["status"] == "ok"
+               and r["bracket"] != "unstable_at_min"]
+    for r in open_ok:
+        out.append(f"- the open loop itself is locally stable for {r['plant']} (shape {r['shape']}: "
+                   f"A* = {_fmt(r['boundary'], '.4g')}), so the sweep over γ ∈ [3, 8] mixes plants that need "
+                   "no feedback near 0 with plants that do.")
     ok = [r for r in d["rows"] if r["status"] == "ok" and r["log10_ratio_full-kernel"] is not None]
     if ok:
         fk = [r["log10_ratio_full-kernel"] for r in ok]
