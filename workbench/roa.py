@@ -31,6 +31,7 @@ of Theorems 3 and 5).
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import json
 import math
 import os
@@ -76,8 +77,11 @@ class SimSettings:
     kernel: str | None = None
     table_range: tuple[float, float] = (-1.0, 1.0)
     table_points: int = 201
+    model: str | None = None  # gs-operator: checkpoint path for workbench.operator.io.load_model
 
     def __post_init__(self):
+        if self.model is not None and (not isinstance(self.model, str) or not self.model):
+            raise ValueError(f"model must be a checkpoint path (string), got {self.model!r}")
         if self.scheme not in schemes.SCHEMES:
             raise ValueError(f"scheme must be one of {', '.join(schemes.SCHEMES)}, got {self.scheme!r}")
         if self.scheme == "paper" and self.n not in (None, 99):
@@ -98,8 +102,10 @@ class RoaPoint:
     rtol: float = 1e-2
 
     def __post_init__(self):
-        if self.controller not in ctl.CONTROLLERS or self.controller == "gs-operator":
-            raise ValueError(f"controller must be one of open, linear, gs-exact, gs-table, got {self.controller!r}")
+        if self.controller not in ctl.CONTROLLERS:
+            raise ValueError(f"controller must be one of {', '.join(ctl.CONTROLLERS)}, got {self.controller!r}")
+        if self.controller == "gs-operator" and self.settings.model is None:
+            raise ValueError("controller gs-operator needs settings.model (a checkpoint path, --model PATH)")
         if not (0 < self.amp_min < self.amp_max and math.isfinite(self.amp_max)):
             raise ValueError(f"need 0 < amp_min < amp_max < inf, got amp_min={self.amp_min!r}, amp_max={self.amp_max!r}")
         if not (0 < self.rtol < 1):
@@ -203,8 +209,19 @@ def _finite_or_none(v) -> float | None:
     return v if math.isfinite(v) else None
 
 
+@functools.lru_cache(maxsize=4)
+def _operator_model(path: str):
+    """The checkpoint at ``path``, loaded once per worker process (torch imported only here)."""
+    from .operator.io import load_model
+
+    return load_model(path)
+
+
 def _controller(point: RoaPoint) -> ctl.Controller:
     s = point.settings
+    if point.controller == "gs-operator":
+        model = _operator_model(s.model)
+        return ctl.Controller("gs-operator", predict=model.predict, grid_x=model.grid)
     if point.controller == "gs-table":
         return ctl.Controller("gs-table", kernel=s.kernel, table_range=tuple(s.table_range), table_points=s.table_points)
     return ctl.Controller(point.controller, kernel=s.kernel)

@@ -6,6 +6,7 @@ output and in the results file; a rerun retries it), >= 3 on bad arguments.
 
 from __future__ import annotations
 
+import pathlib
 import sys
 
 from .. import plants, roa
@@ -39,7 +40,9 @@ def register(sub) -> None:
                    help="sweep the Chebyshev plant over these γ (uses --amplitude); default: the single --plant")
     p.add_argument("--shapes", default="const", help="comma list of shapes: const, sin:M, random:SEED, file:PATH.npy")
     p.add_argument("--controllers", default="linear,gs-exact",
-                   help="comma list from open, linear, gs-exact, gs-table (default linear,gs-exact)")
+                   help="comma list from open, linear, gs-exact, gs-table, gs-operator (default linear,gs-exact)")
+    p.add_argument("--model", default=None, metavar="PATH",
+                   help="gs-operator: checkpoint (workbench.operator.io.load_model), loaded once per worker")
     p.add_argument("--scheme", choices=list(schemes.SCHEMES), default="accurate", help="default accurate")
     p.add_argument("--n", type=int, default=None, help="accurate scheme grid (default 100)")
     p.add_argument("--dt", type=float, default=None, help="paper scheme time step (default 1e-4)")
@@ -74,9 +77,16 @@ def run(args) -> int:
     settings = roa.SimSettings(scheme=args.scheme, n=(args.n or 100) if args.scheme == "accurate" else args.n,
                                dt=args.dt, kernel=args.kernel,
                                table_range=parse_range(args.table_range, "--table-range"),
-                               table_points=args.table_points)
+                               table_points=args.table_points,
+                               model=str(pathlib.Path(args.model).resolve()) if args.model else None)
     crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega)
     controllers = _names(args.controllers, "--controllers")
+    if ("gs-operator" in controllers) != (args.model is not None):
+        raise ValueError("--model PATH is required with (and only with) the gs-operator controller")
+    if args.model is not None:
+        from ..operator.io import load_model
+
+        load_model(args.model)  # fail here, with the loader's message, not inside every worker
     points = roa.sweep_points(specs, _names(args.shapes, "--shapes"), controllers, settings=settings,
                               criterion=crit, amp_min=args.amp_min, amp_max=args.amp_max, rtol=args.rtol)
     res = roa.roa_sweep(points, results_path=args.results, workers=args.workers, scheduler=args.scheduler)
