@@ -512,22 +512,22 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
 
     Ω₀ = min(Ψ₀/δ, B_ν²) depends on B_ν through the bounds B̆ on [0,1]×[-B_ν, B_ν]
     (``workbench.bounds.estimate_bounds``); the largest over the list is reported with
-    its B_ν and c.  Returns {"status": "unavailable", "error": ...} when the constants
-    engine cannot be imported.
+    its B_ν and c.  ``variant="tightened"`` also measures the kernel sups of the plant on
+    each range (``workbench.constants.measured_sups``).  A B_ν whose chain fails is
+    recorded in ``errors`` and the others still count.
     """
-    try:
-        from .bounds import estimate_bounds
-        from .constants import optimal_c
-    except Exception as exc:  # the constants engine is another part of the project
-        return {"status": "unavailable", "error": f"{type(exc).__name__}: {exc}"}
+    from .bounds import estimate_bounds
+    from .constants import measured_sups, optimal_c
+
     out: dict = {"status": "ok", "variant": variant, "B_nu_values": list(B_nu_values), "errors": []}
+    sups = {B: measured_sups(plant, B) for B in B_nu_values} if variant == "tightened" else {}
+    bounds = {B: estimate_bounds(plant, B).vector for B in B_nu_values}
     for approach in ("full-kernel", "gain-only"):
         best = None
         for B in B_nu_values:
             try:
-                b = estimate_bounds(plant, B)
-                o = optimal_c(approach, b.vector, B, variant=variant)
-            except Exception as exc:  # recorded, the other B_ν values still count
+                o = optimal_c(approach, bounds[B], B, variant=variant, sups=sups.get(B))
+            except (ValueError, RuntimeError) as exc:  # recorded, the other B_ν values still count
                 out["errors"].append(f"{approach}, B_nu={B}: {type(exc).__name__}: {exc}")
                 continue
             if math.isfinite(o.log10_Omega0) and (best is None or o.log10_Omega0 > best["log10_Omega0"]):

@@ -76,6 +76,9 @@ def compute(quick: bool) -> dict:
     d["B_list"] = B_list
     d["theory"] = {roa_studies.spec(g): roa.theory_omega0(plants.chebyshev(g), B_list) for g in gammas}
     d["rows"] = roa.summary_rows(d["sweep"], d["theory"])
+    d["B_list_tight"] = (0.1,) if quick else (0.01, 0.1)
+    d["theory_tight"] = {roa_studies.spec(g): roa.theory_omega0(plants.chebyshev(g), d["B_list_tight"], "tightened")
+                         for g in gammas}
 
     _log("jump and convergence studies")
     d["jump"] = roa_studies.jump_study(ns=(100, 200, 400) if quick else (100, 200, 400, 800))
@@ -173,6 +176,37 @@ def _fig_sweep(d, path):
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def _tightened_table(d) -> list[str]:
+    """Printed vs tightened theory Ω₀ per plant, against the largest empirical Ω(u₀)* of the sweep."""
+    md = ["", "### Printed against tightened constants", "",
+          "Tightened = the corrected chain with the a-priori kernel bounds replaced by the measured sups of "
+          f"this plant (and l = -β), `optimal_c(..., variant='tightened')`, best over B_ν ∈ {list(d['B_list_tight'])}. "
+          "Gap = log10(largest Ω(u₀) at an empirical boundary over shapes and feedback controllers) − log10 Ω₀.", "",
+          "| plant | largest Ω(u₀)* (controller, shape) | log10 Ω₀ FK printed | FK tightened | GO printed | "
+          "GO tightened | gap FK tightened | gap GO tightened |", "|---|---|---|---|---|---|---|---|"]
+    for spec, tight in d["theory_tight"].items():
+        rows = [r for r in d["rows"] if r["plant"] == spec and r["status"] == "ok" and r["controller"] != "open"
+                and r.get("Omega0_boundary") is not None]
+        best = max(rows, key=lambda r: r["Omega0_boundary"], default=None)
+        printed = d["theory"].get(spec, {})
+
+        def lg(th, ap):
+            v = (th or {}).get(ap)
+            return None if not v else v["log10_Omega0"]
+
+        emp = None if best is None else math.log10(best["Omega0_boundary"])
+        gaps = [None if emp is None or lg(tight, ap) is None else emp - lg(tight, ap)
+                for ap in ("full-kernel", "gain-only")]
+        where = "—" if best is None else f"{_fmt(best['Omega0_boundary'], '.3g')} ({best['controller']}, {best['shape']})"
+        md.append(f"| {spec} | {where} | {_fmt(lg(printed, 'full-kernel'), '.2f')} | "
+                  f"{_fmt(lg(tight, 'full-kernel'), '.2f')} | {_fmt(lg(printed, 'gain-only'), '.2f')} | "
+                  f"{_fmt(lg(tight, 'gain-only'), '.2f')} | {_fmt(gaps[0], '.1f')} | {_fmt(gaps[1], '.1f')} |")
+    errs = [e for th in d["theory_tight"].values() for e in th.get("errors", [])]
+    if errs:
+        md += ["", "Tightened chains that failed (recorded, not hidden): " + "; ".join(errs)]
+    return md
 
 
 def _fig_theory(d, path):
@@ -435,6 +469,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                   f"{_fmt(r['Omega0_boundary'])} | {fk} | {go} | {_fmt(r['log10_ratio_full-kernel'], '.1f')} | "
                   f"{_fmt(r['log10_ratio_gain-only'], '.1f')} | {_fmt(r['M_full-kernel'], '.3g')} | "
                   f"{_fmt(r['M_gain-only'], '.3g')} |")
+    md += _tightened_table(d)
     th_status = {sp: th.get("status") for sp, th in d["theory"].items()}
     if any(s != "ok" for s in th_status.values()):
         md += ["", f"Theory unavailable for some plants: {th_status}"]
@@ -457,7 +492,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     f.write_text("\n".join(md) + "\n")
     files.append(f)
 
-    data = {"rows": d["rows"], "theory": d["theory"],
+    data = {"rows": d["rows"], "theory": d["theory"], "theory_tightened": d["theory_tight"],
             "case_verdicts": [{"gamma": c.gamma, "amplitude": c.amplitude, "controller": c.controller,
                                "scheme": c.scheme, "horizons": list(c.verdicts.horizons),
                                "stable": list(c.verdicts.stable), "settle_time": c.verdicts.settle_time,
