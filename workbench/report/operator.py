@@ -73,7 +73,7 @@ def _plot_cases(cases, path) -> None:
         ax = axes[1, j]
         for q in ("k", "k_nu", "k_x", "k_xnu"):
             err = np.abs(c["net"][q][0] - c["exact"][q])
-            ax.semilogy(c["x"], np.maximum(err, 1e-16), label=f"|{q}̂ − {q}|")
+            ax.semilogy(c["x"], np.maximum(err, 1e-16), label=f"abs error of {q}")
         ax.set_xlabel("x")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
@@ -172,6 +172,8 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         verdict = f"The naive sum swamps k; normalisation helps but k stays {fz / fm:.3g}× worse than MSE-only."
     else:
         verdict = "The naive sum swamps k and normalisation does not help."
+    if fz < 0.9 * fm:
+        verdict += f" The normalised Sobolev loss even improves k over MSE-only training ({fz / fm:.3g}×)."
     L += [
         "",
         f"**Measured.** Test MSE of k: mse {fm:.4g}, naive Sobolev {fn:.4g} ({fn / fm:.3g}× mse), normalised "
