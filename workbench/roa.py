@@ -212,8 +212,12 @@ def _finite_or_none(v) -> float | None:
 @functools.lru_cache(maxsize=4)
 def _operator_model(path: str):
     """The checkpoint at ``path``, loaded once per worker process (torch imported only here)."""
+    import torch
+
     from .operator.io import load_model
 
+    # one small forward call per time step: a multi-thread pool costs more than it saves
+    torch.set_num_threads(1)
     return load_model(path)
 
 

@@ -55,8 +55,12 @@ def controller_from_args(args) -> ctl.Controller:
     if args.controller == "gs-operator":
         if not args.model:
             raise ValueError("--model PATH is required with --controller gs-operator")
+        import torch
+
         from ..operator.io import load_model  # torch is imported only here
 
+        # one small forward call per time step: a multi-thread pool costs more than it saves
+        torch.set_num_threads(1)
         model = load_model(args.model)
         return ctl.Controller("gs-operator", predict=model.predict, grid_x=model.grid)
     if args.model:
