@@ -121,7 +121,8 @@ def series_reciprocal(c: np.ndarray) -> np.ndarray:
     L = d
     while L < N:
         L2 = min(2 * L, N)
-        size = sfft.next_fast_len(2 * L2 - 1, real=True)
+        # first L2 terms of (length-L2) x (length-L) products: no wrap-around for size >= L2 + L - 1
+        size = sfft.next_fast_len(L2 + L - 1, real=True)
         Fg = sfft.rfft(g, size, axis=-1)
         e = -sfft.irfft(sfft.rfft(c[:, :L2], size, axis=-1) * Fg, size, axis=-1)[:, :L2]
         e[:, 0] += 2.0
