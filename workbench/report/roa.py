@@ -219,12 +219,13 @@ def _fig_theory(d, path):
             if pts:
                 g, v = zip(*sorted(pts))
                 ax.plot(g, v, "o-", ms=3, label=f"empirical {c}, {s}")
-    for approach, style in (("full-kernel", "k--"), ("gain-only", "k:")):
-        pts = [(dict(plants.from_spec(sp).params)["gamma"], th[approach]["log10_Omega0"])
-               for sp, th in d["theory"].items() if th.get("status") == "ok" and th.get(approach)]
-        if pts:
-            g, v = zip(*sorted(pts))
-            ax.plot(g, v, style, label=f"theory Ω₀, {approach} (best c, B_ν)")
+    for key, variant, color in (("theory", "printed", "k"), ("theory_tight", "tightened", "tab:red")):
+        for approach, style in (("full-kernel", "--"), ("gain-only", ":")):
+            pts = [(dict(plants.from_spec(sp).params)["gamma"], th[approach]["log10_Omega0"])
+                   for sp, th in d[key].items() if th.get("status") == "ok" and th.get(approach)]
+            if pts:
+                g, v = zip(*sorted(pts))
+                ax.plot(g, v, style, color=color, label=f"theory Ω₀, {approach}, {variant} (best c, B_ν)")
     ax.set_xlabel("γ")
     ax.set_ylabel("log10 Ω")
     ax.set_title("Ω(u₀) at the empirical boundary vs the theorems' Ω₀", fontsize=9)
