@@ -143,3 +143,10 @@ def test_bad_input():
         kernels.kernel_from_samples(np.array([1.0, np.nan, 2.0, 3.0]), 0.1)
     with pytest.raises(ValueError, match="non-finite"):
         kernels.solve_kernel(plants.expression("1/(x-0.5)"), [0.0], 10)
+
+
+def test_uncomputed_quantity_is_refused():
+    sol = kernels.solve_kernel(plants.chebyshev(3.0), [0.0], 50, quantities=("k",))
+    assert sol.sup("k") > 0
+    with pytest.raises(ValueError, match="k_nu was not computed"):
+        sol.sup("k_nu")

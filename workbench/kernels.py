@@ -52,7 +52,8 @@ _ROUNDING_FLOOR = 64 * np.finfo(float).eps  # relative error floor of the refere
 class KernelSolution:
     """Kernel k(x, ν), its derivatives and the inverse kernel on the grid x_i = i/n.
 
-    Every array field has shape (len(nus), n+1).  ``error_estimate`` maps each quantity
+    Every array field has shape (len(nus), n+1); quantities not in ``quantities`` were not
+    solved for and hold NaN (``sup`` refuses them).  ``error_estimate`` maps each quantity
     to an estimate of its sup-norm error (the ``reference`` method: the last Romberg
     correction; the ``fft`` method: the difference to the solve on the grid n/2,
     divided by 3, which is the leading O(h²) error term of the trapezoid rule).
@@ -68,6 +69,11 @@ class KernelSolution:
     l_nu: np.ndarray
     method: str = "fft"
     error_estimate: dict = field(default_factory=dict)
+    quantities: tuple[str, ...] = QUANTITIES  # the ones solved for; the other arrays are NaN
+
+    def _require(self, name: str) -> None:
+        if name not in self.quantities:
+            raise ValueError(f"{name} was not computed (solve_kernel(..., quantities={self.quantities}))")
 
     @property
     def n(self) -> int:
@@ -75,6 +81,7 @@ class KernelSolution:
 
     def sup(self, name: str) -> float:
         """sup over the grid and all ν of |quantity|."""
+        self._require(name)
         return float(np.max(np.abs(getattr(self, name))))
 
     def at(self, index: int) -> dict[str, np.ndarray]:
@@ -98,11 +105,14 @@ def _conv(a: np.ndarray, b: np.ndarray, length: int) -> np.ndarray:
     return sfft.irfft(fa * fb, size, axis=-1)[..., :length]
 
 
+def _trapezoid_ends(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """½(a_i b_0 + a_0 b_i): the trapezoid rule is h[(a⊛b)_i - this], ⊛ the discrete convolution."""
+    return 0.5 * (a * b[..., :1] + a[..., :1] * b)
+
+
 def trapezoid_convolution(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
     """Trapezoid rule for (a∗b)(x_i) = ∫₀^{x_i} a(x_i - y) b(y) dy on the grid x_i = i h."""
-    n1 = a.shape[-1]
-    full = _conv(a, b, n1)
-    return h * (full - 0.5 * a * b[..., :1] - 0.5 * a[..., :1] * b)
+    return h * (_conv(a, b, a.shape[-1]) - _trapezoid_ends(a, b))
 
 
 def series_reciprocal(c: np.ndarray) -> np.ndarray:
@@ -157,8 +167,7 @@ class _LowerToeplitzOperator:
 
     def trapezoid(self, a: np.ndarray, FA: np.ndarray, b: np.ndarray, FB: np.ndarray) -> np.ndarray:
         """(a∗b) by the trapezoid rule, from the samples and their transforms."""
-        n1 = a.shape[-1]
-        return self.h * (self.ifft(FA * FB, n1) - 0.5 * a * b[..., :1] - 0.5 * a[..., :1] * b)
+        return self.h * (self.ifft(FA * FB, a.shape[-1]) - _trapezoid_ends(a, b))
 
     def solve(self, f: np.ndarray) -> np.ndarray:
         """y with y_i - h[½ a_i y_0 + Σ_{j=1}^{i-1} a_{i-j} y_j + ½ a_0 y_i] = f_i."""
@@ -195,8 +204,8 @@ def _solve_on_grid(s: dict[str, np.ndarray], h: float, want: tuple[str, ...]) ->
         # β_xν∗k + β_x∗k_ν summed in the frequency domain: one inverse transform.
         conv = h * (
             op.ifft(Fbxnu * Fk + Fbx * Fknu, n1)
-            - 0.5 * (s["beta_xnu"] * k[:, :1] + s["beta_xnu"][:, :1] * k)
-            - 0.5 * (s["beta_x"] * k_nu[:, :1] + s["beta_x"][:, :1] * k_nu)
+            - _trapezoid_ends(s["beta_xnu"], k)
+            - _trapezoid_ends(s["beta_x"], k_nu)
         )
         out["k_xnu"] = -s["beta_xnu"] + s["beta_nu"][:, :1] * k + beta[:, :1] * k_nu + conv
     if "l" in want or "l_nu" in want:
@@ -220,6 +229,22 @@ def kernel_from_samples(beta: np.ndarray, h: float) -> np.ndarray:
         raise ValueError("beta samples contain NaN or inf")
     k = _LowerToeplitzOperator(b2, h).solve(-b2)
     return k[0] if single else k
+
+
+def notebook_kernel(beta: np.ndarray, h: float) -> np.ndarray:
+    """The paper notebook's recursion κ_i = h Σ_{m=1}^{i-1} κ_{i-m} β_m − β_i (κ_0 = −β_0), rows of ``beta``.
+
+    A first-order rectangle rule that drops the m = 0 term, so it is shifted by one cell:
+    κ_i ≈ k(x_i) only to O(h).  Kept to reproduce the notebook (its targets, its
+    simulations); vectorised over rows, O(n²).
+    """
+    b = np.atleast_2d(np.asarray(beta, dtype=float))
+    kappa = np.empty_like(b)
+    kappa[:, 0] = -b[:, 0]
+    for i in range(1, b.shape[1]):
+        s = np.einsum("rj,rj->r", kappa[:, i - 1 : 0 : -1], b[:, 1:i]) if i > 1 else 0.0
+        kappa[:, i] = h * s - b[:, i]
+    return kappa
 
 
 def solve_kernel_direct(beta: np.ndarray, h: float) -> np.ndarray:
@@ -294,7 +319,7 @@ def solve_kernel(
     else:
         raise ValueError(f"unknown method {method!r}; expected 'fft' or 'reference'")
     arrays = {q: res.get(q, np.full((nus.size, n + 1), np.nan)) for q in QUANTITIES}
-    return KernelSolution(x=x, nus=nus, method=method, error_estimate=est, **arrays)
+    return KernelSolution(x=x, nus=nus, method=method, error_estimate=est, quantities=tuple(quantities), **arrays)
 
 
 def _romberg(plant, nus, n, tol, max_levels, quantities):

@@ -128,22 +128,17 @@ class Plant:
 # ---------------------------------------------------------------------------
 
 
-def _sin_ratio(m: Array, theta: Array) -> Array:
-    """sin(mθ)/sin θ, continuous at θ = 0 (value m)."""
-    small = theta < _THETA_SERIES
-    th = np.where(small, 1.0, theta)
-    direct = np.sin(m * th) / np.sin(th)
-    series = m * (1.0 - (m * m - 1.0) * theta * theta / 6.0)
-    return np.where(small, series, direct)
+def _quotients(m: Array, theta: Array, s: Array, c: Array) -> tuple[Array, Array]:
+    """sin(mθ)/sin θ and mθ cos(mθ)/sin θ from s = sin(mθ), c = cos(mθ); both → m at θ = 0.
 
-
-def _theta_cos_ratio(m: Array, theta: Array) -> Array:
-    """mθ cos(mθ)/sin θ, continuous at θ = 0 (value m)."""
+    Below ``_THETA_SERIES`` the Taylor series in θ replaces the 0/0 quotient.
+    """
     small = theta < _THETA_SERIES
-    th = np.where(small, 1.0, theta)
-    direct = m * th * np.cos(m * th) / np.sin(th)
-    series = m * (1.0 - (3.0 * m * m - 1.0) * theta * theta / 6.0)
-    return np.where(small, series, direct)
+    inv_sin = 1.0 / np.sin(np.where(small, 1.0, theta))
+    t2 = theta * theta
+    ratio = np.where(small, m * (1.0 - (m * m - 1.0) * t2 / 6.0), s * inv_sin)
+    tcos = np.where(small, m * (1.0 - (3.0 * m * m - 1.0) * t2 / 6.0), m * theta * c * inv_sin)
+    return ratio, tcos
 
 
 def chebyshev(gamma: float, amplitude: float = 5.0) -> Plant:
@@ -158,7 +153,8 @@ def chebyshev(gamma: float, amplitude: float = 5.0) -> Plant:
     def beta_x(x, nu):
         th = np.arccos(x)
         m = gamma + nu
-        return A * m * _sin_ratio(m, th)
+        ratio, _ = _quotients(m, th, np.sin(m * th), 0.0)
+        return A * m * ratio
 
     def beta_nu(x, nu):
         th = np.arccos(x)
@@ -167,17 +163,16 @@ def chebyshev(gamma: float, amplitude: float = 5.0) -> Plant:
     def beta_xnu(x, nu):
         th = np.arccos(x)
         m = gamma + nu
-        return A * (_sin_ratio(m, th) + _theta_cos_ratio(m, th))
+        mth = m * th
+        ratio, tcos = _quotients(m, th, np.sin(mth), np.cos(mth))
+        return A * (ratio + tcos)
 
     def fused(x, nu):
         th = np.arccos(x)  # (1, N)
         m = gamma + nu  # (M, 1)
         mth = m * th
         s, c = np.sin(mth), np.cos(mth)
-        small = th < _THETA_SERIES
-        inv_sin = 1.0 / np.sin(np.where(small, 1.0, th))
-        ratio = np.where(small, m * (1.0 - (m * m - 1.0) * th * th / 6.0), s * inv_sin)
-        tcos = np.where(small, m * (1.0 - (3.0 * m * m - 1.0) * th * th / 6.0), mth * c * inv_sin)
+        ratio, tcos = _quotients(m, th, s, c)
         return {
             "beta": A * c,
             "beta_x": A * m * ratio,

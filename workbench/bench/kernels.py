@@ -24,7 +24,7 @@ from .. import kernels, plants
 NU = 0.3
 
 
-def notebook_kernel(beta: np.ndarray, h: float) -> np.ndarray:
+def notebook_loop(beta: np.ndarray, h: float) -> np.ndarray:
     """The notebook's loop as written (first order, j = 0 term dropped, built-in sum)."""
     n1 = len(beta)
     k = np.zeros(n1)
@@ -80,7 +80,7 @@ def run(quick: bool = False) -> str:
     plant = plants.exponential()
     ns = [100, 1000] if quick else [100, 1000, 10_000]
     methods = {
-        "notebook": lambda b, h: notebook_kernel(b, h),
+        "notebook": lambda b, h: notebook_loop(b, h),
         "direct": lambda b, h: direct_kernel(b, h),
         "fft": lambda b, h: kernels.kernel_from_samples(b, h),
     }

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 from .. import kernels, plants
+from .kernels import notebook_loop  # the published loop, built-in sum
 from ..operator import data as D
 from ..operator.model import OperatorModel, count_parameters, paper_config
 from ..operator.train import TrainConfig, train
@@ -41,14 +42,6 @@ def _median_time(fn, repeats: int) -> float:
         fn()
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
-
-
-def _notebook_literal(beta: np.ndarray, dx: float) -> np.ndarray:
-    """The notebook's solveKernelFunction loop as published (Python ``sum`` over numpy slices)."""
-    kappa = np.zeros(len(beta))
-    for i in range(0, len(beta)):
-        kappa[i] = sum(kappa[i:0:-1] * beta[0:i]) * dx - beta[i]
-    return np.flip(kappa)
 
 
 def _training(quick: bool) -> tuple[str, OperatorModel]:
@@ -119,10 +112,10 @@ def _prediction(model: OperatorModel, quick: bool, threads: int) -> str:
         t_cached = _median_time(cached, reps)
         t_fft = _median_time(lambda: kernels.kernel_from_samples(beta_n, 1.0 / n), reps)
         t_direct = _median_time(lambda: kernels.solve_kernel_direct(beta_n, 1.0 / n), 3 if n >= 2000 else reps)
-        t_nb = _median_time(lambda: D.notebook_kernel(beta_n[:, 1:], 1.0 / n), 3 if n >= 2000 else reps)
+        t_nb = _median_time(lambda: kernels.notebook_kernel(beta_n[:, 1:], 1.0 / n), 3 if n >= 2000 else reps)
         if threads == 1:  # one run: O(n²) Python-level additions (seconds at n = 10⁴)
             t0 = time.perf_counter()
-            _notebook_literal(beta_n[0, 1:], 1.0 / n)
+            notebook_loop(beta_n[0, 1:], 1.0 / n)
             t_lit = time.perf_counter() - t0
             lit, sp = f"{t_lit * 1e3:.1f} ms", f"{t_lit / t_cached:.0f}x"
         else:

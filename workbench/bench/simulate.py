@@ -22,7 +22,7 @@ import numpy as np
 from .. import plants, roa
 from ..simulate import controllers as ctl
 from ..simulate import grid, initial_condition, simulate
-from .kernels import notebook_kernel
+from .kernels import notebook_loop
 
 
 def _time(fn, repeat: int = 1) -> float:
@@ -52,7 +52,7 @@ def run(quick: bool) -> str:
     rows.append((f"paper GS run, gs-exact, numpy reference, {n_np} steps", t, t * 400_000 / n_np, "(reference)"))
     beta = p3.beta(x, 0.37)
     m = 200
-    t = _time(lambda: [notebook_kernel(beta, 0.01) for _ in range(m)]) / m
+    t = _time(lambda: [notebook_loop(beta, 0.01) for _ in range(m)]) / m
     rows.append(("notebook kernel recursion, one solve at n = 100", t, t * 400_000, "paper: ≈177 s"))
 
     batch = 8 if quick else 64

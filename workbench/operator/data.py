@@ -36,6 +36,7 @@ from scipy.interpolate import CubicSpline
 from tqdm import tqdm
 
 from .. import kernels, plants
+from ..kernels import notebook_kernel
 from .model import paper_grid
 
 DATA_FORMAT = 1
@@ -151,25 +152,6 @@ class Dataset:
             raise ValueError(f"dataset of {n} samples is too small for a test split")
         perm = np.random.default_rng(seed).permutation(n)
         return np.sort(perm[n_test:]), np.sort(perm[:n_test])
-
-
-def notebook_kernel(beta: np.ndarray, h: float) -> np.ndarray:
-    """The paper notebook's recursion κ_i = h Σ_{m=1}^{i-1} κ_{i-m} β_m − β_i (κ_0 = −β_0).
-
-    ``beta``: (m, G) samples on the notebook grid s_j = (j+1) h.  It is a first-order
-    rectangle rule that drops the m = 0 term and is shifted by one cell (the arguments
-    of β_m κ_{i-m} sum to s_i + h), so κ_i ≈ k(s_i) only to O(h).  Vectorised over rows.
-    """
-    b = np.atleast_2d(np.asarray(beta, dtype=float))
-    m, G = b.shape
-    kappa = np.zeros_like(b)
-    for i in range(G):
-        if i >= 2:
-            s = np.einsum("rj,rj->r", kappa[:, i - 1 : 0 : -1], b[:, 1:i])
-        else:
-            s = 0.0
-        kappa[:, i] = h * s - b[:, i]
-    return kappa
 
 
 def _coinciding_n(grid: np.ndarray) -> int | None:

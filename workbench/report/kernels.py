@@ -21,7 +21,6 @@ import mpmath as mp
 import numpy as np
 
 from .. import kernels, plants
-from ..bench.kernels import notebook_kernel
 from ..bounds import estimate_bounds
 from .figures import plot_convergence, plot_kernel_family
 
@@ -82,7 +81,7 @@ def compute(quick: bool) -> dict:
     for g, nu in ((3.0, 0.37), (5.0, 0.04)):
         p = plants.chebyshev(g)
         ref = kernels.solve_kernel(p, [nu], 100, method="reference", quantities=("k",))
-        k_nb = notebook_kernel(p.beta(ref.x, nu), 0.01)
+        k_nb = kernels.notebook_kernel(p.beta(ref.x, nu), 0.01)[0]
         nb.append({"gamma": g, "nu": nu, "max_err": float(np.max(np.abs(k_nb - ref.k[0]))),
                    "sup_k": ref.sup("k"), "k1_ref": float(ref.k[0, -1]), "k1_nb": float(k_nb[-1])})
     return {"rows": rows, "ns": ns, "errs": errs, "orders": orders, "notebook": nb, "n": n}

@@ -80,14 +80,7 @@ def grid(scheme: str, n: int | None = None) -> np.ndarray:
 
 def paper_kernel(beta: np.ndarray) -> np.ndarray:
     """The notebook's recursion κ_i = 0.01 Σ_{m=1}^{i-1} κ_{i-m} β_m − β_i (rows of ``beta``)."""
-    b = np.atleast_2d(np.asarray(beta, dtype=float))
-    kap = np.empty_like(b)
-    kap[:, 0] = -b[:, 0]
-    for i in range(1, b.shape[1]):
-        # Σ_{m=1}^{i-1} κ_{i-m} β_m: κ indices i-1..1 against β indices 1..i-1
-        s = np.einsum("mj,mj->m", kap[:, i - 1 : 0 : -1], b[:, 1:i]) if i > 1 else 0.0
-        kap[:, i] = PAPER_KAPPA_STEP * s - b[:, i]
-    return kap
+    return kernels.notebook_kernel(beta, PAPER_KAPPA_STEP)
 
 
 def accurate_kernel(beta: np.ndarray, h: float) -> np.ndarray:
