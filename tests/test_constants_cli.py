@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import mpmath
 import pytest
 
 from workbench.cli import main
@@ -40,7 +41,11 @@ def test_gain_only_value_below_double_range_is_a_string(capsys):
     assert rc == 0
     d = json.loads(out)
     assert d["eps_star"]["eq"] == "eq:epsilon_start_pbc"
-    assert float(d["eps_star"]["value"]) == 0.0 or "e-326" in d["eps_star"]["value"]  # below 1e-308: a string
+    # below double range: the decimal string carries it (float() of it would give 0.0)
+    value = mpmath.mpf(d["eps_star"]["value"])
+    assert value > 0 and float(mpmath.log10(value)) == pytest.approx(d["eps_star"]["log10"], abs=1e-12)
+    lo, hi = (mpmath.mpf(v) for v in d["eps_star"]["enclosure"])
+    assert 0 < lo <= value <= hi
     assert -326.5 < d["eps_star"]["log10"] < -325.5
 
 
