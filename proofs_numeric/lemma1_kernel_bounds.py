@@ -33,7 +33,7 @@ def check(quick: bool = False) -> list[Claim]:
     for gamma, B_nu in _cases(quick):
         p = plants.chebyshev(gamma)
         b = estimate_bounds(p, B_nu, nx=201 if quick else 801, nnu=101 if quick else 401)
-        B, Bnu, Bx, Bxnu = b.vector
+        B, Bnu, Bx, Bxnu = b.upper
         nus = np.linspace(-B_nu, B_nu, 11 if quick else 41)
         sol = kernels.solve_kernel(p, nus, 100, method="reference", tol=1e-10)
         x = sol.x[None, :]

@@ -14,7 +14,8 @@ def test_chebyshev_bounds_closed_form():
     assert b.B_beta_nu == pytest.approx(A * np.pi / 2, rel=1e-9)
     assert b.B_beta_x == pytest.approx(A * (g + B_nu) ** 2, rel=1e-12)
     assert b.B_beta_xnu == pytest.approx(2 * A * (g + B_nu), rel=1e-12)
-    assert b.vector == (b.B_beta, b.B_beta_nu, b.B_beta_x, b.B_beta_xnu)
+    assert b.sampled == (b.B_beta, b.B_beta_nu, b.B_beta_x, b.B_beta_xnu)
+    assert b.upper == tuple(v + b.errors[n] for v, n in zip(b.sampled, ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")))
 
 
 def test_lipschitz_of_exponential_plant():

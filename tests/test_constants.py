@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 from workbench.constants import chain_for, constants, optimal_c
 from workbench.constants.casadi_ import elasticities, log_sweep, log_values
 from workbench.constants.evaluate import run_mpmath
+from workbench.verdict import Verdict
 
 PAPER = ("5", "7.85398", "48.0155", "30.9529")
 SMALL = (0.1, 0.1, 0.1, 0.1)
@@ -155,7 +156,7 @@ def test_bounds_object_is_accepted():
     from workbench.plants import chebyshev
 
     b = estimate_bounds(chebyshev(3.0), 0.1)
-    assert constants("full-kernel", 1.0, b, 0.1).to_json()["bounds"] == list(b.vector)
+    assert constants("full-kernel", 1.0, b, 0.1).to_json()["bounds"] == list(b.upper)
 
 
 def test_tightened_with_sups_uses_the_smaller_bound():
@@ -174,7 +175,7 @@ def test_zero_radicand_is_reported_as_undecided_not_nan():
     sups = {"k": 0.01, "k_nu": 1.0, "k_x": 0.01, "k_xnu": 1e-9, "l": 0.01, "l_nu": 0.01}
     r = constants("gain-only", 1.0, SMALL, 1.0, "tightened", sups=sups)
     assert not r.ok
-    assert r.failure.step == "eps2" and r.failure.status == "undecided"
+    assert r.failure.step == "eps2" and r.failure.status is Verdict.UNDECIDED
     assert "c/16" in r.failure.inequality
     assert "eps_star" not in r.values and "R2" in r.values
     js = r.to_json()
@@ -194,14 +195,14 @@ def test_negative_radicand_is_reported_by_step_and_inequality():
         Step("y", y, sp.sqrt(x) + 1, "eq:y", "y = √x + 1"),
     ))
     values, failure, _ = run_arb(ch, {"c": 2.0})
-    assert failure is not None and failure.step == "x" and failure.status == "false"  # x = -1 ≤ 0
+    assert failure is not None and failure.step == "x" and failure.status is Verdict.FAIL  # x = -1 ≤ 0
     values, failure, _ = run_arb(ch, {"c": 0.5})
     assert failure is None and float(values["y"].mid()) == pytest.approx(1 + math.sqrt(0.5))
     ch2 = Chain("test", "printed", False, (Step("y", y, sp.sqrt(1 - c) + 2, "eq:y", "y"),))
     values, failure, _ = run_arb(ch2, {"c": 3.0})
-    assert failure.step == "y" and failure.status == "false" and "radicand" in failure.inequality
+    assert failure.step == "y" and failure.status is Verdict.FAIL and "radicand" in failure.inequality
     values, failure = run_mpmath(ch2, {"c": 3.0})
-    assert failure.step == "y" and failure.status == "false"
+    assert failure.step == "y" and failure.status is Verdict.FAIL
 
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -279,12 +280,12 @@ def test_optimal_c_with_accuracy_constraint():
 def test_printed_gain_only_constants_violate_the_restored_bracket():
     """Finding: with Γ̄₁² restored in eq. I21_bound_pbc, the printed (R₀, ε*) make the w_x(0)² bracket
     negative at small bounds and large B_ν; the corrected ε* brings it to exactly 0 (boundary)."""
-    from workbench.constants.analysis import printed_gain_only_bracket
+    from workbench.studies.constants import printed_gain_only_bracket
 
     p = printed_gain_only_bracket(1.0, SMALL, 100.0, "printed")
     q = printed_gain_only_bracket(1.0, SMALL, 100.0, "corrected")
-    assert p.holds is False
-    assert q.holds is not False  # exactly 0 up to rounding: ε₂ is defined by equality
+    assert p.verdict is Verdict.FAIL
+    assert q.verdict is not Verdict.FAIL  # exactly 0 up to rounding: ε₂ is defined by equality
     # recompute the printed bracket in double from the hand-computed chain
     h = _gain_only_by_hand(1.0, SMALL, 100.0, corrected=False)
     val = 1 / 16 - math.e * h["R0"] * (4 * h["eps_star"] ** 2 * h["Gamma1_bar"] ** 2 + 2 * h["Omega_bar"] ** 2)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import pytest
 
 from workbench.constants import constants
-from workbench.constants.analysis import monotonicity_scan
+from workbench.studies.constants import monotonicity_scan
 
 BASES = [(5.0, 7.853981633974483, 48.05, 31.0), (0.1, 0.1, 0.1, 0.1), (2.0, 0.3, 9.0, 1.5)]
 CS = (1.0, 2.0, 6.0)

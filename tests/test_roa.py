@@ -144,7 +144,7 @@ def test_bad_input():
 
 def test_plant_spec_round_trip():
     for p in (plants.chebyshev(3.3, 4.0), plants.exponential(1.0, 0.5, -1.0, 1.0), plants.expression("x*nu + 1")):
-        q = plants.from_spec(roa.plant_spec(p))
+        q = plants.from_spec(plants.to_spec(p))
         x = np.linspace(0, 1, 7)
         np.testing.assert_array_equal(p.beta(x, 0.3), q.beta(x, 0.3))
 

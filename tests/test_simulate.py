@@ -5,7 +5,8 @@ import pytest
 import scipy.linalg as sl
 
 from workbench import kernels, plants
-from workbench.simulate import Controller, convergence, grid, initial_condition, schemes, simulate
+from workbench.simulate import Controller, grid, initial_condition, schemes, simulate
+from workbench.studies import convergence
 from workbench.simulate import _compiled as cc
 
 CONTROLLERS4 = ["open", "linear", "gs-exact", "gs-table"]

@@ -1,0 +1,34 @@
+"""workbench: verification and analysis of neural-operator gain-scheduled PDE backstepping.
+
+The user API (torch is imported only by the jobs that use a network):
+
+* plants: :class:`Plant`, :class:`PlantFamily`, :class:`CompactSet`, :func:`from_spec`,
+  :func:`to_spec` — β(x, ν) of eq. `ut_def` (``workbench.plants``);
+* :func:`estimate_bounds` → :class:`Bounds` — B̆ and K, sampled (``workbench.bounds``);
+* :func:`solve_kernel` → :class:`KernelSolution` — eq. `kernel` (``workbench.kernels``);
+* :func:`constants` → :class:`Constants` — Theorems 3 and 5; ε* is the step ``eps_star``
+  (``workbench.constants``);
+* :func:`certify` → :class:`Certificate` — a network against ε*(c) (``workbench.certify``);
+* :func:`simulate` → :class:`SimResult` — the closed loop (``workbench.simulate``);
+* :func:`roa_sweep` → :class:`RoaResult` — empirical regions of attraction (``workbench.roa``);
+* :class:`Verdict` — PASS / FAIL / UNDECIDED and the exit codes (``workbench.verdict``).
+"""
+
+from __future__ import annotations
+
+# The names below shadow the sub-packages of the same name: ``workbench.constants`` is the
+# function; import from the package with ``from workbench.constants import ...``.
+from .bounds import Bounds, estimate_bounds
+from .constants import Constants, constants
+from .errors import InputError
+from .kernels import KernelSolution, solve_kernel
+from .plants import CompactSet, Plant, PlantFamily, from_spec, to_spec
+from .roa import RoaResult, roa_sweep
+from .simulate import SimResult, simulate
+from .verdict import Verdict
+
+__all__ = [
+    "Plant", "PlantFamily", "CompactSet", "from_spec", "to_spec", "Bounds", "estimate_bounds",
+    "KernelSolution", "solve_kernel", "Constants", "constants", "SimResult", "simulate",
+    "RoaResult", "roa_sweep", "Verdict", "InputError",
+]

@@ -24,9 +24,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
+from .errors import InputError, InputTypeError
 from .plants import Plant
 
 FUNCTIONS = ("beta", "beta_nu", "beta_x", "beta_xnu")
+FUNCTION_BOUNDS = ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")
 
 
 @dataclass(frozen=True)
@@ -48,9 +50,17 @@ class Bounds:
     lipschitz: dict = field(default_factory=dict)
 
     @property
-    def vector(self) -> tuple[float, float, float, float]:
-        """B̆ = (B_β, B_βν, B_βx, B_βxν), the order used by the paper and the constants engine."""
+    def sampled(self) -> tuple[float, float, float, float]:
+        """The sampled maxima (B_β, B_βν, B_βx, B_βxν) themselves, before the error estimate."""
         return (self.B_beta, self.B_beta_nu, self.B_beta_x, self.B_beta_xnu)
+
+    @property
+    def upper(self) -> tuple[float, float, float, float]:
+        """B̆ = (B_β, B_βν, B_βx, B_βxν) to use as the theorems' hypothesis: each sampled sup
+        plus its error estimate, in the order of the paper and the constants engine.  This is
+        the one bound vector every consumer reads (an estimate, not an enclosure: for sound
+        verdicts use :func:`workbench.certify.beta_enclosure.rigorous_bounds`)."""
+        return tuple(float(v + self.errors.get(n, 0.0)) for v, n in zip(self.sampled, FUNCTION_BOUNDS))
 
     def to_json(self) -> dict:
         return {
@@ -143,16 +153,16 @@ def estimate_bounds(
 ) -> Bounds:
     """B̆ and K of ``plant`` over [0,1] × [-B_nu, B_nu] by dense sampling plus local refinement."""
     if not isinstance(plant, Plant):
-        raise TypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
+        raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
     try:
         B_nu = float(B_nu)
     except (TypeError, ValueError):
-        raise ValueError(f"B_nu must be a positive number, got {B_nu!r}") from None
+        raise InputError(f"B_nu must be a positive number, got {B_nu!r}") from None
     if not (np.isfinite(B_nu) and B_nu > 0):
-        raise ValueError(f"B_nu must be a positive finite number (half-width of the nu range), got {B_nu!r}")
+        raise InputError(f"B_nu must be a positive finite number (half-width of the nu range), got {B_nu!r}")
     for name, v, lo in (("nx", nx, 3), ("nnu", nnu, 3), ("n_sub", n_sub, 3), ("n_refine", n_refine, 1)):
         if not isinstance(v, (int, np.integer)) or v < lo:
-            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+            raise InputError(f"{name} must be an integer >= {lo}, got {v!r}")
     values, errors, argmax, lips = {}, {}, {}, {}
     keys = {"beta": "B_beta", "beta_nu": "B_beta_nu", "beta_x": "B_beta_x", "beta_xnu": "B_beta_xnu"}
     lip_err = {}

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.fft as sfft
 
+from .errors import InputError, InputTypeError
 from .plants import Plant
 
 QUANTITIES = ("k", "k_nu", "k_x", "k_xnu", "l", "l_nu")
@@ -73,7 +74,7 @@ class KernelSolution:
 
     def _require(self, name: str) -> None:
         if name not in self.quantities:
-            raise ValueError(f"{name} was not computed (solve_kernel(..., quantities={self.quantities}))")
+            raise InputError(f"{name} was not computed (solve_kernel(..., quantities={self.quantities}))")
 
     @property
     def n(self) -> int:
@@ -156,7 +157,7 @@ class _LowerToeplitzOperator:
         c = -h * a[:, :n]
         c[:, 0] = 1.0 - 0.5 * h * a[:, 0]
         if np.any(c[:, 0] == 0.0):
-            raise ValueError("grid too coarse: 1 - h*beta(0)/2 vanishes; increase n")
+            raise InputError("grid too coarse: 1 - h*beta(0)/2 vanishes; increase n")
         self.G = sfft.rfft(series_reciprocal(c), self.L, axis=-1)
 
     def fft(self, v: np.ndarray) -> np.ndarray:
@@ -224,9 +225,9 @@ def kernel_from_samples(beta: np.ndarray, h: float) -> np.ndarray:
     single = b.ndim == 1
     b2 = np.atleast_2d(b)
     if b2.shape[-1] < 3:
-        raise ValueError(f"beta samples need at least 3 grid points, got {b2.shape[-1]}")
+        raise InputError(f"beta samples need at least 3 grid points, got {b2.shape[-1]}")
     if not np.all(np.isfinite(b2)):
-        raise ValueError("beta samples contain NaN or inf")
+        raise InputError("beta samples contain NaN or inf")
     k = _LowerToeplitzOperator(b2, h).solve(-b2)
     return k[0] if single else k
 
@@ -267,14 +268,14 @@ def solve_kernel_direct(beta: np.ndarray, h: float) -> np.ndarray:
 
 def _check_inputs(plant: Plant, nus, n: int) -> np.ndarray:
     if not isinstance(plant, Plant):
-        raise TypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
+        raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-        raise ValueError(f"n must be an integer >= 2 (grid x_i = i/n), got {n!r}")
+        raise InputError(f"n must be an integer >= 2 (grid x_i = i/n), got {n!r}")
     nus = np.atleast_1d(np.asarray(nus, dtype=float))
     if nus.ndim != 1 or nus.size == 0:
-        raise ValueError("nus must be a non-empty 1-D array of scheduling values")
+        raise InputError("nus must be a non-empty 1-D array of scheduling values")
     if not np.all(np.isfinite(nus)):
-        raise ValueError("nus must be finite (got NaN or inf)")
+        raise InputError("nus must be finite (got NaN or inf)")
     return nus
 
 
@@ -304,20 +305,20 @@ def solve_kernel(
     nus = _check_inputs(plant, nus, n)
     bad = [q for q in quantities if q not in QUANTITIES]
     if bad:
-        raise ValueError(f"unknown kernel quantities {bad}; expected a subset of {QUANTITIES}")
+        raise InputError(f"unknown kernel quantities {bad}; expected a subset of {QUANTITIES}")
     x = np.arange(n + 1) / n
     if method == "fft":
         res = _solve_on_grid(_sample(plant, n, nus), 1.0 / n, quantities)
         est = {}
         if error_estimate:
             if n % 2:
-                raise ValueError("error_estimate needs an even n")
+                raise InputError("error_estimate needs an even n")
             coarse = _solve_on_grid(_sample(plant, n // 2, nus), 2.0 / n, quantities)
             est = {q: float(np.max(np.abs(res[q][:, ::2] - coarse[q]))) / 3.0 for q in quantities}
     elif method == "reference":
         res, est = _romberg(plant, nus, n, tol, max_levels, quantities)
     else:
-        raise ValueError(f"unknown method {method!r}; expected 'fft' or 'reference'")
+        raise InputError(f"unknown method {method!r}; expected 'fft' or 'reference'")
     arrays = {q: res.get(q, np.full((nus.size, n + 1), np.nan)) for q in QUANTITIES}
     return KernelSolution(x=x, nus=nus, method=method, error_estimate=est, quantities=tuple(quantities), **arrays)
 
@@ -325,9 +326,9 @@ def solve_kernel(
 def _romberg(plant, nus, n, tol, max_levels, quantities):
     """Richardson extrapolation of the trapezoid solution (error expansion in h², h⁴, ...)."""
     if not (tol > 0 and np.isfinite(tol)):
-        raise ValueError(f"tol must be a positive number, got {tol!r}")
+        raise InputError(f"tol must be a positive number, got {tol!r}")
     if max_levels < 2:
-        raise ValueError("max_levels must be >= 2")
+        raise InputError("max_levels must be >= 2")
     table: list[dict[str, list[np.ndarray]]] = []
     est: dict[str, float] = {}
     for level in range(max_levels):

@@ -67,7 +67,7 @@ def run(quick: bool) -> str:
     gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
     shapes = ("const",) if quick else ("const", "sin:1", "random:1")
     ctrls = ("linear", "gs-exact") if quick else ("open", "linear", "gs-exact", "gs-table")
-    specs = [roa.plant_spec(plants.chebyshev(g)) for g in gammas]
+    specs = [plants.to_spec(plants.chebyshev(g)) for g in gammas]
     n_pts = len(gammas) * len(shapes) * len(ctrls)
     full = 72 / n_pts
     sweeps = [("accurate n = 100", roa.SimSettings("accurate", 100))]

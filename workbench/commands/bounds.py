@@ -27,5 +27,5 @@ def run(args) -> int:
     print(f"plant {plant.describe()}  on [0,1] x [-{b.B_nu:g}, {b.B_nu:g}]", file=sys.stderr)
     for name in ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu", "K"):
         print(f"  {name:11s} = {getattr(b, name):.10g}   (refinement moved it by {b.errors[name]:.2g})", file=sys.stderr)
-    print(f"  bounds vector (for `workbench constants --bounds`): {','.join(f'{v:.10g}' for v in b.vector)}", file=sys.stderr)
+    print(f"  bounds vector (for `workbench constants --bounds`): {','.join(f'{v:.10g}' for v in b.upper)}", file=sys.stderr)
     return 0

@@ -9,41 +9,62 @@ import sys
 
 import numpy as np
 
+from ..errors import InputError
 from .. import plants
 
 
 def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "chebyshev") -> None:
-    """--plant chebyshev|exponential with its parameters, or --beta EXPRESSION."""
+    """--plant FAMILY with every registered family's parameters, or --beta EXPRESSION."""
     g = parser.add_argument_group("plant")
-    g.add_argument("--plant", choices=["chebyshev", "exponential"], default=None,
+    choices = [name for name in plants.FAMILIES if name != "expression"]
+    g.add_argument("--plant", choices=choices, default=None,
                    help=f"recirculation family (default: {default}; ignored with --beta)")
-    g.add_argument("--gamma", type=float, default=3.0, help="Chebyshev γ (default 3)")
-    g.add_argument("--amplitude", type=float, default=5.0, help="Chebyshev amplitude A (default 5)")
-    g.add_argument("--a0", type=float, default=1.0, help="exponential: a(ν) = a0 + a1 ν")
-    g.add_argument("--a1", type=float, default=0.5)
-    g.add_argument("--lam0", type=float, default=-1.0, help="exponential: λ(ν) = lam0 + lam1 ν")
-    g.add_argument("--lam1", type=float, default=1.0)
+    for fam in plants.FAMILIES.values():
+        for prm in fam.parameters:
+            if fam.name == "expression":
+                continue
+            kind = float if prm.kind == "float" else str
+            g.add_argument(f"--{prm.name.replace('_', '-')}", dest=prm.name, type=kind, default=None,
+                           help=f"{fam.name}: {prm.help}" + (f" (default {prm.default})" if prm.default is not None else ""))
     g.add_argument("--beta", default=None, metavar="EXPR",
                    help='β as a sympy expression in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)"')
     parser.set_defaults(_plant_default=default)
 
 
 def plant_from_args(args: argparse.Namespace) -> plants.Plant:
+    """The plant the --plant/--beta arguments name; a parameter of another family is an error."""
     if args.beta is not None:
         if args.plant is not None:
-            raise ValueError("give either --plant or --beta, not both")
+            raise InputError("give either --plant or --beta, not both")
+        kind = "expression"
+    else:
+        kind = args.plant or args._plant_default
+    fam = plants.family(kind)
+    own = {p.name for p in fam.parameters}
+    for other in plants.FAMILIES.values():
+        for prm in other.parameters:
+            if prm.name not in own and other.name != "expression" and getattr(args, prm.name, None) is not None:
+                raise InputError(f"--{prm.name.replace('_', '-')} belongs to the {other.name} family, "
+                                 f"not to --plant {kind}")
+    if kind == "expression":
         return plants.expression(args.beta)
-    kind = args.plant or args._plant_default
-    if kind == "chebyshev":
-        return plants.chebyshev(args.gamma, args.amplitude)
-    if kind == "exponential":
-        return plants.exponential(args.a0, args.a1, args.lam0, args.lam1)
-    raise ValueError(f"--plant must be chebyshev or exponential, got {kind!r}")
+    return fam.build(**{p.name: getattr(args, p.name, None) for p in fam.parameters})
+
+
+def parse_range(text: str, name: str) -> tuple[float, float]:
+    """``LO:HI`` → (lo, hi), finite with lo < hi, or an InputError naming ``name``."""
+    try:
+        lo, hi = (float(v) for v in str(text).split(":"))
+    except ValueError:
+        raise InputError(f"{name} must be LO:HI with numbers, got {text!r} (write {name}=-1:1 when LO < 0)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"{name} must satisfy LO < HI (finite), got {text!r}")
+    return lo, hi
 
 
 def positive_float(name: str, value: float) -> float:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        raise InputError(f"{name} must be a positive finite number, got {value!r}")
     return float(value)
 
 

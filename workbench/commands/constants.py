@@ -17,8 +17,10 @@ import sys
 
 import numpy as np
 
+from ..errors import InputError
 from ..constants import constants, optimal_c
 from ..constants.chain import APPROACHES, BOUND_NAMES, VARIANTS
+from ..verdict import Verdict, combine
 from .common import add_plant_arguments, plant_from_args, positive_float, print_json
 
 MAIN = ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")
@@ -44,7 +46,7 @@ def register(sub) -> None:
 def _parse_bounds(text: str) -> tuple[str, ...]:
     parts = [t.strip() for t in text.split(",")]
     if len(parts) != 4:
-        raise ValueError(f"--bounds must be 4 comma-separated numbers B_beta,B_beta_nu,B_beta_x,B_beta_xnu, got {text!r}")
+        raise InputError(f"--bounds must be 4 comma-separated numbers B_beta,B_beta_nu,B_beta_x,B_beta_xnu, got {text!r}")
     for name, t in zip(BOUND_NAMES, parts):
         positive_float(f"--bounds ({name})", _float(f"--bounds ({name})", t))
     return tuple(parts)
@@ -54,7 +56,7 @@ def _float(name: str, t: str) -> float:
     try:
         return float(t)
     except ValueError:
-        raise ValueError(f"{name} must be a number, got {t!r}") from None
+        raise InputError(f"{name} must be a number, got {t!r}") from None
 
 
 def _parse_c(text: str):
@@ -64,14 +66,14 @@ def _parse_c(text: str):
         return [text.strip()], False
     parts = text.split(":")
     if len(parts) != 3:
-        raise ValueError(f"--c must be a number or LO:HI:N, got {text!r}")
+        raise InputError(f"--c must be a number or LO:HI:N, got {text!r}")
     lo, hi = positive_float("--c (LO)", _float("--c", parts[0])), positive_float("--c (HI)", _float("--c", parts[1]))
     try:
         n = int(parts[2])
     except ValueError:
-        raise ValueError(f"--c LO:HI:N needs an integer N ≥ 1, got {parts[2]!r}") from None
+        raise InputError(f"--c LO:HI:N needs an integer N ≥ 1, got {parts[2]!r}") from None
     if n < 1 or hi < lo:
-        raise ValueError(f"--c LO:HI:N needs N ≥ 1 and HI ≥ LO, got {text!r}")
+        raise InputError(f"--c LO:HI:N needs N ≥ 1 and HI ≥ LO, got {text!r}")
     return [float(v) for v in np.linspace(lo, hi, n)], True
 
 
@@ -80,7 +82,7 @@ def _inputs(args):
     plant_given = args.plant is not None or args.beta is not None
     if args.bounds is not None:
         if plant_given:
-            raise ValueError("give either --bounds or a plant (--plant/--beta), not both")
+            raise InputError("give either --bounds or a plant (--plant/--beta), not both")
         return _parse_bounds(args.bounds), None, None
     from ..bounds import estimate_bounds
     from ..constants import measured_sups
@@ -88,7 +90,7 @@ def _inputs(args):
     plant = plant_from_args(args)
     B_nu = positive_float("--B-nu", _float("--B-nu", args.B_nu))
     b = estimate_bounds(plant, B_nu)
-    vec = tuple(float(v + b.errors.get(n, 0.0)) for v, n in zip(b.vector, BOUND_NAMES))
+    vec = b.upper
     sups = measured_sups(plant, B_nu) if args.variant == "tightened" else None
     return vec, sups, plant.describe()
 
@@ -120,11 +122,8 @@ def run(args) -> int:
 
 
 def _exit_code(results) -> int:
-    if any(r.failure is not None and r.failure.status == "false" for r in results):
-        return 1
-    if any(r.failure is not None for r in results):
-        return 2
-    return 0
+    """FAIL (1) if a chain's precondition fails, UNDECIDED (2) if one cannot be decided, else 0."""
+    return combine(Verdict.PASS if r.failure is None else r.failure.status for r in results).exit_code
 
 
 def _print_table(r) -> None:
@@ -143,17 +142,17 @@ def _optimize(args, bounds, sups, plant) -> int:
     if args.c_range is not None:
         parts = args.c_range.split(":")
         if len(parts) != 2:
-            raise ValueError(f"--c-range must be LO:HI, got {args.c_range!r}")
+            raise InputError(f"--c-range must be LO:HI, got {args.c_range!r}")
         c_range = (positive_float("--c-range LO", _float("--c-range", parts[0])),
                    positive_float("--c-range HI", _float("--c-range", parts[1])))
     eps = args.epsilon
     if eps is not None:
-        from ..constants.casadi_ import _log_positive
+        from ..constants.casadi_ import log_positive
 
         try:
-            _log_positive("--epsilon", eps)
+            log_positive("--epsilon", eps)
         except ValueError:
-            raise ValueError(f"--epsilon must be a positive number (decimal, may be below 1e-308), got {eps!r}") from None
+            raise InputError(f"--epsilon must be a positive number (decimal, may be below 1e-308), got {eps!r}") from None
     o = optimal_c(args.approach, bounds, float(args.B_nu), args.variant, sups, epsilon=eps, c_range=c_range)
     obj = {"approach": args.approach, "variant": args.variant, "B_nu": float(args.B_nu), "bounds": list(bounds),
            "optimum": o.to_json()}

@@ -6,8 +6,9 @@ import sys
 
 import numpy as np
 
+from ..errors import InputError
 from ..kernels import QUANTITIES, solve_kernel
-from .common import add_plant_arguments, plant_from_args, print_json
+from .common import parse_range, add_plant_arguments, plant_from_args, print_json
 
 
 def register(sub) -> None:
@@ -26,20 +27,10 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _parse_range(text: str) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise ValueError(f"--nu-range must be LO:HI with numbers, got {text!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-        raise ValueError(f"--nu-range must satisfy LO < HI (finite), got {text!r}")
-    return lo, hi
-
-
 def run(args) -> int:
     plant = plant_from_args(args)
     if not np.isfinite(args.nu):
-        raise ValueError(f"--nu must be finite, got {args.nu}")
+        raise InputError(f"--nu must be finite, got {args.nu}")
     sol = solve_kernel(plant, [args.nu], args.n, method=args.method, tol=args.tol,
                        error_estimate=(args.method == "fft" and args.n % 2 == 0))
     one = sol.at(0)
@@ -49,7 +40,7 @@ def run(args) -> int:
     if args.plot:
         from ..report.figures import plot_kernel_family
 
-        lo, hi = _parse_range(args.nu_range) if args.nu_range else (args.nu - 0.5, args.nu + 0.5)
+        lo, hi = parse_range(args.nu_range, "--nu-range") if args.nu_range else (args.nu - 0.5, args.nu + 0.5)
         fam = solve_kernel(plant, np.linspace(lo, hi, 41), min(args.n, 1000), quantities=("k",))
         plot_kernel_family(fam, args.plot, title=f"k(x, ν) for {plant.name} {dict(plant.params)}")
         print(f"wrote {args.plot}", file=sys.stderr)

@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 
+from ..errors import InputError
 from .common import add_plant_arguments, plant_from_args, print_json
 
 # Tiny sizes for --quick (CI / smoke tests): seconds, not minutes.
@@ -20,9 +21,9 @@ def _sizes(text: str, name: str) -> tuple[int, ...]:
     try:
         vals = tuple(int(v) for v in text.split(",") if v.strip())
     except ValueError:
-        raise ValueError(f"{name} must be comma-separated positive integers, got {text!r}") from None
+        raise InputError(f"{name} must be comma-separated positive integers, got {text!r}") from None
     if not vals or any(v < 1 for v in vals):
-        raise ValueError(f"{name} must be comma-separated positive integers, got {text!r}")
+        raise InputError(f"{name} must be comma-separated positive integers, got {text!r}")
     return vals
 
 
@@ -30,9 +31,9 @@ def _range(text: str, name: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
-        raise ValueError(f"{name} must be LO:HI with numbers, got {text!r}") from None
+        raise InputError(f"{name} must be LO:HI with numbers, got {text!r}") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
-        raise ValueError(f"{name} must satisfy LO <= HI (finite), got {text!r}")
+        raise InputError(f"{name} must satisfy LO <= HI (finite), got {text!r}")
     return lo, hi
 
 
@@ -113,7 +114,7 @@ def register(sub) -> None:
 
 def _positive(name: str, v):
     if v is not None and v < 1:
-        raise ValueError(f"{name} must be a positive integer, got {v}")
+        raise InputError(f"{name} must be a positive integer, got {v}")
     return v
 
 
@@ -129,7 +130,7 @@ def run_train(args: argparse.Namespace) -> int:
     quick = QUICK if args.quick else {}
     G = _positive("--grid-points", args.grid_points)
     if G < 3:
-        raise ValueError(f"--grid-points must be >= 3, got {G}")
+        raise InputError(f"--grid-points must be >= 3, got {G}")
     grid = tuple(np.linspace(1.0 / G, 1.0, G).tolist())
     n_gamma = _positive("--n-gamma", args.n_gamma) or quick.get("n_gamma", 100)
     if args.family != "chebyshev":
@@ -175,7 +176,7 @@ def run_predict(args: argparse.Namespace) -> int:
     from ..operator.io import load_model
 
     if not np.isfinite(args.nu):
-        raise ValueError(f"--nu must be finite, got {args.nu}")
+        raise InputError(f"--nu must be finite, got {args.nu}")
     model = load_model(args.model)
     plant = plant_from_args(args)
     k = model.predict_plant(plant, [args.nu])[0]

@@ -8,6 +8,7 @@ import pathlib
 import sys
 import time
 
+from ..errors import InputError
 from ..report import REPORTS
 
 
@@ -24,7 +25,7 @@ def run(args) -> int:
     names = args.names or list(REPORTS)
     unknown = [n for n in names if n not in REPORTS]
     if unknown:
-        raise ValueError(f"unknown report {unknown[0]!r}; expected one of {', '.join(REPORTS)}")
+        raise InputError(f"unknown report {unknown[0]!r}; expected one of {', '.join(REPORTS)}")
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[str]] = {}

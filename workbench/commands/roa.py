@@ -9,27 +9,27 @@ from __future__ import annotations
 import pathlib
 import sys
 
+from ..errors import InputError
 from .. import plants, roa
 from ..simulate import controllers as ctl
 from ..simulate import schemes
-from .common import add_plant_arguments, plant_from_args, print_json
-from .simulate import parse_range
+from .common import parse_range, add_plant_arguments, plant_from_args, print_json
 
 
 def _floats(text: str, name: str) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise ValueError(f"{name} must be a comma-separated list of numbers, got {text!r}") from None
+        raise InputError(f"{name} must be a comma-separated list of numbers, got {text!r}") from None
     if not vals:
-        raise ValueError(f"{name} must list at least one number")
+        raise InputError(f"{name} must list at least one number")
     return vals
 
 
 def _names(text: str, name: str) -> list[str]:
     vals = [v.strip() for v in text.split(",") if v.strip()]
     if not vals:
-        raise ValueError(f"{name} must list at least one entry")
+        raise InputError(f"{name} must list at least one entry")
     return vals
 
 
@@ -68,12 +68,13 @@ def register(sub) -> None:
 
 def run(args) -> int:
     if args.gammas is not None:
-        plant_list = [plants.chebyshev(g, args.amplitude) for g in _floats(args.gammas, "--gammas")]
+        plant_list = [plants.family("chebyshev").build(gamma=g, amplitude=args.amplitude)
+                      for g in _floats(args.gammas, "--gammas")]
     else:
         plant_list = [plant_from_args(args)]
-    specs = [roa.plant_spec(p) for p in plant_list]
+    specs = [plants.to_spec(p) for p in plant_list]
     if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be a positive integer, got {args.workers}")
+        raise InputError(f"--workers must be a positive integer, got {args.workers}")
     settings = roa.SimSettings(scheme=args.scheme, n=(args.n or 100) if args.scheme == "accurate" else args.n,
                                dt=args.dt, kernel=args.kernel,
                                table_range=parse_range(args.table_range, "--table-range"),
@@ -82,7 +83,7 @@ def run(args) -> int:
     crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega)
     controllers = _names(args.controllers, "--controllers")
     if ("gs-operator" in controllers) != (args.model is not None):
-        raise ValueError("--model PATH is required with (and only with) the gs-operator controller")
+        raise InputError("--model PATH is required with (and only with) the gs-operator controller")
     if args.model is not None:
         from ..operator.io import load_model
 

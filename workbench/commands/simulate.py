@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import sys
 
+from ..errors import InputError
 from ..simulate import controllers as ctl
 from ..simulate import initial, schemes
 from ..simulate.run import ENGINES, simulate
-from .common import add_plant_arguments, plant_from_args, print_json
+from .common import parse_range, add_plant_arguments, plant_from_args, print_json
 
 
 def register(sub) -> None:
@@ -41,41 +42,20 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def parse_range(text: str, name: str) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise ValueError(f"{name} must be LO:HI with numbers, got {text!r}") from None
-    if not (lo < hi) or lo != lo or hi != hi or abs(lo) == float("inf") or abs(hi) == float("inf"):
-        raise ValueError(f"{name} must satisfy LO < HI (finite), got {text!r}")
-    return lo, hi
-
-
 def controller_from_args(args) -> ctl.Controller:
-    if args.controller == "gs-operator":
-        if not args.model:
-            raise ValueError("--model PATH is required with --controller gs-operator")
-        import torch
-
-        from ..operator.io import load_model  # torch is imported only here
-
-        # one small forward call per time step: a multi-thread pool costs more than it saves
-        torch.set_num_threads(1)
-        model = load_model(args.model)
-        return ctl.Controller("gs-operator", predict=model.predict, grid_x=model.grid)
-    if args.model:
-        raise ValueError("--model is only used with --controller gs-operator")
-    if args.controller == "gs-table":
-        return ctl.Controller("gs-table", kernel=args.kernel, table_range=parse_range(args.table_range, "--table-range"),
-                              table_points=args.table_points)
-    return ctl.Controller(args.controller, kernel=args.kernel)
+    if args.controller == "gs-operator" and not args.model:
+        raise InputError("--model PATH is required with --controller gs-operator")
+    if args.model and args.controller != "gs-operator":
+        raise InputError("--model is only used with --controller gs-operator")
+    return ctl.make(args.controller, kernel=args.kernel, model=args.model,
+                    table_range=parse_range(args.table_range, "--table-range"), table_points=args.table_points)
 
 
 def run(args) -> int:
     plant = plant_from_args(args)
     controller = controller_from_args(args)
     if args.scheme == "paper" and args.n is not None:
-        raise ValueError("--n applies to the accurate scheme only (the paper scheme has 100 nodes)")
+        raise InputError("--n applies to the accurate scheme only (the paper scheme has 100 nodes)")
     x = schemes.grid(args.scheme, args.n)
     u0 = initial.initial_condition(args.ic, x)
     res = simulate(plant, controller, u0, scheme=args.scheme, dt=args.dt, T=args.T, n=args.n,

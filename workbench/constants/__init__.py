@@ -16,7 +16,7 @@ elasticities, IPOPT), ``sups`` (measured kernel sups), ``errata``, ``result``.
 
 from .api import chain_for as chain_for
 from .api import constants as constants
-from .api import cross_check as cross_check
+from .cross_check import cross_check as cross_check
 from .chain import APPROACHES as APPROACHES
 from .chain import VARIANTS as VARIANTS
 from .errata import ERRATA as ERRATA

@@ -10,40 +10,42 @@ from __future__ import annotations
 import math
 from typing import Mapping
 
-import flint
 
+
+from ..errors import InputError
 from . import full_kernel, gain_only
 from .chain import APPROACHES, BOUND_NAMES, SUP_NAMES, VARIANTS, Chain
-from .evaluate import decimal_string, enclosure_strings, log10_of, run_arb
+from ..balls import decimal_string, enclosure_strings, log10_of
+from .evaluate import run_arb
 from .result import ConstantValue, Constants
 
 
 def _number(name: str, v, *, positive: bool = True) -> float | str:
     """Validate one scalar input: a finite positive float or decimal string."""
     if isinstance(v, bool):
-        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+        raise InputError(f"{name} must be a positive finite number, got {v!r}")
     if isinstance(v, str):
         try:
             f = float(v)
         except ValueError:
-            raise ValueError(f"{name} must be a positive finite number, got {v!r}") from None
+            raise InputError(f"{name} must be a positive finite number, got {v!r}") from None
         keep = v.strip()
     else:
         try:
             f = float(v)
         except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a positive finite number, got {v!r}") from None
+            raise InputError(f"{name} must be a positive finite number, got {v!r}") from None
         keep = f
     if not math.isfinite(f) or (positive and not f > 0):
-        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+        raise InputError(f"{name} must be a positive finite number, got {v!r}")
     return keep
 
 
 def chain_for(approach: str, variant: str = "printed", with_sups: bool = False) -> Chain:
     if approach not in APPROACHES:
-        raise ValueError(f"approach must be one of {', '.join(APPROACHES)}, got {approach!r}")
+        raise InputError(f"approach must be one of {', '.join(APPROACHES)}, got {approach!r}")
     if variant not in VARIANTS:
-        raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+        raise InputError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
     module = full_kernel if approach == "full-kernel" else gain_only
     return module.chain(variant, with_sups)
 
@@ -52,57 +54,24 @@ def check_inputs(approach, c, bounds, B_nu, variant, sups) -> dict:
     """Validate and collect the inputs as name → float or decimal string."""
     chain_for(approach, variant)  # validates approach / variant
     cc = _number("c", c)
-    if hasattr(bounds, "vector"):  # a workbench.bounds.Bounds
-        bounds = bounds.vector
+    if hasattr(bounds, "upper"):  # a workbench.bounds.Bounds
+        bounds = bounds.upper
     if approach == "gain-only" and float(cc) < 1:
-        raise ValueError(f"c must be ≥ 1 for the gain-only approach (Lemma 9), got {c!r}")
+        raise InputError(f"c must be ≥ 1 for the gain-only approach (Lemma 9), got {c!r}")
     if isinstance(bounds, (str, bytes)) or not hasattr(bounds, "__len__") or len(bounds) != 4:
-        raise ValueError(f"bounds must be the 4 numbers (B_beta, B_beta_nu, B_beta_x, B_beta_xnu), got {bounds!r}")
+        raise InputError(f"bounds must be the 4 numbers (B_beta, B_beta_nu, B_beta_x, B_beta_xnu), got {bounds!r}")
     numbers = {"c": cc, "B_nu": _number("B_nu", B_nu)}
     for name, v in zip(BOUND_NAMES, bounds):
         numbers[name] = _number(f"bounds[{name}]", v)
     if sups is not None:
         if variant != "tightened":
-            raise ValueError(f"sups are only used by variant 'tightened', got variant {variant!r}")
+            raise InputError(f"sups are only used by variant 'tightened', got variant {variant!r}")
         if not isinstance(sups, Mapping) or set(sups) != set(SUP_NAMES):
             got = sorted(sups) if isinstance(sups, Mapping) else type(sups).__name__
-            raise ValueError(f"sups must be a mapping with exactly the keys {', '.join(SUP_NAMES)}, got {got}")
+            raise InputError(f"sups must be a mapping with exactly the keys {', '.join(SUP_NAMES)}, got {got}")
         for k in SUP_NAMES:
             numbers[f"sup_{k}"] = _number(f"sups[{k}]", sups[k])
     return numbers
-
-
-def cross_check(approach: str, c, bounds, B_nu, variant: str = "printed", sups: Mapping | None = None) -> dict:
-    """Arb vs mpmath (60 digits) vs CasADi (double, log domain) for every constant.
-
-    Returns {"mpmath_in_enclosure": bool, "max_rel_log_casadi": float, "worst": name}: the
-    mpmath value must lie in the Arb ball (widened by 1e-50 relative) and CasADi's ln X
-    must match mpmath's within 1e-8 relative (the issue's tolerance).
-    """
-    import mpmath
-
-    from .casadi_ import log_values
-    from .evaluate import run_mpmath
-
-    r = constants(approach, c, bounds, B_nu, variant, sups)
-    numbers = check_inputs(approach, c, bounds, B_nu, variant, sups)
-    mp_vals, failure = run_mpmath(chain_for(approach, variant, sups is not None), numbers)
-    if r.failure is not None or failure is not None:
-        raise ValueError(f"cross_check needs a chain that evaluates: {(r.failure or failure).message()}")
-    lv = log_values(approach, float(numbers["c"]), [float(numbers[n]) for n in BOUND_NAMES], float(numbers["B_nu"]),
-                    variant, None if sups is None else {k: float(v) for k, v in sups.items()})
-    inside, worst, worst_name = True, 0.0, ""
-    with mpmath.workdps(60):
-        for name, ball in r.balls.items():
-            mid = mpmath.mpf(ball.mid().str(60, radius=False, more=True))
-            rad = mpmath.mpf(ball.rad().str(20, radius=False, more=True))
-            if abs(mp_vals[name] - mid) > rad + abs(mid) * mpmath.mpf(10) ** -50:
-                inside = False
-            ln = float(mpmath.log(mp_vals[name]))
-            rel = abs(lv[name] - ln) / max(1.0, abs(ln))
-            if rel > worst:
-                worst, worst_name = rel, name
-    return {"mpmath_in_enclosure": inside, "max_rel_log_casadi": worst, "worst": worst_name}
 
 
 def constants(approach: str, c, bounds, B_nu, variant: str = "printed", sups: Mapping | None = None) -> Constants:

@@ -32,6 +32,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from ..errors import InputError
 from .api import chain_for, check_inputs, constants
 from .chain import BOUND_NAMES, SUP_NAMES, Chain, c as C_SYM, B_nu as BNU_SYM
 from .result import OptimalC
@@ -51,12 +52,12 @@ class _Builder:
             return self.logs[e.name]
         if isinstance(e, sp.Rational):
             if e <= 0:
-                raise ValueError(f"log of a non-positive constant {e}")
+                raise InputError(f"log of a non-positive constant {e}")
             return ca.SX(math.log(float(e)))
         if isinstance(e, sp.Mul):
             coeff, rest = e.as_coeff_Mul()
             if coeff < 0:
-                raise ValueError(f"log of a negative product {e}")
+                raise InputError(f"log of a negative product {e}")
             out = ca.SX(math.log(float(coeff))) if coeff != 1 else ca.SX(0)
             for a in sp.Mul.make_args(rest):
                 out = out + self.L(a)
@@ -212,14 +213,14 @@ def elasticities(approach, c, bounds, B_nu, variant="printed", sups=None, names=
     return out
 
 
-def _log_positive(name: str, v) -> float:
+def log_positive(name: str, v) -> float:
     """ln v for a positive number given as float or decimal string (may be below 1e-308)."""
     try:
         x = mpmath.mpf(v) if isinstance(v, str) else mpmath.mpf(float(v))
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive finite number, got {v!r}") from None
+        raise InputError(f"{name} must be a positive finite number, got {v!r}") from None
     if not (mpmath.isfinite(x) and x > 0):
-        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+        raise InputError(f"{name} must be a positive finite number, got {v!r}")
     return float(mpmath.log(x))
 
 
@@ -237,10 +238,10 @@ def optimal_c(approach, bounds, B_nu, variant="printed", sups=None, epsilon=None
     c_lo, c_hi = c_range or default_c_range(approach)
     check_inputs(approach, c_lo, bounds, B_nu, variant, sups)
     if not (math.isfinite(c_hi) and c_hi > c_lo):
-        raise ValueError(f"c_range must be (lo, hi) with hi > lo, got {c_range!r}")
+        raise InputError(f"c_range must be (lo, hi) with hi > lo, got {c_range!r}")
     log_eps = None
     if epsilon is not None:
-        log_eps = _log_positive("epsilon", epsilon)
+        log_eps = log_positive("epsilon", epsilon)
     chain = chain_for(approach, variant, sups is not None)
     i_om, i_eps = chain.names.index("Omega0"), chain.names.index("eps_star")
     logB, bnu, logS = _args(bounds, B_nu, sups)

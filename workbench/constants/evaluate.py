@@ -24,6 +24,8 @@ import flint
 import mpmath
 import sympy as sp
 
+from ..balls import arb_precision
+from ..verdict import Verdict
 from .chain import Chain
 
 MIN_CORRECT_BITS = 53
@@ -34,22 +36,22 @@ MPMATH_DPS = 60
 
 @dataclass(frozen=True)
 class Failure:
-    """A precondition that does not hold (``status="false"``) or cannot be decided
-    at the maximum precision (``status="undecided"``) at step ``step``."""
+    """A precondition that does not hold (``status=Verdict.FAIL``) or cannot be decided
+    at the maximum precision (``status=Verdict.UNDECIDED``) at step ``step``."""
 
     step: str
     eq: str
     inequality: str
-    status: str
+    status: Verdict
     value: str
 
     def message(self) -> str:
-        verdict = "fails" if self.status == "false" else "cannot be decided"
+        verdict = "fails" if self.status is Verdict.FAIL else "cannot be decided"
         return f"step {self.step} ({self.eq}): {self.inequality} {verdict} (value {self.value})"
 
     def to_json(self) -> dict:
         return {"step": self.step, "eq": self.eq, "inequality": self.inequality,
-                "status": self.status, "value": self.value, "message": self.message()}
+                "status": str(self.status), "value": self.value, "message": self.message()}
 
 
 class _Stop(Exception):
@@ -174,7 +176,7 @@ def _compile(expr: sp.Expr, B, radicand_checks: bool = True):
             b = fb(env)
             s = B.sign(b)
             if s is not True:
-                raise _Stop(text, "false" if s is False else "undecided", B.fmt(b))
+                raise _Stop(text, Verdict.FAIL if s is False else Verdict.UNDECIDED, B.fmt(b))
             return b
         if ex == sp.Rational(1, 2):
             return lambda env: B.sqrt(checked(env))
@@ -257,18 +259,18 @@ def run(chain: Chain, inputs: dict, backend: str) -> tuple[dict, Failure | None]
                 v = g(env)
                 s = B.sign(v)
                 if s is not True:
-                    raise _Stop(text, "false" if s is False else "undecided", B.fmt(v))
+                    raise _Stop(text, Verdict.FAIL if s is False else Verdict.UNDECIDED, B.fmt(v))
             if cs.kind == "fixed_point":
                 val = (_fixed_point_arb if backend == "arb" else _fixed_point_mp)(cs, env)
             else:
                 val = cs.f(env)
             s = B.sign(val)
             if s is not True:
-                raise _Stop(f"{cs.name} > 0", "false" if s is False else "undecided", B.fmt(val))
+                raise _Stop(f"{cs.name} > 0", Verdict.FAIL if s is False else Verdict.UNDECIDED, B.fmt(val))
         except _Stop as stop:
             return values, Failure(cs.name, cs.eq, stop.inequality, stop.status, stop.value)
         except ZeroDivisionError:
-            return values, Failure(cs.name, cs.eq, "denominator ≠ 0", "false", "0")
+            return values, Failure(cs.name, cs.eq, "denominator ≠ 0", Verdict.FAIL, "0")
         env[cs.sym] = val
         values[cs.name] = val
     return values, None
@@ -296,19 +298,15 @@ def _to_arb(v):
 
 def run_arb(chain: Chain, numbers: dict) -> tuple[dict, Failure | None, int]:
     """Arb evaluation with precision escalation; returns (values, failure, bits used)."""
-    old = flint.ctx.prec
     prec = START_PREC
-    try:
-        while True:
-            flint.ctx.prec = prec
+    while True:
+        with arb_precision(prec):
             values, failure = run(chain, arb_inputs(chain, numbers), "arb")
-            settled = failure is None or failure.status == "false"
+            settled = failure is None or failure.status is Verdict.FAIL
             accurate = all(v.rel_accuracy_bits() >= MIN_CORRECT_BITS for v in values.values())
-            if (settled and accurate) or prec >= MAX_PREC:
-                return values, failure, prec
-            prec *= 2
-    finally:
-        flint.ctx.prec = old
+        if (settled and accurate) or prec >= MAX_PREC:
+            return values, failure, prec
+        prec *= 2
 
 
 def run_mpmath(chain: Chain, numbers: dict) -> tuple[dict, Failure | None]:
@@ -316,62 +314,4 @@ def run_mpmath(chain: Chain, numbers: dict) -> tuple[dict, Failure | None]:
         return run(chain, mp_inputs(chain, numbers), "mpmath")
 
 
-# ----------------------------------------------------------------------------- ball helpers
-def decide_less(a, b):
-    """Three-valued a < b for Arb balls: True, False, or None (overlap: undecided)."""
-    if a < b:
-        return True
-    if a >= b:
-        return False
-    return None
-
-
-def decimal_string(x, digits: int = 17) -> str:
-    """The midpoint of ball ``x`` as a decimal string with ``digits`` significant digits."""
-    return x.mid().str(digits, radius=False, more=True)
-
-
-def _nudge(s: str, down: bool, digits: int) -> str:
-    """Move the decimal string s one unit in its last (``digits``-th) place outward.
-
-    Pure integer arithmetic on mantissa and exponent, so exponents of any size work
-    (the gain-only constants reach 10^(10^23) for B_β = 50).
-    """
-    text = s.strip().lower()
-    neg = text.startswith("-")
-    text = text.lstrip("+-")
-    mant, _, exp = text.partition("e")
-    e10 = int(exp) if exp else 0
-    whole, _, frac = mant.partition(".")
-    digits_str = (whole + frac).lstrip("0")
-    if not digits_str:
-        return s
-    # value = int(digits_str) * 10^(e10 - len(frac))
-    n = int(digits_str)
-    scale = e10 - len(frac)
-    extra = len(digits_str) - digits
-    if extra < 0:  # pad to `digits` significant digits
-        n *= 10 ** (-extra)
-        scale += extra
-        extra = 0
-    ulp = 10**extra
-    away = (not down) != neg  # move away from zero?
-    n = n + ulp if away else n - ulp
-    sign = "-" if neg else ""
-    if n <= 0:
-        return "0"
-    d = str(n)
-    e_out = scale + len(d) - 1
-    return f"{sign}{d[0]}.{d[1:]}e{e_out:+d}"
-
-
-def enclosure_strings(x, digits: int = 17) -> tuple[str, str]:
-    """Decimal strings (lo, hi) with lo ≤ every point of the ball ≤ hi (rounded outward)."""
-    lo = x.lower().str(digits, radius=False, more=True)
-    hi = x.upper().str(digits, radius=False, more=True)
-    return _nudge(lo, True, digits), _nudge(hi, False, digits)
-
-
-def log10_of(x) -> float:
-    """log₁₀ of a positive ball's midpoint (a float: log10 always fits a double)."""
-    return float((x.mid().log() / flint.arb(10).log()).mid())
+# Ball helpers live in workbench.balls (one owner); re-exported for the chain code.

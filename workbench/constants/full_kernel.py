@@ -49,6 +49,7 @@ from functools import lru_cache
 
 import sympy as sp
 
+from ..errors import InputError
 from .chain import SUP, Chain, Step, B_beta, B_beta_nu, B_beta_x, B_beta_xnu, B_nu, c, sym
 
 E = sp.exp
@@ -101,10 +102,10 @@ def chain(variant: str, with_sups: bool = False) -> Chain:
     ``with_sups`` (tightened only): the chain also reads the measured sups S_k, S_kν, ...
     """
     if variant not in ("printed", "corrected", "tightened"):
-        raise ValueError(f"variant must be printed, corrected or tightened, got {variant!r}")
+        raise InputError(f"variant must be printed, corrected or tightened, got {variant!r}")
     tight = variant == "tightened"
     if with_sups and not tight:
-        raise ValueError("measured sups are only used by the 'tightened' variant")
+        raise InputError("measured sups are only used by the 'tightened' variant")
     S = SUP
     steps: list[Step] = []
     add = steps.append

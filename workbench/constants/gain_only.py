@@ -41,6 +41,7 @@ from functools import lru_cache
 
 import sympy as sp
 
+from ..errors import InputError
 from .chain import SUP, Chain, Step, B_beta, B_beta_nu, B_beta_x, B_beta_xnu, B_nu, c, sym
 from .full_kernel import _k_nu_formula, _k_xnu_formula
 
@@ -79,11 +80,11 @@ LEMMA9 = "lemma:lyap_loc_estimate_pbc"
 def chain(variant: str, with_sups: bool = False) -> Chain:
     """The ordered steps of Theorem 5's constants for ``variant`` (see module docstring)."""
     if variant not in ("printed", "corrected", "tightened"):
-        raise ValueError(f"variant must be printed, corrected or tightened, got {variant!r}")
+        raise InputError(f"variant must be printed, corrected or tightened, got {variant!r}")
     tight = variant == "tightened"
     fixed = variant in ("corrected", "tightened")
     if with_sups and not tight:
-        raise ValueError("measured sups are only used by the 'tightened' variant")
+        raise InputError("measured sups are only used by the 'tightened' variant")
     S = SUP
 
     def m(expr, name):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..verdict import Verdict
 from .evaluate import Failure
 
 
@@ -72,7 +73,7 @@ class Constants:
             "c": self.c,
             "B_nu": self.B_nu,
             "bounds": list(self.bounds),
-            "status": "ok" if self.failure is None else ("failed" if self.failure.status == "false" else "undecided"),
+            "status": "ok" if self.failure is None else ("failed" if self.failure.status is Verdict.FAIL else "undecided"),
             "failure": None if self.failure is None else self.failure.to_json(),
             "precision_bits": self.precision_bits,
         }

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
 from ..bounds import estimate_bounds
 from ..kernels import solve_kernel
 
@@ -25,11 +26,11 @@ KERNEL_QUANTITIES = ("k", "k_nu", "k_x", "k_xnu")
 def measured_sups(plant, B_nu, n: int = 128, m: int = 41) -> dict[str, float]:
     """{"k", "k_nu", "k_x", "k_xnu", "l", "l_nu"} → measured sup-norm (errors included)."""
     if not (isinstance(B_nu, (int, float)) and math.isfinite(B_nu) and B_nu > 0):
-        raise ValueError(f"B_nu must be a positive finite number, got {B_nu!r}")
+        raise InputError(f"B_nu must be a positive finite number, got {B_nu!r}")
     if not (isinstance(n, int) and n >= 8):
-        raise ValueError(f"n must be an integer ≥ 8, got {n!r}")
+        raise InputError(f"n must be an integer ≥ 8, got {n!r}")
     if not (isinstance(m, int) and m >= 3):
-        raise ValueError(f"m must be an integer ≥ 3, got {m!r}")
+        raise InputError(f"m must be an integer ≥ 3, got {m!r}")
     coarse = solve_kernel(plant, np.linspace(-B_nu, B_nu, m), n, method="reference", quantities=KERNEL_QUANTITIES)
     fine = solve_kernel(plant, np.linspace(-B_nu, B_nu, 2 * m - 1), 2 * n, method="reference",
                         quantities=KERNEL_QUANTITIES)
@@ -41,6 +42,6 @@ def measured_sups(plant, B_nu, n: int = 128, m: int = 41) -> dict[str, float]:
     out["k"] += h / 2 * out["k_x"] + dnu / 2 * out["k_nu"]
     out["k_nu"] += h / 2 * out["k_xnu"]
     b = estimate_bounds(plant, B_nu)
-    out["l"] = float(b.B_beta + b.errors.get("B_beta", 0.0))
-    out["l_nu"] = float(b.B_beta_nu + b.errors.get("B_beta_nu", 0.0))
+    out["l"] = b.upper[0]
+    out["l_nu"] = b.upper[1]
     return {k: float(out[k]) for k in ("k", "k_nu", "k_x", "k_xnu", "l", "l_nu")}

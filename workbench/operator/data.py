@@ -35,6 +35,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from tqdm import tqdm
 
+from ..errors import InputError, InputTypeError
 from .. import kernels, plants
 from ..kernels import notebook_kernel
 from .model import paper_grid
@@ -69,28 +70,28 @@ class DataConfig:
         for name in ("gamma_range", "nu_range"):
             r = tuple(float(v) for v in getattr(self, name))
             if len(r) != 2 or not all(np.isfinite(r)) or r[0] > r[1]:
-                raise ValueError(f"{name} must be (low, high) finite with low <= high, got {getattr(self, name)!r}")
+                raise InputError(f"{name} must be (low, high) finite with low <= high, got {getattr(self, name)!r}")
             object.__setattr__(self, name, r)
         for name in ("n_gamma", "n_nu"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+                raise InputError(f"{name} must be a positive integer, got {v!r}")
         object.__setattr__(self, "grid", tuple(float(v) for v in self.grid))
         g = np.asarray(self.grid)
         if g.size < 3 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0) or g[0] < 0 or g[-1] > 1:
-            raise ValueError("grid must be >= 3 strictly increasing points in [0, 1]")
+            raise InputError("grid must be >= 3 strictly increasing points in [0, 1]")
         if self.targets not in ("solver", "notebook"):
-            raise ValueError(f"targets must be 'solver' or 'notebook', got {self.targets!r}")
+            raise InputError(f"targets must be 'solver' or 'notebook', got {self.targets!r}")
         if self.targets == "notebook":
             h = g[1] - g[0]
             if not np.allclose(np.diff(g), h, rtol=0, atol=1e-12) or not np.isclose(g[0], h, atol=1e-12):
-                raise ValueError("targets='notebook' needs the notebook grid h, 2h, …, 1 (e.g. linspace(0.01, 1, 100))")
+                raise InputError("targets='notebook' needs the notebook grid h, 2h, …, 1 (e.g. linspace(0.01, 1, 100))")
         if self.family != "chebyshev":
             plants.from_spec(self.family)  # validates the spec
             if self.n_gamma != 1:
-                raise ValueError(f"a fixed plant family ({self.family!r}) needs n_gamma = 1, got {self.n_gamma}")
+                raise InputError(f"a fixed plant family ({self.family!r}) needs n_gamma = 1, got {self.n_gamma}")
         if not np.isfinite(self.amplitude):
-            raise ValueError("amplitude must be finite")
+            raise InputError("amplitude must be finite")
 
     @property
     def size(self) -> int:
@@ -145,11 +146,11 @@ class Dataset:
     def split(self, test_fraction: float = 0.1, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Seeded random train/test index split (the paper: 90/10 over all pairs)."""
         if not 0.0 < test_fraction < 1.0:
-            raise ValueError(f"test_fraction must be in (0, 1), got {test_fraction!r}")
+            raise InputError(f"test_fraction must be in (0, 1), got {test_fraction!r}")
         n = len(self)
         n_test = max(1, int(round(test_fraction * n)))
         if n_test >= n:
-            raise ValueError(f"dataset of {n} samples is too small for a test split")
+            raise InputError(f"dataset of {n} samples is too small for a test split")
         perm = np.random.default_rng(seed).permutation(n)
         return np.sort(perm[n_test:]), np.sort(perm[:n_test])
 
@@ -234,7 +235,7 @@ def _from_arrays(config: DataConfig, arrays: dict[str, np.ndarray]) -> Dataset:
         want = (N,) if a in ("gamma", "nu") else (N, G)
         if a not in arrays or arrays[a].shape != want:
             got = arrays[a].shape if a in arrays else "missing"
-            raise ValueError(f"dataset array {a!r} must have shape {want}, got {got}")
+            raise InputError(f"dataset array {a!r} must have shape {want}, got {got}")
     te = arrays["_target_error"]
     return Dataset(
         config=config,
@@ -254,7 +255,7 @@ def generate(config: DataConfig, cache_dir: str | os.PathLike | None = DEFAULT_C
     from safetensors.numpy import load_file, save_file
 
     if not isinstance(config, DataConfig):
-        raise TypeError(f"config must be a DataConfig, got {type(config).__name__}")
+        raise InputTypeError(f"config must be a DataConfig, got {type(config).__name__}")
     path = None
     if cache_dir is not None:
         path = pathlib.Path(cache_dir) / f"{config.key()}.safetensors"

@@ -31,6 +31,7 @@ from collections.abc import Mapping
 
 import torch
 
+from ..errors import InputError
 from .model import ACTIVATIONS, DeepONet, ModelConfig, OperatorModel, paper_grid
 
 LAYOUTS = {
@@ -47,18 +48,18 @@ def _mlp_sizes(state: Mapping[str, torch.Tensor], part: str) -> tuple[int, ...]:
         if m and m.group(1) == part:
             layers.setdefault(int(m.group(2)), {})[m.group(3)] = t
     if not layers:
-        raise ValueError(f"state_dict has no {part}.linears.* tensors")
+        raise InputError(f"state_dict has no {part}.linears.* tensors")
     if sorted(layers) != list(range(len(layers))):
-        raise ValueError(f"state_dict {part} layers must be numbered 0..{len(layers) - 1}, got {sorted(layers)}")
+        raise InputError(f"state_dict {part} layers must be numbered 0..{len(layers) - 1}, got {sorted(layers)}")
     sizes: list[int] = []
     for i in range(len(layers)):
         w, b = layers[i].get("weight"), layers[i].get("bias")
         if w is None or b is None:
-            raise ValueError(f"state_dict is missing {part}.linears.{i}.{'weight' if w is None else 'bias'}")
+            raise InputError(f"state_dict is missing {part}.linears.{i}.{'weight' if w is None else 'bias'}")
         if w.ndim != 2 or b.ndim != 1 or b.shape[0] != w.shape[0]:
-            raise ValueError(f"{part}.linears.{i}: weight {tuple(w.shape)} and bias {tuple(b.shape)} do not form a Linear layer")
+            raise InputError(f"{part}.linears.{i}: weight {tuple(w.shape)} and bias {tuple(b.shape)} do not form a Linear layer")
         if sizes and sizes[-1] != w.shape[1]:
-            raise ValueError(f"{part}.linears.{i} takes {w.shape[1]} inputs but the previous layer gives {sizes[-1]}")
+            raise InputError(f"{part}.linears.{i} takes {w.shape[1]} inputs but the previous layer gives {sizes[-1]}")
         if not sizes:
             sizes.append(int(w.shape[1]))
         sizes.append(int(w.shape[0]))
@@ -68,29 +69,29 @@ def _mlp_sizes(state: Mapping[str, torch.Tensor], part: str) -> tuple[int, ...]:
 def convert_state_dict(state: Mapping, layout: str = "paper-notebook", activation: str = "relu") -> OperatorModel:
     """Build an :class:`OperatorModel` from a DeepXDE ``DeepONetCartesianProd`` state_dict."""
     if layout not in LAYOUTS:
-        raise ValueError(f"--layout must be one of {sorted(LAYOUTS)}, got {layout!r}")
+        raise InputError(f"--layout must be one of {sorted(LAYOUTS)}, got {layout!r}")
     if activation not in ACTIVATIONS:
-        raise ValueError(f"--activation must be one of {ACTIVATIONS}, got {activation!r}")
+        raise InputError(f"--activation must be one of {ACTIVATIONS}, got {activation!r}")
     if not isinstance(state, Mapping):
-        raise ValueError(f"expected a state_dict (a mapping of names to tensors), got {type(state).__name__}")
+        raise InputError(f"expected a state_dict (a mapping of names to tensors), got {type(state).__name__}")
     if "model_state_dict" in state and isinstance(state["model_state_dict"], Mapping):
         state = state["model_state_dict"]
     bad = [k for k, v in state.items() if not isinstance(k, str) or not isinstance(v, torch.Tensor)]
     if bad:
-        raise ValueError(f"state_dict entries must be tensors keyed by name; offending keys {bad[:5]}")
+        raise InputError(f"state_dict entries must be tensors keyed by name; offending keys {bad[:5]}")
     b_keys = [k for k in state if k == "b" or re.fullmatch(r"b\.\d+", k)]
     if b_keys not in (["b"], ["b.0"]):
-        raise ValueError(f"expected one scalar bias 'b' or 'b.0' (single-output DeepONet), found {sorted(b_keys)}")
+        raise InputError(f"expected one scalar bias 'b' or 'b.0' (single-output DeepONet), found {sorted(b_keys)}")
     b = state[b_keys[0]]
     if b.numel() != 1:
-        raise ValueError(f"bias {b_keys[0]} must be a scalar, got shape {tuple(b.shape)}")
+        raise InputError(f"bias {b_keys[0]} must be a scalar, got shape {tuple(b.shape)}")
     unexpected = [k for k in state if k not in b_keys and not _KEY.match(k)]
     if unexpected:
-        raise ValueError(f"state_dict has keys a DeepONetCartesianProd does not: {sorted(unexpected)[:5]}")
+        raise InputError(f"state_dict has keys a DeepONetCartesianProd does not: {sorted(unexpected)[:5]}")
     branch, trunk = _mlp_sizes(state, "branch"), _mlp_sizes(state, "trunk")
     grid = paper_grid()
     if branch[0] != grid.size + 1:
-        raise ValueError(f"layout {layout!r} needs a branch input of {grid.size + 1} (100 β samples + ν), got {branch[0]}")
+        raise InputError(f"layout {layout!r} needs a branch input of {grid.size + 1} (100 β samples + ν), got {branch[0]}")
     config = ModelConfig(
         branch=branch, trunk=trunk, activation=activation, grid=tuple(grid.tolist()), **LAYOUTS[layout]
     )
@@ -99,7 +100,7 @@ def convert_state_dict(state: Mapping, layout: str = "paper-notebook", activatio
     ours["b"] = b.reshape(())
     for k, v in ours.items():
         if not torch.all(torch.isfinite(v)):
-            raise ValueError(f"state_dict tensor {k} contains NaN or inf")
+            raise InputError(f"state_dict tensor {k} contains NaN or inf")
     net.load_state_dict({k: v.detach().to(torch.float32) for k, v in ours.items()}, strict=True)
     net.eval()
     meta = {
@@ -118,7 +119,7 @@ def load_deepxde(path, layout: str = "paper-notebook", activation: str = "relu")
         state = torch.load(str(p), map_location="cpu", weights_only=True)
     except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, AttributeError, ImportError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ValueError(
+        raise InputError(
             f"STATE.pt: {p} refused: not a plain tensor state_dict loadable with weights_only=True ({first})"
         ) from None
     model = convert_state_dict(state, layout, activation)

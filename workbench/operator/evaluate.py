@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .data import TARGETS, DataConfig, Dataset, generate
 from .model import OperatorModel, derivatives_from_samples
 
@@ -63,7 +64,7 @@ def default_eval_config(model: OperatorModel, n_gamma: int = 10, n_nu: int = 20,
 def evaluate_on(model: OperatorModel, data: Dataset) -> Evaluation:
     """Per-term errors of ``model`` on ``data`` (its grid must be the model's)."""
     if len(data.config.grid) != len(model.config.grid) or not np.allclose(data.config.grid, model.config.grid, atol=1e-12):
-        raise ValueError("evaluation data must be sampled on the model grid")
+        raise InputError("evaluation data must be sampled on the model grid")
     pred = derivatives_from_samples(model, data.beta, data.beta_nu, data.nu)
     terms = {}
     for q in TARGETS:

@@ -25,6 +25,7 @@ import platform
 import numpy as np
 import torch
 
+from ..errors import InputError
 from .model import DeepONet, ModelConfig, OperatorModel, count_parameters
 
 FORMAT = "workbench-deeponet"
@@ -74,13 +75,13 @@ def read_json(path: pathlib.Path, what: str) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"{what}: {path} does not exist")
     if path.stat().st_size > _MAX_JSON:
-        raise ValueError(f"{what}: {path} is larger than {_MAX_JSON} bytes; not a sidecar")
+        raise InputError(f"{what}: {path} is larger than {_MAX_JSON} bytes; not a sidecar")
     try:
         obj = json.loads(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{what}: {path} is not valid JSON ({exc})") from None
+        raise InputError(f"{what}: {path} is not valid JSON ({exc})") from None
     if not isinstance(obj, dict):
-        raise ValueError(f"{what}: {path} must hold a JSON object")
+        raise InputError(f"{what}: {path} must hold a JSON object")
     return obj
 
 
@@ -109,13 +110,13 @@ def load_tensors(path: pathlib.Path, sha256: str | None, what: str) -> dict[str,
     if sha256 is not None:
         got = sha256_file(path)
         if got != sha256:
-            raise ValueError(
+            raise InputError(
                 f"{what}: {path} is corrupt or does not belong to this sidecar (sha256 {got[:16]}…, expected {sha256[:16]}…)"
             )
     try:
         return load_file(str(path))
     except Exception as exc:  # safetensors raises SafetensorError and others on bad headers
-        raise ValueError(f"{what}: {path} is not a readable safetensors file ({exc})") from None
+        raise InputError(f"{what}: {path} is not a readable safetensors file ({exc})") from None
 
 
 def save_model(model: OperatorModel, path, extra: dict | None = None) -> pathlib.Path:
@@ -143,17 +144,17 @@ def _check_state(state: dict[str, torch.Tensor], net: DeepONet, where: pathlib.P
     missing = sorted(set(expected) - set(state))
     unexpected = sorted(set(state) - set(expected))
     if missing or unexpected:
-        raise ValueError(
+        raise InputError(
             f"weights {where} do not match the architecture: missing {missing[:5]}, unexpected {unexpected[:5]}"
         )
     for name, ref in expected.items():
         t = state[name]
         if tuple(t.shape) != tuple(ref.shape):
-            raise ValueError(f"weights {where}: {name} has shape {tuple(t.shape)}, architecture needs {tuple(ref.shape)}")
+            raise InputError(f"weights {where}: {name} has shape {tuple(t.shape)}, architecture needs {tuple(ref.shape)}")
         if t.dtype not in (torch.float32, torch.float64):
-            raise ValueError(f"weights {where}: {name} has dtype {t.dtype}, expected float32 or float64")
+            raise InputError(f"weights {where}: {name} has dtype {t.dtype}, expected float32 or float64")
         if not torch.all(torch.isfinite(t)):
-            raise ValueError(f"weights {where}: {name} contains NaN or inf")
+            raise InputError(f"weights {where}: {name} contains NaN or inf")
 
 
 def load_model(path) -> OperatorModel:
@@ -165,19 +166,19 @@ def load_model(path) -> OperatorModel:
     d = _dir_of(path)
     sidecar = read_json(d / SIDECAR, "model sidecar")
     if sidecar.get("format") != FORMAT:
-        raise ValueError(f"model sidecar {d / SIDECAR}: format must be {FORMAT!r}, got {sidecar.get('format')!r}")
+        raise InputError(f"model sidecar {d / SIDECAR}: format must be {FORMAT!r}, got {sidecar.get('format')!r}")
     if sidecar.get("format_version") != FORMAT_VERSION:
-        raise ValueError(f"model sidecar: format_version {sidecar.get('format_version')!r} is not supported (expected {FORMAT_VERSION})")
+        raise InputError(f"model sidecar: format_version {sidecar.get('format_version')!r} is not supported (expected {FORMAT_VERSION})")
     try:
         config = ModelConfig.from_json(sidecar.get("architecture"))
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"model sidecar {d / SIDECAR}: bad architecture: {exc}") from None
+        raise InputError(f"model sidecar {d / SIDECAR}: bad architecture: {exc}") from None
     w = sidecar.get("weights")
     if not isinstance(w, dict) or not isinstance(w.get("file"), str) or not isinstance(w.get("sha256"), str):
-        raise ValueError("model sidecar: 'weights' must give 'file' and 'sha256'")
+        raise InputError("model sidecar: 'weights' must give 'file' and 'sha256'")
     name = w["file"]
     if pathlib.PurePath(name).name != name or name in ("", ".", ".."):
-        raise ValueError(f"model sidecar: weights file must be a plain file name inside the checkpoint, got {name!r}")
+        raise InputError(f"model sidecar: weights file must be a plain file name inside the checkpoint, got {name!r}")
     state = load_tensors(d / name, w["sha256"], "model weights")
     net = DeepONet(config)
     _check_state(state, net, d / name)
@@ -223,7 +224,7 @@ def load_train_state(directory, net: DeepONet, optimizer: torch.optim.Optimizer,
     d = pathlib.Path(directory)
     info = read_json(d / STATE_JSON, "training state")
     if info.get("format") != FORMAT + "-train-state":
-        raise ValueError(f"training state {d / STATE_JSON}: not a workbench training state")
+        raise InputError(f"training state {d / STATE_JSON}: not a workbench training state")
     tensors = load_tensors(d / STATE, info.get("sha256"), "training state")
     net_state = {k[4:]: v for k, v in tensors.items() if k.startswith("net.")}
     _check_state(net_state, net, d / STATE)
@@ -231,18 +232,18 @@ def load_train_state(directory, net: DeepONet, optimizer: torch.optim.Optimizer,
     state = {}
     keys = info.get("optimizer_state_keys")
     if not isinstance(keys, dict):
-        raise ValueError("training state: optimizer_state_keys missing")
+        raise InputError("training state: optimizer_state_keys missing")
     for pid, names in keys.items():
         state[int(pid)] = {}
         for key in names:
             t = tensors.get(f"opt.{pid}.{key}")
             if t is None:
-                raise ValueError(f"training state: optimiser tensor opt.{pid}.{key} missing")
+                raise InputError(f"training state: optimiser tensor opt.{pid}.{key} missing")
             state[int(pid)][key] = t
     try:
         optimizer.load_state_dict({"state": state, "param_groups": info["param_groups"]})
         scheduler.load_state_dict(info["scheduler"])
     except (KeyError, ValueError, TypeError) as exc:
-        raise ValueError(f"training state {d}: does not fit this optimiser/scheduler ({exc})") from None
+        raise InputError(f"training state {d}: does not fit this optimiser/scheduler ({exc})") from None
     return info
 

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 from torch import nn
+from ..errors import InputError
 
 ACTIVATIONS = ("relu", "tanh", "silu")
 PAPER_BRANCH = (101, 512, 256, 256)
@@ -79,24 +80,24 @@ class ModelConfig:
         object.__setattr__(self, "trunk", trunk)
         object.__setattr__(self, "grid", tuple(float(v) for v in self.grid))
         if len(branch) < 2 or any(v < 1 for v in branch):
-            raise ValueError(f"branch sizes must be >= 2 positive integers, got {branch}")
+            raise InputError(f"branch sizes must be >= 2 positive integers, got {branch}")
         if len(trunk) < 2 or any(v < 1 for v in trunk):
-            raise ValueError(f"trunk sizes must be >= 2 positive integers, got {trunk}")
+            raise InputError(f"trunk sizes must be >= 2 positive integers, got {trunk}")
         if trunk[0] != 1:
-            raise ValueError(f"trunk input size must be 1 (the point x), got {trunk[0]}")
+            raise InputError(f"trunk input size must be 1 (the point x), got {trunk[0]}")
         if branch[-1] != trunk[-1]:
-            raise ValueError(f"branch and trunk output sizes must agree, got {branch[-1]} and {trunk[-1]}")
+            raise InputError(f"branch and trunk output sizes must agree, got {branch[-1]} and {trunk[-1]}")
         if self.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {ACTIVATIONS}, got {self.activation!r}")
+            raise InputError(f"activation must be one of {ACTIVATIONS}, got {self.activation!r}")
         g = np.asarray(self.grid)
         if g.size < 2 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0) or g[0] < 0 or g[-1] > 1:
-            raise ValueError("grid must be >= 2 strictly increasing points in [0, 1]")
+            raise InputError("grid must be >= 2 strictly increasing points in [0, 1]")
         if branch[0] != g.size + 1:
-            raise ValueError(
+            raise InputError(
                 f"branch input size must be len(grid) + 1 = {g.size + 1} (β samples plus ν), got {branch[0]}"
             )
         if not (isinstance(self.nu_index, (int, np.integer)) and 0 <= self.nu_index <= g.size):
-            raise ValueError(f"nu_index must be an integer in [0, {g.size}], got {self.nu_index!r}")
+            raise InputError(f"nu_index must be an integer in [0, {g.size}], got {self.nu_index!r}")
         object.__setattr__(self, "nu_index", int(self.nu_index))
         object.__setattr__(self, "output_reversed", bool(self.output_reversed))
 
@@ -117,11 +118,11 @@ class ModelConfig:
     @classmethod
     def from_json(cls, d: dict) -> "ModelConfig":
         if not isinstance(d, dict):
-            raise ValueError("architecture must be a JSON object")
+            raise InputError("architecture must be a JSON object")
         known = {"branch", "trunk", "activation", "grid", "nu_index", "output_reversed"}
         missing = known - set(d)
         if missing:
-            raise ValueError(f"architecture is missing {sorted(missing)}")
+            raise InputError(f"architecture is missing {sorted(missing)}")
         return cls(**{k: d[k] for k in known})
 
 
@@ -236,24 +237,24 @@ def _check_batch(beta, nu, G: int, name: str = "beta") -> tuple[np.ndarray, np.n
         beta = np.asarray(beta, dtype=np.float64)
         nu = np.asarray(nu, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} and nu must be numeric arrays") from None
+        raise InputError(f"{name} and nu must be numeric arrays") from None
     if beta.ndim != 2 or beta.shape[1] != G:
-        raise ValueError(f"{name} must have shape (m, {G}) (samples on the model grid), got {beta.shape}")
+        raise InputError(f"{name} must have shape (m, {G}) (samples on the model grid), got {beta.shape}")
     if nu.ndim != 1 or nu.shape[0] != beta.shape[0]:
-        raise ValueError(f"nu must have shape ({beta.shape[0]},) to match {name}, got {nu.shape}")
+        raise InputError(f"nu must have shape ({beta.shape[0]},) to match {name}, got {nu.shape}")
     if not np.all(np.isfinite(beta)):
-        raise ValueError(f"{name} contains NaN or inf")
+        raise InputError(f"{name} contains NaN or inf")
     if not np.all(np.isfinite(nu)):
-        raise ValueError("nu contains NaN or inf")
+        raise InputError("nu contains NaN or inf")
     return beta, nu
 
 
 def _check_points(x) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
     if x.ndim != 1 or x.size == 0:
-        raise ValueError(f"x must be a non-empty 1-D array of points, got shape {x.shape}")
+        raise InputError(f"x must be a non-empty 1-D array of points, got shape {x.shape}")
     if not np.all(np.isfinite(x)) or np.any(x < 0) or np.any(x > 1):
-        raise ValueError("x must be finite points in [0, 1]")
+        raise InputError("x must be finite points in [0, 1]")
     return x
 
 
@@ -358,7 +359,7 @@ def derivatives(model: OperatorModel, plant, nus, x=None) -> dict[str, np.ndarra
     """
     nus = np.atleast_1d(np.asarray(nus, dtype=float))
     if nus.ndim != 1 or not np.all(np.isfinite(nus)):
-        raise ValueError("nus must be a finite 1-D array")
+        raise InputError("nus must be a finite 1-D array")
     s = plant.samples(model.grid, nus)
     return derivatives_from_samples(model, s["beta"], s["beta_nu"], nus, x)
 

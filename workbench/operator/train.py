@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from ..errors import InputError, InputTypeError
 from . import io
 from .data import TARGETS, Dataset
 from .model import DeepONet, ModelConfig, OperatorModel, branch_input, count_parameters, sobolev_outputs
@@ -57,17 +58,17 @@ class TrainConfig:
         for name in ("epochs", "batch_size", "step_size", "save_every"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+                raise InputError(f"{name} must be a positive integer, got {v!r}")
         for name in ("lr", "lr_gamma"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
+                raise InputError(f"{name} must be a positive number, got {v!r}")
         if not (np.isfinite(self.weight_decay) and self.weight_decay >= 0):
-            raise ValueError(f"weight_decay must be >= 0, got {self.weight_decay!r}")
+            raise InputError(f"weight_decay must be >= 0, got {self.weight_decay!r}")
         if self.loss not in ("mse", "sobolev"):
-            raise ValueError(f"loss must be 'mse' or 'sobolev', got {self.loss!r}")
+            raise InputError(f"loss must be 'mse' or 'sobolev', got {self.loss!r}")
         if self.sobolev_terms not in ("nu", "full"):
-            raise ValueError(f"sobolev_terms must be 'nu' (k, k_ν) or 'full' (k, k_ν, k_x, k_xν), got {self.sobolev_terms!r}")
+            raise InputError(f"sobolev_terms must be 'nu' (k, k_ν) or 'full' (k, k_ν, k_x, k_xν), got {self.sobolev_terms!r}")
 
     @property
     def terms(self) -> tuple[str, ...]:
@@ -114,9 +115,9 @@ class _Tensors:
 
 def _check_compatible(model_config: ModelConfig, data: Dataset) -> None:
     if model_config.output_reversed:
-        raise ValueError("training needs a natural-order model (output_reversed=False)")
+        raise InputError("training needs a natural-order model (output_reversed=False)")
     if len(model_config.grid) != len(data.config.grid) or not np.allclose(model_config.grid, data.config.grid, atol=1e-12):
-        raise ValueError("model grid and data grid differ: build the ModelConfig with grid=data.config.grid")
+        raise InputError("model grid and data grid differ: build the ModelConfig with grid=data.config.grid")
 
 
 def _outputs(net: DeepONet, u, du, t, terms) -> dict[str, torch.Tensor]:
@@ -173,13 +174,13 @@ def train(
     the data hash must match) up to ``config.epochs``.
     """
     if not isinstance(data, Dataset):
-        raise TypeError(f"data must be a workbench.operator.data.Dataset, got {type(data).__name__}")
+        raise InputTypeError(f"data must be a workbench.operator.data.Dataset, got {type(data).__name__}")
     _check_compatible(model_config, data)
     if config.batch_size > len(data):
-        raise ValueError(f"batch_size {config.batch_size} exceeds the dataset size {len(data)}")
+        raise InputError(f"batch_size {config.batch_size} exceeds the dataset size {len(data)}")
     out = pathlib.Path(out_dir) if out_dir is not None else None
     if resume and out is None:
-        raise ValueError("resume needs out_dir (the checkpoint directory to continue)")
+        raise InputError("resume needs out_dir (the checkpoint directory to continue)")
 
     train_idx, test_idx = data.split(config.test_fraction, config.seed)
     torch.manual_seed(config.seed)
@@ -194,7 +195,7 @@ def train(
             raise FileNotFoundError(f"--resume: no training state in {out}")
         info = io.load_train_state(out, net, opt, sched)
         if info.get("key") != key:
-            raise ValueError(f"--resume: the state in {out} was made with another model, training or data configuration")
+            raise InputError(f"--resume: the state in {out} was made with another model, training or data configuration")
         start = int(info["epoch"])
         history = {k: list(v) for k, v in info["history"].items()}
         elapsed = float(info.get("seconds", 0.0))

@@ -17,6 +17,8 @@ B_ν = 0.1 only).  Full size takes about a minute on the 2-core machine.
 
 from __future__ import annotations
 
+from ..verdict import Verdict  # noqa: E402
+
 import math
 import pathlib
 import time
@@ -31,7 +33,7 @@ from tqdm import tqdm  # noqa: E402
 from .. import plants  # noqa: E402
 from ..bounds import estimate_bounds  # noqa: E402
 from ..constants import ERRATA, chain_for, constants, cross_check, measured_sups, optimal_c  # noqa: E402
-from ..constants.analysis import (  # noqa: E402
+from ..studies.constants import (  # noqa: E402
     KEY, bound_sweep, fit_order, full_kernel_R1_crossover, log10_sweep, monotonicity_scan, optimal_c_and_B_nu, printed_gain_only_bracket,
     tightened_vs_printed,
 )
@@ -172,13 +174,13 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         for v in VARIANTS:
             cc = cross_check(ap, 1.0, ISSUE_BOUNDS, "0.1", v)
             md.append(f"| {ap} | {v} | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |")
-    cc = cross_check("gain-only", 1.0, plant_data[(3.0, 0.1)][0].vector, 0.1, "tightened", sups3)
+    cc = cross_check("gain-only", 1.0, plant_data[(3.0, 0.1)][0].upper, 0.1, "tightened", sups3)
     md += [f"| gain-only | tightened + measured sups (γ=3) | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |", ""]
 
     # ------------------------------------------------------------- against c
     md += ["## Constants against c", ""]
     for (gamma, B_nu), (b, sups_p) in tqdm(plant_data.items(), desc="constants: c sweeps", file=__import__("sys").stderr):
-        bounds = tuple(float(x) for x in b.vector)
+        bounds = tuple(float(x) for x in b.upper)
         curves = {}
         fails = []
         for ap in APPROACHES:
@@ -196,7 +198,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             md.append("")
 
     # ------------------------------------------------------------- against bounds
-    bounds3 = tuple(float(x) for x in plant_data[(3.0, 0.1)][0].vector)
+    bounds3 = tuple(float(x) for x in plant_data[(3.0, 0.1)][0].upper)
     data = {ap: bound_sweep(ap, "printed", 1.0, bounds3, 0.1, factors) for ap in APPROACHES}
     name = "constants_vs_bounds.png"
     _plot_vs_bounds(data, factors, out_dir / name, "printed constants at c = 1 when one bound is scaled (γ=3, B_ν=0.1)")
@@ -243,7 +245,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "|---|---|---|---|---|---|---|---|---|"]
     opt = {}
     for (gamma, B_nu), (b, sups_p) in plant_data.items():
-        bounds = tuple(float(x) for x in b.vector)
+        bounds = tuple(float(x) for x in b.upper)
         for ap in APPROACHES:
             for v in VARIANTS:
                 o = optimal_c(ap, bounds, B_nu, v, sups_p if v == "tightened" else None)
@@ -279,7 +281,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     md += ["## Orders of magnitude gained by correcting and tightening (c = 1 and the printed optimal c)", "",
            "| plant | B_ν | approach | c | constant | printed | corrected | tightened | gain (decades) |", "|---|---|---|---|---|---|---|---|---|"]
     for (gamma, B_nu), (b, sups_p) in plant_data.items():
-        bounds = tuple(float(x) for x in b.vector)
+        bounds = tuple(float(x) for x in b.upper)
         for ap in APPROACHES:
             for c in sorted({1.0, round(opt[(gamma, B_nu, ap, 'printed')].c, 4)}):
                 t = tightened_vs_printed(ap, c, bounds, B_nu, sups_p)
@@ -354,9 +356,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         for c in (1.0, 2.0):
             p_ = printed_gain_only_bracket(c, base, bnu, "printed")
             q_ = printed_gain_only_bracket(c, base, bnu, "corrected")
-            md.append(f"| {tuple(round(b, 4) for b in base)} | {bnu:g} | {c:g} | {p_.value} | {p_.holds} | {q_.value} | "
-                      f"{q_.holds} | {p_.printed_log10_eps_star:.4f} | {p_.corrected_log10_eps_star:.4f} |")
-            if p_.holds is False:
+            md.append(f"| {tuple(round(b, 4) for b in base)} | {bnu:g} | {c:g} | {p_.value} | {p_.verdict.claim_word} | {q_.value} | "
+                      f"{q_.verdict.claim_word} | {p_.printed_log10_eps_star:.4f} | {p_.corrected_log10_eps_star:.4f} |")
+            if p_.verdict is Verdict.FAIL:
                 bad.append(p_)
     md.append("")
     if bad:

@@ -29,7 +29,7 @@ ISSUE_BOUNDS = (5.0, 7.85398, 48.0155, 30.9529)
 
 def _lemma1_bounds(b) -> dict[str, float]:
     """log₁₀ of the a-priori bounds of Lemma 1 (x = 1) and Lemma 8, from B̆ (mpmath: l̄ leaves double range)."""
-    B, Bnu, Bx, Bxnu = (mp.mpf(v) for v in b.vector)
+    B, Bnu, Bx, Bxnu = (mp.mpf(v) for v in b.upper)
     a_nu = max(B, Bnu)
     a = max(B, Bnu, Bx, Bxnu)
     kbar = B * mp.exp(B)

@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 from .. import plants  # noqa: E402
 from ..operator import data as D  # noqa: E402
 from ..operator.evaluate import default_eval_config, evaluate  # noqa: E402
-from ..operator.experiments import PAPER_TEST_MSE, notebook_target_gap, sobolev_study  # noqa: E402
+from ..studies.operator import PAPER_TEST_MSE, notebook_target_gap, sobolev_study  # noqa: E402
 from ..operator.io import load_model  # noqa: E402
 from ..operator.model import derivatives, paper_config  # noqa: E402
 

@@ -15,8 +15,8 @@ Writes ``roa.md`` (+ PNG figures and ``roa_data.json``) with:
 * the accurate scheme's convergence order.
 
 Default size: about 2–4 minutes on the 2-core development machine (``--quick``: well under
-a minute).  Computing is in ``workbench.roa``, ``workbench.roa_studies`` and
-``workbench.simulate.convergence``; this module tabulates and draws.
+a minute).  Computing is in ``workbench.roa``, ``workbench.studies.roa`` and
+``workbench.studies.convergence``; this module tabulates and draws.
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .. import plants, roa, roa_studies  # noqa: E402
-from ..simulate import convergence  # noqa: E402
+from .. import plants, roa  # noqa: E402
+from ..studies import convergence  # noqa: E402
+from ..studies import roa as roa_studies  # noqa: E402
 from ..simulate.plot import plot_omega  # noqa: E402
 
 

@@ -23,11 +23,14 @@ the project's trapezoid solver (``workbench.kernels``).
 
 from __future__ import annotations
 
+import enum
+import functools
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
+from ..errors import InputError
 from ..plants import Plant
 from . import schemes
 
@@ -48,23 +51,23 @@ class Controller:
 
     def __post_init__(self):
         if self.kind not in CONTROLLERS:
-            raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {self.kind!r}")
+            raise InputError(f"controller must be one of {', '.join(CONTROLLERS)}, got {self.kind!r}")
         if self.kernel is not None and self.kernel not in KERNELS:
-            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {self.kernel!r}")
+            raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {self.kernel!r}")
         if self.kind == "gs-table":
             lo, hi = (float(v) for v in self.table_range)
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise ValueError(f"table_range must be finite (nu_min, nu_max) with nu_min < nu_max, got {self.table_range!r}")
+                raise InputError(f"table_range must be finite (nu_min, nu_max) with nu_min < nu_max, got {self.table_range!r}")
             if isinstance(self.table_points, bool) or not isinstance(self.table_points, (int, np.integer)) or self.table_points < 2:
-                raise ValueError(f"table_points must be an integer >= 2, got {self.table_points!r}")
+                raise InputError(f"table_points must be an integer >= 2, got {self.table_points!r}")
         if self.kind == "gs-operator":
             if self.predict is None or not callable(self.predict):
-                raise ValueError("gs-operator needs predict: a callable (beta_samples (m, p), nu (m,)) -> (m, p)")
+                raise InputError("gs-operator needs predict: a callable (beta_samples (m, p), nu (m,)) -> (m, p)")
             g = np.asarray(self.grid_x, dtype=float) if self.grid_x is not None else None
             if g is None or g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0):
-                raise ValueError("gs-operator needs grid_x: a strictly increasing 1-D array of points in [0, 1]")
+                raise InputError("gs-operator needs grid_x: a strictly increasing 1-D array of points in [0, 1]")
             if g[0] < 0.0 or g[-1] > 1.0:
-                raise ValueError(f"grid_x must lie in [0, 1]; got [{g[0]}, {g[-1]}]")
+                raise InputError(f"grid_x must lie in [0, 1]; got [{g[0]}, {g[-1]}]")
 
     def describe(self) -> dict:
         d = {"kind": self.kind, "kernel": self.kernel}
@@ -75,22 +78,72 @@ class Controller:
         return d
 
 
+class Mode(enum.IntEnum):
+    """How a bound controller gets its kernel rows; the compiled loop (``_compiled.py``) uses
+    the same integers for the modes it runs (all but OPERATOR)."""
+
+    OPEN = 0  # U = 0
+    FIXED = 1  # one kernel row for every step (linear)
+    SOLVED = 2  # eq. `kernel` re-solved every step at ν = u(0,t) (gs-exact)
+    TABLE = 3  # rows tabulated in ν, interpolated linearly (gs-table)
+    OPERATOR = 4  # a predict(β samples, ν) callable, e.g. a DeepONet (gs-operator; numpy loop)
+
+
+@functools.lru_cache(maxsize=4)
+def load_operator(path: str):
+    """The checkpoint at ``path`` (``workbench.operator.io.load_model``), loaded once per process.
+
+    torch is imported only here; one thread, since each time step makes one small forward
+    call and a multi-thread pool costs more than it saves.
+    """
+    import torch
+
+    from ..operator.io import load_model
+
+    torch.set_num_threads(1)
+    return load_model(path)
+
+
+def make(name: str, *, kernel: str | None = None, table_range=(-1.0, 1.0), table_points: int = 201,
+         model: str | None = None, predict=None, grid_x=None) -> Controller:
+    """The one controller factory: a :class:`Controller` from its name and options.
+
+    ``model`` (a checkpoint path) is the gs-operator's network, loaded once per process by
+    :func:`load_operator`; ``predict``/``grid_x`` pass any other operator instead.  Options
+    that the named controller does not use are refused, so nothing is silently ignored.
+    """
+    if name not in CONTROLLERS:
+        raise InputError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    if name == "gs-operator":
+        if model is None and predict is None:
+            raise InputError("controller gs-operator needs a model (a checkpoint path, --model PATH)")
+        if model is not None:
+            net = load_operator(str(model))
+            predict, grid_x = net.predict, net.grid
+        return Controller("gs-operator", predict=predict, grid_x=grid_x)
+    if model is not None or predict is not None:
+        raise InputError(f"a model is only used by controller gs-operator, not {name!r}")
+    if name == "gs-table":
+        return Controller("gs-table", kernel=kernel, table_range=tuple(table_range), table_points=table_points)
+    return Controller(name, kernel=kernel)
+
+
 def from_name(name: str, **kw) -> Controller:
-    """Controller from its CLI name (``open``, ``linear``, ``gs-exact``, ``gs-table``, ``gs-operator``)."""
-    return Controller(kind=name, **kw)
+    """Controller from its CLI name (see :func:`make`)."""
+    return make(name, **kw)
 
 
 @dataclass(frozen=True)
 class BoundController:
     """A controller tied to a plant and a grid.
 
-    ``mode``: 0 open, 1 fixed kernel (``fixed``), 2 kernel re-solved per step, 3 table
-    (``table`` rows at ``table_nu``), 4 operator (``kernel`` calls ``predict``).
+    ``mode`` (:class:`Mode`): OPEN, FIXED (``fixed`` row), SOLVED per step, TABLE (``table``
+    rows at ``table_nu``), OPERATOR (``kernel`` calls ``predict``).
     """
 
     controller: Controller
     kernel_method: str
-    mode: int
+    mode: Mode
     x: np.ndarray
     fixed: np.ndarray | None = None
     table_nu: np.ndarray | None = None
@@ -99,13 +152,13 @@ class BoundController:
     def kernel(self, nu: np.ndarray, beta_rows: np.ndarray, plant: Plant) -> np.ndarray | None:
         """k̂(x_i, ν_m) rows (m, N) for the batch; ``beta_rows`` = β(x_i, ν_m). None for open loop."""
         m = len(nu)
-        if self.mode == 0:
+        if self.mode is Mode.OPEN:
             return None
-        if self.mode == 1:
+        if self.mode is Mode.FIXED:
             return np.broadcast_to(self.fixed, (m, len(self.x)))
-        if self.mode == 2:
+        if self.mode is Mode.SOLVED:
             return solve_rows(beta_rows, self.kernel_method, self.x[1] - self.x[0])
-        if self.mode == 3:
+        if self.mode is Mode.TABLE:
             return table_lookup(self.table_nu, self.table, nu)
         return operator_rows(self.controller, plant, self.x, nu)
 
@@ -130,9 +183,9 @@ def operator_rows(ctrl: Controller, plant: Plant, x: np.ndarray, nu: np.ndarray)
     beta = plant.beta(g[None, :], nu[:, None])
     khat = np.asarray(ctrl.predict(beta, np.asarray(nu, dtype=float)), dtype=float)
     if khat.shape != beta.shape:
-        raise ValueError(f"gs-operator predict returned shape {khat.shape}, expected {beta.shape}")
+        raise InputError(f"gs-operator predict returned shape {khat.shape}, expected {beta.shape}")
     if not np.all(np.isfinite(khat)):
-        raise ValueError("gs-operator predict returned NaN or inf")
+        raise InputError("gs-operator predict returned NaN or inf")
     return np.stack([interpolate(x, g, row) for row in khat])
 
 
@@ -152,17 +205,17 @@ def bind(ctrl: Controller, plant: Plant, scheme: str, x: np.ndarray) -> BoundCon
     """Precompute what the controller needs on the grid ``x`` of ``scheme``."""
     method = ctrl.kernel or ("paper" if scheme == "paper" else "accurate")
     if method == "paper" and scheme != "paper":
-        raise ValueError("kernel='paper' (the notebook's recursion) exists only on the paper scheme's grid")
+        raise InputError("kernel='paper' (the notebook's recursion) exists only on the paper scheme's grid")
     h = x[1] - x[0]
     if ctrl.kind == "open":
-        return BoundController(ctrl, method, 0, x)
+        return BoundController(ctrl, method, Mode.OPEN, x)
     if ctrl.kind == "linear":
         k0 = solve_rows(plant.beta(x[None, :], np.zeros((1, 1))), method, h)[0]
-        return BoundController(ctrl, method, 1, x, fixed=k0)
+        return BoundController(ctrl, method, Mode.FIXED, x, fixed=k0)
     if ctrl.kind == "gs-exact":
-        return BoundController(ctrl, method, 2, x)
+        return BoundController(ctrl, method, Mode.SOLVED, x)
     if ctrl.kind == "gs-table":
         nus = np.linspace(ctrl.table_range[0], ctrl.table_range[1], int(ctrl.table_points))
         table = solve_rows(plant.beta(x[None, :], nus[:, None]), method, h)
-        return BoundController(ctrl, method, 3, x, table_nu=nus, table=np.ascontiguousarray(table))
-    return BoundController(ctrl, method, 4, x)
+        return BoundController(ctrl, method, Mode.TABLE, x, table_nu=nus, table=np.ascontiguousarray(table))
+    return BoundController(ctrl, method, Mode.OPERATOR, x)

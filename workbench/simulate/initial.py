@@ -20,6 +20,7 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
+from ..errors import InputError
 
 _RANDOM_MODES = 6
 
@@ -28,9 +29,9 @@ def _number(spec: str, text: str, what: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise ValueError(f"initial condition {spec!r}: {what} must be a number, got {text!r}") from None
+        raise InputError(f"initial condition {spec!r}: {what} must be a number, got {text!r}") from None
     if not np.isfinite(v):
-        raise ValueError(f"initial condition {spec!r}: {what} must be finite, got {text!r}")
+        raise InputError(f"initial condition {spec!r}: {what} must be finite, got {text!r}")
     return v
 
 
@@ -38,27 +39,27 @@ def _integer(spec: str, text: str, what: str) -> int:
     try:
         return int(text)
     except ValueError:
-        raise ValueError(f"initial condition {spec!r}: {what} must be an integer, got {text!r}") from None
+        raise InputError(f"initial condition {spec!r}: {what} must be an integer, got {text!r}") from None
 
 
 def _load_file(spec: str, path_text: str, n_nodes: int) -> np.ndarray:
     path = pathlib.Path(path_text)
     if path.suffix != ".npy":
-        raise ValueError(f"initial condition {spec!r}: expected a .npy file, got {path_text!r}")
+        raise InputError(f"initial condition {spec!r}: expected a .npy file, got {path_text!r}")
     if not path.is_file():
         raise FileNotFoundError(f"initial condition file not found: {path_text}")
     try:
         arr = np.load(path, allow_pickle=False)
     except Exception as exc:  # corrupt header, pickled object array, ...
-        raise ValueError(f"initial condition {spec!r}: cannot read {path_text} as a plain .npy array ({exc})") from None
+        raise InputError(f"initial condition {spec!r}: cannot read {path_text} as a plain .npy array ({exc})") from None
     if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "fiu" or arr.ndim != 1:
-        raise ValueError(f"initial condition {spec!r}: expected a 1-D real array, got "
+        raise InputError(f"initial condition {spec!r}: expected a 1-D real array, got "
                          f"{getattr(arr, 'dtype', type(arr))} with shape {getattr(arr, 'shape', '?')}")
     if arr.size != n_nodes:
-        raise ValueError(f"initial condition {spec!r}: the array has {arr.size} values but the grid has {n_nodes} nodes")
+        raise InputError(f"initial condition {spec!r}: the array has {arr.size} values but the grid has {n_nodes} nodes")
     arr = arr.astype(float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"initial condition {spec!r}: the array contains NaN or inf")
+        raise InputError(f"initial condition {spec!r}: the array contains NaN or inf")
     return arr
 
 
@@ -76,7 +77,7 @@ def random_shape(seed: int, x: np.ndarray) -> np.ndarray:
 def shape_values(shape: str, x: np.ndarray) -> np.ndarray:
     """A unit-amplitude shape (``const``, ``sin:M``, ``random:SEED``, ``file:PATH.npy``) on ``x``."""
     if not isinstance(shape, str):
-        raise ValueError(f"shape must be a string such as 'const', 'sin:2', 'random:7', got {shape!r}")
+        raise InputError(f"shape must be a string such as 'const', 'sin:2', 'random:7', got {shape!r}")
     kind, _, rest = shape.partition(":")
     x = np.asarray(x, dtype=float)
     if kind == "const" and rest == "":
@@ -84,46 +85,46 @@ def shape_values(shape: str, x: np.ndarray) -> np.ndarray:
     if kind == "sin":
         parts = rest.split(":")
         if len(parts) != 1 or parts[0] == "":
-            raise ValueError(f"shape {shape!r}: expected sin:M")
+            raise InputError(f"shape {shape!r}: expected sin:M")
         s = np.sin(_number(shape, parts[0], "M") * np.pi * x)
         peak = np.max(np.abs(s))
         if peak == 0.0:
-            raise ValueError(f"shape {shape!r} vanishes on the grid")
+            raise InputError(f"shape {shape!r} vanishes on the grid")
         return s / peak
     if kind == "random":
         parts = rest.split(":")
         if len(parts) != 1 or parts[0] == "":
-            raise ValueError(f"shape {shape!r}: expected random:SEED")
+            raise InputError(f"shape {shape!r}: expected random:SEED")
         return random_shape(_integer(shape, parts[0], "SEED"), x)
     if kind == "file":
         arr = _load_file(shape, rest, len(x))
         peak = np.max(np.abs(arr))
         if peak == 0.0:
-            raise ValueError(f"shape {shape!r}: the array is identically zero")
+            raise InputError(f"shape {shape!r}: the array is identically zero")
         return arr / peak
-    raise ValueError(f"unknown shape {shape!r}; expected const, sin:M, random:SEED or file:PATH.npy")
+    raise InputError(f"unknown shape {shape!r}; expected const, sin:M, random:SEED or file:PATH.npy")
 
 
 def initial_condition(spec: str, x: np.ndarray) -> np.ndarray:
     """u(x, 0) on the grid ``x`` from ``const:A``, ``sin:M:A``, ``random:SEED:A`` or ``file:PATH.npy``."""
     if not isinstance(spec, str):
-        raise ValueError(f"initial condition must be a string spec, got {spec!r}")
+        raise InputError(f"initial condition must be a string spec, got {spec!r}")
     kind, _, rest = spec.partition(":")
     x = np.asarray(x, dtype=float)
     if kind == "file":
         return _load_file(spec, rest, len(x))
     if kind == "const":
         if rest == "" or ":" in rest:
-            raise ValueError(f"initial condition {spec!r}: expected const:A")
+            raise InputError(f"initial condition {spec!r}: expected const:A")
         return np.full_like(x, _number(spec, rest, "A"))
     if kind == "sin":
         parts = rest.split(":")
         if len(parts) != 2:
-            raise ValueError(f"initial condition {spec!r}: expected sin:M:A")
+            raise InputError(f"initial condition {spec!r}: expected sin:M:A")
         return _number(spec, parts[1], "A") * np.sin(_number(spec, parts[0], "M") * np.pi * x)
     if kind == "random":
         parts = rest.split(":")
         if len(parts) != 2:
-            raise ValueError(f"initial condition {spec!r}: expected random:SEED:A")
+            raise InputError(f"initial condition {spec!r}: expected random:SEED:A")
         return _number(spec, parts[1], "A") * random_shape(_integer(spec, parts[0], "SEED"), x)
-    raise ValueError(f"unknown initial condition {spec!r}; expected const:A, sin:M:A, random:SEED:A or file:PATH.npy")
+    raise InputError(f"unknown initial condition {spec!r}; expected const:A, sin:M:A, random:SEED:A or file:PATH.npy")

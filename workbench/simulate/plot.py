@@ -7,12 +7,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from ..errors import InputError
 
 
 def plot_trajectory(result, path, r: int = 0, title: str = "") -> None:
     """u(x, t) as a surface and the boundary input u(1, t) = U(t), as the paper's figures draw them."""
     if result.states is None:
-        raise ValueError("plot_trajectory needs a result simulated with record_state=True")
+        raise InputError("plot_trajectory needs a result simulated with record_state=True")
     st = result.states[r]
     ok = np.all(np.isfinite(st), axis=1)
     t = result.t[ok]

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from ..plants import Plant
 from . import controllers as ctl
 from . import schemes
@@ -119,9 +120,9 @@ def _positive(name: str, v) -> float:
     try:
         f = float(v)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {v!r}") from None
+        raise InputError(f"{name} must be a positive number, got {v!r}") from None
     if not (math.isfinite(f) and f > 0):
-        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+        raise InputError(f"{name} must be a positive finite number, got {v!r}")
     return f
 
 
@@ -129,15 +130,15 @@ def _check_dt(scheme: str, dt, h: float) -> float:
     if scheme == "paper":
         dt = _positive("dt", DEFAULT_DT["paper"] if dt is None else dt)
         if dt / h > 1.0 + 1e-12:
-            raise ValueError(f"dt={dt}: CFL = dt/h = {dt / h:.4g} exceeds the paper scheme's limit 1 (h = 1/99)")
+            raise InputError(f"dt={dt}: CFL = dt/h = {dt / h:.4g} exceeds the paper scheme's limit 1 (h = 1/99)")
         return dt
     if dt is None:
         return h
     dt = _positive("dt", dt)
     if dt > h * (1 + 1e-9):
-        raise ValueError(f"dt={dt}: CFL = dt/h = {dt / h:.4g} exceeds the accurate scheme's limit 1 (h = {h:.6g})")
+        raise InputError(f"dt={dt}: CFL = dt/h = {dt / h:.4g} exceeds the accurate scheme's limit 1 (h = {h:.6g})")
     if abs(dt - h) > 1e-9 * h:
-        raise ValueError(f"dt={dt}: the accurate scheme transports along characteristics at CFL = 1 exactly; "
+        raise InputError(f"dt={dt}: the accurate scheme transports along characteristics at CFL = 1 exactly; "
                          f"dt must equal h = 1/n = {h:.6g} (choose n instead)")
     return h
 
@@ -146,26 +147,24 @@ def _check_u0(u0, n_nodes: int) -> np.ndarray:
     try:
         u = np.array(u0, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError("u0 must be a real array of shape (N,) or (m, N)") from None
+        raise InputError("u0 must be a real array of shape (N,) or (m, N)") from None
     if u.ndim == 1:
         u = u[None, :]
     if u.ndim != 2 or u.shape[1] != n_nodes or u.shape[0] == 0:
-        raise ValueError(f"u0 must have shape ({n_nodes},) or (m, {n_nodes}) on the scheme's grid; got {np.shape(u0)}")
+        raise InputError(f"u0 must have shape ({n_nodes},) or (m, {n_nodes}) on the scheme's grid; got {np.shape(u0)}")
     if not np.all(np.isfinite(u)):
-        raise ValueError("u0 contains NaN or inf")
+        raise InputError("u0 contains NaN or inf")
     return np.ascontiguousarray(u)
 
 
 def _compiled_beta(plant: Plant):
-    """(code, params) of a β family the compiled loop knows, or None."""
-    from . import _compiled as cc
+    """(code, params) of a β family the compiled loop knows (its ``compiled_code``), or None."""
+    from ..plants import family
 
-    p = dict(plant.params)
-    if plant.name == "chebyshev":
-        return cc.BETA_CHEBYSHEV, np.array([p["gamma"], p["amplitude"]], dtype=float)
-    if plant.name == "exponential":
-        return cc.BETA_EXPONENTIAL, np.array([p["a0"], p["a1"], p["lam0"], p["lam1"]], dtype=float)
-    return None
+    fam = family(plant.name)
+    if fam.compiled_code is None:
+        return None
+    return fam.compiled_code, fam.compiled_params(plant)
 
 
 # ---------------------------------------------------------------------------
@@ -195,13 +194,13 @@ def simulate(
     ``n`` defaults to 100).  Runs ceil(T/dt) steps; the final time is ``result.T``.
     """
     if not isinstance(plant, Plant):
-        raise TypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
+        raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
     if isinstance(controller, str):
         controller = ctl.from_name(controller)
     if not isinstance(controller, ctl.Controller):
-        raise ValueError(f"controller must be a Controller or one of {', '.join(ctl.CONTROLLERS)}, got {controller!r}")
+        raise InputError(f"controller must be a Controller or one of {', '.join(ctl.CONTROLLERS)}, got {controller!r}")
     if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+        raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     x = schemes.grid(scheme, n)
     h = float(x[1] - x[0])
     dt = _check_dt(scheme, dt, h)
@@ -213,12 +212,12 @@ def simulate(
     if record_every is None:
         record_every = max(1, int(math.ceil(nsteps / MAX_RECORDS)))
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
-        raise ValueError(f"record_every must be a positive integer, got {record_every!r}")
+        raise InputError(f"record_every must be a positive integer, got {record_every!r}")
     bound = ctl.bind(controller, plant, scheme, x)
 
-    compiled = _compiled_beta(plant) if bound.mode != 4 else None
+    compiled = _compiled_beta(plant) if bound.mode is not ctl.Mode.OPERATOR else None
     if engine == "numba" and compiled is None:
-        raise ValueError("engine='numba' supports the chebyshev and exponential plants with controllers "
+        raise InputError("engine='numba' supports the chebyshev and exponential plants with controllers "
                          "open/linear/gs-exact/gs-table; use engine='numpy' or 'auto'")
     use_numba = engine != "numpy" and compiled is not None
 
@@ -249,7 +248,8 @@ def simulate(
     return SimResult(
         x=x, t=np.arange(n_rec) * record_every * dt, dt=dt, T=nsteps * dt, steps=nsteps,
         record_every=int(record_every), scheme=scheme, engine="numba" if use_numba else "numpy",
-        kernel_method=bound.kernel_method if bound.mode in (1, 2, 3) else ("operator" if bound.mode == 4 else "none"),
+        kernel_method=(bound.kernel_method if bound.mode in (ctl.Mode.FIXED, ctl.Mode.SOLVED, ctl.Mode.TABLE)
+                       else ("operator" if bound.mode is ctl.Mode.OPERATOR else "none")),
         controller=controller.describe(), plant=plant.describe(),
         u_initial=u, u_final=out["u_final"], omega=out["rec_omega"], l2=out["rec_l2"],
         u_boundary=out["rec_u0"], control=out["rec_U"],
@@ -282,7 +282,7 @@ def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blo
     with _progress(m, progress and m > 1, f"simulate {scheme}/{bound.controller.kind}") as bar:
         for r0 in range(0, m, chunk):
             r1 = min(m, r0 + chunk)
-            cc.run_loop(0 if scheme == "paper" else 1, u[r0:r1], x, theta, code, p, bound.mode, method,
+            cc.run_loop(0 if scheme == "paper" else 1, u[r0:r1], x, theta, code, p, int(bound.mode), method,
                         np.ascontiguousarray(fixed, dtype=float), tnu, table, dt, h, nsteps, stride, blowup,
                         out["rec_omega"][r0:r1], out["rec_l2"][r0:r1], out["rec_u0"][r0:r1], out["rec_U"][r0:r1],
                         out["rec_state"][r0:r1], out["blew"][r0:r1], out["omega_max"][r0:r1],

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from .. import kernels
 
 SCHEMES = ("paper", "accurate")
@@ -62,15 +63,15 @@ def grid(scheme: str, n: int | None = None) -> np.ndarray:
     """Nodes of ``scheme``: paper → linspace(0, 1, 100); accurate → x_i = i/n, i = 0..n."""
     if scheme == "paper":
         if n not in (None, PAPER_NODES - 1):
-            raise ValueError(f"n: the paper scheme has a fixed grid of 100 nodes (n = 99); got n={n!r}")
+            raise InputError(f"n: the paper scheme has a fixed grid of 100 nodes (n = 99); got n={n!r}")
         return np.linspace(0.0, 1.0, PAPER_NODES)
     if scheme == "accurate":
         if n is None:
             n = 100
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4:
-            raise ValueError(f"n must be an integer >= 4 for the accurate scheme, got {n!r}")
+            raise InputError(f"n must be an integer >= 4 for the accurate scheme, got {n!r}")
         return np.arange(n + 1) / n
-    raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
+    raise InputError(f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
 
 
 # ---------------------------------------------------------------------------

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .api import constants
-from .chain import BOUND_NAMES
+from ..constants.api import constants
+from ..constants.chain import BOUND_NAMES
+from ..verdict import Verdict
 
 KEY = ("eps_star", "R0", "Omega0", "M")
 
@@ -174,14 +175,14 @@ def tightened_vs_printed(approach, c, bounds, B_nu, sups=None, names=("eps_star"
 class BracketCheck:
     """The corrected w_x(0,t)² bracket of Lemma 9 evaluated at the printed (R₀, ε*).
 
-    value = c/16 - e^c R₀ (4 ε*² Γ̄₁² + 2 Ω̄²) (Arb ball); ``holds`` is True / False / None
-    (undecided).  If it fails, the printed ε* is not justified by the proof as written.
+    value = c/16 - e^c R₀ (4 ε*² Γ̄₁² + 2 Ω̄²) (Arb ball); ``verdict``: PASS if value > 0,
+    FAIL if value < 0, UNDECIDED if the ball contains 0.  If it fails, the printed ε* is not justified by the proof as written.
     """
 
     c: float
     bounds: tuple
     value: str
-    holds: bool | None
+    verdict: Verdict
     printed_log10_eps_star: float
     corrected_log10_eps_star: float
 
@@ -190,13 +191,11 @@ def printed_gain_only_bracket(c, bounds, B_nu, variant: str = "printed") -> Brac
     """Does the gain-only (R₀, ε*) of ``variant`` satisfy the corrected bracket of eq. `wx0_pbc_final_bound`?"""
     import flint
 
-    from .evaluate import decide_less
+    from ..balls import arb_precision, current_precision, decide_less
 
     r = constants("gain-only", c, bounds, B_nu, variant)
     rc = constants("gain-only", c, bounds, B_nu, "corrected")
-    old = flint.ctx.prec
-    flint.ctx.prec = max(old, r.precision_bits)
-    try:
+    with arb_precision(max(current_precision(), r.precision_bits)):
         cc = flint.arb(float(c))
         val = cc / 16 - cc.exp() * r.ball("R0") * (4 * r.ball("eps_star") ** 2 * r.ball("Gamma1_bar") ** 2
                                                   + 2 * r.ball("Omega_bar") ** 2)
@@ -204,9 +203,7 @@ def printed_gain_only_bracket(c, bounds, B_nu, variant: str = "printed") -> Brac
         if holds is False and val.contains(0):
             holds = None
         text = val.str(8)
-    finally:
-        flint.ctx.prec = old
-    return BracketCheck(float(c), tuple(float(b) for b in bounds), text, holds, r.eps_star.log10, rc.eps_star.log10)
+    return BracketCheck(float(c), tuple(float(b) for b in bounds), text, Verdict.from_decision(holds), r.eps_star.log10, rc.eps_star.log10)
 
 
 @dataclass(frozen=True)
@@ -228,13 +225,13 @@ def optimal_c_and_B_nu(approach, plant, B_nus, variant="printed") -> BnuOptimum:
     real trade-off through the plant: larger B_ν means larger sups of β and its derivatives.
     """
     from ..bounds import estimate_bounds
-    from .casadi_ import optimal_c
-    from .sups import measured_sups
+    from ..constants.casadi_ import optimal_c
+    from ..constants.sups import measured_sups
 
     rows = []
     for B_nu in B_nus:
         b = estimate_bounds(plant, float(B_nu))
-        bounds = tuple(float(v + b.errors.get(n, 0.0)) for v, n in zip(b.vector, BOUND_NAMES))
+        bounds = b.upper
         sups = measured_sups(plant, float(B_nu), n=64, m=21) if variant == "tightened" else None
         o = optimal_c(approach, bounds, float(B_nu), variant, sups)
         rows.append((float(B_nu), o.c, o.log10_Omega0, o.log10_eps_star, o.solver_status))

@@ -21,9 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.integrate as si
 
+from ..errors import InputError
+
 from .. import plants
-from .run import simulate
-from .schemes import grid
+from ..simulate.run import simulate
+from ..simulate.schemes import grid
 
 
 def _w0(y: float) -> float:
@@ -76,7 +78,7 @@ def self_convergence(plant, u0_fn, controller: str = "gs-exact", ns=(50, 100, 20
     """Successive differences max|u_n - u_2n| on the nodes of the coarsest grid (ns doubling)."""
     ns = tuple(ns)
     if any(b != 2 * a for a, b in zip(ns[:-1], ns[1:])):
-        raise ValueError(f"ns must double at each step, got {ns}")
+        raise InputError(f"ns must double at each step, got {ns}")
     finals = []
     for n in ns:
         x = grid("accurate", n)

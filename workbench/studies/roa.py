@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import plants, roa
-from .simulate import controllers as ctl
-from .simulate import initial, schemes
-from .simulate.run import simulate
+from .. import plants, roa
+from ..simulate import controllers as ctl
+from ..simulate import initial, schemes
+from ..simulate.run import simulate
 
 PAPER_CASES = {3.0: (0.37, 0.38, 0.39), 5.0: (0.03, 0.04, 0.05)}
 OPEN_LOOP_CASES = {3.0: 0.38, 5.0: 0.04}
@@ -28,7 +28,7 @@ PAPER_SETTINGS = roa.SimSettings(scheme="paper", n=None)
 
 
 def spec(gamma: float) -> str:
-    return roa.plant_spec(plants.chebyshev(gamma))
+    return plants.to_spec(plants.chebyshev(gamma))
 
 
 def open_loop_runs(T: float = 10.0) -> dict:

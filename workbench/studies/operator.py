@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .data import TARGETS, DataConfig, Dataset, generate
-from .model import ModelConfig
-from .train import TrainConfig, TrainResult, train
+from ..operator.data import TARGETS, DataConfig, Dataset, generate
+from ..operator.model import ModelConfig
+from ..operator.train import TrainConfig, TrainResult, train
 
 PAPER_TEST_MSE = 2.04e-3
 PAPER_TRAIN_MSE = 1.96e-3

@@ -1,0 +1,252 @@
+"""β given as a formula in ``x`` and ``nu``; derivatives by sympy.
+
+The formula is user text (``--beta``, ``train --family expr:…``, the plant spec inside a
+checkpoint's ``model.json``), so it is never evaluated: :func:`parse_beta` parses it with
+Python's :mod:`ast` (mode ``"eval"``, which only builds a tree) and walks that tree, accepting
+numeric literals, the names ``x``, ``nu``, ``pi``, ``E``, the smooth elementary functions of
+:data:`FUNCTIONS`, the operators ``+ - * / **`` (``^`` is read as ``**``) and unary ``±``; the
+sympy expression is built node by node from sympy's own classes.  ``sympify``,
+``parse_expr`` and ``eval`` never see the text.  The input is bounded (:data:`MAX_LENGTH`
+characters, :data:`MAX_DEPTH` levels, :data:`MAX_NODES` nodes, numeric exponents of at most
+:data:`MAX_EXPONENT` in size, integers of at most :data:`MAX_INT_BITS` bits) so no formula can
+make the parser hang.  Non-smooth functions (``sign``, ``Abs``, ``Piecewise``, ``floor``,
+``Heaviside``, …) are refused: the analysis needs β ∈ C² (β_x, β_ν, β_xν by differentiation).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+
+import sympy as sp
+
+from ..errors import InputError
+from .base import NU, X, Parameter, Plant, PlantFamily, lambdify
+
+MAX_LENGTH = 2000
+MAX_DEPTH = 100
+MAX_NODES = 2000
+MAX_EXPONENT = 100
+MAX_INT_BITS = 2000
+
+# name -> (sympy function, number of arguments)
+FUNCTIONS: dict[str, tuple[type, int]] = {
+    "exp": (sp.exp, 1), "log": (sp.log, 1), "ln": (sp.log, 1), "sqrt": (sp.sqrt, 1),
+    "sin": (sp.sin, 1), "cos": (sp.cos, 1), "tan": (sp.tan, 1),
+    "sinh": (sp.sinh, 1), "cosh": (sp.cosh, 1), "tanh": (sp.tanh, 1),
+    "asin": (sp.asin, 1), "acos": (sp.acos, 1), "atan": (sp.atan, 1),
+    "arcsin": (sp.asin, 1), "arccos": (sp.acos, 1), "arctan": (sp.atan, 1),
+    "asinh": (sp.asinh, 1), "acosh": (sp.acosh, 1), "atanh": (sp.atanh, 1),
+    "erf": (sp.erf, 1),
+}
+CONSTANTS: dict[str, sp.Expr] = {"x": X, "nu": NU, "pi": sp.pi, "E": sp.E}
+
+# Functions refused with a "not smooth" message rather than "unknown".
+NON_SMOOTH = frozenset({
+    "sign", "sgn", "Abs", "abs", "fabs", "Piecewise", "piecewise", "floor", "ceiling", "ceil", "Heaviside",
+    "heaviside", "DiracDelta", "Max", "Min", "max", "min", "Mod", "mod", "frac", "round", "trunc", "re",
+    "im", "arg", "conjugate", "sawtooth", "KroneckerDelta", "Ne", "Eq", "ITE", "clip", "where",
+})
+# sympy classes that mean the built expression is not smooth (e.g. sqrt(x**2) -> Abs(x)).
+_NON_SMOOTH_CLASSES = (sp.Abs, sp.sign, sp.Piecewise, sp.Heaviside, sp.DiracDelta, sp.floor, sp.ceiling,
+                       sp.Max, sp.Min, sp.re, sp.im, sp.arg, sp.frac, sp.Mod)
+
+_BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
+
+
+def _short(text: str, limit: int = 60) -> str:
+    return repr(text if len(text) <= limit else text[:limit] + "…")
+
+
+class _Builder:
+    """Walks an ``ast`` tree of mode "eval" and builds the sympy expression (or refuses)."""
+
+    def __init__(self, text: str):
+        self.text = text
+        self.nodes = 0
+        self.unknown_names: set[str] = set()
+        self.unknown_functions: set[str] = set()
+
+    def fail(self, why: str) -> InputError:
+        return InputError(f"cannot parse beta expression {_short(self.text)}: {why}")
+
+    def build(self, node: ast.AST, depth: int = 0) -> sp.Expr:
+        self.nodes += 1
+        if depth > MAX_DEPTH:
+            raise self.fail(f"nested deeper than {MAX_DEPTH} levels")
+        if self.nodes > MAX_NODES:
+            raise self.fail(f"more than {MAX_NODES} terms")
+        if isinstance(node, ast.Constant):
+            return self.number(node.value)
+        if isinstance(node, ast.Name):
+            if node.id in CONSTANTS:
+                return CONSTANTS[node.id]
+            if node.id in FUNCTIONS or node.id in NON_SMOOTH:
+                raise self.fail(f"{node.id} is a function; write {node.id}(...)")
+            self.unknown_names.add(node.id)
+            return sp.Dummy("unknown")  # placeholder: reported after the walk, with every unknown name
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.USub):
+                return self.checked(-self.build(node.operand, depth + 1))
+            if isinstance(node.op, ast.UAdd):
+                return self.build(node.operand, depth + 1)
+            raise self.fail(f"operator {type(node.op).__name__} is not allowed (only + - * / ** and unary -)")
+        if isinstance(node, ast.BinOp):
+            op = _BINOPS.get(type(node.op))
+            if op is None:
+                raise self.fail(f"operator {type(node.op).__name__} is not allowed (only + - * / ** and unary -)")
+            a = self.build(node.left, depth + 1)
+            b = self.build(node.right, depth + 1)
+            if op == "+":
+                return self.checked(a + b)
+            if op == "-":
+                return self.checked(a - b)
+            if op == "*":
+                return self.checked(a * b)
+            if op == "/":
+                if b == 0:
+                    raise InputError(f"beta expression {_short(self.text)} divides by zero")
+                return self.checked(a / b)
+            return self.power(a, b)
+        if isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name):
+                raise self.fail("only calls of the named functions "
+                                f"{', '.join(sorted(FUNCTIONS))} are allowed")
+            name = node.func.id
+            if name in NON_SMOOTH:
+                raise InputError(
+                    f"beta expression {_short(self.text)} uses {name}, which is not smooth: beta must be "
+                    "twice continuously differentiable (beta_x, beta_nu, beta_xnu are taken by sympy); "
+                    f"use the smooth functions {', '.join(sorted(FUNCTIONS))}")
+            if name not in FUNCTIONS:
+                self.unknown_functions.add(name)
+                return sp.Dummy("unknown")  # reported after the walk, with every unknown function
+            fn, arity = FUNCTIONS[name]
+            if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
+                raise self.fail(f"{name}(...) takes plain arguments only")
+            if len(node.args) != arity:
+                raise self.fail(f"{name} takes {arity} argument{'s' if arity != 1 else ''}, got {len(node.args)}")
+            args = [self.build(a, depth + 1) for a in node.args]
+            return self.checked(fn(*args))
+        raise self.fail(f"{type(node).__name__} is not allowed (only numbers, x, nu, pi, E, + - * / **, "
+                        f"unary - and the functions {', '.join(sorted(FUNCTIONS))})")
+
+    def number(self, value) -> sp.Expr:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(f"{value!r} is not a real number literal")
+        if isinstance(value, int):
+            if value.bit_length() > MAX_INT_BITS:
+                raise self.fail(f"integer literal larger than 2**{MAX_INT_BITS}")
+            return sp.Integer(value)
+        if not math.isfinite(value):
+            raise self.fail(f"number literal {value!r} is not finite (overflows a double)")
+        return sp.Float(repr(value))
+
+    def power(self, base: sp.Expr, exponent: sp.Expr) -> sp.Expr:
+        if not exponent.free_symbols:
+            try:
+                e = complex(exponent.evalf(30))
+            except (TypeError, ValueError):
+                raise self.fail(f"exponent {exponent} is not a number") from None
+            if e.imag != 0 or not math.isfinite(e.real):
+                raise self.fail(f"exponent {exponent} is not a finite real number")
+            if abs(e.real) > MAX_EXPONENT:
+                raise self.fail(f"exponent {exponent} exceeds {MAX_EXPONENT} in size")
+            if not base.free_symbols:
+                try:
+                    b = abs(complex(base.evalf(30)))
+                except (TypeError, ValueError):
+                    raise self.fail(f"base {base} is not a number") from None
+                if b == 0 and e.real < 0:
+                    raise InputError(f"beta expression {_short(self.text)} divides by zero")
+                if b > 0 and abs(e.real) * abs(math.log2(b)) > MAX_INT_BITS:
+                    raise self.fail(f"number {base}**{exponent} is too large")
+        return self.checked(sp.Pow(base, exponent))
+
+    def checked(self, value: sp.Expr) -> sp.Expr:
+        """Refuse numbers that grow past the bounds (a product of big integers, …)."""
+        if isinstance(value, sp.Rational) and max(abs(value.p).bit_length(), value.q.bit_length()) > MAX_INT_BITS:
+            raise self.fail(f"a number in it exceeds 2**{MAX_INT_BITS}")
+        return value
+
+
+def parse_beta(text: str) -> sp.Expr:
+    """The sympy expression of a β formula in the symbols x and nu (InputError if it is not one).
+
+    Never evaluates the text (see the module docstring for the accepted grammar).
+    """
+    if not isinstance(text, str) or not text.strip():
+        raise InputError("beta expression must be a non-empty string in the symbols x and nu")
+    if len(text) > MAX_LENGTH:
+        raise InputError(f"beta expression is {len(text)} characters long; at most {MAX_LENGTH} are accepted")
+    if any(ord(ch) < 32 and ch not in "\t\n\r" for ch in text):
+        raise InputError(f"cannot parse beta expression {_short(text)}: control characters are not allowed")
+    source = text.strip().replace("^", "**")
+    try:
+        tree = ast.parse(source, mode="eval")
+    except (SyntaxError, ValueError, RecursionError, MemoryError) as exc:
+        msg = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
+        raise InputError(f"cannot parse beta expression {_short(text)}: {msg}") from None
+    builder = _Builder(text)
+    try:
+        expr = builder.build(tree.body)
+    except RecursionError:
+        raise builder.fail("nested too deeply") from None
+    if builder.unknown_names:
+        raise InputError(
+            f"beta expression {_short(text)} uses unknown symbols {sorted(builder.unknown_names)}; "
+            "only x and nu (and the constants pi, E) are allowed")
+    if builder.unknown_functions:
+        raise InputError(
+            f"beta expression {_short(text)} uses unknown functions {sorted(builder.unknown_functions)}; "
+            f"allowed: {', '.join(sorted(FUNCTIONS))}")
+    if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+        raise InputError(f"beta expression {_short(text)} is not finite (it simplifies to {expr}; "
+                         "division by zero or log(0)?)")
+    if expr.has(sp.I):
+        raise InputError(f"beta expression {_short(text)} is not real (it simplifies to {expr})")
+    bad = sorted({type(a).__name__ for a in expr.atoms(*_NON_SMOOTH_CLASSES)})
+    if bad:
+        raise InputError(f"beta expression {_short(text)} is not smooth: sympy reads it as {expr}, "
+                         f"which uses {', '.join(bad)}; beta must be twice continuously differentiable")
+    return expr
+
+
+def expression(text: str) -> Plant:
+    """β given as a formula in ``x`` and ``nu``, e.g. ``"(1+0.5*nu)*exp((-1+nu)*x)"``.
+
+    The text goes through :func:`parse_beta` (never evaluated); the derivatives come from
+    sympy (symbolic differentiation), lambdified to numpy.  Any other symbol, or a function
+    off the list :data:`FUNCTIONS`, is an error.
+    """
+    expr = parse_beta(text)
+    derivs = {
+        "beta": expr,
+        "beta_x": sp.diff(expr, X),
+        "beta_nu": sp.diff(expr, NU),
+        "beta_xnu": sp.diff(expr, X, NU),
+    }
+    for name, e in derivs.items():
+        if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or e.atoms(*_NON_SMOOTH_CLASSES, sp.Subs, sp.Derivative):
+            raise InputError(f"beta expression {_short(text)}: {name} = {e} is not a finite smooth expression")
+    fns = {name: lambdify(e) for name, e in derivs.items()}
+    return Plant(
+        name="expression",
+        params=(("beta", text),),
+        _beta=fns["beta"],
+        _beta_x=fns["beta_x"],
+        _beta_nu=fns["beta_nu"],
+        _beta_xnu=fns["beta_xnu"],
+        sympy_beta=expr,
+    )
+
+
+FAMILY = PlantFamily(
+    name="expression",
+    summary="any formula in x and nu (derivatives by sympy)",
+    parameters=(Parameter("beta", None, 'β as a formula in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)"', kind="text"),),
+    make=lambda beta: expression(beta),
+    parse_spec=lambda rest: {"beta": rest},
+    format_spec=lambda params: str(params["beta"]),
+    spec_usage="expr:EXPRESSION",
+)

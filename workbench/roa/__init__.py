@@ -1,0 +1,41 @@
+"""Empirical regions of attraction: bisection on the initial amplitude, sweeps, executors.
+
+For a plant, an initial-condition *shape* s (``initial.shape_values``: ``const``, ``sin:M``,
+``random:SEED``, ``file:PATH.npy``, scaled to max|s| = 1) and a controller, the run from
+u₀ = A·s is called **stable** when, over the horizon T,
+
+    no blow-up (Ω stays finite and below ``blowup_omega``)  and  Ω(u(T)) ≤ fraction · Ω(u₀),
+
+with Ω the norm of eq. `u_norm_def`.  The verdict depends on T and on the fraction, so
+both travel with every result (:class:`Criterion`).  :func:`find_boundary` brackets the
+boundary amplitude in [amp_min, amp_max] and bisects geometrically (midpoint √(lo·hi))
+until hi/lo ≤ 1 + rtol; it reports the largest stable amplitude found (``boundary``), the
+smallest unstable one (``unstable_at``) and Ω(u₀) at the boundary, which is what
+Theorems 3 and 5 bound from below by Ω₀ (the ratio is the conservatism of the theory).
+Bisection assumes the stable amplitudes form an interval [0, A*); where they do not, it
+finds *a* boundary point, and the evaluations it made are all in the result.
+
+:func:`roa_sweep` runs many points (γ × shape × controller) on local processes
+(``concurrent.futures.ProcessPoolExecutor``, the default), serially (``workers=1``) or on a
+Dask cluster (``scheduler`` = address or ``distributed.Client``).  Each finished point is
+appended to a JSONL file at once, so an interrupted sweep resumes without redoing finished
+points; a point that raises (or whose worker dies) is recorded with ``status: "failed"``
+and its error, and is retried on the next resume.
+
+:func:`theory_omega0` gives the theoretical Ω₀ of both approaches at their best c (the
+constants engine, ``workbench.constants.optimal_c``) and best B_ν from a list, and
+:func:`decay_constant` the empirical M in Ω(u(t)) ≤ M Ω(u₀) e^{-ct/2} (eq. `Omega_bound`
+of Theorems 3 and 5).
+"""
+
+from .bisect import decay_constant, find_boundary, horizon_verdicts, run_amplitude, HorizonVerdicts
+from .points import Criterion, Evaluation, PointResult, RoaPoint, RoaResult, SimSettings
+from .storage import load_results
+from .sweep import roa_sweep, sweep_points
+from .theory import format_table, summary_rows, theory_omega0
+
+__all__ = [
+    "Criterion", "SimSettings", "RoaPoint", "Evaluation", "PointResult", "RoaResult", "HorizonVerdicts",
+    "find_boundary", "run_amplitude", "horizon_verdicts", "decay_constant", "load_results",
+    "roa_sweep", "sweep_points", "theory_omega0", "summary_rows", "format_table",
+]

@@ -1,0 +1,106 @@
+"""ROA sweeps over many points: local processes, serial, or a Dask cluster; resumable."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+import pathlib
+import sys
+
+from ..errors import InputError
+from .bisect import _find_boundary_json, find_boundary
+from .points import PointResult, RoaPoint, RoaResult
+from .storage import _append, load_results
+
+
+# ---------------------------------------------------------------------------
+# Sweeps
+# ---------------------------------------------------------------------------
+
+
+def sweep_points(plant_specs, shapes, controllers, **common) -> list[RoaPoint]:
+    """The grid of points plant × shape × controller with shared settings."""
+    return [RoaPoint(plant=p, shape=s, controller=c, **common)
+            for p in plant_specs for s in shapes for c in controllers]
+
+
+def roa_sweep(points, *, results_path=None, workers: int | None = None, scheduler=None,
+              progress: bool = True) -> RoaResult:
+    """Find the boundary of every point; reuse finished points from ``results_path``.
+
+    ``workers``: process count for the local pool (default: os.cpu_count(); 1 = serial,
+    in this process).  ``scheduler``: a Dask scheduler address (or a ``distributed.Client``);
+    when given, the points run on that cluster instead.
+    """
+    points = list(points)
+    if not points:
+        raise InputError("points must be a non-empty list of RoaPoint")
+    for p in points:
+        if not isinstance(p, RoaPoint):
+            raise InputError(f"points must be RoaPoint instances, got {type(p).__name__}")
+    path = pathlib.Path(results_path) if results_path is not None else None
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    stored = load_results(path) if path is not None else {}
+    done = {k: r for k, r in stored.items() if r.status == "ok"}
+    todo = []
+    seen = set()
+    for p in points:
+        if p.key not in done and p.key not in seen:
+            todo.append(p)
+            seen.add(p.key)
+    fresh: dict[str, PointResult] = {}
+
+    def finish(res: PointResult, bar) -> None:
+        fresh[res.point.key] = res
+        _append(path, res)
+        bar.update(1)
+
+    from tqdm import tqdm
+
+    with tqdm(total=len(todo), disable=not progress, file=sys.stderr, desc="roa sweep") as bar:
+        if todo and scheduler is not None:
+            _run_dask(todo, scheduler, finish, bar)
+        elif todo and (workers == 1 or len(todo) == 1):
+            for p in todo:
+                finish(find_boundary(p), bar)
+        elif todo:
+            _run_pool(todo, workers or os.cpu_count() or 1, finish, bar)
+    merged = {**done, **fresh}
+    results = tuple(merged[p.key] if p.key in merged else stored[p.key] for p in points)
+    return RoaResult(results=results, results_path=str(path) if path else None,
+                     reused=len(points) - len(todo), computed=len(todo))
+
+
+def _failed(point: RoaPoint, exc: BaseException) -> PointResult:
+    return PointResult(point=point, status="failed", error=f"{type(exc).__name__}: {exc}")
+
+
+def _run_pool(todo, workers, finish, bar) -> None:
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_find_boundary_json, p): p for p in todo}
+        for fut in cf.as_completed(futures):
+            p = futures[fut]
+            try:
+                finish(PointResult.from_json(fut.result()), bar)
+            except Exception as exc:  # worker died (BrokenProcessPool), pickling, ...
+                finish(_failed(p, exc), bar)
+
+
+def _run_dask(todo, scheduler, finish, bar) -> None:
+    from distributed import Client, as_completed
+
+    own = not isinstance(scheduler, Client)
+    client = Client(scheduler) if own else scheduler
+    try:
+        futures = client.map(_find_boundary_json, todo, pure=False)
+        index = {f.key: p for f, p in zip(futures, todo)}
+        for fut in as_completed(futures):
+            p = index[fut.key]
+            try:
+                finish(PointResult.from_json(fut.result()), bar)
+            except Exception as exc:  # KilledWorker, lost connection, ...
+                finish(_failed(p, exc), bar)
+    finally:
+        if own:
+            client.close()

@@ -1,0 +1,104 @@
+"""The theory side of an ROA sweep: Ω₀ of Theorems 3 and 5 at their best c, summary rows."""
+
+from __future__ import annotations
+
+import math
+
+from .. import plants
+from .bisect import decay_constant
+from .points import RoaResult
+
+
+# ---------------------------------------------------------------------------
+# Theory side: Ω₀ of Theorems 3 and 5 at their best c
+# ---------------------------------------------------------------------------
+
+
+def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1.0), variant: str = "printed") -> dict:
+    """Best theoretical log10 Ω₀ per approach over c (constants engine) and over B_ν in a list.
+
+    Ω₀ = min(Ψ₀/δ, B_ν²) depends on B_ν through the bounds B̆ on [0,1]×[-B_ν, B_ν]
+    (``workbench.bounds.estimate_bounds``); the largest over the list is reported with
+    its B_ν and c.  ``variant="tightened"`` also measures the kernel sups of the plant on
+    each range (``workbench.constants.measured_sups``).  A B_ν whose chain fails is
+    recorded in ``errors`` and the others still count.
+    """
+    from ..bounds import estimate_bounds
+    from ..constants import measured_sups, optimal_c
+
+    out: dict = {"status": "ok", "variant": variant, "B_nu_values": list(B_nu_values), "errors": []}
+    sups = {B: measured_sups(plant, B) for B in B_nu_values} if variant == "tightened" else {}
+    bounds = {B: estimate_bounds(plant, B).upper for B in B_nu_values}
+    for approach in ("full-kernel", "gain-only"):
+        best = None
+        for B in B_nu_values:
+            try:
+                o = optimal_c(approach, bounds[B], B, variant=variant, sups=sups.get(B))
+            except (ValueError, RuntimeError) as exc:  # recorded, the other B_ν values still count
+                out["errors"].append(f"{approach}, B_nu={B}: {type(exc).__name__}: {exc}")
+                continue
+            if math.isfinite(o.log10_Omega0) and (best is None or o.log10_Omega0 > best["log10_Omega0"]):
+                best = {"log10_Omega0": float(o.log10_Omega0), "c": float(o.c), "B_nu": float(B),
+                        "solver_status": o.solver_status}
+        out[approach] = best
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Summary rows (shared by the CLI and the report)
+# ---------------------------------------------------------------------------
+
+
+def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
+    """One JSON-ready row per point: boundary, Ω(u₀) there, theory Ω₀ and the conservatism.
+
+    ``theory`` maps plant spec → :func:`theory_omega0` output.  ``log10_ratio_<approach>``
+    = log10 Ω(u₀ at the boundary) − log10 Ω₀(theory): how many decades the theorem's
+    guaranteed region is smaller than the observed one.  ``M_<approach>`` is the empirical
+    :func:`decay_constant` at that approach's best c, on the run at the boundary.
+    """
+    rows = []
+    for r in result.results:
+        p = r.point
+        row = {"plant": p.plant, "shape": p.shape, "controller": p.controller, "status": r.status,
+               "error": r.error, "bracket": r.bracket, "boundary": r.boundary, "unstable_at": r.unstable_at,
+               "Omega0_boundary": r.omega0_boundary, "evaluations": len(r.evaluations),
+               "horizon": p.criterion.horizon, "fraction": p.criterion.fraction, "scheme": p.settings.scheme,
+               "n": p.settings.n, "dt": p.settings.dt, "rtol": p.rtol}
+        th = (theory or {}).get(p.plant)
+        for approach in ("full-kernel", "gain-only"):
+            best = th.get(approach) if th and th.get("status") == "ok" else None
+            row[f"log10_Omega0_{approach}"] = best["log10_Omega0"] if best else None
+            row[f"c_{approach}"] = best["c"] if best else None
+            row[f"B_nu_{approach}"] = best["B_nu"] if best else None
+            ratio = None
+            if best and r.omega0_boundary and r.omega0_boundary > 0:
+                ratio = math.log10(r.omega0_boundary) - best["log10_Omega0"]
+            row[f"log10_ratio_{approach}"] = ratio
+            M = None
+            if best and r.decay_t and r.omega0_boundary:
+                M = decay_constant(r.decay_t, r.decay_omega, r.omega0_boundary, best["c"])
+            row[f"M_{approach}"] = M
+        rows.append(row)
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    """Plain-text table of :func:`summary_rows`."""
+
+    def f(v, fmt):
+        return "—" if v is None else format(v, fmt)
+
+    head = (f"{'plant':<22} {'shape':<10} {'controller':<9} {'bracket':<16} {'A*':>9} {'Ω(u0)*':>10} "
+            f"{'log10Ω0 FK':>10} {'log10Ω0 GO':>10} {'ratio FK':>9} {'ratio GO':>9}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        if r["status"] != "ok":
+            lines.append(f"{r['plant']:<22} {r['shape']:<10} {r['controller']:<9} FAILED: {r['error']}")
+            continue
+        lines.append(
+            f"{r['plant']:<22} {r['shape']:<10} {r['controller']:<9} {r['bracket']:<16} {f(r['boundary'], '.5g'):>9} "
+            f"{f(r['Omega0_boundary'], '.4g'):>10} {f(r['log10_Omega0_full-kernel'], '.2f'):>10} "
+            f"{f(r['log10_Omega0_gain-only'], '.2f'):>10} {f(r['log10_ratio_full-kernel'], '.1f'):>9} "
+            f"{f(r['log10_ratio_gain-only'], '.1f'):>9}")
+    return "\n".join(lines)
