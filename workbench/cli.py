@@ -24,6 +24,7 @@ COMMAND_MODULES = [
     "workbench.commands.bounds",
     "workbench.commands.kernel",
     "workbench.commands.constants",
+    "workbench.commands.certify",
     "workbench.commands.operator",
     "workbench.commands.simulate",
     "workbench.commands.roa",

@@ -14,4 +14,5 @@ REPORTS: dict[str, str] = {
     "proofs": "workbench.report.proofs",
     "operator": "workbench.report.operator",
     "roa": "workbench.report.roa",
+    "certify": "workbench.report.certificate",
 }

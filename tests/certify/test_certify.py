@@ -1,0 +1,149 @@
+"""certify(): verdicts, soundness against dense sampling, and clear refusals.
+
+The exponential plant has a closed-form kernel (k = -a e^{(λ+a)x}), so the true error
+of any network can be sampled densely without the rigorous machinery: the certified upper
+bound must never fall below it (property test over random small networks of each
+activation), and the lower bound never above it.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from workbench import plants
+from workbench.certify import certify
+from workbench.certify.providers import NetworkProvider, kernel_provider
+from workbench.certify.sups import TERMS, grid_bounds
+from workbench.cli import main
+from workbench.errors import InputError
+from workbench.operator.io import save_model
+from workbench.operator.model import DeepONet, ModelConfig, OperatorModel, derivatives
+from workbench.verdict import Verdict
+
+PLANT = plants.exponential()
+B_NU = 0.1
+
+
+def _net(activation: str, seed: int, width: int = 4, depth: int = 2, scale: float = 1.0, metadata=None):
+    rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    cfg = ModelConfig(branch=(101,) + (width,) * depth, trunk=(1,) + (width,) * depth, activation=activation)
+    net = DeepONet(cfg)
+    with torch.no_grad():
+        for p in net.parameters():
+            fan = p.shape[-1] if p.ndim else 1
+            p.copy_(torch.as_tensor(rng.normal(0.0, scale / fan**0.5, size=tuple(p.shape))))
+    return OperatorModel(cfg, net, metadata or {})
+
+
+def _dense_errors(model, n_x=129, n_nu=9):
+    xs = np.linspace(0.0, 1.0, n_x)
+    nus = np.linspace(-B_NU, B_NU, n_nu)
+    d = derivatives(model, PLANT, nus, x=xs)
+    k = PLANT.closed_form_kernel(xs[None, :], nus[:, None])
+    names = {"k": 0, "k_nu": 1, "k_x": 2, "k_xnu": 3}
+    return {t: np.max(np.abs(k[i] - d[t])) for t, i in names.items()}
+
+
+@pytest.fixture(scope="module")
+def kern():
+    return kernel_provider(PLANT, B_NU)
+
+
+def _property(kern, activation, n):
+    terms = ("k", "k_nu", "k_x", "k_xnu") if activation != "relu" else ("k", "k_nu")
+    order = 2 if activation != "relu" else {"k": 1, "k_nu": 0}
+    xe, ne = np.linspace(0, 1, 9), np.linspace(-B_NU, B_NU, 3)
+    for seed in range(n):
+        m = _net(activation, 1000 + seed, scale=2.0)
+        gb = grid_bounds(kern, NetworkProvider(m, PLANT), xe, ne, terms, order)
+        dense = _dense_errors(m)
+        for t in terms:
+            up, lo = float(np.max(gb.upper[t])), float(np.max(gb.lower[t]))
+            assert dense[t] <= up * (1 + 1e-9) + 1e-12, (activation, seed, t, dense[t], up)
+            assert lo <= dense[t] * (1 + 1e-9) + 1e-12, (activation, seed, t, lo, dense[t])
+
+
+@pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
+def test_upper_bound_never_below_dense_samples(kern, activation):
+    _property(kern, activation, 12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
+def test_upper_bound_never_below_dense_samples_100_networks(kern, activation):
+    _property(kern, activation, 100)
+
+
+def test_a_spoiled_network_fails_with_exit_1(tmp_path):
+    m = _net("tanh", 3, width=8, scale=3.0)
+    cert = certify(m, PLANT, B_NU, cs=[1.0, 2.0], start=(8, 2), max_seconds=30, ratio=1.5)
+    assert cert.verdict is Verdict.FAIL and cert.exit_code == 1
+    assert all(p.verdict is Verdict.FAIL for p in cert.per_c)
+    js = cert.to_json()
+    json.dumps(js, allow_nan=False)
+    assert set(js["terms"]) == set(TERMS) and set(js["sums"]) == {"full-kernel", "gain-only"}
+    for p in js["per_c"]:
+        assert isinstance(p["eps_star"], str) and p["margin_decades"] < 0
+
+
+def test_relu_network_is_refused_for_full_kernel_and_flagged_for_gain_only():
+    m = _net("relu", 4)
+    with pytest.raises(InputError, match="ReLU"):
+        certify(m, PLANT, B_NU, approaches=("full-kernel",), cs=[1.0])
+    cert = certify(m, PLANT, B_NU, cs=[1.0], start=(8, 2), max_seconds=20, ratio=2.0)
+    assert "full-kernel" in cert.refused and cert.approaches == ("gain-only",)
+    assert any("Clarke" in n for n in cert.notes)
+
+
+def test_bad_inputs_are_refused_with_the_argument_named():
+    m = _net("tanh", 5, metadata={"data": {"config": {"nu_range": [-0.05, 0.05]}}})
+    with pytest.raises(InputError, match="training range"):
+        certify(m, PLANT, 0.1, cs=[1.0])
+    m = _net("tanh", 5)
+    with pytest.raises(InputError, match="c = 0.5 is outside the gain-only"):
+        certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[0.5])
+    with pytest.raises(InputError, match="B_nu"):
+        certify(m, PLANT, -1.0, cs=[1.0])
+    with pytest.raises(InputError, match="no rigorous kernel"):
+        certify(m, plants.expression("x*nu + 1"), B_NU, cs=[1.0])
+
+
+def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
+    path = tmp_path / "net"
+    save_model(_net("tanh", 6, width=6, scale=2.0), path)
+    out = tmp_path / "cert"
+    rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
+               "--out", str(out), "--json"])
+    js = json.loads(capsys.readouterr().out)
+    assert rc == 1 and js["verdict"] == "FAIL"
+    assert (tmp_path / "cert.json").exists() and "| c | ε*" in (tmp_path / "cert.md").read_text()
+    assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 0
+    # a changed model does not reproduce
+    save_model(_net("tanh", 7, width=6, scale=2.0), path)
+    assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 1
+
+
+@pytest.mark.parametrize("argv", [
+    ["certify"],
+    ["certify", "/nonexistent/model"],
+    ["certify", "MODEL", "--c", "0"],
+    ["certify", "MODEL", "--c", "1:0:3"],
+    ["certify", "MODEL", "--c", "abc"],
+    ["certify", "MODEL", "--ratio", "0.5"],
+    ["certify", "MODEL", "--B-nu", "-1"],
+    ["certify", "MODEL", "--start", "0:1"],
+    ["certify", "MODEL", "--variant", "bogus"],
+    ["certify", "--check", "/nonexistent.json"],
+])
+def test_cli_bad_arguments_exit_3(tmp_path, argv, capsys):
+    path = tmp_path / "net"
+    save_model(_net("tanh", 8), path)
+    argv = [str(path) if a == "MODEL" else a for a in argv]
+    assert main(argv) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1

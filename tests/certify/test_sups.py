@@ -1,0 +1,100 @@
+"""The sup bounds of sups.py on synthetic 'networks' whose error is known in closed form.
+
+The kernel is the exponential family's closed form; the 'network' is that kernel plus
+ε·sin(3x + 2ν), both enclosed rigorously by SympyProvider (Arb).  Then k − k̂ = -ε sin(θ),
+θ = 3x + 2ν ∈ [-0.2, 3.2] on D = [0,1] × [-0.1, 0.1], so the sups are known exactly:
+|k̃| → ε, |k̃_ν| → 2ε, |k̃_x| → 3ε, |k̃_xν| → 6ε, the four-term sum ε·max(7|sin θ| + 5|cos θ|)
+= √74 ε, the gain-only sum ε·max(|sin θ| + 2|cos θ|) = √5 ε (both maxima lie inside).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from workbench import plants
+from workbench.certify.sups import ZeroProvider, grid_bounds, sup_bounds
+from workbench.certify.sympy_provider import SympyProvider
+
+X, NU = plants.X, plants.NU
+A0, A1, L0, L1 = 1.0, 0.5, -1.0, 1.0
+KERNEL = -(A0 + A1 * NU) * sp.exp((L0 + L1 * NU + A0 + A1 * NU) * X)
+EPS = 1e-3
+EXACT = {"k": EPS, "k_nu": 2 * EPS, "k_x": 3 * EPS, "k_xnu": 6 * EPS}
+EXACT_SUMS = {"full-kernel": math.sqrt(74) * EPS, "gain-only": math.sqrt(5) * EPS}
+
+
+def _providers(eps=EPS):
+    return SympyProvider(KERNEL), SympyProvider(KERNEL + sp.Float(eps) * sp.sin(3 * X + 2 * NU))
+
+
+def test_closed_form_provider_encloses_the_exponential_kernel():
+    k = plants.exponential(A0, A1, L0, L1).closed_form_kernel
+    prov = SympyProvider(KERNEL)
+    xs, nus = np.linspace(0, 1, 7), np.linspace(-0.1, 0.1, 3)
+    got = prov.points(xs, nus, [(0, 0), (0, 1), (1, 0), (1, 1)])
+    ref = k(xs[None, :], nus[:, None])
+    for o, r in zip([(0, 0), (0, 1), (1, 0), (1, 1)], ref):
+        lo, hi = got[o]
+        assert np.all(lo <= r + 1e-15) and np.all(r - 1e-15 <= hi)
+        assert np.max(hi - lo) < 1e-12
+
+
+def test_known_sups_lie_inside_the_bounds_and_refinement_reaches_the_ratio():
+    kern, net = _providers()
+    sb = sup_bounds(kern, net, (-0.1, 0.1), start=(16, 4), ratio=1.05, max_seconds=240)
+    for t, v in EXACT.items():
+        b = sb.terms[t]
+        assert b.lower <= v * (1 + 1e-12) and v <= b.upper, (t, b, v)
+    for s, v in EXACT_SUMS.items():
+        b = sb.sums[s]
+        assert b.lower <= v * (1 + 1e-12) and v <= b.upper, (s, b, v)
+    assert sb.converged, sb.rounds[-1]
+    assert all(b.upper <= 1.05 * b.lower for b in list(sb.terms.values()) + list(sb.sums.values()))
+
+
+def test_order_zero_and_one_bounds_are_sound_too():
+    kern, net = _providers()
+    for order in (0, 1):
+        gb = grid_bounds(kern, net, np.linspace(0, 1, 33), np.linspace(-0.1, 0.1, 5), ("k", "k_nu"), order)
+        assert np.max(gb.upper["k"]) >= EXACT["k"] and np.max(gb.upper["k_nu"]) >= EXACT["k_nu"]
+
+
+def test_a_spoiled_network_is_seen():
+    kern, net = _providers(eps=0.5)
+    sb = sup_bounds(kern, net, (-0.1, 0.1), terms=("k",), start=(8, 2), max_seconds=30)
+    assert sb.terms["k"].lower > 0.45
+
+
+def test_the_taylor_remainder_is_what_makes_the_bound_sound():
+    """D = -ε (x - 1/2)² on one cell centred at x = 1/2: value and gradient vanish at the centre,
+    so a bound without the remainder would say 0; the order-2 bound must give ≥ ε/4 = sup|D|."""
+    kern = SympyProvider(KERNEL)
+    net = SympyProvider(KERNEL + sp.Float(EPS) * (X - sp.Rational(1, 2)) ** 2)
+    gb = grid_bounds(kern, net, np.array([0.0, 1.0]), np.array([-0.1, 0.1]), ("k",), 2)
+    pts = kern.points(np.array([0.5]), np.array([0.0]), [(0, 0), (1, 0), (0, 1)])
+    npt = net.points(np.array([0.5]), np.array([0.0]), [(0, 0), (1, 0), (0, 1)])
+    first_order = sum(max(abs(pts[o][0][0, 0] - npt[o][1][0, 0]), abs(pts[o][1][0, 0] - npt[o][0][0, 0]))
+                      for o in [(0, 0), (1, 0), (0, 1)])
+    assert first_order < 1e-12 < EPS / 4 <= gb.upper["k"][0, 0]
+
+
+def test_zero_network_bounds_the_kernel_sups():
+    kern = SympyProvider(KERNEL)
+    sb = sup_bounds(kern, ZeroProvider(), (-0.1, 0.1), start=(16, 4), ratio=1.001, max_seconds=60)
+    k = plants.exponential(A0, A1, L0, L1).closed_form_kernel
+    xs, nus = np.linspace(0, 1, 401), np.linspace(-0.1, 0.1, 41)
+    ref = [np.max(np.abs(v)) for v in k(xs[None, :], nus[:, None])]
+    for t, r in zip(("k", "k_nu", "k_x", "k_xnu"), ref):
+        assert sb.terms[t].lower <= r * (1 + 1e-9) <= sb.terms[t].upper * (1 + 1e-9)
+        assert sb.terms[t].upper <= 1.001 * r + 1e-12
+
+
+@pytest.mark.parametrize("bad", [(0.1, -0.1), (float("nan"), 0.1), (0.0, float("inf"))])
+def test_bad_nu_range_is_refused(bad):
+    kern, net = _providers()
+    with pytest.raises(ValueError, match="nu_range"):
+        sup_bounds(kern, net, bad)

@@ -1,0 +1,297 @@
+"""Certify a trained DeepONet against ε*(c) of Theorems 3 and 5, soundly.
+
+Theorem 3 (`theorem:loc_stability_base`, full-kernel) and Theorem 5
+(`theorem:loc_stability_base_exact_k`, gain-only) guarantee local exponential stability of
+the closed loop with the network's gain if, over (x, ν) ∈ [0, 1] × [-B_ν, B_ν],
+
+    full-kernel:  sup (|k̃| + |k̃_ν| + |k̃_x| + |k̃_xν|) < ε*(c)      (eq. `khat_property`)
+    gain-only:    sup (|k̃| + |k̃_ν|) < ε*(c)                         (Theorem 4 `theorem:NO_k_weak`)
+
+with k̃ = k − k̂, and then Ω(u₀) ≤ Ω₀(c) is the certified region.  Every number behind a
+verdict is an enclosure:
+
+1. B̆ = (B_β, B_βν, B_βx, B_βxν): guaranteed upper bounds by Arb branch and bound over
+   boxes (:func:`.beta_enclosure.rigorous_bounds`).  Any upper bounds are valid hypotheses
+   of the theorems, so ε*(c) evaluated at them (the constants engine, Arb balls) is a
+   certified ε* for this plant.
+2. The true kernel and its derivatives: :mod:`.kernel_enclosure` (proved error bounds).
+3. The network and its derivatives: :mod:`.network_bounds` (interval Taylor mode, rounding
+   covered).
+4. The sups: :mod:`.sups` (rigorous lower and upper bounds, refined by branch and bound).
+5. Under ``tightened``, every sup the chain uses is an enclosure too: sup|k|, |k_ν|, |k_x|,
+   |k_xν| are upper bounds from (2) on the same partition (network = 0), and l = -β
+   (`lemma_l_bound`: the gain-only l of the exact kernel) gives sup|l| = B_β, sup|l_ν| = B_βν.
+
+Verdict per (approach, c): PASS if the sum's upper bound < the lower end of ε*'s ball,
+FAIL if its lower bound ≥ the upper end, UNDECIDED otherwise; a chain whose precondition
+fails (no ε* exists at that c) is FAIL with the reason.  ``margin_decades`` =
+log10 ε* − log10 upper (> 0: room to spare).  ReLU networks: ∂_x∂_ν k̂ is zero almost
+everywhere plus jumps, so the full-kernel condition is refused; the gain-only one is bounded
+through Clarke-Jacobian enclosures and flagged (the theorems assume a C¹ gain).
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import platform
+import time
+from dataclasses import dataclass, field
+
+import flint
+
+from ..balls import decide_less, enclosure_strings, log10_of
+from ..constants import constants
+from ..constants.chain import APPROACHES, VARIANTS
+from ..errors import InputError
+from ..plants import Plant, to_spec
+from ..verdict import Verdict, best
+from .providers import NetworkProvider, beta_family, kernel_provider
+from .sups import SUMS, TERMS, SupBounds, ZeroProvider, sup_bounds
+
+C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
+
+
+@dataclass(frozen=True)
+class PerC:
+    """The verdict of one (approach, c)."""
+
+    approach: str
+    c: float
+    eps_star: str | None  # decimal string (ball midpoint), None if the chain fails
+    eps_star_log10: float | None
+    eps_star_enclosure: tuple[str, str] | None
+    Omega0: str | None
+    Omega0_lower: str | None  # the certified region: Ω(u₀) ≤ this lower end of Ω₀'s ball
+    Omega0_log10: float | None
+    verdict: Verdict
+    margin_decades: float | None
+    reason: str = ""
+
+    def to_json(self) -> dict:
+        return {"c": self.c, "approach": self.approach, "eps_star": self.eps_star,
+                "eps_star_log10": self.eps_star_log10,
+                "eps_star_enclosure": list(self.eps_star_enclosure) if self.eps_star_enclosure else None,
+                "Omega0": self.Omega0, "Omega0_certified": self.Omega0_lower, "Omega0_log10": self.Omega0_log10,
+                "verdict": str(self.verdict), "margin_decades": self.margin_decades, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A network's certificate on one plant and scheduling range (see the module docstring)."""
+
+    verdict: Verdict
+    bounds: SupBounds
+    per_c: tuple[PerC, ...]
+    best: dict  # approach → PerC with the largest margin (or None)
+    approaches: tuple[str, ...]
+    variant: str
+    B_nu: float
+    beta_bounds: dict  # name → [lower, upper] (floats) and the decimal strings used
+    tightened_sups: dict | None
+    provenance: dict
+    notes: tuple[str, ...] = ()
+    seconds: float = 0.0
+    refused: dict = field(default_factory=dict)  # approach → reason
+
+    @property
+    def exit_code(self) -> int:
+        return self.verdict.exit_code
+
+    def to_json(self) -> dict:
+        terms = {t: b.to_json() for t, b in self.bounds.terms.items()}
+        sums = {s: b.to_json() for s, b in self.bounds.sums.items()}
+        return {
+            "verdict": str(self.verdict),
+            "approaches": list(self.approaches),
+            "variant": self.variant,
+            "B_nu": self.B_nu,
+            "terms": terms,
+            "sums": sums,
+            "per_c": [p.to_json() for p in self.per_c],
+            "best": {a: (p.to_json() if p else None) for a, p in self.best.items()},
+            "refused": dict(self.refused),
+            "beta_bounds": self.beta_bounds,
+            "tightened_sups": self.tightened_sups,
+            "branch_and_bound": {"cells": self.bounds.cells, "converged": self.bounds.converged,
+                                 "taylor_order": self.bounds.taylor_order, "rounds": list(self.bounds.rounds),
+                                 "seconds": self.bounds.seconds},
+            "notes": list(self.notes),
+            "seconds": self.seconds,
+            **self.provenance,
+        }
+
+
+def _check_cs(approach: str, cs) -> list[float]:
+    out = []
+    for c in cs:
+        try:
+            v = float(c)
+        except (TypeError, ValueError):
+            raise InputError(f"c must be positive numbers, got {c!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise InputError(f"c must be positive and finite, got {c!r}")
+        if v < C_MIN[approach]:
+            raise InputError(f"c = {v:g} is outside the {approach} approach's domain: it needs c ≥ {C_MIN[approach]:g} "
+                             "(Lemma 9 `lemma:loc_exp_stability_target_pbc`)")
+        out.append(v)
+    if not out:
+        raise InputError("cs must list at least one c")
+    return out
+
+
+def training_nu_range(model) -> tuple[float, float] | None:
+    """The ν-range the model was trained on, from its sidecar (None if not recorded)."""
+    meta = model.metadata or {}
+    for path in (("data", "config", "nu_range"), ("training", "nu_range"), ("nu_range",)):
+        d = meta
+        for k in path:
+            d = d.get(k) if isinstance(d, dict) else None
+        if isinstance(d, (list, tuple)) and len(d) == 2:
+            return float(d[0]), float(d[1])
+    return None
+
+
+def _verdict(upper: float, lower: float, eps) -> tuple[Verdict, float]:
+    """PASS if upper < ε* (whole ball), FAIL if lower ≥ ε* (whole ball); margin in decades."""
+    up = flint.arb(upper)
+    lo = flint.arb(lower)
+    if decide_less(up, eps) is True:
+        v = Verdict.PASS
+    elif decide_less(lo, eps) is False:
+        v = Verdict.FAIL
+    else:
+        v = Verdict.UNDECIDED
+    ref = upper if v is not Verdict.FAIL else max(lower, 1e-300)
+    margin = log10_of(eps) - math.log10(max(ref, 1e-300))
+    return v, margin
+
+
+def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
+            variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
+            beta_tol: float = 1e-4, progress=None, seed: int | None = None) -> Certificate:
+    """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
+
+    ``approaches`` ⊂ {full-kernel, gain-only}; ``cs`` the decay rates to test;
+    ``variant`` printed / corrected / tightened.  Returns a :class:`Certificate`.
+    """
+    t0 = time.perf_counter()
+    sha = None
+    if not hasattr(model, "config"):
+        from ..operator.io import SIDECAR, load_model, read_json
+
+        path = pathlib.Path(model)
+        model = load_model(path)
+        side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
+        sha = side["weights"]["sha256"]
+    approaches = tuple(approaches)
+    if not approaches or any(a not in APPROACHES for a in approaches):
+        raise InputError(f"approaches must be a non-empty subset of {', '.join(APPROACHES)}, got {approaches!r}")
+    if variant not in VARIANTS:
+        raise InputError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    try:
+        B_nu = float(B_nu)
+    except (TypeError, ValueError):
+        raise InputError(f"B_nu must be a positive number, got {B_nu!r}") from None
+    if not (math.isfinite(B_nu) and B_nu > 0):
+        raise InputError(f"B_nu must be positive and finite, got {B_nu!r}")
+    cs_by = {a: _check_cs(a, cs if a == "full-kernel" else [c for c in cs if float(c) >= 1.0] or cs)
+             for a in approaches}
+    trained = training_nu_range(model)
+    if trained is not None and not (trained[0] <= -B_nu and B_nu <= trained[1]):
+        raise InputError(f"B_nu = {B_nu:g}: [-B_nu, B_nu] leaves the model's training range ν ∈ "
+                         f"[{trained[0]:g}, {trained[1]:g}]; certify inside it")
+    activation = model.config.activation
+    notes, refused = [], {}
+    if activation == "relu":
+        if "full-kernel" in approaches:
+            if approaches == ("full-kernel",):
+                raise InputError("a ReLU network cannot be certified for the full-kernel approach: its ∂_x∂_ν k̂ is "
+                                 "zero almost everywhere plus jumps, so the C¹ accuracy of eq. `khat_property` "
+                                 "does not exist; use --approach gain-only or a tanh/SiLU network")
+            refused["full-kernel"] = ("ReLU network: ∂_x∂_ν k̂ is zero a.e. plus jumps, the full-kernel condition "
+                                      "(eq. `khat_property`) does not apply")
+            approaches = tuple(a for a in approaches if a != "full-kernel")
+        notes.append("ReLU network: k̂ is only Lipschitz; the gain-only bounds use Clarke-Jacobian enclosures, "
+                     "and Theorem 5 assumes a C¹ gain, so a PASS is flagged as outside the theorem's hypotheses")
+    terms = ("k", "k_nu", "k_x", "k_xnu") if "full-kernel" in approaches else ("k", "k_nu")
+    if activation == "relu":
+        taylor = {"k": 1, "k_nu": 0}
+    else:
+        taylor = 2
+
+    # 1. rigorous B̆
+    from .beta_enclosure import rigorous_bounds
+
+    fam, params = beta_family(plant)
+    rb = rigorous_bounds(fam, params, B_nu, tol_rel=beta_tol, lipschitz=False)
+    bound_strings = rb.upper_strings
+    beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
+                 for n in rb.sups}
+
+    # 2–4. sup bounds of the error terms
+    kern = kernel_provider(plant, B_nu)
+    net = NetworkProvider(model, plant)
+    sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
+                    sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
+                    progress=progress)
+
+    # 5. tightened: the chain's sups from enclosures of the true kernel
+    sups = None
+    if variant == "tightened":
+        ks = sup_bounds(kern, ZeroProvider(), (-B_nu, B_nu), taylor_order=2, terms=tuple(TERMS), sums={},
+                        start=start, ratio=1.01, max_seconds=max_seconds / 4, local_search=False)
+        sups = {t: ks.terms[t].upper for t in TERMS}
+        sups["l"] = rb.sups["beta"].upper  # l = -β for the exact kernel (Lemma 7 `lemma_l_bound`)
+        sups["l_nu"] = rb.sups["beta_nu"].upper
+        notes.append("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
+                     "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
+
+    per_c = []
+    for a in approaches:
+        s = sb.sums[a]
+        for c in cs_by[a]:
+            r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
+            if r.failure is not None:
+                per_c.append(PerC(a, c, None, None, None, None, None, None, Verdict.FAIL, None,
+                                  f"no ε* at this c: {r.failure.message()}"))
+                continue
+            eps = r.ball("eps_star")
+            v, margin = _verdict(s.upper, s.lower, eps)
+            om = r.ball("Omega0")
+            per_c.append(PerC(a, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps),
+                              r.Omega0.value, enclosure_strings(om)[0], r.Omega0.log10, v, margin))
+    best_by = {}
+    for a in approaches:
+        rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
+        best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
+    for a in refused:
+        best_by[a] = None
+    overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
+    prov = {
+        "model_sha256": sha or _sha(model),
+        "model_activation": activation,
+        "plant": plant.describe() | {"spec": to_spec(plant)},
+        "versions": _versions(),
+        "seed": seed,
+        "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
+                           "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start)},
+    }
+    return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
+                       tuple(notes), time.perf_counter() - t0, refused)
+
+
+def _sha(model) -> str | None:
+    w = (model.metadata or {}).get("weights")
+    if isinstance(w, dict):
+        return w.get("sha256")
+    return (model.metadata or {}).get("weights_sha256")
+
+
+def _versions() -> dict:
+    import numpy
+    import sympy
+    import torch
+
+    return {"python": platform.python_version(), "numpy": numpy.__version__, "torch": torch.__version__,
+            "python-flint": flint.__version__, "sympy": sympy.__version__}

@@ -1,0 +1,782 @@
+r"""Rigorous enclosures of the gain-scheduled kernel k(x, ν) and its partial derivatives.
+
+The kernel solves, for every ν (eq. `kernel`),
+
+    k(x, ν) = −β(x, ν) + ∫₀ˣ β(x − y, ν) k(y, ν) dy,        x ∈ [0, 1].
+
+:func:`kernel_points` returns guaranteed enclosures (rounding included) of
+∂_x^a ∂_ν^b k at the points of a tensor grid, :func:`kernel_cells` over the cells of a
+tensor grid.  β enters as a :class:`PolynomialBeta`: a polynomial β_P in x whose
+coefficients are computable at any ν (an ``arb`` point or ball, with derivatives in ν via
+truncated power series), together with rigorous bounds on β − β_P.
+
+Method and soundness
+====================
+
+Notation.  Fix a centre ν_c and let t = ν − ν_c.  R_L = ℝ[t]/(t^L) with the weighted norm
+‖Σ c_b t^b‖_ρ = Σ_b ρ^b |c_b| (ρ > 0) is a commutative Banach algebra: the truncated
+Cauchy product only drops non-negative terms of the full one, so ‖fg‖_ρ ≤ ‖f‖_ρ ‖g‖_ρ.
+Write f(x) := f(x, ν_c + t) mod t^L for any smooth f; then [t^b] f = ∂_ν^b f(x, ν_c)/b!,
+and the kernel equation holds in R_L: k = −β + β∗k (convolution in x).  All bounds below
+are sup-norms over x ∈ [0, 1] of ‖·‖_ρ; a bound E on ‖g(x)‖_ρ gives |∂_ν^b g| ≤ b! E ρ^{-b}
+for every ρ, and we take the best ρ of a grid.
+
+Lemma G (Volterra derivative bound).  If u = β∗u + f on [0, 1] in R_L, with
+sup‖β^{(j)}‖ ≤ S_j, ‖β^{(i)}(0)‖ ≤ Z_i, sup‖f^{(j)}‖ ≤ F_j (derivatives in x), then
+    U_0 := F_0 e^{S_0} ≥ sup‖u‖,   U_j := F_j + Σ_{i<j} Z_i U_{j−1−i} + S_j U_0 ≥ sup‖u^{(j)}‖.
+Proof: Gronwall on ‖u(x)‖ ≤ F_0 + S_0 ∫₀ˣ ‖u‖ (submultiplicativity), and the exact formula
+(β∗u)^{(j)} = Σ_{i<j} β^{(i)}(0) u^{(j−1−i)}(x) + β^{(j)}∗u  (x ≤ 1).  If moreover
+u^{(i)}(0) = 0 for i < j, then (β∗u)^{(j)} = β∗u^{(j)} and Gronwall gives U_j ≤ F_j e^{S_0}.
+
+Step 1 (exact Taylor coefficients of k_P).  For β_P = Σ_{i≤J} a_i x^i (a_i ∈ R_L) the
+kernel k_P of β_P is entire in x and its Taylor coefficients κ_n satisfy (from
+∫₀ˣ (x−y)^i y^j dy = x^{i+j+1} i! j!/(i+j+1)!) the Borel-transformed relation
+K̂ = −Â + z Â K̂ with Â = Σ i! a_i z^i, K̂ = Σ n! κ_n z^n, i.e. K̂ = −Â/(1 − zÂ): one
+power-series division per t-order (ball arithmetic, ``arb_series``), giving κ_0..κ_N.
+Step 2 (truncation).  k_N := Σ_{n≤N} κ_n x^n has residual r := k_N + β_P − β_P∗k_N, an
+exact polynomial with only degrees N < n ≤ N+J+1 (n! r_n = Â_n − [z^{n−1}](Â K̂_N)),
+enclosed in balls because every κ_n ball contains the exact value.  e := k_P − k_N solves
+e = β_P∗e − r with e = O(x^{N+1}); Lemma G (both forms) with F_j = Σ_n ‖r_n‖ n!/(n−j)!
+bounds every x-derivative of e.
+Step 3 (approximation of β).  With δβ = β − β_P, sup‖∂_x^j δβ‖_ρ ≤ η_j(ρ) (supplied by the
+β family, proved there), δk := k − k_P solves δk = β∗δk + f, f = −δβ + δβ∗k_P, and
+f^{(j)} = −δβ^{(j)} + Σ_{i<j} δβ^{(i)}(0) k_P^{(j−1−i)} + δβ^{(j)}∗k_P, so
+F_j = η_j + Σ_{i<j} η_i K_{j−1−i} + η_j K_0 where K_j ≥ sup‖k_P^{(j)}‖ (from k_N plus
+Step 2); Lemma G with the true β (S_j = bound(β_P) + η_j, Z_i likewise) bounds δk.
+Sup-norms of polynomials are bounded by the sum of the absolute values of their
+coefficients in the shifted Chebyshev basis T*_k(x) = T_k(2x − 1) (|T*_k| ≤ 1 on [0, 1]);
+a family may supply a sharper analytic bound for sup‖β‖_ρ.
+Step 4 (floating-point evaluation).  Each ∂_x^a [t^b] k_N is converted (exactly, in balls)
+to the T* basis, truncated where the tail is negligible and rounded to float64 with the
+dropped/rounded part bounded (:func:`power_series.round_cheb`), and evaluated by Clenshaw
+in float64 with a proved running error bound (:func:`power_series.clenshaw`).  The
+enclosure is value ± (Clenshaw error + conversion error + kernel error of Steps 2–3),
+scaled by b! and rounded outward.
+Cells.  For a ν-cell [ν_c − h, ν_c + h] Taylor's theorem in ν gives, with c_m := [t^m]k,
+    c_b(x, ν) = Σ_{j<L−b} C(b+j, b) c_{b+j}(x, ν_c) s^j + C(L, b) c_L(x, ξ) s^{L−b},
+|s| ≤ h.  The c_{b+j}(·, ν_c) come from the point model at ν_c (length L); c_L over the
+whole cell is bounded a priori by Lemma G for k = −β + β∗k itself in R_{L+1} (F = S),
+with the β bounds taken over the ν-ball: |∂_x^a c_L| ≤ U_a(ρ) ρ^{−L}.  In x, over
+[x_c − w, x_c + w]: g(x) ∈ g(x_c) ± (|g'(x_c)| w + |g''(x_c)| w²/2 + sup|g'''| w³/6) for
+the polynomial part g (its derivatives are exact polynomials with rigorous float forms),
+plus the uniform kernel error.  Large cells are split internally and the pieces united.
+
+No a-priori bound of the Lemma-1 type enters a point value: the Gronwall factors e^{S_0}
+(≈ e^{7.5} for the paper's plant) only multiply the residual (≈ 1e-40) and η (≈ 1e-25).
+They do enter the ν-Taylor remainder of a cell (Lemma G for c_L), which is why ν-cells are
+split to width ≤ ``max_nu_width`` (remainder ∝ h^{L−b}).
+
+API
+===
+* :class:`PolynomialBeta` and the constructors :func:`chebyshev_polynomial_beta`,
+  :func:`exponential_polynomial_beta`, :func:`polynomial_beta` (plain parameters);
+  ``pb.eta[(a, b)]`` gives sup_D |∂_x^a ∂_ν^b (β − β_P)| bounds.
+* :func:`kernel_points` (pb, xs, nus, orders) → {(a, b): (lo, hi)}, arrays (len(nus), len(xs)).
+* :func:`kernel_cells` (pb, x_edges, nu_edges, orders) → {(a, b): (lo, hi)}, arrays
+  (n_nu_cells, n_x_cells).
+Per-ν models are cached on the PolynomialBeta object (reused across calls).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+from flint import arb, arb_poly, arb_series
+
+from .power_series import (
+    SUM_SLACK,
+    cheb01_derivative,
+    cheb_abs_sum,
+    clenshaw,
+    mono_to_cheb01,
+    outward,
+    round_cheb,
+    scale_interval,
+    up,
+    upper,
+    working_precision,
+)
+
+__all__ = [
+    "PolynomialBeta",
+    "chebyshev_polynomial_beta",
+    "exponential_polynomial_beta",
+    "polynomial_beta",
+    "kernel_points",
+    "kernel_cells",
+    "POINT_ORDERS",
+    "CELL_ORDERS",
+]
+
+POINT_ORDERS = tuple((a, b) for a in range(3) for b in range(3) if a + b <= 3)
+CELL_ORDERS = tuple((a, b) for a in range(4) for b in range(4) if a + b <= 4)
+
+DEFAULT_PREC = 256
+_RHO_POINT = tuple(2.0**k for k in range(-6, 3))
+_RHO_CELL = tuple(2.0**k for k in range(-4, 4))
+
+# coefficient function: (ν as arb point or ball, L) -> L lists of x-monomial coefficients of
+# [t^b] β_P(x, ν + t), b = 0..L-1 (each list of length degree+1)
+CoeffFn = Callable[[arb, int], list]
+# η function: (a_max, ρ, ν-ball) -> [η_0, ..., η_{a_max}] (arb), with
+# η_a ≥ sup_{x∈[0,1], ν∈ball} Σ_{b≥0} ρ^b |∂_x^a ∂_ν^b (β−β_P)| / b!
+EtaFn = Callable[[int, arb, arb], list]
+# optional sharper bound of the true β: (ρ, ν-ball) -> arb ≥ sup_{x, ν∈ball} Σ_b ρ^b |∂_ν^b β| / b!
+Norm0Fn = Callable[[arb, arb], arb]
+
+
+def _ball(lo: float, hi: float) -> arb:
+    """An arb ball containing [lo, hi] (floats)."""
+    lo_a, hi_a = arb(lo), arb(hi)
+    return (lo_a + hi_a) / 2 + arb(0, (hi_a - lo_a).abs_upper() / 2 * SUM_SLACK)
+
+
+def _pad(seq, n):
+    out = list(seq)[:n]
+    return out + [arb(0)] * (n - len(out))
+
+
+# ---------------------------------------------------------------------------
+# β families
+# ---------------------------------------------------------------------------
+
+
+class PolynomialBeta:
+    """β(x, ν) ≈ β_P(x, ν) = Σ_{i≤J} a_i(ν) x^i with rigorous bounds on β − β_P.
+
+    ``coeff_fn(nu, L)``: for an ``arb`` ν (point or ball) the L lists of x-monomial
+    coefficients of [t^b] β_P(x, ν + t), b < L (i.e. ∂_ν^b a_i(ν)/b!), in ball arithmetic.
+    ``eta_fn(a_max, rho, nu_ball)``: the list, a = 0..a_max, of ``arb`` upper bounds of
+    sup_{x∈[0,1], ν∈nu_ball} Σ_{b≥0} ρ^b |∂_x^a ∂_ν^b (β − β_P)(x, ν)| / b!  (None: exact β).
+    ``norm0_fn(rho, nu_ball)`` (optional): a bound of the same form for β itself (a = 0).
+    ``B_nu``: the scheduling range D = [0,1] × [−B_ν, B_ν] used by :attr:`eta`.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        params: dict,
+        B_nu: float,
+        degree: int,
+        coeff_fn: CoeffFn,
+        eta_fn: EtaFn | None = None,
+        norm0_fn: Norm0Fn | None = None,
+        prec: int = DEFAULT_PREC,
+    ):
+        if not (np.isfinite(B_nu) and B_nu >= 0):
+            raise ValueError(f"B_nu must be finite and >= 0, got {B_nu!r}")
+        if degree < 0:
+            raise ValueError("degree must be >= 0")
+        self.name = name
+        self.params = dict(params)
+        self.B_nu = float(B_nu)
+        self.degree = int(degree)
+        self.coeff_fn = coeff_fn
+        self.eta_fn = eta_fn
+        self.norm0_fn = norm0_fn
+        self.prec = int(prec)
+        self._models: dict = {}
+        self._remainders: dict = {}
+        self._eta_cache: dict = {}
+        self._eta_tables: dict = {}
+
+    @property
+    def exact(self) -> bool:
+        return self.eta_fn is None
+
+    def __repr__(self) -> str:
+        return f"PolynomialBeta({self.name!r}, {self.params}, B_nu={self.B_nu}, degree={self.degree})"
+
+    def monomials(self, nu: arb, L: int) -> list[list[arb]]:
+        """[t^b] β_P(x, ν + t) as x-monomial coefficient lists, b < L (call inside a precision context)."""
+        P = self.coeff_fn(nu, L)
+        return [_pad(P[b] if b < len(P) else [], self.degree + 1) for b in range(L)]
+
+    def eta_norms(self, a_max: int, rho: arb, nu_ball: arb) -> list[arb]:
+        """[η_0(ρ), ..., η_{a_max}(ρ)] over ``nu_ball`` (zeros for an exact polynomial)."""
+        if self.eta_fn is None:
+            return [arb(0)] * (a_max + 1)
+        return list(self.eta_fn(a_max, rho, nu_ball))[: a_max + 1]
+
+    def _eta_table(self, key, a_max: int, nu_ball: arb, rhos) -> dict:
+        """Cached {ρ: [η_a(ρ)]} for a ν-ball identified by the float ``key``."""
+        k = (key, a_max, tuple(rhos))
+        t = self._eta_tables.get(k)
+        if t is None:
+            if len(self._eta_tables) > 50000:
+                self._eta_tables.clear()
+            t = {r: self.eta_norms(a_max, arb(r), nu_ball) for r in rhos}
+            self._eta_tables[k] = t
+        return t
+
+    def eta_bound(self, a: int, b: int, nu_lo: float | None = None, nu_hi: float | None = None) -> float:
+        """Rigorous float bound of sup |∂_x^a ∂_ν^b (β − β_P)| over [0,1] × [nu_lo, nu_hi] (default D)."""
+        if self.eta_fn is None:
+            return 0.0
+        lo = -self.B_nu if nu_lo is None else nu_lo
+        hi = self.B_nu if nu_hi is None else nu_hi
+        with working_precision(self.prec, 64):
+            ball = _ball(lo, hi)
+            best = math.inf
+            for r in _RHO_CELL:
+                rho = arb(r)
+                v = self.eta_fn(a, rho, ball)[a] * arb.fac_ui(b) / rho**b
+                best = min(best, upper(v))
+        return best
+
+    @property
+    def eta(self) -> dict:
+        """η[(a, b)]: bounds of sup_D |∂_x^a ∂_ν^b (β − β_P)| for a ≤ 6, b ≤ 4 (0 for exact β)."""
+        if not self._eta_cache:
+            for a in range(7):
+                for b in range(5):
+                    self._eta_cache[(a, b)] = self.eta_bound(a, b)
+        return dict(self._eta_cache)
+
+
+def _series_coeffs(s: arb_series, L: int) -> list[arb]:
+    return [s[b] for b in range(L)]
+
+
+def polynomial_beta(coeffs_affine: Sequence[tuple[float, float]], B_nu: float, prec: int = DEFAULT_PREC) -> PolynomialBeta:
+    """Exact polynomial β(x, ν) = Σ_j (c0_j + c1_j ν) x^j (η = 0)."""
+    cs = [(float(c0), float(c1)) for c0, c1 in coeffs_affine]
+    if not cs:
+        raise ValueError("need at least one coefficient")
+    if not all(np.isfinite(c) for pair in cs for c in pair):
+        raise ValueError("coefficients must be finite")
+
+    def coeff_fn(nu: arb, L: int):
+        out = [[arb(c0) + arb(c1) * nu for c0, c1 in cs]]
+        if L > 1:
+            out.append([arb(c1) for _, c1 in cs])
+        for _ in range(2, L):
+            out.append([arb(0)] * len(cs))
+        return out[:L]
+
+    return PolynomialBeta("polynomial", {"coeffs": cs}, B_nu, len(cs) - 1, coeff_fn, None, None, prec)
+
+
+def exponential_polynomial_beta(
+    a0: float, a1: float, lam0: float, lam1: float, B_nu: float, J: int | None = None, prec: int = DEFAULT_PREC
+) -> PolynomialBeta:
+    """β = a(ν) e^{λ(ν) x}, a = a0 + a1 ν, λ = lam0 + lam1 ν, via its Taylor polynomial of degree J.
+
+    β_P = Σ_{i≤J} a λ^i x^i / i!.  Tail: with ‖a‖ = |a(ν)| + |a1| ρ and Λ = |λ(ν)| + |lam1| ρ
+    (ℓ¹_ρ norms of the affine series, submultiplicative), x ≤ 1,
+    ‖∂_x^j δβ‖_ρ ≤ ‖a‖ Σ_{i>J} Λ^i i!/((i−j)! i!) = ‖a‖ Λ^j Σ_{n>J−j} Λ^n/n!
+                ≤ ‖a‖ Λ^j Λ^{J−j+1}/(J−j+1)! · e^Λ.
+    Sharper bound of β itself: ‖a e^{λx}‖_ρ ≤ ‖a‖ e^{(λ(ν) + |lam1|ρ) x} ≤ ‖a‖ max(1, e^{λ(ν)+|lam1|ρ}).
+    """
+    a0, a1, lam0, lam1 = (float(v) for v in (a0, a1, lam0, lam1))
+    if not all(np.isfinite(v) for v in (a0, a1, lam0, lam1)):
+        raise ValueError("parameters must be finite")
+
+    def eta_fn(a_max: int, rho: arb, nu: arb) -> list:
+        na = (arb(a0) + arb(a1) * nu).abs_upper() + abs(a1) * rho
+        Lam = (arb(lam0) + arb(lam1) * nu).abs_upper() + abs(lam1) * rho
+        out = []
+        for a in range(a_max + 1):
+            n0 = JJ - a + 1
+            if n0 < 1:
+                raise ValueError("J too small for the derivative order")
+            out.append((na * Lam**a * Lam**n0 / arb.fac_ui(n0) * Lam.exp()).upper())
+        return out
+
+    def norm0_fn(rho: arb, nu: arb) -> arb:
+        na = (arb(a0) + arb(a1) * nu).abs_upper() + abs(a1) * rho
+        lam_up = (arb(lam0) + arb(lam1) * nu).upper() + abs(lam1) * rho
+        return (na * arb.max(arb(1), lam_up.exp())).upper()
+
+    if J is None:
+        with working_precision(prec, 64):
+            ball = _ball(-B_nu, B_nu)
+            JJ = 10
+            while JJ < 400:
+                if upper(eta_fn(4, arb(1), ball)[4]) < 1e-32:
+                    break
+                JJ += 2
+    else:
+        JJ = int(J)
+    if JJ < 8:
+        raise ValueError("J must be >= 8 (derivatives up to order 7 are bounded)")
+
+    def coeff_fn(nu: arb, L: int):
+        aser = arb_series([arb(a0) + arb(a1) * nu, arb(a1)], prec=L)
+        lser = arb_series([arb(lam0) + arb(lam1) * nu, arb(lam1)], prec=L)
+        term = aser
+        cols = []
+        for i in range(JJ + 1):
+            if i > 0:
+                term = term * lser / i
+            cols.append(_series_coeffs(term, L))
+        return [[cols[i][b] for i in range(JJ + 1)] for b in range(L)]
+
+    return PolynomialBeta(
+        "exponential", {"a0": a0, "a1": a1, "lam0": lam0, "lam1": lam1, "J": JJ}, B_nu, JJ, coeff_fn, eta_fn, norm0_fn, prec
+    )
+
+
+def chebyshev_polynomial_beta(
+    gamma: float, amplitude: float, B_nu: float, J: int | None = None, prec: int = DEFAULT_PREC
+) -> PolynomialBeta:
+    """The paper's β = A cos((γ+ν) arccos x) via its hypergeometric series at x = 1.
+
+    cos(m arccos x) = ₂F₁(−m, m; 1/2; u), u = (1−x)/2 ∈ [0, 1/2] on [0, 1], i.e.
+    Σ_j c_j(m) u^j with c_j(m) = Π_{i<j} (i² − m²) / ((1/2)_j j!)  (m = γ + ν).
+    β_P keeps j ≤ J (the c_j are polynomials in m, carried as series in t; then u is
+    substituted, exactly in balls).  Tail: with t = ν − ν_c, ‖i² − (m+t)²‖_ρ = |i² − m²| +
+    2|m|ρ + ρ², so ‖c_j‖_ρ ≤ M_j := Π_{i<j}(|i² − m²| + 2|m|ρ + ρ²)/((1/2)_j j!), and
+    ∂_x^a u^j = (−1/2)^a j!/(j−a)! u^{j−a}, |u| ≤ 1/2:
+        ‖∂_x^a δβ‖_ρ ≤ |A| Σ_{j>J} M_j j!/(j−a)! 2^{−j}.
+    For j ≥ |m|, |j² − m²| + 2|m|ρ + ρ² = j² − (|m| − ρ)² ≤ j² < (j+1/2)(j+1), so
+    M_{j+1}/M_j < 1 and the terms decrease at least by q = (J+2)/(2(J+2−a)) < 1:
+    tail ≤ T_{J+1}/(1 − q) when J + 1 ≥ max|m|.  Sharper bound of β itself:
+    Σ_b ρ^b |∂_ν^b β|/b! = |A| Σ_b (ρθ)^b |cos^{(b)}(mθ)|/b! ≤ |A| e^{ρθ} ≤ |A| e^{ρπ/2}.
+    """
+    gamma = float(gamma)
+    A = float(amplitude)
+    if not (np.isfinite(gamma) and np.isfinite(A)):
+        raise ValueError("gamma and amplitude must be finite")
+
+    def eta_fn(a_max: int, rho: arb, nu: arb) -> list:
+        m = arb(gamma) + nu
+        mabs = m.abs_upper()
+        if JJ + 1 < upper(mabs) or JJ < a_max + 1:
+            raise ValueError(f"J={JJ} too small for |m| ≤ {upper(mabs)} and derivative order {a_max}")
+        Mj = arb(1)
+        half = arb(1) / 2
+        m2 = m * m
+        c = 2 * mabs * rho + rho * rho
+        for j in range(JJ + 1):  # M_{j+1} from M_j
+            Mj = Mj * ((j * j - m2).abs_upper() + c) / ((j + half) * (j + 1))
+        j = JJ + 1
+        out = []
+        for a in range(a_max + 1):
+            T = abs(A) * Mj * (arb.fac_ui(j) / arb.fac_ui(j - a)) * arb(2) ** (-j)
+            q = arb(JJ + 2) / (2 * (JJ + 2 - a))
+            out.append((T / (1 - q)).upper())
+        return out
+
+    def norm0_fn(rho: arb, nu: arb) -> arb:
+        return (abs(A) * (rho * arb.pi() / 2).exp()).upper()
+
+    if J is None:
+        with working_precision(prec, 64):
+            ball = _ball(-B_nu, B_nu)
+            JJ = max(20, int(abs(gamma) + B_nu) + 8)
+            while JJ < 600:
+                if upper(eta_fn(3, arb(1), ball)[3]) < 1e-22:
+                    break
+                JJ += 2
+    else:
+        JJ = int(J)
+
+    def coeff_fn(nu: arb, L: int):
+        mser = arb_series([arb(gamma) + nu, arb(1)], prec=L)
+        m2 = mser * mser
+        half = arb(1) / 2
+        c = arb_series([arb(A)], prec=L)
+        cols = [_series_coeffs(c, L)]
+        for j in range(JJ):
+            c = c * (j * j - m2) / ((j + half) * (j + 1))
+            cols.append(_series_coeffs(c, L))
+        sub = arb_poly([half, -half])  # u = (1 − x)/2
+        out = []
+        for b in range(L):
+            pu = arb_poly([cols[j][b] for j in range(JJ + 1)])
+            out.append(_pad(pu(sub).coeffs(), JJ + 1))
+        return out
+
+    return PolynomialBeta("chebyshev", {"gamma": gamma, "amplitude": A, "J": JJ}, B_nu, JJ, coeff_fn, eta_fn, norm0_fn, prec)
+
+
+# ---------------------------------------------------------------------------
+# Per-ν model: rigorous float representation of the Taylor coefficients in ν
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class _Model:
+    """Float representation of c_b(x) = [t^b] k(x, ν + t), b < L, at one ν.
+
+    For b < L and a ≤ a_poly: G[b][a] float T*-coefficients of ∂_x^a [t^b] k_N, conv[b][a] the
+    bound on sup_[0,1] of their representation error, sup[b][a] ≥ sup_[0,1] |∂_x^a [t^b] k_N|,
+    lip[b][a] ≥ Σ k²|G_k| (for Clenshaw's argument error).  ker[b][a] (a ≤ a_ker) ≥
+    sup_[0,1] |∂_x^a [t^b] (k − k_N)| (Steps 2–3).  diag: diagnostics.
+    """
+
+    nu: float
+    L: int
+    a_poly: int
+    a_ker: int
+    G: list
+    conv: np.ndarray
+    sup: np.ndarray
+    lip: np.ndarray
+    ker: np.ndarray
+    diag: dict = field(default_factory=dict)
+
+
+def _beta_bounds(pb: PolynomialBeta, P, nu_ball: arb, a_max: int, rhos: Iterable[float], etas: dict):
+    """S[ρ][a] ≥ sup_x ‖∂_x^a β(x)‖_ρ and Z[ρ][i] ≥ ‖∂_x^i β(0)‖_ρ (true β, in R_L), a, i ≤ a_max.
+
+    β_P part: Chebyshev-coefficient sums of ∂_x^a [t^b] β_P, plus η_a(ρ) for β − β_P.
+    """
+    L = len(P)
+    J1 = pb.degree + 1
+    cheb = mono_to_cheb01(P, J1)
+    sb = []  # sb[b][a]
+    for b in range(L):
+        c = cheb[b]
+        row = []
+        for a in range(a_max + 1):
+            row.append(cheb_abs_sum(c))
+            c = cheb01_derivative(c)
+        sb.append(row)
+    zb = [[(P[b][i] * arb.fac_ui(i)).abs_upper() if i < J1 else arb(0) for i in range(a_max + 1)] for b in range(L)]
+    S, Z = {}, {}
+    for r in rhos:
+        rho = arb(r)
+        eta = etas[r]
+        Sa, Za = [], []
+        for a in range(a_max + 1):
+            s = sum((rho**b * sb[b][a] for b in range(L)), arb(0)) + eta[a]
+            if a == 0 and pb.norm0_fn is not None:
+                # valid for β_P as well as β: ‖β_P‖ ≤ ‖β‖ + ‖δβ‖
+                s = arb.min(s.upper(), (pb.norm0_fn(rho, nu_ball) + eta[0]).upper())
+            Sa.append(s.upper())
+            Za.append((sum((rho**b * zb[b][a] for b in range(L)), arb(0)) + eta[a]).upper())
+        S[r], Z[r] = Sa, Za
+    return S, Z
+
+
+def _lemma_g(F, S, Z, n):
+    """U_0 = F_0 e^{S_0}, U_j = F_j + Σ_{i<j} Z_i U_{j−1−i} + S_j U_0 (j < n), all arb upper bounds."""
+    U = [(F[0] * S[0].exp()).upper()]
+    for j in range(1, n):
+        u = F[j] + S[j] * U[0]
+        for i in range(j):
+            u += Z[i] * U[j - 1 - i]
+        U.append(u.upper())
+    return U
+
+
+def _kernel_series(P, N: int):
+    """κ[b][n] (n ≤ N) and residual coefficients r[b][n] (N < n ≤ N+J+1), b < L, in balls."""
+    L = len(P)
+    J1 = len(P[0])
+    n1 = N + 1
+    Ahat = [arb_series([P[b][i] * arb.fac_ui(i) if i < J1 else arb(0) for i in range(min(J1, n1))], prec=n1) for b in range(L)]
+    z = arb_series([arb(0), arb(1)], prec=n1)
+    zA = [z * Ah for Ah in Ahat]
+    E0 = 1 / (1 - zA[0])
+    Khat = [-Ahat[0] * E0]
+    for b in range(1, L):
+        acc = -Ahat[b]
+        for i in range(1, b + 1):
+            acc = acc + zA[i] * Khat[b - i]
+        Khat.append(E0 * acc)
+    fac = [arb.fac_ui(n) for n in range(N + J1 + 2)]
+    kappa = [[Khat[b][n] / fac[n] for n in range(n1)] for b in range(L)]
+    # residual: n! r_n = Â_n − [z^{n−1}] Σ_i Â_i K̂_{b−i}  for n > N (full products, arb_poly)
+    Apoly = [arb_poly([P[b][i] * fac[i] for i in range(J1)]) for b in range(L)]
+    Kpoly = [arb_poly([Khat[b][n] for n in range(n1)]) for b in range(L)]
+    resid = []
+    for b in range(L):
+        prod = arb_poly([])
+        for i in range(b + 1):
+            prod = prod + Apoly[i] * Kpoly[b - i]
+        rb = []
+        for n in range(n1, N + J1 + 1):
+            an = P[b][n] * fac[n] if n < J1 else arb(0)
+            rb.append((n, (an - prod[n - 1]) / fac[n]))
+        resid.append(rb)
+    return kappa, resid
+
+
+def _build_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int, N: int | None = None) -> _Model:
+    """The rigorous float model of [t^b] ∂_x^a k at ν (see the module docstring)."""
+    J = pb.degree
+    if N is None:
+        N = max(J + 24, 2 * a_poly + 20, 48)
+    a_ker = min(a_ker, a_poly)
+    for _attempt in range(6):
+        cap = N + J + 8
+        with working_precision(pb.prec, cap):
+            nu_a = arb(nu)
+            P = pb.monomials(nu_a, L)
+            kappa, resid = _kernel_series(P, N)
+            # Chebyshev form of k_N's t-coefficients and their x-derivatives
+            cheb = mono_to_cheb01(kappa, N + 1)
+            chebd = []  # chebd[b][a]
+            for b in range(L):
+                c = cheb[b]
+                row = [c]
+                for a in range(a_poly):
+                    c = cheb01_derivative(c)
+                    row.append(c)
+                chebd.append(row)
+            ksum = [[cheb_abs_sum(chebd[b][a]) for a in range(a_ker + 1)] for b in range(L)]
+            # residual sums f[b][a] = Σ_n |r_n| n!/(n−a)!
+            fres = [
+                [sum(((rv.abs_upper() * arb.fac_ui(n) / arb.fac_ui(n - a)) for n, rv in resid[b]), arb(0)).upper() for a in range(a_ker + 1)]
+                for b in range(L)
+            ]
+            etas = pb._eta_table((float(nu), 0.0), a_ker, nu_a, _RHO_POINT)
+            S, Z = _beta_bounds(pb, P, nu_a, a_ker, _RHO_POINT, etas)
+            best = np.full((L, a_ker + 1), np.inf)
+            best_res = np.inf
+            for r in _RHO_POINT:
+                rho = arb(r)
+                Sr, Zr = S[r], Z[r]
+                F = [sum((rho**b * fres[b][a] for b in range(L)), arb(0)) for a in range(a_ker + 1)]
+                Ug = _lemma_g(F, Sr, Zr, a_ker + 1)
+                e0 = Sr[0].exp()
+                Ures = [arb.min(Ug[a], (F[a] * e0).upper()) for a in range(a_ker + 1)]
+                E = list(Ures)
+                if not pb.exact:
+                    eta = etas[r]
+                    K = [(sum((rho**b * ksum[b][a] for b in range(L)), arb(0)) + Ures[a]).upper() for a in range(a_ker + 1)]
+                    Fd = []
+                    for a in range(a_ker + 1):
+                        f = eta[a] + eta[a] * K[0]
+                        for i in range(a):
+                            f += eta[i] * K[a - 1 - i]
+                        Fd.append(f)
+                    Ud = _lemma_g(Fd, Sr, Zr, a_ker + 1)
+                    E = [Ures[a] + Ud[a] for a in range(a_ker + 1)]
+                for b in range(L):
+                    for a in range(a_ker + 1):
+                        best[b, a] = min(best[b, a], upper(E[a] / rho**b))
+                best_res = min(best_res, upper(Ures[a_ker]))
+            scale = 1.0 + max(upper(ksum[b][a]) for b in range(L) for a in range(a_ker + 1))
+            if best_res <= 1e-20 * scale or _attempt == 5:
+                # rigorous float forms
+                D1 = 0
+                Gs, conv, sup, lip = [], np.zeros((L, a_poly + 1)), np.zeros((L, a_poly + 1)), np.zeros((L, a_poly + 1))
+                for b in range(L):
+                    row = []
+                    for a in range(a_poly + 1):
+                        g, eps = round_cheb(chebd[b][a])
+                        row.append(g)
+                        conv[b, a] = eps
+                        sup[b, a] = float(up(np.sum(np.abs(g)) + eps))
+                        lip[b, a] = float(up(np.abs(g) @ (np.arange(g.size, dtype=float) ** 2)))
+                        D1 = max(D1, g.size)
+                    Gs.append(row)
+                diag = {"N": N, "J": J, "prec": pb.prec, "residual_bound": best_res, "max_degree": D1 - 1}
+                return _Model(nu=float(nu), L=L, a_poly=a_poly, a_ker=a_ker, G=Gs, conv=conv, sup=sup, lip=lip, ker=best, diag=diag)
+        N = int(N * 1.5) + 10
+    raise AssertionError("unreachable")
+
+
+def _cell_remainder(pb: PolynomialBeta, nu_c: float, nu_h: float, L: int, a_max: int) -> np.ndarray:
+    """R[a] ≥ sup_{x∈[0,1], |ν−nu_c|≤nu_h} |∂_x^a [t^L] k(x, ν + t)|, a ≤ a_max (a priori, Lemma G in R_{L+1})."""
+    with working_precision(pb.prec, 64):
+        ball = arb(nu_c) + arb(0, nu_h)
+        P = pb.monomials(ball, L + 1)
+        etas = pb._eta_table((float(nu_c), float(nu_h)), a_max, ball, _RHO_CELL)
+        S, Z = _beta_bounds(pb, P, ball, a_max, _RHO_CELL, etas)
+        best = np.full(a_max + 1, np.inf)
+        for r in _RHO_CELL:
+            U = _lemma_g(S[r], S[r], Z[r], a_max + 1)  # k = −β + β∗k: F = S
+            for a in range(a_max + 1):
+                best[a] = min(best[a], upper(U[a] / arb(r) ** L))
+    return best
+
+
+# ---------------------------------------------------------------------------
+# Public evaluation API
+# ---------------------------------------------------------------------------
+
+
+def _check_orders(orders, limit):
+    orders = tuple((int(a), int(b)) for a, b in orders)
+    bad = [o for o in orders if o not in limit]
+    if bad:
+        raise ValueError(f"orders {bad} not supported here; allowed: {limit}")
+    return orders
+
+
+def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -> _Model:
+    """Cached model at ν; a cached model with at least the requested L, a_poly, a_ker is reused
+    (its kernel-error bounds, taken in the larger algebra R_{L'}, remain valid upper bounds)."""
+    nu = float(nu)
+    for m in pb._models.get(nu, ()):
+        if m.L >= L and m.a_poly >= a_poly and m.a_ker >= a_ker:
+            return m
+    m = _build_model(pb, nu, L, a_poly, a_ker)
+    if len(pb._models) > 20000:
+        pb._models.clear()
+    pb._models.setdefault(nu, []).append(m)
+    return m
+
+
+def _stack(models, b, a):
+    D1 = max(m.G[b][a].size for m in models)
+    G = np.zeros((len(models), D1))
+    for i, m in enumerate(models):
+        g = m.G[b][a]
+        G[i, : g.size] = g
+    lip = np.array([m.lip[b, a] for m in models])
+    return G, lip
+
+
+def _column(models, attr, b, a):
+    return np.array([getattr(m, attr)[b, a] for m in models]).reshape(-1, 1)
+
+
+def kernel_points(pb: PolynomialBeta, xs, nus, orders=POINT_ORDERS) -> dict:
+    """Rigorous enclosures of ∂_x^a ∂_ν^b k at the tensor grid (ν_i, x_j).
+
+    ``xs`` ⊂ [0, 1], ``nus`` (floats, taken as exact points); ``orders``: pairs (a, b),
+    default :data:`POINT_ORDERS` (a ≤ 2, b ≤ 2, a + b ≤ 3); any a ≤ 3, b ≤ 3, a + b ≤ 4 is
+    accepted.  Returns {(a, b): (lo, hi)} with float arrays of shape (len(nus), len(xs))
+    such that lo ≤ ∂_x^a ∂_ν^b k(x_j, ν_i) ≤ hi.  The per-ν work (series division, bounds,
+    Chebyshev forms) is cached on ``pb`` per ν value; the x-evaluation is one vectorised
+    float Clenshaw sweep per order.
+    """
+    orders = _check_orders(orders, CELL_ORDERS)
+    xs = np.atleast_1d(np.asarray(xs, dtype=float))
+    nus = np.atleast_1d(np.asarray(nus, dtype=float))
+    if xs.ndim != 1 or nus.ndim != 1:
+        raise ValueError("xs and nus must be 1-D")
+    if not (np.all(np.isfinite(xs)) and np.all((xs >= 0) & (xs <= 1))):
+        raise ValueError("xs must lie in [0, 1]")
+    if not np.all(np.isfinite(nus)):
+        raise ValueError("nus must be finite")
+    L = max(b for _, b in orders) + 1
+    amax = max(a for a, _ in orders)
+    models = [_get_model(pb, nu, L, amax, amax) for nu in nus]
+    out = {}
+    for a, b in orders:
+        G, lip = _stack(models, b, a)
+        S, err = clenshaw(G, xs, lip)
+        rad = up(err + _column(models, "conv", b, a) + _column(models, "ker", b, a))
+        lo, hi = outward(S, rad)
+        if b > 1:
+            lo, hi = scale_interval(lo, hi, float(math.factorial(b)))
+        out[(a, b)] = (lo, hi)
+    return out
+
+
+def _split(edges: np.ndarray, max_width: float):
+    """Pieces of each cell [e_i, e_{i+1}] of width ≤ max_width: centres, half-widths (≥ exact), cell index."""
+    centres, halves, owner = [], [], []
+    for i in range(edges.size - 1):
+        lo, hi = float(edges[i]), float(edges[i + 1])
+        n = max(1, int(math.ceil((hi - lo) / max_width))) if max_width > 0 else 1
+        pts = np.linspace(lo, hi, n + 1)
+        pts[0], pts[-1] = lo, hi
+        for j in range(n):
+            c = 0.5 * (pts[j] + pts[j + 1])
+            if not (pts[j] <= c <= pts[j + 1]):
+                c = pts[j]
+            h = max(c - pts[j], pts[j + 1] - c)
+            centres.append(c)
+            halves.append(np.nextafter(h, np.inf) if h > 0 else 0.0)
+            owner.append(i)
+    return np.array(centres), np.array(halves), np.array(owner)
+
+
+def kernel_cells(
+    pb: PolynomialBeta,
+    x_edges,
+    nu_edges,
+    orders=CELL_ORDERS,
+    *,
+    L: int = 8,
+    max_nu_width: float = 0.004,
+    max_x_width: float = 1.0 / 32,
+) -> dict:
+    """Rigorous enclosures of ∂_x^a ∂_ν^b k over the cells [x_j, x_{j+1}] × [ν_i, ν_{i+1}].
+
+    ``orders``: pairs (a, b), a ≤ 3, b ≤ 3, a + b ≤ 4.  Returns {(a, b): (lo, hi)} with
+    arrays of shape (len(nu_edges) − 1, len(x_edges) − 1).  ``L``: Taylor length in ν (the
+    remainder is O(h^{L−b}) in the ν half-width h); cells wider than ``max_nu_width`` /
+    ``max_x_width`` are split internally and the pieces' enclosures united.
+    """
+    orders = _check_orders(orders, CELL_ORDERS)
+    x_edges = np.asarray(x_edges, dtype=float)
+    nu_edges = np.asarray(nu_edges, dtype=float)
+    if x_edges.ndim != 1 or x_edges.size < 2 or np.any(np.diff(x_edges) < 0):
+        raise ValueError("x_edges must be a non-decreasing 1-D array of length >= 2")
+    if nu_edges.ndim != 1 or nu_edges.size < 2 or np.any(np.diff(nu_edges) < 0):
+        raise ValueError("nu_edges must be a non-decreasing 1-D array of length >= 2")
+    if not (np.all(np.isfinite(x_edges)) and x_edges[0] >= 0 and x_edges[-1] <= 1):
+        raise ValueError("x_edges must lie in [0, 1]")
+    if not np.all(np.isfinite(nu_edges)):
+        raise ValueError("nu_edges must be finite")
+    amax = max(a for a, _ in orders)
+    bmax = max(b for _, b in orders)
+    if L < bmax + 1:
+        raise ValueError("L must exceed the highest ν-order")
+    a_poly = amax + 3
+    nu_c, nu_h, nu_own = _split(nu_edges, max_nu_width)
+    x_c, x_w, x_own = _split(x_edges, max_x_width)
+    models = []
+    rems = []
+    for c, h in zip(nu_c, nu_h):
+        models.append(_get_model(pb, c, L, a_poly, amax))
+        key = (float(c), float(h), L, amax)
+        R = pb._remainders.get(key)
+        if R is None:
+            R = _cell_remainder(pb, float(c), float(h), L, amax)
+            pb._remainders[key] = R
+        rems.append(R)
+    rems = np.array(rems)  # (n_nu_pieces, amax+1)
+    h = nu_h.reshape(-1, 1)
+    w = x_w.reshape(1, -1)
+    cache = {}
+
+    def ev(b, a):
+        if (b, a) not in cache:
+            G, lip = _stack(models, b, a)
+            S, err = clenshaw(G, x_c, lip)
+            cache[(b, a)] = (S, up(err + _column(models, "conv", b, a)))
+        return cache[(b, a)]
+
+    out = {}
+    for a, b in orders:
+        v0, r0 = ev(b, a)
+        v1, r1 = ev(b, a + 1)
+        v2, r2 = ev(b, a + 2)
+        M3 = _column(models, "sup", b, a + 3)
+        rad = r0 + (np.abs(v1) + r1) * w + (np.abs(v2) + r2) * (w * w / 2) + M3 * (w * w * w / 6)
+        rad = rad + _column(models, "ker", b, a)
+        if b + 1 < L:
+            v, r = ev(b + 1, a)
+            loc = np.abs(v) + r + w * _column(models, "sup", b + 1, a + 1) + _column(models, "ker", b + 1, a)
+            rad = rad + (b + 1) * h * loc
+        hj = h * h  # powers by repeated (correctly rounded) products, not pow()
+        for j in range(2, L - b):
+            cb = float(math.comb(b + j, b))
+            rad = rad + cb * hj * (_column(models, "sup", b + j, a) + _column(models, "ker", b + j, a))
+            hj = hj * h
+        hM = np.ones_like(h)
+        for _ in range(L - b):
+            hM = hM * h
+        Ra = rems[:, a : a + 1]
+        with np.errstate(invalid="ignore"):
+            rem_term = np.where(hM == 0.0, 0.0, float(math.comb(L, b)) * hM * np.where(hM == 0.0, 0.0, Ra))
+        rad = rad + rem_term
+        rad = up(rad)
+        lo, hi = outward(v0, rad)
+        if b > 1:
+            lo, hi = scale_interval(lo, hi, float(math.factorial(b)))
+        # unite the pieces
+        n_nu, n_x = nu_edges.size - 1, x_edges.size - 1
+        LO = np.full((n_nu, n_x), np.inf)
+        HI = np.full((n_nu, n_x), -np.inf)
+        tmp_lo = np.full((n_nu, lo.shape[1]), np.inf)
+        tmp_hi = np.full((n_nu, lo.shape[1]), -np.inf)
+        np.minimum.at(tmp_lo, nu_own, lo)
+        np.maximum.at(tmp_hi, nu_own, hi)
+        np.minimum.at(LO.T, x_own, tmp_lo.T)
+        np.maximum.at(HI.T, x_own, tmp_hi.T)
+        out[(a, b)] = (LO, HI)
+    return out

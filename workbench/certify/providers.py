@@ -1,0 +1,128 @@
+"""Enclosure providers for :mod:`.sups`: the true kernel k and a DeepONet k̂, for one plant.
+
+Both map a tensor grid of points or of cells to intervals containing ∂_x^a ∂_ν^b of the
+function at every point of the point / cell (``points(xs, nus, orders)``,
+``cells(x_edges, nu_edges, orders)``; see :mod:`.sups`).
+
+* :class:`SeriesKernelProvider` — the true kernel of eq. `kernel`, from the rigorous power
+  series of :mod:`.kernel_enclosure` (β replaced by a polynomial with a proved error bound,
+  the kernel of that polynomial by its exact Taylor series plus a proved residual bound).
+* :class:`NetworkProvider` — the DeepONet, by interval Taylor-mode propagation through its
+  branch and trunk (:mod:`.network_bounds`), with the branch input β(s_j, ν) and its
+  ν-derivatives enclosed over each ν-interval (:func:`.beta_enclosure.beta_nu_taylor`).
+
+:func:`kernel_provider` and :func:`beta_family` pick the forms for a plant family; a family
+without a rigorous kernel form (``expression``) is refused with the reason.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..plants import Plant
+from . import kernel_enclosure as ke
+from . import network_bounds as nb
+from .beta_enclosure import beta_nu_taylor
+
+
+def beta_family(plant: Plant) -> tuple[str, object]:
+    """(family, params) in the form :mod:`.beta_enclosure` takes, for a registered plant."""
+    p = dict(plant.params)
+    if plant.name == "chebyshev":
+        return "chebyshev", {"gamma": float(p["gamma"]), "amplitude": float(p["amplitude"])}
+    if plant.name == "exponential":
+        return "exponential", {k: float(p[k]) for k in ("a0", "a1", "lam0", "lam1")}
+    if plant.sympy_beta is None:
+        raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous β enclosure")
+    return "expression", plant.sympy_beta
+
+
+def kernel_provider(plant: Plant, B_nu: float) -> "SeriesKernelProvider":
+    """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν]."""
+    p = dict(plant.params)
+    if plant.name == "chebyshev":
+        pb = ke.chebyshev_polynomial_beta(float(p["gamma"]), float(p["amplitude"]), float(B_nu))
+    elif plant.name == "exponential":
+        pb = ke.exponential_polynomial_beta(*(float(p[k]) for k in ("a0", "a1", "lam0", "lam1")), float(B_nu))
+    elif plant.name == "polynomial":
+        from ..plants.polynomial import parse_coeffs
+
+        pb = ke.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
+    else:
+        raise InputError(f"no rigorous kernel enclosure for plant family {plant.name!r}: certification needs "
+                         "chebyshev, exponential or polynomial (a rigorous polynomial form of β)")
+    return SeriesKernelProvider(pb)
+
+
+class SeriesKernelProvider:
+    """The true kernel k (and derivatives) from :mod:`.kernel_enclosure`."""
+
+    def __init__(self, pb):
+        self.pb = pb
+
+    def points(self, xs, nus, orders) -> dict:
+        return ke.kernel_points(self.pb, np.asarray(xs, dtype=float), np.asarray(nus, dtype=float), tuple(orders))
+
+    def cells(self, x_edges, nu_edges, orders) -> dict:
+        return ke.kernel_cells(self.pb, np.asarray(x_edges, dtype=float), np.asarray(nu_edges, dtype=float),
+                               tuple(orders))
+
+
+class NetworkProvider:
+    """A DeepONet k̂(x, ν) = Σ_q g_q(u(ν)) φ_q(x) + b and its derivatives, enclosed.
+
+    ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted.
+    """
+
+    def __init__(self, model, plant: Plant):
+        self.model = model
+        self.family, self.params = beta_family(plant)
+        self.smooth = model.config.activation != "relu"
+        self.max_order = 3 if self.smooth else 1
+        self.grid = np.asarray(model.config.grid, dtype=float)
+
+    def _check(self, orders):
+        bad = [o for o in orders if max(o) > self.max_order]
+        if bad:
+            raise InputError(f"derivatives {bad} of a {self.model.config.activation} network are not enclosed "
+                             f"(at most order {self.max_order} in x and in ν)")
+
+    def _jets(self, x_lo, x_hi, nu_lo, nu_hi, orders, cells: bool):
+        """Enclosures of ∂_x^a ∂_ν^b k̂ for every (ν-interval, x-interval) pair.
+
+        On cells the branch runs in the affine mode of :mod:`.network_bounds` (centre values
+        plus a mean-value slope over the cell, one more ν-derivative of the inputs), which
+        removes the wrapping effect of plain intervals on wide layers.
+        """
+        self._check(orders)
+        amax = max(a for a, _ in orders)
+        bmax = max(b for _, b in orders)
+        tj = nb.trunk_taylor(self.model, x_lo, x_hi, order=amax)
+        idx = self.model.config.nu_index
+        if cells:
+            bt = beta_nu_taylor(self.family, self.params, self.grid, nu_lo, nu_hi, order=bmax + 1)
+            u = nb.branch_input_derivs([bt[m] for m in range(bmax + 2)], nu_lo, nu_hi, idx)
+            nc, _ = nb.cell_center(nu_lo, nu_hi)
+            bc = beta_nu_taylor(self.family, self.params, self.grid, nc, nc, order=bmax)
+            uc = nb.branch_input_derivs([bc[m] for m in range(bmax + 1)], nc, nc, idx)
+            bj = nb.branch_taylor(self.model, u, order=bmax, u_center=uc, nu_lo=nu_lo, nu_hi=nu_hi)
+        else:
+            bt = beta_nu_taylor(self.family, self.params, self.grid, nu_lo, nu_hi, order=bmax)
+            u = nb.branch_input_derivs([bt[m] for m in range(bmax + 1)], nu_lo, nu_hi, idx)
+            bj = nb.branch_taylor(self.model, u, order=bmax)
+        out = {}
+        for a, b in orders:
+            e = nb.kernel_derivative(bj, tj, a, b)
+            out[(a, b)] = (e.lo, e.hi)
+        return out
+
+    def points(self, xs, nus, orders) -> dict:
+        xs = np.asarray(xs, dtype=float)
+        nus = np.asarray(nus, dtype=float)
+        return self._jets(xs, xs, nus, nus, orders, cells=False)
+
+    def cells(self, x_edges, nu_edges, orders) -> dict:
+        xe = np.asarray(x_edges, dtype=float)
+        ne = np.asarray(nu_edges, dtype=float)
+        return self._jets(xe[:-1], xe[1:], ne[:-1], ne[1:], orders, cells=True)

@@ -1,0 +1,365 @@
+"""Rigorous lower and upper bounds of sup |∂_x^a ∂_ν^b (k − k̂)| over D = [0,1] × [ν_lo, ν_hi].
+
+The quantities (Theorems 3 and 5, label `theorem:loc_stability_base` and
+`theorem:loc_stability_base_exact_k`; the accuracy of eq. `khat_property`):
+
+    terms  k̃ = k − k̂,  k̃_ν,  k̃_x,  k̃_xν                     (TERMS: (a, b) = (0,0) (0,1) (1,0) (1,1))
+    sums   full-kernel: sup (|k̃| + |k̃_ν| + |k̃_x| + |k̃_xν|),  gain-only: sup (|k̃| + |k̃_ν|)
+
+Inputs are two *providers* of enclosures, the true kernel k and the network k̂: each maps a
+tensor grid of points, or a tensor grid of cells, to intervals [lo, hi] (float64, rounded
+outward) that contain ∂_x^a ∂_ν^b of the function at every point of the point / cell:
+
+    provider.points(xs, nus, orders) -> {(a, b): (lo, hi)}     arrays of shape (len(nus), len(xs))
+    provider.cells(x_edges, nu_edges, orders) -> {(a, b): (lo, hi)}   shape (len(nu_edges)-1, len(x_edges)-1)
+
+Upper bound on a cell C with centre p = (x_c, ν_c) and half-widths r = (r_x, r_ν), for
+D = ∂^α k − ∂^α k̂ (Taylor's theorem with the Lagrange remainder, each factor an enclosure):
+
+    order 2:  sup_C |D| ≤ |D(p)| + |D_x(p)| r_x + |D_ν(p)| r_ν
+                          + ½ (sup_C|D_xx| r_x² + 2 sup_C|D_xν| r_x r_ν + sup_C|D_νν| r_ν²)
+    order 1:  sup_C |D| ≤ |D(p)| + sup_C|D_x| r_x + sup_C|D_ν| r_ν        (mean value theorem)
+    order 0:  sup_C |D| ≤ max |∂^α k(C) − ∂^α k̂(C)|                          (interval difference)
+
+|·| of an interval is its magnitude (max |end|).  Order 2 needs the derivatives (a+2, b),
+(a+1, b+1), (a, b+2) on cells, i.e. a C² error; order 1 holds for Lipschitz D (Lebourg's
+mean value theorem with Clarke derivatives for a ReLU network, whose enclosures are
+Clarke-generalised); order 0 for any bounded D.  The bound used is the smallest of the
+orders available.  A sum's upper bound on a cell is the sum of its terms' upper bounds,
+and the sup over D is the max over a partition of D into cells (every point of D is in a
+cell, because the cells' edges run from 0 to 1 and from ν_lo to ν_hi).  All float
+arithmetic on these non-negative numbers is rounded upward (×(1 + 2⁻⁴⁸) per step, more
+than the ≤ 2⁻⁵³ relative rounding error of each of the ≤ 12 operations).
+
+Lower bound: at any point p, |D(p)| ≥ mig(D(p)) (the smallest |·| over the point's
+enclosure), so max over evaluated points of mig is a lower bound of the sup — of each term,
+and of each sum with the terms taken at the same point.  The points are the cell centres,
+then a local search (a fine grid around the best centre, zoomed twice).
+
+Refinement ("branch and bound"): start from a uniform grid of cells; while some quantity has
+upper > ratio × lower and the budget allows, split: a uniform doubling in the direction whose
+remainder dominates while the grid is small, then the worst cells one by one (each replaced
+by an s × s sub-grid).  Every round's (lower, upper) is recorded for the convergence figure.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+TERMS: dict[str, tuple[int, int]] = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}
+SUMS: dict[str, tuple[str, ...]] = {"full-kernel": ("k", "k_nu", "k_x", "k_xnu"), "gain-only": ("k", "k_nu")}
+_UP = 1.0 + 2.0**-48  # per-operation upward rounding factor for non-negative float sums/products
+
+
+class Provider(Protocol):
+    """Enclosures of ∂_x^a ∂_ν^b f on points and on cells (see the module docstring)."""
+
+    def points(self, xs: np.ndarray, nus: np.ndarray, orders) -> dict: ...
+
+    def cells(self, x_edges: np.ndarray, nu_edges: np.ndarray, orders) -> dict: ...
+
+
+class ZeroProvider:
+    """The function 0 (bounds of sup |∂^α k| alone: the 'network' of the kernel sups)."""
+
+    max_order = 9
+
+    def points(self, xs, nus, orders):
+        z = np.zeros((len(nus), len(xs)))
+        return {o: (z, z) for o in orders}
+
+    def cells(self, x_edges, nu_edges, orders):
+        z = np.zeros((len(nu_edges) - 1, len(x_edges) - 1))
+        return {o: (z, z) for o in orders}
+
+
+# ----------------------------------------------------------------------------- interval helpers
+def _sub(a, b):
+    """[a] − [b] rounded outward."""
+    lo = np.nextafter(a[0] - b[1], -np.inf)
+    hi = np.nextafter(a[1] - b[0], np.inf)
+    return lo, hi
+
+
+def _mag(iv) -> np.ndarray:
+    lo, hi = iv
+    m = np.maximum(np.abs(lo), np.abs(hi))
+    return np.where(np.isnan(m), np.inf, m)
+
+
+def _mig(iv) -> np.ndarray:
+    lo, hi = iv
+    m = np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+    return np.where(np.isnan(m), 0.0, m)
+
+
+def _up(x):
+    return np.nextafter(np.asarray(x, dtype=float) * _UP, np.inf)
+
+
+# ----------------------------------------------------------------------------- one grid of cells
+def order_of(taylor_order, term: str) -> int:
+    """The Taylor order used for ``term``: an int for all terms, or a dict term → int."""
+    return int(taylor_order[term]) if isinstance(taylor_order, dict) else int(taylor_order)
+
+
+def required_orders(taylor_order, terms) -> tuple[set, set]:
+    """(orders needed at points, orders needed on cells) for the given Taylor order(s)."""
+    pts, cel = set(), set()
+    for name in terms:
+        a, b = TERMS[name]
+        m = order_of(taylor_order, name)
+        cel.add((a, b))  # order 0 is always available as a fallback
+        if m >= 1:
+            pts.add((a, b))
+            cel |= {(a + 1, b), (a, b + 1)}
+        if m >= 2:
+            pts |= {(a + 1, b), (a, b + 1)}
+            cel |= {(a + 2, b), (a + 1, b + 1), (a, b + 2)}
+    return pts, cel
+
+
+@dataclass(frozen=True)
+class GridBounds:
+    """Bounds on one tensor grid of cells: per term, per-cell uppers (n_nu, n_x) and centre lowers."""
+
+    x_edges: np.ndarray
+    nu_edges: np.ndarray
+    upper: dict  # term → (n_nu, n_x) per-cell upper bounds of sup |D|
+    lower: dict  # term → (n_nu, n_x) mig of D at the cell centres
+
+
+def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, taylor_order) -> GridBounds:
+    """Per-cell upper bounds and centre lower bounds of every term on the cell grid."""
+    x_edges = np.asarray(x_edges, dtype=float)
+    nu_edges = np.asarray(nu_edges, dtype=float)
+    xc = 0.5 * (x_edges[:-1] + x_edges[1:])
+    nc = 0.5 * (nu_edges[:-1] + nu_edges[1:])
+    rx = _up(np.maximum(xc - x_edges[:-1], x_edges[1:] - xc))[None, :]
+    rn = _up(np.maximum(nc - nu_edges[:-1], nu_edges[1:] - nc))[:, None]
+    pts, cel = required_orders(taylor_order, terms)
+    pts |= {TERMS[t] for t in terms}
+    kp, np_ = kernel.points(xc, nc, sorted(pts)), network.points(xc, nc, sorted(pts))
+    kc, nc_ = kernel.cells(x_edges, nu_edges, sorted(cel)), network.cells(x_edges, nu_edges, sorted(cel))
+    D = {o: _sub(kp[o], np_[o]) for o in pts}
+    C = {o: _sub(kc[o], nc_[o]) for o in cel}
+    upper, lower = {}, {}
+    for name in terms:
+        a, b = TERMS[name]
+        m = order_of(taylor_order, name)
+        u = _mag(C[(a, b)])  # order 0
+        if m >= 1:
+            u1 = _up(_mag(D[(a, b)]) + _up(_mag(C[(a + 1, b)]) * rx) + _up(_mag(C[(a, b + 1)]) * rn))
+            u = np.minimum(u, u1)
+        if m >= 2:
+            rem = _up(_up(_mag(C[(a + 2, b)]) * _up(rx * rx)) + _up(2.0 * _up(_mag(C[(a + 1, b + 1)]) * _up(rx * rn)))
+                      + _up(_mag(C[(a, b + 2)]) * _up(rn * rn)))
+            u2 = _up(_up(_mag(D[(a, b)]) + _up(_mag(D[(a + 1, b)]) * rx)) + _up(_mag(D[(a, b + 1)]) * rn)
+                     + _up(0.5 * rem))
+            u = np.minimum(u, _up(u2))
+        upper[name] = u
+        lower[name] = _mig(D[(a, b)]) if (a, b) in D else np.zeros_like(u)
+    return GridBounds(x_edges, nu_edges, upper, lower)
+
+
+# ----------------------------------------------------------------------------- the result
+@dataclass(frozen=True)
+class Bound:
+    """lower ≤ sup ≤ upper of one quantity, with where the lower bound was attained."""
+
+    lower: float
+    upper: float
+    argmax: tuple[float, float]  # (x, ν) of the best lower bound
+
+    @property
+    def ratio(self) -> float:
+        return self.upper / self.lower if self.lower > 0 else math.inf
+
+    def to_json(self) -> dict:
+        return {"lower": self.lower, "upper": self.upper, "argmax": list(self.argmax),
+                "ratio": None if not math.isfinite(self.ratio) else self.ratio}
+
+
+@dataclass(frozen=True)
+class SupBounds:
+    """Bounds of every term and sum, the cell count, and the refinement history."""
+
+    terms: dict  # name → Bound
+    sums: dict  # approach → Bound
+    cells: int
+    rounds: tuple  # ({"cells": n, "seconds": t, quantity: [lower, upper], ...}, ...)
+    taylor_order: object  # int, or dict term → int
+    converged: bool
+    seconds: float
+    grid: GridBounds | None = field(default=None, repr=False, compare=False)
+
+    def to_json(self) -> dict:
+        return {"terms": {k: v.to_json() for k, v in self.terms.items()},
+                "sums": {k: v.to_json() for k, v in self.sums.items()},
+                "cells": self.cells, "taylor_order": self.taylor_order, "converged": self.converged,
+                "seconds": self.seconds, "rounds": list(self.rounds)}
+
+
+# ----------------------------------------------------------------------------- refinement
+class _State:
+    """The current partition: a uniform grid plus refined cells (each with its own sub-bounds)."""
+
+    def __init__(self, gb: GridBounds, terms, sums):
+        self.gb = gb
+        self.terms = terms
+        self.sums = sums
+        # per-cell upper of each quantity; refined cells get overwritten with their children's max
+        self.upper = {t: gb.upper[t].copy() for t in terms}
+        self.best_lower = {}
+        self.best_at = {}
+        xc = 0.5 * (gb.x_edges[:-1] + gb.x_edges[1:])
+        nc = 0.5 * (gb.nu_edges[:-1] + gb.nu_edges[1:])
+        self._offer(gb.lower, xc, nc)
+
+    def _offer(self, lower: dict, xc, nc):
+        quantities = dict(lower)
+        for s, ts in self.sums.items():
+            quantities[s] = sum(lower[t] for t in ts)
+        for q, arr in quantities.items():
+            j, i = np.unravel_index(int(np.argmax(arr)), arr.shape)
+            v = float(arr[j, i])
+            if v > self.best_lower.get(q, -1.0):
+                self.best_lower[q] = v
+                self.best_at[q] = (float(xc[i]), float(nc[j]))
+
+    def sum_upper(self, s) -> np.ndarray:
+        out = np.zeros_like(next(iter(self.upper.values())))
+        for t in self.sums[s]:
+            out = _up(out + self.upper[t])
+        return out
+
+    def quantity_upper(self, q) -> np.ndarray:
+        return self.upper[q] if q in self.upper else self.sum_upper(q)
+
+    def snapshot(self, cells: int, seconds: float) -> dict:
+        row = {"cells": cells, "seconds": round(seconds, 3)}
+        for q in list(self.terms) + list(self.sums):
+            row[q] = [self.best_lower.get(q, 0.0), float(np.max(self.quantity_upper(q)))]
+        return row
+
+
+def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float], *, taylor_order=2,
+               terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**17,
+               max_cells: int = 2**19, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
+               local_search: bool = True, progress=None) -> SupBounds:
+    """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
+
+    Refines until every quantity has upper ≤ ``ratio`` × lower, or ``max_cells`` cells or
+    ``max_seconds`` are spent.  ``progress(round_dict)`` is called after each round.
+    """
+    t0 = time.perf_counter()
+    nu_lo, nu_hi = float(nu_range[0]), float(nu_range[1])
+    if not (math.isfinite(nu_lo) and math.isfinite(nu_hi) and nu_lo < nu_hi):
+        raise ValueError(f"nu_range must be finite (lo, hi) with lo < hi, got {nu_range!r}")
+    terms = tuple(terms)
+    sums = {k: v for k, v in SUMS.items() if set(v) <= set(terms)} if sums is None else sums
+    nx, nn = int(start[0]), int(start[1])
+    rounds = []
+    cells = 0
+
+    def grid(nx, nn):
+        return np.linspace(0.0, 1.0, nx + 1), np.linspace(nu_lo, nu_hi, nn + 1)
+
+    def done(state) -> bool:
+        for q in list(terms) + list(sums):
+            lo = state.best_lower.get(q, 0.0)
+            if float(np.max(state.quantity_upper(q))) > ratio * lo:
+                return False
+        return True
+
+    # uniform phase
+    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
+    state = _State(gb, terms, sums)
+    cells = nx * nn
+    rounds.append(state.snapshot(cells, time.perf_counter() - t0))
+    if progress:
+        progress(rounds[-1])
+    while not done(state) and 2 * nx * nn <= max_uniform_cells and time.perf_counter() - t0 < max_seconds / 2:
+        # split the direction whose cell width contributes more: compare x- vs ν-halving gains
+        worst = max(list(terms), key=lambda t: float(np.max(state.upper[t])) / max(state.best_lower.get(t, 0.0), 1e-300))
+        j, i = np.unravel_index(int(np.argmax(state.upper[worst])), state.upper[worst].shape)
+        wx = (gb.x_edges[i + 1] - gb.x_edges[i])
+        wn = (gb.nu_edges[j + 1] - gb.nu_edges[j]) / max(nu_hi - nu_lo, 1e-300)
+        if wx >= wn:
+            nx *= 2
+        else:
+            nn *= 2
+        gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
+        state = _State(gb, terms, sums) if not state.best_lower else _merge_lower(_State(gb, terms, sums), state)
+        cells = nx * nn
+        rounds.append(state.snapshot(cells, time.perf_counter() - t0))
+        if progress:
+            progress(rounds[-1])
+
+    # worst-cell phase: replace the worst cells by s × s sub-grids
+    while not done(state) and cells < max_cells and time.perf_counter() - t0 < max_seconds:
+        score = None
+        for q in list(terms) + list(sums):
+            u = state.quantity_upper(q) / max(ratio * state.best_lower.get(q, 0.0), 1e-300)
+            score = u if score is None else np.maximum(score, u)
+        order = np.argsort(score, axis=None)[::-1][:worst_cells_per_round]
+        order = [o for o in order if score.flat[o] > 1.0]
+        if not order:
+            break
+        for flat in order:
+            j, i = np.unravel_index(int(flat), score.shape)
+            xe = np.linspace(gb.x_edges[i], gb.x_edges[i + 1], split + 1)
+            ne = np.linspace(gb.nu_edges[j], gb.nu_edges[j + 1], split + 1)
+            sub = grid_bounds(kernel, network, xe, ne, terms, taylor_order)
+            for t in terms:
+                state.upper[t][j, i] = float(np.max(sub.upper[t]))
+            # a sum on a refined cell: max over sub-cells of the sub-cell sums (≤ the sum of maxima)
+            state._offer(sub.lower, 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
+            cells += split * split - 1
+        rounds.append(state.snapshot(cells, time.perf_counter() - t0))
+        if progress:
+            progress(rounds[-1])
+
+    if local_search:
+        _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb)
+        rounds.append(state.snapshot(cells, time.perf_counter() - t0))
+
+    term_bounds = {t: Bound(state.best_lower.get(t, 0.0), float(np.max(state.upper[t])), state.best_at.get(t, (0.0, 0.0)))
+                   for t in terms}
+    sum_bounds = {s: Bound(state.best_lower.get(s, 0.0), float(np.max(state.sum_upper(s))), state.best_at.get(s, (0.0, 0.0)))
+                  for s in sums}
+    return SupBounds(term_bounds, sum_bounds, cells, tuple(rounds), taylor_order, done(state),
+                     time.perf_counter() - t0, gb)
+
+
+def _merge_lower(new: _State, old: _State) -> _State:
+    for q, v in old.best_lower.items():
+        if v > new.best_lower.get(q, -1.0):
+            new.best_lower[q] = v
+            new.best_at[q] = old.best_at[q]
+    return new
+
+
+def _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb, n: int = 9, zooms: int = 3) -> None:
+    """Raise each quantity's lower bound by fine grids around its best point (zoomed)."""
+    pts = sorted({TERMS[t] for t in terms})
+    hx = float(np.max(np.diff(gb.x_edges)))
+    hn = float(np.max(np.diff(gb.nu_edges)))
+    for q in list(terms) + list(sums):
+        if q not in state.best_at:
+            continue
+        x0, n0 = state.best_at[q]
+        rx, rn = hx, hn
+        for _ in range(zooms):
+            xs = np.clip(np.linspace(x0 - rx, x0 + rx, n), 0.0, 1.0)
+            ns = np.clip(np.linspace(n0 - rn, n0 + rn, n), nu_lo, nu_hi)
+            kp, npt = kernel.points(xs, ns, pts), network.points(xs, ns, pts)
+            low = {t: _mig(_sub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}
+            state._offer(low, xs, ns)
+            x0, n0 = state.best_at[q]
+            rx, rn = rx / 4, rn / 4

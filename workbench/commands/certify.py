@@ -1,0 +1,181 @@
+"""``workbench certify MODEL``: is a trained network accurate enough for ε*(c)?  (Theorems 3 and 5)
+
+    workbench certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 \\
+        --approach both --c 0.5:10:40 --variant printed --json --out cert
+    workbench certify --check cert.json
+
+Writes ``OUT.json`` (the certificate) and ``OUT.md`` (a readable summary) with ``--out``.
+Exit code: 0 if some requested c passes, 1 if all fail, 2 otherwise (undecided), 3 on bad
+input.  ``--check CERT.json`` re-runs a certificate from its recorded inputs and exits 0 if
+every verdict and bound reproduces, 1 if not.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+from ..errors import InputError
+from ..verdict import EXIT_FAIL, EXIT_PASS
+from .common import add_plant_arguments, plant_from_args, positive_float, print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("certify", help="certify a network against ε*(c) of Theorems 3 and 5 (sound: PASS/FAIL/UNDECIDED)")
+    p.add_argument("model", nargs="?", metavar="MODEL", help="checkpoint directory (safetensors + model.json)")
+    add_plant_arguments(p)
+    p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1, help="scheduling range B_ν (default 0.1)")
+    p.add_argument("--approach", choices=["full-kernel", "gain-only", "both"], default="both",
+                   help="which theorem's condition (default both)")
+    p.add_argument("--c", default="0.5:10:40", help="c values: one number, a comma list, or LO:HI:N (default 0.5:10:40)")
+    p.add_argument("--variant", choices=["printed", "corrected", "tightened"], default="printed",
+                   help="constants as printed in the paper, corrected, or tightened (default printed)")
+    p.add_argument("--ratio", type=float, default=1.05, help="refine until upper ≤ RATIO × lower (default 1.05)")
+    p.add_argument("--max-seconds", type=float, default=600.0, help="refinement budget in seconds (default 600)")
+    p.add_argument("--start", default="64:8", metavar="NX:NNU", help="initial cell grid (default 64:8)")
+    p.add_argument("--quick", action="store_true",
+                   help="a first look: start grid 16:4, ratio 1.5, 60 s budget (verdicts stay sound, bounds looser)")
+    p.add_argument("--out", default=None, metavar="PREFIX", help="write PREFIX.json and PREFIX.md")
+    p.add_argument("--check", default=None, metavar="CERT.json", help="re-run a certificate and compare")
+    p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
+    p.set_defaults(func=run)
+
+
+def parse_cs(text: str) -> list[float]:
+    """``1.5``, ``0.5,1,2`` or ``LO:HI:N`` → list of c."""
+    text = str(text).strip()
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo or lo <= 0:
+                raise ValueError
+            return [float(v) for v in np.linspace(lo, hi, n)]
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--c must be a positive number, a comma list or LO:HI:N with 0 < LO ≤ HI, N ≥ 1; "
+                         f"got {text!r}") from None
+    if not vals or any(not (math.isfinite(v) and v > 0) for v in vals):
+        raise InputError(f"--c must list positive finite numbers, got {text!r}")
+    return vals
+
+
+def _start(text: str) -> tuple[int, int]:
+    try:
+        a, b = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise InputError(f"--start must be NX:NNU with integers, got {text!r}") from None
+    if not (1 <= a <= 4096 and 1 <= b <= 4096):
+        raise InputError(f"--start must have 1 ≤ NX, NNU ≤ 4096, got {text!r}")
+    return a, b
+
+
+def _progress(row: dict) -> None:
+    parts = [f"{q} [{lo:.4g}, {hi:.4g}]" for q, v in row.items() if isinstance(v, list) for lo, hi in [v]]
+    print(f"[certify] {row['cells']} cells, {row['seconds']:.1f} s: " + "; ".join(parts), file=sys.stderr, flush=True)
+
+
+def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start):
+    from ..certify import certify
+
+    return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
+                   start=start, progress=_progress)
+
+
+def run(args) -> int:
+    if args.check:
+        return _check(args)
+    if not args.model:
+        raise InputError("MODEL (a checkpoint directory) is required, or --check CERT.json")
+    if not pathlib.Path(args.model).exists():
+        raise InputError(f"MODEL {args.model!r} does not exist")
+    plant = plant_from_args(args)
+    B_nu = positive_float("--B-nu", args.B_nu)
+    approaches = ("full-kernel", "gain-only") if args.approach == "both" else (args.approach,)
+    cs = parse_cs(args.c)
+    ratio = positive_float("--ratio", args.ratio)
+    if ratio < 1:
+        raise InputError(f"--ratio must be ≥ 1, got {ratio}")
+    max_seconds = positive_float("--max-seconds", args.max_seconds)
+    start = _start(args.start)
+    if args.quick:
+        ratio, max_seconds, start = max(ratio, 1.5), min(max_seconds, 60.0), (16, 4)
+    if args.out:
+        out = pathlib.Path(args.out)
+        if out.parent and not out.parent.exists():
+            raise InputError(f"--out {args.out!r}: folder {out.parent} does not exist")
+    cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start)
+    obj = cert.to_json() | {"model": str(args.model)}
+    if args.out:
+        from ..report.certificate import certificate_markdown
+
+        out = pathlib.Path(args.out)
+        jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
+        jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
+        mpath.write_text(certificate_markdown(obj))
+        print(f"wrote {jpath} and {mpath}", file=sys.stderr)
+    if args.json:
+        print_json(obj)
+    else:
+        _summary(obj)
+    return cert.exit_code
+
+
+def _summary(obj: dict) -> None:
+    print(f"verdict: {obj['verdict']}", file=sys.stderr)
+    for t, b in obj["terms"].items():
+        print(f"  sup|{t}~| in [{b['lower']:.4g}, {b['upper']:.4g}]", file=sys.stderr)
+    for a, b in obj["sums"].items():
+        best = obj["best"].get(a)
+        extra = (f"; best c = {best['c']:.4g}: ε* = {float(best['eps_star']):.4g}, {best['verdict']}, "
+                 f"margin {best['margin_decades']:+.2f} decades") if best else ""
+        print(f"  {a}: sum in [{b['lower']:.4g}, {b['upper']:.4g}]{extra}", file=sys.stderr)
+    for a, why in obj.get("refused", {}).items():
+        print(f"  {a}: refused ({why})", file=sys.stderr)
+
+
+def _check(args) -> int:
+    from ..plants import from_spec
+
+    path = pathlib.Path(args.check)
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"--check {args.check!r}: cannot read a certificate JSON ({exc})") from None
+    try:
+        model = old["model"]
+        plant = from_spec(old["plant"]["spec"])
+        inp = old["command_inputs"]
+        approaches = tuple(a for a in inp["approaches"])
+        new = _run_certify(model, plant, inp["B_nu"], approaches, inp["cs"], inp["variant"], inp["ratio"],
+                           inp["max_seconds"], tuple(inp["start"])).to_json()
+    except (KeyError, TypeError) as exc:
+        raise InputError(f"--check {args.check!r}: not a workbench certificate (missing {exc})") from None
+    problems = []
+    if new["model_sha256"] != old.get("model_sha256"):
+        problems.append(f"model weights changed (sha256 {str(old.get('model_sha256'))[:12]}… → {new['model_sha256'][:12]}…)")
+    if new["verdict"] != old["verdict"]:
+        problems.append(f"verdict {old['verdict']} → {new['verdict']}")
+    for a, b in zip(old["per_c"], new["per_c"]):
+        if (a["approach"], a["c"], a["verdict"]) != (b["approach"], b["c"], b["verdict"]):
+            problems.append(f"{a['approach']} c={a['c']:g}: {a['verdict']} → {b['verdict']}")
+    for kind in ("terms", "sums"):
+        for q, b in old[kind].items():
+            nb_ = new[kind].get(q)
+            if nb_ is None or not (nb_["lower"] >= b["lower"] * (1 - 1e-9) and nb_["upper"] <= b["upper"] * (1 + 1e-9)
+                                   or math.isclose(nb_["upper"], b["upper"], rel_tol=1e-6)):
+                now = "missing" if nb_ is None else f"[{nb_['lower']:.6g}, {nb_['upper']:.6g}]"
+                problems.append(f"{q}: [{b['lower']:.6g}, {b['upper']:.6g}] → {now}")
+    if args.json:
+        print_json({"reproduces": not problems, "problems": problems, "verdict": new["verdict"]})
+    if problems:
+        print("certificate does NOT reproduce:\n  " + "\n  ".join(problems), file=sys.stderr)
+        return EXIT_FAIL
+    print(f"certificate reproduces: verdict {new['verdict']}, every per-c verdict and bound as recorded", file=sys.stderr)
+    return EXIT_PASS

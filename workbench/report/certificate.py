@@ -1,0 +1,237 @@
+"""Markdown (and figures) of network certificates: ``cert.md`` and the ``certify`` report.
+
+:func:`certificate_markdown` turns one certificate JSON (``workbench certify --json``) into
+a readable page: the verdict, the error sups with their enclosures and where they sit, the
+verdict table against c for each approach, the refinement history and the provenance.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+
+def cell(text) -> str:
+    """A Markdown table cell: '|' escaped so |k| does not split the cell."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _g(v, digits: int = 4) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, str):
+        try:
+            f = float(v)
+        except ValueError:
+            return v
+        if f != 0 and (abs(f) < 1e-300 or not math.isfinite(f)):
+            return v[:12]
+        v = f
+    return f"{v:.{digits}g}"
+
+
+TERM_LABEL = {"k": "|k̃|", "k_nu": "|k̃_ν|", "k_x": "|k̃_x|", "k_xnu": "|k̃_xν|"}
+
+
+def certificate_markdown(obj: dict, title: str | None = None) -> str:
+    """The Markdown page of one certificate JSON object."""
+    plant = obj.get("plant", {})
+    L = [f"# {title or 'Network certificate'}", "",
+         f"- model: `{obj.get('model', '?')}` (weights sha256 `{str(obj.get('model_sha256'))[:16]}…`, "
+         f"activation {obj.get('model_activation')})",
+         f"- plant: `{plant.get('spec', plant)}`, scheduling range ν ∈ [-{obj['B_nu']:g}, {obj['B_nu']:g}]",
+         f"- constants variant: **{obj['variant']}**; approaches: {', '.join(obj['approaches'])}",
+         f"- **verdict: {obj['verdict']}**  (PASS: some requested c is certified; every number behind it is an "
+         "enclosure)", ""]
+    for a, why in obj.get("refused", {}).items():
+        L.append(f"- {a}: **refused** — {cell(why)}")
+    for n in obj.get("notes", []):
+        L.append(f"- note: {cell(n)}")
+    L += ["", "## Error sups over [0, 1] × [-B_ν, B_ν]", "",
+          "| quantity | lower bound | upper bound | upper/lower | worst at (x, ν) |", "|---|---|---|---|---|"]
+    for t, b in obj["terms"].items():
+        L.append(f"| sup {cell(TERM_LABEL.get(t, t))} | {_g(b['lower'], 6)} | {_g(b['upper'], 6)} | "
+                 f"{_g(b.get('ratio'), 4)} | ({b['argmax'][0]:.4g}, {b['argmax'][1]:.4g}) |")
+    for a, b in obj["sums"].items():
+        label = "Σ four terms (full-kernel)" if a == "full-kernel" else "|k̃| + |k̃_ν| (gain-only)"
+        L.append(f"| sup {cell(label)} | {_g(b['lower'], 6)} | {_g(b['upper'], 6)} | {_g(b.get('ratio'), 4)} | "
+                 f"({b['argmax'][0]:.4g}, {b['argmax'][1]:.4g}) |")
+    bb = obj.get("branch_and_bound", {})
+    L += ["", f"Branch and bound: {bb.get('cells')} cells, Taylor order {bb.get('taylor_order')}, "
+          f"{'converged' if bb.get('converged') else 'budget reached before upper ≤ ratio × lower'} in "
+          f"{_g(bb.get('seconds'), 3)} s.", ""]
+    L += ["## Rigorous β bounds B̆ (Arb branch and bound)", "", "| bound | lower | upper (used) |", "|---|---|---|"]
+    for n, v in obj.get("beta_bounds", {}).items():
+        L.append(f"| {n} | {_g(v['lower'], 10)} | {v['upper_decimal']} |")
+    if obj.get("tightened_sups"):
+        L += ["", "Tightened-chain sups (rigorous upper bounds): " +
+              ", ".join(f"{k} ≤ {_g(v, 6)}" for k, v in obj["tightened_sups"].items())]
+    for a in obj["approaches"]:
+        rows = [p for p in obj["per_c"] if p["approach"] == a]
+        best = obj["best"].get(a)
+        L += ["", f"## {a}: verdict against c", ""]
+        if best:
+            L.append(f"Best c = {best['c']:.4g}: ε* = {_g(best['eps_star'], 6)}, {best['verdict']}, margin "
+                     f"{best['margin_decades']:+.2f} decades, certified Ω₀ = {_g(best['Omega0_certified'], 6)}.")
+            L.append("")
+        L += ["| c | ε* | log₁₀ ε* | sum (upper) | verdict | margin (decades) | Ω₀ (certified) |",
+              "|---|---|---|---|---|---|---|"]
+        s = obj["sums"][a]
+        for p in rows:
+            if p["eps_star"] is None:
+                L.append(f"| {p['c']:.4g} | — | — | {_g(s['upper'])} | {p['verdict']} | — | — ({cell(p['reason'])}) |")
+                continue
+            L.append(f"| {p['c']:.4g} | {_g(p['eps_star'])} | {p['eps_star_log10']:.3f} | {_g(s['upper'])} | "
+                     f"{p['verdict']} | {p['margin_decades']:+.2f} | {_g(p['Omega0_certified'])} |")
+    L += ["", "## Provenance", "", f"- versions: {obj.get('versions')}", f"- inputs: {obj.get('command_inputs')}",
+          "- re-check: `workbench certify --check CERT.json` re-runs this certificate and compares.", ""]
+    return "\n".join(L)
+
+
+# ----------------------------------------------------------------------------- the report
+MD_NAME = "certificate.md"
+
+
+def _heatmaps(ns, out_dir):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    em = ns.error_map
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.4), constrained_layout=True)
+    for ax, (t, arr) in zip(axes, em.terms.items()):
+        v = np.maximum(arr, 1e-300)
+        im = ax.pcolormesh(em.x, em.nu, v, shading="auto", norm=LogNorm(vmin=max(v.min(), v.max() * 1e-6), vmax=v.max()))
+        ax.set_xlabel("x")
+        ax.set_ylabel("ν")
+        ax.set_title(f"{TERM_LABEL[t]} (max {v.max():.2g})")
+        fig.colorbar(im, ax=ax)
+    fig.suptitle(f"{ns.name}: sampled error of each term over [0,1] × [-B_ν, B_ν]")
+    path = out_dir / f"certificate_{ns.name}_errors.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _convergence(ns, out_dir):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cert = ns.certificates[0]
+    rounds = cert["branch_and_bound"]["rounds"]
+    qs = [q for q in rounds[0] if isinstance(rounds[0][q], list)]
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    cells = [r["cells"] for r in rounds]
+    for q in qs:
+        lo = [r[q][0] for r in rounds]
+        hi = [r[q][1] for r in rounds]
+        line, = ax.plot(cells, hi, "-", label=f"{q} upper")
+        ax.plot(cells, lo, "--", color=line.get_color(), label=f"{q} lower")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("cells in the partition")
+    ax.set_ylabel("bound on the sup")
+    ax.set_title(f"{ns.name}: branch and bound, lower (dashed) and upper (solid)")
+    ax.legend(fontsize=7, ncol=2)
+    path = out_dir / f"certificate_{ns.name}_bnb.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _per_term_failure(cert) -> list[str]:
+    """How many decades each term alone lies above ε* at the best c (a FAIL's anatomy)."""
+    L = ["| term | sup lower bound | log₁₀ | decades above ε* (" + cert["variant"] + ", best c) |", "|---|---|---|---|"]
+    best = next((b for b in cert["best"].values() if b), None)
+    if not best or best["eps_star_log10"] is None:
+        return []
+    for t, b in cert["terms"].items():
+        lg = math.log10(max(b["lower"], 1e-300))
+        L.append(f"| {cell(TERM_LABEL.get(t, t))} | {_g(b['lower'])} | {lg:.2f} | {lg - best['eps_star_log10']:+.2f} |")
+    return L
+
+
+def write(out_dir, quick: bool):
+    import pathlib
+
+    from ..studies.certify import compute
+
+    out_dir = pathlib.Path(out_dir)
+    st = compute(quick)
+    files = []
+    L = ["# Network certificates (Theorems 3 and 5)", "",
+         "Generated by `workbench report certify`" + (" --quick" if quick else "") + ". A certificate says PASS only if",
+         "the rigorous upper bound of the error sum is below the lower end of ε*(c)'s enclosure (every number an",
+         "enclosure: B̆ by Arb boxes, the kernel by a proved power series, the network by interval Taylor mode, the",
+         "sups by branch and bound); FAIL if the rigorous lower bound is above ε*'s upper end. Each shipped",
+         "certificate lives next to its network in `models/NAME/`; `workbench certify --check FILE` re-runs it.", ""]
+    for n in st.notes:
+        L.append(f"- {n}")
+    if st.reproduction:
+        r = st.reproduction
+        L += [f"Reproduction: `{r['file']}` re-certified from scratch{' (quick settings)' if r['quick'] else ''} in "
+              f"{r['seconds']:.1f} s: verdict {r['verdict']}, per-c verdicts "
+              f"{'match' if r['matches'] else 'DIFFER from'} the shipped certificate.", ""]
+    L += ["## Summary", "", "| network | plant | approach | variant | sum: lower | upper | best c | ε* | verdict | "
+          "margin (decades) | certified Ω₀ |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for ns in st.networks:
+        for cert in ns.certificates:
+            for a in list(cert["approaches"]) + list(cert.get("refused", {})):
+                if a in cert.get("refused", {}):
+                    L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | — | — | — | — | "
+                             f"refused | — | — |")
+                    continue
+                s, b = cert["sums"][a], cert["best"].get(a)
+                L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | {_g(s['lower'])} | "
+                         f"{_g(s['upper'])} | {_g(b and b['c'])} | {_g(b and b['eps_star'])} | "
+                         f"{b['verdict'] if b else '—'} | {('%+.2f' % b['margin_decades']) if b else '—'} | "
+                         f"{_g(b and b['Omega0_certified'])} |")
+    for ns in st.networks:
+        L += ["", f"## {ns.name}", ""]
+        if ns.error_map is not None:
+            files.append(_heatmaps(ns, out_dir))
+            L += [f"![errors]({files[-1].name})", ""]
+        files.append(_convergence(ns, out_dir))
+        L += [f"![branch and bound]({files[-1].name})", ""]
+        for cert in ns.certificates:
+            body = certificate_markdown(cert, title=f"{cert['file']}").split("\n")
+            L += ["#" + line if line.startswith("#") else line for line in body]
+            if cert["verdict"] == "FAIL":
+                L += ["", "Per term (each alone against ε*):", ""] + _per_term_failure(cert)
+        if ns.loop:
+            L += ["", "### Closing the loop: the gs-operator closed loop from Ω(u₀) = certified Ω₀", "",
+                  "| shape | c | certified Ω₀ | amplitude | converged | max Ω(u(t)) / (M Ω(u₀) e^{-ct/2}) | "
+                  "empirical boundary amplitude | its Ω(u₀) | decades between |", "|---|---|---|---|---|---|---|---|---|"]
+            for lc in ns.loop:
+                gap = (math.log10(lc.boundary_omega / lc.Omega0) if lc.boundary_omega else None)
+                L.append(f"| {lc.shape} | {lc.c:.4g} | {lc.Omega0:.3e} | {lc.certified_amplitude:.3e} | "
+                         f"{'yes' if lc.converged else '**NO**'} | {lc.worst_ratio:.3g} "
+                         f"({'holds' if lc.decay_holds else '**violated**'}) | {_g(lc.boundary_amplitude)} | "
+                         f"{_g(lc.boundary_omega)} | {('%.1f' % gap) if gap is not None else '—'} |")
+            bad = [lc for lc in ns.loop if not (lc.converged and lc.decay_holds)]
+            L += ["", ("Every run started inside the certified region converged and stayed under the theorem's "
+                       "envelope." if not bad else "**Finding:** a run started inside the certified region did not "
+                       "converge or left the theorem's envelope — see the rows marked above.")]
+    md = out_dir / MD_NAME
+    md.write_text("\n".join(L) + "\n")
+    (out_dir / "certificate_summary.json").write_text(json.dumps(_summary(st), indent=1, allow_nan=False) + "\n")
+    return [md, out_dir / "certificate_summary.json", *files]
+
+
+def _summary(st) -> dict:
+    rows = []
+    for ns in st.networks:
+        for cert in ns.certificates:
+            for a in cert["approaches"]:
+                b = cert["best"].get(a)
+                rows.append({"network": ns.name, "approach": a, "variant": cert["variant"],
+                             "verdict": b["verdict"] if b else None, "c": b and b["c"],
+                             "eps_star": b and b["eps_star"], "sum_upper": cert["sums"][a]["upper"],
+                             "margin_decades": b and b["margin_decades"], "Omega0": b and b["Omega0_certified"]})
+    return {"certificates": rows, "reproduction": st.reproduction}
