@@ -75,7 +75,7 @@ def _gain_only_by_hand(c, B, Bnu, corrected=False):
     kxb = Bbx * (1 + kb) + Bb * kb
     lxb = kxb + lb * kb + kxb * lb
     delta = 6 + 4 * kb**2 + 4 * kxb**2
-    rho = 6 + 4 * lb**2 + 4 * (lxb**2 if corrected else lb**2)
+    rho = 6 + 8 * lb**2  # as printed: valid for both variants (the l̄_x² "erratum" was not one)
     M = (4 if corrected else 1) * rho * delta * c * e(c)
     return dict(k_bar=kb, l_bar=lb, k_nu_bar=knu, l_nu_bar=lnu, k_xnu_bar=kxnu, Omega_bar=Om, Omega_x1_bar=Om1,
                 Gamma_bar=G, Gamma1_bar=G1, R1=R1, eps1=eps1, eps2=eps2, R2=R2, eps_star=eps_star, R0=R0, Psi0=Psi0,

@@ -25,12 +25,21 @@ class Erratum:
         return dict(self.__dict__)
 
 
+# Lemmas are cited by the number the LaTeX gives (separate counters for lemmas and theorems:
+# Lemma 1 lemma_k_knu … 4 lemma:V_bound, 5 local_stability_target, 6 equiv_norm_target_base,
+# 7 lemma_l_bound, 8 lyap_loc_estimate_pbc, 9 loc_exp_stability_target_pbc, 10
+# equiv_norm_target_base_pbc; Theorem 3 loc_stability_base, Theorem 5 loc_stability_base_exact_k).
 ERRATA: tuple[Erratum, ...] = (
-    Erratum("lemma:equiv_norm_target_base_pbc", "gain-only", "ρ := 6 + 4l̄² + 4l̄²", "ρ := 6 + 4l̄² + 4l̄_x²",
-            "Lemma 7's proof gives ‖u_x‖² ≤ 4‖w_x‖² + 2l̄²‖w‖² + 4l̄_x²‖w‖²; l̄_x is defined in Lemma 11 and otherwise unused",
-            "rho, M", True),
+    Erratum("lemma:equiv_norm_target_base_pbc", "gain-only", "ρ := 6 + 4l̄² + 4l̄²  (l̄_x defined, unused)",
+            "ρ := 6 + 4l̄² + 4l̄² — valid as printed (only the unsimplified 4l̄² + 4l̄² and the unused l̄_x are slips)",
+            "not a value erratum (Lemma 10): u = w + ∫₀ˣ l(s)w(x-s)ds gives u_x = w_x + l(x)w(0) + ∫₀ˣ l(x-y)w_x(y)dy, "
+            "and the gain-only Ψ contains w(0)², so ‖u_x‖² ≤ 3‖w_x‖² + 3l̄²w(0)² + 3l̄²‖w_x‖², ‖u‖² ≤ 2(1+l̄²)‖w‖² and "
+            "Ω(u) ≤ (3 + 3l̄²)Ψ(w) ≤ ρΨ(w). An earlier reading (route via l_x, Lemma 6's proof) used 6 + 4l̄² + 4l̄_x²: "
+            "valid but 8.9 decades looser in ρ and M on the paper's plant. proofs_numeric.lemma6_10_norms checks it on "
+            "states: sup Ω(u)/Ψ(w) = 12.75 on the paper's plant, below 3 + 3B_β² = 78 and 6 + 8B_β² = 206 (l̄ = sup|l| = B_β)",
+            "none", True),
     Erratum("theorem:loc_stability_base_exact_k", "gain-only", "M := ρ δ c e^c", "M := 4 ρ δ c e^c",
-            "Lemma 10 gives Ψ(w(t)) ≤ 4ce^c Ψ(w₀) e^{-ct/2}, so Ω(u) ≤ ρ·4ce^c·δ Ω(u₀)e^{-ct/2}", "M", True),
+            "Lemma 9 (lemma:loc_exp_stability_target_pbc) gives Ψ(w(t)) ≤ 4ce^c Ψ(w₀) e^{-ct/2}, so Ω(u) ≤ ρ·4ce^c·δ Ω(u₀)e^{-ct/2}", "M", True),
     Erratum("eq:I21_bound_pbc", "gain-only", "4ε² w_x²(0,t) V₁(t)", "4ε² Γ̄₁² w_x²(0,t) V₁(t)",
             "from |w_x(1)| ≤ εΓ̄‖w_x‖ + εΓ̄₁|w_x(0)|‖w‖ + Ω̄|w_x(0)|‖w‖ (eq:gammat_bound); Γ̄₁ is defined and never used",
             "eps2, eps_star", True),
@@ -45,10 +54,11 @@ ERRATA: tuple[Erratum, ...] = (
             "second component is B_βν as in Theorem 3", "none", True),
     Erratum("lemma:lyap_loc_estimate_pbc", "gain-only", "if we choose ε ≤ ε₁, V(0) ≤ R₁ (after ε₂)", "ε ≤ ε₂",
             "the sentence after the definition of ε₂ repeats ε₁", "none", True),
-    Erratum("lemma:lyap_loc_estimate_pbc", "gain-only", "l̄, l̄_ν defined in Lemma 2 (lemma:inverse_kernel_bound)",
-            "defined in Lemma 8 (lemma_l_bound)", "wrong cross-reference", "none", True),
-    Erratum("lemma:loc_exp_stability_target_pbc", "gain-only", "We then use Lemma 10 (itself)", "Lemma 9",
-            "the proof of Lemma 10 cites itself instead of Lemma 9", "none", True),
+    Erratum("lemma:lyap_loc_estimate_pbc", "gain-only", "l̄, l̄_ν defined in Lemma 3 (lemma:inverse_kernel_bound)",
+            "defined in Lemma 7 (lemma_l_bound)", "wrong cross-reference (in the proof of Lemma 8)", "none", True),
+    Erratum("lemma:loc_exp_stability_target_pbc", "gain-only", "We then use Lemma 9 (itself); R₀ defined in Lemma 9",
+            "Lemma 8 (lemma:lyap_loc_estimate_pbc)",
+            "the proof of Lemma 9 cites itself instead of Lemma 8, twice", "none", True),
     Erratum("eq:wt_def", "full-kernel", "k̃(0, w(0,t) Ω(x,t))", "k̃(0, w(0,t)) Ω(x,t)",
             "misplaced parenthesis: Ω multiplies k̃, as in eq:I_14 (also in the w_x equation after eq:V_1_bound)", "none", True),
     Erratum("eq:I_23", "full-kernel", "w_x(w, t)", "w_x(x, t)", "typo (also eq:I_24)", "none", True),
@@ -63,5 +73,8 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum("eq:k_nu_lyap", "both", "k̄_ν = α e^α(1+α) with α = max of all four bounds",
             "Lemma 1 (eq:knu_bound_1) allows α_ν = max(B_β, B_βν)", "valid but loose; used by 'tightened'", "k_nu_bar and everything after", False),
     Erratum("eq:regular_lbar_def", "gain-only", "l̄ = k̄ e^{k̄}", "l = -β exactly, so l̄ = B_β",
-            "k = -β + β∗k gives l = -β (l = k + k∗l); valid but loose by ~k̄/ln10 decades; used by 'tightened'", "l_bar and everything after", False),
+            "k = -β + β∗k gives l = -β (l = k + k∗l); Lemma 7's bound is valid but loose by ~k̄/ln10 decades; used by 'tightened'", "l_bar and everything after", False),
+    Erratum("lemma:equiv_norm_target_base_pbc", "gain-only", "ρ := 6 + 8l̄²", "ρ := 3 + 3l̄² suffices",
+            "the derivation above (three-term Young on u_x = w_x + l(x)w(0) + l∗w_x); valid but loose, applied by no variant",
+            "rho, M", False),
 )

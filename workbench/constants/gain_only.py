@@ -14,14 +14,17 @@ Transcribed from Section "A Gain-Only Approach to Approximate Gain Scheduling":
     R₀ = min(R₂, B_ν²/8)                                             eq:R0_pbc_def
     Ψ₀ = 2 e^{-c} R₀ / c                                             proof of Lemma 10
     k̄_x = B_βx(1 + k̄) + B_β k̄,  l̄_x = k̄_x + l̄ k̄ + k̄_x l̄            Lemma 11
-    δ = 6 + 4k̄² + 4k̄_x²,  ρ = 6 + 4l̄² + 4l̄²  (printed)              Lemma 11
+    δ = 6 + 4k̄² + 4k̄_x²,  ρ = 6 + 4l̄² + 4l̄²  (printed; valid)       Lemma 11
     Ω₀ = min(B_ν², Ψ₀/δ),  M = ρ δ c e^c  (printed)                   proof of Theorem 5
 
 Variants
 --------
 ``printed``: as typeset.  ``corrected`` (see ``errata``):
 
-* ρ = 6 + 4l̄² + 4l̄_x² (Lemma 11 prints 4l̄² twice; l̄_x is defined there and unused);
+* ρ is kept as printed, 6 + 4l̄² + 4l̄² (Lemma 10, `lemma:equiv_norm_target_base_pbc`): it is
+  valid, since u_x = w_x + l(x)w(0) + ∫₀ˣ l(x-y)w_x(y)dy and the gain-only Ψ contains w(0)²,
+  so Ω(u) ≤ (3 + 3l̄²)Ψ(w); l̄_x, defined there, is not needed (an earlier reading replaced
+  ρ by 6 + 4l̄² + 4l̄_x², valid but 8.9 decades looser on the paper's plant; see ``errata``);
 * M = 4 ρ δ c e^c (Lemma 10 gives Ψ(t) ≤ 4ce^c Ψ(0) e^{-ct/2}; the printed M drops the 4);
 * ε₂ from the w_x(0,t)² bracket re-derived: bounding w_x(1,t)² from
   |w_x(1)| ≤ εΓ̄‖w_x‖ + εΓ̄₁|w_x(0)|‖w‖ + Ω̄|w_x(0)|‖w‖ gives in eq. `I21_bound_pbc` the
@@ -147,12 +150,12 @@ def chain(variant: str, with_sups: bool = False) -> Chain:
         add(Step("l_x_bar", l_x_bar, k_x_bar + l_bar * k_bar + k_x_bar * l_bar, "lemma:equiv_norm_target_base_pbc",
                  "l̄_x = k̄_x + l̄ k̄ + k̄_x l̄ (Lemma 11)"))
     add(Step("delta", delta, 6 + 4 * k_bar**2 + 4 * k_x_bar**2, "lemma:equiv_norm_target_base_pbc", "δ = 6 + 4k̄² + 4k̄_x²"))
-    if fixed:
-        add(Step("rho", rho, 6 + 4 * l_bar**2 + 4 * l_x_bar**2, "lemma:equiv_norm_target_base_pbc",
-                 "corrected ρ = 6 + 4l̄² + 4l̄_x²"))
-    else:
-        add(Step("rho", rho, 6 + 4 * l_bar**2 + 4 * l_bar**2, "lemma:equiv_norm_target_base_pbc",
-                 "ρ = 6 + 4l̄² + 4l̄² (as printed)"))
+    # ρ is valid as printed in every variant: u_x = w_x + l(x)w(0) + ∫₀ˣ l(x-y)w_x(y)dy and the
+    # gain-only Ψ contains w(0)², so Ω(u) ≤ (3 + 3l̄²)Ψ(w) ≤ (6 + 8l̄²)Ψ(w); no l̄_x is needed
+    # (errata: the former corrected 6 + 4l̄² + 4l̄_x² was valid but 8.9 decades looser; checked
+    # on states by proofs_numeric.lemma6_10_norms).
+    add(Step("rho", rho, 6 + 4 * l_bar**2 + 4 * l_bar**2, "lemma:equiv_norm_target_base_pbc",
+             "ρ = 6 + 4l̄² + 4l̄² (as printed, valid: Ω(u) ≤ (3+3l̄²)Ψ(w) via u_x = w_x + l(x)w(0) + l∗w_x)"))
     add(Step("Omega0", Omega0, sp.Min(B_nu**2, Psi0 / delta), "theorem:loc_stability_base_exact_k",
              "Ω₀ = min(B_ν², Ψ₀/δ) (proof of Theorem 5)"))
     mm = 4 * rho * delta * c * E(c) if fixed else rho * delta * c * E(c)
