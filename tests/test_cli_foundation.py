@@ -66,3 +66,54 @@ def test_bench_kernels_quick(capsys):
     assert main(["bench", "kernels", "--quick"]) == 0
     out = capsys.readouterr().out
     assert "notebook" in out and "fft" in out
+
+
+def test_kernel_out_names_the_file_written(tmp_path, capsys):
+    assert main(["kernel", "--n", "20", "--out", str(tmp_path / "k")]) == 0
+    err = capsys.readouterr().err
+    assert (tmp_path / "k.npz").exists() and f"wrote {tmp_path / 'k.npz'}" in err
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["kernel", "--n", "20", "--tol", "1e-6"], "--tol is used only with --method reference"),
+    (["kernel", "--n", "20", "--nu-range", "0:1"], "--nu-range is used only with --plot"),
+    (["kernel", "--n", "100000000"], "memory"),
+    (["bounds", "--nx", "100000000"], "memory"),
+    (["kernel", "--n", "20", "--out", "/proc/nonexistent-dir/k.npz"], "does not exist"),
+    (["kernel", "--n", "20", "--plot", "k.txt"], ".png"),
+    (["train", "--out", "/etc/passwd", "--quick"], "not a folder"),
+    (["kernel", "--beta", "sign(x-0.5)*nu"], "not smooth"),
+    (["kernel", "--beta", "1/(x-x)"], "divides by zero"),
+])
+def test_bad_input_is_one_line_exit_3(argv, word, capsys):
+    assert main(argv) == 3
+    cap = capsys.readouterr()
+    assert word in cap.err and len(cap.err.strip().splitlines()) == 1 and cap.out == ""
+
+
+def test_warnings_are_one_line(capsys):
+    assert main(["kernel", "--nu", "1000", "--n", "200", "--json"]) == 0
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("workbench kernel: warning:")
+    assert json.loads(cap.out)["warnings"]
+
+
+def test_oserror_is_exit_3_naming_the_path(tmp_path, capsys, monkeypatch):
+    import workbench.commands.kernel as cmd
+
+    def denied(*a, **k):
+        raise PermissionError(13, "Permission denied", str(tmp_path / "k.npz"))
+
+    monkeypatch.setattr(cmd.np, "savez", denied)
+    assert main(["kernel", "--n", "20", "--out", str(tmp_path / "k.npz")]) == 3
+    err = capsys.readouterr().err
+    assert "Permission denied" in err and "k.npz" in err and len(err.strip().splitlines()) == 1
+
+
+def test_proofs_numeric_bad_argument_is_exit_3():
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "proofs_numeric", "--bogus"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 3 and len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr

@@ -65,3 +65,37 @@ def test_tightened_at_least_printed_for_the_paper_plant():
             rt = constants(approach, c, BASES[0], 0.1, "tightened")
             assert rt.eps_star.log10 >= rp.eps_star.log10 - 1e-12
             assert rt.Omega0.log10 >= rp.Omega0.log10 - 1e-12
+
+
+# --- the scan itself can fail: a known violation is found, a known monotone case is clean ----
+
+
+def test_scan_finds_the_known_gain_only_violation():
+    """Gain-only ε* at c = 1, other bounds 0.1: 0.0865 → 0.0961 → 0.1156 for B_β = 0.01, 0.1, 0.2."""
+    eps = [float(constants("gain-only", 1.0, (bb, 0.1, 0.1, 0.1), 0.1, "printed").eps_star.value)
+           for bb in (0.01, 0.1, 0.2)]
+    assert eps == pytest.approx([0.086513609535236, 0.096125362466733, 0.115584814777242], rel=1e-12)
+    found = monotonicity_scan("gain-only", "printed", (0.1, 0.1, 0.1, 0.1), 0.1, (1.0,))
+    hit = [v for v in found if v.constant == "eps_star" and "B_beta ×2" in v.what and v.bounds == (0.1, 0.1, 0.1, 0.1)]
+    assert len(hit) == 1
+    assert hit[0].log10_before == pytest.approx(-1.0171620095623688, abs=1e-12)   # log10 0.0961
+    assert hit[0].log10_after == pytest.approx(-0.9370992186113246, abs=1e-12)    # log10 0.1156
+    assert {v.what.split()[1] for v in found} == {"B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"}
+
+
+def test_scan_is_clean_on_a_case_checked_by_hand():
+    """Full-kernel printed at the paper's bounds: ε* and Ω₀ fall when any bound doubles (checked
+    directly here), and the scan agrees by returning nothing."""
+    base = BASES[0]
+    r0 = constants("full-kernel", 1.0, base, 0.1, "printed")
+    strict = 0
+    for i in range(4):
+        big = list(base)
+        big[i] *= 2
+        r1 = constants("full-kernel", 1.0, big, 0.1, "printed")
+        assert r1.eps_star.log10 <= r0.eps_star.log10 and r1.Omega0.log10 <= r0.Omega0.log10
+        strict += (r1.eps_star.log10 < r0.eps_star.log10) + (r1.Omega0.log10 < r0.Omega0.log10)
+    # ε* moves with B_β, B_βx and Ω₀ with B_β, B_βx, B_βxν (B_βν does not enter the printed chain),
+    # so the comparison is not vacuous
+    assert strict == 5
+    assert monotonicity_scan("full-kernel", "printed", base, 0.1, (1.0,)) == []

@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 import torch
 
 from workbench import plants
@@ -58,7 +59,8 @@ def test_import_deepxde_cli(tmp_path, capsys):
     }
     torch.save(state, tmp_path / "state.pt")
     out = tmp_path / "imported"
-    assert main(["import-deepxde", str(tmp_path / "state.pt"), "--layout", "paper-notebook", "--out", str(out), "--json"]) == 0
+    assert main(["import-deepxde", str(tmp_path / "state.pt"), "--layout", "paper-notebook", "--activation", "relu",
+                 "--out", str(out), "--json"]) == 0
     info = _json(capsys)
     assert info["parameters"] == sum(v.numel() for v in state.values())
     m = io.load_model(out)
@@ -69,11 +71,87 @@ def test_import_deepxde_cli(tmp_path, capsys):
 
 def test_cli_errors(tmp_path, capsys):
     assert main(["predict", str(tmp_path / "none"), "--nu", "0"]) == 3
-    assert main(["import-deepxde", str(tmp_path / "none.pt"), "--out", str(tmp_path / "x")]) == 3
+    assert main(["import-deepxde", str(tmp_path / "none.pt"), "--activation", "relu", "--out", str(tmp_path / "x")]) == 3
     (tmp_path / "junk.pt").write_bytes(b"not a torch file")
-    assert main(["import-deepxde", str(tmp_path / "junk.pt"), "--out", str(tmp_path / "x")]) == 3
+    assert main(["import-deepxde", str(tmp_path / "junk.pt"), "--activation", "relu", "--out", str(tmp_path / "x")]) == 3
     assert main(["train", "--quick", "--out", str(tmp_path / "t"), "--no-cache", "--gamma-range", "8:3"]) == 3
     assert main(["train", "--quick", "--out", str(tmp_path / "t"), "--no-cache", "--branch", "a,b"]) == 3
     assert main(["train", "--quick", "--out", str(tmp_path / "t2"), "--no-cache", "--resume"]) == 3
     err = capsys.readouterr().err
     assert "--gamma-range" in err and "--branch" in err and "resume" in err
+
+
+def _deepxde_state(dtype=torch.float32):
+    torch.manual_seed(0)
+    return {
+        "branch.linears.0.weight": torch.randn(16, 101, dtype=dtype) * 0.1, "branch.linears.0.bias": torch.zeros(16, dtype=dtype),
+        "branch.linears.1.weight": torch.randn(8, 16, dtype=dtype) * 0.1, "branch.linears.1.bias": torch.zeros(8, dtype=dtype),
+        "trunk.linears.0.weight": torch.randn(12, 1, dtype=dtype), "trunk.linears.0.bias": torch.zeros(12, dtype=dtype),
+        "trunk.linears.1.weight": torch.randn(8, 12, dtype=dtype) * 0.1, "trunk.linears.1.bias": torch.zeros(8, dtype=dtype),
+        "b.0": torch.tensor(0.5, dtype=dtype),
+    }
+
+
+def _import(tmp_path, capsys, state, *extra, name="s.pt"):
+    torch.save(state, tmp_path / name)
+    rc = main(["import-deepxde", str(tmp_path / name), "--out", str(tmp_path / "m"), *extra])
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def test_import_deepxde_activation_is_required(tmp_path, capsys):
+    rc, _, err = _import(tmp_path, capsys, _deepxde_state())
+    assert rc == 3 and "--activation" in err and len(err.strip().splitlines()) == 1
+    rc, out, _ = _import(tmp_path, capsys, _deepxde_state(), "--activation", "tanh", "--json")
+    assert rc == 0 and io.load_model(tmp_path / "m").config.activation == "tanh"
+
+
+def test_import_deepxde_refusals_keep_torch_reason(tmp_path, capsys):
+    import os
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, ("true",))
+
+    rc, _, err = _import(tmp_path, capsys, {"b": torch.tensor(0.0), "x": Evil()}, "--activation", "relu")
+    assert rc == 3 and len(err.strip().splitlines()) == 1
+    assert "GLOBAL" in err and "posix.system" in err
+    assert "weights_only=False" not in err and "set to `False`" not in err and "\x1b" not in err
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"b.0": torch.tensor(1)}, "floating point"),
+    ({"b.0": torch.tensor(1 + 2j)}, "floating point"),
+    ({"branch.linears.0.weight": torch.zeros(16, 101, dtype=torch.int64)}, "floating point"),
+])
+def test_import_deepxde_refuses_integer_and_complex(tmp_path, capsys, bad, match):
+    rc, _, err = _import(tmp_path, capsys, {**_deepxde_state(), **bad}, "--activation", "relu")
+    assert rc == 3 and match in err
+
+
+def test_import_deepxde_directory_prefix_and_float64(tmp_path, capsys):
+    rc = main(["import-deepxde", str(tmp_path), "--activation", "relu", "--out", str(tmp_path / "m")])
+    assert rc == 3 and "is a folder" in capsys.readouterr().err
+    state = {f"module.{k}": v for k, v in _deepxde_state().items()}
+    rc, _, _ = _import(tmp_path, capsys, state, "--activation", "relu")
+    assert rc == 0 and io.load_model(tmp_path / "m").metadata["source"]["stripped_prefix"] == "module."
+    rc, _, err = _import(tmp_path, capsys, _deepxde_state(torch.float64), "--activation", "relu", name="d.pt")
+    assert rc == 0 and "float64 -> float32" in err
+    assert io.load_model(tmp_path / "m").metadata["source"]["cast"].startswith("float64 -> float32")
+
+
+def test_predict_outside_training_box_warns_and_says_so_in_json(tmp_path, capsys):
+    from workbench.operator.model import ModelConfig, OperatorModel
+
+    torch.manual_seed(0)
+    m = OperatorModel(ModelConfig(branch=(101, 8, 4), trunk=(1, 6, 4), activation="tanh"),
+                      metadata={"plant_family": "chebyshev", "training_ranges": {"gamma": [3.0, 8.0], "nu": [-5.0, 5.0]}})
+    d = io.save_model(m, tmp_path / "m")
+    assert main(["predict", str(d), "--gamma", "4", "--nu", "0", "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["in_training_box"] is True and cap.err == ""
+    assert main(["predict", str(d), "--gamma", "2", "--nu", "9", "--json"]) == 0
+    cap = capsys.readouterr()
+    out = json.loads(cap.out)
+    assert out["in_training_box"] is False and len(out["warnings"]) == 2
+    assert len(cap.err.strip().splitlines()) == 2 and "warning" in cap.err

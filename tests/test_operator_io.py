@@ -145,3 +145,106 @@ def test_train_state_round_trip(tmp_path):
     for pid in s1:
         for k in s1[pid]:
             assert torch.equal(torch.as_tensor(s1[pid][k]), torch.as_tensor(s2[pid][k]))
+
+
+# ---------------------------------------------------------------------------
+# Malicious or malformed sidecars: refused by the schema before any field is used
+# ---------------------------------------------------------------------------
+
+
+def _saved_with_config(tmp_path):
+    m = _model()
+    m.metadata["data"] = {"hash": "abc", "config": {"family": "chebyshev", "gamma_range": [3.0, 8.0], "n_gamma": 4,
+                                                    "amplitude": 5.0, "nu_range": [-5.0, 5.0], "n_nu": 10,
+                                                    "targets": "solver", "seed": 0}}
+    return io.save_model(m, tmp_path / "m")
+
+
+def _edit(d, fn):
+    side = json.loads((d / io.SIDECAR).read_text())
+    fn(side)
+    (d / io.SIDECAR).write_text(json.dumps(side))
+
+
+def _set(path, value):
+    def fn(side):
+        obj = side
+        for k in path[:-1]:
+            obj = obj[k]
+        obj[path[-1]] = value
+    return fn
+
+
+_MARK = "__MARKER__"
+MALICIOUS = [
+    (("data", "config", "family"), f"expr:__import__('os').system('touch {_MARK}')+x", "plant spec"),
+    (("plant_family",), f"expr:__import__('os').system('touch {_MARK}')+x", "plant spec"),
+    (("plant_family",), f"expr:open('{_MARK}','w') and x", "plant spec"),
+    (("data", "config", "family"), "expr:9**9**9", "plant spec"),
+    (("data", "config", "family"), "expr:sign(x)", "not smooth"),
+    (("data", "config", "family"), 7, "string"),
+    (("data", "config", "n_gamma"), True, "integer"),
+    (("data", "config", "n_nu"), 10**40, "integer"),
+    (("data", "config", "gamma_range"), [8.0, 3.0], "low <= high"),
+    (("data", "config", "gamma_range"), "3:8", "list"),
+    (("data", "config", "targets"), "rm -rf", "one of"),
+    (("data", "config", "extra"), 1, "keys among"),
+    (("architecture", "branch"), [101, 65536, 65536, 65536, 8], "parameters"),
+    (("architecture", "branch"), "101,16,8", "list"),
+    (("architecture", "trunk"), [1, 12.5, 8], "integer"),
+    (("architecture", "activation"), "__import__", "one of"),
+    (("architecture", "nu_index"), False, "integer"),
+    (("architecture", "grid"), ["0.1", 0.2], "finite number"),
+    (("architecture", "evil"), 1, "keys among"),
+    (("weights", "sha256"), "../../etc/passwd", "hexadecimal"),
+    (("weights", "file"), ["weights.safetensors"], "string"),
+    (("weights",), "weights.safetensors", "JSON object"),
+    (("format_version",), "1", "format_version"),
+    (("training_ranges",), {"gamma": [1, "x"]}, "finite number"),
+    (("result",), {"test_mse_k": "0"}, "finite number"),
+    (("seed",), 1.5, "integer"),
+]
+
+
+@pytest.mark.parametrize("path, value, match", MALICIOUS)
+def test_malicious_sidecar_refused(path, value, match, tmp_path):
+    d = _saved_with_config(tmp_path)
+    marker = tmp_path / "PWNED"
+    if isinstance(value, str):
+        value = value.replace(_MARK, str(marker))
+    _edit(d, _set(path, value))
+    with pytest.raises(ValueError, match=match):
+        io.load_model(d)
+    assert not marker.exists()
+
+
+def test_malicious_sidecar_through_evaluate_cli(tmp_path, capsys):
+    from workbench.cli import main
+
+    d = _saved_with_config(tmp_path)
+    marker = tmp_path / "X"
+    _edit(d, _set(("data", "config", "family"), f"expr:__import__('os').system('touch {marker}')+x"))
+    assert main(["evaluate", str(d), "--quick"]) == 3
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "data.config.family" in err
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("text, match", [
+    ('{"format": NaN}', "not valid JSON"),
+    ("[" * 100_000 + "]" * 100_000, "not valid JSON"),
+    ('{"format": ' + "9" * 5000 + "}", "not valid JSON"),
+    ("\xff\xfe", "not valid JSON"),
+    ('["a list"]', "JSON object"),
+])
+def test_malformed_sidecar_json(text, match, tmp_path):
+    d = io.save_model(_model(), tmp_path / "m")
+    (d / io.SIDECAR).write_text(text, encoding="latin-1" if text.startswith("\xff") else "utf-8")
+    with pytest.raises(ValueError, match=match):
+        io.load_model(d)
+
+
+def test_valid_sidecar_with_expression_family(tmp_path):
+    d = _saved_with_config(tmp_path)
+    _edit(d, _set(("plant_family",), "expr:(1+0.5*nu)*exp((-1+nu)*x)"))
+    assert io.load_model(d).metadata["plant_family"].startswith("expr:")

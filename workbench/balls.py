@@ -87,9 +87,27 @@ def enclosure_strings(x, digits: int = 17) -> tuple[str, str]:
     return _nudge(lo, True, digits), _nudge(hi, False, digits)
 
 
+def _log10_ball(x):
+    return x.mid().log() / flint.arb(10).log()
+
+
 def log10_of(x) -> float:
-    """log₁₀ of a positive ball's midpoint (a float: log10 always fits a double)."""
-    return float((x.mid().log() / flint.arb(10).log()).mid())
+    """log₁₀ of a positive ball's midpoint as a float (±inf where log10 itself leaves double
+    range, e.g. a gain-only constant of 10^(-10^308); :func:`log10_json` keeps it then)."""
+    return float(_log10_ball(x).mid())
+
+
+def log10_string(x, digits: int = 17) -> str:
+    """log₁₀ of a positive ball's midpoint as a decimal string (any exponent)."""
+    return _log10_ball(x).mid().str(digits, radius=False, more=True)
+
+
+def log10_json(x):
+    """log₁₀ for JSON: a float when it fits a double, else its decimal string (never ±inf)."""
+    import math
+
+    v = log10_of(x)
+    return v if math.isfinite(v) else log10_string(x)
 
 
 def upper_float(x) -> float:

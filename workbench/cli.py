@@ -12,9 +12,11 @@ Each job lives in its own module under ``workbench/commands/``; that module expo
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
 import traceback
+import warnings
 
 from .errors import InputError
 from .verdict import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE
@@ -54,12 +56,44 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_message(exc: OSError) -> str:
+    """``OSError`` as one line naming the path: "cannot use PATH: REASON"."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    paths = [str(p) for p in (exc.filename, exc.filename2) if p is not None]
+    if paths:
+        return f"cannot use {' -> '.join(repr(p) for p in paths)}: {reason}"
+    return str(exc) or reason
+
+
+def _one_line(text: str, limit: int = 1000) -> str:
+    line = " ".join(str(text).split())
+    return line if len(line) <= limit else line[:limit] + " …"
+
+
+@contextlib.contextmanager
+def _one_line_warnings(prog: str):
+    """Python warnings as "PROG: warning: MESSAGE" (one line, no source line), each once."""
+    old = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"{prog}: warning: {_one_line(message)}", file=sys.stderr if file is None else file)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = show
+        try:
+            yield
+        finally:
+            warnings.showwarning = old
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one sub-command; map what escapes it to the exit codes of ``workbench.verdict``.
 
-    ``InputError`` (bad argument, value or file) and ``OSError`` (a path that cannot be read
-    or written) → one line on stderr, exit 3.  Anything else is a bug of ours → exit 4 with
-    "internal error: ... (please report)"; the traceback only with ``--debug``.
+    ``InputError`` (bad argument, value or file), ``OSError`` (a path that cannot be read
+    or written) and ``MemoryError`` (sizes too large for this machine) → one line on stderr,
+    exit 3.  Anything else is a bug of ours → exit 4 with "internal error: ... (please
+    report)"; the traceback only with ``--debug``.  Warnings print as one line each.
     """
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -67,25 +101,36 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except InputError as exc:
-        print(f"workbench: error: {exc}", file=sys.stderr)
+        print(f"workbench: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except SystemExit as exc:  # --help / --version exit 0
         code = exc.code if isinstance(exc.code, int) else 1
         return 0 if code == 0 else EXIT_USAGE
-    try:
-        return int(args.func(args) or 0)
-    except (InputError, OSError) as exc:
-        print(f"workbench {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"workbench {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Exception as exc:  # noqa: BLE001 - the contract: internal errors are exit 4
-        if debug:
-            traceback.print_exc()
-        print(f"workbench {args.command}: internal error: {type(exc).__name__}: {exc} (please report; "
-              "rerun with --debug for the traceback)", file=sys.stderr)
-        return EXIT_INTERNAL
+    prog = f"workbench {args.command}"
+    with _one_line_warnings(prog):
+        try:
+            return int(args.func(args) or 0)
+        except InputError as exc:
+            print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        except OSError as exc:
+            if debug:
+                traceback.print_exc()
+            print(f"{prog}: error: {_one_line(_os_message(exc))}", file=sys.stderr)
+            return EXIT_USAGE
+        except MemoryError as exc:
+            print(f"{prog}: error: not enough memory for the requested sizes ({_one_line(exc) or 'MemoryError'}); "
+                  "reduce them", file=sys.stderr)
+            return EXIT_USAGE
+        except KeyboardInterrupt:
+            print(f"{prog}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except Exception as exc:  # noqa: BLE001 - the contract: internal errors are exit 4
+            if debug:
+                traceback.print_exc()
+            print(f"{prog}: internal error: {type(exc).__name__}: {_one_line(exc)} (please report; "
+                  "rerun with --debug for the traceback)", file=sys.stderr)
+            return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -5,7 +5,11 @@ from __future__ import annotations
 import sys
 
 from ..bounds import estimate_bounds
-from .common import add_plant_arguments, plant_from_args, positive_float, print_json
+from ..errors import InputError
+from .common import add_plant_arguments, plant_from_args, positive_float, print_json, require_memory
+
+# Peak memory of estimate_bounds, in float64 arrays of nx × nnu entries (measured: ~7).
+_ARRAYS = 10
 
 
 def register(sub) -> None:
@@ -20,7 +24,12 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plant = plant_from_args(args)
-    b = estimate_bounds(plant, positive_float("--B-nu", args.B_nu), nx=args.nx, nnu=args.nnu)
+    B_nu = positive_float("--B-nu", args.B_nu)
+    for name, v in (("--nx", args.nx), ("--nnu", args.nnu)):
+        if v < 3:
+            raise InputError(f"{name} must be an integer >= 3, got {v}")
+    require_memory(f"--nx {args.nx} x --nnu {args.nnu}", 8.0 * args.nx * args.nnu * _ARRAYS)
+    b = estimate_bounds(plant, B_nu, nx=args.nx, nnu=args.nnu)
     if args.json:
         print_json({"plant": plant.describe(), **b.to_json()})
         return 0

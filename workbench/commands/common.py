@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import pathlib
 import sys
 
 import numpy as np
@@ -27,7 +29,8 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
             g.add_argument(f"--{prm.name.replace('_', '-')}", dest=prm.name, type=kind, default=None,
                            help=f"{fam.name}: {prm.help}" + (f" (default {prm.default})" if prm.default is not None else ""))
     g.add_argument("--beta", default=None, metavar="EXPR",
-                   help='β as a sympy expression in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)"')
+                   help='β as a formula in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)": numbers, x, nu, pi, E, '
+                        '+ - * / ** and smooth functions (exp, log, sqrt, sin, cos, tanh, acos, ...); never evaluated as code')
     parser.set_defaults(_plant_default=default)
 
 
@@ -47,7 +50,10 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
                 raise InputError(f"--{prm.name.replace('_', '-')} belongs to the {other.name} family, "
                                  f"not to --plant {kind}")
     if kind == "expression":
-        return plants.expression(args.beta)
+        try:
+            return plants.expression(args.beta)
+        except InputError as exc:
+            raise InputError(f"--beta: {exc}") from None
     return fam.build(**{p.name: getattr(args, p.name, None) for p in fam.parameters})
 
 
@@ -83,3 +89,78 @@ def _default(o):
 def print_json(obj) -> None:
     """One JSON object on stdout (the --json contract). Non-finite floats are refused."""
     sys.stdout.write(json.dumps(obj, default=_default, allow_nan=False) + "\n")
+
+
+# ---------------------------------------------------------------------------
+# Checks made before a long run: memory, output paths
+# ---------------------------------------------------------------------------
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
+# Refuse a run whose estimated memory exceeds this fraction of the memory available now.
+MEMORY_FRACTION = 0.5
+
+
+def available_memory() -> int:
+    """Bytes of memory available now (MemAvailable; physical memory where that is unknown)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return 8 * 2**30
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n / 1024:.3g} KiB"
+
+
+def require_memory(what: str, nbytes: float) -> None:
+    """InputError naming ``what`` (the arguments) when ``nbytes`` would not fit in memory."""
+    avail = available_memory()
+    if nbytes > MEMORY_FRACTION * avail:
+        raise InputError(f"{what} needs about {_bytes(nbytes)} of memory; {_bytes(avail)} are available "
+                         f"(at most {MEMORY_FRACTION:.0%} is used): reduce it")
+
+
+def output_file(name: str, path: str | None, suffixes: tuple[str, ...] = ()) -> pathlib.Path | None:
+    """Check, before any work, that ``path`` can be written as a file (its folder exists, it is
+    not a folder, the suffix is one of ``suffixes`` when given); InputError naming ``name``."""
+    if path is None:
+        return None
+    p = pathlib.Path(path)
+    if str(path) == "" or p.is_dir():
+        raise InputError(f"{name} {str(path)!r} is a folder; expected a file path")
+    parent = p.parent if str(p.parent) else pathlib.Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{name} {str(path)!r}: folder {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"{name} {str(path)!r}: folder {str(parent)!r} is not writable")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise InputError(f"{name} {str(path)!r} must end in {' or '.join(suffixes)}")
+    return p
+
+
+def output_dir(name: str, path: str, must_be_new_or_dir: bool = True) -> pathlib.Path:
+    """Check that ``path`` is a folder or can become one (nothing in the way); InputError naming ``name``."""
+    p = pathlib.Path(path)
+    if str(path) == "":
+        raise InputError(f"{name} must be a folder path, got ''")
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{name} {str(path)!r} exists and is not a folder")
+    probe = p
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"{name} {str(path)!r}: {str(probe)!r} is a file, not a folder")
+    if not os.access(probe, os.W_OK):
+        raise InputError(f"{name} {str(path)!r}: {str(probe)!r} is not writable")
+    return p

@@ -13,7 +13,9 @@ which inequality is printed), 2 if one cannot be decided, 3 on bad input.
 
 from __future__ import annotations
 
+import math
 import sys
+import warnings
 
 import numpy as np
 
@@ -30,13 +32,15 @@ def register(sub) -> None:
     p = sub.add_parser("constants", help="exact constants of Theorems 3 and 5 (ε*, R₀, Ω₀, M, ...)")
     p.add_argument("--approach", choices=APPROACHES, default="full-kernel", help="theorem (default full-kernel)")
     p.add_argument("--variant", choices=VARIANTS, default="printed", help="formulas as printed, corrected or tightened")
-    p.add_argument("--c", default="1", help="decay-rate parameter c, or a sweep LO:HI:N (default 1)")
+    p.add_argument("--c", default=None,
+                   help="decay-rate parameter c, or a sweep LO:HI:N (default 1); with --optimize the search "
+                        "range LO:HI[:N] (N grid points, default 200)")
     p.add_argument("--bounds", default=None, metavar="B,B_NU,B_X,B_XNU",
                    help="(B_β, B_βν, B_βx, B_βxν) as 4 comma-separated decimals (default: from the plant)")
     p.add_argument("--B-nu", dest="B_nu", default="0.1", help="scheduling range B_ν (default 0.1)")
     p.add_argument("--optimize", action="store_true", help="report the c maximising Ω₀ (IPOPT)")
     p.add_argument("--epsilon", default=None, help="with --optimize: network accuracy ε, constraint ε < ε*(c)")
-    p.add_argument("--c-range", default=None, metavar="LO:HI", help="with --optimize: search range for c")
+    p.add_argument("--c-range", default=None, metavar="LO:HI", help="with --optimize: search range for c (same as --c LO:HI)")
     p.add_argument("--elasticities", action="store_true", help="add ∂ln X/∂ln B_i for ε*, R₀, Ω₀, M (CasADi)")
     p.add_argument("--json", action="store_true", help="print one JSON object (a list for a sweep)")
     add_plant_arguments(p)
@@ -54,9 +58,15 @@ def _parse_bounds(text: str) -> tuple[str, ...]:
 
 def _float(name: str, t: str) -> float:
     try:
-        return float(t)
+        f = float(t)
     except ValueError:
         raise InputError(f"{name} must be a number, got {t!r}") from None
+    if math.isfinite(f) and f == 0.0 and any(ch in "123456789" for ch in str(t).lower().split("e")[0]):
+        raise InputError(f"{name} = {str(t).strip()!r} is below the double range (it would read as 0); "
+                         "give a number >= 2.3e-308")
+    if math.isinf(f) and str(t).strip().lower().lstrip("+-") not in ("inf", "infinity"):
+        raise InputError(f"{name} = {str(t).strip()!r} is beyond the double range (it would read as inf)")
+    return f
 
 
 def _parse_c(text: str):
@@ -74,7 +84,46 @@ def _parse_c(text: str):
         raise InputError(f"--c LO:HI:N needs an integer N ≥ 1, got {parts[2]!r}") from None
     if n < 1 or hi < lo:
         raise InputError(f"--c LO:HI:N needs N ≥ 1 and HI ≥ LO, got {text!r}")
+    if n > 100_000:
+        raise InputError(f"--c LO:HI:N: N = {n} points is more than 100000")
     return [float(v) for v in np.linspace(lo, hi, n)], True
+
+
+def _search_range(args) -> tuple[tuple[float, float] | None, int]:
+    """--optimize: the search range from --c LO:HI[:N] or --c-range LO:HI, and the grid size."""
+    if args.c is not None and args.c_range is not None:
+        raise InputError("give the search range once: --c LO:HI[:N] or --c-range LO:HI")
+    text, name = (args.c, "--c") if args.c is not None else (args.c_range, "--c-range")
+    if text is None:
+        return None, 200
+    parts = text.split(":")
+    if len(parts) not in (2, 3) if name == "--c" else len(parts) != 2:
+        form = "LO:HI[:N]" if name == "--c" else "LO:HI"
+        raise InputError(f"{name} with --optimize is the search range {form}, got {text!r}")
+    lo = positive_float(f"{name} LO", _float(name, parts[0]))
+    hi = positive_float(f"{name} HI", _float(name, parts[1]))
+    if not hi > lo:
+        raise InputError(f"{name} search range needs LO < HI, got {text!r}")
+    n = 200
+    if len(parts) == 3:
+        try:
+            n = int(parts[2])
+        except ValueError:
+            raise InputError(f"{name} LO:HI:N needs an integer N ≥ 2, got {parts[2]!r}") from None
+        if not 2 <= n <= 100_000:
+            raise InputError(f"{name} LO:HI:N needs 2 ≤ N ≤ 100000 grid points, got {n}")
+    return (lo, hi), n
+
+
+def _plant_options_given(args) -> list[str]:
+    from .. import plants
+
+    given = []
+    for fam in plants.FAMILIES.values():
+        for prm in fam.parameters:
+            if fam.name != "expression" and getattr(args, prm.name, None) is not None:
+                given.append(f"--{prm.name.replace('_', '-')}")
+    return given
 
 
 def _inputs(args):
@@ -83,7 +132,10 @@ def _inputs(args):
     if args.bounds is not None:
         if plant_given:
             raise InputError("give either --bounds or a plant (--plant/--beta), not both")
-        return _parse_bounds(args.bounds), None, None
+        stray = _plant_options_given(args)
+        if stray:
+            raise InputError(f"{stray[0]} is a plant parameter; with --bounds no plant is used (drop it or --bounds)")
+        return _parse_bounds(args.bounds), None, None  # decimal strings: each enclosed exactly
     from ..bounds import estimate_bounds
     from ..constants import measured_sups
 
@@ -95,17 +147,43 @@ def _inputs(args):
     return vec, sups, plant.describe()
 
 
+def _check_modes(args) -> None:
+    """An option the chosen mode would ignore is an error."""
+    if not args.optimize:
+        for flag, value in (("--epsilon", args.epsilon), ("--c-range", args.c_range)):
+            if value is not None:
+                raise InputError(f"{flag} is used only with --optimize")
+    elif args.elasticities:
+        raise InputError("--elasticities is not computed with --optimize (run it at the optimal c without --optimize)")
+
+
+def _finite_or_none(v):
+    return v if not isinstance(v, float) or math.isfinite(v) else None
+
+
+def _constants_json(r) -> dict:
+    """``r.to_json()`` with every log10 a float, or a decimal string where it leaves double range."""
+    from ..balls import log10_json
+
+    obj = r.to_json()
+    for name in r.order:
+        if name in r.values and isinstance(obj.get(name), dict):
+            obj[name]["log10"] = log10_json(r.ball(name))
+    return obj
+
+
 def run(args) -> int:
+    _check_modes(args)
     bounds, sups, plant = _inputs(args)
     B_nu = args.B_nu
     positive_float("--B-nu", _float("--B-nu", B_nu))
     if args.optimize:
         return _optimize(args, bounds, sups, plant)
-    cs, sweep = _parse_c(args.c)
+    cs, sweep = _parse_c("1" if args.c is None else args.c)
     results = []
     for c in cs:
         r = constants(args.approach, c, bounds, B_nu, args.variant, sups)
-        obj = r.to_json()
+        obj = _constants_json(r)
         if plant is not None:
             obj["plant"] = plant
         if args.elasticities and r.ok:
@@ -114,11 +192,22 @@ def run(args) -> int:
             obj["elasticities"] = elasticities(args.approach, c, bounds, B_nu, args.variant, sups)
         results.append((r, obj))
     if args.json:
-        print_json([o for _, o in results] if sweep else results[0][1])
+        print_json(_json_safe([o for _, o in results] if sweep else results[0][1]))
     else:
         for r, _ in results:
             _print_table(r)
     return _exit_code([r for r, _ in results])
+
+
+def _json_safe(obj, path="result"):
+    """Refuse (as an internal error naming the field) any non-finite float left in ``obj``."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v, f"{path}.{k}") for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v, f"{path}[{i}]") for i, v in enumerate(obj)]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        raise RuntimeError(f"non-finite float {obj} at {path} would reach the JSON output")
+    return obj
 
 
 def _exit_code(results) -> int:
@@ -138,13 +227,7 @@ def _print_table(r) -> None:
 
 
 def _optimize(args, bounds, sups, plant) -> int:
-    c_range = None
-    if args.c_range is not None:
-        parts = args.c_range.split(":")
-        if len(parts) != 2:
-            raise InputError(f"--c-range must be LO:HI, got {args.c_range!r}")
-        c_range = (positive_float("--c-range LO", _float("--c-range", parts[0])),
-                   positive_float("--c-range HI", _float("--c-range", parts[1])))
+    c_range, n_grid = _search_range(args)
     eps = args.epsilon
     if eps is not None:
         from ..constants.casadi_ import log_positive
@@ -153,18 +236,45 @@ def _optimize(args, bounds, sups, plant) -> int:
             log_positive("--epsilon", eps)
         except ValueError:
             raise InputError(f"--epsilon must be a positive number (decimal, may be below 1e-308), got {eps!r}") from None
-    o = optimal_c(args.approach, bounds, float(args.B_nu), args.variant, sups, epsilon=eps, c_range=c_range)
-    obj = {"approach": args.approach, "variant": args.variant, "B_nu": float(args.B_nu), "bounds": list(bounds),
-           "optimum": o.to_json()}
+    from ..constants.casadi_ import default_c_range
+
+    c_lo, c_hi = c_range or default_c_range(args.approach)
+    o = optimal_c(args.approach, bounds, float(args.B_nu), args.variant, sups, epsilon=eps, c_range=c_range,
+                  n_grid=n_grid)
+    feasible = o.constants is not None and math.isfinite(o.c)
+    optimum = {k: _finite_or_none(v) for k, v in o.to_json().items()}
+    optimum["grid_check"] = {k: _finite_or_none(v) for k, v in o.to_json()["grid_check"].items()}
+    optimum["feasible"] = feasible
+    optimum["search_range"] = [c_lo, c_hi]
+    optimum["grid_points"] = n_grid
+    edge = None
+    if feasible:
+        tol = 1e-6 * (c_hi - c_lo)
+        edge = "lower" if o.c - c_lo <= tol else ("upper" if c_hi - o.c <= tol else None)
+        if o.constants.ok:
+            optimum["log10_Omega0"] = _constants_json(o.constants)["Omega0"]["log10"]
+            optimum["log10_eps_star"] = _constants_json(o.constants)["eps_star"]["log10"]
+    optimum["at_edge"] = edge
+    if edge == "lower" and args.approach == "gain-only" and c_lo == 1.0:
+        warnings.warn("the optimum sits at c = 1, the smallest c the gain-only approach allows (Lemma 9)", stacklevel=1)
+    elif edge is not None:
+        warnings.warn(f"the optimum c = {o.c:.6g} sits on the {edge} edge of the search range [{c_lo:g}, {c_hi:g}]; "
+                      "widen --c LO:HI", stacklevel=1)
+    if not feasible:
+        optimum["infeasible"] = o.solver_status
+    obj = {"approach": args.approach, "variant": args.variant, "B_nu": float(args.B_nu),
+           "bounds": [float(v) for v in bounds], "optimum": optimum}
     if plant is not None:
         obj["plant"] = plant
     if o.constants is not None:
-        obj["constants_at_optimum"] = o.constants.to_json()
+        obj["constants_at_optimum"] = _constants_json(o.constants)
     if args.json:
-        print_json(obj)
-    else:
-        print(f"best c = {o.c:.6g}: log10 Ω₀ = {o.log10_Omega0:.6g}, log10 ε* = {o.log10_eps_star:.6g} "
+        print_json(_json_safe(obj))
+    elif feasible:
+        print(f"best c = {o.c:.6g}: log10 Ω₀ = {optimum['log10_Omega0']}, log10 ε* = {optimum['log10_eps_star']} "
               f"[{o.solver_status}; grid best c = {o.grid_c:.4g}]", file=sys.stderr)
-    if o.constants is None:
-        return 1
+    else:
+        print(f"no optimum: {o.solver_status} (search range [{c_lo:g}, {c_hi:g}])", file=sys.stderr)
+    if not feasible:
+        return Verdict.FAIL.exit_code
     return _exit_code([o.constants])

@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 import numpy as np
 
 from ..errors import InputError
-from .common import add_plant_arguments, plant_from_args, print_json
+from .common import add_plant_arguments, output_dir, plant_from_args, print_json, require_memory
 
 # Tiny sizes for --quick (CI / smoke tests): seconds, not minutes.
 QUICK = {"n_gamma": 4, "n_nu": 10, "epochs": 3, "batch_size": 10, "branch": (64, 64), "trunk": (64, 64)}
@@ -46,11 +47,11 @@ def register(sub) -> None:
     g = p.add_argument_group("data")
     g.add_argument("--family", default="chebyshev",
                    help="chebyshev (γ drawn from --gamma-range) or a fixed plant spec, e.g. exponential:1,0.5,-1,1")
-    g.add_argument("--gamma-range", default="3:8", metavar="LO:HI", help="γ ~ U(LO, HI) (default 3:8)")
+    g.add_argument("--gamma-range", default=None, metavar="LO:HI", help="γ ~ U(LO, HI) (default 3:8)")
     g.add_argument("--n-gamma", type=int, default=None, help="number of γ draws (default 100)")
     g.add_argument("--nu-range", default="-5:5", metavar="LO:HI", help="ν ~ U(LO, HI) (default -5:5; write --nu-range=-1:1 when LO < 0)")
     g.add_argument("--n-nu", type=int, default=None, help="ν draws per γ (default 200)")
-    g.add_argument("--amplitude", type=float, default=5.0, help="Chebyshev amplitude A (default 5)")
+    g.add_argument("--amplitude", type=float, default=None, help="Chebyshev amplitude A (default 5)")
     g.add_argument("--grid-points", type=int, default=100,
                    help="G: sensor/output grid linspace(1/G, 1, G) (default 100, the notebook grid)")
     g.add_argument("--targets", choices=["solver", "notebook"], default="solver",
@@ -91,8 +92,8 @@ def register(sub) -> None:
     # -- evaluate --------------------------------------------------------------
     p = sub.add_parser("evaluate", help="errors of a model against the kernel solver, per term")
     p.add_argument("model", metavar="MODEL", help="checkpoint directory")
-    p.add_argument("--n-gamma", type=int, default=10, help="fresh γ draws (default 10)")
-    p.add_argument("--n-nu", type=int, default=20, help="fresh ν draws per γ (default 20)")
+    p.add_argument("--n-gamma", type=int, default=None, help="fresh γ draws (default 10)")
+    p.add_argument("--n-nu", type=int, default=None, help="fresh ν draws per γ (default 20)")
     p.add_argument("--gamma-range", default=None, metavar="LO:HI", help="default: the model's training range")
     p.add_argument("--nu-range", default=None, metavar="LO:HI", help="default: the model's training range (--nu-range=-1:1 when LO < 0)")
     p.add_argument("--targets", choices=["solver", "notebook"], default="solver",
@@ -106,7 +107,9 @@ def register(sub) -> None:
     p = sub.add_parser("import-deepxde", help="convert a DeepXDE DeepONetCartesianProd state_dict (no pickle)")
     p.add_argument("state", metavar="STATE.pt", help="torch.save'd state_dict (loaded with weights_only=True)")
     p.add_argument("--layout", default="paper-notebook", choices=["paper-notebook", "paper-notebook-unflipped"])
-    p.add_argument("--activation", choices=["relu", "tanh", "silu"], default="relu")
+    p.add_argument("--activation", choices=["relu", "tanh", "silu"], required=True,
+                   help="the activation the network was trained with (a state_dict does not record it; "
+                        "the paper's notebook uses relu)")
     p.add_argument("--out", required=True, metavar="MODEL", help="checkpoint directory to write")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run_import)
@@ -125,6 +128,9 @@ def run_train(args: argparse.Namespace) -> int:
     from ..operator.model import ModelConfig
     from ..operator.train import TrainConfig, train
 
+    out_dir = output_dir("--out", args.out)
+    if args.resume and not (out_dir / "model.json").exists() and not (out_dir / "train_state.json").exists():
+        raise InputError(f"--resume: {args.out!r} holds no checkpoint to resume")
     if args.threads is not None:
         torch.set_num_threads(_positive("--threads", args.threads))
     quick = QUICK if args.quick else {}
@@ -132,12 +138,25 @@ def run_train(args: argparse.Namespace) -> int:
     if G < 3:
         raise InputError(f"--grid-points must be >= 3, got {G}")
     grid = tuple(np.linspace(1.0 / G, 1.0, G).tolist())
+    if args.family != "chebyshev":
+        given = [f for f, v in (("--n-gamma", args.n_gamma), ("--gamma-range", args.gamma_range),
+                                ("--amplitude", args.amplitude)) if v is not None]
+        if given:
+            raise InputError(f"{given[0]} applies to --family chebyshev only; the fixed plant {args.family!r} "
+                             "has no γ to draw")
     n_gamma = _positive("--n-gamma", args.n_gamma) or quick.get("n_gamma", 100)
     if args.family != "chebyshev":
         n_gamma = 1
+    if args.family != "chebyshev":
+        from .. import plants
+
+        try:
+            plants.from_spec(args.family)
+        except InputError as exc:
+            raise InputError(f"--family: {exc}") from None
     data_cfg = DataConfig(
-        family=args.family, gamma_range=_range(args.gamma_range, "--gamma-range"), n_gamma=n_gamma,
-        amplitude=args.amplitude, nu_range=_range(args.nu_range, "--nu-range"),
+        family=args.family, gamma_range=_range(args.gamma_range or "3:8", "--gamma-range"), n_gamma=n_gamma,
+        amplitude=5.0 if args.amplitude is None else args.amplitude, nu_range=_range(args.nu_range, "--nu-range"),
         n_nu=_positive("--n-nu", args.n_nu) or quick.get("n_nu", 200), grid=grid, targets=args.targets,
         seed=args.data_seed,
     )
@@ -152,6 +171,10 @@ def run_train(args: argparse.Namespace) -> int:
         test_fraction=args.test_fraction, seed=args.seed, loss=args.loss, sobolev_terms=args.sobolev_terms,
         normalise=not args.no_normalise, save_every=args.save_every,
     )
+    n_params = sum(a * b + b for sizes in (model_cfg.branch, model_cfg.trunk) for a, b in zip(sizes[:-1], sizes[1:]))
+    # weights, gradients, two Adam moments (float32) and the data set (8 float64 arrays of G)
+    require_memory(f"--branch/--trunk ({n_params} parameters) with {data_cfg.size} samples",
+                   16.0 * n_params + 8.0 * 12 * data_cfg.size * G + 4.0 * train_cfg.batch_size * G * max(branch + trunk) * 4)
     data = generate(data_cfg, cache_dir=None if args.no_cache else args.cache)
     res = train(model_cfg, data, train_cfg, out_dir=args.out, resume=args.resume)
     summary = {
@@ -179,8 +202,11 @@ def run_predict(args: argparse.Namespace) -> int:
         raise InputError(f"--nu must be finite, got {args.nu}")
     model = load_model(args.model)
     plant = plant_from_args(args)
+    notes = _outside_training(model, plant, args.nu)
+    for note in notes:
+        warnings.warn(note, stacklevel=1)
     k = model.predict_plant(plant, [args.nu])[0]
-    out = {"x": model.grid, "k": k, "nu": args.nu}
+    out = {"x": model.grid, "k": k, "nu": args.nu, "in_training_box": not notes, "warnings": notes}
     if args.json:
         print_json(out)
     else:
@@ -189,12 +215,52 @@ def run_predict(args: argparse.Namespace) -> int:
     return 0
 
 
+def _outside_training(model, plant, nu: float) -> list[str]:
+    """Why (plant, ν) lies outside the set the model was trained on (empty: inside, or unknown)."""
+    meta = model.metadata
+    family = meta.get("plant_family")
+    ranges = meta.get("training_ranges") or {}
+    notes = []
+    if isinstance(family, str):
+        name = family.split(":", 1)[0]
+        name = {"expr": "expression"}.get(name, name)
+        if name != plant.name:
+            notes.append(f"the model was trained on plant family {family!r}, not {plant.name!r}: "
+                         "its prediction is an extrapolation")
+        elif ":" in family:
+            from .. import plants as _plants
+
+            if _plants.to_spec(plant) != family:
+                notes.append(f"the model was trained on the single plant {family!r}, not {_plants.to_spec(plant)!r}")
+    nu_box = ranges.get("nu")
+    if isinstance(nu_box, list) and len(nu_box) == 2 and not nu_box[0] <= nu <= nu_box[1]:
+        notes.append(f"--nu {nu:g} lies outside the training range [{nu_box[0]:g}, {nu_box[1]:g}]")
+    g_box = ranges.get("gamma")
+    if plant.name == "chebyshev" and family == "chebyshev" and isinstance(g_box, list) and len(g_box) == 2:
+        g = dict(plant.params).get("gamma")
+        if g is not None and not g_box[0] <= g <= g_box[1]:
+            notes.append(f"--gamma {g:g} lies outside the training range [{g_box[0]:g}, {g_box[1]:g}]")
+        amp = dict(plant.params).get("amplitude")
+        data_amp = ((meta.get("data") or {}).get("config") or {}).get("amplitude")
+        if amp is not None and isinstance(data_amp, (int, float)) and amp != data_amp:
+            notes.append(f"--amplitude {amp:g} differs from the training amplitude {data_amp:g}")
+    return notes
+
+
 def run_evaluate(args: argparse.Namespace) -> int:
     from ..operator.evaluate import default_eval_config, evaluate
     from ..operator.io import load_model
 
+    if args.quick and (args.n_gamma is not None or args.n_nu is not None):
+        raise InputError("--quick fixes 2 γ × 5 ν; give either --quick or --n-gamma/--n-nu")
+    if args.quick:
+        n_gamma, n_nu = 2, 5
+    else:
+        n_gamma = 10 if args.n_gamma is None else _positive("--n-gamma", args.n_gamma)
+        n_nu = 20 if args.n_nu is None else _positive("--n-nu", args.n_nu)
     model = load_model(args.model)
-    n_gamma, n_nu = (2, 5) if args.quick else (_positive("--n-gamma", args.n_gamma), _positive("--n-nu", args.n_nu))
+    G = len(model.config.grid)
+    require_memory(f"--n-gamma {n_gamma} x --n-nu {n_nu}", 8.0 * 16 * n_gamma * n_nu * G)
     cfg = default_eval_config(
         model, n_gamma=n_gamma, n_nu=n_nu, seed=args.seed,
         gamma_range=_range(args.gamma_range, "--gamma-range") if args.gamma_range else None,
@@ -216,8 +282,9 @@ def run_import(args: argparse.Namespace) -> int:
     from ..operator.deepxde import load_deepxde
     from ..operator.io import save_model
 
+    out = output_dir("--out", args.out)
     model = load_deepxde(args.state, layout=args.layout, activation=args.activation)
-    path = save_model(model, args.out)
+    path = save_model(model, out)
     info = {"model": str(path), "layout": args.layout, "parameters": int(sum(p.numel() for p in model.net.parameters())),
             "architecture": model.config.to_json() | {"grid": f"{len(model.config.grid)} points"}}
     if args.json:

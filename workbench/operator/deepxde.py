@@ -78,7 +78,15 @@ def convert_state_dict(state: Mapping, layout: str = "paper-notebook", activatio
         state = state["model_state_dict"]
     bad = [k for k, v in state.items() if not isinstance(k, str) or not isinstance(v, torch.Tensor)]
     if bad:
-        raise InputError(f"state_dict entries must be tensors keyed by name; offending keys {bad[:5]}")
+        raise InputError(f"state_dict entries must be tensors keyed by name; offending keys {[str(k)[:40] for k in bad[:5]]}")
+    prefix = None
+    if state and all(k.startswith("module.") for k in state):  # saved from DataParallel / DDP
+        prefix = "module."
+        state = {k[len(prefix):]: v for k, v in state.items()}
+    not_real = [f"{k} ({v.dtype})" for k, v in state.items() if not v.is_floating_point()]
+    if not_real:
+        raise InputError(f"state_dict tensors must be real floating point; refused {', '.join(sorted(not_real)[:5])}")
+    dtypes = sorted({str(v.dtype).replace("torch.", "") for v in state.values()})
     b_keys = [k for k in state if k == "b" or re.fullmatch(r"b\.\d+", k)]
     if b_keys not in (["b"], ["b.0"]):
         raise InputError(f"expected one scalar bias 'b' or 'b.0' (single-output DeepONet), found {sorted(b_keys)}")
@@ -105,23 +113,55 @@ def convert_state_dict(state: Mapping, layout: str = "paper-notebook", activatio
     net.eval()
     meta = {
         "input_layout": {"name": layout, **LAYOUTS[layout]},
-        "source": {"kind": "deepxde-DeepONetCartesianProd", "bias_key": b_keys[0], "dtype": str(b.dtype)},
+        "source": {"kind": "deepxde-DeepONetCartesianProd", "bias_key": b_keys[0], "dtype": ",".join(dtypes),
+                   "activation": activation},
     }
+    if dtypes != ["float32"]:
+        meta["source"]["cast"] = f"{','.join(dtypes)} -> float32 (the checkpoint format stores float32)"
+    if prefix is not None:
+        meta["source"]["stripped_prefix"] = prefix
     return OperatorModel(config, net, meta)
 
 
+_ANSI = re.compile(r"\x1b\[[0-9;?]*[ -/]*[@-~]")
+
+
+def torch_reason(exc: BaseException) -> str:
+    """torch's own reason for refusing a file, on one line: ANSI codes stripped and the
+    advice to retry with ``weights_only=False`` (which would run the pickle) dropped."""
+    text = _ANSI.sub("", str(exc))
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    keep = [ln for ln in lines if "weights_only" not in ln.lower() or "unsupported" in ln.lower()]
+    keep = [re.sub(r"(?i)re-running `?torch\.load`? with `?weights_only`? set to `?false`?[^.]*\.", "", ln).strip()
+            for ln in keep]
+    reason = " ".join(ln for ln in keep if ln) or type(exc).__name__
+    reason = re.sub(r"(?i)weights_only\s*=\s*false", "weights_only off", reason)
+    return reason[:300]
+
+
 def load_deepxde(path, layout: str = "paper-notebook", activation: str = "relu") -> OperatorModel:
-    """Read a DeepXDE state_dict file with ``torch.load(weights_only=True)`` and convert it."""
+    """Read a DeepXDE state_dict file with ``torch.load(weights_only=True)`` and convert it.
+
+    The activation cannot be read from a state_dict: pass the one the network was trained
+    with (the CLI requires ``--activation``).
+    """
     p = pathlib.Path(path)
+    if p.is_dir():
+        raise InputError(f"STATE.pt: {p} is a folder; give the torch.save'd state_dict file itself")
     if not p.is_file():
         raise FileNotFoundError(f"STATE.pt: {p} does not exist")
     try:
         state = torch.load(str(p), map_location="cpu", weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, AttributeError, ImportError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, AttributeError, ImportError, TypeError,
+            KeyError, IndexError, OverflowError, UnicodeDecodeError) as exc:
         raise InputError(
-            f"STATE.pt: {p} refused: not a plain tensor state_dict loadable with weights_only=True ({first})"
+            f"STATE.pt: {p} refused: not a plain tensor state_dict loadable with weights_only=True "
+            f"({torch_reason(exc)})"
         ) from None
     model = convert_state_dict(state, layout, activation)
     model.metadata["source"]["file"] = p.name
+    if "cast" in model.metadata["source"]:
+        import warnings
+
+        warnings.warn(f"STATE.pt: weights cast {model.metadata['source']['cast']}", stacklevel=2)
     return model

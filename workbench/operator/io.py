@@ -7,8 +7,9 @@ A checkpoint is a directory::
     MODEL/weights.safetensors  the DeepONet's state_dict (float32)
     MODEL/train_state.*        optional: optimiser / scheduler state for ``--resume``
 
-:func:`load_model` checks, in order: the sidecar parses and names this format; the
-architecture is valid; the weights file is a plain name inside the directory; its sha256
+:func:`load_model` checks, in order: the sidecar parses and names this format; every field
+satisfies the schema of :func:`validate_sidecar` (types, ranges, the plant spec through the
+safe expression parser) before any is used; the architecture is valid; the weights file is a plain name inside the directory; its sha256
 matches the sidecar (so corruption and truncation are caught before parsing); the
 safetensors header parses; the tensor names, shapes and dtypes are exactly those of the
 architecture; every value is finite.  Each failure is a ``ValueError`` saying which.
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import pathlib
 import platform
@@ -70,19 +72,245 @@ def _dir_of(path) -> pathlib.Path:
     return p
 
 
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
 def read_json(path: pathlib.Path, what: str) -> dict:
-    """Parse a JSON object from ``path`` (size-limited), or raise a ValueError naming ``what``."""
+    """Parse a JSON object from ``path`` (size-limited), or raise an InputError naming ``what``.
+
+    ``NaN`` / ``Infinity`` literals, nesting too deep for the parser and integers too long to
+    convert are refused as bad input.
+    """
     if not path.is_file():
+        if path.exists():
+            raise InputError(f"{what}: {path} is not a file")
         raise FileNotFoundError(f"{what}: {path} does not exist")
     if path.stat().st_size > _MAX_JSON:
         raise InputError(f"{what}: {path} is larger than {_MAX_JSON} bytes; not a sidecar")
     try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{what}: {path} is not valid JSON ({exc})") from None
+        obj = json.loads(path.read_text(encoding="utf-8"), parse_constant=_no_constant)
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"{what}: {path} is not valid JSON ({why[:200]})") from None
     if not isinstance(obj, dict):
         raise InputError(f"{what}: {path} must hold a JSON object")
     return obj
+
+
+# ---------------------------------------------------------------------------
+# The sidecar's schema: checked in full before any field is used
+# ---------------------------------------------------------------------------
+
+_MAX_WIDTH = 1 << 16
+_MAX_LAYERS = 64
+_MAX_GRID = 10_000
+_MAX_PARAMETERS = 100_000_000
+_MAX_DRAWS = 10_000_000
+_MAX_TEXT = 4096
+_MAX_DEPTH = 32
+
+
+class _Schema:
+    """Small typed checks; each failure names the sidecar field and what was expected."""
+
+    def __init__(self, where):
+        self.where = where
+
+    def fail(self, field: str, expected: str, got) -> InputError:
+        shown = json.dumps(got, allow_nan=True)[:80] if _jsonable(got) else type(got).__name__
+        return InputError(f"model sidecar {self.where}: {field} must be {expected}, got {shown}")
+
+    def integer(self, obj, field, lo=None, hi=None):
+        if isinstance(obj, bool) or not isinstance(obj, int) or (lo is not None and obj < lo) or \
+                (hi is not None and obj > hi):
+            rng = f" in [{lo}, {hi}]" if lo is not None and hi is not None else (f" >= {lo}" if lo is not None else "")
+            raise self.fail(field, f"an integer{rng}", obj)
+        return obj
+
+    def number(self, obj, field, allow_none=False):
+        if obj is None and allow_none:
+            return obj
+        if isinstance(obj, bool) or not isinstance(obj, (int, float)) or not math.isfinite(obj):
+            raise self.fail(field, "a finite number" + (" or null" if allow_none else ""), obj)
+        return obj
+
+    def boolean(self, obj, field):
+        if not isinstance(obj, bool):
+            raise self.fail(field, "true or false", obj)
+        return obj
+
+    def text(self, obj, field, choices=None, max_len=_MAX_TEXT):
+        if not isinstance(obj, str) or len(obj) > max_len or (choices is not None and obj not in choices):
+            expected = f"one of {sorted(choices)}" if choices is not None else f"a string of at most {max_len} characters"
+            raise self.fail(field, expected, obj)
+        return obj
+
+    def mapping(self, obj, field, allowed=None, required=()):
+        if not isinstance(obj, dict):
+            raise self.fail(field, "a JSON object", obj)
+        if allowed is not None:
+            extra = sorted(set(obj) - set(allowed))
+            if extra:
+                raise self.fail(field, f"an object with keys among {sorted(allowed)}", extra)
+        missing = [k for k in required if k not in obj]
+        if missing:
+            raise self.fail(field, f"an object with keys {list(required)}", f"missing {missing}")
+        return obj
+
+    def sequence(self, obj, field, lo, hi):
+        if not isinstance(obj, list) or not lo <= len(obj) <= hi:
+            raise self.fail(field, f"a list of {lo} to {hi} entries", obj)
+        return obj
+
+    def pair(self, obj, field):
+        self.sequence(obj, field, 2, 2)
+        a, b = (self.number(v, f"{field}[{i}]") for i, v in enumerate(obj))
+        if a > b:
+            raise self.fail(field, "[low, high] with low <= high", obj)
+        return obj
+
+    def plant_spec(self, obj, field):
+        self.text(obj, field)
+        if obj == "chebyshev":
+            return obj
+        from .. import plants
+
+        try:
+            plants.from_spec(obj)  # expressions go through the safe parser, never evaluated
+        except (InputError, TypeError, ValueError) as exc:
+            raise InputError(f"model sidecar {self.where}: {field} is not a valid plant spec: {exc}") from None
+        return obj
+
+    def plain(self, obj, field, depth=0):
+        """Any JSON value of bounded depth with finite numbers (data only; never interpreted)."""
+        if depth > _MAX_DEPTH:
+            raise self.fail(field, f"JSON nested at most {_MAX_DEPTH} deep", "deeper")
+        if isinstance(obj, dict):
+            for k, v in obj.items():
+                self.plain(v, f"{field}.{k}", depth + 1)
+        elif isinstance(obj, list):
+            for i, v in enumerate(obj):
+                self.plain(v, f"{field}[{i}]", depth + 1)
+        elif isinstance(obj, float) and not math.isfinite(obj):
+            raise self.fail(field, "a finite number", obj)
+        return obj
+
+
+def _jsonable(v) -> bool:
+    try:
+        json.dumps(v)
+        return True
+    except (TypeError, ValueError, RecursionError):
+        return False
+
+
+def validate_sidecar(side: dict, where="model.json") -> dict:
+    """Check a checkpoint sidecar against the format's schema; InputError naming the field.
+
+    Every field the workbench reads is typed and range-checked here, before any is used:
+    the architecture (layer sizes bounded, so a sidecar cannot ask for terabytes), the
+    weights entry (a plain file name and a sha256), the input layout, the data and training
+    configuration (the plant spec through the safe expression parser), provenance.  Unknown
+    extra fields are allowed as plain JSON data (finite numbers, bounded depth).
+    """
+    S = _Schema(where)
+    S.mapping(side, "the sidecar", required=("format", "format_version", "architecture", "weights"))
+    S.text(side["format"], "format", choices={FORMAT})
+    S.integer(side["format_version"], "format_version", FORMAT_VERSION, FORMAT_VERSION)
+    arch = S.mapping(side["architecture"], "architecture",
+                     allowed={"branch", "trunk", "activation", "grid", "nu_index", "output_reversed"},
+                     required=("branch", "trunk", "activation", "grid"))
+    from .model import ACTIVATIONS
+
+    sizes = {}
+    for part in ("branch", "trunk"):
+        S.sequence(arch[part], f"architecture.{part}", 2, _MAX_LAYERS)
+        sizes[part] = [S.integer(v, f"architecture.{part}[{i}]", 1, _MAX_WIDTH) for i, v in enumerate(arch[part])]
+    n_params = sum(a * b + b for part in sizes.values() for a, b in zip(part[:-1], part[1:]))
+    if n_params > _MAX_PARAMETERS:
+        raise S.fail("architecture", f"a network of at most {_MAX_PARAMETERS} parameters", f"{n_params} parameters")
+    S.text(arch["activation"], "architecture.activation", choices=set(ACTIVATIONS))
+    S.sequence(arch["grid"], "architecture.grid", 2, _MAX_GRID)
+    for i, v in enumerate(arch["grid"]):
+        S.number(v, f"architecture.grid[{i}]")
+    if "nu_index" in arch:
+        S.integer(arch["nu_index"], "architecture.nu_index", 0, len(arch["grid"]))
+    if "output_reversed" in arch:
+        S.boolean(arch["output_reversed"], "architecture.output_reversed")
+    if "parameters" in side:
+        S.integer(side["parameters"], "parameters", 0, _MAX_PARAMETERS)
+    w = S.mapping(side["weights"], "weights", allowed={"file", "sha256", "dtype"}, required=("file", "sha256"))
+    S.text(w["file"], "weights.file", max_len=255)
+    if not (isinstance(w["sha256"], str) and len(w["sha256"]) == 64 and all(c in "0123456789abcdef" for c in w["sha256"])):
+        raise S.fail("weights.sha256", "64 lower-case hexadecimal digits", w["sha256"])
+    if "dtype" in w:
+        S.text(w["dtype"], "weights.dtype", choices={"float32", "float64"})
+    if "versions" in side:
+        for k, v in S.mapping(side["versions"], "versions").items():
+            S.text(v, f"versions.{k}", max_len=200)
+    if "input_layout" in side:
+        lay = S.mapping(side["input_layout"], "input_layout", allowed={"name", "nu_index", "output_reversed"})
+        if "name" in lay:
+            S.text(lay["name"], "input_layout.name", max_len=100)
+        if "nu_index" in lay:
+            S.integer(lay["nu_index"], "input_layout.nu_index", 0, _MAX_GRID)
+        if "output_reversed" in lay:
+            S.boolean(lay["output_reversed"], "input_layout.output_reversed")
+    if "data" in side:
+        data = S.mapping(side["data"], "data")
+        if "config" in data:
+            _validate_data_config(S, data["config"])
+        if "hash" in data:
+            S.text(data["hash"], "data.hash", max_len=200)
+        if "target_error" in data and data["target_error"] is not None:
+            for k, v in S.mapping(data["target_error"], "data.target_error").items():
+                S.number(v, f"data.target_error.{k}", allow_none=True)
+        for k in ("n_train", "n_test"):
+            if k in data:
+                S.integer(data[k], f"data.{k}", 0, _MAX_DRAWS)
+        S.plain(data, "data")
+    if "plant_family" in side:
+        S.plant_spec(side["plant_family"], "plant_family")
+    if "training_ranges" in side:
+        tr = S.mapping(side["training_ranges"], "training_ranges", allowed={"gamma", "nu"})
+        for k, v in tr.items():
+            S.pair(v, f"training_ranges.{k}")
+    if "seed" in side:
+        S.integer(side["seed"], "seed")
+    if "result" in side:
+        for k, v in S.mapping(side["result"], "result").items():
+            S.number(v, f"result.{k}", allow_none=True)
+    if "source" in side:
+        src = S.mapping(side["source"], "source")
+        for k, v in src.items():
+            S.text(v, f"source.{k}", max_len=1000)
+    for key in side:
+        S.plain(side[key], key)
+    return side
+
+
+def _validate_data_config(S: _Schema, cfg) -> None:
+    fields = {"family", "gamma_range", "n_gamma", "amplitude", "nu_range", "n_nu", "grid", "targets", "seed"}
+    S.mapping(cfg, "data.config", allowed=fields)
+    if "family" in cfg:
+        S.plant_spec(cfg["family"], "data.config.family")
+    for k in ("gamma_range", "nu_range"):
+        if k in cfg:
+            S.pair(cfg[k], f"data.config.{k}")
+    for k in ("n_gamma", "n_nu"):
+        if k in cfg:
+            S.integer(cfg[k], f"data.config.{k}", 1, _MAX_DRAWS)
+    if "amplitude" in cfg:
+        S.number(cfg["amplitude"], "data.config.amplitude")
+    if "grid" in cfg:
+        S.sequence(cfg["grid"], "data.config.grid", 2, _MAX_GRID)
+        for i, v in enumerate(cfg["grid"]):
+            S.number(v, f"data.config.grid[{i}]")
+    if "targets" in cfg:
+        S.text(cfg["targets"], "data.config.targets", choices={"solver", "notebook"})
+    if "seed" in cfg:
+        S.integer(cfg["seed"], "data.config.seed")
 
 
 def write_json(path: pathlib.Path, obj: dict) -> None:
@@ -166,9 +394,11 @@ def load_model(path) -> OperatorModel:
     d = _dir_of(path)
     sidecar = read_json(d / SIDECAR, "model sidecar")
     if sidecar.get("format") != FORMAT:
-        raise InputError(f"model sidecar {d / SIDECAR}: format must be {FORMAT!r}, got {sidecar.get('format')!r}")
+        raise InputError(f"model sidecar {d / SIDECAR}: format must be {FORMAT!r}, got {str(sidecar.get('format'))[:80]!r}")
     if sidecar.get("format_version") != FORMAT_VERSION:
-        raise InputError(f"model sidecar: format_version {sidecar.get('format_version')!r} is not supported (expected {FORMAT_VERSION})")
+        raise InputError(f"model sidecar: format_version {str(sidecar.get('format_version'))[:40]!r} is not supported "
+                         f"(expected {FORMAT_VERSION})")
+    validate_sidecar(sidecar, d / SIDECAR)
     try:
         config = ModelConfig.from_json(sidecar.get("architecture"))
     except (TypeError, ValueError) as exc:

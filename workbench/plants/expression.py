@@ -8,14 +8,17 @@ numeric literals, the names ``x``, ``nu``, ``pi``, ``E``, the smooth elementary 
 sympy expression is built node by node from sympy's own classes.  ``sympify``,
 ``parse_expr`` and ``eval`` never see the text.  The input is bounded (:data:`MAX_LENGTH`
 characters, :data:`MAX_DEPTH` levels, :data:`MAX_NODES` nodes, numeric exponents of at most
-:data:`MAX_EXPONENT` in size, integers of at most :data:`MAX_INT_BITS` bits) so no formula can
-make the parser hang.  Non-smooth functions (``sign``, ``Abs``, ``Piecewise``, ``floor``,
+:data:`MAX_EXPONENT` in size, integers of at most :data:`MAX_INT_BITS` bits, every constant
+subexpression within double range — tracked in floating point alongside the tree, so sympy never
+has to evaluate ``exp(exp(exp(100)))`` — and second derivatives of about
+:data:`MAX_DERIVATIVE_SIZE` nodes) so no formula can make the parser or sympy hang.  Non-smooth functions (``sign``, ``Abs``, ``Piecewise``, ``floor``,
 ``Heaviside``, …) are refused: the analysis needs β ∈ C² (β_x, β_ν, β_xν by differentiation).
 """
 
 from __future__ import annotations
 
 import ast
+import cmath
 import math
 
 import sympy as sp
@@ -25,7 +28,8 @@ from .base import NU, X, Parameter, Plant, PlantFamily, lambdify
 
 MAX_LENGTH = 2000
 MAX_DEPTH = 100
-MAX_NODES = 2000
+MAX_NODES = 500
+MAX_DERIVATIVE_SIZE = 10_000  # estimated nodes of beta_xnu (the second derivative)
 MAX_EXPONENT = 100
 MAX_INT_BITS = 2000
 
@@ -54,12 +58,36 @@ _NON_SMOOTH_CLASSES = (sp.Abs, sp.sign, sp.Piecewise, sp.Heaviside, sp.DiracDelt
 _BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
 
 
+def _clip(e, limit: int) -> str:
+    text = str(e)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
 def _short(text: str, limit: int = 60) -> str:
     return repr(text if len(text) <= limit else text[:limit] + "…")
 
 
+# float / complex counterparts of FUNCTIONS, for the magnitude of constant subexpressions
+_APPROX = {
+    "exp": cmath.exp, "log": cmath.log, "ln": cmath.log, "sqrt": cmath.sqrt, "sin": cmath.sin, "cos": cmath.cos,
+    "tan": cmath.tan, "sinh": cmath.sinh, "cosh": cmath.cosh, "tanh": cmath.tanh, "asin": cmath.asin,
+    "acos": cmath.acos, "atan": cmath.atan, "arcsin": cmath.asin, "arccos": cmath.acos, "arctan": cmath.atan,
+    "asinh": cmath.asinh, "acosh": cmath.acosh, "atanh": cmath.atanh,
+    "erf": lambda z: complex(math.erf(z.real)) if z.imag == 0 else complex("nan"),
+}
+_GROWTH = {"exp", "sinh", "cosh"}  # |f(z)| ~ e^|Re z|: the argument itself must stay moderate
+MAX_MAGNITUDE = 1e300  # every constant subexpression must stay within double range (and above 1e-300 or be 0)
+_MAX_LOG = 690.0       # e^690 ~ 1e300
+
+
 class _Builder:
-    """Walks an ``ast`` tree of mode "eval" and builds the sympy expression (or refuses)."""
+    """Walks an ``ast`` tree of mode "eval" and builds the sympy expression (or refuses).
+
+    Alongside each sympy node it carries a complex approximation of the node's value when the
+    node is constant (no x, nu), so huge or tiny constants (``exp(exp(exp(100)))``,
+    ``9**9**9``) are refused before sympy sees them: sympy would otherwise try to evaluate
+    them numerically (``evalf``) in its assumption queries, which never ends.
+    """
 
     def __init__(self, text: str):
         self.text = text
@@ -70,7 +98,11 @@ class _Builder:
     def fail(self, why: str) -> InputError:
         return InputError(f"cannot parse beta expression {_short(self.text)}: {why}")
 
-    def build(self, node: ast.AST, depth: int = 0) -> sp.Expr:
+    def build(self, node: ast.AST) -> sp.Expr:
+        return self._build(node, 0)[0]
+
+    def _build(self, node: ast.AST, depth: int):
+        """(sympy expression, complex value or None when the node depends on x or nu)."""
         self.nodes += 1
         if depth > MAX_DEPTH:
             raise self.fail(f"nested deeper than {MAX_DEPTH} levels")
@@ -80,34 +112,33 @@ class _Builder:
             return self.number(node.value)
         if isinstance(node, ast.Name):
             if node.id in CONSTANTS:
-                return CONSTANTS[node.id]
+                return CONSTANTS[node.id], {"pi": complex(math.pi), "E": complex(math.e)}.get(node.id)
             if node.id in FUNCTIONS or node.id in NON_SMOOTH:
                 raise self.fail(f"{node.id} is a function; write {node.id}(...)")
             self.unknown_names.add(node.id)
-            return sp.Dummy("unknown")  # placeholder: reported after the walk, with every unknown name
+            return sp.Dummy("unknown"), None  # reported after the walk, with every unknown name
         if isinstance(node, ast.UnaryOp):
-            if isinstance(node.op, ast.USub):
-                return self.checked(-self.build(node.operand, depth + 1))
-            if isinstance(node.op, ast.UAdd):
-                return self.build(node.operand, depth + 1)
+            if isinstance(node.op, (ast.USub, ast.UAdd)):
+                e, v = self._build(node.operand, depth + 1)
+                if isinstance(node.op, ast.UAdd):
+                    return e, v
+                return -e, (None if v is None else -v)
             raise self.fail(f"operator {type(node.op).__name__} is not allowed (only + - * / ** and unary -)")
         if isinstance(node, ast.BinOp):
             op = _BINOPS.get(type(node.op))
             if op is None:
                 raise self.fail(f"operator {type(node.op).__name__} is not allowed (only + - * / ** and unary -)")
-            a = self.build(node.left, depth + 1)
-            b = self.build(node.right, depth + 1)
-            if op == "+":
-                return self.checked(a + b)
-            if op == "-":
-                return self.checked(a - b)
-            if op == "*":
-                return self.checked(a * b)
-            if op == "/":
-                if b == 0:
-                    raise InputError(f"beta expression {_short(self.text)} divides by zero")
-                return self.checked(a / b)
-            return self.power(a, b)
+            a, va = self._build(node.left, depth + 1)
+            b, vb = self._build(node.right, depth + 1)
+            if op == "**":
+                return self.power(a, va, b, vb)
+            if op == "/" and (b == 0 or vb == 0):
+                raise InputError(f"beta expression {_short(self.text)} divides by zero")
+            v = None
+            if va is not None and vb is not None:
+                v = {"+": lambda: va + vb, "-": lambda: va - vb, "*": lambda: va * vb, "/": lambda: va / vb}[op]()
+            e = {"+": lambda: a + b, "-": lambda: a - b, "*": lambda: a * b, "/": lambda: a / b}[op]()
+            return self.checked(e, v)
         if isinstance(node, ast.Call):
             if not isinstance(node.func, ast.Name):
                 raise self.fail("only calls of the named functions "
@@ -120,54 +151,78 @@ class _Builder:
                     f"use the smooth functions {', '.join(sorted(FUNCTIONS))}")
             if name not in FUNCTIONS:
                 self.unknown_functions.add(name)
-                return sp.Dummy("unknown")  # reported after the walk, with every unknown function
+                return sp.Dummy("unknown"), None  # reported after the walk, with every unknown function
             fn, arity = FUNCTIONS[name]
             if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
                 raise self.fail(f"{name}(...) takes plain arguments only")
             if len(node.args) != arity:
                 raise self.fail(f"{name} takes {arity} argument{'s' if arity != 1 else ''}, got {len(node.args)}")
-            args = [self.build(a, depth + 1) for a in node.args]
-            return self.checked(fn(*args))
+            built = [self._build(a, depth + 1) for a in node.args]
+            (arg, va), = built
+            v = None
+            if va is not None:
+                if name in _GROWTH and abs(va.real) > _MAX_LOG:
+                    raise self.fail(f"{name}({_clip(arg, 30)}) leaves double range")
+                try:
+                    v = complex(_APPROX[name](va))
+                except (ValueError, OverflowError, ZeroDivisionError):
+                    v = complex("nan")
+            return self.checked(fn(arg), v)
         raise self.fail(f"{type(node).__name__} is not allowed (only numbers, x, nu, pi, E, + - * / **, "
                         f"unary - and the functions {', '.join(sorted(FUNCTIONS))})")
 
-    def number(self, value) -> sp.Expr:
+    def number(self, value):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(f"{value!r} is not a real number literal")
+            raise self.fail(f"{_short(repr(value), 40)} is not a real number literal")
         if isinstance(value, int):
             if value.bit_length() > MAX_INT_BITS:
                 raise self.fail(f"integer literal larger than 2**{MAX_INT_BITS}")
-            return sp.Integer(value)
+            return self.checked(sp.Integer(value), complex(float(value)) if value.bit_length() < 1000 else complex("inf"))
         if not math.isfinite(value):
             raise self.fail(f"number literal {value!r} is not finite (overflows a double)")
-        return sp.Float(repr(value))
+        return self.checked(sp.Float(repr(value)), complex(value))
 
-    def power(self, base: sp.Expr, exponent: sp.Expr) -> sp.Expr:
-        if not exponent.free_symbols:
-            try:
-                e = complex(exponent.evalf(30))
-            except (TypeError, ValueError):
-                raise self.fail(f"exponent {exponent} is not a number") from None
-            if e.imag != 0 or not math.isfinite(e.real):
-                raise self.fail(f"exponent {exponent} is not a finite real number")
-            if abs(e.real) > MAX_EXPONENT:
-                raise self.fail(f"exponent {exponent} exceeds {MAX_EXPONENT} in size")
-            if not base.free_symbols:
-                try:
-                    b = abs(complex(base.evalf(30)))
-                except (TypeError, ValueError):
-                    raise self.fail(f"base {base} is not a number") from None
-                if b == 0 and e.real < 0:
+    def power(self, base, vb, exponent, ve):
+        if ve is not None:
+            if not cmath.isfinite(ve) or ve.imag != 0:
+                raise self.fail(f"exponent {_clip(exponent, 30)} is not a finite real number")
+            if abs(ve.real) > MAX_EXPONENT:
+                raise self.fail(f"exponent {_clip(exponent, 30)} exceeds {MAX_EXPONENT} in size")
+        v = None
+        if vb is not None and ve is not None:
+            if vb == 0:
+                if ve.real < 0:
                     raise InputError(f"beta expression {_short(self.text)} divides by zero")
-                if b > 0 and abs(e.real) * abs(math.log2(b)) > MAX_INT_BITS:
-                    raise self.fail(f"number {base}**{exponent} is too large")
-        return self.checked(sp.Pow(base, exponent))
+                v = complex(0.0) if ve.real > 0 else complex(1.0)
+            else:
+                if abs(ve.real * math.log(abs(vb))) > _MAX_LOG:
+                    raise self.fail(f"number {_clip(base, 30)}**{_clip(exponent, 30)} leaves double range")
+                try:
+                    v = complex(vb ** ve)
+                except (OverflowError, ZeroDivisionError, ValueError):
+                    v = complex("nan")
+        return self.checked(sp.Pow(base, exponent), v)
 
-    def checked(self, value: sp.Expr) -> sp.Expr:
-        """Refuse numbers that grow past the bounds (a product of big integers, …)."""
+    def checked(self, value: sp.Expr, approx):
+        """Refuse constants outside double range (|v| > 1e300, or 0 < |v| < 1e-300) or not finite."""
         if isinstance(value, sp.Rational) and max(abs(value.p).bit_length(), value.q.bit_length()) > MAX_INT_BITS:
             raise self.fail(f"a number in it exceeds 2**{MAX_INT_BITS}")
-        return value
+        if approx is not None:
+            if not cmath.isfinite(approx):
+                if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+                    return value, approx  # reported as "not finite" after the walk
+                raise self.fail(f"the constant {_clip(value, 40)} is not finite in double precision")
+            m = abs(approx)
+            if abs(approx.imag) > 1e-12 * m:
+                raise InputError(f"beta expression {_short(self.text)} is not real: the constant "
+                                 f"{_clip(value, 40)} is about {approx:.6g}")
+            if m > MAX_MAGNITUDE or (0 < m < 1 / MAX_MAGNITUDE):
+                raise self.fail(f"the constant {_clip(value, 40)} leaves double range (about {m:.3g})")
+        return value, approx
+
+
+def _tree_size(e: sp.Expr) -> int:
+    return sum(1 for _ in sp.preorder_traversal(e))
 
 
 def parse_beta(text: str) -> sp.Expr:
@@ -220,12 +275,16 @@ def expression(text: str) -> Plant:
     off the list :data:`FUNCTIONS`, is an error.
     """
     expr = parse_beta(text)
-    derivs = {
-        "beta": expr,
-        "beta_x": sp.diff(expr, X),
-        "beta_nu": sp.diff(expr, NU),
-        "beta_xnu": sp.diff(expr, X, NU),
-    }
+    beta_x, beta_nu = sp.diff(expr, X), sp.diff(expr, NU)
+    # The mixed derivative grows like (size of a first derivative)^2 / size (a product of m
+    # factors: m^3); estimate it before sympy spends minutes on it.
+    size = _tree_size(expr)
+    first = max(_tree_size(beta_x), _tree_size(beta_nu))
+    if first * first / size > MAX_DERIVATIVE_SIZE:
+        raise InputError(f"beta expression {_short(text)} is too large to differentiate (its second derivative "
+                         f"would have about {first * first // size} terms; at most {MAX_DERIVATIVE_SIZE}): "
+                         "simplify or factor it")
+    derivs = {"beta": expr, "beta_x": beta_x, "beta_nu": beta_nu, "beta_xnu": sp.diff(beta_x, NU)}
     for name, e in derivs.items():
         if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or e.atoms(*_NON_SMOOTH_CLASSES, sp.Subs, sp.Derivative):
             raise InputError(f"beta expression {_short(text)}: {name} = {e} is not a finite smooth expression")

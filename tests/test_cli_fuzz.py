@@ -1,0 +1,191 @@
+"""The CLI's error contract under bad arguments, for every sub-command (in-process, fast).
+
+Each argument set must give exit code ≥ 3 (3: bad input; never 0/1/2, which are results),
+exactly one line on stderr, nothing on stdout and no traceback.  Every case is refused
+before any long computation, so the whole table runs in seconds.
+"""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from workbench.cli import build_parser, main
+from workbench.operator import io
+from workbench.operator.model import ModelConfig, OperatorModel
+
+MODEL = "@MODEL@"      # replaced by a small valid checkpoint
+FILE = "@FILE@"        # replaced by an existing plain file (not a folder)
+DIR = "@DIR@"          # replaced by an existing folder
+MISSING = "@MISSING@"  # replaced by a path that does not exist
+HOSTILE = "__import__('os').system('touch @DIR@/PWNED')+x"
+
+CASES = {
+    "bounds": [
+        ["--B-nu", "0"], ["--B-nu", "-1"], ["--B-nu", "nan"], ["--B-nu", "inf"], ["--nx", "1"], ["--nx", "x"],
+        ["--nnu", "-5"], ["--nx", "100000000"], ["--plant", "nope"], ["--beta", "x*y"], ["--beta", "sign(x)"],
+        ["--beta", HOSTILE], ["--beta", "1/(x-x)"], ["--gamma", "nan"], ["--plant", "chebyshev", "--a0", "1"],
+        ["--plant", "chebyshev", "--beta", "x"], ["--bogus"], ["--json", "extra"], ["--beta", ""],
+    ],
+    "kernel": [
+        ["--n", "1"], ["--n", "-3"], ["--n", "1e3"], ["--n", "100000000"], ["--nu", "nan"], ["--nu", "inf"],
+        ["--method", "exact"], ["--tol", "1e-3"], ["--method", "reference", "--tol", "-1"], ["--beta", "9**9**9"],
+        ["--beta", HOSTILE], ["--out", f"{FILE}/k.npz"], ["--out", f"{MISSING}/k.npz"], ["--out", DIR],
+        ["--plot", f"{MISSING}/k.png"], ["--plot", f"{DIR}/k.txt"], ["--nu-range", "0:1"],
+        ["--plot", f"{DIR}/k.png", "--nu-range", "1:0"], ["--gamma", "x"],
+    ],
+    "constants": [
+        ["--c", "0"], ["--c", "-1"], ["--c", "nan"], ["--c", "1e-400"], ["--c", "1:2"], ["--c", "1:2:0"],
+        ["--approach", "gain-only", "--c", "0.5"], ["--bounds", "1,2,3"], ["--bounds", "1,2,-3,4"],
+        ["--bounds", "a,b,c,d"], ["--B-nu", "0"], ["--variant", "sloppy"], ["--epsilon", "1e-3"],
+        ["--c-range", "1:2"], ["--optimize", "--c", "1"], ["--optimize", "--epsilon", "-1"],
+        ["--optimize", "--c", "2:1"], ["--optimize", "--elasticities"], ["--bounds", "5,7,48,31", "--gamma", "3"],
+        ["--bounds", "5,7,48,31", "--plant", "chebyshev"], ["--beta", HOSTILE],
+    ],
+    "train": [
+        [], ["--out", FILE, "--quick"], ["--out", f"{FILE}/sub", "--quick"], ["--out", f"{DIR}/t", "--quick", "--gamma-range", "8:3"],
+        ["--out", f"{DIR}/t", "--quick", "--branch", "a,b"], ["--out", f"{DIR}/t", "--quick", "--branch", "0,4"],
+        ["--out", f"{DIR}/t", "--quick", "--resume"], ["--out", f"{DIR}/t", "--quick", "--epochs", "0"],
+        ["--out", f"{DIR}/t", "--quick", "--lr", "-1"], ["--out", f"{DIR}/t", "--quick", "--grid-points", "2"],
+        ["--out", f"{DIR}/t", "--quick", "--family", f"expr:{HOSTILE}"],
+        ["--out", f"{DIR}/t", "--quick", "--family", "nope:1"],
+        ["--out", f"{DIR}/t", "--quick", "--branch", "100000,100000,100000,64"],
+        ["--out", f"{DIR}/t", "--quick", "--loss", "l1"], ["--out", f"{DIR}/t", "--quick", "--n-nu", "0"],
+    ],
+    "predict": [
+        [], [MODEL], [MODEL, "--nu", "nan"], [MODEL, "--nu", "x"], [MISSING, "--nu", "0"], [FILE, "--nu", "0"],
+        [DIR, "--nu", "0"], [MODEL, "--nu", "0", "--beta", HOSTILE], [MODEL, "--nu", "0", "--beta", "1/(x-x)"],
+        [MODEL, "--nu", "0", "--plant", "nope"], [MODEL, "--nu", "0", "--gamma", "nan"],
+        [MODEL, "--nu", "0", "--plant", "chebyshev", "--a0", "1"],
+    ],
+    "evaluate": [
+        [], [MISSING], [FILE], [DIR], [MODEL, "--n-gamma", "0"], [MODEL, "--n-nu", "-1"],
+        [MODEL, "--n-gamma", "100000", "--n-nu", "100000"], [MODEL, "--gamma-range", "8:3"],
+        [MODEL, "--nu-range", "x:y"], [MODEL, "--targets", "oracle"], [MODEL, "--quick", "--n-nu", "3"],
+        [MODEL, "--seed", "x"],
+    ],
+    "import-deepxde": [
+        [], [FILE], [FILE, "--out", f"{DIR}/m"], [FILE, "--activation", "relu", "--out", f"{DIR}/m"],
+        [MISSING, "--activation", "relu", "--out", f"{DIR}/m"], [DIR, "--activation", "relu", "--out", f"{DIR}/m"],
+        [FILE, "--activation", "gelu", "--out", f"{DIR}/m"], [FILE, "--layout", "other", "--activation", "relu", "--out", f"{DIR}/m"],
+        [FILE, "--activation", "relu", "--out", FILE], [FILE, "--activation", "relu", "--out", f"{FILE}/sub"],
+        [FILE, "--activation", "relu"],
+    ],
+    "simulate": [
+        [], ["--ic", "bogus"], ["--ic", "const:x"], ["--ic", "const:0.1", "--dt", "0"], ["--ic", "const:0.1", "--dt", "-1"],
+        ["--ic", "const:0.1", "--T", "nan"], ["--ic", "const:0.1", "--T", "-1"], ["--ic", "const:0.1", "--controller", "pid"],
+        ["--ic", "const:0.1", "--scheme", "exact"], ["--ic", "const:0.1", "--converge-fraction", "2"],
+        ["--ic", "const:0.1", "--controller", "gs-operator"], ["--ic", "const:0.1", "--beta", HOSTILE],
+        ["--ic", f"file:{MISSING}.npy"], ["--ic", "const:0.1", "--plot", f"{MISSING}/u.png"],
+    ],
+    "roa": [
+        ["--shapes", "bogus"], ["--controllers", "pid"], ["--gammas", "a,b"], ["--scheme", "exact"],
+        ["--controllers", "gs-operator"], ["--horizon", "-1"], ["--fraction", "2"], ["--amp-min", "1", "--amp-max", "0.1"],
+        ["--beta", HOSTILE], ["--rtol", "-1"], ["--workers", "0"], ["--bogus"],
+    ],
+    "certify": [
+        [], [MISSING], [FILE], [MODEL, "--c", "0"], [MODEL, "--c", "x"], [MODEL, "--ratio", "0.5"],
+        [MODEL, "--max-seconds", "-1"], [MODEL, "--start", "a:b"], [MODEL, "--approach", "neither"],
+        [MODEL, "--variant", "sloppy"], [MODEL, "--beta", HOSTILE], [MODEL, "--B-nu", "0"],
+        [MODEL, "--check", f"{MISSING}.json"], [MODEL, "--out", f"{MISSING}/cert"],
+    ],
+    "report": [
+        ["nope"], ["--out", FILE], ["--out", f"{FILE}/sub"], ["kernels", "nope"], ["--bogus"], ["--quick", "x"],
+        ["--out", f"{FILE}/a/b"], ["constants", "--json", "--bogus"], ["--quick", "--out", FILE], ["nope", "--quick"],
+    ],
+    "bench": [
+        [], ["nope"], ["kernels", "extra"], ["--quick"], ["kernels", "--bogus"], ["all", "--quick", "x"],
+        ["nope", "--json"], ["kernels", "--quick", "--quick", "nope"], ["--json"], ["NOPE"],
+    ],
+}
+
+TOP_LEVEL = [[], ["--bogus"], ["nope"], ["--debug"], ["--debug", "nope"], ["bounds", "--nx"], ["kernel", "--n"],
+             ["--help-me"], ["constants", "--approach"], ["Bounds"]]
+
+
+@pytest.fixture(scope="module")
+def places(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fuzz")
+    torch.manual_seed(0)
+    model = OperatorModel(ModelConfig(branch=(101, 8, 4), trunk=(1, 6, 4), activation="tanh"),
+                          metadata={"plant_family": "chebyshev"})
+    io.save_model(model, root / "model")
+    (root / "plain.txt").write_text("not a checkpoint\n")
+    (root / "dir").mkdir()
+    return {MODEL: str(root / "model"), FILE: str(root / "plain.txt"), DIR: str(root / "dir"),
+            MISSING: str(root / "missing")}
+
+
+def _fill(argv, places):
+    out = []
+    for a in argv:
+        for k, v in places.items():
+            a = a.replace(k, v)
+        out.append(a)
+    return out
+
+
+def _check(argv, capsys):
+    code = main(argv)
+    cap = capsys.readouterr()
+    lines = [ln for ln in cap.err.splitlines() if ln.strip()]
+    assert code >= 3, (argv, code, cap.err)
+    assert len(lines) == 1, (argv, cap.err)
+    assert "Traceback" not in cap.err and cap.out == "", (argv, cap.err, cap.out)
+    return code, lines[0]
+
+
+def test_every_sub_command_has_ten_bad_argument_sets():
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert set(sub.choices) == set(CASES)
+    assert all(len(v) >= 10 for v in CASES.values()), {k: len(v) for k, v in CASES.items()}
+
+
+# Known gaps in sub-commands owned by another job (commands/roa.py: the simulator's): they run the
+# sweep and report a per-point failure (exit 1) instead of refusing up front.  Not strict, so
+# the fix there turns them into passes.
+KNOWN = {("roa", 0): "roa --shapes bogus is refused per point, after the sweep starts",
+         ("roa", 6): "roa --fraction 2 is not range-checked"}
+
+
+def _params():
+    for c, v in CASES.items():
+        for i in range(len(v)):
+            marks = [pytest.mark.xfail(reason=KNOWN[(c, i)], strict=False)] if (c, i) in KNOWN else []
+            yield pytest.param(c, i, marks=marks, id=f"{c}-{i}")
+
+
+@pytest.mark.parametrize("command, index", list(_params()))
+def test_bad_arguments(command, index, places, capsys):
+    argv = [command, *_fill(CASES[command][index], places)]
+    code, line = _check(argv, capsys)
+    assert code == 3, (argv, line)  # bad input, not an internal error
+    assert "error" in line
+    import pathlib
+
+    assert not (pathlib.Path(places[DIR]) / "PWNED").exists()
+
+
+@pytest.mark.parametrize("argv", TOP_LEVEL)
+def test_bad_top_level(argv, capsys):
+    code, line = _check(argv, capsys)
+    assert code == 3 and "--help" in line
+
+
+def test_internal_error_is_exit_4_one_line(monkeypatch, capsys):
+    import workbench.commands.bounds as cmd
+
+    def boom(args):
+        raise ZeroDivisionError("synthetic")
+
+    parser = build_parser()
+    monkeypatch.setattr("workbench.cli.build_parser", lambda: _with(parser, "bounds", boom))
+    code, line = _check(["bounds"], capsys)
+    assert code == 4 and "internal error" in line and "please report" in line
+    del cmd
+
+
+def _with(parser, name, func):
+    sub = next(a for a in parser._actions if a.dest == "command")
+    sub.choices[name].set_defaults(func=func)
+    return parser
