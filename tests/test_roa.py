@@ -161,3 +161,69 @@ def test_cli_roa_quick(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["reused"] == 2
     assert main(["roa", "--controllers", "pid", "--results", str(path)]) == 3
     assert main(["roa", "--gammas", "x", "--results", str(path)]) == 3
+
+
+def test_a_band_is_found_on_an_interleaving_stability_map():
+    """Synthetic map modelled on γ = 3 GS at n = 400: stable below 0.3756, unstable in
+    [0.3757, 0.37575), stable in [0.37575, 0.37585), unstable above."""
+    from workbench.roa.bisect import bisect_and_scan
+
+    def stable(a, phase="bisect"):
+        return a < 0.37565 or 0.37575 <= a < 0.37585
+
+    bracket, lo, hi, band, calls = bisect_and_scan(stable, 1e-3, 2.0, 2e-3, scan=41, width=0.002)
+    assert bracket == "bracketed" and hi / lo <= 1 + 2e-3
+    assert band.interleaved and band.first_failure < band.last_success
+    assert 0.37565 <= band.first_failure < 0.37565 + 2 * band.resolution * 0.3757
+    assert 0.37585 - 2 * band.resolution * 0.3758 < band.last_success < 0.37585
+    assert band.tolerance == 2e-3 and sum(1 for c in calls if c[2] == "scan") == 41
+    # a monotone map gives no band: [last success, first failure] within the bisection tolerance
+    _, lo, hi, band, _ = bisect_and_scan(lambda a, phase="bisect": a < 0.5, 1e-3, 2.0, 1e-3, scan=11, width=0.01)
+    assert not band.interleaved and band.last_success < 0.5 <= band.first_failure
+    assert band.first_failure / band.last_success <= 1 + 1e-3
+
+
+def test_scan_on_a_real_point_and_outcomes_recorded():
+    (pt,) = roa.sweep_points(["chebyshev:3.0:5.0"], ["const"], ["linear"], settings=FAST, criterion=CRIT,
+                             rtol=2e-2, scan=5, scan_width=0.02)
+    r = roa.find_boundary(pt)
+    assert r.status == "ok" and r.band is not None and r.band.resolution is not None
+    assert sum(1 for e in r.evaluations if e.phase == "scan") == 5
+    assert all(e.outcome in ("converged", "blew_up", "settled_elsewhere", "not_settled") for e in r.evaluations)
+    back = roa.PointResult.from_json(json.loads(json.dumps(r.to_json())))
+    assert back.band == r.band and back.point.key == r.point.key
+
+
+def test_model_points_are_keyed_by_the_weights_sha256(tmp_path):
+    a = tmp_path / "a"
+    a.mkdir()
+    (a / "weights.safetensors").write_bytes(b"one")
+    b = tmp_path / "b"
+    b.mkdir()
+    (b / "weights.safetensors").write_bytes(b"one")
+    pa = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(a)))
+    pb = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(b)))
+    assert pa.key == pb.key  # same weights, other path: the same point
+    import os
+    import time as _t
+
+    (a / "weights.safetensors").write_bytes(b"two")  # retrained in place
+    os.utime(a / "weights.safetensors", ns=(_t.time_ns() + 10**9, _t.time_ns() + 10**9))
+    pa2 = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(a)))
+    assert pa2.key != pa.key and pa2.settings.model_sha256 != pa.settings.model_sha256
+
+
+def test_cli_roa_rejects_a_bad_shape_before_running(tmp_path, capsys):
+    res = tmp_path / "r.jsonl"
+    assert main(["roa", "--shapes", "const,bogus", "--no-theory", "--results", str(res)]) == 3
+    assert "--shapes" in capsys.readouterr().err and not res.exists()
+
+
+def test_records_of_an_older_version_are_recomputed_not_reused(tmp_path):
+    (pt,) = _points(controllers=("linear",))
+    f = tmp_path / "r.jsonl"
+    old = roa.find_boundary(pt).to_json()
+    old["version"] = 1
+    f.write_text(json.dumps(old) + "\n")
+    res = roa.roa_sweep([pt], results_path=f, workers=1, progress=False)
+    assert res.reused == 0 and res.computed == 1 and res.results[0].status == "ok"

@@ -164,37 +164,67 @@ def test_numba_equals_numpy(scheme, ctrl, plant):
     np.testing.assert_allclose(a.effort, b.effort, rtol=1e-10, atol=1e-14)
 
 
+@pytest.mark.parametrize("scheme", ["paper", "accurate"])
 @pytest.mark.parametrize("engine", ["numba", "numpy"])
-def test_batched_equals_one_by_one(engine):
+def test_batched_equals_one_by_one(engine, scheme):
+    """The batched compiled path (rows in parallel threads) equals one-by-one runs to the last bit."""
     p = plants.chebyshev(5.0)
-    x = grid("paper")
+    x = grid(scheme)
     u0 = np.array([initial_condition(s, x) for s in ("const:0.03", "sin:1:0.05", "random:4:0.04", "const:0.06")])
-    T = 0.3 if engine == "numba" else 0.05
-    batch = simulate(p, "gs-exact", u0, scheme="paper", T=T, engine=engine)
+    T = (0.3 if engine == "numba" else 0.05) if scheme == "paper" else 3.0
+    batch = simulate(p, "gs-exact", u0, scheme=scheme, T=T, engine=engine)
     for r in range(len(u0)):
-        one = simulate(p, "gs-exact", u0[r], scheme="paper", T=T, engine=engine)
+        one = simulate(p, "gs-exact", u0[r], scheme=scheme, T=T, engine=engine)
         np.testing.assert_array_equal(batch.u_final[r], one.u_final[0])
         np.testing.assert_array_equal(batch.omega[r], one.omega[0])
 
 
 def test_blow_up_is_a_result_with_its_time():
-    """The linear controller fails for γ = 5 (paper, Fig. `gainScheduleLinear`): Ω crosses the threshold."""
+    """The linear controller fails for γ = 5 (paper, Fig. `gainScheduleLinear`): ‖u‖ crosses the threshold."""
     p = plants.chebyshev(5.0)
     x = grid("paper")
     u0 = initial_condition("const:0.05", x)
-    a = simulate(p, "linear", u0, scheme="paper", T=10, blowup_omega=1e6)
+    a = simulate(p, "linear", u0, scheme="paper", T=10)
     assert np.isfinite(a.blew_up_at[0]) and 0 < a.blew_up_at[0] < 10
     assert not a.converged[0] and a.summary()["blew_up_at"] == a.blew_up_at[0]
-    assert a.omega_max[0] > 1e6 or not np.isfinite(a.omega_final[0])
+    assert a.summary()["outcome"] == "blew_up"
+    assert a.l2_final[0] > a.blowup_l2 or not np.isfinite(a.omega_final[0])
+    # an Ω threshold can be added and stops earlier
+    b = simulate(p, "linear", u0, scheme="paper", T=10, blowup_omega=1e3)
+    assert b.blew_up_at[0] < a.blew_up_at[0]
     # the two engines stop at the same step (accurate scheme: few steps for the numpy loop)
     xa = grid("accurate", 100)
     ua = np.array([initial_condition("const:0.05", xa), initial_condition("const:0.01", xa)])
-    c = simulate(p, "linear", ua, scheme="accurate", T=12, blowup_omega=1e6, engine="numba")
-    d = simulate(p, "linear", ua, scheme="accurate", T=12, blowup_omega=1e6, engine="numpy", record_every=7)
+    c = simulate(p, "linear", ua, scheme="accurate", T=12, engine="numba")
+    d = simulate(p, "linear", ua, scheme="accurate", T=12, engine="numpy", record_every=7)
     assert np.isfinite(c.blew_up_at[0]) and c.blew_up_at[0] == d.blew_up_at[0]
     assert c.steps_done[0] == d.steps_done[0] < c.steps
     # rounding differences grow with the unstable mode: compare relative to the size reached
     np.testing.assert_allclose(c.u_final, d.u_final, rtol=0, atol=1e-9 * np.max(np.abs(c.u_final)))
+
+
+def test_blow_up_time_converges_with_the_grid():
+    """Criterion ‖u‖_L2 > 100: the blow-up time of γ = 3, u₀ = 0.39 (GS) converges with n
+    (under the old Ω > 1e8 rule it moved from 2.955 at n = 200 to 2.58 at n = 400)."""
+    p = plants.chebyshev(3.0)
+    times = []
+    for n in (100, 200, 400):
+        r = simulate(p, "gs-exact", np.full(n + 1, 0.39), scheme="accurate", n=n, T=5)
+        assert r.outcome(0) == "blew_up"
+        times.append(float(r.blew_up_at[0]))
+    d1, d2 = abs(times[0] - times[1]), abs(times[1] - times[2])
+    assert 3.0 < times[-1] < 3.2, times
+    assert d2 <= 0.5 * d1 + 2.5e-3 and d2 <= 0.01, times  # within two steps of the finest grid
+
+
+def test_settled_elsewhere_is_its_own_outcome():
+    """Above the linear controller's γ = 3 boundary the run ends on a second equilibrium."""
+    p = plants.chebyshev(3.0)
+    r = simulate(p, "linear", np.full(101, 0.45), scheme="accurate", n=100, T=12)
+    assert r.outcome(0) == "settled_elsewhere" and not r.converged[0]
+    assert -4.1 < r.u_final[0, 0] < -3.85 and 2.9 < r.l2_final[0] < 3.2
+    good = simulate(p, "linear", np.full(101, 0.3), scheme="accurate", n=100, T=12)
+    assert good.outcome(0) == "converged"
 
 
 def test_gs_table_converges_to_gs_exact_at_second_order_in_the_table_step():
@@ -279,7 +309,7 @@ def test_bad_input_gives_clear_errors(tmp_path):
         simulate(p, "linear", u0, scheme="rk4")
     with pytest.raises(ValueError, match="T must be"):
         simulate(p, "linear", u0, T=float("nan"))
-    with pytest.raises(ValueError, match="kernel='paper'"):
+    with pytest.raises(ValueError, match="kernel='notebook'"):
         simulate(p, Controller("linear", kernel="paper"), np.zeros(101), scheme="accurate")
     with pytest.raises(ValueError, match="engine='numba'"):
         simulate(plants.expression("x*nu"), "linear", u0, engine="numba")
@@ -326,3 +356,31 @@ def test_initial_condition_specs(tmp_path):
 def test_closed_form_convergence_study_reports_second_order():
     study = convergence.closed_form_convergence(ns=(40, 80))
     assert study.orders[0] > 1.8 and study.errors[1] < 1e-3
+
+
+@pytest.mark.parametrize("gamma, amp, ctrl", [(3.0, 0.3, "gs-exact"), (5.0, 0.03, "gs-exact"), (3.0, 0.37, "linear")])
+def test_second_order_on_constant_initial_data(gamma, amp, ctrl):
+    """The paper's incompatible data u₀ = A (jump at x = 1, reaching x = 0 at t = 1, 2):
+    self-convergence over three grids, on the state past two arrivals and on u(0, t)."""
+    study = convergence.constant_data_convergence(gamma, amp, controller=ctrl, ns=(50, 100, 200), T=2.5)
+    assert min(study.orders) >= 1.8, study
+    trace = convergence.constant_data_convergence(gamma, amp, controller=ctrl, ns=(50, 100, 200), T=2.5,
+                                                  norm="trace")
+    assert min(trace.orders) >= 1.8, trace
+
+
+def test_jump_is_carried_with_both_one_sided_values():
+    """Open loop from u₀ = A: u = A + ∫f left of x + t = 1, U = 0 behind it; the jump keeps its size."""
+    p = plants.chebyshev(3.0)
+    n = 40
+    r = simulate(p, "open", np.full(n + 1, 0.2), scheme="accurate", n=n, T=0.25, engine="numpy")
+    s = simulate(p, "open", np.full(n + 1, 0.2), scheme="accurate", n=n, T=0.25, engine="numba")
+    assert r.jump_node == s.jump_node == n - 10
+    np.testing.assert_allclose(r.jump_final, -0.2, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(s.u_final, r.u_final, rtol=1e-12, atol=1e-15)
+    # the broken norms see the jump as two smooth pieces: ‖u‖² by the trapezoid rule on each
+    h = 1 / n
+    J = n - 10
+    left, right = r.u_final[0, : J + 1], np.r_[r.u_final[0, J] + r.jump_final[0], r.u_final[0, J + 1:]]
+    trap = lambda v: h * (np.sum(v**2) - 0.5 * (v[0] ** 2 + v[-1] ** 2))  # noqa: E731
+    assert abs(r.l2_final[0] ** 2 - trap(left) - trap(right)) < 1e-14

@@ -17,6 +17,9 @@ def test_simulate_json_and_plot(tmp_path, capsys):
         assert key in out
     assert out["converged"] is True and out["blew_up_at"] is None
     assert abs(out["Omega_initial"] - 2 * 0.37**2) < 1e-12
+    # the kernel is reported, and the same in both places
+    assert out["kernel"] == out["controller"]["kernel"] == "notebook"
+    assert 0 < out["settle_time"] < 3 and out["wall_s"] > 0 and out["outcome"] == "converged"
     assert png.stat().st_size > 10_000
 
 
@@ -25,9 +28,9 @@ def test_simulate_blow_up_and_file_ic(tmp_path, capsys):
     np.save(f, np.full(101, 0.05))
     argv = ["simulate", "--gamma", "5", "--ic", f"file:{f}", "--controller", "linear", "--scheme", "accurate",
             "--n", "100", "--T", "12", "--json"]
-    assert main(argv) == 0
+    assert main(argv) == 1  # not converged: exit 1 (the contract's FAIL)
     out = json.loads(capsys.readouterr().out)
-    assert out["converged"] is False and 0 < out["blew_up_at"] < 12
+    assert out["converged"] is False and 0 < out["blew_up_at"] < 12 and out["outcome"] == "blew_up"
 
 
 def test_simulate_bad_arguments(tmp_path, capsys):
@@ -42,3 +45,53 @@ def test_simulate_bad_arguments(tmp_path, capsys):
     assert main(base + ["--ic", f"file:{f}"]) == 3
     err = capsys.readouterr().err
     assert "CFL" in err and "10 values but the grid has 100" in err
+
+
+def test_simulate_save_round_trip_and_kernel_option(tmp_path, capsys):
+    f = tmp_path / "run.npz"
+    argv = ["simulate", "--gamma", "3", "--ic", "const:0.3", "--scheme", "paper", "--kernel", "trapezoid",
+            "--T", "1", "--json", "--save", str(f), "--save-u", "10"]
+    assert main(argv) == 1  # T = 1 is too short to converge
+    out = json.loads(capsys.readouterr().out)
+    assert out["kernel"] == out["controller"]["kernel"] == "trapezoid"
+    d = np.load(f, allow_pickle=False)
+    for key in ("t", "u0", "U", "L2", "Omega", "u", "x", "t_u"):
+        assert key in d.files
+    assert d["t"][0] == 0 and abs(d["t"][-1] - out["T"]) < 1e-12
+    assert d["u0"][0] == 0.3 and abs(d["L2"][-1] - out["L2_final"]) < 1e-12
+    assert d["u"].shape == (len(d["t_u"]), 100) and np.array_equal(d["t_u"], d["t"][::10])
+    assert json.loads(str(d["summary"]))["Omega_final"] == out["Omega_final"]
+
+
+def test_simulate_step_cap(capsys):
+    assert main(["simulate", "--ic", "const:0.1", "--T", "1e9", "--json"]) == 3
+    err = capsys.readouterr().err
+    assert "max-steps" in err and len(err.strip().splitlines()) == 1
+    assert main(["simulate", "--ic", "const:0.1", "--T", "0.2", "--max-steps", "1000", "--json"]) == 3
+    assert main(["simulate", "--ic", "const:0.1", "--T", "0.05", "--max-steps", "1000", "--json"]) == 1
+
+
+def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
+    """A long compiled run stops on SIGINT between chunks: exit 130, partial JSON and --save."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    f = tmp_path / "part.npz"
+    cmd = [sys.executable, "-m", "workbench.cli", "simulate", "--ic", "const:0.1", "--controller", "gs-exact",
+           "--scheme", "paper", "--dt", "1e-5", "--T", "5000", "--max-steps", "1000000000", "--json",
+           "--save", str(f)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    t0 = time.time()
+    time.sleep(8.0)  # imports + the numba cache load, then a few chunks
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    res = json.loads(out)
+    assert res["interrupted"] is True and 0 < res["T"] < 5000 and res["steps_done"] > 0
+    d = np.load(f, allow_pickle=False)
+    assert abs(d["t"][-1] - res["T"]) <= 5000 / 2000 + 1e-9
+    assert time.time() - t0 < 60

@@ -1,68 +1,90 @@
 """Benchmark of the simulator and the ROA sweeps (issue targets; a printed table, never a test).
 
-Targets (one core unless stated):
+Targets (issues 11/12; the 2-core development machine):
 
 * the paper's GS run with the exact kernel, 100 nodes, dt = 1e-5, T = 4 (400 000 steps;
   the notebook spent ≈177 s on kernel solves alone): ``gs-exact`` ≤ 5 s, ``gs-table`` ≤ 3 s;
-* 64 trajectories batched, dt = 1e-4, T = 10: ≤ 20 s;
-* an ROA sweep of 6 γ × 3 shapes × 4 controllers: ≤ 10 min on the 2-core machine.
+* 64 trajectories batched, gs-exact, dt = 1e-4, T = 10: ≤ 10 s (rows run in parallel
+  threads of the compiled loop; was 27 s);
+* the paper-scheme ROA sweep of 6 γ × 3 shapes × 4 controllers: ≤ 30 s (was 70 s);
+* the accurate-scheme sweep of the same points: ≤ 600 s (processes and Dask).
+
+What made the runs faster (measured in CPU time per step and trajectory, which the load
+of a shared machine changes little): rows in parallel (``prange``, ×2 on 2 free cores; the
+one-row runs of a sweep stay on the calling thread), a branch-free polynomial cos that
+numba vectorises for the β row (0.88 → 0.25 µs per row of 100), four partial sums in the
+kernel recursion (2.5 → 2.0 µs per solve), and, on the paper scheme, no copy of a fixed or
+tabulated kernel row, one pass for Ω and ‖u‖, and a multiplication by 1/h: gs-exact
+3.9 → 2.5 µs, linear / gs-table 0.67 → 0.51 µs per step and trajectory.  The parallel
+layout won for the batch; a first try at vectorising across trajectories (a micro-benchmark
+of the kernel recursion) was no faster and was not pursued.
 
 Also shown: the numpy reference engine per step (why the loop is compiled) and the
 notebook's kernel recursion per solve (re-implemented in ``bench.kernels``), both
-extrapolated to 400 000 steps.  The first compiled call of a session includes numba's
-load of its on-disk cache; a warm-up run precedes every timing.
+extrapolated to 400 000 steps.  Every wall time is printed with the CPU time of the
+process and the load average, since other jobs share the cores: a target is judged on
+the wall time.  A warm-up run precedes every timing (numba's on-disk cache load).
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
 from .. import plants, roa
-from ..simulate import controllers as ctl
 from ..simulate import grid, initial_condition, simulate
 from .kernels import notebook_loop
 
 
-def _time(fn, repeat: int = 1) -> float:
-    best = float("inf")
+def _time(fn, repeat: int = 1) -> tuple[float, float]:
+    best = (float("inf"), float("inf"))
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
     return best
 
 
+def _load() -> str:
+    try:
+        return "load average %.2f %.2f %.2f" % os.getloadavg()
+    except OSError:
+        return "load average unknown"
+
+
 def run(quick: bool) -> str:
+    loads = [_load()]
     p3 = plants.chebyshev(3.0)
     x = grid("paper")
     u0 = initial_condition("const:0.37", x)
     T_paper = 0.4 if quick else 4.0
     steps = int(round(T_paper / 1e-5))
-    rows = []
+    rows = []  # (case, wall, cpu, full-size estimate, target or None)
     simulate(p3, "gs-exact", u0, scheme="paper", dt=1e-5, T=0.01)  # warm-up (numba cache load)
     for name, target in (("gs-exact", 5.0), ("gs-table", 3.0), ("linear", None), ("open", None)):
-        t = _time(lambda: simulate(p3, name, u0, scheme="paper", dt=1e-5, T=T_paper))
+        t, c = _time(lambda: simulate(p3, name, u0, scheme="paper", dt=1e-5, T=T_paper))
         scale = 400_000 / steps
-        rows.append((f"paper GS run, {name}, numba, {steps} steps", t, t * scale,
-                     f"≤ {target:g} s" if target else ""))
+        rows.append((f"paper GS run, {name}, numba, {steps} steps", t, c, t * scale, target))
     n_np = 500 if quick else 2000
-    t = _time(lambda: simulate(p3, "gs-exact", u0, scheme="paper", dt=1e-5, T=n_np * 1e-5, engine="numpy"))
-    rows.append((f"paper GS run, gs-exact, numpy reference, {n_np} steps", t, t * 400_000 / n_np, "(reference)"))
+    t, c = _time(lambda: simulate(p3, "gs-exact", u0, scheme="paper", dt=1e-5, T=n_np * 1e-5, engine="numpy"))
+    rows.append((f"paper GS run, gs-exact, numpy reference, {n_np} steps", t, c, t * 400_000 / n_np, None))
     beta = p3.beta(x, 0.37)
     m = 200
-    t = _time(lambda: [notebook_loop(beta, 0.01) for _ in range(m)]) / m
-    rows.append(("notebook kernel recursion, one solve at n = 100", t, t * 400_000, "paper: ≈177 s"))
+    t, c = _time(lambda: [notebook_loop(beta, 0.01) for _ in range(m)])
+    rows.append(("notebook kernel recursion (Python), one solve at n = 100, × 400 000", t / m, c / m,
+                 t / m * 400_000, None))
 
-    batch = 8 if quick else 64
+    batch = 16 if quick else 64
     T_b = 1.0 if quick else 10.0
     U0 = np.array([initial_condition(f"random:{s}:0.2", x) for s in range(batch)])
-    for name, target in (("gs-exact", 20.0), ("gs-table", None), ("linear", None)):
-        t = _time(lambda: simulate(p3, name, U0, scheme="paper", dt=1e-4, T=T_b))
+    simulate(p3, "gs-exact", U0[:2], scheme="paper", dt=1e-4, T=0.01)  # warm-up of the parallel loop
+    for name, target in (("gs-exact", 10.0), ("gs-table", None), ("linear", None)):
+        t, c = _time(lambda: simulate(p3, name, U0, scheme="paper", dt=1e-4, T=T_b))
         scale = (64 / batch) * (10.0 / T_b)
-        rows.append((f"{batch} trajectories batched, {name}, dt = 1e-4, T = {T_b:g}", t, t * scale,
-                     f"≤ {target:g} s" if target else ""))
+        rows.append((f"{batch} trajectories batched, {name}, dt = 1e-4, T = {T_b:g}", t, c, t * scale, target))
+    loads.append(_load())
 
     gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
     shapes = ("const",) if quick else ("const", "sin:1", "random:1")
@@ -70,34 +92,47 @@ def run(quick: bool) -> str:
     specs = [plants.to_spec(plants.chebyshev(g)) for g in gammas]
     n_pts = len(gammas) * len(shapes) * len(ctrls)
     full = 72 / n_pts
-    sweeps = [("accurate n = 100", roa.SimSettings("accurate", 100))]
-    if not quick:
-        sweeps.append(("paper dt = 1e-4", roa.SimSettings("paper", None)))
-    for label, s in sweeps:
+    for label, s, target in (("paper dt = 1e-4", roa.SimSettings("paper", None), 30.0),
+                             ("accurate n = 100", roa.SimSettings("accurate", 100), 600.0)):
         pts = roa.sweep_points(specs, shapes, ctrls, settings=s, criterion=roa.Criterion(10.0, 1e-2))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = roa.roa_sweep(pts, workers=2, progress=False)
         t = time.perf_counter() - t0
+        c = sum(r.cpu_s for r in res.results)  # the workers' CPU time
         sims = sum(len(r.evaluations) for r in res.results)
         rows.append((f"ROA sweep {len(gammas)}γ×{len(shapes)} shapes×{len(ctrls)} ctrls, {label}, 2 processes "
-                     f"({sims} runs, {len(res.failed)} failed)", t, t * full, "≤ 600 s"))
+                     f"({sims} runs, {len(res.failed)} failed)", t, c, t * full, target))
     if not quick:
         from distributed import LocalCluster
 
         pts = roa.sweep_points(specs, shapes, ctrls, settings=roa.SimSettings("accurate", 100))
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = roa.roa_sweep(pts, scheduler=cl.scheduler_address, progress=False)
             t = time.perf_counter() - t0
-        rows.append((f"ROA sweep, accurate n = 100, Dask LocalCluster 2 workers ({len(res.failed)} failed)", t, t,
-                     "≤ 600 s"))
+            c = sum(r.cpu_s for r in res.results)
+        rows.append((f"ROA sweep, accurate n = 100, Dask LocalCluster 2 workers ({len(res.failed)} failed)", t, c, t,
+                     600.0))
+    loads.append(_load())
 
     w = max(len(r[0]) for r in rows)
-    lines = [f"{'case':<{w}}  {'measured s':>11}  {'full size s':>11}  target",
-             "-" * (w + 40)]
-    for name, t, est, target in rows:
-        lines.append(f"{name:<{w}}  {t:>11.3f}  {est:>11.2f}  {target}")
-    lines.append("")
-    lines.append("'full size' = the measured time scaled to the issue's size (400k steps, 64 trajectories × T = 10, "
-                 "72 ROA points); equal to the measured time when the run already has that size.")
+    lines = [f"{'case':<{w}}  {'wall s':>9}  {'CPU s':>9}  {'full size s':>11}  {'quiet est. s':>12}  "
+             f"{'target s':>8}  verdict (wall / quiet est.)", "-" * (w + 90)]
+    for name, t, c, est, target in rows:
+        cores = 2 if ("batched" in name or "sweep" in name) else 1
+        quiet = c * (est / t if t > 0 else 1.0) / cores
+        if target is None:
+            verdict, tgt = "", ""
+        else:
+            verdict = ("met" if est <= target else "MISSED") + " / " + ("met" if quiet <= target else "missed")
+            tgt = f"≤ {target:g}"
+        lines.append(f"{name:<{w}}  {t:>9.3f}  {c:>9.3f}  {est:>11.2f}  {quiet:>12.2f}  {tgt:>8}  {verdict}")
+    lines += ["", "'full size' = the wall time scaled to the issue's size (400k steps, 64 trajectories × T = 10, "
+              "72 ROA points); equal to the wall time when the run already has that size. A target is met when "
+              "the full-size wall time is at most the target; 'quiet est.' = the CPU time scaled the same way and divided by the "
+              "cores the job can use (2 for batched runs and sweeps): what a quiet machine would give. CPU s = CPU time of the work (all threads; "
+              "for sweeps the sum over the worker processes): on 2 free cores a parallel job's wall time is about "
+              "CPU s / 2.",
+              f"machine: {os.cpu_count()} cores; " + " → ".join(loads) + " (start → after the batched runs → end). "
+              "With other jobs on the cores the wall times are longer than on a quiet machine."]
     return "\n".join(lines)

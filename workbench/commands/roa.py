@@ -51,10 +51,19 @@ def register(sub) -> None:
     p.add_argument("--table-points", type=int, default=201, help="gs-table ν-points (default 201)")
     p.add_argument("--horizon", type=float, default=10.0, help="stability horizon T (default 10)")
     p.add_argument("--fraction", type=float, default=1e-2, help="stable if Ω(u(T)) <= fraction·Ω(u0) (default 1e-2)")
-    p.add_argument("--blowup-omega", type=float, default=1e8, help="blow-up threshold on Ω (default 1e8)")
+    p.add_argument("--blowup-l2", type=float, default=100.0,
+                   help="blow-up when ‖u‖_L2 exceeds this (default 100; grid-independent)")
+    p.add_argument("--blowup-omega", type=float, default=None,
+                   help="also a blow-up threshold on Ω (default: off; Ω sees jumps and depends on the grid)")
     p.add_argument("--amp-min", type=float, default=1e-3, help="bracket low end (default 1e-3)")
     p.add_argument("--amp-max", type=float, default=2.0, help="bracket high end (default 2)")
     p.add_argument("--rtol", type=float, default=1e-2, help="bisect until hi/lo <= 1 + rtol (default 1e-2)")
+    p.add_argument("--scan", type=int, default=0, metavar="K",
+                   help="after bisecting, run K amplitudes evenly spaced around the result and report the boundary "
+                        "as a band [first failure, last success] where stable and unstable amplitudes interleave "
+                        "(default 0: no scan)")
+    p.add_argument("--scan-width", type=float, default=0.01, metavar="W",
+                   help="the scan covers [lo(1-W), hi(1+W)] (default 0.01)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores; 1 = serial)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on this Dask scheduler instead")
     p.add_argument("--results", default="runs/roa.jsonl", metavar="PATH",
@@ -80,7 +89,9 @@ def run(args) -> int:
                                table_range=parse_range(args.table_range, "--table-range"),
                                table_points=args.table_points,
                                model=str(pathlib.Path(args.model).resolve()) if args.model else None)
-    crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega)
+    crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega, args.blowup_l2)
+    if args.scan < 0:
+        raise InputError(f"--scan must be a non-negative integer, got {args.scan}")
     controllers = _names(args.controllers, "--controllers")
     if ("gs-operator" in controllers) != (args.model is not None):
         raise InputError("--model PATH is required with (and only with) the gs-operator controller")
@@ -88,8 +99,18 @@ def run(args) -> int:
         from ..operator.io import load_model
 
         load_model(args.model)  # fail here, with the loader's message, not inside every worker
-    points = roa.sweep_points(specs, _names(args.shapes, "--shapes"), controllers, settings=settings,
-                              criterion=crit, amp_min=args.amp_min, amp_max=args.amp_max, rtol=args.rtol)
+    shapes = _names(args.shapes, "--shapes")
+    from ..simulate import initial
+
+    x = schemes.grid(settings.scheme, settings.n if settings.scheme == "accurate" else None)
+    for sh in shapes:  # refuse a bad shape before any run
+        try:
+            initial.shape_values(sh, x)
+        except InputError as exc:
+            raise InputError(f"--shapes: {exc}") from None
+    points = roa.sweep_points(specs, shapes, controllers, settings=settings,
+                              criterion=crit, amp_min=args.amp_min, amp_max=args.amp_max, rtol=args.rtol,
+                              scan=args.scan, scan_width=args.scan_width)
     res = roa.roa_sweep(points, results_path=args.results, workers=args.workers, scheduler=args.scheduler)
     theory = {}
     if not args.no_theory:
@@ -97,15 +118,20 @@ def run(args) -> int:
         for spec, plant in zip(specs, plant_list):
             theory[spec] = roa.theory_omega0(plant, B_list)
     rows = roa.summary_rows(res, theory)
-    print(f"criterion: stable = no blow-up (Ω <= {crit.blowup_omega:g}) and Ω(u(T)) <= {crit.fraction:g}·Ω(u0) "
+    print(f"criterion: stable = no blow-up (‖u‖_L2 <= {crit.blowup_l2:g}"
+          + (f", Ω <= {crit.blowup_omega:g}" if crit.blowup_omega else "") + f") and Ω(u(T)) <= {crit.fraction:g}·Ω(u0) "
           f"at T = {crit.horizon:g}; scheme {settings.scheme}"
           + (f", n = {settings.n}" if settings.scheme == "accurate" else f", dt = {settings.dt or 1e-4:g}")
           + f"; bisection to hi/lo <= 1 + {args.rtol:g}; {res.reused} points reused, {res.computed} computed "
           f"(results: {args.results})", file=sys.stderr)
     print(roa.format_table(rows), file=sys.stderr)
     if args.json:
-        print_json({"criterion": {"horizon": crit.horizon, "fraction": crit.fraction, "blowup_omega": crit.blowup_omega},
-                    "settings": {"scheme": settings.scheme, "n": settings.n, "dt": settings.dt, "kernel": settings.kernel},
+        print_json({"criterion": {"horizon": crit.horizon, "fraction": crit.fraction, "blowup_omega": crit.blowup_omega,
+                                  "blowup_l2": crit.blowup_l2},
+                    "settings": {"scheme": settings.scheme, "n": settings.n, "dt": settings.dt,
+                                 "kernel": settings.kernel or ctl.default_kernel(settings.scheme),
+                                 "model_sha256": settings.model_sha256},
+                    "scan": args.scan, "scan_width": args.scan_width,
                     "rtol": args.rtol, "results_path": args.results, "reused": res.reused, "computed": res.computed,
                     "points": rows, "theory": theory})
     return 1 if res.failed else 0

@@ -14,8 +14,8 @@ Writes ``roa.md`` (+ PNG figures and ``roa_data.json``) with:
 * the compatibility jump of constant initial data (Ω is an H¹ norm; it is infinite there);
 * the accurate scheme's convergence order.
 
-Default size: about 2–4 minutes on the 2-core development machine (``--quick``: well under
-a minute).  Computing is in ``workbench.roa``, ``workbench.studies.roa`` and
+Default size: about 4 minutes of CPU (the band scans around the boundaries are most of it;
+longer in wall time when other jobs share the 2 cores); ``--quick``: under a minute.  Computing is in ``workbench.roa``, ``workbench.studies.roa`` and
 ``workbench.studies.convergence``; this module tabulates and draws.
 """
 
@@ -60,8 +60,16 @@ def compute(quick: bool) -> dict:
     d["bvh"] = roa_studies.boundary_vs_horizon(
         (3.0, 5.0), hz, [roa.SimSettings("accurate", 200)] + ([] if quick else [roa_studies.PAPER_SETTINGS]))
 
-    _log("boundary vs grid")
-    d["bvn"] = roa_studies.boundary_vs_n((3.0, 5.0), (100, 200) if quick else (100, 200, 400), include_paper=not quick)
+    _log("boundary vs grid (bisection, then a fine scan: bands)")
+    d["bvn_scan"] = 9 if quick else 41
+    d["bvn_width"] = 0.005
+    d["bvn"] = roa_studies.boundary_vs_n((3.0, 5.0), (100, 200) if quick else (100, 200, 400), include_paper=not quick,
+                                         scan=d["bvn_scan"], scan_width=d["bvn_width"])
+
+    _log("blow-up times and outcomes above the boundary")
+    d["blowup"] = roa_studies.blowup_time_study(ns=(100, 200) if quick else (100, 200, 400, 800), T=5.0)
+    d["above"] = roa_studies.outcomes_above(amplitudes=(0.45, 0.6) if quick else (0.42, 0.45, 0.5, 0.6, 0.8),
+                                            n=100 if quick else 200)
 
     _log("sweep over gamma")
     gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
@@ -91,6 +99,9 @@ def compute(quick: bool) -> dict:
     d["conv_self"] = convergence.self_convergence(plants.chebyshev(3.0), u0_compatible,
                                                   ns=(50, 100, 200) if quick else (50, 100, 200, 400, 800),
                                                   name="self-convergence, Chebyshev γ = 3, gs-exact, T = 0.6")
+    ns_c = (50, 100, 200) if quick else (50, 100, 200, 400, 800)
+    d["conv_const"] = [convergence.constant_data_convergence(g, a, ns=ns_c, T=2.5, norm=norm)
+                       for g, a in ((3.0, 0.37), (5.0, 0.03)) for norm in ("state", "trace")]
     return d
 
 
@@ -122,20 +133,26 @@ def _surface(ax, res, r, title):
     ax.plot_surface(X, TT, st[ok][::stride, ::2], cmap="viridis", linewidth=0)
     ax.set_xlabel("x")
     ax.set_ylabel("t")
-    ax.set_title(title, fontsize=9)
+    ax.set_zlabel("u(x, t)", labelpad=10)
+    ax.set_title(title, fontsize=10)
 
 
 def _fig_surfaces(runs: dict, labels, path: pathlib.Path, suptitle: str) -> None:
     n = len(labels)
-    fig = plt.figure(figsize=(5 * n, 4))
+    cols = 2 if n >= 2 else 1
+    rows_ = (n + cols - 1) // cols
+    fig = plt.figure(figsize=(6.2 * cols, 5.0 * rows_))
     for i, (g, r, title) in enumerate(labels):
-        ax = fig.add_subplot(1, n, i + 1, projection="3d")
+        ax = fig.add_subplot(rows_, cols, i + 1, projection="3d")
         _surface(ax, runs[g], r, title)
     fig.suptitle(suptitle)
     with np.errstate(over="ignore"):  # mplot3d's projection can overflow on degenerate views (seen once)
         fig.tight_layout()
         fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+OMEGA_FLOOR = 1e-12
 
 
 def _fig_cases(d, path):
@@ -147,34 +164,64 @@ def _fig_cases(d, path):
                 for cv in d["case_verdicts"]:
                     if cv.gamma == g and cv.controller == c and cv.scheme == scheme:
                         om = np.array([np.nan if v is None else v for v in cv.verdicts.omega], dtype=float)
-                        ax.semilogy(cv.verdicts.t, np.where(om > 0, om, np.nan), style,
-                                    label=f"{c} u₀={cv.amplitude}")
-            ax.set_title(f"γ = {g:g}, {scheme} scheme: Ω(u(t)) (curves end at blow-up)", fontsize=9)
+                        ended = cv.verdicts.blew_up_at is not None
+                        line, = ax.semilogy(cv.verdicts.t, np.where(om >= 0, np.maximum(om, OMEGA_FLOOR), np.nan),
+                                            style, label=f"{c} u₀={cv.amplitude}" + (" (blows up)" if ended else ""))
+                        if ended:
+                            ok = np.isfinite(om)
+                            ax.plot(np.array(cv.verdicts.t)[ok][-1:], om[ok][-1:], "x", color=line.get_color(), ms=7)
+            ax.set_ylim(OMEGA_FLOOR, None)
+            ax.set_title(f"γ = {g:g}, {scheme} scheme", fontsize=9)
             ax.set_xlabel("t")
+            ax.set_ylabel("Ω(u(t)) = u(0)² + ‖u‖² + ‖u_x‖²")
             ax.grid(alpha=0.3, which="both")
             ax.legend(fontsize=7)
+    fig.suptitle(f"Ω(u(t)) at the paper's cases. × = blow-up (‖u‖_L2 > 100), where a curve ends; "
+                 f"values below {OMEGA_FLOOR:g} (down to exact 0) are drawn at {OMEGA_FLOOR:g}: converged", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
 def _fig_sweep(d, path):
+    """A* against γ; censored points marked: ▲ stable at the bracket's top (A* ≥ amp_max),
+    ▼ unstable at its bottom (A* < amp_min), drawn at the bracket end they are censored by."""
     rows = [r for r in d["rows"] if r["status"] == "ok"]
     shapes = d["shapes"]
-    fig, axes = plt.subplots(1, len(shapes), figsize=(5 * len(shapes), 4), squeeze=False)
+    fig, axes = plt.subplots(1, len(shapes), figsize=(5 * len(shapes), 4.8), squeeze=False)
+    amp_min = min((r.get("amp_min", 1e-3) for r in rows), default=1e-3)
     for ax, s in zip(axes[0], shapes):
-        for c in d["ctrls"]:
-            pts = [(plants.from_spec(r["plant"]).params[0][1], r["boundary"]) for r in rows
-                   if r["shape"] == s and r["controller"] == c and r["boundary"] is not None]
-            if pts:
-                g, a = zip(*sorted(pts))
-                ax.semilogy(g, a, "o-", label=c)
+        for i, c in enumerate(d["ctrls"]):
+            color = f"C{i}"
+            sel = [r for r in rows if r["shape"] == s and r["controller"] == c]
+            g_of = {id(r): plants.from_spec(r["plant"]).params[0][1] for r in sel}
+            # the line breaks at censored γ (no number to connect)
+            pts = sorted((g_of[id(r)], r["boundary"] if r["bracket"] == "bracketed" else np.nan) for r in sel)
+            if any(np.isfinite(a) for _, a in pts):
+                g, a = zip(*pts)
+                mk, ls, ms = {"open": ("o", "-", 5), "linear": ("s", "-", 5), "gs-exact": ("D", "--", 7),
+                              "gs-table": ("o", ":", 4)}.get(c, ("o", "-", 5))
+                ax.semilogy(g, a, marker=mk, ls=ls, ms=ms, mfc="none" if c == "gs-exact" else color, color=color,
+                            label=c)
+            up = [(g_of[id(r)], r["boundary"]) for r in sel if r["bracket"] == "stable_at_max"]
+            if up:
+                g, a = zip(*up)
+                ax.semilogy(g, a, "^", color=color, ms=9, mfc="none", label=f"{c}: stable at the top (A* ≥ {a[0]:g})")
+            down = [g_of[id(r)] for r in sel if r["bracket"] == "unstable_at_min"]
+            if down:
+                ax.semilogy(down, [amp_min] * len(down), "v", color=color, ms=9, mfc="none",
+                            label=f"{c}: unstable at the bottom (A* < {amp_min:g})")
         ax.set_xlabel("γ")
-        ax.set_ylabel("boundary amplitude A*")
+        ax.set_ylabel("boundary amplitude A* (u₀ = A*·shape)")
         ax.set_title(f"shape {s} (accurate scheme n = 100, T = 10)", fontsize=9)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+        ax.set_ylim(amp_min / 2, None)
+    handles = {}
+    for ax in axes[0]:
+        for hd, lb in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lb, hd)
+    fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
@@ -211,40 +258,98 @@ def _tightened_table(d) -> list[str]:
 
 
 def _fig_theory(d, path):
-    rows = [r for r in d["rows"] if r["status"] == "ok" and r["Omega0_boundary"]]
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for c in d["ctrls"]:
-        for s in d["shapes"]:
-            pts = [(dict(plants.from_spec(r["plant"]).params)["gamma"], math.log10(r["Omega0_boundary"])) for r in rows
-                   if r["controller"] == c and r["shape"] == s]
-            if pts:
-                g, v = zip(*sorted(pts))
-                ax.plot(g, v, "o-", ms=3, label=f"empirical {c}, {s}")
-    for key, variant, color in (("theory", "printed", "k"), ("theory_tight", "tightened", "tab:red")):
-        for approach, style in (("full-kernel", "--"), ("gain-only", ":")):
-            pts = [(dict(plants.from_spec(sp).params)["gamma"], th[approach]["log10_Omega0"])
-                   for sp, th in d[key].items() if th.get("status") == "ok" and th.get(approach)]
-            if pts:
-                g, v = zip(*sorted(pts))
-                ax.plot(g, v, style, color=color, label=f"theory Ω₀, {approach}, {variant} (best c, B_ν)")
-    ax.set_xlabel("γ")
-    ax.set_ylabel("log10 Ω")
-    ax.set_title("Ω(u₀) at the empirical boundary vs the theorems' Ω₀", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=6)
+    """The gap in decades, log10 Ω(u₀ at the empirical boundary) − log10 Ω₀, per γ and
+    approach: the largest empirical Ω(u₀)* over shapes and feedback controllers (bars span
+    smallest to largest), against printed and tightened constants."""
+    rows = [r for r in d["rows"] if r["status"] == "ok" and r["Omega0_boundary"] and r["controller"] != "open"]
+    gam = sorted({dict(plants.from_spec(r["plant"]).params)["gamma"] for r in rows})
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    for ax, (key, variant) in zip(axes, (("theory", "printed"), ("theory_tight", "tightened"))):
+        for j, (approach, color) in enumerate((("full-kernel", "tab:blue"), ("gain-only", "tab:orange"))):
+            lo, hi, gs = [], [], []
+            for g in gam:
+                sp = roa_studies.spec(g)
+                th = d[key].get(sp, {})
+                best = th.get(approach) if th.get("status") == "ok" else None
+                emp = [math.log10(r["Omega0_boundary"]) for r in rows if r["plant"] == sp]
+                if best is None or not emp:
+                    continue
+                gs.append(g)
+                lo.append(min(emp) - best["log10_Omega0"])
+                hi.append(max(emp) - best["log10_Omega0"])
+            if gs:
+                off = (j - 0.5) * 0.25
+                x = np.array(gs) + off
+                ax.bar(x, np.array(hi) - np.array(lo), bottom=lo, width=0.22, color=color, alpha=0.35)
+                ax.plot(x, hi, "o-", color=color, label=f"{approach} (Theorem {'3' if approach == 'full-kernel' else '5'})")
+                for xi, v in zip(x, hi):
+                    ax.annotate(f"{v:.0f}", (xi, v), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
+        ax.set_xlabel("γ")
+        ax.set_ylabel("gap: log10 Ω(u₀)* − log10 Ω₀  [decades]")
+        ax.set_title(f"{variant} constants (best c, B_ν)", fontsize=9)
+        ax.set_xticks(gam)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_ylim(0, None)
+    fig.suptitle("How many decades the empirical region (accurate scheme, n = 100, T = 10) exceeds the guaranteed Ω₀; "
+                 "dot = largest over shapes/controllers, bar = smallest to largest", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
+def _fig_bands(d, path):
+    """Every evaluation of the scanned boundary points against the amplitude: ● stable, × unstable;
+    the band [first failure, last success] shaded where they interleave, else the bracket."""
+    res = [r for r in d["bvn"].results if r.status == "ok" and r.band is not None and r.band.lo is not None]
+    if not res:
+        return False
+    fig, axes = plt.subplots(len(res), 1, figsize=(8.5, 0.9 * len(res) + 1.2), squeeze=False)
+    for ax, r in zip(axes[:, 0], res):
+        b = r.band
+        lo_w, hi_w = (b.scan_lo, b.scan_hi) if b.scan_lo is not None else (b.lo * 0.99, b.hi * 1.01)
+        ev = [e for e in r.evaluations if lo_w * 0.999 <= e.amplitude <= hi_w * 1.001]
+        ok = [e.amplitude for e in ev if e.stable]
+        bad = [e.amplitude for e in ev if not e.stable]
+        ax.axvspan(b.lo, b.hi, color="tab:orange" if b.interleaved else "tab:gray", alpha=0.3, lw=0)
+        ax.plot(ok, [0] * len(ok), "o", color="tab:green", ms=4, label="stable")
+        ax.plot(bad, [0] * len(bad), "x", color="tab:red", ms=5, label="unstable")
+        s_ = r.point.settings
+        g = dict(plants.from_spec(r.point.plant).params)["gamma"]
+        lab = f"γ = {g:g}, {s_.scheme}" + (f" n = {s_.n}" if s_.scheme == "accurate" else
+                                           f", kernel {s_.kernel or 'notebook'}")
+        ax.set_yticks([])
+        ax.set_ylabel(lab, rotation=0, ha="right", va="center", fontsize=8)
+        ax.set_xlim(lo_w, hi_w)
+        ax.tick_params(axis="x", labelsize=7)
+        ax.text(1.01, 0.5, ("band" if b.interleaved else "bracket") + f"\n[{b.lo:.6g},\n {b.hi:.6g}]",
+                transform=ax.transAxes, fontsize=7, va="center")
+    axes[0, 0].legend(fontsize=7, loc="upper left", ncol=2)
+    axes[-1, 0].set_xlabel("amplitude A of u₀ = A (T = 10)")
+    fig.suptitle("Scanned boundaries: orange = stable and unstable amplitudes interleave (a band), "
+                 "gray = a sharp bracket", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
 def _fig_convergence(d, path):
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    for st in (d["conv_closed"], d["conv_self"]):
-        ax.loglog(st.ns, st.errors, "o-", label=st.name)
+    marks = "osD^vx"
+    for i, st in enumerate((d["conv_closed"], d["conv_self"], *d["conv_const"])):
+        ax.loglog(st.ns, st.errors, marker=marks[i % len(marks)], ls="-", mfc="none", label=st.name)
     ns = np.array(d["conv_closed"].ns, dtype=float)
     ax.loglog(ns, d["conv_closed"].errors[0] * (ns[0] / ns) ** 2, "k:", label="h² guide")
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator
+
+    all_ns = sorted({n for st in (d["conv_closed"], d["conv_self"], *d["conv_const"]) for n in st.ns})
+    ax.xaxis.set_major_locator(FixedLocator(all_ns))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xticklabels([str(n) for n in all_ns])
     ax.set_xlabel("n (h = dt = 1/n)")
-    ax.set_ylabel("max nodal error / difference")
+    ax.set_ylabel("max nodal error / successive difference")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -295,27 +400,39 @@ def _boundary_text(r) -> str:
     return f"{r.boundary:.5g}"
 
 
+def _band_text(r) -> str:
+    """The boundary of a scanned point: a band when stable and unstable amplitudes interleave."""
+    if r is None or r.status != "ok":
+        return _boundary_text(r)
+    b = r.band
+    if r.bracket != "bracketed" or b is None or b.first_failure is None or b.last_success is None:
+        return _boundary_text(r)
+    if b.interleaved:
+        return f"band [{b.first_failure:.6g}, {b.last_success:.6g}]"
+    return f"[{b.last_success:.6g}, {b.first_failure:.6g}]"
+
+
 def _n_convergence_text(d) -> list[str]:
     out = []
     for g in (3.0, 5.0):
-        acc = sorted((r for r in d["bvn"].results if r.point.settings.scheme == "accurate" and r.boundary
+        acc = sorted((r for r in d["bvn"].results if r.point.settings.scheme == "accurate" and r.band
+                      and r.band.lo is not None
                       and dict(plants.from_spec(r.point.plant).params)["gamma"] == g), key=lambda r: r.point.settings.n)
         if len(acc) >= 2:
-            vals = [r.boundary for r in acc]
-            spread = (max(vals) / min(vals) - 1) * 100
-            out.append(f"- γ = {g:g}: A* over n = {[r.point.settings.n for r in acc]} lies in "
-                       f"[{min(vals):.5g}, {max(vals):.5g}] (spread {spread:.2f} %, bisection tolerance "
-                       f"{acc[0].point.rtol * 100:g} %).")
+            los = [r.band.lo for r in acc]
+            his = [r.band.hi for r in acc]
+            spread = (max(his) / min(los) - 1) * 100
+            inter = [r.point.settings.n for r in acc if r.band.interleaved]
+            out.append(f"- γ = {g:g}: over n = {[r.point.settings.n for r in acc]} the boundary lies in "
+                       f"[{min(los):.6g}, {max(his):.6g}] (spread {spread:.2f} % of the union of the bands; "
+                       f"bisection tolerance {acc[0].point.rtol * 100:g} %, scan resolution "
+                       f"{acc[0].band.resolution * 100:.2g} %); "
+                       + (f"stable and unstable amplitudes interleave at n = {inter}." if inter else
+                          "no interleaving was found in the scan window."))
     evals = [(r, e) for r in d["bvn"].results for e in r.evaluations]
     late = max((e.blew_up_at for _, e in evals if e.blew_up_at is not None), default=None)
-    nonmono = sum(1 for r in d["bvn"].results
-                  if any(a.stable and not b.stable and b.amplitude < a.amplitude
-                         for a in r.evaluations for b in r.evaluations))
-    mono = ("none of them met a stable amplitude above an unstable one" if nonmono == 0 else
-            f"{nonmono} of them met a stable amplitude above an unstable one: stability is not monotone in "
-            "the amplitude near the boundary, so A* is only meaningful to about the spread above")
     out.append(f"- Near the boundary the runs linger before deciding: the latest blow-up among these "
-               f"{len(d['bvn'].results)} bisections (horizon 10) came at t = {_fmt(late, '.3g')}; {mono}.")
+               f"{len(d['bvn'].results)} points (horizon 10) came at t = {_fmt(late, '.3g')}.")
     return out
 
 
@@ -350,24 +467,61 @@ def _findings(d) -> list[str]:
             out.append(f"- linear, γ = 5, u₀ = {a:g}, {scheme}: blow-up at t = {_fmt(v.blew_up_at, '.4g')}, "
                        f"stable at T = 10: {v.stable[hz.index(10.0)]}.")
     for g in (3.0, 5.0):
-        acc = _boundary_of(d["bvn"], g, "accurate", n=max(r.point.settings.n or 0 for r in d["bvn"].results))
+        n_max = max(r.point.settings.n or 0 for r in d["bvn"].results)
+        acc = _boundary_of(d["bvn"], g, "accurate", n=n_max)
         pap = _boundary_of(d["bvn"], g, "paper")
-        pap_k = _boundary_of(d["bvn"], g, "paper", kernel="accurate")
+        pap_k = _boundary_of(d["bvn"], g, "paper", kernel="trapezoid")
         acc_l = [r for r in d["rows"] if r["controller"] == "linear" and r["shape"] == "const"
                  and dict(plants.from_spec(r["plant"]).params)["gamma"] == g]
         lin = acc_l[0]["boundary"] if acc_l else None
-        out.append(f"- boundary amplitude (const, T = 10), γ = {g:g}: GS on the accurate scheme "
-                   f"A* = {_fmt(acc.boundary, '.4g')} (n = {acc.point.settings.n}), on the paper scheme "
-                   f"A* = {_fmt(pap.boundary if pap else None, '.4g')} (with the project's kernel instead of the "
-                   f"notebook recursion: {_fmt(pap_k.boundary if pap_k else None, '.4g')}); linear feedback "
-                   f"(accurate, n = 100) "
-                   f"A* = {_fmt(lin, '.4g')}.")
+        out.append(f"- boundary amplitude (const, T = 10), γ = {g:g}, GS: accurate scheme (n = {n_max}, dt = h = "
+                   f"1/{n_max}, bisection to {acc.point.rtol * 100:g} %, scan resolution "
+                   f"{_fmt(acc.band.resolution * 100 if acc.band and acc.band.resolution else None, '.2g')} %): "
+                   f"**{_band_text(acc)}**; paper scheme (dt = 1e-4) {_band_text(pap)} (with the trapezoid kernel "
+                   f"instead of the notebook recursion: {_band_text(pap_k)}); linear feedback (accurate, n = 100, "
+                   f"bisection to 1 %) A* = {_fmt(lin, '.4g')}.")
+    # one number for the γ = 3 GS boundary: the other tables measure the same thing more coarsely
+    acc3 = _boundary_of(d["bvn"], 3.0, "accurate", n=max(r.point.settings.n or 0 for r in d["bvn"].results))
+    others = []
+    for label, r in (("the γ-sweep (n = 100, 1 %)", next((x for x in d["sweep"].results if x.point.controller == "gs-exact"
+                                                          and x.point.shape == "const"
+                                                          and dict(plants.from_spec(x.point.plant).params)["gamma"] == 3.0),
+                                                         None)),
+                     ("the horizon table (n = 200, 0.5 %, T = 10)", _boundary_of(d["bvh"], 3.0, "accurate", horizon=10.0))):
+        if r is not None and r.boundary is not None:
+            others.append(f"{label}: [{r.boundary:.5g}, {r.unstable_at:.5g}]")
+    if acc3 is not None and acc3.band is not None and acc3.band.lo is not None:
+        out.append(f"- the γ = 3 GS boundary, reconciled: **{_band_text(acc3)}** (accurate scheme, n = "
+                   f"{acc3.point.settings.n}, dt = 1/{acc3.point.settings.n}, T = 10, ‖u‖_L2 > 100 blow-up, "
+                   f"Ω(T) ≤ 1 % Ω(u₀)); the coarser bisections elsewhere in this report bracket the same boundary "
+                   f"at their own grid and tolerance — " + "; ".join(others) + ".")
+    bs = d["blowup"]
+    out.append(f"- blow-up criterion ‖u‖_L2 > {bs.blowup_l2:g} (grid-independent; the accurate scheme's ‖u‖ converges at "
+               f"second order): γ = {bs.gamma:g}, u₀ = {bs.amplitude:g}, {bs.controller} blows up at t = "
+               + ", ".join(f"{_fmt(t, '.4g')} (n = {n})" for n, t in zip(bs.ns, bs.t_l2))
+               + f"; the old rule Ω > {bs.blowup_omega:g} gives "
+               + ", ".join(f"{_fmt(t, '.4g')} (n = {n})" for n, t in zip(bs.ns, bs.t_omega)) + ".")
+    ab = d["above"]
+    se = [a for a in ab if a.outcome == "settled_elsewhere"]
+    verb = "most runs do not blow up but settle" if 2 * len(se) > len(ab) else \
+        ("some runs do not blow up but settle" if se else "no run settles")
+    out.append(f"- above the linear controller's γ = 3 boundary {verb} on a second "
+               f"equilibrium: " + ", ".join(
+                   f"u₀ = {a.amplitude:g}: {a.outcome.replace('_', ' ')}"
+                   + (f" (u(0, T) = {a.u0_final:.4g}, ‖u(T)‖ = {a.l2_final:.3g})" if a.outcome == 'settled_elsewhere'
+                      else (f" at t = {a.blew_up_at:.3g}" if a.blew_up_at is not None else "")) for a in ab)
+               + f" (accurate scheme, T = 10; {len(se)} of {len(ab)} settle elsewhere). 'Settled elsewhere' is its own "
+               "outcome: not converged, no blow-up, u(0, t) and ‖u‖ within 10 % of their level over the last 2 time "
+               "units, and ‖u(T)‖ ≥ ‖u₀‖.")
     j = d["jump"]
     out.append(f"- constant initial data are incompatible with the feedback: γ = {j.gamma:g}, u₀ = {j.amplitude:g} "
                f"gives u₀(1) = {j.u0_at_1:g} but U(0) = {j.U0:.4g} (jump {abs(j.u0_at_1 - j.U0):.4g}); "
-               f"max_t Ω on the grid grows with n: " + ", ".join(f"n={n}: {o:.4g}" for n, o in zip(j.ns, j.omega_max))
-               + f" (Ω(u₀) = {j.omega_initial:.4g}). The H¹ norm Ω of the theorems is infinite along these "
-               "trajectories until the jump has left the domain, so Theorems 3/5 do not apply to the paper's own cases.")
+               f"max_t Ω over t ∈ [0, 2]: " + ", ".join(f"n={n}: {o:.4g}" for n, o in zip(j.ns, j.omega_max))
+               + f" (Ω(u₀) = {j.omega_initial:.4g}; the accurate scheme's Ω is the broken H¹ norm, the jump left out, "
+               "so it converges). The true H¹ norm Ω of the theorems is infinite along these trajectories while the "
+               "jump is inside the domain, and the jump never leaves for good (it returns to x = 1 each time it "
+               "reaches x = 0, with the size the kernel's jump in ν gives it), so Theorems 3/5 do not apply to the "
+               "paper's own cases.")
     open_ok = [r for r in d["rows"] if r["controller"] == "open" and r["status"] == "ok"
                and r["bracket"] != "unstable_at_min"]
     for r in open_ok:
@@ -418,13 +572,20 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     f = out_dir / "roa_convergence.png"
     _fig_convergence(d, f)
     files.append(f)
+    f = out_dir / "roa_bands.png"
+    if _fig_bands(d, f):
+        files.append(f)
 
-    crit = "stable = no blow-up (Ω ≤ 1e8) and Ω(u(T)) ≤ 0.01·Ω(u₀)"
+    crit = ("stable = no blow-up (‖u‖_L2 ≤ 100: a grid-independent norm) and Ω(u(T)) ≤ 0.01·Ω(u₀); "
+            "a failure is *blew up*, *settled elsewhere* (on another equilibrium) or *not settled*")
     md = ["# Regions of attraction: simulation against Theorems 3 and 5", "",
           f"Generated by `workbench report roa{' --quick' if quick else ''}`. Criterion everywhere: {crit}, "
           "over the stated horizon T. Paper scheme = the notebook's Euler/upwind on 100 nodes, dt = 1e-4, "
           "notebook kernel recursion; accurate scheme = characteristics at CFL 1, trapezoid source and "
-          "boundary law, project kernel solver (second order; see the convergence section).", "",
+          "boundary law on the smooth pieces, both one-sided values kept at the node carrying the jump of the "
+          "incompatible data, kernel applied just before and after the jump reaches x = 0, project kernel solver "
+          "(second order on the paper's constant data too; see the convergence section). Every number here is "
+          "deterministic: rows of a batch run independently in the compiled loop, so threads do not change them.", "",
           "## Findings", ""] + _findings(d) + [""]
     md += ["## Open loop", "", "![open loop](roa_openloop.png)", "", "![open-loop Ω](roa_openloop_omega.png)", ""]
     for g, r in d["open"].items():
@@ -443,13 +604,28 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         for scheme in sorted({r.point.settings.scheme for r in d["bvh"].results}):
             vals = [_boundary_of(d["bvh"], g, scheme, horizon=h) for h in d["bvh_horizons"]]
             md.append(f"| {g:g} | {scheme} | " + " | ".join(_boundary_text(v) for v in vals) + " |")
-    md += ["", "| γ | scheme | kernel | n | A* (T = 10) | A* bracket |", "|---|---|---|---|---|---|"]
+    md += ["", f"Bisection to hi/lo ≤ 1 + {d['bvn'].results[0].point.rtol:g}, then {d['bvn_scan']} amplitudes evenly "
+           f"spaced over [lo·(1 − {d['bvn_width']:g}), hi·(1 + {d['bvn_width']:g})]; first failure = smallest "
+           "unstable amplitude tried, last success = largest stable one. Where first failure < last success the "
+           "stable and unstable amplitudes interleave and the boundary is that band; otherwise it lies in "
+           "[last success, first failure].", "",
+           "| γ | scheme | kernel | n | dt | bisection [lo, hi] | first failure | last success | boundary | "
+           "scan resolution | outcomes of the failures |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in d["bvn"].results:
         s_ = r.point.settings
+        b = r.band
+        outc = {}
+        for e in r.evaluations:
+            if not e.stable:
+                outc[e.outcome] = outc.get(e.outcome, 0) + 1
         md.append(f"| {dict(plants.from_spec(r.point.plant).params)['gamma']:g} | {s_.scheme} | "
-                  f"{s_.kernel or ('paper' if s_.scheme == 'paper' else 'accurate')} | {s_.n or 99} | "
-                  f"{_boundary_text(r)} | [{_fmt(r.boundary, '.5g')}, {_fmt(r.unstable_at, '.5g')}] |")
-    md += [""] + _n_convergence_text(d)
+                  f"{s_.kernel or ('notebook' if s_.scheme == 'paper' else 'trapezoid')} | {s_.n or 99} | "
+                  f"{_fmt(s_.dt if s_.scheme == 'paper' and s_.dt else (1e-4 if s_.scheme == 'paper' else 1 / s_.n), '.3g')} | "
+                  f"[{_fmt(r.boundary, '.6g')}, {_fmt(r.unstable_at, '.6g')}] | "
+                  f"{_fmt(b.first_failure if b else None, '.6g')} | {_fmt(b.last_success if b else None, '.6g')} | "
+                  f"{_band_text(r)} | {_fmt(b.resolution * 100 if b and b.resolution else None, '.2g')} % | "
+                  + ", ".join(f"{k}: {v}" for k, v in sorted(outc.items(), key=lambda kv: str(kv[0]))) + " |")
+    md += ["", "![bands](roa_bands.png)", ""] + _n_convergence_text(d)
 
     md += ["", "## Boundary amplitude against γ (accurate scheme, n = 100, T = 10, bisection to 1 %)", "",
            "![boundary vs gamma](roa_boundary_vs_gamma.png)", "", "## Empirical against theoretical Ω", "",
@@ -479,17 +655,26 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     j = d["jump"]
     md += ["", "## The compatibility jump of constant initial data", "",
            f"γ = {j.gamma:g}, u₀ = {j.amplitude:g}, {j.controller}: u₀(1) = {j.u0_at_1:g}, U(0) = {j.U0:.6g}. "
-           "max_t Ω over t ∈ [0, 2] on the accurate scheme (the increments double with n: the discrete "
-           "‖u_x‖² of a jump is ≈ jump²/h):", "", "| n | max Ω | increment over the previous n |", "|---|---|---|"]
+           "max_t Ω over t ∈ [0, 2] on the accurate scheme (broken H¹ norm: the carried jump is left out of "
+           "‖u_x‖², so the values converge with n; a scheme that smears the jump over a cell adds ≈ jump²/h):", "",
+           "| n | max Ω | increment over the previous n |", "|---|---|---|"]
     md += [f"| {n} | {o:.5g} | {_fmt(o - j.omega_max[i - 1] if i else None, '.4g')} |"
            for i, (n, o) in enumerate(zip(j.ns, j.omega_max))]
     md += ["", "## Convergence of the accurate scheme", "", "![convergence](roa_convergence.png)", ""]
-    for st in (d["conv_closed"], d["conv_self"]):
+    for st in (d["conv_closed"], d["conv_self"], *d["conv_const"]):
         md.append(f"- {st.name}: n = {list(st.ns)}, errors = {[float(f'{e:.3g}') for e in st.errors]}, "
                   f"observed orders = {[round(o, 2) for o in st.orders]}")
-    md += ["", "For constant (incompatible) initial data the nodal error is first order (the boundary quadrature "
-           "crosses the jump); what matters for the ROA is that the boundary amplitude is converged in n "
-           "(section on the grid above)."]
+    md += ["", "Constant (incompatible) initial data, the paper's cases: the jump rides on x + t = m; the scheme keeps "
+           "both one-sided values at its node, integrates the source and the boundary law over the smooth pieces, and "
+           "applies the kernel at u(0, m⁻) and at u(0, m⁺) when the jump reaches x = 0, so the state and the trace "
+           "u(0, t) self-converge at second order past two arrivals (T = 2.5; differences between successive grids "
+           "on the coarse nodes / time levels). Before this, the quadrature across the jump made these runs first "
+           "order (the γ = 5 GS boundary moved 0.034846 → 0.035052 over n = 100 … 1600)."]
+    bs = d["blowup"]
+    md += ["", "### Blow-up times against the grid", "",
+           f"γ = {bs.gamma:g}, u₀ = {bs.amplitude:g}, {bs.controller}, accurate scheme:", "",
+           f"| n | t (‖u‖_L2 > {bs.blowup_l2:g}) | t (Ω > {bs.blowup_omega:g}, the old rule) |", "|---|---|---|"]
+    md += [f"| {n} | {_fmt(a, '.4g')} | {_fmt(b, '.4g')} |" for n, a, b in zip(bs.ns, bs.t_l2, bs.t_omega)]
     f = out_dir / "roa.md"
     f.write_text("\n".join(md) + "\n")
     files.append(f)
@@ -500,8 +685,14 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                                "stable": list(c.verdicts.stable), "settle_time": c.verdicts.settle_time,
                                "blew_up_at": c.verdicts.blew_up_at} for c in d["case_verdicts"]],
             "boundary_vs_horizon": [r.to_json() for r in d["bvh"].results],
-            "boundary_vs_n": [r.to_json() for r in d["bvn"].results]}
+            "boundary_vs_n": [r.to_json() for r in d["bvn"].results],
+            "blowup_times": {"gamma": d["blowup"].gamma, "amplitude": d["blowup"].amplitude, "ns": list(d["blowup"].ns),
+                             "t_l2": list(d["blowup"].t_l2), "t_omega": list(d["blowup"].t_omega),
+                             "blowup_l2": d["blowup"].blowup_l2, "blowup_omega": d["blowup"].blowup_omega},
+            "outcomes_above_linear_gamma3": [vars(a) for a in d["above"]],
+            "convergence_constant_data": [{"name": c.name, "ns": list(c.ns), "differences": list(c.errors),
+                                           "orders": list(c.orders)} for c in d["conv_const"]]}
     f = out_dir / "roa_data.json"
-    f.write_text(json.dumps(data, allow_nan=False, indent=1))
+    f.write_text(json.dumps(data, allow_nan=False, separators=(",", ":")))
     files.append(f)
     return files

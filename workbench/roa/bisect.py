@@ -13,7 +13,7 @@ from ..errors import InputError
 from ..simulate import controllers as ctl
 from ..simulate import initial, schemes
 from ..simulate.run import simulate
-from .points import DECAY_SAMPLES, Criterion, Evaluation, PointResult, RoaPoint
+from .points import DECAY_SAMPLES, Band, Criterion, Evaluation, PointResult, RoaPoint
 
 
 # ---------------------------------------------------------------------------
@@ -41,44 +41,93 @@ def run_amplitude(point: RoaPoint, amplitude: float, plant: plants.Plant | None 
     c = point.criterion
     return simulate(plant, _controller(point), u0, scheme=s.scheme, dt=s.dt, T=c.horizon,
                     n=s.n if s.scheme == "accurate" else None,
-                    blowup_omega=c.blowup_omega, converge_fraction=c.fraction)
+                    blowup_omega=c.blowup_omega, blowup_l2=c.blowup_l2, converge_fraction=c.fraction)
 
 
-def _evaluation(amplitude: float, r) -> Evaluation:
+def _evaluation(amplitude: float, r, phase: str = "bisect") -> Evaluation:
     return Evaluation(
         amplitude=float(amplitude), stable=bool(r.converged[0]), omega_initial=float(r.omega_initial[0]),
         omega_final=_finite_or_none(r.omega_final[0]), omega_max=_finite_or_none(r.omega_max[0]),
-        blew_up_at=None if np.isnan(r.blew_up_at[0]) else float(r.blew_up_at[0]),
+        blew_up_at=None if np.isnan(r.blew_up_at[0]) else float(r.blew_up_at[0]), outcome=r.outcome(0),
+        phase=phase,
     )
+
+
+def scan_amplitudes(lo: float, hi: float, count: int, width: float) -> np.ndarray:
+    """``count`` amplitudes evenly spaced over [lo (1 - width), hi (1 + width)]."""
+    return np.linspace(lo * (1.0 - width), hi * (1.0 + width), count)
+
+
+def band_of(evaluations, tolerance: float, resolution: float | None = None, scan_lo=None, scan_hi=None) -> Band:
+    """The :class:`Band` of a set of evaluations (amplitude, stable)."""
+    fails = [e.amplitude for e in evaluations if not e.stable]
+    oks = [e.amplitude for e in evaluations if e.stable]
+    ff = min(fails) if fails else None
+    ls = max(oks) if oks else None
+    return Band(first_failure=ff, last_success=ls, interleaved=ff is not None and ls is not None and ff < ls,
+                resolution=resolution, tolerance=float(tolerance), scan_lo=scan_lo, scan_hi=scan_hi)
+
+
+def bisect_and_scan(stable, amp_min: float, amp_max: float, rtol: float, scan: int = 0, width: float = 0.01):
+    """Bracket and bisect ``stable(a) -> bool`` geometrically, then scan ``scan`` amplitudes
+    around the result (:func:`scan_amplitudes`).  Returns (bracket, lo, hi, band, calls) with
+    calls = [(amplitude, stable, phase)] in order; ``stable`` may be any function (tests use
+    synthetic stability maps)."""
+    calls = []
+
+    def ask(a, phase="bisect"):
+        ok = bool(stable(a, phase))
+        calls.append((float(a), ok, phase))
+        return ok
+
+    lo = hi = None
+    if not ask(amp_min):
+        bracket, hi = "unstable_at_min", amp_min
+    elif ask(amp_max):
+        bracket, lo = "stable_at_max", amp_max
+    else:
+        bracket, lo, hi = "bracketed", amp_min, amp_max
+        while hi / lo > 1.0 + rtol:
+            mid = math.sqrt(lo * hi)
+            if ask(mid):
+                lo = mid
+            else:
+                hi = mid
+    resolution = scan_lo = scan_hi = None
+    if bracket == "bracketed" and scan > 0:
+        amps = scan_amplitudes(lo, hi, scan, width)
+        amps = amps[(amps > 0) & (amps <= amp_max)]
+        for a in amps:
+            ask(float(a), "scan")
+        if len(amps) > 1:
+            resolution = float((amps[1] - amps[0]) / amps[len(amps) // 2])
+            scan_lo, scan_hi = float(amps[0]), float(amps[-1])
+
+    class _E:  # the band needs amplitude/stable only
+        def __init__(self, a, ok):
+            self.amplitude, self.stable = a, ok
+
+    band = band_of([_E(a, ok) for a, ok, _ in calls], rtol, resolution, scan_lo, scan_hi)
+    return bracket, lo, hi, band, calls
 
 
 def find_boundary(point: RoaPoint) -> PointResult:
     """Bisect for the stability boundary of ``point`` (failures are returned, not raised)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     evals: list[Evaluation] = []
     try:
         plant = plants.from_spec(point.plant)
         runs = {}
 
-        def stable(a: float) -> bool:
+        def stable(a: float, phase: str = "bisect") -> bool:
             r = run_amplitude(point, a, plant)
-            runs[a] = r
-            evals.append(_evaluation(a, r))
+            if phase == "bisect":
+                runs[a] = r
+            evals.append(_evaluation(a, r, phase))
             return evals[-1].stable
 
-        lo = hi = None
-        if not stable(point.amp_min):
-            bracket, hi = "unstable_at_min", point.amp_min
-        elif stable(point.amp_max):
-            bracket, lo = "stable_at_max", point.amp_max
-        else:
-            bracket, lo, hi = "bracketed", point.amp_min, point.amp_max
-            while hi / lo > 1.0 + point.rtol:
-                mid = math.sqrt(lo * hi)
-                if stable(mid):
-                    lo = mid
-                else:
-                    hi = mid
+        bracket, lo, hi, band, _ = bisect_and_scan(stable, point.amp_min, point.amp_max, point.rtol,
+                                                   point.scan, point.scan_width)
         decay_t: tuple = ()
         decay_om: tuple = ()
         om0 = None
@@ -90,10 +139,12 @@ def find_boundary(point: RoaPoint) -> PointResult:
             decay_om = tuple(float(v) if math.isfinite(v) else None for v in r.omega[0, idx])
         return PointResult(point=point, status="ok", bracket=bracket, boundary=lo, unstable_at=hi,
                            omega0_boundary=om0, evaluations=tuple(evals), decay_t=decay_t,
-                           decay_omega=decay_om, elapsed_s=time.perf_counter() - t0)
+                           decay_omega=decay_om, elapsed_s=time.perf_counter() - t0, band=band,
+                           cpu_s=time.process_time() - c0)
     except Exception as exc:  # a failed point is data, the sweep goes on
         return PointResult(point=point, status="failed", error=f"{type(exc).__name__}: {exc}",
-                           evaluations=tuple(evals), elapsed_s=time.perf_counter() - t0)
+                           evaluations=tuple(evals), elapsed_s=time.perf_counter() - t0,
+                           cpu_s=time.process_time() - c0)
 
 
 def _find_boundary_json(point: RoaPoint) -> dict:
@@ -122,6 +173,8 @@ class HorizonVerdicts:
     settle_time: float | None
     t: tuple[float, ...]
     omega: tuple[float | None, ...]
+    outcome: str = ""
+    l2: tuple[float | None, ...] = ()
 
 
 def horizon_verdicts(point: RoaPoint, amplitude: float, horizons) -> HorizonVerdicts:
@@ -129,8 +182,9 @@ def horizon_verdicts(point: RoaPoint, amplitude: float, horizons) -> HorizonVerd
     horizons = tuple(sorted(float(h) for h in horizons))
     if not horizons or horizons[0] <= 0:
         raise InputError(f"horizons must be positive numbers, got {horizons!r}")
+    c = point.criterion
     long = RoaPoint(**{**{f: getattr(point, f) for f in point.__dataclass_fields__},
-                       "criterion": Criterion(horizons[-1], point.criterion.fraction, point.criterion.blowup_omega)})
+                       "criterion": Criterion(horizons[-1], c.fraction, c.blowup_omega, c.blowup_l2)})
     r = run_amplitude(long, amplitude)
     om, t = r.omega[0], r.t
     om0 = float(r.omega_initial[0])
@@ -151,7 +205,8 @@ def horizon_verdicts(point: RoaPoint, amplitude: float, horizons) -> HorizonVerd
     idx = np.unique(np.linspace(0, len(t) - 1, 400).astype(int))
     return HorizonVerdicts(amplitude=float(amplitude), horizons=horizons, stable=tuple(stable), omega_at=tuple(at),
                            omega_initial=om0, blew_up_at=blew, settle_time=settle,
-                           t=tuple(float(v) for v in t[idx]), omega=tuple(_finite_or_none(v) for v in om[idx]))
+                           t=tuple(float(v) for v in t[idx]), omega=tuple(_finite_or_none(v) for v in om[idx]),
+                           outcome=r.outcome(0), l2=tuple(_finite_or_none(v) for v in r.l2[0, idx]))
 
 
 def decay_constant(t, omega, omega0: float, c: float) -> float | None:

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import math
+import os
+import pathlib
 from dataclasses import asdict, dataclass, field
 
 from ..errors import InputError
@@ -11,21 +15,49 @@ from ..simulate import controllers as ctl
 from ..simulate import schemes
 
 
-RESULT_VERSION = 1
+RESULT_VERSION = 2  # 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by sha256
 DECAY_SAMPLES = 200
+WEIGHTS_FILE = "weights.safetensors"  # workbench.operator.io.WEIGHTS
+
+
+@functools.lru_cache(maxsize=32)
+def _sha256_cached(path: str, mtime_ns: int, size: int) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def weights_sha256(model: str) -> str:
+    """sha256 of a checkpoint's weights (``MODEL/weights.safetensors``, or the file itself)."""
+    p = pathlib.Path(model)
+    f = p / WEIGHTS_FILE if p.is_dir() else p
+    try:
+        st = os.stat(f)
+    except OSError as exc:
+        raise InputError(f"model {model}: cannot read its weights ({exc.strerror}: {f})") from None
+    return _sha256_cached(str(f), st.st_mtime_ns, st.st_size)
 
 
 @dataclass(frozen=True)
 class Criterion:
-    """Stable = no blow-up on [0, horizon] and Ω(u(horizon)) ≤ fraction · Ω(u₀)."""
+    """Stable = no blow-up on [0, horizon] and Ω(u(horizon)) ≤ fraction · Ω(u₀).
+
+    Blow-up = ‖u‖_L2 > ``blowup_l2`` (grid-independent; see ``simulate.run``), or Ω >
+    ``blowup_omega`` when that is given (off by default).
+    """
 
     horizon: float = 10.0
     fraction: float = 1e-2
-    blowup_omega: float = 1e8
+    blowup_omega: float | None = None
+    blowup_l2: float = 100.0
 
     def __post_init__(self):
-        for name in ("horizon", "fraction", "blowup_omega"):
+        for name in ("horizon", "fraction", "blowup_omega", "blowup_l2"):
             v = getattr(self, name)
+            if v is None and name == "blowup_omega":
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise InputError(f"criterion {name} must be a positive finite number, got {v!r}")
 
@@ -41,10 +73,13 @@ class SimSettings:
     table_range: tuple[float, float] = (-1.0, 1.0)
     table_points: int = 201
     model: str | None = None  # gs-operator: checkpoint path for workbench.operator.io.load_model
+    model_sha256: str | None = None  # the weights' sha256 (filled in from ``model``): the point's identity
 
     def __post_init__(self):
         if self.model is not None and (not isinstance(self.model, str) or not self.model):
             raise InputError(f"model must be a checkpoint path (string), got {self.model!r}")
+        if self.model is not None and self.model_sha256 is None:
+            object.__setattr__(self, "model_sha256", weights_sha256(self.model))
         if self.scheme not in schemes.SCHEMES:
             raise InputError(f"scheme must be one of {', '.join(schemes.SCHEMES)}, got {self.scheme!r}")
         if self.scheme == "paper" and self.n not in (None, 99):
@@ -63,8 +98,14 @@ class RoaPoint:
     amp_min: float = 1e-3
     amp_max: float = 2.0
     rtol: float = 1e-2
+    scan: int = 0  # after bisection: this many amplitudes evenly spaced around the result
+    scan_width: float = 0.01  # ... over [lo (1 - w), hi (1 + w)]
 
     def __post_init__(self):
+        if isinstance(self.scan, bool) or not isinstance(self.scan, int) or self.scan < 0:
+            raise InputError(f"scan must be a non-negative integer, got {self.scan!r}")
+        if not (isinstance(self.scan_width, (int, float)) and 0 < self.scan_width < 0.5):
+            raise InputError(f"scan_width must lie in (0, 0.5), got {self.scan_width!r}")
         if self.controller not in ctl.CONTROLLERS:
             raise InputError(f"controller must be one of {', '.join(ctl.CONTROLLERS)}, got {self.controller!r}")
         if self.controller == "gs-operator" and self.settings.model is None:
@@ -76,8 +117,12 @@ class RoaPoint:
 
     @property
     def key(self) -> str:
-        """Identity of the point in the results file (every parameter, canonical JSON)."""
-        return json.dumps(asdict(self), sort_keys=True)
+        """Identity of the point in the results file (every parameter, canonical JSON; a model
+        enters by the sha256 of its weights, not by its path)."""
+        d = asdict(self)
+        if d["settings"].get("model_sha256"):
+            d["settings"]["model"] = None
+        return json.dumps(d, sort_keys=True)
 
 
 @dataclass(frozen=True)
@@ -88,6 +133,38 @@ class Evaluation:
     omega_final: float | None
     omega_max: float | None
     blew_up_at: float | None
+    outcome: str | None = None  # simulate's outcome: converged | blew_up | settled_elsewhere | not_settled
+    phase: str = "bisect"  # bisect | scan
+
+
+@dataclass(frozen=True)
+class Band:
+    """Where stable and unstable amplitudes meet, from every evaluation of a point.
+
+    ``first_failure`` = the smallest unstable amplitude tried, ``last_success`` = the largest
+    stable one.  ``interleaved`` when first_failure < last_success: stability is not monotone
+    there, and the boundary is the band [first_failure, last_success], not a number; else the
+    boundary lies in [last_success, first_failure].  ``resolution`` = relative spacing of the
+    scan (None without a scan), ``tolerance`` = the bisection's rtol.
+    """
+
+    first_failure: float | None
+    last_success: float | None
+    interleaved: bool
+    resolution: float | None
+    tolerance: float
+    scan_lo: float | None = None
+    scan_hi: float | None = None
+
+    @property
+    def lo(self) -> float | None:
+        vals = [v for v in (self.first_failure, self.last_success) if v is not None]
+        return min(vals) if vals else None
+
+    @property
+    def hi(self) -> float | None:
+        vals = [v for v in (self.first_failure, self.last_success) if v is not None]
+        return max(vals) if vals else None
 
 
 @dataclass(frozen=True)
@@ -109,6 +186,8 @@ class PointResult:
     decay_t: tuple[float, ...] = ()
     decay_omega: tuple[float, ...] = ()
     elapsed_s: float = 0.0
+    band: Band | None = None
+    cpu_s: float = 0.0
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -128,6 +207,7 @@ class PointResult:
             evaluations=tuple(Evaluation(**e) for e in d.get("evaluations", ())),
             decay_t=tuple(d.get("decay_t", ())), decay_omega=tuple(d.get("decay_omega", ())),
             elapsed_s=float(d.get("elapsed_s", 0.0)),
+            band=Band(**d["band"]) if d.get("band") else None, cpu_s=float(d.get("cpu_s", 0.0)),
         )
 
 

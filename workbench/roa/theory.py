@@ -64,7 +64,13 @@ def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
                "error": r.error, "bracket": r.bracket, "boundary": r.boundary, "unstable_at": r.unstable_at,
                "Omega0_boundary": r.omega0_boundary, "evaluations": len(r.evaluations),
                "horizon": p.criterion.horizon, "fraction": p.criterion.fraction, "scheme": p.settings.scheme,
-               "n": p.settings.n, "dt": p.settings.dt, "rtol": p.rtol}
+               "n": p.settings.n, "dt": p.settings.dt, "rtol": p.rtol, "blowup_l2": p.criterion.blowup_l2,
+               "amp_min": p.amp_min, "amp_max": p.amp_max}
+        b = r.band
+        row.update(band_first_failure=b.first_failure if b else None, band_last_success=b.last_success if b else None,
+                   band_interleaved=bool(b.interleaved) if b else False, band_resolution=b.resolution if b else None,
+                   outcomes_above={o: sum(1 for e in r.evaluations if not e.stable and e.outcome == o)
+                                   for o in ("blew_up", "settled_elsewhere", "not_settled")})
         th = (theory or {}).get(p.plant)
         for approach in ("full-kernel", "gain-only"):
             best = th.get(approach) if th and th.get("status") == "ok" else None
@@ -83,6 +89,16 @@ def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
     return rows
 
 
+def band_text(row: dict) -> str:
+    """'[first failure, last success] interleaved' or '[last success, first failure]' of a summary row."""
+    ff, ls = row.get("band_first_failure"), row.get("band_last_success")
+    if ff is None or ls is None:
+        return "—"
+    if row.get("band_interleaved"):
+        return f"band [{ff:.6g}, {ls:.6g}] (interleaved)"
+    return f"[{ls:.6g}, {ff:.6g}]"
+
+
 def format_table(rows: list[dict]) -> str:
     """Plain-text table of :func:`summary_rows`."""
 
@@ -90,7 +106,7 @@ def format_table(rows: list[dict]) -> str:
         return "—" if v is None else format(v, fmt)
 
     head = (f"{'plant':<22} {'shape':<10} {'controller':<9} {'bracket':<16} {'A*':>9} {'Ω(u0)*':>10} "
-            f"{'log10Ω0 FK':>10} {'log10Ω0 GO':>10} {'ratio FK':>9} {'ratio GO':>9}")
+            f"{'log10Ω0 FK':>10} {'log10Ω0 GO':>10} {'ratio FK':>9} {'ratio GO':>9}  band")
     lines = [head, "-" * len(head)]
     for r in rows:
         if r["status"] != "ok":
@@ -100,5 +116,5 @@ def format_table(rows: list[dict]) -> str:
             f"{r['plant']:<22} {r['shape']:<10} {r['controller']:<9} {r['bracket']:<16} {f(r['boundary'], '.5g'):>9} "
             f"{f(r['Omega0_boundary'], '.4g'):>10} {f(r['log10_Omega0_full-kernel'], '.2f'):>10} "
             f"{f(r['log10_Omega0_gain-only'], '.2f'):>10} {f(r['log10_ratio_full-kernel'], '.1f'):>9} "
-            f"{f(r['log10_ratio_gain-only'], '.1f'):>9}")
+            f"{f(r['log10_ratio_gain-only'], '.1f'):>9}  {band_text(r)}")
     return "\n".join(lines)

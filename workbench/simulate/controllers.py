@@ -17,8 +17,11 @@ kernel rows k̂(x_i, ν_m) used by the scheme's boundary quadrature.
                     ``model.predict``) plugs in here.
 
 ``kernel`` chooses how k is computed on the simulator grid for linear / gs-exact /
-gs-table: ``"paper"`` = the notebook's recursion (paper scheme only), ``"accurate"`` =
-the project's trapezoid solver (``workbench.kernels``).
+gs-table: ``"notebook"`` = the notebook's first-order recursion (paper scheme only; its
+default there), ``"trapezoid"`` = the project's second-order solver (``workbench.kernels``;
+the accurate scheme's default).  The older names ``"paper"`` / ``"accurate"`` are accepted
+as aliases.  Results report the kernel actually used (``SimResult.kernel_method`` and
+``controller["kernel"]``), never None for a controller that has one.
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ from ..plants import Plant
 from . import schemes
 
 CONTROLLERS = ("open", "linear", "gs-exact", "gs-table", "gs-operator")
-KERNELS = ("paper", "accurate")
+KERNELS = ("notebook", "trapezoid")
+KERNEL_ALIASES = {"paper": "notebook", "accurate": "trapezoid"}
 
 
 @dataclass(frozen=True)
@@ -43,7 +47,7 @@ class Controller:
     """A boundary feedback law (see the module docstring for the kinds)."""
 
     kind: str
-    kernel: str | None = None  # "paper" | "accurate" | None = the scheme's default
+    kernel: str | None = None  # "notebook" | "trapezoid" | None = the scheme's default
     table_range: tuple[float, float] = (-1.0, 1.0)
     table_points: int = 201
     predict: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = field(default=None, repr=False, compare=False)
@@ -52,6 +56,8 @@ class Controller:
     def __post_init__(self):
         if self.kind not in CONTROLLERS:
             raise InputError(f"controller must be one of {', '.join(CONTROLLERS)}, got {self.kind!r}")
+        if self.kernel in KERNEL_ALIASES:
+            object.__setattr__(self, "kernel", KERNEL_ALIASES[self.kernel])
         if self.kernel is not None and self.kernel not in KERNELS:
             raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {self.kernel!r}")
         if self.kind == "gs-table":
@@ -163,8 +169,14 @@ class BoundController:
         return operator_rows(self.controller, plant, self.x, nu)
 
 
+def default_kernel(scheme: str) -> str:
+    """The kernel a controller uses on ``scheme`` unless told otherwise."""
+    return "notebook" if scheme == "paper" else "trapezoid"
+
+
 def solve_rows(beta_rows: np.ndarray, method: str, h: float) -> np.ndarray:
-    if method == "paper":
+    method = KERNEL_ALIASES.get(method, method)
+    if method == "notebook":
         return schemes.paper_kernel(beta_rows)
     return schemes.accurate_kernel(beta_rows, h)
 
@@ -203,9 +215,9 @@ def interpolate(x: np.ndarray, g: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 def bind(ctrl: Controller, plant: Plant, scheme: str, x: np.ndarray) -> BoundController:
     """Precompute what the controller needs on the grid ``x`` of ``scheme``."""
-    method = ctrl.kernel or ("paper" if scheme == "paper" else "accurate")
-    if method == "paper" and scheme != "paper":
-        raise InputError("kernel='paper' (the notebook's recursion) exists only on the paper scheme's grid")
+    method = ctrl.kernel or default_kernel(scheme)
+    if method == "notebook" and scheme != "paper":
+        raise InputError("kernel='notebook' (the notebook's recursion) exists only on the paper scheme's grid")
     h = x[1] - x[0]
     if ctrl.kind == "open":
         return BoundController(ctrl, method, Mode.OPEN, x)

@@ -35,11 +35,20 @@ def plot_trajectory(result, path, r: int = 0, title: str = "") -> None:
     ax2.set_xlabel("t")
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=8)
-    fig.suptitle(title or f"{result.plant['name']} {result.plant['params']} — {result.controller['kind']}, "
-                 f"{result.scheme} scheme")
+    fig.suptitle(title or default_title(result, r))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def default_title(result, r: int = 0) -> str:
+    """'chebyshev (gamma = 3, amplitude = 5): gs-exact, paper scheme, kernel notebook — converged'."""
+    params = result.plant.get("params", {})
+    items = params.items() if isinstance(params, dict) else params
+    ptxt = ", ".join(f"{k} = {v:g}" if isinstance(v, (int, float)) else f"{k} = {v}" for k, v in items)
+    kern = result.kernel_method if result.kernel_method not in ("none", None) else "no kernel"
+    return (f"{result.plant.get('name', 'plant')} ({ptxt}): {result.controller['kind']}, {result.scheme} scheme, "
+            f"kernel {kern} — {result.outcome(r).replace('_', ' ')}")
 
 
 def plot_omega(curves, path, title: str = "", ylabel: str = "Ω(u(t))") -> None:

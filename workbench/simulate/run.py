@@ -12,15 +12,29 @@ Two engines compute the same discrete scheme:
                controllers open, linear, gs-exact, gs-table).
 * ``auto``   — numba when it applies, numpy otherwise.
 
-Blow-up is a result, not an exception: a trajectory whose Ω becomes non-finite or exceeds
-``blowup_omega`` is stopped and its time is recorded in ``blew_up_at`` (NaN = no blow-up).
-``converged`` = no blow-up and Ω(u(T)) ≤ ``converge_fraction`` · Ω(u₀).
+Blow-up is a result, not an exception.  The criterion is grid-independent: a trajectory
+is stopped as blown up when ‖u‖_L2 (trapezoid rule; it converges with the grid, jumps
+included) exceeds ``blowup_l2`` (default 100, 30× the norm of the second equilibrium
+‖u‖ ≈ 3.08 of γ = 3) or any number becomes non-finite; ``blowup_omega`` (an Ω threshold,
+off by default) can be added, but Ω sees jumps through ‖u_x‖² and is grid-dependent on the
+paper scheme.  The time is recorded in ``blew_up_at`` (NaN = no blow-up).
+``converged`` = no blow-up and Ω(u(T)) ≤ ``converge_fraction`` · Ω(u₀).  ``outcome`` names
+one of ``converged``, ``blew_up``, ``settled_elsewhere`` and ``not_settled``; settled
+elsewhere = neither converged nor blown up, u(0, t) and ‖u(t)‖ within 10 % of their level
+over the last 2 time units, and ‖u(T)‖ ≥ ‖u₀‖ (another equilibrium: above the linear
+controller's γ = 3 boundary most runs end at u(0) ≈ -3.985, ‖u‖ ≈ 3.02).
+
+Long runs: the compiled loop runs in chunks of a fraction of a second, with a progress
+bar on stderr for runs of more than a few seconds; with ``interruptible=True`` a Ctrl-C
+stops between chunks and the result so far comes back with ``interrupted = True`` (the
+CLI exits 130).  More than ``max_steps`` steps (default 10⁷) are refused up front.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +47,12 @@ from . import schemes
 ENGINES = ("auto", "numba", "numpy")
 DEFAULT_DT = {"paper": 1e-4}
 MAX_RECORDS = 2000
+DEFAULT_MAX_STEPS = 10_000_000
+DEFAULT_BLOWUP_L2 = 100.0
+OUTCOMES = ("converged", "blew_up", "settled_elsewhere", "not_settled")
+STATIONARY_TOL = 0.1  # "settled elsewhere": relative spread of u(0,t) and ‖u‖ over the last window
+STATIONARY_WINDOW = 2.0
+_CHUNK_SECONDS = 0.25
 
 
 @dataclass(frozen=True)
@@ -44,6 +64,7 @@ class SimResult:
     is the boundary value U(t) = u(1,t); ``states`` (only with ``record_state``) is
     u(x_i, t_j).  Entries after a blow-up are NaN.  ``omega_max`` is the max over every
     step (not only recorded ones); ``effort`` is ∫₀ᵀ U(t)² dt (rectangle rule).
+    ``jump_final`` is the jump carried by the accurate scheme at T (node ``jump_node``).
     """
 
     x: np.ndarray
@@ -73,6 +94,11 @@ class SimResult:
     steps_done: np.ndarray
     converge_fraction: float
     blowup_omega: float
+    blowup_l2: float = DEFAULT_BLOWUP_L2
+    jump_final: np.ndarray | None = None
+    jump_node: int | None = None
+    interrupted: bool = False
+    wall_s: float = 0.0
 
     @property
     def converged(self) -> np.ndarray:
@@ -83,6 +109,49 @@ class SimResult:
     def batch(self) -> int:
         return self.u_initial.shape[0]
 
+    @property
+    def l2_initial(self) -> np.ndarray:
+        h = float(self.x[1] - self.x[0])
+        return np.sqrt(np.maximum(schemes.l2_squared(self.u_initial, h), 0.0))
+
+    @property
+    def settle_time(self) -> np.ndarray:
+        """Per row: the last recorded time with Ω > fraction·Ω(u₀) (0 if never), i.e. the run
+        is below the threshold for good after it; NaN if it blew up or is above at T."""
+        out = np.full(self.batch, np.nan)
+        for r in range(self.batch):
+            if not self.converged[r]:
+                continue
+            om = self.omega[r]
+            above = np.nonzero(~(om <= self.converge_fraction * self.omega_initial[r]))[0]
+            out[r] = float(self.t[above[-1]]) if above.size else 0.0
+        return out
+
+    def stationary(self, r: int) -> bool:
+        """u(0, t) and ‖u(t)‖ stay within STATIONARY_TOL of their level (relative to it) over the
+        last STATIONARY_WINDOW time units (a quarter of the run if shorter)."""
+        T_end = float(self.t[-1])
+        sel = self.t >= T_end - min(STATIONARY_WINDOW, 0.25 * T_end)
+        if np.sum(sel) < 3:
+            return False
+        for arr in (self.u_boundary[r, sel], self.l2[r, sel]):
+            if not np.all(np.isfinite(arr)):
+                return False
+            level = abs(float(np.mean(arr)))
+            if not float(np.max(arr) - np.min(arr)) <= STATIONARY_TOL * level:
+                return False
+        return True
+
+    def outcome(self, r: int = 0) -> str:
+        """``converged`` | ``blew_up`` | ``settled_elsewhere`` | ``not_settled`` (module docstring)."""
+        if not np.isnan(self.blew_up_at[r]) or not np.isfinite(self.omega_final[r]):
+            return "blew_up"
+        if self.converged[r]:
+            return "converged"
+        if self.stationary(r) and self.l2_final[r] >= self.l2_initial[r]:
+            return "settled_elsewhere"
+        return "not_settled"
+
     def summary(self, r: int = 0) -> dict:
         """JSON-ready verdict of trajectory ``r`` (non-finite numbers become None)."""
 
@@ -92,23 +161,47 @@ class SimResult:
 
         return {
             "converged": bool(self.converged[r]),
+            "outcome": self.outcome(r),
+            "settle_time": num(self.settle_time[r]),
             "Omega_initial": num(self.omega_initial[r]),
             "Omega_final": num(self.omega_final[r]),
             "Omega_max": num(self.omega_max[r]),
             "L2_final": num(self.l2_final[r]),
+            "u0_final": num(self.u_final[r, 0]),
             "effort": num(self.effort[r]),
             "blew_up_at": num(self.blew_up_at[r]) if not np.isnan(self.blew_up_at[r]) else None,
             "T": self.T,
             "dt": self.dt,
             "steps": self.steps,
+            "steps_done": int(self.steps_done[r]),
+            "interrupted": bool(self.interrupted),
+            "wall_s": float(self.wall_s),
             "scheme": self.scheme,
             "engine": self.engine,
-            "kernel": self.kernel_method,
+            "kernel": None if self.kernel_method == "none" else self.kernel_method,  # = controller["kernel"]
             "controller": self.controller,
             "plant": self.plant,
             "converge_fraction": self.converge_fraction,
-            "blowup_omega": self.blowup_omega,
+            "blowup_l2": self.blowup_l2,
+            "blowup_omega": num(self.blowup_omega),
         }
+
+    def save(self, path, r: int = 0, states_every: int | None = None) -> None:
+        """Write row ``r`` to ``path`` (.npz): t, u0 = u(0,t), U, L2, Omega, x, and with
+        ``states_every`` the state u(x, t) every that many records (decimated); plus a JSON
+        summary under ``summary``.  ``numpy.load(path)`` reads it back (no pickle)."""
+        import json
+
+        arrays = {"t": self.t, "u0": self.u_boundary[r], "U": self.control[r], "L2": self.l2[r],
+                  "Omega": self.omega[r], "x": self.x, "u_initial": self.u_initial[r], "u_final": self.u_final[r]}
+        if states_every is not None:
+            if self.states is None:
+                raise InputError("saving u needs a run with record_state=True")
+            arrays["u"] = self.states[r, ::states_every]
+            arrays["t_u"] = self.t[::states_every]
+        arrays["summary"] = np.array(json.dumps(self.summary(r), default=str))
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
 
 
 # ---------------------------------------------------------------------------
@@ -167,6 +260,10 @@ def _compiled_beta(plant: Plant):
     return fam.compiled_code, fam.compiled_params(plant)
 
 
+def step_count(T: float, dt: float) -> int:
+    return max(1, int(math.ceil(T / dt - 1e-9)))
+
+
 # ---------------------------------------------------------------------------
 # Entry point
 # ---------------------------------------------------------------------------
@@ -184,15 +281,20 @@ def simulate(
     engine: str = "auto",
     record_every: int | None = None,
     record_state: bool = False,
-    blowup_omega: float = 1e8,
+    blowup_omega: float | None = None,
+    blowup_l2: float = DEFAULT_BLOWUP_L2,
     converge_fraction: float = 1e-2,
     progress: bool = False,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    interruptible: bool = False,
 ) -> SimResult:
     """Simulate the closed loop from the rows of ``u0`` (values on ``schemes.grid(scheme, n)``).
 
     ``dt`` defaults to 1e-4 for ``paper`` and must equal h = 1/n for ``accurate`` (CFL = 1;
-    ``n`` defaults to 100).  Runs ceil(T/dt) steps; the final time is ``result.T``.
+    ``n`` defaults to 100).  Runs ceil(T/dt) steps (at most ``max_steps``); the final time
+    is ``result.T``.  Blow-up: ‖u‖ > ``blowup_l2`` (or Ω > ``blowup_omega`` when given).
     """
+    wall0 = time.perf_counter()
     if not isinstance(plant, Plant):
         raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
     if isinstance(controller, str):
@@ -205,10 +307,18 @@ def simulate(
     h = float(x[1] - x[0])
     dt = _check_dt(scheme, dt, h)
     T = _positive("T", T)
-    blowup_omega = _positive("blowup_omega", blowup_omega)
+    blowup_l2 = _positive("blowup_l2", blowup_l2)
+    blowup_omega = math.inf if blowup_omega is None else _positive("blowup_omega", blowup_omega)
     converge_fraction = _positive("converge_fraction", converge_fraction)
+    if not converge_fraction < 1.0:
+        raise InputError(f"converge_fraction must lie in (0, 1), got {converge_fraction!r}")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise InputError(f"max_steps must be a positive integer, got {max_steps!r}")
     u = _check_u0(u0, len(x))
-    nsteps = max(1, int(math.ceil(T / dt - 1e-9)))
+    if T / dt > max_steps + 1:
+        raise InputError(f"T={T:g} at dt={dt:g} needs {T / dt:.4g} steps, above the cap max_steps = {max_steps} "
+                         f"(--max-steps raises it)")
+    nsteps = step_count(T, dt)
     if record_every is None:
         record_every = max(1, int(math.ceil(nsteps / MAX_RECORDS)))
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
@@ -232,68 +342,124 @@ def simulate(
         "blew": np.full(m, np.nan),
         "omega_max": np.zeros(m),
         "effort": np.zeros(m),
-        "u_final": np.zeros_like(u),
+        "u_final": u.copy(),
         "steps_done": np.zeros(m, dtype=np.int64),
+        "jump": np.zeros(m),
     }
-    args = dict(scheme=scheme, x=x, h=h, dt=dt, nsteps=nsteps, stride=record_every, blowup=blowup_omega)
-    if use_numba:
-        _run_numba(u, bound, compiled, out, progress=progress, **args)
-    else:
-        _run_numpy(u, bound, plant, out, progress=progress, **args)
+    xr = x[None, :]
 
-    omega_final = schemes.omega(out["u_final"], h)
-    l2_final = np.sqrt(np.maximum(schemes.l2_squared(out["u_final"], h), 0.0))
+    def beta_at(nu):
+        return plant.beta(xr, nu[:, None])
+
+    def kernel_at(nu, b):
+        return bound.kernel(nu, b, plant)
+
+    # step 0: the record of u₀, and the jump the feedback puts at x = 1 (accurate scheme)
+    if scheme == "accurate":
+        k = kernel_at(u[:, 0], beta_at(u[:, 0]))
+        U0 = np.zeros(m) if k is None else schemes.trapezoid_boundary(k, u, h, end=u[:, -1])  # u(1⁻, 0) = u₀(1)
+        out["jump"][:] = schemes.initial_jump(u, U0)
+    else:
+        U0 = u[:, -1]
+    om0 = schemes.omega(u, h)
+    _record_numpy(out, np.arange(m), 0, u, U0, h, None, None)
+    out["omega_max"][:] = om0
+    args = dict(scheme=scheme, x=x, h=h, dt=dt, nsteps=nsteps, stride=record_every, blowup_l2=blowup_l2,
+                blowup_omega=blowup_omega, progress=progress)
+    interrupted = False
+    try:
+        if use_numba:
+            _run_numba(u, bound, compiled, out, **args)
+        else:
+            _run_numpy(bound, out, beta_at, kernel_at, **args)
+    except KeyboardInterrupt:
+        if not interruptible:
+            raise
+        interrupted = True
+    done = int(np.max(out["steps_done"])) if interrupted else nsteps
+    if interrupted:
+        n_keep = done // record_every + 1
+        for key in ("rec_omega", "rec_l2", "rec_u0", "rec_U"):
+            out[key] = out[key][:, :n_keep]
+        out["rec_state"] = out["rec_state"][:, :n_keep] if record_state else out["rec_state"]
+        n_rec = n_keep
+
+    J = schemes.jump_node(done, len(x) - 1) if scheme == "accurate" else None
+    Dj = out["jump"] if scheme == "accurate" else None
+    omega_final = schemes.omega(out["u_final"], h, J, Dj)
+    # a row that blew up at step k carries the jump of step k: recompute with its own node
+    if scheme == "accurate":
+        for r in np.nonzero(out["steps_done"] != done)[0]:
+            Jr = schemes.jump_node(int(out["steps_done"][r]), len(x) - 1)
+            omega_final[r] = schemes.omega(out["u_final"][r:r + 1], h, Jr, out["jump"][r:r + 1])[0]
+    l2_final = np.sqrt(np.maximum(schemes.l2_squared(out["u_final"], h, J, Dj), 0.0))
     with np.errstate(invalid="ignore"):
         l2_final = np.where(np.isfinite(omega_final), l2_final, np.nan)
+    method = (bound.kernel_method if bound.mode in (ctl.Mode.FIXED, ctl.Mode.SOLVED, ctl.Mode.TABLE)
+              else ("operator" if bound.mode is ctl.Mode.OPERATOR else "none"))
+    desc = controller.describe()
+    desc["kernel"] = method if method not in ("none",) else None
     return SimResult(
-        x=x, t=np.arange(n_rec) * record_every * dt, dt=dt, T=nsteps * dt, steps=nsteps,
+        x=x, t=np.arange(n_rec) * record_every * dt, dt=dt, T=done * dt, steps=done,
         record_every=int(record_every), scheme=scheme, engine="numba" if use_numba else "numpy",
-        kernel_method=(bound.kernel_method if bound.mode in (ctl.Mode.FIXED, ctl.Mode.SOLVED, ctl.Mode.TABLE)
-                       else ("operator" if bound.mode is ctl.Mode.OPERATOR else "none")),
-        controller=controller.describe(), plant=plant.describe(),
+        kernel_method=method, controller=desc, plant=plant.describe(),
         u_initial=u, u_final=out["u_final"], omega=out["rec_omega"], l2=out["rec_l2"],
         u_boundary=out["rec_u0"], control=out["rec_U"],
         states=out["rec_state"] if record_state else None,
-        omega_initial=schemes.omega(u, h), omega_max=out["omega_max"], omega_final=omega_final,
+        omega_initial=om0, omega_max=out["omega_max"], omega_final=omega_final,
         l2_final=l2_final, effort=out["effort"], blew_up_at=out["blew"], steps_done=out["steps_done"],
-        converge_fraction=converge_fraction, blowup_omega=blowup_omega,
+        converge_fraction=converge_fraction, blowup_omega=blowup_omega, blowup_l2=blowup_l2,
+        jump_final=out["jump"] if scheme == "accurate" else None, jump_node=J, interrupted=interrupted,
+        wall_s=time.perf_counter() - wall0,
     )
 
 
 def _progress(total: int, enabled: bool, desc: str):
     from tqdm import tqdm
 
-    return tqdm(total=total, disable=not enabled, file=sys.stderr, desc=desc, leave=False)
+    # shown only for runs that last more than a couple of seconds
+    return tqdm(total=total, disable=not enabled, file=sys.stderr, desc=desc, leave=False, delay=2.0,
+                unit="step", unit_scale=True)
 
 
-def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blowup, progress):
+def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blowup_l2, blowup_omega, progress):
     from . import _compiled as cc
 
     code, p = compiled
     theta = np.arccos(x)
-    method = 0 if bound.kernel_method == "paper" else 1
+    method = 0 if bound.kernel_method == "notebook" else 1
     empty1 = np.zeros(1)
     empty2 = np.zeros((2, 1))
-    fixed = bound.fixed if bound.fixed is not None else empty1
+    fixed = np.ascontiguousarray(bound.fixed if bound.fixed is not None else empty1, dtype=float)
     tnu = bound.table_nu if bound.table_nu is not None else np.zeros(2)
     table = bound.table if bound.table is not None else empty2
-    m = u.shape[0]
-    chunk = max(1, min(m, 8))
-    with _progress(m, progress and m > 1, f"simulate {scheme}/{bound.controller.kind}") as bar:
-        for r0 in range(0, m, chunk):
-            r1 = min(m, r0 + chunk)
-            cc.run_loop(0 if scheme == "paper" else 1, u[r0:r1], x, theta, code, p, int(bound.mode), method,
-                        np.ascontiguousarray(fixed, dtype=float), tnu, table, dt, h, nsteps, stride, blowup,
-                        out["rec_omega"][r0:r1], out["rec_l2"][r0:r1], out["rec_u0"][r0:r1], out["rec_U"][r0:r1],
-                        out["rec_state"][r0:r1], out["blew"][r0:r1], out["omega_max"][r0:r1],
-                        out["effort"][r0:r1], out["u_final"][r0:r1], out["steps_done"][r0:r1])
-            bar.update(r1 - r0)
+    state = out["u_final"]  # advanced in place
+    sch = 0 if scheme == "paper" else 1
+    import threading
+
+    parallel = state.shape[0] > 1 and threading.current_thread() is threading.main_thread()
+    kernel = cc.run_chunk if parallel else cc.run_chunk_serial
+    k0 = 0
+    chunk = 256
+    with _progress(nsteps, progress, f"simulate {scheme}/{bound.controller.kind}") as bar:
+        while k0 < nsteps and np.any(np.isnan(out["blew"])):
+            k1 = min(nsteps, k0 + chunk)
+            t0 = time.perf_counter()
+            kernel(sch, state, out["jump"], x, theta, code, p, int(bound.mode), method, fixed, tnu, table,
+                         dt, h, k0, k1, stride, blowup_l2, blowup_omega,
+                         out["rec_omega"], out["rec_l2"], out["rec_u0"], out["rec_U"], out["rec_state"],
+                         out["blew"], out["omega_max"], out["effort"], out["steps_done"])
+            el = time.perf_counter() - t0
+            bar.update(k1 - k0)
+            k0 = k1
+            # aim at chunks of about _CHUNK_SECONDS (Ctrl-C and the progress bar act between chunks)
+            chunk = int(min(max(chunk * min(4.0, _CHUNK_SECONDS / max(el, 1e-6)), 64), 10_000_000))
 
 
-def _record_numpy(out, rows, j, u, U, h):
-    om = schemes.omega(u, h)
+def _record_numpy(out, rows, j, u, U, h, J, D):
+    om = schemes.omega(u, h, J, D)
     with np.errstate(invalid="ignore"):
-        l2 = np.sqrt(schemes.l2_squared(u, h))
+        l2 = np.sqrt(schemes.l2_squared(u, h, J, D))
     out["rec_omega"][rows, j] = om
     out["rec_l2"][rows, j] = l2
     out["rec_u0"][rows, j] = u[:, 0]
@@ -302,19 +468,13 @@ def _record_numpy(out, rows, j, u, U, h):
         out["rec_state"][rows, j] = u
 
 
-def _run_numpy(u, bound, plant, out, *, scheme, x, h, dt, nsteps, stride, blowup, progress):
-    m, n1 = u.shape
+def _run_numpy(bound, out, beta_at, kernel_at, *, scheme, x, h, dt, nsteps, stride, blowup_l2, blowup_omega,
+               progress):
+    m = out["u_final"].shape[0]
     rows = np.arange(m)
-    state = u.copy()
-    _record_numpy(out, rows, 0, state, state[:, -1], h)
-    out["omega_max"][:] = schemes.omega(state, h)
-    out["u_final"][:] = state
-    xr = x[None, :]
-
-    def beta_at(nu):
-        return plant.beta(xr, nu[:, None])
-
-    bar = _progress(nsteps, progress and nsteps >= 2000, f"simulate {scheme}/{bound.controller.kind} (numpy)")
+    state = out["u_final"].copy()
+    D = out["jump"].copy()
+    bar = _progress(nsteps, progress, f"simulate {scheme}/{bound.controller.kind} (numpy)")
     with bar, np.errstate(over="ignore", invalid="ignore"):
         for step in range(nsteps):
             if rows.size == 0:
@@ -322,28 +482,31 @@ def _run_numpy(u, bound, plant, out, *, scheme, x, h, dt, nsteps, stride, blowup
             if scheme == "paper":
                 nu = state[:, 0]
                 b = beta_at(nu)
-                k = bound.kernel(nu, b, plant)
+                k = kernel_at(nu, b)
                 U = np.zeros(len(rows)) if k is None else schemes.paper_boundary(k, state, h)
                 new = schemes.paper_step(state, b, U, dt, h)
+                J = None
+                Dr = None
             else:
-                new, b_new, v_new = schemes.accurate_interior(state, beta_at, h)
-                k = bound.kernel(v_new, b_new, plant)
-                U = np.zeros(len(rows)) if k is None else schemes.trapezoid_boundary(k, new, h)
-                new[:, -1] = U
+                new, D, J, U = schemes.accurate_step(state, D, step, beta_at, kernel_at, h)
+                Dr = D
             state = new
             done = step + 1
             out["effort"][rows] += dt * U * U
-            om = schemes.omega(state, h)
+            om = schemes.omega(state, h, J, Dr)
+            l2sq = schemes.l2_squared(state, h, J, Dr)
             out["omega_max"][rows] = np.fmax(out["omega_max"][rows], np.where(np.isfinite(om), om, -np.inf))
-            bad = ~(om <= blowup)
+            bad = ~((l2sq <= blowup_l2 * blowup_l2) & (om <= blowup_omega))
             out["u_final"][rows] = state
             out["steps_done"][rows] = done
+            out["jump"][rows] = D
             if done % stride == 0:
                 keep = ~bad
-                _record_numpy(out, rows[keep], done // stride, state[keep], U[keep], h)
+                _record_numpy(out, rows[keep], done // stride, state[keep], U[keep], h, J,
+                              None if Dr is None else Dr[keep])
             if np.any(bad):
                 out["blew"][rows[bad]] = done * dt
                 rows = rows[~bad]
                 state = state[~bad]
+                D = D[~bad]
             bar.update(1)
-

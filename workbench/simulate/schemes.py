@@ -33,17 +33,31 @@ boundary law are second order: the control law eq. `U_def` is the trapezoid rule
 
     U (1 - h k_0/2) = h [ ½ k_n u_0 + Σ_{j=1}^{n-1} k_{n-j} u_j ],   k = k(·, u_0⁺).
 
-The scheme is second order for initial data compatible with the feedback
-(u_0(1) = U(0) and smooth); for incompatible data (e.g. a constant initial condition, the
-paper's cases) the exact solution has a jump travelling with speed 1, and the boundary
-quadrature across that jump limits the nodal error to first order.
+Incompatible data (u₀(1) ≠ U(0), e.g. the paper's constant initial conditions) make the
+exact solution jump across the characteristic x + t = 1; the jump keeps its size D (the
+source is the same on both sides), reaches x = 0 at t = 1, where u(0, t) and hence the
+kernel and U jump, which starts the next jump at x = 1; so jumps ride on x + t = m and hit
+x = 0 at integer times.  At CFL 1 they sit on nodes, and the scheme keeps both one-sided
+values there: after step k the jump is at node J = n - (k mod n), ``u[J]`` holds the older
+(left) value and D = right - left is carried separately.  Quadratures over [0, 1] (the
+control law, ‖u‖²) are trapezoid rules on the two smooth pieces, i.e. node J enters with
+the mean u[J] + D/2; when the jump reaches x = 0 (t = m) the boundary law is applied to
+u(·, m) (whose limit at y = 0⁺ is the newer value u(0, m⁺)) with the kernel at u(0, m⁻)
+and at u(0, m⁺) = u(0, m⁻) + D, giving U(m⁻), U(m⁺) and the new
+jump D' = U(m⁺) - U(m⁻) at node n (U(m⁺), like U(0⁺), integrates the left limit
+u(1⁻) = U(m⁻), resp. u₀(1), at the end node: an explicit rule); the source integral of the next step starts from
+u(0, m⁺).  With the one-sided values the scheme is second order on incompatible data as
+well (``studies.convergence``, ``tests/test_simulate.py``); for compatible data D = O(h²).
 
 Diagnostics (eq. `u_norm_def`), for the piecewise-linear interpolant of the nodes:
 
     Ω(u) = u²(0) + ‖u‖² + ‖u_x‖²,   ‖u‖² by the trapezoid rule,
     ‖u_x‖² = Σ_i (u_{i+1} - u_i)²/h.
 
-For a discontinuous solution ‖u_x‖² is infinite; its discrete value grows like jump²/h.
+On the accurate scheme a carried jump is left out of ‖u_x‖² (the broken H¹ norm: the
+cells on either side use their own one-sided value), so Ω converges with the grid; the
+true H¹ norm of a discontinuous solution is infinite (the jump's cell would add D²/h).
+The paper scheme smears the jump over a few cells and has no such split.
 """
 
 from __future__ import annotations
@@ -99,10 +113,21 @@ def paper_boundary(kappa: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
     return h * np.einsum("mi,mi->m", kappa[:, ::-1], u)
 
 
-def trapezoid_boundary(k: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
-    """U solving U = h[½ k_n u_0 + Σ_{j=1}^{n-1} k_{n-j} u_j + ½ k_0 U] (u_n is not used)."""
+def trapezoid_boundary(k: np.ndarray, u: np.ndarray, h: float, J: int | None = None,
+                       D: np.ndarray | None = None, end: np.ndarray | None = None) -> np.ndarray:
+    """U solving U = h[½ k_n u_0 + Σ_{j=1}^{n-1} k_{n-j} u_j + ½ k_0 U] (u_n is not used).
+
+    With a jump D at node 1 ≤ J ≤ n-1 (``u[:, J]`` the left value) the rule runs on the two
+    smooth pieces: the node enters with the mean, i.e. + ½ k_{n-J} D.  With a jump at
+    x = 1 (t = 0, or just after the jump reached x = 0) the end term uses the left limit
+    ``end`` = u(1⁻) instead of U, and the rule is explicit.
+    """
     n = u.shape[1] - 1
     s = 0.5 * k[:, n] * u[:, 0] + np.einsum("mj,mj->m", k[:, n - 1 : 0 : -1], u[:, 1:n])
+    if J is not None and D is not None and 1 <= J <= n - 1:
+        s = s + 0.5 * k[:, n - J] * D
+    if end is not None:
+        return h * (s + 0.5 * k[:, 0] * end)
     return h * s / (1.0 - 0.5 * h * k[:, 0])
 
 
@@ -145,16 +170,68 @@ def accurate_interior(u: np.ndarray, beta_at, h: float) -> tuple[np.ndarray, np.
 # ---------------------------------------------------------------------------
 
 
-def omega(u: np.ndarray, h: float) -> np.ndarray:
-    """Ω(u) = u²(0) + ‖u‖² + ‖u_x‖² (eq. `u_norm_def`) of the piecewise-linear interpolant."""
+def _has_jump(u: np.ndarray, J, D) -> bool:
+    return J is not None and D is not None and 1 <= J <= u.shape[1] - 2
+
+
+def omega(u: np.ndarray, h: float, J: int | None = None, D: np.ndarray | None = None) -> np.ndarray:
+    """Ω(u) = u²(0) + ‖u‖² + ‖u_x‖² (eq. `u_norm_def`) of the piecewise-linear interpolant
+    (broken H¹ norm across a carried jump D at node J: module docstring)."""
     u = np.atleast_2d(u)
     with np.errstate(over="ignore", invalid="ignore"):
-        return u[:, 0] ** 2 + l2_squared(u, h) + np.sum(np.diff(u, axis=1) ** 2, axis=1) / h
+        dx2 = np.sum(np.diff(u, axis=1) ** 2, axis=1)
+        if _has_jump(u, J, D):
+            uL = u[:, J]
+            dx2 = dx2 + (u[:, J + 1] - uL - D) ** 2 - (u[:, J + 1] - uL) ** 2
+        return u[:, 0] ** 2 + l2_squared(u, h, J, D) + dx2 / h
 
 
-def l2_squared(u: np.ndarray, h: float) -> np.ndarray:
-    """‖u‖² by the trapezoid rule."""
+def l2_squared(u: np.ndarray, h: float, J: int | None = None, D: np.ndarray | None = None) -> np.ndarray:
+    """‖u‖² by the trapezoid rule (on the two pieces across a carried jump D at node J)."""
     u = np.atleast_2d(u)
     with np.errstate(over="ignore", invalid="ignore"):
         sq = u * u
-        return h * (np.sum(sq, axis=1) - 0.5 * (sq[:, 0] + sq[:, -1]))
+        s = np.sum(sq, axis=1) - 0.5 * (sq[:, 0] + sq[:, -1])
+        if _has_jump(u, J, D):
+            uL = u[:, J]
+            s = s + 0.5 * ((uL + D) ** 2 - uL**2)
+        return h * s
+
+
+def jump_node(step: int, n: int) -> int:
+    """Node of the carried jump after ``step`` steps of the accurate scheme (n at t = 0)."""
+    return n - (step % n)
+
+
+def initial_jump(u: np.ndarray, U0: np.ndarray) -> np.ndarray:
+    """D = U(0⁺) - u₀(1): the jump the feedback puts at x = 1 at t = 0 (0 when compatible)."""
+    return np.asarray(U0, dtype=float) - u[:, -1]
+
+
+def accurate_step(state: np.ndarray, D: np.ndarray, step: int, beta_at, kernel_at, h: float):
+    """One step of the accurate scheme from step ``step`` with the carried jump ``D``.
+
+    ``kernel_at(nu, beta_rows)`` gives the controller's kernel rows (None = open loop).
+    Returns (new state, new D, J after the step, U(t+h)); at an arrival of the jump at x = 0
+    U is U(t+h⁺) and the state's node 0 holds u(0, t+h⁺) (module docstring).
+    """
+    n = state.shape[1] - 1
+    new, b_new, v_new = accurate_interior(state, beta_at, h)
+    J = n - (step % n) - 1
+    m = state.shape[0]
+    if J >= 1:
+        k = kernel_at(v_new, b_new)
+        U = np.zeros(m) if k is None else trapezoid_boundary(k, new, h, J, D)
+        new[:, -1] = U
+        return new, D, J, U
+    vp = v_new + D
+    new[:, 0] = vp  # u(y, m) for y > 0 is the newer side: its limit at y = 0 is u(0, m⁺)
+    k = kernel_at(v_new, b_new)
+    if k is None:
+        Um = Up = np.zeros(m)
+    else:
+        Um = trapezoid_boundary(k, new, h)  # kernel at u(0, m⁻)
+        Up = trapezoid_boundary(kernel_at(vp, beta_at(vp)), new, h, end=Um)  # u(1⁻, m⁺) = U(m⁻)
+    new[:, 0] = vp
+    new[:, -1] = Um
+    return new, Up - Um, n, Up

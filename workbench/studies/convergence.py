@@ -12,6 +12,13 @@ simulator.  With w₀(x) = (1-x)³ cos 2x the data are C²-compatible with w(1, 
 Nonlinear case.  For the Chebyshev plant there is no closed form; :func:`self_convergence`
 measures successive differences on the common coarse nodes (observed order
 log₂(d₁/d₂)).
+
+The paper's own data.  Constant initial conditions u₀ = A are incompatible with the
+feedback (u₀(1) = A ≠ U(0)): the solution jumps across x + t = m and u(0, t) jumps at
+t = m.  :func:`constant_data_convergence` runs them past two arrivals of the jump at x = 0
+(T = 2.5) and measures self-convergence of the state on the coarse nodes (the jump node
+holds the older one-sided value on every grid) or of the trace u(0, t) on the coarse
+time levels.
 """
 
 from __future__ import annotations
@@ -87,3 +94,25 @@ def self_convergence(plant, u0_fn, controller: str = "gs-exact", ns=(50, 100, 20
     diffs = [float(np.max(np.abs(c0 - c1))) for c0, c1 in zip(coarse[:-1], coarse[1:])]
     orders = tuple(float(np.log2(d0 / d1)) for d0, d1 in zip(diffs[:-1], diffs[1:]))
     return ConvergenceStudy(name or f"self-convergence, {controller}", ns[:-1], tuple(diffs), orders)
+
+
+def constant_data_convergence(gamma: float = 3.0, amplitude: float = 0.3, controller: str = "gs-exact",
+                              ns=(50, 100, 200, 400), T: float = 2.5, norm: str = "state") -> ConvergenceStudy:
+    """Self-convergence on u₀ = A for the Chebyshev plant (``norm``: ``state`` = max over the
+    coarse nodes at T, ``trace`` = max over the coarse time levels of u(0, t))."""
+    ns = tuple(ns)
+    if any(b != 2 * a for a, b in zip(ns[:-1], ns[1:])):
+        raise InputError(f"ns must double at each step, got {ns}")
+    if norm not in ("state", "trace"):
+        raise InputError(f"norm must be 'state' or 'trace', got {norm!r}")
+    p = plants.chebyshev(gamma)
+    vals = []
+    for n in ns:
+        r = simulate(p, controller, np.full(n + 1, float(amplitude)), scheme="accurate", n=n, T=T,
+                     record_every=n // ns[0])
+        vals.append(r.u_final[0, :: n // ns[0]] if norm == "state" else r.u_boundary[0])
+    diffs = [float(np.max(np.abs(a - b))) for a, b in zip(vals[:-1], vals[1:])]
+    orders = tuple(float(np.log2(d0 / d1)) for d0, d1 in zip(diffs[:-1], diffs[1:]))
+    what = "u(·, T)" if norm == "state" else "u(0, t)"
+    return ConvergenceStudy(f"constant data u₀ = {amplitude:g}, γ = {gamma:g}, {controller}, T = {T:g}, {what}",
+                            ns[:-1], tuple(diffs), orders)

@@ -83,18 +83,75 @@ def boundary_vs_horizon(gammas, horizons, settings_list, controller: str = "gs-e
 
 
 def boundary_vs_n(gammas, ns, controller: str = "gs-exact", shape: str = "const", rtol: float = 2e-3,
-                  workers: int | None = None, include_paper: bool = True) -> roa.RoaResult:
+                  workers: int | None = None, include_paper: bool = True, scan: int = 0,
+                  scan_width: float = 0.005) -> roa.RoaResult:
     """Bisection boundary on the accurate scheme for each grid n (is the ROA converged in n?),
-    and on the paper scheme with its own and with the project's kernel."""
-    pts = [roa.RoaPoint(spec(g), shape, controller, settings=roa.SimSettings("accurate", n), rtol=rtol)
+    and on the paper scheme with its own and with the project's kernel; with ``scan`` > 0 a
+    fine scan around each result turns it into a band (``roa.Band``)."""
+    kw = dict(rtol=rtol, scan=scan, scan_width=scan_width)
+    pts = [roa.RoaPoint(spec(g), shape, controller, settings=roa.SimSettings("accurate", n), **kw)
            for g in gammas for n in ns]
     if include_paper:
-        pts += [roa.RoaPoint(spec(g), shape, controller, settings=PAPER_SETTINGS, rtol=rtol) for g in gammas]
+        pts += [roa.RoaPoint(spec(g), shape, controller, settings=PAPER_SETTINGS, **kw) for g in gammas]
         # the paper scheme with the project's kernel: separates the kernel recursion's error
         # from the scheme's numerical diffusion
-        pts += [roa.RoaPoint(spec(g), shape, controller, settings=roa.SimSettings("paper", None, kernel="accurate"),
-                             rtol=rtol) for g in gammas]
+        pts += [roa.RoaPoint(spec(g), shape, controller, settings=roa.SimSettings("paper", None, kernel="trapezoid"),
+                             **kw) for g in gammas]
     return roa.roa_sweep(pts, workers=workers)
+
+
+@dataclass(frozen=True)
+class BlowupStudy:
+    """Blow-up time of one case against n under the ‖u‖_L2 criterion and the old Ω > 1e8 rule."""
+
+    gamma: float
+    amplitude: float
+    controller: str
+    ns: tuple[int, ...]
+    t_l2: tuple[float | None, ...]
+    t_omega: tuple[float | None, ...]
+    blowup_l2: float
+    blowup_omega: float
+
+
+def blowup_time_study(gamma: float = 3.0, amplitude: float = 0.39, controller: str = "gs-exact",
+                      ns=(100, 200, 400, 800), T: float = 10.0, blowup_l2: float = 100.0,
+                      blowup_omega: float = 1e8) -> BlowupStudy:
+    p = plants.chebyshev(gamma)
+    tl, to = [], []
+    for n in ns:
+        u0 = np.full(n + 1, amplitude)
+        a = simulate(p, controller, u0, scheme="accurate", n=n, T=T, blowup_l2=blowup_l2)
+        b = simulate(p, controller, u0, scheme="accurate", n=n, T=T, blowup_l2=1e300, blowup_omega=blowup_omega)
+        tl.append(None if np.isnan(a.blew_up_at[0]) else float(a.blew_up_at[0]))
+        to.append(None if np.isnan(b.blew_up_at[0]) else float(b.blew_up_at[0]))
+    return BlowupStudy(gamma, amplitude, controller, tuple(ns), tuple(tl), tuple(to), blowup_l2, blowup_omega)
+
+
+@dataclass(frozen=True)
+class OutcomeRow:
+    amplitude: float
+    outcome: str
+    u0_final: float | None
+    l2_final: float | None
+    blew_up_at: float | None
+
+
+def outcomes_above(gamma: float = 3.0, controller: str = "linear", amplitudes=(0.42, 0.45, 0.5, 0.6, 0.8),
+                   n: int = 200, T: float = 10.0) -> list[OutcomeRow]:
+    """What runs above a boundary do: blow up, or settle on another equilibrium."""
+    p = plants.chebyshev(gamma)
+    u0 = np.array([np.full(n + 1, a) for a in amplitudes])
+    r = simulate(p, controller, u0, scheme="accurate", n=n, T=T)
+
+    def fin(v):
+        v = float(v)
+        return v if np.isfinite(v) else None
+
+    return [OutcomeRow(float(a), r.outcome(i), fin(r.u_final[i, 0]) if r.outcome(i) != "blew_up" else None,
+                       fin(r.l2_final[i]) if r.outcome(i) != "blew_up" else None,
+                       None if np.isnan(r.blew_up_at[i]) else float(r.blew_up_at[i]))
+            for i, a in enumerate(amplitudes)]
 
 
 @dataclass(frozen=True)
@@ -113,13 +170,16 @@ class JumpStudy:
 
 def jump_study(gamma: float = 3.0, amplitude: float = 0.37, controller: str = "gs-exact",
                ns=(100, 200, 400, 800), T: float = 2.0) -> JumpStudy:
+    """max_t Ω against n.  The accurate scheme carries the jump with both one-sided values and
+    its Ω is the broken H¹ norm (the jump left out), so max Ω converges; the true H¹ norm of
+    the solution is infinite while the jump is inside the domain."""
     plant = plants.chebyshev(gamma)
     n_ref = ns[-1]
     x = schemes.grid("accurate", n_ref)
     u0 = np.full((1, n_ref + 1), amplitude)
     bound = ctl.bind(ctl.Controller(controller), plant, "accurate", x)
     k = bound.kernel(np.array([amplitude]), plant.beta(x[None, :], np.array([[amplitude]])), plant)
-    U0 = float(schemes.trapezoid_boundary(k, u0, 1.0 / n_ref)[0])
+    U0 = float(schemes.trapezoid_boundary(k, u0, 1.0 / n_ref, end=u0[:, -1])[0])
     oms = []
     for n in ns:
         r = simulate(plant, controller, np.full(n + 1, amplitude), scheme="accurate", n=n, T=T)
