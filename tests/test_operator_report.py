@@ -12,4 +12,25 @@ def test_operator_report_quick(tmp_path, monkeypatch):
     assert "notebook" in md and "sobolev-normalised" in md and "| k_xnu |" in md
     assert (tmp_path / "operator_kernels.png").stat().st_size > 1000
     assert (tmp_path / "operator_sobolev.png").stat().st_size > 1000
-    assert len(files) == 3
+    assert len(files) >= 3 and (tmp_path / "speedup.md").exists() and (tmp_path / "speedup.json").exists()
+    assert "Table I" in (tmp_path / "speedup.md").read_text()
+
+
+def test_report_index_headline_and_placeholders(tmp_path):
+    """reports/README.md: rows from the summaries that exist, marked placeholders for the others."""
+    import json
+
+    from workbench.commands.report import write_index
+
+    (tmp_path / "operator.md").write_text("# x\n")
+    (tmp_path / "operator_kernels.png").write_bytes(b"png")
+    (tmp_path / "operator_summary.json").write_text(json.dumps({
+        "committed": {"notebook": {"path": "models/paper_notebook", "test_mse_k": 2.1e-3, "fresh_mse_true_k": 40.0}},
+        "paper_test_mse": 2.04e-3, "target_gap_mse": 39.2}))
+    (tmp_path / "roa_summary.json").write_text(json.dumps({"headline": [["γ = 3 boundary", "0.37", "vs Ω₀"]]}))
+    text = write_index(tmp_path).read_text()
+    assert "2.100e-03" in text and "39.2" in text
+    assert "| roa | γ = 3 boundary | 0.37 | vs Ω₀ |" in text
+    assert text.count("**PLACEHOLDER**") == 2  # certificate and proofs
+    assert "[operator](operator.md)" in text and "[operator_kernels.png](operator_kernels.png)" in text
+    assert "constants | (not written yet)" in text

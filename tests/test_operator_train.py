@@ -82,3 +82,37 @@ def test_bad_training_input(tiny_data):
         TrainConfig(loss="l1")
     with pytest.raises(ValueError, match="epochs"):
         TrainConfig(epochs=0)
+
+
+def test_cheap_evaluation_and_optimizers(tiny_data):
+    """Derivative test MSEs only every full_eval_every epochs; evaluation and the Adam variant
+    do not change what is learned beyond rounding."""
+    a = train(CFG, tiny_data, TrainConfig(epochs=6, batch_size=10, full_eval_every=3, save_every=6), progress=False)
+    h = a.history
+    assert len(h["test_mse_k"]) == 6 and h["full_eval_epoch"] == [3, 6]
+    assert len(h["test_mse_k_nu"]) == len(h["test_mse_k_x"]) == 2
+    b = train(CFG, tiny_data, TrainConfig(epochs=6, batch_size=10, full_eval_every=1, save_every=6), progress=False)
+    assert b.history["full_eval_epoch"] == list(range(1, 7))
+    assert a.history["test_mse_k"] == b.history["test_mse_k"]  # evaluation never changes the training
+    assert a.history["test_mse_k_nu"][-1] == b.history["test_mse_k_nu"][-1]
+    c = train(CFG, tiny_data, TrainConfig(epochs=6, batch_size=10, optimizer="loop", save_every=6), progress=False)
+    assert c.history["test_mse_k"][-1] == pytest.approx(a.history["test_mse_k"][-1], rel=1e-3)
+    assert "history" in a.model.metadata and len(a.model.metadata["history"]["test_mse_k"]) == 6
+    with pytest.raises(ValueError):
+        TrainConfig(optimizer="sgd")
+
+
+def test_reversed_output_training(tiny_data):
+    """output_reversed=True (the notebook's flipped targets): predict() still returns natural order."""
+    import dataclasses
+
+    rev = dataclasses.replace(CFG, output_reversed=True)
+    res = train(rev, tiny_data, TrainConfig(epochs=30, batch_size=10, lr=3e-3, step_size=15), progress=False)
+    _, te = tiny_data.split(0.1, 0)
+    k = res.model.predict(tiny_data.beta[te], tiny_data.nu[te])
+    nat = train(CFG, tiny_data, TrainConfig(epochs=30, batch_size=10, lr=3e-3, step_size=15), progress=False)
+    k_nat = nat.model.predict(tiny_data.beta[te], tiny_data.nu[te])
+    err_rev = np.mean((k - tiny_data.k[te]) ** 2)
+    err_nat = np.mean((k_nat - tiny_data.k[te]) ** 2)
+    assert err_rev == pytest.approx(res.history["test_mse_k"][-1], rel=1e-3)  # history is in natural units
+    assert err_rev < 3 * err_nat + 1e-9 and res.model.metadata["input_layout"]["name"] == "paper-notebook"

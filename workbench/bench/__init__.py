@@ -1,6 +1,7 @@
 """Benchmarks: commands that print a table (never timed assertions in tests).
 
-A benchmark module exposes ``run(quick: bool) -> str`` returning the table as text.
+A benchmark module exposes ``run(quick: bool) -> str`` returning the table as text, and
+optionally ``run_json(quick: bool) -> dict`` for ``workbench bench NAME --json``.
 ``BENCHES`` maps ``workbench bench NAME`` to its module.
 """
 
@@ -9,4 +10,6 @@ BENCHES: dict[str, str] = {
     "constants": "workbench.bench.constants",
     "operator": "workbench.bench.operator",
     "simulate": "workbench.bench.simulate",
+    "certify": "workbench.bench.certify",
+    "speedup": "workbench.bench.speedup",
 }

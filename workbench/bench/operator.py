@@ -1,20 +1,27 @@
-"""``workbench bench operator``: paper-configuration training, and time per kernel prediction.
+"""``workbench bench operator``: training speed (epochs/s, time to the paper's MSE) and time per prediction.
 
-Part 1 trains the paper's DeepONet (branch [101, 512, 256, 256], trunk [1, 128, 256], ReLU,
-282,625 parameters) on the paper's data (100 γ × 200 ν = 20,000 pairs, solver targets)
-with the paper's settings (Adam 1e-3, wd 1e-4, StepLR 50/0.5, batch 100, 500 epochs,
-90/10 split), on ``torch.set_num_threads(2)``.  The paper: ≈200 s on an RTX 3090
-(0.40 s/epoch), train/test MSE 1.96e-3 / 2.04e-3 (its notebook's targets).
-The trained model is saved to ``.workbench-cache/operator/paper-model`` (the ``operator``
-report reads it when ``WORKBENCH_OPERATOR_MODEL`` points there).
+Part 1 — training speed of the paper's DeepONet (branch [101, 512, 256, 256], trunk
+[1, 128, 256], ReLU, 282,625 parameters, batch 100, 180 batches per epoch) on this CPU,
+one variant at a time on the same batches: Adam as torch runs it on CPU by default (a
+Python loop over the 12 parameter tensors), ``foreach`` (multi-tensor) and ``fused`` (one
+kernel); batches gathered by fancy indexing vs one gather per epoch (contiguous slices,
+what :func:`workbench.operator.train.train` does); 1 vs 2 torch threads; and (full size
+only) ``torch.compile`` of the loss, with its compile time.  Each variant runs a slice of
+an epoch twice (interleaved), the faster repeat is scaled to a whole epoch.
 
-Part 2 times one kernel computation at n = 100 … 10⁴ grid points (the paper's Table
+Part 2 — the paper's run: 500 epochs on the notebook's targets with the project's
+defaults (fused Adam, contiguous batches, 1 thread), test MSE per epoch, and the time to
+the first epoch at or below the paper's 2.04e-3 (the paper: ≈200 s on an RTX 3090, 0.40
+s/epoch).  ``--quick`` trains 3 epochs on 200 samples and reads the full run from the
+committed network's sidecar (``models/paper_notebook/model.json``) instead.
+
+Part 3 — time one kernel computation at n = 100 … 10⁴ grid points (the paper's Table
 `tab:nopspeedups`): the network (β at its 100 sensors, trunk at the n points; and with
 the trunk features cached for a fixed grid, which is what a simulator does) against the
-project's FFT solver (:func:`workbench.kernels.kernel_from_samples`), its O(n²) direct
-substitution and the notebook's recursion (the paper's "analytical" column).
+project's FFT solver, its O(n²) direct substitution and the notebook's recursion.  The
+side-by-side Table I with errors is ``workbench bench speedup``.
 
-Timings are medians of repeated runs on this machine's shared CPU cores: pessimistic.
+Timings are on this machine's shared CPU cores, with the load average printed: pessimistic.
 """
 
 from __future__ import annotations
@@ -28,10 +35,13 @@ import torch
 from .. import kernels, plants
 from .kernels import notebook_loop  # the published loop, built-in sum
 from ..operator import data as D
-from ..operator.model import OperatorModel, count_parameters, paper_config
+from ..operator.model import DeepONet, OperatorModel, count_parameters, paper_config
 from ..operator.train import TrainConfig, train
 
 MODEL_DIR = pathlib.Path(".workbench-cache") / "operator" / "paper-model"
+PAPER_S_PER_EPOCH = 0.40
+PAPER_TEST_MSE = 2.04e-3
+COMMITTED = pathlib.Path(__file__).resolve().parents[2] / "models" / "paper_notebook"
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -44,46 +54,179 @@ def _median_time(fn, repeats: int) -> float:
     return float(np.median(ts))
 
 
+def _speed_variants(data, quick: bool) -> list[tuple[str, float, str]]:
+    """(variant, seconds per 180-batch epoch, note) on the same batches of ``data``."""
+    from ..operator.train import _Tensors
+
+    cfg = paper_config()
+    tr, _ = data.split(0.1, 0)
+    T = _Tensors(data, tr, cfg.nu_index)
+    t = torch.from_numpy(data.grid.astype(np.float32)).reshape(-1, 1)
+    nb = min(len(T) // 100, 8 if quick else 45)
+    perm = torch.from_numpy(np.random.default_rng(0).permutation(len(T)))
+
+    def one(impl: dict, contiguous: bool, threads: int, compiled: bool = False) -> tuple[float, float]:
+        torch.set_num_threads(threads)
+        torch.manual_seed(0)
+        net = DeepONet(cfg)
+        opt = torch.optim.Adam(net.parameters(), lr=1e-3, weight_decay=1e-4, **impl)
+
+        def lossf(u, y):
+            return torch.mean((net(u, t) - y) ** 2)
+
+        lf = torch.compile(lossf) if compiled else lossf
+        t0 = time.perf_counter()
+        for w in range(2):  # warm-up (and compilation)
+            opt.zero_grad(set_to_none=True)
+            lf(T.u[perm[w * 100:(w + 1) * 100]], T.y["k"][perm[w * 100:(w + 1) * 100]]).backward()
+            opt.step()
+        warm = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        if contiguous:  # once per epoch: counted once, not scaled with the batches
+            U, Y = T.u[perm], T.y["k"][perm]
+        gather = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for i in range(nb):
+            if contiguous:
+                u, y = U[i * 100:(i + 1) * 100], Y[i * 100:(i + 1) * 100]
+            else:
+                b = perm[i * 100:(i + 1) * 100]
+                u, y = T.u[b], T.y["k"][b]
+            opt.zero_grad(set_to_none=True)
+            lf(u, y).backward()
+            opt.step()
+        return (time.perf_counter() - t0) / nb * 180 + gather, warm
+
+    variants = [
+        ("Adam, torch's CPU default (per-tensor loop), gathered batches, 1 thread", {"foreach": False}, False, 1, False),
+        ("Adam foreach, gathered batches, 1 thread", {"foreach": True}, False, 1, False),
+        ("Adam fused, gathered batches, 1 thread", {"fused": True}, False, 1, False),
+        ("Adam fused, contiguous batches, 1 thread (train.py default)", {"fused": True}, True, 1, False),
+        ("Adam fused, contiguous batches, 2 threads", {"fused": True}, True, 2, False),
+    ]
+    if not quick:
+        variants.append(("Adam fused, contiguous, 1 thread, torch.compile(loss)", {"fused": True}, True, 1, True))
+    best: dict[str, tuple[float, float]] = {}
+    for _ in range(2):  # interleaved repeats: the load on a shared machine drifts
+        for name, impl, contiguous, threads, compiled in variants:
+            sec, warm = one(impl, contiguous, threads, compiled)
+            if name not in best or sec < best[name][0]:
+                best[name] = (sec, warm if name not in best else max(warm, best[name][1]))
+    out = []
+    for name, *_rest in variants:
+        sec, warm = best[name]
+        out.append((name, sec, f"compile {warm:.0f} s" if "compile" in name else ""))
+    # the per-epoch test evaluation (2,000 pairs): all four terms (tangents) vs k alone
+    from ..operator.data import TARGETS
+    from ..operator.train import _evaluate_split
+
+    torch.set_num_threads(1)
+    _, te = data.split(0.1, 0)
+    Te = _Tensors(data, te, cfg.nu_index)
+    torch.manual_seed(0)
+    net = DeepONet(cfg).eval()
+    ones = {q: 1.0 for q in TARGETS}
+    with torch.no_grad():
+        t_all = _median_time(lambda: _evaluate_split(net, Te, t, ("k",), ones, want=TARGETS), 3)
+        t_k = _median_time(lambda: _evaluate_split(net, Te, t, ("k",), ones, want=("k",)), 3)
+    out.append(("per-epoch test evaluation, all four terms (before: every epoch)", t_all, "added to each epoch"))
+    out.append(("per-epoch test evaluation, k only (now; all terms every 10 epochs)", t_k, "added to each epoch"))
+    return out
+
+
+def _committed_run() -> dict | None:
+    import json
+
+    path = COMMITTED / "model.json"
+    if not path.exists():
+        return None
+    meta = json.loads(path.read_text())
+    return meta.get("metadata", meta)
+
+
+def _secs(v) -> str:
+    return "never" if v is None else f"{v:.0f} s"
+
+
+def _run_summary(history: dict, seconds: float, epochs: int) -> dict:
+    mse = history["test_mse_k"]
+    first = next((i for i, v in enumerate(mse) if v <= PAPER_TEST_MSE), None)
+    near = next((i for i, v in enumerate(mse) if v <= 1.05 * PAPER_TEST_MSE), None)
+    per = seconds / max(1, epochs)
+    return {"epochs": epochs, "seconds": seconds, "s_per_epoch": per, "final_test_mse": mse[-1],
+            "final_train_loss": history["train_loss"][-1], "first_epoch_at_paper_mse": None if first is None else first + 1,
+            "seconds_to_paper_mse": None if first is None else (first + 1) * per,
+            "first_epoch_within_5pct": None if near is None else near + 1,
+            "seconds_to_within_5pct": None if near is None else (near + 1) * per}
+
+
 def _training(quick: bool) -> tuple[str, OperatorModel]:
+    import os
+
     if quick:
-        dcfg = D.DataConfig(n_gamma=10, n_nu=20)
+        dcfg = D.DataConfig(n_gamma=10, n_nu=20, targets="notebook")
         tcfg = TrainConfig(epochs=3, batch_size=100)
     else:
-        dcfg = D.DataConfig()
+        dcfg = D.DataConfig(targets="notebook")
         tcfg = TrainConfig()
+    load0 = os.getloadavg()
     t0 = time.perf_counter()
     data = D.generate(dcfg)
     t_data = time.perf_counter() - t0
-    # Thread count: on this 2-core machine, shared with other engineers, a 2-thread OpenMP
-    # pool stalls whenever the other core is busy (each small matmul waits for the
-    # descheduled thread): measured 2.25 s vs 0.71 s per epoch, and 16 s vs 3 s under
-    # heavy load.  So train on 1 thread; a 1-epoch trial on each count is reported.
-    per_epoch = {}
-    for threads in (1, 2):
-        torch.set_num_threads(threads)
-        trial = train(paper_config(), data, TrainConfig(epochs=1), progress=False)
-        per_epoch[threads] = trial.seconds
-    best = 1
-    torch.set_num_threads(best)
+    full_data = data if not quick else D.generate(D.DataConfig(targets="notebook"))
+    speeds = _speed_variants(full_data, quick)
+    torch.set_num_threads(1)
     res = train(paper_config(), data, tcfg, out_dir=None if quick else MODEL_DIR)
     h = res.history
-    lines = [
-        f"training (paper configuration{' — QUICK: 200 samples, 3 epochs' if quick else ''}; torch threads = {best})",
-        "",
-        "| quantity | this machine (2 shared CPU cores) | paper (RTX 3090) |",
-        "|---|---|---|",
-        f"| parameters | {count_parameters(res.model.net):,} | 282,625 |",
-        f"| samples (train/test) | {len(data) - round(0.1 * len(data))}/{round(0.1 * len(data))} | 18,000/2,000 |",
-        f"| data generation (solver targets, cached after the first run) | {t_data:.1f} s | — |",
-        f"| training time | {res.seconds:.1f} s ({res.epochs} epochs) | ≈200 s |",
-        f"| time per epoch | {res.seconds / max(1, res.epochs - res.resumed_from):.2f} s | 0.40 s |",
-        f"| time per epoch, 1-epoch trial on 1 / 2 threads | {per_epoch[1]:.2f} s / {per_epoch[2]:.2f} s | — |",
-        f"| final train MSE (k) | {h['train_loss'][-1]:.3e} | 1.96e-3 (notebook targets) |",
-        f"| final test MSE (k) | {h['test_mse_k'][-1]:.3e} | 2.04e-3 (notebook targets) |",
-        f"| test MSE k_ν / k_x / k_xν (not trained) | {h['test_mse_k_nu'][-1]:.3e} / {h['test_mse_k_x'][-1]:.3e} / {h['test_mse_k_xnu'][-1]:.3e} | — |",
-    ]
-    first = next((i for i, v in enumerate(h["test_mse_k"]) if v <= 2.04e-3), None)
-    lines.append(f"| first epoch with test MSE ≤ 2.04e-3 | {'never' if first is None else first + 1} | — |")
+    evals = [x for x in speeds if x[0].startswith("per-epoch test evaluation")]
+    speeds = [x for x in speeds if x not in evals]
+    base = speeds[0][1] + evals[0][1]  # torch's default Adam with the old every-epoch full evaluation
+    speeds_best = min(((n, sec + evals[1][1]) for n, sec, _ in speeds), key=lambda v: v[1])
+    lines = [f"training speed, paper configuration, one 180-batch epoch (batch 100) on the 20,000-pair data; "
+             f"load average at start {tuple(round(v, 2) for v in load0)} on {os.cpu_count()} cores",
+             "", "the optimisation steps of one epoch, per variant:", "",
+             "| variant | s / epoch (steps) | epochs / s | vs torch default | 500 epochs | note |", "|---|---|---|---|---|---|"]
+    for name, sec, note in speeds:
+        lines.append(f"| {name} | {sec:.3f} | {1 / sec:.3g} | {speeds[0][1] / sec:.2f}× | {500 * sec / 60:.1f} min | {note} |")
+    lines += ["", "plus the test evaluation each epoch:", "", "| evaluation | s / epoch |", "|---|---|"]
+    lines += [f"| {name} | {sec:.3f} |" for name, sec, _ in evals]
+    full_old, full_new = base, speeds_best[1]
+    lines += ["", f"whole epoch, before (torch's default Adam, gathered batches, full evaluation every epoch): {full_old:.3f} s; "
+              f"now (best variant + k-only evaluation): {full_new:.3f} s — {full_old / full_new:.2f}× faster, "
+              f"500 epochs in {500 * full_new / 60:.1f} min"]
+    lines += ["", f"the paper: {PAPER_S_PER_EPOCH} s/epoch on an RTX 3090 (≈200 s for 500 epochs)", ""]
+    if quick:
+        run = _committed_run()
+        label = f"committed run ({COMMITTED.name}, read from its sidecar)"
+        summ = None
+        if run is not None and "history" in run:
+            r = run["result"]
+            summ = _run_summary(run["history"], r["seconds"], r["epochs"])
+    else:
+        label = "this run"
+        summ = _run_summary(h, res.seconds, res.epochs)
+    lines += [f"the paper's run: 500 epochs on the notebook's targets ({label}; this bench's own "
+              f"{'3-epoch smoke run' if quick else 'run'}: {res.seconds:.1f} s, data {t_data:.1f} s)", "",
+              "| quantity | this machine (2 shared CPU cores) | paper (RTX 3090) |", "|---|---|---|",
+              f"| parameters | {count_parameters(res.model.net):,} | 282,625 |"]
+    if summ is not None:
+        lines += [
+            f"| training time | {summ['seconds']:.0f} s ({summ['epochs']} epochs) | ≈200 s |",
+            f"| time per epoch | {summ['s_per_epoch']:.2f} s | 0.40 s |",
+            f"| epochs per second | {1 / summ['s_per_epoch']:.3g} | 2.5 |",
+            f"| final train loss / test MSE (k) | {summ['final_train_loss']:.3e} / {summ['final_test_mse']:.3e} | 1.96e-3 / 2.04e-3 |",
+            f"| first epoch with test MSE ≤ 2.04e-3 | {summ['first_epoch_at_paper_mse'] or 'never'} | ≈450 |",
+            f"| time to the paper's MSE | {_secs(summ['seconds_to_paper_mse'])} | ≈180 s |",
+            f"| first epoch / time to within 5 % of it (≤ 2.14e-3) | {summ['first_epoch_within_5pct'] or 'never'} / "
+            f"{_secs(summ['seconds_to_within_5pct'])} | — |",
+            f"| the same at this bench's fastest variant ({speeds_best[0]}: {speeds_best[1]:.3f} s/epoch) | "
+            f"{_secs(None if summ['first_epoch_within_5pct'] is None else summ['first_epoch_within_5pct'] * speeds_best[1])} "
+            f"(to within 5 %), {500 * speeds_best[1]:.0f} s for 500 epochs | ≈200 s |",
+        ]
+    else:
+        lines.append("| (no committed run with a history found) | — | — |")
+    lines.append(f"| test MSE k_ν / k_x / k_xν of this run (not trained) | {h['test_mse_k_nu'][-1]:.3e} / "
+                 f"{h['test_mse_k_x'][-1]:.3e} / {h['test_mse_k_xnu'][-1]:.3e} | — |")
     return "\n".join(lines), res.model
 
 

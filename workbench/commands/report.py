@@ -1,4 +1,16 @@
-"""``workbench report [NAME ...]``: write the reports (default: all) into ``reports/``."""
+"""``workbench report [NAME ...]``: write the reports (default: all) into ``reports/``, and the index.
+
+``reports/README.md`` is the index: one table of headline numbers, then a link to every
+report and every figure in the folder.  The headline rows come from small JSON files the
+reports write next to their Markdown, read here if present:
+
+* ``constants_summary.json`` (report ``constants``): ε*, Ω₀ per approach and variant;
+* ``operator_summary.json`` (report ``operator``): the committed networks' test MSE;
+* ``speedup.json`` (written with report ``operator``): Table I and the equal-accuracy times;
+* ``certificate_summary.json``, ``proofs_summary.json``, ``roa_summary.json``: any report may
+  write ``<name>_summary.json`` = ``{"headline": [[quantity, value, note], ...]}``; its rows
+  are shown as they are.  Until those exist the index shows a marked placeholder row.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +23,17 @@ import time
 from ..errors import InputError
 from ..report import REPORTS
 
+# reports whose headline rows are written by their owners (placeholders until then)
+PLACEHOLDERS = {
+    "certificate": "certificate verdicts (PASS / FAIL / UNDECIDED per network and approach)",
+    "proofs": "lemma checks (verdict counts)",
+    "roa": "ROA boundaries against Ω₀ (per γ and approach)",
+}
+EXTRA_PAGES = ("speedup", "certificate")  # Markdown pages written by another report module or job
+
 
 def register(sub) -> None:
-    p = sub.add_parser("report", help="write Markdown + PNG reports (default: all of them)")
+    p = sub.add_parser("report", help="write Markdown + PNG reports (default: all of them) and reports/README.md")
     p.add_argument("names", nargs="*", metavar="NAME", help=f"which reports: {', '.join(REPORTS)} (default: all)")
     p.add_argument("--out", default="reports", help="output folder (default: reports/)")
     p.add_argument("--quick", action="store_true", help="small sizes, for CI and a first look")
@@ -29,23 +49,174 @@ def run(args) -> int:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[str]] = {}
+    seconds: dict[str, float] = {}
     for name in names:
         t0 = time.perf_counter()
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
         files = importlib.import_module(REPORTS[name]).write(out, args.quick)
         written[name] = [str(f) for f in files]
-        print(f"[report] {name}: {len(files)} files in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    _write_index(out, written)
+        seconds[name] = time.perf_counter() - t0
+        print(f"[report] {name}: {len(files)} files in {seconds[name]:.1f} s", file=sys.stderr)
+    index = write_index(out, seconds)
+    written["index"] = [str(index)]
     if args.json:
         print(json.dumps(written))
     return 0
 
 
-def _write_index(out: pathlib.Path, written: dict[str, list[str]]) -> None:
-    """reports/README.md linking every report that exists in the folder."""
-    lines = ["# Workbench reports", "", "Regenerate with `workbench report` (or `make report`).", ""]
-    for name in REPORTS:
-        md = out / f"{name}.md"
-        if md.exists():
-            lines.append(f"- [{name}]({name}.md)")
-    (out / "README.md").write_text("\n".join(lines) + "\n")
+def _read(out: pathlib.Path, name: str) -> dict | None:
+    path = out / name
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _dec(x) -> str:
+    return "—" if x is None else f"10^{x:.2f}"
+
+
+def _constants_rows(d: dict) -> list[tuple[str, str, str]]:
+    rows = []
+    for ap in ("full-kernel", "gain-only"):
+        pr, ti = d["log10"].get(f"{ap}/printed"), d["log10"].get(f"{ap}/tightened")
+        if not pr or not ti:
+            continue
+        rows.append((f"ε* at c = 1, {ap} (printed → tightened)",
+                     f"{_dec(pr['c1_issue_bounds']['eps_star'])} → {_dec(ti['c1_issue_bounds']['eps_star'])}",
+                     "issue bounds, B_ν = 0.1 ([constants](constants.md))"))
+        rows.append((f"Ω₀ at c = 1, {ap} (printed → tightened)",
+                     f"{_dec(pr['c1_issue_bounds']['Omega0'])} → {_dec(ti['c1_issue_bounds']['Omega0'])}",
+                     "issue bounds, B_ν = 0.1"))
+        po, to = pr["optimal_c_measured_bounds"], ti["optimal_c_measured_bounds"]
+        rows.append((f"Ω₀ at the optimal c, {ap} (printed → tightened)",
+                     f"{_dec(po['log10_Omega0'])} (c = {po['c']:.3g}) → {_dec(to['log10_Omega0'])} (c = {to['c']:.3g})",
+                     f"{d.get('plant', '')}, measured bounds"))
+    return rows
+
+
+def _operator_rows(d: dict) -> list[tuple[str, str, str]]:
+    rows = []
+    for name, c in d.get("committed", {}).items():
+        if c.get("test_mse_k") is not None:
+            rows.append((f"test MSE of the committed network ({name} targets)",
+                         f"{c['test_mse_k']:.3e} (paper {d.get('paper_test_mse', 2.04e-3):.3g})",
+                         f"`{c['path']}`; vs true k on fresh samples {c['fresh_mse_true_k']:.3g} ([operator](operator.md))"))
+    if d.get("target_gap_mse") is not None:
+        rows.append(("MSE of the notebook's targets against the true kernel", f"{d['target_gap_mse']:.3g}",
+                     "the floor under the paper network's error against k"))
+    return rows
+
+
+def _speedup_rows(d: dict) -> list[tuple[str, str, str]]:
+    rows = []
+    eq = d.get("equal_accuracy", {})
+    if eq:
+        best = eq.get("fastest")
+
+        def t(m):
+            v = eq.get(m, {}).get("s")
+            return "never" if v is None else (f"{v * 1e3:.3g} ms" if v < 1 else f"{v:.3g} s")
+
+        rows.append(("kernel time at equal accuracy (max error 1e-3): FFT / gs-table / notebook loop / network",
+                     f"{t('fft')} / {t('table')} / {t('notebook')} / {t('operator')}",
+                     f"fastest: {best}{' (QUICK size)' if d.get('quick') else ''} ([speedup](speedup.md))"))
+    r = next((x for x in d.get("rows", []) if x.get("dx") == min(y["dx"] for y in d["rows"])), None) if d.get("rows") else None
+    if r:
+        rows.append((f"speedup of the network over the notebook loop at dx = {r['dx']:g} (paper: {r['paper_speedup']:g}×)",
+                     f"{r['speedup_operator_vs_notebook']:.3g}× (FFT over the loop: {r['speedup_fft_vs_notebook']:.3g}×)",
+                     f"network error {r['operator_err']:.2g}, FFT error {r['fft_err']:.2g}"))
+    cl = d.get("closed_loop", {}).get("runs", {})
+    if cl:
+        rows.append(("closed loop, 400k steps (dt = 1e-5, T = 4): gs-exact / gs-table / gs-operator wall time",
+                     " / ".join(f"{cl[k]['wall_s_scaled']:.3g} s" for k in ("gs-exact", "gs-table", "gs-operator") if k in cl),
+                     "notebook's kernel time: ≈177 s exact, ≈101 s operator"))
+    return rows
+
+
+def _generic_rows(d: dict) -> list[tuple[str, str, str]]:
+    out = []
+    for row in d.get("headline", []):
+        row = list(row) + ["", "", ""]
+        out.append((str(row[0]), str(row[1]), str(row[2])))
+    return out
+
+
+def _certificate_rows(d: dict) -> list[tuple[str, str, str]]:
+    """``certificate_summary.json`` as the certify report writes it: a list of certificates."""
+    certs = d.get("certificates")
+    if not isinstance(certs, list):
+        return []
+    if not certs:
+        return [("certificate verdicts", "none yet", "the certificate report lists no certificates ([certificate](certificate.md))")]
+    rows = []
+    for c in certs:
+        if not isinstance(c, dict):
+            continue
+        label = c.get("model") or c.get("name") or c.get("path") or "certificate"
+        verdict = c.get("verdict") or c.get("overall") or "—"
+        rest = ", ".join(f"{k} = {v}" for k, v in c.items()
+                         if k not in ("model", "name", "path", "verdict", "overall") and isinstance(v, (str, int, float)))
+        rows.append((f"certificate: {label}", f"**{verdict}**", rest[:200]))
+    return rows
+
+
+def headline_rows(out: pathlib.Path) -> list[tuple[str, str, str, str]]:
+    """(report, quantity, value, note) rows for the index table."""
+    rows: list[tuple[str, str, str, str]] = []
+    readers = (("constants", "constants_summary.json", _constants_rows),
+               ("operator", "operator_summary.json", _operator_rows),
+               ("speedup", "speedup.json", _speedup_rows))
+    for name, fname, fn in readers:
+        d = _read(out, fname)
+        if d is None:
+            rows.append((name, "(not written yet)", "—", f"run `workbench report {'operator' if name == 'speedup' else name}`"))
+            continue
+        try:
+            got = fn(d) + _generic_rows(d)
+        except (KeyError, TypeError, ValueError) as exc:  # a summary of another format: say so, do not fail
+            got = [("(unreadable summary)", "—", f"{fname}: {exc!r}")]
+        rows += [(name, *r) for r in got]
+    for name, what in PLACEHOLDERS.items():
+        d = _read(out, f"{name}_summary.json")
+        got = (_generic_rows(d) + (_certificate_rows(d) if name == "certificate" else [])) if d else []
+        if got:
+            rows += [(name, *r) for r in got]
+        else:
+            rows.append((name, what, "**PLACEHOLDER**", f"filled from `{name}_summary.json` when the {name} report writes it"))
+    return rows
+
+
+def write_index(out: pathlib.Path, seconds: dict[str, float] | None = None) -> pathlib.Path:
+    """reports/README.md: the headline table, every report, every figure."""
+    L = ["# Workbench reports", "",
+         "Regenerate with `workbench report` (or `make report`; `workbench report --quick` for small sizes). "
+         "Each report says which of its numbers are sensitive to rounding, threads or machine load.", "",
+         "## Headline numbers", "", "| report | quantity | value | note |", "|---|---|---|---|"]
+    for rep, q, v, note in headline_rows(out):
+        L.append(f"| {rep} | {q} | {v} | {note} |")
+    L += ["", "## Reports", ""]
+    pages = list(REPORTS) + [p for p in EXTRA_PAGES if p not in REPORTS]
+    mds = sorted(p.stem for p in out.glob("*.md") if p.name != "README.md")
+    order = {n: i for i, n in enumerate(pages)}
+    mds.sort(key=lambda m: (min([order[n] for n in pages if m.startswith(n[:5])] or [len(pages)]), m))
+    for m in mds:
+        key = next((n for n in pages if m.startswith(n[:5])), None)
+        took = f" (written in {seconds[key]:.0f} s this run)" if seconds and key in seconds else ""
+        L.append(f"- [{m}]({m}.md){took}")
+    if seconds:
+        L.append(f"\nThis run: {', '.join(seconds)} in {sum(seconds.values()):.0f} s.")
+    figs = sorted(p.name for p in out.glob("*.png"))
+    L += ["", "## Figures", ""]
+    for name in pages:
+        mine = [f for f in figs if f.startswith(name[:5])]
+        if mine:
+            L.append(f"- {name}: " + ", ".join(f"[{f}]({f})" for f in mine))
+    rest = [f for f in figs if not any(f.startswith(n[:5]) for n in pages)]
+    if rest:
+        L.append("- other: " + ", ".join(f"[{f}]({f})" for f in rest))
+    path = out / "README.md"
+    path.write_text("\n".join(L) + "\n", encoding="utf-8")
+    return path

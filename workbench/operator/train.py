@@ -20,6 +20,21 @@ normalization techniques are applied"; the ``operator`` report measures that.
 Determinism: the weights are initialised after ``torch.manual_seed(seed)``; epoch e
 shuffles with ``numpy.random.default_rng([seed, e])``, so a run resumed from its last
 saved epoch (``resume=True``) reproduces the uninterrupted run.
+
+Speed (CPU).  ``optimizer="fused"`` (default) is ``torch.optim.Adam(fused=True)``: one
+kernel for all 282,625 parameters instead of a Python loop over the 12 tensors
+(``"foreach"``: multi-tensor, ``"loop"``: the per-tensor loop torch uses by default on
+CPU).  Each epoch gathers the shuffled training tensors once, so every batch is a
+contiguous slice (a view), not a fancy-index copy.  The test MSE of the terms that are not
+in the loss (k_ν, k_x, k_xν for ``loss="mse"``) needs the network's tangents, ≈5× the cost
+of k alone: it is computed every ``full_eval_every`` and every ``save_every`` epochs (default 10) and
+at the last (evaluation never changes the training).  Numbers measured on the 2-core
+machine are in ``workbench bench operator``.
+
+Output order.  A model with ``output_reversed=True`` (the paper notebook's layout:
+its targets are ``np.flip(kappa)``, so the network at trunk point s_j is fitted to
+k(s_{G+1-j})) is trained on the flipped targets (and sign-flipped x-derivatives), so
+:meth:`OperatorModel.predict` returns natural order as for an imported notebook model.
 """
 
 from __future__ import annotations
@@ -39,6 +54,15 @@ from .data import TARGETS, Dataset
 from .model import DeepONet, ModelConfig, OperatorModel, branch_input, count_parameters, sobolev_outputs
 
 
+OPTIMIZERS = ("fused", "foreach", "loop")
+
+
+def make_adam(params, config: "TrainConfig") -> torch.optim.Adam:
+    """Adam with the paper's lr and weight decay, in the implementation ``config.optimizer`` names."""
+    impl = {"fused": {"fused": True}, "foreach": {"foreach": True}, "loop": {"foreach": False}}[config.optimizer]
+    return torch.optim.Adam(params, lr=config.lr, weight_decay=config.weight_decay, **impl)
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     epochs: int = 500
@@ -53,9 +77,11 @@ class TrainConfig:
     sobolev_terms: str = "nu"
     normalise: bool = True
     save_every: int = 10
+    optimizer: str = "fused"
+    full_eval_every: int = 10
 
     def __post_init__(self):
-        for name in ("epochs", "batch_size", "step_size", "save_every"):
+        for name in ("epochs", "batch_size", "step_size", "save_every", "full_eval_every"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise InputError(f"{name} must be a positive integer, got {v!r}")
@@ -69,6 +95,8 @@ class TrainConfig:
             raise InputError(f"loss must be 'mse' or 'sobolev', got {self.loss!r}")
         if self.sobolev_terms not in ("nu", "full"):
             raise InputError(f"sobolev_terms must be 'nu' (k, k_ν) or 'full' (k, k_ν, k_x, k_xν), got {self.sobolev_terms!r}")
+        if self.optimizer not in OPTIMIZERS:
+            raise InputError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
 
     @property
     def terms(self) -> tuple[str, ...]:
@@ -86,10 +114,13 @@ class TrainConfig:
 
 @dataclass(frozen=True)
 class TrainResult:
-    """The trained model and its loss history (one entry per epoch).
+    """The trained model and its loss history.
 
     ``history`` keys: ``train_loss`` (the optimised loss, batch mean), ``test_loss`` (same
-    loss on the test split) and ``test_mse_<q>`` for every q in k, k_nu, k_x, k_xnu.
+    loss on the test split) and ``test_mse_<q>`` for every q in k, k_nu, k_x, k_xnu — one
+    entry per epoch for the terms of the loss; the other terms are evaluated only every
+    ``full_eval_every`` epochs and at the last one, at the epochs (1-based) listed in
+    ``full_eval_epoch``.
     """
 
     model: OperatorModel
@@ -103,19 +134,30 @@ class TrainResult:
 class _Tensors:
     """The split dataset as float32 tensors: branch inputs u, their ν-tangents du, targets."""
 
-    def __init__(self, data: Dataset, idx: np.ndarray, nu_index: int):
+    def __init__(self, data: Dataset, idx: np.ndarray, nu_index: int, reversed_output: bool = False):
         self.u = torch.from_numpy(branch_input(data.beta[idx], data.nu[idx], nu_index).astype(np.float32))
         ones = np.ones(idx.size)
         self.du = torch.from_numpy(branch_input(data.beta_nu[idx], ones, nu_index).astype(np.float32))
-        self.y = {q: torch.from_numpy(getattr(data, q)[idx].astype(np.float32)) for q in TARGETS}
+        self.y = {}
+        for q in TARGETS:
+            a = getattr(data, q)[idx]
+            if reversed_output:  # trunk order t_j = s_1 + s_G - x: flip, and d/dt = -d/dx
+                a = a[:, ::-1] * (-1.0 if q in ("k_x", "k_xnu") else 1.0)
+            self.y[q] = torch.from_numpy(np.ascontiguousarray(a, dtype=np.float32))
+
+    def shuffled(self, perm: torch.Tensor, terms) -> "_Tensors":
+        """A copy gathered in ``perm`` order once (batches are then contiguous views)."""
+        out = _Tensors.__new__(_Tensors)
+        out.u = self.u[perm]
+        out.du = self.du[perm] if any(q != "k" for q in terms) else self.du
+        out.y = {q: self.y[q][perm] for q in terms}
+        return out
 
     def __len__(self) -> int:
         return self.u.shape[0]
 
 
 def _check_compatible(model_config: ModelConfig, data: Dataset) -> None:
-    if model_config.output_reversed:
-        raise InputError("training needs a natural-order model (output_reversed=False)")
     if len(model_config.grid) != len(data.config.grid) or not np.allclose(model_config.grid, data.config.grid, atol=1e-12):
         raise InputError("model grid and data grid differ: build the ModelConfig with grid=data.config.grid")
 
@@ -133,20 +175,29 @@ def _loss(out, y, terms, weights) -> torch.Tensor:
     return total
 
 
-def _evaluate_split(net: DeepONet, T: _Tensors, t: torch.Tensor, terms, weights, chunk: int = 2000) -> dict[str, float]:
-    """Test loss and per-term MSE for all four quantities (no gradients)."""
-    sums = {q: 0.0 for q in TARGETS}
+def _evaluate_split(net: DeepONet, T: _Tensors, t: torch.Tensor, terms, weights, chunk: int = 2000,
+                    want: tuple[str, ...] = TARGETS) -> dict[str, float]:
+    """Test loss and per-term MSE of the quantities in ``want`` (and the loss terms; no gradients).
+
+    Only what is asked for is computed: k alone is one forward pass, k_ν adds the branch's
+    tangent, k_x / k_xν the trunk's.
+    """
+    want = tuple(q for q in TARGETS if q in want or q in terms)
+    sums = {q: 0.0 for q in want}
     loss_sum = 0.0
     n = len(T)
     for s in range(0, n, chunk):
         sl = slice(s, min(n, s + chunk))
-        out = sobolev_outputs(net, T.u[sl], T.du[sl], t, want_x=True)
-        y = {q: T.y[q][sl] for q in TARGETS}
+        if want == ("k",):
+            out = {"k": net(T.u[sl], t)}
+        else:
+            out = sobolev_outputs(net, T.u[sl], T.du[sl], t, want_x=("k_x" in want or "k_xnu" in want))
+        y = {q: T.y[q][sl] for q in want}
         m = sl.stop - sl.start
-        for q in TARGETS:
+        for q in want:
             sums[q] += float(torch.mean((out[q] - y[q]) ** 2)) * m
         loss_sum += float(_loss(out, y, terms, weights)) * m
-    res = {f"test_mse_{q}": sums[q] / n for q in TARGETS}
+    res = {f"test_mse_{q}": sums[q] / n for q in want}
     res["test_loss"] = loss_sum / n
     return res
 
@@ -185,9 +236,10 @@ def train(
     train_idx, test_idx = data.split(config.test_fraction, config.seed)
     torch.manual_seed(config.seed)
     net = DeepONet(model_config)
-    opt = torch.optim.Adam(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    opt = make_adam(net.parameters(), config)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=config.step_size, gamma=config.lr_gamma)
-    history: dict[str, list[float]] = {k: [] for k in ("train_loss", "test_loss", *(f"test_mse_{q}" for q in TARGETS))}
+    history: dict[str, list[float]] = {k: [] for k in ("train_loss", "test_loss", *(f"test_mse_{q}" for q in TARGETS),
+                                                        "full_eval_epoch")}
     start, elapsed = 0, 0.0
     key = {"model": model_config.to_json(), "train": config.resume_key(), "data_hash": data.hash}
     if resume:
@@ -203,8 +255,9 @@ def train(
 
     terms = config.terms
     weights = term_weights(data, train_idx, config)
-    Tr = _Tensors(data, train_idx, model_config.nu_index)
-    Te = _Tensors(data, test_idx, model_config.nu_index)
+    rev = model_config.output_reversed
+    Tr = _Tensors(data, train_idx, model_config.nu_index, rev)
+    Te = _Tensors(data, test_idx, model_config.nu_index, rev)
     t = torch.from_numpy(data.grid.astype(np.float32)).reshape(-1, 1)
     n_train = len(Tr)
 
@@ -217,12 +270,13 @@ def train(
         t0 = time.perf_counter()
         net.train()
         perm = torch.from_numpy(np.random.default_rng([config.seed, epoch]).permutation(n_train))
+        S = Tr.shuffled(perm, terms)
         total, batches = 0.0, 0
         for s in range(0, n_train, config.batch_size):
-            b = perm[s : s + config.batch_size]
-            opt.zero_grad()
-            o = _outputs(net, Tr.u[b], Tr.du[b], t, terms)
-            loss = _loss(o, {q: Tr.y[q][b] for q in terms}, terms, weights)
+            b = slice(s, s + config.batch_size)
+            opt.zero_grad(set_to_none=True)
+            o = _outputs(net, S.u[b], S.du[b], t, terms)
+            loss = _loss(o, {q: S.y[q][b] for q in terms}, terms, weights)
             loss.backward()
             opt.step()
             total += float(loss.detach())
@@ -230,7 +284,13 @@ def train(
         sched.step()
         net.eval()
         with torch.no_grad():
-            ev = _evaluate_split(net, Te, t, terms, weights)
+            # at multiples of full_eval_every and of save_every (so a run resumed from a save
+            # point has the uninterrupted run's history) and at the last epoch
+            full = ((epoch + 1) % config.full_eval_every == 0 or (epoch + 1) % config.save_every == 0
+                    or epoch + 1 == config.epochs)
+            ev = _evaluate_split(net, Te, t, terms, weights, want=TARGETS if full else terms)
+        if full:
+            history["full_eval_epoch"].append(epoch + 1)
         history["train_loss"].append(total / batches)
         for k, v in ev.items():
             history[k].append(v)
@@ -256,10 +316,13 @@ def train(
             "final_train_loss": history["train_loss"][-1] if history["train_loss"] else None,
             **{k: v[-1] for k, v in history.items() if k != "train_loss" and v},
         },
+        # the per-epoch curves of the optimised loss and of k's test MSE (a few kB of JSON)
+        "history": {k: [float(f"{x:.6g}") for x in history[k]] for k in ("train_loss", "test_mse_k")},
         **(metadata or {}),
     }
+    meta["input_layout"]["output_reversed"] = bool(rev)
     if model_config.nu_index == len(model_config.grid) - 1:
-        meta["input_layout"]["name"] = "paper-notebook-unflipped"
+        meta["input_layout"]["name"] = "paper-notebook" if rev else "paper-notebook-unflipped"
     model = OperatorModel(model_config, net, meta)
     model.net.eval()
     if out is not None:
@@ -268,4 +331,4 @@ def train(
                        resumed_from=resumed_from, weights={q: weights[q] for q in terms})
 
 
-__all__ = ["TrainConfig", "TrainResult", "train", "term_weights", "count_parameters"]
+__all__ = ["OPTIMIZERS", "TrainConfig", "TrainResult", "make_adam", "train", "term_weights", "count_parameters"]

@@ -13,13 +13,17 @@ Writes ``constants.md`` and PNG figures:
 
 Plants: Chebyshev β = 5 cos((γ+ν) arccos x), γ = 3 and 5, B_ν = 0.1 and 0.5 (quick: γ = 3,
 B_ν = 0.1 only).  Full size takes about a minute on the 2-core machine.
+
+The numbers are computed by :func:`workbench.studies.constants_report.compute` (a frozen
+:class:`~workbench.studies.constants_report.ConstantsReport`); this module only draws and
+writes Markdown, plus ``constants_summary.json`` for the reports index.
 """
 
 from __future__ import annotations
 
 from ..verdict import Verdict  # noqa: E402
 
-import math
+import json
 import pathlib
 import time
 
@@ -28,26 +32,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
 
-from .. import plants  # noqa: E402
-from ..bounds import estimate_bounds  # noqa: E402
-from ..constants import ERRATA, chain_for, constants, cross_check, measured_sups, optimal_c  # noqa: E402
-from ..studies.constants import (  # noqa: E402
-    KEY, bound_sweep, fit_order, full_kernel_R1_crossover, log10_sweep, monotonicity_scan, optimal_c_and_B_nu, printed_gain_only_bracket,
-    tightened_vs_printed,
-)
-from ..constants.casadi_ import elasticities  # noqa: E402
+from ..constants import ERRATA, chain_for  # noqa: E402
 from ..constants.chain import BOUND_NAMES  # noqa: E402
-
-ISSUE_BOUNDS = ("5", "7.85398", "48.0155", "30.9529")
-VARIANTS = ("printed", "corrected", "tightened")
-APPROACHES = ("full-kernel", "gain-only")
+from ..studies.constants import KEY  # noqa: E402
+from ..studies.constants_report import APPROACHES, ISSUE_BOUNDS, VARIANTS, ConstantsReport, compute  # noqa: E402
 LABEL = {"eps_star": "ε*", "R0": "R₀", "Omega0": "Ω₀", "M": "M", "Psi0": "Ψ₀"}
-STYLE = {("full-kernel", "printed"): ("C0", "-"), ("full-kernel", "corrected"): ("C0", ":"),
-         ("full-kernel", "tightened"): ("C0", "--"), ("gain-only", "printed"): ("C3", "-"),
-         ("gain-only", "corrected"): ("C3", ":"), ("gain-only", "tightened"): ("C3", "--")}
-
 
 def _fmt(x: float, nd: int = 3) -> str:
     if x is None or not np.isfinite(x):
@@ -55,30 +45,36 @@ def _fmt(x: float, nd: int = 3) -> str:
     return f"{x:.{nd}f}" if abs(x) < 1e6 else f"{x:.3e}"
 
 
+VARIANT_COLOR = {"printed": "C0", "corrected": "C1", "tightened": "C2"}
+VARIANT_LS = {"printed": "-", "corrected": ":", "tightened": "--"}
+
+
 def _plot_vs_c(curves, path, title):
-    """Rows: ε*, R₀, Ω₀, M; columns: approach.  printed/corrected on the left axis,
-    tightened (often hundreds of decades higher) on a twin right axis."""
+    """Rows: ε*, R₀, Ω₀, M; columns: approach.  All three variants on ONE log₁₀ axis, so
+    the gap between them (hundreds of decades for gain-only) is drawn as the distance it is;
+    the tightened − printed gap in decades is written at three values of c."""
     fig, axes = plt.subplots(len(KEY), 2, figsize=(11, 12), sharex="col")
     for col, ap in enumerate(APPROACHES):
         for row, name in enumerate(KEY):
             ax = axes[row, col]
-            twin = ax.twinx()
             for v in VARIANTS:
                 cs, ys = curves[(ap, v)]
-                color, ls = STYLE[(ap, v)]
-                target = twin if v == "tightened" else ax
-                target.plot(cs, ys[name], color="C2" if v == "tightened" else color, ls=ls, label=f"{v}")
-            ax.set_ylabel(f"log₁₀ {LABEL[name]} (printed, corrected)")
-            twin.set_ylabel("tightened", color="C2")
-            twin.tick_params(axis="y", colors="C2")
+                ax.plot(cs, ys[name], color=VARIANT_COLOR[v], ls=VARIANT_LS[v], lw=1.6, label=v)
+            cs, yp = curves[(ap, "printed")][0], curves[(ap, "printed")][1][name]
+            yt = curves[(ap, "tightened")][1][name]
+            for i in (len(cs) // 6, len(cs) // 2, (5 * len(cs)) // 6):
+                if np.isfinite(yp[i]) and np.isfinite(yt[i]):
+                    ax.annotate("", xy=(cs[i], yt[i]), xytext=(cs[i], yp[i]),
+                                arrowprops=dict(arrowstyle="<->", color="0.4", lw=0.8))
+                    ax.text(cs[i], 0.5 * (yp[i] + yt[i]), (f" {yt[i] - yp[i]:+.0f} dec." if abs(yt[i] - yp[i]) >= 10 else f" {yt[i] - yp[i]:+.2f} dec."), fontsize=7, color="0.25",
+                            va="center")
+            ax.set_ylabel(f"log₁₀ {LABEL[name]}")
             ax.grid(alpha=0.3)
             if row == 0:
-                ax.set_title(ap)
-                h1, l1 = ax.get_legend_handles_labels()
-                h2, l2 = twin.get_legend_handles_labels()
-                ax.legend(h1 + h2, l1 + l2, fontsize=7)
+                ax.set_title(f"{ap}: printed / corrected / tightened")
+                ax.legend(fontsize=7, loc="best")
         axes[-1, col].set_xlabel("c")
-    fig.suptitle(title)
+    fig.suptitle(title + "\narrows: tightened − printed, in decades (one shared y-axis per panel)")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -104,14 +100,37 @@ def _plot_vs_bounds(data, factors, path, title):
     plt.close(fig)
 
 
-def _configs(quick: bool):
-    if quick:
-        return [(3.0, 0.1)]
-    return [(3.0, 0.1), (5.0, 0.1), (3.0, 0.5)]
+def _write_summary(R: ConstantsReport, out_dir: pathlib.Path) -> pathlib.Path:
+    """``constants_summary.json``: the headline numbers the reports index shows (γ = 3, B_ν = 0.1)."""
+    rows = {}
+    for ap in APPROACHES:
+        for v in VARIANTS:
+            r = R.headline[(ap, v)]
+            o = R.optimal[(3.0, 0.1, ap, v)]
+            rows[f"{ap}/{v}"] = {
+                "c1_issue_bounds": {n: (r.values[n].log10 if n in r.values else None) for n in ("eps_star", "Omega0")},
+                "optimal_c_measured_bounds": {"c": float(o.c), "log10_Omega0": _finite(o.log10_Omega0),
+                                              "log10_eps_star": _finite(o.log10_eps_star)},
+            }
+    summary = {"plant": "chebyshev gamma=3, B_nu=0.1", "quick": R.quick, "log10": rows}
+    path = out_dir / "constants_summary.json"
+    path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    return path
+
+
+def _finite(x):
+    return float(x) if x is not None and np.isfinite(x) else None
 
 
 def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
+    """Compute (:func:`workbench.studies.constants_report.compute`) and write the report."""
+    return render(compute(quick), out_dir)
+
+
+def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
+    """Draw and write ``constants.md`` (+ PNG, + ``constants_summary.json``) from a computed report."""
     t0 = time.perf_counter()
+    quick = R.quick
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     files: list[pathlib.Path] = []
@@ -120,19 +139,20 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "Arb evaluation (≥ 53 correct bits) of the formulas in `workbench/constants/full_kernel.py` and",
            "`gain_only.py`; variants: **printed** (as typeset), **corrected** (errata below applied),",
            "**tightened** (corrected chain, a-priori kernel bounds replaced by sharper valid ones and, for a plant,",
-           "by the measured sups of the kernel solver, plus l = -β).", ""]
-    n_c = 24 if quick else 96
-    factors = np.geomspace(0.1, 10.0, 7 if quick else 25)
+           "by the measured sups of the kernel solver, plus l = -β).", "",
+           "**Sensitivity.** The Arb values are exact (outward-rounded enclosures) and do not change with the machine. "
+           "The measured sups (`tightened` with a plant) come from float64 solves and are stable to ~1e-12 relative; "
+           "the IPOPT optima c* may move in the 4th digit with the BLAS/thread count (the exact re-evaluation at c* "
+           "is what is printed); elasticities are CasADi float64 (≈1e-10). Only the generation time below depends on "
+           "the load.", ""]
+    factors = R.factors
     findings: list[str] = []
 
     # ------------------------------------------------------------- bounds check
     md += ["## The bound vector B̆ for the paper's plant", ""]
     md += ["| plant | B_ν | B_β | B_βν | B_βx | B_βxν | K |", "|---|---|---|---|---|---|---|"]
-    plant_data = {}
-    for gamma, B_nu in tqdm(_configs(quick), desc="constants: bounds + sups", file=__import__("sys").stderr):
-        p = plants.chebyshev(gamma)
-        b = estimate_bounds(p, B_nu)
-        plant_data[(gamma, B_nu)] = (b, measured_sups(p, B_nu, n=64 if quick else 128, m=21 if quick else 41))
+    plant_data = R.plant_data
+    for (gamma, B_nu), (b, _s) in plant_data.items():
         md.append(f"| Chebyshev γ={gamma:g} | {B_nu:g} | {b.B_beta:.6g} | {b.B_beta_nu:.6g} | {b.B_beta_x:.6g} | "
                   f"{b.B_beta_xnu:.6g} | {b.K:.4g} |")
     md.append(f"| issue (γ=3, B_ν=0.1) | 0.1 | {' | '.join(ISSUE_BOUNDS)} | — |")
@@ -153,14 +173,13 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     # ------------------------------------------------------------- headline at c = 1
     md += ["## Headline constants at c = 1 (issue bounds, B_ν = 0.1)", ""]
     md += ["| approach | variant | ε* | R₀ | Ψ₀ | Ω₀ | M | δ | ρ |", "|---|---|---|---|---|---|---|---|---|"]
-    sups3 = plant_data[(3.0, 0.1)][1]
     for ap in APPROACHES:
         for v in VARIANTS:
-            r = constants(ap, 1.0, ISSUE_BOUNDS, "0.1", v)
+            r = R.headline[(ap, v)]
             cells = [f"10^{r.values[n].log10:.3f}" if n in r.values else "fails" for n in
                      ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")]
             md.append(f"| {ap} | {v} | " + " | ".join(cells) + " |")
-    go = constants("gain-only", 1.0, ISSUE_BOUNDS, "0.1")
+    go = R.gain_only_printed
     findings.append(f"Gain-only ε* at c = 1 (γ = 3, B_ν = 0.1, issue bounds, printed) = {go.eps_star.value} "
                     f"(10^{go.eps_star.log10:.4f}), enclosure [{go.eps_star.lower}, {go.eps_star.upper}]: "
                     f"the issue's \"about 1e-326\" is confirmed. The culprit is Lemma 8's l̄ = k̄e^{{k̄}} with "
@@ -172,23 +191,16 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "|---|---|---|---|---|"]
     for ap in APPROACHES:
         for v in VARIANTS:
-            cc = cross_check(ap, 1.0, ISSUE_BOUNDS, "0.1", v)
+            cc = R.cross_checks[(ap, v)]
             md.append(f"| {ap} | {v} | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |")
-    cc = cross_check("gain-only", 1.0, plant_data[(3.0, 0.1)][0].upper, 0.1, "tightened", sups3)
+    cc = R.cross_checks[("gain-only", "tightened+sups")]
     md += [f"| gain-only | tightened + measured sups (γ=3) | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |", ""]
 
     # ------------------------------------------------------------- against c
     md += ["## Constants against c", ""]
-    for (gamma, B_nu), (b, sups_p) in tqdm(plant_data.items(), desc="constants: c sweeps", file=__import__("sys").stderr):
-        bounds = tuple(float(x) for x in b.upper)
-        curves = {}
-        fails = []
-        for ap in APPROACHES:
-            cs = np.linspace(1.0 if ap == "gain-only" else 0.05, 10.0, n_c)
-            for v in VARIANTS:
-                ys = log10_sweep(ap, v, cs, bounds, B_nu, sups_p if v == "tightened" else None)
-                fails += [(ap, v, c, m) for c, m in ys["failures"]]
-                curves[(ap, v)] = (cs, ys)
+    for (gamma, B_nu) in plant_data:
+        curves = R.curves[(gamma, B_nu)]
+        fails = R.curve_failures[(gamma, B_nu)]
         name = f"constants_vs_c_gamma{gamma:g}_Bnu{B_nu:g}.png"
         _plot_vs_c(curves, out_dir / name, f"Chebyshev γ={gamma:g}, B_ν={B_nu:g} (tightened: measured sups)")
         files.append(out_dir / name)
@@ -198,8 +210,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             md.append("")
 
     # ------------------------------------------------------------- against bounds
-    bounds3 = tuple(float(x) for x in plant_data[(3.0, 0.1)][0].upper)
-    data = {ap: bound_sweep(ap, "printed", 1.0, bounds3, 0.1, factors) for ap in APPROACHES}
+    data = R.bound_data
     name = "constants_vs_bounds.png"
     _plot_vs_bounds(data, factors, out_dir / name, "printed constants at c = 1 when one bound is scaled (γ=3, B_ν=0.1)")
     files.append(out_dir / name)
@@ -219,19 +230,13 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "(practical) and c ∈ [2000, 4000] (asymptotic). For ε*, R₀, Ψ₀, Ω₀ larger is better, so a larger-than-claimed",
            "order makes the stated O-bound false but the guarantee better than advertised.", "",
            "| approach | variant | claim | window | fitted b | fitted p | max resid | verdict |", "|---|---|---|---|---|---|---|---|"]
-    windows = [(30.0, 150.0)] if quick else [(30.0, 150.0), (2000.0, 4000.0)]
-    for ap in APPROACHES:
-        for v in (("printed",) if quick else VARIANTS):
-            for n in ("eps_star", "R0", "Psi0", "Omega0", "M"):
-                for w in windows:
-                    f = fit_order(ap, v, n, bounds3, 0.1, c_range=w, n=12 if quick else 30,
-                                  sups=sups3 if v == "tightened" else None)
-                    md.append(f"| {ap} | {v} | {f.claim} | [{w[0]:g}, {w[1]:g}] | {f.b:.4f} | {f.p:.3f} | "
-                              f"{f.max_residual:.1e} | {f.verdict} |")
-                    if v == "printed" and not f.verdict.startswith("holds, tight"):
-                        findings.append(f"{ap}: {f.claim}: on c ∈ [{w[0]:g}, {w[1]:g}] the exact values fit "
-                                        f"c^{f.p:.2f} e^{{{f.b:.3f} c}} — {f.verdict}.")
-    cross = full_kernel_R1_crossover(bounds3, 0.1)
+    for ap, v, n, w, f in R.fits:
+        md.append(f"| {ap} | {v} | {f.claim} | [{w[0]:g}, {w[1]:g}] | {f.b:.4f} | {f.p:.3f} | "
+                  f"{f.max_residual:.1e} | {f.verdict} |")
+        if v == "printed" and not f.verdict.startswith("holds, tight"):
+            findings.append(f"{ap}: {f.claim}: on c ∈ [{w[0]:g}, {w[1]:g}] the exact values fit "
+                            f"c^{f.p:.2f} e^{{{f.b:.3f} c}} — {f.verdict}.")
+    cross = R.r1_crossover
     if cross is not None:
         findings.append(f"Full-kernel R₀, Ψ₀, Ω₀ have the claimed orders c e^{{-c}}, c e^{{-2c}} only up to c ≈ {cross:.0f} "
                         f"(γ = 3, B_ν = 0.1); beyond it R₃ = R₁ = β₂⁻¹(1/8) ≈ e^{{-c}}/(8Ω̄²(1+(1+B_β)²)) is the active "
@@ -243,23 +248,19 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     md += ["## Optimal c (IPOPT on the CasADi log-domain functions, re-evaluated exactly)", "",
            "| plant | B_ν | approach | variant | c* | log₁₀ Ω₀(c*) | log₁₀ ε*(c*) | IPOPT | grid best c |",
            "|---|---|---|---|---|---|---|---|---|"]
-    opt = {}
-    for (gamma, B_nu), (b, sups_p) in plant_data.items():
-        bounds = tuple(float(x) for x in b.upper)
+    opt = R.optimal
+    for (gamma, B_nu) in plant_data:
         for ap in APPROACHES:
             for v in VARIANTS:
-                o = optimal_c(ap, bounds, B_nu, v, sups_p if v == "tightened" else None)
-                opt[(gamma, B_nu, ap, v)] = o
+                o = opt[(gamma, B_nu, ap, v)]
                 md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {v} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | "
                           f"{_fmt(o.log10_eps_star)} | {o.solver_status} | {o.grid_c:.4g} |")
     md.append("")
     # constrained example
     md += ["Given a network accuracy ε, the best c subject to ε < ε*(c) (γ = 3, B_ν = 0.1, tightened with measured sups):", "",
            "| approach | ε | c* | log₁₀ Ω₀ | log₁₀ ε*(c*) | status |", "|---|---|---|---|---|---|"]
-    for ap in APPROACHES:
-        for eps in (1e-2, 1e-3):
-            o = optimal_c(ap, bounds3, 0.1, "tightened", sups3, epsilon=eps)
-            md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | {_fmt(o.log10_eps_star)} | {o.solver_status} |")
+    for ap, eps, o in R.constrained:
+        md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | {_fmt(o.log10_eps_star)} | {o.solver_status} |")
     md.append("")
 
     # ------------------------------------------------------------- elasticities
@@ -267,28 +268,21 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "At the optimal c of each approach (γ = 3, B_ν = 0.1). α = max(B̆) means only the largest bound (B_βx here)",
            "enters k̄_ν, k̄_xν: the others have elasticity 0 through them.", "",
            "| approach | variant | c | constant | " + " | ".join(BOUND_NAMES) + " | c | B_ν |", "|---|---|---|---|---|---|---|---|---|---|"]
-    for ap in APPROACHES:
-        for v in ("printed", "tightened"):
-            o = opt[(3.0, 0.1, ap, v)]
-            el = elasticities(ap, o.c, bounds3, 0.1, v, sups3 if v == "tightened" else None)
-            for n in KEY:
-                e = el[n]
-                md.append(f"| {ap} | {v} | {o.c:.3g} | {LABEL[n]} | " + " | ".join(f"{e[k]:.4g}" for k in BOUND_NAMES)
-                          + f" | {e['c']:.4g} | {e['B_nu']:.4g} |")
+    for (ap, v), (c_opt, el) in R.elasticity.items():
+        for n in KEY:
+            e = el[n]
+            md.append(f"| {ap} | {v} | {c_opt:.3g} | {LABEL[n]} | " + " | ".join(f"{e[k]:.4g}" for k in BOUND_NAMES)
+                      + f" | {e['c']:.4g} | {e['B_nu']:.4g} |")
     md.append("")
 
     # ------------------------------------------------------------- tightening gains
     md += ["## Orders of magnitude gained by correcting and tightening (c = 1 and the printed optimal c)", "",
            "| plant | B_ν | approach | c | constant | printed | corrected | tightened | gain (decades) |", "|---|---|---|---|---|---|---|---|---|"]
-    for (gamma, B_nu), (b, sups_p) in plant_data.items():
-        bounds = tuple(float(x) for x in b.upper)
-        for ap in APPROACHES:
-            for c in sorted({1.0, round(opt[(gamma, B_nu, ap, 'printed')].c, 4)}):
-                t = tightened_vs_printed(ap, c, bounds, B_nu, sups_p)
-                for n, row in t["rows"].items():
-                    md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {c:g} | {LABEL[n]} | {_fmt(row['printed'])} | "
-                              f"{_fmt(row['corrected'])} | {_fmt(row['tightened'])} | {_fmt(row['gain_tightened'], 1)} |")
-    t = tightened_vs_printed("gain-only", 1.0, bounds3, 0.1, sups3)["rows"]
+    for gamma, B_nu, ap, c, t in R.tightening:
+        for n, row in t["rows"].items():
+            md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {c:g} | {LABEL[n]} | {_fmt(row['printed'])} | "
+                      f"{_fmt(row['corrected'])} | {_fmt(row['tightened'])} | {_fmt(row['gain_tightened'], 1)} |")
+    t = R.tightening_go3
     findings.append(f"Tightening (l = -β, α_ν, measured sups) moves gain-only Ω₀ at c = 1 from 10^{t['Omega0']['printed']:.1f} "
                     f"to 10^{t['Omega0']['tightened']:.1f} ({t['Omega0']['gain_tightened']:.0f} decades) and ε* from "
                     f"10^{t['eps_star']['printed']:.1f} to 10^{t['eps_star']['tightened']:.2f} (γ = 3, B_ν = 0.1).")
@@ -299,13 +293,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
 
     # ------------------------------------------------------------- monotonicity
     md += ["## Monotonicity in the bounds (bigger bounds must never buy a better guarantee)", ""]
-    bases = [bounds3, (0.1, 0.1, 0.1, 0.1), (2.0, 0.3, 9.0, 1.5)]
-    cs_mono = (1.0, 2.0, 5.0) if quick else (1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
-    viol = []
-    for ap in APPROACHES:
-        for v in VARIANTS:
-            for base in bases:
-                viol += monotonicity_scan(ap, v, base, 0.1, cs_mono)
+    bases = list(R.mono_bases)
+    cs_mono = R.mono_cs
+    viol = list(R.violations)
     md.append(f"Scanned {len(bases)} base points × c ∈ {list(cs_mono)} × each bound ×2 and ×½, all variants: "
               f"{len(viol)} violations.")
     if viol:
@@ -324,17 +314,11 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     md.append("")
     # tightened ≥ corrected / printed
     worse = []
-    for ap in APPROACHES:
-        for c in cs_mono:
-            for base in bases:
-                rp = constants(ap, c, base, 0.1, "printed")
-                rc = constants(ap, c, base, 0.1, "corrected")
-                rt = constants(ap, c, base, 0.1, "tightened")
-                for n in ("eps_star", "Omega0"):
-                    if rt.values[n].log10 < rc.values[n].log10 - 1e-12:
-                        worse.append(f"{ap} c={c:g} {base}: tightened {LABEL[n]} < corrected")
-                    if rt.values[n].log10 < rp.values[n].log10 - 1e-12:
-                        worse.append(f"{ap} c={c:g} {base}: tightened {LABEL[n]} 10^{rt.values[n].log10:.4f} < printed 10^{rp.values[n].log10:.4f}")
+    for ap, c, base, n, other, lt, lo in R.worse:
+        if other == "corrected":
+            worse.append(f"{ap} c={c:g} {base}: tightened {LABEL[n]} < corrected")
+        else:
+            worse.append(f"{ap} c={c:g} {base}: tightened {LABEL[n]} 10^{lt:.4f} < printed 10^{lo:.4f}")
     md.append(f"Tightened ≥ corrected and ≥ printed (ε*, Ω₀) on the same grid: {len(worse)} exceptions.")
     md += [f"- {w}" for w in worse[:20]]
     if worse:
@@ -351,15 +335,11 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "| B̆ | B_ν | c | printed: bracket | holds | corrected: bracket | holds | log₁₀ ε* printed | corrected |",
            "|---|---|---|---|---|---|---|---|---|"]
     bad = []
-    for base, bnu in [((0.1, 0.1, 0.1, 0.1), 100.0), ((0.05, 0.05, 0.05, 0.05), 100.0), ((0.1, 0.1, 0.1, 0.1), 0.1),
-                      ((0.5, 0.5, 0.5, 0.5), 100.0), (bounds3, 0.1)]:
-        for c in (1.0, 2.0):
-            p_ = printed_gain_only_bracket(c, base, bnu, "printed")
-            q_ = printed_gain_only_bracket(c, base, bnu, "corrected")
-            md.append(f"| {tuple(round(b, 4) for b in base)} | {bnu:g} | {c:g} | {p_.value} | {p_.verdict.claim_word} | {q_.value} | "
-                      f"{q_.verdict.claim_word} | {p_.printed_log10_eps_star:.4f} | {p_.corrected_log10_eps_star:.4f} |")
-            if p_.verdict is Verdict.FAIL:
-                bad.append(p_)
+    for base, bnu, c, p_, q_ in R.lemma9:
+        md.append(f"| {tuple(round(b, 4) for b in base)} | {bnu:g} | {c:g} | {p_.value} | {p_.verdict.claim_word} | {q_.value} | "
+                  f"{q_.verdict.claim_word} | {p_.printed_log10_eps_star:.4f} | {p_.corrected_log10_eps_star:.4f} |")
+        if p_.verdict is Verdict.FAIL:
+            bad.append(p_)
     md.append("")
     if bad:
         x = bad[0]
@@ -373,16 +353,14 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "With B̆ fixed, Ω₀ is nondecreasing in B_ν (R₀ = min(R₃, B_ν²/2)); for a plant, a larger B_ν enlarges",
            "B̆ (B_βx = 5(γ+B_ν)² …), so this is the real trade-off:", "",
            "| approach | variant | B_ν | c* | log₁₀ Ω₀ | log₁₀ ε* |", "|---|---|---|---|---|---|"]
-    bnus = np.geomspace(0.02, 2.0, 4 if quick else 8)
-    for ap in APPROACHES:
-        for v in ("printed", "tightened"):
-            o = optimal_c_and_B_nu(ap, plants.chebyshev(3.0), bnus, v)
-            for (bnu, cst, lo, le, _st) in o.rows:
-                md.append(f"| {ap} | {v} | {bnu:.4g} | {cst:.4g} | {_fmt(lo)} | {_fmt(le)} |")
-            if ap == "full-kernel" and v == "printed":
-                findings.append(f"For the γ = 3 plant the best B_ν on [{bnus[0]:g}, {bnus[-1]:g}] is the smallest one "
-                                f"({o.best_B_nu:g}, Ω₀ = 10^{o.best_log10_Omega0:.2f} at c = {o.best_c:.3g}): the guaranteed "
-                                f"region shrinks as the scheduling range grows, while Ω₀ ≪ B_ν² throughout.")
+    bnus = R.b_nus
+    for (ap, v), o in R.b_nu_opt.items():
+        for (bnu, cst, lo, le, _st) in o.rows:
+            md.append(f"| {ap} | {v} | {bnu:.4g} | {cst:.4g} | {_fmt(lo)} | {_fmt(le)} |")
+        if ap == "full-kernel" and v == "printed":
+            findings.append(f"For the γ = 3 plant the best B_ν on [{bnus[0]:g}, {bnus[-1]:g}] is the smallest one "
+                            f"({o.best_B_nu:g}, Ω₀ = 10^{o.best_log10_Omega0:.2f} at c = {o.best_c:.3g}): the guaranteed "
+                            f"region shrinks as the scheduling range grows, while Ω₀ ≪ B_ν² throughout.")
     md.append("")
 
     # ------------------------------------------------------------- findings, errata, appendix
@@ -401,8 +379,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                 tex = tex.replace("|", r"\vert ")
                 md.append(f"| {n} | `{eq}` | ${tex}$ |")
             md.append("")
-    md.append(f"_Generated in {time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")
+    md.append(f"_Generated in {R.seconds + time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")
     path = out_dir / "constants.md"
     path.write_text("\n".join(md) + "\n")
     files.insert(0, path)
+    files.append(_write_summary(R, out_dir))
     return files

@@ -103,7 +103,10 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     files.append(conv)
 
     L = ["# Kernels and bounds of the paper's plant", ""]
-    L += ["Plant: β(x, ν) = 5 cos((γ+ν) arccos x) (Section X). Regenerate: `workbench report kernels`.", ""]
+    L += ["Plant: β(x, ν) = 5 cos((γ+ν) arccos x) (Section X). Regenerate: `workbench report kernels`.", "",
+          "**Sensitivity.** Every number here is float64 (Romberg kernels, sampled bounds) or mpmath: regenerated on "
+          "another machine or thread count they agree to the printed digits (kernel sups and errors to ~1e-12 "
+          "relative; BLAS/FFT rounding is far below the precision shown). Nothing here is timed.", ""]
     L += ["## Bounds B̆ and K (hypotheses of Theorems 3 and 5)", ""]
     L += ["| γ | B_ν | B_β | B_βν | B_βx | B_βxν | K | max refinement move |", "|---|---|---|---|---|---|---|---|"]
     for r in data["rows"]:
