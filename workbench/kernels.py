@@ -356,3 +356,16 @@ def _romberg(plant, nus, n, tol, max_levels, quantities):
         f"reference kernel did not reach tol={tol:g} with {max_levels} levels "
         f"(finest n={n * 2 ** (max_levels - 1)}); worst quantity {worst}: estimated error {est[worst]:.3g}"
     )
+
+
+def notebook_loop(beta: np.ndarray, h: float) -> np.ndarray:
+    """The notebook's kernel loop as published, for timing the paper's "analytical" column:
+    κ_i = h·Σ_{m=1}^{i-1} κ_{i-m} β_m − β_i, each sum Python's built-in ``sum`` over a numpy
+    slice (first order, the j = 0 term dropped; :func:`notebook_kernel` is the same recursion
+    vectorised)."""
+    n1 = len(beta)
+    k = np.zeros(n1)
+    k[0] = -beta[0]
+    for i in range(1, n1):
+        k[i] = h * sum(k[i - 1 : 0 : -1] * beta[1:i]) - beta[i]
+    return k

@@ -147,3 +147,63 @@ def test_cli_bad_arguments_exit_3(tmp_path, argv, capsys):
     assert main(argv) == 3
     err = capsys.readouterr().err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
+def test_arb_network_points_are_thin_and_inside_the_float_enclosures(activation):
+    from workbench.certify.network_arb import ArbNetwork
+
+    m = _net(activation, 21, width=6, scale=2.0)
+    prov = NetworkProvider(m, PLANT)
+    xs, nus = np.array([0.0, 0.3, 0.77, 1.0]), np.array([-0.1, 0.02])
+    orders = [(0, 0), (0, 1), (1, 0), (1, 1)]
+    arb = ArbNetwork(m, "exponential", {"a0": 1.0, "a1": 0.5, "lam0": -1.0, "lam1": 1.0}).points(xs, nus, orders)
+    flt = prov.points(xs, nus, orders)
+    d = derivatives(m, PLANT, nus, x=xs)
+    for o, name in zip(orders, ("k", "k_nu", "k_x", "k_xnu")):
+        lo, hi = arb[o]
+        assert np.all(lo >= flt[o][0]) and np.all(hi <= flt[o][1])  # both enclose the exact value
+        assert np.all(lo <= d[name] + 1e-12 * (1 + np.abs(d[name]))) and np.all(d[name] - 1e-12 * (1 + np.abs(d[name])) <= hi)
+        if activation != "relu":
+            assert np.max(hi - lo) < 1e-13
+
+
+SHIPPED = [("models/chebyshev_g3_fullkernel/certificate_printed.json", plants.chebyshev(3.0)),
+           ("models/exponential_fullkernel/certificate_printed.json", plants.exponential())]
+
+
+@pytest.mark.parametrize("path,plant", SHIPPED)
+def test_shipped_certificates_are_consistent_with_dense_sampling(path, plant):
+    """The shipped PASS certificates: their upper bounds lie above the sampled error, their lower
+    bounds below it, and every PASS has upper < the lower end of ε*'s enclosure."""
+    import pathlib
+
+    from workbench.kernels import solve_kernel
+    from workbench.operator.io import load_model
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    cert = json.loads((root / path).read_text())
+    model = load_model(root / cert["model"])
+    nus = np.linspace(-cert["B_nu"], cert["B_nu"], 9)
+    sol = solve_kernel(plant, nus, n=64, method="reference", tol=1e-11)
+    d = derivatives(model, plant, nus, x=sol.x)
+    for t, b in cert["terms"].items():
+        sampled = float(np.max(np.abs(getattr(sol, t) - d[t])))
+        assert sampled <= b["upper"], (t, b, sampled)
+        if plant.closed_form_kernel is not None:  # the lower bound is attained at its argmax
+            x, nu = b["argmax"]
+            exact = plant.closed_form_kernel(np.array([[x]]), np.array([[nu]]))[list(TERMS).index(t)]
+            here = derivatives(model, plant, np.array([nu]), x=np.array([x]))[t]
+            assert b["lower"] <= float(np.abs(exact - here)[0, 0]) * (1 + 1e-6) + 1e-13, (t, b)
+    assert cert["verdict"] == "PASS"
+    for p in cert["per_c"]:
+        if p["verdict"] == "PASS":
+            assert cert["sums"][p["approach"]]["upper"] < float(p["eps_star_enclosure"][0])
+
+
+@pytest.mark.slow
+def test_shipped_pass_certificate_reproduces_from_scratch():
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    assert main(["certify", "--check", str(root / SHIPPED[0][0])]) == 0

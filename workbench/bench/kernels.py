@@ -20,18 +20,9 @@ import time
 import numpy as np
 
 from .. import kernels, plants
+from ..kernels import notebook_loop
 
 NU = 0.3
-
-
-def notebook_loop(beta: np.ndarray, h: float) -> np.ndarray:
-    """The notebook's loop as written (first order, j = 0 term dropped, built-in sum)."""
-    n1 = len(beta)
-    k = np.zeros(n1)
-    k[0] = -beta[0]
-    for i in range(1, n1):
-        k[i] = h * sum(k[i - 1 : 0 : -1] * beta[1:i]) - beta[i]
-    return k
 
 
 def direct_kernel(beta: np.ndarray, h: float) -> np.ndarray:

@@ -33,7 +33,8 @@ import numpy as np
 import torch
 
 from .. import kernels, plants
-from .kernels import notebook_loop  # the published loop, built-in sum
+from ..kernels import notebook_loop  # the published loop, built-in sum
+from ..timing import median_time as _median_time
 from ..operator import data as D
 from ..operator.model import DeepONet, OperatorModel, count_parameters, paper_config
 from ..operator.train import TrainConfig, train
@@ -42,16 +43,6 @@ MODEL_DIR = pathlib.Path(".workbench-cache") / "operator" / "paper-model"
 PAPER_S_PER_EPOCH = 0.40
 PAPER_TEST_MSE = 2.04e-3
 COMMITTED = pathlib.Path(__file__).resolve().parents[2] / "models" / "paper_notebook"
-
-
-def _median_time(fn, repeats: int) -> float:
-    fn()  # warm-up
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
 
 
 def _speed_variants(data, quick: bool) -> list[tuple[str, float, str]]:

@@ -35,7 +35,7 @@ import numpy as np
 
 from .. import plants, roa
 from ..simulate import grid, initial_condition, simulate
-from .kernels import notebook_loop
+from ..kernels import notebook_loop
 
 
 def _time(fn, repeat: int = 1) -> tuple[float, float]:

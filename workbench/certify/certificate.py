@@ -115,6 +115,7 @@ class Certificate:
             "tightened_sups": self.tightened_sups,
             "branch_and_bound": {"cells": self.bounds.cells, "converged": self.bounds.converged,
                                  "taylor_order": self.bounds.taylor_order, "rounds": list(self.bounds.rounds),
+                                 "stopped": self.bounds.stopped,
                                  "seconds": self.bounds.seconds},
             "notes": list(self.notes),
             "seconds": self.seconds,
@@ -143,7 +144,7 @@ def _check_cs(approach: str, cs) -> list[float]:
 def training_nu_range(model) -> tuple[float, float] | None:
     """The ν-range the model was trained on, from its sidecar (None if not recorded)."""
     meta = model.metadata or {}
-    for path in (("data", "config", "nu_range"), ("training", "nu_range"), ("nu_range",)):
+    for path in (("training_ranges", "nu"), ("data", "config", "nu_range"), ("training", "nu_range"), ("nu_range",)):
         d = meta
         for k in path:
             d = d.get(k) if isinstance(d, dict) else None
@@ -229,14 +230,10 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
                  for n in rb.sups}
 
-    # 2–4. sup bounds of the error terms
     kern = kernel_provider(plant, B_nu)
     net = NetworkProvider(model, plant)
-    sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
-                    sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
-                    progress=progress)
 
-    # 5. tightened: the chain's sups from enclosures of the true kernel
+    # 5 (first, since ε* depends on it). tightened: the chain's sups from enclosures of the true kernel
     sups = None
     if variant == "tightened":
         ks = sup_bounds(kern, ZeroProvider(), (-B_nu, B_nu), taylor_order=2, terms=tuple(TERMS), sums={},
@@ -247,11 +244,36 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         notes.append("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
                      "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
 
+    # ε*(c) enclosures, then refine the sups until every verdict is decided (or some c passes
+    # for every approach), or the budget runs out
+    eps_balls = {}
+    for a in approaches:
+        for c in cs_by[a]:
+            r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
+            eps_balls[(a, c)] = (r, None if r.failure is not None else r.ball("eps_star"))
+
+    def decided(summary: dict) -> bool:
+        passing = {a: False for a in approaches}
+        undecided = False
+        for (a, c), (_, eps) in eps_balls.items():
+            if eps is None:
+                continue
+            lo, up = summary[a]
+            v, _ = _verdict(up, lo, eps)
+            passing[a] |= v is Verdict.PASS
+            undecided |= v is Verdict.UNDECIDED
+        return all(passing.values()) or not undecided
+
+    # 2–4. sup bounds of the error terms
+    sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
+                    sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
+                    stop_when=decided, progress=progress)
+
     per_c = []
     for a in approaches:
         s = sb.sums[a]
         for c in cs_by[a]:
-            r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
+            r = eps_balls[(a, c)][0]
             if r.failure is not None:
                 per_c.append(PerC(a, c, None, None, None, None, None, None, Verdict.FAIL, None,
                                   f"no ε* at this c: {r.failure.message()}"))
@@ -261,6 +283,23 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             om = r.ball("Omega0")
             per_c.append(PerC(a, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps),
                               r.Omega0.value, enclosure_strings(om)[0], r.Omega0.log10, v, margin))
+    for a in refused:
+        # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its
+        # lower bound is at least the gain-only sum's: FAIL is still decidable.
+        s = sb.sums["gain-only"]
+        for c in _check_cs(a, cs):
+            r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
+            if r.failure is not None:
+                per_c.append(PerC(a, c, None, None, None, None, None, None, Verdict.FAIL, None,
+                                  f"no ε* at this c: {r.failure.message()}"))
+                continue
+            eps = r.ball("eps_star")
+            fails = decide_less(flint.arb(s.lower), eps) is False
+            margin = log10_of(eps) - math.log10(max(s.lower, 1e-300))
+            per_c.append(PerC(a, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps), r.Omega0.value,
+                              enclosure_strings(r.ball("Omega0"))[0], r.Omega0.log10,
+                              Verdict.FAIL if fails else Verdict.UNDECIDED, margin if fails else None,
+                              "lower bound only: already |k̃| + |k̃_ν| ≥ ε*" if fails else refused[a]))
     best_by = {}
     for a in approaches:
         rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]

@@ -122,6 +122,20 @@ class NetworkProvider:
         nus = np.asarray(nus, dtype=float)
         return self._jets(xs, xs, nus, nus, orders, cells=False)
 
+    def precise_points(self, xs, nus, orders) -> dict:
+        """Point enclosures from an Arb forward pass (tight even when the float rounding
+        allowance is not: used for lower bounds); orders above (1, 1) from :meth:`points`."""
+        from .network_arb import ArbNetwork
+
+        if getattr(self, "_arb", None) is None:
+            self._arb = ArbNetwork(self.model, self.family, self.params)
+        low = [o for o in orders if max(o) <= 1]
+        out = self._arb.points(np.asarray(xs, dtype=float), np.asarray(nus, dtype=float), low) if low else {}
+        rest = [o for o in orders if o not in out]
+        if rest:
+            out.update(self.points(xs, nus, rest))
+        return out
+
     def cells(self, x_edges, nu_edges, orders) -> dict:
         xe = np.asarray(x_edges, dtype=float)
         ne = np.asarray(nu_edges, dtype=float)

@@ -126,18 +126,20 @@ def required_orders(taylor_order, terms) -> tuple[set, set]:
 
 @dataclass(frozen=True)
 class GridBounds:
-    """Bounds on one tensor grid of cells: per term, per-cell uppers (n_nu, n_x) and centre lowers."""
+    """Bounds on one tensor grid of cells, per term: per-cell uppers (n_nu, n_x), centre lowers,
+    |midpoint| of D at the centres (where to look for a lower bound), and the part of each
+    upper bound that halving the cells in x (``rem_x``) or in ν (``rem_nu``) would shrink."""
 
     x_edges: np.ndarray
     nu_edges: np.ndarray
     upper: dict  # term → (n_nu, n_x) per-cell upper bounds of sup |D|
     lower: dict  # term → (n_nu, n_x) mig of D at the cell centres
+    mid: dict = field(default_factory=dict)  # term → |midpoint of D| at the centres (not a bound)
+    rem_x: dict = field(default_factory=dict)
+    rem_nu: dict = field(default_factory=dict)
 
 
-def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, taylor_order) -> GridBounds:
-    """Per-cell upper bounds and centre lower bounds of every term on the cell grid."""
-    x_edges = np.asarray(x_edges, dtype=float)
-    nu_edges = np.asarray(nu_edges, dtype=float)
+def _block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
     xc = 0.5 * (x_edges[:-1] + x_edges[1:])
     nc = 0.5 * (nu_edges[:-1] + nu_edges[1:])
     rx = _up(np.maximum(xc - x_edges[:-1], x_edges[1:] - xc))[None, :]
@@ -148,23 +150,51 @@ def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, t
     kc, nc_ = kernel.cells(x_edges, nu_edges, sorted(cel)), network.cells(x_edges, nu_edges, sorted(cel))
     D = {o: _sub(kp[o], np_[o]) for o in pts}
     C = {o: _sub(kc[o], nc_[o]) for o in cel}
-    upper, lower = {}, {}
+    out = {k: {} for k in ("upper", "lower", "mid", "rem_x", "rem_nu")}
     for name in terms:
         a, b = TERMS[name]
         m = order_of(taylor_order, name)
         u = _mag(C[(a, b)])  # order 0
+        rxp, rnp = 0.5 * u, 0.5 * u
         if m >= 1:
-            u1 = _up(_mag(D[(a, b)]) + _up(_mag(C[(a + 1, b)]) * rx) + _up(_mag(C[(a, b + 1)]) * rn))
+            gx, gn = _up(_mag(C[(a + 1, b)]) * rx), _up(_mag(C[(a, b + 1)]) * rn)
+            u1 = _up(_mag(D[(a, b)]) + gx + gn)
+            better = u1 < u
+            rxp, rnp = np.where(better, gx, rxp), np.where(better, gn, rnp)
             u = np.minimum(u, u1)
         if m >= 2:
-            rem = _up(_up(_mag(C[(a + 2, b)]) * _up(rx * rx)) + _up(2.0 * _up(_mag(C[(a + 1, b + 1)]) * _up(rx * rn)))
-                      + _up(_mag(C[(a, b + 2)]) * _up(rn * rn)))
-            u2 = _up(_up(_mag(D[(a, b)]) + _up(_mag(D[(a + 1, b)]) * rx)) + _up(_mag(D[(a, b + 1)]) * rn)
+            hxx = _up(_mag(C[(a + 2, b)]) * _up(rx * rx))
+            hxn = _up(2.0 * _up(_mag(C[(a + 1, b + 1)]) * _up(rx * rn)))
+            hnn = _up(_mag(C[(a, b + 2)]) * _up(rn * rn))
+            rem = _up(_up(hxx + hxn) + hnn)
+            u2 = _up(_up(_up(_mag(D[(a, b)]) + _up(_mag(D[(a + 1, b)]) * rx)) + _up(_mag(D[(a, b + 1)]) * rn))
                      + _up(0.5 * rem))
-            u = np.minimum(u, _up(u2))
-        upper[name] = u
-        lower[name] = _mig(D[(a, b)]) if (a, b) in D else np.zeros_like(u)
-    return GridBounds(x_edges, nu_edges, upper, lower)
+            better = u2 < u
+            rxp = np.where(better, 0.5 * (hxx + 0.5 * hxn), rxp)
+            rnp = np.where(better, 0.5 * (hnn + 0.5 * hxn), rnp)
+            u = np.minimum(u, u2)
+        out["upper"][name] = u
+        out["lower"][name] = _mig(D[(a, b)]) if (a, b) in D else np.zeros_like(u)
+        lo, hi = D[(a, b)] if (a, b) in D else (np.zeros_like(u), np.zeros_like(u))
+        out["mid"][name] = np.abs(0.5 * lo + 0.5 * hi)
+        out["rem_x"][name], out["rem_nu"][name] = rxp, rnp
+    return out
+
+
+def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, taylor_order,
+                block_cells: int = 2**17) -> GridBounds:
+    """Per-cell upper bounds and centre lower bounds of every term on the cell grid
+    (evaluated in blocks of ν-rows of about ``block_cells`` cells, to bound memory)."""
+    x_edges = np.asarray(x_edges, dtype=float)
+    nu_edges = np.asarray(nu_edges, dtype=float)
+    nx, nn = len(x_edges) - 1, len(nu_edges) - 1
+    rows = max(1, block_cells // max(nx, 1))
+    parts = []
+    for j0 in range(0, nn, rows):
+        parts.append(_block_bounds(kernel, network, x_edges, nu_edges[j0:min(nn, j0 + rows) + 1], terms, taylor_order))
+    merged = {k: {t: np.concatenate([p[k][t] for p in parts], axis=0) for t in terms} for k in parts[0]}
+    return GridBounds(x_edges, nu_edges, merged["upper"], merged["lower"], merged["mid"], merged["rem_x"],
+                      merged["rem_nu"])
 
 
 # ----------------------------------------------------------------------------- the result
@@ -197,12 +227,13 @@ class SupBounds:
     converged: bool
     seconds: float
     grid: GridBounds | None = field(default=None, repr=False, compare=False)
+    stopped: str = ""  # "ratio reached" | "every verdict decided" | "budget"
 
     def to_json(self) -> dict:
         return {"terms": {k: v.to_json() for k, v in self.terms.items()},
                 "sums": {k: v.to_json() for k, v in self.sums.items()},
                 "cells": self.cells, "taylor_order": self.taylor_order, "converged": self.converged,
-                "seconds": self.seconds, "rounds": list(self.rounds)}
+                "seconds": self.seconds, "rounds": list(self.rounds), "stopped": self.stopped}
 
 
 # ----------------------------------------------------------------------------- refinement
@@ -249,13 +280,16 @@ class _State:
 
 
 def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float], *, taylor_order=2,
-               terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**17,
-               max_cells: int = 2**19, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
-               local_search: bool = True, progress=None) -> SupBounds:
+               terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**20,
+               max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
+               local_search: bool = True, stop_when=None, progress=None) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
-    Refines until every quantity has upper ≤ ``ratio`` × lower, or ``max_cells`` cells or
-    ``max_seconds`` are spent.  ``progress(round_dict)`` is called after each round.
+    Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
+    (lower, upper)})`` returns True (e.g. every verdict is decided), or ``max_cells`` cells or
+    ``max_seconds`` are spent.  The uniform phase halves the cells in the direction (x or ν)
+    whose share of the worst cell's Taylor remainder is larger.  ``progress(round_dict)`` is
+    called after each round.
     """
     t0 = time.perf_counter()
     nu_lo, nu_hi = float(nu_range[0]), float(nu_range[1])
@@ -263,48 +297,60 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         raise ValueError(f"nu_range must be finite (lo, hi) with lo < hi, got {nu_range!r}")
     terms = tuple(terms)
     sums = {k: v for k, v in SUMS.items() if set(v) <= set(terms)} if sums is None else sums
+    quantities = list(terms) + list(sums)
     nx, nn = int(start[0]), int(start[1])
     rounds = []
-    cells = 0
 
     def grid(nx, nn):
         return np.linspace(0.0, 1.0, nx + 1), np.linspace(nu_lo, nu_hi, nn + 1)
 
-    def done(state) -> bool:
-        for q in list(terms) + list(sums):
-            lo = state.best_lower.get(q, 0.0)
-            if float(np.max(state.quantity_upper(q))) > ratio * lo:
-                return False
-        return True
+    def summary(state) -> dict:
+        return {q: (state.best_lower.get(q, 0.0), float(np.max(state.quantity_upper(q)))) for q in quantities}
 
-    # uniform phase
-    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
-    state = _State(gb, terms, sums)
-    cells = nx * nn
-    rounds.append(state.snapshot(cells, time.perf_counter() - t0))
-    if progress:
-        progress(rounds[-1])
-    while not done(state) and 2 * nx * nn <= max_uniform_cells and time.perf_counter() - t0 < max_seconds / 2:
-        # split the direction whose cell width contributes more: compare x- vs ν-halving gains
-        worst = max(list(terms), key=lambda t: float(np.max(state.upper[t])) / max(state.best_lower.get(t, 0.0), 1e-300))
-        j, i = np.unravel_index(int(np.argmax(state.upper[worst])), state.upper[worst].shape)
-        wx = (gb.x_edges[i + 1] - gb.x_edges[i])
-        wn = (gb.nu_edges[j + 1] - gb.nu_edges[j]) / max(nu_hi - nu_lo, 1e-300)
-        if wx >= wn:
-            nx *= 2
-        else:
-            nn *= 2
-        gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
-        state = _State(gb, terms, sums) if not state.best_lower else _merge_lower(_State(gb, terms, sums), state)
-        cells = nx * nn
+    def done(state) -> bool:
+        summ = summary(state)
+        if all(up <= ratio * lo for lo, up in summ.values()):
+            return True
+        return bool(stop_when and stop_when(summ))
+
+    def record(state, cells):
         rounds.append(state.snapshot(cells, time.perf_counter() - t0))
         if progress:
             progress(rounds[-1])
 
+    # uniform phase
+    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
+    state = _State(gb, terms, sums)
+    if local_search:
+        _precise_lower(kernel, network, state, gb, terms)
+    cells = nx * nn
+    record(state, cells)
+    while not done(state) and 2 * nx * nn <= max_uniform_cells and time.perf_counter() - t0 < max_seconds / 2:
+        # the worst quantity's worst cell: which direction carries more of its remainder?
+        def badness(q):
+            lo = state.best_lower.get(q, 0.0)
+            return float(np.max(state.quantity_upper(q))) / max(ratio * lo, 1e-300)
+        worst = max(quantities, key=badness)
+        ts = sums.get(worst, (worst,))
+        up = state.quantity_upper(worst)
+        j, i = np.unravel_index(int(np.argmax(up)), up.shape)
+        share_x = sum(float(gb.rem_x[t][j, i]) for t in ts)
+        share_n = sum(float(gb.rem_nu[t][j, i]) for t in ts)
+        if share_x >= share_n:
+            nx *= 2
+        else:
+            nn *= 2
+        gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
+        state = _merge_lower(_State(gb, terms, sums), state)
+        if local_search:
+            _precise_lower(kernel, network, state, gb, terms)
+        cells = nx * nn
+        record(state, cells)
+
     # worst-cell phase: replace the worst cells by s × s sub-grids
     while not done(state) and cells < max_cells and time.perf_counter() - t0 < max_seconds:
         score = None
-        for q in list(terms) + list(sums):
+        for q in quantities:
             u = state.quantity_upper(q) / max(ratio * state.best_lower.get(q, 0.0), 1e-300)
             score = u if score is None else np.maximum(score, u)
         order = np.argsort(score, axis=None)[::-1][:worst_cells_per_round]
@@ -321,20 +367,47 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             # a sum on a refined cell: max over sub-cells of the sub-cell sums (≤ the sum of maxima)
             state._offer(sub.lower, 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
             cells += split * split - 1
-        rounds.append(state.snapshot(cells, time.perf_counter() - t0))
-        if progress:
-            progress(rounds[-1])
+        record(state, cells)
 
     if local_search:
         _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb)
-        rounds.append(state.snapshot(cells, time.perf_counter() - t0))
+        record(state, cells)
 
     term_bounds = {t: Bound(state.best_lower.get(t, 0.0), float(np.max(state.upper[t])), state.best_at.get(t, (0.0, 0.0)))
                    for t in terms}
     sum_bounds = {s: Bound(state.best_lower.get(s, 0.0), float(np.max(state.sum_upper(s))), state.best_at.get(s, (0.0, 0.0)))
                   for s in sums}
-    return SupBounds(term_bounds, sum_bounds, cells, tuple(rounds), taylor_order, done(state),
-                     time.perf_counter() - t0, gb)
+    converged = all(b.upper <= ratio * b.lower for b in list(term_bounds.values()) + list(sum_bounds.values()))
+    if converged:
+        stopped = "ratio reached"
+    elif stop_when and stop_when(summary(state)):
+        stopped = "every verdict decided"
+    else:
+        stopped = "budget"
+    return SupBounds(term_bounds, sum_bounds, cells, tuple(rounds), taylor_order, converged,
+                     time.perf_counter() - t0, gb, stopped)
+
+
+def _precise_lower(kernel, network, state, gb: GridBounds, terms, k: int = 8) -> None:
+    """Lower bounds at the centres where |D| looks largest, with the network evaluated in Arb
+    (``network.precise_points``) when its float enclosures are too wide to give any (their
+    rounding allowance can exceed a very accurate network's error)."""
+    if not hasattr(network, "precise_points"):
+        return
+    xc = 0.5 * (gb.x_edges[:-1] + gb.x_edges[1:])
+    nc = 0.5 * (gb.nu_edges[:-1] + gb.nu_edges[1:])
+    cand = set()
+    score = sum(gb.mid[t] / max(float(np.max(gb.mid[t])), 1e-300) for t in terms)
+    for arr in [gb.mid[t] for t in terms] + [score]:
+        for flat in np.argsort(arr, axis=None)[::-1][:k]:
+            j, i = np.unravel_index(int(flat), arr.shape)
+            cand.add((float(xc[i]), float(nc[j])))
+    orders = sorted({TERMS[t] for t in terms})
+    for x, nu in sorted(cand):
+        kp = kernel.points(np.array([x]), np.array([nu]), orders)
+        npp = network.precise_points(np.array([x]), np.array([nu]), orders)
+        low = {t: _mig(_sub(kp[TERMS[t]], npp[TERMS[t]])) for t in terms}
+        state._offer(low, np.array([x]), np.array([nu]))
 
 
 def _merge_lower(new: _State, old: _State) -> _State:
@@ -358,7 +431,8 @@ def _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb, n: int 
         for _ in range(zooms):
             xs = np.clip(np.linspace(x0 - rx, x0 + rx, n), 0.0, 1.0)
             ns = np.clip(np.linspace(n0 - rn, n0 + rn, n), nu_lo, nu_hi)
-            kp, npt = kernel.points(xs, ns, pts), network.points(xs, ns, pts)
+            evaluate = getattr(network, "precise_points", network.points)
+            kp, npt = kernel.points(xs, ns, pts), evaluate(xs, ns, pts)
             low = {t: _mig(_sub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}
             state._offer(low, xs, ns)
             x0, n0 = state.best_at[q]

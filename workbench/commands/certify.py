@@ -128,12 +128,14 @@ def run(args) -> int:
 
 
 def _summary(obj: dict) -> None:
+    from ..report.certificate import _g
+
     print(f"verdict: {obj['verdict']}", file=sys.stderr)
     for t, b in obj["terms"].items():
         print(f"  sup|{t}~| in [{b['lower']:.4g}, {b['upper']:.4g}]", file=sys.stderr)
     for a, b in obj["sums"].items():
         best = obj["best"].get(a)
-        extra = (f"; best c = {best['c']:.4g}: ε* = {float(best['eps_star']):.4g}, {best['verdict']}, "
+        extra = (f"; best c = {best['c']:.4g}: ε* = {_g(best['eps_star'])}, {best['verdict']}, "
                  f"margin {best['margin_decades']:+.2f} decades") if best else ""
         print(f"  {a}: sum in [{b['lower']:.4g}, {b['upper']:.4g}]{extra}", file=sys.stderr)
     for a, why in obj.get("refused", {}).items():

@@ -26,8 +26,9 @@ def _g(v, digits: int = 4) -> str:
             f = float(v)
         except ValueError:
             return v
-        if f != 0 and (abs(f) < 1e-300 or not math.isfinite(f)):
-            return v[:12]
+        mant, _, exp = v.lower().partition("e")
+        if exp and (f == 0 or abs(f) < 1e-300 or not math.isfinite(f)) and mant.strip("+-0.") != "":
+            return f"{float(mant):.{digits}g}e{int(exp):+d}"  # beyond double range: keep the decimal string
         v = f
     return f"{v:.{digits}g}"
 
@@ -60,7 +61,7 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
                  f"({b['argmax'][0]:.4g}, {b['argmax'][1]:.4g}) |")
     bb = obj.get("branch_and_bound", {})
     L += ["", f"Branch and bound: {bb.get('cells')} cells, Taylor order {bb.get('taylor_order')}, "
-          f"{'converged' if bb.get('converged') else 'budget reached before upper ≤ ratio × lower'} in "
+          f"stopped: {bb.get('stopped') or ('ratio reached' if bb.get('converged') else 'budget')}, in "
           f"{_g(bb.get('seconds'), 3)} s.", ""]
     L += ["## Rigorous β bounds B̆ (Arb branch and bound)", "", "| bound | lower | upper (used) |", "|---|---|---|"]
     for n, v in obj.get("beta_bounds", {}).items():
@@ -133,6 +134,11 @@ def _convergence(ns, out_dir):
         hi = [r[q][1] for r in rounds]
         line, = ax.plot(cells, hi, "-", label=f"{q} upper")
         ax.plot(cells, lo, "--", color=line.get_color(), label=f"{q} lower")
+    for a, b in cert["best"].items():
+        if b and b.get("eps_star_log10") is not None and b["eps_star_log10"] > -300:
+            ax.axhline(10 ** b["eps_star_log10"], color="k", lw=0.8, ls=":")
+            ax.annotate(f"ε* {a} ({cert['variant']}, c={b['c']:.3g})", (cells[0], 10 ** b["eps_star_log10"]),
+                        fontsize=7, va="bottom")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("cells in the partition")
@@ -175,17 +181,30 @@ def write(out_dir, quick: bool):
         L.append(f"- {n}")
     if st.reproduction:
         r = st.reproduction
-        L += [f"Reproduction: `{r['file']}` re-certified from scratch{' (quick settings)' if r['quick'] else ''} in "
-              f"{r['seconds']:.1f} s: verdict {r['verdict']}, per-c verdicts "
-              f"{'match' if r['matches'] else 'DIFFER from'} the shipped certificate.", ""]
+        if r["quick"]:
+            L += [f"Reproduction (quick settings, looser bounds): `{r['file']}` re-certified from scratch in "
+                  f"{r['seconds']:.1f} s: verdict {r['verdict']}; "
+                  f"{'no per-c verdict contradicts' if r['matches'] else '**a per-c verdict CONTRADICTS**'} the "
+                  "shipped certificate (a looser sound run may only say UNDECIDED where it said PASS or FAIL).", ""]
+        else:
+            L += [f"Reproduction: `{r['file']}` re-certified from scratch in {r['seconds']:.1f} s: verdict "
+                  f"{r['verdict']}, per-c verdicts {'match' if r['matches'] else 'DIFFER from'} the shipped "
+                  "certificate.", ""]
     L += ["## Summary", "", "| network | plant | approach | variant | sum: lower | upper | best c | ε* | verdict | "
           "margin (decades) | certified Ω₀ |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for ns in st.networks:
         for cert in ns.certificates:
             for a in list(cert["approaches"]) + list(cert.get("refused", {})):
                 if a in cert.get("refused", {}):
-                    L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | — | — | — | — | "
-                             f"refused | — | — |")
+                    rows = [p for p in cert["per_c"] if p["approach"] == a and p["margin_decades"] is not None]
+                    if rows and all(p["verdict"] == "FAIL" for p in cert["per_c"] if p["approach"] == a):
+                        b = max(rows, key=lambda p: p["margin_decades"])
+                        L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | "
+                                 f"≥ {_g(cert['sums']['gain-only']['lower'])} | — (not C¹) | {_g(b['c'])} | "
+                                 f"{_g(b['eps_star'])} | FAIL (lower bound only) | {b['margin_decades']:+.2f} | — |")
+                    else:
+                        L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | — | — | — | — | "
+                                 f"refused | — | — |")
                     continue
                 s, b = cert["sums"][a], cert["best"].get(a)
                 L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | {_g(s['lower'])} | "

@@ -93,14 +93,14 @@ def error_map(model, plant, B_nu: float, n_x: int = 129, n_nu: int = 33) -> Erro
     from ..operator.model import derivatives
 
     nus = np.linspace(-B_nu, B_nu, n_nu)
-    n = 2048
-    sol = solve_kernel(plant, nus, n=n)
-    step = n // (n_x - 1)
-    xs = sol.x[::step]
+    # Romberg reference (error ~1e-12): a plain trapezoid solve's O(h²) error would swamp an
+    # accurate network's (the shipped one is ~1e-7 from the true kernel)
+    sol = solve_kernel(plant, nus, n=n_x - 1, method="reference", tol=1e-11)
+    xs = sol.x
     d = derivatives(model, plant, nus, x=xs)
     terms = {}
     for name in ("k", "k_nu", "k_x", "k_xnu"):
-        terms[name] = np.abs(getattr(sol, name)[:, ::step] - d[name])
+        terms[name] = np.abs(getattr(sol, name) - d[name])
     return ErrorMap(xs, nus, terms)
 
 
@@ -183,8 +183,11 @@ def _reproduce(path: str, plant, cert: dict, quick: bool) -> dict:
     if quick:
         kw = dict(ratio=1.5, max_seconds=60.0, start=(16, 4))
     new = certify(path, plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"], **kw).to_json()
-    same = new["verdict"] == cert["verdict"] and all(
-        a["verdict"] == b["verdict"] for a, b in zip(cert["per_c"], new["per_c"]))
+    if quick:  # looser bounds: a sound rerun may be UNDECIDED, but must never flip PASS <-> FAIL
+        same = all({a["verdict"], b["verdict"]} != {"PASS", "FAIL"} for a, b in zip(cert["per_c"], new["per_c"]))
+    else:
+        same = new["verdict"] == cert["verdict"] and all(
+            a["verdict"] == b["verdict"] for a, b in zip(cert["per_c"], new["per_c"]))
     return {"name": pathlib.Path(path).name, "file": cert.get("file"), "seconds": time.perf_counter() - t0,
             "verdict": new["verdict"], "matches": bool(same), "quick": quick,
             "sums": {a: [b["lower"], b["upper"]] for a, b in new["sums"].items()}}

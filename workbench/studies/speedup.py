@@ -7,7 +7,7 @@ Part 1 — one kernel k(·, ν) at dx = 0.01, 0.001, 0.0005, 0.0001 (n = 1/dx), 
 
 * ``notebook`` — the paper's "analytical" column: the notebook's first-order recursion
   written as in the notebook (a Python loop, built-in ``sum`` over a numpy slice;
-  :func:`notebook_loop`, the same loop as ``workbench.bench.kernels.notebook_loop``), on β at x_1 … x_n (the notebook's
+  :func:`notebook_loop`, ``workbench.kernels.notebook_loop``), on β at x_1 … x_n (the notebook's
   ``spatial`` grid), compared at those points;
 * ``fft``      — the project's trapezoid solver (:func:`workbench.kernels.kernel_from_samples`,
   O(n log n), second order) on x_0 … x_n;
@@ -48,6 +48,8 @@ import time
 import numpy as np
 
 from .. import kernels, plants
+from ..kernels import notebook_loop
+from ..timing import median_time as _median
 
 PAPER_TABLE = {  # dx: (analytical s, neural operator s, speedup) — the paper's Table I
     0.01: (0.043, 0.028, 1.53),
@@ -62,27 +64,6 @@ TABLE_STEP = 0.01
 OPERATOR_T_MAX = 0.4  # the numpy-loop gs-operator run is cut here and scaled to 400,000 steps
 REPO = pathlib.Path(__file__).resolve().parents[2]
 MODELS = {"solver": REPO / "models" / "paper_solver", "notebook": REPO / "models" / "paper_notebook"}
-
-
-def notebook_loop(beta: np.ndarray, h: float) -> np.ndarray:
-    """The notebook's kernel loop as published: κ_i = h·Σ_{m=1}^{i-1} κ_{i-m} β_m − β_i, each sum
-    Python's built-in ``sum`` over a numpy slice (first order; the paper's "analytical" time)."""
-    n1 = len(beta)
-    k = np.zeros(n1)
-    k[0] = -beta[0]
-    for i in range(1, n1):
-        k[i] = h * sum(k[i - 1 : 0 : -1] * beta[1:i]) - beta[i]
-    return k
-
-
-def _median(fn, repeats: int) -> float:
-    fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
 
 
 def _load() -> list[float]:

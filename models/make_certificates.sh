@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The commands that made the certificates shipped next to the networks (run from the repo root).
+set -euo pipefail
+export OPENBLAS_NUM_THREADS=1
+W=.venv/bin/workbench
+# the paper's plant, full-kernel under the printed constants (and gain-only, which cannot pass printed)
+$W certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 --approach both \
+    --c 0.5:10:40 --variant printed --out models/chebyshev_g3_fullkernel/certificate_printed || true
+# gain-only under the tightened constants (printed ε* ≈ 1e-326 is out of any float network's reach)
+$W certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 --approach gain-only \
+    --c 1:10:37 --variant tightened --out models/chebyshev_g3_fullkernel/certificate_tightened || true
+# a plant with small bounds: both approaches under the printed constants
+$W certify models/exponential_fullkernel --plant exponential --B-nu 0.1 --approach both \
+    --c 0.5:10:40 --variant printed --out models/exponential_fullkernel/certificate_printed || true
+# the paper's own network (ReLU, trained on the notebook's targets), judged under all three variants
+for v in printed corrected tightened; do
+  $W certify models/paper_notebook --plant chebyshev --gamma 3 --B-nu 0.1 --approach both \
+      --c 1:10:37 --variant $v --max-seconds 300 --out models/paper_notebook/certificate_$v || true
+done

@@ -1,0 +1,110 @@
+"""Benchmark `certify`: the three targets of the certify issue, measured side by side.
+
+1. The paper-size DeepONet (branch [101, 512, 256, 256], trunk [1, 128, 256]) on a 256 × 256
+   (x, ν) grid, all four error terms (float evaluation of k̂ and its derivatives against the
+   reference kernel) — and the rigorous bounds on the same 256 × 256 cells: target ≤ 60 s.
+2. Rigorous upper ≤ 1.05 × lower for the k and k_ν terms of the paper-size network (branch and
+   bound): target ≤ 10 min.
+3. The shipped PASS example re-certified from scratch: target ≤ 5 min.
+
+The paper-size network is the committed ``models/paper_notebook`` (ReLU) when present, else a
+seeded random one of the same size.  ``--quick`` shrinks the grids and budgets.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import time
+
+import numpy as np
+
+from .. import plants
+from ..certify import certify
+from ..certify.providers import NetworkProvider, kernel_provider
+from ..certify.sups import grid_bounds, sup_bounds
+from ..kernels import solve_kernel
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PLANT = plants.chebyshev(3.0)
+B_NU = 0.1
+
+
+def _paper_model():
+    from ..operator.io import load_model
+    from ..operator.model import DeepONet, OperatorModel, paper_config
+
+    path = ROOT / "models" / "paper_notebook"
+    if (path / "model.json").exists():
+        return load_model(path), str(path.relative_to(ROOT))
+    import torch
+
+    torch.manual_seed(0)
+    cfg = paper_config("relu")
+    return OperatorModel(cfg, DeepONet(cfg), {}), "random paper-size ReLU network (seed 0)"
+
+
+def _pass_certificate():
+    for f in sorted((ROOT / "models").glob("*/certificate*.json")):
+        c = json.loads(f.read_text())
+        if c.get("verdict") == "PASS":
+            return f, c
+    return None, None
+
+
+def run_json(quick: bool) -> dict:
+    from ..operator.model import derivatives
+
+    model, name = _paper_model()
+    n = 64 if quick else 256
+    rows = []
+    # 1a. float: all four terms on an n x n grid
+    t0 = time.perf_counter()
+    nus = np.linspace(-B_NU, B_NU, n)
+    sol = solve_kernel(PLANT, nus, n=2 * (n - 1))
+    xs = sol.x[::2]
+    d = derivatives(model, PLANT, nus, x=xs)
+    errs = {t: float(np.max(np.abs(getattr(sol, t)[:, ::2] - d[t]))) for t in ("k", "k_nu", "k_x", "k_xnu")}
+    rows.append({"task": f"{name}: float error of all four terms on a {n}×{n} grid", "seconds": time.perf_counter() - t0,
+                 "target_s": 60.0, "detail": {k: round(v, 6) for k, v in errs.items()}})
+    # 1b. rigorous: the gain-only terms (a ReLU network has no C¹ k̂_xν) on n x n cells
+    kern = kernel_provider(PLANT, B_NU)
+    net = NetworkProvider(model, PLANT)
+    t0 = time.perf_counter()
+    gb = grid_bounds(kern, net, np.linspace(0, 1, n + 1), np.linspace(-B_NU, B_NU, n + 1), ("k", "k_nu"),
+                     {"k": 1, "k_nu": 0})
+    rows.append({"task": f"rigorous cell bounds of |k̃|, |k̃_ν| on {n}×{n} cells", "seconds": time.perf_counter() - t0,
+                 "target_s": 60.0, "detail": {t: [float(np.max(gb.lower[t])), float(np.max(gb.upper[t]))]
+                                              for t in ("k", "k_nu")}})
+    # 2. branch and bound to 1.05 for k and k_nu
+    t0 = time.perf_counter()
+    sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order={"k": 1, "k_nu": 0}, terms=("k", "k_nu"), sums={},
+                    start=(32, 8) if quick else (128, 16), ratio=1.05, max_seconds=60 if quick else 600)
+    rows.append({"task": "branch and bound, |k̃| and |k̃_ν| to upper ≤ 1.05 × lower", "seconds": time.perf_counter() - t0,
+                 "target_s": 600.0, "detail": {t: {"lower": b.lower, "upper": b.upper, "ratio": b.ratio}
+                                               for t, b in sb.terms.items()} | {"cells": sb.cells,
+                                                                               "converged": sb.converged}})
+    # 3. the shipped PASS certificate from scratch
+    f, c = _pass_certificate()
+    if c is not None:
+        inp = c["command_inputs"]
+        t0 = time.perf_counter()
+        kw = dict(ratio=inp["ratio"], max_seconds=inp["max_seconds"], start=tuple(inp["start"]))
+        if quick:
+            kw = dict(ratio=1.5, max_seconds=60.0, start=(16, 4))
+        new = certify(str(ROOT / c["model"]) if not pathlib.Path(c["model"]).is_absolute() else c["model"],
+                      plants.from_spec(c["plant"]["spec"]), inp["B_nu"], tuple(inp["approaches"]), inp["cs"],
+                      inp["variant"], **kw)
+        rows.append({"task": f"re-certify {f.relative_to(ROOT)} from scratch", "seconds": time.perf_counter() - t0,
+                     "target_s": 300.0, "detail": {"verdict": str(new.verdict), "shipped": c["verdict"],
+                                                   "sums": {a: [b.lower, b.upper] for a, b in new.bounds.sums.items()}}})
+    return {"rows": rows, "quick": quick}
+
+
+def run(quick: bool) -> str:
+    d = run_json(quick)
+    lines = ["| task | seconds | target | result |", "|---|---|---|---|"]
+    for r in d["rows"]:
+        met = "met" if r["seconds"] <= r["target_s"] else "MISSED"
+        lines.append(f"| {r['task']} | {r['seconds']:.1f} | ≤ {r['target_s']:g} s {met} | {json.dumps(r['detail'])} |")
+    return "\n".join(lines)
