@@ -256,7 +256,7 @@ def _optimize(args, bounds, sups, plant) -> int:
             optimum["log10_eps_star"] = _constants_json(o.constants)["eps_star"]["log10"]
     optimum["at_edge"] = edge
     if edge == "lower" and args.approach == "gain-only" and c_lo == 1.0:
-        warnings.warn("the optimum sits at c = 1, the smallest c the gain-only approach allows (Lemma 9)", stacklevel=1)
+        warnings.warn("the optimum sits at c = 1, the smallest c the gain-only approach allows (Lemma 8 `lemma:lyap_loc_estimate_pbc`)", stacklevel=1)
     elif edge is not None:
         warnings.warn(f"the optimum c = {o.c:.6g} sits on the {edge} edge of the search range [{c_lo:g}, {c_hi:g}]; "
                       "widen --c LO:HI", stacklevel=1)

@@ -57,7 +57,7 @@ def check_inputs(approach, c, bounds, B_nu, variant, sups) -> dict:
     if hasattr(bounds, "upper"):  # a workbench.bounds.Bounds
         bounds = bounds.upper
     if approach == "gain-only" and float(cc) < 1:
-        raise InputError(f"c must be ≥ 1 for the gain-only approach (Lemma 9), got {c!r}")
+        raise InputError(f"c must be ≥ 1 for the gain-only approach (Lemma 8 `lemma:lyap_loc_estimate_pbc`), got {c!r}")
     if isinstance(bounds, (str, bytes)) or not hasattr(bounds, "__len__") or len(bounds) != 4:
         raise InputError(f"bounds must be the 4 numbers (B_beta, B_beta_nu, B_beta_x, B_beta_xnu), got {bounds!r}")
     numbers = {"c": cc, "B_nu": _number("B_nu", B_nu)}

@@ -11,7 +11,7 @@ Two kinds of step:
 * ``expr``: the constant is the value of a sympy expression;
 * ``fixed_point``: the constant y is the unique positive solution of y = F(y), where F
   is a decreasing contraction on (0, ∞) and ``bracket`` = (lo, hi) are expressions with
-  lo ≤ y ≤ hi (used for R₁ = β₂⁻¹(1/8) of Lemma 5; see ``full_kernel``).
+  lo ≤ y ≤ hi (used for R₁ = β₂⁻¹(1/8) of Lemma 4 `lemma:V_bound`; see ``full_kernel``).
 
 Every step carries ``requires``: sympy expressions that must be > 0 for the step to be
 meaningful (e.g. the radicand of a square root).  The evaluators add the radicand of

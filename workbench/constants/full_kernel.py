@@ -1,4 +1,4 @@
-r"""Full-kernel approach: the constants of Theorem 3 (Lemmas 1, 3, 5, 6, 7), as sympy.
+r"""Full-kernel approach: the constants of Theorem 3 (Lemmas 1, 3, 4, 5, 6), as sympy.
 
 Transcribed from Section "H_1 Lyapunov Analysis of Perturbed Target System" and
 Section "Local Stability in Original Plant Variable".  As the paper does (after
@@ -21,7 +21,7 @@ eq. `V2_final_bound`), ε is restricted to (0, 1] and every ε-dependent bound
     R₀     = min(R₃, B_ν²/2)                                        eq:R0_def
     Ψ₀     = 2 e^{-c} R₀                                            eq:Psi_0_def
     k̄      = ε + B_β e^{B_β},  k̄_x = ε + B_βx + B_β² e^{B_β} + B_βx B_β e^{B_β}   eq:khat_bound, eq:khat_x_bound
-    δ      = 6 + 4k̄² + 4k̄_x²                                        Lemma 7 (lemma:equiv_norm_target_base)
+    δ      = 6 + 4k̄² + 4k̄_x²                                        Lemma 6 (lemma:equiv_norm_target_base)
     l̄_x    = k̄_x + k̄ l̄ + k̄_x l̄                                     eq:lhat_x_bound
     ρ      = 7 + 4 l̄² + 4 l̄_x²                                      eq:rho_def
     Ω₀     = min(Ψ₀/δ, B_ν²),   M = ρ e^c δ                         proof of Theorem 3
@@ -111,7 +111,7 @@ def chain(variant: str, with_sups: bool = False) -> Chain:
     add = steps.append
 
     add(Step("alpha", alpha, sp.Max(B_beta, B_beta_x, B_beta_nu, B_beta_xnu), "eq:def_alpha",
-             "α = max of the four β-bounds (Lemma 5)"))
+             "α = max of the four β-bounds (Lemma 4 `lemma:V_bound`)"))
     if tight:
         add(Step("alpha_nu", alpha_nu, sp.Max(B_beta, B_beta_nu), "eq:knu_bound_1",
                  "α_ν = max(B_β, B_βν): Lemma 1's own constant for the k_ν bound"))
@@ -132,7 +132,7 @@ def chain(variant: str, with_sups: bool = False) -> Chain:
              "δ̄_x = ε(1+B_β+B_βx) at ε = 1"))
     sup_l = sp.Min(B_beta, S["l"]) if with_sups else B_beta
     add(Step("l_bar", l_bar, (sup_l + delta_bar) * E(delta_bar), "eq:knux_lyap",
-             "l̄ = (B_β + δ̄) e^{δ̄} (Lemma 2 at x = 1, ε = 1)"))
+             "l̄ = (B_β + δ̄) e^{δ̄} (Lemma 3 `lemma:inverse_kernel_bound` at x = 1, ε = 1)"))
     add(Step("Omega_bar", Om, (k_nu_bar + eps) * (l_bar + 1), "eq:omega_bound", "Ω̄ = (k̄_ν+ε)(l̄+1)"))
     add(Step("Omega_x1_bar", Om_x1, l_bar * (k_nu_bar + eps) + (1 + l_bar) * (k_xnu_bar + eps),
              "eq:omega_x_bound", "Ω̄_x1 = l̄(k̄_ν+ε) + (1+l̄)(k̄_xν+ε)"))
@@ -164,7 +164,7 @@ def chain(variant: str, with_sups: bool = False) -> Chain:
              "eq:eps_star", "ε*: makes the V₂ bracket of eq:V2_final_bound ≥ c/2",
              requires=((num3, "c²/2 - 16 c e^c (Ω̄_x1²+Ω̄_x2²) R₃ > 0 (radicand of eq:eps_star)"),)))
     add(Step("R0", R0, sp.Min(R3, B_nu**2 / 2), "eq:R0_def", "R₀ = min(R₃, B_ν²/2)"))
-    add(Step("Psi0", Psi0, 2 * E(-c) * R0, "eq:Psi_0_def", "Ψ₀ = 2 e^{-c} R₀ (Lemma 6)"))
+    add(Step("Psi0", Psi0, 2 * E(-c) * R0, "eq:Psi_0_def", "Ψ₀ = 2 e^{-c} R₀ (Lemma 5 `lemma:local_stability_target`)"))
     kb = B_beta * E(B_beta)
     kxb = B_beta_x + B_beta**2 * E(B_beta) + B_beta_x * B_beta * E(B_beta)
     if with_sups:
@@ -173,7 +173,7 @@ def chain(variant: str, with_sups: bool = False) -> Chain:
     add(Step("k_x_bar", k_x_bar, eps + kxb, "eq:khat_x_bound",
              "k̄_x = ε + B_βx + B_β² e^{B_β} + B_βx B_β e^{B_β} at ε = 1"))
     add(Step("delta", delta, 6 + 4 * k_bar**2 + 4 * k_x_bar**2, "lemma:equiv_norm_target_base",
-             "δ = 6 + 4k̄² + 4k̄_x² (Ψ(w) ≤ δ Ω(u), Lemma 7)"))
+             "δ = 6 + 4k̄² + 4k̄_x² (Ψ(w) ≤ δ Ω(u), Lemma 6 `lemma:equiv_norm_target_base`)"))
     lx = k_x_bar + k_bar * l_bar + k_x_bar * l_bar
     if tight:
         lx = sp.Min(lx, B_beta_x + delta_x_bar + delta_bar * l_bar + delta_x_bar * l_bar)

@@ -182,7 +182,7 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     go = R.gain_only_printed
     findings.append(f"Gain-only ε* at c = 1 (γ = 3, B_ν = 0.1, issue bounds, printed) = {go.eps_star.value} "
                     f"(10^{go.eps_star.log10:.4f}), enclosure [{go.eps_star.lower}, {go.eps_star.upper}]: "
-                    f"the issue's \"about 1e-326\" is confirmed. The culprit is Lemma 8's l̄ = k̄e^{{k̄}} with "
+                    f"the issue's \"about 1e-326\" is confirmed. The culprit is Lemma 7's (`lemma_l_bound`) l̄ = k̄e^{{k̄}} with "
                     f"k̄ = 5e⁵ = 742.07 (l̄ = 10^{go.l_bar.log10:.1f}).")
     md += ["", "(tightened here: a-priori tightenings only, no plant.)", "", findings[-1], ""]
 
@@ -326,8 +326,8 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
                         f"(the corrected gain-only ε₂ — with the Γ̄₁² term restored — can be smaller than the printed one).")
     md.append("")
 
-    # ------------------------------------------------------------- proof check of Lemma 9
-    md += ["## Proof check: Lemma 9's w_x(0,t)² bracket at the printed constants", "",
+    # ------------------------------------------------------------- proof check of Lemma 8
+    md += ["## Proof check: Lemma 8's (`lemma:lyap_loc_estimate_pbc`) w_x(0,t)² bracket at the printed constants", "",
            "Restoring the Γ̄₁² that eq. `I21_bound_pbc` drops, the bracket of eq. `wx0_pbc_final_bound` is",
            "c/16 - e^c V (4ε²Γ̄₁² + 2Ω̄²); it must be ≥ 0 for V ≤ R₀, ε ≤ ε*. Evaluated (Arb) at the printed and at",
            "the corrected (R₀, ε*). `None` means the ball contains 0: the corrected ε₂ is defined by equality in",
@@ -343,7 +343,7 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     md.append("")
     if bad:
         x = bad[0]
-        findings.append(f"Lemma 9 as printed does not establish V̇ ≤ -cV/2: at B̆ = {x.bounds}, B_ν = 100, c = {x.c:g} the "
+        findings.append(f"Lemma 8 (`lemma:lyap_loc_estimate_pbc`) as printed does not establish V̇ ≤ -cV/2: at B̆ = {x.bounds}, B_ν = 100, c = {x.c:g} the "
                         f"printed (R₀, ε* = 10^{x.printed_log10_eps_star:.4f}) make the (Γ̄₁²-restored) w_x(0)² bracket "
                         f"{x.value} < 0; the corrected ε* = 10^{x.corrected_log10_eps_star:.4f} restores it. "
                         f"({len(bad)} of the checked points fail; at the paper's plant the printed values happen to pass.)")

@@ -6,7 +6,7 @@ Writes ``kernels.md`` with:
   printed in our issue tracker for γ = 3, B_ν = 0.1 (5, 7.85398, 48.0155, 30.9529);
 * figures of k(x, ν) for γ = 3 and 5 over the simulation range and the training range;
 * measured sup|k|, sup|k_ν|, sup|k_xν|, sup|l| against Lemma 1's a-priori bounds
-  (eqs. `k_bound`, `knu_bound_1`, `k_nu_x_bound`) and Lemma 8's l̄ = k̄ e^{k̄}
+  (eqs. `k_bound`, `knu_bound_1`, `k_nu_x_bound`) and Lemma 7's (`lemma_l_bound`) l̄ = k̄ e^{k̄}
   (eq. `regular_lbar_def`) — how loose each bound is, in orders of magnitude;
 * the observed convergence order of the solver on the closed-form exponential plant;
 * the error of the notebook's first-order, shifted recursion on the paper's own grid.
@@ -28,7 +28,7 @@ ISSUE_BOUNDS = (5.0, 7.85398, 48.0155, 30.9529)
 
 
 def _lemma1_bounds(b) -> dict[str, float]:
-    """log₁₀ of the a-priori bounds of Lemma 1 (x = 1) and Lemma 8, from B̆ (mpmath: l̄ leaves double range)."""
+    """log₁₀ of the a-priori bounds of Lemma 1 (x = 1) and Lemma 7 (`lemma_l_bound`), from B̆ (mpmath: l̄ leaves double range)."""
     B, Bnu, Bx, Bxnu = (mp.mpf(v) for v in b.upper)
     a_nu = max(B, Bnu)
     a = max(B, Bnu, Bx, Bxnu)
@@ -127,7 +127,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         "## Measured sups vs the a-priori bounds",
         "",
         "Measured on [0,1] × [-B_ν, B_ν] (grid solve plus its error estimate) against Lemma 1 "
-        "(k̄ = B_β e^{B_β}, k̄_ν = α_ν e^{α_ν}(1+α_ν), k̄_xν) and Lemma 8 (l̄ = k̄ e^{k̄}); "
+        "(k̄ = B_β e^{B_β}, k̄_ν = α_ν e^{α_ν}(1+α_ν), k̄_xν) and Lemma 7 `lemma_l_bound` (l̄ = k̄ e^{k̄}); "
         "'orders' = log₁₀(bound / measured). The identity l = -β (from k = -β + β∗k) gives sup|l| = B_β exactly.",
         "",
         "| γ | B_ν | quantity | measured sup | a-priori bound | orders |",

@@ -21,16 +21,16 @@ KEY = ("eps_star", "R0", "Omega0", "M")
 # The paper's claimed orders as c → ∞: constant = O(c^p e^{b c}) → (b, p)
 CLAIMS = {
     "full-kernel": {
-        "eps_star": ((-0.5, 0.0), "ε* = O(e^{-c/2}) (Theorem 3, Lemma 5)"),
-        "R0": ((-1.0, 1.0), "R₀ = O(c e^{-c}) (Lemma 5)"),
-        "Psi0": ((-2.0, 1.0), "Ψ₀ = O(c e^{-2c}) (Lemma 6)"),
+        "eps_star": ((-0.5, 0.0), "ε* = O(e^{-c/2}) (Theorem 3, Lemma 4 `lemma:V_bound`)"),
+        "R0": ((-1.0, 1.0), "R₀ = O(c e^{-c}) (Lemma 4 `lemma:V_bound`)"),
+        "Psi0": ((-2.0, 1.0), "Ψ₀ = O(c e^{-2c}) (Lemma 5 `lemma:local_stability_target`)"),
         "Omega0": ((-2.0, 1.0), "Ω₀ = O(c e^{-2c}) (Theorem 3)"),
         "M": ((1.0, 0.0), "M = f(B̆) e^c (Theorem 3)"),
     },
     "gain-only": {
-        "eps_star": ((-0.5, 0.0), "ε* = O(e^{-c/2}) (Theorem 5, Lemma 9)"),
-        "R0": ((-1.0, 1.0), "R₀ = O(c e^{-c}) (Lemma 9)"),
-        "Psi0": ((-2.0, 0.0), "Ψ₀ = O(e^{-2c}) (Lemma 10)"),
+        "eps_star": ((-0.5, 0.0), "ε* = O(e^{-c/2}) (Theorem 5, Lemma 8 `lemma:lyap_loc_estimate_pbc`)"),
+        "R0": ((-1.0, 1.0), "R₀ = O(c e^{-c}) (Lemma 8 `lemma:lyap_loc_estimate_pbc`)"),
+        "Psi0": ((-2.0, 0.0), "Ψ₀ = O(e^{-2c}) (Lemma 9 `lemma:loc_exp_stability_target_pbc`)"),
         "Omega0": ((-2.0, 0.0), "Ω₀ = O(e^{-2c}) (Theorem 5)"),
         "M": ((1.0, 1.0), "M = f(B̆) c e^c (Theorem 5)"),
     },
@@ -173,7 +173,7 @@ def tightened_vs_printed(approach, c, bounds, B_nu, sups=None, names=("eps_star"
 
 @dataclass(frozen=True)
 class BracketCheck:
-    """The corrected w_x(0,t)² bracket of Lemma 9 evaluated at the printed (R₀, ε*).
+    """The corrected w_x(0,t)² bracket of Lemma 8 (`lemma:lyap_loc_estimate_pbc`) evaluated at the printed (R₀, ε*).
 
     value = c/16 - e^c R₀ (4 ε*² Γ̄₁² + 2 Ω̄²) (Arb ball); ``verdict``: PASS if value > 0,
     FAIL if value < 0, UNDECIDED if the ball contains 0.  If it fails, the printed ε* is not justified by the proof as written.
@@ -242,7 +242,7 @@ def optimal_c_and_B_nu(approach, plant, B_nus, variant="printed") -> BnuOptimum:
 def full_kernel_R1_crossover(bounds, B_nu, c_lo: float = 1.0, c_hi: float = 5000.0, iterations: int = 40) -> float | None:
     """The c beyond which R₃ = R₁ = β₂⁻¹(1/8) (~e^{-c}) instead of c e^{-c}/(64(Ω̄_x1²+Ω̄_x2²)).
 
-    Past it R₀, Ψ₀, Ω₀ lose the factor c of the orders claimed in Lemma 5, Lemma 6 and
+    Past it R₀, Ψ₀, Ω₀ lose the factor c of the orders claimed in Lemma 4 (`lemma:V_bound`), Lemma 5 (`lemma:local_stability_target`) and
     Theorem 3.  Bisection on which branch is active (None if it does not switch in range).
     """
     def r1_active(c):

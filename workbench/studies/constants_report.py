@@ -2,7 +2,7 @@
 
 :func:`compute` runs, in the report's order, the bound check, the headline constants and
 cross-checks at c = 1, the c-sweeps per plant, the bound sweeps, the order fits, the optimal
-c, the elasticities, the tightening gains, the monotonicity scans, the Lemma 9 bracket and
+c, the elasticities, the tightening gains, the monotonicity scans, the Lemma 8 (`lemma:lyap_loc_estimate_pbc`) bracket and
 the B_ν trade-off, and returns them in a frozen :class:`ConstantsReport`.  The report
 module (:mod:`workbench.report.constants`) only tabulates and draws it.
 
@@ -33,7 +33,7 @@ VARIANTS = ("printed", "corrected", "tightened")
 APPROACHES = ("full-kernel", "gain-only")
 HEADLINE = ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")
 FIT_NAMES = ("eps_star", "R0", "Psi0", "Omega0", "M")
-LEMMA9_POINTS = (((0.1, 0.1, 0.1, 0.1), 100.0), ((0.05, 0.05, 0.05, 0.05), 100.0), ((0.1, 0.1, 0.1, 0.1), 0.1),
+LEMMA8_POINTS = (((0.1, 0.1, 0.1, 0.1), 100.0), ((0.05, 0.05, 0.05, 0.05), 100.0), ((0.1, 0.1, 0.1, 0.1), 0.1),
                  ((0.5, 0.5, 0.5, 0.5), 100.0))
 EPSILONS = (1e-2, 1e-3)
 
@@ -169,7 +169,7 @@ def compute(quick: bool) -> ConstantsReport:
                         worse.append((ap, c, base, n, "printed", rt.values[n].log10, rp.values[n].log10))
 
     lemma9 = []
-    for base, bnu in (*LEMMA9_POINTS, (bounds3, 0.1)):
+    for base, bnu in (*LEMMA8_POINTS, (bounds3, 0.1)):
         for c in (1.0, 2.0):
             lemma9.append((base, bnu, c, printed_gain_only_bracket(c, base, bnu, "printed"),
                            printed_gain_only_bracket(c, base, bnu, "corrected")))
