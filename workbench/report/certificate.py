@@ -244,7 +244,8 @@ def write(out_dir, quick: bool):
 
 
 def _summary(st) -> dict:
-    rows = []
+    """certificate_summary.json: every shipped certificate, and the index's headline rows."""
+    rows, head = [], []
     for ns in st.networks:
         for cert in ns.certificates:
             for a in cert["approaches"]:
@@ -253,4 +254,9 @@ def _summary(st) -> dict:
                              "verdict": b["verdict"] if b else None, "c": b and b["c"],
                              "eps_star": b and b["eps_star"], "sum_upper": cert["sums"][a]["upper"],
                              "margin_decades": b and b["margin_decades"], "Omega0": b and b["Omega0_certified"]})
-    return {"certificates": rows, "reproduction": st.reproduction}
+                if b:
+                    head.append([f"{ns.name}: {a}, {cert['variant']} constants",
+                                 f"**{b['verdict']}** ({b['margin_decades']:+.2f} decades)",
+                                 f"c = {b['c']:.4g}, ε* = {_g(b['eps_star'])}, sum ≤ {_g(cert['sums'][a]['upper'])}, "
+                                 f"certified Ω₀ = {_g(b['Omega0_certified'])} ([certificate](certificate.md))"])
+    return {"rows": rows, "headline": head, "reproduction": st.reproduction}

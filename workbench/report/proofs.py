@@ -8,6 +8,7 @@ lemma/theorem numbering used everywhere.
 
 from __future__ import annotations
 
+import json
 import math
 import pathlib
 
@@ -144,4 +145,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     L += [f"| Theorem {n} | `{lab}` |" for lab, n in THEOREMS.items()]
     md = pathlib.Path(out_dir) / MD_NAME
     md.write_text("\n".join(L) + "\n")
-    return [md] + ([fig] if fig is not None else [])
+    summary = pathlib.Path(out_dir) / "proofs_summary.json"
+    head = [["lemma and theorem checks", f"{counts['holds']} hold, {counts['violated']} violated, "
+             f"{counts['undecided']} undecided", f"{len(claims)} claims on real objects ([proofs_numeric]({MD_NAME}))"]]
+    head += [[f"violated: {c.lemma}", c.statement[:80], f"worst at {c.worst_at}"[:160]] for c in claims if c.word == "violated"]
+    summary.write_text(json.dumps({"headline": head}, indent=1, default=str) + "\n")
+    return [md, summary] + ([fig] if fig is not None else [])

@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import math
 import pathlib
-import sys
 
 import matplotlib
 
@@ -32,96 +31,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .. import plants, roa  # noqa: E402
-from ..studies import convergence  # noqa: E402
+from .. import plants  # noqa: E402
 from ..studies import roa as roa_studies  # noqa: E402
+from ..studies.roa import compute  # noqa: E402
 from ..simulate.plot import plot_omega  # noqa: E402
-
-
-def _log(msg: str) -> None:
-    print(f"[roa] {msg}", file=sys.stderr, flush=True)
-
-
-def compute(quick: bool) -> dict:
-    """Everything the report shows (no plotting)."""
-    d: dict = {"quick": quick}
-    _log("open loop and paper cases")
-    d["open"] = roa_studies.open_loop_runs(T=10.0)
-    d["gs_paper"] = roa_studies.paper_case_runs("gs-exact", T=10.0)
-    d["lin_paper"] = roa_studies.paper_case_runs("linear", T=10.0)
-    horizons = (1.0, 2.0, 3.0, 4.0, 6.0, 10.0) if quick else (1.0, 2.0, 3.0, 4.0, 6.0, 10.0, 20.0, 40.0)
-    acc = roa.SimSettings("accurate", 200)
-    d["horizons"] = horizons
-    d["case_verdicts"] = roa_studies.paper_case_verdicts(horizons, [roa_studies.PAPER_SETTINGS, acc])
-
-    _log("boundary vs horizon")
-    hz = (2.0, 10.0) if quick else (2.0, 4.0, 10.0, 20.0)
-    d["bvh_horizons"] = hz
-    d["bvh"] = roa_studies.boundary_vs_horizon(
-        (3.0, 5.0), hz, [roa.SimSettings("accurate", 200)] + ([] if quick else [roa_studies.PAPER_SETTINGS]))
-
-    _log("boundary vs grid (bisection, then a fine scan: bands)")
-    d["bvn_scan"] = 9 if quick else 41
-    d["bvn_width"] = 0.005
-    d["bvn"] = roa_studies.boundary_vs_n((3.0, 5.0), (100, 200) if quick else (100, 200, 400), include_paper=not quick,
-                                         scan=d["bvn_scan"], scan_width=d["bvn_width"])
-
-    _log("blow-up times and outcomes above the boundary")
-    d["blowup"] = roa_studies.blowup_time_study(ns=(100, 200) if quick else (100, 200, 400, 800), T=5.0)
-    d["above"] = roa_studies.outcomes_above(amplitudes=(0.45, 0.6) if quick else (0.42, 0.45, 0.5, 0.6, 0.8),
-                                            n=100 if quick else 200)
-
-    _log("sweep over gamma")
-    gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
-    shapes = ("const",) if quick else ("const", "sin:1", "random:1")
-    ctrls = ("linear", "gs-exact") if quick else ("open", "linear", "gs-exact", "gs-table")
-    d["gammas"], d["shapes"], d["ctrls"] = gammas, shapes, ctrls
-    pts = roa.sweep_points([roa_studies.spec(g) for g in gammas], shapes, ctrls,
-                           settings=roa.SimSettings("accurate", 100), criterion=roa.Criterion(10.0, 1e-2))
-    d["sweep"] = roa.roa_sweep(pts)
-
-    _log("theory (constants engine)")
-    B_list = (0.1,) if quick else (0.01, 0.05, 0.1, 0.2, 0.5, 1.0)
-    d["B_list"] = B_list
-    d["theory"] = {roa_studies.spec(g): roa.theory_omega0(plants.chebyshev(g), B_list) for g in gammas}
-    d["rows"] = roa.summary_rows(d["sweep"], d["theory"])
-    d["B_list_tight"] = (0.1,) if quick else (0.01, 0.1)
-    d["theory_tight"] = {roa_studies.spec(g): roa.theory_omega0(plants.chebyshev(g), d["B_list_tight"], "tightened")
-                         for g in gammas}
-
-    _log("jump and convergence studies")
-    d["jump"] = roa_studies.jump_study(ns=(100, 200, 400) if quick else (100, 200, 400, 800))
-    d["conv_closed"] = convergence.closed_form_convergence(ns=(25, 50, 100) if quick else (25, 50, 100, 200, 400))
-
-    def u0_compatible(x):  # zeroth-order compatible smooth data (see tests/test_simulate.py)
-        return 0.2 * (1 - x) ** 3 * np.cos(2 * x) + 0.2 * _compat_c() * x**3
-
-    d["conv_self"] = convergence.self_convergence(plants.chebyshev(3.0), u0_compatible,
-                                                  ns=(50, 100, 200) if quick else (50, 100, 200, 400, 800),
-                                                  name="self-convergence, Chebyshev γ = 3, gs-exact, T = 0.6")
-    ns_c = (50, 100, 200) if quick else (50, 100, 200, 400, 800)
-    d["conv_const"] = [convergence.constant_data_convergence(g, a, ns=ns_c, T=2.5, norm=norm)
-                       for g, a in ((3.0, 0.37), (5.0, 0.03)) for norm in ("state", "trace")]
-    return d
-
-
-def _compat_c() -> float:
-    """c with u₀ = 0.2[(1-x)³cos 2x + c x³] satisfying u₀(1) = ∫ k(1-y, u₀(0)) u₀(y) dy (γ = 3)."""
-    from .. import kernels
-
-    p = plants.chebyshev(3.0)
-    nf = 4000
-    xf = np.arange(nf + 1) / nf
-    kf = kernels.kernel_from_samples(p.beta(xf, 0.2), 1 / nf)[::-1]
-    w = np.full(nf + 1, 1 / nf)
-    w[[0, -1]] /= 2
-    s = np.cos(2 * xf) * (1 - xf) ** 3
-    return float(np.sum(w * kf * s) / (1 - np.sum(w * kf * xf**3)))
 
 
 # ---------------------------------------------------------------------------
 # Figures
 # ---------------------------------------------------------------------------
+
 
 
 def _surface(ax, res, r, title):
@@ -194,7 +113,7 @@ def _fig_sweep(d, path):
         for i, c in enumerate(d["ctrls"]):
             color = f"C{i}"
             sel = [r for r in rows if r["shape"] == s and r["controller"] == c]
-            g_of = {id(r): plants.from_spec(r["plant"]).params[0][1] for r in sel}
+            g_of = {id(r): plants.from_spec(r["plant"]).param("gamma") for r in sel}
             # the line breaks at censored γ (no number to connect)
             pts = sorted((g_of[id(r)], r["boundary"] if r["bracket"] == "bracketed" else np.nan) for r in sel)
             if any(np.isfinite(a) for _, a in pts):
@@ -262,7 +181,7 @@ def _fig_theory(d, path):
     approach: the largest empirical Ω(u₀)* over shapes and feedback controllers (bars span
     smallest to largest), against printed and tightened constants."""
     rows = [r for r in d["rows"] if r["status"] == "ok" and r["Omega0_boundary"] and r["controller"] != "open"]
-    gam = sorted({dict(plants.from_spec(r["plant"]).params)["gamma"] for r in rows})
+    gam = sorted({plants.from_spec(r["plant"]).param("gamma") for r in rows})
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
     for ax, (key, variant) in zip(axes, (("theory", "printed"), ("theory_tight", "tightened"))):
         for j, (approach, color) in enumerate((("full-kernel", "tab:blue"), ("gain-only", "tab:orange"))):
@@ -315,7 +234,7 @@ def _fig_bands(d, path):
         ax.plot(ok, [0] * len(ok), "o", color="tab:green", ms=4, label="stable")
         ax.plot(bad, [0] * len(bad), "x", color="tab:red", ms=5, label="unstable")
         s_ = r.point.settings
-        g = dict(plants.from_spec(r.point.plant).params)["gamma"]
+        g = plants.from_spec(r.point.plant).param("gamma")
         lab = f"γ = {g:g}, {s_.scheme}" + (f" n = {s_.n}" if s_.scheme == "accurate" else
                                            f", kernel {s_.kernel or 'notebook'}")
         ax.set_yticks([])
@@ -381,7 +300,7 @@ def _verdict_table(d) -> list[str]:
 def _boundary_of(res, gamma, scheme, n=None, horizon=None, kernel=None):
     for r in res.results:
         p = r.point
-        if (dict(plants.from_spec(p.plant).params)["gamma"] == gamma and p.settings.scheme == scheme
+        if (plants.from_spec(p.plant).param("gamma") == gamma and p.settings.scheme == scheme
                 and p.settings.kernel == kernel
                 and (n is None or p.settings.n == n) and (horizon is None or p.criterion.horizon == horizon)):
             return r
@@ -417,7 +336,7 @@ def _n_convergence_text(d) -> list[str]:
     for g in (3.0, 5.0):
         acc = sorted((r for r in d["bvn"].results if r.point.settings.scheme == "accurate" and r.band
                       and r.band.lo is not None
-                      and dict(plants.from_spec(r.point.plant).params)["gamma"] == g), key=lambda r: r.point.settings.n)
+                      and plants.from_spec(r.point.plant).param("gamma") == g), key=lambda r: r.point.settings.n)
         if len(acc) >= 2:
             los = [r.band.lo for r in acc]
             his = [r.band.hi for r in acc]
@@ -472,7 +391,7 @@ def _findings(d) -> list[str]:
         pap = _boundary_of(d["bvn"], g, "paper")
         pap_k = _boundary_of(d["bvn"], g, "paper", kernel="trapezoid")
         acc_l = [r for r in d["rows"] if r["controller"] == "linear" and r["shape"] == "const"
-                 and dict(plants.from_spec(r["plant"]).params)["gamma"] == g]
+                 and plants.from_spec(r["plant"]).param("gamma") == g]
         lin = acc_l[0]["boundary"] if acc_l else None
         out.append(f"- boundary amplitude (const, T = 10), γ = {g:g}, GS: accurate scheme (n = {n_max}, dt = h = "
                    f"1/{n_max}, bisection to {acc.point.rtol * 100:g} %, scan resolution "
@@ -485,7 +404,7 @@ def _findings(d) -> list[str]:
     others = []
     for label, r in (("the γ-sweep (n = 100, 1 %)", next((x for x in d["sweep"].results if x.point.controller == "gs-exact"
                                                           and x.point.shape == "const"
-                                                          and dict(plants.from_spec(x.point.plant).params)["gamma"] == 3.0),
+                                                          and plants.from_spec(x.point.plant).param("gamma") == 3.0),
                                                          None)),
                      ("the horizon table (n = 200, 0.5 %, T = 10)", _boundary_of(d["bvh"], 3.0, "accurate", horizon=10.0))):
         if r is not None and r.boundary is not None:
@@ -618,7 +537,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         for e in r.evaluations:
             if not e.stable:
                 outc[e.outcome] = outc.get(e.outcome, 0) + 1
-        md.append(f"| {dict(plants.from_spec(r.point.plant).params)['gamma']:g} | {s_.scheme} | "
+        md.append(f"| {plants.from_spec(r.point.plant).param('gamma'):g} | {s_.scheme} | "
                   f"{s_.kernel or ('notebook' if s_.scheme == 'paper' else 'trapezoid')} | {s_.n or 99} | "
                   f"{_fmt(s_.dt if s_.scheme == 'paper' and s_.dt else (1e-4 if s_.scheme == 'paper' else 1 / s_.n), '.3g')} | "
                   f"[{_fmt(r.boundary, '.6g')}, {_fmt(r.unstable_at, '.6g')}] | "
@@ -695,4 +614,21 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     f = out_dir / "roa_data.json"
     f.write_text(json.dumps(data, allow_nan=False, separators=(",", ":")))
     files.append(f)
+    f = out_dir / "roa_summary.json"
+    f.write_text(json.dumps({"headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n")
+    files.append(f)
     return files
+
+
+def _headline(rows) -> list[list[str]]:
+    """Index rows: the gs-exact constant-data boundary per γ and its gap to Ω₀ (decades)."""
+    out = []
+    for r in rows:
+        if r["controller"] != "gs-exact" or r["shape"] != "const" or r["status"] != "ok" or r["boundary"] is None:
+            continue
+        fk, go = r.get("log10_ratio_full-kernel"), r.get("log10_ratio_gain-only")
+        gap = (f"{fk:.1f} / {go:.1f} decades above Ω₀ (full-kernel / gain-only, printed)"
+               if fk is not None and go is not None else "")
+        out.append([f"gs-exact boundary, {r['plant']}, u₀ = A (scheme {r['scheme']}, n = {r['n']})",
+                    f"A* = {r['boundary']:.4g}, Ω(u₀)* = {r['Omega0_boundary']:.3g}", gap + " ([roa](roa.md))"])
+    return out

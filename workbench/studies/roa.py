@@ -13,11 +13,13 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import plants, roa
+from . import convergence
 from ..simulate import controllers as ctl
 from ..simulate import initial, schemes
 from ..simulate.run import simulate
@@ -185,3 +187,89 @@ def jump_study(gamma: float = 3.0, amplitude: float = 0.37, controller: str = "g
         r = simulate(plant, controller, np.full(n + 1, amplitude), scheme="accurate", n=n, T=T)
         oms.append(float(r.omega_max[0]))
     return JumpStudy(gamma, amplitude, controller, amplitude, U0, tuple(ns), tuple(oms), 2 * amplitude**2)
+
+
+# ---------------------------------------------------------------------------
+# Everything the roa report shows
+# ---------------------------------------------------------------------------
+
+
+def _log(msg: str) -> None:
+    print(f"[roa] {msg}", file=sys.stderr, flush=True)
+
+
+def compute(quick: bool) -> dict:
+    """Everything the report shows (no plotting)."""
+    d: dict = {"quick": quick}
+    _log("open loop and paper cases")
+    d["open"] = open_loop_runs(T=10.0)
+    d["gs_paper"] = paper_case_runs("gs-exact", T=10.0)
+    d["lin_paper"] = paper_case_runs("linear", T=10.0)
+    horizons = (1.0, 2.0, 3.0, 4.0, 6.0, 10.0) if quick else (1.0, 2.0, 3.0, 4.0, 6.0, 10.0, 20.0, 40.0)
+    acc = roa.SimSettings("accurate", 200)
+    d["horizons"] = horizons
+    d["case_verdicts"] = paper_case_verdicts(horizons, [PAPER_SETTINGS, acc])
+
+    _log("boundary vs horizon")
+    hz = (2.0, 10.0) if quick else (2.0, 4.0, 10.0, 20.0)
+    d["bvh_horizons"] = hz
+    d["bvh"] = boundary_vs_horizon(
+        (3.0, 5.0), hz, [roa.SimSettings("accurate", 200)] + ([] if quick else [PAPER_SETTINGS]))
+
+    _log("boundary vs grid (bisection, then a fine scan: bands)")
+    d["bvn_scan"] = 9 if quick else 41
+    d["bvn_width"] = 0.005
+    d["bvn"] = boundary_vs_n((3.0, 5.0), (100, 200) if quick else (100, 200, 400), include_paper=not quick,
+                                         scan=d["bvn_scan"], scan_width=d["bvn_width"])
+
+    _log("blow-up times and outcomes above the boundary")
+    d["blowup"] = blowup_time_study(ns=(100, 200) if quick else (100, 200, 400, 800), T=5.0)
+    d["above"] = outcomes_above(amplitudes=(0.45, 0.6) if quick else (0.42, 0.45, 0.5, 0.6, 0.8),
+                                            n=100 if quick else 200)
+
+    _log("sweep over gamma")
+    gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
+    shapes = ("const",) if quick else ("const", "sin:1", "random:1")
+    ctrls = ("linear", "gs-exact") if quick else ("open", "linear", "gs-exact", "gs-table")
+    d["gammas"], d["shapes"], d["ctrls"] = gammas, shapes, ctrls
+    pts = roa.sweep_points([spec(g) for g in gammas], shapes, ctrls,
+                           settings=roa.SimSettings("accurate", 100), criterion=roa.Criterion(10.0, 1e-2))
+    d["sweep"] = roa.roa_sweep(pts)
+
+    _log("theory (constants engine)")
+    B_list = (0.1,) if quick else (0.01, 0.05, 0.1, 0.2, 0.5, 1.0)
+    d["B_list"] = B_list
+    d["theory"] = {spec(g): roa.theory_omega0(plants.chebyshev(g), B_list) for g in gammas}
+    d["rows"] = roa.summary_rows(d["sweep"], d["theory"])
+    d["B_list_tight"] = (0.1,) if quick else (0.01, 0.1)
+    d["theory_tight"] = {spec(g): roa.theory_omega0(plants.chebyshev(g), d["B_list_tight"], "tightened")
+                         for g in gammas}
+
+    _log("jump and convergence studies")
+    d["jump"] = jump_study(ns=(100, 200, 400) if quick else (100, 200, 400, 800))
+    d["conv_closed"] = convergence.closed_form_convergence(ns=(25, 50, 100) if quick else (25, 50, 100, 200, 400))
+
+    def u0_compatible(x):  # zeroth-order compatible smooth data (see tests/test_simulate.py)
+        return 0.2 * (1 - x) ** 3 * np.cos(2 * x) + 0.2 * _compat_c() * x**3
+
+    d["conv_self"] = convergence.self_convergence(plants.chebyshev(3.0), u0_compatible,
+                                                  ns=(50, 100, 200) if quick else (50, 100, 200, 400, 800),
+                                                  name="self-convergence, Chebyshev γ = 3, gs-exact, T = 0.6")
+    ns_c = (50, 100, 200) if quick else (50, 100, 200, 400, 800)
+    d["conv_const"] = [convergence.constant_data_convergence(g, a, ns=ns_c, T=2.5, norm=norm)
+                       for g, a in ((3.0, 0.37), (5.0, 0.03)) for norm in ("state", "trace")]
+    return d
+
+
+def _compat_c() -> float:
+    """c with u₀ = 0.2[(1-x)³cos 2x + c x³] satisfying u₀(1) = ∫ k(1-y, u₀(0)) u₀(y) dy (γ = 3)."""
+    from .. import kernels
+
+    p = plants.chebyshev(3.0)
+    nf = 4000
+    xf = np.arange(nf + 1) / nf
+    kf = kernels.kernel_from_samples(p.beta(xf, 0.2), 1 / nf)[::-1]
+    w = np.full(nf + 1, 1 / nf)
+    w[[0, -1]] /= 2
+    s = np.cos(2 * xf) * (1 - xf) ** 3
+    return float(np.sum(w * kf * s) / (1 - np.sum(w * kf * xf**3)))
