@@ -79,6 +79,12 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     import sys
     import time
 
+    from workbench import plants
+    from workbench.simulate import simulate
+
+    # compile (and cache) the numba loop first: in a fresh clone the cold JIT would still be
+    # compiling when the signal arrives, before the chunked loop can take it
+    simulate(plants.chebyshev(3.0), "gs-exact", np.full(100, 0.1), scheme="paper", dt=1e-5, T=1e-3)
     f = tmp_path / "part.npz"
     cmd = [sys.executable, "-m", "workbench.cli", "simulate", "--ic", "const:0.1", "--controller", "gs-exact",
            "--scheme", "paper", "--dt", "1e-5", "--T", "5000", "--max-steps", "1000000000", "--json",
