@@ -144,8 +144,7 @@ def test_every_sub_command_has_ten_bad_argument_sets():
 # Known gaps in sub-commands owned by another job (commands/roa.py: the simulator's): they run the
 # sweep and report a per-point failure (exit 1) instead of refusing up front.  Not strict, so
 # the fix there turns them into passes.
-KNOWN = {("roa", 0): "roa --shapes bogus is refused per point, after the sweep starts",
-         ("roa", 6): "roa --fraction 2 is not range-checked"}
+KNOWN: dict = {}  # (command, index) → reason, for a bad argument set not yet refused up front
 
 
 def _params():

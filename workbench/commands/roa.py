@@ -89,6 +89,10 @@ def run(args) -> int:
                                table_range=parse_range(args.table_range, "--table-range"),
                                table_points=args.table_points,
                                model=str(pathlib.Path(args.model).resolve()) if args.model else None)
+    if not (isinstance(args.fraction, float) and 0.0 < args.fraction < 1.0):
+        raise InputError(f"--fraction must lie in (0, 1) (stable if Ω(u(T)) <= fraction·Ω(u0)), got {args.fraction}")
+    if not (args.horizon > 0 and args.horizon < float("inf")):
+        raise InputError(f"--horizon must be positive and finite, got {args.horizon}")
     crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega, args.blowup_l2)
     if args.scan < 0:
         raise InputError(f"--scan must be a non-negative integer, got {args.scan}")

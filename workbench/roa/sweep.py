@@ -17,6 +17,9 @@ from .storage import _append, load_results
 # Sweeps
 # ---------------------------------------------------------------------------
 
+# a scheduler address that does not answer is reported after this long, not after dask's 30 s
+CONNECT_TIMEOUT_S = 10
+
 
 def sweep_points(plant_specs, shapes, controllers, **common) -> list[RoaPoint]:
     """The grid of points plant × shape × controller with shared settings."""
@@ -91,7 +94,7 @@ def _run_dask(todo, scheduler, finish, bar) -> None:
     from distributed import Client, as_completed
 
     own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    client = Client(scheduler, timeout=CONNECT_TIMEOUT_S) if own else scheduler
     try:
         futures = client.map(_find_boundary_json, todo, pure=False)
         index = {f.key: p for f, p in zip(futures, todo)}
