@@ -69,12 +69,6 @@ def _property(kern, activation, n):
 
 
 @pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
-def test_upper_bound_never_below_dense_samples(kern, activation):
-    _property(kern, activation, 12)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
 def test_upper_bound_never_below_dense_samples_100_networks(kern, activation):
     _property(kern, activation, 100)
 
