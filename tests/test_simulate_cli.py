@@ -77,14 +77,9 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     import signal
     import subprocess
     import sys
+    import threading
     import time
 
-    from workbench import plants
-    from workbench.simulate import simulate
-
-    # compile (and cache) the numba loop first: in a fresh clone the cold JIT would still be
-    # compiling when the signal arrives, before the chunked loop can take it
-    simulate(plants.chebyshev(3.0), "gs-exact", np.full(100, 0.1), scheme="paper", dt=1e-5, T=1e-3)
     f = tmp_path / "part.npz"
     cmd = [sys.executable, "-m", "workbench.cli", "simulate", "--ic", "const:0.1", "--controller", "gs-exact",
            "--scheme", "paper", "--dt", "1e-5", "--T", "5000", "--max-steps", "1000000000", "--json",
@@ -92,12 +87,36 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     t0 = time.time()
-    time.sleep(8.0)  # imports + the numba cache load, then a few chunks
+    # wait until the chunked loop runs (its progress bar shows after 2 s of stepping): in a fresh
+    # clone the numba JIT may compile for longer than any fixed sleep, and a signal sent then is
+    # not the one this test is about
+    seen, err_parts = threading.Event(), []
+
+    def pump():
+        while True:
+            ch = proc.stderr.read(1)
+            if not ch:
+                return
+            err_parts.append(ch)
+            if "%" in ch or "it/s" in "".join(err_parts[-8:]):
+                seen.set()
+
+    reader = threading.Thread(target=pump, daemon=True)
+    reader.start()
+    assert seen.wait(timeout=240), "the compiled loop never showed progress: " + "".join(err_parts)[-400:]
+    time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    try:
+        proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise AssertionError("SIGINT during the compiled loop did not stop the run within 60 s")
+    out = proc.stdout.read()
+    reader.join(timeout=10)
+    err = "".join(err_parts)
     assert proc.returncode == 130, err
     res = json.loads(out)
     assert res["interrupted"] is True and 0 < res["T"] < 5000 and res["steps_done"] > 0
     d = np.load(f, allow_pickle=False)
     assert abs(d["t"][-1] - res["T"]) <= 5000 / 2000 + 1e-9
-    assert time.time() - t0 < 60
+    assert time.time() - t0 < 300
