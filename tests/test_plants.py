@@ -99,3 +99,16 @@ def test_from_spec():
     assert plants.from_spec("exponential:1,0.5,-1,1").name == "exponential"
     with pytest.raises(ValueError, match="unknown plant spec"):
         plants.from_spec("nope:1")
+
+
+def test_to_spec_writes_the_stored_forms_and_round_trips():
+    """Specs key resumable ROA results and checkpoints: the written form must stay the stored one."""
+    cases = {
+        "chebyshev:3.0:5.0": plants.chebyshev(3.0),
+        "exponential:1.0,0.5,-1.0,1.0": plants.exponential(),
+        "expr:x*nu": plants.expression("x*nu"),
+        "polynomial:1.0,0.5;0.0,1.0": plants.polynomial("1,0.5;0,1"),
+    }
+    for spec, p in cases.items():
+        assert plants.to_spec(p) == spec
+        assert plants.from_spec(spec).params == p.params

@@ -108,23 +108,3 @@ def log10_json(x):
 
     v = log10_of(x)
     return v if math.isfinite(v) else log10_string(x)
-
-
-def upper_float(x) -> float:
-    """The smallest float ≥ every point of the ball (inf if it does not fit a double)."""
-    import math
-
-    hi = float(x.upper().mid()) if x.is_finite() else math.inf
-    while flint.arb(hi) < x.upper():
-        hi = math.nextafter(hi, math.inf)
-    return hi
-
-
-def lower_float(x) -> float:
-    """The largest float ≤ every point of the ball (-inf if it does not fit a double)."""
-    import math
-
-    lo = float(x.lower().mid()) if x.is_finite() else -math.inf
-    while flint.arb(lo) > x.lower():
-        lo = math.nextafter(lo, -math.inf)
-    return lo

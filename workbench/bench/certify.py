@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from .. import plants
-from ..certify import certify
+from ..certify import recertify
 from ..certify.providers import NetworkProvider, kernel_provider
 from ..certify.sups import grid_bounds, sup_bounds
 from ..kernels import solve_kernel
@@ -87,14 +87,8 @@ def run_json(quick: bool) -> dict:
     # 3. the shipped PASS certificate from scratch
     f, c = _pass_certificate()
     if c is not None:
-        inp = c["command_inputs"]
         t0 = time.perf_counter()
-        kw = dict(ratio=inp["ratio"], max_seconds=inp["max_seconds"], start=tuple(inp["start"]))
-        if quick:
-            kw = dict(ratio=1.5, max_seconds=60.0, start=(16, 4))
-        new = certify(str(ROOT / c["model"]) if not pathlib.Path(c["model"]).is_absolute() else c["model"],
-                      plants.from_spec(c["plant"]["spec"]), inp["B_nu"], tuple(inp["approaches"]), inp["cs"],
-                      inp["variant"], **kw)
+        new = recertify(c, quick=quick, root=ROOT)
         rows.append({"task": f"re-certify {f.relative_to(ROOT)} from scratch", "seconds": time.perf_counter() - t0,
                      "target_s": 300.0, "detail": {"verdict": str(new.verdict), "shipped": c["verdict"],
                                                    "sums": {a: [b.lower, b.upper] for a, b in new.bounds.sums.items()}}})

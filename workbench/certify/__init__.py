@@ -9,6 +9,6 @@
 * :mod:`.sympy_provider`   — closed-form functions enclosed by Arb (tests, exponential kernel).
 """
 
-from .certificate import Certificate, PerC, certify
+from .certificate import QUICK_SETTINGS, Certificate, PerC, certify, recertify
 
-__all__ = ["Certificate", "PerC", "certify"]
+__all__ = ["Certificate", "PerC", "certify", "recertify", "QUICK_SETTINGS"]

@@ -47,7 +47,6 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from decimal import ROUND_CEILING, ROUND_FLOOR, Context, Decimal
 from fractions import Fraction
@@ -55,7 +54,9 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
-from flint import arb, ctx
+from flint import arb
+
+from ..balls import arb_precision  # noqa: F401  (the one precision context; re-exported)
 
 __all__ = [
     "arb_precision",
@@ -99,20 +100,6 @@ DERIVATIVES = {
 }
 
 ArbFn = Callable[[arb, arb], arb]
-
-
-@contextmanager
-def arb_precision(bits: int):
-    """Temporarily set ``flint.ctx.prec`` to ``bits``; the previous value is always restored."""
-    bits = int(bits)
-    if bits < 20:
-        raise ValueError(f"precision must be at least 20 bits, got {bits}")
-    old = ctx.prec
-    ctx.prec = bits
-    try:
-        yield
-    finally:
-        ctx.prec = old
 
 
 # ---------------------------------------------------------------------------

@@ -49,7 +49,9 @@ from ..verdict import Verdict, best
 from .providers import NetworkProvider, beta_family, kernel_provider
 from .sups import SUMS, TERMS, SupBounds, ZeroProvider, sup_bounds
 
-C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
+C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}
+# a first look: coarse start, loose ratio, short budget (verdicts stay sound, bounds are looser)
+QUICK_SETTINGS = {"ratio": 1.5, "max_seconds": 60.0, "start": (16, 4)}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
 
 
 @dataclass(frozen=True)
@@ -168,6 +170,23 @@ def _verdict(upper: float, lower: float, eps) -> tuple[Verdict, float]:
     return v, margin
 
 
+def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reason: str = "") -> PerC:
+    """The verdict of one (approach, c) from the constants ``r`` and the sum's [lower, upper]
+    (upper = inf: no sound upper bound, only FAIL can be decided)."""
+    if r.failure is not None:
+        return PerC(approach, c, None, None, None, None, None, None, Verdict.FAIL, None,
+                    f"no ε* at this c: {r.failure.message()}")
+    eps = r.ball("eps_star")
+    v, margin = _verdict(upper, lower, eps)
+    reason = ""
+    if v is Verdict.UNDECIDED and not math.isfinite(upper):
+        margin, reason = None, undecided_reason
+    elif v is Verdict.FAIL and not math.isfinite(upper):
+        reason = "lower bound only: already |k̃| + |k̃_ν| ≥ ε*"
+    return PerC(approach, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps), r.Omega0.value,
+                enclosure_strings(r.ball("Omega0"))[0], r.Omega0.log10, v, margin, reason)
+
+
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
             beta_tol: float = 1e-4, progress=None, seed: int | None = None) -> Certificate:
@@ -269,37 +288,12 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                     sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
                     stop_when=decided, progress=progress)
 
-    per_c = []
-    for a in approaches:
-        s = sb.sums[a]
-        for c in cs_by[a]:
-            r = eps_balls[(a, c)][0]
-            if r.failure is not None:
-                per_c.append(PerC(a, c, None, None, None, None, None, None, Verdict.FAIL, None,
-                                  f"no ε* at this c: {r.failure.message()}"))
-                continue
-            eps = r.ball("eps_star")
-            v, margin = _verdict(s.upper, s.lower, eps)
-            om = r.ball("Omega0")
-            per_c.append(PerC(a, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps),
-                              r.Omega0.value, enclosure_strings(om)[0], r.Omega0.log10, v, margin))
-    for a in refused:
-        # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its
-        # lower bound is at least the gain-only sum's: FAIL is still decidable.
-        s = sb.sums["gain-only"]
-        for c in _check_cs(a, cs):
-            r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
-            if r.failure is not None:
-                per_c.append(PerC(a, c, None, None, None, None, None, None, Verdict.FAIL, None,
-                                  f"no ε* at this c: {r.failure.message()}"))
-                continue
-            eps = r.ball("eps_star")
-            fails = decide_less(flint.arb(s.lower), eps) is False
-            margin = log10_of(eps) - math.log10(max(s.lower, 1e-300))
-            per_c.append(PerC(a, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps), r.Omega0.value,
-                              enclosure_strings(r.ball("Omega0"))[0], r.Omega0.log10,
-                              Verdict.FAIL if fails else Verdict.UNDECIDED, margin if fails else None,
-                              "lower bound only: already |k̃| + |k̃_ν| ≥ ε*" if fails else refused[a]))
+    per_c = [_row(a, c, eps_balls[(a, c)][0], sb.sums[a].lower, sb.sums[a].upper)
+             for a in approaches for c in cs_by[a]]
+    # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower
+    # bound is at least the gain-only sum's: FAIL is still decidable
+    per_c += [_row(a, c, constants(a, c, bound_strings, repr(B_nu), variant, sups), sb.sums["gain-only"].lower,
+                   math.inf, refused[a]) for a in refused for c in _check_cs(a, cs)]
     best_by = {}
     for a in approaches:
         rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
@@ -334,3 +328,23 @@ def _versions() -> dict:
 
     return {"python": platform.python_version(), "numpy": numpy.__version__, "torch": torch.__version__,
             "python-flint": flint.__version__, "sympy": sympy.__version__}
+
+
+def recertify(cert: dict, *, quick: bool = False, root: pathlib.Path | None = None, progress=None) -> Certificate:
+    """Re-run a certificate from the inputs its JSON records (model path, plant spec, B_ν,
+    approaches, c, variant, refinement settings); ``quick`` uses :data:`QUICK_SETTINGS`.
+    A relative model path is taken relative to ``root`` (default: the working directory)."""
+    from ..plants import from_spec
+
+    try:
+        model = pathlib.Path(cert["model"])
+        plant = from_spec(cert["plant"]["spec"])
+        inp = cert["command_inputs"]
+        kw = dict(QUICK_SETTINGS) if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
+                                                  "start": tuple(inp["start"])}
+        if root is not None and not model.is_absolute():
+            model = pathlib.Path(root) / model
+        return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
+                       progress=progress, **kw)
+    except (KeyError, TypeError) as exc:
+        raise InputError(f"not a workbench certificate (missing {exc})") from None

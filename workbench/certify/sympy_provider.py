@@ -20,7 +20,8 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from .beta_enclosure import arb_evaluator, arb_precision, float_down, float_up, interval_ball
+from ..balls import arb_precision
+from .beta_enclosure import arb_evaluator, float_down, float_up, interval_ball
 
 
 class SympyProvider:
@@ -47,7 +48,7 @@ class SympyProvider:
             e = sp.diff(e, self._x, a)
         if b:
             e = sp.diff(e, self._nu, b)
-        return arb_evaluator(sp.sympify(e), prec=self.prec)  # e is already a sympy object
+        return arb_evaluator(e, prec=self.prec)
 
     def _eval(self, orders, xs_balls, nus_balls) -> dict:
         out = {}

@@ -105,7 +105,9 @@ def run(args) -> int:
     max_seconds = positive_float("--max-seconds", args.max_seconds)
     start = _start(args.start)
     if args.quick:
-        ratio, max_seconds, start = max(ratio, 1.5), min(max_seconds, 60.0), (16, 4)
+        from ..certify import QUICK_SETTINGS as Q
+
+        ratio, max_seconds, start = max(ratio, Q["ratio"]), min(max_seconds, Q["max_seconds"]), Q["start"]
     if args.out:
         out = pathlib.Path(args.out)
         if out.parent and not out.parent.exists():
@@ -143,22 +145,22 @@ def _summary(obj: dict) -> None:
 
 
 def _check(args) -> int:
-    from ..plants import from_spec
+    from ..certify import recertify
 
     path = pathlib.Path(args.check)
     try:
         old = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise InputError(f"--check {args.check!r}: cannot read a certificate JSON ({exc})") from None
+    if not isinstance(old, dict):
+        raise InputError(f"--check {args.check!r}: not a workbench certificate (not a JSON object)")
     try:
-        model = old["model"]
-        plant = from_spec(old["plant"]["spec"])
-        inp = old["command_inputs"]
-        approaches = tuple(a for a in inp["approaches"])
-        new = _run_certify(model, plant, inp["B_nu"], approaches, inp["cs"], inp["variant"], inp["ratio"],
-                           inp["max_seconds"], tuple(inp["start"])).to_json()
-    except (KeyError, TypeError) as exc:
-        raise InputError(f"--check {args.check!r}: not a workbench certificate (missing {exc})") from None
+        new = recertify(old, progress=_progress).to_json()
+    except InputError as exc:
+        raise InputError(f"--check {args.check!r}: {exc}") from None
+    for key in ("per_c", "terms", "sums", "verdict"):
+        if key not in old:
+            raise InputError(f"--check {args.check!r}: not a workbench certificate (missing {key!r})")
     problems = []
     if new["model_sha256"] != old.get("model_sha256"):
         problems.append(f"model weights changed (sha256 {str(old.get('model_sha256'))[:12]}… → {new['model_sha256'][:12]}…)")

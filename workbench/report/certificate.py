@@ -7,15 +7,12 @@ verdict table against c for each approach, the refinement history and the proven
 
 from __future__ import annotations
 
+from .markdown import cell
+
 import json
 import math
 
 import numpy as np
-
-
-def cell(text) -> str:
-    """A Markdown table cell: '|' escaped so |k| does not split the cell."""
-    return str(text).replace("|", "\\|").replace("\n", " ")
 
 
 def _g(v, digits: int = 4) -> str:

@@ -8,16 +8,13 @@ lemma/theorem numbering used everywhere.
 
 from __future__ import annotations
 
+from .markdown import cell
+
 import json
 import math
 import pathlib
 
 MD_NAME = "proofs_numeric.md"
-
-
-def cell(text) -> str:
-    """A Markdown table cell: '|' escaped (|k| must not split the cell), newlines flattened."""
-    return str(text).replace("|", "\\|").replace("\n", " ")
 
 
 def _fmt(v) -> str:

@@ -167,27 +167,23 @@ def compute(quick: bool, models_dir: pathlib.Path = MODELS) -> CertifyStudy:
         if reproduction is None:
             passing = [c for c in certs if c["verdict"] == "PASS"]
             if passing:
-                reproduction = _reproduce(path, plant, passing[0], quick)
+                reproduction = _reproduce(passing[0], quick)
     if not shipped:
         notes.append(f"no shipped certificates found under {models_dir}")
     return CertifyStudy(tuple(nets), reproduction, tuple(notes))
 
 
-def _reproduce(path: str, plant, cert: dict, quick: bool) -> dict:
+def _reproduce(cert: dict, quick: bool) -> dict:
     """Re-certify a shipped PASS certificate from scratch (quick: with the --quick settings)."""
-    from ..certify import certify
+    from ..certify import recertify
 
-    inp = cert["command_inputs"]
     t0 = time.perf_counter()
-    kw = dict(ratio=inp["ratio"], max_seconds=inp["max_seconds"], start=tuple(inp["start"]))
-    if quick:
-        kw = dict(ratio=1.5, max_seconds=60.0, start=(16, 4))
-    new = certify(path, plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"], **kw).to_json()
+    new = recertify(cert, quick=quick, root=MODELS.parent).to_json()
     if quick:  # looser bounds: a sound rerun may be UNDECIDED, but must never flip PASS <-> FAIL
         same = all({a["verdict"], b["verdict"]} != {"PASS", "FAIL"} for a, b in zip(cert["per_c"], new["per_c"]))
     else:
         same = new["verdict"] == cert["verdict"] and all(
             a["verdict"] == b["verdict"] for a, b in zip(cert["per_c"], new["per_c"]))
-    return {"name": pathlib.Path(path).name, "file": cert.get("file"), "seconds": time.perf_counter() - t0,
+    return {"name": pathlib.Path(cert["model"]).name, "file": cert.get("file"), "seconds": time.perf_counter() - t0,
             "verdict": new["verdict"], "matches": bool(same), "quick": quick,
             "sums": {a: [b["lower"], b["upper"]] for a, b in new["sums"].items()}}
