@@ -46,6 +46,7 @@ from ..constants.chain import APPROACHES, VARIANTS
 from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
+from .cluster import ProviderSpec, dask_runners
 from .providers import NetworkProvider, beta_family, kernel_provider
 from .sups import SUMS, TERMS, SupBounds, ZeroProvider, sup_bounds
 
@@ -189,18 +190,25 @@ def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reaso
 
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
-            beta_tol: float = 1e-4, progress=None, seed: int | None = None) -> Certificate:
+            beta_tol: float = 1e-4, progress=None, seed: int | None = None, scheduler=None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     ``approaches`` ⊂ {full-kernel, gain-only}; ``cs`` the decay rates to test;
-    ``variant`` printed / corrected / tightened.  Returns a :class:`Certificate`.
+    ``variant`` printed / corrected / tightened.  ``scheduler``: a Dask scheduler address
+    (or a ``distributed.Client``) on which the cell blocks are evaluated (:mod:`.cluster`;
+    ``model`` must then be a checkpoint path the workers can read).  Returns a :class:`Certificate`.
     """
     t0 = time.perf_counter()
     sha = None
+    model_path = None
+    if scheduler is not None and hasattr(model, "config"):
+        raise InputError("scheduler: the model must be given as a checkpoint path (the Dask workers load it "
+                         "from there), not as an in-memory model")
     if not hasattr(model, "config"):
         from ..operator.io import SIDECAR, load_model, read_json
 
         path = pathlib.Path(model)
+        model_path = str(path.resolve())
         model = load_model(path)
         side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
         sha = side["weights"]["sha256"]
@@ -245,73 +253,77 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
 
     fam, params = beta_family(plant)
     rb = rigorous_bounds(fam, params, B_nu, tol_rel=beta_tol, lipschitz=False)
-    bound_strings = rb.upper_strings
-    beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
-                 for n in rb.sups}
 
     kern = kernel_provider(plant, B_nu)
     net = NetworkProvider(model, plant)
+    specs = {"zero": ProviderSpec(None, None, to_spec(plant), B_nu),
+             "network": ProviderSpec(model_path, sha, to_spec(plant), B_nu)} if scheduler is not None else {}
+    with dask_runners(scheduler, specs) as runners:
+        bound_strings = rb.upper_strings
+        beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
+                     for n in rb.sups}
 
-    # 5 (first, since ε* depends on it). tightened: the chain's sups from enclosures of the true kernel
-    sups = None
-    if variant == "tightened":
-        ks = sup_bounds(kern, ZeroProvider(), (-B_nu, B_nu), taylor_order=2, terms=tuple(TERMS), sums={},
-                        start=start, ratio=1.01, max_seconds=max_seconds / 4, local_search=False)
-        sups = {t: ks.terms[t].upper for t in TERMS}
-        sups["l"] = rb.sups["beta"].upper  # l = -β for the exact kernel (Lemma 7 `lemma_l_bound`)
-        sups["l_nu"] = rb.sups["beta_nu"].upper
-        notes.append("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
-                     "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
+        # 5 (first, since ε* depends on it). tightened: the chain's sups from enclosures of the true kernel
+        sups = None
+        if variant == "tightened":
+            ks = sup_bounds(kern, ZeroProvider(), (-B_nu, B_nu), taylor_order=2, terms=tuple(TERMS), sums={},
+                            start=start, ratio=1.01, max_seconds=max_seconds / 4, local_search=False,
+                            runner=runners.get("zero"))
+            sups = {t: ks.terms[t].upper for t in TERMS}
+            sups["l"] = rb.sups["beta"].upper  # l = -β for the exact kernel (Lemma 7 `lemma_l_bound`)
+            sups["l_nu"] = rb.sups["beta_nu"].upper
+            notes.append("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
+                         "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
 
-    # ε*(c) enclosures, then refine the sups until every verdict is decided (or some c passes
-    # for every approach), or the budget runs out
-    eps_balls = {}
-    for a in approaches:
-        for c in cs_by[a]:
-            r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
-            eps_balls[(a, c)] = (r, None if r.failure is not None else r.ball("eps_star"))
+        # ε*(c) enclosures, then refine the sups until every verdict is decided (or some c passes
+        # for every approach), or the budget runs out
+        eps_balls = {}
+        for a in approaches:
+            for c in cs_by[a]:
+                r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
+                eps_balls[(a, c)] = (r, None if r.failure is not None else r.ball("eps_star"))
 
-    def decided(summary: dict) -> bool:
-        passing = {a: False for a in approaches}
-        undecided = False
-        for (a, c), (_, eps) in eps_balls.items():
-            if eps is None:
-                continue
-            lo, up = summary[a]
-            v, _ = _verdict(up, lo, eps)
-            passing[a] |= v is Verdict.PASS
-            undecided |= v is Verdict.UNDECIDED
-        return all(passing.values()) or not undecided
+        def decided(summary: dict) -> bool:
+            passing = {a: False for a in approaches}
+            undecided = False
+            for (a, c), (_, eps) in eps_balls.items():
+                if eps is None:
+                    continue
+                lo, up = summary[a]
+                v, _ = _verdict(up, lo, eps)
+                passing[a] |= v is Verdict.PASS
+                undecided |= v is Verdict.UNDECIDED
+            return all(passing.values()) or not undecided
 
-    # 2–4. sup bounds of the error terms
-    sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
-                    sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
-                    stop_when=decided, progress=progress)
+        # 2–4. sup bounds of the error terms
+        sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
+                        sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
+                        stop_when=decided, progress=progress, runner=runners.get("network"))
 
-    per_c = [_row(a, c, eps_balls[(a, c)][0], sb.sums[a].lower, sb.sums[a].upper)
-             for a in approaches for c in cs_by[a]]
-    # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower
-    # bound is at least the gain-only sum's: FAIL is still decidable
-    per_c += [_row(a, c, constants(a, c, bound_strings, repr(B_nu), variant, sups), sb.sums["gain-only"].lower,
-                   math.inf, refused[a]) for a in refused for c in _check_cs(a, cs)]
-    best_by = {}
-    for a in approaches:
-        rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
-        best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
-    for a in refused:
-        best_by[a] = None
-    overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
-    prov = {
-        "model_sha256": sha or _sha(model),
-        "model_activation": activation,
-        "plant": plant.describe() | {"spec": to_spec(plant)},
-        "versions": _versions(),
-        "seed": seed,
-        "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
-                           "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start)},
-    }
-    return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
-                       tuple(notes), time.perf_counter() - t0, refused)
+        per_c = [_row(a, c, eps_balls[(a, c)][0], sb.sums[a].lower, sb.sums[a].upper)
+                 for a in approaches for c in cs_by[a]]
+        # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower
+        # bound is at least the gain-only sum's: FAIL is still decidable
+        per_c += [_row(a, c, constants(a, c, bound_strings, repr(B_nu), variant, sups), sb.sums["gain-only"].lower,
+                       math.inf, refused[a]) for a in refused for c in _check_cs(a, cs)]
+        best_by = {}
+        for a in approaches:
+            rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
+            best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
+        for a in refused:
+            best_by[a] = None
+        overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
+        prov = {
+            "model_sha256": sha or _sha(model),
+            "model_activation": activation,
+            "plant": plant.describe() | {"spec": to_spec(plant)},
+            "versions": _versions(),
+            "seed": seed,
+            "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
+                               "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start)},
+        }
+        return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
+                           tuple(notes), time.perf_counter() - t0, refused)
 
 
 def _sha(model) -> str | None:
@@ -330,7 +342,8 @@ def _versions() -> dict:
             "python-flint": flint.__version__, "sympy": sympy.__version__}
 
 
-def recertify(cert: dict, *, quick: bool = False, root: pathlib.Path | None = None, progress=None) -> Certificate:
+def recertify(cert: dict, *, quick: bool = False, root: pathlib.Path | None = None, progress=None,
+              scheduler=None) -> Certificate:
     """Re-run a certificate from the inputs its JSON records (model path, plant spec, B_ν,
     approaches, c, variant, refinement settings); ``quick`` uses :data:`QUICK_SETTINGS`.
     A relative model path is taken relative to ``root`` (default: the working directory)."""
@@ -345,6 +358,6 @@ def recertify(cert: dict, *, quick: bool = False, root: pathlib.Path | None = No
         if root is not None and not model.is_absolute():
             model = pathlib.Path(root) / model
         return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
-                       progress=progress, **kw)
+                       progress=progress, scheduler=scheduler, **kw)
     except (KeyError, TypeError) as exc:
         raise InputError(f"not a workbench certificate (missing {exc})") from None

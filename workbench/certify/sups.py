@@ -51,6 +51,8 @@ from typing import Protocol
 
 import numpy as np
 
+from .cluster import LocalRunner
+
 TERMS: dict[str, tuple[int, int]] = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}
 SUMS: dict[str, tuple[str, ...]] = {"full-kernel": ("k", "k_nu", "k_x", "k_xnu"), "gain-only": ("k", "k_nu")}
 _UP = 1.0 + 2.0**-48  # per-operation upward rounding factor for non-negative float sums/products
@@ -182,16 +184,20 @@ def _block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
 
 
 def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, taylor_order,
-                block_cells: int = 2**17) -> GridBounds:
+                block_cells: int = 2**17, runner=None) -> GridBounds:
     """Per-cell upper bounds and centre lower bounds of every term on the cell grid
-    (evaluated in blocks of ν-rows of about ``block_cells`` cells, to bound memory)."""
+    (evaluated in blocks of ν-rows of about ``block_cells`` cells, to bound memory; with a
+    ``runner`` of :mod:`.cluster`, in at least ``runner.preferred_blocks`` blocks)."""
     x_edges = np.asarray(x_edges, dtype=float)
     nu_edges = np.asarray(nu_edges, dtype=float)
     nx, nn = len(x_edges) - 1, len(nu_edges) - 1
     rows = max(1, block_cells // max(nx, 1))
-    parts = []
-    for j0 in range(0, nn, rows):
-        parts.append(_block_bounds(kernel, network, x_edges, nu_edges[j0:min(nn, j0 + rows) + 1], terms, taylor_order))
+    if runner is None:
+        runner = LocalRunner(kernel, network)
+    elif runner.preferred_blocks > 1:
+        rows = max(1, min(rows, math.ceil(nn / runner.preferred_blocks)))
+    blocks = [(x_edges, nu_edges[j0:min(nn, j0 + rows) + 1]) for j0 in range(0, nn, rows)]
+    parts = runner(blocks, terms, taylor_order)
     merged = {k: {t: np.concatenate([p[k][t] for p in parts], axis=0) for t in terms} for k in parts[0]}
     return GridBounds(x_edges, nu_edges, merged["upper"], merged["lower"], merged["mid"], merged["rem_x"],
                       merged["rem_nu"])
@@ -282,14 +288,15 @@ class _State:
 def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float], *, taylor_order=2,
                terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**20,
                max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
-               local_search: bool = True, stop_when=None, progress=None) -> SupBounds:
+               local_search: bool = True, stop_when=None, progress=None, runner=None) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
     Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
     (lower, upper)})`` returns True (e.g. every verdict is decided), or ``max_cells`` cells or
     ``max_seconds`` are spent.  The uniform phase halves the cells in the direction (x or ν)
     whose share of the worst cell's Taylor remainder is larger.  ``progress(round_dict)`` is
-    called after each round.
+    called after each round.  ``runner`` (:mod:`.cluster`) evaluates the cell blocks
+    elsewhere, e.g. on a Dask cluster; it must hold the same two providers.
     """
     t0 = time.perf_counter()
     nu_lo, nu_hi = float(nu_range[0]), float(nu_range[1])
@@ -319,7 +326,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             progress(rounds[-1])
 
     # uniform phase
-    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
+    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, runner=runner)
     state = _State(gb, terms, sums)
     if local_search:
         _precise_lower(kernel, network, state, gb, terms)
@@ -340,7 +347,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             nx *= 2
         else:
             nn *= 2
-        gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order)
+        gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, runner=runner)
         state = _merge_lower(_State(gb, terms, sums), state)
         if local_search:
             _precise_lower(kernel, network, state, gb, terms)
@@ -357,15 +364,18 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         order = [o for o in order if score.flat[o] > 1.0]
         if not order:
             break
+        blocks, where = [], []
         for flat in order:
             j, i = np.unravel_index(int(flat), score.shape)
-            xe = np.linspace(gb.x_edges[i], gb.x_edges[i + 1], split + 1)
-            ne = np.linspace(gb.nu_edges[j], gb.nu_edges[j + 1], split + 1)
-            sub = grid_bounds(kernel, network, xe, ne, terms, taylor_order)
+            blocks.append((np.linspace(gb.x_edges[i], gb.x_edges[i + 1], split + 1),
+                           np.linspace(gb.nu_edges[j], gb.nu_edges[j + 1], split + 1)))
+            where.append((j, i))
+        subs = (runner or LocalRunner(kernel, network))(blocks, terms, taylor_order)
+        for (j, i), (xe, ne), sub in zip(where, blocks, subs):
             for t in terms:
-                state.upper[t][j, i] = float(np.max(sub.upper[t]))
+                state.upper[t][j, i] = float(np.max(sub["upper"][t]))
             # a sum on a refined cell: max over sub-cells of the sub-cell sums (≤ the sum of maxima)
-            state._offer(sub.lower, 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
+            state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
             cells += split * split - 1
         record(state, cells)
 

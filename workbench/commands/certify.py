@@ -3,6 +3,7 @@
     workbench certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 \\
         --approach both --c 0.5:10:40 --variant printed --json --out cert
     workbench certify --check cert.json
+    workbench certify MODEL ... --scheduler tcp://host:8786     # the cells on a Dask cluster
 
 Writes ``OUT.json`` (the certificate) and ``OUT.md`` (a readable summary) with ``--out``.
 Exit code: 0 if some requested c passes, 1 if all fail, 2 otherwise (undecided), 3 on bad
@@ -42,6 +43,9 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="PREFIX", help="write PREFIX.json and PREFIX.md")
     p.add_argument("--check", default=None, metavar="CERT.json", help="re-run a certificate and compare")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="evaluate the cell partition on this Dask scheduler (tcp://host:8786); the workers must "
+                        "read MODEL at the same path")
     p.set_defaults(func=run)
 
 
@@ -81,11 +85,11 @@ def _progress(row: dict) -> None:
     print(f"[certify] {row['cells']} cells, {row['seconds']:.1f} s: " + "; ".join(parts), file=sys.stderr, flush=True)
 
 
-def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start):
+def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None):
     from ..certify import certify
 
     return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
-                   start=start, progress=_progress)
+                   start=start, progress=_progress, scheduler=scheduler)
 
 
 def run(args) -> int:
@@ -112,7 +116,8 @@ def run(args) -> int:
         out = pathlib.Path(args.out)
         if out.parent and not out.parent.exists():
             raise InputError(f"--out {args.out!r}: folder {out.parent} does not exist")
-    cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start)
+    cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
+                        args.scheduler)
     obj = cert.to_json() | {"model": str(args.model)}
     if args.out:
         from ..report.certificate import certificate_markdown
@@ -155,7 +160,7 @@ def _check(args) -> int:
     if not isinstance(old, dict):
         raise InputError(f"--check {args.check!r}: not a workbench certificate (not a JSON object)")
     try:
-        new = recertify(old, progress=_progress).to_json()
+        new = recertify(old, progress=_progress, scheduler=args.scheduler).to_json()
     except InputError as exc:
         raise InputError(f"--check {args.check!r}: {exc}") from None
     for key in ("per_c", "terms", "sums", "verdict"):

@@ -1,0 +1,152 @@
+"""certify on a Dask cluster (``--scheduler``): the same bounds and verdicts as in-process,
+the workers rebuild the providers from the spec, and a stale checkpoint or a dead scheduler
+is refused with the argument named."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench import plants
+from workbench.certify import certify
+from workbench.certify import cluster
+from workbench.certify.cluster import LocalRunner, ProviderSpec, evaluate_blocks, providers
+from workbench.certify.providers import NetworkProvider, kernel_provider
+from workbench.certify.sups import grid_bounds, sup_bounds
+from workbench.cli import main
+from workbench.errors import InputError
+from workbench.operator.io import SIDECAR, save_model
+
+from .test_certify import _net
+
+PLANT = plants.exponential()
+B_NU = 0.1
+SETTINGS = dict(cs=[1.0, 2.0], start=(8, 2), max_seconds=60, ratio=1.2)
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    # processes: the spec and the blocks really are pickled and the providers rebuilt
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                                  silence_logs=40) as c:
+        yield c
+
+
+@pytest.fixture()
+def model_path(tmp_path):
+    path = tmp_path / "net"
+    save_model(_net("tanh", 11, width=6, scale=2.0), path)
+    return path
+
+
+def test_worker_providers_give_the_local_bounds(model_path):
+    from workbench.operator.io import load_model, read_json
+
+    sha = read_json(model_path / SIDECAR, "sidecar")["weights"]["sha256"]
+    spec = ProviderSpec(str(model_path), sha, plants.to_spec(PLANT), B_NU)
+    xe, ne = np.linspace(0, 1, 9), np.linspace(-B_NU, B_NU, 5)
+    remote = evaluate_blocks(spec, [(xe, ne[:3]), (xe, ne[2:])], ("k", "k_nu", "k_x", "k_xnu"), 2)
+    local = grid_bounds(kernel_provider(PLANT, B_NU), NetworkProvider(load_model(model_path), PLANT), xe, ne,
+                        ("k", "k_nu", "k_x", "k_xnu"), 2)
+    for t in local.upper:
+        np.testing.assert_allclose(np.concatenate([r["upper"][t] for r in remote]), local.upper[t], rtol=1e-12)
+        assert np.all(np.concatenate([r["upper"][t] for r in remote]) > 0)
+    # the zero network: the kernel's own bounds
+    zspec = ProviderSpec(None, None, plants.to_spec(PLANT), B_NU)
+    z = evaluate_blocks(zspec, [(xe, ne)], ("k",), 2)[0]["upper"]["k"]
+    k = PLANT.closed_form_kernel(np.linspace(0, 1, 65)[None, :], np.linspace(-B_NU, B_NU, 17)[:, None])[0]
+    assert np.max(np.abs(k)) <= np.max(z) <= 1.2 * np.max(np.abs(k))
+
+
+def test_a_stale_checkpoint_on_a_worker_is_refused(model_path, tmp_path):
+    spec = ProviderSpec(str(model_path), "0" * 64, plants.to_spec(PLANT), B_NU)
+    providers.cache_clear()
+    with pytest.raises(InputError, match="different checkpoint"):
+        providers(spec)
+    with pytest.raises(InputError, match="does not exist"):
+        providers(ProviderSpec(str(tmp_path / "gone"), None, plants.to_spec(PLANT), B_NU))
+
+
+def test_dask_branch_and_bound_equals_the_local_one(dask_cluster, model_path):
+    from distributed import Client
+
+    from workbench.operator.io import load_model, read_json
+
+    sha = read_json(model_path / SIDECAR, "sidecar")["weights"]["sha256"]
+    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(load_model(model_path), PLANT)
+    # a cell budget, not a time budget, so that both runs refine the same cells: the uniform
+    # phase (ν-row blocks spread over the workers) and then worst-cell rounds
+    kw = dict(start=(8, 2), ratio=1.0001, max_uniform_cells=2**9, max_cells=2**11, max_seconds=1e4)
+    local = sup_bounds(kern, net, (-B_NU, B_NU), **kw)
+    with Client(dask_cluster.scheduler_address) as client:
+        runner = cluster.DaskRunner(client, ProviderSpec(str(model_path), sha, plants.to_spec(PLANT), B_NU))
+        assert runner.preferred_blocks == 4
+        remote = sup_bounds(kern, net, (-B_NU, B_NU), runner=runner, **kw)
+    assert local.cells == remote.cells > 2**9 and len(local.rounds) == len(remote.rounds) > 3
+    for q in list(local.terms):
+        a, b = local.terms[q], remote.terms[q]
+        assert a.upper == pytest.approx(b.upper, rel=1e-12) and a.lower == pytest.approx(b.lower, rel=1e-12)
+    for q in local.sums:
+        assert local.sums[q].upper == pytest.approx(remote.sums[q].upper, rel=1e-12)
+
+
+def test_dask_certificate_equals_the_local_one(dask_cluster, model_path):
+    local = certify(str(model_path), PLANT, B_NU, **SETTINGS)
+    remote = certify(str(model_path), PLANT, B_NU, scheduler=dask_cluster.scheduler_address, **SETTINGS)
+    assert [p.verdict for p in local.per_c] == [p.verdict for p in remote.per_c]
+    assert local.bounds.cells == remote.bounds.cells
+    for q in local.bounds.terms:
+        assert local.bounds.terms[q].upper == pytest.approx(remote.bounds.terms[q].upper, rel=1e-12)
+    # tightened: the kernel's own sups (the zero network) run on the cluster too, and are
+    # upper bounds of the closed-form kernel's sups (their budget is time, so not compared)
+    t_remote = certify(str(model_path), PLANT, B_NU, variant="tightened", scheduler=dask_cluster.scheduler_address,
+                       **(SETTINGS | {"max_seconds": 8}))
+    xs, nus = np.linspace(0, 1, 257), np.linspace(-B_NU, B_NU, 33)
+    k = PLANT.closed_form_kernel(xs[None, :], nus[:, None])
+    for i, t in enumerate(("k", "k_nu", "k_x", "k_xnu")):
+        assert np.max(np.abs(k[i])) <= t_remote.tightened_sups[t] <= 1.1 * np.max(np.abs(k[i])) + 1e-9
+
+
+def test_the_runner_splits_a_round_into_blocks_for_the_workers():
+    calls = []
+
+    class Counting(LocalRunner):
+        preferred_blocks = 4
+
+        def __call__(self, blocks, terms, taylor_order):
+            calls.append(len(blocks))
+            return super().__call__(blocks, terms, taylor_order)
+
+    kern = kernel_provider(PLANT, B_NU)
+    net = NetworkProvider(_net("tanh", 12), PLANT)
+    xe, ne = np.linspace(0, 1, 17), np.linspace(-B_NU, B_NU, 9)
+    split = grid_bounds(kern, net, xe, ne, ("k", "k_nu"), 2, runner=Counting(kern, net))
+    whole = grid_bounds(kern, net, xe, ne, ("k", "k_nu"), 2)
+    assert calls == [4]
+    for t in ("k", "k_nu"):
+        assert split.upper[t].shape == (8, 16)
+        np.testing.assert_allclose(split.upper[t], whole.upper[t], rtol=1e-12)
+
+
+def test_an_in_memory_model_or_a_dead_scheduler_is_refused(model_path):
+    with pytest.raises(InputError, match="checkpoint path"):
+        certify(_net("tanh", 13), PLANT, B_NU, scheduler="tcp://127.0.0.1:9", **SETTINGS)
+    cluster.CONNECT_TIMEOUT_S, old = 1, cluster.CONNECT_TIMEOUT_S
+    try:
+        with pytest.raises(InputError, match="--scheduler"):
+            certify(str(model_path), PLANT, B_NU, scheduler="tcp://127.0.0.1:9", **SETTINGS)
+    finally:
+        cluster.CONNECT_TIMEOUT_S = old
+
+
+def test_cli_certify_quick_on_a_scheduler(dask_cluster, model_path, tmp_path, capsys):
+    out = tmp_path / "cert"
+    rc = main(["certify", str(model_path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
+               "--scheduler", dask_cluster.scheduler_address, "--out", str(out), "--json"])
+    js = json.loads(capsys.readouterr().out)
+    assert rc in (0, 1, 2) and js["verdict"] in ("PASS", "FAIL", "UNDECIDED")
+    assert main(["certify", "--check", str(tmp_path / "cert.json"), "--scheduler",
+                 dask_cluster.scheduler_address]) == 0

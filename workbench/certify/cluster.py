@@ -1,0 +1,151 @@
+"""Evaluating the cell partition of :mod:`.sups` in parallel, on a Dask cluster (``--scheduler``).
+
+The per-cell bounds of :func:`.sups._block_bounds` are independent of each other (the
+partition is embarrassingly parallel), so a round of the branch and bound — the uniform
+grid's ν-row blocks, or the worst cells' sub-grids — is a list of blocks
+``(x_edges, nu_edges)`` that any worker can evaluate.  A *runner* maps that list to the
+list of per-block results:
+
+* :class:`LocalRunner` — in this process, one block after the other (the default);
+* :class:`DaskRunner` — the blocks in chunks on a ``distributed`` cluster.
+
+What travels to a worker is a :class:`ProviderSpec` (plain strings and numbers: the model's
+checkpoint path and weights sha256, the plant spec, B_ν) and the blocks; each worker rebuilds
+the two enclosure providers from the spec once (:func:`providers`, cached per process) and
+checks that the checkpoint it reads is the one the client certified (same sha256), so a
+stale copy on a remote machine is refused instead of certifying another network.  The
+numbers a worker returns are computed by the same code on the same inputs as locally; the
+merge in :mod:`.sups` is in block order, so a Dask run gives the local run's bounds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import math
+import pathlib
+from dataclasses import dataclass
+
+from ..errors import InputError
+
+# a scheduler address that does not answer is reported after this long (dask's default is 30 s)
+CONNECT_TIMEOUT_S = 10
+
+
+@dataclass(frozen=True)
+class ProviderSpec:
+    """Everything a worker needs to rebuild the providers: the network's checkpoint (None:
+    the zero 'network', for the kernel's own sups), its weights sha256, the plant, B_ν."""
+
+    model_path: str | None
+    model_sha256: str | None
+    plant_spec: str
+    B_nu: float
+
+
+@functools.lru_cache(maxsize=4)
+def providers(spec: ProviderSpec):
+    """(kernel provider, network provider) for ``spec``, built once per worker process."""
+    from ..operator.io import SIDECAR, load_model, read_json
+    from ..plants import from_spec
+    from .providers import NetworkProvider, kernel_provider
+    from .sups import ZeroProvider
+
+    plant = from_spec(spec.plant_spec)
+    kernel = kernel_provider(plant, spec.B_nu)
+    if spec.model_path is None:
+        return kernel, ZeroProvider()
+    path = pathlib.Path(spec.model_path)
+    if not path.exists():
+        raise InputError(f"worker: model {spec.model_path!r} does not exist on this machine (--scheduler workers "
+                         "must see the checkpoint at the same path)")
+    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
+    sha = side["weights"]["sha256"]
+    if spec.model_sha256 is not None and sha != spec.model_sha256:
+        raise InputError(f"worker: model {spec.model_path!r} has weights sha256 {sha[:12]}…, the client certifies "
+                         f"{spec.model_sha256[:12]}…: a different checkpoint")
+    return kernel, NetworkProvider(load_model(path), plant)
+
+
+def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order) -> list[dict]:
+    """The worker task: :func:`.sups._block_bounds` of each block, with the spec's providers."""
+    from .sups import _block_bounds
+
+    kernel, network = providers(spec)
+    return [_block_bounds(kernel, network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+
+
+class LocalRunner:
+    """Blocks evaluated here, in order, with the given providers."""
+
+    preferred_blocks = 1
+
+    def __init__(self, kernel, network):
+        self.kernel, self.network = kernel, network
+
+    def __call__(self, blocks, terms, taylor_order) -> list[dict]:
+        from .sups import _block_bounds
+
+        return [_block_bounds(self.kernel, self.network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+
+
+class DaskRunner:
+    """Blocks evaluated on a Dask cluster, in about ``chunks_per_worker`` tasks per worker
+    per round; results come back in block order.  A failed task (a worker lost, a worker
+    that cannot read the checkpoint) raises, naming the scheduler."""
+
+    def __init__(self, client, spec: ProviderSpec, chunks_per_worker: int = 2):
+        self.client, self.spec = client, spec
+        self.chunks_per_worker = int(chunks_per_worker)
+        self.workers = max(1, len(client.scheduler_info().get("workers", {})))
+
+    @property
+    def preferred_blocks(self) -> int:
+        return self.workers * self.chunks_per_worker
+
+    def __call__(self, blocks, terms, taylor_order) -> list[dict]:
+        blocks = list(blocks)
+        if not blocks:
+            return []
+        size = max(1, math.ceil(len(blocks) / self.preferred_blocks))
+        chunks = [blocks[i:i + size] for i in range(0, len(blocks), size)]
+        futures = [self.client.submit(evaluate_blocks, self.spec, ch, tuple(terms), taylor_order, pure=False)
+                   for ch in chunks]
+        try:
+            parts = self.client.gather(futures)
+        except InputError:
+            raise
+        except Exception as exc:  # KilledWorker, CommClosedError, ...
+            raise RuntimeError(f"a certify task failed on the Dask cluster: {type(exc).__name__}: {exc}") from exc
+        return [r for part in parts for r in part]
+
+
+def connect(scheduler):
+    """(client, owned): a ``distributed.Client`` for an address, or the client given."""
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise InputError(f"--scheduler must be a Dask scheduler address such as tcp://host:8786, got {scheduler!r}")
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT_S), True
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered within {CONNECT_TIMEOUT_S} s "
+                         f"({type(exc).__name__}: {str(exc)[:120]})") from None
+
+
+@contextlib.contextmanager
+def dask_runners(scheduler, specs: dict):
+    """``{name: DaskRunner}`` for each :class:`ProviderSpec` on one client of ``scheduler``
+    (an address, closed on exit, or a ``distributed.Client``, left open); ``{}`` when
+    ``scheduler`` is None (the blocks then run here)."""
+    if scheduler is None:
+        yield {}
+        return
+    client, owned = connect(scheduler)
+    try:
+        yield {name: DaskRunner(client, spec) for name, spec in specs.items()}
+    finally:
+        if owned:
+            client.close()
