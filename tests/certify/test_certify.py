@@ -201,3 +201,33 @@ def test_shipped_pass_certificate_reproduces_from_scratch():
 
     root = pathlib.Path(__file__).resolve().parents[2]
     assert main(["certify", "--check", str(root / SHIPPED[0][0])]) == 0
+
+
+def _relu_switch_cells(seed):
+    """A random ReLU network, a cell grid, and its cell enclosures with and without the
+    activation-pattern hull."""
+    m = _net("relu", 2000 + seed, width=16, depth=2, scale=3.0)
+    xe, ne = np.linspace(0, 1, 5), np.linspace(-B_NU, B_NU, 9)
+    hull = NetworkProvider(m, PLANT).cells(xe, ne, [(0, 1)])[(0, 1)]
+    box = NetworkProvider(m, PLANT, pattern_hull=False).cells(xe, ne, [(0, 1)])[(0, 1)]
+    return m, xe, ne, hull, box
+
+
+def test_relu_pattern_hull_contains_every_sampled_derivative_and_is_tighter():
+    """On cells where branch neurons switch, ∂_ν k̂ jumps: the hull over activation
+    patterns must still contain ∂_ν k̂ at every sampled point (point enclosures, 65 ν per
+    cell so that both sides of each switch are seen), and be tighter than the box."""
+    tighter = 0
+    for seed in range(12):
+        m, xe, ne, (lo, hi), (blo, bhi) = _relu_switch_cells(seed)
+        assert np.all(lo >= blo) and np.all(hi <= bhi)
+        tighter += int(np.sum((hi - lo) < 0.9 * (bhi - blo)))
+        prov = NetworkProvider(m, PLANT)
+        for j in range(len(ne) - 1):
+            nus = np.linspace(ne[j], ne[j + 1], 65)
+            for i in range(len(xe) - 1):
+                xs = np.linspace(xe[i], xe[i + 1], 5)
+                plo, phi = prov.points(xs, nus, [(0, 1)])[(0, 1)]
+                tol = 1e-9 * (1.0 + np.abs(phi))
+                assert np.all(plo >= lo[j, i] - tol) and np.all(phi <= hi[j, i] + tol), (seed, j, i)
+    assert tighter >= 10  # the hull is really exercised, not only the pattern-free cells

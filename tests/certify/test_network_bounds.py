@@ -370,9 +370,9 @@ def test_midpoint_derivative_bug_is_caught(monkeypatch):
     """σ^{(j)} evaluated at the midpoint only (not over the interval) must be detected."""
     orig = nb._act_range
 
-    def at_midpoint(act, lo, hi, M):
+    def at_midpoint(act, lo, hi, M, pattern=None):
         mid = 0.5 * lo + 0.5 * hi
-        return orig(act, mid, mid, M)
+        return orig(act, mid, mid, M, pattern)
 
     monkeypatch.setattr(nb, "_act_range", at_midpoint)
     for act in ACTS:

@@ -30,7 +30,10 @@ or [0, 1] on an interval that meets 0); then the order-1 enclosure contains Clar
 generalised derivative of the composite (chain rule and generalised Jacobian, Clarke,
 *Optimization and Nonsmooth Analysis*, Wiley 1983, §2.6), hence every classical
 derivative where it exists and, by Lebourg's mean-value theorem (ibid. §2.3), every
-difference quotient over the cell.  Order ≥ 2 with ReLU raises ``ValueError``.
+difference quotient over the cell.  Order ≥ 2 with ReLU raises ``ValueError``.  Where a
+branch neuron switches inside a ν-cell, ∂_ν k̂ jumps, and [0, 1] per neuron turns the p
+branch derivatives into independent intervals (a box); :func:`branch_pattern_hull`
+replaces that by the hull over the 2^m activation patterns of the m uncertain neurons.
 
 Soundness of the floating-point arithmetic (IEEE-754 binary64, round-to-nearest,
 unit roundoff u = 2^-53)
@@ -107,6 +110,8 @@ __all__ = [
     "kernel_derivative",
     "kernel_enclosures",
     "kernel_derivatives_points",
+    "ReluPatterns",
+    "branch_pattern_hull",
     "cell_center",
     "MAX_ORDER",
 ]
@@ -562,14 +567,30 @@ def _critical_table(act: str) -> tuple:
         ctx.prec = old
 
 
-def _act_range(act: str, lo: np.ndarray, hi: np.ndarray, M: int):
+def _relu_slope(lo, hi, pattern=None):
+    """Clarke σ' of ReLU over [lo, hi]: {1} on (0, ∞), {0} on (−∞, 0), [0, 1] where the
+    interval meets 0 (an *uncertain* neuron).  ``pattern`` (a :class:`ReluPatterns` layer
+    entry) records the uncertain neurons and, where it forces a state (0 or 1, not NaN),
+    puts that state for an uncertain neuron instead of [0, 1]."""
+    d_lo, d_hi = np.where(lo > 0, 1.0, 0.0), np.where(hi < 0, 0.0, 1.0)
+    if pattern is not None:
+        unc = d_lo != d_hi
+        pattern.record(np.where(unc, np.nan, d_lo))
+        f = pattern.force_for(unc.shape)
+        if f is not None:
+            use = unc & ~np.isnan(f)
+            d_lo, d_hi = np.where(use, f, d_lo), np.where(use, f, d_hi)
+    return d_lo, d_hi
+
+
+def _act_range(act: str, lo: np.ndarray, hi: np.ndarray, M: int, pattern=None):
     """[(L, H) ⊇ σ^{(j)}([lo, hi]) for j = 0..M] elementwise."""
     if act == "relu":
         if M >= 2:
             raise ValueError(_RELU_MSG)
         out = [(np.maximum(lo, 0.0), np.maximum(hi, 0.0))]
-        if M >= 1:  # Clarke: {1} on (0, ∞), {0} on (−∞, 0), [0, 1] where the interval meets 0
-            out.append((np.where(lo > 0, 1.0, 0.0), np.where(hi < 0, 0.0, 1.0)))
+        if M >= 1:
+            out.append(_relu_slope(lo, hi, pattern))
         return out
     n = lo.size
     both = _act_points(act, np.concatenate([lo.ravel(), hi.ravel()]), M)
@@ -642,10 +663,10 @@ def _check_order(order: int, activation: str) -> None:
         raise ValueError(f"unknown activation {activation!r}")
 
 
-def _act_taylor(act: str, Y: list) -> list:
+def _act_taylor(act: str, Y: list, pattern=None) -> list:
     """Faà di Bruno: enclosures of (σ∘y)^{(m)}, m ≤ len(Y) − 1, from enclosures of y^{(m)}."""
     M = len(Y) - 1
-    D = _act_range(act, Y[0][0], Y[0][1], M)
+    D = _act_range(act, Y[0][0], Y[0][1], M, pattern)
     out = [D[0]]
     if M >= 1:
         out.append(_mul(D[1], Y[1]))
@@ -658,8 +679,9 @@ def _act_taylor(act: str, Y: list) -> list:
     return out
 
 
-def _taylor_layers(layers: list[_Layer], act: str, Z: list) -> list:
-    """Propagate interval Taylor coefficients through Linear → σ → … → Linear."""
+def _taylor_layers(layers: list[_Layer], act: str, Z: list, patterns=None) -> list:
+    """Propagate interval Taylor coefficients through Linear → σ → … → Linear
+    (``patterns``: a :class:`ReluPatterns`, one entry per hidden layer)."""
     M = len(Z) - 1
     n = Z[0][0].shape[0]
     for i, layer in enumerate(layers):
@@ -668,7 +690,7 @@ def _taylor_layers(layers: list[_Layer], act: str, Z: list) -> list:
         ylo, yhi = _matmul_exact_right(lo, hi, layer.Wt, layer.rad)
         Y = [(ylo[m * n : (m + 1) * n], yhi[m * n : (m + 1) * n]) for m in range(M + 1)]
         Y[0] = _add(Y[0], (layer.b, layer.b))
-        Z = _act_taylor(act, Y) if i < len(layers) - 1 else Y
+        Z = _act_taylor(act, Y, patterns.layer(i) if patterns is not None else None) if i < len(layers) - 1 else Y
     return Z
 
 
@@ -715,7 +737,8 @@ class Jet:
         return len(self.derivs) - 1
 
 
-def mlp_taylor(mlp, z_derivs: Sequence, order: int | None = None, activation: str | None = None) -> Jet:
+def mlp_taylor(mlp, z_derivs: Sequence, order: int | None = None, activation: str | None = None,
+               patterns=None) -> Jet:
     """Enclosures of y = MLP(z(s)) and y', y'', y''' over parameter intervals.
 
     ``mlp``: a :class:`workbench.operator.model.MLP` (or a list of (W, b) with ``activation``).
@@ -732,7 +755,7 @@ def mlp_taylor(mlp, z_derivs: Sequence, order: int | None = None, activation: st
     layers = _layers_of(mlp)
     Z = _as_derivs(z_derivs[: order + 1], layers[0].Wt.shape[0])
     with np.errstate(over="ignore", invalid="ignore"):
-        out = _taylor_layers(layers, act, Z)
+        out = _taylor_layers(layers, act, Z, patterns)
     return Jet(tuple(Enclosure(*p) for p in out))
 
 
@@ -809,7 +832,7 @@ def _a_linear(c, s, e, layer: _Layer, r):
     return C, S, _fin(E + k * ETA * (1.0 + r))
 
 
-def _a_act_derivs(act: str, Y0, r, M: int) -> list:
+def _a_act_derivs(act: str, Y0, r, M: int, pattern=None) -> list:
     """Affine forms of σ^{(j)}(y(δ)), j = 0..M, for y(δ) ∈ Y0."""
     c, s, e = Y0
     lo, hi = _a_range(Y0, r)
@@ -825,7 +848,7 @@ def _a_act_derivs(act: str, Y0, r, M: int) -> list:
         s0 = lam * s
         out = [(c0, s0, _fin(lam * e + h + _sp(p) + _sp(c0) + _sp(s0) * r))]
         if M >= 1:
-            out.append(_a_point((np.where(lo > 0, 1.0, 0.0), np.where(hi < 0, 0.0, 1.0))))
+            out.append(_a_point(_relu_slope(lo, hi, pattern)))
         return out
     P = _act_points(act, c, M + 1)
     R = _act_range(act, lo, hi, M + 1)
@@ -840,10 +863,10 @@ def _a_act_derivs(act: str, Y0, r, M: int) -> list:
     return out
 
 
-def _a_act_taylor(act: str, Y: list, r) -> list:
+def _a_act_taylor(act: str, Y: list, r, pattern=None) -> list:
     """Faà di Bruno on affine forms."""
     M = len(Y) - 1
-    D = _a_act_derivs(act, Y[0], r, M)
+    D = _a_act_derivs(act, Y[0], r, M, pattern)
     out = [D[0]]
     if M >= 1:
         out.append(_a_mul(D[1], Y[1], r))
@@ -857,7 +880,7 @@ def _a_act_taylor(act: str, Y: list, r) -> list:
     return out
 
 
-def _a_taylor_layers(layers: list[_Layer], act: str, Z: list, r) -> list:
+def _a_taylor_layers(layers: list[_Layer], act: str, Z: list, r, patterns=None) -> list:
     M = len(Z) - 1
     n = Z[0][0].shape[0]
     rr = np.concatenate([r] * (M + 1), axis=0)
@@ -866,7 +889,7 @@ def _a_taylor_layers(layers: list[_Layer], act: str, Z: list, r) -> list:
         Y = [(C[m * n : (m + 1) * n], S[m * n : (m + 1) * n], E[m * n : (m + 1) * n]) for m in range(M + 1)]
         C0 = Y[0][0] + layer.b
         Y[0] = (C0, Y[0][1], _fin(Y[0][2] + _sp(C0)))
-        Z = _a_act_taylor(act, Y, r) if i < len(layers) - 1 else Y
+        Z = _a_act_taylor(act, Y, r, patterns.layer(i) if patterns is not None else None) if i < len(layers) - 1 else Y
     return Z
 
 
@@ -993,6 +1016,110 @@ def branch_input_derivs(beta_derivs: Sequence, nu_lo, nu_hi, nu_index: int) -> l
     return out
 
 
+class ReluPatterns:
+    """The activation patterns of one ReLU MLP over a batch of cells, layer by layer.
+
+    ``known[i]`` (n_cells, width): the state (1 on, 0 off) of each neuron of hidden layer i
+    where some pass (interval or affine mode: both are enclosures of its pre-activation)
+    proved it constant on the closed cell, NaN where none did (an *uncertain* neuron, whose
+    pre-activation enclosure meets 0, so that σ' ∈ [0, 1]).  ``forces``: optional, per
+    hidden layer an array (n_cells, width) of states (0 or 1, NaN: not forced); the
+    derivative passes then use the forced state for a neuron they find uncertain instead of
+    [0, 1] (the values are not affected: only σ' is forced).
+    """
+
+    def __init__(self, n_layers: int, forces: list | None = None):
+        self.known: list = [None] * n_layers
+        self.forces = forces
+
+    @property
+    def uncertain(self) -> list:
+        return [None if k is None else np.isnan(k) for k in self.known]
+
+    def layer(self, i: int) -> "_PatternLayer":
+        return _PatternLayer(self, i)
+
+
+class _PatternLayer:
+    __slots__ = ("owner", "i")
+
+    def __init__(self, owner: ReluPatterns, i: int):
+        self.owner, self.i = owner, i
+
+    def record(self, known: np.ndarray) -> None:
+        old = self.owner.known[self.i]
+        self.owner.known[self.i] = known.copy() if old is None else np.where(np.isnan(old), known, old)
+
+    def force_for(self, shape) -> np.ndarray | None:
+        if self.owner.forces is None:
+            return None
+        f = self.owner.forces[self.i]
+        if f.shape != tuple(shape):
+            raise ValueError(f"forced pattern of layer {self.i} has shape {f.shape}, the layer {tuple(shape)}")
+        return f
+
+
+def branch_pattern_hull(model, u_derivs, u_center, nu_lo, nu_hi, trunk_jet, patterns: ReluPatterns, a: int, b: int,
+                        base: Enclosure, max_uncertain: int = 6) -> Enclosure:
+    """A tighter enclosure of ∂_x^a ∂_ν^b k̂ (b ≥ 1) of a ReLU DeepONet over (ν-cell, x-cell)
+    pairs: the hull, over the branch's activation patterns on each ν-cell, of the enclosure
+    with that pattern's derivative, intersected with ``base``.
+
+    Why: on a ν-cell where a branch neuron switches, the Clarke derivative σ' ∈ [0, 1] of
+    that neuron makes each of the p branch derivatives g'_q an independent interval, and
+    Σ_q g'_q φ_q then spans a box far wider than the two one-sided values of ∂_ν k̂ (the
+    jump): 8× too wide on the paper network, and no refinement of the cell removes it.
+
+    Soundness.  ``patterns`` holds the uncertain neurons of every hidden layer on every
+    ν-cell, from the passes that computed ``base``.  A cell with 1 ≤ m ≤ ``max_uncertain``
+    of them is evaluated 2^m times, each time with a different assignment of states to
+    those m neurons (all others keep their state, which is the same on the whole closed
+    cell).  At any ν of the cell where the branch is differentiable, its actual pattern
+    agrees with one assignment, and that run encloses the derivative there (its σ' contain
+    the actual ones; a neuron a rerun finds uncertain but unassigned keeps [0, 1]), so the
+    hull over the 2^m runs contains ∂_ν k̂ at every such ν.  At the other ν, Clarke's
+    generalised derivative is the convex hull of limits of those values (neurons of fixed
+    sign on the closed cell keep it nearby, and the pattern Jacobians are continuous), which
+    an interval hull contains.  Cells with m = 0 or m > ``max_uncertain`` keep ``base``.
+    """
+    unc = patterns.uncertain
+    if b < 1 or any(u is None for u in unc):
+        return base
+    known = patterns.known
+    counts = sum(u.sum(axis=1) for u in unc)
+    sel = np.nonzero((counts >= 1) & (counts <= max_uncertain))[0]
+    if sel.size == 0:
+        return base
+    rows, forces = [], [[] for _ in unc]
+    starts = []
+    for c in sel:
+        idx = [(li, j) for li, u in enumerate(unc) for j in np.nonzero(u[c])[0]]
+        m = len(idx)
+        starts.append(len(rows))
+        bits = (np.arange(2**m)[:, None] >> np.arange(m)[None, :]) & 1  # (2^m, m)
+        # every neuron's state: the known ones as proved, the m uncertain ones enumerated
+        block = [np.repeat(k[c][None, :], 2**m, axis=0) for k in known]
+        for k, (li, j) in enumerate(idx):
+            block[li][:, j] = bits[:, k]
+        rows.extend([c] * 2**m)
+        for li in range(len(unc)):
+            forces[li].append(block[li])
+    rows = np.asarray(rows)
+    forced = ReluPatterns(len(unc), [np.concatenate(f, axis=0) for f in forces])
+    nu_lo = np.asarray(nu_lo, dtype=np.float64)
+    nu_hi = np.asarray(nu_hi, dtype=np.float64)
+    pick = [Enclosure(Enclosure.coerce(e).lo[rows], Enclosure.coerce(e).hi[rows]) for e in u_derivs]
+    pick_c = [Enclosure(Enclosure.coerce(e).lo[rows], Enclosure.coerce(e).hi[rows]) for e in u_center]
+    bj = branch_taylor(model, pick, b, u_center=pick_c, nu_lo=nu_lo[rows], nu_hi=nu_hi[rows], patterns=forced)
+    kv = kernel_derivative(bj, trunk_jet, a, b)
+    lo = np.minimum.reduceat(kv.lo, starts, axis=0)
+    hi = np.maximum.reduceat(kv.hi, starts, axis=0)
+    out_lo, out_hi = base.lo.copy(), base.hi.copy()
+    out_lo[sel] = np.maximum(out_lo[sel], lo)
+    out_hi[sel] = np.minimum(out_hi[sel], hi)
+    return Enclosure(out_lo, out_hi)
+
+
 def branch_taylor(
     model,
     u_derivs: Sequence,
@@ -1001,6 +1128,7 @@ def branch_taylor(
     u_center: Sequence | None = None,
     nu_lo=None,
     nu_hi=None,
+    patterns=None,
 ) -> Jet:
     """Enclosures of the p branch coefficients g_q(u(ν)) and ∂_ν^m g_q, m ≤ order.
 
@@ -1017,7 +1145,7 @@ def branch_taylor(
     act = config.activation
     if order is None:
         order = len(u_derivs) - 1 - (u_center is not None)
-    jet = mlp_taylor(net.branch, u_derivs, order, act)
+    jet = mlp_taylor(net.branch, u_derivs, order, act, patterns)
     bias = float(net.b.detach().cpu().double())
     if u_center is None:
         return Jet(jet.derivs, bias)
@@ -1038,7 +1166,7 @@ def branch_taylor(
             c, e0 = _midrad(*centre[m])
             lam, rho = _midrad(*cells[m + 1])
             A.append((c, lam, _fin(e0 + rho * r)))
-        aff = tuple(_a_taylor_layers(layers, act, A, r))
+        aff = tuple(_a_taylor_layers(layers, act, A, r, patterns))
         out = [_intersect_pairs(d._pair(), _a_range(a, r)) for d, a in zip(jet.derivs, aff)]
     return Jet(tuple(Enclosure(*p) for p in out), bias, aff, r)
 

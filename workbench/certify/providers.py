@@ -9,7 +9,9 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   the kernel of that polynomial by its exact Taylor series plus a proved residual bound).
 * :class:`NetworkProvider` — the DeepONet, by interval Taylor-mode propagation through its
   branch and trunk (:mod:`.network_bounds`), with the branch input β(s_j, ν) and its
-  ν-derivatives enclosed over each ν-interval (:func:`.beta_enclosure.beta_nu_taylor`).
+  ν-derivatives enclosed over each ν-interval (:func:`.beta_enclosure.beta_nu_taylor`);
+  for a ReLU network the ν-derivatives on cells are hulls over the branch's activation
+  patterns (:func:`.network_bounds.branch_pattern_hull`: tight across a switching neuron).
 
 :func:`kernel_provider` and :func:`beta_family` pick the forms for a plant family; a family
 without a rigorous kernel form (``expression``) is refused with the reason.
@@ -75,8 +77,9 @@ class NetworkProvider:
     ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted.
     """
 
-    def __init__(self, model, plant: Plant):
+    def __init__(self, model, plant: Plant, pattern_hull: bool = True):
         self.model = model
+        self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
         self.max_order = 3 if self.smooth else 1
@@ -106,7 +109,8 @@ class NetworkProvider:
             nc, _ = nb.cell_center(nu_lo, nu_hi)
             bc = beta_nu_taylor(self.family, self.params, self.grid, nc, nc, order=bmax)
             uc = nb.branch_input_derivs([bc[m] for m in range(bmax + 1)], nc, nc, idx)
-            bj = nb.branch_taylor(self.model, u, order=bmax, u_center=uc, nu_lo=nu_lo, nu_hi=nu_hi)
+            pats = nb.ReluPatterns(len(self.model.net.branch.linears) - 1) if not self.smooth else None
+            bj = nb.branch_taylor(self.model, u, order=bmax, u_center=uc, nu_lo=nu_lo, nu_hi=nu_hi, patterns=pats)
         else:
             bt = beta_nu_taylor(self.family, self.params, self.grid, nu_lo, nu_hi, order=bmax)
             u = nb.branch_input_derivs([bt[m] for m in range(bmax + 1)], nu_lo, nu_hi, idx)
@@ -114,6 +118,9 @@ class NetworkProvider:
         out = {}
         for a, b in orders:
             e = nb.kernel_derivative(bj, tj, a, b)
+            if cells and not self.smooth and b >= 1 and self.pattern_hull:
+                # a switching branch neuron: the hull over its states, not a box (see branch_pattern_hull)
+                e = nb.branch_pattern_hull(self.model, u, uc, nu_lo, nu_hi, tj, pats, a, b, e)
             out[(a, b)] = (e.lo, e.hi)
         return out
 
