@@ -88,6 +88,7 @@ CASES = {
         [MODEL, "--max-seconds", "-1"], [MODEL, "--start", "a:b"], [MODEL, "--approach", "neither"],
         [MODEL, "--variant", "sloppy"], [MODEL, "--beta", HOSTILE], [MODEL, "--B-nu", "0"],
         [MODEL, "--check", f"{MISSING}.json"], [MODEL, "--out", f"{MISSING}/cert"],
+        [MODEL, "--scheduler", "not an address"], [MODEL, "--scheduler", ""],
     ],
     "report": [
         ["nope"], ["--out", FILE], ["--out", f"{FILE}/sub"], ["kernels", "nope"], ["--bogus"], ["--quick", "x"],

@@ -85,6 +85,10 @@ def test_dask_branch_and_bound_equals_the_local_one(dask_cluster, model_path):
         runner = cluster.DaskRunner(client, ProviderSpec(str(model_path), sha, plants.to_spec(PLANT), B_NU))
         assert runner.preferred_blocks == 4
         remote = sup_bounds(kern, net, (-B_NU, B_NU), runner=runner, **kw)
+        # a worker that reads another checkpoint at that path refuses it, and the client says so
+        stale = cluster.DaskRunner(client, ProviderSpec(str(model_path), "0" * 64, plants.to_spec(PLANT), B_NU))
+        with pytest.raises(InputError, match="different checkpoint"):
+            stale([(np.linspace(0, 1, 3), np.linspace(-B_NU, B_NU, 3))], ("k",), 2)
     assert local.cells == remote.cells > 2**9 and len(local.rounds) == len(remote.rounds) > 3
     for q in list(local.terms):
         a, b = local.terms[q], remote.terms[q]

@@ -248,17 +248,18 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     else:
         taylor = 2
 
-    # 1. rigorous B̆
-    from .beta_enclosure import rigorous_bounds
-
-    fam, params = beta_family(plant)
-    rb = rigorous_bounds(fam, params, B_nu, tol_rel=beta_tol, lipschitz=False)
-
-    kern = kernel_provider(plant, B_nu)
-    net = NetworkProvider(model, plant)
+    # the cluster first: an unreachable scheduler is reported before any work
     specs = {"zero": ProviderSpec(None, None, to_spec(plant), B_nu),
              "network": ProviderSpec(model_path, sha, to_spec(plant), B_nu)} if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
+        # 1. rigorous B̆
+        from .beta_enclosure import rigorous_bounds
+
+        fam, params = beta_family(plant)
+        rb = rigorous_bounds(fam, params, B_nu, tol_rel=beta_tol, lipschitz=False)
+
+        kern = kernel_provider(plant, B_nu)
+        net = NetworkProvider(model, plant)
         bound_strings = rb.upper_strings
         beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
                      for n in rb.sups}

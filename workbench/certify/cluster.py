@@ -24,6 +24,7 @@ import contextlib
 import functools
 import math
 import pathlib
+import re
 from dataclasses import dataclass
 
 from ..errors import InputError
@@ -120,14 +121,23 @@ class DaskRunner:
         return [r for part in parts for r in part]
 
 
+_ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+]*://)?[A-Za-z0-9._\-\[\]:]+$")
+
+
+def check_address(scheduler) -> str:
+    """A Dask scheduler address (``tcp://host:8786``, ``host:8786``, ``tls://…``), or InputError."""
+    if not isinstance(scheduler, str) or not _ADDRESS.match(scheduler.strip()):
+        raise InputError(f"--scheduler must be a Dask scheduler address such as tcp://host:8786, got {scheduler!r}")
+    return scheduler.strip()
+
+
 def connect(scheduler):
     """(client, owned): a ``distributed.Client`` for an address, or the client given."""
     from distributed import Client
 
     if isinstance(scheduler, Client):
         return scheduler, False
-    if not isinstance(scheduler, str) or not scheduler.strip():
-        raise InputError(f"--scheduler must be a Dask scheduler address such as tcp://host:8786, got {scheduler!r}")
+    check_address(scheduler)
     try:
         return Client(scheduler, timeout=CONNECT_TIMEOUT_S), True
     except (OSError, TimeoutError, ValueError) as exc:

@@ -108,6 +108,10 @@ def run(args) -> int:
         raise InputError(f"--ratio must be ≥ 1, got {ratio}")
     max_seconds = positive_float("--max-seconds", args.max_seconds)
     start = _start(args.start)
+    if args.scheduler is not None:
+        from ..certify.cluster import check_address
+
+        check_address(args.scheduler)
     if args.quick:
         from ..certify import QUICK_SETTINGS as Q
 
