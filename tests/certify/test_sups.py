@@ -98,3 +98,14 @@ def test_bad_nu_range_is_refused(bad):
     kern, net = _providers()
     with pytest.raises(ValueError, match="nu_range"):
         sup_bounds(kern, net, bad)
+
+
+def test_an_order_zero_bound_refines_both_directions():
+    """Order 0 carries no direction (its x and ν shares tie): the uniform phase then halves
+    the direction with fewer cells, so the grid stays balanced instead of only splitting x
+    (which left a ReLU network's k̃_ν, whose jumps are in ν, at upper/lower = 2.7)."""
+    kern, net = _providers()
+    sb = sup_bounds(kern, net, (-0.1, 0.1), taylor_order=0, terms=("k",), sums={}, start=(8, 2), ratio=1.0,
+                    max_uniform_cells=256, max_cells=256, local_search=False)
+    assert (len(sb.grid.x_edges) - 1, len(sb.grid.nu_edges) - 1) == (16, 16)
+    assert [r["cells"] for r in sb.rounds] == [16, 32, 64, 128, 256]

@@ -5,7 +5,8 @@
    reference kernel) — and the rigorous bounds on the same 256 × 256 cells: target ≤ 60 s.
 2. Rigorous upper ≤ 1.05 × lower for the k and k_ν terms of the paper-size network (branch and
    bound): target ≤ 10 min.
-3. The shipped PASS example re-certified from scratch: target ≤ 5 min.
+3. The shipped PASS example re-certified from scratch: target ≤ 5 min; then the same on a
+   local two-process Dask cluster (``--scheduler``; no target, for the overhead on 2 cores).
 
 The paper-size network is the committed ``models/paper_notebook`` (ReLU) when present, else a
 seeded random one of the same size.  ``--quick`` shrinks the grids and budgets.
@@ -14,6 +15,7 @@ seeded random one of the same size.  ``--quick`` shrinks the grids and budgets.
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 import time
 
@@ -92,6 +94,23 @@ def run_json(quick: bool) -> dict:
         rows.append({"task": f"re-certify {f.relative_to(ROOT)} from scratch", "seconds": time.perf_counter() - t0,
                      "target_s": 300.0, "detail": {"verdict": str(new.verdict), "shipped": c["verdict"],
                                                    "sums": {a: [b.lower, b.upper] for a, b in new.bounds.sums.items()}}})
+        # 4. the same on a local two-process Dask cluster (the --scheduler path; no target)
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=40) as cluster:
+            t0 = time.perf_counter()
+            on = recertify(c, quick=quick, root=ROOT, scheduler=cluster.scheduler_address)
+            seconds = time.perf_counter() - t0
+        # the same bounds when neither run was cut by its time budget (then both refine the same cells)
+        if "budget" in (on.bounds.stopped, new.bounds.stopped):
+            same = "n/a (a time budget ended a run)"
+        else:
+            same = all(math.isclose(on.bounds.sums[a].upper, b.upper, rel_tol=1e-9) for a, b in new.bounds.sums.items())
+        rows.append({"task": "the same on a local Dask cluster (2 worker processes, --scheduler)", "seconds": seconds,
+                     "target_s": None, "detail": {"verdict": str(on.verdict), "cells": on.bounds.cells,
+                                                  "in-process cells": new.bounds.cells, "stopped": on.bounds.stopped,
+                                                  "same bounds as in-process": same}})
     return {"rows": rows, "quick": quick}
 
 
@@ -99,6 +118,9 @@ def run(quick: bool) -> str:
     d = run_json(quick)
     lines = ["| task | seconds | target | result |", "|---|---|---|---|"]
     for r in d["rows"]:
-        met = "met" if r["seconds"] <= r["target_s"] else "MISSED"
-        lines.append(f"| {r['task']} | {r['seconds']:.1f} | ≤ {r['target_s']:g} s {met} | {json.dumps(r['detail'])} |")
+        if r["target_s"] is None:
+            target = "—"
+        else:
+            target = f"≤ {r['target_s']:g} s " + ("met" if r["seconds"] <= r["target_s"] else "MISSED")
+        lines.append(f"| {r['task']} | {r['seconds']:.1f} | {target} | {json.dumps(r['detail'])} |")
     return "\n".join(lines)

@@ -294,7 +294,8 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
     (lower, upper)})`` returns True (e.g. every verdict is decided), or ``max_cells`` cells or
     ``max_seconds`` are spent.  The uniform phase halves the cells in the direction (x or ν)
-    whose share of the worst cell's Taylor remainder is larger.  ``progress(round_dict)`` is
+    whose share of the worst cell's Taylor remainder is larger (on a tie, as for an order-0
+    bound, the direction with fewer cells).  ``progress(round_dict)`` is
     called after each round.  ``runner`` (:mod:`.cluster`) evaluates the cell blocks
     elsewhere, e.g. on a Dask cluster; it must hold the same two providers.
     """
@@ -343,7 +344,8 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         j, i = np.unravel_index(int(np.argmax(up)), up.shape)
         share_x = sum(float(gb.rem_x[t][j, i]) for t in ts)
         share_n = sum(float(gb.rem_nu[t][j, i]) for t in ts)
-        if share_x >= share_n:
+        # a tie (an order-0 term carries no direction) halves the direction with fewer cells
+        if share_x > share_n or (share_x == share_n and nx <= nn):
             nx *= 2
         else:
             nn *= 2
