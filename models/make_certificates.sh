@@ -12,8 +12,9 @@ $W certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1
 # a plant with small bounds: both approaches under the printed constants
 $W certify models/exponential_fullkernel --plant exponential --B-nu 0.1 --approach both \
     --c 0.5:10:40 --variant printed --out models/exponential_fullkernel/certificate_printed || true
-# the paper's own network (ReLU, trained on the notebook's targets), judged under all three variants
+# the paper's own network (ReLU, trained on the notebook's targets), judged under all three variants;
+# --tight: refined past the (immediate) FAIL to upper ≤ 1.05 × lower, so each term's error is two-sided
 for v in printed corrected tightened; do
   $W certify models/paper_notebook --plant chebyshev --gamma 3 --B-nu 0.1 --approach both \
-      --c 1:10:37 --variant $v --max-seconds 300 --out models/paper_notebook/certificate_$v || true
+      --c 1:10:37 --variant $v --max-seconds 300 --tight --out models/paper_notebook/certificate_$v || true
 done

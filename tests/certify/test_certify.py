@@ -85,6 +85,18 @@ def test_a_spoiled_network_fails_with_exit_1(tmp_path):
         assert isinstance(p["eps_star"], str) and p["margin_decades"] < 0
 
 
+def test_tight_refines_past_the_decided_verdicts_to_the_ratio(tmp_path):
+    m = _net("tanh", 3, width=8, scale=3.0)
+    early = certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], start=(8, 2), max_seconds=60, ratio=1.05)
+    tight = certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], start=(8, 2), max_seconds=60, ratio=1.05,
+                    stop_when_decided=False)
+    assert early.bounds.stopped == "every verdict decided" and early.bounds.terms["k_nu"].ratio > 1.05
+    assert tight.bounds.stopped == "ratio reached" and tight.bounds.cells > early.bounds.cells
+    assert all(b.ratio <= 1.05 for b in list(tight.bounds.terms.values()) + list(tight.bounds.sums.values()))
+    assert [p.verdict for p in tight.per_c] == [p.verdict for p in early.per_c]
+    assert tight.to_json()["command_inputs"]["stop_when_decided"] is False
+
+
 def test_relu_network_is_refused_for_full_kernel_and_flagged_for_gain_only():
     m = _net("relu", 4)
     with pytest.raises(InputError, match="ReLU"):

@@ -190,13 +190,16 @@ def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reaso
 
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
-            beta_tol: float = 1e-4, progress=None, seed: int | None = None, scheduler=None) -> Certificate:
+            beta_tol: float = 1e-4, progress=None, seed: int | None = None, scheduler=None,
+            stop_when_decided: bool = True) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     ``approaches`` ⊂ {full-kernel, gain-only}; ``cs`` the decay rates to test;
     ``variant`` printed / corrected / tightened.  ``scheduler``: a Dask scheduler address
     (or a ``distributed.Client``) on which the cell blocks are evaluated (:mod:`.cluster`;
-    ``model`` must then be a checkpoint path the workers can read).  Returns a :class:`Certificate`.
+    ``model`` must then be a checkpoint path the workers can read).  ``stop_when_decided``
+    (default): stop refining once every verdict is decided; False: go on to upper ≤ ``ratio`` ×
+    lower (or the budget), for two-sided bounds of every term.  Returns a :class:`Certificate`.
     """
     t0 = time.perf_counter()
     sha = None
@@ -299,7 +302,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         # 2–4. sup bounds of the error terms
         sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
                         sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
-                        stop_when=decided, progress=progress, runner=runners.get("network"))
+                        stop_when=decided if stop_when_decided else None, progress=progress,
+                        runner=runners.get("network"))
 
         per_c = [_row(a, c, eps_balls[(a, c)][0], sb.sums[a].lower, sb.sums[a].upper)
                  for a in approaches for c in cs_by[a]]
@@ -321,7 +325,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             "versions": _versions(),
             "seed": seed,
             "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
-                               "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start)},
+                               "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
+                               "stop_when_decided": bool(stop_when_decided)},
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
@@ -355,7 +360,8 @@ def recertify(cert: dict, *, quick: bool = False, root: pathlib.Path | None = No
         plant = from_spec(cert["plant"]["spec"])
         inp = cert["command_inputs"]
         kw = dict(QUICK_SETTINGS) if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
-                                                  "start": tuple(inp["start"])}
+                                                  "start": tuple(inp["start"]),
+                                                  "stop_when_decided": bool(inp.get("stop_when_decided", True))}
         if root is not None and not model.is_absolute():
             model = pathlib.Path(root) / model
         return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],

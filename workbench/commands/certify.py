@@ -35,7 +35,11 @@ def register(sub) -> None:
     p.add_argument("--c", default="0.5:10:40", help="c values: one number, a comma list, or LO:HI:N (default 0.5:10:40)")
     p.add_argument("--variant", choices=["printed", "corrected", "tightened"], default="printed",
                    help="constants as printed in the paper, corrected, or tightened (default printed)")
-    p.add_argument("--ratio", type=float, default=1.05, help="refine until upper ≤ RATIO × lower (default 1.05)")
+    p.add_argument("--ratio", type=float, default=1.05,
+                   help="refine until upper ≤ RATIO × lower or every verdict is decided (default 1.05)")
+    p.add_argument("--tight", action="store_true",
+                   help="keep refining after every verdict is decided, to upper ≤ RATIO × lower for every term "
+                        "(or the budget): two-sided bounds of each error term")
     p.add_argument("--max-seconds", type=float, default=600.0, help="refinement budget in seconds (default 600)")
     p.add_argument("--start", default="64:8", metavar="NX:NNU", help="initial cell grid (default 64:8)")
     p.add_argument("--quick", action="store_true",
@@ -85,11 +89,12 @@ def _progress(row: dict) -> None:
     print(f"[certify] {row['cells']} cells, {row['seconds']:.1f} s: " + "; ".join(parts), file=sys.stderr, flush=True)
 
 
-def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None):
+def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
+                 tight=False):
     from ..certify import certify
 
     return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
-                   start=start, progress=_progress, scheduler=scheduler)
+                   start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight)
 
 
 def run(args) -> int:
@@ -121,7 +126,7 @@ def run(args) -> int:
         if out.parent and not out.parent.exists():
             raise InputError(f"--out {args.out!r}: folder {out.parent} does not exist")
     cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
-                        args.scheduler)
+                        args.scheduler, args.tight)
     obj = cert.to_json() | {"model": str(args.model)}
     if args.out:
         from ..report.certificate import certificate_markdown
