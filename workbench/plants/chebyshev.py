@@ -108,8 +108,8 @@ FAMILY = PlantFamily(
     name="chebyshev",
     summary="the paper's β = A cos((γ+ν) arccos x)",
     parameters=(
-        Parameter("gamma", 3.0, "Chebyshev γ (default 3)", lo=0.0, hi=1e3),
-        Parameter("amplitude", 5.0, "Chebyshev amplitude A (default 5)", lo=-1e6, hi=1e6),
+        Parameter("gamma", 3.0, "Chebyshev γ", lo=0.0, hi=1e3),
+        Parameter("amplitude", 5.0, "Chebyshev amplitude A", lo=-1e6, hi=1e6),
     ),
     make=chebyshev,
     parse_spec=_parse,

@@ -100,7 +100,7 @@ def polynomial(coeffs) -> Plant:
 FAMILY = PlantFamily(
     name="polynomial",
     summary="β = Σ_j (c_j0 + c_j1 ν) x^j",
-    parameters=(Parameter("coeffs", "1,0.5", "polynomial: 'c00,c01;c10,c11;...' = Σ_j (c_j0 + c_j1 ν) x^j",
+    parameters=(Parameter("coeffs", "1,0.5", "'c00,c01;c10,c11;...' = Σ_j (c_j0 + c_j1 ν) x^j",
                           kind="text"),),
     make=lambda coeffs: polynomial(coeffs),
     parse_spec=lambda rest: {"coeffs": rest},
