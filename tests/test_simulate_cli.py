@@ -120,3 +120,9 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     d = np.load(f, allow_pickle=False)
     assert abs(d["t"][-1] - res["T"]) <= 5000 / 2000 + 1e-9
     assert time.time() - t0 < 300
+
+
+def test_a_gs_table_too_large_for_memory_is_refused_up_front(capsys):
+    rc = main(["simulate", "--ic", "const:0.1", "--controller", "gs-table", "--table-points", "20000000", "--T", "0.1"])
+    err = capsys.readouterr().err
+    assert rc == 3 and "--table-points 20000000 on 100 grid points needs about" in err and "memory" in err

@@ -18,7 +18,10 @@ from ..simulate import controllers as ctl
 from ..simulate import initial, schemes
 from ..simulate.run import DEFAULT_BLOWUP_L2, DEFAULT_MAX_STEPS, ENGINES, simulate, step_count
 from ..verdict import EXIT_FAIL, EXIT_INTERRUPTED, EXIT_PASS
-from .common import parse_range, add_plant_arguments, plant_from_args, print_json
+from .common import add_plant_arguments, parse_range, plant_from_args, print_json, require_memory
+
+# Peak memory of building the gs-table, in float64 arrays of table_points × grid points (measured: ~10).
+_TABLE_ARRAYS = 16
 
 EPILOG = ("exit status: 0 converged, 1 not converged (blew up / settled elsewhere / not settled at T; see "
           "'outcome'), 130 interrupted (partial results printed and saved), 3 bad arguments")
@@ -100,6 +103,9 @@ def run(args) -> int:
     _check_out_path(args.plot, "--plot", ".png")
     _check_out_path(args.save, "--save", ".npz")
     x = schemes.grid(args.scheme, args.n)
+    if args.controller == "gs-table":
+        require_memory(f"--table-points {args.table_points} on {len(x)} grid points",
+                       8.0 * args.table_points * len(x) * _TABLE_ARRAYS)
     u0 = initial.initial_condition(args.ic, x)
     res = simulate(plant, controller, u0, scheme=args.scheme, dt=args.dt, T=args.T, n=args.n,
                    engine=args.engine, record_state=bool(args.plot) or args.save_u is not None,
