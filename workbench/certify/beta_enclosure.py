@@ -228,42 +228,33 @@ def _may_contain(lo: float, hi: float, offset: float, period: float) -> bool:
 _TWO_PI = 2.0 * math.pi
 
 
-def _cos(b: arb) -> arb:
+def _periodic(b: arb, f, peak: float) -> arb:
+    """Range of f = cos or sin (period 2π, +1 at ``peak``, −1 at ``peak + π``) over the ball b:
+    the end-point values, and ±1 wherever a maximum or minimum may lie inside."""
     if not _finite(b):
         return _nan()
     if b.is_exact():
-        return b.cos()
+        return f(b)
     lo, hi = b.lower(), b.upper()
     flo, fhi = float(lo), float(hi)
     if fhi - flo >= 6.28:
         return arb(_UNIT)
-    r = lo.cos().union(hi.cos())
-    if _may_contain(flo, fhi, 0.0, _TWO_PI):
+    r = f(lo).union(f(hi))
+    if _may_contain(flo, fhi, peak, _TWO_PI):
         r = r.union(_ONE)
-    if _may_contain(flo, fhi, math.pi, _TWO_PI):
+    if _may_contain(flo, fhi, peak - math.pi, _TWO_PI):
         if r.upper() >= 1:
             return arb(_UNIT)  # exactly [-1, 1] (a union would round the radius up)
         r = r.union(-_ONE)
     return r
 
 
+def _cos(b: arb) -> arb:
+    return _periodic(b, arb.cos, 0.0)
+
+
 def _sin(b: arb) -> arb:
-    if not _finite(b):
-        return _nan()
-    if b.is_exact():
-        return b.sin()
-    lo, hi = b.lower(), b.upper()
-    flo, fhi = float(lo), float(hi)
-    if fhi - flo >= 6.28:
-        return arb(_UNIT)
-    r = lo.sin().union(hi.sin())
-    if _may_contain(flo, fhi, 0.5 * math.pi, _TWO_PI):
-        r = r.union(_ONE)
-    if _may_contain(flo, fhi, -0.5 * math.pi, _TWO_PI):
-        if r.upper() >= 1:
-            return arb(_UNIT)
-        r = r.union(-_ONE)
-    return r
+    return _periodic(b, arb.sin, 0.5 * math.pi)
 
 
 def _recip(b: arb) -> arb:
@@ -487,38 +478,30 @@ def _floats(v) -> tuple[float, float]:
     return float(v[0]), float(v[1])
 
 
-def iv_cos(v):
+def _iv_periodic(v, f, peak: float):
+    """Interval range of f = cos or sin (+1 at ``peak``, −1 at ``peak + π``, period 2π)."""
     if v is None:
         return None
     flo, fhi = _floats(v)
     if fhi - flo >= 6.28:
         return _IV_UNIT
-    r = _iv_hull(_iv_inc(lambda t: t.cos(), (v[0], v[0])), _iv_inc(lambda t: t.cos(), (v[1], v[1])))
+    r = _iv_hull(_iv_inc(f, (v[0], v[0])), _iv_inc(f, (v[1], v[1])))
     if r is None:
         return None
     lo, hi = r
-    if _may_contain(flo, fhi, 0.0, _TWO_PI):
+    if _may_contain(flo, fhi, peak, _TWO_PI):
         hi = arb(1)
-    if _may_contain(flo, fhi, math.pi, _TWO_PI):
+    if _may_contain(flo, fhi, peak - math.pi, _TWO_PI):
         lo = arb(-1)
     return (lo, hi)
+
+
+def iv_cos(v):
+    return _iv_periodic(v, arb.cos, 0.0)
 
 
 def iv_sin(v):
-    if v is None:
-        return None
-    flo, fhi = _floats(v)
-    if fhi - flo >= 6.28:
-        return _IV_UNIT
-    r = _iv_hull(_iv_inc(lambda t: t.sin(), (v[0], v[0])), _iv_inc(lambda t: t.sin(), (v[1], v[1])))
-    if r is None:
-        return None
-    lo, hi = r
-    if _may_contain(flo, fhi, 0.5 * math.pi, _TWO_PI):
-        hi = arb(1)
-    if _may_contain(flo, fhi, -0.5 * math.pi, _TWO_PI):
-        lo = arb(-1)
-    return (lo, hi)
+    return _iv_periodic(v, arb.sin, 0.5 * math.pi)
 
 
 def iv_tan(v):
