@@ -81,7 +81,7 @@ CASES = {
     "roa": [
         ["--shapes", "bogus"], ["--controllers", "pid"], ["--gammas", "a,b"], ["--scheme", "exact"],
         ["--controllers", "gs-operator"], ["--horizon", "-1"], ["--fraction", "2"], ["--amp-min", "1", "--amp-max", "0.1"],
-        ["--beta", HOSTILE], ["--rtol", "-1"], ["--workers", "0"], ["--bogus"],
+        ["--beta", HOSTILE], ["--rtol", "-1"], ["--workers", "0"], ["--bogus"], ["--scheduler", "not an address"],
     ],
     "certify": [
         [], [MISSING], [FILE], [MODEL, "--c", "0"], [MODEL, "--c", "x"], [MODEL, "--ratio", "0.5"],

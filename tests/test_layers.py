@@ -3,7 +3,7 @@
 Layers, lowest first (a module may import its own package and any lower layer, never a
 higher one):
 
-    0 errors, timing     1 verdict, balls     2 plants     3 bounds, kernels
+    0 errors, timing     1 verdict, balls, scheduler     2 plants     3 bounds, kernels
     4 constants, operator         5 simulate, certify
     6 roa     7 studies     8 report, bench     9 commands, cli
 
@@ -21,7 +21,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1] / "workbench"
 LAYERS = {
     "errors": 0, "timing": 0,
-    "verdict": 1, "balls": 1,
+    "verdict": 1, "balls": 1, "scheduler": 1,
     "plants": 2,
     "bounds": 3, "kernels": 3,
     "constants": 4, "operator": 4,

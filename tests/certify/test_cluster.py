@@ -138,12 +138,14 @@ def test_the_runner_splits_a_round_into_blocks_for_the_workers():
 def test_an_in_memory_model_or_a_dead_scheduler_is_refused(model_path):
     with pytest.raises(InputError, match="checkpoint path"):
         certify(_net("tanh", 13), PLANT, B_NU, scheduler="tcp://127.0.0.1:9", **SETTINGS)
-    cluster.CONNECT_TIMEOUT_S, old = 1, cluster.CONNECT_TIMEOUT_S
+    from workbench import scheduler
+
+    scheduler.CONNECT_TIMEOUT_S, old = 1, scheduler.CONNECT_TIMEOUT_S
     try:
         with pytest.raises(InputError, match="--scheduler"):
             certify(str(model_path), PLANT, B_NU, scheduler="tcp://127.0.0.1:9", **SETTINGS)
     finally:
-        cluster.CONNECT_TIMEOUT_S = old
+        scheduler.CONNECT_TIMEOUT_S = old
 
 
 def test_cli_certify_quick_on_a_scheduler(dask_cluster, model_path, tmp_path, capsys):

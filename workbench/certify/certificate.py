@@ -208,13 +208,12 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         raise InputError("scheduler: the model must be given as a checkpoint path (the Dask workers load it "
                          "from there), not as an in-memory model")
     if not hasattr(model, "config"):
-        from ..operator.io import SIDECAR, load_model, read_json
+        from ..operator.io import load_model, weights_sha256
 
         path = pathlib.Path(model)
         model_path = str(path.resolve())
         model = load_model(path)
-        side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
-        sha = side["weights"]["sha256"]
+        sha = weights_sha256(path)
     approaches = tuple(approaches)
     if not approaches or any(a not in APPROACHES for a in approaches):
         raise InputError(f"approaches must be a non-empty subset of {', '.join(APPROACHES)}, got {approaches!r}")

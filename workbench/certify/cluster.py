@@ -24,13 +24,10 @@ import contextlib
 import functools
 import math
 import pathlib
-import re
 from dataclasses import dataclass
 
 from ..errors import InputError
-
-# a scheduler address that does not answer is reported after this long (dask's default is 30 s)
-CONNECT_TIMEOUT_S = 10
+from ..scheduler import connect
 
 
 @dataclass(frozen=True)
@@ -47,7 +44,7 @@ class ProviderSpec:
 @functools.lru_cache(maxsize=4)
 def providers(spec: ProviderSpec):
     """(kernel provider, network provider) for ``spec``, built once per worker process."""
-    from ..operator.io import SIDECAR, load_model, read_json
+    from ..operator.io import load_model, weights_sha256
     from ..plants import from_spec
     from .providers import NetworkProvider, kernel_provider
     from .sups import ZeroProvider
@@ -60,8 +57,7 @@ def providers(spec: ProviderSpec):
     if not path.exists():
         raise InputError(f"worker: model {spec.model_path!r} does not exist on this machine (--scheduler workers "
                          "must see the checkpoint at the same path)")
-    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
-    sha = side["weights"]["sha256"]
+    sha = weights_sha256(path)
     if spec.model_sha256 is not None and sha != spec.model_sha256:
         raise InputError(f"worker: model {spec.model_path!r} has weights sha256 {sha[:12]}…, the client certifies "
                          f"{spec.model_sha256[:12]}…: a different checkpoint")
@@ -69,11 +65,8 @@ def providers(spec: ProviderSpec):
 
 
 def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order) -> list[dict]:
-    """The worker task: :func:`.sups._block_bounds` of each block, with the spec's providers."""
-    from .sups import _block_bounds
-
-    kernel, network = providers(spec)
-    return [_block_bounds(kernel, network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+    """The worker task: the blocks of :class:`LocalRunner`, with the spec's providers."""
+    return LocalRunner(*providers(spec))(blocks, terms, taylor_order)
 
 
 class LocalRunner:
@@ -119,30 +112,6 @@ class DaskRunner:
         except Exception as exc:  # KilledWorker, CommClosedError, ...
             raise RuntimeError(f"a certify task failed on the Dask cluster: {type(exc).__name__}: {exc}") from exc
         return [r for part in parts for r in part]
-
-
-_ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+]*://)?[A-Za-z0-9._\-\[\]:]+$")
-
-
-def check_address(scheduler) -> str:
-    """A Dask scheduler address (``tcp://host:8786``, ``host:8786``, ``tls://…``), or InputError."""
-    if not isinstance(scheduler, str) or not _ADDRESS.match(scheduler.strip()):
-        raise InputError(f"--scheduler must be a Dask scheduler address such as tcp://host:8786, got {scheduler!r}")
-    return scheduler.strip()
-
-
-def connect(scheduler):
-    """(client, owned): a ``distributed.Client`` for an address, or the client given."""
-    from distributed import Client
-
-    if isinstance(scheduler, Client):
-        return scheduler, False
-    check_address(scheduler)
-    try:
-        return Client(scheduler, timeout=CONNECT_TIMEOUT_S), True
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered within {CONNECT_TIMEOUT_S} s "
-                         f"({type(exc).__name__}: {str(exc)[:120]})") from None
 
 
 @contextlib.contextmanager

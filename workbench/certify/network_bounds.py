@@ -1108,8 +1108,8 @@ def branch_pattern_hull(model, u_derivs, u_center, nu_lo, nu_hi, trunk_jet, patt
     forced = ReluPatterns(len(unc), [np.concatenate(f, axis=0) for f in forces])
     nu_lo = np.asarray(nu_lo, dtype=np.float64)
     nu_hi = np.asarray(nu_hi, dtype=np.float64)
-    pick = [Enclosure(Enclosure.coerce(e).lo[rows], Enclosure.coerce(e).hi[rows]) for e in u_derivs]
-    pick_c = [Enclosure(Enclosure.coerce(e).lo[rows], Enclosure.coerce(e).hi[rows]) for e in u_center]
+    pick = [Enclosure.coerce(e)[rows] for e in u_derivs]
+    pick_c = [Enclosure.coerce(e)[rows] for e in u_center]
     bj = branch_taylor(model, pick, b, u_center=pick_c, nu_lo=nu_lo[rows], nu_hi=nu_hi[rows], patterns=forced)
     kv = kernel_derivative(bj, trunk_jet, a, b)
     lo = np.minimum.reduceat(kv.lo, starts, axis=0)

@@ -192,10 +192,8 @@ def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, t
     nu_edges = np.asarray(nu_edges, dtype=float)
     nx, nn = len(x_edges) - 1, len(nu_edges) - 1
     rows = max(1, block_cells // max(nx, 1))
-    if runner is None:
-        runner = LocalRunner(kernel, network)
-    elif runner.preferred_blocks > 1:
-        rows = max(1, min(rows, math.ceil(nn / runner.preferred_blocks)))
+    runner = runner or LocalRunner(kernel, network)
+    rows = max(1, min(rows, math.ceil(nn / runner.preferred_blocks)))
     blocks = [(x_edges, nu_edges[j0:min(nn, j0 + rows) + 1]) for j0 in range(0, nn, rows)]
     parts = runner(blocks, terms, taylor_order)
     merged = {k: {t: np.concatenate([p[k][t] for p in parts], axis=0) for t in terms} for k in parts[0]}
@@ -306,6 +304,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     terms = tuple(terms)
     sums = {k: v for k, v in SUMS.items() if set(v) <= set(terms)} if sums is None else sums
     quantities = list(terms) + list(sums)
+    runner = runner or LocalRunner(kernel, network)
     nx, nn = int(start[0]), int(start[1])
     rounds = []
 
@@ -372,7 +371,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             blocks.append((np.linspace(gb.x_edges[i], gb.x_edges[i + 1], split + 1),
                            np.linspace(gb.nu_edges[j], gb.nu_edges[j + 1], split + 1)))
             where.append((j, i))
-        subs = (runner or LocalRunner(kernel, network))(blocks, terms, taylor_order)
+        subs = runner(blocks, terms, taylor_order)
         for (j, i), (xe, ne), sub in zip(where, blocks, subs):
             for t in terms:
                 state.upper[t][j, i] = float(np.max(sub["upper"][t]))

@@ -114,7 +114,7 @@ def run(args) -> int:
     max_seconds = positive_float("--max-seconds", args.max_seconds)
     start = _start(args.start)
     if args.scheduler is not None:
-        from ..certify.cluster import check_address
+        from ..scheduler import check_address
 
         check_address(args.scheduler)
     if args.quick:

@@ -103,6 +103,10 @@ def run(args) -> int:
         from ..operator.io import load_model
 
         load_model(args.model)  # fail here, with the loader's message, not inside every worker
+    if args.scheduler is not None:
+        from ..scheduler import check_address
+
+        check_address(args.scheduler)
     shapes = _names(args.shapes, "--shapes")
     from ..simulate import initial
 

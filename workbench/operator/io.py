@@ -385,6 +385,14 @@ def _check_state(state: dict[str, torch.Tensor], net: DeepONet, where: pathlib.P
             raise InputError(f"weights {where}: {name} contains NaN or inf")
 
 
+def weights_sha256(path) -> str:
+    """The weights sha256 a checkpoint's sidecar records (what identifies the network in a
+    certificate; :func:`load_model` checks the weights file against it)."""
+    d = _dir_of(path)
+    side = validate_sidecar(read_json(d / SIDECAR, "model sidecar"), d / SIDECAR)
+    return side["weights"]["sha256"]
+
+
 def load_model(path) -> OperatorModel:
     """Load a checkpoint directory (or its model.json); never runs pickled code.
 

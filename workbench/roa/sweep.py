@@ -8,6 +8,7 @@ import pathlib
 import sys
 
 from ..errors import InputError
+from ..scheduler import connect
 from .bisect import _find_boundary_json, find_boundary
 from .points import PointResult, RoaPoint, RoaResult
 from .storage import _append, load_results
@@ -16,10 +17,6 @@ from .storage import _append, load_results
 # ---------------------------------------------------------------------------
 # Sweeps
 # ---------------------------------------------------------------------------
-
-# a scheduler address that does not answer is reported after this long, not after dask's 30 s
-CONNECT_TIMEOUT_S = 10
-
 
 def sweep_points(plant_specs, shapes, controllers, **common) -> list[RoaPoint]:
     """The grid of points plant × shape × controller with shared settings."""
@@ -91,10 +88,9 @@ def _run_pool(todo, workers, finish, bar) -> None:
 
 
 def _run_dask(todo, scheduler, finish, bar) -> None:
-    from distributed import Client, as_completed
+    from distributed import as_completed
 
-    own = not isinstance(scheduler, Client)
-    client = Client(scheduler, timeout=CONNECT_TIMEOUT_S) if own else scheduler
+    client, own = connect(scheduler)
     try:
         futures = client.map(_find_boundary_json, todo, pure=False)
         index = {f.key: p for f, p in zip(futures, todo)}
