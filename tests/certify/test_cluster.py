@@ -153,6 +153,6 @@ def test_cli_certify_quick_on_a_scheduler(dask_cluster, model_path, tmp_path, ca
     rc = main(["certify", str(model_path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
                "--scheduler", dask_cluster.scheduler_address, "--out", str(out), "--json"])
     js = json.loads(capsys.readouterr().out)
-    assert rc in (0, 1, 2) and js["verdict"] in ("PASS", "FAIL", "UNDECIDED")
+    assert rc == {"PASS": 0, "FAIL": 1, "UNDECIDED": 2}[js["verdict"]]
     assert main(["certify", "--check", str(tmp_path / "cert.json"), "--scheduler",
                  dask_cluster.scheduler_address]) == 0
