@@ -248,3 +248,98 @@ def test_valid_sidecar_with_expression_family(tmp_path):
     d = _saved_with_config(tmp_path)
     _edit(d, _set(("plant_family",), "expr:(1+0.5*nu)*exp((-1+nu)*x)"))
     assert io.load_model(d).metadata["plant_family"].startswith("expr:")
+
+
+# ---------------------------------------------------------------------------
+# One network identity; no read of a non-regular file
+# ---------------------------------------------------------------------------
+
+
+def _edited(src, dst, edit):
+    import shutil
+
+    shutil.copytree(src, dst)
+    side = json.loads((dst / io.SIDECAR).read_text())
+    edit(side)
+    (dst / io.SIDECAR).write_text(json.dumps(side))
+    return dst
+
+
+def test_network_identity_covers_the_architecture_not_the_metadata(tmp_path):
+    m = _model()
+    d = io.save_model(m, tmp_path / "m")
+    ident = io.network_identity(d)
+    assert len(ident) == 64 and ident == io.network_identity(d / io.SIDECAR) == io.network_identity(m)
+    assert ident != io.weights_sha256(d)  # more than the weights
+    function_edits = {
+        "activation": lambda s: s["architecture"].update(activation="relu"),
+        "output_reversed": lambda s: s["architecture"].update(output_reversed=True),
+        "nu_index": lambda s: s["architecture"].update(nu_index=5),
+        "grid": lambda s: s["architecture"].update(grid=[v / 2 for v in s["architecture"]["grid"]]),
+    }
+    for name, edit in function_edits.items():
+        e = _edited(d, tmp_path / name, edit)
+        io.load_model(e)  # still a valid checkpoint ...
+        assert io.weights_sha256(e) == io.weights_sha256(d)  # ... with the same weights ...
+        assert io.network_identity(e) != ident, name  # ... but another function
+    metadata_edits = {
+        "seed": lambda s: s.update(seed=123),
+        "data": lambda s: s.update(data={"hash": "other", "n_train": 5}),
+        "ranges": lambda s: s.update(training_ranges={"nu": [-3, 3], "gamma": [1, 2]}),
+        "versions": lambda s: s.update(versions={"torch": "0"}),
+        "layout_note": lambda s: s.update(input_layout={"name": "renamed"}),
+        "grid_as_ints": lambda s: s["architecture"].update(grid=[int(v) if v == int(v) else v
+                                                                 for v in s["architecture"]["grid"]]),
+    }
+    for name, edit in metadata_edits.items():
+        assert io.network_identity(_edited(d, tmp_path / name, edit)) == ident, name
+
+
+def test_network_identity_refuses_a_checkpoint_the_loader_refuses(tmp_path):
+    d = io.save_model(_model(), tmp_path / "m")
+    (d / io.WEIGHTS).write_bytes((d / io.WEIGHTS).read_bytes()[:-1])
+    with pytest.raises(ValueError, match="corrupt"):
+        io.network_identity(d)
+    with pytest.raises(ValueError, match="checkpoint path or an OperatorModel"):
+        io.network_identity(42)
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
+def test_device_files_are_refused_before_any_read(tmp_path, device):
+    """A checkpoint (or a part of it) that is a symlink to an endless device is refused at once,
+    never read (the sha256 read of /dev/zero never ended)."""
+    import os
+    import time
+
+    d = io.save_model(_model(), tmp_path / "m")
+    weights = tmp_path / "w"
+    weights.mkdir()
+    (weights / io.SIDECAR).write_text((d / io.SIDECAR).read_text())
+    os.symlink(device, weights / io.WEIGHTS)
+    sidecar = tmp_path / "s"
+    sidecar.mkdir()
+    os.symlink(device, sidecar / io.SIDECAR)
+    fifo = tmp_path / "f"
+    fifo.mkdir()
+    (fifo / io.SIDECAR).write_text((d / io.SIDECAR).read_text())
+    os.mkfifo(fifo / io.WEIGHTS)
+    t0 = time.monotonic()
+    for bad in (weights, sidecar, fifo):
+        for f in (io.load_model, io.network_identity):
+            with pytest.raises(ValueError, match="not a regular file"):
+                f(bad)
+    with pytest.raises(ValueError, match="not a regular file"):
+        io.sha256_file(weights / io.WEIGHTS)
+    with pytest.raises(ValueError, match="not a regular file"):
+        deepxde.load_deepxde(weights / io.WEIGHTS, activation="relu")
+    assert time.monotonic() - t0 < 10
+
+
+def test_a_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch):
+    d = io.save_model(_model(), tmp_path / "m")
+    monkeypatch.setattr(io, "_MAX_WEIGHT_BYTES", 100)
+    with pytest.raises(ValueError, match="more than the 100"):
+        io.load_model(d)
+    with pytest.raises(ValueError, match="more than the 100"):
+        io.network_identity(d)

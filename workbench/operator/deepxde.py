@@ -24,6 +24,7 @@ Layouts (the sidecar records which):
 
 from __future__ import annotations
 
+import io
 import pathlib
 import pickle
 import re
@@ -145,13 +146,14 @@ def load_deepxde(path, layout: str = "paper-notebook", activation: str = "relu")
     The activation cannot be read from a state_dict: pass the one the network was trained
     with (the CLI requires ``--activation``).
     """
+    from .io import _MAX_STATE_BYTES, read_regular
+
     p = pathlib.Path(path)
     if p.is_dir():
         raise InputError(f"STATE.pt: {p} is a folder; give the torch.save'd state_dict file itself")
-    if not p.is_file():
-        raise FileNotFoundError(f"STATE.pt: {p} does not exist")
+    raw = read_regular(p, "STATE.pt", _MAX_STATE_BYTES)  # a regular file under the cap: never /dev/zero
     try:
-        state = torch.load(str(p), map_location="cpu", weights_only=True)
+        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
     except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, AttributeError, ImportError, TypeError,
             KeyError, IndexError, OverflowError, UnicodeDecodeError) as exc:
         raise InputError(

@@ -23,6 +23,7 @@ import math
 import os
 import pathlib
 import platform
+import stat
 
 import numpy as np
 import torch
@@ -57,12 +58,51 @@ def versions() -> dict:
     }
 
 
-def sha256_file(path: pathlib.Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+# Size caps of the files a checkpoint is made of (checked before a byte is read).
+_MAX_WEIGHT_BYTES = 8 * 100_000_000 + (64 << 20)  # _MAX_PARAMETERS float64 values plus a header
+_MAX_STATE_BYTES = 4 * _MAX_WEIGHT_BYTES  # training state: weights, two Adam moments, steps
+
+
+def read_regular(path, what: str, max_bytes: int) -> bytes:
+    """The bytes of ``path``, which must be a regular file of at most ``max_bytes``.
+
+    The file is opened without blocking (a FIFO cannot stall the open), then checked with
+    ``fstat`` on the open descriptor (so a symlink swapped after a check cannot matter):
+    anything else than a regular file (``/dev/zero``, ``/dev/urandom``, a FIFO, a socket, a
+    folder) and any file over the cap is an :class:`InputError` naming ``what`` before a byte is
+    read; a missing file is ``FileNotFoundError``.  Never blocks, never reads without bound.
+    """
+    path = pathlib.Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what}: {path} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what}: {path} is a folder, expected a regular file") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a device, FIFO or socket)"
+            raise InputError(f"{what}: {path} is {kind}; expected a regular file")
+        if st.st_size > max_bytes:
+            raise InputError(f"{what}: {path} is {st.st_size} bytes, more than the {max_bytes} a {what} may have")
+        chunks, total = [], 0
+        while True:
+            chunk = os.read(fd, min(1 << 24, max_bytes + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+            if total > max_bytes:  # the file grew while being read
+                raise InputError(f"{what}: {path} is more than the {max_bytes} bytes a {what} may have")
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+def sha256_file(path: pathlib.Path, what: str = "file", max_bytes: int = _MAX_STATE_BYTES) -> str:
+    """sha256 of a regular file of at most ``max_bytes`` (see :func:`read_regular`)."""
+    return hashlib.sha256(read_regular(path, what, max_bytes)).hexdigest()
 
 
 def _dir_of(path) -> pathlib.Path:
@@ -82,14 +122,9 @@ def read_json(path: pathlib.Path, what: str) -> dict:
     ``NaN`` / ``Infinity`` literals, nesting too deep for the parser and integers too long to
     convert are refused as bad input.
     """
-    if not path.is_file():
-        if path.exists():
-            raise InputError(f"{what}: {path} is not a file")
-        raise FileNotFoundError(f"{what}: {path} does not exist")
-    if path.stat().st_size > _MAX_JSON:
-        raise InputError(f"{what}: {path} is larger than {_MAX_JSON} bytes; not a sidecar")
+    raw = read_regular(path, what, _MAX_JSON)
     try:
-        obj = json.loads(path.read_text(encoding="utf-8"), parse_constant=_no_constant)
+        obj = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{what}: {path} is not valid JSON ({why[:200]})") from None
@@ -329,20 +364,26 @@ def save_tensors(path: pathlib.Path, tensors: dict[str, torch.Tensor]) -> str:
     return sha256_file(path)
 
 
-def load_tensors(path: pathlib.Path, sha256: str | None, what: str) -> dict[str, torch.Tensor]:
+def load_tensors(path: pathlib.Path, sha256: str | None, what: str,
+                 max_bytes: int = _MAX_STATE_BYTES) -> dict[str, torch.Tensor]:
     """Read a safetensors file after checking its sha256; ValueError on any corruption."""
-    from safetensors.torch import load_file
+    return _load_tensors(path, sha256, what, max_bytes)[0]
 
-    if not path.is_file():
-        raise FileNotFoundError(f"{what}: {path} does not exist")
-    if sha256 is not None:
-        got = sha256_file(path)
-        if got != sha256:
-            raise InputError(
-                f"{what}: {path} is corrupt or does not belong to this sidecar (sha256 {got[:16]}…, expected {sha256[:16]}…)"
-            )
+
+def _load_tensors(path: pathlib.Path, sha256: str | None, what: str,
+                  max_bytes: int = _MAX_STATE_BYTES) -> tuple[dict[str, torch.Tensor], str]:
+    """(tensors, sha256 of the bytes read): the file is read once (a regular file under the
+    cap), hashed and parsed from the same bytes."""
+    from safetensors.torch import load as load_bytes
+
+    raw = read_regular(path, what, max_bytes)
+    got = hashlib.sha256(raw).hexdigest()
+    if sha256 is not None and got != sha256:
+        raise InputError(
+            f"{what}: {path} is corrupt or does not belong to this sidecar (sha256 {got[:16]}…, expected {sha256[:16]}…)"
+        )
     try:
-        return load_file(str(path))
+        return load_bytes(raw), got
     except Exception as exc:  # safetensors raises SafetensorError and others on bad headers
         raise InputError(f"{what}: {path} is not a readable safetensors file ({exc})") from None
 
@@ -386,20 +427,72 @@ def _check_state(state: dict[str, torch.Tensor], net: DeepONet, where: pathlib.P
 
 
 def weights_sha256(path) -> str:
-    """The weights sha256 a checkpoint's sidecar records (what identifies the network in a
-    certificate; :func:`load_model` checks the weights file against it)."""
+    """The weights sha256 a checkpoint's sidecar records (:func:`load_model` checks the weights
+    file against it).  It covers the weights only: a network's identity is
+    :func:`network_identity`."""
     d = _dir_of(path)
     side = validate_sidecar(read_json(d / SIDECAR, "model sidecar"), d / SIDECAR)
     return side["weights"]["sha256"]
 
 
-def load_model(path) -> OperatorModel:
-    """Load a checkpoint directory (or its model.json); never runs pickled code.
+IDENTITY_VERSION = 1
+# The sidecar fields that make up the function a checkpoint computes: every field
+# :meth:`ModelConfig.from_json` reads to build the network (layer sizes, activation, sensor
+# grid = output points, where ν enters the branch input, whether the trunk coordinate is
+# reversed).  Nothing else of the sidecar reaches :func:`load_model`'s network or
+# :meth:`OperatorModel.predict`: training metadata (data, seed, history, versions, result,
+# plant_family, training_ranges, input_layout — the last a description of the same layout)
+# does not change the function and is not part of the identity.
+IDENTITY_FIELDS = ("branch", "trunk", "activation", "grid", "nu_index", "output_reversed")
 
-    Returns an :class:`OperatorModel` whose ``grid`` is the x points it outputs on and
-    whose ``predict(beta, nu)`` is one batched float64 forward call.
+
+def _identity(weights_digest: str, config: ModelConfig) -> str:
+    arch = config.to_json()
+    assert set(arch) == set(IDENTITY_FIELDS), "ModelConfig grew a field: add it to IDENTITY_FIELDS"
+    canon = json.dumps({"architecture": {k: arch[k] for k in IDENTITY_FIELDS}, "format": FORMAT,
+                        "identity_version": IDENTITY_VERSION, "weights_sha256": weights_digest},
+                       sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(canon.encode("utf-8")).hexdigest()
+
+
+def network_identity(path_or_model) -> str:
+    """The one identity of a network (64 hex digits): what certificates, ROA keys and Dask
+    workers compare.
+
+    sha256 of a canonical JSON (sorted keys, no spaces) of: the sha256 of the weights file's
+    bytes, the architecture fields :data:`IDENTITY_FIELDS` as the loader normalises them
+    (:meth:`ModelConfig.to_json`: ints, floats, a bool), the format name and
+    :data:`IDENTITY_VERSION`.  Two checkpoints have the same identity iff they have the same
+    weights bytes and build the same function; editing ``architecture.activation`` or
+    ``output_reversed`` in ``model.json`` changes it, editing training metadata does not.
+
+    ``path_or_model``: a checkpoint directory or its ``model.json`` (the sidecar is validated
+    in full, the weights file must be a regular file under the size cap and match the sidecar's
+    sha256 — so the identity is never that of a checkpoint :func:`load_model` would refuse), or
+    an :class:`OperatorModel` (then the weights are its float32 state as :func:`save_model`
+    would write them: the identity of a model equals that of its checkpoint written by
+    :func:`save_model`; a checkpoint stored in float64 by another tool differs from its loaded,
+    float32 model).
     """
-    d = _dir_of(path)
+    if isinstance(path_or_model, OperatorModel):
+        from safetensors.torch import save as to_bytes
+
+        state = {k: v.detach().to(torch.float32).contiguous().cpu() for k, v in path_or_model.net.state_dict().items()}
+        return _identity(hashlib.sha256(to_bytes(state)).hexdigest(), path_or_model.config)
+    if not isinstance(path_or_model, (str, os.PathLike)):
+        raise InputError(f"network_identity: expected a checkpoint path or an OperatorModel, "
+                         f"got {type(path_or_model).__name__}")
+    d = _dir_of(path_or_model)
+    side, config, weights = _sidecar(d)
+    got = sha256_file(weights, "model weights", _MAX_WEIGHT_BYTES)
+    if got != side["weights"]["sha256"]:
+        raise InputError(f"model weights: {weights} is corrupt or does not belong to this sidecar (sha256 {got[:16]}…, "
+                         f"expected {side['weights']['sha256'][:16]}…)")
+    return _identity(got, config)
+
+
+def _sidecar(d: pathlib.Path) -> tuple[dict, ModelConfig, pathlib.Path]:
+    """(validated sidecar, its ModelConfig, the weights path) of checkpoint directory ``d``."""
     sidecar = read_json(d / SIDECAR, "model sidecar")
     if sidecar.get("format") != FORMAT:
         raise InputError(f"model sidecar {d / SIDECAR}: format must be {FORMAT!r}, got {str(sidecar.get('format'))[:80]!r}")
@@ -417,9 +510,20 @@ def load_model(path) -> OperatorModel:
     name = w["file"]
     if pathlib.PurePath(name).name != name or name in ("", ".", ".."):
         raise InputError(f"model sidecar: weights file must be a plain file name inside the checkpoint, got {name!r}")
-    state = load_tensors(d / name, w["sha256"], "model weights")
+    return sidecar, config, d / name
+
+
+def load_model(path) -> OperatorModel:
+    """Load a checkpoint directory (or its model.json); never runs pickled code.
+
+    Returns an :class:`OperatorModel` whose ``grid`` is the x points it outputs on and
+    whose ``predict(beta, nu)`` is one batched float64 forward call.
+    """
+    d = _dir_of(path)
+    sidecar, config, weights = _sidecar(d)
+    state = load_tensors(weights, sidecar["weights"]["sha256"], "model weights", _MAX_WEIGHT_BYTES)
     net = DeepONet(config)
-    _check_state(state, net, d / name)
+    _check_state(state, net, weights)
     net.load_state_dict({k: v.to(torch.float32) for k, v in state.items()}, strict=True)
     net.eval()
     metadata = {k: v for k, v in sidecar.items() if k not in ("format", "format_version", "architecture", "weights")}
