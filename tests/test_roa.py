@@ -68,11 +68,27 @@ def test_resume_reuses_finished_points_and_survives_a_truncated_line(tmp_path):
     assert both.reused == 1 and both.computed == 1
     assert both.results[0] == first.results[0] or both.results[0].boundary == first.results[0].boundary
     assert len(path.read_text().splitlines()) == 2
-    # an interrupted write leaves half a line: ignored, that point is recomputed
-    text = path.read_text().splitlines()
-    path.write_text(text[0] + "\n" + text[1][: len(text[1]) // 2])
-    again = roa.roa_sweep(_points(), results_path=path, workers=1, progress=False)
-    assert again.reused == 1 and again.computed == 1
+    # an interrupted write leaves half a line: cut off on resume, that point is recomputed;
+    # again and again, the file stays parseable and the complete record is reused
+    for _ in range(2):
+        text = path.read_text().splitlines()
+        path.write_text(text[0] + "\n" + text[1][: len(text[1]) // 2])
+        again = roa.roa_sweep(_points(), results_path=path, workers=1, progress=False)
+        assert again.reused == 1 and again.computed == 1
+        lines = path.read_text().splitlines()
+        assert len(lines) == 2 and all(json.loads(line)["status"] == "ok" for line in lines)
+        assert path.read_text().endswith("\n")
+    assert roa.roa_sweep(_points(), results_path=path, workers=1, progress=False).computed == 0
+    # a whole last record that only lacks its newline is kept (the newline is added)
+    path.write_text(path.read_text().rstrip("\n"))
+    kept = roa.roa_sweep(_points(), results_path=path, workers=1, progress=False)
+    assert kept.reused == 2 and kept.computed == 0 and len(path.read_text().splitlines()) == 2
+    # a file whose last line is not even the start of a record is not a results file: refused, untouched
+    other = tmp_path / "notes.txt"
+    other.write_text("my notes")
+    with pytest.raises(ValueError, match="not a results record"):
+        roa.roa_sweep(_points(), results_path=other, workers=1, progress=False)
+    assert other.read_text() == "my notes"
     # a corrupt line in the middle is an error naming the file and line
     lines = path.read_text().splitlines()
     path.write_text(lines[0] + "\n{not json\n" + lines[-1] + "\n")
@@ -194,23 +210,74 @@ def test_scan_on_a_real_point_and_outcomes_recorded():
     assert back.band == r.band and back.point.key == r.point.key
 
 
-def test_model_points_are_keyed_by_the_weights_sha256(tmp_path):
-    a = tmp_path / "a"
-    a.mkdir()
-    (a / "weights.safetensors").write_bytes(b"one")
-    b = tmp_path / "b"
-    b.mkdir()
-    (b / "weights.safetensors").write_bytes(b"one")
-    pa = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(a)))
-    pb = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(b)))
-    assert pa.key == pb.key  # same weights, other path: the same point
-    import os
-    import time as _t
+def _checkpoint(path, activation="tanh"):
+    import torch
 
-    (a / "weights.safetensors").write_bytes(b"two")  # retrained in place
-    os.utime(a / "weights.safetensors", ns=(_t.time_ns() + 10**9, _t.time_ns() + 10**9))
-    pa2 = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(a)))
-    assert pa2.key != pa.key and pa2.settings.model_sha256 != pa.settings.model_sha256
+    from workbench.operator import io
+    from workbench.operator.model import ModelConfig, OperatorModel
+
+    torch.manual_seed(0)
+    model = OperatorModel(ModelConfig(branch=(101, 8, 4), trunk=(1, 6, 4), activation=activation),
+                          metadata={"plant_family": "chebyshev", "seed": 0, "data": {"hash": "abc"}})
+    return io.save_model(model, path)
+
+
+def _edit_sidecar(d, edit):
+    side = json.loads((d / "model.json").read_text())
+    edit(side)
+    (d / "model.json").write_text(json.dumps(side))
+
+
+def test_model_points_are_keyed_by_the_network_identity(tmp_path):
+    import shutil
+
+    a = _checkpoint(tmp_path / "a")
+    b = tmp_path / "b"
+    shutil.copytree(a, b)
+
+    def key(d):
+        return roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(model=str(d))).key
+
+    assert key(a) == key(b)  # same network, other path: the same point
+    _edit_sidecar(b, lambda s: s.update(seed=7, data={"hash": "other"}, training_ranges={"nu": [-2, 2]}))
+    assert key(a) == key(b)  # training metadata is not the function
+    for edit in (lambda s: s["architecture"].update(activation="relu"),
+                 lambda s: s["architecture"].update(output_reversed=True),
+                 lambda s: s["architecture"].update(nu_index=3)):
+        shutil.rmtree(b)
+        shutil.copytree(a, b)
+        _edit_sidecar(b, edit)
+        assert key(b) != key(a)
+    (a / "weights.safetensors").write_bytes(b"retrained")  # the weights no longer match the sidecar
+    with pytest.raises(ValueError, match="corrupt"):
+        key(a)
+
+
+def test_a_resumed_sweep_recomputes_when_the_sidecar_changes_the_network(tmp_path):
+    """Editing architecture.activation (or output_reversed) in a copied model.json makes another
+    network: a resumed roa must recompute, not reuse; editing training metadata reuses."""
+    import shutil
+
+    a = _checkpoint(tmp_path / "a")
+    path = tmp_path / "r.jsonl"
+
+    def sweep(model):
+        pt = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(n=20, model=str(model)),
+                          criterion=roa.Criterion(horizon=1.0), amp_min=0.01, amp_max=0.02, rtol=0.5)
+        return roa.roa_sweep([pt], results_path=path, workers=1, progress=False)
+
+    first = sweep(a)
+    assert first.computed == 1
+    b = tmp_path / "b"
+    shutil.copytree(a, b)
+    _edit_sidecar(b, lambda s: s.update(seed=99))
+    assert sweep(b).reused == 1  # metadata only: the same network
+    for field, value in (("activation", "relu"), ("output_reversed", True)):
+        shutil.rmtree(b)
+        shutil.copytree(a, b)
+        _edit_sidecar(b, lambda s: s["architecture"].update({field: value}))
+        again = sweep(b)
+        assert again.computed == 1 and again.reused == 0, field
 
 
 def test_cli_roa_rejects_a_bad_shape_before_running(tmp_path, capsys):

@@ -6,6 +6,7 @@ output and in the results file; a rerun retries it), >= 3 on bad arguments.
 
 from __future__ import annotations
 
+import math
 import pathlib
 import sys
 
@@ -13,7 +14,9 @@ from ..errors import InputError
 from .. import plants, roa
 from ..simulate import controllers as ctl
 from ..simulate import schemes
-from .common import parse_range, add_plant_arguments, plant_from_args, print_json
+from ..simulate.run import DEFAULT_MAX_STEPS
+from .common import parse_range, add_plant_arguments, plant_from_args, print_json, require_memory
+from .simulate import _TABLE_ARRAYS
 
 
 def _floats(text: str, name: str) -> list[float]:
@@ -84,18 +87,29 @@ def run(args) -> int:
     specs = [plants.to_spec(p) for p in plant_list]
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be a positive integer, got {args.workers}")
-    settings = roa.SimSettings(scheme=args.scheme, n=(args.n or 100) if args.scheme == "accurate" else args.n,
-                               dt=args.dt, kernel=args.kernel,
-                               table_range=parse_range(args.table_range, "--table-range"),
-                               table_points=args.table_points,
-                               model=str(pathlib.Path(args.model).resolve()) if args.model else None)
+    # Every setting is checked here, before any run and before the results file is touched:
+    # a bad one is an error (exit 3), never a FAILED row.
+    if args.scheme == "accurate" and args.n is not None and not 4 <= args.n <= roa.points.MAX_N:
+        raise InputError(f"--n must be an integer in [4, {roa.points.MAX_N}] (the accurate scheme's grid), got {args.n}")
+    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
+        raise InputError(f"--dt must be a positive finite time step, got {args.dt}")
+    if args.table_points < 2:
+        raise InputError(f"--table-points must be an integer >= 2, got {args.table_points}")
     if not (isinstance(args.fraction, float) and 0.0 < args.fraction < 1.0):
         raise InputError(f"--fraction must lie in (0, 1) (stable if Ω(u(T)) <= fraction·Ω(u0)), got {args.fraction}")
     if not (args.horizon > 0 and args.horizon < float("inf")):
         raise InputError(f"--horizon must be positive and finite, got {args.horizon}")
-    crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega, args.blowup_l2)
-    if args.scan < 0:
-        raise InputError(f"--scan must be a non-negative integer, got {args.scan}")
+    for name, v in (("--amp-min", args.amp_min), ("--amp-max", args.amp_max)):
+        if not roa.points.MIN_AMPLITUDE <= v <= roa.points.MAX_AMPLITUDE:
+            raise InputError(f"{name} must lie in [{roa.points.MIN_AMPLITUDE:g}, {roa.points.MAX_AMPLITUDE:g}] "
+                             f"(Ω(u0) ∝ A² must stay a normal double), got {v}")
+    if not roa.points.MIN_RTOL <= args.rtol < 1:
+        raise InputError(f"--rtol must lie in [{roa.points.MIN_RTOL:g}, 1), got {args.rtol}")
+    if not 0 <= args.scan <= roa.points.MAX_SCAN:
+        raise InputError(f"--scan must be an integer in [0, {roa.points.MAX_SCAN}], got {args.scan}")
+    B_list = None if args.no_theory else _floats(args.B_nu_list, "--B-nu-list")
+    if B_list is not None and not all(math.isfinite(b) and b > 0 for b in B_list):
+        raise InputError(f"--B-nu-list must list positive finite numbers, got {args.B_nu_list!r}")
     controllers = _names(args.controllers, "--controllers")
     if ("gs-operator" in controllers) != (args.model is not None):
         raise InputError("--model PATH is required with (and only with) the gs-operator controller")
@@ -103,6 +117,16 @@ def run(args) -> int:
         from ..operator.io import load_model
 
         load_model(args.model)  # fail here, with the loader's message, not inside every worker
+    settings = roa.SimSettings(scheme=args.scheme, n=(100 if args.n is None else args.n) if args.scheme == "accurate" else args.n,
+                               dt=args.dt, kernel=args.kernel,
+                               table_range=parse_range(args.table_range, "--table-range"),
+                               table_points=args.table_points,
+                               model=str(pathlib.Path(args.model).resolve()) if args.model else None)
+    crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega, args.blowup_l2)
+    steps = crit.horizon / settings.dt_effective()
+    if steps > DEFAULT_MAX_STEPS + 1:
+        raise InputError(f"--horizon {crit.horizon:g} at dt = {settings.dt_effective():g} needs {steps:.4g} steps per "
+                         f"run, above the simulator's cap of {DEFAULT_MAX_STEPS}: shorten --horizon")
     if args.scheduler is not None:
         from ..scheduler import check_address
 
@@ -111,6 +135,9 @@ def run(args) -> int:
     from ..simulate import initial
 
     x = schemes.grid(settings.scheme, settings.n if settings.scheme == "accurate" else None)
+    if "gs-table" in controllers:
+        require_memory(f"--table-points {args.table_points} on {len(x)} grid points",
+                       8.0 * args.table_points * len(x) * _TABLE_ARRAYS)
     for sh in shapes:  # refuse a bad shape before any run
         try:
             initial.shape_values(sh, x)
@@ -121,8 +148,7 @@ def run(args) -> int:
                               scan=args.scan, scan_width=args.scan_width)
     res = roa.roa_sweep(points, results_path=args.results, workers=args.workers, scheduler=args.scheduler)
     theory = {}
-    if not args.no_theory:
-        B_list = _floats(args.B_nu_list, "--B-nu-list")
+    if B_list is not None:
         for spec, plant in zip(specs, plant_list):
             theory[spec] = roa.theory_omega0(plant, B_list)
     rows = roa.summary_rows(res, theory)

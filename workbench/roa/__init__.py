@@ -36,14 +36,14 @@ of Theorems 3 and 5).
 
 from .bisect import decay_constant, find_boundary, horizon_verdicts, run_amplitude, HorizonVerdicts
 from .bisect import band_of, bisect_and_scan
-from .points import Band, Criterion, Evaluation, PointResult, RoaPoint, RoaResult, SimSettings, weights_sha256
-from .storage import load_results
+from .points import Band, Criterion, Evaluation, PointResult, RoaPoint, RoaResult, SimSettings, network_identity
+from .storage import load_results, repair_results
 from .sweep import roa_sweep, sweep_points
 from .theory import format_table, summary_rows, theory_omega0
 
 __all__ = [
     "Criterion", "SimSettings", "RoaPoint", "Evaluation", "PointResult", "RoaResult", "HorizonVerdicts", "Band",
-    "band_of", "bisect_and_scan", "weights_sha256",
-    "find_boundary", "run_amplitude", "horizon_verdicts", "decay_constant", "load_results",
+    "band_of", "bisect_and_scan", "network_identity",
+    "find_boundary", "run_amplitude", "horizon_verdicts", "decay_constant", "load_results", "repair_results",
     "roa_sweep", "sweep_points", "theory_omega0", "summary_rows", "format_table",
 ]

@@ -88,7 +88,9 @@ def bisect_and_scan(stable, amp_min: float, amp_max: float, rtol: float, scan: i
     else:
         bracket, lo, hi = "bracketed", amp_min, amp_max
         while hi / lo > 1.0 + rtol:
-            mid = math.sqrt(lo * hi)
+            mid = math.sqrt(lo) * math.sqrt(hi)  # lo * hi could overflow or underflow
+            if not lo < mid < hi:  # adjacent doubles: the bracket cannot shrink further
+                break
             if ask(mid):
                 lo = mid
             else:

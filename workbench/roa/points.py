@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import json
 import math
-import os
-import pathlib
 from dataclasses import asdict, dataclass, field
 
 from ..errors import InputError
@@ -15,29 +11,30 @@ from ..simulate import controllers as ctl
 from ..simulate import schemes
 
 
-RESULT_VERSION = 2  # 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by sha256
+RESULT_VERSION = 2  # 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by its identity
 DECAY_SAMPLES = 200
-WEIGHTS_FILE = "weights.safetensors"  # workbench.operator.io.WEIGHTS
+# Bounds checked when a point is made, so that a sweep refuses a bad setting before any run
+# (and no FAILED row for it reaches the results file):
+MIN_AMPLITUDE = 1e-150  # Ω(u₀) ∝ A² stays a normal double (A = 1e-160 gives Ω ~ 1e-320: 0/0 in the ratio)
+MAX_AMPLITUDE = 1e150   # ... and finite
+MIN_RTOL = 1e-12        # the bisection's hi/lo <= 1 + rtol must be reachable in doubles
+MAX_SCAN = 10_000       # scan amplitudes per point (each one is a simulation)
+MAX_N = 10_000_000      # accurate-scheme grid (every step is O(n); n steps per unit time)
 
 
-@functools.lru_cache(maxsize=32)
-def _sha256_cached(path: str, mtime_ns: int, size: int) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+def network_identity(model: str) -> str:
+    """The network identity of the checkpoint at ``model`` (:func:`workbench.operator.io.network_identity`:
+    the weights' bytes and every architecture field of the sidecar); the checkpoint is checked
+    (a regular file under the size cap, a valid sidecar) before a byte of it is hashed."""
+    from ..operator.io import network_identity as identity
+
+    return identity(model)
 
 
-def weights_sha256(model: str) -> str:
-    """sha256 of a checkpoint's weights (``MODEL/weights.safetensors``, or the file itself)."""
-    p = pathlib.Path(model)
-    f = p / WEIGHTS_FILE if p.is_dir() else p
-    try:
-        st = os.stat(f)
-    except OSError as exc:
-        raise InputError(f"model {model}: cannot read its weights ({exc.strerror}: {f})") from None
-    return _sha256_cached(str(f), st.st_mtime_ns, st.st_size)
+def _positive_finite(name: str, v) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        raise InputError(f"{name} must be a positive finite number, got {v!r}")
+    return float(v)
 
 
 @dataclass(frozen=True)
@@ -73,17 +70,46 @@ class SimSettings:
     table_range: tuple[float, float] = (-1.0, 1.0)
     table_points: int = 201
     model: str | None = None  # gs-operator: checkpoint path for workbench.operator.io.load_model
-    model_sha256: str | None = None  # the weights' sha256 (filled in from ``model``): the point's identity
+    # the network identity of ``model`` (filled in from it; workbench.operator.io.network_identity:
+    # weights and architecture), which is what enters the point's key — the name is kept for the
+    # results files' format
+    model_sha256: str | None = None
 
     def __post_init__(self):
-        if self.model is not None and (not isinstance(self.model, str) or not self.model):
-            raise InputError(f"model must be a checkpoint path (string), got {self.model!r}")
-        if self.model is not None and self.model_sha256 is None:
-            object.__setattr__(self, "model_sha256", weights_sha256(self.model))
         if self.scheme not in schemes.SCHEMES:
             raise InputError(f"scheme must be one of {', '.join(schemes.SCHEMES)}, got {self.scheme!r}")
         if self.scheme == "paper" and self.n not in (None, 99):
             raise InputError("n: the paper scheme has a fixed grid (n = 99); leave n unset")
+        if self.scheme == "accurate" and self.n is not None and (
+                isinstance(self.n, bool) or not isinstance(self.n, int) or not 4 <= self.n <= MAX_N):
+            raise InputError(f"n must be an integer in [4, {MAX_N}] for the accurate scheme, got {self.n!r}")
+        if self.dt is not None:
+            _positive_finite("dt", self.dt)
+        from ..simulate.run import _check_dt
+
+        _check_dt(self.scheme, self.dt, 1.0 / (99 if self.scheme == "paper" else (self.n or 100)))
+        if self.kernel is not None and self.kernel not in ctl.KERNELS and self.kernel not in ctl.KERNEL_ALIASES:
+            raise InputError(f"kernel must be one of {', '.join(ctl.KERNELS)}, got {self.kernel!r}")
+        try:
+            lo, hi = (float(v) for v in self.table_range)
+        except (TypeError, ValueError):
+            raise InputError(f"table_range must be (nu_min, nu_max), got {self.table_range!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(f"table_range must be finite (nu_min, nu_max) with nu_min < nu_max, got {self.table_range!r}")
+        if isinstance(self.table_points, bool) or not isinstance(self.table_points, int) or self.table_points < 2:
+            raise InputError(f"table_points must be an integer >= 2, got {self.table_points!r}")
+        if self.model is not None and (not isinstance(self.model, str) or not self.model):
+            raise InputError(f"model must be a checkpoint path (string), got {self.model!r}")
+        if self.model is not None and self.model_sha256 is None:
+            object.__setattr__(self, "model_sha256", network_identity(self.model))
+
+    def dt_effective(self) -> float:
+        """The time step every run of these settings takes (the scheme's default when ``dt`` is None)."""
+        if self.scheme == "paper":
+            from ..simulate.run import DEFAULT_DT
+
+            return float(self.dt) if self.dt is not None else DEFAULT_DT["paper"]
+        return 1.0 / (self.n or 100)
 
 
 @dataclass(frozen=True)
@@ -110,15 +136,29 @@ class RoaPoint:
             raise InputError(f"controller must be one of {', '.join(ctl.CONTROLLERS)}, got {self.controller!r}")
         if self.controller == "gs-operator" and self.settings.model is None:
             raise InputError("controller gs-operator needs settings.model (a checkpoint path, --model PATH)")
-        if not (0 < self.amp_min < self.amp_max and math.isfinite(self.amp_max)):
-            raise InputError(f"need 0 < amp_min < amp_max < inf, got amp_min={self.amp_min!r}, amp_max={self.amp_max!r}")
-        if not (0 < self.rtol < 1):
-            raise InputError(f"rtol must lie in (0, 1), got {self.rtol!r}")
+        if self.scan > MAX_SCAN:
+            raise InputError(f"scan must be at most {MAX_SCAN} amplitudes (each is a simulation), got {self.scan!r}")
+        for name in ("amp_min", "amp_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not MIN_AMPLITUDE <= v <= MAX_AMPLITUDE:
+                raise InputError(f"{name} must be a number in [{MIN_AMPLITUDE:g}, {MAX_AMPLITUDE:g}] (Ω(u0) ∝ A² must "
+                                 f"stay a normal double), got {v!r}")
+        if not self.amp_min < self.amp_max:
+            raise InputError(f"need amp_min < amp_max, got amp_min={self.amp_min!r}, amp_max={self.amp_max!r}")
+        if isinstance(self.rtol, bool) or not isinstance(self.rtol, (int, float)) or not MIN_RTOL <= self.rtol < 1:
+            raise InputError(f"rtol must lie in [{MIN_RTOL:g}, 1), got {self.rtol!r}")
+        from ..simulate.run import DEFAULT_MAX_STEPS
+
+        dt = self.settings.dt_effective()
+        steps = self.criterion.horizon / dt
+        if steps > DEFAULT_MAX_STEPS + 1:
+            raise InputError(f"horizon T={self.criterion.horizon:g} at dt={dt:g} needs {steps:.4g} steps per run, "
+                             f"above the simulator's cap of {DEFAULT_MAX_STEPS}")
 
     @property
     def key(self) -> str:
         """Identity of the point in the results file (every parameter, canonical JSON; a model
-        enters by the sha256 of its weights, not by its path)."""
+        enters by its network identity — weights and architecture — not by its path)."""
         d = asdict(self)
         if d["settings"].get("model_sha256"):
             d["settings"]["model"] = None

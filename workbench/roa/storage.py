@@ -16,51 +16,134 @@ from .points import RESULT_VERSION, PointResult
 # ---------------------------------------------------------------------------
 
 
-def load_results(path: str | os.PathLike) -> dict[str, PointResult]:
+def _parse(line: str) -> tuple[str, PointResult | None]:
+    """("ok", result) | ("stale", None) for an older version | ("invalid", None) for a record
+    of this version whose point is no longer accepted; ValueError / KeyError / TypeError
+    when the line is not a results record."""
+    d = json.loads(line)
+    v = d.get("version") if isinstance(d, dict) else None
+    if isinstance(v, int) and not isinstance(v, bool) and 0 < v < RESULT_VERSION:
+        return "stale", None  # an older format (other criterion): recomputed, not reused
+    if not isinstance(d, dict) or v != RESULT_VERSION or "key" not in d:
+        raise InputError("not a results record of this version")
+    try:
+        r = PointResult.from_json(d)
+    except InputError:
+        # a point of settings refused since it was written (e.g. the FAILED row of dt = 0,
+        # from before settings were checked up front): nothing to reuse
+        return "invalid", None
+    if r.point.key != d["key"]:
+        raise InputError("the record's key does not match its point")
+    return "ok", r
+
+
+_RECORD_START = b'{"point": '  # every record starts so (PointResult.to_json: asdict, point first)
+
+
+def repair_results(path: str | os.PathLike) -> int:
+    """Make the results file end in a whole, readable record; returns the bytes dropped.
+
+    A run killed in the middle of an append leaves a final line without its newline (or, from
+    a version before whole-line writes, an unreadable final line).  A final line without a
+    newline that is a complete record only lacks the newline, which is added; a final line
+    that is not a readable record is cut off (it is the interrupted point, recomputed) with a
+    note on stderr.  Every complete record is kept.  A missing file is left alone; a final line
+    that is not even the start of a record is an error (the file is not a results file), and
+    so is any unreadable line before it (:func:`load_results`, called first).
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        return 0
+    load_results(path, quiet=True)  # every line but the last must be a record
+    data = path.read_bytes()
+    if not data:
+        return 0
+    body = data[:-1] if data.endswith(b"\n") else data
+    cut = body.rfind(b"\n") + 1  # start of the final line
+    last = body[cut:]
+    try:
+        if last.strip():
+            _parse(last.decode("utf-8"))
+        readable = True
+    except (UnicodeDecodeError, ValueError, TypeError, KeyError, AttributeError):
+        readable = False
+    if readable and data.endswith(b"\n"):
+        return 0
+    head = last.lstrip()[: len(_RECORD_START)]
+    if not readable and not _RECORD_START.startswith(head):
+        raise InputError(f"results file {path}: its last line is not a results record (nor the start of one); "
+                         "is --results the right file?")
+    with path.open("rb+") as fh:
+        if readable:  # a whole record that only lacks its newline
+            fh.seek(0, os.SEEK_END)
+            fh.write(b"\n")
+        else:
+            fh.truncate(cut)
+        fh.flush()
+        os.fsync(fh.fileno())
+    if readable:
+        return 0
+    dropped = len(data) - cut
+    print(f"roa: {path}: dropped an unreadable last record of {dropped} bytes (an interrupted write); "
+          "that point is recomputed", file=sys.stderr)
+    return dropped
+
+
+def load_results(path: str | os.PathLike, quiet: bool = False) -> dict[str, PointResult]:
     """Latest record per point key from a JSONL results file ({} if it does not exist).
 
-    A truncated last line (an interrupted write) is ignored; records of an older version
-    (before the ‖u‖_L2 criterion and bands) are skipped with a note; any other unreadable line
-    is an error naming the file and the line.
+    A truncated last line (an interrupted write) is ignored (:func:`repair_results` cuts it
+    off before a sweep appends); records of an older version (before the ‖u‖_L2 criterion and
+    bands) and records of settings no longer accepted are skipped with a note; any other
+    unreadable line is an error naming the file and the line.
     """
     path = pathlib.Path(path)
     if not path.exists():
         return {}
     if not path.is_file():
         raise InputError(f"results path {path} exists but is not a file")
-    lines = path.read_text(encoding="utf-8", errors="strict").splitlines()
+    try:
+        lines = path.read_text(encoding="utf-8", errors="strict").splitlines()
+    except UnicodeDecodeError as exc:
+        raise InputError(f"results file {path} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     out: dict[str, PointResult] = {}
-    stale = 0
+    skipped = {"stale": 0, "invalid": 0}
     for i, line in enumerate(lines, 1):
         if not line.strip():
             continue
         try:
-            d = json.loads(line)
-            v = d.get("version") if isinstance(d, dict) else None
-            if isinstance(v, int) and not isinstance(v, bool) and 0 < v < RESULT_VERSION:
-                stale += 1  # an older format (other criterion): recomputed, not reused
-                continue
-            if not isinstance(d, dict) or v != RESULT_VERSION or "key" not in d:
-                raise InputError("not a results record of this version")
-            r = PointResult.from_json(d)
-            if r.point.key != d["key"]:
-                raise InputError("the record's key does not match its point")
-        except (ValueError, TypeError, KeyError) as exc:
+            kind, r = _parse(line)
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
             if i == len(lines):
-                print(f"roa: ignoring a truncated last line in {path}", file=sys.stderr)
+                if not quiet:
+                    print(f"roa: ignoring a truncated last line in {path}", file=sys.stderr)
                 break
             raise InputError(f"results file {path}, line {i}: unreadable record ({exc})") from None
-        out[d["key"]] = r
-    if stale:
-        print(f"roa: {stale} records of an older results version in {path} are not reused (they are recomputed)",
+        if r is None:
+            skipped[kind] += 1
+            continue
+        out[r.point.key] = r
+    if skipped["stale"] and not quiet:
+        print(f"roa: {skipped['stale']} records of an older results version in {path} are not reused "
+              "(they are recomputed)", file=sys.stderr)
+    if skipped["invalid"] and not quiet:
+        print(f"roa: {skipped['invalid']} records in {path} have settings that are refused now; not reused",
               file=sys.stderr)
     return out
 
 
 def _append(path: pathlib.Path | None, result: PointResult) -> None:
+    """Append one record as one whole line: a single ``write`` of the encoded line on an
+    O_APPEND descriptor (repeated only for what a short write left), then ``fsync``.  A kill
+    can still cut the line short; :func:`repair_results` mends that on the next resume."""
     if path is None:
         return
-    with path.open("a", encoding="utf-8") as fh:
-        fh.write(json.dumps(result.to_json(), allow_nan=False) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+    data = (json.dumps(result.to_json(), allow_nan=False) + "\n").encode("utf-8")
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+    finally:
+        os.close(fd)

@@ -11,7 +11,7 @@ from ..errors import InputError
 from ..scheduler import connect
 from .bisect import _find_boundary_json, find_boundary
 from .points import PointResult, RoaPoint, RoaResult
-from .storage import _append, load_results
+from .storage import _append, load_results, repair_results
 
 
 # ---------------------------------------------------------------------------
@@ -41,6 +41,7 @@ def roa_sweep(points, *, results_path=None, workers: int | None = None, schedule
     path = pathlib.Path(results_path) if results_path is not None else None
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
+        repair_results(path)  # an interrupted append: cut its half line before appending after it
     stored = load_results(path) if path is not None else {}
     done = {k: r for k, r in stored.items() if r.status == "ok"}
     todo = []
@@ -65,7 +66,7 @@ def roa_sweep(points, *, results_path=None, workers: int | None = None, schedule
             for p in todo:
                 finish(find_boundary(p), bar)
         elif todo:
-            _run_pool(todo, workers or os.cpu_count() or 1, finish, bar)
+            _run_pool(todo, min(workers or os.cpu_count() or 1, len(todo)), finish, bar)
     merged = {**done, **fresh}
     results = tuple(merged[p.key] if p.key in merged else stored[p.key] for p in points)
     return RoaResult(results=results, results_path=str(path) if path else None,
