@@ -7,13 +7,27 @@ violated, 2 any undecided, 3 bad arguments).
 Numbering.  The LaTeX numbers lemmas and theorems with separate counters; every claim
 cites its lemma by number *and* label (:func:`cite`), from :data:`LEMMAS` / :data:`THEOREMS`.
 
-Verdicts (``workbench.verdict.Verdict``, reported by ``claim_word``):
+Verdicts (``workbench.verdict.Verdict``), and the word a claim is reported with
+(:attr:`Claim.word`), which also depends on *what* was evaluated and *where*:
 
 * ``holds`` (PASS): with every numerical error added the inequality is strict at every
   sample;
-* ``violated`` (FAIL): some sample fails with the error subtracted (the counterexample
-  and its error are in ``worst_at``);
-* ``undecided`` (UNDECIDED): the error bars straddle the bound somewhere.
+* ``undecided`` (UNDECIDED): the error bars straddle the bound somewhere;
+* FAIL (some sample fails with the error subtracted; the point and its error are in
+  ``worst_at``) is reported as
+
+  - ``violated`` only when a *conclusion* (``role="conclusion"``) fails at a point that
+    satisfies the lemma's or theorem's hypotheses (``inside_hypotheses=True``): a
+    counterexample to what was evaluated (printed, corrected or re-derived, ``evaluated``);
+  - ``step fails`` when a *step of the proof* (``role="proof step"``: a bracket, an
+    intermediate bound) fails under the hypotheses: the proof does not establish the
+    conclusion there, which is not a counterexample to the conclusion;
+  - ``fails outside hypotheses`` when the point does not satisfy the hypotheses: no
+    statement of the paper is contradicted.  Such claims are findings (``finding``) and do
+    not enter the overall verdict.
+
+  :class:`Claim` refuses to be built without ``evaluated``, ``role``, ``inside_hypotheses``
+  and ``hypotheses``, so no claim reaches a report as "violated" without saying so.
 
 "Attained" is only a tightness remark on a ``holds``: tightness = max measured/bound
 (1 = the bound is met).
@@ -65,14 +79,31 @@ def cite(label: str) -> str:
     raise KeyError(label)
 
 
+EVALUATED = ("printed", "corrected", "re-derived")
+"""What a claim evaluates: the paper's expression at its printed constants (``printed``), the
+project's corrected constants (``corrected``: the errata of ``workbench.constants``, with the
+re-derived brackets), or an expression the project re-derived from the paper's own
+intermediate bounds, at the printed constants (``re-derived``)."""
+ROLES = ("conclusion", "proof step")
+"""A stated conclusion of a lemma or theorem, or a step of its proof."""
+
+WORDS = ("holds", "undecided", "violated", "step fails", "fails outside hypotheses")
+
+
 @dataclass(frozen=True)
 class Claim:
     """One inequality or identity of the paper, checked on sampled objects.
 
     ``label``: the equation label; ``lemma``: :func:`cite` of the lemma/theorem;
     ``tightness``: max measured/bound over the samples (≤ 1 on a ``holds``; 1 = attained);
-    ``worst_at``: where that maximum sits (and, for a violation, the counterexample with
-    its error); ``samples``: how many (object, point) pairs were checked.
+    ``worst_at``: where that maximum sits (and, for a failure, the point with its error);
+    ``samples``: how many (object, point) pairs were checked; ``cases``: how many objects
+    (plants, bound vectors, initial states) they come from.
+
+    Required (checked on construction): ``evaluated`` (one of :data:`EVALUATED`), ``role``
+    (one of :data:`ROLES`), ``inside_hypotheses`` (a bool: do *all* its cases satisfy the
+    hypotheses of the lemma or theorem?) and ``hypotheses`` (which ones, in words, and why
+    the cases do or do not satisfy them).  :attr:`word` derives the reported word from them.
     """
 
     label: str
@@ -85,12 +116,44 @@ class Claim:
     detail: str = ""
     plants: str = ""      # which objects: "paper plant" or the seeded families
     id: str = ""          # unique name of the check (label + variant + plant group)
-    finding: bool = False  # outside the paper's hypotheses: reported, not part of the overall verdict
+    evaluated: str = ""   # required: printed / corrected / re-derived
+    role: str = ""        # required: conclusion / proof step
+    inside_hypotheses: bool | None = None  # required: every case satisfies the hypotheses
+    hypotheses: str = ""  # required: the hypotheses and whether the cases satisfy them
+    cases: int = 1
     data: dict = field(default_factory=dict, repr=False, compare=False)  # arrays for figures
+
+    def __post_init__(self):
+        name = self.id or self.label
+        if not isinstance(self.verdict, Verdict):
+            raise TypeError(f"claim {name}: verdict must be a Verdict, got {self.verdict!r}")
+        if self.evaluated not in EVALUATED:
+            raise ValueError(f"claim {name}: evaluated must be one of {EVALUATED}, got {self.evaluated!r}")
+        if self.role not in ROLES:
+            raise ValueError(f"claim {name}: role must be one of {ROLES}, got {self.role!r}")
+        if not isinstance(self.inside_hypotheses, (bool, np.bool_)):
+            raise TypeError(f"claim {name}: inside_hypotheses must be True or False, got {self.inside_hypotheses!r}")
+        object.__setattr__(self, "inside_hypotheses", bool(self.inside_hypotheses))
+        if not self.hypotheses.strip():
+            raise ValueError(f"claim {name}: say which hypotheses the cases satisfy (hypotheses='...')")
+        if int(self.cases) < 1:
+            raise ValueError(f"claim {name}: cases must be ≥ 1, got {self.cases!r}")
+
+    @property
+    def finding(self) -> bool:
+        """Outside the hypotheses: reported, not part of the overall verdict."""
+        return not self.inside_hypotheses
 
     @property
     def word(self) -> str:
-        return self.verdict.claim_word
+        """holds / undecided / violated / step fails / fails outside hypotheses (module docstring)."""
+        if self.verdict is not Verdict.FAIL:
+            return self.verdict.claim_word
+        if not self.inside_hypotheses:
+            return "fails outside hypotheses"
+        if self.role != "conclusion":
+            return "step fails"
+        return "violated"
 
     @property
     def attained(self) -> bool:
@@ -102,6 +165,8 @@ class Claim:
             "id": self.id or self.label, "label": self.label, "lemma": self.lemma, "statement": self.statement,
             "verdict": self.word, "tightness": t if math.isfinite(t) else str(t),
             "attained": self.attained, "worst_at": _jsonable(self.worst_at), "samples": int(self.samples),
+            "cases": int(self.cases), "evaluated": self.evaluated, "role": self.role,
+            "inside_hypotheses": self.inside_hypotheses, "hypotheses": self.hypotheses,
             "plants": self.plants, "detail": self.detail, "finding": self.finding,
         })
 
@@ -222,21 +287,35 @@ def merge(decisions: list[tuple[Decision, dict]]) -> tuple[Verdict, float, dict]
 PAPER_PLANT = "chebyshev γ=3"   # the paper's plant (β = 5 cos((3+ν) arccos x), B_ν = 0.1)
 
 
-def grouped(label: str, lemma: str, statement: str, decs, detail: str = "", data=None, id: str = "") -> list[Claim]:
-    """Two claims from per-object decisions ``(Decision, where, n_samples)``: one on the paper's
-    plant (``where["plant"] == PAPER_PLANT``), one on every other seeded plant."""
+def grouped(label: str, lemma: str, statement: str, decs, detail: str = "", data=None, id: str = "", *,
+            evaluated: str, role: str, hypotheses: str) -> list[Claim]:
+    """Claims from per-object decisions ``(Decision, where, n_samples)``: one on the paper's
+    plant (``where["plant"] == PAPER_PLANT``), one on every other seeded plant.
+
+    ``evaluated``, ``role``: as :class:`Claim`; ``hypotheses``: the hypotheses the cases
+    satisfy, in words.  A case whose ``where`` has ``"outside_because"`` (a reason) does not
+    satisfy them: such cases go into their own claim (id suffix ``:outside``), flagged
+    ``inside_hypotheses=False``, so a failure there is never reported as "violated"."""
     out = []
-    paper = [d for d in decs if d[1].get("plant") == PAPER_PLANT]
-    other = [d for d in decs if d[1].get("plant") != PAPER_PLANT]
-    for group, name in ((paper, "paper plant"), (other, "other families")):
-        if not group:
-            continue
-        verdict, tight, worst = merge([(d, w) for d, w, _ in group])
-        fams = sorted({w.get("plant", "?") for _, w, _ in group})
-        out.append(Claim(label, lemma, statement, verdict, tight, worst, sum(n for *_, n in group), detail,
-                         plants=name if name == "paper plant" else f"{len(fams)} plants: " + "; ".join(fams),
-                         id=f"{id or label}@{'paper' if name == 'paper plant' else 'others'}",
-                         data=(data or {}) if name == "paper plant" else {}))
+    for inside in (True, False):
+        part = [d for d in decs if ("outside_because" in d[1]) != inside]
+        paper = [d for d in part if d[1].get("plant") == PAPER_PLANT]
+        other = [d for d in part if d[1].get("plant") != PAPER_PLANT]
+        for group, name in ((paper, "paper plant"), (other, "other families")):
+            if not group:
+                continue
+            verdict, tight, worst = merge([(d, w) for d, w, _ in group])
+            fams = sorted({w.get("plant", "?") for _, w, _ in group})
+            hyp = hypotheses
+            if not inside:
+                why = sorted({w["outside_because"] for _, w, _ in group})
+                hyp = f"{hypotheses} — NOT satisfied here: " + "; ".join(why)
+            out.append(Claim(label, lemma, statement, verdict, tight, worst, sum(n for *_, n in group), detail,
+                             plants=name if name == "paper plant" else f"{len(fams)} plants: " + "; ".join(fams),
+                             id=f"{id or label}@{'paper' if name == 'paper plant' else 'others'}"
+                             + ("" if inside else ":outside"),
+                             evaluated=evaluated, role=role, inside_hypotheses=inside, hypotheses=hyp,
+                             cases=len(group), data=(data or {}) if name == "paper plant" and inside else {}))
     return out
 
 
@@ -262,12 +341,23 @@ def run_all(quick: bool = False, modules=None) -> list[Claim]:
 
 
 def combine_word(words) -> str:
-    """The overall word of claim words (holds / violated / undecided), as :func:`overall`."""
+    """The overall word of claim words, worst first: violated, step fails, undecided, holds
+    (words of claims outside the hypotheses must be left out by the caller, as :func:`overall`)."""
     ws = list(words)
-    return "violated" if "violated" in ws else ("undecided" if "undecided" in ws else "holds")
+    for w in ("violated", "step fails", "undecided"):
+        if w in ws:
+            return w
+    return "holds"
 
 
 def overall(claims) -> Verdict:
+    """Combined verdict of the claims inside their hypotheses (exit code: 1 if any fails —
+    a violated conclusion or a failing proof step —, 2 if any is undecided)."""
     from workbench.verdict import combine
 
     return combine(c.verdict for c in claims if not c.finding)
+
+
+def overall_word(claims) -> str:
+    """The reported overall word (:func:`combine_word` of the claims inside their hypotheses)."""
+    return combine_word(c.word for c in claims if not c.finding)

@@ -1,9 +1,10 @@
 """``python -m proofs_numeric [--quick] [--json] [--only MODULE ...]``: run the claim checks.
 
 Prints a table on stdout (or, with ``--json``, exactly one JSON object with a ``claims``
-list).  Exit code: 0 every claim holds, 1 some claim is violated, 2 some claim is
-undecided (and none violated), 3 bad arguments, 4 internal error.  Findings (checks
-outside the paper's hypotheses, ``"finding": true``) are reported but do not count.
+list).  Exit code, over the claims inside their hypotheses: 0 every one holds, 1 some
+fails (a conclusion "violated", or a proof step: "step fails"), 2 some is undecided (and
+none fails), 3 bad arguments, 4 internal error.  Findings (checks outside the hypotheses,
+``"inside_hypotheses": false``) are reported but do not count.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import time
 
 from workbench.verdict import EXIT_INTERNAL, EXIT_USAGE
 
-from . import MODULES, overall, run_all
+from . import MODULES, overall, overall_word, run_all
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,18 +56,18 @@ def main(argv=None) -> int:
         return EXIT_INTERNAL
     verdict = overall(claims)
     if args.json:
-        print(json.dumps({"verdict": verdict.claim_word, "quick": args.quick,
+        print(json.dumps({"verdict": overall_word(claims), "quick": args.quick,
                           "seconds": round(time.perf_counter() - t0, 2),
                           "claims": [c.to_json() for c in claims]}))
     else:
-        print("| id | lemma | objects | verdict | tightness | worst at | samples |")
-        print("|---|---|---|---|---|---|---|")
+        print("| id | lemma | evaluated | role | objects | cases | inside hyp. | verdict | tightness | worst at | samples |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for c in claims:
             t = f"{c.tightness:.4g}" + (" (attained)" if c.attained else "")
             w = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in c.worst_at.items())
-            print(f"| {cell(c.id or c.label)} | {cell(c.lemma)} | {cell(c.plants)} | {c.word} | {t} | {cell(w)} | "
-                  f"{c.samples} |")
-        print(f"overall: {verdict.claim_word} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+            print(f"| {cell(c.id or c.label)} | {cell(c.lemma)} | {c.evaluated} | {c.role} | {cell(c.plants)} | "
+                  f"{c.cases} | {'yes' if c.inside_hypotheses else 'no'} | {c.word} | {t} | {cell(w)} | {c.samples} |")
+        print(f"overall: {overall_word(claims)} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
     return verdict.exit_code
 
 

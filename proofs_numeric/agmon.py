@@ -86,9 +86,11 @@ def check(quick: bool = False) -> list[Claim]:
             V = b[2]
             d2.append((decide_le(agm, agm_err + 4 * abs(a[2] - b[2]) + 1e-14 * V, 2 * V), dict(where), 1))
     out = grouped("eq:u0_bound_lyap", L4, "w(0)² ≤ 2‖w‖‖w_x‖ (Agmon, w(1) = 0)", d1,
-                  "sharp only as λ → ∞ for e^{-λx} - e^{-λ}; Gauss–Legendre 200/400 nodes", id="eq:u0_bound_lyap:agmon")
+                  "sharp only as λ → ∞ for e^{-λx} - e^{-λ}; Gauss–Legendre 200/400 nodes", id="eq:u0_bound_lyap:agmon",
+                  evaluated="printed", role="proof step", hypotheses="w smooth with w(1) = 0 (the target boundary condition), any c > 0: satisfied")
     out += grouped("eq:u0_bound_lyap", L4, "2‖w‖‖w_x‖ ≤ 2V, V = ½∫e^{cx}(w² + w_x²)", d2,
-                   "c ∈ {0.5, 1, 3}; Gauss–Legendre 200/400 nodes", id="eq:u0_bound_lyap:V")
+                   "c ∈ {0.5, 1, 3}; Gauss–Legendre 200/400 nodes", id="eq:u0_bound_lyap:V",
+                   evaluated="printed", role="proof step", hypotheses="w smooth with w(1) = 0 (the target boundary condition), any c > 0: satisfied")
     for cl in out:
         object.__setattr__(cl, "plants", "seeded states with w(1) = 0")
     return out

@@ -26,6 +26,8 @@ from . import PAPER_PLANT, Claim, Decision, cite, decide_le, grouped
 from ._common import bounds_of, cases, point_kernel
 
 LEMMA = cite("lemma_k_knu")
+HYP = ("β ∈ C¹ with |β|, |β_ν|, |β_x|, |β_xν| ≤ B̆ on [0,1]×[-B_ν,B_ν], B̆ = the plant's own sups (estimate_bounds); "
+       "samples x ∈ [0,1], ν ∈ [-B_ν,B_ν]: satisfied")
 
 
 def _bounds(B, Bnu, Bx, Bxnu, x):
@@ -78,8 +80,9 @@ def check(quick: bool = False) -> list[Claim]:
             note += ("; at x = 0 the claim is the hypothesis itself (k(0) = -β(0), k_ν(0) = -β_ν(0)): where "
                      "B̆ is attained at x = 0 (k_ν on the paper plant at ν = 0) the two sides agree to rounding, "
                      "which no numerical check can decide")
-        out += grouped(label, LEMMA, stmt, decs, note, data=figs.get(q))
+        out += grouped(label, LEMMA, stmt, decs, note, data=figs.get(q), evaluated="printed",
+                       role="proof step" if label == "eq:kn_x_upper" else "conclusion", hypotheses=HYP)
     out += grouped("eq:l_def_exact_k", LEMMA, "l = -β (l = k + k∗l is solved by -β, from eq:kernel)", ident,
                    "identity: measured = |l + β|, verdict holds when ≤ the error estimate; tightness = "
-                   "max |l + β| / error (≤ 1)")
+                   "max |l + β| / error (≤ 1)", evaluated="re-derived", role="conclusion", hypotheses=HYP)
     return out

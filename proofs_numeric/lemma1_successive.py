@@ -20,6 +20,7 @@ from workbench.verdict import Verdict
 
 from . import Claim, Decision, cite, decide_le, grouped
 from ._common import cases
+from .lemma1_kernel_bounds import HYP
 
 LEMMA = cite("lemma_k_knu")
 
@@ -81,7 +82,9 @@ def check(quick: bool = False) -> list[Claim]:
         sums.append((d, {"plant": case.name, "residual": res, "tail_bound": tail}, ks.size))
     out = grouped("eq:delta_kn_bound", LEMMA, "|Δkⁿ(x,ν)| ≤ β̄_ν^{n+1} xⁿ/n!  (n = 1..N)", decs,
                   f"N = {N}, {nnu} ν per plant, direct trapezoid sums on n={n},{2 * n},{4 * n} + Richardson; "
-                  "x ∈ [1/8, 1] (n ≤ 8), [1/4, 1] (n > 8): both sides vanish like xⁿ at 0")
+                  "x ∈ [1/8, 1] (n ≤ 8), [1/4, 1] (n > 8): both sides vanish like xⁿ at 0",
+                  evaluated="printed", role="proof step", hypotheses=HYP)
     out += grouped("eq:k_sum", LEMMA, "k = Σₙ Δkⁿ (partial sum to N vs the solver, same grid)", sums,
-                   "identity up to the tail Σ_{m>N} β̄^{m+1}/m! + 1e-10·max|k| (rounding); tightness = residual/allowance")
+                   "identity up to the tail Σ_{m>N} β̄^{m+1}/m! + 1e-10·max|k| (rounding); tightness = residual/allowance",
+                   evaluated="printed", role="proof step", hypotheses=HYP)
     return out

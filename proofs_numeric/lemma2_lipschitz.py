@@ -63,4 +63,5 @@ def check(quick: bool = False) -> list[Claim]:
             total += 1
     return grouped("eq:K_Lipschitz", LEMMA, "‖k₁ - k₂‖_∞ ≤ e^{3B} ‖β₁ - β₂‖_∞ (ratios on pairs)", decs,
                    f"{per_case} pairs per plant (self-perturbations of relative size 1e-6…1 and cross-family), "
-                   f"grids n={n},{2 * n}; measured = ‖Δk‖/‖Δβ‖, bound = e^{{3B}}")
+                   f"grids n={n},{2 * n}; measured = ‖Δk‖/‖Δβ‖, bound = e^{{3B}}", evaluated="printed", role="conclusion",
+                   hypotheses="β₁, β₂ bounded by B (the larger sup of the pair) at a common ν ∈ [-B_ν,B_ν]: satisfied")

@@ -91,19 +91,25 @@ def check(quick: bool = False) -> list[Claim]:
             d = decide_ball(float(np.abs(pk.values[q])[idx]), float(pk.errors[q][idx]), C.ball(name))
             decs.append((d, {"plant": case.name, "x": float(pk.x[idx[1]]), "nu": float(nus[idx[0]])}, a.size))
     out = grouped("eq:lhat_bound", L3, "|l̂| ≤ (B_β + (1+B_β)ε) e^{(1+B_β)εx}, k̂ = k + k̃, ‖k̃‖ ≤ ε", bound_decs,
-                  f"ε ∈ {EPSILONS}, one seeded k̃ each; {nnu} ν; trapezoid n={n},{2 * n} + Richardson")
+                  f"ε ∈ {EPSILONS}, one seeded k̃ each; {nnu} ν; trapezoid n={n},{2 * n} + Richardson",
+                  evaluated="printed", role="conclusion", hypotheses="k̂ = k + k̃ with ‖k̃‖_∞ ≤ ε (seeded k̃ of sup exactly ε), ν ∈ [-B_ν,B_ν], B_β = the plant's sup: satisfied")
     out += grouped("eq:lhat_ppty", L3, "u = w + l̂∗w for w = u - k̂∗u (identity; O(h²) on the grid)", ident_decs,
                    "4 seeded states per ν; holds when residual(2n) ≤ 0.35·residual(n) + 1e-12 (second-order "
-                   "convergence to 0); tightness = residual(2n) / that allowance")
+                   "convergence to 0); tightness = residual(2n) / that allowance",
+                   evaluated="printed", role="conclusion", hypotheses="k̂ = k + k̃ with ‖k̃‖_∞ ≤ ε (seeded k̃ of sup exactly ε), ν ∈ [-B_ν,B_ν], B_β = the plant's sup: satisfied")
     out += grouped("eq:regular_lbar_def", L7, "|l| ≤ l̄ = k̄e^{k̄}, k̄ = B_βe^{B_β}", l_decs,
-                   "exact l = -β measured; bound from the constants engine (printed gain-only, Arb)")
+                   "exact l = -β measured; bound from the constants engine (printed gain-only, Arb)",
+                   evaluated="printed", role="conclusion", hypotheses="the exact kernels k, l of a plant with |β|, |β_ν| ≤ B̆ (its own sups), ν ∈ [-B_ν,B_ν]: satisfied")
     out += grouped("eq:regular_lbar_nu_def", L7, "|l_ν| ≤ l̄_ν = k̄_ν(1+l̄)e^{k̄}", lnu_decs,
-                   "exact l_ν = -β_ν measured; bound from the constants engine (printed gain-only, Arb)")
+                   "exact l_ν = -β_ν measured; bound from the constants engine (printed gain-only, Arb)",
+                   evaluated="printed", role="conclusion", hypotheses="the exact kernels k, l of a plant with |β|, |β_ν| ≤ B̆ (its own sups), ν ∈ [-B_ν,B_ν]: satisfied")
     out += grouped("eq:regular_lbar_def", L7, "|l̂| ≤ (k̄+ε)e^{k̄+ε} for k̂ = k + k̃ (Lemma 7 applied to k̂)",
-                   [h[0] for h in hat7], "ε ∈ {1e-3, 0.1, 1}; bound in Arb", id="eq:regular_lbar_def:khat")
+                   [h[0] for h in hat7], "ε ∈ {1e-3, 0.1, 1}; bound in Arb", id="eq:regular_lbar_def:khat",
+                   evaluated="re-derived", role="proof step", hypotheses="k̂ = k + k̃ with ‖k̃‖_∞ ≤ ε (seeded k̃ of sup exactly ε), ν ∈ [-B_ν,B_ν], B_β = the plant's sup: satisfied")
     out += grouped("eq:regular_lbar_nu_def", L7, "|l̂_ν| ≤ (k̄_ν+ε)(1 + (k̄+ε)e^{k̄+ε})e^{k̄+ε} for k̂ = k + k̃",
                    [h[1] for h in hat7], "ε ∈ {1e-3, 0.1, 1}; l̂_ν from its linear Volterra equation (n, 2n); "
-                   "bound in Arb", id="eq:regular_lbar_nu_def:khat")
+                   "bound in Arb", id="eq:regular_lbar_nu_def:khat",
+                   evaluated="re-derived", role="proof step", hypotheses="k̂ = k + k̃ with ‖k̃‖_∞ ≤ ε (seeded k̃ of sup exactly ε), ν ∈ [-B_ν,B_ν], B_β = the plant's sup: satisfied")
     return out
 
 

@@ -41,6 +41,9 @@ from ._norms import ratios, state_ratios
 
 L6 = cite("lemma:equiv_norm_target_base")
 L10 = cite("lemma:equiv_norm_target_base_pbc")
+HYP_FULL = ("|u(0)| ≤ B_ν (every state has w(0) = u(0) = ν on a grid of [-B_ν,B_ν]), ‖k̃‖_∞, ‖k̃_x‖_∞ ≤ ε = 1 "
+            "(δ, ρ taken at ε = 1 as the proof does), w(1) = 0 for ρ: satisfied")
+HYP_PBC = ("|u(0)| ≤ B_ν (every state has w(0) = u(0) = ν on a grid of [-B_ν,B_ν]), exact kernels k, l: satisfied")
 
 
 def _states(rng, N, nu, count, w1_zero):
@@ -139,14 +142,19 @@ def check(quick: bool = False) -> list[Claim]:
     out = []
     for lab, decs in groups.items():
         lemma, stmt = stmts[lab]
-        out += grouped(lab, lemma, stmt, decs, note, id=lab + ":printed")
+        out += grouped(lab, lemma, stmt, decs, note, id=lab + ":printed", evaluated="printed", role="conclusion",
+                       hypotheses=HYP_PBC if lab.endswith("_pbc") else HYP_FULL)
     out += grouped("eq:omega_norm_bound_pbc", L10, "Ω(u) ≤ (6 + 8l̄²) Ψ(w) with the exact l̄ = sup|l| = B_β "
                    "(printed formula, sharpest l̄)", extra["printed_sharp"],
-                   "erratum check: the printed ρ needs no l̄_x; " + note, id="eq:omega_norm_bound_pbc:printed-sharp-lbar")
+                   "erratum check: the printed ρ needs no l̄_x; " + note, id="eq:omega_norm_bound_pbc:printed-sharp-lbar",
+                   evaluated="re-derived", role="conclusion", hypotheses=HYP_PBC)
     out += grouped("eq:omega_norm_bound_pbc", L10, "Ω(u) ≤ (3 + 3l̄²) Ψ(w), l̄ = B_β (derived: u_x = w_x + l(x)w(0) "
-                   "+ l∗w_x)", extra["derived"], "derivation in the module docstring; " + note,
-                   id="eq:omega_norm_bound_pbc:derived")
+                   "+ l∗w_x)", extra["derived"], "derivation in the module docstring; the paper's own route (\"adapt the proof "
+                   "of Lemma 6\") goes through l̄_x, which Lemma 10 defines and never uses: the printed ρ stands, but "
+                   "the printed proof does not show it; this re-derivation does. " + note,
+                   id="eq:omega_norm_bound_pbc:derived", evaluated="re-derived", role="proof step", hypotheses=HYP_PBC)
     out += grouped("eq:omega_norm_bound_pbc", L10, "Ω(u) ≤ (6 + 4l̄² + 4l̄_x²) Ψ(w), l̄ = B_β (the former "
                    "`corrected` ρ: valid, only looser)", extra["former_corrected"], note,
-                   id="eq:omega_norm_bound_pbc:former-corrected")
+                   id="eq:omega_norm_bound_pbc:former-corrected", evaluated="re-derived", role="conclusion",
+                   hypotheses=HYP_PBC)
     return out
