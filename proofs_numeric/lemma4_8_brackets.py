@@ -34,6 +34,19 @@ Measured = the subtracted terms ("used"), bound = what the bracket may lose ("al
 1/8, c/2 or c/16); tightness = used/allowed.  Objects: the seeded plants' B̆ and two abstract
 bound vectors (the brackets depend only on c, B̆, B_ν), e.g. B̆ = (0.1, 0.1, 0.1, 0.1), B_ν = 100,
 where R₀ = R₂ and the printed gain-only ε* does not make the re-derived w_x(0)² bracket ≥ 0.
+
+What a failure there means.  Every point checked satisfies the lemmas' hypotheses (c > 0 for
+Lemma 4, c ≥ 1 for Lemma 8; V ≤ R₀, ε ∈ (0, ε*) at the given B̆, B_ν), and every bracket is
+a *step of the proof*: a negative bracket says the printed choice of ε* (or R₀) does not make
+the proof go through at that point, not that V(t) ≤ V(0)e^{-ct/2} fails (no trajectory is
+involved).  Such claims are reported as "step fails", never as "violated".
+
+For the w_x(0)² bracket of Lemma 8 the module also gives, per object (:func:`wx0_diagnostics`):
+the printed bracket and each of the two corrections alone at V = R₀, ε → ε* (the Γ̄₁² dropped
+in eq:I21_bound_pbc; the ε² misplaced onto the Ω̄² term in eq:V2_dot_pbc_bound), the ε and V
+below which the re-derived bracket still holds, and the repaired ε* = min(ε*, ε_w) with ε_w the
+largest ε for which it holds at V = R₀ (:func:`repaired_eps_star`, in Arb: the constants leave
+double range on the paper's plant).
 """
 
 from __future__ import annotations
@@ -48,6 +61,8 @@ from workbench.verdict import Verdict
 
 L4 = cite("lemma:V_bound")
 L8 = cite("lemma:lyap_loc_estimate_pbc")
+L4_HYP = "Lemma 4: c > 0, V ≤ R₀, ε ∈ (0, ε*), β-bounds B̆ on [-B_ν, B_ν] (those of the object)"
+L8_HYP = "Lemma 8: c ≥ 1, V ≤ R₀, ε ∈ (0, ε*), β-bounds B̆ on [-B_ν, B_ν] (those of the object)"
 V_FRACTIONS = (0, 1, 2, 3, 4)  # quarters of R₀
 EPS_FRACTIONS = ("0.001", "0.5", "0.9", "open")
 
@@ -83,6 +98,54 @@ def _gain(C, c, derived: bool):
     else:
         out["eq:wx0_pbc_final_bound"] = (c / 16, lambda V, e: 2 * ec * e**2 * V * (2 + Om**2))
         out["eq:V2_pbc_final_bound"] = (c / 2, lambda V, e: 4 * ec * (e**2 * G**2 + 2 * V * (knu**2 + Om**2)))
+    return out
+
+
+def wx0_corrected(C, c):
+    """The re-derived w_x(0)² bracket of Lemma 8, ``slack(V, ε) = c/16 - e^c V(4ε²Γ̄₁² + 2Ω̄²)``
+    (Arb; ≥ 0 is what the proof needs)."""
+    Om, G1 = C["Omega_bar"], C["Gamma1_bar"]
+    ec = c.exp()
+    return lambda V, e: c / 16 - ec * V * (4 * e**2 * G1**2 + 2 * Om**2)
+
+
+def repaired_eps_star(C, c):
+    """``(ε_w, ε*_rep)`` at V = R₀, in Arb: ε_w = √[(c/16 - 2e^cΩ̄²R₀)/(4e^cΓ̄₁²R₀)], the largest ε
+    for which the re-derived w_x(0)² bracket holds at V = R₀ (None if c/16 ≤ 2e^cΩ̄²R₀: then no
+    ε > 0 does, and R₀ itself must shrink), and ε*_rep = min(ε*, ε_w), the ε* repaired for
+    this bracket (the other brackets decrease in ε, so they still hold at it).  Both are
+    returned as exact numbers just below the true value (lower end of the ball × (1 - 2⁻⁶⁰)),
+    so that the bracket is ≥ 0 *at* them, not only in the limit."""
+    Om, G1, R0, es = C["Omega_bar"], C["Gamma1_bar"], C["R0"], C["eps_star"]
+    ec = c.exp()
+    num = c / 16 - 2 * ec * Om**2 * R0
+    if not num > 0:
+        return None, None
+    ew = (num / (4 * ec * G1**2 * R0)).sqrt()
+    ew = ew.lower() * (1 - flint.arb(2) ** -60)
+    rep = ew if ew < es.lower() else es.lower() * (1 - flint.arb(2) ** -60)
+    return ew, rep
+
+
+def wx0_diagnostics(C, c) -> dict:
+    """The numbers behind the w_x(0)² finding of Lemma 8 at one object (see module docstring);
+    slacks at V = R₀, ε = ε* (the closed corner; the bracket is continuous)."""
+    Om, G1, R0, es = C["Omega_bar"], C["Gamma1_bar"], C["R0"], C["eps_star"]
+    ec = c.exp()
+    V, e = R0, es
+    out = {
+        "slack_printed": (c / 16 - 2 * ec * e**2 * V * (2 + Om**2)).str(5),
+        "slack_rederived": wx0_corrected(C, c)(V, e).str(5),
+        "slack_Gamma1_only": (c / 16 - ec * V * (4 * e**2 * G1**2 + 2 * e**2 * Om**2)).str(5),
+        "slack_eps2_placement_only": (c / 16 - ec * V * (4 * e**2 + 2 * Om**2)).str(5),
+        # the re-derived bracket at ε → ε* holds for V below this (it decreases in V)
+        "V_max_over_R0": float(((c / 16) / (ec * (4 * e**2 * G1**2 + 2 * Om**2)) / R0).mid()),
+    }
+    ew, rep = repaired_eps_star(C, c)
+    out["eps_w_over_eps_star"] = float((ew / es).mid()) if ew is not None else None
+    out["repaired_eps_star"] = rep.str(15, radius=False) if rep is not None else None
+    out["log10_repaired_eps_star"] = log10_of(rep) if rep is not None else None
+    out["repair_needed"] = bool(rep is not None and rep < es.lower())
     return out
 
 
@@ -156,6 +219,8 @@ def check(quick: bool = False) -> list[Claim]:
                         if key not in groups:
                             order.append(key)
                         where = {"plant": name, "c": cval, "constants": f"{approach} {variant}"}
+                        if label == "eq:wx0_pbc_final_bound" and derived and variant == "printed":
+                            where.update(wx0_diagnostics(C, c))
                         groups.setdefault(key, []).append(_decide(allowed, fn, C["R0"], C["eps_star"], where))
     out = []
     for key in order:
@@ -163,8 +228,14 @@ def check(quick: bool = False) -> list[Claim]:
         lemma = L4 if approach == "full-kernel" else L8
         stmt = (f"bracket of {label} has the needed sign ∀ V ∈ [0,R₀], ε ∈ (0,ε*) at the {variant} constants"
                 + (f" ({tag})" if tag else ""))
+        evaluated = "corrected" if variant == "corrected" else ("re-derived" if "re-derived" in tag else "printed")
+        hyp = ((L4_HYP if approach == "full-kernel" else L8_HYP)
+               + f"; c ∈ {{{', '.join(f'{x:g}' for x in cs)}}}: satisfied at every grid point")
         out += grouped(label, lemma, stmt, groups[key],
                        "Arb at 256 bits; measured = subtracted terms, bound = what the bracket may lose; "
-                       "grid V/R₀ ∈ {0,¼,½,¾,1} × ε/ε* ∈ {1e-3,½,0.9,1-2⁻³⁰} (brackets are monotone)",
-                       id=f"{label}:{approach}:{variant}" + (":derived" if "re-derived" in tag else ""))
+                       "grid V/R₀ ∈ {0,¼,½,¾,1} × ε/ε* ∈ {1e-3,½,0.9,1-2⁻³⁰} (brackets are monotone); a bracket "
+                       "is a proof step: a negative one means the proof's choice of ε* / R₀ does not go through "
+                       "there, not that the lemma's conclusion fails",
+                       id=f"{label}:{approach}:{variant}" + (":derived" if "re-derived" in tag else ""),
+                       evaluated=evaluated, role="proof step", hypotheses=hyp)
     return out
