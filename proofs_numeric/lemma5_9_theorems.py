@@ -85,7 +85,10 @@ def _norms(u, plant, x, pert):
 
 
 def _run(plant, shapes, n, T, gain_only, pert, eps_pair, target_omega):
+    """Closed-loop runs from the target states ``shapes`` scaled to Ω(u₀) = ``target_omega``
+    (a number, or one per shape); returns per shape (t, norms) over the finite records."""
     x = np.arange(n + 1) / n
+    targets = np.broadcast_to(np.asarray(target_omega, float), (len(shapes),))
     h = 1.0 / n
     w0 = np.array([np.interp(x, np.linspace(0, 1, s.size), s) for s in shapes])
     u0 = np.empty_like(w0)
@@ -98,7 +101,7 @@ def _run(plant, shapes, n, T, gain_only, pert, eps_pair, target_omega):
             k = _kernel_rows(plant, np.array([nu]), x, pert)[0]
             u = np.linalg.solve(np.eye(x.size) - _conv_matrix(k, h), s * w0[r])
             om = float(_norms(u[None, :], plant, x, pert)[5][0])
-            s *= math.sqrt(target_omega / om)
+            s *= math.sqrt(targets[r] / om)
         u0[r] = u
     ctrl = make("gs-exact") if gain_only else make("gs-operator", predict=_khat_fn(*eps_pair), grid_x=x)
     res = simulate(plant, ctrl, u0, scheme="accurate", n=n, T=T, record_state=True, record_every=max(1, n // 20),
@@ -155,6 +158,15 @@ def check(quick: bool = False) -> list[Claim]:
             pert = (lambda x: 0.0 * x) if gain_only else (lambda x, e=eps, o=om_, p=ph: e * np.cos(o * x + p) / max(1.0, o))
             log_om0 = cst.Omega0.log10
             target = 0.5 * 10.0**log_om0 if log_om0 > -290 else 1e-200
+            # the hypotheses, per case: Ω(u₀) ≤ Ω₀ (so V(0) ≤ R₀, Ψ(w₀) ≤ Ψ₀ through the chain) and
+            # ‖k̂ - k‖ < ε*, where k̂ carries the kernel solver's own error besides the ε*/2·k̃
+            kerr = _kernel_error(case.plant, case.B_nu, 2 * n)  # the 2n run gives the measured values
+            eps_star = float(cst.eps_star.value) if cst.eps_star.log10 > -300 else 0.0
+            why = []
+            if log_om0 <= -290:
+                why.append(f"Ω(u₀) = 1e-200 > Ω₀ = 10^{log_om0:.0f} (below double range; the loop is homogeneous there)")
+            if not eps + kerr < eps_star:
+                why.append(f"‖k̂ - k‖ ≈ {eps + kerr:.1e} (ε*/2 + solver error) ≥ ε* = 10^{cst.eps_star.log10:.1f}")
             runs = {m: _run(case.plant, shapes, m, T, gain_only, pert, (eps, om_, ph), target) for m in (n, 2 * n)}
             logM = cst.M.log10
             for r in range(len(shapes)):
@@ -169,7 +181,9 @@ def check(quick: bool = False) -> list[Claim]:
                     keep = tt > 0
                     meas, err = b[keep], np.abs(a[keep] - b[keep]) + 1e-12 * np.abs(b[keep])
                     where = {"plant": case.name, "state": r, "Omega_u0": float(N2[5][0]),
-                             "log10_Omega0": log_om0, "eps": eps}
+                             "log10_Omega0": log_om0, "eps": eps, "kernel_error": kerr}
+                    if why:
+                        where["outside_because"] = "; ".join(why)
                     if kind == "Om":
                         # Ω(u(t)) ≤ M Ω(u₀)e^{-ct/2}: compare log10 of the ratio with log10 M
                         lm = np.log10(np.maximum(meas, 1e-300))
@@ -185,8 +199,10 @@ def check(quick: bool = False) -> list[Claim]:
                         where["t"] = float(tt[keep][d.index[0]])
                         decs[kind].append((d, where, int(keep.sum())))
             if case.name == cases(quick)[0].name:
-                findings["T5" if gain_only else "T3"].append(_outside(case, cst, shapes, n, T, gain_only, pert,
-                                                                      (eps, om_, ph)))
+                # the decay bound far outside Ω₀: the first seeded state and four more (own seed)
+                more = _w0_shapes(np.linspace(0, 1, 401), np.random.default_rng(SEED + 10), 4)
+                findings["T5" if gain_only else "T3"].append(_outside(case, cst, np.vstack([shapes[:1], more]), n, T,
+                                                                      gain_only, pert, (eps, om_, ph), quick))
     out = []
     note = (f"accurate scheme n={n},{2 * n}, T={T}, c={C:g}; ICs: seeded target states scaled to Ω(u₀) = Ω₀/2 "
             "(or 1e-200 where Ω₀ is below double range; homogeneous there)")
@@ -199,9 +215,15 @@ def check(quick: bool = False) -> list[Claim]:
         "T5": ("theorem:loc_stability_base_exact_k", "eq:omega_def_pbc",
                "Ω(u(t)) ≤ M Ω(u₀) e^{-ct/2} for Ω(u₀) ≤ Ω₀ (printed M)"),
     }
+    hyp = {"V4": "V(0) ≤ R₀, ε ∈ (0, ε*)", "L5": "Ψ(w₀) ≤ Ψ₀, ε ∈ (0, ε*)", "V8": "V(0) ≤ R₀, ε ∈ (0, ε*), c ≥ 1",
+           "L9": "Ψ(w₀) ≤ Ψ₀, ε ∈ (0, ε*), c ≥ 1", "T3": "Ω(u₀) ≤ Ω₀, ε ∈ (0, ε*)", "T5": "Ω(u₀) ≤ Ω₀, ε ∈ (0, ε*)"}
     for key, (lab, eq, stmt) in spec.items():
         if decs[key]:
-            out += grouped(eq, cite(lab), stmt, decs[key], note, id=f"{lab}:trajectories")
+            out += grouped(eq, cite(lab), stmt, decs[key], note, id=f"{lab}:trajectories", evaluated="printed",
+                           role="conclusion",
+                           hypotheses=hyp[key] + " (ICs at Ω(u₀) = Ω₀/2; ε = ‖k̂ - k‖ = ε*/2 + the kernel "
+                           "solver's error, estimated as max|k_n - k_4n| on ν ∈ {-B_ν, 0, B_ν}; k_ν's error is "
+                           "not estimated)")
     for key, rows in findings.items():
         for f in rows:
             if f is not None:
@@ -209,36 +231,110 @@ def check(quick: bool = False) -> list[Claim]:
     return out
 
 
-def _outside(case, cst, shapes, n, T, gain_only, pert, eps_pair) -> Claim | None:
-    """How far outside Ω₀ the theorem's inequality holds on [0, T] (a finding)."""
+def _kernel_error(plant, B_nu, n) -> float:
+    """max |k_n - k_4n| on the n-grid at ν ∈ {-B_ν, 0, B_ν}: the simulator's kernel error (it
+    solves eq:kernel on its own grid of n + 1 points)."""
+    err = 0.0
+    for nu in (-B_nu, 0.0, B_nu):
+        k = {m: kernels.kernel_from_samples(plant.beta(np.arange(m + 1) / m, nu), 1.0 / m) for m in (n, 4 * n)}
+        err = max(err, float(np.max(np.abs(k[n] - k[4 * n][::4]))))
+    return err
+
+
+# Ω(u₀) levels of the sweep outside Ω₀ (those above Ω₀ are used), then a bisection per shape
+LEVELS = [10.0**e for e in (-200, -100, -40, -20, -10, -6, -3)] + [0.01, 0.1, 0.3, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0,
+                                                                   64.0, 128.0, 256.0]
+BISECT = 7  # steps on log Ω(u₀) between the last converging and the first non-converging level (factor 2^(1/128))
+
+
+def _outcome(res, T):
+    """(log10 M', converged, max_t |u(0,t)|) of one run: M' = max_{t>0} Ω(u(t))e^{ct/2}/Ω(u₀)."""
+    t, N = res
+    if t.size < 2:
+        return math.inf, False, math.inf
+    ratio = _ratios(t, N, "Om")[1:]
+    converged = bool(N[5][-1] <= 1e-6 * N[5][0]) and t[-1] >= T - 1e-9
+    lm = float(np.log10(np.max(ratio))) if np.all(np.isfinite(ratio)) else math.inf
+    return lm, converged, float(np.sqrt(np.max(N[0])))
+
+
+def _outside(case, cst, shapes, n, T, gain_only, pert, eps_pair, quick=False) -> Claim:
+    """The decay bound Ω(u(t)) ≤ MΩ(u₀)e^{-ct/2} far outside Ω₀, on several initial shapes (a finding).
+
+    Per shape: the sweep over :data:`LEVELS`, then a bisection on log Ω(u₀) for the largest
+    level whose run converges by T.  Reports the spread of that threshold over the shapes and
+    the largest M' of any converging run (to compare with M)."""
     logM, log_om0 = cst.M.log10, cst.Omega0.log10
-    levels = [10.0**e for e in (-200, -100, -40, -20, -10, -6, -3)] + [0.01, 0.1, 0.3, 1.0, 2.0, 4.0, 8.0, 16.0]
-    levels = [v for v in levels if math.log10(v) > log_om0]
-    rows = []
+    levels = [v for v in LEVELS if math.log10(v) > log_om0]
     T = 3 * T  # long enough for the slow trajectories near the region of attraction to settle
+    S = len(shapes)
+    runs = {s: [] for s in range(S)}  # per shape: (Ω(u₀), log10 M', converged, max|u(0,t)|)
     for om in levels:
-        res = _run(case.plant, shapes[:1], n, T, gain_only, pert, eps_pair, om)[0]
-        t, N = res
-        if t.size < 2:
-            rows.append((om, math.inf, False))
-            continue
-        ratio = _ratios(t, N, "Om")[1:]
-        converged = bool(N[5][-1] <= 1e-6 * N[5][0]) and t[-1] >= T - 1e-9
-        rows.append((om, float(np.log10(np.max(ratio))) if np.all(np.isfinite(ratio)) else math.inf, converged))
-    holds = [r for r in rows if r[1] <= logM and r[2]]
-    fails = [r for r in rows if not (r[1] <= logM and r[2])]
-    largest = max((r[0] for r in holds), default=None)
-    smallest_fail = min((r[0] for r in fails), default=None)
+        for s, res in enumerate(_run(case.plant, shapes, n, T, gain_only, pert, eps_pair, om)):
+            runs[s].append((om, *_outcome(res, T)))
+    lo, hi = np.full(S, np.nan), np.full(S, np.nan)
+    for s in range(S):
+        first_bad = next((i for i, r in enumerate(runs[s]) if not r[2]), None)
+        if first_bad is not None and first_bad > 0:
+            lo[s], hi[s] = runs[s][first_bad - 1][0], runs[s][first_bad][0]
+    todo = np.isfinite(lo)
+    for _ in range(BISECT if todo.any() else 0):
+        mid = np.where(todo, np.sqrt(lo * hi), 1.0)
+        idx = np.flatnonzero(todo)
+        res = _run(case.plant, shapes[idx], n, T, gain_only, pert, eps_pair, mid[idx])
+        for s, r in zip(idx, res):
+            o = _outcome(r, T)
+            runs[s].append((float(mid[s]), *o))
+            if o[1]:
+                lo[s] = mid[s]
+            else:
+                hi[s] = mid[s]
+    thresholds, censored = [], []
+    for s in range(S):
+        conv = [r for r in runs[s] if r[2]]
+        best = max((r[0] for r in conv), default=None)
+        thresholds.append(best)
+        censored.append(all(r[2] for r in runs[s]))  # converged at every level: the threshold is ≥ the top one
+    conv_all = [(s, r) for s in range(S) for r in runs[s] if r[2]]
+    fail_all = [(s, r) for s in range(S) for r in runs[s] if not r[2]]
+    worst_conv = max(conv_all, key=lambda x: x[1][1]) if conv_all else None
+    dec = [math.log10(v) - log_om0 for v in thresholds if v is not None]
     lab = "theorem:loc_stability_base_exact_k" if gain_only else "theorem:loc_stability_base"
-    where = {"plant": case.name, "log10_Omega0": log_om0, "log10_M": logM,
-             "largest_Omega_u0_holding": largest, "decades_above_Omega0": (math.log10(largest) - log_om0) if largest else None,
-             "smallest_Omega_u0_failing": smallest_fail,
-             "log10_effective_M": {f"{r[0]:.3g}": round(r[1], 3) for r in rows}}
+    B_nu = case.B_nu
+    where = {"plant": case.name, "shapes": S, "T": T, "log10_Omega0": log_om0, "log10_M": logM,
+             "log10_Omega_u0_threshold_per_shape": [(">=" if cz else "") + f"{math.log10(v):.3f}" if v else None
+                                                    for v, cz in zip(thresholds, censored)],
+             "decades_above_Omega0_min": min(dec) if dec else None,
+             "decades_above_Omega0_max": max(dec) if dec else None,
+             "decades_spread": (max(dec) - min(dec)) if dec else None,
+             "max_log10_effective_M_converging": worst_conv[1][1] if worst_conv else None,
+             "at_Omega_u0": worst_conv[1][0] if worst_conv else None, "at_shape": worst_conv[0] if worst_conv else None,
+             "log10_M_margin": (logM - worst_conv[1][1]) if worst_conv else None,
+             "u0_at_threshold_over_B_nu": None,
+             "smallest_Omega_u0_not_converging": min((r[0] for _, r in fail_all), default=None),
+             "log10_effective_M_shape0": {f"{r[0]:.3g}": round(r[1], 3) for r in runs[0][:len(levels)]}}
+    # |u(0,t)| at the threshold run of shape 0 against B_ν: the other hypothesis of Lemma 10
+    thr0 = [r for r in runs[0] if r[2] and r[0] == thresholds[0]]
+    if thr0:
+        where["u0_at_threshold_over_B_nu"] = thr0[0][3] / B_nu
+    # every level tried is above Ω₀; a run "holds" when it converges by T (then M' ≤ M, as M' never
+    # comes near M) — a run that does not converge breaks the bound at some finite time beyond T
+    holds_all = not fail_all and all(r[1] <= logM for _, r in conv_all)
+    tight = 10.0 ** (worst_conv[1][1] - logM) if worst_conv and worst_conv[1][1] - logM > -300 else 0.0
+    ctrl = "gs-exact (k̂ = k)" if gain_only else "gs-operator with k̂ = k + (ε*/2)k̃"
+    detail = (f"{S} initial target shapes (the first seeded state and 4 more), each swept over Ω(u₀) ∈ "
+              f"{{{', '.join(f'{v:g}' for v in levels)}}} and bisected ({BISECT} steps) for the largest Ω(u₀) that "
+              f"converges by T = {T:g} (Ω(T) ≤ 1e-6 Ω(u₀)); {ctrl}, accurate scheme n = {n}. A converging run has "
+              "M' = max_t Ω(u(t))e^{ct/2}/Ω(u₀) far below M, so the comparison with M never binds: \"holds\" means "
+              "\"converged by T\", and the decades above Ω₀ measure how conservative Ω₀ is, not the controller's "
+              "robustness (full-kernel and gain-only differ only through Ω₀)")
     return Claim("eq:omega_def_pbc" if gain_only else "eq:u_norm_def", cite(lab),
-                 "finding: Ω(u(t)) ≤ MΩ(u₀)e^{-ct/2} on [0,T] for Ω(u₀) > Ω₀ (outside the hypothesis)",
-                 Verdict.PASS if not fails else Verdict.FAIL,
-                 max(0.0, min(1.0, 10.0 ** (max(r[1] for r in rows) - logM))) if rows else 0.0, where, len(rows),
-                 "a trajectory counts as holding when it converges (Ω(T) ≤ 1e-6 Ω(u₀)) and M' = max_t Ω(u(t))"
-                 "e^{ct/2}/Ω(u₀) ≤ M on [0,T]; a non-converging one breaks the bound at a finite time beyond T",
+                 "finding: Ω(u(t)) ≤ MΩ(u₀)e^{-ct/2} on [0,T] for Ω(u₀) > Ω₀ (outside the hypotheses)",
+                 Verdict.PASS if holds_all else Verdict.FAIL, min(1.0, tight), where,
+                 sum(len(v) for v in runs.values()), detail,
                  plants="paper plant" if case.name == cases(True)[0].name else case.name,
-                 id=f"{lab}:outside-Omega0", finding=True)
+                 id=f"{lab}:outside-Omega0", evaluated="printed", role="conclusion", inside_hypotheses=False,
+                 hypotheses=f"Ω(u₀) ≤ Ω₀ = 10^{log_om0:.2f} (which keeps |u(0,t)| ≤ B_ν = {B_nu:g}) — NOT satisfied: "
+                 "every level tried is above Ω₀" + (
+                     f"; at the threshold of shape 0, max_t |u(0,t)| = {where['u0_at_threshold_over_B_nu']:.3g} B_ν"
+                     if where["u0_at_threshold_over_B_nu"] is not None else ""), cases=S)
