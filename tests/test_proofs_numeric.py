@@ -50,9 +50,123 @@ def test_grouped_separates_the_paper_plant():
     ok = Decision(Verdict.PASS, 0.5, (), 0.5, 0.0, 1.0)
     bad = Decision(Verdict.FAIL, 2.0, (), 2.0, 0.0, 1.0)
     cl = grouped("eq:x", cite("lemma_k_knu"), "s", [(ok, {"plant": proofs_numeric.PAPER_PLANT}, 3),
-                                                    (bad, {"plant": "other"}, 4)])
+                                                    (bad, {"plant": "other"}, 4)],
+                 evaluated="printed", role="conclusion", hypotheses="h")
     assert [c.plants for c in cl][0] == "paper plant" and [c.word for c in cl] == ["holds", "violated"]
-    assert cl[1].worst_at["plant"] == "other" and cl[1].samples == 4
+    assert cl[1].worst_at["plant"] == "other" and cl[1].samples == 4 and cl[1].cases == 1
+
+
+# ----------------------------------------------------------------------------- what was evaluated, where
+def _claim(**kw):
+    base = dict(label="eq:x", lemma=cite("lemma_k_knu"), statement="s", verdict=Verdict.FAIL, tightness=2.0,
+                worst_at={}, samples=1, evaluated="printed", role="conclusion", inside_hypotheses=True,
+                hypotheses="h")
+    base.update(kw)
+    return proofs_numeric.Claim(**base)
+
+
+def test_only_a_conclusion_inside_its_hypotheses_is_violated():
+    assert _claim().word == "violated" and not _claim().finding
+    out = _claim(inside_hypotheses=False)
+    assert out.word == "fails outside hypotheses" and out.finding
+    assert out.to_json()["verdict"] == "fails outside hypotheses" and out.to_json()["inside_hypotheses"] is False
+    step = _claim(role="proof step")
+    assert step.word == "step fails" and not step.finding
+    # a passing claim outside the hypotheses is still flagged as a finding
+    assert _claim(verdict=Verdict.PASS, inside_hypotheses=False).word == "holds"
+    # the overall verdict ignores findings, and names a failing step as such
+    assert proofs_numeric.overall_word([_claim(verdict=Verdict.PASS), out]) == "holds"
+    assert proofs_numeric.overall([_claim(verdict=Verdict.PASS), out]) is Verdict.PASS
+    assert proofs_numeric.overall_word([_claim(verdict=Verdict.PASS), step]) == "step fails"
+    assert proofs_numeric.overall_word([step, _claim()]) == "violated"
+
+
+@pytest.mark.parametrize("bad", [dict(inside_hypotheses=None), dict(inside_hypotheses="yes"), dict(evaluated=""),
+                                 dict(evaluated="guessed"), dict(role="lemma"), dict(hypotheses=" "), dict(cases=0)])
+def test_a_claim_must_say_what_and_where(bad):
+    with pytest.raises((TypeError, ValueError)):
+        _claim(**bad)
+
+
+def test_grouped_splits_cases_outside_the_hypotheses():
+    bad = Decision(Verdict.FAIL, 2.0, (), 2.0, 0.0, 1.0)
+    ok = Decision(Verdict.PASS, 0.5, (), 0.5, 0.0, 1.0)
+    cl = grouped("eq:x", cite("lemma_k_knu"), "s", [(ok, {"plant": "a"}, 1),
+                                                    (bad, {"plant": "b", "outside_because": "Ω(u₀) > Ω₀"}, 1)],
+                 evaluated="printed", role="conclusion", hypotheses="Ω(u₀) ≤ Ω₀")
+    words = {c.id: c.word for c in cl}
+    assert words == {"eq:x@others": "holds", "eq:x@others:outside": "fails outside hypotheses"}
+    out = [c for c in cl if c.finding][0]
+    assert "NOT satisfied here: Ω(u₀) > Ω₀" in out.hypotheses
+
+
+def _abstract_lemma8_constants():
+    from workbench.constants import constants
+
+    name, b, B_nu = lemma4_8_brackets.ABSTRACT[0]
+    assert b == (0.1, 0.1, 0.1, 0.1) and B_nu == 100.0
+    return constants("gain-only", 1.0, b, B_nu, "printed").balls
+
+
+def _paper_formulas_lemma8(mp):
+    """Lemma 8's printed constants at B̆ = (0.1, 0.1, 0.1, 0.1), B_ν = 100, c = 1, typed from the LaTeX
+    (independent of the constants engine)."""
+    B = mp.mpf("0.1")
+    Bnu, c = mp.mpf(100), mp.mpf(1)
+    kb = B * mp.e**B
+    lb = kb * mp.e**kb
+    knu = B * mp.e**B * (1 + B)                          # α = max(B̆) = B
+    lnu = knu * (1 + lb) * mp.e**kb
+    kxnu = B * mp.e**B * (1 + 2 * B) + B**2 * mp.e**B * (B + 1)
+    Om, Ox1, G = knu * (1 + lb), knu * lb + kxnu * (1 + lb), 1 + lb
+    G1 = 1 + lb + lnu + Om * (1 + lb)
+    ec = mp.e**c
+    R1 = c / ec / (32 * Om**2)
+    e1 = mp.e ** (-c / 2) / G * mp.sqrt(c / 2 - 8 * Om**2 * ec * R1)
+    e2 = min(e1, mp.e ** (-c / 2) * mp.sqrt(c / (32 * R1 * (2 + Om**2))))
+    R2 = min(R1, c / ec / (32 * (knu**2 + Ox1**2)))
+    es = min(e2, mp.e ** (-c / 2) / (2 * G) * mp.sqrt(c / 2 - 8 * ec * R2 * (knu**2 + Ox1**2)))
+    R0 = min(R2, Bnu**2 / 8)
+    return dict(c=c, ec=ec, Om=Om, G1=G1, R0=R0, es=es)
+
+
+def test_lemma8_repaired_eps_star_is_the_largest_that_works():
+    from workbench.balls import arb_precision
+
+    with arb_precision(256):
+        C = _abstract_lemma8_constants()
+        c = flint.arb(1)
+        slack = lemma4_8_brackets.wx0_corrected(C, c)
+        ew, rep = lemma4_8_brackets.repaired_eps_star(C, c)
+        assert rep < C["eps_star"]                       # the printed ε* is too large here
+        assert slack(C["R0"], C["eps_star"]) < 0          # ... the re-derived bracket fails at it
+        assert slack(C["R0"], rep) >= 0                   # the repaired ε* makes it ≥ 0 at V = R₀
+        assert slack(C["R0"], rep * (1 + flint.arb("1e-6"))) < 0   # and is the largest that does
+        d = lemma4_8_brackets.wx0_diagnostics(C, c)
+    # independent check: the paper's formulas typed in mpmath, not the constants engine
+    import mpmath
+
+    with mpmath.workdps(50):
+        k = _paper_formulas_lemma8(mpmath)
+        c_, ec, Om, G1, R0, es = (k[n] for n in ("c", "ec", "Om", "G1", "R0", "es"))
+        ew_mp = mpmath.sqrt((c_ / 16 - 2 * ec * Om**2 * R0) / (4 * ec * G1**2 * R0))
+        assert float(d["repaired_eps_star"]) == pytest.approx(float(ew_mp), rel=1e-12)
+        assert d["eps_w_over_eps_star"] == pytest.approx(float(ew_mp / es), rel=1e-12)
+        assert float(c_ / 16 - 2 * ec * es**2 * R0 * (2 + Om**2)) > 0   # the printed bracket holds there
+        assert float(flint.arb(d["slack_printed"].split("+/-")[0].strip("[ ")).mid()) == pytest.approx(
+            float(c_ / 16 - 2 * ec * es**2 * R0 * (2 + Om**2)), abs=1e-5)
+    assert d["repair_needed"] and 0 < d["eps_w_over_eps_star"] < 1 and 0 < d["V_max_over_R0"] < 1
+
+
+def test_lemma8_failure_is_a_step_not_a_violation():
+    claims = {c.id: c for c in lemma4_8_brackets.check(quick=True)}
+    bad = claims["eq:wx0_pbc_final_bound:gain-only:printed:derived@others"]
+    assert bad.word == "step fails" and bad.role == "proof step" and bad.evaluated == "re-derived"
+    assert bad.inside_hypotheses and bad.worst_at["plant"].startswith("abstract B̆ = (0.1, 0.1, 0.1, 0.1)")
+    printed = claims["eq:wx0_pbc_final_bound:gain-only:printed@others"]
+    assert printed.word == "holds" and printed.evaluated == "printed"
+    assert claims["eq:wx0_pbc_final_bound:gain-only:corrected:derived@others"].evaluated == "corrected"
+    assert not any(c.word == "violated" for c in claims.values())
 
 
 def test_numbering_matches_the_latex():
@@ -182,15 +296,26 @@ def test_report_escapes_pipes_and_writes_the_file(tmp_path, monkeypatch):
     assert "\\|k\\|" in md  # |k| inside a cell is escaped
     for line in md.splitlines():
         if line.startswith("| `eq:"):
-            assert line.replace("\\|", "").count("|") == 9, line  # 8 cells
+            assert line.replace("\\|", "").count("|") == 13, line  # 12 cells
     assert "Lemma 4 (lemma:V_bound)" in md
+    # the summary table shows what was evaluated, the role, the cases and the hypotheses flag
+    assert "| id | lemma | evaluated | role | objects | cases | inside hyp. |" in md
 
 
 def test_quick_run_json_is_one_object_and_findings_do_not_count(capsys):
     code = runner.main(["--quick", "--json"])
     out = json.loads(capsys.readouterr().out)
     claims = out["claims"]
-    assert code == {"holds": 0, "violated": 1, "undecided": 2}[out["verdict"]]
+    assert code == {"holds": 0, "violated": 1, "step fails": 1, "undecided": 2}[out["verdict"]]
+    # nothing outside its hypotheses is reported as violated, and every claim says what and where
+    for c in claims:
+        assert c["evaluated"] in proofs_numeric.EVALUATED and c["role"] in proofs_numeric.ROLES and c["hypotheses"]
+        assert c["finding"] is (not c["inside_hypotheses"])
+        if not c["inside_hypotheses"]:
+            assert c["verdict"] in ("holds", "undecided", "fails outside hypotheses"), c["id"]
+    # the decay-bound study runs on at least five initial shapes, outside the hypotheses
+    far = [c for c in claims if c["id"].endswith(":outside-Omega0")]
+    assert len(far) == 2 and all(c["cases"] >= 5 and not c["inside_hypotheses"] for c in far)
     ids = [c["id"] for c in claims]
     assert len(ids) == len(set(ids))
     paper = {c["id"]: c for c in claims if c["plants"] == "paper plant"}

@@ -73,6 +73,12 @@ def _erratum_lines() -> list[str]:
     return [
         "## The disputed gain-only ρ (Lemma 10, `lemma:equiv_norm_target_base_pbc`)",
         "",
+        "What was evaluated: the *printed* ρ = 6 + 8l̄² and the *re-derived* 3 + 3l̄², on states of the paper's plant "
+        "with \\|u(0)\\| ≤ B_ν = 0.1 (inside the lemma's hypothesis). Verdict: the constant stands, but the printed proof "
+        "does not show it. The paper's proof says \"adapt the proof of Lemma 6\", whose route goes through l̄_x "
+        "(Lemma 6's ρ = 7 + 4l̄² + 4l̄_x²); Lemma 10 defines l̄_x and never uses it, and the printed 6 + 4l̄² + 4l̄² does not "
+        "follow from that route. The derivation below does give it.",
+        "",
         "Differentiating u = w + ∫₀ˣ l(s) w(x−s) ds gives u_x = w_x + l(x) w(0) + ∫₀ˣ l(x−y) w_x(y) dy. The gain-only "
         "Ψ(w) = w(0)² + ‖w‖² + ‖w_x‖² contains w(0)², so with \\|l\\| ≤ l̄, Cauchy–Schwarz and (a+b+c)² ≤ 3(a²+b²+c²): "
         "‖u‖² ≤ 2(1+l̄²)‖w‖², ‖u_x‖² ≤ 3‖w_x‖² + 3l̄²w(0)² + 3l̄²‖w_x‖², u(0) = w(0), hence **Ω(u) ≤ (3 + 3l̄²) Ψ(w)**. "
@@ -91,46 +97,114 @@ def _erratum_lines() -> list[str]:
     ]
 
 
+def _lemma8_lines(claims) -> list[str]:
+    """Lemma 8's w_x(0)² bracket: printed vs re-derived, at the worst point, with the repaired ε*."""
+    rows = [c for c in claims if c.id.startswith("eq:wx0_pbc_final_bound:gain-only:printed:derived@")]
+    if not rows:
+        return []
+    L = ["## Lemma 8 (`lemma:lyap_loc_estimate_pbc`): the w_x(0)² bracket", "",
+         "What was evaluated: the bracket of eq:wx0_pbc_final_bound *as printed*, c/16 − 2e^c ε² V(2 + Ω̄²), and the "
+         "bracket *re-derived* from the paper's own bound on |w_x(1)|, c/16 − e^c V(4ε²Γ̄₁² + 2Ω̄²) (two corrections: "
+         "the Γ̄₁² dropped in eq:I21_bound_pbc, and the ε² misplaced onto the Ω̄² term in eq:V2_dot_pbc_bound), both at "
+         "the *printed* constants R₀, ε*, at V = R₀ and ε → ε* (the worst corner; both brackets decrease in V and ε). "
+         "Every point satisfies the lemma's hypotheses (c = 1 ≥ 1, V ≤ R₀, ε < ε*). A bracket is a step of the proof: a "
+         "negative one means the printed choice of ε₂ does not make the proof go through there, not that the lemma's "
+         "conclusion V(t) ≤ V(0)e^{−ct/2} fails — it is a gap, not a counterexample. The repaired ε* is the largest ε for "
+         "which the re-derived bracket holds at V = R₀ (then for all V ≤ R₀), min(ε*, √[(c/16 − 2e^cΩ̄²R₀)/(4e^cΓ̄₁²R₀)]), "
+         "computed in Arb (the constants leave double range on the paper's plant).", "",
+         "| point | printed bracket | re-derived | Γ̄₁² correction only | ε² placement only | holds for ε/ε* ≤ | "
+         "holds for V/R₀ ≤ (ε → ε*) | repaired ε* | log₁₀ ε* printed |",
+         "|---|---|---|---|---|---|---|---|---|"]
+    for c in rows:
+        w = c.worst_at
+        L.append(f"| {cell(w['plant'])}, c = {w['c']:g} | {w['slack_printed']} | {w['slack_rederived']} | "
+                 f"{w['slack_Gamma1_only']} | {w['slack_eps2_placement_only']} | {_fmt(w['eps_w_over_eps_star'])} | "
+                 f"{_fmt(w['V_max_over_R0'])} | {w['repaired_eps_star']}"
+                 f"{'' if w['repair_needed'] else ' (= ε*, no repair needed)'} | {w['log10_eps_star']:.4f} |")
+    L += ["", "(Each row is the worst object of its group: the paper's plant, and the worst of the other plants and "
+          "abstract bound vectors. Slacks at V = R₀, ε = ε*; ≥ 0 is what the proof needs.)"]
+    return L
+
+
+def _decay_lines(findings) -> list[str]:
+    rows = [c for c in findings if c.id.endswith(":outside-Omega0")]
+    if not rows:
+        return []
+    L = ["## The decay bound far outside Ω₀ (Theorems 3 and 5)", "",
+         "What was evaluated: the *printed* conclusion Ω(u(t)) ≤ MΩ(u₀)e^{−ct/2} on [0, T], printed M, on closed-loop "
+         "runs of the paper's plant started at Ω(u₀) > Ω₀ — **outside the hypotheses** (Ω(u₀) ≤ Ω₀, which also keeps "
+         "\\|u(0,t)\\| ≤ B_ν; at the thresholds \\|u(0,t)\\| reaches about ten times B_ν). Nothing here can contradict the "
+         "theorems. Per initial shape, the largest Ω(u₀) that still converges by T was bisected:", "",
+         "| theorem | shapes | log₁₀ Ω(u₀)* per shape | decades above Ω₀ (min – max, spread) | max log₁₀ M' of a "
+         "converging run | log₁₀ M |", "|---|---|---|---|---|---|"]
+    for c in rows:
+        w = c.worst_at
+        L.append(f"| {cell(c.lemma)} | {w['shapes']} | {', '.join(str(v) for v in w['log10_Omega_u0_threshold_per_shape'])} "
+                 f"| {w['decades_above_Omega0_min']:.2f} – {w['decades_above_Omega0_max']:.2f} "
+                 f"({w['decades_spread']:.2f}) | {w['max_log10_effective_M_converging']:.2f} | {w['log10_M']:.2f} |")
+    L += ["", "M' = max_t Ω(u(t))e^{ct/2}/Ω(u₀). Every converging run has M' many decades below M, so the comparison "
+          "with M is vacuous: \"holds\" means only \"converged by T\"; a run that does not converge breaks the bound "
+          "at some finite time beyond T. The two theorems' figures come from the same trajectories (the full-kernel "
+          "controller differs from gs-exact by (ε*/2)k̃) and differ only through Ω₀: they measure how conservative "
+          "Ω₀ is, not how robust the controller is."]
+    return L
+
+
 def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
-    from proofs_numeric import LEMMAS, THEOREMS, overall, run_all
+    from proofs_numeric import LEMMAS, THEOREMS, WORDS, overall_word, run_all
 
     everything = run_all(quick)
     claims = [c for c in everything if not c.finding]
     findings = [c for c in everything if c.finding]
-    verdict = overall(claims)
-    counts = {w: sum(c.word == w for c in claims) for w in ("holds", "violated", "undecided")}
+    word = overall_word(claims)
+    counts = {w: sum(c.word == w for c in claims) for w in WORDS}
+    count_text = (f"{counts['holds']} hold, {counts['violated']} violated, {counts['step fails']} proof steps fail, "
+                  f"{counts['undecided']} undecided")
     L = [
         "# Numerical checks of the paper's lemmas and theorems",
         "",
         "Regenerate: `workbench report proofs` or `python -m proofs_numeric [--quick] [--json]`"
         + (" (this file: `--quick`)." if quick else "."),
         "",
-        "Verdicts are three-valued: **holds** (with every numerical error added the inequality is strict at every "
-        "sample), **violated** (fails with the error subtracted; the counterexample is in *worst at*), **undecided** "
-        "(the error bars straddle the bound — e.g. a bound attained exactly, where no numerical check can separate "
-        "≤ from >). *Attained* is only a tightness remark on a holds. Tightness = max measured/bound over the samples.",
+        "Every claim says what was evaluated (*evaluated*: the paper's expression at its printed constants — "
+        "**printed**; the project's corrected constants — **corrected**; or an expression re-derived from the paper's "
+        "own intermediate bounds — **re-derived**), whether it is a stated *conclusion* of the lemma/theorem or a "
+        "*proof step* (a bracket, an intermediate bound), at which point (*worst at*), on how many *cases* (plants, "
+        "bound vectors, initial states), and whether those satisfy the hypotheses (*inside hyp.*, with the "
+        "hypotheses in the details below).",
         "",
-        f"Overall: **{verdict.claim_word}** — {counts['holds']} hold, {counts['violated']} violated, "
-        f"{counts['undecided']} undecided, {len(claims)} claims.",
+        "Verdicts: **holds** (with every numerical error added the inequality is strict at every sample), "
+        "**undecided** (the error bars straddle the bound — e.g. a bound attained exactly, where no numerical check "
+        "can separate ≤ from >), and for a failure (with the error subtracted): **violated** only when a *conclusion* "
+        "fails at a point inside its hypotheses — a counterexample, in *worst at*; **step fails** when a *proof step* "
+        "fails inside the hypotheses — the printed proof does not establish the conclusion there, which is not a "
+        "counterexample to it; **fails outside hypotheses** otherwise (a finding; not in the overall verdict). "
+        "*Attained* is only a tightness remark on a holds. Tightness = max measured/bound over the samples.",
         "",
-        "| id | lemma | objects | claim | verdict | tightness | worst at | samples |",
-        "|---|---|---|---|---|---|---|---|",
+        f"Overall (claims inside their hypotheses): **{word}** — {count_text}, {len(claims)} claims; "
+        f"{len(findings)} findings outside the hypotheses.",
+        "",
+        "| id | lemma | evaluated | role | objects | cases | inside hyp. | claim | verdict | tightness | worst at | samples |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in claims:
         w = ", ".join(f"{k}={_fmt(v)}" for k, v in c.worst_at.items() if k != "log10_tightness")
-        L.append(f"| `{cell(c.id or c.label)}` | {cell(c.lemma)} | {cell(c.plants)} | {cell(c.statement)} | "
+        L.append(f"| `{cell(c.id or c.label)}` | {cell(c.lemma)} | {c.evaluated} | {c.role} | {cell(c.plants)} | "
+                 f"{c.cases} | {'yes' if c.inside_hypotheses else 'no'} | {cell(c.statement)} | "
                  f"{c.word} | {cell(_tightness(c))} | {cell(w)} | {c.samples} |")
     if findings:
         L += ["", "## Findings outside the hypotheses (not claims of the paper; not in the overall verdict)", "",
-              "| id | theorem | objects | question | answer | worst at |", "|---|---|---|---|---|---|"]
+              "| id | lemma / theorem | evaluated | objects | cases | question | answer | hypotheses | worst at |",
+              "|---|---|---|---|---|---|---|---|---|"]
         for c in findings:
             w = ", ".join(f"{k}={_fmt(v)}" for k, v in c.worst_at.items())
-            L.append(f"| `{cell(c.id)}` | {cell(c.lemma)} | {cell(c.plants)} | {cell(c.statement)} | "
-                     f"{'holds everywhere tried' if c.word == 'holds' else 'fails somewhere tried'} | {cell(w)} |")
-    L += ["", "Details per claim:", ""]
+            L.append(f"| `{cell(c.id)}` | {cell(c.lemma)} | {c.evaluated} | {cell(c.plants)} | {c.cases} | "
+                     f"{cell(c.statement)} | {c.word} | {cell(c.hypotheses)} | {cell(w)} |")
+    L += [""] + _lemma8_lines(claims)
+    L += [""] + _decay_lines(findings)
+    L += ["", "Details per claim (hypotheses, then method):", ""]
     for c in everything:
-        if c.detail:
-            L.append(f"- `{cell(c.id or c.label)}`: {c.detail}")
+        L.append(f"- `{cell(c.id or c.label)}`: hypotheses: {c.hypotheses}." + (f" {c.detail}" if c.detail else ""))
     fig = _figure(claims, out_dir)
     if fig is not None:
         L += ["", f"![Lemma 1 bounds against the measured kernel]({fig.name})", ""]
@@ -143,8 +217,24 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     md = pathlib.Path(out_dir) / MD_NAME
     md.write_text("\n".join(L) + "\n")
     summary = pathlib.Path(out_dir) / "proofs_summary.json"
-    head = [["lemma and theorem checks", f"{counts['holds']} hold, {counts['violated']} violated, "
-             f"{counts['undecided']} undecided", f"{len(claims)} claims on real objects ([proofs_numeric]({MD_NAME}))"]]
-    head += [[f"violated: {c.lemma}", c.statement[:80], f"worst at {c.worst_at}"[:160]] for c in claims if c.word == "violated"]
+    head = [["lemma and theorem checks", count_text,
+             f"{len(claims)} claims inside their hypotheses on real objects, {len(findings)} findings outside "
+             f"([proofs_numeric]({MD_NAME}))"]]
+    for c in claims:
+        if c.word in ("violated", "step fails"):
+            w = c.worst_at
+            extra = ""
+            if w.get("repaired_eps_star"):
+                extra = (f"; printed bracket {w['slack_printed']}; holds for ε ≤ {w['eps_w_over_eps_star']:.3g} ε*; "
+                         f"repaired ε* = {w['repaired_eps_star']}")
+            head.append([f"{c.word}: {c.lemma} ({c.evaluated} {c.role}, inside hypotheses)", c.statement[:100],
+                         f"at {w.get('plant', '?')}: slack {w.get('slack', w.get('measured'))}{extra}"[:240]])
+    for c in findings:
+        if c.id.endswith(":outside-Omega0"):
+            w = c.worst_at
+            head.append([f"finding outside hypotheses: {c.lemma}", f"{w['decades_above_Omega0_min']:.1f}–"
+                         f"{w['decades_above_Omega0_max']:.1f} decades above Ω₀ over {w['shapes']} shapes",
+                         f"converged by T = {w['T']:g}; max log₁₀ M' of a converging run {w['max_log10_effective_M_converging']:.2f}"
+                         f" vs log₁₀ M = {w['log10_M']:.1f}: the comparison with M is vacuous"])
     summary.write_text(json.dumps({"headline": head}, indent=1, default=str) + "\n")
     return [md, summary] + ([fig] if fig is not None else [])
