@@ -16,9 +16,11 @@ The user API (torch is imported only by the jobs that use a network):
 
 from __future__ import annotations
 
-# The names below shadow the sub-packages of the same name: ``workbench.constants`` is the
-# function; import from the package with ``from workbench.constants import ...``.
+# The names below shadow the sub-packages of the same name: ``workbench.constants`` and
+# ``workbench.certify`` are the functions; import from a package with
+# ``from workbench.certify import ...`` (importing it does not import torch).
 from .bounds import Bounds, estimate_bounds
+from .certify import Certificate, certify
 from .constants import Constants, constants
 from .errors import InputError
 from .kernels import KernelSolution, solve_kernel
@@ -30,5 +32,5 @@ from .verdict import Verdict
 __all__ = [
     "Plant", "PlantFamily", "CompactSet", "from_spec", "to_spec", "Bounds", "estimate_bounds",
     "KernelSolution", "solve_kernel", "Constants", "constants", "SimResult", "simulate",
-    "RoaResult", "roa_sweep", "Verdict", "InputError",
+    "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify",
 ]

@@ -59,7 +59,7 @@ class Bounds:
         """B̆ = (B_β, B_βν, B_βx, B_βxν) to use as the theorems' hypothesis: each sampled sup
         plus its error estimate, in the order of the paper and the constants engine.  This is
         the one bound vector every consumer reads (an estimate, not an enclosure: for sound
-        verdicts use :func:`workbench.certify.beta_enclosure.rigorous_bounds`)."""
+        verdicts use :func:`workbench.certify.search.beta_sups.rigorous_bounds`)."""
         return tuple(float(v + self.errors.get(n, 0.0)) for v, n in zip(self.sampled, FUNCTION_BOUNDS))
 
     def to_json(self) -> dict:

@@ -1,4 +1,4 @@
-"""Rigorous enclosures of β and its derivatives (workbench.certify.beta_enclosure).
+"""Rigorous enclosures of β and its derivatives (workbench.certify.arith, .enclose.beta, .enclose.expr, .search.beta_sups).
 
 Every enclosure is checked against dense float samples of *independent* numpy
 references (closed forms written here, or sympy expressions lambdified to numpy), so a
@@ -16,18 +16,13 @@ import pytest
 import sympy as sp
 from flint import arb, ctx
 
-from workbench.certify import beta_enclosure as be
-from workbench.certify.beta_enclosure import (
-    arb_evaluator,
-    arb_precision,
-    beta_nu_taylor,
-    chebyshev_beta_arb,
-    exponential_beta_arb,
-    expression_beta_arb,
-    interval_ball,
-    rigorous_bounds,
-    rigorous_sup_abs,
-)
+from workbench.balls import arb_precision
+from workbench.certify.arith.arb_float import decimal_up, exact_arb, float_down, float_up, interval_ball
+from workbench.certify.enclose import beta as be
+from workbench.certify.enclose.beta import chebyshev_beta_arb, exponential_beta_arb, expression_beta_arb
+from workbench.certify.enclose.beta_taylor import beta_nu_taylor
+from workbench.certify.enclose.expr import arb_evaluator
+from workbench.certify.search.beta_sups import rigorous_bounds, rigorous_sup_abs
 
 X, NU = sp.symbols("x nu", real=True)
 FIRST = ("beta", "beta_x", "beta_nu", "beta_xnu")
@@ -373,13 +368,13 @@ def test_outward_rounding_helpers():
     rng = np.random.default_rng(3)
     for _ in range(200):
         v = arb(rng.normal()) / 3 + arb(0, 10.0 ** rng.uniform(-20, -1))
-        up, dn = be.float_up(v), be.float_down(v)
-        assert be._exact(up) >= v.upper() and be._exact(dn) <= v.lower()
-        assert Decimal(be.decimal_up(up)) >= Decimal(up)
-    assert be.float_up(arb.nan()) == math.inf
+        up, dn = float_up(v), float_down(v)
+        assert exact_arb(up) >= v.upper() and exact_arb(dn) <= v.lower()
+        assert Decimal(decimal_up(up)) >= Decimal(up)
+    assert float_up(arb.nan()) == math.inf
     # the float 48.05 is 48.04999999999999715783...: rounded up to 17 digits
-    assert be.decimal_up(48.05) == "48.049999999999998"
-    assert be.decimal_up(0.1) == "0.10000000000000001"
+    assert decimal_up(48.05) == "48.049999999999998"
+    assert decimal_up(0.1) == "0.10000000000000001"
     b = interval_ball(0.0, 0.5)
     assert b.lower() == 0 and b.upper() == arb(0.5)
 

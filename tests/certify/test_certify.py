@@ -17,7 +17,8 @@ import torch
 from workbench import plants
 from workbench.certify import certify
 from workbench.certify.providers import NetworkProvider, kernel_provider
-from workbench.certify.sups import TERMS, grid_bounds
+from workbench.certify.search.branch_bound import grid_bounds
+from workbench.certify.search.cells import TERMS
 from workbench.cli import main
 from workbench.errors import InputError
 from workbench.operator.io import save_model
@@ -157,7 +158,7 @@ def test_cli_bad_arguments_exit_3(tmp_path, argv, capsys):
 
 @pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
 def test_arb_network_points_are_thin_and_inside_the_float_enclosures(activation):
-    from workbench.certify.network_arb import ArbNetwork
+    from workbench.certify.enclose.network.exact import ArbNetwork
 
     m = _net(activation, 21, width=6, scale=2.0)
     prov = NetworkProvider(m, PLANT)
@@ -243,3 +244,20 @@ def test_relu_pattern_hull_contains_every_sampled_derivative_and_is_tighter():
                 tol = 1e-9 * (1.0 + np.abs(phi))
                 assert np.all(plo >= lo[j, i] - tol) and np.all(phi <= hi[j, i] + tol), (seed, j, i)
     assert tighter >= 10  # the hull is really exercised, not only the pattern-free cells
+
+
+def test_the_user_api_certify_is_the_function_and_importing_it_needs_no_torch():
+    """``from workbench import certify`` gives the function (the package docstring's promise),
+    and neither ``import workbench`` nor the certify package imports torch."""
+    import subprocess
+    import sys
+
+    code = ("import sys, workbench\n"
+            "from workbench import certify, Certificate\n"
+            "import workbench.certify.search.runners\n"
+            "from workbench.certify.certificate import certify as f\n"
+            "assert certify is f and workbench.certify is f, certify\n"
+            "assert Certificate.__module__ == 'workbench.certify.certificate'\n"
+            "assert 'torch' not in sys.modules\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr

@@ -11,10 +11,10 @@ import pytest
 
 from workbench import plants
 from workbench.certify import certify
-from workbench.certify import cluster
-from workbench.certify.cluster import LocalRunner, ProviderSpec, evaluate_blocks, providers
+from workbench.certify.search import runners as cluster
+from workbench.certify.search.runners import LocalRunner, ProviderSpec, evaluate_blocks, providers
 from workbench.certify.providers import NetworkProvider, kernel_provider
-from workbench.certify.sups import grid_bounds, sup_bounds
+from workbench.certify.search.branch_bound import grid_bounds, sup_bounds
 from workbench.cli import main
 from workbench.errors import InputError
 from workbench.operator.io import SIDECAR, save_model

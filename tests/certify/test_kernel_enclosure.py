@@ -1,4 +1,4 @@
-"""Rigorous kernel enclosures (workbench.certify.kernel_enclosure): containment and thinness.
+"""Rigorous kernel enclosures (workbench.certify.enclose.kernel): containment and thinness.
 
 Independent references: the closed-form kernel of the exponential family (derivatives by
 sympy), k = −b e^{bx} for a constant β = b, and the Romberg reference solver
@@ -16,8 +16,10 @@ import pytest
 import sympy as sp
 from flint import arb, arb_poly
 
-from workbench.certify import kernel_enclosure as ke
-from workbench.certify import power_series as ps
+from workbench.certify.arith.arb_float import working_precision
+from workbench.certify.enclose import kernel as ke
+from workbench.certify.enclose import kernel_beta as kb
+from workbench.certify.enclose import series as ps
 
 X, V = sp.symbols("x nu")
 
@@ -63,11 +65,11 @@ def _inside(lo, hi, v, slack=0.0):
 
 def test_precision_context_restored():
     before = (flint.ctx.prec, flint.ctx.cap)
-    pb = ke.exponential_polynomial_beta(1.0, 0.5, -1.0, 1.0, 0.1)
+    pb = kb.exponential_polynomial_beta(1.0, 0.5, -1.0, 1.0, 0.1)
     ke.kernel_points(pb, [0.0, 0.5, 1.0], [0.0])
     ke.kernel_cells(pb, [0.0, 0.5], [0.0, 0.01], orders=[(0, 0)])
     with pytest.raises(RuntimeError):
-        with ps.working_precision(300, 500):
+        with working_precision(300, 500):
             raise RuntimeError("boom")
     assert (flint.ctx.prec, flint.ctx.cap) == before
 
@@ -78,7 +80,7 @@ def test_clenshaw_error_bound_is_rigorous(rng):
     G[1] = rng.standard_normal(40)  # no decay: large cancellation
     x = np.concatenate([rng.uniform(0, 1, 20), [0.0, 1.0, 0.25, 1e-300, 3e-17, 0.1 + 1e-17]])
     S, err = ps.clenshaw(G, x)
-    with ps.working_precision(300, 64):
+    with working_precision(300, 64):
         for i in range(G.shape[0]):
             for j, xj in enumerate(x):
                 y = 2 * arb(xj) - 1
@@ -93,7 +95,7 @@ def test_clenshaw_error_bound_is_rigorous(rng):
 
 
 def test_chebyshev_conversion_and_derivative():
-    with ps.working_precision(256, 64):
+    with working_precision(256, 64):
         p = [arb(v) / 7 for v in (3, -2, 5, 1, -4, 2)]
         (c,) = ps.mono_to_cheb01([p], 6)
         dc = ps.cheb01_derivative(c)
@@ -120,11 +122,11 @@ def test_chebyshev_polynomial_beta_matches_plant(rng):
     from workbench import plants
 
     gamma, A, B = 3.0, 5.0, 0.1
-    pb = ke.chebyshev_polynomial_beta(gamma, A, B)
+    pb = kb.chebyshev_polynomial_beta(gamma, A, B)
     pl = plants.chebyshev(gamma, A)
     xs = np.concatenate([rng.uniform(0, 1, 6), [0.0, 1.0]])
     for nu in (-0.1, 0.037, 0.1):
-        with ps.working_precision(256, 64):
+        with working_precision(256, 64):
             P = pb.monomials(arb(nu), 2)
             p0, p1 = arb_poly(P[0]), arb_poly(P[1])
             vals = {
@@ -150,7 +152,7 @@ EXP2 = (-1.5, 2.0, 0.7, -3.0)  # a < 0, stronger ν dependence
 @pytest.mark.parametrize("params", [EXP, EXP2])
 def test_exponential_points_contain_closed_form_and_are_thin(params, rng):
     B = 0.1
-    pb = ke.exponential_polynomial_beta(*params, B)
+    pb = kb.exponential_polynomial_beta(*params, B)
     xs = np.concatenate([[0.0, 1.0, 0.25], rng.uniform(0, 1, 30), rng.uniform(0, 1e-3, 3)])
     nus = np.concatenate([[-B, 0.0, B], rng.uniform(-B, B, 4)])
     out = ke.kernel_points(pb, xs, nus, orders=ke.CELL_ORDERS)  # also the a+b = 4 orders
@@ -164,7 +166,7 @@ def test_exponential_points_contain_closed_form_and_are_thin(params, rng):
 @pytest.mark.parametrize("params", [EXP, EXP2])
 def test_exponential_cells_contain_closed_form(params, rng):
     B = 0.1
-    pb = ke.exponential_polynomial_beta(*params, B)
+    pb = kb.exponential_polynomial_beta(*params, B)
     x_edges = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 5)]))
     nu_edges = np.sort(np.concatenate([[-B, B], rng.uniform(-B, B, 3)]))
     out = ke.kernel_cells(pb, x_edges, nu_edges)
@@ -181,7 +183,7 @@ def test_exponential_cells_contain_closed_form(params, rng):
 
 def test_exponential_small_cells_are_tight():
     """On small cells the enclosure width is close to the true range (no blow-up)."""
-    pb = ke.exponential_polynomial_beta(*EXP, 0.1)
+    pb = kb.exponential_polynomial_beta(*EXP, 0.1)
     x_edges = np.linspace(0.4, 0.6, 5)
     nu_edges = np.linspace(0.0, 0.004, 3)
     out = ke.kernel_cells(pb, x_edges, nu_edges)
@@ -200,7 +202,7 @@ def test_exponential_small_cells_are_tight():
 def test_constant_beta_exact_kernel():
     """β = b (constant): k = −b e^{bx};  with b = c0 + c1 ν the ν-derivatives too."""
     c0, c1 = 2.5, -3.0
-    pb = ke.polynomial_beta([(c0, c1)], B_nu=0.1)
+    pb = kb.polynomial_beta([(c0, c1)], B_nu=0.1)
     assert pb.exact and pb.eta[(0, 0)] == 0.0
     xs = np.linspace(0, 1, 17)
     nus = np.array([-0.1, 0.0, 0.06])
@@ -212,7 +214,7 @@ def test_constant_beta_exact_kernel():
         assert not bad, (a, b, bad[:3])
         assert np.max(hi - lo) <= 1e-9
     # c1 = 0 as in the brief: k = −b e^{bx}
-    pb0 = ke.polynomial_beta([(-1.25, 0.0)], B_nu=0.1)
+    pb0 = kb.polynomial_beta([(-1.25, 0.0)], B_nu=0.1)
     lo, hi = ke.kernel_points(pb0, xs, [0.0], orders=[(0, 0)])[(0, 0)]
     assert not _exact_inside(sp.Rational(5, 4) * sp.exp(-sp.Rational(5, 4) * X), xs, [0.0], lo, hi)
     assert np.max(hi - lo) < 1e-13
@@ -226,7 +228,7 @@ def test_polynomial_family_against_reference_solver():
     pl = plants.polynomial(coeffs)
     nus = np.array([-0.1, 0.02, 0.1])
     sol = solve_kernel(pl, nus, n=64, method="reference", quantities=("k", "k_nu", "k_x", "k_xnu"))
-    pb = ke.polynomial_beta(coeffs, B_nu=0.1)
+    pb = kb.polynomial_beta(coeffs, B_nu=0.1)
     out = ke.kernel_points(pb, sol.x, nus, orders=[(0, 0), (0, 1), (1, 0), (1, 1)])
     for order, q in (((0, 0), "k"), ((0, 1), "k_nu"), ((1, 0), "k_x"), ((1, 1), "k_xnu")):
         lo, hi = out[order]
@@ -238,7 +240,7 @@ def test_polynomial_family_against_reference_solver():
 
 @pytest.fixture(scope="module")
 def paper_pb():
-    return ke.chebyshev_polynomial_beta(3.0, 5.0, 0.1)
+    return kb.chebyshev_polynomial_beta(3.0, 5.0, 0.1)
 
 
 def test_chebyshev_points_against_reference_solver(paper_pb):
@@ -262,7 +264,7 @@ def test_chebyshev_float_path_matches_arb_evaluation(paper_pb):
     nu = 0.0731
     xs = np.array([0.0, 0.1, 0.2499, 0.5, 0.93, 1.0])
     out = ke.kernel_points(paper_pb, xs, [nu])
-    with ps.working_precision(256, 400):
+    with working_precision(256, 400):
         P = paper_pb.monomials(arb(nu), 3)
         kappa, _ = ke._kernel_series(P, paper_pb.degree + 30)
         for (a, b), (lo, hi) in out.items():
@@ -303,8 +305,8 @@ def test_dropping_the_tail_bound_is_detected():
 
     nus = np.array([-0.1, 0.05])
     sol = solve_kernel(plants.chebyshev(3.0, 5.0), nus, n=64, method="reference", quantities=("k", "k_xnu"))
-    good = ke.chebyshev_polynomial_beta(3.0, 5.0, 0.1, J=12)
-    bad = ke.PolynomialBeta("no-tail", {}, 0.1, good.degree, good.coeff_fn, None, None)
+    good = kb.chebyshev_polynomial_beta(3.0, 5.0, 0.1, J=12)
+    bad = kb.PolynomialBeta("no-tail", {}, 0.1, good.degree, good.coeff_fn, None, None)
     for order, q in (((0, 0), "k"), ((1, 1), "k_xnu")):
         lo, hi = ke.kernel_points(good, sol.x, nus, orders=[order])[order]
         assert _inside(lo, hi, getattr(sol, q))
@@ -315,7 +317,7 @@ def test_dropping_the_tail_bound_is_detected():
 def test_dropping_the_residual_is_detected(monkeypatch):
     """With N small and the residual term removed the enclosure misses the exact kernel."""
     c = 2.0
-    pb = ke.polynomial_beta([(c, 0.0)], B_nu=0.1)
+    pb = kb.polynomial_beta([(c, 0.0)], B_nu=0.1)
     xs = np.linspace(0, 1, 9)
     exact = -c * np.exp(c * xs)
     m = ke._build_model(pb, 0.0, 1, 0, 0, N=6)  # honest: the residual bound keeps it valid
@@ -346,15 +348,15 @@ def test_dropping_the_cell_remainder_is_detected(monkeypatch):
         return ok
 
     kw = dict(orders=orders, L=3, max_nu_width=1.0)
-    pb = ke.exponential_polynomial_beta(*EXP2, 0.1)
+    pb = kb.exponential_polynomial_beta(*EXP2, 0.1)
     assert all_inside(ke.kernel_cells(pb, [0.0, 0.5, 1.0], [-0.1, 0.1], **kw))
     monkeypatch.setattr(ke, "_cell_remainder", lambda pb, c, h, L, amax: np.zeros(amax + 1))
-    pb = ke.exponential_polynomial_beta(*EXP2, 0.1)  # fresh caches
+    pb = kb.exponential_polynomial_beta(*EXP2, 0.1)  # fresh caches
     assert not all_inside(ke.kernel_cells(pb, [0.0, 0.5, 1.0], [-0.1, 0.1], **kw))
 
 
 def test_input_validation():
-    pb = ke.polynomial_beta([(1.0, 0.0)], B_nu=0.1)
+    pb = kb.polynomial_beta([(1.0, 0.0)], B_nu=0.1)
     with pytest.raises(ValueError):
         ke.kernel_points(pb, [1.5], [0.0])
     with pytest.raises(ValueError):
@@ -362,7 +364,7 @@ def test_input_validation():
     with pytest.raises(ValueError):
         ke.kernel_cells(pb, [0.5, 0.2], [0.0, 0.1])
     with pytest.raises(ValueError):
-        ke.polynomial_beta([], B_nu=0.1)
+        kb.polynomial_beta([], B_nu=0.1)
 
 
 # --------------------------------------------------------------------------- timing (slow)

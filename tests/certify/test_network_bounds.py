@@ -1,4 +1,4 @@
-"""Rigorous DeepONet enclosures (workbench.certify.network_bounds).
+"""Rigorous DeepONet enclosures (workbench.certify.arith, .enclose.network).
 
 References are independent of the code under test: torch autograd in float64 (nested
 ``torch.autograd.grad``) for values and derivatives at dense samples, arb ball
@@ -17,8 +17,9 @@ import pytest
 import torch
 from flint import arb, ctx
 
-from workbench.certify import network_bounds as nb
-from workbench.certify.network_bounds import (
+from workbench.certify.arith import floats, intervals
+from workbench.certify.enclose.network import activations, float_path, mlp
+from workbench.certify.enclose.network import (
     Enclosure,
     activation_range,
     branch_input_derivs,
@@ -181,7 +182,8 @@ def test_matmul_covers_rounding_on_cancellation():
 
 
 def test_dropping_the_rounding_term_is_caught(monkeypatch):
-    monkeypatch.setattr(nb, "_gamma_up", lambda k: 0.0)
+    monkeypatch.setattr(intervals, "gamma_up", lambda k: 0.0)
+    monkeypatch.setattr(mlp, "gamma_up", lambda k: 0.0)
     assert not cancellation_products_enclosed()
 
 
@@ -257,7 +259,7 @@ def test_elementwise_ops_contain_exact_results(rng):
 def test_midrad_covers_interval_exactly(rng):
     lo, hi = _random_intervals(rng, 2000)
     lo = np.where(rng.uniform(size=lo.size) < 0.3, np.minimum(-np.abs(hi) * 1e-17, hi), lo)  # far-apart ends: inexact mid − lo
-    mid, rad = nb._midrad(lo, hi)
+    mid, rad = floats.midrad(lo, hi)
     for m, r, a, b in zip(mid, rad, lo, hi):
         m, r, a, b = (Fraction(float(v)) for v in (m, r, a, b))
         assert m - r <= a and b <= m + r
@@ -294,7 +296,7 @@ def _arb_sigma(act, j, z):
 @pytest.mark.parametrize("act", ["tanh", "silu"])
 def test_activation_range_contains_and_is_tight(act, rng):
     ctx.prec = 128
-    crit = [c for row in nb._critical_table(act) for c in row]
+    crit = [c for row in activations._critical_table(act) for c in row]
     centres = np.concatenate([rng.uniform(-6, 6, 30), [c[0] for c in crit], [-50.0, 45.0, -800.0, 0.0]])
     widths = rng.choice([0.0, 1e-6, 1e-2, 0.5, 3.0], size=centres.size)
     lo, hi = centres - widths, centres + widths
@@ -322,24 +324,24 @@ def test_arb_derivative_formulas_behind_the_critical_table(act, rng):
     for z in rng.uniform(-12, 12, 25):
         z = arb(float(z))
         for k in range(4):
-            assert abs(nb._arb_act(act, k, z) - _arb_sigma(act, k, z)) < 1e-60
+            assert abs(activations._arb_act(act, k, z) - _arb_sigma(act, k, z)) < 1e-60
         for k in range(4):  # central differences, error O(h²)
-            fd = (nb._arb_act(act, k, z + h) - nb._arb_act(act, k, z - h)) / (2 * h)
-            assert abs(nb._arb_act(act, k + 1, z) - fd) < 1e-40
+            fd = (activations._arb_act(act, k, z + h) - activations._arb_act(act, k, z - h)) / (2 * h)
+            assert abs(activations._arb_act(act, k + 1, z) - fd) < 1e-40
     # sanity of the tail argument: σ^{(k)}, k = 1..4, keeps one certain sign on 40 ≤ |z| ≤ 150
     ctx.prec = 800
     for k in range(1, 5):
         for side in (-1, 1):
-            vals = [nb._arb_act(act, k, arb(side * float(z))) for z in np.geomspace(40, 150, 60)]
+            vals = [activations._arb_act(act, k, arb(side * float(z))) for z in np.geomspace(40, 150, 60)]
             assert all(v > 0 for v in vals) or all(v < 0 for v in vals), (act, k, side)
 
 
 def test_critical_table_matches_known_values():
-    tanh = nb._critical_table("tanh")
+    tanh = activations._critical_table("tanh")
     assert tanh[0] == ()  # tanh is monotone
     z2 = np.arctanh(1 / np.sqrt(3))  # tanh'' extrema at t = ±1/√3, values ∓4/(3√3)
     assert any(c[0] <= -z2 + 1e-9 and c[1] >= -z2 - 1e-9 and c[2] <= 4 / (3 * np.sqrt(3)) <= c[3] + 1e-15 for c in tanh[2])
-    silu = nb._critical_table("silu")
+    silu = activations._critical_table("silu")
     (c,) = silu[0]  # the SiLU minimum z* ≈ −1.27846, value z* + 1
     assert c[0] <= -1.2784645427610738 <= c[1] and abs(c[2] + 0.2784645427610738) < 1e-14
     assert len(silu[1]) == 2 and len(silu[2]) == 3 and len(silu[3]) == 4
@@ -368,13 +370,14 @@ def test_random_networks_enclose_autograd_samples(act):
 
 def test_midpoint_derivative_bug_is_caught(monkeypatch):
     """σ^{(j)} evaluated at the midpoint only (not over the interval) must be detected."""
-    orig = nb._act_range
+    orig = activations.act_range
 
     def at_midpoint(act, lo, hi, M, pattern=None):
         mid = 0.5 * lo + 0.5 * hi
         return orig(act, mid, mid, M, pattern)
 
-    monkeypatch.setattr(nb, "_act_range", at_midpoint)
+    monkeypatch.setattr(activations, "act_range", at_midpoint)
+    monkeypatch.setattr(mlp, "act_range", at_midpoint)
     for act in ACTS:
         assert property_violations(act, n_nets=10, seed=11), act
 
@@ -560,7 +563,7 @@ def test_kernel_enclosures_contain_autograd(act, reversed_):
         K = kernel_enclosures(bj, tj)
         assert set(K) == {(a, b) for a in range(order + 1) for b in range(order + 1)}
         # affine mode: centre values plus one more ν-derivative over the cells
-        nc, _ = nb.cell_center(nu_lo, nu_hi)
+        nc, _ = mlp.cell_center(nu_lo, nu_hi)
         cells = _beta_enclosures(C, nu_lo, nu_hi) + [Enclosure.zeros((nu_lo.size, len(GRID)))]
         ba = branch_taylor(
             model,
@@ -673,19 +676,19 @@ def test_affine_primitives_enclose_samples(rng):
         delta = np.concatenate([np.full((2,) + r.shape, 1.0) * np.array([-1.0, 1.0])[:, None, None], rng.uniform(-1, 1, (n_s - 2, 3, 1))]) * r
         a, b = _sample_affine(rng, A, delta, n_s), _sample_affine(rng, B, delta, n_s)
         checks = {
-            "add": (nb._a_add(A, B, r), a + b),
-            "scale": (nb._a_scale(-3.0, A, r), -3.0 * a),
-            "mul": (nb._a_mul(A, B, r), a * b),
+            "add": (mlp._a_add(A, B, r), a + b),
+            "scale": (mlp._a_scale(-3.0, A, r), -3.0 * a),
+            "mul": (mlp._a_mul(A, B, r), a * b),
         }
         for act in ACTS:
             M = 1 if act == "relu" else 3
-            for j, D in enumerate(nb._a_act_derivs(act, A, r, M)):
+            for j, D in enumerate(mlp._a_act_derivs(act, A, r, M)):
                 checks[f"{act}{j}"] = (D, _sigma_torch(act, j, a) if not (act == "relu" and j == 1) else (a > 0).astype(float))
-        lay = nb._Layer(rng.standard_normal((5, 4)), rng.standard_normal(5))
-        C, S, E = nb._a_linear(*A, lay, r)
+        lay = mlp.Layer(rng.standard_normal((5, 4)), rng.standard_normal(5))
+        C, S, E = mlp._a_linear(*A, lay, r)
         checks["linear"] = ((C, S, E), a @ lay.Wt)
         for name, (F, vals) in checks.items():
-            lo, hi = nb._a_range(F, r)
+            lo, hi = mlp.a_range(F, r)
             tol = 1e-12 * (1 + np.abs(vals))
             assert np.all((vals >= lo - tol) & (vals <= hi + tol)), (trial, name)
     # kernel product of two affine families
@@ -693,7 +696,7 @@ def test_affine_primitives_enclose_samples(rng):
         G, P = _rand_affine(rng, (3, 6)), _rand_affine(rng, (4, 6))
         rn = np.abs(rng.standard_normal((3, 1)))
         rx = np.abs(rng.standard_normal((4, 1)))
-        lo, hi = nb._a_kernel(G, rn, P, rx)
+        lo, hi = mlp.a_kernel(G, rn, P, rx)
         for _ in range(50):
             g = _sample_affine(rng, G, rng.choice([-1.0, 1.0, 0.3], size=(1, 3, 1)) * rn, 1)[0]
             p = _sample_affine(rng, P, rng.choice([-1.0, 1.0, -0.2], size=(1, 4, 1)) * rx, 1)[0]
@@ -714,7 +717,7 @@ def _affine_setup(act, G, widths, seed):
 def _branch_jets(model, C, nu_lo, nu_hi, order):
     idx = model.config.nu_index
     G = len(model.config.grid)
-    nc, _ = nb.cell_center(nu_lo, nu_hi)
+    nc, _ = mlp.cell_center(nu_lo, nu_hi)
     cells = poly_jet_enclosures(C, nu_lo, nu_hi) + [Enclosure.zeros((nu_lo.size, G))]
     plain = branch_taylor(model, branch_input_derivs(cells[: order + 1], nu_lo, nu_hi, idx), order)
     aff = branch_taylor(
@@ -777,7 +780,7 @@ def test_input_validation():
 
 @pytest.mark.slow
 def test_timing_table(capsys):
-    rows = nb._timing_table(256)
+    rows = float_path._timing_table(256)
     with capsys.disabled():
         print()
         for label, sec, w in rows:

@@ -16,8 +16,9 @@ import pytest
 import sympy as sp
 
 from workbench import plants
-from workbench.certify.sups import ZeroProvider, grid_bounds, sup_bounds
-from workbench.certify.sympy_provider import SympyProvider
+from workbench.certify.providers import SympyProvider
+from workbench.certify.search.branch_bound import grid_bounds, sup_bounds
+from workbench.certify.search.cells import ZeroProvider
 
 X, NU = plants.X, plants.NU
 A0, A1, L0, L1 = 1.0, 0.5, -1.0, 1.0

@@ -24,7 +24,7 @@ import numpy as np
 from .. import plants
 from ..certify import recertify
 from ..certify.providers import NetworkProvider, kernel_provider
-from ..certify.sups import grid_bounds, sup_bounds
+from ..certify.search.branch_bound import grid_bounds, sup_bounds
 from ..kernels import solve_kernel
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

@@ -1,14 +1,19 @@
 """Certify a trained network against ε*(c): every number behind a PASS is an enclosure.
 
-* :mod:`.certificate` — :func:`certify` → :class:`Certificate` (verdicts per approach and c);
-* :mod:`.sups`        — rigorous lower/upper bounds of the error sups, branch and bound;
-* :mod:`.providers`   — the true kernel and the network as enclosure providers;
-* :mod:`.beta_enclosure`   — rigorous B̆ (Arb boxes) and β at the sensors over ν-intervals;
-* :mod:`.kernel_enclosure` — the true kernel with proved error bounds (power series);
-* :mod:`.network_bounds`   — interval Taylor mode through the DeepONet, rounding covered;
-* :mod:`.sympy_provider`   — closed-form functions enclosed by Arb (tests, exponential kernel).
+:func:`certify` → :class:`Certificate` (verdicts per approach and c); :func:`recertify`
+re-runs a certificate's JSON.  The package is laid out by what each part proves, data
+flowing one way (a module imports only from its own folder and the folders before it):
+
+1. :mod:`.arith`   — rounding-safe arithmetic: every outward-rounding float primitive, with
+   its assumptions (IEEE-754, BLAS summation order, libm accuracy) stated once in
+   :mod:`.arith.floats`; interval arrays; exact float ↔ Arb conversions; Arb intervals;
+2. :mod:`.enclose` — enclosures of β, the true kernel (power series) and the network;
+3. :mod:`.providers` — the kernel and the network of one plant as enclosure providers;
+4. :mod:`.search`  — bounds of sups over D by branch and bound, run here or on Dask;
+5. :mod:`.certificate` — ε*(c) against those bounds: PASS / FAIL / UNDECIDED.
 """
 
 from .certificate import QUICK_SETTINGS, Certificate, PerC, certify, recertify
+
 
 __all__ = ["Certificate", "PerC", "certify", "recertify", "QUICK_SETTINGS"]

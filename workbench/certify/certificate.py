@@ -11,13 +11,13 @@ with k̃ = k − k̂, and then Ω(u₀) ≤ Ω₀(c) is the certified region.  E
 verdict is an enclosure:
 
 1. B̆ = (B_β, B_βν, B_βx, B_βxν): guaranteed upper bounds by Arb branch and bound over
-   boxes (:func:`.beta_enclosure.rigorous_bounds`).  Any upper bounds are valid hypotheses
+   boxes (:func:`.search.beta_sups.rigorous_bounds`).  Any upper bounds are valid hypotheses
    of the theorems, so ε*(c) evaluated at them (the constants engine, Arb balls) is a
    certified ε* for this plant.
-2. The true kernel and its derivatives: :mod:`.kernel_enclosure` (proved error bounds).
-3. The network and its derivatives: :mod:`.network_bounds` (interval Taylor mode, rounding
+2. The true kernel and its derivatives: :mod:`.enclose.kernel` (proved error bounds).
+3. The network and its derivatives: :mod:`.enclose.network` (interval Taylor mode, rounding
    covered).
-4. The sups: :mod:`.sups` (rigorous lower and upper bounds, refined by branch and bound).
+4. The sups: :mod:`.search.branch_bound` (rigorous lower and upper bounds, refined by branch and bound).
 5. Under ``tightened``, every sup the chain uses is an enclosure too: sup|k|, |k_ν|, |k_x|,
    |k_xν| are upper bounds from (2) on the same partition (network = 0), and l = -β
    (`lemma_l_bound`: the gain-only l of the exact kernel) gives sup|l| = B_β, sup|l_ν| = B_βν.
@@ -46,9 +46,11 @@ from ..constants.chain import APPROACHES, VARIANTS
 from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
-from .cluster import ProviderSpec, dask_runners
 from .providers import NetworkProvider, beta_family, kernel_provider
-from .sups import SUMS, TERMS, SupBounds, ZeroProvider, sup_bounds
+from .search.branch_bound import SupBounds, sup_bounds
+from .search.cells import SUMS, TERMS, ZeroProvider
+from .search.runners import ProviderSpec, dask_runners
+
 
 C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}
 # a first look: coarse start, loose ratio, short budget (verdicts stay sound, bounds are looser)
@@ -196,7 +198,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
 
     ``approaches`` ⊂ {full-kernel, gain-only}; ``cs`` the decay rates to test;
     ``variant`` printed / corrected / tightened.  ``scheduler``: a Dask scheduler address
-    (or a ``distributed.Client``) on which the cell blocks are evaluated (:mod:`.cluster`;
+    (or a ``distributed.Client``) on which the cell blocks are evaluated (:mod:`.search.runners`;
     ``model`` must then be a checkpoint path the workers can read).  ``stop_when_decided``
     (default): stop refining once every verdict is decided; False: go on to upper ≤ ``ratio`` ×
     lower (or the budget), for two-sided bounds of every term.  Returns a :class:`Certificate`.
@@ -255,7 +257,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
              "network": ProviderSpec(model_path, sha, to_spec(plant), B_nu)} if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
-        from .beta_enclosure import rigorous_bounds
+        from .search.beta_sups import rigorous_bounds
 
         fam, params = beta_family(plant)
         rb = rigorous_bounds(fam, params, B_nu, tol_rel=beta_tol, lipschitz=False)

@@ -1,17 +1,22 @@
-"""Enclosure providers for :mod:`.sups`: the true kernel k and a DeepONet k̂, for one plant.
+"""Enclosure providers for :mod:`.search`: the true kernel k and a DeepONet k̂, for one plant.
 
 Both map a tensor grid of points or of cells to intervals containing ∂_x^a ∂_ν^b of the
 function at every point of the point / cell (``points(xs, nus, orders)``,
-``cells(x_edges, nu_edges, orders)``; see :mod:`.sups`).
+``cells(x_edges, nu_edges, orders)``; see :mod:`.search.cells`).
 
 * :class:`SeriesKernelProvider` — the true kernel of eq. `kernel`, from the rigorous power
-  series of :mod:`.kernel_enclosure` (β replaced by a polynomial with a proved error bound,
+  series of :mod:`.enclose.kernel` (β replaced by a polynomial with a proved error bound,
   the kernel of that polynomial by its exact Taylor series plus a proved residual bound).
 * :class:`NetworkProvider` — the DeepONet, by interval Taylor-mode propagation through its
-  branch and trunk (:mod:`.network_bounds`), with the branch input β(s_j, ν) and its
-  ν-derivatives enclosed over each ν-interval (:func:`.beta_enclosure.beta_nu_taylor`);
+  branch and trunk (:mod:`.enclose.network`), with the branch input β(s_j, ν) and its
+  ν-derivatives enclosed over each ν-interval (:func:`.enclose.beta_taylor.beta_nu_taylor`);
   for a ReLU network the ν-derivatives on cells are hulls over the branch's activation
-  patterns (:func:`.network_bounds.branch_pattern_hull`: tight across a switching neuron).
+  patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron).
+
+* :class:`SympyProvider` — a closed-form f(x, ν) (e.g. the exponential family's kernel
+  k = −a e^{(λ+a)x}): ∂_x^a ∂_ν^b f by sympy differentiation, enclosed by :func:`.enclose.expr.arb_evaluator`
+  on Arb balls (a point, or a cell as an exact ball); a non-finite enclosure becomes [−inf, inf].
+  It loops in Python (fine for ≤ ~10⁵ evaluations): the tests' independent reference.
 
 :func:`kernel_provider` and :func:`beta_family` pick the forms for a plant family; a family
 without a rigorous kernel form (``expression``) is refused with the reason.
@@ -19,17 +24,24 @@ without a rigorous kernel form (``expression``) is refused with the reason.
 
 from __future__ import annotations
 
-import numpy as np
+from functools import lru_cache
 
+import numpy as np
+import sympy as sp
+
+from ..balls import arb_precision
 from ..errors import InputError
 from ..plants import Plant
-from . import kernel_enclosure as ke
-from . import network_bounds as nb
-from .beta_enclosure import beta_nu_taylor
+from .arith.arb_float import float_down, float_up, interval_ball
+from .enclose import kernel as ke
+from .enclose import kernel_beta as kb
+from .enclose import network as nb
+from .enclose.beta_taylor import beta_nu_taylor
+from .enclose.expr import arb_evaluator
 
 
 def beta_family(plant: Plant) -> tuple[str, object]:
-    """(family, params) in the form :mod:`.beta_enclosure` takes, for a registered plant."""
+    """(family, params) in the form :func:`.enclose.beta.family_functions` takes, for a registered plant."""
     p = dict(plant.params)
     if plant.name == "chebyshev":
         return "chebyshev", {"gamma": float(p["gamma"]), "amplitude": float(p["amplitude"])}
@@ -44,13 +56,13 @@ def kernel_provider(plant: Plant, B_nu: float) -> "SeriesKernelProvider":
     """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν]."""
     p = dict(plant.params)
     if plant.name == "chebyshev":
-        pb = ke.chebyshev_polynomial_beta(float(p["gamma"]), float(p["amplitude"]), float(B_nu))
+        pb = kb.chebyshev_polynomial_beta(float(p["gamma"]), float(p["amplitude"]), float(B_nu))
     elif plant.name == "exponential":
-        pb = ke.exponential_polynomial_beta(*(float(p[k]) for k in ("a0", "a1", "lam0", "lam1")), float(B_nu))
+        pb = kb.exponential_polynomial_beta(*(float(p[k]) for k in ("a0", "a1", "lam0", "lam1")), float(B_nu))
     elif plant.name == "polynomial":
         from ..plants.polynomial import parse_coeffs
 
-        pb = ke.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
+        pb = kb.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
     else:
         raise InputError(f"no rigorous kernel enclosure for plant family {plant.name!r}: certification needs "
                          "chebyshev, exponential or polynomial (a rigorous polynomial form of β)")
@@ -58,7 +70,7 @@ def kernel_provider(plant: Plant, B_nu: float) -> "SeriesKernelProvider":
 
 
 class SeriesKernelProvider:
-    """The true kernel k (and derivatives) from :mod:`.kernel_enclosure`."""
+    """The true kernel k (and derivatives) from :mod:`.enclose.kernel`."""
 
     def __init__(self, pb):
         self.pb = pb
@@ -94,7 +106,7 @@ class NetworkProvider:
     def _jets(self, x_lo, x_hi, nu_lo, nu_hi, orders, cells: bool):
         """Enclosures of ∂_x^a ∂_ν^b k̂ for every (ν-interval, x-interval) pair.
 
-        On cells the branch runs in the affine mode of :mod:`.network_bounds` (centre values
+        On cells the branch runs in the affine mode of :mod:`.enclose.network` (centre values
         plus a mean-value slope over the cell, one more ν-derivative of the inputs), which
         removes the wrapping effect of plain intervals on wide layers.
         """
@@ -132,7 +144,7 @@ class NetworkProvider:
     def precise_points(self, xs, nus, orders) -> dict:
         """Point enclosures from an Arb forward pass (tight even when the float rounding
         allowance is not: used for lower bounds); orders above (1, 1) from :meth:`points`."""
-        from .network_arb import ArbNetwork
+        from .enclose.network.exact import ArbNetwork
 
         if getattr(self, "_arb", None) is None:
             self._arb = ArbNetwork(self.model, self.family, self.params)
@@ -147,3 +159,59 @@ class NetworkProvider:
         xe = np.asarray(x_edges, dtype=float)
         ne = np.asarray(nu_edges, dtype=float)
         return self._jets(xe[:-1], xe[1:], ne[:-1], ne[1:], orders, cells=True)
+
+
+class SympyProvider:
+    """Enclosures of ∂_x^a ∂_ν^b of a closed-form f(x, ν) on points and on cells."""
+
+    max_order = 8
+
+    def __init__(self, expr: sp.Expr, prec: int = 96):
+        if not isinstance(expr, sp.Expr):
+            raise ValueError(f"SympyProvider needs a sympy expression, got {type(expr).__name__}")
+        self.expr = expr
+        self.prec = int(prec)
+        names = {s.name: s for s in expr.free_symbols}
+        unknown = set(names) - {"x", "nu"}
+        if unknown:
+            raise ValueError(f"SympyProvider: only the symbols x and nu are allowed, got {sorted(unknown)}")
+        self._x = names.get("x", sp.Symbol("x", real=True))
+        self._nu = names.get("nu", sp.Symbol("nu", real=True))
+
+    @lru_cache(maxsize=64)
+    def _fn(self, a: int, b: int):
+        e = self.expr
+        if a:
+            e = sp.diff(e, self._x, a)
+        if b:
+            e = sp.diff(e, self._nu, b)
+        return arb_evaluator(e, prec=self.prec)
+
+    def _eval(self, orders, xs_balls, nus_balls) -> dict:
+        out = {}
+        with arb_precision(self.prec):
+            for a, b in orders:
+                f = self._fn(int(a), int(b))
+                lo = np.empty((len(nus_balls), len(xs_balls)))
+                hi = np.empty_like(lo)
+                for j, nu_ball in enumerate(nus_balls):
+                    for i, xb in enumerate(xs_balls):
+                        v = f(xb, nu_ball)
+                        if v.is_finite():
+                            lo[j, i], hi[j, i] = float_down(v), float_up(v)
+                        else:
+                            lo[j, i], hi[j, i] = -np.inf, np.inf
+                out[(a, b)] = (lo, hi)
+        return out
+
+    def points(self, xs, nus, orders) -> dict:
+        xs_b = [interval_ball(float(v), float(v)) for v in np.asarray(xs, dtype=float)]
+        nus_b = [interval_ball(float(v), float(v)) for v in np.asarray(nus, dtype=float)]
+        return self._eval(orders, xs_b, nus_b)
+
+    def cells(self, x_edges, nu_edges, orders) -> dict:
+        xe = np.asarray(x_edges, dtype=float)
+        ne = np.asarray(nu_edges, dtype=float)
+        xs_b = [interval_ball(float(a), float(b)) for a, b in zip(xe[:-1], xe[1:])]
+        nus_b = [interval_ball(float(a), float(b)) for a, b in zip(ne[:-1], ne[1:])]
+        return self._eval(orders, xs_b, nus_b)

@@ -1,6 +1,6 @@
-"""Evaluating the cell partition of :mod:`.sups` in parallel, on a Dask cluster (``--scheduler``).
+"""Evaluating the cell partition of :mod:`.branch_bound` in parallel, on a Dask cluster (``--scheduler``).
 
-The per-cell bounds of :func:`.sups._block_bounds` are independent of each other (the
+The per-cell bounds of :func:`.cells.block_bounds` are independent of each other (the
 partition is embarrassingly parallel), so a round of the branch and bound — the uniform
 grid's ν-row blocks, or the worst cells' sub-grids — is a list of blocks
 ``(x_edges, nu_edges)`` that any worker can evaluate.  A *runner* maps that list to the
@@ -15,19 +15,20 @@ the two enclosure providers from the spec once (:func:`providers`, cached per pr
 checks that the checkpoint it reads is the one the client certified (same sha256), so a
 stale copy on a remote machine is refused instead of certifying another network.  The
 numbers a worker returns are computed by the same code on the same inputs as locally; the
-merge in :mod:`.sups` is in block order, so a Dask run gives the local run's bounds.
+merge in :mod:`.branch_bound` is in block order, so a Dask run gives the local run's bounds.
 """
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import math
+import functools
+import contextlib
 import pathlib
 from dataclasses import dataclass
 
-from ..errors import InputError
-from ..scheduler import connect
+
+from ...errors import InputError
+from ...scheduler import connect
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,10 @@ class ProviderSpec:
 @functools.lru_cache(maxsize=4)
 def providers(spec: ProviderSpec):
     """(kernel provider, network provider) for ``spec``, built once per worker process."""
-    from ..operator.io import load_model, weights_sha256
-    from ..plants import from_spec
-    from .providers import NetworkProvider, kernel_provider
-    from .sups import ZeroProvider
+    from ...operator.io import load_model, weights_sha256
+    from ...plants import from_spec
+    from ..providers import NetworkProvider, kernel_provider
+    from .cells import ZeroProvider
 
     plant = from_spec(spec.plant_spec)
     kernel = kernel_provider(plant, spec.B_nu)
@@ -78,9 +79,9 @@ class LocalRunner:
         self.kernel, self.network = kernel, network
 
     def __call__(self, blocks, terms, taylor_order) -> list[dict]:
-        from .sups import _block_bounds
+        from .cells import block_bounds
 
-        return [_block_bounds(self.kernel, self.network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+        return [block_bounds(self.kernel, self.network, xe, ne, terms, taylor_order) for xe, ne in blocks]
 
 
 class DaskRunner:

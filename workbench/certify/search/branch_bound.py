@@ -1,35 +1,4 @@
-"""Rigorous lower and upper bounds of sup |∂_x^a ∂_ν^b (k − k̂)| over D = [0,1] × [ν_lo, ν_hi].
-
-The quantities (Theorems 3 and 5, label `theorem:loc_stability_base` and
-`theorem:loc_stability_base_exact_k`; the accuracy of eq. `khat_property`):
-
-    terms  k̃ = k − k̂,  k̃_ν,  k̃_x,  k̃_xν                     (TERMS: (a, b) = (0,0) (0,1) (1,0) (1,1))
-    sums   full-kernel: sup (|k̃| + |k̃_ν| + |k̃_x| + |k̃_xν|),  gain-only: sup (|k̃| + |k̃_ν|)
-
-Inputs are two *providers* of enclosures, the true kernel k and the network k̂: each maps a
-tensor grid of points, or a tensor grid of cells, to intervals [lo, hi] (float64, rounded
-outward) that contain ∂_x^a ∂_ν^b of the function at every point of the point / cell:
-
-    provider.points(xs, nus, orders) -> {(a, b): (lo, hi)}     arrays of shape (len(nus), len(xs))
-    provider.cells(x_edges, nu_edges, orders) -> {(a, b): (lo, hi)}   shape (len(nu_edges)-1, len(x_edges)-1)
-
-Upper bound on a cell C with centre p = (x_c, ν_c) and half-widths r = (r_x, r_ν), for
-D = ∂^α k − ∂^α k̂ (Taylor's theorem with the Lagrange remainder, each factor an enclosure):
-
-    order 2:  sup_C |D| ≤ |D(p)| + |D_x(p)| r_x + |D_ν(p)| r_ν
-                          + ½ (sup_C|D_xx| r_x² + 2 sup_C|D_xν| r_x r_ν + sup_C|D_νν| r_ν²)
-    order 1:  sup_C |D| ≤ |D(p)| + sup_C|D_x| r_x + sup_C|D_ν| r_ν        (mean value theorem)
-    order 0:  sup_C |D| ≤ max |∂^α k(C) − ∂^α k̂(C)|                          (interval difference)
-
-|·| of an interval is its magnitude (max |end|).  Order 2 needs the derivatives (a+2, b),
-(a+1, b+1), (a, b+2) on cells, i.e. a C² error; order 1 holds for Lipschitz D (Lebourg's
-mean value theorem with Clarke derivatives for a ReLU network, whose enclosures are
-Clarke-generalised); order 0 for any bounded D.  The bound used is the smallest of the
-orders available.  A sum's upper bound on a cell is the sum of its terms' upper bounds,
-and the sup over D is the max over a partition of D into cells (every point of D is in a
-cell, because the cells' edges run from 0 to 1 and from ν_lo to ν_hi).  All float
-arithmetic on these non-negative numbers is rounded upward (×(1 + 2⁻⁴⁸) per step, more
-than the ≤ 2⁻⁵³ relative rounding error of each of the ≤ 12 operations).
+"""Rigorous lower and upper bounds of the error sups over D, refined by branch and bound.
 
 Lower bound: at any point p, |D(p)| ≥ mig(D(p)) (the smallest |·| over the point's
 enclosure), so max over evaluated points of mig is a lower bound of the sup — of each term,
@@ -40,6 +9,10 @@ Refinement ("branch and bound"): start from a uniform grid of cells; while some 
 upper > ratio × lower and the budget allows, split: a uniform doubling in the direction whose
 remainder dominates while the grid is small, then the worst cells one by one (each replaced
 by an s × s sub-grid).  Every round's (lower, upper) is recorded for the convergence figure.
+
+
+Every upper bound is the max over a partition of D of the per-cell bounds of :mod:`.cells`;
+every lower bound is a mignitude at an evaluated point.
 """
 
 from __future__ import annotations
@@ -47,147 +20,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from .cluster import LocalRunner
-
-TERMS: dict[str, tuple[int, int]] = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}
-SUMS: dict[str, tuple[str, ...]] = {"full-kernel": ("k", "k_nu", "k_x", "k_xnu"), "gain-only": ("k", "k_nu")}
-_UP = 1.0 + 2.0**-48  # per-operation upward rounding factor for non-negative float sums/products
-
-
-class Provider(Protocol):
-    """Enclosures of ∂_x^a ∂_ν^b f on points and on cells (see the module docstring)."""
-
-    def points(self, xs: np.ndarray, nus: np.ndarray, orders) -> dict: ...
-
-    def cells(self, x_edges: np.ndarray, nu_edges: np.ndarray, orders) -> dict: ...
-
-
-class ZeroProvider:
-    """The function 0 (bounds of sup |∂^α k| alone: the 'network' of the kernel sups)."""
-
-    max_order = 9
-
-    def points(self, xs, nus, orders):
-        z = np.zeros((len(nus), len(xs)))
-        return {o: (z, z) for o in orders}
-
-    def cells(self, x_edges, nu_edges, orders):
-        z = np.zeros((len(nu_edges) - 1, len(x_edges) - 1))
-        return {o: (z, z) for o in orders}
-
-
-# ----------------------------------------------------------------------------- interval helpers
-def _sub(a, b):
-    """[a] − [b] rounded outward."""
-    lo = np.nextafter(a[0] - b[1], -np.inf)
-    hi = np.nextafter(a[1] - b[0], np.inf)
-    return lo, hi
-
-
-def _mag(iv) -> np.ndarray:
-    lo, hi = iv
-    m = np.maximum(np.abs(lo), np.abs(hi))
-    return np.where(np.isnan(m), np.inf, m)
-
-
-def _mig(iv) -> np.ndarray:
-    lo, hi = iv
-    m = np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-    return np.where(np.isnan(m), 0.0, m)
-
-
-def _up(x):
-    return np.nextafter(np.asarray(x, dtype=float) * _UP, np.inf)
-
-
-# ----------------------------------------------------------------------------- one grid of cells
-def order_of(taylor_order, term: str) -> int:
-    """The Taylor order used for ``term``: an int for all terms, or a dict term → int."""
-    return int(taylor_order[term]) if isinstance(taylor_order, dict) else int(taylor_order)
-
-
-def required_orders(taylor_order, terms) -> tuple[set, set]:
-    """(orders needed at points, orders needed on cells) for the given Taylor order(s)."""
-    pts, cel = set(), set()
-    for name in terms:
-        a, b = TERMS[name]
-        m = order_of(taylor_order, name)
-        cel.add((a, b))  # order 0 is always available as a fallback
-        if m >= 1:
-            pts.add((a, b))
-            cel |= {(a + 1, b), (a, b + 1)}
-        if m >= 2:
-            pts |= {(a + 1, b), (a, b + 1)}
-            cel |= {(a + 2, b), (a + 1, b + 1), (a, b + 2)}
-    return pts, cel
-
-
-@dataclass(frozen=True)
-class GridBounds:
-    """Bounds on one tensor grid of cells, per term: per-cell uppers (n_nu, n_x), centre lowers,
-    |midpoint| of D at the centres (where to look for a lower bound), and the part of each
-    upper bound that halving the cells in x (``rem_x``) or in ν (``rem_nu``) would shrink."""
-
-    x_edges: np.ndarray
-    nu_edges: np.ndarray
-    upper: dict  # term → (n_nu, n_x) per-cell upper bounds of sup |D|
-    lower: dict  # term → (n_nu, n_x) mig of D at the cell centres
-    mid: dict = field(default_factory=dict)  # term → |midpoint of D| at the centres (not a bound)
-    rem_x: dict = field(default_factory=dict)
-    rem_nu: dict = field(default_factory=dict)
-
-
-def _block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
-    xc = 0.5 * (x_edges[:-1] + x_edges[1:])
-    nc = 0.5 * (nu_edges[:-1] + nu_edges[1:])
-    rx = _up(np.maximum(xc - x_edges[:-1], x_edges[1:] - xc))[None, :]
-    rn = _up(np.maximum(nc - nu_edges[:-1], nu_edges[1:] - nc))[:, None]
-    pts, cel = required_orders(taylor_order, terms)
-    pts |= {TERMS[t] for t in terms}
-    kp, np_ = kernel.points(xc, nc, sorted(pts)), network.points(xc, nc, sorted(pts))
-    kc, nc_ = kernel.cells(x_edges, nu_edges, sorted(cel)), network.cells(x_edges, nu_edges, sorted(cel))
-    D = {o: _sub(kp[o], np_[o]) for o in pts}
-    C = {o: _sub(kc[o], nc_[o]) for o in cel}
-    out = {k: {} for k in ("upper", "lower", "mid", "rem_x", "rem_nu")}
-    for name in terms:
-        a, b = TERMS[name]
-        m = order_of(taylor_order, name)
-        u = _mag(C[(a, b)])  # order 0
-        rxp, rnp = 0.5 * u, 0.5 * u
-        if m >= 1:
-            gx, gn = _up(_mag(C[(a + 1, b)]) * rx), _up(_mag(C[(a, b + 1)]) * rn)
-            u1 = _up(_mag(D[(a, b)]) + gx + gn)
-            better = u1 < u
-            rxp, rnp = np.where(better, gx, rxp), np.where(better, gn, rnp)
-            u = np.minimum(u, u1)
-        if m >= 2:
-            hxx = _up(_mag(C[(a + 2, b)]) * _up(rx * rx))
-            hxn = _up(2.0 * _up(_mag(C[(a + 1, b + 1)]) * _up(rx * rn)))
-            hnn = _up(_mag(C[(a, b + 2)]) * _up(rn * rn))
-            rem = _up(_up(hxx + hxn) + hnn)
-            u2 = _up(_up(_up(_mag(D[(a, b)]) + _up(_mag(D[(a + 1, b)]) * rx)) + _up(_mag(D[(a, b + 1)]) * rn))
-                     + _up(0.5 * rem))
-            better = u2 < u
-            rxp = np.where(better, 0.5 * (hxx + 0.5 * hxn), rxp)
-            rnp = np.where(better, 0.5 * (hnn + 0.5 * hxn), rnp)
-            u = np.minimum(u, u2)
-        out["upper"][name] = u
-        out["lower"][name] = _mig(D[(a, b)]) if (a, b) in D else np.zeros_like(u)
-        lo, hi = D[(a, b)] if (a, b) in D else (np.zeros_like(u), np.zeros_like(u))
-        out["mid"][name] = np.abs(0.5 * lo + 0.5 * hi)
-        out["rem_x"][name], out["rem_nu"][name] = rxp, rnp
-    return out
+from ..arith.floats import fsub, mig, up_nonneg
+from .cells import GridBounds, Provider, SUMS, TERMS
+from .runners import LocalRunner
 
 
 def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, taylor_order,
                 block_cells: int = 2**17, runner=None) -> GridBounds:
     """Per-cell upper bounds and centre lower bounds of every term on the cell grid
     (evaluated in blocks of ν-rows of about ``block_cells`` cells, to bound memory; with a
-    ``runner`` of :mod:`.cluster`, in at least ``runner.preferred_blocks`` blocks)."""
+    ``runner`` of :mod:`.runners`, in at least ``runner.preferred_blocks`` blocks)."""
     x_edges = np.asarray(x_edges, dtype=float)
     nu_edges = np.asarray(nu_edges, dtype=float)
     nx, nn = len(x_edges) - 1, len(nu_edges) - 1
@@ -270,7 +115,7 @@ class _State:
     def sum_upper(self, s) -> np.ndarray:
         out = np.zeros_like(next(iter(self.upper.values())))
         for t in self.sums[s]:
-            out = _up(out + self.upper[t])
+            out = up_nonneg(out + self.upper[t])
         return out
 
     def quantity_upper(self, q) -> np.ndarray:
@@ -294,7 +139,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     ``max_seconds`` are spent.  The uniform phase halves the cells in the direction (x or ν)
     whose share of the worst cell's Taylor remainder is larger (on a tie, as for an order-0
     bound, the direction with fewer cells).  ``progress(round_dict)`` is
-    called after each round.  ``runner`` (:mod:`.cluster`) evaluates the cell blocks
+    called after each round.  ``runner`` (:mod:`.runners`) evaluates the cell blocks
     elsewhere, e.g. on a Dask cluster; it must hold the same two providers.
     """
     t0 = time.perf_counter()
@@ -417,7 +262,7 @@ def _precise_lower(kernel, network, state, gb: GridBounds, terms, k: int = 8) ->
     for x, nu in sorted(cand):
         kp = kernel.points(np.array([x]), np.array([nu]), orders)
         npp = network.precise_points(np.array([x]), np.array([nu]), orders)
-        low = {t: _mig(_sub(kp[TERMS[t]], npp[TERMS[t]])) for t in terms}
+        low = {t: mig(fsub(kp[TERMS[t]], npp[TERMS[t]])) for t in terms}
         state._offer(low, np.array([x]), np.array([nu]))
 
 
@@ -444,7 +289,7 @@ def _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb, n: int 
             ns = np.clip(np.linspace(n0 - rn, n0 + rn, n), nu_lo, nu_hi)
             evaluate = getattr(network, "precise_points", network.points)
             kp, npt = kernel.points(xs, ns, pts), evaluate(xs, ns, pts)
-            low = {t: _mig(_sub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}
+            low = {t: mig(fsub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}
             state._offer(low, xs, ns)
             x0, n0 = state.best_at[q]
             rx, rn = rx / 4, rn / 4

@@ -1,6 +1,6 @@
 """The DeepONet and its first derivatives at points, in Arb ball arithmetic (for lower bounds).
 
-The float enclosures of :mod:`.network_bounds` carry an a-priori rounding allowance
+The float enclosures of :mod:`.deeponet` carry an a-priori rounding allowance
 (γ_k |W||z| per product) which, for a network with large cancelling output weights, can
 exceed the network's actual error — then no lower bound of sup |k − k̂| comes out of them.
 Here the same forward pass (DeepXDE's: activation after every hidden layer, once more on the
@@ -13,10 +13,13 @@ ball containing 0: value in [0, max], slope in [0, 1] (Clarke).
 
 from __future__ import annotations
 
+
 import numpy as np
 from flint import arb, arb_mat
 
-from .beta_enclosure import arb_precision, family_functions, float_down, float_up
+from ....balls import arb_precision
+from ...arith.arb_float import float_down, float_up
+from ..beta import family_functions
 
 
 def _exact(v: float) -> arb:

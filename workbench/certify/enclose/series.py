@@ -1,10 +1,8 @@
-"""Low-level rigorous helpers for :mod:`workbench.certify.kernel_enclosure`.
+"""Chebyshev series helpers of :mod:`.kernel`: basis change, derivative, rounding, Clenshaw.
 
 Everything here is either exact/ball arithmetic (python-flint ``arb``, ``arb_poly``,
 ``arb_series``) or IEEE-754 double arithmetic with a *proved* error bound.
 
-* :func:`working_precision` — context manager for ``flint.ctx.prec`` / ``flint.ctx.cap``
-  that always restores the caller's values.
 * :func:`mono_to_cheb01` — monomial coefficients on [0, 1] → coefficients in the shifted
   Chebyshev basis T*_k(x) = T_k(2x − 1) (exact rational matrix, ball arithmetic).
 * :func:`cheb01_derivative` — Chebyshev coefficients of d/dx (recurrence, ball arithmetic).
@@ -12,74 +10,21 @@ Everything here is either exact/ball arithmetic (python-flint ``arb``, ``arb_pol
   rounding and the truncation left out (|T*_k| ≤ 1 on [0, 1]).
 * :func:`clenshaw` — float64 Clenshaw evaluation with a running (a-posteriori) rigorous
   error bound; the proof is in its docstring.
-* :func:`upper` / :func:`lower` — an ``arb`` turned into a float that is guaranteed to be
-  ≥ (≤) every point of the ball.
+
+What it assumes: Arb's guarantees and A1/A4 of :mod:`..arith.floats` (the float Clenshaw
+error bound is a-posteriori, from correctly rounded operations).
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
-from typing import Iterator, Sequence
+from typing import Sequence
 
 import numpy as np
 from flint import arb, arb_mat, ctx
 
-U_ROUND = 2.0**-53  # unit roundoff of IEEE double, round to nearest
-# Σ of at most 10^6 non-negative doubles: exact sum ≤ computed · (1 − u)^(−10^6) ≤ computed · (1 + 1.2e−10)
-SUM_SLACK = 1.0 + 2e-10
-# absolute slack covering gradual underflow: each of at most 10^7 operations whose result
-# is subnormal errs by ≤ 2^-1075 absolutely (the relative model fails only there)
-TINY = 1e-300
-
-
-@contextlib.contextmanager
-def working_precision(prec: int, cap: int) -> Iterator[None]:
-    """Set ``flint.ctx.prec`` (bits) and ``flint.ctx.cap`` (series length) inside the block only."""
-    old_prec, old_cap = ctx.prec, ctx.cap
-    try:
-        ctx.prec = int(prec)
-        ctx.cap = int(cap)
-        yield
-    finally:
-        ctx.prec = old_prec
-        ctx.cap = old_cap
-
-
-def upper(x: arb) -> float:
-    """A float ≥ every point of the ball ``x`` (+inf if ``x`` is not finite)."""
-    if not x.is_finite():
-        return float("inf")
-    u = x.upper()  # exact (radius 0)
-    f = float(u.mid())  # round to nearest: |f − u| ≤ ulp/2
-    if not np.isfinite(f):
-        return float("inf")
-    return float(np.nextafter(f, np.inf))
-
-
-def lower(x: arb) -> float:
-    """A float ≤ every point of the ball ``x`` (−inf if ``x`` is not finite)."""
-    return -upper(-x)
-
-
-def abs_upper(x: arb) -> float:
-    """A float ≥ |y| for every y in the ball ``x``."""
-    return upper(x.abs_upper())
-
-
-def up(v):
-    """Slack for a short computation in floats on non-negative numbers (≤ 10^6 operations).
-
-    Every float operation here is a sum or a product of non-negative numbers, each correctly
-    rounded, so the computed value c of an exact quantity e ≥ 0 satisfies
-    e ≤ c (1 − u)^{−n} ≤ c · SUM_SLACK (n ≤ 10^6), up to gradual underflow (≤ TINY).
-    """
-    return np.asarray(v, dtype=float) * SUM_SLACK + TINY
-
-
-# ---------------------------------------------------------------------------
-# Chebyshev basis on [0, 1]
-# ---------------------------------------------------------------------------
+from ..arith.floats import U, up_sum
+from ..arith.arb_float import upper, working_precision
 
 
 @functools.lru_cache(maxsize=32)
@@ -224,24 +169,14 @@ def clenshaw(G: np.ndarray, x: np.ndarray, lip: np.ndarray | None = None) -> tup
     q = G[:, :1] + p
     S = q - b2
     acc += np.abs(p) + np.abs(q) + np.abs(S)
-    err = up(U_ROUND * acc)
+    err = up_sum(U * acc)
     if np.any(dl != 0.0):
         if lip is None:
             k2 = np.arange(D1, dtype=float) ** 2
-            lip = up(np.abs(G) @ k2)
-        err = up(err + np.abs(dl) * np.asarray(lip).reshape(-1, 1))
+            lip = up_sum(np.abs(G) @ k2)
+        err = up_sum(err + np.abs(dl) * np.asarray(lip).reshape(-1, 1))
     if not (np.all(np.isfinite(S)) and np.all(np.isfinite(err))):
         raise FloatingPointError("non-finite value in the Clenshaw evaluation")
     return S, err
 
 
-def outward(mid: np.ndarray, rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """[lo, hi] ⊇ [mid − rad, mid + rad] in floats (one ulp outward after rounding)."""
-    lo = np.nextafter(mid - rad, -np.inf)
-    hi = np.nextafter(mid + rad, np.inf)
-    return lo, hi
-
-
-def scale_interval(lo: np.ndarray, hi: np.ndarray, c: float) -> tuple[np.ndarray, np.ndarray]:
-    """[lo, hi]·c for a float c > 0, rounded outward."""
-    return np.nextafter(lo * c, -np.inf), np.nextafter(hi * c, np.inf)

@@ -1,0 +1,153 @@
+"""One tensor grid of cells: the per-cell upper and centre lower bounds of each error term.
+
+
+The quantities (Theorems 3 and 5, label `theorem:loc_stability_base` and
+`theorem:loc_stability_base_exact_k`; the accuracy of eq. `khat_property`):
+
+    terms  k̃ = k − k̂,  k̃_ν,  k̃_x,  k̃_xν                     (TERMS: (a, b) = (0,0) (0,1) (1,0) (1,1))
+    sums   full-kernel: sup (|k̃| + |k̃_ν| + |k̃_x| + |k̃_xν|),  gain-only: sup (|k̃| + |k̃_ν|)
+
+Inputs are two *providers* of enclosures, the true kernel k and the network k̂: each maps a
+tensor grid of points, or a tensor grid of cells, to intervals [lo, hi] (float64, rounded
+outward) that contain ∂_x^a ∂_ν^b of the function at every point of the point / cell:
+
+    provider.points(xs, nus, orders) -> {(a, b): (lo, hi)}     arrays of shape (len(nus), len(xs))
+    provider.cells(x_edges, nu_edges, orders) -> {(a, b): (lo, hi)}   shape (len(nu_edges)-1, len(x_edges)-1)
+
+Upper bound on a cell C with centre p = (x_c, ν_c) and half-widths r = (r_x, r_ν), for
+D = ∂^α k − ∂^α k̂ (Taylor's theorem with the Lagrange remainder, each factor an enclosure):
+
+    order 2:  sup_C |D| ≤ |D(p)| + |D_x(p)| r_x + |D_ν(p)| r_ν
+                          + ½ (sup_C|D_xx| r_x² + 2 sup_C|D_xν| r_x r_ν + sup_C|D_νν| r_ν²)
+    order 1:  sup_C |D| ≤ |D(p)| + sup_C|D_x| r_x + sup_C|D_ν| r_ν        (mean value theorem)
+    order 0:  sup_C |D| ≤ max |∂^α k(C) − ∂^α k̂(C)|                          (interval difference)
+
+|·| of an interval is its magnitude (max |end|).  Order 2 needs the derivatives (a+2, b),
+(a+1, b+1), (a, b+2) on cells, i.e. a C² error; order 1 holds for Lipschitz D (Lebourg's
+mean value theorem with Clarke derivatives for a ReLU network, whose enclosures are
+Clarke-generalised); order 0 for any bounded D.  The bound used is the smallest of the
+orders available.  A sum's upper bound on a cell is the sum of its terms' upper bounds,
+and the sup over D is the max over a partition of D into cells (every point of D is in a
+cell, because the cells' edges run from 0 to 1 and from ν_lo to ν_hi).  All float
+arithmetic on these non-negative numbers is rounded upward (×(1 + 2⁻⁴⁸) per step, more
+than the ≤ 2⁻⁵³ relative rounding error of each of the ≤ 12 operations).
+
+
+What it assumes: the providers' enclosures and A4 of :mod:`..arith.floats`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ..arith.floats import fsub, mag, mig, up_nonneg
+
+
+TERMS: dict[str, tuple[int, int]] = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}
+SUMS: dict[str, tuple[str, ...]] = {"full-kernel": ("k", "k_nu", "k_x", "k_xnu"), "gain-only": ("k", "k_nu")}
+
+
+class Provider(Protocol):
+    """Enclosures of ∂_x^a ∂_ν^b f on points and on cells (see the module docstring)."""
+
+    def points(self, xs: np.ndarray, nus: np.ndarray, orders) -> dict: ...
+
+    def cells(self, x_edges: np.ndarray, nu_edges: np.ndarray, orders) -> dict: ...
+
+
+class ZeroProvider:
+    """The function 0 (bounds of sup |∂^α k| alone: the 'network' of the kernel sups)."""
+
+    max_order = 9
+
+    def points(self, xs, nus, orders):
+        z = np.zeros((len(nus), len(xs)))
+        return {o: (z, z) for o in orders}
+
+    def cells(self, x_edges, nu_edges, orders):
+        z = np.zeros((len(nu_edges) - 1, len(x_edges) - 1))
+        return {o: (z, z) for o in orders}
+
+
+# ----------------------------------------------------------------------------- one grid of cells
+def order_of(taylor_order, term: str) -> int:
+    """The Taylor order used for ``term``: an int for all terms, or a dict term → int."""
+    return int(taylor_order[term]) if isinstance(taylor_order, dict) else int(taylor_order)
+
+
+def required_orders(taylor_order, terms) -> tuple[set, set]:
+    """(orders needed at points, orders needed on cells) for the given Taylor order(s)."""
+    pts, cel = set(), set()
+    for name in terms:
+        a, b = TERMS[name]
+        m = order_of(taylor_order, name)
+        cel.add((a, b))  # order 0 is always available as a fallback
+        if m >= 1:
+            pts.add((a, b))
+            cel |= {(a + 1, b), (a, b + 1)}
+        if m >= 2:
+            pts |= {(a + 1, b), (a, b + 1)}
+            cel |= {(a + 2, b), (a + 1, b + 1), (a, b + 2)}
+    return pts, cel
+
+
+@dataclass(frozen=True)
+class GridBounds:
+    """Bounds on one tensor grid of cells, per term: per-cell uppers (n_nu, n_x), centre lowers,
+    |midpoint| of D at the centres (where to look for a lower bound), and the part of each
+    upper bound that halving the cells in x (``rem_x``) or in ν (``rem_nu``) would shrink."""
+
+    x_edges: np.ndarray
+    nu_edges: np.ndarray
+    upper: dict  # term → (n_nu, n_x) per-cell upper bounds of sup |D|
+    lower: dict  # term → (n_nu, n_x) mig of D at the cell centres
+    mid: dict = field(default_factory=dict)  # term → |midpoint of D| at the centres (not a bound)
+    rem_x: dict = field(default_factory=dict)
+    rem_nu: dict = field(default_factory=dict)
+
+
+def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
+    xc = 0.5 * (x_edges[:-1] + x_edges[1:])
+    nc = 0.5 * (nu_edges[:-1] + nu_edges[1:])
+    rx = up_nonneg(np.maximum(xc - x_edges[:-1], x_edges[1:] - xc))[None, :]
+    rn = up_nonneg(np.maximum(nc - nu_edges[:-1], nu_edges[1:] - nc))[:, None]
+    pts, cel = required_orders(taylor_order, terms)
+    pts |= {TERMS[t] for t in terms}
+    kp, np_ = kernel.points(xc, nc, sorted(pts)), network.points(xc, nc, sorted(pts))
+    kc, nc_ = kernel.cells(x_edges, nu_edges, sorted(cel)), network.cells(x_edges, nu_edges, sorted(cel))
+    D = {o: fsub(kp[o], np_[o]) for o in pts}
+    C = {o: fsub(kc[o], nc_[o]) for o in cel}
+    out = {k: {} for k in ("upper", "lower", "mid", "rem_x", "rem_nu")}
+    for name in terms:
+        a, b = TERMS[name]
+        m = order_of(taylor_order, name)
+        u = mag(C[(a, b)])  # order 0
+        rxp, rnp = 0.5 * u, 0.5 * u
+        if m >= 1:
+            gx, gn = up_nonneg(mag(C[(a + 1, b)]) * rx), up_nonneg(mag(C[(a, b + 1)]) * rn)
+            u1 = up_nonneg(mag(D[(a, b)]) + gx + gn)
+            better = u1 < u
+            rxp, rnp = np.where(better, gx, rxp), np.where(better, gn, rnp)
+            u = np.minimum(u, u1)
+        if m >= 2:
+            hxx = up_nonneg(mag(C[(a + 2, b)]) * up_nonneg(rx * rx))
+            hxn = up_nonneg(2.0 * up_nonneg(mag(C[(a + 1, b + 1)]) * up_nonneg(rx * rn)))
+            hnn = up_nonneg(mag(C[(a, b + 2)]) * up_nonneg(rn * rn))
+            rem = up_nonneg(up_nonneg(hxx + hxn) + hnn)
+            u2 = up_nonneg(up_nonneg(up_nonneg(mag(D[(a, b)]) + up_nonneg(mag(D[(a + 1, b)]) * rx)) + up_nonneg(mag(D[(a, b + 1)]) * rn))
+                     + up_nonneg(0.5 * rem))
+            better = u2 < u
+            rxp = np.where(better, 0.5 * (hxx + 0.5 * hxn), rxp)
+            rnp = np.where(better, 0.5 * (hnn + 0.5 * hxn), rnp)
+            u = np.minimum(u, u2)
+        out["upper"][name] = u
+        out["lower"][name] = mig(D[(a, b)]) if (a, b) in D else np.zeros_like(u)
+        lo, hi = D[(a, b)] if (a, b) in D else (np.zeros_like(u), np.zeros_like(u))
+        out["mid"][name] = np.abs(0.5 * lo + 0.5 * hi)
+        out["rem_x"][name], out["rem_nu"][name] = rxp, rnp
+    return out
+
+
