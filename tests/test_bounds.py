@@ -42,3 +42,13 @@ def test_refinement_finds_interior_peak_between_grid_points():
 def test_bad_B_nu(B_nu):
     with pytest.raises(ValueError, match="B_nu"):
         estimate_bounds(plants.chebyshev(3.0), B_nu)
+
+
+@pytest.mark.parametrize("B_nu", [1e-320, 1e-300, 1e-10])
+def test_a_B_nu_too_small_to_sample_is_refused(B_nu):
+    """Below 2e-9 the finest ν spacing of the refinement is < 1e-12 and the finite differences
+    of K are rounding noise (at 1e-320 a division by zero gave NaN bounds, and --json exit 4)."""
+    with pytest.raises(ValueError, match="too small for the sampled estimates"):
+        estimate_bounds(plants.chebyshev(3.0), B_nu)
+    b = estimate_bounds(plants.chebyshev(3.0), 2e-9)
+    assert all(np.isfinite(v) for v in (*b.upper, b.K))

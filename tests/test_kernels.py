@@ -4,6 +4,7 @@ from scipy.integrate import quad
 from scipy.interpolate import make_interp_spline
 
 from workbench import kernels, plants
+from workbench.errors import InputError
 
 QS = ("k", "k_nu", "k_x", "k_xnu")
 
@@ -104,8 +105,12 @@ def test_reference_mode_residual_chebyshev():
 
 
 def test_reference_mode_reports_failure():
-    with pytest.raises(RuntimeError, match="did not reach tol"):
-        kernels.solve_kernel(plants.chebyshev(3.0), [0.0], 10, method="reference", tol=1e-15, max_levels=3)
+    with pytest.raises(RuntimeError, match="did not reach tol") as info:
+        kernels.solve_kernel(plants.chebyshev(3.0), [0.0], 10, method="reference", tol=1e-13, max_levels=3)
+    assert isinstance(info.value, InputError)  # the request was too strict: bad input (exit 3), not a bug
+    # a tolerance under the rounding floor is refused before any level is solved
+    with pytest.raises(InputError, match="rounding floor"):
+        kernels.solve_kernel(plants.chebyshev(3.0), [0.0], 10, method="reference", tol=1e-300)
 
 
 def test_batched_equals_one_by_one():

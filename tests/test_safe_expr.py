@@ -132,6 +132,25 @@ def test_huge_power_is_fast():
     assert time.perf_counter() - t0 < 1.0
 
 
+# Numbers sympy merges out of double range, whatever the tree: numpy would make them 0 or inf
+# (issue 18: "1e-200*1e-200*x" gave bounds 0, 0, 0, 0)
+MERGED_OUT_OF_RANGE = ["1e-200*1e-200*x", "1e-200*x*1e-200", "x*1e-200/1e200", "1e200*x*1e200",
+                       "(1e-200*x)**2", "nu*(1e-160*x)*1e-160", "(1e150*x)**3"]
+
+
+@pytest.mark.parametrize("text", MERGED_OUT_OF_RANGE)
+def test_numbers_merged_out_of_double_range_are_refused(text, capsys):
+    with pytest.raises(ValueError, match="outside double range"):
+        plants.expression(text)
+    assert main(["bounds", f"--beta={text}", "--json"]) == 3
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_numbers_inside_double_range_are_kept():
+    p = plants.expression("x**100*1e-290 + 1e-300*nu")  # and their derivatives' 100e-290 etc.
+    assert p.beta(1.0, 1.0) == pytest.approx(1e-290)
+
+
 def test_derivative_blow_up_refused_fast():
     text = "*".join(f"(x+nu+{i})" for i in range(1, 41))
     t0 = time.perf_counter()

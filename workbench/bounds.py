@@ -29,6 +29,7 @@ from .plants import Plant
 
 FUNCTIONS = ("beta", "beta_nu", "beta_x", "beta_xnu")
 FUNCTION_BOUNDS = ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")
+MIN_SPACING = 1e-12  # the finest ν spacing the sampled estimates may use (see estimate_bounds)
 
 
 @dataclass(frozen=True)
@@ -163,6 +164,15 @@ def estimate_bounds(
     for name, v, lo in (("nx", nx, 3), ("nnu", nnu, 3), ("n_sub", n_sub, 3), ("n_refine", n_refine, 1)):
         if not isinstance(v, (int, np.integer)) or v < lo:
             raise InputError(f"{name} must be an integer >= {lo}, got {v!r}")
+    # The finest ν spacing sampled (the refinement's sub-grid over ±1 cell, 4 B_ν / ((nnu-1)(n_sub-1)))
+    # must stay well above rounding: the Lipschitz estimate divides differences of β-samples by
+    # it, whose rounding error is about eps·|β| / spacing (at spacing 1e-12: 2e-4·|β|; at a
+    # subnormal spacing a division by zero).
+    finest = 4.0 * B_nu / ((nnu - 1) * (n_sub - 1))
+    if not finest >= MIN_SPACING:
+        raise InputError(f"B_nu = {B_nu!r} is too small for the sampled estimates: the finest nu spacing would be "
+                         f"{finest:.3g}, below {MIN_SPACING:g}, where finite differences are rounding noise; B_nu must be "
+                         f"at least {MIN_SPACING * (nnu - 1) * (n_sub - 1) / 4:.3g} (with nnu = {nnu})")
     values, errors, argmax, lips = {}, {}, {}, {}
     keys = {"beta": "B_beta", "beta_nu": "B_beta_nu", "beta_x": "B_beta_x", "beta_xnu": "B_beta_xnu"}
     lip_err = {}
@@ -172,4 +182,8 @@ def estimate_bounds(
         lips[name], lip_err[name] = _lipschitz(plant, name, B_nu, nx, nnu, n_sub)
     worst = max(lips, key=lambda f: lips[f])
     errors["K"] = lip_err[worst]
+    bad = [k for k, v in {**values, **errors, "K": lips[worst]}.items() if not np.isfinite(v)]
+    if bad:
+        raise InputError(f"the bounds of beta on [0,1] x [-{B_nu:g}, {B_nu:g}] are not finite ({', '.join(sorted(set(bad)))} "
+                         "is NaN or inf): beta or its derivatives overflow or are undefined there")
     return Bounds(K=lips[worst], B_nu=B_nu, errors=errors, argmax=argmax, lipschitz=lips, **values)

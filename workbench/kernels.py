@@ -283,6 +283,11 @@ def _sample(plant: Plant, n: int, nus: np.ndarray) -> dict[str, np.ndarray]:
     return plant.samples(np.arange(n + 1) / n, nus)
 
 
+class NotConverged(InputError, RuntimeError):
+    """The reference mode did not reach the requested tolerance: the request (tol, n) was too
+    strict for this β — a bad input (CLI exit 3), and a ``RuntimeError`` as before."""
+
+
 def solve_kernel(
     plant: Plant,
     nus,
@@ -327,6 +332,9 @@ def _romberg(plant, nus, n, tol, max_levels, quantities):
     """Richardson extrapolation of the trapezoid solution (error expansion in h², h⁴, ...)."""
     if not (tol > 0 and np.isfinite(tol)):
         raise InputError(f"tol must be a positive number, got {tol!r}")
+    if tol < _ROUNDING_FLOOR:
+        raise InputError(f"tol = {tol:g} is below the reference mode's rounding floor {_ROUNDING_FLOOR:.3g} "
+                         "(64 ulp, relative): no number of levels can reach it")
     if max_levels < 2:
         raise InputError("max_levels must be >= 2")
     table: list[dict[str, list[np.ndarray]]] = []
@@ -352,9 +360,10 @@ def _romberg(plant, nus, n, tol, max_levels, quantities):
             if all(est[q] <= tol * scale[q] for q in quantities):
                 return {q: row[q][-1] for q in quantities}, est
     worst = max(est, key=lambda q: est[q])
-    raise RuntimeError(
+    raise NotConverged(
         f"reference kernel did not reach tol={tol:g} with {max_levels} levels "
-        f"(finest n={n * 2 ** (max_levels - 1)}); worst quantity {worst}: estimated error {est[worst]:.3g}"
+        f"(finest n={n * 2 ** (max_levels - 1)}); worst quantity {worst}: estimated error {est[worst]:.3g}; "
+        "loosen the tolerance or refine the starting grid n"
     )
 
 

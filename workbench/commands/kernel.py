@@ -51,6 +51,11 @@ def run(args) -> int:
     tol = 1e-12 if args.tol is None else args.tol
     if not (np.isfinite(tol) and tol > 0):
         raise InputError(f"--tol must be a positive number, got {tol}")
+    from ..kernels import _ROUNDING_FLOOR
+
+    if tol < _ROUNDING_FLOOR:
+        raise InputError(f"--tol {tol:g} is below the reference mode's rounding floor {_ROUNDING_FLOOR:.3g} "
+                         "(relative): no refinement can reach it")
     sol = solve_kernel(plant, [args.nu], args.n, method=args.method, tol=tol,
                        error_estimate=(args.method == "fft" and args.n % 2 == 0))
     one = sol.at(0)

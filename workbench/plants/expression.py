@@ -21,6 +21,7 @@ import ast
 import cmath
 import math
 
+import numpy as np
 import sympy as sp
 
 from ..errors import InputError
@@ -264,7 +265,26 @@ def parse_beta(text: str) -> sp.Expr:
     if bad:
         raise InputError(f"beta expression {_short(text)} is not smooth: sympy reads it as {expr}, "
                          f"which uses {', '.join(bad)}; beta must be twice continuously differentiable")
+    _check_numbers(text, expr, MAX_MAGNITUDE, "beta")
     return expr
+
+
+def _check_numbers(text: str, expr: sp.Expr, limit: float, what: str) -> None:
+    """Refuse a number of the built expression outside [1/limit, limit] in size (or not 0).
+
+    sympy merges the numeric factors of a product however the formula spreads them
+    (``1e-200*x*1e-200`` is ``1.0e-400*x``), so the per-node check of constant subexpressions
+    cannot see such a number; numpy would evaluate it as 0 (or inf), silently.  Every number
+    atom of the final expression is checked here, in sympy's exact arithmetic.
+    """
+    for a in expr.atoms(sp.Number):
+        if a == 0 or not a.is_finite:
+            continue
+        m = abs(a)
+        if m > limit or m < sp.Float(1) / limit:
+            raise InputError(f"beta expression {_short(text)}: its {what} holds the number {sp.Float(a, 4)}, outside "
+                             f"double range (numbers between {1 / limit:g} and {limit:g} in size are accepted); "
+                             "it would evaluate as 0 or inf")
 
 
 def expression(text: str) -> Plant:
@@ -288,6 +308,8 @@ def expression(text: str) -> Plant:
     for name, e in derivs.items():
         if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or e.atoms(*_NON_SMOOTH_CLASSES, sp.Subs, sp.Derivative):
             raise InputError(f"beta expression {_short(text)}: {name} = {e} is not a finite smooth expression")
+        # derivatives multiply coefficients (x**100 -> 100*x**99): the whole double range is allowed
+        _check_numbers(text, e, float(np.finfo(float).max), name)
     fns = {name: lambdify(e) for name, e in derivs.items()}
     return Plant(
         name="expression",
