@@ -115,6 +115,12 @@ def register(sub) -> None:
     p.set_defaults(func=run_import)
 
 
+def _seed(name: str, v: int) -> int:
+    from ..operator.data import check_seed
+
+    return check_seed(name, v)
+
+
 def _positive(name: str, v):
     if v is not None and v < 1:
         raise InputError(f"{name} must be a positive integer, got {v}")
@@ -131,12 +137,17 @@ def run_train(args: argparse.Namespace) -> int:
     out_dir = output_dir("--out", args.out)
     if args.resume and not (out_dir / "model.json").exists() and not (out_dir / "train_state.json").exists():
         raise InputError(f"--resume: {args.out!r} holds no checkpoint to resume")
+    _seed("--seed", args.seed)
+    _seed("--data-seed", args.data_seed)
     if args.threads is not None:
         torch.set_num_threads(_positive("--threads", args.threads))
     quick = QUICK if args.quick else {}
     G = _positive("--grid-points", args.grid_points)
-    if G < 3:
-        raise InputError(f"--grid-points must be >= 3, got {G}")
+    from ..operator.io import _MAX_GRID
+
+    if not 3 <= G <= _MAX_GRID:  # checked before the grid is built (10^8 points took 62 s and 7 GB to refuse)
+        raise InputError(f"--grid-points must be an integer in [3, {_MAX_GRID}] (the checkpoint format's largest "
+                         f"sensor grid), got {G}")
     grid = tuple(np.linspace(1.0 / G, 1.0, G).tolist())
     if args.family != "chebyshev":
         given = [f for f, v in (("--n-gamma", args.n_gamma), ("--gamma-range", args.gamma_range),
@@ -251,6 +262,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from ..operator.evaluate import default_eval_config, evaluate
     from ..operator.io import load_model
 
+    _seed("--seed", args.seed)
     if args.quick and (args.n_gamma is not None or args.n_nu is not None):
         raise InputError("--quick fixes 2 γ × 5 ν; give either --quick or --n-gamma/--n-nu")
     if args.quick:

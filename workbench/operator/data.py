@@ -47,6 +47,16 @@ DEFAULT_CACHE = pathlib.Path(".workbench-cache") / "operator"
 _MAX_N = 10_000
 
 
+MAX_SEED = 2**63 - 1  # numpy's default_rng takes any integer >= 0; torch.manual_seed a signed 64-bit one
+
+
+def check_seed(name: str, seed) -> int:
+    """``seed`` as a random seed: an integer in [0, 2**63 - 1], or an InputError naming ``name``."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{name} must be an integer in [0, 2**63 - 1], got {seed!r}")
+    return int(seed)
+
+
 @dataclass(frozen=True)
 class DataConfig:
     """What data to generate.
@@ -92,6 +102,7 @@ class DataConfig:
                 raise InputError(f"a fixed plant family ({self.family!r}) needs n_gamma = 1, got {self.n_gamma}")
         if not np.isfinite(self.amplitude):
             raise InputError("amplitude must be finite")
+        check_seed("seed", self.seed)
 
     @property
     def size(self) -> int:

@@ -97,6 +97,9 @@ class TrainConfig:
             raise InputError(f"sobolev_terms must be 'nu' (k, k_ν) or 'full' (k, k_ν, k_x, k_xν), got {self.sobolev_terms!r}")
         if self.optimizer not in OPTIMIZERS:
             raise InputError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
+        from .data import check_seed
+
+        check_seed("seed", self.seed)
 
     @property
     def terms(self) -> tuple[str, ...]:

@@ -36,10 +36,14 @@ def _number(spec: str, text: str, what: str) -> float:
 
 
 def _integer(spec: str, text: str, what: str) -> int:
+    """A non-negative integer (a seed of ``numpy.random.default_rng``) from ``text``."""
     try:
-        return int(text)
+        v = int(text)
     except ValueError:
         raise InputError(f"initial condition {spec!r}: {what} must be an integer, got {text!r}") from None
+    if v < 0:
+        raise InputError(f"initial condition {spec!r}: {what} must be a non-negative integer, got {text!r}")
+    return v
 
 
 def _load_file(spec: str, path_text: str, n_nodes: int) -> np.ndarray:
@@ -65,6 +69,8 @@ def _load_file(spec: str, path_text: str, n_nodes: int) -> np.ndarray:
 
 def random_shape(seed: int, x: np.ndarray) -> np.ndarray:
     """The smooth random shape of ``random:SEED`` (max|·| = 1)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"random shape: SEED must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(seed)
     a = rng.standard_normal(_RANDOM_MODES)
     b = rng.standard_normal(_RANDOM_MODES)
