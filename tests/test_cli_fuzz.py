@@ -7,6 +7,8 @@ before any long computation, so the whole table runs in seconds.
 
 from __future__ import annotations
 
+import os
+
 import pytest
 import torch
 
@@ -18,6 +20,9 @@ MODEL = "@MODEL@"      # replaced by a small valid checkpoint
 FILE = "@FILE@"        # replaced by an existing plain file (not a folder)
 DIR = "@DIR@"          # replaced by an existing folder
 MISSING = "@MISSING@"  # replaced by a path that does not exist
+URANDOM = "@URANDOM@"  # replaced by a symlink to /dev/urandom (as a model folder or a file)
+ZEROS = "@ZEROS@"      # replaced by a checkpoint folder whose weights file is a symlink to /dev/zero
+RESULTS = "@DIR@/roa.jsonl"  # the results file of the roa cases: must never be written
 HOSTILE = "__import__('os').system('touch @DIR@/PWNED')+x"
 
 CASES = {
@@ -26,6 +31,10 @@ CASES = {
         ["--nnu", "-5"], ["--nx", "100000000"], ["--plant", "nope"], ["--beta", "x*y"], ["--beta", "sign(x)"],
         ["--beta", HOSTILE], ["--beta", "1/(x-x)"], ["--gamma", "nan"], ["--plant", "chebyshev", "--a0", "1"],
         ["--plant", "chebyshev", "--beta", "x"], ["--bogus"], ["--json", "extra"], ["--beta", ""],
+        # issue 18: a subnormal B_nu (JSON got NaN: exit 4), a number merged out of double range
+        ["--B-nu", "1e-320", "--json"], ["--B-nu", "1e-320"], ["--B-nu", "1e-10", "--json"],
+        ["--beta", "1e-200*1e-200*x"], ["--beta", "1e-200*x*1e-200"], ["--beta", "1e200*x*1e200"],
+        ["--beta", "(1e-200*x)**2", "--json"], ["--beta", "x*1e-200/1e200"],
     ],
     "kernel": [
         ["--n", "1"], ["--n", "-3"], ["--n", "1e3"], ["--n", "100000000"], ["--nu", "nan"], ["--nu", "inf"],
@@ -33,6 +42,9 @@ CASES = {
         ["--beta", HOSTILE], ["--out", f"{FILE}/k.npz"], ["--out", f"{MISSING}/k.npz"], ["--out", DIR],
         ["--plot", f"{MISSING}/k.png"], ["--plot", f"{DIR}/k.txt"], ["--nu-range", "0:1"],
         ["--plot", f"{DIR}/k.png", "--nu-range", "1:0"], ["--gamma", "x"],
+        # issue 18: a tolerance under the reference mode's rounding floor (was exit 4 after minutes)
+        ["--method", "reference", "--tol", "1e-300"], ["--method", "reference", "--tol", "1e-15"],
+        ["--method", "reference", "--tol", "5e-324"], ["--beta", "1e-200*1e-200*x"],
     ],
     "constants": [
         ["--c", "0"], ["--c", "-1"], ["--c", "nan"], ["--c", "1e-400"], ["--c", "1:2"], ["--c", "1:2:0"],
@@ -51,18 +63,29 @@ CASES = {
         ["--out", f"{DIR}/t", "--quick", "--family", "nope:1"],
         ["--out", f"{DIR}/t", "--quick", "--branch", "100000,100000,100000,64"],
         ["--out", f"{DIR}/t", "--quick", "--loss", "l1"], ["--out", f"{DIR}/t", "--quick", "--n-nu", "0"],
+        # issue 18: a sensor grid no checkpoint can hold (was refused after 62 s at 7.3 GB); bad seeds
+        ["--out", f"{DIR}/t", "--quick", "--grid-points", "100000000"],
+        ["--out", f"{DIR}/t", "--quick", "--grid-points", "10001"],
+        ["--out", f"{DIR}/t", "--quick", "--seed", "-1"], ["--out", f"{DIR}/t", "--quick", "--data-seed", "-1"],
+        ["--out", f"{DIR}/t", "--quick", "--seed", str(2**64)],
+        ["--out", f"{DIR}/t", "--quick", "--family", "expr:1e-200*1e-200*x"],
     ],
     "predict": [
         [], [MODEL], [MODEL, "--nu", "nan"], [MODEL, "--nu", "x"], [MISSING, "--nu", "0"], [FILE, "--nu", "0"],
         [DIR, "--nu", "0"], [MODEL, "--nu", "0", "--beta", HOSTILE], [MODEL, "--nu", "0", "--beta", "1/(x-x)"],
         [MODEL, "--nu", "0", "--plant", "nope"], [MODEL, "--nu", "0", "--gamma", "nan"],
         [MODEL, "--nu", "0", "--plant", "chebyshev", "--a0", "1"],
+        # issue 18: checkpoints that are (or hold) endless devices are refused, never read
+        [URANDOM, "--nu", "0"], [ZEROS, "--nu", "0"], [f"{ZEROS}/model.json", "--nu", "0"],
+        [MODEL, "--nu", "0", "--beta", "1e-200*1e-200*x"],
     ],
     "evaluate": [
         [], [MISSING], [FILE], [DIR], [MODEL, "--n-gamma", "0"], [MODEL, "--n-nu", "-1"],
         [MODEL, "--n-gamma", "100000", "--n-nu", "100000"], [MODEL, "--gamma-range", "8:3"],
         [MODEL, "--nu-range", "x:y"], [MODEL, "--targets", "oracle"], [MODEL, "--quick", "--n-nu", "3"],
         [MODEL, "--seed", "x"],
+        # issue 18: a negative seed (numpy's ValueError was exit 4); endless devices
+        [MODEL, "--seed=-1"], [MODEL, "--seed", str(2**64)], [URANDOM], [ZEROS],
     ],
     "import-deepxde": [
         [], [FILE], [FILE, "--out", f"{DIR}/m"], [FILE, "--activation", "relu", "--out", f"{DIR}/m"],
@@ -70,6 +93,8 @@ CASES = {
         [FILE, "--activation", "gelu", "--out", f"{DIR}/m"], [FILE, "--layout", "other", "--activation", "relu", "--out", f"{DIR}/m"],
         [FILE, "--activation", "relu", "--out", FILE], [FILE, "--activation", "relu", "--out", f"{FILE}/sub"],
         [FILE, "--activation", "relu"],
+        # issue 18: a state file that is an endless device
+        [URANDOM, "--activation", "relu", "--out", f"{DIR}/m"], [f"{ZEROS}/weights.safetensors", "--activation", "relu", "--out", f"{DIR}/m"],
     ],
     "simulate": [
         [], ["--ic", "bogus"], ["--ic", "const:x"], ["--ic", "const:0.1", "--dt", "0"], ["--ic", "const:0.1", "--dt", "-1"],
@@ -77,11 +102,37 @@ CASES = {
         ["--ic", "const:0.1", "--scheme", "exact"], ["--ic", "const:0.1", "--converge-fraction", "2"],
         ["--ic", "const:0.1", "--controller", "gs-operator"], ["--ic", "const:0.1", "--beta", HOSTILE],
         ["--ic", f"file:{MISSING}.npy"], ["--ic", "const:0.1", "--plot", f"{MISSING}/u.png"],
+        # issue 18: a negative seed of the random shape (exit 4); a model that is an endless device
+        ["--ic", "random:-1:0.1"], ["--ic", "random:-7:1"], ["--ic", "const:0.1", "--beta", "1e200*x*1e200"],
+        ["--ic", "const:0.1", "--controller", "gs-operator", "--model", URANDOM],
+        ["--ic", "const:0.1", "--controller", "gs-operator", "--model", ZEROS],
     ],
     "roa": [
         ["--shapes", "bogus"], ["--controllers", "pid"], ["--gammas", "a,b"], ["--scheme", "exact"],
         ["--controllers", "gs-operator"], ["--horizon", "-1"], ["--fraction", "2"], ["--amp-min", "1", "--amp-max", "0.1"],
         ["--beta", HOSTILE], ["--rtol", "-1"], ["--workers", "0"], ["--bogus"], ["--scheduler", "not an address"],
+        # issue 18: each of these was a FAILED row (exit 1) written to the results file, a
+        # ZeroDivisionError, or silently another setting; all are refused before any run, and
+        # the results file is never written (checked by test_bad_arguments)
+        ["--dt", "0", "--results", RESULTS], ["--scheme", "paper", "--dt", "0", "--results", RESULTS],
+        ["--table-points", "0", "--results", RESULTS],
+        ["--controllers", "gs-table", "--table-points", "0", "--results", RESULTS],
+        ["--horizon", "1e308", "--results", RESULTS], ["--amp-min", "1e-320", "--results", RESULTS],
+        ["--n", "0", "--results", RESULTS],
+        # new: the grid, the time step, the bracket, the bisection, the theory list, devices, memory
+        ["--n", "3", "--results", RESULTS], ["--n", "1000000000", "--results", RESULTS],
+        ["--scheme", "paper", "--dt", "0.5", "--results", RESULTS], ["--dt", "0.003", "--results", RESULTS],
+        ["--dt", "nan", "--results", RESULTS], ["--horizon", "2e6", "--n", "10", "--results", RESULTS],
+        ["--amp-max", "1e300", "--results", RESULTS], ["--amp-min", "0", "--results", RESULTS],
+        ["--rtol", "1e-300", "--results", RESULTS], ["--scan", "100000000", "--results", RESULTS],
+        ["--B-nu-list", "0,-1", "--results", RESULTS], ["--B-nu-list", "nan", "--results", RESULTS],
+        ["--shapes", "random:-1", "--results", RESULTS], ["--blowup-l2", "0", "--results", RESULTS],
+        ["--scan-width", "0.6", "--scan", "3", "--results", RESULTS],
+        ["--controllers", "gs-table", "--table-points", "1000000000", "--results", RESULTS],
+        ["--controllers", "gs-operator", "--model", URANDOM, "--results", RESULTS],
+        ["--controllers", "gs-operator", "--model", ZEROS, "--results", RESULTS],
+        ["--controllers", "gs-operator", "--model", f"{ZEROS}/model.json", "--results", RESULTS],
+        ["--results", DIR], ["--beta", "1e-200*1e-200*x", "--results", RESULTS],
     ],
     "certify": [
         [], [MISSING], [FILE], [MODEL, "--c", "0"], [MODEL, "--c", "x"], [MODEL, "--ratio", "0.5"],
@@ -89,6 +140,8 @@ CASES = {
         [MODEL, "--variant", "sloppy"], [MODEL, "--beta", HOSTILE], [MODEL, "--B-nu", "0"],
         [MODEL, "--check", f"{MISSING}.json"], [MODEL, "--out", f"{MISSING}/cert"],
         [MODEL, "--scheduler", "not an address"], [MODEL, "--scheduler", ""],
+        # issue 18: a checkpoint that is (or holds) an endless device is refused, never read
+        [URANDOM], [ZEROS],
     ],
     "report": [
         ["nope"], ["--out", FILE], ["--out", f"{FILE}/sub"], ["kernels", "nope"], ["--bogus"], ["--quick", "x"],
@@ -113,8 +166,13 @@ def places(tmp_path_factory):
     io.save_model(model, root / "model")
     (root / "plain.txt").write_text("not a checkpoint\n")
     (root / "dir").mkdir()
+    os.symlink("/dev/urandom", root / "urandom")
+    zeros = root / "zeros"
+    zeros.mkdir()
+    (zeros / io.SIDECAR).write_text((root / "model" / io.SIDECAR).read_text())
+    os.symlink("/dev/zero", zeros / io.WEIGHTS)
     return {MODEL: str(root / "model"), FILE: str(root / "plain.txt"), DIR: str(root / "dir"),
-            MISSING: str(root / "missing")}
+            MISSING: str(root / "missing"), URANDOM: str(root / "urandom"), ZEROS: str(zeros)}
 
 
 def _fill(argv, places):
@@ -155,6 +213,7 @@ def _params():
             yield pytest.param(c, i, marks=marks, id=f"{c}-{i}")
 
 
+@pytest.mark.timeout(60)  # an endless device must be refused, not read: fail, do not hang
 @pytest.mark.parametrize("command, index", list(_params()))
 def test_bad_arguments(command, index, places, capsys):
     argv = [command, *_fill(CASES[command][index], places)]
@@ -164,6 +223,7 @@ def test_bad_arguments(command, index, places, capsys):
     import pathlib
 
     assert not (pathlib.Path(places[DIR]) / "PWNED").exists()
+    assert not pathlib.Path(_fill([RESULTS], places)[0]).exists()  # nothing written before refusing
 
 
 @pytest.mark.parametrize("argv", TOP_LEVEL)

@@ -125,7 +125,8 @@ def run(args) -> int:
     crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega, args.blowup_l2)
     steps = crit.horizon / settings.dt_effective()
     if steps > DEFAULT_MAX_STEPS + 1:
-        raise InputError(f"--horizon {crit.horizon:g} at dt = {settings.dt_effective():g} needs {steps:.4g} steps per "
+        raise InputError(f"--horizon {crit.horizon:g} at dt = {settings.dt_effective():g} needs "
+                         f"{f'{steps:.4g}' if math.isfinite(steps) else 'more than 1e308'} steps per "
                          f"run, above the simulator's cap of {DEFAULT_MAX_STEPS}: shorten --horizon")
     if args.scheduler is not None:
         from ..scheduler import check_address

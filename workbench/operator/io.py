@@ -79,6 +79,8 @@ def read_regular(path, what: str, max_bytes: int) -> bytes:
         raise FileNotFoundError(f"{what}: {path} does not exist") from None
     except IsADirectoryError:
         raise InputError(f"{what}: {path} is a folder, expected a regular file") from None
+    except NotADirectoryError:
+        raise InputError(f"{what}: {path}: {path.parent} is not a folder (expected a checkpoint folder)") from None
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
