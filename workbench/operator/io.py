@@ -13,6 +13,16 @@ safe expression parser) before any is used; the architecture is valid; the weigh
 matches the sidecar (so corruption and truncation are caught before parsing); the
 safetensors header parses; the tensor names, shapes and dtypes are exactly those of the
 architecture; every value is finite.  Each failure is a ``ValueError`` saying which.
+
+Every file of a checkpoint is read by :func:`read_regular`: opened without blocking and
+checked on the open descriptor to be a regular file under a size cap before a byte is read,
+so a symlink to ``/dev/zero`` or ``/dev/urandom`` (or a FIFO) is refused at once instead of
+being hashed forever.
+
+:func:`network_identity` is the one identity of a network (certificates, ROA keys, Dask
+workers): the sha256 of the weights bytes together with every architecture field the loader
+builds the function from (:data:`IDENTITY_FIELDS`); :func:`weights_sha256` is the weights'
+sha256 alone, as the sidecar records it.
 """
 
 from __future__ import annotations
