@@ -166,7 +166,8 @@ def check(quick: bool = False) -> list[Claim]:
             if log_om0 <= -290:
                 why.append(f"Ω(u₀) = 1e-200 > Ω₀ = 10^{log_om0:.0f} (below double range; the loop is homogeneous there)")
             if not eps + kerr < eps_star:
-                why.append(f"‖k̂ - k‖ ≈ {eps + kerr:.1e} (ε*/2 + solver error) ≥ ε* = 10^{cst.eps_star.log10:.1f}")
+                why.append(f"‖k̂ - k‖ ≈ {eps + kerr:.1e} ({'solver error' if gain_only else 'ε*/2 + solver error'}) "
+                           f"≥ ε* = 10^{cst.eps_star.log10:.1f}")
             runs = {m: _run(case.plant, shapes, m, T, gain_only, pert, (eps, om_, ph), target) for m in (n, 2 * n)}
             logM = cst.M.log10
             for r in range(len(shapes)):
@@ -221,8 +222,8 @@ def check(quick: bool = False) -> list[Claim]:
         if decs[key]:
             out += grouped(eq, cite(lab), stmt, decs[key], note, id=f"{lab}:trajectories", evaluated="printed",
                            role="conclusion",
-                           hypotheses=hyp[key] + " (ICs at Ω(u₀) = Ω₀/2; ε = ‖k̂ - k‖ = ε*/2 + the kernel "
-                           "solver's error, estimated as max|k_n - k_4n| on ν ∈ {-B_ν, 0, B_ν}; k_ν's error is "
+                           hypotheses=hyp[key] + " (ICs at Ω(u₀) = Ω₀/2; ε = ‖k̂ - k‖ = ε*/2 (full-kernel) or 0 "
+                           "(gain-only, gs-exact) + the kernel solver's error on the 2n grid, estimated as max|k_n - k_4n| on ν ∈ {-B_ν, 0, B_ν}; k_ν's error is "
                            "not estimated)")
     for key, rows in findings.items():
         for f in rows:

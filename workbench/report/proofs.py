@@ -133,8 +133,10 @@ def _decay_lines(findings) -> list[str]:
     L = ["## The decay bound far outside Ω₀ (Theorems 3 and 5)", "",
          "What was evaluated: the *printed* conclusion Ω(u(t)) ≤ MΩ(u₀)e^{−ct/2} on [0, T], printed M, on closed-loop "
          "runs of the paper's plant started at Ω(u₀) > Ω₀ — **outside the hypotheses** (Ω(u₀) ≤ Ω₀, which also keeps "
-         "\\|u(0,t)\\| ≤ B_ν; at the thresholds \\|u(0,t)\\| reaches about ten times B_ν). Nothing here can contradict the "
-         "theorems. Per initial shape, the largest Ω(u₀) that still converges by T was bisected:", "",
+         "\\|u(0,t)\\| ≤ B_ν; at the threshold of the first shape max_t \\|u(0,t)\\| = "
+         + ", ".join(f"{c.worst_at['u0_at_threshold_over_B_nu']:.1f}" for c in rows if c.worst_at.get("u0_at_threshold_over_B_nu"))
+         + " B_ν). Nothing here can contradict the theorems. Per initial shape, the largest Ω(u₀) that still converges "
+         "by T was bisected:", "",
          "| theorem | shapes | log₁₀ Ω(u₀)* per shape | decades above Ω₀ (min – max, spread) | max log₁₀ M' of a "
          "converging run | log₁₀ M |", "|---|---|---|---|---|---|"]
     for c in rows:
@@ -158,8 +160,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     findings = [c for c in everything if c.finding]
     word = overall_word(claims)
     counts = {w: sum(c.word == w for c in claims) for w in WORDS}
-    count_text = (f"{counts['holds']} hold, {counts['violated']} violated, {counts['step fails']} proof steps fail, "
-                  f"{counts['undecided']} undecided")
+    nstep = counts["step fails"]
+    count_text = (f"{counts['holds']} hold, {counts['violated']} violated, {nstep} proof step{'' if nstep == 1 else 's'} "
+                  f"fail{'s' if nstep == 1 else ''}, {counts['undecided']} undecided")
     L = [
         "# Numerical checks of the paper's lemmas and theorems",
         "",
