@@ -158,8 +158,13 @@ def training_nu_range(model) -> tuple[float, float] | None:
     return None
 
 
-def _verdict(upper: float, lower: float, eps) -> tuple[Verdict, float]:
-    """PASS if upper < ε* (whole ball), FAIL if lower ≥ ε* (whole ball); margin in decades."""
+def sum_verdict(upper: float, lower: float, eps) -> tuple[Verdict, float]:
+    """The verdict of a sum with bounds lower ≤ sup ≤ upper (floats) against the ε* ball ``eps``.
+
+    PASS iff upper < every point of the ball (the sum is certainly below ε*); FAIL iff
+    lower ≥ every point of it (certainly not below); UNDECIDED otherwise (the bounds or the
+    ball straddle).  The margin is log10 ε* − log10 upper (log10 lower for a FAIL), in decades.
+    """
     up = flint.arb(upper)
     lo = flint.arb(lower)
     if decide_less(up, eps) is True:
@@ -171,6 +176,9 @@ def _verdict(upper: float, lower: float, eps) -> tuple[Verdict, float]:
     ref = upper if v is not Verdict.FAIL else max(lower, 1e-300)
     margin = log10_of(eps) - math.log10(max(ref, 1e-300))
     return v, margin
+
+
+_verdict = sum_verdict  # the name used inside this module
 
 
 def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reason: str = "") -> PerC:
