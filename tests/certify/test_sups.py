@@ -110,3 +110,61 @@ def test_an_order_zero_bound_refines_both_directions():
                     max_uniform_cells=256, max_cells=256, local_search=False)
     assert (len(sb.grid.x_edges) - 1, len(sb.grid.nu_edges) - 1) == (16, 16)
     assert [r["cells"] for r in sb.rounds] == [16, 32, 64, 128, 256]
+
+
+# ----------------------------------------------------------------------------- depth and honest counts
+H, X0, NU0, WX, WN = 1e-3, 0.31416, 0.02718, 1e-4, 2e-5  # a bump 2500× narrower than the start cells
+_S = ((X - sp.Float(X0)) / sp.Float(WX)) ** 2 + ((NU - sp.Float(NU0)) / sp.Float(WN)) ** 2
+# H (2/(1+s) − 1/(1+2s)): decreasing in s ≥ 0, max H at the centre; its interval extension over
+# a cell around the centre reaches 2H, so upper < 1.1 H needs cells of radius ≲ w/4 there
+BUMP = sp.Float(H) * (2 / (1 + _S) - 1 / (1 + 2 * _S))
+
+
+def _bump_bounds(threshold, **kw):
+    """sup |0 − bump| = H at (X0, NU0); refine until it is decided against ``threshold``."""
+    def decided(summary):
+        lo, up = summary["k"]
+        return up < threshold or lo >= threshold
+    kw = dict(taylor_order=0, terms=("k",), sums={}, start=(4, 2), ratio=1.0001, max_uniform_cells=8,
+              max_cells=20000, local_search=False, stop_when=decided, max_seconds=120) | kw
+    return sup_bounds(ZeroProvider(), SympyProvider(BUMP), (-0.1, 0.1), **kw)
+
+
+@pytest.mark.parametrize("threshold, verdict", [(1.1 * H, "pass"), (0.9 * H, "fail")])
+def test_a_bump_far_below_the_start_grid_is_resolved_to_a_decided_verdict(threshold, verdict):
+    """The bump is 1/2500 of a start cell: only refinement several levels deep (a leaf of a
+    leaf of a leaf …) decides it; one level of 4 × 4 splits leaves the cell 160× too wide."""
+    sb = _bump_bounds(threshold)
+    b = sb.terms["k"]
+    assert sb.stopped == "every verdict decided", (sb.stopped, b, sb.cells)
+    assert b.lower <= H <= b.upper
+    assert (b.upper < threshold) if verdict == "pass" else (b.lower >= threshold)
+    widths = sb.leaves[:, 1] - sb.leaves[:, 0]
+    assert widths.min() < 0.25 / 4**3  # deeper than three levels below the start grid
+
+
+def test_cell_counts_are_the_leaves_of_a_partition_of_D():
+    sb = _bump_bounds(1.1 * H)
+    L = sb.leaves
+    assert sb.cells == len(L) == sb.rounds[-1]["cells"]
+    assert np.all(L[:, 0] < L[:, 1]) and np.all(L[:, 2] < L[:, 3])
+    assert L[:, [0, 2]].min(axis=0).tolist() == [0.0, -0.1] and L[:, [1, 3]].max(axis=0).tolist() == [1.0, 0.1]
+    area = np.sum((L[:, 1] - L[:, 0]) * (L[:, 3] - L[:, 2]))
+    assert area == pytest.approx(0.2, rel=1e-12)  # disjoint leaves that cover D
+    rng = np.random.default_rng(0)
+    for x, nu in zip(rng.uniform(0, 1, 200), rng.uniform(-0.1, 0.1, 200)):
+        inside = (L[:, 0] <= x) & (x <= L[:, 1]) & (L[:, 2] <= nu) & (nu <= L[:, 3])
+        assert inside.sum() == 1  # (random points avoid the edges almost surely)
+    # every round's count: the start grid plus s² − 1 per split leaf
+    assert all((r["cells"] - 8) % 15 == 0 for r in sb.rounds)
+
+
+def test_the_budget_is_checked_inside_the_uniform_phase():
+    """A uniform doubling that would outlast the budget is cut between its blocks."""
+    import time
+
+    kern, net = _providers()
+    t = time.perf_counter()
+    sb = sup_bounds(kern, net, (-0.1, 0.1), start=(16, 4), ratio=1.0, max_seconds=3.0, block_cells=64,
+                    local_search=False)
+    assert time.perf_counter() - t < 3.0 + 6.0 and sb.stopped == "budget"

@@ -7,8 +7,11 @@ then a local search (a fine grid around the best centre, zoomed twice).
 
 Refinement ("branch and bound"): start from a uniform grid of cells; while some quantity has
 upper > ratio × lower and the budget allows, split: a uniform doubling in the direction whose
-remainder dominates while the grid is small, then the worst cells one by one (each replaced
-by an s × s sub-grid).  Every round's (lower, upper) is recorded for the convergence figure.
+remainder dominates while the grid is small, then the worst leaves of the partition, best
+first and to any depth (each leaf carries its own bounds and is replaced by an s × s
+sub-grid of new leaves, which are split again when they are the worst).  The cell count is
+the number of leaves.  The time budget is checked between blocks in every phase.  Every
+round's (lower, upper) is recorded for the convergence figure.
 
 
 Every upper bound is the max over a partition of D of the per-cell bounds of :mod:`.cells`;
@@ -17,6 +20,7 @@ every lower bound is a mignitude at an evaluated point.
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 from dataclasses import dataclass, field
@@ -29,10 +33,15 @@ from .runners import LocalRunner
 
 
 def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, taylor_order,
-                block_cells: int = 2**17, runner=None) -> GridBounds:
+                block_cells: int = 2**17, runner=None, deadline: float | None = None) -> GridBounds | None:
     """Per-cell upper bounds and centre lower bounds of every term on the cell grid
     (evaluated in blocks of ν-rows of about ``block_cells`` cells, to bound memory; with a
-    ``runner`` of :mod:`.runners`, in at least ``runner.preferred_blocks`` blocks)."""
+    ``runner`` of :mod:`.runners`, in at least ``runner.preferred_blocks`` blocks).
+
+    ``deadline`` (a ``time.perf_counter()`` value): the blocks go to the runner
+    ``runner.preferred_blocks`` at a time and None is returned once the deadline has passed
+    between two such batches (the grid is then incomplete, so it is no partition of D).
+    """
     x_edges = np.asarray(x_edges, dtype=float)
     nu_edges = np.asarray(nu_edges, dtype=float)
     nx, nn = len(x_edges) - 1, len(nu_edges) - 1
@@ -40,7 +49,14 @@ def grid_bounds(kernel: Provider, network: Provider, x_edges, nu_edges, terms, t
     runner = runner or LocalRunner(kernel, network)
     rows = max(1, min(rows, math.ceil(nn / runner.preferred_blocks)))
     blocks = [(x_edges, nu_edges[j0:min(nn, j0 + rows) + 1]) for j0 in range(0, nn, rows)]
-    parts = runner(blocks, terms, taylor_order)
+    if deadline is None:
+        parts = runner(blocks, terms, taylor_order)
+    else:
+        parts, step = [], max(1, int(runner.preferred_blocks))
+        for b0 in range(0, len(blocks), step):
+            if time.perf_counter() >= deadline:
+                return None
+            parts.extend(runner(blocks[b0:b0 + step], terms, taylor_order))
     merged = {k: {t: np.concatenate([p[k][t] for p in parts], axis=0) for t in terms} for k in parts[0]}
     return GridBounds(x_edges, nu_edges, merged["upper"], merged["lower"], merged["mid"], merged["rem_x"],
                       merged["rem_nu"])
@@ -77,6 +93,7 @@ class SupBounds:
     seconds: float
     grid: GridBounds | None = field(default=None, repr=False, compare=False)
     stopped: str = ""  # "ratio reached" | "every verdict decided" | "budget"
+    leaves: np.ndarray | None = field(default=None, repr=False, compare=False)  # (cells, 4): x0, x1, ν0, ν1
 
     def to_json(self) -> dict:
         return {"terms": {k: v.to_json() for k, v in self.terms.items()},
@@ -87,14 +104,13 @@ class SupBounds:
 
 # ----------------------------------------------------------------------------- refinement
 class _State:
-    """The current partition: a uniform grid plus refined cells (each with its own sub-bounds)."""
+    """The best lower bounds found so far (each quantity's largest mignitude, and where)."""
 
     def __init__(self, gb: GridBounds, terms, sums):
         self.gb = gb
         self.terms = terms
         self.sums = sums
-        # per-cell upper of each quantity; refined cells get overwritten with their children's max
-        self.upper = {t: gb.upper[t].copy() for t in terms}
+        self.upper = {t: gb.upper[t].copy() for t in terms}  # the uniform grid's per-cell uppers
         self.best_lower = {}
         self.best_at = {}
         xc = 0.5 * (gb.x_edges[:-1] + gb.x_edges[1:])
@@ -121,28 +137,135 @@ class _State:
     def quantity_upper(self, q) -> np.ndarray:
         return self.upper[q] if q in self.upper else self.sum_upper(q)
 
+    def max_upper(self, q) -> float:
+        return float(np.max(self.quantity_upper(q)))
+
     def snapshot(self, cells: int, seconds: float) -> dict:
         row = {"cells": cells, "seconds": round(seconds, 3)}
         for q in list(self.terms) + list(self.sums):
-            row[q] = [self.best_lower.get(q, 0.0), float(np.max(self.quantity_upper(q)))]
+            row[q] = [self.best_lower.get(q, 0.0), self.max_upper(q)]
         return row
+
+
+class _Leaves:
+    """The partition of D as leaves, each a cell [x0, x1] × [n0, n1] with its own per-term
+    upper bounds (and per-sum uppers: the sum of the leaf's term uppers, rounded up).
+
+    A split leaf is removed (its uppers set to 0, ``alive`` False) and its s × s children are
+    appended, so the leaves always tile D and ``count`` is the number of leaves.  The worst
+    leaf is found best-first from a heap keyed by −score, score = max over quantities of
+    (leaf upper) / (ratio × best lower): a key is computed with the lower bounds of its
+    push, and lower bounds only grow, so a stale key is ≥ the true score; a popped leaf whose
+    recomputed score is below the next key is pushed back (lazy re-keying).  Ties are broken
+    by the leaf index, so the order of splits is deterministic.
+    """
+
+    def __init__(self, state: _State, terms, sums):
+        gb = state.gb
+        self.terms, self.sums = tuple(terms), dict(sums)
+        nx, nn = len(gb.x_edges) - 1, len(gb.nu_edges) - 1
+        X0, N0 = np.meshgrid(gb.x_edges[:-1], gb.nu_edges[:-1])
+        X1, N1 = np.meshgrid(gb.x_edges[1:], gb.nu_edges[1:])
+        self.n = nx * nn
+        cap = max(1024, 2 * self.n)
+        self.edges = np.zeros((cap, 4))
+        self.edges[: self.n] = np.stack([X0.ravel(), X1.ravel(), N0.ravel(), N1.ravel()], axis=1)
+        self.up = {q: np.zeros(cap) for q in list(self.terms) + list(self.sums)}
+        for q in self.up:
+            self.up[q][: self.n] = state.quantity_upper(q).ravel()
+        self.alive = np.zeros(cap, dtype=bool)
+        self.alive[: self.n] = True
+        self.count = self.n
+        self.heap: list = []
+
+    def _grow(self, need: int):
+        cap = len(self.alive)
+        if need <= cap:
+            return
+        new = max(need, 2 * cap)
+        self.edges = np.concatenate([self.edges, np.zeros((new - cap, 4))])
+        for q in self.up:
+            self.up[q] = np.concatenate([self.up[q], np.zeros(new - cap)])
+        self.alive = np.concatenate([self.alive, np.zeros(new - cap, dtype=bool)])
+
+    def scores(self, idx, denom: dict) -> np.ndarray:
+        return np.max(np.stack([self.up[q][idx] / denom[q] for q in self.up]), axis=0)
+
+    def push(self, idx, denom: dict):
+        for i, s in zip(idx.tolist(), self.scores(idx, denom).tolist()):
+            heapq.heappush(self.heap, (-s, i))
+
+    def pop_worst(self, k: int, denom: dict) -> list[int]:
+        """Up to ``k`` alive leaves of score > 1, worst first (their true scores, re-keyed)."""
+        out = []
+        while self.heap and len(out) < k:
+            key, i = heapq.heappop(self.heap)
+            if not self.alive[i]:
+                continue
+            s = float(self.scores(np.array([i]), denom)[0])
+            if s <= 1.0:
+                if -key <= 1.0:
+                    break
+                heapq.heappush(self.heap, (-s, i))  # re-keyed; it may still be > 1 for no leaf
+                continue
+            if self.heap and s < -self.heap[0][0]:
+                heapq.heappush(self.heap, (-s, i))
+                continue
+            out.append(i)
+        return out
+
+    def replace(self, i: int, xe, ne, sub: dict):
+        """Leaf i → the sub-grid xe × ne with the per-term uppers of ``sub`` (:func:`.cells.block_bounds`)."""
+        sx, sn = len(xe) - 1, len(ne) - 1
+        m = sx * sn
+        self._grow(self.n + m)
+        X0, N0 = np.meshgrid(xe[:-1], ne[:-1])
+        X1, N1 = np.meshgrid(xe[1:], ne[1:])
+        rows = np.arange(self.n, self.n + m)
+        self.edges[rows] = np.stack([X0.ravel(), X1.ravel(), N0.ravel(), N1.ravel()], axis=1)
+        for t in self.terms:
+            self.up[t][rows] = np.asarray(sub["upper"][t], dtype=float).ravel()
+        for s, ts in self.sums.items():
+            acc = np.zeros(m)
+            for t in ts:
+                acc = up_nonneg(acc + self.up[t][rows])
+            self.up[s][rows] = acc
+        self.alive[rows] = True
+        self.alive[i] = False
+        for q in self.up:
+            self.up[q][i] = 0.0  # uppers are ≥ 0: a dead leaf never is the max
+        self.n += m
+        self.count += m - 1
+        return rows
+
+    def max_upper(self, q) -> float:
+        return float(np.max(self.up[q][: self.n]))
+
+    def partition(self) -> np.ndarray:
+        """(count, 4) array of the leaves' [x0, x1, n0, n1]."""
+        return self.edges[: self.n][self.alive[: self.n]].copy()
 
 
 def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float], *, taylor_order=2,
                terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**20,
                max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
-               local_search: bool = True, stop_when=None, progress=None, runner=None) -> SupBounds:
+               local_search: bool = True, stop_when=None, progress=None, runner=None,
+               block_cells: int = 2**15) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
     Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
-    (lower, upper)})`` returns True (e.g. every verdict is decided), or ``max_cells`` cells or
-    ``max_seconds`` are spent.  The uniform phase halves the cells in the direction (x or ν)
-    whose share of the worst cell's Taylor remainder is larger (on a tie, as for an order-0
-    bound, the direction with fewer cells).  ``progress(round_dict)`` is
-    called after each round.  ``runner`` (:mod:`.runners`) evaluates the cell blocks
-    elsewhere, e.g. on a Dask cluster; it must hold the same two providers.
+    (lower, upper)})`` returns True (e.g. every verdict is decided), or ``max_cells`` leaves or
+    ``max_seconds`` are spent (checked between blocks of every phase).  The uniform phase
+    halves the cells in the direction (x or ν) whose share of the worst cell's Taylor
+    remainder is larger (on a tie, as for an order-0 bound, the direction with fewer cells),
+    up to ``max_uniform_cells`` or half the time; then the partition's worst leaves are split
+    into ``split`` × ``split`` sub-grids, best-first and to any depth (:class:`_Leaves`).
+    ``progress(round_dict)`` is called after each round (the dict also carries
+    ``seconds_left``).  ``runner`` (:mod:`.runners`) evaluates the cell blocks elsewhere,
+    e.g. on a Dask cluster; it must hold the same two providers.
     """
     t0 = time.perf_counter()
+    deadline = t0 + float(max_seconds)
     nu_lo, nu_hi = float(nu_range[0]), float(nu_range[1])
     if not (math.isfinite(nu_lo) and math.isfinite(nu_hi) and nu_lo < nu_hi):
         raise ValueError(f"nu_range must be finite (lo, hi) with lo < hi, got {nu_range!r}")
@@ -152,36 +275,43 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     runner = runner or LocalRunner(kernel, network)
     nx, nn = int(start[0]), int(start[1])
     rounds = []
+    out_of_time = False
 
     def grid(nx, nn):
         return np.linspace(0.0, 1.0, nx + 1), np.linspace(nu_lo, nu_hi, nn + 1)
 
-    def summary(state) -> dict:
-        return {q: (state.best_lower.get(q, 0.0), float(np.max(state.quantity_upper(q)))) for q in quantities}
+    def summary(state, leaves=None) -> dict:
+        src = leaves if leaves is not None else state
+        return {q: (state.best_lower.get(q, 0.0), src.max_upper(q)) for q in quantities}
 
-    def done(state) -> bool:
-        summ = summary(state)
+    def done(state, leaves=None) -> bool:
+        summ = summary(state, leaves)
         if all(up <= ratio * lo for lo, up in summ.values()):
             return True
         return bool(stop_when and stop_when(summ))
 
-    def record(state, cells):
-        rounds.append(state.snapshot(cells, time.perf_counter() - t0))
+    def record(state, cells, leaves=None):
+        row = state.snapshot(cells, time.perf_counter() - t0)
+        if leaves is not None:
+            for q in quantities:
+                row[q][1] = leaves.max_upper(q)
+        rounds.append(row)
         if progress:
-            progress(rounds[-1])
+            progress(dict(row, seconds_left=max(0.0, deadline - time.perf_counter())))
 
-    # uniform phase
-    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, runner=runner)
+    # uniform phase (the first grid is always evaluated whole: it is the coarsest partition)
+    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, block_cells=block_cells, runner=runner)
     state = _State(gb, terms, sums)
     if local_search:
         _precise_lower(kernel, network, state, gb, terms)
     cells = nx * nn
     record(state, cells)
-    while not done(state) and 2 * nx * nn <= max_uniform_cells and time.perf_counter() - t0 < max_seconds / 2:
+    while (not done(state) and 2 * nx * nn <= max_uniform_cells
+           and time.perf_counter() - t0 < max_seconds / 2):
         # the worst quantity's worst cell: which direction carries more of its remainder?
         def badness(q):
             lo = state.best_lower.get(q, 0.0)
-            return float(np.max(state.quantity_upper(q))) / max(ratio * lo, 1e-300)
+            return state.max_upper(q) / max(ratio * lo, 1e-300)
         worst = max(quantities, key=badness)
         ts = sums.get(worst, (worst,))
         up = state.quantity_upper(worst)
@@ -189,59 +319,63 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         share_x = sum(float(gb.rem_x[t][j, i]) for t in ts)
         share_n = sum(float(gb.rem_nu[t][j, i]) for t in ts)
         # a tie (an order-0 term carries no direction) halves the direction with fewer cells
-        if share_x > share_n or (share_x == share_n and nx <= nn):
-            nx *= 2
-        else:
-            nn *= 2
-        gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, runner=runner)
+        mx, mn = (2 * nx, nn) if (share_x > share_n or (share_x == share_n and nx <= nn)) else (nx, 2 * nn)
+        new_gb = grid_bounds(kernel, network, *grid(mx, mn), terms, taylor_order, block_cells=block_cells,
+                             runner=runner, deadline=deadline)
+        if new_gb is None:  # the budget ended inside the grid: keep the last whole partition
+            out_of_time = True
+            break
+        nx, nn, gb = mx, mn, new_gb
         state = _merge_lower(_State(gb, terms, sums), state)
         if local_search:
             _precise_lower(kernel, network, state, gb, terms)
         cells = nx * nn
         record(state, cells)
 
-    # worst-cell phase: replace the worst cells by s × s sub-grids
-    while not done(state) and cells < max_cells and time.perf_counter() - t0 < max_seconds:
-        score = None
-        for q in quantities:
-            u = state.quantity_upper(q) / max(ratio * state.best_lower.get(q, 0.0), 1e-300)
-            score = u if score is None else np.maximum(score, u)
-        order = np.argsort(score, axis=None)[::-1][:worst_cells_per_round]
-        order = [o for o in order if score.flat[o] > 1.0]
-        if not order:
+    # worst-leaf phase: split the worst leaves into s × s sub-grids, best-first, to any depth
+    leaves = _Leaves(state, terms, sums)
+
+    def denominators():
+        return {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
+
+    leaves.push(np.arange(leaves.n), denominators())
+    batch = max(1, int(worst_cells_per_round))
+    while (not out_of_time and not done(state, leaves) and leaves.count + split * split - 1 <= max_cells
+           and time.perf_counter() < deadline):
+        room = (max_cells - leaves.count) // max(split * split - 1, 1)
+        picked = leaves.pop_worst(min(batch, room), denominators())
+        if not picked:
             break
-        blocks, where = [], []
-        for flat in order:
-            j, i = np.unravel_index(int(flat), score.shape)
-            blocks.append((np.linspace(gb.x_edges[i], gb.x_edges[i + 1], split + 1),
-                           np.linspace(gb.nu_edges[j], gb.nu_edges[j + 1], split + 1)))
-            where.append((j, i))
+        blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
+                   np.linspace(leaves.edges[i, 2], leaves.edges[i, 3], split + 1)) for i in picked]
         subs = runner(blocks, terms, taylor_order)
-        for (j, i), (xe, ne), sub in zip(where, blocks, subs):
-            for t in terms:
-                state.upper[t][j, i] = float(np.max(sub["upper"][t]))
-            # a sum on a refined cell: max over sub-cells of the sub-cell sums (≤ the sum of maxima)
+        for i, (xe, ne), sub in zip(picked, blocks, subs):
             state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
-            cells += split * split - 1
-        record(state, cells)
+        den = denominators()
+        for i, (xe, ne), sub in zip(picked, blocks, subs):
+            leaves.push(leaves.replace(i, xe, ne, sub), den)
+        record(state, leaves.count, leaves)
+    cells = leaves.count
+    if time.perf_counter() >= deadline and not done(state, leaves):
+        out_of_time = True
 
     if local_search:
         _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb)
-        record(state, cells)
+        record(state, cells, leaves)
 
-    term_bounds = {t: Bound(state.best_lower.get(t, 0.0), float(np.max(state.upper[t])), state.best_at.get(t, (0.0, 0.0)))
+    term_bounds = {t: Bound(state.best_lower.get(t, 0.0), leaves.max_upper(t), state.best_at.get(t, (0.0, 0.0)))
                    for t in terms}
-    sum_bounds = {s: Bound(state.best_lower.get(s, 0.0), float(np.max(state.sum_upper(s))), state.best_at.get(s, (0.0, 0.0)))
+    sum_bounds = {s: Bound(state.best_lower.get(s, 0.0), leaves.max_upper(s), state.best_at.get(s, (0.0, 0.0)))
                   for s in sums}
     converged = all(b.upper <= ratio * b.lower for b in list(term_bounds.values()) + list(sum_bounds.values()))
     if converged:
         stopped = "ratio reached"
-    elif stop_when and stop_when(summary(state)):
+    elif stop_when and stop_when(summary(state, leaves)):
         stopped = "every verdict decided"
     else:
         stopped = "budget"
     return SupBounds(term_bounds, sum_bounds, cells, tuple(rounds), taylor_order, converged,
-                     time.perf_counter() - t0, gb, stopped)
+                     time.perf_counter() - t0, gb, stopped, leaves.partition())
 
 
 def _precise_lower(kernel, network, state, gb: GridBounds, terms, k: int = 8) -> None:
