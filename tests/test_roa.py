@@ -294,3 +294,14 @@ def test_records_of_an_older_version_are_recomputed_not_reused(tmp_path):
     f.write_text(json.dumps(old) + "\n")
     res = roa.roa_sweep([pt], results_path=f, workers=1, progress=False)
     assert res.reused == 0 and res.computed == 1 and res.results[0].status == "ok"
+
+
+def test_a_point_refuses_a_checkpoint_that_became_another_network(tmp_path):
+    """The point is keyed by the network identity when it is made; the run (in this process,
+    in a pool or on a Dask worker) loads the checkpoint again and must find that same network."""
+    a = _checkpoint(tmp_path / "a")
+    pt = roa.RoaPoint("chebyshev:3.0:5.0", "const", "gs-operator", settings=roa.SimSettings(n=20, model=str(a)),
+                      criterion=roa.Criterion(horizon=1.0), amp_min=0.01, amp_max=0.02, rtol=0.5)
+    _edit_sidecar(a, lambda s: s["architecture"].update(activation="relu"))
+    r = roa.find_boundary(pt)
+    assert r.status == "failed" and "another network now" in r.error

@@ -28,8 +28,10 @@ def _finite_or_none(v) -> float | None:
 
 def _controller(point: RoaPoint) -> ctl.Controller:
     s = point.settings
+    op = point.controller == "gs-operator"
+    # the network must still be the one the point is keyed by (on a Dask worker too)
     return ctl.make(point.controller, kernel=s.kernel, table_range=tuple(s.table_range), table_points=s.table_points,
-                    model=s.model if point.controller == "gs-operator" else None)
+                    model=s.model if op else None, model_identity=s.model_sha256 if op else None)
 
 
 def run_amplitude(point: RoaPoint, amplitude: float, plant: plants.Plant | None = None):

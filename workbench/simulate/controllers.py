@@ -95,13 +95,26 @@ class Mode(enum.IntEnum):
     OPERATOR = 4  # a predict(β samples, ν) callable, e.g. a DeepONet (gs-operator; numpy loop)
 
 
-@functools.lru_cache(maxsize=4)
-def load_operator(path: str):
-    """The checkpoint at ``path`` (``workbench.operator.io.load_model``), loaded once per process.
+def load_operator(path: str, identity: str | None = None):
+    """The checkpoint at ``path`` (``workbench.operator.io.load_model``), loaded once per process
+    and network identity (a checkpoint changed in place is loaded again, not served stale).
 
-    torch is imported only here; one thread, since each time step makes one small forward
-    call and a multi-thread pool costs more than it saves.
+    ``identity``: the network identity (``workbench.operator.io.network_identity``) the caller
+    expects; a checkpoint at ``path`` that is another network now is an InputError.  torch is
+    imported only here; one thread, since each time step makes one small forward call and a
+    multi-thread pool costs more than it saves.
     """
+    from ..operator.io import network_identity
+
+    now = network_identity(path)
+    if identity is not None and now != identity:
+        raise InputError(f"model {path}: the checkpoint is another network now (identity {now[:12]}…, expected "
+                         f"{identity[:12]}…): it changed since the run was set up")
+    return _load_operator(str(path), now)
+
+
+@functools.lru_cache(maxsize=4)
+def _load_operator(path: str, identity: str):
     import torch
 
     from ..operator.io import load_model
@@ -111,11 +124,11 @@ def load_operator(path: str):
 
 
 def make(name: str, *, kernel: str | None = None, table_range=(-1.0, 1.0), table_points: int = 201,
-         model: str | None = None, predict=None, grid_x=None) -> Controller:
+         model: str | None = None, predict=None, grid_x=None, model_identity: str | None = None) -> Controller:
     """The one controller factory: a :class:`Controller` from its name and options.
 
     ``model`` (a checkpoint path) is the gs-operator's network, loaded once per process by
-    :func:`load_operator`; ``predict``/``grid_x`` pass any other operator instead.  Options
+    :func:`load_operator` (``model_identity``: the network identity it must have); ``predict``/``grid_x`` pass any other operator instead.  Options
     that the named controller does not use are refused, so nothing is silently ignored.
     """
     if name not in CONTROLLERS:
@@ -124,7 +137,7 @@ def make(name: str, *, kernel: str | None = None, table_range=(-1.0, 1.0), table
         if model is None and predict is None:
             raise InputError("controller gs-operator needs a model (a checkpoint path, --model PATH)")
         if model is not None:
-            net = load_operator(str(model))
+            net = load_operator(str(model), model_identity)
             predict, grid_x = net.predict, net.grid
         return Controller("gs-operator", predict=predict, grid_x=grid_x)
     if model is not None or predict is not None:
