@@ -11,7 +11,9 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   branch and trunk (:mod:`.enclose.network`), with the branch input β(s_j, ν) and its
   ν-derivatives enclosed over each ν-interval (:func:`.enclose.beta_taylor.beta_nu_taylor`);
   for a ReLU network the ν-derivatives on cells are hulls over the branch's activation
-  patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron).
+  patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron);
+  k̂ itself on cells is also bounded by back-substituted linear relaxations
+  (:func:`.enclose.network.linear.kernel_order0`) and the two enclosures are intersected.
 
 * :class:`SympyProvider` — a closed-form f(x, ν) (e.g. the exponential family's kernel
   k = −a e^{(λ+a)x}): ∂_x^a ∂_ν^b f by sympy differentiation, enclosed by :func:`.enclose.expr.arb_evaluator`
@@ -36,6 +38,7 @@ from .arith.arb_float import float_down, float_up, interval_ball
 from .enclose import kernel as ke
 from .enclose import kernel_beta as kb
 from .enclose import network as nb
+from .enclose.network import linear as nl
 from .enclose.beta_taylor import beta_nu_taylor
 from .enclose.expr import arb_evaluator
 
@@ -89,8 +92,9 @@ class NetworkProvider:
     ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted.
     """
 
-    def __init__(self, model, plant: Plant, pattern_hull: bool = True):
+    def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool = True):
         self.model = model
+        self.linear = bool(linear)  # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form)
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
@@ -133,6 +137,11 @@ class NetworkProvider:
             if cells and not self.smooth and b >= 1 and self.pattern_hull:
                 # a switching branch neuron: the hull over its states, not a box (see branch_pattern_hull)
                 e = nb.branch_pattern_hull(self.model, u, uc, nu_lo, nu_hi, tj, pats, a, b, e)
+            if cells and (a, b) == (0, 0) and self.linear:
+                # the back-substituted linear bounds (enclose.network.linear), intersected
+                _, nr = nb.cell_center(nu_lo, nu_hi)
+                lo, hi = nl.kernel_order0(self.model, [v._pair() for v in u], uc[0]._pair(), nr, x_lo, x_hi, bj, tj)
+                e = nb.Enclosure(np.maximum(e.lo, lo), np.minimum(e.hi, hi))
             out[(a, b)] = (e.lo, e.hi)
         return out
 

@@ -4,7 +4,8 @@
 * :mod:`.mlp`         — Taylor-mode propagation through an MLP, as intervals and affine forms;
 * :mod:`.deeponet`    — trunk features, branch coefficients, ∂_x^a ∂_ν^b k̂ over cells;
 * :mod:`.float_path`  — the same recursion in plain float64 (sampling only, proves nothing);
-* :mod:`.exact`       — the network and its first derivatives in Arb (a reference, and lower bounds).
+* :mod:`.exact`       — the network and its first derivatives in Arb (a reference, and lower bounds);
+* :mod:`.linear`      — rounding-safe linear relaxation (CROWN-style back-substitution), k̂ on cells.
 """
 
 from ...arith.intervals import Enclosure, matmul
