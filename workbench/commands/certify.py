@@ -84,9 +84,28 @@ def _start(text: str) -> tuple[int, int]:
     return a, b
 
 
+_BAR: list = []  # the progress bar of the running refinement (one per process)
+
+
 def _progress(row: dict) -> None:
-    parts = [f"{q} [{lo:.4g}, {hi:.4g}]" for q, v in row.items() if isinstance(v, list) for lo, hi in [v]]
-    print(f"[certify] {row['cells']} cells, {row['seconds']:.1f} s: " + "; ".join(parts), file=sys.stderr, flush=True)
+    """A tqdm bar on stderr over the time budget: [lower, upper] per approach (or per term), cells, time left."""
+    from tqdm import tqdm
+
+    quantities = [q for q in ("full-kernel", "gain-only") if isinstance(row.get(q), list)]
+    quantities = quantities or [q for q, v in row.items() if isinstance(v, list)]
+    parts = [f"{q} [{row[q][0]:.4g}, {row[q][1]:.4g}]" for q in quantities]
+    left = float(row.get("seconds_left", 0.0))
+    total = max(float(row["seconds"]) + left, 1e-9)
+    if not _BAR or row["seconds"] < _BAR[0].n:  # a new refinement (or the first)
+        if _BAR:
+            _BAR.pop().close()
+        _BAR.append(tqdm(total=round(total, 1), unit="s", file=sys.stderr, leave=False, dynamic_ncols=True,
+                         bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s{postfix}"))
+    bar = _BAR[0]
+    bar.total = round(total, 1)
+    bar.set_description_str(f"certify {row['cells']} cells")
+    bar.set_postfix_str("; ".join(parts) + f"; {left:.0f} s left")
+    bar.update(round(float(row["seconds"]), 1) - bar.n)
 
 
 def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
