@@ -50,7 +50,7 @@ def interval_ball(a: float, b: float) -> arb:
         raise ValueError(f"need finite a <= b, got [{a}, {b}]")
     if a == b:
         return exact_arb(a)
-    m = 0.5 * (a + b)
+    m = 0.5 * a + 0.5 * b  # not 0.5 (a + b): that overflows for a, b near the float maximum
     fm = Fraction(m)
     r = max(fm - Fraction(a), Fraction(b) - fm)
     return arb(dyadic(fm), dyadic(r))

@@ -1,0 +1,87 @@
+"""block_bounds (one grid of cells) on providers whose error D = k − k̂ is known exactly (issue 19).
+
+k − k̂ is formed in floats: a subtraction that is not rounded outward loses the sub-ulp part
+of, e.g., 1 − 2^-60, and a lower bound then exceeds the exact |D|.  The quadratic case has
+a cell where the second-order Taylor bound is the exact sup, so any shrunk remainder fails.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction as F
+
+import numpy as np
+import pytest
+
+from workbench.certify.arith.floats import fsq
+from workbench.certify.search.cells import TERMS, ZeroProvider, block_bounds
+
+
+class Const:
+    """f ≡ v (a float): exact enclosures, derivatives 0."""
+
+    max_order = 9
+
+    def __init__(self, v):
+        self.v = float(v)
+
+    def _grid(self, shape, orders):
+        out = {}
+        for o in orders:
+            val = self.v if o == (0, 0) else 0.0
+            out[o] = (np.full(shape, val), np.full(shape, val))
+        return out
+
+    def points(self, xs, nus, orders):
+        return self._grid((len(nus), len(xs)), orders)
+
+    def cells(self, x_edges, nu_edges, orders):
+        return self._grid((len(nu_edges) - 1, len(x_edges) - 1), orders)
+
+
+class Square:
+    """f = x² (exact enclosures on points and cells)."""
+
+    max_order = 9
+
+    def _enc(self, lo, hi, shape, o):
+        if o == (0, 0):
+            a, b = fsq((lo, hi))
+        elif o == (1, 0):
+            a, b = 2 * lo, 2 * hi
+        elif o == (2, 0):
+            a, b = np.full_like(lo, 2.0), np.full_like(hi, 2.0)
+        else:
+            a, b = np.zeros_like(lo), np.zeros_like(hi)
+        return np.broadcast_to(a, shape).copy(), np.broadcast_to(b, shape).copy()
+
+    def points(self, xs, nus, orders):
+        x = np.asarray(xs, dtype=float)[None, :]
+        return {o: self._enc(x, x, (len(nus), len(xs)), o) for o in orders}
+
+    def cells(self, x_edges, nu_edges, orders):
+        lo, hi = np.asarray(x_edges[:-1])[None, :], np.asarray(x_edges[1:])[None, :]
+        return {o: self._enc(lo, hi, (len(nu_edges) - 1, len(x_edges) - 1), o) for o in orders}
+
+
+@pytest.mark.parametrize("order", [0, 1, 2])
+@pytest.mark.parametrize("k, khat", [(1.0, 2.0**-60), (-1.0, 2.0**-60), (2.0**-60, -1.0), (1.0, 1.0 / 3.0), (1e-300, -5e-324)])
+def test_difference_of_constants_is_rounded_outward(order, k, khat):
+    exact = abs(F(k) - F(khat))
+    assert F(k - khat) != F(k) - F(khat) or (k, khat) == (1e-300, -5e-324)
+    xe, ne = np.array([0.0, 0.5, 1.0]), np.array([-0.1, 0.1])
+    out = block_bounds(Const(k), Const(khat), xe, ne, tuple(TERMS), order)
+    for t in TERMS:
+        e = exact if t == "k" else F(0)
+        assert np.all([F(v) >= e for v in out["upper"][t].ravel()]), (t, out["upper"][t])
+        assert np.all([F(v) <= e for v in out["lower"][t].ravel()]), (t, out["lower"][t])
+
+
+def test_second_order_bound_of_x_squared_is_the_exact_sup():
+    """x² on the cell [0, 1] (ν a point): |D(½)| + |D_x(½)|·½ + ½·sup|D_xx|·¼ = ¼ + ½ + ¼ = 1 = sup."""
+    out = block_bounds(Square(), ZeroProvider(), np.array([0.0, 1.0]), np.array([0.0, 0.0]), ("k",), 2)
+    assert F(out["upper"]["k"][0, 0]) >= 1
+    assert out["upper"]["k"][0, 0] <= 1.0 + 1e-12
+    out = block_bounds(Square(), ZeroProvider(), np.array([0.0, 0.25, 0.5, 1.0]), np.array([0.0, 0.0]), ("k",), 1)
+    ups = out["upper"]["k"][0]
+    assert [F(u) >= F(b) ** 2 for u, b in zip(ups, (0.25, 0.5, 1.0))] == [True] * 3
+    assert [F(v) <= F(c) ** 2 for v, c in zip(out["lower"]["k"][0], (0.125, 0.375, 0.75))] == [True] * 3
