@@ -266,15 +266,39 @@ def test_midrad_covers_interval_exactly(rng):
 
 
 def test_libm_accuracy_assumption(rng):
-    """The 8-ulp allowance for numpy exp/tanh holds with margin (measured < 2 ulp)."""
-    ctx.prec = 120
+    """Assumption A3 of arith.floats, measured against Arb: numpy's exp/tanh err by less than half
+    of LIBM_REL (relative, normal range; LIBM_ABS below it), sin/cos by less than half of
+    LIBM_TRIG_ABS (|x| < LIBM_MAX_ARG) and exp by less than half of LIBM_EXP_REL.  So shrinking a
+    constant to near or below what libm actually does fails here (measured: ≤ 1 ulp)."""
+    ctx.prec = 160
     x = np.concatenate([rng.uniform(-745, 709, 500), rng.uniform(-30, 30, 1000), rng.standard_normal(300) * 1e-8])
-    for f, af in ((np.exp, lambda a: a.exp()), (np.tanh, lambda a: a.tanh())):
+    worst = {}
+    for name, f, af in (("exp", np.exp, lambda a: a.exp()), ("tanh", np.tanh, lambda a: a.tanh())):
         xs = x if f is np.exp else x[500:]
         y = f(xs)
+        rel = 0.0
         for xi, yi in zip(xs, y):
-            err = abs(af(arb(float(xi))) - arb(float(yi)))
+            e = af(arb(float(xi)))
+            err = abs(e - arb(float(yi)))
             assert float(err.upper()) <= 2.0 * np.spacing(abs(yi)) + 1e-320
+            if abs(yi) >= 2.0**-1022:  # normal range: relative error (LIBM_ABS covers subnormals)
+                rel = max(rel, float((err / abs(e)).upper()))
+            else:
+                assert float(err.upper()) <= floats.LIBM_ABS
+        worst[name] = rel
+    assert max(worst.values()) <= floats.LIBM_REL / 2, worst
+    assert max(worst.values()) > 0  # the measurement saw rounding at all
+    t = np.concatenate([rng.uniform(-floats.LIBM_MAX_ARG, floats.LIBM_MAX_ARG, 300), rng.uniform(-10, 10, 300)])
+    trig = 0.0
+    for f, af in ((np.sin, lambda a: a.sin()), (np.cos, lambda a: a.cos())):
+        for ti, yi in zip(t, f(t)):
+            trig = max(trig, float(abs(af(arb(float(ti))) - arb(float(yi))).upper()))
+    assert 0 < trig <= floats.LIBM_TRIG_ABS / 2, trig
+    e_rel = 0.0
+    for ti in rng.uniform(-700, 700, 300):
+        e = arb(float(ti)).exp()
+        e_rel = max(e_rel, float((abs(e - arb(float(np.exp(ti)))) / e).upper()))
+    assert 0 < e_rel <= floats.LIBM_EXP_REL / 2, e_rel
 
 
 # ---------------------------------------------------------------------------
