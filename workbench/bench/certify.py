@@ -111,7 +111,79 @@ def run_json(quick: bool) -> dict:
                      "target_s": None, "detail": {"verdict": str(on.verdict), "cells": on.bounds.cells,
                                                   "in-process cells": new.bounds.cells, "stopped": on.bounds.stopped,
                                                   "same bounds as in-process": same}})
+    rows.extend(tightness_rows(quick))
     return {"rows": rows, "quick": quick}
+
+
+# ----------------------------------------------------------------------------- issue 21: tightness targets
+def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9):
+    """Median and max of (enclosure width / sampled range) per order over the cells xe × ne, and
+    µs per cell of ``NetworkProvider.cells`` (a warm call first); every sample must lie inside."""
+    from ..operator.model import derivatives
+
+    net = NetworkProvider(model, PLANT, linear=linear)
+    net.cells(xe[:3], ne[:3], orders)
+    t0 = time.perf_counter()
+    enc = net.cells(xe, ne, orders)
+    us = (time.perf_counter() - t0) / ((len(xe) - 1) * (len(ne) - 1)) * 1e6
+    nx, nn = len(xe) - 1, len(ne) - 1
+    xs = np.concatenate([np.linspace(xe[i], xe[i + 1], samples) for i in range(nx)])
+    nus = np.concatenate([np.linspace(ne[j], ne[j + 1], samples) for j in range(nn)])
+    d = derivatives(model, PLANT, nus, x=xs)
+    names = {(0, 0): "k", (0, 1): "k_nu", (1, 0): "k_x", (1, 1): "k_xnu"}
+    out = {}
+    for o in orders:
+        v = d[names[o]].reshape(nn, samples, nx, samples)
+        vmin, vmax = v.min(axis=(1, 3)), v.max(axis=(1, 3))
+        lo, hi = enc[o]
+        if not (np.all(lo <= vmin) and np.all(vmax <= hi)):
+            raise AssertionError(f"an enclosure of {names[o]} misses a sample: unsound")
+        ratio = (hi - lo) / np.maximum(vmax - vmin, 1e-300)
+        out[names[o]] = (float(np.median(ratio)), float(np.max(ratio)))
+    return out, us
+
+
+def _target(value: float, limit: float) -> dict:
+    return {"target": f"≤ {limit:g}", "measured": round(value, 3), "met": bool(value <= limit)}
+
+
+def tightness_rows(quick: bool) -> list[dict]:
+    """Issue 21's cell targets: the Chebyshev tanh network on fine cells (x-width 1/1024,
+    ν-width 1/640: median width ratio ≤ 3 for k̂, ≤ 6 for k̂_ν, ≤ 100 µs per cell) and the
+    ReLU paper network on coarse 64 × 8 cells (max ratio ≤ 2), each with the linear bounds
+    and without (today's Taylor/affine forms alone)."""
+    from ..operator.io import load_model
+
+    rows = []
+    cheb = ROOT / "models" / "chebyshev_g3_fullkernel"
+    if (cheb / "model.json").exists():
+        m = load_model(cheb)
+        nx, nn = (16, 8) if quick else (32, 16)
+        xe = 0.37 + np.arange(nx + 1) / 1024
+        ne = -0.031 + np.arange(nn + 1) / 640
+        for linear in (True, False):
+            t0 = time.perf_counter()
+            r, us = _width_ratios(m, xe, ne, [(0, 0), (0, 1)], linear)
+            rows.append({"task": f"tanh fine cells ({nx * nn}, 1/1024 × 1/640), k̂ and k̂_ν, "
+                                 + ("linear ∩ Taylor bounds" if linear else "Taylor/affine bounds only"),
+                         "seconds": time.perf_counter() - t0, "target_s": None,
+                         "detail": {"k median ratio": _target(r["k"][0], 3.0), "k max ratio": round(r["k"][1], 3),
+                                    "k_nu median ratio": _target(r["k_nu"][0], 6.0),
+                                    "k_nu max ratio": round(r["k_nu"][1], 3),
+                                    "µs per cell": _target(us, 100.0)}})
+    model, name = _paper_model()
+    if model.config.activation == "relu":
+        xe, ne = np.linspace(0, 1, 65), np.linspace(-B_NU, B_NU, 9)
+        for linear in (True, False):
+            t0 = time.perf_counter()
+            r, us = _width_ratios(model, xe, ne, [(0, 0), (0, 1)], linear, samples=9 if quick else 17)
+            rows.append({"task": f"{name}: coarse 64 × 8 cells, k̂ and k̂_ν, "
+                                 + ("linear ∩ Taylor bounds" if linear else "Taylor/affine bounds only"),
+                         "seconds": time.perf_counter() - t0, "target_s": None,
+                         "detail": {"k max ratio": _target(r["k"][1], 2.0), "k median ratio": round(r["k"][0], 3),
+                                    "k_nu max ratio": round(r["k_nu"][1], 3),
+                                    "k_nu median ratio": round(r["k_nu"][0], 3), "µs per cell": round(us, 1)}})
+    return rows
 
 
 def run(quick: bool) -> str:
