@@ -99,16 +99,19 @@ def _k_nu(m: arb, b: int) -> arb:
     return -(m + b) * m.exp()
 
 
-def test_nu_cell_remainder_dominates_at_L1():
-    """L = 1: the enclosure over a ν-cell is k(ν_c) ± h·R with R the a-priori (Lemma G) bound of
-    sup|∂_ν k| (~1.25 here for a true 1.03): halving R, or dropping Lemma G's e^{S_0}, misses
-    k(1, ν_c + h)."""
+@pytest.mark.parametrize("c1", [1.0, 0.01])
+def test_nu_cell_remainder_dominates_at_L1(c1):
+    """L = 1, β = B + c1 ν: the enclosure over a ν-cell is k(ν_c) ± h·R with R = min_ρ U_0(ρ)/ρ
+    the a-priori (Lemma G) bound of sup|∂_ν k| (~1.2× the true c1 (1 + m) e^m; best ρ = 1/16 for
+    c1 = 1, ρ = 8 for c1 = 0.01): halving R, dropping Lemma G's e^{S_0} or a wrong power of ρ
+    misses k(1, ν_c ± h)."""
     B, h = 0.01, 0.01
-    out = kernel_cells(polynomial_beta([(B, 1.0)], 0.5), [1.0, 1.0], [-h, h], orders=[(0, 0)], L=1,
+    out = kernel_cells(polynomial_beta([(B, c1)], 0.5), [1.0, 1.0], [-h, h], orders=[(0, 0)], L=1,
                        max_nu_width=1.0, max_x_width=1.0)
     lo, hi = (v[0, 0] for v in out[(0, 0)])
     for nu in (-h, 0.0, h, h / 2):
-        assert inside(lo, hi, _k_nu(arb(B) + exact_arb(nu), 0)), nu
+        m = arb(B) + c1 * exact_arb(nu)
+        assert inside(lo, hi, -m * m.exp()), nu
 
 
 @pytest.mark.parametrize("b", [0, 1])
