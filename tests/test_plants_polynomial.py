@@ -12,6 +12,7 @@ import math
 from fractions import Fraction
 
 import numpy as np
+import sympy as sp
 import pytest
 
 from workbench import plants
@@ -78,10 +79,23 @@ def test_general_polynomial_kernel_matches_exact_power_series():
         assert np.max(np.abs(sol.k[m, ::32] - exact)) < 1e-9
 
 
-@pytest.mark.parametrize("bad", ["", "1", "1,2,3", "a,b", "1,nan", ";".join(["1,0"] * 70)])
+@pytest.mark.parametrize("bad", ["", "1,,2", "a,b", "1,nan", ";".join(["1,0"] * 70), ",".join(["1"] * 40)])
 def test_bad_coefficients_are_refused_with_the_argument_named(bad):
     with pytest.raises(ValueError, match="coeffs"):
         plants.polynomial(bad)
+
+
+def test_any_degree_in_nu_matches_its_sympy_form():
+    # rows of any length: a_j(ν) = Σ_q c_jq ν^q; "1" is a constant row, "1,2,3" a quadratic one
+    p = plants.polynomial("1;0.5,2,-3;0,0,0,0.25")
+    x, nu = np.linspace(0, 1, 7), np.linspace(-0.4, 0.4, 7)
+    a = [1 + 0 * nu, 0.5 + 2 * nu - 3 * nu**2, 0.25 * nu**3]
+    da = [0 * nu, 2 - 6 * nu, 0.75 * nu**2]
+    assert np.allclose(p.beta(x, nu), a[0] + a[1] * x + a[2] * x**2, rtol=1e-14, atol=1e-14)
+    assert np.allclose(p.beta_nu(x, nu), da[0] + da[1] * x + da[2] * x**2, rtol=1e-14, atol=1e-14)
+    assert np.allclose(p.beta_xnu(x, nu), da[1] + 2 * da[2] * x, rtol=1e-14, atol=1e-14)
+    f = sp.lambdify((sp.Symbol("x", real=True), sp.Symbol("nu", real=True)), p.sympy_beta)
+    assert np.allclose(f(x, nu), p.beta(x, nu), rtol=1e-14, atol=1e-14)
 
 
 def test_polynomial_runs_in_the_simulator_on_the_numpy_loop():

@@ -20,8 +20,12 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   on Arb balls (a point, or a cell as an exact ball); a non-finite enclosure becomes [−inf, inf].
   It loops in Python (fine for ≤ ~10⁵ evaluations): the tests' independent reference.
 
-:func:`kernel_provider` and :func:`beta_family` pick the forms for a plant family; a family
-without a rigorous kernel form (``expression``) is refused with the reason.
+:func:`kernel_provider` and :func:`beta_family` pick the forms for a plant family.  The kernel
+enclosure of any plant with a sympy form (the ``expression`` family and every other one) is the
+general one, :func:`.enclose.kernel_general.general_polynomial_beta` (a Chebyshev surrogate of β
+with its error proved by Arb Taylor jets over boxes); chebyshev, exponential and polynomial have
+fast paths of their own (closed-form series and tails), cross-checked against the general path in
+the tests.  A β that is not C² (smooth) on D is refused with the reason (InputError, exit 3).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from ..plants import Plant
 from .arith.arb_float import float_down, float_up, interval_ball
 from .enclose import kernel as ke
 from .enclose import kernel_beta as kb
+from .enclose import kernel_general as kg
 from .enclose import network as nb
 from .enclose.network import linear as nl
 from .enclose.beta_taylor import beta_nu_taylor
@@ -55,10 +60,19 @@ def beta_family(plant: Plant) -> tuple[str, object]:
     return "expression", plant.sympy_beta
 
 
-def kernel_provider(plant: Plant, B_nu: float) -> "SeriesKernelProvider":
-    """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν]."""
+def kernel_provider(plant: Plant, B_nu: float, general: bool = False) -> "SeriesKernelProvider":
+    """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν].
+
+    chebyshev, exponential and polynomial take their fast paths (``general=True`` forces the
+    general one, for cross-checks); any other plant with a sympy form takes the general path.
+    """
     p = dict(plant.params)
-    if plant.name == "chebyshev":
+    if general or plant.name not in ("chebyshev", "exponential", "polynomial"):
+        if plant.sympy_beta is None:
+            raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous kernel enclosure")
+        text = str(p.get("beta", plant.sympy_beta))
+        pb = kg.general_polynomial_beta(plant.sympy_beta, float(B_nu), text=text)
+    elif plant.name == "chebyshev":
         pb = kb.chebyshev_polynomial_beta(float(p["gamma"]), float(p["amplitude"]), float(B_nu))
     elif plant.name == "exponential":
         pb = kb.exponential_polynomial_beta(*(float(p[k]) for k in ("a0", "a1", "lam0", "lam1")), float(B_nu))
@@ -66,9 +80,6 @@ def kernel_provider(plant: Plant, B_nu: float) -> "SeriesKernelProvider":
         from ..plants.polynomial import parse_coeffs
 
         pb = kb.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
-    else:
-        raise InputError(f"no rigorous kernel enclosure for plant family {plant.name!r}: certification needs "
-                         "chebyshev, exponential or polynomial (a rigorous polynomial form of β)")
     return SeriesKernelProvider(pb)
 
 

@@ -195,6 +195,7 @@ def _kernel_series(P, N: int):
 def _build_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int, N: int | None = None) -> _Model:
     """The rigorous float model of [t^b] ∂_x^a k at ν (see the module docstring)."""
     J = pb.degree
+    pb.check_nu_terms(L)
     if N is None:
         N = max(J + 24, 2 * a_poly + 20, 48)
     a_ker = min(a_ker, a_poly)
@@ -270,6 +271,7 @@ def _build_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int,
 
 def _cell_remainder(pb: PolynomialBeta, nu_c: float, nu_h: float, L: int, a_max: int) -> np.ndarray:
     """R[a] ≥ sup_{x∈[0,1], |ν−nu_c|≤nu_h} |∂_x^a [t^L] k(x, ν + t)|, a ≤ a_max (a priori, Lemma G in R_{L+1})."""
+    pb.check_nu_terms(L + 1)
     with working_precision(pb.prec, 64):
         ball = arb(nu_c) + arb(0, nu_h)
         P = pb.monomials(ball, L + 1)

@@ -3,7 +3,7 @@
 What it proves: a :class:`PolynomialBeta` holds the ν-Taylor coefficients of β_P(x, ν) in x-monomials
 and an η function bounding the remainder β − β_P and its x-derivatives over ν-balls (see
 :mod:`.kernel` for how they enter the kernel bound).  Builders: :func:`polynomial_beta` (β
-polynomial: η = 0), :func:`exponential_polynomial_beta`, :func:`chebyshev_polynomial_beta`.
+polynomial, any degree in ν: η = 0), :func:`exponential_polynomial_beta`, :func:`chebyshev_polynomial_beta`.
 
 What it assumes: Arb's guarantees (coefficients and η are balls or Arb upper bounds).
 """
@@ -31,7 +31,9 @@ _RHO_CELL = tuple(2.0**k for k in range(-4, 4))
 # [t^b] β_P(x, ν + t), b = 0..L-1 (each list of length degree+1)
 CoeffFn = Callable[[arb, int], list]
 # η function: (a_max, ρ, ν-ball) -> [η_0, ..., η_{a_max}] (arb), with
-# η_a ≥ sup_{x∈[0,1], ν∈ball} Σ_{b≥0} ρ^b |∂_x^a ∂_ν^b (β−β_P)| / b!
+# η_a ≥ sup_{x∈[0,1], ν∈ball} Σ_{b<nu_terms} ρ^b |∂_x^a ∂_ν^b (β−β_P)| / b!
+# (nu_terms = None: the sum over all b ≥ 0; the kernel works in R_L = ℝ[t]/(t^L), whose norm
+# only sees b < L, so a family may bound b < nu_terms only, and the kernel checks L ≤ nu_terms)
 EtaFn = Callable[[int, arb, arb], list]
 # optional sharper bound of the true β: (ρ, ν-ball) -> arb ≥ sup_{x, ν∈ball} Σ_b ρ^b |∂_ν^b β| / b!
 Norm0Fn = Callable[[arb, arb], arb]
@@ -62,6 +64,8 @@ class PolynomialBeta:
     sup_{x∈[0,1], ν∈nu_ball} Σ_{b≥0} ρ^b |∂_x^a ∂_ν^b (β − β_P)(x, ν)| / b!  (None: exact β).
     ``norm0_fn(rho, nu_ball)`` (optional): a bound of the same form for β itself (a = 0).
     ``B_nu``: the scheduling range D = [0,1] × [−B_ν, B_ν] used by :attr:`eta`.
+    ``nu_terms``: when not None, η only covers the ν-Taylor orders b < nu_terms (the truncated
+    norm of R_L, L ≤ nu_terms: :func:`check_nu_terms`); None: every order.
     """
 
     def __init__(
@@ -74,6 +78,7 @@ class PolynomialBeta:
         eta_fn: EtaFn | None = None,
         norm0_fn: Norm0Fn | None = None,
         prec: int = DEFAULT_PREC,
+        nu_terms: int | None = None,
     ):
         if not (np.isfinite(B_nu) and B_nu >= 0):
             raise ValueError(f"B_nu must be finite and >= 0, got {B_nu!r}")
@@ -87,6 +92,7 @@ class PolynomialBeta:
         self.eta_fn = eta_fn
         self.norm0_fn = norm0_fn
         self.prec = int(prec)
+        self.nu_terms = None if nu_terms is None else int(nu_terms)
         self._models: dict = {}
         self._remainders: dict = {}
         self._eta_cache: dict = {}
@@ -98,6 +104,11 @@ class PolynomialBeta:
 
     def __repr__(self) -> str:
         return f"PolynomialBeta({self.name!r}, {self.params}, B_nu={self.B_nu}, degree={self.degree})"
+
+    def check_nu_terms(self, L: int) -> None:
+        """Refuse a ν-Taylor length L that η does not cover (see ``nu_terms``)."""
+        if self.nu_terms is not None and L > self.nu_terms:
+            raise ValueError(f"{self.name} β: η bounds ν-orders b < {self.nu_terms} only; the kernel asked for L = {L}")
 
     def monomials(self, nu: arb, L: int) -> list[list[arb]]:
         """[t^b] β_P(x, ν + t) as x-monomial coefficient lists, b < L (call inside a precision context)."""
@@ -130,6 +141,8 @@ class PolynomialBeta:
         with working_precision(self.prec, 64):
             ball = _ball(lo, hi)
             best = math.inf
+            if self.nu_terms is not None and b >= self.nu_terms:
+                return math.inf
             for r in _RHO_CELL:
                 rho = arb(r)
                 v = self.eta_fn(a, rho, ball)[a] * arb.fac_ui(b) / rho**b
@@ -150,21 +163,28 @@ def _series_coeffs(s: arb_series, L: int) -> list[arb]:
     return [s[b] for b in range(L)]
 
 
-def polynomial_beta(coeffs_affine: Sequence[tuple[float, float]], B_nu: float, prec: int = DEFAULT_PREC) -> PolynomialBeta:
-    """Exact polynomial β(x, ν) = Σ_j (c0_j + c1_j ν) x^j (η = 0)."""
-    cs = [(float(c0), float(c1)) for c0, c1 in coeffs_affine]
-    if not cs:
-        raise ValueError("need at least one coefficient")
-    if not all(np.isfinite(c) for pair in cs for c in pair):
+def polynomial_beta(coeffs: Sequence[Sequence[float]], B_nu: float, prec: int = DEFAULT_PREC) -> PolynomialBeta:
+    """Exact polynomial β(x, ν) = Σ_j a_j(ν) x^j, a_j(ν) = Σ_q c_jq ν^q (any degree in ν; η = 0).
+
+    ``coeffs``: one row (c_j0, c_j1, ...) per power x^j (a pair (c0, c1) is the affine case).
+    """
+    cs = [tuple(float(c) for c in row) for row in coeffs]
+    if not cs or any(len(row) == 0 for row in cs):
+        raise ValueError("need at least one coefficient per power of x")
+    if not all(np.isfinite(c) for row in cs for c in row):
         raise ValueError("coefficients must be finite")
 
     def coeff_fn(nu: arb, L: int):
-        out = [[arb(c0) + arb(c1) * nu for c0, c1 in cs]]
-        if L > 1:
-            out.append([arb(c1) for _, c1 in cs])
-        for _ in range(2, L):
-            out.append([arb(0)] * len(cs))
-        return out[:L]
+        # [t^b] a_j(ν + t): the Taylor shift of each coefficient polynomial (exact in balls)
+        out = []
+        shift = arb_poly([nu, 1])
+        cols = []
+        for row in cs:
+            q = arb_poly([arb(c) for c in row])(shift).coeffs()
+            cols.append(q + [arb(0)] * max(0, L - len(q)))
+        for b in range(L):
+            out.append([cols[j][b] for j in range(len(cs))])
+        return out
 
     return PolynomialBeta("polynomial", {"coeffs": cs}, B_nu, len(cs) - 1, coeff_fn, None, None, prec)
 
