@@ -28,7 +28,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1] / "workbench"
 LAYERS = {
     "errors": 0, "timing": 0,
-    "verdict": 1, "balls": 1, "scheduler": 1,
+    "verdict": 1, "balls": 1, "scheduler": 1, "schemas": 1,
     "plants": 2,
     "bounds": 3, "kernels": 3,
     "constants": 4, "operator": 4,
@@ -40,7 +40,7 @@ LAYERS = {
 }
 # ordered parts inside a package: workbench.<package>.<part>[...]
 SUBLAYERS = {
-    "certify": {"arith": 0, "enclose": 1, "providers": 2, "search": 3, "certificate": 4},
+    "certify": {"arith": 0, "enclose": 1, "providers": 2, "search": 3, "certificate": 4, "check": 5},
 }
 
 

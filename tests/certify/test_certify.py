@@ -185,12 +185,13 @@ def test_shipped_certificates_are_consistent_with_dense_sampling(path, plant):
     bounds below it, and every PASS has upper < the lower end of ε*'s enclosure."""
     import pathlib
 
+    from workbench.certify.certificate import model_path_of
     from workbench.kernels import solve_kernel
     from workbench.operator.io import load_model
 
     root = pathlib.Path(__file__).resolve().parents[2]
     cert = json.loads((root / path).read_text())
-    model = load_model(root / cert["model"])
+    model = load_model(model_path_of(cert, root / path))
     nus = np.linspace(-cert["B_nu"], cert["B_nu"], 9)
     sol = solve_kernel(plant, nus, n=64, method="reference", tol=1e-11)
     d = derivatives(model, plant, nus, x=sol.x)

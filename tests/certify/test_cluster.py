@@ -12,12 +12,13 @@ import pytest
 from workbench import plants
 from workbench.certify import certify
 from workbench.certify.search import runners as cluster
+from workbench.operator.io import network_identity
 from workbench.certify.search.runners import LocalRunner, ProviderSpec, evaluate_blocks, providers
 from workbench.certify.providers import NetworkProvider, kernel_provider
 from workbench.certify.search.branch_bound import grid_bounds, sup_bounds
 from workbench.cli import main
 from workbench.errors import InputError
-from workbench.operator.io import SIDECAR, save_model
+from workbench.operator.io import save_model
 
 from .test_certify import _net
 
@@ -43,9 +44,9 @@ def model_path(tmp_path):
 
 
 def test_worker_providers_give_the_local_bounds(model_path):
-    from workbench.operator.io import load_model, read_json
+    from workbench.operator.io import load_model
 
-    sha = read_json(model_path / SIDECAR, "sidecar")["weights"]["sha256"]
+    sha = network_identity(model_path)
     spec = ProviderSpec(str(model_path), sha, plants.to_spec(PLANT), B_NU)
     xe, ne = np.linspace(0, 1, 9), np.linspace(-B_NU, B_NU, 5)
     remote = evaluate_blocks(spec, [(xe, ne[:3]), (xe, ne[2:])], ("k", "k_nu", "k_x", "k_xnu"), 2)
@@ -64,7 +65,7 @@ def test_worker_providers_give_the_local_bounds(model_path):
 def test_a_stale_checkpoint_on_a_worker_is_refused(model_path, tmp_path):
     spec = ProviderSpec(str(model_path), "0" * 64, plants.to_spec(PLANT), B_NU)
     providers.cache_clear()
-    with pytest.raises(InputError, match="different checkpoint"):
+    with pytest.raises(InputError, match="different network"):
         providers(spec)
     with pytest.raises(InputError, match="does not exist"):
         providers(ProviderSpec(str(tmp_path / "gone"), None, plants.to_spec(PLANT), B_NU))
@@ -73,9 +74,9 @@ def test_a_stale_checkpoint_on_a_worker_is_refused(model_path, tmp_path):
 def test_dask_branch_and_bound_equals_the_local_one(dask_cluster, model_path):
     from distributed import Client
 
-    from workbench.operator.io import load_model, read_json
+    from workbench.operator.io import load_model
 
-    sha = read_json(model_path / SIDECAR, "sidecar")["weights"]["sha256"]
+    sha = network_identity(model_path)
     kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(load_model(model_path), PLANT)
     # a cell budget, not a time budget, so that both runs refine the same cells: the uniform
     # phase (ν-row blocks spread over the workers) and then worst-cell rounds
@@ -87,7 +88,7 @@ def test_dask_branch_and_bound_equals_the_local_one(dask_cluster, model_path):
         remote = sup_bounds(kern, net, (-B_NU, B_NU), runner=runner, **kw)
         # a worker that reads another checkpoint at that path refuses it, and the client says so
         stale = cluster.DaskRunner(client, ProviderSpec(str(model_path), "0" * 64, plants.to_spec(PLANT), B_NU))
-        with pytest.raises(InputError, match="different checkpoint"):
+        with pytest.raises(InputError, match="different network"):
             stale([(np.linspace(0, 1, 3), np.linspace(-B_NU, B_NU, 3))], ("k",), 2)
     assert local.cells == remote.cells > 2**9 and len(local.rounds) == len(remote.rounds) > 3
     for q in list(local.terms):

@@ -90,7 +90,7 @@ def run_json(quick: bool) -> dict:
     f, c = _pass_certificate()
     if c is not None:
         t0 = time.perf_counter()
-        new = recertify(c, quick=quick, root=ROOT)
+        new = recertify(c, quick=quick, cert_path=f)
         rows.append({"task": f"re-certify {f.relative_to(ROOT)} from scratch", "seconds": time.perf_counter() - t0,
                      "target_s": 300.0, "detail": {"verdict": str(new.verdict), "shipped": c["verdict"],
                                                    "sums": {a: [b.lower, b.upper] for a, b in new.bounds.sums.items()}}})
@@ -100,7 +100,7 @@ def run_json(quick: bool) -> dict:
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                           silence_logs=40) as cluster:
             t0 = time.perf_counter()
-            on = recertify(c, quick=quick, root=ROOT, scheduler=cluster.scheduler_address)
+            on = recertify(c, quick=quick, cert_path=f, scheduler=cluster.scheduler_address)
             seconds = time.perf_counter() - t0
         # the same bounds when neither run was cut by its time budget (then both refine the same cells)
         if "budget" in (on.bounds.stopped, new.bounds.stopped):

@@ -52,7 +52,11 @@ from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
 
 
+FORMAT_VERSION = 2  # 2: `model` relative to the certificate's folder; `model_identity` (weights + architecture)
 C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}
+MAX_CS = 1000  # c values per certificate (each costs one Arb evaluation of the chain per approach)
+MAX_START_CELLS = 2**16  # cells of the start grid (evaluated before the first budget check)
+REPLAY_SECONDS = 7 * 86400.0  # a replay (--check) is bounded by the recorded partition, not by time
 # a first look: coarse start, loose ratio, short budget (verdicts stay sound, bounds are looser)
 QUICK_SETTINGS = {"ratio": 1.5, "max_seconds": 60.0, "start": (16, 4)}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
 
@@ -143,7 +147,29 @@ def _check_cs(approach: str, cs) -> list[float]:
         out.append(v)
     if not out:
         raise InputError("cs must list at least one c")
+    if len(out) > MAX_CS:
+        raise InputError(f"cs: at most {MAX_CS} values of c, got {len(out)}")
     return out
+
+
+def check_settings(ratio, max_seconds, start) -> tuple[float, float, tuple[int, int]]:
+    """The refinement settings, validated: ratio ≥ 1, 0 < max_seconds ≤ 86400, start = (NX, NNU)
+    integers in [1, 4096] with NX·NNU ≤ :data:`MAX_START_CELLS`."""
+    try:
+        ratio, max_seconds = float(ratio), float(max_seconds)
+    except (TypeError, ValueError):
+        raise InputError(f"ratio and max_seconds must be numbers, got {ratio!r}, {max_seconds!r}") from None
+    if not (math.isfinite(ratio) and 1.0 <= ratio <= 1e6):
+        raise InputError(f"ratio must be in [1, 1e6], got {ratio!r}")
+    if not (math.isfinite(max_seconds) and 0 < max_seconds <= 86400):
+        raise InputError(f"max_seconds must be in (0, 86400], got {max_seconds!r}")
+    if (not isinstance(start, (tuple, list)) or len(start) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) for v in start)):
+        raise InputError(f"start must be two integers (NX, NNU), got {start!r}")
+    nx, nn = start
+    if not (1 <= nx <= 4096 and 1 <= nn <= 4096 and nx * nn <= MAX_START_CELLS):
+        raise InputError(f"start must have 1 ≤ NX, NNU ≤ 4096 and NX·NNU ≤ {MAX_START_CELLS}, got {nx}:{nn}")
+    return ratio, max_seconds, (int(nx), int(nn))
 
 
 def training_nu_range(model) -> tuple[float, float] | None:
@@ -198,10 +224,35 @@ def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reaso
                 enclosure_strings(r.ball("Omega0"))[0], r.Omega0.log10, v, margin, reason)
 
 
+def verdict_rows(consts: dict, sums: dict, refused: dict) -> list[PerC]:
+    """The per-(approach, c) verdicts from the constants ``consts`` ({(approach, c): result}, in
+    order) and each approach's sum bounds ``sums`` ({approach: (lower, upper)}).  A refused
+    approach (a ReLU network's full-kernel sum) has no upper bound; its lower bound is the
+    gain-only sum's, so only FAIL can be decided."""
+    rows = []
+    for (a, c), r in consts.items():
+        if a in refused:
+            rows.append(_row(a, c, r, sums["gain-only"][0], math.inf, refused[a]))
+        else:
+            rows.append(_row(a, c, r, *sums[a]))
+    return rows
+
+
+def best_rows(per_c, approaches, refused) -> dict:
+    """Per approach, the row with the largest margin (None for a refused approach or no margin)."""
+    best_by = {}
+    for a in approaches:
+        rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
+        best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
+    for a in refused:
+        best_by[a] = None
+    return best_by
+
+
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
             beta_tol: float = 1e-4, progress=None, seed: int | None = None, scheduler=None,
-            stop_when_decided: bool = True) -> Certificate:
+            stop_when_decided: bool = True, replay: dict | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     ``approaches`` ⊂ {full-kernel, gain-only}; ``cs`` the decay rates to test;
@@ -209,21 +260,27 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     (or a ``distributed.Client``) on which the cell blocks are evaluated (:mod:`.search.runners`;
     ``model`` must then be a checkpoint path the workers can read).  ``stop_when_decided``
     (default): stop refining once every verdict is decided; False: go on to upper ≤ ``ratio`` ×
-    lower (or the budget), for two-sided bounds of every term.  Returns a :class:`Certificate`.
+    lower (or the budget), for two-sided bounds of every term.  ``replay`` ({"uniform_cells",
+    "cells"}, from :func:`.check.replay_of`): refine to exactly that partition, with no time
+    limit (what ``--check`` does; the recorded inputs stay as given).  Returns a :class:`Certificate`.
     """
     t0 = time.perf_counter()
+    ratio, max_seconds, start = check_settings(ratio, max_seconds, tuple(start) if isinstance(start, list) else start)
     sha = None
     model_path = None
     if scheduler is not None and hasattr(model, "config"):
         raise InputError("scheduler: the model must be given as a checkpoint path (the Dask workers load it "
                          "from there), not as an in-memory model")
-    if not hasattr(model, "config"):
-        from ..operator.io import load_model, weights_sha256
+    from ..operator.io import load_model, network_identity, weights_sha256
 
+    if not hasattr(model, "config"):
         path = pathlib.Path(model)
         model_path = str(path.resolve())
+        identity = network_identity(path)
         model = load_model(path)
         sha = weights_sha256(path)
+    else:
+        identity = network_identity(model)
     approaches = tuple(approaches)
     if not approaches or any(a not in APPROACHES for a in approaches):
         raise InputError(f"approaches must be a non-empty subset of {', '.join(APPROACHES)}, got {approaches!r}")
@@ -262,7 +319,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
 
     # the cluster first: an unreachable scheduler is reported before any work
     specs = {"zero": ProviderSpec(None, None, to_spec(plant), B_nu),
-             "network": ProviderSpec(model_path, sha, to_spec(plant), B_nu)} if scheduler is not None else {}
+             "network": ProviderSpec(model_path, identity, to_spec(plant), B_nu)} if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
         from .search.beta_sups import rigorous_bounds
@@ -280,7 +337,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         sups = None
         if variant == "tightened":
             ks = sup_bounds(kern, ZeroProvider(), (-B_nu, B_nu), taylor_order=2, terms=tuple(TERMS), sums={},
-                            start=start, ratio=1.01, max_seconds=max_seconds / 4, local_search=False,
+                            start=start, ratio=1.01, local_search=False,
+                            max_seconds=max_seconds / 4 if replay is None else REPLAY_SECONDS,
                             runner=runners.get("zero"))
             sups = {t: ks.terms[t].upper for t in TERMS}
             sups["l"] = rb.sups["beta"].upper  # l = -β for the exact kernel (Lemma 7 `lemma_l_bound`)
@@ -309,25 +367,25 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             return all(passing.values()) or not undecided
 
         # 2–4. sup bounds of the error terms
+        limits = {"max_seconds": max_seconds} if replay is None else {
+            "max_seconds": REPLAY_SECONDS, "max_uniform_cells": int(replay["uniform_cells"]),
+            "max_cells": int(replay["cells"])}
         sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
-                        sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio, max_seconds=max_seconds,
+                        sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
                         stop_when=decided if stop_when_decided else None, progress=progress,
-                        runner=runners.get("network"))
+                        runner=runners.get("network"), **limits)
 
-        per_c = [_row(a, c, eps_balls[(a, c)][0], sb.sums[a].lower, sb.sums[a].upper)
-                 for a in approaches for c in cs_by[a]]
+        consts = {key: r for key, (r, _) in eps_balls.items()}
         # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower
         # bound is at least the gain-only sum's: FAIL is still decidable
-        per_c += [_row(a, c, constants(a, c, bound_strings, repr(B_nu), variant, sups), sb.sums["gain-only"].lower,
-                       math.inf, refused[a]) for a in refused for c in _check_cs(a, cs)]
-        best_by = {}
-        for a in approaches:
-            rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
-            best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
-        for a in refused:
-            best_by[a] = None
+        consts |= {(a, c): constants(a, c, bound_strings, repr(B_nu), variant, sups) for a in refused
+                   for c in _check_cs(a, cs)}
+        per_c = verdict_rows(consts, {a: (b.lower, b.upper) for a, b in sb.sums.items()}, refused)
+        best_by = best_rows(per_c, approaches, refused)
         overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
         prov = {
+            "format_version": FORMAT_VERSION,
+            "model_identity": identity,
             "model_sha256": sha or _sha(model),
             "model_activation": activation,
             "plant": plant.describe() | {"spec": to_spec(plant)},
@@ -357,23 +415,31 @@ def _versions() -> dict:
             "python-flint": flint.__version__, "sympy": sympy.__version__}
 
 
-def recertify(cert: dict, *, quick: bool = False, root: pathlib.Path | None = None, progress=None,
-              scheduler=None) -> Certificate:
-    """Re-run a certificate from the inputs its JSON records (model path, plant spec, B_ν,
-    approaches, c, variant, refinement settings); ``quick`` uses :data:`QUICK_SETTINGS`.
-    A relative model path is taken relative to ``root`` (default: the working directory)."""
-    from ..plants import from_spec
+def model_path_of(cert: dict, cert_path=None) -> pathlib.Path:
+    """The checkpoint a certificate names: ``model`` as recorded when absolute, else relative to
+    the certificate file's folder (format 2; the working directory when no file is given)."""
+    model = pathlib.Path(cert["model"])
+    if model.is_absolute() or cert_path is None:
+        return model
+    return pathlib.Path(cert_path).resolve().parent / model
 
-    try:
-        model = pathlib.Path(cert["model"])
-        plant = from_spec(cert["plant"]["spec"])
-        inp = cert["command_inputs"]
-        kw = dict(QUICK_SETTINGS) if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
-                                                  "start": tuple(inp["start"]),
-                                                  "stop_when_decided": bool(inp.get("stop_when_decided", True))}
-        if root is not None and not model.is_absolute():
-            model = pathlib.Path(root) / model
-        return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
-                       progress=progress, scheduler=scheduler, **kw)
-    except (KeyError, TypeError) as exc:
-        raise InputError(f"not a workbench certificate (missing {exc})") from None
+
+def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None, scheduler=None,
+              replay: dict | None = None) -> Certificate:
+    """Re-run a certificate from the inputs its JSON records (model, plant spec, B_ν, approaches,
+    c, variant, refinement settings), after validating the whole file against the published
+    schema (``workbench/schemas/certificate.schema.json``).  ``cert_path``: the file it was read
+    from (a relative model path is taken from its folder).  ``quick`` uses
+    :data:`QUICK_SETTINGS`; ``replay``: see :func:`certify`."""
+    from ..plants import from_spec
+    from ..schemas import validate
+
+    validate(cert, "certificate", "certificate" if cert_path is None else f"certificate {cert_path}")
+    model = model_path_of(cert, cert_path)
+    plant = from_spec(cert["plant"]["spec"])
+    inp = cert["command_inputs"]
+    kw = dict(QUICK_SETTINGS) if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
+                                              "start": tuple(inp["start"]),
+                                              "stop_when_decided": inp["stop_when_decided"]}
+    return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
+                   progress=progress, scheduler=scheduler, replay=None if quick else replay, **kw)

@@ -22,6 +22,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..verdict import EXIT_FAIL, EXIT_PASS
+
+MAX_CS = 1000  # = workbench.certify.certificate.MAX_CS (not imported: --help stays light)
 from .common import add_plant_arguments, plant_from_args, positive_float, print_json
 
 
@@ -40,12 +42,14 @@ def register(sub) -> None:
     p.add_argument("--tight", action="store_true",
                    help="keep refining after every verdict is decided, to upper ≤ RATIO × lower for every term "
                         "(or the budget): two-sided bounds of each error term")
-    p.add_argument("--max-seconds", type=float, default=600.0, help="refinement budget in seconds (default 600)")
+    p.add_argument("--max-seconds", type=float, default=None,
+                   help="refinement budget in seconds (default 600; --check replays the recorded partition instead)")
     p.add_argument("--start", default="64:8", metavar="NX:NNU", help="initial cell grid (default 64:8)")
     p.add_argument("--quick", action="store_true",
                    help="a first look: start grid 16:4, ratio 1.5, 60 s budget (verdicts stay sound, bounds looser)")
     p.add_argument("--out", default=None, metavar="PREFIX", help="write PREFIX.json and PREFIX.md")
-    p.add_argument("--check", default=None, metavar="CERT.json", help="re-run a certificate and compare")
+    p.add_argument("--check", default=None, metavar="CERT.json",
+                   help="re-run a certificate and re-derive every number it prints (refused if any differs)")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate the cell partition on this Dask scheduler (tcp://host:8786); the workers must "
@@ -62,6 +66,8 @@ def parse_cs(text: str) -> list[float]:
             if len(parts) != 3:
                 raise ValueError
             lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n > MAX_CS:
+                raise InputError(f"--c {text!r}: at most {MAX_CS} values of c, got N = {n}")
             if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo or lo <= 0:
                 raise ValueError
             return [float(v) for v in np.linspace(lo, hi, n)]
@@ -69,6 +75,8 @@ def parse_cs(text: str) -> list[float]:
     except ValueError:
         raise InputError(f"--c must be a positive number, a comma list or LO:HI:N with 0 < LO ≤ HI, N ≥ 1; "
                          f"got {text!r}") from None
+    if len(vals) > MAX_CS:
+        raise InputError(f"--c: at most {MAX_CS} values of c, got {len(vals)}")
     if not vals or any(not (math.isfinite(v) and v > 0) for v in vals):
         raise InputError(f"--c must list positive finite numbers, got {text!r}")
     return vals
@@ -79,9 +87,27 @@ def _start(text: str) -> tuple[int, int]:
         a, b = (int(v) for v in text.split(":"))
     except ValueError:
         raise InputError(f"--start must be NX:NNU with integers, got {text!r}") from None
-    if not (1 <= a <= 4096 and 1 <= b <= 4096):
-        raise InputError(f"--start must have 1 ≤ NX, NNU ≤ 4096, got {text!r}")
     return a, b
+
+
+def _out_prefix(text: str) -> pathlib.Path:
+    """--out PREFIX: checked before any work (a folder that exists and can be written; PREFIX
+    itself not a folder)."""
+    import os
+    import tempfile
+
+    out = pathlib.Path(text)
+    if text.endswith(("/", os.sep)) or out.is_dir():
+        raise InputError(f"--out {text!r} is a folder: give a file prefix, e.g. {str(out / 'certificate')!r}")
+    parent = out.parent
+    if not parent.is_dir():
+        raise InputError(f"--out {text!r}: folder {str(parent)!r} does not exist")
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".workbench-write-test-"):
+            pass
+    except OSError as exc:
+        raise InputError(f"--out {text!r}: cannot write in {str(parent)!r} ({exc.strerror})") from None
+    return out
 
 
 _BAR: list = []  # the progress bar of the running refinement (one per process)
@@ -127,11 +153,14 @@ def run(args) -> int:
     B_nu = positive_float("--B-nu", args.B_nu)
     approaches = ("full-kernel", "gain-only") if args.approach == "both" else (args.approach,)
     cs = parse_cs(args.c)
+    from ..certify.certificate import check_settings
+
     ratio = positive_float("--ratio", args.ratio)
-    if ratio < 1:
-        raise InputError(f"--ratio must be ≥ 1, got {ratio}")
-    max_seconds = positive_float("--max-seconds", args.max_seconds)
-    start = _start(args.start)
+    max_seconds = positive_float("--max-seconds", 600.0 if args.max_seconds is None else args.max_seconds)
+    try:
+        ratio, max_seconds, start = check_settings(ratio, max_seconds, _start(args.start))
+    except InputError as exc:
+        raise InputError(f"--ratio/--max-seconds/--start: {exc}") from None
     if args.scheduler is not None:
         from ..scheduler import check_address
 
@@ -140,17 +169,15 @@ def run(args) -> int:
         from ..certify import QUICK_SETTINGS as Q
 
         ratio, max_seconds, start = max(ratio, Q["ratio"]), min(max_seconds, Q["max_seconds"]), Q["start"]
-    if args.out:
-        out = pathlib.Path(args.out)
-        if out.parent and not out.parent.exists():
-            raise InputError(f"--out {args.out!r}: folder {out.parent} does not exist")
+    out = _out_prefix(args.out) if args.out else None
     cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
                         args.scheduler, args.tight)
-    obj = cert.to_json() | {"model": str(args.model)}
-    if args.out:
+    obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
+    if out is not None:
         from ..report.certificate import certificate_markdown
+        from ..schemas import validate
 
-        out = pathlib.Path(args.out)
+        validate(obj, "certificate", "the certificate to write")  # the schema --check reads with
         jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
         jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
         mpath.write_text(certificate_markdown(obj))
@@ -177,42 +204,28 @@ def _summary(obj: dict) -> None:
         print(f"  {a}: refused ({why})", file=sys.stderr)
 
 
-def _check(args) -> int:
-    from ..certify import recertify
+def _recorded_model_path(model: str, out: pathlib.Path | None) -> str:
+    """The model path a certificate records: relative to the certificate's folder when it is
+    written with --out (so the pair can be moved together), else absolute."""
+    import os
 
-    path = pathlib.Path(args.check)
-    try:
-        old = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(f"--check {args.check!r}: cannot read a certificate JSON ({exc})") from None
-    if not isinstance(old, dict):
-        raise InputError(f"--check {args.check!r}: not a workbench certificate (not a JSON object)")
-    try:
-        new = recertify(old, progress=_progress, scheduler=args.scheduler).to_json()
-    except InputError as exc:
-        raise InputError(f"--check {args.check!r}: {exc}") from None
-    for key in ("per_c", "terms", "sums", "verdict"):
-        if key not in old:
-            raise InputError(f"--check {args.check!r}: not a workbench certificate (missing {key!r})")
-    problems = []
-    if new["model_sha256"] != old.get("model_sha256"):
-        problems.append(f"model weights changed (sha256 {str(old.get('model_sha256'))[:12]}… → {new['model_sha256'][:12]}…)")
-    if new["verdict"] != old["verdict"]:
-        problems.append(f"verdict {old['verdict']} → {new['verdict']}")
-    for a, b in zip(old["per_c"], new["per_c"]):
-        if (a["approach"], a["c"], a["verdict"]) != (b["approach"], b["c"], b["verdict"]):
-            problems.append(f"{a['approach']} c={a['c']:g}: {a['verdict']} → {b['verdict']}")
-    for kind in ("terms", "sums"):
-        for q, b in old[kind].items():
-            nb_ = new[kind].get(q)
-            if nb_ is None or not (nb_["lower"] >= b["lower"] * (1 - 1e-9) and nb_["upper"] <= b["upper"] * (1 + 1e-9)
-                                   or math.isclose(nb_["upper"], b["upper"], rel_tol=1e-6)):
-                now = "missing" if nb_ is None else f"[{nb_['lower']:.6g}, {nb_['upper']:.6g}]"
-                problems.append(f"{q}: [{b['lower']:.6g}, {b['upper']:.6g}] → {now}")
+    m = pathlib.Path(model).resolve()
+    if out is None:
+        return str(m)
+    return os.path.relpath(m, out.resolve().parent)
+
+
+def _check(args) -> int:
+    from ..certify.check import check_certificate
+
+    result = check_certificate(args.check, progress=_progress, scheduler=args.scheduler)
     if args.json:
-        print_json({"reproduces": not problems, "problems": problems, "verdict": new["verdict"]})
-    if problems:
-        print("certificate does NOT reproduce:\n  " + "\n  ".join(problems), file=sys.stderr)
+        print_json(result.to_json())
+    if not result.reproduces:
+        print("certificate does NOT reproduce:\n  " + "\n  ".join(result.problems[:50]), file=sys.stderr)
+        if len(result.problems) > 50:
+            print(f"  … and {len(result.problems) - 50} more", file=sys.stderr)
         return EXIT_FAIL
-    print(f"certificate reproduces: verdict {new['verdict']}, every per-c verdict and bound as recorded", file=sys.stderr)
+    print(f"certificate reproduces: verdict {result.verdict}; every field re-derived on the recorded partition",
+          file=sys.stderr)
     return EXIT_PASS

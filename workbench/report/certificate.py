@@ -33,11 +33,16 @@ def _g(v, digits: int = 4) -> str:
 TERM_LABEL = {"k": "|k̃|", "k_nu": "|k̃_ν|", "k_x": "|k̃_x|", "k_xnu": "|k̃_xν|"}
 
 
+def _relative_note(model) -> str:
+    return "" if not isinstance(model, str) or model.startswith("/") else " (relative to this file's folder)"
+
+
 def certificate_markdown(obj: dict, title: str | None = None) -> str:
     """The Markdown page of one certificate JSON object."""
     plant = obj.get("plant", {})
     L = [f"# {title or 'Network certificate'}", "",
-         f"- model: `{obj.get('model', '?')}` (weights sha256 `{str(obj.get('model_sha256'))[:16]}…`, "
+         f"- model: `{obj.get('model', '?')}`{_relative_note(obj.get('model'))} (identity "
+         f"`{str(obj.get('model_identity'))[:16]}…`, weights sha256 `{str(obj.get('model_sha256'))[:16]}…`, "
          f"activation {obj.get('model_activation')})",
          f"- plant: `{plant.get('spec', plant)}`, scheduling range ν ∈ [-{obj['B_nu']:g}, {obj['B_nu']:g}]",
          f"- constants variant: **{obj['variant']}**; approaches: {', '.join(obj['approaches'])}",

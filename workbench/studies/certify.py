@@ -80,7 +80,7 @@ def shipped_certificates(models_dir: pathlib.Path = MODELS) -> dict[str, list[di
         certs = []
         for f in sorted(d.glob("certificate*.json")):
             try:
-                certs.append(json.loads(f.read_text()) | {"file": str(f.relative_to(models_dir.parent))})
+                certs.append(json.loads(f.read_text()) | {"file": str(f.relative_to(models_dir.parent)), "path": str(f)})
             except (OSError, json.JSONDecodeError):
                 continue
         if certs:
@@ -175,15 +175,18 @@ def compute(quick: bool, models_dir: pathlib.Path = MODELS) -> CertifyStudy:
 
 def _reproduce(cert: dict, quick: bool) -> dict:
     """Re-certify a shipped PASS certificate from scratch (quick: with the --quick settings)."""
-    from ..certify import recertify
+    from ..certify.certificate import model_path_of, recertify
 
     t0 = time.perf_counter()
-    new = recertify(cert, quick=quick, root=MODELS.parent).to_json()
+    path, file = pathlib.Path(cert["path"]), cert["file"]
+    cert = {k: v for k, v in cert.items() if k not in ("file", "path")}  # as written (the schema has neither)
+    new = recertify(cert, quick=quick, cert_path=path).to_json()
     if quick:  # looser bounds: a sound rerun may be UNDECIDED, but must never flip PASS <-> FAIL
         same = all({a["verdict"], b["verdict"]} != {"PASS", "FAIL"} for a, b in zip(cert["per_c"], new["per_c"]))
     else:
         same = new["verdict"] == cert["verdict"] and all(
             a["verdict"] == b["verdict"] for a, b in zip(cert["per_c"], new["per_c"]))
-    return {"name": pathlib.Path(cert["model"]).name, "file": cert.get("file"), "seconds": time.perf_counter() - t0,
+    return {"name": model_path_of(cert, path).resolve().name, "file": file,
+            "seconds": time.perf_counter() - t0,
             "verdict": new["verdict"], "matches": bool(same), "quick": quick,
             "sums": {a: [b["lower"], b["upper"]] for a, b in new["sums"].items()}}

@@ -34,10 +34,11 @@ from ...scheduler import connect
 @dataclass(frozen=True)
 class ProviderSpec:
     """Everything a worker needs to rebuild the providers: the network's checkpoint (None:
-    the zero 'network', for the kernel's own sups), its weights sha256, the plant, B_ν."""
+    the zero 'network', for the kernel's own sups), its identity
+    (:func:`workbench.operator.io.network_identity`: weights and architecture), the plant, B_ν."""
 
     model_path: str | None
-    model_sha256: str | None
+    model_identity: str | None
     plant_spec: str
     B_nu: float
 
@@ -45,7 +46,7 @@ class ProviderSpec:
 @functools.lru_cache(maxsize=4)
 def providers(spec: ProviderSpec):
     """(kernel provider, network provider) for ``spec``, built once per worker process."""
-    from ...operator.io import load_model, weights_sha256
+    from ...operator.io import load_model, network_identity
     from ...plants import from_spec
     from ..providers import NetworkProvider, kernel_provider
     from .cells import ZeroProvider
@@ -58,10 +59,10 @@ def providers(spec: ProviderSpec):
     if not path.exists():
         raise InputError(f"worker: model {spec.model_path!r} does not exist on this machine (--scheduler workers "
                          "must see the checkpoint at the same path)")
-    sha = weights_sha256(path)
-    if spec.model_sha256 is not None and sha != spec.model_sha256:
-        raise InputError(f"worker: model {spec.model_path!r} has weights sha256 {sha[:12]}…, the client certifies "
-                         f"{spec.model_sha256[:12]}…: a different checkpoint")
+    ident = network_identity(path)
+    if spec.model_identity is not None and ident != spec.model_identity:
+        raise InputError(f"worker: model {spec.model_path!r} has identity {ident[:12]}…, the client certifies "
+                         f"{spec.model_identity[:12]}…: a different network (weights or architecture)")
     return kernel, NetworkProvider(load_model(path), plant)
 
 

@@ -1,0 +1,154 @@
+"""``certify --check``: re-derive every number a certificate file prints, or refuse the file.
+
+What it proves: a certificate that passes :func:`check_certificate` says nothing the
+workbench cannot re-derive from the inputs it records.  The file is read with a size cap and
+validated against the published schema (``workbench/schemas/certificate.schema.json``: types,
+required and unknown fields, no extra rows); the certification is re-run on the checkpoint it
+names (whose identity — weights and architecture — must be the recorded one), from its
+``command_inputs``, *replaying the recorded partition*: the uniform phase is allowed exactly
+the cells it reached and the refinement exactly the recorded number of leaves, with no time
+limit (:func:`replay_of`).  The refinement's choices depend only on the bounds, so the replay
+refines the same cells on any machine, however fast — also for a run that its time budget
+cut, or whose uniform phase the clock ended.  Then the old and new JSON are compared field by
+field (:func:`compare`): strings, integers, booleans, verdicts and decimal strings exactly;
+floats to a relative :data:`FLOAT_REL` = 1e-12.  Justification: on one machine the re-run is
+bit-identical (measured on the shipped certificates); across machines only the BLAS
+summation order and libm's last ulp can differ, and every float here is a chain of ≤ 10^3
+rounded operations, so the difference is ≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.  Any forgery that
+changes a printed digit (17 significant digits in the JSON, 4 in the Markdown) is ≥ 1e-12
+relative and is refused; so is any missing, extra or re-typed field or row.
+
+Not compared: run times (``seconds`` anywhere) and ``versions`` — measurements and
+provenance of the run, not claims.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+from dataclasses import dataclass
+
+from ..errors import InputError
+from ..schemas import validate
+
+FLOAT_REL = 1e-12
+MAX_BYTES = 20_000_000  # a certificate is a few hundred kB; bigger is not one of ours
+NOT_CLAIMS = ("seconds", "versions")
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The outcome of ``--check``: whether the file reproduces, every problem found, and the
+    re-run's verdict."""
+
+    reproduces: bool
+    problems: tuple[str, ...]
+    verdict: str
+
+    def to_json(self) -> dict:
+        return {"reproduces": self.reproduces, "problems": list(self.problems), "verdict": self.verdict}
+
+
+def read_certificate(path) -> dict:
+    """A certificate file's JSON, validated against the schema (refused with the reason)."""
+    path = pathlib.Path(path)
+    try:
+        if not path.is_file():
+            raise InputError(f"--check {str(path)!r}: not a regular file")
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise InputError(f"--check {str(path)!r}: {size} bytes, more than any certificate ({MAX_BYTES})")
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"--check {str(path)!r}: cannot read a certificate ({exc})") from None
+    try:
+        obj = json.loads(text, parse_constant=_no_constant)
+    except RecursionError:
+        raise InputError(f"--check {str(path)!r}: nested too deeply to be a certificate") from None
+    except (json.JSONDecodeError, ValueError) as exc:
+        raise InputError(f"--check {str(path)!r}: not JSON ({exc})") from None
+    if not isinstance(obj, dict):
+        raise InputError(f"--check {str(path)!r}: not a workbench certificate (not a JSON object)")
+    if obj.get("format_version") != 2:
+        raise InputError(f"--check {str(path)!r}: format_version {obj.get('format_version')!r} is not 2 "
+                         "(re-make the certificate with this workbench)")
+    validate(obj, "certificate", f"--check {str(path)!r}")
+    return obj
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
+    """Re-run the certificate at ``path``, replaying its partition, and compare (see the module
+    docstring)."""
+    from .certificate import recertify
+
+    old = read_certificate(path)
+    new = recertify(old, cert_path=path, progress=progress, scheduler=scheduler, replay=replay_of(old)).to_json()
+    new["model"] = old["model"]  # an input, as recorded
+    found = compare(old, new)
+    return CheckResult(not found, tuple(found), new["verdict"])
+
+
+def compare(old: dict, new: dict) -> list[str]:
+    """Every difference between a recorded certificate and its re-run (see the module docstring)."""
+    return list(_diff(old, new, ""))
+
+
+def replay_of(cert: dict) -> dict:
+    """The partition a certificate's run reached: ``uniform_cells``, the cells of its last
+    uniform round (the rounds that doubled the grid), and ``cells``, its final leaf count."""
+    rounds = cert["branch_and_bound"]["rounds"]
+    uniform = rounds[0]["cells"] if rounds else cert["branch_and_bound"]["cells"]
+    for prev, row in zip(rounds, rounds[1:]):
+        if row["cells"] != 2 * prev["cells"]:
+            break
+        uniform = row["cells"]
+    return {"uniform_cells": int(uniform), "cells": int(cert["branch_and_bound"]["cells"])}
+
+
+_MISSING = object()
+
+
+def _floats_agree(a: float, b: float) -> bool:
+    if a == b:
+        return True
+    return math.isfinite(a) and math.isfinite(b) and abs(a - b) <= FLOAT_REL * max(abs(a), abs(b))
+
+
+def _diff(a, b, path: str):
+    if a is _MISSING or b is _MISSING:
+        yield f"{path}: {'missing from the certificate' if a is _MISSING else 'not produced by the re-run'}"
+        return
+    if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None or isinstance(a, str) or isinstance(b, str):
+        if type(a) is not type(b) or a != b:
+            yield f"{path}: recorded {_short(a)}, re-derived {_short(b)}"
+        return
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        if isinstance(a, int) and isinstance(b, int):
+            if a != b:
+                yield f"{path}: recorded {a}, re-derived {b}"
+        elif not _floats_agree(float(a), float(b)):
+            yield f"{path}: recorded {a!r}, re-derived {b!r}"
+        return
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k in NOT_CLAIMS:
+                continue
+            yield from _diff(a.get(k, _MISSING), b.get(k, _MISSING), f"{path}.{k}")
+        return
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            yield f"{path}: {len(a)} entries recorded, {len(b)} re-derived"
+        for i, (x, y) in enumerate(zip(a, b)):
+            yield from _diff(x, y, f"{path}[{i}]")
+        return
+    yield f"{path}: recorded {_short(a)}, re-derived {_short(b)}"
+
+
+def _short(v) -> str:
+    s = json.dumps(v) if not isinstance(v, str) else repr(v)
+    return s if len(s) <= 60 else s[:57] + "…"

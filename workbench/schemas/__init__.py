@@ -1,0 +1,51 @@
+"""Published JSON Schemas of the workbench's file formats, and the one validator that reads them.
+
+Each ``NAME.schema.json`` here is the contract of one format; the writer's output is checked
+against it in the tests and the reader validates every file it is given against it before
+using a field (``validate``), so a file with a wrong type, a missing or unknown field, or an
+extra row is refused with the JSON path of the first problem.  Validation uses
+``jsonschema`` (Draft 2020-12).
+
+* ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json``, read by ``--check``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import pathlib
+
+from ..errors import InputError
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+
+@functools.lru_cache(maxsize=None)
+def load(name: str) -> dict:
+    """The schema ``name`` (e.g. ``"certificate"``) as a dict."""
+    path = HERE / f"{name}.schema.json"
+    if not path.is_file():
+        raise KeyError(f"no schema {name!r} in {HERE}")
+    return json.loads(path.read_text())
+
+
+def problems(obj, name: str, limit: int = 5) -> list[str]:
+    """Up to ``limit`` violations of schema ``name`` by ``obj``, each as 'PATH: message'."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(load(name))
+    out = []
+    for err in sorted(validator.iter_errors(obj), key=lambda e: [str(p) for p in e.absolute_path])[:limit]:
+        path = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err.absolute_path) or "(top level)"
+        msg = err.message if len(err.message) < 200 else err.message[:200] + "…"
+        out.append(f"{path}: {msg}")
+    return out
+
+
+def validate(obj, name: str, what: str) -> None:
+    """Raise :class:`InputError` naming ``what`` and the first violations if ``obj`` does not
+    follow schema ``name``."""
+    bad = problems(obj, name)
+    if bad:
+        raise InputError(f"{what}: not a valid {name} (schema workbench/schemas/{name}.schema.json): "
+                         + "; ".join(bad))
