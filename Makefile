@@ -4,7 +4,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 WHEELS := $(wildcard /opt/wheels)
 
-.PHONY: report test test-all bench clean-venv
+.PHONY: report test test-all bench mutate clean-venv
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -23,6 +23,10 @@ test-all: $(STAMP)
 
 bench: $(STAMP)
 	$(VENV)/bin/workbench bench all
+
+# soundness mutants of the certifier, each on a temporary copy (not in CI; ~10-20 min on 2 cores)
+mutate: $(STAMP)
+	$(VENV)/bin/python tools/mutate.py
 
 clean-venv:
 	rm -rf $(VENV)

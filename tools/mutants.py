@@ -1,0 +1,167 @@
+"""Soundness mutants of the certifier for ``make mutate`` (tools/mutate.py; issue 19).
+
+Each mutant: ``id``, ``class`` (the kind of unsoundness it stands for), ``file``, ``find``
+(an exact snippet that must occur exactly once, or ``count`` times), ``replace``, and
+``tests``: the pytest selections expected to kill it (kept small: the whole run is minutes).
+Every mutant here makes the certifier claim something it has not proved; each must be
+killed.  When the code changes so that a snippet no longer matches, the run reports the
+mutant NOT APPLICABLE and fails: update the snippet here, do not drop the mutant.
+"""
+
+T = "tests/certify/"
+VERDICT = T + "test_verdict.py::test_sum_verdict_against_a_ball_with_exact_ends"
+TIGHT = T + "test_verdict.py::test_tightened_chain_reads_upper_bounds"
+ARITH = T + "test_arith_exact.py"
+CELLS = T + "test_cells_exact.py"
+KREM = T + "test_kernel_remainders.py"
+LIBM = T + "test_network_bounds.py::test_libm_accuracy_assumption"
+
+FLOATS = "workbench/certify/arith/floats.py"
+INTERVALS = "workbench/certify/arith/intervals.py"
+ARBF = "workbench/certify/arith/arb_float.py"
+CERT = "workbench/certify/certificate.py"
+CELLSF = "workbench/certify/search/cells.py"
+KERNEL = "workbench/certify/enclose/kernel.py"
+KBETA = "workbench/certify/enclose/kernel_beta.py"
+SERIES = "workbench/certify/enclose/series.py"
+BETA = "workbench/certify/enclose/beta.py"
+
+
+def m(id, cls, file, find, replace, tests, count=1):
+    return {"id": id, "class": cls, "file": file, "find": find, "replace": replace, "tests": list(tests),
+            "count": count}
+
+
+MUTANTS = [
+    # --- the verdict -----------------------------------------------------------------------
+    m("verdict-pass-on-lower", "verdict", CERT, "    if decide_less(up, eps) is True:",
+      "    if decide_less(lo, eps) is True:", [VERDICT]),
+    m("verdict-fail-on-upper", "verdict", CERT, "    elif decide_less(lo, eps) is False:",
+      "    elif decide_less(up, eps) is False:", [VERDICT]),
+    m("verdict-upper-times-0.9", "verdict", CERT, "    up = flint.arb(upper)\n", "    up = flint.arb(upper * 0.9)\n",
+      [VERDICT]),
+    m("verdict-pass-non-strict", "verdict", CERT, "    if decide_less(up, eps) is True:",
+      "    if decide_less(up, eps) is not False:", [VERDICT]),
+    m("tightened-l-reads-lower", "tightened chain", CERT, 'sups["l"] = rb.sups["beta"].upper',
+      'sups["l"] = rb.sups["beta"].lower', [TIGHT]),
+    m("tightened-l_nu-reads-lower", "tightened chain", CERT, 'sups["l_nu"] = rb.sups["beta_nu"].upper',
+      'sups["l_nu"] = rb.sups["beta_nu"].lower', [TIGHT]),
+    m("tightened-k-reads-lower", "tightened chain", CERT, "sups = {t: ks.terms[t].upper for t in TERMS}",
+      "sups = {t: ks.terms[t].lower for t in TERMS}", [TIGHT]),
+    # --- k − k̂ and the cell bounds ------------------------------------------------------
+    m("cells-point-difference-nearest", "rounding: k − k̂", CELLSF, "    D = {o: fsub(kp[o], np_[o]) for o in pts}",
+      "    D = {o: (kp[o][0] - np_[o][1], kp[o][1] - np_[o][0]) for o in pts}", [CELLS]),
+    m("cells-cell-difference-nearest", "rounding: k − k̂", CELLSF, "    C = {o: fsub(kc[o], nc_[o]) for o in cel}",
+      "    C = {o: (kc[o][0] - nc_[o][1], kc[o][1] - nc_[o][0]) for o in cel}", [CELLS]),
+    m("cells-second-order-remainder-halved", "remainder scaled", CELLSF, "+ up_nonneg(0.5 * rem))",
+      "+ up_nonneg(0.25 * rem))", [CELLS]),
+    # --- arith/floats -------------------------------------------------------------------
+    m("mig-max", "rounding: mig", FLOATS,
+      "    m = np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))",
+      "    m = np.where((lo <= 0) & (hi >= 0), 0.0, np.maximum(np.abs(lo), np.abs(hi)))", [ARITH, CELLS]),
+    m("enclosure-mig-max", "rounding: mig", INTERVALS, "        m = np.minimum(np.abs(self.lo), np.abs(self.hi))",
+      "        m = np.maximum(np.abs(self.lo), np.abs(self.hi))", [ARITH]),
+    m("fadd-nearest", "rounding: one ulp", FLOATS, "    return next_down(a[0] + b[0]), next_up(a[1] + b[1])",
+      "    return a[0] + b[0], a[1] + b[1]", [ARITH]),
+    m("fsub-nearest", "rounding: one ulp", FLOATS, "    return next_down(a[0] - b[1]), next_up(a[1] - b[0])",
+      "    return a[0] - b[1], a[1] - b[0]", [ARITH]),
+    m("fmul-hi-nearest", "rounding: one ulp", FLOATS, "    return next_down(lo), next_up(hi)\n", "    return next_down(lo), hi\n",
+      [ARITH]),
+    m("fscale-nearest", "rounding: one ulp", FLOATS, "        return next_down(c * a[0]), next_up(c * a[1])",
+      "        return c * a[0], c * a[1]", [ARITH]),
+    m("fsq-low-nearest", "rounding: one ulp", FLOATS, "np.maximum(next_down(np.minimum(l2, h2)), 0.0)",
+      "np.maximum(np.minimum(l2, h2), 0.0)", [ARITH]),
+    m("midrad-radius-nearest", "rounding: one ulp", FLOATS, "    rad = next_up(np.maximum(mid - lo, hi - mid))",
+      "    rad = np.maximum(mid - lo, hi - mid)", [ARITH]),
+    m("outward-nearest", "rounding: one ulp", FLOATS, "    lo = np.nextafter(mid - rad, -np.inf)\n",
+      "    lo = mid - rad\n", [ARITH]),
+    m("scale-interval-nearest", "rounding: one ulp", FLOATS,
+      "    return np.nextafter(lo * c, -np.inf), np.nextafter(hi * c, np.inf)", "    return lo * c, hi * c", [ARITH]),
+    m("gamma-up-halved", "rounding: matmul", FLOATS, "    return k * 2.0**-52", "    return k * 2.0**-53", [ARITH]),
+    m("mm-upper-no-gamma-factor", "rounding: matmul", FLOATS,
+      "    return next_up(P * (1.0 + (k + 1) * 2.0**-51))  # ≥ 1/(1 − γ_k), exactly representable",
+      "    return next_up(P)", [ARITH]),
+    m("mm-upper-no-underflow", "rounding: matmul", FLOATS, "    P = next_up(P + k * ETA)", "    P = next_up(P)", [ARITH]),
+    m("matmul-exact-right-no-gamma", "rounding: matmul", INTERVALS,
+      "    return np.concatenate([absW, next_up(gamma_up(W.shape[0]) * absW)], axis=0)",
+      "    return np.concatenate([absW, 0.0 * absW], axis=0)", [ARITH]),
+    m("matmul-intervals-no-gamma", "rounding: matmul", INTERVALS,
+      "    right = np.concatenate([next_up(Br + next_up(g * aBm)), next_up(aBm + Br)], axis=0)",
+      "    right = np.concatenate([next_up(Br), next_up(aBm + Br)], axis=0)", [ARITH]),
+    m("affine-radius-no-underflow", "rounding: affine form", FLOATS, "    return e * AFFINE_FIN + AFFINE_TINY",
+      "    return e * AFFINE_FIN", [ARITH]),
+    m("up-sum-no-underflow", "rounding: A4 chains", FLOATS, "    return np.asarray(v, dtype=float) * SUM_SLACK + TINY",
+      "    return np.asarray(v, dtype=float) * SUM_SLACK", [ARITH]),
+    m("up-nonneg-no-ulp", "rounding: A4 chains", FLOATS,
+      "    return np.nextafter(np.asarray(x, dtype=float) * UP_NONNEG, np.inf)",
+      "    return np.asarray(x, dtype=float) * UP_NONNEG", [ARITH]),
+    m("libm-rel-below-measurement", "libm assumption", FLOATS, "LIBM_REL = 2.0**-49", "LIBM_REL = 2.0**-53", [LIBM]),
+    m("libm-trig-below-measurement", "libm assumption", FLOATS, "LIBM_TRIG_ABS = 2.0**-44", "LIBM_TRIG_ABS = 2.0**-56",
+      [LIBM]),
+    m("libm-exp-below-measurement", "libm assumption", FLOATS, "LIBM_EXP_REL = 2.0**-44", "LIBM_EXP_REL = 2.0**-54",
+      [LIBM]),
+    # --- arith/arb_float ----------------------------------------------------------------
+    m("upper-round-to-nearest", "rounding: Arb → float", ARBF, "    return float(np.nextafter(f, np.inf))",
+      "    return f", [ARITH]),
+    m("float-up-no-correction-loop", "rounding: Arb → float", ARBF,
+      "    while not exact_arb(f) >= u:  # both exact: the comparison is decisive", "    while False:", [ARITH]),
+    m("float-down-no-correction-loop", "rounding: Arb → float", ARBF, "    while not exact_arb(f) <= lo:",
+      "    while False:", [ARITH]),
+    m("decimal-up-half-even", "rounding: decimals", ARBF, "Context(prec=digits, rounding=ROUND_CEILING)",
+      "Context(prec=digits)", [ARITH]),
+    m("decimal-down-half-even", "rounding: decimals", ARBF, "Context(prec=digits, rounding=ROUND_FLOOR)",
+      "Context(prec=digits)", [ARITH]),
+    m("interval-ball-min-radius", "rounding: Arb ball", ARBF, "    r = max(fm - Fraction(a), Fraction(b) - fm)",
+      "    r = min(fm - Fraction(a), Fraction(b) - fm)", [ARITH]),
+    # --- kernel enclosure ---------------------------------------------------------------
+    m("kernel-x-third-order-halved", "remainder scaled", KERNEL, "M3 * (w * w * w / 6)", "M3 * (w * w * w / 12)",
+      [KREM + "::test_wide_x_cell_taylor_remainders"]),
+    m("kernel-x-second-order-halved", "remainder scaled", KERNEL, "(np.abs(v2) + r2) * (w * w / 2)",
+      "(np.abs(v2) + r2) * (w * w / 4)", [KREM + "::test_wide_x_cell_taylor_remainders"]),
+    m("kernel-nu-cell-remainder-halved", "remainder scaled", KERNEL,
+      "rem_term = np.where(hM == 0.0, 0.0, float(math.comb(L, b)) * hM",
+      "rem_term = np.where(hM == 0.0, 0.0, 0.5 * float(math.comb(L, b)) * hM", [KREM + "::test_nu_cell_remainder_dominates_at_L1"]),
+    m("kernel-drop-second-nu-taylor-term", "remainder dropped", KERNEL, "        for j in range(2, L - b):",
+      "        for j in range(3, L - b):", [KREM + "::test_nu_taylor_terms_at_L3"]),
+    m("kernel-drop-first-nu-taylor-term", "remainder dropped", KERNEL, "            rad = rad + (b + 1) * h * loc",
+      "            rad = rad + 0.0 * h * loc", [KREM + "::test_nu_taylor_terms_at_L3"]),
+    m("kernel-cell-remainder-wrong-power", "remainder scaled", KERNEL, "upper(U[a] / arb(r) ** L))",
+      "upper(U[a] / arb(r) ** (L + 1)))", [KREM + "::test_nu_cell_remainder_dominates_at_L1"]),
+    m("gronwall-no-exponential", "remainder dropped", KERNEL, "    U = [(F[0] * S[0].exp()).upper()]",
+      "    U = [F[0].upper()]", [KREM + "::test_lemma_g_is_the_closed_form_for_constant_beta",
+                                  KREM + "::test_nu_cell_remainder_dominates_at_L1"]),
+    m("gronwall-drop-beta0-terms", "remainder dropped", KERNEL, "            u += Z[i] * U[j - 1 - i]",
+      "            u += 0 * U[j - 1 - i]", [KREM + "::test_lemma_g_is_the_closed_form_for_constant_beta"]),
+    m("kernel-ignore-beta-polynomial-error", "remainder dropped", KERNEL,
+      "                    E = [Ures[a] + Ud[a] for a in range(a_ker + 1)]", "                    E = list(Ures)",
+      [KREM + "::test_polynomial_beta_error_dominates_the_point_enclosure"]),
+    m("kernel-points-drop-kernel-error", "remainder dropped", KERNEL,
+      '        rad = up_sum(err + _column(models, "conv", b, a) + _column(models, "ker", b, a))',
+      '        rad = up_sum(err + _column(models, "conv", b, a))',
+      [KREM + "::test_polynomial_beta_error_dominates_the_point_enclosure"]),
+    m("exponential-beta-zero-tail", "series tail", KBETA,
+      "            out.append((na * Lam**a * Lam**n0 / arb.fac_ui(n0) * Lam.exp()).upper())",
+      "            out.append(arb(0))", [KREM + "::test_polynomial_beta_error_dominates_the_point_enclosure"]),
+    m("chebyshev-beta-zero-tail", "series tail", KBETA, "            out.append((T / (1 - q)).upper())",
+      "            out.append(arb(0))", [KREM + "::test_short_chebyshev_beta_tail_against_a_long_one"]),
+    # --- Chebyshev helpers and the β series ----------------------------------------------
+    m("round-cheb-drop-tail", "series tail", SERIES, "    for k in range(D + 1, n):\n        err += c[k].abs_upper()",
+      "    for k in range(D + 1, n):\n        pass", [KREM + "::test_round_cheb_bounds_rounding_and_the_dropped_tail"]),
+    m("round-cheb-drop-rounding", "rounding: Chebyshev", SERIES, "        err += (c[k] - arb(g[k])).abs_upper()",
+      "        pass", [KREM + "::test_round_cheb_bounds_rounding_and_the_dropped_tail"]),
+    m("clenshaw-no-argument-error", "remainder dropped", SERIES, "    if np.any(dl != 0.0):", "    if False:",
+      [KREM + "::test_clenshaw_charges_the_argument_error_with_the_given_lipschitz_bound"]),
+    m("clenshaw-rounding-halved", "remainder scaled", SERIES, "    err = up_sum(U * acc)", "    err = up_sum(U * acc / 8)",
+      [KREM + "::test_clenshaw_error_bound_is_exact"]),
+    m("cheb-abs-sum-float-midpoint", "rounding: Chebyshev", SERIES, "        s += v.abs_upper()\n    return s.upper()",
+      "        s += v.abs_upper()\n    return arb(float(s.mid()))", [KREM + "::test_cheb_abs_sum_is_an_exact_upper_bound"]),
+    m("beta-series-zero-tail", "series tail", BETA, "    return r + _TAIL_BALLS[kind]", "    return r",
+      [KREM + "::test_beta_series_tail"]),
+]
+
+MUTANTS += [
+    # --- constants/sups.py: the measured sups must not undercut the true sups ------------
+    m("measured-sups-no-grid-margin", "measured sups", "workbench/constants/sups.py",
+      "    out = {q: base[q] + h / 2 * d_x[q] + dnu / 2 * d_nu[q] for q in KERNEL_QUANTITIES}",
+      "    out = {q: base[q] for q in KERNEL_QUANTITIES}", ["tests/test_measured_sups.py::test_the_reported_k_xnu_case"]),
+]
