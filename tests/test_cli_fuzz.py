@@ -142,6 +142,11 @@ CASES = {
         [MODEL, "--scheduler", "not an address"], [MODEL, "--scheduler", ""],
         # issue 18: a checkpoint that is (or holds) an endless device is refused, never read
         [URANDOM], [ZEROS],
+        # issue 18, certify: caps and --out checked before any work; unreadable certificates
+        [MODEL, "--c", "0.5:10:10000000"], [MODEL, "--c", "1:2:1001"], [MODEL, "--start", "4096:4096", "--max-seconds", "1"],
+        [MODEL, "--start", "300:300"], [MODEL, "--start", "0:0"], [MODEL, "--start", "-5:8"], [MODEL, "--out", DIR],
+        [MODEL, "--out", f"{DIR}/"], [MODEL, "--out", f"{FILE}/cert"], [MODEL, "--max-seconds", "1e9"],
+        [MODEL, "--ratio", "inf"], ["--check", DIR], ["--check", FILE], ["--check", URANDOM],
     ],
     "report": [
         ["nope"], ["--out", FILE], ["--out", f"{FILE}/sub"], ["kernels", "nope"], ["--bogus"], ["--quick", "x"],
