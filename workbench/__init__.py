@@ -32,5 +32,13 @@ from .verdict import Verdict
 __all__ = [
     "Plant", "PlantFamily", "CompactSet", "from_spec", "to_spec", "Bounds", "estimate_bounds",
     "KernelSolution", "solve_kernel", "Constants", "constants", "SimResult", "simulate",
-    "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify",
+    "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify", "fit_single_plant",
 ]
+
+
+def fit_single_plant(plant, B_nu, out, **kw):
+    """Train and save a certifiable full-kernel DeepONet for one plant (``workbench fit``); see
+    :func:`workbench.operator.single_plant.fit_single_plant` (imported on call: torch is loaded then)."""
+    from .operator.single_plant import fit_single_plant as _fit
+
+    return _fit(plant, B_nu, out, **kw)

@@ -28,6 +28,7 @@ COMMAND_MODULES = [
     "workbench.commands.constants",
     "workbench.commands.certify",
     "workbench.commands.operator",
+    "workbench.commands.fit",
     "workbench.commands.simulate",
     "workbench.commands.roa",
     "workbench.commands.report",

@@ -766,6 +766,38 @@ def save(model: OperatorModel, report: dict, out, command: list[str] | None = No
     return io.save_model(model, out, extra={"single_plant_report": rep})
 
 
+def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31), p: int = 32,
+                     activation: str = "tanh", n_x: int = 300, n_nu: int = 96, eval_n: int = 257,
+                     progress: bool = False, command: list[str] | None = None) -> dict:
+    """Train (:func:`train_single_plant`) and :func:`save` a full-kernel DeepONet for ``plant`` (any family).
+
+    The checkpoint at ``out`` is what ``certify`` takes as it is.  ``progress``: a tqdm bar on
+    stderr over the stages (targets, each candidate solve, the dense check).  Returns a JSON-ready
+    summary: ``out``, ``dense`` (sup errors of each term, ``four_term``, ``two_term``), ``seconds``.
+    """
+    from tqdm import tqdm
+
+    if not (np.isfinite(B_nu) and B_nu > 0):
+        raise ValueError(f"B_nu must be a positive number, got {B_nu!r}")
+    stages = 1 + len(WEIGHT_MODES) * len(DEFAULT_RIDGES) + 1
+    with tqdm(total=stages, disable=not progress, file=sys.stderr, desc="fit", unit="stage") as bar:
+        def log(msg: str) -> None:
+            if msg.startswith(("targets:", "solve ")):
+                bar.update(1)
+            elif " four-term sup " in msg and bar.n < stages:
+                bar.update(stages - bar.n)
+
+        model, report = train_single_plant(plant, float(B_nu), widths=tuple(widths), p=int(p), activation=activation,
+                                           seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n), log=log)
+        bar.update(stages - bar.n)
+    d = save(model, report, out, command)
+    dn = report["dense"]
+    return {"out": str(d), "plant": plant.describe() if hasattr(plant, "describe") else str(plant),
+            "B_nu": float(B_nu), "dense": {k: dn[k] for k in (*TERMS, "four_term", "two_term")},
+            "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge")},
+            "seconds": report["seconds"]}
+
+
 def make_plant(args):
     if args.plant == "chebyshev":
         return _plants.chebyshev(args.gamma, amplitude=args.amplitude)

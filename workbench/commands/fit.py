@@ -1,0 +1,67 @@
+"""``workbench fit OUT``: a certifiable full-kernel DeepONet for one plant (any family, any --beta).
+
+The single-plant recipe of :mod:`workbench.operator.single_plant` (smooth random features, the
+exact output-layer least squares, float32 rounding by Babai's nearest plane), for the plant the
+family flags name; the checkpoint it writes is what ``workbench certify OUT`` takes as it is.
+A progress bar (stderr) follows the stages; the dense four-term error is printed at the end
+(``--json``: one object on stdout).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from ..errors import InputError
+from ..operator.single_plant import fit_single_plant
+from .common import add_plant_arguments, output_dir, plant_from_args, positive_float, print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("fit", help="train a certifiable full-kernel DeepONet for one plant (single-plant recipe)")
+    p.add_argument("out", metavar="OUT", help="checkpoint directory to write (new, or an empty directory)")
+    add_plant_arguments(p)
+    p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1, help="scheduling range ν ∈ [−B_ν, B_ν] (default 0.1)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--widths", type=int, nargs="+", default=[31, 31], help="hidden widths, branch and trunk (default 31 31)")
+    p.add_argument("--p", type=int, default=32, help="number of basis functions (default 32)")
+    p.add_argument("--activation", default="tanh", choices=("tanh", "silu"))
+    p.add_argument("--n-x", dest="n_x", type=int, default=300, help="training grid x = i/n_x (default 300)")
+    p.add_argument("--n-nu", dest="n_nu", type=int, default=96, help="Chebyshev–Lobatto ν training points (default 96)")
+    p.add_argument("--quick", action="store_true", help="a smaller training grid and dense check (n_x 120, n_nu 40, "
+                                                        "dense 129 × 129): a first look, seconds not minutes")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plant = plant_from_args(args)
+    B = positive_float("--B-nu", args.B_nu)
+    if any(w < 1 for w in args.widths) or args.p < 1:
+        raise InputError(f"--widths and --p must be positive integers, got {args.widths} and {args.p}")
+    n_x, n_nu, eval_n = (120, 40, 129) if args.quick else (args.n_x, args.n_nu, 257)
+    if n_x < 4 or n_nu < 3:
+        raise InputError(f"--n-x must be >= 4 and --n-nu >= 3, got {n_x} and {n_nu}")
+    out = output_dir("OUT", args.out)
+    try:
+        res = fit_single_plant(plant, B, out, seed=args.seed, widths=args.widths, p=args.p, activation=args.activation,
+                               n_x=n_x, n_nu=n_nu, eval_n=eval_n, progress=not args.json,
+                               command=["workbench", "fit", *sys.argv[2:]])
+    except ValueError as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(str(exc)) from None
+    if args.json:
+        print_json(res)
+    else:
+        dn = res["dense"]
+        print(f"wrote {res['out']}  ({res['seconds']['total']:.1f} s)", file=sys.stderr)
+        print(f"dense four-term error sup(|k̃|+|k̃_ν|+|k̃_x|+|k̃_xν|) = {dn['four_term']:.3e}, two-term "
+              f"{dn['two_term']:.3e}  (k {dn['k']:.2e}, k_ν {dn['k_nu']:.2e}, k_x {dn['k_x']:.2e}, "
+              f"k_xν {dn['k_xnu']:.2e}); next: workbench certify {res['out']}")
+    return 0
+
+
+__all__ = ["register", "run"]
+del np
