@@ -79,6 +79,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    if args.gammas is not None and (args.beta is not None or args.plant not in (None, "chebyshev")):
+        given = "--beta" if args.beta is not None else f"--plant {args.plant}"
+        raise InputError(f"--gammas sweeps the chebyshev family's γ and cannot be combined with {given}: "
+                         "drop --gammas to sweep the plant given")
     if args.gammas is not None:
         plant_list = [plants.family("chebyshev").build(gamma=g, amplitude=args.amplitude)
                       for g in _floats(args.gammas, "--gammas")]
