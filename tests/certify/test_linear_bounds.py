@@ -140,7 +140,7 @@ def _deeponet_cells(act, seed, n_nu=3, n_x=4):
     rng = np.random.default_rng(seed)
     model = _net(act, seed, width=6, scale=2.0)
     plant = plants.exponential()
-    prov = NetworkProvider(model, plant)
+    prov = NetworkProvider(model, plant, linear=True)
     nu0 = rng.uniform(-0.1, 0.08)
     x0 = rng.uniform(0.0, 0.9)
     ne = np.sort(np.concatenate([[nu0], nu0 + np.cumsum(rng.uniform(0.001, 0.006, n_nu))]))
@@ -186,7 +186,7 @@ def test_linear_bounds_are_tight_on_small_cells(act):
     model, plant, _, _, _ = _deeponet_cells(act, 7)
     xe = 0.4 + np.arange(5) / 1024
     ne = -0.03 + np.arange(3) / 640
-    lo, hi = NetworkProvider(model, plant).cells(xe, ne, [(0, 0)])[(0, 0)]
+    lo, hi = NetworkProvider(model, plant, linear=True).cells(xe, ne, [(0, 0)])[(0, 0)]
     xs = np.linspace(xe[0], xe[-1], 4 * 8 + 1)
     nus = np.linspace(ne[0], ne[-1], 2 * 8 + 1)
     k = derivatives(model, plant, nus, x=xs)["k"]

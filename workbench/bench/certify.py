@@ -112,6 +112,7 @@ def run_json(quick: bool) -> dict:
                                                   "in-process cells": new.bounds.cells, "stopped": on.bounds.stopped,
                                                   "same bounds as in-process": same}})
     rows.extend(tightness_rows(quick))
+    rows.extend(decision_rows(quick))
     return {"rows": rows, "quick": quick}
 
 
@@ -196,3 +197,147 @@ def run(quick: bool) -> str:
             target = f"≤ {r['target_s']:g} s " + ("met" if r["seconds"] <= r["target_s"] else "MISSED")
         lines.append(f"| {r['task']} | {r['seconds']:.1f} | {target} | {json.dumps(r['detail'])} |")
     return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- issue 21: close calls decided
+_P = np.array([1.0, 0.0, -4.0, 0.0, 6.0, 0.0, -4.0, 0.0, 1.0])  # (1 − s²)⁴: exact integer coefficients
+
+
+def _poly_range(c, lo, hi):
+    from ..certify.arith.floats import fadd, fmul
+
+    acc = (np.full_like(lo, c[-1]), np.full_like(lo, c[-1]))
+    for coef in c[-2::-1]:
+        acc = fadd(fmul(acc, (lo, hi)), (coef, coef))
+    return acc
+
+
+def _bump_1d(j: int, s_lo, s_hi):
+    """Enclosure of P^{(j)}(s) over [s_lo, s_hi], P = (1 − s²)⁴ on |s| ≤ 1 and 0 outside
+    (C³: P, …, P''' vanish at ±1, so j ≤ 3 is the derivative of a C³ function)."""
+    c = np.polynomial.polynomial.polyder(_P, j) if j else _P  # integer coefficients: exact
+    lo, hi = np.maximum(s_lo, -1.0), np.minimum(s_hi, 1.0)
+    meet = lo <= hi
+    r = _poly_range(c, np.where(meet, lo, 0.0), np.where(meet, hi, 0.0))
+    out_lo, out_hi = np.where(meet, r[0], 0.0), np.where(meet, r[1], 0.0)
+    part = (s_lo < -1.0) | (s_hi > 1.0)  # the cell reaches the zero outside
+    return np.where(part, np.minimum(out_lo, 0.0), out_lo), np.where(part, np.maximum(out_hi, 0.0), out_hi)
+
+
+class BumpedProvider:
+    """k̂ + A·P((x − m_x)/h_x)·P((ν − m_ν)/h_ν): a network provider plus a smooth (C³) bump,
+    enclosed rigorously (interval Horner on exact integer coefficients; h_x, h_ν powers of 2,
+    so s = (x − m)/h and the chain-rule factors h^{-a} are exact up to the rounded x − m)."""
+
+    def __init__(self, base, A, mx, hx, mn, hn):
+        self.base, self.A, self.mx, self.hx, self.mn, self.hn = base, float(A), mx, hx, mn, hn
+        self.max_order = base.max_order
+
+    def _bump(self, x_lo, x_hi, n_lo, n_hi, orders):
+        from ..certify.arith.floats import fmul, fscale, fsub
+
+        sx = fscale(1.0 / self.hx, fsub((x_lo, x_hi), (self.mx, self.mx)))
+        sn = fscale(1.0 / self.hn, fsub((n_lo, n_hi), (self.mn, self.mn)))
+        out = {}
+        for a, b in orders:
+            px = _bump_1d(a, *sx)
+            pn = _bump_1d(b, *sn)
+            f = self.A * self.hx ** -a * self.hn ** -b  # hx, hn powers of two: exact
+            prod = fmul((pn[0][:, None], pn[1][:, None]), (px[0][None, :], px[1][None, :]))
+            out[(a, b)] = fscale(f, prod)
+        return out
+
+    def _add(self, base, bump):
+        from ..certify.arith.floats import fadd
+
+        return {o: fadd(base[o], bump[o]) for o in base}
+
+    def points(self, xs, nus, orders):
+        xs, nus = np.asarray(xs, float), np.asarray(nus, float)
+        return self._add(self.base.points(xs, nus, orders), self._bump(xs, xs, nus, nus, orders))
+
+    def precise_points(self, xs, nus, orders):
+        xs, nus = np.asarray(xs, float), np.asarray(nus, float)
+        return self._add(self.base.precise_points(xs, nus, orders), self._bump(xs, xs, nus, nus, orders))
+
+    def cells(self, x_edges, nu_edges, orders):
+        xe, ne = np.asarray(x_edges, float), np.asarray(nu_edges, float)
+        return self._add(self.base.cells(xe, ne, orders), self._bump(xe[:-1], xe[1:], ne[:-1], ne[1:], orders))
+
+    def dense(self, xs, nus):
+        """Float values of the bump's four terms (k, k_ν, k_x, k_xν) on a grid (not rigorous)."""
+        sx, sn = (xs - self.mx) / self.hx, (nus - self.mn) / self.hn
+        P = [np.where(np.abs(s) <= 1, np.polynomial.polynomial.polyval(s, np.polynomial.polynomial.polyder(_P, j)), 0.0)
+             for s in (sx,) for j in (0, 1)]
+        Q = [np.where(np.abs(sn) <= 1, np.polynomial.polynomial.polyval(sn, np.polynomial.polynomial.polyder(_P, j)), 0.0)
+             for j in (0, 1)]
+        A = self.A
+        return {"k": A * np.outer(Q[0], P[0]), "k_nu": A / self.hn * np.outer(Q[1], P[0]),
+                "k_x": A / self.hx * np.outer(Q[0], P[1]), "k_xnu": A / (self.hx * self.hn) * np.outer(Q[1], P[1])}
+
+
+def _dense_sum(model, bump, n_nu=81, n_x=2**14):
+    """An independent dense estimate of sup (|k̃| + |k̃_ν| + |k̃_x| + |k̃_xν|) for k̂ + bump: the
+    reference kernel solver against the float network and the bump, on the bump's support
+    (dense) and on a coarse grid of all of D."""
+    from ..operator.model import derivatives
+
+    best = 0.0
+    for nus, step in ((np.linspace(bump.mn - bump.hn, bump.mn + bump.hn, n_nu), 1),
+                      (np.linspace(-B_NU, B_NU, 17), 64)):
+        sol = solve_kernel(PLANT, nus, n=n_x)
+        xs = sol.x[::step]
+        d = derivatives(model, PLANT, nus, x=xs)
+        b = bump.dense(xs, nus)
+        s = sum(np.abs(getattr(sol, t)[:, ::step] - d[t] - b[t]) for t in ("k", "k_nu", "k_x", "k_xnu"))
+        best = max(best, float(np.max(s)))
+    return best
+
+
+def decision_rows(quick: bool) -> list[dict]:
+    """Issue 21: the shipped Chebyshev network plus a bump inside one start cell, its four-term
+    error made 0.9 ε* and 1.1 ε* (best c of the shipped certificate) by a dense evaluation;
+    target: PASS and FAIL, each within 5 min."""
+    import flint
+
+    from ..certify.search.cells import SUMS, TERMS
+    from ..operator.io import load_model
+
+    path = ROOT / "models" / "chebyshev_g3_fullkernel"
+    cert = path / "certificate_printed.json"
+    if not cert.exists():
+        return []
+    best = json.loads(cert.read_text())["best"]["full-kernel"]
+    eps_lo, eps_hi = (float(flint.arb(s)) for s in best["eps_star_enclosure"])
+    eps_lo, eps_hi = np.nextafter(eps_lo, 0.0), np.nextafter(eps_hi, np.inf)
+    model = load_model(path)
+    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(model, PLANT)
+    rows = []
+    for frac, want in ((0.9, "PASS"), (1.1, "FAIL")):
+        target = frac * float(flint.arb(best["eps_star_enclosure"][0]))
+        A = 1e-6
+        for _ in range(3):  # the sum is ≈ affine in A: secant steps on the dense estimate
+            b = BumpedProvider(net, A, 0.5 + 1 / 128, 1 / 256, 0.0125, 1 / 128)
+            s = _dense_sum(model, b, n_nu=41 if quick else 81, n_x=2**13 if quick else 2**14)
+            A *= target / s
+        b = BumpedProvider(net, A, 0.5 + 1 / 128, 1 / 256, 0.0125, 1 / 128)
+        dense = _dense_sum(model, b, n_nu=41 if quick else 81, n_x=2**13 if quick else 2**14)
+
+        def decided(summary):
+            lo, up = summary["full-kernel"]
+            return up < eps_lo or lo >= eps_hi
+
+        t0 = time.perf_counter()
+        sb = sup_bounds(kern, b, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS),
+                        sums={"full-kernel": SUMS["full-kernel"]}, start=(64, 8), ratio=1.0001,
+                        max_seconds=300.0, stop_when=decided)
+        sec = time.perf_counter() - t0
+        s = sb.sums["full-kernel"]
+        verdict = "PASS" if s.upper < eps_lo else "FAIL" if s.lower >= eps_hi else "UNDECIDED"
+        rows.append({"task": f"chebyshev network + bump, dense four-term sup = {dense / eps_lo:.3f} ε*: {want} wanted",
+                     "seconds": sec, "target_s": 300.0,
+                     "detail": {"verdict": verdict, "met": verdict == want, "lower": s.lower, "upper": s.upper,
+                                "dense": dense, "eps_star": eps_lo, "cells": sb.cells, "stopped": sb.stopped,
+                                # a dense sample is ≤ the sup ≤ upper (the rigorous lower may exceed it)
+                                "dense ≤ upper": bool(dense <= s.upper), "lower / dense": s.lower / dense}})
+    return rows

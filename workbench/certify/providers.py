@@ -103,9 +103,14 @@ class NetworkProvider:
     ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted.
     """
 
-    def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool = True):
+    def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None):
         self.model = model
-        self.linear = bool(linear)  # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form)
+        # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form).  Default: ReLU
+        # only — there k̂'s cell enclosure is the order-0 bound of k̃ that competes with order 1;
+        # a smooth network's k̃ uses order 2, whose cell enclosures are the second derivatives,
+        # so the (0, 0) enclosure is only the order-0 fallback and the linear pass (≈ 2–3× the
+        # cost of a cell) does not pay there (measured in `bench certify`)
+        self.linear = (model.config.activation == "relu") if linear is None else bool(linear)
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
