@@ -149,7 +149,12 @@ def run(args) -> int:
         raise InputError("MODEL (a checkpoint directory) is required, or --check CERT.json")
     if not pathlib.Path(args.model).exists():
         raise InputError(f"MODEL {args.model!r} does not exist")
-    plant = plant_from_args(args)
+    plant = _checkpoint_plant(args.model) if _no_plant_flags(args) else None
+    if plant is not None:
+        print(f"[certify] plant from the checkpoint's sidecar: {plants_to_spec(plant)} "
+              "(give --plant/--beta to certify another plant)", file=sys.stderr)
+    else:
+        plant = plant_from_args(args)
     B_nu = positive_float("--B-nu", args.B_nu)
     approaches = ("full-kernel", "gain-only") if args.approach == "both" else (args.approach,)
     cs = parse_cs(args.c)
@@ -202,6 +207,38 @@ def _summary(obj: dict) -> None:
         print(f"  {a}: sum in [{b['lower']:.4g}, {b['upper']:.4g}]{extra}", file=sys.stderr)
     for a, why in obj.get("refused", {}).items():
         print(f"  {a}: refused ({why})", file=sys.stderr)
+
+
+def _no_plant_flags(args) -> bool:
+    from .. import plants
+
+    names = {prm.name for fam in plants.FAMILIES.values() for prm in fam.parameters}
+    return args.plant is None and args.beta is None and all(getattr(args, n, None) is None for n in names)
+
+
+def plants_to_spec(plant) -> str:
+    from ..plants import to_spec
+
+    return to_spec(plant)
+
+
+def _checkpoint_plant(model: str):
+    """The single plant a checkpoint was fitted for (its sidecar's ``plant.spec``), or None
+    (a family network, or no plant recorded): then the command's plant flags decide."""
+    from ..operator.io import SIDECAR, read_json
+    from ..plants import from_spec
+
+    path = pathlib.Path(model)
+    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
+    spec = (side.get("plant") or {}).get("spec") if isinstance(side.get("plant"), dict) else None
+    ranges = side.get("training_ranges") or {}
+    single = all(isinstance(v, list) and len(v) == 2 and v[0] == v[1] for k, v in ranges.items() if k != "nu")
+    if not isinstance(spec, str) or not single:
+        return None
+    try:
+        return from_spec(spec)
+    except InputError as exc:
+        raise InputError(f"MODEL {model!r}: the sidecar's plant spec {spec[:80]!r} is not valid ({exc})") from None
 
 
 def _recorded_model_path(model: str, out: pathlib.Path | None) -> str:
