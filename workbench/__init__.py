@@ -16,24 +16,62 @@ The user API (torch is imported only by the jobs that use a network):
 
 from __future__ import annotations
 
-# The names below shadow the sub-packages of the same name: ``workbench.constants`` and
-# ``workbench.certify`` are the functions; import from a package with
-# ``from workbench.certify import ...`` (importing it does not import torch).
-from .bounds import Bounds, estimate_bounds
-from .certify import Certificate, certify
-from .constants import Constants, constants
-from .errors import InputError
-from .kernels import KernelSolution, solve_kernel
-from .plants import CompactSet, Plant, PlantFamily, from_spec, to_spec
-from .roa import RoaResult, roa_sweep
-from .simulate import SimResult, simulate
-from .verdict import Verdict
+import sys as _sys
+import types as _types
+
+# name → the module it lives in.  Imported on first use (PEP 562), so ``import workbench`` (and
+# ``workbench --help``) loads none of numpy, scipy, sympy or torch (issue 23).
+_LAZY = {
+    "Plant": "plants", "PlantFamily": "plants", "CompactSet": "plants", "from_spec": "plants",
+    "to_spec": "plants",
+    "Bounds": "bounds", "estimate_bounds": "bounds",
+    "KernelSolution": "kernels", "solve_kernel": "kernels",
+    "Constants": "constants", "constants": "constants",
+    "SimResult": "simulate", "simulate": "simulate",
+    "RoaResult": "roa", "roa_sweep": "roa",
+    "Verdict": "verdict",
+    "InputError": "errors",
+    "Certificate": "certify", "certify": "certify",
+}
 
 __all__ = [
     "Plant", "PlantFamily", "CompactSet", "from_spec", "to_spec", "Bounds", "estimate_bounds",
     "KernelSolution", "solve_kernel", "Constants", "constants", "SimResult", "simulate",
     "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify", "fit_single_plant",
 ]
+
+# The names below shadow the sub-packages of the same name: ``workbench.constants``,
+# ``workbench.certify`` and ``workbench.simulate`` are the functions; import from a package with
+# ``from workbench.certify import ...`` (importing it does not import torch).
+_SHADOWED = frozenset({"constants", "certify", "simulate"})
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # the next look-up is a plain attribute
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(_types.ModuleType):
+    """The package module: importing a sub-package ``constants``, ``certify`` or ``simulate``
+    does not rebind the package attribute of that name, which stays the function."""
+
+    def __setattr__(self, name, value):
+        if name in _SHADOWED and isinstance(value, _types.ModuleType):
+            return  # the import system binding the sub-package: the function stays (``__getattr__``)
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package
 
 
 def fit_single_plant(plant, B_nu, out, **kw):

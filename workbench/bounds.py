@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .errors import InputError, InputTypeError
 from .plants import Plant
@@ -113,6 +112,8 @@ def _polish(plant, name, z0, B_nu, start_value):
     """Continuous local maximisation of |f| from a sub-grid point (bounded L-BFGS-B)."""
     def neg(z):
         return -abs(float(_eval(plant, name, np.array(z[0]), np.array(z[1]))))
+
+    from scipy.optimize import minimize  # imported here: ~0.3 s, only estimate_bounds needs it
 
     res = minimize(neg, np.array(z0), method="L-BFGS-B", bounds=[(0.0, 1.0), (-B_nu, B_nu)])
     if np.isfinite(res.fun) and -res.fun > start_value:

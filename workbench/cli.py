@@ -21,20 +21,33 @@ import warnings
 from .errors import InputError
 from .verdict import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE
 
-# Sub-command modules, in the order they appear in ``workbench --help``.
-COMMAND_MODULES = [
-    "workbench.commands.bounds",
-    "workbench.commands.kernel",
-    "workbench.commands.constants",
-    "workbench.commands.certify",
-    "workbench.commands.operator",
-    "workbench.commands.fit",
-    "workbench.commands.simulate",
-    "workbench.commands.roa",
-    "workbench.commands.report",
-    "workbench.commands.bench",
-]
-
+# The sub-commands, in the order of ``workbench --help``: name → (module, one-line help).  A
+# module is imported only when one of its sub-commands is parsed, so ``workbench --help`` imports
+# none of them (nor numpy, torch, sympy, scipy: issue 23).  Each module exposes
+# ``register(subparsers)``, which adds its sub-commands (with the same help:
+# tests/test_cli_lazy.py checks it) and sets ``func`` to a handler ``handler(args) -> int``.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "bounds": ("workbench.commands.bounds", "bounds B̆ and Lipschitz constant K of β (Theorems 3 and 5)"),
+    "kernel": ("workbench.commands.kernel", "gain kernel k(x, ν) and its derivatives (Lemma 1)"),
+    "constants": ("workbench.commands.constants", "exact constants of Theorems 3 and 5 (ε*, R₀, Ω₀, M, ...)"),
+    "certify": ("workbench.commands.certify",
+                "certify a network against ε*(c) of Theorems 3 and 5 (sound: PASS/FAIL/UNDECIDED)"),
+    "train": ("workbench.commands.operator", "train the DeepONet kernel operator (paper settings by default)"),
+    "predict": ("workbench.commands.operator", "k̂(x, ν) of a trained model for one plant and ν"),
+    "evaluate": ("workbench.commands.operator", "errors of a model against the kernel solver, per term"),
+    "import-deepxde": ("workbench.commands.operator",
+                       "convert a DeepXDE DeepONetCartesianProd state_dict (no pickle)"),
+    "fit": ("workbench.commands.fit",
+            "train a certifiable full-kernel DeepONet for one plant (single-plant recipe)"),
+    "simulate": ("workbench.commands.simulate",
+                 "simulate the closed loop u_t = u_x + β(x,u(0,t))u(0,t), u(1,t) = U(t)"),
+    "roa": ("workbench.commands.roa", "stability-boundary amplitudes by bisection, vs the theorems' Ω₀"),
+    "report": ("workbench.commands.report",
+               "write Markdown + PNG reports (default: all of them) and reports/README.md"),
+    "bench": ("workbench.commands.bench", "run a benchmark and print its table"),
+}
+# The modules, each once, in the same order.
+COMMAND_MODULES = list(dict.fromkeys(module for module, _ in COMMANDS.values()))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -44,17 +57,83 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{message} (see `{self.prog} --help`)")
 
 
+class _LazyParser(_Parser):
+    """A sub-command's place in ``workbench --help``; its module is imported when it is parsed.
+
+    ``parse_known_args`` imports the module, lets it register its sub-commands (each into the
+    stub of its name) and parses with the real parser.  Defaults set on the stub (tests do)
+    override the module's.
+    """
+
+    _module: str
+    _stubs: dict
+    _real: argparse.ArgumentParser | None = None
+
+    def _load(self) -> argparse.ArgumentParser:
+        if self._real is None:
+            importlib.import_module(self._module).register(_Registrar(self._stubs))
+            if self._real is None:  # pragma: no cover - a COMMANDS entry its module does not add
+                raise RuntimeError(f"{self._module} registered no sub-command {self.prog!r}")
+        if self._defaults:
+            self._real.set_defaults(**self._defaults)
+        return self._real
+
+    def parse_known_args(self, args=None, namespace=None):
+        return self._load().parse_known_args(args, namespace)
+
+    def format_help(self):
+        return self._load().format_help()
+
+    def format_usage(self):
+        return self._load().format_usage()
+
+
+class _Registrar:
+    """What a command module's ``register`` gets: ``add_parser`` builds the real parser of a
+    sub-command named in :data:`COMMANDS` and hands it to that name's stub."""
+
+    def __init__(self, stubs: dict):
+        self._stubs = stubs
+
+    def add_parser(self, name: str, **kwargs) -> argparse.ArgumentParser:
+        stub = self._stubs.get(name)
+        if stub is None:
+            raise RuntimeError(f"sub-command {name!r} is not in workbench.cli.COMMANDS")
+        kwargs.pop("help", None)
+        kwargs.setdefault("prog", stub.prog)
+        stub._real = _Parser(**kwargs)
+        return stub._real
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``workbench`` parser; a sub-command's module is imported only when it is parsed."""
     parser = _Parser(
         prog="workbench",
         description="Verification and analysis workbench for neural-operator gain-scheduled PDE backstepping.",
     )
     parser.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_LazyParser)
     sub.required = True
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    stubs_by_module: dict[str, dict] = {}
+    for name, (module, help_text) in COMMANDS.items():
+        stubs = stubs_by_module.setdefault(module, {})
+        stub = sub.add_parser(name, help=help_text, add_help=False)
+        stub._module, stub._stubs = module, stubs
+        stubs[name] = stub
     return parser
+
+
+def _parser_of(parser: argparse.ArgumentParser, command: str | None, argv: list[str], extra: list[str]):
+    """The parser whose ``--help`` covers the unrecognized arguments ``extra``: the
+    sub-command's when the first of them comes after the sub-command's name, else ``parser``."""
+    if command is None or command not in argv:
+        return parser
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    stub = sub.choices[command]
+    after = argv[argv.index(command) + 1:]
+    if extra[0] not in after:
+        return parser
+    return stub._load() if isinstance(stub, _LazyParser) else stub
 
 
 def _os_message(exc: OSError) -> str:
@@ -100,7 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     try:
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:  # blame the sub-command when they follow it: its --help lists what it takes
+            _parser_of(parser, args.command, argv, extra).error(f"unrecognized arguments: {' '.join(extra)}")
     except InputError as exc:
         print(f"workbench: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE

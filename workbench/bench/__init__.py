@@ -12,4 +12,5 @@ BENCHES: dict[str, str] = {
     "simulate": "workbench.bench.simulate",
     "certify": "workbench.bench.certify",
     "speedup": "workbench.bench.speedup",
+    "startup": "workbench.bench.startup",
 }
