@@ -43,6 +43,8 @@ def register(sub) -> None:
     p.add_argument("--c-range", default=None, metavar="LO:HI", help="with --optimize: search range for c (same as --c LO:HI)")
     p.add_argument("--elasticities", action="store_true", help="add ∂ln X/∂ln B_i for ε*, R₀, Ω₀, M (CasADi)")
     p.add_argument("--json", action="store_true", help="print one JSON object (a list for a sweep)")
+    p.add_argument("--steps", action="store_true",
+                   help="a sweep --c LO:HI:N prints every step of the chain per c (default: one summary row per c)")
     add_plant_arguments(p)
     p.set_defaults(func=run)
 
@@ -193,6 +195,8 @@ def run(args) -> int:
         results.append((r, obj))
     if args.json:
         print_json(_json_safe([o for _, o in results] if sweep else results[0][1]))
+    elif sweep and not args.steps:
+        _print_summary([r for r, _ in results], plant)
     else:
         for r, _ in results:
             _print_table(r)
@@ -224,6 +228,43 @@ def _print_table(r) -> None:
             print(f"  {name:13s} {v.value:>26s}  log10 {v.log10:11.4f}  [{v.eq}]", file=out)
     if r.failure is not None:
         print(f"  FAILED: {r.failure.message()}", file=out)
+
+
+SUMMARY_LABELS = {"eps_star": "ε*", "R0": "R₀", "Psi0": "Ψ₀", "Omega0": "Ω₀", "M": "M", "delta": "δ", "rho": "ρ"}
+
+
+def _summary_value(v) -> str:
+    """A constant as a number, or as 10^log10 where it leaves the double range."""
+    if v is None:
+        return "—"
+    try:
+        f = float(v.value)
+    except (TypeError, ValueError):
+        f = float("nan")
+    if math.isfinite(f) and f != 0.0 and 1e-300 < abs(f) < 1e300:
+        return f"{f:.4g}"
+    return f"10^{v.log10:.2f}"
+
+
+def _plant_text(plant: dict) -> str:
+    params = ", ".join(f"{k} = {v}" for k, v in (plant.get("params") or {}).items())
+    return f"{plant.get('name')}" + (f" ({params})" if params else "")
+
+
+def _print_summary(results, plant) -> None:
+    """A sweep over c: one row per c (the main constants), the failing step where a chain stops."""
+    out = sys.stderr
+    r0 = results[0]
+    print(f"{r0.approach} ({r0.variant}), B_nu = {r0.B_nu:g}, bounds = {r0.bounds}"
+          + (f", plant {_plant_text(plant)}" if plant else "") + f": {len(results)} values of c "
+          "(--steps for every step of the chain, --json for all of it)", file=out)
+    head = f"{'c':>10} " + " ".join(f"{SUMMARY_LABELS[n]:>12}" for n in MAIN) + "  status"
+    print(head, file=out)
+    print("-" * len(head), file=out)
+    for r in results:
+        cells = " ".join(f"{_summary_value(r.values.get(n)):>12}" for n in MAIN)
+        status = "ok" if r.failure is None else f"{r.failure.status}: {r.failure.message()}"
+        print(f"{r.c:>10.5g} {cells}  {status}", file=out)
 
 
 def _optimize(args, bounds, sups, plant) -> int:
