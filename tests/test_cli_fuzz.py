@@ -35,6 +35,8 @@ CASES = {
         ["--B-nu", "1e-320", "--json"], ["--B-nu", "1e-320"], ["--B-nu", "1e-10", "--json"],
         ["--beta", "1e-200*1e-200*x"], ["--beta", "1e-200*x*1e-200"], ["--beta", "1e200*x*1e200"],
         ["--beta", "(1e-200*x)**2", "--json"], ["--beta", "x*1e-200/1e200"],
+        # issue 18: formulas with a pole or a branch point on D (tan(2x) gave B_β = 1.6e9, exit 0)
+        ["--beta", "tan(2*x)"], ["--beta", "1/(x-1/3)"], ["--beta", "sqrt(x-0.5)+1"], ["--beta", "1/(nu-0.05)"],
     ],
     "kernel": [
         ["--n", "1"], ["--n", "-3"], ["--n", "1e3"], ["--n", "100000000"], ["--nu", "nan"], ["--nu", "inf"],
@@ -45,6 +47,7 @@ CASES = {
         # issue 18: a tolerance under the reference mode's rounding floor (was exit 4 after minutes)
         ["--method", "reference", "--tol", "1e-300"], ["--method", "reference", "--tol", "1e-15"],
         ["--method", "reference", "--tol", "5e-324"], ["--beta", "1e-200*1e-200*x"],
+        ["--beta", "1/(x-1/3)"], ["--beta", "tan(2*x)", "--nu", "0"],
     ],
     "constants": [
         ["--c", "0"], ["--c", "-1"], ["--c", "nan"], ["--c", "1e-400"], ["--c", "1:2"], ["--c", "1:2:0"],
@@ -52,7 +55,7 @@ CASES = {
         ["--bounds", "a,b,c,d"], ["--B-nu", "0"], ["--variant", "sloppy"], ["--epsilon", "1e-3"],
         ["--c-range", "1:2"], ["--optimize", "--c", "1"], ["--optimize", "--epsilon", "-1"],
         ["--optimize", "--c", "2:1"], ["--optimize", "--elasticities"], ["--bounds", "5,7,48,31", "--gamma", "3"],
-        ["--bounds", "5,7,48,31", "--plant", "chebyshev"], ["--beta", HOSTILE],
+        ["--bounds", "5,7,48,31", "--plant", "chebyshev"], ["--beta", HOSTILE], ["--beta", "tan(2*x)"],
     ],
     "train": [
         [], ["--out", FILE, "--quick"], ["--out", f"{FILE}/sub", "--quick"], ["--out", f"{DIR}/t", "--quick", "--gamma-range", "8:3"],
@@ -111,6 +114,7 @@ CASES = {
         ["--shapes", "bogus"], ["--controllers", "pid"], ["--gammas", "a,b"], ["--scheme", "exact"],
         ["--controllers", "gs-operator"], ["--horizon", "-1"], ["--fraction", "2"], ["--amp-min", "1", "--amp-max", "0.1"],
         ["--beta", HOSTILE], ["--rtol", "-1"], ["--workers", "0"], ["--bogus"], ["--scheduler", "not an address"],
+        ["--beta", "1/(x-1/3)", "--results", RESULTS], ["--beta", "tan(2*x)", "--results", RESULTS],
         # issue 18: each of these was a FAILED row (exit 1) written to the results file, a
         # ZeroDivisionError, or silently another setting; all are refused before any run, and
         # the results file is never written (checked by test_bad_arguments)
@@ -147,6 +151,12 @@ CASES = {
         [MODEL, "--start", "300:300"], [MODEL, "--start", "0:0"], [MODEL, "--start", "-5:8"], [MODEL, "--out", DIR],
         [MODEL, "--out", f"{DIR}/"], [MODEL, "--out", f"{FILE}/cert"], [MODEL, "--max-seconds", "1e9"],
         [MODEL, "--ratio", "inf"], ["--check", DIR], ["--check", FILE], ["--check", URANDOM],
+    ],
+    "fit": [
+        [], [FILE], [f"{DIR}/f", "--B-nu", "0"], [f"{DIR}/f", "--B-nu", "nan"],
+        [f"{DIR}/f", "--beta", HOSTILE], [f"{DIR}/f", "--beta", "tan(2*x)"], [f"{DIR}/f", "--beta", "1/(x-1/3)"],
+        [f"{DIR}/f", "--p", "0"], [f"{DIR}/f", "--widths", "0", "4"], [f"{DIR}/f", "--seed", "-1"],
+        [f"{DIR}/f", "--activation", "relu"], [f"{DIR}/f", "--n-x", "1"], [f"{DIR}/f", "--bogus"],
     ],
     "report": [
         ["nope"], ["--out", FILE], ["--out", f"{FILE}/sub"], ["kernels", "nope"], ["--bogus"], ["--quick", "x"],

@@ -6,7 +6,7 @@ import sys
 
 from ..bounds import estimate_bounds
 from ..errors import InputError
-from .common import add_plant_arguments, plant_from_args, positive_float, print_json, require_memory
+from .common import add_plant_arguments, plant_from_args, positive_float, print_json, require_memory, require_smooth
 
 # Peak memory of estimate_bounds, in float64 arrays of nx × nnu entries (measured: ~7).
 _ARRAYS = 10
@@ -25,6 +25,7 @@ def register(sub) -> None:
 def run(args) -> int:
     plant = plant_from_args(args)
     B_nu = positive_float("--B-nu", args.B_nu)
+    require_smooth(plant, B_nu)
     for name, v in (("--nx", args.nx), ("--nnu", args.nnu)):
         if v < 3:
             raise InputError(f"{name} must be an integer >= 3, got {v}")

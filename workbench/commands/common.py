@@ -57,6 +57,21 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     return fam.build(**{p.name: getattr(args, p.name, None) for p in fam.parameters})
 
 
+def require_smooth(plant: plants.Plant, B_nu: float) -> None:
+    """A --beta plant must be C² on D = [0,1] × [−B_ν, B_ν] (the theorems' B̆ and K are sups of
+    β's first and second derivatives): decided soundly by Arb enclosures of its jets on boxes
+    (:func:`workbench.certify.enclose.kernel_general.require_c2`), else exit 3.  Plants of the
+    closed-form families are smooth by construction."""
+    if plant.name != "expression":
+        return
+    from ..certify.enclose.kernel_general import require_c2
+
+    try:
+        require_c2(plant.sympy_beta, float(B_nu))
+    except InputError as exc:
+        raise InputError(f"--beta: {exc}") from None
+
+
 def parse_range(text: str, name: str) -> tuple[float, float]:
     """``LO:HI`` → (lo, hi), finite with lo < hi, or an InputError naming ``name``."""
     try:

@@ -23,7 +23,7 @@ from ..errors import InputError
 from ..constants import constants, optimal_c
 from ..constants.chain import APPROACHES, BOUND_NAMES, VARIANTS
 from ..verdict import Verdict, combine
-from .common import add_plant_arguments, plant_from_args, positive_float, print_json
+from .common import add_plant_arguments, plant_from_args, positive_float, print_json, require_smooth
 
 MAIN = ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")
 
@@ -143,6 +143,7 @@ def _inputs(args):
 
     plant = plant_from_args(args)
     B_nu = positive_float("--B-nu", _float("--B-nu", args.B_nu))
+    require_smooth(plant, B_nu)
     b = estimate_bounds(plant, B_nu)
     vec = b.upper
     sups = measured_sups(plant, B_nu) if args.variant == "tightened" else None

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..operator.single_plant import fit_single_plant
-from .common import add_plant_arguments, output_dir, plant_from_args, positive_float, print_json
+from .common import add_plant_arguments, output_dir, plant_from_args, positive_float, print_json, require_smooth
 
 
 def register(sub) -> None:
@@ -38,8 +38,12 @@ def register(sub) -> None:
 def run(args) -> int:
     plant = plant_from_args(args)
     B = positive_float("--B-nu", args.B_nu)
+    require_smooth(plant, B)
     if any(w < 1 for w in args.widths) or args.p < 1:
         raise InputError(f"--widths and --p must be positive integers, got {args.widths} and {args.p}")
+    from ..operator.data import check_seed
+
+    check_seed("--seed", args.seed)  # before the training, not when the checkpoint is written
     n_x, n_nu, eval_n = (120, 40, 129) if args.quick else (args.n_x, args.n_nu, 257)
     if n_x < 4 or n_nu < 3:
         raise InputError(f"--n-x must be >= 4 and --n-nu >= 3, got {n_x} and {n_nu}")

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import InputError
 from ..kernels import QUANTITIES, solve_kernel
 from .common import (PLOT_SUFFIXES, add_plant_arguments, output_file, parse_range, plant_from_args, print_json,
-                     require_memory)
+                     require_memory, require_smooth)
 
 # Peak memory of one kernel solve, in float64 arrays of n + 1 entries (measured: ~48).
 _ARRAYS_PER_SOLVE = 64
@@ -56,6 +56,7 @@ def run(args) -> int:
     if tol < _ROUNDING_FLOOR:
         raise InputError(f"--tol {tol:g} is below the reference mode's rounding floor {_ROUNDING_FLOOR:.3g} "
                          "(relative): no refinement can reach it")
+    require_smooth(plant, max([abs(args.nu)] + [abs(v) for v in (nu_range or ())]))
     sol = solve_kernel(plant, [args.nu], args.n, method=args.method, tol=tol,
                        error_estimate=(args.method == "fft" and args.n % 2 == 0))
     one = sol.at(0)

@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 
 from ..errors import InputError
-from .common import add_plant_arguments, output_dir, plant_from_args, print_json, require_memory
+from .common import add_plant_arguments, output_dir, plant_from_args, print_json, require_memory, require_smooth
 
 # Tiny sizes for --quick (CI / smoke tests): seconds, not minutes.
 QUICK = {"n_gamma": 4, "n_nu": 10, "epochs": 3, "batch_size": 10, "branch": (64, 64), "trunk": (64, 64)}
@@ -213,6 +213,7 @@ def run_predict(args: argparse.Namespace) -> int:
         raise InputError(f"--nu must be finite, got {args.nu}")
     model = load_model(args.model)
     plant = plant_from_args(args)
+    require_smooth(plant, abs(args.nu))
     notes = _outside_training(model, plant, args.nu)
     for note in notes:
         warnings.warn(note, stacklevel=1)

@@ -15,7 +15,7 @@ from .. import plants, roa
 from ..simulate import controllers as ctl
 from ..simulate import schemes
 from ..simulate.run import DEFAULT_MAX_STEPS
-from .common import parse_range, add_plant_arguments, plant_from_args, print_json, require_memory
+from .common import parse_range, add_plant_arguments, plant_from_args, print_json, require_memory, require_smooth
 from .simulate import _TABLE_ARRAYS
 
 
@@ -114,6 +114,8 @@ def run(args) -> int:
     B_list = None if args.no_theory else _floats(args.B_nu_list, "--B-nu-list")
     if B_list is not None and not all(math.isfinite(b) and b > 0 for b in B_list):
         raise InputError(f"--B-nu-list must list positive finite numbers, got {args.B_nu_list!r}")
+    for p in plant_list:  # β must be C² where the theory columns read its bounds (and at ν = 0)
+        require_smooth(p, max(B_list or [0.0]))
     controllers = _names(args.controllers, "--controllers")
     if ("gs-operator" in controllers) != (args.model is not None):
         raise InputError("--model PATH is required with (and only with) the gs-operator controller")

@@ -320,9 +320,25 @@ def _check_c2(f, Bp: float, text: str, B_nu: float) -> None:
             raise InputError(
                 f"beta {text} is not C² on D = [0,1]×[−{B_nu:g}, {B_nu:g}]: β or its derivatives of order ≤ 2 have "
                 f"no finite enclosure near (x, nu) ≈ ({xc:.6g}, {nc:.6g}) (a pole, a branch point or a kink there — "
-                "of β, or of its formula, e.g. sqrt or a fractional power at 0): no rigorous kernel enclosure")
+                "of β, or of its formula, e.g. sqrt or a fractional power at 0)")
         queue += [(xc - hx / 2, hx / 2, nc - hn / 2, hn / 2), (xc + hx / 2, hx / 2, nc - hn / 2, hn / 2),
                   (xc - hx / 2, hx / 2, nc + hn / 2, hn / 2), (xc + hx / 2, hx / 2, nc + hn / 2, hn / 2)]
+
+
+def require_c2(expr, B_nu: float, text: str | None = None) -> None:
+    """Refuse (:class:`InputError`) a sympy β that is not C² on D = [0,1] × [−B_ν, B_ν], decided
+    soundly: the Arb jets of β of order ≤ 2 in x and in ν are enclosed on boxes of D, bisected
+    to width 2⁻¹²; a box with no finite enclosure is a pole, a branch point or a kink.  A β that
+    passes has finite, enclosed derivatives of order ≤ 2 on all of D, so every bound of the
+    theorems (B̆ and K) is finite for it."""
+    text = str(expr) if text is None else text
+    if not (np.isfinite(B_nu) and B_nu >= 0):
+        raise InputError(f"B_nu must be finite and >= 0, got {B_nu!r}")
+    try:
+        f = jet_evaluator(expr)
+    except ValueError as e:
+        raise InputError(f"beta {text}: {e}") from None
+    _check_c2(f, float(B_nu) if B_nu > 0 else 2.0**-10, text, B_nu)
 
 
 def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: float = 1e-15, m: int = 16,
