@@ -38,7 +38,33 @@ def register(sub) -> None:
     p.add_argument("--out", default="reports", help="output folder (default: reports/)")
     p.add_argument("--quick", action="store_true", help="small sizes, for CI and a first look")
     p.add_argument("--json", action="store_true", help="print the list of written files as JSON")
+    from .common import add_plant_arguments
+
+    add_plant_arguments(p, default=None)
+    p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1,
+                   help="with plant flags: the scheduling range B_ν of the plant's pages (default 0.1)")
     p.set_defaults(func=run)
+
+
+PLANT_REPORTS = ("constants", "roa")
+
+
+def _own_plant(args):
+    """The plant the flags name, or None when no plant flag was given (the paper's reports)."""
+    from .. import plants
+    from .common import plant_from_args, positive_float
+
+    given = args.plant is not None or args.beta is not None or any(
+        getattr(args, prm.name, None) is not None for fam in plants.FAMILIES.values()
+        for prm in fam.parameters if fam.name != "expression")
+    if not given:
+        if args.B_nu != 0.1:
+            raise InputError("--B-nu is used only with plant flags (--plant/--beta/...)")
+        return None
+    if args.plant is None and args.beta is None:
+        args._plant_default = "chebyshev"
+    positive_float("--B-nu", args.B_nu)
+    return plant_from_args(args)
 
 
 def run(args) -> int:
@@ -46,6 +72,12 @@ def run(args) -> int:
     unknown = [n for n in names if n not in REPORTS]
     if unknown:
         raise InputError(f"unknown report {unknown[0]!r}; expected one of {', '.join(REPORTS)}")
+    plant = _own_plant(args)
+    if plant is not None:
+        other = [n for n in (args.names or ()) if n not in PLANT_REPORTS]
+        if not args.names or other:
+            raise InputError(f"plant flags apply to the reports {' and '.join(PLANT_REPORTS)} only; name them "
+                             f"(e.g. `workbench report constants --beta ...`){f', not {other[0]!r}' if other else ''}")
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[str]] = {}
@@ -53,7 +85,12 @@ def run(args) -> int:
     for name in names:
         t0 = time.perf_counter()
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
-        files = importlib.import_module(REPORTS[name]).write(out, args.quick)
+        if plant is not None:
+            from ..report.own_plant import WRITERS
+
+            files = WRITERS[name](out, args.quick, plant, args.B_nu)
+        else:
+            files = importlib.import_module(REPORTS[name]).write(out, args.quick)
         written[name] = [str(f) for f in files]
         seconds[name] = time.perf_counter() - t0
         print(f"[report] {name}: {len(files)} files in {seconds[name]:.1f} s", file=sys.stderr)

@@ -166,9 +166,9 @@ def run(args) -> int:
           + f"; bisection to hi/lo <= 1 + {args.rtol:g}; {res.reused} points reused, {res.computed} computed "
           f"(results: {args.results})", file=sys.stderr)
     print(roa.format_table(rows), file=sys.stderr)
-    columns = omega0_columns(theory)
+    columns = roa.omega0_columns(theory)
     for spec in specs:
-        print(omega0_columns_text(spec, columns.get(spec), B_list), file=sys.stderr)
+        print(roa.omega0_columns_text(spec, columns.get(spec), B_list), file=sys.stderr)
     if args.json:
         print_json({"criterion": {"horizon": crit.horizon, "fraction": crit.fraction, "blowup_omega": crit.blowup_omega,
                                   "blowup_l2": crit.blowup_l2},
@@ -181,27 +181,3 @@ def run(args) -> int:
                     "points": rows, "theory": theory})
     return 1 if res.failed else 0
 
-
-def omega0_columns(theory: dict) -> dict:
-    """plant spec → approach → {"c", "B_nu", "log10_Omega0"}: what the log10Ω0 columns show (None: no value)."""
-    out = {}
-    for spec, th in theory.items():
-        out[spec] = {}
-        for approach in ("full-kernel", "gain-only"):
-            best = th.get(approach) if th.get("status") == "ok" else None
-            out[spec][approach] = ({"c": best["c"], "B_nu": best["B_nu"], "log10_Omega0": best["log10_Omega0"]}
-                                   if best else None)
-    return out
-
-
-def omega0_columns_text(spec: str, columns: dict | None, B_list) -> str:
-    """One line per plant: the c and B_ν behind its Ω₀ columns (or why there are none)."""
-    if B_list is None:
-        return f"Ω₀ columns for {spec}: not computed (--no-theory)"
-    parts = []
-    for approach, label in (("full-kernel", "FK"), ("gain-only", "GO")):
-        best = (columns or {}).get(approach)
-        parts.append(f"{label} ({approach}) at c = {best['c']:.6g}, B_ν = {best['B_nu']:g}" if best
-                     else f"{label} ({approach}): no feasible c")
-    return (f"Ω₀ columns for {spec} (Theorems 3/5, printed constants; best c, best B_ν over "
-            f"{{{', '.join(f'{b:g}' for b in B_list)}}}): " + "; ".join(parts))

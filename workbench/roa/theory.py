@@ -44,6 +44,31 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
     return out
 
 
+def omega0_columns(theory: dict) -> dict:
+    """plant spec → approach → {"c", "B_nu", "log10_Omega0"}: what the log10Ω0 columns show (None: no value)."""
+    out = {}
+    for spec, th in theory.items():
+        out[spec] = {}
+        for approach in ("full-kernel", "gain-only"):
+            best = th.get(approach) if th.get("status") == "ok" else None
+            out[spec][approach] = ({"c": best["c"], "B_nu": best["B_nu"], "log10_Omega0": best["log10_Omega0"]}
+                                   if best else None)
+    return out
+
+
+def omega0_columns_text(spec: str, columns: dict | None, B_list) -> str:
+    """One line per plant: the c and B_ν behind its Ω₀ columns (or why there are none)."""
+    if B_list is None:
+        return f"Ω₀ columns for {spec}: not computed (--no-theory)"
+    parts = []
+    for approach, label in (("full-kernel", "FK"), ("gain-only", "GO")):
+        best = (columns or {}).get(approach)
+        parts.append(f"{label} ({approach}) at c = {best['c']:.6g}, B_ν = {best['B_nu']:g}" if best
+                     else f"{label} ({approach}): no feasible c")
+    return (f"Ω₀ columns for {spec} (Theorems 3/5, printed constants; best c, best B_ν over "
+            f"{{{', '.join(f'{b:g}' for b in B_list)}}}): " + "; ".join(parts))
+
+
 # ---------------------------------------------------------------------------
 # Summary rows (shared by the CLI and the report)
 # ---------------------------------------------------------------------------
