@@ -11,7 +11,12 @@ The user API (torch is imported only by the jobs that use a network):
 * :func:`certify` → :class:`Certificate` — a network against ε*(c) (``workbench.certify``);
 * :func:`simulate` → :class:`SimResult` — the closed loop (``workbench.simulate``);
 * :func:`roa_sweep` → :class:`RoaResult` — empirical regions of attraction (``workbench.roa``);
-* :class:`Verdict` — PASS / FAIL / UNDECIDED and the exit codes (``workbench.verdict``).
+* :class:`Verdict` — PASS / FAIL / UNDECIDED and the exit codes (``workbench.verdict``);
+* :func:`plot_trajectory`, :func:`plot_omega` — figures of a :class:`SimResult`, returned as
+  matplotlib Axes (``workbench.simulate.plot``).
+
+Every name is imported on first use: ``import workbench`` itself loads no numpy, scipy, sympy
+or torch.  Examples: ``examples/`` in the repository.
 """
 
 from __future__ import annotations
@@ -32,12 +37,14 @@ _LAZY = {
     "Verdict": "verdict",
     "InputError": "errors",
     "Certificate": "certify", "certify": "certify",
+    "plot_trajectory": "simulate.plot", "plot_omega": "simulate.plot",
 }
 
 __all__ = [
     "Plant", "PlantFamily", "CompactSet", "from_spec", "to_spec", "Bounds", "estimate_bounds",
     "KernelSolution", "solve_kernel", "Constants", "constants", "SimResult", "simulate",
     "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify", "fit_single_plant",
+    "plot_trajectory", "plot_omega",
 ]
 
 # The names below shadow the sub-packages of the same name: ``workbench.constants``,
@@ -75,8 +82,31 @@ _sys.modules[__name__].__class__ = _Package
 
 
 def fit_single_plant(plant, B_nu, out, **kw):
-    """Train and save a certifiable full-kernel DeepONet for one plant (``workbench fit``); see
-    :func:`workbench.operator.single_plant.fit_single_plant` (imported on call: torch is loaded then)."""
+    """Train and save a certifiable full-kernel DeepONet for one plant (``workbench fit``).
+
+    Imported on call (torch is loaded then); see
+    :func:`workbench.operator.single_plant.fit_single_plant` for every keyword.
+
+    Parameters
+    ----------
+    plant : Plant
+    B_nu : float
+        Half-width of the scheduling range the network is trained on.
+    out : str or path
+        The checkpoint directory to write (new or empty).
+    **kw
+        Passed on (epochs, sizes, seed, progress, ...).
+
+    Returns
+    -------
+    dict
+        The run's summary (the checkpoint written and its errors), as ``workbench fit --json``.
+
+    Raises
+    ------
+    InputError
+        On a bad plant, range or output directory.
+    """
     from .operator.single_plant import fit_single_plant as _fit
 
     return _fit(plant, B_nu, out, **kw)

@@ -153,7 +153,32 @@ def estimate_bounds(
     n_refine: int = 5,
     n_sub: int = 41,
 ) -> Bounds:
-    """B̆ and K of ``plant`` over [0,1] × [-B_nu, B_nu] by dense sampling plus local refinement."""
+    """B̆ and K of ``plant`` over [0,1] × [-B_nu, B_nu] by dense sampling plus local refinement.
+
+    Parameters
+    ----------
+    plant : Plant
+    B_nu : float
+        Half-width of the scheduling range ν ∈ [-B_nu, B_nu] (> 0).
+    nx, nnu : int, optional
+        Sampling points in x and ν (defaults 801, 201).
+    n_refine : int, optional
+        How many of the largest samples are refined by a local maximisation (default 5).
+    n_sub : int, optional
+        Points per side of each refinement's sub-grid (default 41).
+
+    Returns
+    -------
+    Bounds
+        The sampled sups, their error estimates and where they lie; ``Bounds.upper`` is B̆
+        to use as the theorems' hypothesis.  Sampled, not rigorous: ``certify`` encloses B̆
+        rigorously.
+
+    Raises
+    ------
+    InputError
+        On a bad ``plant``, ``B_nu`` or size, or a β that is not finite on the domain.
+    """
     if not isinstance(plant, Plant):
         raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
     try:

@@ -80,6 +80,13 @@ class KernelSolution:
     def n(self) -> int:
         return len(self.x) - 1
 
+    def __repr__(self) -> str:  # short: no arrays (issue 23)
+        nus = np.asarray(self.nus)
+        span = f"[{nus.min():g}, {nus.max():g}]" if nus.size else "[]"
+        sups = ", ".join(f"sup|{q}|={self.sup(q):.4g}" for q in ("k", "k_nu") if q in self.quantities)
+        return (f"KernelSolution(n={self.n}, nus={nus.size} in {span}, method={self.method!r}, "
+                f"quantities={self.quantities}{', ' + sups if sups else ''})")
+
     def sup(self, name: str) -> float:
         """sup over the grid and all ν of |quantity|."""
         self._require(name)
@@ -306,6 +313,33 @@ def solve_kernel(
     ``method="reference"``: Romberg extrapolation over n, 2n, 4n, ... (up to
     ``max_levels`` grids) until the estimated sup error of every quantity is ≤ ``tol``
     (absolute, scaled by max(1, sup|quantity|)); raises if that is not reached.
+
+    Parameters
+    ----------
+    plant : Plant
+    nus : float or array_like
+        The scheduling values ν.
+    n : int, optional
+        Grid x_i = i/n (default 1000).
+    method : {"fft", "reference"}, optional
+    tol : float, optional
+        Target sup error of ``method="reference"`` (default 1e-12).
+    max_levels : int, optional
+        Romberg levels of ``method="reference"`` (default 9).
+    quantities : tuple of str, optional
+        Which of ``k, k_nu, k_x, k_xnu, l, l_nu`` to solve for (the others hold NaN).
+    error_estimate : bool, optional
+        Also estimate each quantity's sup error (``method="fft"``).
+
+    Returns
+    -------
+    KernelSolution
+        Arrays of shape (len(nus), n+1) per quantity, on ``x``.
+
+    Raises
+    ------
+    InputError
+        On a bad argument, or when ``method="reference"`` does not reach ``tol``.
     """
     nus = _check_inputs(plant, nus, n)
     bad = [q for q in quantities if q not in QUANTITIES]

@@ -107,6 +107,14 @@ class Certificate:
     def exit_code(self) -> int:
         return self.verdict.exit_code
 
+    def __repr__(self) -> str:  # short: verdict, settings and the best row per approach (issue 23)
+        best = "; ".join(f"{a}: {p.verdict} at c={p.c:g}" + (f", margin {p.margin_decades:.3g} decades"
+                                                              if p.margin_decades is not None else "")
+                         for a, p in self.best.items() if p is not None)
+        return (f"Certificate({self.verdict}, approaches={self.approaches}, variant={self.variant!r}, "
+                f"B_nu={self.B_nu:g}, cells={self.bounds.cells}, seconds={self.seconds:.1f}"
+                f"{', best: ' + best if best else ''}{', refused: ' + ', '.join(self.refused) if self.refused else ''})")
+
     def to_json(self) -> dict:
         terms = {t: b.to_json() for t, b in self.bounds.terms.items()}
         sums = {s: b.to_json() for s, b in self.bounds.sums.items()}
@@ -249,22 +257,99 @@ def best_rows(per_c, approaches, refused) -> dict:
     return best_by
 
 
+class _TerminalBar:
+    """The default ``progress`` of :func:`certify` on a terminal: a tqdm bar on stderr over the
+    time budget, with [lower, upper] per approach, the cell count and the seconds left."""
+
+    def __init__(self, stream):
+        self._stream, self._bar = stream, None
+
+    @classmethod
+    def when_a_terminal(cls):
+        import sys
+
+        try:
+            return cls(sys.stderr) if sys.stderr is not None and sys.stderr.isatty() else None
+        except (AttributeError, ValueError):  # a replaced or closed stream
+            return None
+
+    def __call__(self, row: dict) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=1.0, unit="s", file=self._stream, leave=False, dynamic_ncols=True,
+                             bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s{postfix}")
+        seconds, left = float(row.get("seconds", 0.0)), float(row.get("seconds_left", 0.0))
+        parts = [f"{q} [{v[0]:.4g}, {v[1]:.4g}]" for q, v in row.items() if isinstance(v, list) and len(v) == 2]
+        self._bar.total = round(max(seconds + left, 1e-9), 1)
+        self._bar.set_description_str(f"certify {row.get('cells', '?')} cells")
+        self._bar.set_postfix_str("; ".join(parts) + f"; {left:.0f} s left")
+        self._bar.update(round(seconds, 1) - self._bar.n)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
-            beta_tol: float = 1e-4, progress=None, seed: int | None = None, scheduler=None,
+            beta_tol: float = 1e-4, progress="auto", seed: int | None = None, scheduler=None,
             stop_when_decided: bool = True, replay: dict | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
-    ``approaches`` ⊂ {full-kernel, gain-only}; ``cs`` the decay rates to test;
-    ``variant`` printed / corrected / tightened.  ``scheduler``: a Dask scheduler address
-    (or a ``distributed.Client``) on which the cell blocks are evaluated (:mod:`.search.runners`;
-    ``model`` must then be a checkpoint path the workers can read).  ``stop_when_decided``
-    (default): stop refining once every verdict is decided; False: go on to upper ≤ ``ratio`` ×
-    lower (or the budget), for two-sided bounds of every term.  ``replay`` ({"uniform_cells",
-    "cells"}, from :func:`.check.replay_of`): refine to exactly that partition, with no time
-    limit (what ``--check`` does; the recorded inputs stay as given).  Returns a :class:`Certificate`.
+    Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
+    sup-norms against ε*(c) of Theorems 3 and 5, each verdict PASS, FAIL or UNDECIDED.
+
+    Parameters
+    ----------
+    model : str, path or OperatorModel
+        A checkpoint directory (safetensors + model.json) or a loaded model.
+    plant : Plant
+    B_nu : float
+        Half-width of the scheduling range (inside the model's training range).
+    approaches : sequence of {"full-kernel", "gain-only"}, optional
+    cs : sequence of float, optional
+        The decay rates to test (gain-only needs c ≥ 1).
+    variant : {"printed", "corrected", "tightened"}, optional
+        The formulas of ε*; ``tightened`` also encloses the true kernel's sups.
+    ratio : float, optional
+        Refine until upper ≤ ratio × lower (default 1.05), or the budget runs out.
+    max_seconds : float, optional
+        The time budget (default 600).
+    start : (int, int), optional
+        The starting grid of cells in (x, ν) (default (64, 8)).
+    beta_tol : float, optional
+        Relative tolerance of the rigorous B̆.
+    progress : "auto", None, False or callable, optional
+        ``"auto"`` (default): a tqdm bar on stderr when stderr is a terminal, silent
+        otherwise; ``None``/``False``: silent; a callable gets each refinement round's dict.
+    seed : int, optional
+        Recorded in the certificate's inputs.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler on which the cell blocks run (``model`` must then be a path).
+    stop_when_decided : bool, optional
+        Stop refining once every verdict is decided (default); False: go on to ``ratio``.
+    replay : dict, optional
+        {"uniform_cells", "cells"} (from :func:`.check.replay_of`): refine to exactly that
+        partition, with no time limit (what ``--check`` does).
+
+    Returns
+    -------
+    Certificate
+        ``verdict``, the bounds of every term, a row per (approach, c) and the provenance;
+        ``to_json()`` is the certificate file (format_version 2).
+
+    Raises
+    ------
+    InputError
+        On a bad setting, a ``B_nu`` outside the training range, a ReLU network asked for
+        the full-kernel approach alone, or a β the enclosures cannot handle.
     """
     t0 = time.perf_counter()
+    if isinstance(progress, str) and progress != "auto":
+        raise InputError(f"progress must be 'auto', None, False or a callable, got {progress!r}")
+    bar = _TerminalBar.when_a_terminal() if isinstance(progress, str) else progress
     ratio, max_seconds, start = check_settings(ratio, max_seconds, tuple(start) if isinstance(start, list) else start)
     sha = None
     model_path = None
@@ -370,10 +455,14 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         limits = {"max_seconds": max_seconds} if replay is None else {
             "max_seconds": REPLAY_SECONDS, "max_uniform_cells": int(replay["uniform_cells"]),
             "max_cells": int(replay["cells"])}
-        sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
-                        sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
-                        stop_when=decided if stop_when_decided else None, progress=progress,
-                        runner=runners.get("network"), **limits)
+        try:
+            sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
+                            sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
+                            stop_when=decided if stop_when_decided else None, progress=bar or None,
+                            runner=runners.get("network"), **limits)
+        finally:
+            if isinstance(bar, _TerminalBar):
+                bar.close()
 
         consts = {key: r for key, (r, _) in eps_balls.items()}
         # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower

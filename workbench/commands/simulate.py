@@ -121,9 +121,12 @@ def run(args) -> int:
         res.save(args.save, 0, states_every=args.save_u)
         print(f"wrote {args.save}", file=sys.stderr)
     if args.plot:
-        from ..simulate.plot import default_title, plot_trajectory
+        import matplotlib
 
-        plot_trajectory(res, args.plot, title=f"u₀ = {args.ic}; {default_title(res, 0)}")
+        matplotlib.use("Agg")
+        from ..simulate.plot import default_title, plot_trajectory, save
+
+        save(plot_trajectory(res, title=f"u₀ = {args.ic}; {default_title(res, 0)}"), args.plot)
         print(f"wrote {args.plot}", file=sys.stderr)
     if args.json:
         print_json(out)

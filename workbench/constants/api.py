@@ -77,10 +77,35 @@ def check_inputs(approach, c, bounds, B_nu, variant, sups) -> dict:
 def constants(approach: str, c, bounds, B_nu, variant: str = "printed", sups: Mapping | None = None) -> Constants:
     """Every constant of Theorem 3 (``full-kernel``) or Theorem 5 (``gain-only``).
 
-    ``bounds`` = (B_β, B_βν, B_βx, B_βxν); ``sups`` (``tightened`` only) = measured
-    {"k", "k_nu", "k_x", "k_xnu", "l", "l_nu"} → sup-norm (solver error included).
-    Raises ValueError on bad input; a formula that cannot be evaluated (negative
-    radicand, ...) is returned with ``result.failure`` set, never as NaN.
+    Exact: each constant is an Arb ball evaluated until its decimal value is correct; a
+    formula that cannot be evaluated (negative radicand, ...) is returned with
+    ``result.failure`` set, never as NaN.
+
+    Parameters
+    ----------
+    approach : {"full-kernel", "gain-only"}
+    c : float or str
+        The decay rate (a decimal string is read exactly).
+    bounds : sequence of 4 float or str
+        B̆ = (B_β, B_βν, B_βx, B_βxν), e.g. ``estimate_bounds(plant, B_nu).upper``.
+    B_nu : float or str
+        Half-width of the scheduling range.
+    variant : {"printed", "corrected", "tightened"}, optional
+        The formulas as printed in the paper, corrected, or tightened with measured sups.
+    sups : mapping, optional
+        ``tightened`` only: {"k", "k_nu", "k_x", "k_xnu", "l", "l_nu"} → sup-norm (solver
+        error included).
+
+    Returns
+    -------
+    Constants
+        ``result.eps_star``, ``result.Omega0``, ``result.R0``, ... each with ``value``
+        (decimal string), ``log10`` and an enclosure; ``result.ok`` is False if a step failed.
+
+    Raises
+    ------
+    InputError
+        (a ``ValueError``) on a bad approach, variant, c, bound or sup.
     """
     numbers = check_inputs(approach, c, bounds, B_nu, variant, sups)
     chain = chain_for(approach, variant, sups is not None)

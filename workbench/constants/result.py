@@ -66,6 +66,12 @@ class Constants:
     def ball(self, name: str):
         return self.balls[name]
 
+    def __repr__(self) -> str:  # short: the headline constants (issue 23)
+        shown = ", ".join(f"{n}=10^{self.values[n].log10:.4g}" for n in ("eps_star", "Omega0") if n in self.values)
+        status = "ok" if self.failure is None else f"{self.failure.status} at {self.failure.step}"
+        return (f"Constants({self.approach}, {self.variant}, c={self.c:g}, B_nu={self.B_nu:g}, {status}"
+                f"{', ' + shown if shown else ''}, {len(self.values)} values)")
+
     def to_json(self) -> dict:
         out = {
             "approach": self.approach,

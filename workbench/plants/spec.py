@@ -18,7 +18,24 @@ _SHORT = {v: k for k, v in ALIASES.items()}
 
 
 def from_spec(spec: str) -> Plant:
-    """The plant a spec names (ValueError naming what was expected)."""
+    """The plant a spec string names.
+
+    Parameters
+    ----------
+    spec : str
+        ``FAMILY:key=value,...``, e.g. ``"chebyshev:gamma=3,amplitude=5"``,
+        ``"exponential"`` or ``"expr:beta=5*cos(3*acos(x))"`` (``workbench bounds --help`` lists
+        every family's keys).
+
+    Returns
+    -------
+    Plant
+
+    Raises
+    ------
+    InputError
+        (a ``ValueError``) naming what was expected: an unknown family, key or value.
+    """
     if not isinstance(spec, str):
         raise InputError(f"plant spec must be a string, got {type(spec).__name__}")
     kind, _, rest = spec.partition(":")
@@ -31,6 +48,21 @@ def from_spec(spec: str) -> Plant:
 
 
 def to_spec(plant: Plant) -> str:
-    """The spec of a plant built by a registered family."""
+    """The spec string of a plant built by a registered family (inverse of :func:`from_spec`).
+
+    Parameters
+    ----------
+    plant : Plant
+
+    Returns
+    -------
+    str
+        ``FAMILY:key=value,...``; ``from_spec(to_spec(p))`` builds the same plant.
+
+    Raises
+    ------
+    InputError
+        If ``plant.name`` is not a registered family.
+    """
     fam = family(plant.name)
     return f"{_SHORT.get(plant.name, plant.name)}:{fam.format_spec(dict(plant.params))}"

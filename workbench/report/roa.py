@@ -34,7 +34,7 @@ import numpy as np  # noqa: E402
 from .. import plants  # noqa: E402
 from ..studies import roa as roa_studies  # noqa: E402
 from ..studies.roa import compute  # noqa: E402
-from ..simulate.plot import plot_omega  # noqa: E402
+from ..simulate.plot import plot_omega, save  # noqa: E402
 
 
 # ---------------------------------------------------------------------------
@@ -467,8 +467,8 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     _fig_surfaces(d["open"], [(3.0, 0, "γ = 3, u₀ = 0.38"), (5.0, 0, "γ = 5, u₀ = 0.04")], f,
                   "Open loop (U = 0), paper scheme: a limit cycle")
     files.append(f)
-    plot_omega([(f"γ = {g:g}", r.t, r.omega[0]) for g, r in d["open"].items()], out_dir / "roa_openloop_omega.png",
-               title="open loop: Ω(u(t)) (paper scheme)")
+    save(plot_omega([(f"γ = {g:g}", r.t, r.omega[0]) for g, r in d["open"].items()],
+                    title="open loop: Ω(u(t)) (paper scheme)"), out_dir / "roa_openloop_omega.png")
     files.append(out_dir / "roa_openloop_omega.png")
     f = out_dir / "roa_gs_paper_cases.png"
     _fig_surfaces(d["gs_paper"], [(3.0, 0, "GS γ = 3, u₀ = 0.37"), (3.0, 2, "GS γ = 3, u₀ = 0.39"),

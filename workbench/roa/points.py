@@ -263,3 +263,7 @@ class RoaResult:
     @property
     def failed(self) -> tuple[PointResult, ...]:
         return tuple(r for r in self.results if r.status != "ok")
+
+    def __repr__(self) -> str:  # short: counts, not every point (issue 23)
+        return (f"RoaResult(points={len(self.results)}, failed={len(self.failed)}, computed={self.computed}, "
+                f"reused={self.reused}, results_path={self.results_path!r})")

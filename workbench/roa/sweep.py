@@ -26,11 +26,33 @@ def sweep_points(plant_specs, shapes, controllers, **common) -> list[RoaPoint]:
 
 def roa_sweep(points, *, results_path=None, workers: int | None = None, scheduler=None,
               progress: bool = True) -> RoaResult:
-    """Find the boundary of every point; reuse finished points from ``results_path``.
+    """Find the stability boundary of every point by bisection; reuse finished points from ``results_path``.
 
-    ``workers``: process count for the local pool (default: os.cpu_count(); 1 = serial,
-    in this process).  ``scheduler``: a Dask scheduler address (or a ``distributed.Client``);
-    when given, the points run on that cluster instead.
+    Parameters
+    ----------
+    points : iterable of RoaPoint
+        Plant spec × initial-condition shape × controller, with settings
+        (:func:`workbench.roa.sweep_points` builds a grid of them).
+    results_path : str or path, optional
+        A JSONL file: each finished point is appended as one line, and points already in it
+        are read back instead of recomputed.
+    workers : int, optional
+        Process count for the local pool (default: ``os.cpu_count()``; 1 = serial, in this
+        process).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (or client); when given, the points run on that cluster.
+    progress : bool, optional
+        A tqdm bar on stderr (default True).
+
+    Returns
+    -------
+    RoaResult
+        The point results in the order of ``points`` (``.failed``: those not ``ok``).
+
+    Raises
+    ------
+    InputError
+        On an empty or ill-typed ``points``, or a results file that does not match them.
     """
     points = list(points)
     if not points:

@@ -109,6 +109,15 @@ class SimResult:
     def batch(self) -> int:
         return self.u_initial.shape[0]
 
+    def __repr__(self) -> str:  # short: no arrays (issue 23)
+        blew = int(np.count_nonzero(~np.isnan(self.blew_up_at)))
+        return (f"SimResult(batch={self.batch}, scheme={self.scheme!r}, engine={self.engine!r}, "
+                f"controller={self.controller.get('kind', '?')!r}, T={self.T:g}, "
+                f"dt={self.dt:.3g}, steps={self.steps}, nx={len(self.x)}, "
+                f"converged={int(np.count_nonzero(self.converged))}/{self.batch}, blew_up={blew}, "
+                f"omega_max={float(np.nanmax(self.omega_max)) if self.batch else float('nan'):.4g}, "
+                f"wall_s={self.wall_s:.2f}{', interrupted' if self.interrupted else ''})")
+
     @property
     def l2_initial(self) -> np.ndarray:
         h = float(self.x[1] - self.x[0])
@@ -293,6 +302,45 @@ def simulate(
     ``dt`` defaults to 1e-4 for ``paper`` and must equal h = 1/n for ``accurate`` (CFL = 1;
     ``n`` defaults to 100).  Runs ceil(T/dt) steps (at most ``max_steps``); the final time
     is ``result.T``.  Blow-up: ‖u‖ > ``blowup_l2`` (or Ω > ``blowup_omega`` when given).
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller or str
+        ``"open"``, ``"linear"``, ``"gs-exact"``, ... (``workbench.simulate.controllers``), or a
+        built controller (a network's ``gs-operator``, a ``gs-table``).
+    u0 : array_like, shape (m, n+1) or (n+1,)
+        The initial conditions, one per row (``workbench.simulate.initial`` builds them).
+    scheme : {"paper", "accurate"}, optional
+    dt, T : float, optional
+        Time step and horizon (default T = 10).
+    n : int, optional
+        Grid points (default: the scheme's).
+    engine : str, optional
+        ``"auto"`` (compiled when available), ``"numpy"`` or ``"numba"``.
+    record_every : int, optional
+        Record every this many steps (default: about 1000 records).
+    record_state : bool, optional
+        Also record u(x, t) (``result.states``; needed by ``plot_trajectory``).
+    blowup_omega, blowup_l2 : float, optional
+        The blow-up thresholds.
+    converge_fraction : float, optional
+        Converged: Ω(u(T)) ≤ this × Ω(u₀) (default 0.01).
+    progress : bool, optional
+        A tqdm bar on stderr.
+    max_steps : int, optional
+        Refuse runs longer than this.
+    interruptible : bool, optional
+        Ctrl-C returns the partial run (``result.interrupted``) instead of raising.
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    InputError
+        On a bad argument (scheme, dt, sizes, an initial condition of the wrong shape).
     """
     wall0 = time.perf_counter()
     if not isinstance(plant, Plant):
