@@ -165,3 +165,16 @@ MUTANTS += [
       "    out = {q: base[q] + h / 2 * d_x[q] + dnu / 2 * d_nu[q] for q in KERNEL_QUANTITIES}",
       "    out = {q: base[q] for q in KERNEL_QUANTITIES}", ["tests/test_measured_sups.py::test_the_reported_k_xnu_case"]),
 ]
+
+CHECK = "workbench/certify/check.py"
+INTEGRITY = T + "test_integrity.py"
+MUTANTS += [
+    # --- certify --check: a forged certificate must never reproduce (issue 18) ---------------
+    m("check-float-tolerance-loose", "check: forgery", CHECK, "FLOAT_REL = 1e-12", "FLOAT_REL = 1e-5",
+      [INTEGRITY + "::test_every_single_field_forgery_is_refused"]),
+    m("check-extra-rows-ignored", "check: forgery", CHECK,
+      '            yield f"{path}: {len(a)} entries recorded, {len(b)} re-derived"\n', "            pass\n",
+      [INTEGRITY + "::test_structural_forgeries_are_refused"]),
+    m("check-per-c-not-a-claim", "check: forgery", CHECK, 'NOT_CLAIMS = ("seconds", "versions")',
+      'NOT_CLAIMS = ("seconds", "versions", "per_c")', [INTEGRITY + "::test_structural_forgeries_are_refused"]),
+]
