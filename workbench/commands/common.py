@@ -20,7 +20,7 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
     g = parser.add_argument_group("plant")
     choices = [name for name in plants.FAMILIES if name != "expression"]
     g.add_argument("--plant", choices=choices, default=None,
-                   help=f"recirculation family (default: {default}; ignored with --beta)")
+                   help=f"recirculation family (default: {default}; not together with --beta)")
     for fam in plants.FAMILIES.values():
         for prm in fam.parameters:
             if fam.name == "expression":

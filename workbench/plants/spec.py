@@ -23,8 +23,8 @@ def from_spec(spec: str) -> Plant:
     Parameters
     ----------
     spec : str
-        ``FAMILY:key=value,...``, e.g. ``"chebyshev:gamma=3,amplitude=5"``,
-        ``"exponential"`` or ``"expr:beta=5*cos(3*acos(x))"`` (``workbench bounds --help`` lists
+        ``FAMILY:VALUES``, e.g. ``"chebyshev:3"`` (γ = 3), ``"chebyshev:3:5"`` (and amplitude 5),
+        ``"exponential"`` or ``"expr:(1 + nu)*exp(-x)"`` (``workbench bounds --help`` lists
         every family's keys).
 
     Returns
@@ -57,7 +57,7 @@ def to_spec(plant: Plant) -> str:
     Returns
     -------
     str
-        ``FAMILY:key=value,...``; ``from_spec(to_spec(p))`` builds the same plant.
+        ``FAMILY:VALUES``; ``from_spec(to_spec(p))`` builds the same plant.
 
     Raises
     ------
