@@ -173,11 +173,20 @@ def _speedup_rows(d: dict) -> list[tuple[str, str, str]]:
     return rows
 
 
+def _cell(v) -> str:
+    """A table cell: a dict or list as "key = value, ..." (never a raw Python repr), no pipes or newlines."""
+    if isinstance(v, dict):
+        v = ", ".join(f"{k} = {_cell(x)}" for k, x in v.items())
+    elif isinstance(v, (list, tuple)):
+        v = ", ".join(_cell(x) for x in v)
+    return " ".join(str(v).split()).replace("|", "/")
+
+
 def _generic_rows(d: dict) -> list[tuple[str, str, str]]:
     out = []
     for row in d.get("headline", []):
         row = list(row) + ["", "", ""]
-        out.append((str(row[0]), str(row[1]), str(row[2])))
+        out.append((_cell(row[0]), _cell(row[1]), _cell(row[2])))
     return out
 
 
@@ -214,7 +223,7 @@ def headline_rows(out: pathlib.Path) -> list[tuple[str, str, str, str]]:
         try:
             got = fn(d) + _generic_rows(d)
         except (KeyError, TypeError, ValueError) as exc:  # a summary of another format: say so, do not fail
-            got = [("(unreadable summary)", "—", f"{fname}: {exc!r}")]
+            got = [("(unreadable summary)", "—", f"{fname}: {type(exc).__name__} {_cell(exc)}")]
         rows += [(name, *r) for r in got]
     for name, what in PLACEHOLDERS.items():
         d = _read(out, f"{name}_summary.json")
@@ -231,7 +240,12 @@ def write_index(out: pathlib.Path, seconds: dict[str, float] | None = None) -> p
     L = ["# Workbench reports", "",
          "Regenerate with `workbench report` (or `make report`; `workbench report --quick` for small sizes). "
          "Each report says which of its numbers are sensitive to rounding, threads or machine load.", "",
-         "## Headline numbers", "", "| report | quantity | value | note |", "|---|---|---|---|"]
+         "## What the workbench found", ""]
+    from ..report.findings import paragraphs
+
+    for para in paragraphs(out):
+        L += [para, ""]
+    L += ["## Headline numbers", "", "| report | quantity | value | note |", "|---|---|---|---|"]
     for rep, q, v, note in headline_rows(out):
         L.append(f"| {rep} | {q} | {v} | {note} |")
     L += ["", "## Reports", ""]
@@ -247,8 +261,10 @@ def write_index(out: pathlib.Path, seconds: dict[str, float] | None = None) -> p
         L.append(f"\nThis run: {', '.join(seconds)} in {sum(seconds.values()):.0f} s.")
     figs = sorted(p.name for p in out.glob("*.png"))
     L += ["", "## Figures", ""]
-    for name in pages:
-        mine = [f for f in figs if f.startswith(name[:5])]
+    listed: set[str] = set()
+    for name in pages:  # each figure once, under the first page whose name it starts with
+        mine = [f for f in figs if f.startswith(name[:5]) and f not in listed]
+        listed.update(mine)
         if mine:
             L.append(f"- {name}: " + ", ".join(f"[{f}]({f})" for f in mine))
     rest = [f for f in figs if not any(f.startswith(n[:5]) for n in pages)]

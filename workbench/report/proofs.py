@@ -152,6 +152,14 @@ def _decay_lines(findings) -> list[str]:
     return L
 
 
+def _clip(text: str, limit: int) -> str:
+    """``text`` cut at a word boundary to at most ``limit`` characters, with "…" when cut."""
+    text = " ".join(str(text).split())
+    if len(text) <= limit:
+        return text
+    return text[: limit - 1].rsplit(" ", 1)[0].rstrip(",;:") + " …"
+
+
 def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     from proofs_numeric import LEMMAS, THEOREMS, WORDS, overall_word, run_all
 
@@ -230,7 +238,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             if w.get("repaired_eps_star"):
                 extra = (f"; printed bracket {w['slack_printed']}; holds for ε ≤ {w['eps_w_over_eps_star']:.3g} ε*; "
                          f"repaired ε* = {w['repaired_eps_star']}")
-            head.append([f"{c.word}: {c.lemma} ({c.evaluated} {c.role}, inside hypotheses)", c.statement[:100],
+            head.append([f"{c.word}: {c.lemma} ({c.evaluated} {c.role}, inside hypotheses)", _clip(c.statement, 160),
                          f"at {w.get('plant', '?')}: slack {w.get('slack', w.get('measured'))}{extra}"[:240]])
     for c in findings:
         if c.id.endswith(":outside-Omega0"):

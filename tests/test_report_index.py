@@ -1,0 +1,38 @@
+"""reports/README.md opens with the findings in plain sentences (numbers read from the
+summaries), then the table: no raw Python dict in a cell, each figure listed once (issue 23)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import pathlib
+
+from workbench.commands.report import write_index
+from workbench.report.proofs import _clip
+
+REPORTS = pathlib.Path(__file__).resolve().parents[1] / "reports"
+
+
+def test_the_index_of_the_committed_summaries_opens_with_the_findings(tmp_path):
+    for f in REPORTS.glob("*.json"):
+        shutil.copy(f, tmp_path / f.name)
+    for name in ("certificate_a_bnb.png", "certificate_a_errors.png", "kernels_x.png"):
+        (tmp_path / name).write_bytes(b"")
+    (tmp_path / "x_summary.json").write_text("")
+    (tmp_path / "roa_summary.json").write_text(json.dumps({"headline": [["q", {"A": 1, "B": [2, 3]}, "note"]]}))
+    text = write_index(tmp_path).read_text()
+    found, table = text.index("## What the workbench found"), text.index("## Headline numbers")
+    prose = text[found:table]
+    assert found < table and prose.count("**") >= 8  # at least four bold-led paragraphs
+    assert "ε* = 10^-2.45" in prose and "4 of 8" in prose and "0.00208" in prose
+    assert "decades above the full-kernel" not in prose  # the roa summary above is not of that format: left out
+    assert "A = 1, B = 2, 3" in text and "{'" not in text
+    for name in ("certificate_a_bnb.png", "kernels_x.png"):
+        assert text.count(f"[{name}]") == 1
+
+
+def test_clip_cuts_at_a_word_boundary():
+    s = "bracket of eq:wx0 has the needed sign at the printed constants and more words"
+    assert _clip(s, 200) == s
+    cut = _clip(s, 40)
+    assert cut.endswith(" …") and len(cut) <= 41 and s.startswith(cut[:-2]) and not cut[:-2].endswith("consta")

@@ -1,0 +1,105 @@
+"""What the workbench found, in a few plain sentences with the numbers: the opening of
+``reports/README.md`` (issue 23).  Every number is read from the reports' summary files
+(``*_summary.json``, ``speedup.json``); a sentence whose file is missing or of another format
+is left out, never guessed."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+
+
+def _read(out: pathlib.Path, name: str):
+    try:
+        return json.loads((out / name).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _constants(d: dict) -> str:
+    L = d["log10"]
+    fp, gp, gt = L["full-kernel/printed"], L["gain-only/printed"], L["gain-only/tightened"]
+    return (f"**The theorems' guarantees are astronomically small.** For the paper's plant ({d.get('plant', 'γ = 3')}), "
+            f"the printed constants at c = 1 give a tolerated network error ε* = 10^{fp['c1_issue_bounds']['eps_star']:.2f} "
+            f"and a region of attraction Ω₀ = 10^{fp['c1_issue_bounds']['Omega0']:.1f} (full kernel, Theorem 3), and "
+            f"ε* = 10^{gp['c1_issue_bounds']['eps_star']:.1f}, Ω₀ = 10^{gp['c1_issue_bounds']['Omega0']:.0f} (gain only, "
+            f"Theorem 5). With the kernel's measured sups in place of the worst-case ones (\"tightened\"), the gain-only "
+            f"ε* rises to 10^{gt['c1_issue_bounds']['eps_star']:.2f}, Ω₀ to 10^{gt['c1_issue_bounds']['Omega0']:.1f} at c = 1.")
+
+
+def _roa(d: dict) -> str:
+    fk, go, gammas = [], [], []
+    for q, _, note in d["headline"]:
+        m = re.search(r"([\d.]+) / ([\d.]+) decades above", note)
+        g = re.search(r"chebyshev:([\d.]+)", q)
+        if m and g:
+            fk.append(float(m.group(1)))
+            go.append(float(m.group(2)))
+            gammas.append(float(g.group(1)))
+    if not fk:
+        raise ValueError("no ROA rows")
+    return (f"**Simulation says the true regions are far larger.** The gain-scheduled loop with the exact kernel stays "
+            f"stable up to initial conditions {min(fk):.0f}–{max(fk):.0f} decades above the full-kernel Ω₀ and "
+            f"{min(go):.0f}–{max(go):.0f} decades above the gain-only Ω₀ (γ = {min(gammas):g}…{max(gammas):g}, "
+            f"[roa](roa.md)).")
+
+
+def _certificates(d: dict) -> str:
+    by: dict[str, list[dict]] = {}
+    for r in d["rows"]:
+        by.setdefault(r["network"], []).append(r)
+    parts = []
+    for n, rows in by.items():
+        v = {r["verdict"] for r in rows}
+        if len(v) == 1:
+            word = {"PASS": "passes", "FAIL": "fails"}.get(next(iter(v)), "is undecided in")
+            parts.append(f"`{n}` {word} every check ({', '.join(r['approach'] + ' ' + r['variant'] for r in rows)})")
+        else:
+            parts.append(f"`{n}`: " + ", ".join(f"{r['approach']} {r['variant']} {r['verdict']}" for r in rows))
+    npass = sum(r["verdict"] == "PASS" for r in d["rows"])
+    return (f"**Certificates (sound, [certificate](certificate.md)).** {npass} of {len(d['rows'])} (network, approach, "
+            f"constants) checks PASS: " + "; ".join(parts) + ".")
+
+
+def _operator(d: dict) -> str:
+    nb = d.get("committed", {}).get("notebook", {})
+    return (f"**The paper's network reproduces, its targets do not.** The committed notebook network's test MSE is "
+            f"{nb['test_mse_k']:.3g} (paper {d.get('paper_test_mse', 2.04e-3):.3g}), but the notebook's training "
+            f"targets are {d['target_gap_mse']:.3g} (MSE) away from the true kernel ([operator](operator.md)).")
+
+
+def _speedup(d: dict) -> str:
+    eq = d["equal_accuracy"]
+    rows = d.get("rows") or []
+    r = min(rows, key=lambda x: x["dx"]) if rows else None
+    tail = (f" The network is {r['speedup_operator_vs_notebook']:.3g}× faster than the notebook's loop at dx = "
+            f"{r['dx']:g} (paper: {r['paper_speedup']:g}×), with error {r['operator_err']:.2g}.") if r else ""
+    return (f"**Speed.** At equal accuracy (max error 10⁻³) a kernel costs {eq['fft']['s'] * 1e3:.2g} ms by FFT and "
+            f"{eq['table']['s'] * 1e3:.2g} ms from a gain table; the network never gets there (error floor "
+            f"{eq['operator']['err']:.2g}).{tail} ([speedup](speedup.md))")
+
+
+def _proofs(d: dict) -> str:
+    head = d["headline"]
+    return (f"**Lemma checks on real objects ([proofs_numeric](proofs_numeric.md)).** {head[0][1]}."
+            + (f" {head[1][0].split(' (')[0][:1].upper()}{head[1][0].split(' (')[0][1:]}." if len(head) > 1 else ""))
+
+
+SENTENCES = (("constants_summary.json", _constants), ("roa_summary.json", _roa),
+             ("certificate_summary.json", _certificates), ("operator_summary.json", _operator),
+             ("speedup.json", _speedup), ("proofs_summary.json", _proofs))
+
+
+def paragraphs(out: pathlib.Path) -> list[str]:
+    """One paragraph per summary file that is present and readable."""
+    got = []
+    for name, fn in SENTENCES:
+        d = _read(out, name)
+        if d is None:
+            continue
+        try:
+            got.append(fn(d))
+        except (KeyError, TypeError, ValueError, IndexError):
+            continue
+    return got
