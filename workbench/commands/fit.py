@@ -60,7 +60,10 @@ def run(args) -> int:
         print_json(res)
     else:
         dn = res["dense"]
-        print(f"wrote {res['out']}  ({res['seconds']['total']:.1f} s)", file=sys.stderr)
+        from .. import plants
+
+        print(f"wrote {res['out']} for the plant {plants.to_spec(plant)}, B_ν = {B:g}  "
+              f"({res['seconds']['total']:.1f} s)", file=sys.stderr)
         print(f"dense four-term error sup(|k̃|+|k̃_ν|+|k̃_x|+|k̃_xν|) = {dn['four_term']:.3e}, two-term "
               f"{dn['two_term']:.3e}  (k {dn['k']:.2e}, k_ν {dn['k_nu']:.2e}, k_x {dn['k_x']:.2e}, "
               f"k_xν {dn['k_xnu']:.2e}); next: workbench certify {res['out']}")
