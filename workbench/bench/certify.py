@@ -113,6 +113,7 @@ def run_json(quick: bool) -> dict:
                                                   "same bounds as in-process": same}})
     rows.extend(tightness_rows(quick))
     rows.extend(decision_rows(quick))
+    rows.extend(own_plant_rows(quick))
     return {"rows": rows, "quick": quick}
 
 
@@ -340,4 +341,40 @@ def decision_rows(quick: bool) -> list[dict]:
                                 "dense": dense, "eps_star": eps_lo, "cells": sb.cells, "stopped": sb.stopped,
                                 # a dense sample is ≤ the sup ≤ upper (the rigorous lower may exceed it)
                                 "dense ≤ upper": bool(dense <= s.upper), "lower / dense": s.lower / dense}})
+    return rows
+
+
+# ----------------------------------------------------------------------------- issue 20: your own plant
+OWN_BETA = "3+2*x*cos(nu)"
+
+
+def own_plant_rows(quick: bool) -> list[dict]:
+    """Issue 20: ``fit`` for a smooth expression plant (β = 3 + 2x·cos ν, B_ν = 0.1; target ≤ 60 s)
+    and ``certify`` of that network, full-kernel at c = 1, to a decided verdict (target ≤ 5 min).
+    ``quick``: fit --quick sizes and a 30 s certify budget (the verdict may stay UNDECIDED)."""
+    import tempfile
+
+    from ..certify import certify
+    from ..operator.single_plant import fit_single_plant
+
+    plant = plants.expression(OWN_BETA)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = pathlib.Path(tmp) / "net"
+        t0 = time.perf_counter()
+        sizes = dict(n_x=120, n_nu=40, eval_n=129) if quick else {}
+        res = fit_single_plant(plant, B_NU, out, **sizes)
+        rows.append({"task": f"fit {plants.to_spec(plant)}, B_ν = {B_NU:g}{' (--quick sizes)' if quick else ''}",
+                     "seconds": time.perf_counter() - t0, "target_s": 60.0,
+                     "detail": {"dense four-term": res["dense"]["four_term"], "dense two-term": res["dense"]["two_term"]}})
+        t0 = time.perf_counter()
+        cert = certify(str(out), plant, B_NU, approaches=("full-kernel",), cs=(1.0,),
+                       ratio=1.5 if quick else 1.05, max_seconds=30.0 if quick else 300.0,
+                       start=(16, 4) if quick else (64, 8), progress=None)
+        verdict = str(cert.verdict)
+        rows.append({"task": f"certify that network, full-kernel, c = 1, to a decided verdict"
+                             f"{' (30 s budget)' if quick else ''}",
+                     "seconds": time.perf_counter() - t0, "target_s": 300.0,
+                     "detail": {"verdict": verdict, "decided": verdict in ("PASS", "FAIL"),
+                                "budget_s": 30.0 if quick else 300.0}})
     return rows
