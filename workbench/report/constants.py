@@ -47,19 +47,25 @@ def _fmt(x: float, nd: int = 3) -> str:
 
 VARIANT_COLOR = {"printed": "C0", "corrected": "C1", "tightened": "C2"}
 VARIANT_LS = {"printed": "-", "corrected": ":", "tightened": "--"}
+VARIANT_MARKER = {"printed": "o", "corrected": "x", "tightened": "^"}
+DIFF_STYLE = {"eps_star": ("C3", "o", "-"), "R0": ("C4", "s", "--"), "Omega0": ("C5", "^", "-."), "M": ("C6", "v", ":"),
+              "Psi0": ("C7", "D", "-")}
 
 
 def _plot_vs_c(curves, path, title):
     """Rows: ε*, R₀, Ω₀, M; columns: approach.  All three variants on ONE log₁₀ axis, so
     the gap between them (hundreds of decades for gain-only) is drawn as the distance it is;
-    the tightened − printed gap in decades is written at three values of c."""
-    fig, axes = plt.subplots(len(KEY), 2, figsize=(11, 12), sharex="col")
+    the tightened − printed gap in decades is written at three values of c.  Printed and
+    corrected coincide on those axes, so a last row draws corrected − printed in decades."""
+    fig, axes = plt.subplots(len(KEY) + 1, 2, figsize=(11, 14.5), sharex="col")
     for col, ap in enumerate(APPROACHES):
         for row, name in enumerate(KEY):
             ax = axes[row, col]
-            for v in VARIANTS:
+            for j, v in enumerate(VARIANTS):
                 cs, ys = curves[(ap, v)]
-                ax.plot(cs, ys[name], color=VARIANT_COLOR[v], ls=VARIANT_LS[v], lw=1.6, label=v)
+                every = max(len(cs) // 8, 1)
+                ax.plot(cs, ys[name], color=VARIANT_COLOR[v], ls=VARIANT_LS[v], lw=1.6, label=v,
+                        marker=VARIANT_MARKER[v], ms=5, mfc="none", markevery=(j * every // 3, every))
             cs, yp = curves[(ap, "printed")][0], curves[(ap, "printed")][1][name]
             yt = curves[(ap, "tightened")][1][name]
             for i in (len(cs) // 6, len(cs) // 2, (5 * len(cs)) // 6):
@@ -73,8 +79,25 @@ def _plot_vs_c(curves, path, title):
             if row == 0:
                 ax.set_title(f"{ap}: printed / corrected / tightened")
                 ax.legend(fontsize=7, loc="best")
-        axes[-1, col].set_xlabel("c")
-    fig.suptitle(title + "\narrows: tightened − printed, in decades (one shared y-axis per panel)")
+        ax = axes[-1, col]
+        (cp, yp), (cc, yc) = curves[(ap, "printed")], curves[(ap, "corrected")]
+        every = max(len(cp) // 10, 1)
+        for k, name in enumerate(KEY):
+            color, marker, ls = DIFF_STYLE.get(name, ("k", "x", "-"))
+            d = (np.interp(cp, cc, np.asarray(yc[name], dtype=float)) if len(cc) != len(cp) or np.any(cc != cp)
+                 else np.asarray(yc[name], dtype=float)) - np.asarray(yp[name], dtype=float)
+            dmax = np.nanmax(np.abs(d)) if np.any(np.isfinite(d)) else float("nan")
+            # markers staggered per quantity, and the largest |difference| in the legend: curves that all
+            # sit on 0 (the corrected chain changes nothing there) stay told apart
+            ax.plot(cp, d, color=color, ls=ls, marker=marker, ms=5, mfc="none",
+                    markevery=(k * every // len(KEY), every), label=f"{LABEL[name]} (max |Δ| {dmax:.2g})")
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_ylabel("corrected − printed\n(decades)", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2, loc="best")
+        ax.set_xlabel("c")
+    fig.suptitle(title + "\narrows: tightened − printed, in decades (one shared y-axis per panel); "
+                 "last row: corrected − printed")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -33,18 +33,34 @@ def plot_kernel_family(sol, path, title: str = "") -> None:
     plt.close(fig)
 
 
+CONV_STYLE = (("o", "-"), ("s", "--"), ("^", "-."), ("v", ":"), ("D", (0, (5, 1, 1, 1))), ("P", (0, (3, 1))))
+
+
 def plot_convergence(ns, errors: dict, path, title: str = "") -> None:
-    """log-log error against n for each quantity, with an h² guide."""
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    """log-log error against n for each quantity, with an h² guide; below, error × n² on a linear
+    axis (flat = second order), which separates curves that coincide on the log axes (k_ν, k_xν).
+
+    Each quantity has its own marker and line style, not only its own colour."""
+    fig, (ax, axc) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True, gridspec_kw={"height_ratios": [2.2, 1]})
     ns = np.asarray(ns, dtype=float)
-    for name, err in errors.items():
-        ax.loglog(ns, err, "o-", label=name)
+    for i, (name, err) in enumerate(errors.items()):
+        marker, ls = CONV_STYLE[i % len(CONV_STYLE)]
+        kw = dict(color=f"C{i}", marker=marker, ls=ls, ms=7 - i % 3, mfc="none" if i % 2 else f"C{i}", mew=1.3)
+        ax.loglog(ns, err, label=name, **kw)
+        err = np.asarray(err, dtype=float)
+        if err.max() > 1e-12:  # at rounding level the error does not scale with h²
+            axc.semilogx(ns, err * ns ** 2, label=name, **kw)
     ref = max(max(e) for e in errors.values())
     ax.loglog(ns, ref * (ns[0] / ns) ** 2, "k--", lw=1, label="O(h²)")
-    ax.set_xlabel("n (grid x_i = i/n)")
     ax.set_ylabel("sup error")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
+    axc.set_xlabel("n (grid x_i = i/n)")
+    axc.set_ylabel("sup error × n²", fontsize=9)
+    axc.set_ylim(bottom=0)
+    axc.grid(alpha=0.3, which="both")
+    axc.legend(fontsize=7, ncol=2, loc="center right")
+    axc.set_title("error constant: flat = second order (quantities at rounding level omitted)", fontsize=8)
     if title:
         ax.set_title(title)
     fig.tight_layout()
