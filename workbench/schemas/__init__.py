@@ -7,6 +7,16 @@ extra row is refused with the JSON path of the first problem.  Validation uses
 ``jsonschema`` (Draft 2020-12).
 
 * ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json``, read by ``--check``.
+* ``constants`` — ``workbench constants --json``: one chain (a single c), a list (``--c LO:HI:N``)
+  or the ``--optimize`` object.
+* ``simulate`` — ``workbench simulate --json`` (``SimResult.summary`` plus ``ic``).
+* ``roa_record`` — one line of ``workbench roa --results FILE.jsonl`` (``PointResult.to_json``,
+  ``version`` pinned to ``RESULT_VERSION``).
+* ``sidecar`` — a checkpoint's ``model.json``; ``workbench.operator.io.validate_sidecar`` stays
+  the runtime check (it also checks what a schema cannot: the schema's description lists it).
+
+Formats with a version field pin it (``const``); the tests (``tests/test_schemas.py``)
+validate real outputs against every schema and show each refuses corrupted copies.
 """
 
 from __future__ import annotations
