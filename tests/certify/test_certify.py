@@ -116,8 +116,8 @@ def test_bad_inputs_are_refused_with_the_argument_named():
         certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[0.5])
     with pytest.raises(InputError, match="B_nu"):
         certify(m, PLANT, -1.0, cs=[1.0])
-    with pytest.raises(InputError, match="no rigorous kernel"):
-        certify(m, plants.expression("x*nu + 1"), B_NU, cs=[1.0])
+    with pytest.raises(InputError, match="not C²"):  # a smooth expression plant is certifiable (issue 20)
+        certify(m, plants.expression("1/(x - 1/3) + nu"), B_NU, cs=[1.0])
 
 
 def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
