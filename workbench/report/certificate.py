@@ -120,6 +120,17 @@ def _heatmaps(ns, out_dir):
     return path
 
 
+# One colour AND one marker per quantity (never colour alone); the two sums are drawn in
+# heavier dash-dot lines with hollow markers over the terms, so a term that equals its sum
+# (k_ν under gain-only) still shows through.
+BNB_STYLE = {"k": ("C0", "o"), "k_nu": ("C1", "s"), "k_x": ("C2", "^"), "k_xnu": ("C3", "v"),
+             "full-kernel": ("k", "D"), "gain-only": ("C4", "P")}
+BNB_LABEL = {"k": "|k̃|", "k_nu": "|k̃_ν|", "k_x": "|k̃_x|", "k_xnu": "|k̃_xν|",
+             "full-kernel": "Σ four terms (full-kernel)", "gain-only": "|k̃| + |k̃_ν| (gain-only)"}
+# each sum against its largest term: where the two curves coincide the ratio panel shows by how much they differ
+SUM_TERM = {"gain-only": "k_nu", "full-kernel": "k_xnu"}
+
+
 def _convergence(ns, out_dir):
     import matplotlib
 
@@ -129,24 +140,42 @@ def _convergence(ns, out_dir):
     cert = ns.certificates[0]
     rounds = cert["branch_and_bound"]["rounds"]
     qs = [q for q in rounds[0] if isinstance(rounds[0][q], list)]
-    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(7.5, 6.4), sharex=True, constrained_layout=True,
+                                  gridspec_kw={"height_ratios": [3, 1.3]})
     cells = [r["cells"] for r in rounds]
-    for q in qs:
+    for i, q in enumerate(qs):
+        color, marker = BNB_STYLE.get(q, (f"C{(i + 5) % 10}", "x"))
+        is_sum = q in SUM_TERM
         lo = [r[q][0] for r in rounds]
         hi = [r[q][1] for r in rounds]
-        line, = ax.plot(cells, hi, "-", label=f"{q} upper")
-        ax.plot(cells, lo, "--", color=line.get_color(), label=f"{q} lower")
+        kw = dict(color=color, marker=marker, markevery=(i % 3, 3) if len(cells) > 6 else None,
+                  ms=8 if is_sum else 5, mfc="none" if is_sum else color, mew=1.4,
+                  zorder=2 if is_sum else 3)  # the terms on top: a term equal to its sum shows inside the sum's line
+        ax.plot(cells, hi, "-." if is_sum else "-", lw=2.2 if is_sum else 1.3, label=BNB_LABEL.get(q, q), **kw)
+        ax.plot(cells, lo, ":", lw=1.0, alpha=0.8, **kw)
     for a, b in cert["best"].items():
         if b and b.get("eps_star_log10") is not None and b["eps_star_log10"] > -300:
-            ax.axhline(10 ** b["eps_star_log10"], color="k", lw=0.8, ls=":")
+            ax.axhline(10 ** b["eps_star_log10"], color="k", lw=0.8, ls=(0, (1, 3)))
             ax.annotate(f"ε* {a} ({cert['variant']}, c={b['c']:.3g})", (cells[0], 10 ** b["eps_star_log10"]),
                         fontsize=7, va="bottom")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("cells in the partition")
     ax.set_ylabel("bound on the sup")
-    ax.set_title(f"{ns.name}: branch and bound, lower (dashed) and upper (solid)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3, which="major")
+    ax.set_title(f"{ns.name}: branch and bound\nupper bounds: solid (terms), heavy dash-dot (sums); "
+                 "lower bounds: dotted", fontsize=9)
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    for s_, t_ in SUM_TERM.items():
+        if s_ in qs and t_ in qs:
+            color, marker = BNB_STYLE[s_]
+            ratio = [r[s_][1] / r[t_][1] if r[t_][1] > 0 else float("nan") for r in rounds]
+            axr.plot(cells, ratio, "-.", color=color, marker=marker, mfc="none", ms=6, mew=1.3,
+                     label=f"{BNB_LABEL[s_]} / {BNB_LABEL[t_]}")
+    axr.axhline(1.0, color="0.5", lw=0.8, ls="--")
+    axr.set_ylabel("upper bound ratio\n(sum / largest term)", fontsize=8)
+    axr.set_xlabel("cells in the partition")
+    axr.grid(alpha=0.3)
+    axr.legend(fontsize=7, loc="best")
     path = out_dir / f"certificate_{ns.name}_bnb.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
