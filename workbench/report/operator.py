@@ -187,39 +187,71 @@ def _t(v) -> str:
     return f"{v * 1e3:.3g} ms" if v < 1 else f"{v:.3g} s"
 
 
+SPEEDUP_METHODS = (("notebook", "notebook loop (paper's analytical)", "C3", "o", "-"),
+                   ("fft", "FFT solver", "C0", "s", "--"),
+                   ("operator", "network, trunk at n points", "C2", "^", "-."),
+                   ("operator_cached", "network, cached trunk", "C2", "v", ":"),
+                   ("table", "gs-table lookup", "C1", "D", (0, (5, 1, 1, 1, 1, 1))))
+DX_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+
+
 def _plot_speedup(sp: dict, path) -> None:
     """Left: kernel time against dx per method (the paper's two columns as crosses).
-    Right: error against time — the equal-accuracy view (lower left wins)."""
+    Right: error against time — the equal-accuracy view (lower left wins).  Each method has
+    its own colour, marker and line style; on the right the marker says dx (its own legend),
+    so points that crowd together (the gs-table's) need no overlapping text labels."""
+    from matplotlib.lines import Line2D
+
     rows = sp["rows"]
     dx = np.array([r["dx"] for r in rows])
-    methods = (("notebook", "notebook loop (paper's analytical)", "C3"), ("fft", "FFT solver", "C0"),
-               ("operator", "network, trunk at n points", "C2"), ("operator_cached", "network, cached trunk", "C2"),
-               ("table", "gs-table lookup", "C1"))
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.6))
-    for key, label, color in methods:
-        a1.loglog(dx, [r[f"{key}_s"] for r in rows], "o-" if key != "operator_cached" else "o:", color=color, label=label)
-    a1.loglog(dx, [r["paper_analytical_s"] for r in rows], "x--", color="C3", label="paper: analytical")
-    a1.loglog(dx, [r["paper_operator_s"] for r in rows], "x--", color="C2", label="paper: neural operator (GPU)")
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(16, 4.9), gridspec_kw={"width_ratios": [1, 1, 0.55]})
+    for key, label, color, marker, ls in SPEEDUP_METHODS:
+        a1.loglog(dx, [r[f"{key}_s"] for r in rows], color=color, marker=marker, ls=ls, ms=6,
+                  mfc="none" if key == "operator_cached" else color, label=label)
+    a1.loglog(dx, [r["paper_analytical_s"] for r in rows], "x--", color="C3", ms=8, lw=1, label="paper: analytical")
+    a1.loglog(dx, [r["paper_operator_s"] for r in rows], "+--", color="C2", ms=10, lw=1,
+              label="paper: neural operator (GPU)")
     a1.set_xlabel("dx")
     a1.set_ylabel("time for one kernel (s)")
     a1.invert_xaxis()
     a1.grid(alpha=0.3, which="both")
     a1.legend(fontsize=7)
     a1.set_title("kernel time per dx (this CPU vs the paper)")
-    for key, label, color in methods:
+    method_handles = []
+    for key, label, color, _, ls in SPEEDUP_METHODS:
         if key == "operator_cached":
             continue
         ts = [r[f"{key}_s"] for r in rows]
         es = [r[f"{key}_err"] for r in rows]
-        a2.loglog(ts, es, "o-", color=color, label=label)
-        for t_, e_, r in zip(ts, es, rows):
-            a2.annotate(f"{r['dx']:g}", (t_, e_), fontsize=6, xytext=(3, 3), textcoords="offset points")
-    a2.axhline(1e-3, color="k", lw=0.8, ls=":", label="error 1e-3")
+        a2.loglog(ts, es, color=color, ls=ls, lw=1.3)
+        for j, (t_, e_) in enumerate(zip(ts, es)):
+            a2.loglog([t_], [e_], color=color, ls="none", marker=DX_MARKERS[j % len(DX_MARKERS)], ms=7, mfc="none",
+                      mew=1.4)
+        method_handles.append(Line2D([], [], color=color, ls=ls, lw=1.3, label=label))
+    a2.axhline(1e-3, color="k", lw=0.8, ls=(0, (1, 2)))
+    method_handles.append(Line2D([], [], color="k", lw=0.8, ls=(0, (1, 2)), label="error 1e-3"))
+    dx_handles = [Line2D([], [], color="0.2", ls="none", marker=DX_MARKERS[j % len(DX_MARKERS)], ms=7, mfc="none",
+                         mew=1.4, label=f"dx = {r['dx']:g}") for j, r in enumerate(rows)]
     a2.set_xlabel("time for one kernel (s)")
     a2.set_ylabel("max error against the converged kernel")
     a2.grid(alpha=0.3, which="both")
-    a2.legend(fontsize=7)
-    a2.set_title("error vs time (labels: dx); lower left wins")
+    leg = a2.legend(handles=method_handles, fontsize=7, loc="lower right", title="method", title_fontsize=7)
+    a2.add_artist(leg)
+    a2.legend(handles=dx_handles, fontsize=7, loc="upper right", title="marker: dx", title_fontsize=7)
+    # the gs-table's points crowd within a factor ~2 in time: a third panel draws them apart, on linear axes
+    ts = np.array([r["table_s"] for r in rows]) * 1e6
+    es = np.array([r["table_err"] for r in rows])
+    a3.plot(ts, es, color="C1", ls=SPEEDUP_METHODS[-1][4], lw=1)
+    for j, (t_, e_, r) in enumerate(zip(ts, es, rows)):
+        a3.plot([t_], [e_], color="C1", ls="none", marker=DX_MARKERS[j % len(DX_MARKERS)], ms=7, mfc="none", mew=1.4)
+        a3.annotate(f"dx = {r['dx']:g}", (t_, e_), fontsize=7, xytext=(5, 6 if j % 2 == 0 else -12),
+                    textcoords="offset points")  # alternately above and below: neighbours never share a line
+    a3.margins(0.2)
+    a3.set_xlabel("time for one kernel (µs)")
+    a3.set_ylabel("max error")
+    a3.grid(alpha=0.3)
+    a3.set_title("gs-table lookup, zoomed (linear axes)", fontsize=10)
+    a2.set_title("error vs time (marker: dx); lower left wins")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
