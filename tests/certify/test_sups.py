@@ -159,12 +159,33 @@ def test_cell_counts_are_the_leaves_of_a_partition_of_D():
     assert all((r["cells"] - 8) % 15 == 0 for r in sb.rounds)
 
 
-def test_the_budget_is_checked_inside_the_uniform_phase():
-    """A uniform doubling that would outlast the budget is cut between its blocks."""
-    import time
+def test_the_budget_is_checked_inside_the_uniform_phase(monkeypatch):
+    """A uniform doubling that would outlast the budget is cut between its blocks: on a fake
+    clock where each block of cells costs one second, no block starts after the deadline (no
+    wall-clock timing in the test)."""
+    from workbench.certify.search import branch_bound as bb
 
     kern, net = _providers()
-    t = time.perf_counter()
-    sb = sup_bounds(kern, net, (-0.1, 0.1), start=(16, 4), ratio=1.0, max_seconds=3.0, block_cells=64,
+    clock = {"t": 0.0, "late": 0, "blocks": 0}
+
+    class FakeTime:
+        @staticmethod
+        def perf_counter():
+            return clock["t"]
+
+    class SlowCells:  # the kernel provider, one fake second per block of cells
+        max_order = kern.max_order
+
+        def points(self, *a):
+            return kern.points(*a)
+
+        def cells(self, *a):
+            clock["late"] += clock["t"] >= 10.0
+            clock["blocks"] += 1
+            clock["t"] += 1.0
+            return kern.cells(*a)
+
+    monkeypatch.setattr(bb, "time", FakeTime)
+    sb = sup_bounds(SlowCells(), net, (-0.1, 0.1), start=(16, 4), ratio=1.0, max_seconds=10.0, block_cells=16,
                     local_search=False)
-    assert time.perf_counter() - t < 3.0 + 6.0 and sb.stopped == "budget"
+    assert sb.stopped == "budget" and clock["blocks"] >= 10 and clock["late"] == 0, clock
