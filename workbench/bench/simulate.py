@@ -9,6 +9,17 @@ Targets (issues 11/12; the 2-core development machine):
 * the paper-scheme ROA sweep of 6 γ × 3 shapes × 4 controllers: ≤ 30 s (was 70 s);
 * the accurate-scheme sweep of the same points: ≤ 600 s (processes and Dask).
 
+Measured once for issue 23 at full size (2-core machine, load 0.9 → 3.1): 64 batched
+gs-exact trajectories 27.0 s wall, 30.9 s CPU — 4.83 µs CPU per step and trajectory, the same
+as one trajectory alone (4.75 µs), so the batch scales; the target would need ≤ 3.1 µs on two
+free cores: missed on CPU (CPU / 2 = 15.5 s), and on that run the job had 57 % of the two
+cores.  The paper-scheme ROA sweep (72 points): 121 s wall, 122 s CPU, 639 simulations × 0.19 s
+CPU, gs-exact's 176 of them 55 % of the CPU: missed on CPU (CPU / 2 = 61 s, 2× the target) and
+its two processes ran about one core's worth.  The per-step CPU time measured then is 1.9× the
+2.5 µs below: on a shared machine CPU time grows too (shared caches, hyper-threads), so compare
+µs per step on a quiet machine before calling it a regression.  The ``note`` column says which
+of the two (CPU, or the cores' share) decides each target.
+
 What made the runs faster (measured in CPU time per step and trajectory, which the load
 of a shared machine changes little): rows in parallel (``prange``, ×2 on 2 free cores; the
 one-row runs of a sweep stay on the calling thread), a branch-free polynomial cos that
@@ -54,6 +65,22 @@ def _load() -> str:
         return "load average unknown"
 
 
+def _note(est: float, quiet: float, target: float, cores: int, wall: float, cpu: float, detail: str,
+          load: str) -> str:
+    """Why a target is met or missed, from this run's numbers: the CPU the work took (its own
+    cost, which the load changes little) against the wall time the shared cores gave it."""
+    share = cpu / (cores * wall) if wall > 0 else float("nan")  # 1.0: the work had all its cores
+    head = f"{detail}; " if detail else ""
+    if est <= target:
+        return head + f"met with {target - est:.1f} s to spare"
+    if quiet <= target:
+        return (head + f"missed on the wall clock only: its CPU time / {cores} cores is {quiet:.1f} s ≤ {target:g} s, "
+                f"but it got {share:.0%} of {cores} cores ({load}): other jobs held the rest")
+    short = f"; it also got only {share:.0%} of {cores} cores ({load})" if share < 0.9 else ""
+    return (head + f"missed on CPU: even with {cores} free cores its CPU time needs {quiet:.1f} s, "
+            f"{quiet / target:.2f}× the target{short}")
+
+
 def run(quick: bool) -> str:
     loads = [_load()]
     p3 = plants.chebyshev(3.0)
@@ -66,7 +93,8 @@ def run(quick: bool) -> str:
     for name, target in (("gs-exact", 5.0), ("gs-table", 3.0), ("linear", None), ("open", None)):
         t, c = _time(lambda: simulate(p3, name, u0, scheme="paper", dt=1e-5, T=T_paper))
         scale = 400_000 / steps
-        rows.append((f"paper GS run, {name}, numba, {steps} steps", t, c, t * scale, target))
+        rows.append((f"paper GS run, {name}, numba, {steps} steps", t, c, t * scale, target,
+                     f"{c / steps * 1e6:.2f} µs CPU per step"))
     n_np = 500 if quick else 2000
     t, c = _time(lambda: simulate(p3, "gs-exact", u0, scheme="paper", dt=1e-5, T=n_np * 1e-5, engine="numpy"))
     rows.append((f"paper GS run, gs-exact, numpy reference, {n_np} steps", t, c, t * 400_000 / n_np, None))
@@ -83,7 +111,9 @@ def run(quick: bool) -> str:
     for name, target in (("gs-exact", 10.0), ("gs-table", None), ("linear", None)):
         t, c = _time(lambda: simulate(p3, name, U0, scheme="paper", dt=1e-4, T=T_b))
         scale = (64 / batch) * (10.0 / T_b)
-        rows.append((f"{batch} trajectories batched, {name}, dt = 1e-4, T = {T_b:g}", t, c, t * scale, target))
+        per = c / (batch * round(T_b / 1e-4)) * 1e6
+        rows.append((f"{batch} trajectories batched, {name}, dt = 1e-4, T = {T_b:g}", t, c, t * scale, target,
+                     f"{per:.2f} µs CPU per step and trajectory"))
     loads.append(_load())
 
     gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
@@ -101,7 +131,9 @@ def run(quick: bool) -> str:
         c = sum(r.cpu_s for r in res.results)  # the workers' CPU time
         sims = sum(len(r.evaluations) for r in res.results)
         rows.append((f"ROA sweep {len(gammas)}γ×{len(shapes)} shapes×{len(ctrls)} ctrls, {label}, 2 processes "
-                     f"({sims} runs, {len(res.failed)} failed)", t, c, t * full, target))
+                     f"({sims} runs, {len(res.failed)} failed)", t, c, t * full, target,
+                     f"{sims} runs × {c / max(sims, 1):.3g} s CPU each; wall − CPU/2 = {t - c / 2:.1f} s "
+                     "(process start, imports, idle tail)"))
     if not quick:
         from distributed import LocalCluster
 
@@ -117,22 +149,25 @@ def run(quick: bool) -> str:
 
     w = max(len(r[0]) for r in rows)
     lines = [f"{'case':<{w}}  {'wall s':>9}  {'CPU s':>9}  {'full size s':>11}  {'quiet est. s':>12}  "
-             f"{'target s':>8}  verdict (wall / quiet est.)", "-" * (w + 90)]
-    for name, t, c, est, target in rows:
+             f"{'target s':>8}  {'verdict (wall / quiet est.)':<27}  note", "-" * (w + 150)]
+    for name, t, c, est, target, *detail in rows:
         cores = 2 if ("batched" in name or "sweep" in name) else 1
         quiet = c * (est / t if t > 0 else 1.0) / cores
         if target is None:
-            verdict, tgt = "", ""
+            verdict, tgt, note = "", "", ""
         else:
             verdict = ("met" if est <= target else "MISSED") + " / " + ("met" if quiet <= target else "missed")
             tgt = f"≤ {target:g}"
-        lines.append(f"{name:<{w}}  {t:>9.3f}  {c:>9.3f}  {est:>11.2f}  {quiet:>12.2f}  {tgt:>8}  {verdict}")
+            note = _note(est, quiet, target, cores, t, c, detail[0] if detail else "", loads[-1])
+        lines.append(f"{name:<{w}}  {t:>9.3f}  {c:>9.3f}  {est:>11.2f}  {quiet:>12.2f}  {tgt:>8}  {verdict:<27}  {note}")
     lines += ["", "'full size' = the wall time scaled to the issue's size (400k steps, 64 trajectories × T = 10, "
               "72 ROA points); equal to the wall time when the run already has that size. A target is met when "
               "the full-size wall time is at most the target; 'quiet est.' = the CPU time scaled the same way and divided by the "
               "cores the job can use (2 for batched runs and sweeps): what a quiet machine would give. CPU s = CPU time of the work (all threads; "
               "for sweeps the sum over the worker processes): on 2 free cores a parallel job's wall time is about "
               "CPU s / 2.",
+              "note: why a target is met or missed — the work's CPU time divided by the cores it can use says what it "
+              "costs; the share of those cores it got (CPU / (cores × wall)) says how much the other jobs took.",
               f"machine: {os.cpu_count()} cores; " + " → ".join(loads) + " (start → after the batched runs → end). "
               "With other jobs on the cores the wall times are longer than on a quiet machine."]
     return "\n".join(lines)
