@@ -24,6 +24,7 @@ from ..constants import constants, optimal_c
 from ..constants.chain import APPROACHES, BOUND_NAMES, VARIANTS
 from ..verdict import Verdict, combine
 from .common import add_plant_arguments, plant_from_args, positive_float, print_json, require_smooth
+from ..report.markdown import constant_text
 
 MAIN = ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")
 
@@ -234,19 +235,6 @@ def _print_table(r) -> None:
 SUMMARY_LABELS = {"eps_star": "ε*", "R0": "R₀", "Psi0": "Ψ₀", "Omega0": "Ω₀", "M": "M", "delta": "δ", "rho": "ρ"}
 
 
-def _summary_value(v) -> str:
-    """A constant as a number, or as 10^log10 where it leaves the double range."""
-    if v is None:
-        return "—"
-    try:
-        f = float(v.value)
-    except (TypeError, ValueError):
-        f = float("nan")
-    if math.isfinite(f) and f != 0.0 and 1e-300 < abs(f) < 1e300:
-        return f"{f:.4g}"
-    return f"10^{v.log10:.2f}"
-
-
 def _plant_text(plant: dict) -> str:
     params = ", ".join(f"{k} = {v}" for k, v in (plant.get("params") or {}).items())
     return f"{plant.get('name')}" + (f" ({params})" if params else "")
@@ -263,7 +251,7 @@ def _print_summary(results, plant) -> None:
     print(head, file=out)
     print("-" * len(head), file=out)
     for r in results:
-        cells = " ".join(f"{_summary_value(r.values.get(n)):>12}" for n in MAIN)
+        cells = " ".join(f"{constant_text(r.values.get(n)):>12}" for n in MAIN)
         status = "ok" if r.failure is None else f"{r.failure.status}: {r.failure.message()}"
         print(f"{r.c:>10.5g} {cells}  {status}", file=out)
 

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from .. import plants
+from .markdown import constant_text
 
 APPROACHES = ("full-kernel", "gain-only")
 VARIANTS = ("printed", "corrected", "tightened")
@@ -33,18 +34,6 @@ def slug(plant: plants.Plant) -> str:
     spec = plants.to_spec(plant)
     clean = re.sub(r"[^A-Za-z0-9.]+", "_", spec).strip("_")[:40]
     return f"{clean}_{hashlib.sha256(spec.encode()).hexdigest()[:8]}"
-
-
-def _cell(v) -> str:
-    if v is None:
-        return "—"
-    try:
-        f = float(v.value)
-    except (TypeError, ValueError):
-        f = float("nan")
-    if math.isfinite(f) and f != 0.0 and 1e-300 < abs(f) < 1e300:
-        return f"{f:.4g}"
-    return f"10^{v.log10:.2f}"
 
 
 def _beta_text(plant: plants.Plant) -> str:
@@ -110,7 +99,7 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
             for c in table_cs:
                 r = constants(ap, c, bounds, B_nu, v, sups if v == "tightened" else None)
                 status = "ok" if r.failure is None else f"{r.failure.status}: {r.failure.message()}"
-                md.append(f"| {ap} | {v} | {c:g} | " + " | ".join(_cell(r.values.get(n)) for n in MAIN) + f" | {status} |")
+                md.append(f"| {ap} | {v} | {c:g} | " + " | ".join(constant_text(r.values.get(n)) for n in MAIN) + f" | {status} |")
     fig = out_dir / f"constants_plant_{name}.png"
     _plot_vs_c(curves, fig, f"{spec}, B_ν = {B_nu:g} (tightened: measured sups)")
     md += ["", "## Against c", "", f"![constants vs c]({fig.name})", ""]

@@ -332,13 +332,18 @@ def require_c2(expr, B_nu: float, text: str | None = None) -> None:
     passes has finite, enclosed derivatives of order ≤ 2 on all of D, so every bound of the
     theorems (B̆ and K) is finite for it."""
     text = str(expr) if text is None else text
+    f = _jets(expr, B_nu, text, "")
+    _check_c2(f, float(B_nu) if B_nu > 0 else 2.0**-10, text, B_nu)
+
+
+def _jets(expr, B_nu: float, text: str, why: str):
+    """The Taylor-jet evaluator of β (B_nu checked first); ``why`` ends the refusal message."""
     if not (np.isfinite(B_nu) and B_nu >= 0):
         raise InputError(f"B_nu must be finite and >= 0, got {B_nu!r}")
     try:
-        f = jet_evaluator(expr)
+        return jet_evaluator(expr)
     except ValueError as e:
-        raise InputError(f"beta {text}: {e}") from None
-    _check_c2(f, float(B_nu) if B_nu > 0 else 2.0**-10, text, B_nu)
+        raise InputError(f"beta {text}: {e}{why}") from None
 
 
 def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: float = 1e-15, m: int = 16,
@@ -350,12 +355,7 @@ def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: 
     Raises :class:`InputError` for a β that cannot be enclosed (see the module docstring).
     """
     text = str(expr) if text is None else text
-    if not (np.isfinite(B_nu) and B_nu >= 0):
-        raise InputError(f"B_nu must be finite and >= 0, got {B_nu!r}")
-    try:
-        f = jet_evaluator(expr)
-    except ValueError as e:
-        raise InputError(f"beta {text}: {e}: no rigorous kernel enclosure") from None
+    f = _jets(expr, B_nu, text, ": no rigorous kernel enclosure")
     # fitted (and bounded) on a ν-range a hair wider than D: the kernel's cell balls round outward
     Bp = float(B_nu) * (1 + 2.0**-20) if B_nu > 0 else 2.0**-10
     _check_c2(f, Bp, text, B_nu)
