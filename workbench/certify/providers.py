@@ -24,8 +24,9 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
 enclosure of any plant with a sympy form (the ``expression`` family and every other one) is the
 general one, :func:`.enclose.kernel_general.general_polynomial_beta` (a Chebyshev surrogate of β
 with its error proved by Arb Taylor jets over boxes); chebyshev, exponential and polynomial have
-fast paths of their own (closed-form series and tails), cross-checked against the general path in
-the tests.  A β that is not C² (smooth) on D is refused with the reason (InputError, exit 3).
+fast paths of their own (closed-form series and tails).  Exponential and polynomial are
+cross-checked against the general path in the tests; chebyshev cannot be (its formula
+5 cos((γ+ν) arccos x) has no derivative of arccos at x = 1, so the general path refuses it).  A β that is not C² (smooth) on D is refused with the reason (InputError, exit 3).
 """
 
 from __future__ import annotations

@@ -140,10 +140,13 @@ class _State:
     def max_upper(self, q) -> float:
         return float(np.max(self.quantity_upper(q)))
 
-    def snapshot(self, cells: int, seconds: float) -> dict:
+    def snapshot(self, cells: int, seconds: float, uppers=None) -> dict:
+        """One round's [lower, upper] per quantity; the uppers from ``uppers`` (the leaves of the
+        partition) when given, else from this uniform grid."""
+        src = self if uppers is None else uppers
         row = {"cells": cells, "seconds": round(seconds, 3)}
         for q in list(self.terms) + list(self.sums):
-            row[q] = [self.best_lower.get(q, 0.0), self.max_upper(q)]
+            row[q] = [self.best_lower.get(q, 0.0), src.max_upper(q)]
         return row
 
 
@@ -291,10 +294,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         return bool(stop_when and stop_when(summ))
 
     def record(state, cells, leaves=None):
-        row = state.snapshot(cells, time.perf_counter() - t0)
-        if leaves is not None:
-            for q in quantities:
-                row[q][1] = leaves.max_upper(q)
+        row = state.snapshot(cells, time.perf_counter() - t0, leaves)  # not the stale uniform-grid uppers
         rounds.append(row)
         if progress:
             progress(dict(row, seconds_left=max(0.0, deadline - time.perf_counter())))
