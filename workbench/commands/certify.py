@@ -151,7 +151,9 @@ def run(args) -> int:
         raise InputError(f"MODEL {args.model!r} does not exist")
     plant = _checkpoint_plant(args.model) if _no_plant_flags(args) else None
     if plant is not None:
-        print(f"[certify] plant from the checkpoint's sidecar: {plants_to_spec(plant)} "
+        from ..plants import to_spec
+
+        print(f"[certify] plant from the checkpoint's sidecar: {to_spec(plant)} "
               "(give --plant/--beta to certify another plant)", file=sys.stderr)
     else:
         plant = plant_from_args(args)
@@ -214,12 +216,6 @@ def _no_plant_flags(args) -> bool:
 
     names = {prm.name for fam in plants.FAMILIES.values() for prm in fam.parameters}
     return args.plant is None and args.beta is None and all(getattr(args, n, None) is None for n in names)
-
-
-def plants_to_spec(plant) -> str:
-    from ..plants import to_spec
-
-    return to_spec(plant)
 
 
 def _checkpoint_plant(model: str):
