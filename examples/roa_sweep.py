@@ -32,7 +32,7 @@ def main() -> None:
     print(out)
     for r in out.results:
         p = r.point
-        where = "—" if r.boundary is None else f"A* = {r.boundary:.4g}, Ω(u₀) = {r.omega0_boundary:.3g}"
+        where = "—" if r.boundary is None else f"A* = {r.boundary:.4g}, Ω(u₀) = {r.Omega0_boundary:.3g}"
         print(f"  {p.plant:<32} {p.controller:<9} {r.status:<6} {r.bracket or '':<16} {where}")
     print(f"results in {results}")
 

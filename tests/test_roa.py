@@ -8,6 +8,7 @@ import pytest
 
 from workbench import plants, roa
 from workbench.cli import main
+from workbench.errors import InputError
 from workbench.simulate import grid, initial_condition, simulate
 
 FAST = roa.SimSettings(scheme="accurate", n=50)
@@ -30,7 +31,7 @@ def test_bisection_brackets_the_boundary_by_direct_simulation():
         s = simulate(plant, "gs-exact", initial_condition(f"const:{a!r}", x), scheme="accurate", n=50,
                      T=CRIT.horizon, converge_fraction=CRIT.fraction)
         assert bool(s.converged[0]) is want
-    assert math.isclose(r.omega0_boundary, 2 * r.boundary**2, rel_tol=1e-12)  # Ω(const A) = A² + A²
+    assert math.isclose(r.Omega0_boundary, 2 * r.boundary**2, rel_tol=1e-12)  # Ω(const A) = A² + A²
 
 
 def test_brackets_at_the_ends():
@@ -294,6 +295,52 @@ def test_records_of_an_older_version_are_recomputed_not_reused(tmp_path):
     f.write_text(json.dumps(old) + "\n")
     res = roa.roa_sweep([pt], results_path=f, workers=1, progress=False)
     assert res.reused == 0 and res.computed == 1 and res.results[0].status == "ok"
+
+
+def _as_version_2(rec: dict) -> dict:
+    """A record as results version 2 wrote it: ``omega0_boundary``, ``version: 2`` (the only change in 3)."""
+    old = {("omega0_boundary" if k == "Omega0_boundary" else k): v for k, v in rec.items()}
+    old["version"] = 2
+    assert "Omega0_boundary" not in old and list(old)[0] == "point"
+    return old
+
+
+def test_a_version_2_record_is_read_through_its_migration(tmp_path):
+    from workbench.roa.storage import migrate_record
+
+    (pt,) = _points(controllers=("linear",))
+    new = roa.find_boundary(pt)
+    assert new.status == "ok" and new.Omega0_boundary > 0
+    old = _as_version_2(new.to_json())
+    assert migrate_record(old) == new.to_json()
+    f = tmp_path / "r.jsonl"
+    f.write_text(json.dumps(old) + "\n")
+    got = roa.load_results(f)[pt.key]
+    assert got == new and got.Omega0_boundary == new.Omega0_boundary
+    res = roa.roa_sweep([pt], results_path=f, workers=1, progress=False)  # a sweep resumes from the old file
+    assert res.reused == 1 and res.computed == 0 and res.results[0].Omega0_boundary == new.Omega0_boundary
+    # a version 2 record is never read by its keys alone: one with the new key is refused
+    bad = dict(old, Omega0_boundary=1.0)
+    with pytest.raises(InputError, match="version 2"):
+        migrate_record(bad)
+    with pytest.warns(DeprecationWarning, match="Omega0_boundary"):
+        assert new.omega0_boundary == new.Omega0_boundary
+
+
+@pytest.mark.parametrize("version", [4, 99, 0, "3", None, True])
+def test_a_record_of_an_unknown_version_is_refused_with_a_clear_error(tmp_path, version):
+    from workbench.roa.storage import RecordVersionError
+
+    (pt,) = _points(controllers=("linear",))
+    rec = roa.find_boundary(pt).to_json()
+    rec["version"] = version
+    for lines in ([rec], [roa.find_boundary(pt).to_json(), rec]):  # also as the last line (not a "truncated" one)
+        f = tmp_path / "r.jsonl"
+        f.write_text("".join(json.dumps(r) + "\n" for r in lines))
+        with pytest.raises(RecordVersionError, match=rf"line {len(lines)}: results record version {version!r} is not one"):
+            roa.load_results(f)
+        with pytest.raises(RecordVersionError):
+            roa.roa_sweep([pt], results_path=f, workers=1, progress=False)
 
 
 def test_a_point_refuses_a_checkpoint_that_became_another_network(tmp_path):

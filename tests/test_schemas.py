@@ -170,7 +170,8 @@ def test_roa_records_validate_and_corruptions_are_refused(tmp_path):
     corruptions = [
         lambda d: d.update(version=1),  # the version is pinned: an older record is never read as this one
         lambda d: d.pop("version"),
-        lambda d: d.update(Omega0_boundary=d["omega0_boundary"]),
+        lambda d: d.update(version=2),  # a version 2 record is read only through roa.storage.migrate_record
+        lambda d: d.update(omega0_boundary=d.pop("Omega0_boundary")),  # the version 2 name
         lambda d: d["point"]["settings"].update(scheme="fast"),
         lambda d: d["point"]["criterion"].update(horizon=-1.0),
         lambda d: d["evaluations"][0].update(phase="guess"),

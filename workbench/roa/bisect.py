@@ -142,7 +142,7 @@ def find_boundary(point: RoaPoint) -> PointResult:
             decay_t = tuple(float(v) for v in r.t[idx])
             decay_om = tuple(float(v) if math.isfinite(v) else None for v in r.omega[0, idx])
         return PointResult(point=point, status="ok", bracket=bracket, boundary=lo, unstable_at=hi,
-                           omega0_boundary=om0, evaluations=tuple(evals), decay_t=decay_t,
+                           Omega0_boundary=om0, evaluations=tuple(evals), decay_t=decay_t,
                            decay_omega=decay_om, elapsed_s=time.perf_counter() - t0, band=band,
                            cpu_s=time.process_time() - c0)
     except Exception as exc:  # a failed point is data, the sweep goes on

@@ -11,7 +11,9 @@ from ..simulate import controllers as ctl
 from ..simulate import schemes
 
 
-RESULT_VERSION = 2  # 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by its identity
+RESULT_VERSION = 3  # 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by its identity;
+                    # 3: ``omega0_boundary`` renamed ``Omega0_boundary`` (one vocabulary, docs/vocabulary.md)
+READ_VERSIONS = (2, 3)  # versions load_results reads (2 through migrate_record); 1 is recomputed
 DECAY_SAMPLES = 200
 # Bounds checked when a point is made, so that a sweep refuses a bad setting before any run
 # (and no FAILED row for it reaches the results file):
@@ -211,6 +213,7 @@ class Band:
 class PointResult:
     """Outcome of one bisection.  ``bracket``: ``bracketed`` | ``unstable_at_min`` | ``stable_at_max``.
 
+    ``Omega0_boundary``: Ω(u₀) at ``boundary``, the empirical counterpart of the theorems' Ω₀.
     ``decay_t`` / ``decay_omega``: Ω(u(t)) of the run at ``boundary`` (sampled), for the
     decay check.  ``status`` is ``ok`` or ``failed`` (then ``error`` says why).
     """
@@ -221,13 +224,21 @@ class PointResult:
     bracket: str | None = None
     boundary: float | None = None
     unstable_at: float | None = None
-    omega0_boundary: float | None = None
+    Omega0_boundary: float | None = None
     evaluations: tuple[Evaluation, ...] = ()
     decay_t: tuple[float, ...] = ()
     decay_omega: tuple[float, ...] = ()
     elapsed_s: float = 0.0
     band: Band | None = None
     cpu_s: float = 0.0
+
+    @property
+    def omega0_boundary(self) -> float | None:
+        """Deprecated alias of :attr:`Omega0_boundary` (the name before results version 3)."""
+        import warnings
+
+        warnings.warn("PointResult.omega0_boundary is deprecated: use Omega0_boundary", DeprecationWarning, stacklevel=2)
+        return self.Omega0_boundary
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -243,7 +254,7 @@ class PointResult:
         point = RoaPoint(settings=SimSettings(**s), criterion=Criterion(**p.pop("criterion")), **p)
         return PointResult(
             point=point, status=d["status"], error=d.get("error"), bracket=d.get("bracket"),
-            boundary=d.get("boundary"), unstable_at=d.get("unstable_at"), omega0_boundary=d.get("omega0_boundary"),
+            boundary=d.get("boundary"), unstable_at=d.get("unstable_at"), Omega0_boundary=d.get("Omega0_boundary"),
             evaluations=tuple(Evaluation(**e) for e in d.get("evaluations", ())),
             decay_t=tuple(d.get("decay_t", ())), decay_omega=tuple(d.get("decay_omega", ())),
             elapsed_s=float(d.get("elapsed_s", 0.0)),

@@ -8,7 +8,36 @@ import pathlib
 import sys
 
 from ..errors import InputError
-from .points import RESULT_VERSION, PointResult
+from .points import READ_VERSIONS, RESULT_VERSION, PointResult
+
+
+class RecordVersionError(InputError):
+    """A results record whose ``version`` this workbench does not read (never guessed)."""
+
+
+def migrate_record(d: dict) -> dict:
+    """A results record of any version in :data:`READ_VERSIONS` as a record of ``RESULT_VERSION``.
+
+    Keyed on the record's ``version`` field, never on which keys it happens to have:
+
+    * version 2 → 3: ``omega0_boundary`` is renamed ``Omega0_boundary`` (nothing else changed).
+
+    A record of version ``RESULT_VERSION`` is returned as it is (a copy).  Any other version
+    raises :class:`RecordVersionError`; version 1 (before the ‖u‖_L2 criterion) is not
+    migrated but recomputed by :func:`load_results`.
+    """
+    v = d.get("version")
+    if v not in READ_VERSIONS or isinstance(v, bool):
+        raise RecordVersionError(f"results record version {v!r} is not one this workbench reads "
+                                 f"(it reads {', '.join(map(str, READ_VERSIONS))}; a newer workbench may have written it)")
+    d = dict(d)
+    if v == 2:
+        if "omega0_boundary" not in d or "Omega0_boundary" in d:
+            raise InputError("a version 2 results record has omega0_boundary (and no Omega0_boundary)")
+        d["Omega0_boundary"] = d.pop("omega0_boundary")
+        d["version"] = v = 3
+    assert v == RESULT_VERSION
+    return d
 
 
 # ---------------------------------------------------------------------------
@@ -17,15 +46,17 @@ from .points import RESULT_VERSION, PointResult
 
 
 def _parse(line: str) -> tuple[str, PointResult | None]:
-    """("ok", result) | ("stale", None) for an older version | ("invalid", None) for a record
-    of this version whose point is no longer accepted; ValueError / KeyError / TypeError
-    when the line is not a results record."""
+    """("ok", result) | ("stale", None) for version 1 | ("invalid", None) for a record whose
+    point is no longer accepted; a record of version 2 is migrated (:func:`migrate_record`);
+    :class:`RecordVersionError` for a record of a version this workbench does not read;
+    ValueError / KeyError / TypeError when the line is not a results record."""
     d = json.loads(line)
-    v = d.get("version") if isinstance(d, dict) else None
-    if isinstance(v, int) and not isinstance(v, bool) and 0 < v < RESULT_VERSION:
-        return "stale", None  # an older format (other criterion): recomputed, not reused
-    if not isinstance(d, dict) or v != RESULT_VERSION or "key" not in d:
-        raise InputError("not a results record of this version")
+    if not isinstance(d, dict) or "key" not in d or "point" not in d:
+        raise InputError("not a results record")
+    v = d.get("version")
+    if v == 1 and not isinstance(v, bool):
+        return "stale", None  # the first format (other criterion): recomputed, not reused
+    d = migrate_record(d)  # RecordVersionError for a version not read here
     try:
         r = PointResult.from_json(d)
     except InputError:
@@ -93,9 +124,12 @@ def load_results(path: str | os.PathLike, quiet: bool = False) -> dict[str, Poin
     """Latest record per point key from a JSONL results file ({} if it does not exist).
 
     A truncated last line (an interrupted write) is ignored (:func:`repair_results` cuts it
-    off before a sweep appends); records of an older version (before the ‖u‖_L2 criterion and
-    bands) and records of settings no longer accepted are skipped with a note; any other
-    unreadable line is an error naming the file and the line.
+    off before a sweep appends); a record is read through its ``version`` field: version 3
+    as it is, version 2 by :func:`migrate_record`, version 1 (before the ‖u‖_L2 criterion and
+    bands) is skipped with a note (recomputed), any other version is refused
+    (:class:`RecordVersionError`, naming the file and the line); records of settings no
+    longer accepted are skipped with a note; any other unreadable line is an error naming
+    the file and the line.
     """
     path = pathlib.Path(path)
     if not path.exists():
@@ -113,6 +147,8 @@ def load_results(path: str | os.PathLike, quiet: bool = False) -> dict[str, Poin
             continue
         try:
             kind, r = _parse(line)
+        except RecordVersionError as exc:  # a whole record of another version: never guessed, never skipped
+            raise RecordVersionError(f"results file {path}, line {i}: {exc}") from None
         except (ValueError, TypeError, KeyError, AttributeError) as exc:
             if i == len(lines):
                 if not quiet:
@@ -124,7 +160,7 @@ def load_results(path: str | os.PathLike, quiet: bool = False) -> dict[str, Poin
             continue
         out[r.point.key] = r
     if skipped["stale"] and not quiet:
-        print(f"roa: {skipped['stale']} records of an older results version in {path} are not reused "
+        print(f"roa: {skipped['stale']} records of results version 1 in {path} are not reused "
               "(they are recomputed)", file=sys.stderr)
     if skipped["invalid"] and not quiet:
         print(f"roa: {skipped['invalid']} records in {path} have settings that are refused now; not reused",

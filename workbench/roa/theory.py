@@ -87,7 +87,7 @@ def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
         p = r.point
         row = {"plant": p.plant, "shape": p.shape, "controller": p.controller, "status": r.status,
                "error": r.error, "bracket": r.bracket, "boundary": r.boundary, "unstable_at": r.unstable_at,
-               "Omega0_boundary": r.omega0_boundary, "evaluations": len(r.evaluations),
+               "Omega0_boundary": r.Omega0_boundary, "evaluations": len(r.evaluations),
                "horizon": p.criterion.horizon, "fraction": p.criterion.fraction, "scheme": p.settings.scheme,
                "n": p.settings.n, "dt": p.settings.dt, "rtol": p.rtol, "blowup_l2": p.criterion.blowup_l2,
                "amp_min": p.amp_min, "amp_max": p.amp_max}
@@ -103,12 +103,12 @@ def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
             row[f"c_{approach}"] = best["c"] if best else None
             row[f"B_nu_{approach}"] = best["B_nu"] if best else None
             ratio = None
-            if best and r.omega0_boundary and r.omega0_boundary > 0:
-                ratio = math.log10(r.omega0_boundary) - best["log10_Omega0"]
+            if best and r.Omega0_boundary and r.Omega0_boundary > 0:
+                ratio = math.log10(r.Omega0_boundary) - best["log10_Omega0"]
             row[f"log10_ratio_{approach}"] = ratio
             M = None
-            if best and r.decay_t and r.omega0_boundary:
-                M = decay_constant(r.decay_t, r.decay_omega, r.omega0_boundary, best["c"])
+            if best and r.decay_t and r.Omega0_boundary:
+                M = decay_constant(r.decay_t, r.decay_omega, r.Omega0_boundary, best["c"])
             row[f"M_{approach}"] = M
         rows.append(row)
     return rows

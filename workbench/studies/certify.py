@@ -140,7 +140,7 @@ def loop_check(model_path: str, plant, cert: dict, approach: str, quick: bool) -
         if not quick:
             pr = find_boundary(RoaPoint(plant=plants.to_spec(plant), shape=shape, controller="gs-operator",
                                         settings=SimSettings("accurate", n, model=model_path), rtol=2e-2))
-            bnd, bom = pr.boundary, pr.omega0_boundary
+            bnd, bom = pr.boundary, pr.Omega0_boundary
         out.append(LoopCheck(shape, c, Omega0, M, converged, ratio <= 1.0, ratio, bnd, bom, A))
     return out
 
