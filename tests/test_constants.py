@@ -256,8 +256,8 @@ def test_optimal_c_is_not_beaten_by_a_fine_grid():
         lo = 0.01 if approach == "full-kernel" else 1.0
         grid = np.linspace(lo, 12.0, 2001)
         best = max(log_sweep(approach, grid, B, 0.1, "corrected")["Omega0"]) / math.log(10)
-        assert o.log10_Omega0 >= best - 1e-9
-        assert o.constants.Omega0.log10 == pytest.approx(o.log10_Omega0)
+        assert o.Omega0.log10 >= best - 1e-9
+        assert o.constants.Omega0.log10 == pytest.approx(o.Omega0.log10)
 
 
 def test_optimal_c_with_accuracy_constraint():
@@ -266,15 +266,32 @@ def test_optimal_c_with_accuracy_constraint():
     grid = np.geomspace(0.01, 40.0, 4001)
     sw = log_sweep("full-kernel", grid, B, 0.1, "printed")
     top = max(sw["eps_star"]) / math.log(10)
-    assert free.log10_eps_star < top - 0.05  # ε* is not monotone in c: the free optimum is not the ε*-best c
+    assert free.eps_star.log10 < top - 0.05  # ε* is not monotone in c: the free optimum is not the ε*-best c
     log_eps = top - 0.03
     o = optimal_c("full-kernel", B, 0.1, "printed", epsilon=10**log_eps)
-    assert o.log10_eps_star >= log_eps - 1e-9
-    assert o.log10_Omega0 <= free.log10_Omega0
+    assert o.eps_star.log10 >= log_eps - 1e-9
+    assert o.Omega0.log10 <= free.Omega0.log10
     feasible = sw["eps_star"] / math.log(10) > log_eps
-    assert o.log10_Omega0 >= max(sw["Omega0"][feasible]) / math.log(10) - 1e-9
+    assert o.Omega0.log10 >= max(sw["Omega0"][feasible]) / math.log(10) - 1e-9
     infeasible = optimal_c("full-kernel", B, 0.1, "printed", epsilon=10 ** (top + 0.1))
     assert math.isnan(infeasible.c) and "infeasible" in infeasible.solver_status
+    assert infeasible.Omega0.log10 == -math.inf and infeasible.to_json()["Omega0"] is None
+
+
+def test_optimal_c_names_its_quantities_as_json_does():
+    """``OptimalC.Omega0`` is ``{"value", "log10"}`` in Python and JSON; the old names still work, with a warning."""
+    o = optimal_c("full-kernel", [float(b) for b in PAPER], 0.1, "printed")
+    assert o.Omega0.value == o.constants.Omega0.value and o.Omega0.log10 == o.constants.Omega0.log10
+    j = o.to_json()
+    assert j["Omega0"] == {"value": o.Omega0.value, "log10": o.Omega0.log10}
+    assert j["eps_star"] == {"value": o.eps_star.value, "log10": o.eps_star.log10}
+    assert j["grid_check"]["Omega0"]["log10"] == pytest.approx(o.grid_Omega0.log10)
+    assert float(j["grid_check"]["Omega0"]["value"]) == pytest.approx(10 ** o.grid_Omega0.log10, rel=1e-10)
+    assert not any(k.startswith("log10") for k in j) and "log10_Omega0" not in j["grid_check"]
+    for old, new in (("log10_Omega0", o.Omega0.log10), ("log10_eps_star", o.eps_star.log10),
+                     ("grid_log10_Omega0", o.grid_Omega0.log10)):
+        with pytest.warns(DeprecationWarning, match=old):
+            assert getattr(o, old) == new
 
 
 def test_printed_gain_only_constants_violate_the_restored_bracket():

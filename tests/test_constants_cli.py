@@ -64,7 +64,9 @@ def test_optimize_json(capsys):
     assert rc == 0
     d = json.loads(out)
     assert 0.4 < d["optimum"]["c"] < 0.6
-    assert d["constants_at_optimum"]["Omega0"]["log10"] == pytest.approx(d["optimum"]["log10_Omega0"])
+    assert d["constants_at_optimum"]["Omega0"]["log10"] == pytest.approx(d["optimum"]["Omega0"]["log10"])
+    assert d["optimum"]["Omega0"]["value"] == d["constants_at_optimum"]["Omega0"]["value"]
+    assert d["optimum"]["eps_star"]["value"] == d["constants_at_optimum"]["eps_star"]["value"]
 
 
 def test_elasticities_flag_and_table(capsys):
@@ -218,7 +220,7 @@ def test_optimize_full_kernel_is_c_one_half_analytically(capsys):
     assert d["optimum"]["c"] == pytest.approx(0.5, abs=1e-6)
     assert d["optimum"]["at_edge"] is None and d["optimum"]["feasible"] is True
     want = ref["Omega0"] * mpmath.mpf("0.5") * mpmath.e
-    assert d["optimum"]["log10_Omega0"] == pytest.approx(float(mpmath.log10(want)), abs=1e-9)
+    assert d["optimum"]["Omega0"]["log10"] == pytest.approx(float(mpmath.log10(want)), abs=1e-9)
 
 
 def test_optimize_uses_c_as_search_range_and_warns_at_its_edge(capsys):

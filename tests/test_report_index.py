@@ -36,3 +36,19 @@ def test_clip_cuts_at_a_word_boundary():
     assert _clip(s, 200) == s
     cut = _clip(s, 40)
     assert cut.endswith(" …") and len(cut) <= 41 and s.startswith(cut[:-2]) and not cut[:-2].endswith("consta")
+
+
+def test_a_constants_summary_is_read_through_its_version_never_guessed(tmp_path):
+    from workbench.report.constants import SUMMARY_VERSION
+    from workbench.report.findings import paragraphs
+
+    d = json.loads((REPORTS / "constants_summary.json").read_text())
+    assert d["version"] == SUMMARY_VERSION == 2
+    (tmp_path / "constants_summary.json").write_text(json.dumps(d))
+    assert any("ε* = 10^-2.45" in p for p in paragraphs(tmp_path))
+    old = dict(d)
+    old.pop("version")  # version 1 had no version field (and bare log10 floats under "log10")
+    (tmp_path / "constants_summary.json").write_text(json.dumps(old))
+    assert not any("ε*" in p for p in paragraphs(tmp_path))
+    text = write_index(tmp_path).read_text()
+    assert "(unreadable summary)" in text and "version None, not 2" in text

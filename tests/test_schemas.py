@@ -116,7 +116,9 @@ def test_the_constants_schema_refuses_corrupted_copies(capsys):
         _refused(bad, "constants")
     opt = _cli_json(capsys, ["constants", "--json", "--optimize", "--c", "0.2:5:20"])
     for corrupt in (lambda d: d["optimum"].update(at_edge="middle"), lambda d: d["optimum"].pop("feasible"),
-                    lambda d: d.update(log10_Omega0=-71.2)):
+                    lambda d: d.update(log10_Omega0=-71.2), lambda d: d["optimum"].update(log10_Omega0=-71.2),
+                    lambda d: d["optimum"]["Omega0"].pop("value"), lambda d: d["optimum"].update(Omega0=-71.2),
+                    lambda d: d["optimum"]["grid_check"].update(log10_Omega0=-71.2)):
         bad = copy.deepcopy(opt)
         corrupt(bad)
         _refused(bad, "constants")

@@ -43,7 +43,7 @@ def run(quick: bool) -> str:
     for ap in ("full-kernel", "gain-only"):
         t0 = time.perf_counter()
         o = optimal_c(ap, [float(b) for b in PAPER], 0.1, "printed")
-        rows.append((f"optimal c, {ap} printed (c* = {o.c:.4g}, log10 Ω₀ = {o.log10_Omega0:.4f}, {o.solver_status})",
+        rows.append((f"optimal c, {ap} printed (c* = {o.c:.4g}, log10 Ω₀ = {o.Omega0.log10:.4f}, {o.solver_status})",
                      time.perf_counter() - t0, 2.0))
     t0 = time.perf_counter()
     o = optimal_c("full-kernel", [float(b) for b in PAPER], 0.1, "printed", epsilon=10**-2.45)

@@ -256,6 +256,10 @@ def _print_summary(results, plant) -> None:
         print(f"{r.c:>10.5g} {cells}  {status}", file=out)
 
 
+def _quantity_text(q: dict | None) -> str:
+    return "—" if q is None else f"{q['value']} (log10 {q['log10']})"
+
+
 def _optimize(args, bounds, sups, plant) -> int:
     c_range, n_grid = _search_range(args)
     eps = args.epsilon
@@ -273,7 +277,7 @@ def _optimize(args, bounds, sups, plant) -> int:
                   n_grid=n_grid)
     feasible = o.constants is not None and math.isfinite(o.c)
     optimum = {k: _finite_or_none(v) for k, v in o.to_json().items()}
-    optimum["grid_check"] = {k: _finite_or_none(v) for k, v in o.to_json()["grid_check"].items()}
+    optimum["grid_check"] = {k: _finite_or_none(v) for k, v in optimum["grid_check"].items()}
     optimum["feasible"] = feasible
     optimum["search_range"] = [c_lo, c_hi]
     optimum["grid_points"] = n_grid
@@ -281,9 +285,10 @@ def _optimize(args, bounds, sups, plant) -> int:
     if feasible:
         tol = 1e-6 * (c_hi - c_lo)
         edge = "lower" if o.c - c_lo <= tol else ("upper" if c_hi - o.c <= tol else None)
-        if o.constants.ok:
-            optimum["log10_Omega0"] = _constants_json(o.constants)["Omega0"]["log10"]
-            optimum["log10_eps_star"] = _constants_json(o.constants)["eps_star"]["log10"]
+        if o.constants.ok:  # the exact values, log10 a decimal string where it leaves double range
+            exact = _constants_json(o.constants)
+            for name in ("Omega0", "eps_star"):
+                optimum[name] = {"value": exact[name]["value"], "log10": exact[name]["log10"]}
     optimum["at_edge"] = edge
     if edge == "lower" and args.approach == "gain-only" and c_lo == 1.0:
         warnings.warn("the optimum sits at c = 1, the smallest c the gain-only approach allows (Lemma 8 `lemma:lyap_loc_estimate_pbc`)", stacklevel=1)
@@ -301,7 +306,7 @@ def _optimize(args, bounds, sups, plant) -> int:
     if args.json:
         print_json(_json_safe(obj))
     elif feasible:
-        print(f"best c = {o.c:.6g}: log10 Ω₀ = {optimum['log10_Omega0']}, log10 ε* = {optimum['log10_eps_star']} "
+        print(f"best c = {o.c:.6g}: Ω₀ = {_quantity_text(optimum['Omega0'])}, ε* = {_quantity_text(optimum['eps_star'])} "
               f"[{o.solver_status}; grid best c = {o.grid_c:.4g}]", file=sys.stderr)
     else:
         print(f"no optimum: {o.solver_status} (search range [{c_lo:g}, {c_hi:g}])", file=sys.stderr)

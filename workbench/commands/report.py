@@ -111,14 +111,20 @@ def _read(out: pathlib.Path, name: str) -> dict | None:
         return None
 
 
-def _dec(x) -> str:
-    return "—" if x is None else f"10^{x:.2f}"
+def _dec(q) -> str:
+    """A quantity ``{"value", "log10"}`` (or null) as 10^x."""
+    return "—" if q is None else f"10^{float(q['log10']):.2f}"
 
 
 def _constants_rows(d: dict) -> list[tuple[str, str, str]]:
+    from ..report.constants import SUMMARY_VERSION
+
+    if d.get("version") != SUMMARY_VERSION:  # read through the version field, never guessed
+        raise ValueError(f"constants_summary.json version {d.get('version')!r}, not {SUMMARY_VERSION} "
+                         "(rerun `workbench report constants`)")
     rows = []
     for ap in ("full-kernel", "gain-only"):
-        pr, ti = d["log10"].get(f"{ap}/printed"), d["log10"].get(f"{ap}/tightened")
+        pr, ti = d["constants"].get(f"{ap}/printed"), d["constants"].get(f"{ap}/tightened")
         if not pr or not ti:
             continue
         rows.append((f"ε* at c = 1, {ap} (printed → tightened)",
@@ -129,7 +135,7 @@ def _constants_rows(d: dict) -> list[tuple[str, str, str]]:
                      "issue bounds, B_ν = 0.1"))
         po, to = pr["optimal_c_measured_bounds"], ti["optimal_c_measured_bounds"]
         rows.append((f"Ω₀ at the optimal c, {ap} (printed → tightened)",
-                     f"{_dec(po['log10_Omega0'])} (c = {po['c']:.3g}) → {_dec(to['log10_Omega0'])} (c = {to['c']:.3g})",
+                     f"{_dec(po['Omega0'])} (c = {po['c']:.3g}) → {_dec(to['Omega0'])} (c = {to['c']:.3g})",
                      f"{d.get('plant', '')}, measured bounds"))
     return rows
 

@@ -23,6 +23,7 @@ from .errata import ERRATA as ERRATA
 from .result import ConstantValue as ConstantValue
 from .result import Constants as Constants
 from .result import OptimalC as OptimalC
+from .result import Quantity as Quantity
 
 
 def optimal_c(approach, bounds, B_nu, variant="printed", sups=None, epsilon=None, **kw):

@@ -35,7 +35,7 @@ import sympy as sp
 from ..errors import InputError
 from .api import chain_for, check_inputs, constants
 from .chain import BOUND_NAMES, SUP_NAMES, Chain, c as C_SYM, B_nu as BNU_SYM
-from .result import OptimalC
+from .result import OptimalC, Quantity
 
 FIXED_POINT_ITERATIONS = 40
 
@@ -253,9 +253,9 @@ def optimal_c(approach, bounds, B_nu, variant="printed", sups=None, epsilon=None
     if epsilon is not None:
         feasible &= sweep["eps_star"] > log_eps
     if not feasible.any():
-        return OptimalC(approach, variant, float("nan"), float("-inf"), float("-inf"), epsilon,
+        return OptimalC(approach, variant, float("nan"), Quantity.none(), Quantity.none(), epsilon,
                         "infeasible on the grid: no c with ε < ε*(c)" if epsilon is not None else "no finite Ω₀ on the grid",
-                        float("nan"), float("-inf"))
+                        float("nan"), Quantity.none())
     j = int(np.argmax(np.where(feasible, obj, -np.inf)))
     grid_c, grid_obj = float(grid[j]), float(obj[j])
 
@@ -279,7 +279,8 @@ def optimal_c(approach, bounds, B_nu, variant="printed", sups=None, epsilon=None
         c_opt = grid_c
     exact = constants(approach, c_opt, bounds, B_nu, variant, sups)
     if exact.failure is not None:
-        return OptimalC(approach, variant, c_opt, float("-inf"), float("-inf"), epsilon,
-                        status + f"; exact evaluation failed: {exact.failure.message()}", grid_c, grid_obj / math.log(10), exact)
-    return OptimalC(approach, variant, c_opt, exact.Omega0.log10, exact.eps_star.log10, epsilon, status,
-                    grid_c, grid_obj / math.log(10), exact)
+        return OptimalC(approach, variant, c_opt, Quantity.none(), Quantity.none(), epsilon,
+                        status + f"; exact evaluation failed: {exact.failure.message()}", grid_c,
+                        Quantity.from_log10(grid_obj / math.log(10)), exact)
+    return OptimalC(approach, variant, c_opt, Quantity.of(exact.Omega0), Quantity.of(exact.eps_star), epsilon, status,
+                    grid_c, Quantity.from_log10(grid_obj / math.log(10)), exact)

@@ -92,25 +92,91 @@ class Constants:
 
 
 @dataclass(frozen=True)
+class Quantity:
+    """A positive quantity that may leave double range, as JSON writes it: ``value`` a decimal
+    string, ``log10`` a float (``{"value": ..., "log10": ...}``, docs/vocabulary.md).  "None
+    found" is ``Quantity("0", -inf)``, written as JSON ``null``."""
+
+    value: str
+    log10: float
+
+    @classmethod
+    def of(cls, v: ConstantValue) -> "Quantity":
+        return cls(v.value, v.log10)
+
+    @classmethod
+    def from_log10(cls, log10: float, digits: int = 12) -> "Quantity":
+        """From a float log10 alone (a CasADi value): ``digits`` significant digits, since the
+        float's rounding, times |log10|, is the value's relative error."""
+        import math
+
+        if not math.isfinite(log10):
+            return cls.none()
+        import flint
+
+        from ..balls import decimal_string
+
+        return cls(decimal_string(flint.arb(10) ** flint.arb(log10), digits), float(log10))
+
+    @classmethod
+    def none(cls) -> "Quantity":
+        return cls("0", float("-inf"))
+
+    def to_json(self) -> dict | None:
+        import math
+
+        return {"value": self.value, "log10": self.log10} if math.isfinite(self.log10) else None
+
+
+@dataclass(frozen=True)
 class OptimalC:
     """The c maximising Ω₀ (optionally subject to ε < ε*(c)), found by IPOPT on the
-    CasADi log-domain functions and re-evaluated exactly (``constants``)."""
+    CasADi log-domain functions and re-evaluated exactly (``constants``).
+
+    ``Omega0`` and ``eps_star`` are the exact values at ``c`` (:class:`Quantity`;
+    ``Quantity.none()`` when there is no feasible c or the exact chain fails);
+    ``grid_c`` and ``grid_Omega0`` the best point of the grid that started IPOPT.  JSON:
+    ``{"c", "Omega0": {"value", "log10"}, "eps_star": {...}, "grid_check": {"c", "Omega0"}, ...}``.
+    """
 
     approach: str
     variant: str
     c: float
-    log10_Omega0: float
-    log10_eps_star: float
+    Omega0: Quantity
+    eps_star: Quantity
     epsilon: float | str | None
     solver_status: str
     grid_c: float
-    grid_log10_Omega0: float
+    grid_Omega0: Quantity
     constants: Constants | None = field(default=None, repr=False)
+
+    def _deprecated(self, old: str, new: str):
+        import warnings
+
+        warnings.warn(f"OptimalC.{old} is deprecated: use OptimalC.{new}", DeprecationWarning, stacklevel=3)
+
+    @property
+    def log10_Omega0(self) -> float:
+        """Deprecated alias of ``Omega0.log10`` (the name before the one vocabulary, issue 23)."""
+        self._deprecated("log10_Omega0", "Omega0.log10")
+        return self.Omega0.log10
+
+    @property
+    def log10_eps_star(self) -> float:
+        """Deprecated alias of ``eps_star.log10``."""
+        self._deprecated("log10_eps_star", "eps_star.log10")
+        return self.eps_star.log10
+
+    @property
+    def grid_log10_Omega0(self) -> float:
+        """Deprecated alias of ``grid_Omega0.log10``."""
+        self._deprecated("grid_log10_Omega0", "grid_Omega0.log10")
+        return self.grid_Omega0.log10
 
     def to_json(self) -> dict:
         return {
             "approach": self.approach, "variant": self.variant, "c": self.c,
-            "log10_Omega0": self.log10_Omega0, "log10_eps_star": self.log10_eps_star,
+            "Omega0": self.Omega0.to_json(), "eps_star": self.eps_star.to_json(),
             "epsilon": self.epsilon, "solver_status": self.solver_status,
-            "grid_check": {"c": self.grid_c, "log10_Omega0": self.grid_log10_Omega0},
+            "grid_check": {"c": self.grid_c, "Omega0": self.grid_Omega0.to_json()},
         }

@@ -33,10 +33,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..constants import ERRATA, chain_for  # noqa: E402
+from ..constants import ERRATA, Quantity, chain_for  # noqa: E402
 from ..constants.chain import BOUND_NAMES  # noqa: E402
 from ..studies.constants import KEY  # noqa: E402
 from ..studies.constants_report import APPROACHES, ISSUE_BOUNDS, VARIANTS, ConstantsReport, compute  # noqa: E402
+# constants_summary.json: 2 = quantities as {"value", "log10"} under "constants" (1: bare log10 floats under "log10")
+SUMMARY_VERSION = 2
 LABEL = {"eps_star": "ε*", "R0": "R₀", "Omega0": "Ω₀", "M": "M", "Psi0": "Ψ₀"}
 
 def _fmt(x: float, nd: int = 3) -> str:
@@ -131,18 +133,14 @@ def _write_summary(R: ConstantsReport, out_dir: pathlib.Path) -> pathlib.Path:
             r = R.headline[(ap, v)]
             o = R.optimal[(3.0, 0.1, ap, v)]
             rows[f"{ap}/{v}"] = {
-                "c1_issue_bounds": {n: (r.values[n].log10 if n in r.values else None) for n in ("eps_star", "Omega0")},
-                "optimal_c_measured_bounds": {"c": float(o.c), "log10_Omega0": _finite(o.log10_Omega0),
-                                              "log10_eps_star": _finite(o.log10_eps_star)},
+                "c1_issue_bounds": {n: (Quantity.of(r.values[n]).to_json() if n in r.values else None)
+                                    for n in ("eps_star", "Omega0")},
+                "optimal_c_measured_bounds": {"c": float(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()},
             }
-    summary = {"plant": "chebyshev gamma=3, B_nu=0.1", "quick": R.quick, "log10": rows}
+    summary = {"version": SUMMARY_VERSION, "plant": "chebyshev gamma=3, B_nu=0.1", "quick": R.quick, "constants": rows}
     path = out_dir / "constants_summary.json"
     path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     return path
-
-
-def _finite(x):
-    return float(x) if x is not None and np.isfinite(x) else None
 
 
 def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
@@ -276,14 +274,14 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
         for ap in APPROACHES:
             for v in VARIANTS:
                 o = opt[(gamma, B_nu, ap, v)]
-                md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {v} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | "
-                          f"{_fmt(o.log10_eps_star)} | {o.solver_status} | {o.grid_c:.4g} |")
+                md.append(f"| γ={gamma:g} | {B_nu:g} | {ap} | {v} | {o.c:.4g} | {_fmt(o.Omega0.log10)} | "
+                          f"{_fmt(o.eps_star.log10)} | {o.solver_status} | {o.grid_c:.4g} |")
     md.append("")
     # constrained example
     md += ["Given a network accuracy ε, the best c subject to ε < ε*(c) (γ = 3, B_ν = 0.1, tightened with measured sups):", "",
            "| approach | ε | c* | log₁₀ Ω₀ | log₁₀ ε*(c*) | status |", "|---|---|---|---|---|---|"]
     for ap, eps, o in R.constrained:
-        md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.log10_Omega0)} | {_fmt(o.log10_eps_star)} | {o.solver_status} |")
+        md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.Omega0.log10)} | {_fmt(o.eps_star.log10)} | {o.solver_status} |")
     md.append("")
 
     # ------------------------------------------------------------- elasticities
@@ -379,10 +377,10 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     bnus = R.b_nus
     for (ap, v), o in R.b_nu_opt.items():
         for (bnu, cst, lo, le, _st) in o.rows:
-            md.append(f"| {ap} | {v} | {bnu:.4g} | {cst:.4g} | {_fmt(lo)} | {_fmt(le)} |")
+            md.append(f"| {ap} | {v} | {bnu:.4g} | {cst:.4g} | {_fmt(lo.log10)} | {_fmt(le.log10)} |")
         if ap == "full-kernel" and v == "printed":
             findings.append(f"For the γ = 3 plant the best B_ν on [{bnus[0]:g}, {bnus[-1]:g}] is the smallest one "
-                            f"({o.best_B_nu:g}, Ω₀ = 10^{o.best_log10_Omega0:.2f} at c = {o.best_c:.3g}): the guaranteed "
+                            f"({o.best_B_nu:g}, Ω₀ = 10^{o.best_Omega0.log10:.2f} at c = {o.best_c:.3g}): the guaranteed "
                             f"region shrinks as the scheduling range grows, while Ω₀ ≪ B_ν² throughout.")
     md.append("")
 

@@ -18,14 +18,20 @@ def _read(out: pathlib.Path, name: str):
 
 
 def _constants(d: dict) -> str:
-    L = d["log10"]
-    fp, gp, gt = L["full-kernel/printed"], L["gain-only/printed"], L["gain-only/tightened"]
+    if d.get("version") != 2:  # constants_summary.json version 2: {"value", "log10"} under "constants"
+        raise ValueError("constants_summary.json of another version")
+    C = d["constants"]
+    fp, gp, gt = C["full-kernel/printed"], C["gain-only/printed"], C["gain-only/tightened"]
+
+    def L(q):  # a quantity's log10 (a float, or a decimal string beyond double range)
+        return float(q["log10"])
+
     return (f"**The theorems' guarantees are astronomically small.** For the paper's plant ({d.get('plant', 'γ = 3')}), "
-            f"the printed constants at c = 1 give a tolerated network error ε* = 10^{fp['c1_issue_bounds']['eps_star']:.2f} "
-            f"and a region of attraction Ω₀ = 10^{fp['c1_issue_bounds']['Omega0']:.1f} (full kernel, Theorem 3), and "
-            f"ε* = 10^{gp['c1_issue_bounds']['eps_star']:.1f}, Ω₀ = 10^{gp['c1_issue_bounds']['Omega0']:.0f} (gain only, "
+            f"the printed constants at c = 1 give a tolerated network error ε* = 10^{L(fp['c1_issue_bounds']['eps_star']):.2f} "
+            f"and a region of attraction Ω₀ = 10^{L(fp['c1_issue_bounds']['Omega0']):.1f} (full kernel, Theorem 3), and "
+            f"ε* = 10^{L(gp['c1_issue_bounds']['eps_star']):.1f}, Ω₀ = 10^{L(gp['c1_issue_bounds']['Omega0']):.0f} (gain only, "
             f"Theorem 5). With the kernel's measured sups in place of the worst-case ones (\"tightened\"), the gain-only "
-            f"ε* rises to 10^{gt['c1_issue_bounds']['eps_star']:.2f}, Ω₀ to 10^{gt['c1_issue_bounds']['Omega0']:.1f} at c = 1.")
+            f"ε* rises to 10^{L(gt['c1_issue_bounds']['eps_star']):.2f}, Ω₀ to 10^{L(gt['c1_issue_bounds']['Omega0']):.1f} at c = 1.")
 
 
 def _roa(d: dict) -> str:

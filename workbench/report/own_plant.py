@@ -89,7 +89,7 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
           "## Optimal c (IPOPT over c)", "",
           "| approach | variant | c* | log₁₀ Ω₀(c*) | log₁₀ ε*(c*) | status |", "|---|---|---|---|---|---|"]
     for (ap, v), o in opt.items():
-        md.append(f"| {ap} | {v} | {_f(o.c, '.4g')} | {_f(o.log10_Omega0)} | {_f(o.log10_eps_star)} | {o.solver_status} |")
+        md.append(f"| {ap} | {v} | {_f(o.c, '.4g')} | {_f(o.Omega0.log10)} | {_f(o.eps_star.log10)} | {o.solver_status} |")
     md += ["", "## The constants at a few c", "",
            "Numbers where they are doubles, `10^x` where they leave double range.", "",
            "| approach | variant | c | " + " | ".join(LABELS[n] for n in MAIN) + " | status |",
@@ -110,8 +110,8 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
     page = out_dir / f"constants_plant_{name}.md"
     page.write_text("\n".join(md), encoding="utf-8")
     summary = {"plant": spec, "B_nu": B_nu, "quick": bool(quick), "bounds": list(bounds),
-               "optimal": {f"{ap}/{v}": {"c": _num(o.c), "log10_Omega0": _num(o.log10_Omega0),
-                                         "log10_eps_star": _num(o.log10_eps_star)} for (ap, v), o in opt.items()}}
+               "optimal": {f"{ap}/{v}": {"c": _num(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()}
+                           for (ap, v), o in opt.items()}}
     js = out_dir / f"constants_plant_{name}.json"
     js.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     return [page, fig, js]

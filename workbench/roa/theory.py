@@ -37,8 +37,8 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
             except (ValueError, RuntimeError) as exc:  # recorded, the other B_ν values still count
                 out["errors"].append(f"{approach}, B_nu={B}: {type(exc).__name__}: {exc}")
                 continue
-            if math.isfinite(o.log10_Omega0) and (best is None or o.log10_Omega0 > best["log10_Omega0"]):
-                best = {"log10_Omega0": float(o.log10_Omega0), "c": float(o.c), "B_nu": float(B),
+            if math.isfinite(o.Omega0.log10) and (best is None or o.Omega0.log10 > best["log10_Omega0"]):
+                best = {"log10_Omega0": float(o.Omega0.log10), "c": float(o.c), "B_nu": float(B),
                         "solver_status": o.solver_status}
         out[approach] = best
     return out

@@ -212,10 +212,10 @@ class BnuOptimum:
 
     approach: str
     variant: str
-    rows: tuple  # (B_nu, c*, log10 Ω₀, log10 ε*, status)
+    rows: tuple  # (B_nu, c*, Ω₀, ε*, status), Ω₀ and ε* as Quantity (value, log10)
     best_B_nu: float
     best_c: float
-    best_log10_Omega0: float
+    best_Omega0: object  # workbench.constants.Quantity
 
 
 def optimal_c_and_B_nu(approach, plant, B_nus, variant="printed") -> BnuOptimum:
@@ -234,8 +234,8 @@ def optimal_c_and_B_nu(approach, plant, B_nus, variant="printed") -> BnuOptimum:
         bounds = b.upper
         sups = measured_sups(plant, float(B_nu), n=64, m=21) if variant == "tightened" else None
         o = optimal_c(approach, bounds, float(B_nu), variant, sups)
-        rows.append((float(B_nu), o.c, o.log10_Omega0, o.log10_eps_star, o.solver_status))
-    best = max(rows, key=lambda r: r[2])
+        rows.append((float(B_nu), o.c, o.Omega0, o.eps_star, o.solver_status))
+    best = max(rows, key=lambda r: r[2].log10)
     return BnuOptimum(approach, variant, tuple(rows), best[0], best[1], best[2])
 
 
