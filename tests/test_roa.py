@@ -140,8 +140,10 @@ def test_theory_omega0_is_tiny_and_decreases_with_gamma():
     if th3["status"] != "ok":
         pytest.skip(f"constants engine unavailable: {th3['error']}")
     for approach in ("full-kernel", "gain-only"):
-        assert th3[approach]["log10_Omega0"] < math.log10(0.1**2)  # Ω₀ ≤ B_ν²
-        assert th5[approach]["log10_Omega0"] < th3[approach]["log10_Omega0"]
+        om3, om5 = th3[approach]["Omega0"], th5[approach]["Omega0"]  # {"value", "log10"}
+        assert om3["log10"] < math.log10(0.1**2)  # Ω₀ ≤ B_ν²
+        assert om5["log10"] < om3["log10"]
+        assert float(om3["value"]) == pytest.approx(10 ** om3["log10"], rel=1e-12)
 
 
 def test_bad_input():

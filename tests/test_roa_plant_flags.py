@@ -78,8 +78,10 @@ def test_roa_beta_sweeps_the_given_plant(tmp_path, capsys):
     for ap in ("full-kernel", "gain-only"):
         col = out["omega0_columns"][spec][ap]
         assert col is not None and col["B_nu"] in (0.05, 0.1)
-        assert all(r[f"c_{ap}"] == col["c"] and r[f"B_nu_{ap}"] == col["B_nu"]
-                   and r[f"log10_Omega0_{ap}"] == col["log10_Omega0"] for r in rows.values())
+        assert all(r["theory"][ap]["c"] == col["c"] and r["theory"][ap]["B_nu"] == col["B_nu"]
+                   and r["theory"][ap]["Omega0"] == col["Omega0"] for r in rows.values())
+        assert set(col["Omega0"]) == {"value", "log10"}
+        assert not any("-" in k or k.startswith("log10") for r in rows.values() for k in r)  # per approach: nested
         th = out["theory"][spec][ap]
         assert (th["c"], th["B_nu"]) == (col["c"], col["B_nu"])
     line = next(ln for ln in err.splitlines() if ln.startswith(f"Ω₀ columns for {spec}"))
@@ -96,7 +98,7 @@ def test_roa_beta_sweeps_the_given_plant(tmp_path, capsys):
     ref_open = next(s for s in ref_stored if s["point"]["controller"] == "open")["evaluations"][0]
     assert ref_open["amplitude"] == evals["open"][0][0] and ref_open["omega_final"] != evals["open"][0][2]
     for ap in ("full-kernel", "gain-only"):
-        assert out["omega0_columns"][spec][ap]["log10_Omega0"] != ref["omega0_columns"][cheb][ap]["log10_Omega0"]
+        assert out["omega0_columns"][spec][ap]["Omega0"] != ref["omega0_columns"][cheb][ap]["Omega0"]
 
 
 @pytest.mark.parametrize("flags, spec", [

@@ -34,6 +34,7 @@ import numpy as np  # noqa: E402
 from .. import plants  # noqa: E402
 from ..studies import roa as roa_studies  # noqa: E402
 from ..studies.roa import compute  # noqa: E402
+from ..roa.theory import theory_log10  # noqa: E402
 from ..simulate.plot import plot_omega, save  # noqa: E402
 
 
@@ -161,7 +162,7 @@ def _tightened_table(d) -> list[str]:
 
         def lg(th, ap):
             v = (th or {}).get(ap)
-            return None if not v else v["log10_Omega0"]
+            return None if not v else float(v["Omega0"]["log10"])
 
         emp = None if best is None else math.log10(best["Omega0_boundary"])
         gaps = [None if emp is None or lg(tight, ap) is None else emp - lg(tight, ap)
@@ -194,8 +195,8 @@ def _fig_theory(d, path):
                 if best is None or not emp:
                     continue
                 gs.append(g)
-                lo.append(min(emp) - best["log10_Omega0"])
-                hi.append(max(emp) - best["log10_Omega0"])
+                lo.append(min(emp) - float(best["Omega0"]["log10"]))
+                hi.append(max(emp) - float(best["Omega0"]["log10"]))
             if gs:
                 off = (j - 0.5) * 0.25
                 x = np.array(gs) + off
@@ -447,10 +448,10 @@ def _findings(d) -> list[str]:
         out.append(f"- the open loop itself is locally stable for {r['plant']} (shape {r['shape']}: "
                    f"A* = {_fmt(r['boundary'], '.4g')}), so the sweep over γ ∈ [3, 8] mixes plants that need "
                    "no feedback near 0 with plants that do.")
-    ok = [r for r in d["rows"] if r["status"] == "ok" and r["log10_ratio_full-kernel"] is not None]
+    ok = [r for r in d["rows"] if r["status"] == "ok" and theory_log10(r, "full-kernel", "ratio") is not None]
     if ok:
-        fk = [r["log10_ratio_full-kernel"] for r in ok]
-        go = [r["log10_ratio_gain-only"] for r in ok if r["log10_ratio_gain-only"] is not None]
+        fk = [theory_log10(r, "full-kernel", "ratio") for r in ok]
+        go = [g for g in (theory_log10(r, "gain-only", "ratio") for r in ok) if g is not None]
         out.append(f"- conservatism: Ω(u₀) at the empirical boundary exceeds the theorems' Ω₀ by 10^{min(fk):.0f} "
                    f"to 10^{max(fk):.0f} (full-kernel, Theorem 3)"
                    + (f" and 10^{min(go):.0f} to 10^{max(go):.0f} (gain-only, Theorem 5)" if go else "") + ".")
@@ -558,14 +559,13 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         if r["status"] != "ok":
             md.append(f"| {r['plant']} | {r['shape']} | {r['controller']} | FAILED: {r['error']} |||||||||")
             continue
-        fk = (f"{_fmt(r['log10_Omega0_full-kernel'], '.2f')} ({_fmt(r['c_full-kernel'], '.3g')}, "
-              f"{_fmt(r['B_nu_full-kernel'], 'g')})")
-        go = (f"{_fmt(r['log10_Omega0_gain-only'], '.2f')} ({_fmt(r['c_gain-only'], '.3g')}, "
-              f"{_fmt(r['B_nu_gain-only'], 'g')})")
+        th = {ap: r["theory"][ap] or {} for ap in ("full-kernel", "gain-only")}
+        fk, go = (f"{_fmt(theory_log10(r, ap, 'Omega0'), '.2f')} ({_fmt(th[ap].get('c'), '.3g')}, "
+                  f"{_fmt(th[ap].get('B_nu'), 'g')})" for ap in ("full-kernel", "gain-only"))
         md.append(f"| {r['plant']} | {r['shape']} | {r['controller']} | {r['bracket']} | {_fmt(r['boundary'])} | "
-                  f"{_fmt(r['Omega0_boundary'])} | {fk} | {go} | {_fmt(r['log10_ratio_full-kernel'], '.1f')} | "
-                  f"{_fmt(r['log10_ratio_gain-only'], '.1f')} | {_fmt(r['M_full-kernel'], '.3g')} | "
-                  f"{_fmt(r['M_gain-only'], '.3g')} |")
+                  f"{_fmt(r['Omega0_boundary'])} | {fk} | {go} | {_fmt(theory_log10(r, 'full-kernel', 'ratio'), '.1f')} | "
+                  f"{_fmt(theory_log10(r, 'gain-only', 'ratio'), '.1f')} | {_fmt(th['full-kernel'].get('M'), '.3g')} | "
+                  f"{_fmt(th['gain-only'].get('M'), '.3g')} |")
     md += _tightened_table(d)
     th_status = {sp: th.get("status") for sp, th in d["theory"].items()}
     if any(s != "ok" for s in th_status.values()):
@@ -626,7 +626,7 @@ def _headline(rows) -> list[list[str]]:
     for r in rows:
         if r["controller"] != "gs-exact" or r["shape"] != "const" or r["status"] != "ok" or r["boundary"] is None:
             continue
-        fk, go = r.get("log10_ratio_full-kernel"), r.get("log10_ratio_gain-only")
+        fk, go = theory_log10(r, "full-kernel", "ratio"), theory_log10(r, "gain-only", "ratio")
         gap = (f"{fk:.1f} / {go:.1f} decades above Ω₀ (full-kernel / gain-only, printed)"
                if fk is not None and go is not None else "")
         out.append([f"gs-exact boundary, {r['plant']}, u₀ = A (scheme {r['scheme']}, n = {r['n']})",

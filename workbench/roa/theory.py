@@ -22,6 +22,10 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
     its B_ν and c.  ``variant="tightened"`` also measures the kernel sups of the plant on
     each range (``workbench.constants.measured_sups``).  A B_ν whose chain fails is
     recorded in ``errors`` and the others still count.
+
+    Returns ``{"status", "variant", "B_nu_values", "errors", "full-kernel": best,
+    "gain-only": best}`` with ``best = {"Omega0": {"value", "log10"}, "c", "B_nu",
+    "solver_status"}`` (None: no feasible c at any B_ν).
     """
     from ..bounds import estimate_bounds
     from ..constants import measured_sups, optimal_c
@@ -37,21 +41,21 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
             except (ValueError, RuntimeError) as exc:  # recorded, the other B_ν values still count
                 out["errors"].append(f"{approach}, B_nu={B}: {type(exc).__name__}: {exc}")
                 continue
-            if math.isfinite(o.Omega0.log10) and (best is None or o.Omega0.log10 > best["log10_Omega0"]):
-                best = {"log10_Omega0": float(o.Omega0.log10), "c": float(o.c), "B_nu": float(B),
+            if math.isfinite(o.Omega0.log10) and (best is None or o.Omega0.log10 > best["Omega0"]["log10"]):
+                best = {"Omega0": o.Omega0.to_json(), "c": float(o.c), "B_nu": float(B),
                         "solver_status": o.solver_status}
         out[approach] = best
     return out
 
 
 def omega0_columns(theory: dict) -> dict:
-    """plant spec → approach → {"c", "B_nu", "log10_Omega0"}: what the log10Ω0 columns show (None: no value)."""
+    """plant spec → approach → {"c", "B_nu", "Omega0": {"value", "log10"}}: what the Ω₀ columns show (None: no value)."""
     out = {}
     for spec, th in theory.items():
         out[spec] = {}
         for approach in ("full-kernel", "gain-only"):
             best = th.get(approach) if th.get("status") == "ok" else None
-            out[spec][approach] = ({"c": best["c"], "B_nu": best["B_nu"], "log10_Omega0": best["log10_Omega0"]}
+            out[spec][approach] = ({"c": best["c"], "B_nu": best["B_nu"], "Omega0": best["Omega0"]}
                                    if best else None)
     return out
 
@@ -77,11 +81,16 @@ def omega0_columns_text(spec: str, columns: dict | None, B_list) -> str:
 def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
     """One JSON-ready row per point: boundary, Ω(u₀) there, theory Ω₀ and the conservatism.
 
-    ``theory`` maps plant spec → :func:`theory_omega0` output.  ``log10_ratio_<approach>``
-    = log10 Ω(u₀ at the boundary) − log10 Ω₀(theory): how many decades the theorem's
-    guaranteed region is smaller than the observed one.  ``M_<approach>`` is the empirical
-    :func:`decay_constant` at that approach's best c, on the run at the boundary.
+    ``theory`` maps plant spec → :func:`theory_omega0` output.  Per approach the row has
+    ``theory[approach]`` = ``{"Omega0", "c", "B_nu", "ratio", "M"}`` (None without a theory
+    value): ``Omega0`` = ``{"value", "log10"}`` at the best c and B_ν; ``ratio`` =
+    Ω(u₀ at the boundary) / Ω₀ as ``{"value", "log10"}`` (its log10 is how many decades the
+    theorem's guaranteed region is smaller than the observed one; null without a boundary);
+    ``M`` is the empirical :func:`decay_constant` at that approach's best c, on the run at
+    the boundary.  Names: docs/vocabulary.md.
     """
+    from ..constants.result import Quantity
+
     rows = []
     for r in result.results:
         p = r.point
@@ -97,19 +106,20 @@ def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
                    outcomes_above={o: sum(1 for e in r.evaluations if not e.stable and e.outcome == o)
                                    for o in ("blew_up", "settled_elsewhere", "not_settled")})
         th = (theory or {}).get(p.plant)
+        row["theory"] = {}
         for approach in ("full-kernel", "gain-only"):
             best = th.get(approach) if th and th.get("status") == "ok" else None
-            row[f"log10_Omega0_{approach}"] = best["log10_Omega0"] if best else None
-            row[f"c_{approach}"] = best["c"] if best else None
-            row[f"B_nu_{approach}"] = best["B_nu"] if best else None
+            if best is None:
+                row["theory"][approach] = None
+                continue
             ratio = None
-            if best and r.Omega0_boundary and r.Omega0_boundary > 0:
-                ratio = math.log10(r.Omega0_boundary) - best["log10_Omega0"]
-            row[f"log10_ratio_{approach}"] = ratio
+            if r.Omega0_boundary and r.Omega0_boundary > 0:
+                ratio = Quantity.from_log10(math.log10(r.Omega0_boundary) - float(best["Omega0"]["log10"])).to_json()
             M = None
-            if best and r.decay_t and r.Omega0_boundary:
+            if r.decay_t and r.Omega0_boundary:
                 M = decay_constant(r.decay_t, r.decay_omega, r.Omega0_boundary, best["c"])
-            row[f"M_{approach}"] = M
+            row["theory"][approach] = {"Omega0": best["Omega0"], "c": best["c"], "B_nu": best["B_nu"],
+                                       "ratio": ratio, "M": M}
         rows.append(row)
     return rows
 
@@ -122,6 +132,12 @@ def band_text(row: dict) -> str:
     if row.get("band_interleaved"):
         return f"band [{ff:.6g}, {ls:.6g}] (interleaved)"
     return f"[{ls:.6g}, {ff:.6g}]"
+
+
+def theory_log10(row: dict, approach: str, name: str) -> float | None:
+    """log10 of ``row["theory"][approach][name]`` (``Omega0`` or ``ratio``) of a summary row; None where absent."""
+    q = ((row.get("theory") or {}).get(approach) or {}).get(name)
+    return None if q is None else float(q["log10"])
 
 
 def format_table(rows: list[dict]) -> str:
@@ -139,7 +155,7 @@ def format_table(rows: list[dict]) -> str:
             continue
         lines.append(
             f"{r['plant']:<22} {r['shape']:<10} {r['controller']:<9} {r['bracket']:<16} {f(r['boundary'], '.5g'):>9} "
-            f"{f(r['Omega0_boundary'], '.4g'):>10} {f(r['log10_Omega0_full-kernel'], '.2f'):>10} "
-            f"{f(r['log10_Omega0_gain-only'], '.2f'):>10} {f(r['log10_ratio_full-kernel'], '.1f'):>9} "
-            f"{f(r['log10_ratio_gain-only'], '.1f'):>9}  {band_text(r)}")
+            f"{f(r['Omega0_boundary'], '.4g'):>10} {f(theory_log10(r, 'full-kernel', 'Omega0'), '.2f'):>10} "
+            f"{f(theory_log10(r, 'gain-only', 'Omega0'), '.2f'):>10} {f(theory_log10(r, 'full-kernel', 'ratio'), '.1f'):>9} "
+            f"{f(theory_log10(r, 'gain-only', 'ratio'), '.1f'):>9}  {band_text(r)}")
     return "\n".join(lines)
