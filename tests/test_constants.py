@@ -11,7 +11,9 @@ from scipy.optimize import brentq
 
 from workbench.constants import chain_for, constants, optimal_c
 from workbench.constants.casadi_ import elasticities, log_sweep, log_values
+from workbench.constants.chain import BOUND_NAMES
 from workbench.constants.evaluate import run_mpmath
+from workbench.errors import InputError
 from workbench.verdict import Verdict
 
 PAPER = ("5", "7.85398", "48.0155", "30.9529")
@@ -156,7 +158,15 @@ def test_bounds_object_is_accepted():
     from workbench.plants import chebyshev
 
     b = estimate_bounds(chebyshev(3.0), 0.1)
-    assert constants("full-kernel", 1.0, b, 0.1).to_json()["bounds"] == list(b.upper)
+    r = constants("full-kernel", 1.0, b, 0.1)
+    assert r.to_json()["beta_bounds"] == b.upper.to_json() == dict(zip(BOUND_NAMES, b.upper))
+    assert r.beta_bounds == b.upper and r.beta_bounds.B_beta_x == b.upper[2]
+    again = constants("full-kernel", 1.0, r.to_json()["beta_bounds"], 0.1)  # the JSON object reads back
+    assert again.beta_bounds == r.beta_bounds and again.Omega0.value == r.Omega0.value
+    with pytest.warns(DeprecationWarning, match="beta_bounds"):
+        assert r.bounds == r.beta_bounds
+    with pytest.raises(InputError, match="exactly the keys"):
+        constants("full-kernel", 1.0, {"B_beta": 1, "B_beta_nu": 1, "B_beta_x": 1}, 0.1)
 
 
 def test_tightened_with_sups_uses_the_smaller_bound():

@@ -23,9 +23,9 @@ def test_issue_example_json(capsys):
                                "--B-nu", "0.1", "--variant", "printed", "--json"])
     assert rc == 0
     d = json.loads(out)
-    for key in ("approach", "variant", "c", "B_nu", "bounds"):
+    for key in ("approach", "variant", "c", "B_nu", "beta_bounds"):
         assert key in d
-    assert d["bounds"] == [5.0, 7.85398, 48.0155, 30.9529]
+    assert d["beta_bounds"] == {"B_beta": 5.0, "B_beta_nu": 7.85398, "B_beta_x": 48.0155, "B_beta_xnu": 30.9529}
     for name in ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho", "R1", "eps1", "R2", "eps2", "R3",
                  "alpha", "k_nu_bar", "k_xnu_bar", "l_bar", "Omega_bar", "l_x_bar"):
         v = d[name]
@@ -56,7 +56,7 @@ def test_plant_sweep_tightened(capsys):
     d = json.loads(out)
     assert isinstance(d, list) and [x["c"] for x in d] == [1.0, 2.0, 3.0]
     assert set(d[0]["sups"]) == {"k", "k_nu", "k_x", "k_xnu", "l", "l_nu"}
-    assert d[0]["bounds"][2] >= 48.05  # measured, not the issue's sampled 48.0155
+    assert d[0]["beta_bounds"]["B_beta_x"] >= 48.05  # measured, not the issue's sampled 48.0155
 
 
 def test_optimize_json(capsys):
@@ -257,7 +257,9 @@ def test_bounds_have_one_type(capsys):
                  ["--plant", "chebyshev", "--gamma", "3", "--json"]):
         rc, out, _ = _run(capsys, ["constants", *argv])
         assert rc == 0
-        assert all(type(b) is float for b in json.loads(out)["bounds"]), argv
+        bb = json.loads(out)["beta_bounds"]
+        assert list(bb) == ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"], argv
+        assert all(type(b) is float for b in bb.values()), argv
 
 
 @pytest.mark.parametrize("argv, match", [

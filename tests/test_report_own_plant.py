@@ -25,9 +25,9 @@ def test_report_constants_and_roa_for_a_beta(tmp_path, capsys):
     assert f"`{spec}`" in cmd and f"β(x, ν) = `{BETA}`" in cmd and "Optimal c" in cmd
     cj = json.loads(next(f for f in files if f.name.startswith("constants_plant_") and f.suffix == ".json").read_text())
     assert cj["plant"] == spec and cj["B_nu"] == 0.1
-    assert cj["bounds"] == pytest.approx([float(x) for x in estimate_bounds(plants.expression(BETA), 0.1).upper])
+    assert cj["beta_bounds"] == pytest.approx(estimate_bounds(plants.expression(BETA), 0.1).upper.to_json())
     # the chebyshev default's B̆ is another: the page is not the paper's plant under a new name
-    assert cj["bounds"] != pytest.approx([float(x) for x in estimate_bounds(plants.chebyshev(3.0), 0.1).upper])
+    assert cj["beta_bounds"] != pytest.approx(estimate_bounds(plants.chebyshev(3.0), 0.1).upper.to_json())
     rj = json.loads(next(f for f in files if f.name.startswith("roa_plant_") and f.suffix == ".json").read_text())
     assert rj["plant"] == spec and {p["plant"] for p in rj["points"]} == {spec}
     assert rj["omega0_columns"][spec]["full-kernel"]["B_nu"] == 0.1

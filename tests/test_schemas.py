@@ -102,7 +102,9 @@ def test_the_constants_schema_refuses_corrupted_copies(capsys):
     corruptions = [
         lambda d: d.update(status="passed"),
         lambda d: d.update(approach="full_kernel"),
-        lambda d: d.update(bounds=d["bounds"][:3]),
+        lambda d: d["beta_bounds"].pop("B_beta_xnu"),
+        lambda d: d.update(bounds=list(d["beta_bounds"].values())),  # the positional form is retired
+        lambda d: d["beta_bounds"].update(B_beta="5"),
         lambda d: d["eps_star"].pop("enclosure"),
         lambda d: d["eps_star"].update(value=1e-3),  # a decimal string, never a float
         lambda d: d["Omega0"].update(extra=1),

@@ -20,6 +20,7 @@ narrower spike than the grid resolves can fool them (raise ``nx``/``nnu``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,6 +30,19 @@ from .plants import Plant
 FUNCTIONS = ("beta", "beta_nu", "beta_x", "beta_xnu")
 FUNCTION_BOUNDS = ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")
 MIN_SPACING = 1e-12  # the finest ν spacing the sampled estimates may use (see estimate_bounds)
+
+
+class BetaBounds(NamedTuple):
+    """B̆ = (B_β, B_βν, B_βx, B_βxν): a tuple in the paper's order whose fields are the JSON keys
+    of ``beta_bounds`` (docs/vocabulary.md); ``to_json()`` gives that object."""
+
+    B_beta: float
+    B_beta_nu: float
+    B_beta_x: float
+    B_beta_xnu: float
+
+    def to_json(self) -> dict:
+        return {k: float(v) for k, v in zip(self._fields, self)}
 
 
 @dataclass(frozen=True)
@@ -50,17 +64,17 @@ class Bounds:
     lipschitz: dict = field(default_factory=dict)
 
     @property
-    def sampled(self) -> tuple[float, float, float, float]:
+    def sampled(self) -> BetaBounds:
         """The sampled maxima (B_β, B_βν, B_βx, B_βxν) themselves, before the error estimate."""
-        return (self.B_beta, self.B_beta_nu, self.B_beta_x, self.B_beta_xnu)
+        return BetaBounds(self.B_beta, self.B_beta_nu, self.B_beta_x, self.B_beta_xnu)
 
     @property
-    def upper(self) -> tuple[float, float, float, float]:
+    def upper(self) -> BetaBounds:
         """B̆ = (B_β, B_βν, B_βx, B_βxν) to use as the theorems' hypothesis: each sampled sup
         plus its error estimate, in the order of the paper and the constants engine.  This is
         the one bound vector every consumer reads (an estimate, not an enclosure: for sound
         verdicts use :func:`workbench.certify.search.beta_sups.rigorous_bounds`)."""
-        return tuple(float(v + self.errors.get(n, 0.0)) for v, n in zip(self.sampled, FUNCTION_BOUNDS))
+        return BetaBounds(*(float(v + self.errors.get(n, 0.0)) for v, n in zip(self.sampled, FUNCTION_BOUNDS)))
 
     def to_json(self) -> dict:
         return {

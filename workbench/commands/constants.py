@@ -223,13 +223,19 @@ def _exit_code(results) -> int:
 
 def _print_table(r) -> None:
     out = sys.stderr
-    print(f"{r.approach} ({r.variant}) c = {r.c:g}, B_nu = {r.B_nu:g}, bounds = {r.bounds}", file=out)
+    print(f"{r.approach} ({r.variant}) c = {r.c:g}, B_nu = {r.B_nu:g}, beta_bounds = {_bounds_text(r.beta_bounds)}",
+          file=out)
     for name in r.order:
         if name in r.values:
             v = r.values[name]
             print(f"  {name:13s} {v.value:>26s}  log10 {v.log10:11.4f}  [{v.eq}]", file=out)
     if r.failure is not None:
         print(f"  FAILED: {r.failure.message()}", file=out)
+
+
+def _bounds_text(b) -> str:
+    """``(B_beta 5, B_beta_nu 7.854, ...)``: B̆ with its names (docs/vocabulary.md)."""
+    return "(" + ", ".join(f"{k} {v:.10g}" for k, v in b.to_json().items()) + ")"
 
 
 SUMMARY_LABELS = {"eps_star": "ε*", "R0": "R₀", "Psi0": "Ψ₀", "Omega0": "Ω₀", "M": "M", "delta": "δ", "rho": "ρ"}
@@ -244,7 +250,7 @@ def _print_summary(results, plant) -> None:
     """A sweep over c: one row per c (the main constants), the failing step where a chain stops."""
     out = sys.stderr
     r0 = results[0]
-    print(f"{r0.approach} ({r0.variant}), B_nu = {r0.B_nu:g}, bounds = {r0.bounds}"
+    print(f"{r0.approach} ({r0.variant}), B_nu = {r0.B_nu:g}, beta_bounds = {_bounds_text(r0.beta_bounds)}"
           + (f", plant {_plant_text(plant)}" if plant else "") + f": {len(results)} values of c "
           "(--steps for every step of the chain, --json for all of it)", file=out)
     head = f"{'c':>10} " + " ".join(f"{SUMMARY_LABELS[n]:>12}" for n in MAIN) + "  status"
@@ -297,8 +303,10 @@ def _optimize(args, bounds, sups, plant) -> int:
                       "widen --c LO:HI", stacklevel=1)
     if not feasible:
         optimum["infeasible"] = o.solver_status
+    from ..bounds import BetaBounds
+
     obj = {"approach": args.approach, "variant": args.variant, "B_nu": float(args.B_nu),
-           "bounds": [float(v) for v in bounds], "optimum": optimum}
+           "beta_bounds": BetaBounds(*(float(v) for v in bounds)).to_json(), "optimum": optimum}
     if plant is not None:
         obj["plant"] = plant
     if o.constants is not None:

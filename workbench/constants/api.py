@@ -16,6 +16,7 @@ from ..errors import InputError
 from . import full_kernel, gain_only
 from .chain import APPROACHES, BOUND_NAMES, SUP_NAMES, VARIANTS, Chain
 from ..balls import decimal_string, enclosure_strings, log10_of
+from ..bounds import BetaBounds
 from .evaluate import run_arb
 from .result import ConstantValue, Constants
 
@@ -56,6 +57,10 @@ def check_inputs(approach, c, bounds, B_nu, variant, sups) -> dict:
     cc = _number("c", c)
     if hasattr(bounds, "upper"):  # a workbench.bounds.Bounds
         bounds = bounds.upper
+    if isinstance(bounds, Mapping):  # beta_bounds as JSON writes it: {B_beta, B_beta_nu, B_beta_x, B_beta_xnu}
+        if set(bounds) != set(BOUND_NAMES):
+            raise InputError(f"bounds as a mapping must have exactly the keys {', '.join(BOUND_NAMES)}, got {sorted(bounds)}")
+        bounds = tuple(bounds[n] for n in BOUND_NAMES)
     if approach == "gain-only" and float(cc) < 1:
         raise InputError(f"c must be ≥ 1 for the gain-only approach (Lemma 8 `lemma:lyap_loc_estimate_pbc`), got {c!r}")
     if isinstance(bounds, (str, bytes)) or not hasattr(bounds, "__len__") or len(bounds) != 4:
@@ -86,8 +91,10 @@ def constants(approach: str, c, bounds, B_nu, variant: str = "printed", sups: Ma
     approach : {"full-kernel", "gain-only"}
     c : float or str
         The decay rate (a decimal string is read exactly).
-    bounds : sequence of 4 float or str
-        B̆ = (B_β, B_βν, B_βx, B_βxν), e.g. ``estimate_bounds(plant, B_nu).upper``.
+    bounds : sequence of 4 float or str, or mapping
+        B̆ = (B_β, B_βν, B_βx, B_βxν), e.g. ``estimate_bounds(plant, B_nu).upper`` (a
+        :class:`~workbench.bounds.BetaBounds`), or the ``beta_bounds`` object of a JSON output
+        ``{"B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"}``.
     B_nu : float or str
         Half-width of the scheduling range.
     variant : {"printed", "corrected", "tightened"}, optional
@@ -122,7 +129,7 @@ def constants(approach: str, c, bounds, B_nu, variant: str = "printed", sups: Ma
         )
     return Constants(
         approach=approach, variant=variant, c=float(numbers["c"]), B_nu=float(numbers["B_nu"]),
-        bounds=tuple(float(numbers[n]) for n in BOUND_NAMES),
+        beta_bounds=BetaBounds(*(float(numbers[n]) for n in BOUND_NAMES)),
         sups=None if sups is None else {k: float(sups[k]) for k in SUP_NAMES},
         values=values, failure=failure, precision_bits=prec, order=chain.names, balls=balls,
     )

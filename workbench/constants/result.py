@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..bounds import BetaBounds
 from ..verdict import Verdict
 from .evaluate import Failure
 
@@ -32,6 +33,8 @@ class ConstantValue:
 class Constants:
     """Every constant of one theorem for one (approach, variant, c, B̆, B_ν[, sups]).
 
+    ``beta_bounds`` is B̆ as used (:class:`workbench.bounds.BetaBounds`; JSON ``beta_bounds``).
+
     ``values`` maps names (``eps_star``, ``R0``, ``Omega0``, ``M``, ...) to
     ``ConstantValue``; they are also attributes (``result.eps_star.log10``).  If a
     precondition fails, ``failure`` says where and ``values`` holds the steps before it.
@@ -42,7 +45,7 @@ class Constants:
     variant: str
     c: float
     B_nu: float
-    bounds: tuple[float, float, float, float]
+    beta_bounds: BetaBounds
     sups: dict | None
     values: dict
     failure: Failure | None
@@ -53,6 +56,14 @@ class Constants:
     @property
     def ok(self) -> bool:
         return self.failure is None
+
+    @property
+    def bounds(self) -> BetaBounds:
+        """Deprecated alias of :attr:`beta_bounds` (the name before the one vocabulary, issue 23)."""
+        import warnings
+
+        warnings.warn("Constants.bounds is deprecated: use Constants.beta_bounds", DeprecationWarning, stacklevel=2)
+        return self.beta_bounds
 
     def __getattr__(self, name):
         values = object.__getattribute__(self, "values")
@@ -78,7 +89,7 @@ class Constants:
             "variant": self.variant,
             "c": self.c,
             "B_nu": self.B_nu,
-            "bounds": list(self.bounds),
+            "beta_bounds": self.beta_bounds.to_json(),
             "status": "ok" if self.failure is None else ("failed" if self.failure.status is Verdict.FAIL else "undecided"),
             "failure": None if self.failure is None else self.failure.to_json(),
             "precision_bits": self.precision_bits,

@@ -62,7 +62,7 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
     spec, name = plants.to_spec(plant), slug(plant)
     print(f"[report] constants for {spec}, B_ν = {B_nu:g}: bounds and measured sups", file=sys.stderr, flush=True)
     b = estimate_bounds(plant, B_nu)
-    bounds = tuple(float(x) for x in b.upper)
+    bounds = b.upper  # a BetaBounds (floats)
     sups = measured_sups(plant, B_nu, n=64 if quick else 128, m=21 if quick else 41)
     n_c = 12 if quick else 48
     curves, failures = {}, []
@@ -109,7 +109,7 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
     md += [f"Computed in {time.perf_counter() - t0:.1f} s.", ""]
     page = out_dir / f"constants_plant_{name}.md"
     page.write_text("\n".join(md), encoding="utf-8")
-    summary = {"plant": spec, "B_nu": B_nu, "quick": bool(quick), "bounds": list(bounds),
+    summary = {"plant": spec, "B_nu": B_nu, "quick": bool(quick), "beta_bounds": bounds.to_json(),
                "optimal": {f"{ap}/{v}": {"c": _num(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()}
                            for (ap, v), o in opt.items()}}
     js = out_dir / f"constants_plant_{name}.json"
