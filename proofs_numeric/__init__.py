@@ -31,6 +31,10 @@ Verdicts (``workbench.verdict.Verdict``), and the word a claim is reported with
 
 "Attained" is only a tightness remark on a ``holds``: tightness = max measured/bound
 (1 = the bound is met).
+
+So PASS / FAIL / UNDECIDED (certify, the constants engine) read holds / violated or step
+fails or fails outside hypotheses / undecided here; the mapping's one table is
+docs/vocabulary.md ("Verdicts").
 """
 
 from __future__ import annotations

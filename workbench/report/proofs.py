@@ -4,6 +4,12 @@ One row per claim (label, lemma by number and label, objects, verdict, tightness
 the worst case sits, samples), a figure of Lemma 1's bounds against the measured sup along
 x on the paper's plant, the disputed gain-only ρ erratum with its numbers, and the
 lemma/theorem numbering used everywhere.
+
+Verdict words: a claim is reported as ``holds`` (``Verdict.PASS``, what certify prints as
+PASS), ``undecided`` (``UNDECIDED``), and for ``FAIL`` as ``violated`` (a conclusion, inside
+the hypotheses), ``step fails`` (a proof step, inside the hypotheses) or ``fails outside
+hypotheses`` (a finding); the one table of this mapping is docs/vocabulary.md ("Verdicts"),
+the rules are in ``proofs_numeric``'s docstring.
 """
 
 from __future__ import annotations
