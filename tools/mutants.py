@@ -178,3 +178,27 @@ MUTANTS += [
     m("check-per-c-not-a-claim", "check: forgery", CHECK, 'NOT_CLAIMS = ("seconds", "versions")',
       'NOT_CLAIMS = ("seconds", "versions", "per_c")', [INTEGRITY + "::test_structural_forgeries_are_refused"]),
 ]
+
+LTAN = "workbench/certify/enclose/network/linear_tangent.py"
+LTT = T + "test_linear_tangent.py"
+MUTANTS += [
+    # --- enclose/network/linear_tangent.py: linear bounds of the tangents (issue 21) ----------
+    m("ltan-tangent-product-rounding-dropped", "rounding: linear tangent", LTAN,
+      "            v = _up(g * mm_upper(hpm, absW))\n", "            v = 0.0 * mm_upper(hpm, absW)\n",
+      [LTT + "::test_rounding_is_covered_where_the_float_error_exceeds_the_true_error"]),
+    m("ltan-value-product-rounding-dropped", "rounding: linear tangent", LTAN,
+      "            v = _up(_up(g * mm_upper(hm, absW)) + _up(g * np.abs(layer.b)))\n",
+      "            v = _up(g * np.abs(layer.b))\n",
+      [LTT + "::test_rounding_is_covered_where_the_float_error_exceeds_the_true_error"]),
+    m("ltan-bilinear-term-dropped", "remainder dropped", LTAN, "        t3 = fmul(S1, fmul(Z, Y))\n",
+      "        t3 = (0.0 * S1[0], 0.0 * S1[1])\n", [LTT + "::test_tangent_relaxation_planes_hold_on_the_box"]),
+    m("ltan-sigma-taylor-remainder-dropped", "remainder dropped", LTAN,
+      "fmul(fsub(P[1], A), Z)), fmul(fscale(0.5, R[2]), Z2))", "fmul(fsub(P[1], A), Z)), (0.0 * Z2[0], 0.0 * Z2[1]))",
+      [LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"]),
+    m("ltan-tangent-intercept-radius-dropped", "remainder dropped", LTAN, '            rad = _up(q["cr"] + ',
+      '            rad = _up(0.0 * q["cr"] + ', [LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"]),
+    m("ltan-lower-bound-sign", "sign", LTAN, "            lo, hi = -U[:, S:], U[:, :S]",
+      "            lo, hi = -U[:, :S], U[:, :S]", [LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"]),
+    m("ltan-input-slope-dropped", "remainder dropped", LTAN, "    tot = _up(_up(cu + _up(smag * r)) + eu)",
+      "    tot = _up(cu + eu)", [LTT + "::test_kernel_jet_bounds_contain_the_arb_network_on_random_cells"]),
+]

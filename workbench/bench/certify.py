@@ -118,16 +118,24 @@ def run_json(quick: bool) -> dict:
 
 
 # ----------------------------------------------------------------------------- issue 21: tightness targets
-def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9):
+def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9, linear_tangent: bool = False,
+                  timed=None, repeats: int = 3):
     """Median and max of (enclosure width / sampled range) per order over the cells xe × ne, and
-    µs per cell of ``NetworkProvider.cells`` (a warm call first); every sample must lie inside."""
+    µs per cell of ``NetworkProvider.cells`` for the orders ``timed`` (default: all; a warm
+    call first, then the fastest of ``repeats`` calls: the machine may be shared); every sample
+    must lie inside."""
     from ..operator.model import derivatives
 
-    net = NetworkProvider(model, PLANT, linear=linear)
-    net.cells(xe[:3], ne[:3], orders)
-    t0 = time.perf_counter()
+    net = NetworkProvider(model, PLANT, linear=linear, linear_tangent=linear_tangent)
+    timed = orders if timed is None else timed
+    net.cells(xe[:3], ne[:3], timed)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        net.cells(xe, ne, timed)
+        best = min(best, time.perf_counter() - t0)
+    us = best / ((len(xe) - 1) * (len(ne) - 1)) * 1e6
     enc = net.cells(xe, ne, orders)
-    us = (time.perf_counter() - t0) / ((len(xe) - 1) * (len(ne) - 1)) * 1e6
     nx, nn = len(xe) - 1, len(ne) - 1
     xs = np.concatenate([np.linspace(xe[i], xe[i + 1], samples) for i in range(nx)])
     nus = np.concatenate([np.linspace(ne[j], ne[j + 1], samples) for j in range(nn)])
@@ -153,7 +161,9 @@ def tightness_rows(quick: bool) -> list[dict]:
     """Issue 21's cell targets: the Chebyshev tanh network on fine cells (x-width 1/1024,
     ν-width 1/640: median width ratio ≤ 3 for k̂, ≤ 6 for k̂_ν, ≤ 100 µs per cell) and the
     ReLU paper network on coarse 64 × 8 cells (max ratio ≤ 2), each with the linear bounds
-    and without (today's Taylor/affine forms alone)."""
+    and without (today's Taylor/affine forms alone); for the tanh network also with the linear
+    bounds of the tangents (``NetworkProvider(linear_tangent=True)``: k̂_ν, k̂_x, k̂_xν), whose
+    time per cell is for k̂ and k̂_ν, as in the other rows."""
     from ..operator.io import load_model
 
     rows = []
@@ -163,16 +173,21 @@ def tightness_rows(quick: bool) -> list[dict]:
         nx, nn = (16, 8) if quick else (32, 16)
         xe = 0.37 + np.arange(nx + 1) / 1024
         ne = -0.031 + np.arange(nn + 1) / 640
-        for linear in (True, False):
+        orders = [(0, 0), (0, 1), (1, 0), (1, 1)]
+        names = {True: "linear ∩ Taylor bounds for k̂, k̂_ν, k̂_x, k̂_xν (linear_tangent)",
+                 False: "linear ∩ Taylor bounds for k̂", None: "Taylor/affine bounds only"}
+        for tangent in (True, False, None):
             t0 = time.perf_counter()
-            r, us = _width_ratios(m, xe, ne, [(0, 0), (0, 1)], linear)
-            rows.append({"task": f"tanh fine cells ({nx * nn}, 1/1024 × 1/640), k̂ and k̂_ν, "
-                                 + ("linear ∩ Taylor bounds" if linear else "Taylor/affine bounds only"),
+            r, us = _width_ratios(m, xe, ne, orders, tangent is not None, linear_tangent=bool(tangent),
+                                  timed=[(0, 0), (0, 1)])
+            rows.append({"task": f"tanh fine cells ({nx * nn}, 1/1024 × 1/640): " + names[tangent],
                          "seconds": time.perf_counter() - t0, "target_s": None,
                          "detail": {"k median ratio": _target(r["k"][0], 3.0), "k max ratio": round(r["k"][1], 3),
                                     "k_nu median ratio": _target(r["k_nu"][0], 6.0),
                                     "k_nu max ratio": round(r["k_nu"][1], 3),
-                                    "µs per cell": _target(us, 100.0)}})
+                                    "k_x median ratio": round(r["k_x"][0], 3),
+                                    "k_xnu median ratio": round(r["k_xnu"][0], 3),
+                                    "µs per cell (k̂ and k̂_ν)": _target(us, 100.0)}})
     model, name = _paper_model()
     if model.config.activation == "relu":
         xe, ne = np.linspace(0, 1, 65), np.linspace(-B_NU, B_NU, 9)

@@ -45,6 +45,7 @@ from .enclose import kernel_beta as kb
 from .enclose import kernel_general as kg
 from .enclose import network as nb
 from .enclose.network import linear as nl
+from .enclose.network import linear_tangent as nlt
 from .enclose.beta_taylor import beta_nu_taylor
 from .enclose.expr import arb_evaluator
 
@@ -104,7 +105,8 @@ class NetworkProvider:
     ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted.
     """
 
-    def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None):
+    def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None,
+                 linear_tangent: bool | None = None):
         self.model = model
         # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form).  Default: ReLU
         # only — there k̂'s cell enclosure is the order-0 bound of k̃ that competes with order 1;
@@ -112,6 +114,12 @@ class NetworkProvider:
         # so the (0, 0) enclosure is only the order-0 fallback and the linear pass (≈ 2–3× the
         # cost of a cell) does not pay there (measured in `bench certify`)
         self.linear = (model.config.activation == "relu") if linear is None else bool(linear)
+        # k̂_ν, k̂_x, k̂_xν on cells also by back-substituted linear bounds of the tangents
+        # (enclose.network.linear_tangent; tanh only, ignored otherwise) ∩ the Taylor form, with
+        # k̂ in the same pass when ``linear``.  Off by default: on the fine cells of `bench certify`
+        # it takes k̂_ν's width ratio from ≈ 600 to ≈ 3, but it changes the bounds, so a shipped
+        # tanh certificate would no longer replay (`certify --check`) until it is re-made with it
+        self.linear_tangent = bool(linear_tangent) and model.config.activation == "tanh"
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
@@ -148,16 +156,28 @@ class NetworkProvider:
             bt = beta_nu_taylor(self.family, self.params, self.grid, nu_lo, nu_hi, order=bmax)
             u = nb.branch_input_derivs([bt[m] for m in range(bmax + 1)], nu_lo, nu_hi, idx)
             bj = nb.branch_taylor(self.model, u, order=bmax)
+        lin = {}
+        tangent_orders = [o for o in orders if o in ((0, 1), (1, 0), (1, 1))] if cells and self.linear_tangent else []
+        if tangent_orders:
+            # the back-substituted linear bounds of the tangents (enclose.network.linear_tangent), with
+            # k̂ itself in the same pass (one forward pass and one set of relaxations per network)
+            lin_orders = tangent_orders + ([(0, 0)] if self.linear and (0, 0) in orders else [])
+            _, nr = nb.cell_center(nu_lo, nu_hi)
+            lin = nlt.kernel_linear(self.model, [v._pair() for v in u], [v._pair() for v in uc], nr, x_lo, x_hi,
+                                    bj, tj, lin_orders)
         out = {}
         for a, b in orders:
             e = nb.kernel_derivative(bj, tj, a, b)
             if cells and not self.smooth and b >= 1 and self.pattern_hull:
                 # a switching branch neuron: the hull over its states, not a box (see branch_pattern_hull)
                 e = nb.branch_pattern_hull(self.model, u, uc, nu_lo, nu_hi, tj, pats, a, b, e)
-            if cells and (a, b) == (0, 0) and self.linear:
+            if cells and (a, b) == (0, 0) and self.linear and (0, 0) not in lin:
                 # the back-substituted linear bounds (enclose.network.linear), intersected
                 _, nr = nb.cell_center(nu_lo, nu_hi)
                 lo, hi = nl.kernel_order0(self.model, [v._pair() for v in u], uc[0]._pair(), nr, x_lo, x_hi, bj, tj)
+                e = nb.Enclosure(np.maximum(e.lo, lo), np.minimum(e.hi, hi))
+            if (a, b) in lin:
+                lo, hi = lin[(a, b)]
                 e = nb.Enclosure(np.maximum(e.lo, lo), np.minimum(e.hi, hi))
             out[(a, b)] = (e.lo, e.hi)
         return out

@@ -6,6 +6,7 @@
 * :mod:`.float_path`  — the same recursion in plain float64 (sampling only, proves nothing);
 * :mod:`.exact`       — the network and its first derivatives in Arb (a reference, and lower bounds);
 * :mod:`.linear`      — rounding-safe linear relaxation (CROWN-style back-substitution), k̂ on cells.
+* :mod:`.linear_tangent` — the same for the tangents (value and ∂ of an MLP in one pass), k̂_ν, k̂_x, k̂_xν on cells.
 """
 
 from ...arith.intervals import Enclosure, matmul
