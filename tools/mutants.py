@@ -181,24 +181,28 @@ MUTANTS += [
 
 LTAN = "workbench/certify/enclose/network/linear_tangent.py"
 LTT = T + "test_linear_tangent.py"
+LTROUND = LTT + "::test_rounding_is_covered_where_the_float_error_exceeds_the_true_error"
+LTCELLS = LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"
+LTPLANES = LTT + "::test_planes_hold_on_the_box"
 MUTANTS += [
-    # --- enclose/network/linear_tangent.py: linear bounds of the tangents (issue 21) ----------
-    m("ltan-tangent-product-rounding-dropped", "rounding: linear tangent", LTAN,
-      "            v = _up(g * mm_upper(hpm, absW))\n", "            v = 0.0 * mm_upper(hpm, absW)\n",
-      [LTT + "::test_rounding_is_covered_where_the_float_error_exceeds_the_true_error"]),
-    m("ltan-value-product-rounding-dropped", "rounding: linear tangent", LTAN,
-      "            v = _up(_up(g * mm_upper(hm, absW)) + _up(g * np.abs(layer.b)))\n",
-      "            v = _up(g * np.abs(layer.b))\n",
-      [LTT + "::test_rounding_is_covered_where_the_float_error_exceeds_the_true_error"]),
-    m("ltan-bilinear-term-dropped", "remainder dropped", LTAN, "        t3 = fmul(S1, fmul(Z, Y))\n",
-      "        t3 = (0.0 * S1[0], 0.0 * S1[1])\n", [LTT + "::test_tangent_relaxation_planes_hold_on_the_box"]),
-    m("ltan-sigma-taylor-remainder-dropped", "remainder dropped", LTAN,
-      "fmul(fsub(P[1], A), Z)), fmul(fscale(0.5, R[2]), Z2))", "fmul(fsub(P[1], A), Z)), (0.0 * Z2[0], 0.0 * Z2[1]))",
-      [LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"]),
-    m("ltan-tangent-intercept-radius-dropped", "remainder dropped", LTAN, '            rad = _up(q["cr"] + ',
-      '            rad = _up(0.0 * q["cr"] + ', [LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"]),
+    # --- enclose/network/linear_tangent.py: linear bounds of k̂'s jet (issue 21) ----------------
+    m("ltan-product-rounding-dropped", "rounding: linear jet", LTAN, "            v = _up(g * mm_upper(hm, absW))\n",
+      "            v = 0.0 * mm_upper(hm, absW)\n", [LTROUND]),
+    m("ltan-bilinear-term-dropped", "remainder dropped", LTAN, "fmul(P[2], fmul(Z, Y))", "(0.0 * Z[0], 0.0 * Z[1])",
+      [LTPLANES]),
+    m("ltan-second-order-square-dropped", "remainder dropped", LTAN, "                 fmul(P[2], Y2),\n",
+      "                 (0.0 * Y2[0], 0.0 * Y2[1]),\n", [LTPLANES]),
+    m("ltan-sigma-taylor-remainder-dropped", "remainder dropped", LTAN, "fmul(fscale(0.5, R[2]), Z2)",
+      "(0.0 * Z2[0], 0.0 * Z2[1])", [LTCELLS]),
+    m("ltan-intercept-radius-dropped", "remainder dropped", LTAN, '            rad = q["rad"]\n',
+      '            rad = 0.0 * q["rad"]\n', [LTCELLS]),
     m("ltan-lower-bound-sign", "sign", LTAN, "            lo, hi = -U[:, S:], U[:, :S]",
-      "            lo, hi = -U[:, :S], U[:, :S]", [LTT + "::test_jet_bounds_contain_exact_values_on_random_cells"]),
-    m("ltan-input-slope-dropped", "remainder dropped", LTAN, "    tot = _up(_up(cu + _up(smag * r)) + eu)",
-      "    tot = _up(cu + eu)", [LTT + "::test_kernel_jet_bounds_contain_the_arb_network_on_random_cells"]),
+      "            lo, hi = -U[:, :S], U[:, :S]", [LTCELLS]),
+    m("ltan-input-slope-dropped", "remainder dropped", LTAN, "    return _up(_up(cu + _up(smag * r)) + eu)",
+      "    return _up(cu + eu)", [LTT + "::test_kernel_jet_bounds_contain_the_arb_network_on_random_cells"]),
+    m("ltan-first-layer-radius-dropped", "remainder dropped", LTAN, "            first = B\n",
+      "            first = [(c, s, 0.0 * e) for c, s, e in B]\n",
+      [LTT + "::test_a_wide_input_is_bounded_through_the_first_layer"]),
+    m("ltan-bias-rounding-dropped", "rounding: linear jet", LTAN,
+      "                v = _up(v + _up(g * np.abs(layer.b)))\n", "                v = v\n", [LTROUND]),
 ]

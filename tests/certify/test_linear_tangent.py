@@ -26,19 +26,29 @@ from .test_linear_bounds import _inside, _random_mlp
 torch.set_num_threads(1)
 
 
-def _arb_jet(pairs, u, v, final_act):
-    """(y, y') of the MLP at the Arb input u along the Arb tangent v (lists of arb)."""
-    z = arb_mat([[x] for x in u])
-    zp = arb_mat([[x] for x in v])
+def _arb_act(z):
+    t = z.tanh()
+    q = 1 - t * t
+    return t, q, -2 * t * q
+
+
+def _arb_jet(pairs, u, final_act):
+    """[y, y', y''] of the MLP along the Arb input jet u = [u, u', u''] (lists of arb)."""
+    zs = [arb_mat([[x] for x in v]) for v in u]
     for k, (W, b) in enumerate(pairs):
         Wm = arb_mat([[arb(float(w)) for w in row] for row in W])
-        z = Wm * z + arb_mat([[arb(float(x))] for x in b])
-        zp = Wm * zp
+        zs = [Wm * z for z in zs]
+        zs[0] = zs[0] + arb_mat([[arb(float(x))] for x in b])
         if k < len(pairs) - 1 or final_act:
-            t = [z[i, 0].tanh() for i in range(z.nrows())]
-            zp = arb_mat([[(1 - t[i] * t[i]) * zp[i, 0]] for i in range(z.nrows())])
-            z = arb_mat([[x] for x in t])
-    return [z[i, 0] for i in range(z.nrows())], [zp[i, 0] for i in range(zp.nrows())]
+            rows = range(zs[0].nrows())
+            s = [_arb_act(zs[0][i, 0]) for i in rows]
+            new = [arb_mat([[s[i][0]] for i in rows])]
+            if len(zs) > 1:
+                new.append(arb_mat([[s[i][1] * zs[1][i, 0]] for i in rows]))
+            if len(zs) > 2:
+                new.append(arb_mat([[s[i][2] * zs[1][i, 0] ** 2 + s[i][1] * zs[2][i, 0]] for i in rows]))
+            zs = new
+    return [[z[i, 0] for i in range(z.nrows())] for z in zs]
 
 
 def _box(c, s, e, r):
@@ -46,131 +56,164 @@ def _box(c, s, e, r):
     return lt.next_down(c - w), lt.next_up(c + w)
 
 
-def _check_jet(rng, pairs, lam0, lam1, U, V, r, final_act, samples=6):
-    """Bounds of λ0ᵀy and λ1ᵀy' (one pass) contain the Arb values at sampled δ, ε; returns
-    (misses, bounds)."""
-    (uc, us, ue), (vc, vs, ve) = U, V
-    n, d = uc.shape
-    out = lt.mlp_jet_bounds(layers_of(pairs), "tanh", [_box(*U, r), _box(*V, r)], [U, V], r, {0: lam0, 1: lam1},
-                            final_act)
+def _check_jet(rng, pairs, lams, forms, r, final_act, samples=6):
+    """Bounds of λ_mᵀy^{(m)} (one pass for all m in ``lams``) contain the Arb values at sampled
+    δ, ε; ``forms``: the input jet's affine forms (c, s, e), one per order.  Returns (misses, bounds)."""
+    n, d = forms[0][0].shape
+    out = lt.mlp_jet_bounds(layers_of(pairs), "tanh", [_box(*f, r) for f in forms], forms, r, lams, final_act)
     misses = 0
     for c in range(n):
         for t in range(samples):
             delta = float(r[c, 0] * (rng.uniform(-1, 1) if t >= 2 else (-1.0) ** t))
-            u = [arb(float(uc[c, j])) + arb(float(us[c, j])) * arb(delta) + arb(float(rng.uniform(-1, 1) * ue[c, j]))
-                 for j in range(d)]
-            v = [arb(float(vc[c, j])) + arb(float(vs[c, j])) * arb(delta) + arb(float(rng.uniform(-1, 1) * ve[c, j]))
-                 for j in range(d)]
-            y, yp = _arb_jet(pairs, u, v, final_act)
-            for m_, lam, vals in ((0, lam0, y), (1, lam1, yp)):
+            u = [[arb(float(fc[c, j])) + arb(float(fs[c, j])) * arb(delta) + arb(float(rng.uniform(-1, 1) * fe[c, j]))
+                  for j in range(d)] for fc, fs, fe in forms]
+            ys = _arb_jet(pairs, u, final_act)
+            for m_, lam in lams.items():
                 lo, hi = out[m_]
                 lc = lam[min(c, lam.shape[0] - 1)]
                 for s in range(lc.shape[0]):
-                    val = sum((arb(float(lc[s, q])) * vals[q] for q in range(len(vals))), arb(0))
+                    val = sum((arb(float(lc[s, q])) * ys[m_][q] for q in range(len(ys[m_]))), arb(0))
                     misses += not _inside(val, lo[c, s], hi[c, s])
     return misses, out
 
 
-def _random_case(rng, d, n, big_r=False):
-    U = (rng.standard_normal((n, d)) * 2, rng.standard_normal((n, d)),
-         np.abs(rng.standard_normal((n, d))) * 10.0 ** rng.uniform(-6, -1))
-    V = (rng.standard_normal((n, d)), rng.standard_normal((n, d)),
-         np.abs(rng.standard_normal((n, d))) * 10.0 ** rng.uniform(-6, -1))
+def _random_forms(rng, d, n, orders=3, big_r=False):
+    forms = [(rng.standard_normal((n, d)) * (2 if k == 0 else 1), rng.standard_normal((n, d)),
+              np.abs(rng.standard_normal((n, d))) * 10.0 ** rng.uniform(-6, -1)) for k in range(orders)]
     r = 10.0 ** rng.uniform(-4, 0 if big_r else -1, (n, 1))
-    return U, V, r
+    return forms, r
 
 
 @pytest.mark.parametrize("final_act", [False, True])
 def test_jet_bounds_contain_exact_values_on_random_cells(final_act):
-    """Value and tangent bounds of random small tanh MLPs (depth 1–3, width 2–8, weights up to
-    3/√fan-in) contain the Arb values at random points of random cells, ends included."""
+    """Value, tangent and second-tangent bounds of random small tanh MLPs (depth 1–3, width
+    2–8, weights up to 3/√fan-in) contain the Arb values at random points of random cells, ends
+    included."""
     ctx.prec = 200
     rng = np.random.default_rng(100 + final_act)
     for trial in range(12):
         d = int(rng.integers(1, 5))
         pairs = _random_mlp(rng, "tanh", d)
         n = int(rng.integers(1, 4))
-        U, V, r = _random_case(rng, d, n, big_r=trial % 3 == 0)
+        forms, r = _random_forms(rng, d, n, big_r=trial % 3 == 0)
         w = pairs[-1][0].shape[0]
-        lam0 = rng.standard_normal((n, int(rng.integers(1, 3)), w))
-        lam1 = rng.standard_normal((1, int(rng.integers(1, 3)), w))
-        misses, out = _check_jet(rng, pairs, lam0, lam1, U, V, r, final_act)
+        lams = {0: rng.standard_normal((n, int(rng.integers(1, 3)), w)),
+                1: rng.standard_normal((1, int(rng.integers(1, 3)), w)),
+                2: rng.standard_normal((n, int(rng.integers(1, 3)), w))}
+        if trial % 4 == 1:
+            del lams[2]  # the order-1 forward pass alone
+            forms = forms[:2]
+        misses, out = _check_jet(rng, pairs, lams, forms, r, final_act)
         assert misses == 0, (final_act, trial)
         for lo, hi in out.values():
             assert np.all(np.isfinite(lo)) and np.all(lo <= hi)
 
 
-def test_tangent_relaxation_planes_hold_on_the_box():
-    """c^L ≤ σ'(z) z' − αz − βz' ≤ c^U at the corners and at random points of random boxes
-    (wide, narrow, saturated, straddling 0), decided in Arb."""
+def test_planes_hold_on_the_box():
+    """h^{(j)} − Σ_k slope_jk z^{(k)} ∈ [mid − rad, mid + rad], j ≤ 2, at the corners and at
+    random points of random boxes (wide, narrow, saturated, straddling 0), decided in Arb;
+    :func:`tangent_relaxation` is the j = 1 plane."""
     ctx.prec = 200
     rng = np.random.default_rng(7)
     n = 60
     c = rng.standard_normal(n) * np.where(rng.random(n) < 0.2, 10.0, 2.0)
     w = 10.0 ** rng.uniform(-8, 0.5, n)
-    lo, hi = c - w, c + w
-    dc = rng.standard_normal(n) * 3
-    dw = 10.0 ** rng.uniform(-8, 0.5, n)
-    dlo, dhi = dc - dw, dc + dw
-    al, be, cL, cU = lt.tangent_relaxation("tanh", lo, hi, dlo, dhi)
+    dc, ec = rng.standard_normal(n) * 3, rng.standard_normal(n) * 3
+    dw, ew = 10.0 ** rng.uniform(-8, 0.5, n), 10.0 ** rng.uniform(-8, 0.5, n)
+    boxes = [(c - w, c + w), (dc - dw, dc + dw), (ec - ew, ec + ew)]
+    planes = lt.relax_layer("tanh", boxes)
+    al, be, cL, cU = lt.tangent_relaxation("tanh", *boxes[0], *boxes[1])
+    assert np.all(al == planes[1]["slopes"][0]) and np.all(be == planes[1]["slopes"][1])
     bad = 0
     for j in range(n):
-        pts = [(lo[j], dlo[j]), (lo[j], dhi[j]), (hi[j], dlo[j]), (hi[j], dhi[j])]
-        pts += [(rng.uniform(lo[j], hi[j]), rng.uniform(dlo[j], dhi[j])) for _ in range(6)]
-        for z, zp in pts:
-            t = arb(float(z)).tanh()
-            g = (1 - t * t) * arb(float(zp)) - arb(float(al[j])) * arb(float(z)) - arb(float(be[j])) * arb(float(zp))
-            bad += not _inside(g, cL[j], cU[j])
+        corners = [(a, b, e) for a in boxes[0] for b in boxes[1] for e in boxes[2]]
+        pts = [(v[0][j], v[1][j], v[2][j]) for v in corners]
+        pts += [tuple(rng.uniform(b[0][j], b[1][j]) for b in boxes) for _ in range(6)]
+        for z, zp, zpp in pts:
+            s0, s1, s2 = _arb_act(arb(float(z)))
+            h = [s0, s1 * arb(float(zp)), s2 * arb(float(zp)) ** 2 + s1 * arb(float(zpp))]
+            for order, q in enumerate(planes):
+                g = h[order] - sum((arb(float(sl[j])) * arb(float((z, zp, zpp)[k])) for k, sl in q["slopes"].items()),
+                                   arb(0))
+                lo = lt.next_down(q["mid"][j] - q["rad"][j])
+                hi = lt.next_up(q["mid"][j] + q["rad"][j])
+                bad += not _inside(g, lo, hi)
+            bad += not _inside(h[1] - arb(float(al[j])) * arb(float(z)) - arb(float(be[j])) * arb(float(zp)),
+                               cL[j], cU[j])
     assert bad == 0
     # and the planes are tight: the intercept range is second order in the box (|σ''| ≤ 0.77 on
     # Z·Y, |σ'''|/2 ≤ 1 on Z²·z'), plus rounding
     assert np.all(cU - cL <= 2 * w * dw + 1.5 * w * w * (np.abs(dc) + dw) + 1e-12)
 
 
-def _cancelling_case(rng):
-    """Large output weights whose contributions cancel: the two rows of W₂ (~1e12) agree to 30
-    bits, so λᵀW₂ for λ = ±0.1 is ~1e12·2⁻³⁰ while its float evaluation is wrong by ~1e-5; the
-    first layer is moderate with one pre-activation and one tangent cancelling to ~0."""
+def _cancelling_case(rng, where: str):
+    """Large numbers whose contributions cancel, so that a float evaluation is wrong by far more
+    than the rounding of the result: ``where`` = "weights": the two rows of W₂ (~1e12) agree to
+    30 bits, so λᵀW₂ for λ = ±0.1 is ~1e12·2⁻³⁰ while its float evaluation is wrong by ~1e-5;
+    "bias": the same for the output biases b₂ (moderate W₂).  The first layer is moderate with
+    one pre-activation and one tangent cancelling to ~0."""
     d = 4
     W1 = rng.standard_normal((3, d))
     u = rng.standard_normal(d) * 3
     v = rng.standard_normal(d)
     W1[0, -1] = -(W1[0, :-1] @ u[:-1]) / u[-1]
     W1[1, -1] = -(W1[1, :-1] @ v[:-1]) / v[-1]
-    row = rng.standard_normal(3) * 1e12
+    big = 1e12 if where == "weights" else 1.0
+    row = rng.standard_normal(3) * big
     W2 = np.stack([row, row * (1 + rng.uniform(-1, 1, 3) * 2.0**-30)])
-    return [(W1, rng.standard_normal(3)), (W2, np.array([0.5, -0.5]))], u, v
+    b2 = np.array([0.5, -0.5])
+    if where == "bias":
+        b2 = rng.standard_normal() * 1e12 * np.array([1.0, 1.0 + rng.uniform(-1, 1) * 2.0**-30])
+    return [(W1, rng.standard_normal(3)), (W2, b2)], u, v
 
 
 def test_rounding_is_covered_where_the_float_error_exceeds_the_true_error(monkeypatch):
     """On point cells (r = 0, no input radius) the bounds' width is rounding allowance and
     second-order relaxation terms only: they contain the exact value; with the rounding terms
-    of this module's back-substitution dropped (γ_k = 0), the same bounds miss it (so this
-    test can fail)."""
+    of this module's back-substitution dropped (γ_k = 0), the same bounds miss it, for the
+    cancelling weights and for the cancelling biases alike (so this test can fail)."""
     ctx.prec = 200
 
-    def run():
+    def run(where):
         rng = np.random.default_rng(11)
         misses = 0
         for _ in range(10):
-            pairs, u, v = _cancelling_case(rng)
+            pairs, u, v = _cancelling_case(rng, where)
             z = np.zeros((1, 4))
-            U, V = (u[None, :], z, z), (v[None, :], z, z)
+            forms = [(u[None, :], z, z), (v[None, :], z, z), (v[None, ::-1].copy(), z, z)]
             lam = np.array([[[0.1, -0.1]]])
-            m, _ = _check_jet(rng, pairs, lam, lam, U, V, np.zeros((1, 1)), False, samples=1)
+            m, _ = _check_jet(rng, pairs, {0: lam, 1: lam, 2: lam}, forms, np.zeros((1, 1)), False, samples=1)
             misses += m
         return misses
 
-    assert run() == 0
+    assert run("weights") == 0 and run("bias") == 0
     monkeypatch.setattr(lt, "gamma_up", lambda k: 0.0)
-    assert run() > 0
+    assert run("weights") > 0 and run("bias") > 0
+
+
+def test_a_wide_input_is_bounded_through_the_first_layer():
+    """Input wider than the first layer (the branch's case: the input step runs on z₁'s affine
+    forms): with large input radii, the bounds still contain every sampled Arb value."""
+    ctx.prec = 200
+    rng = np.random.default_rng(21)
+    for trial in range(6):
+        sizes = (6, 2, int(rng.integers(2, 5)), 2)
+        pairs = [(rng.standard_normal((o, i)) * 2 / np.sqrt(i), rng.standard_normal(o))
+                 for i, o in zip(sizes, sizes[1:])]
+        n = 2
+        forms = [(rng.standard_normal((n, 6)), rng.standard_normal((n, 6)), np.full((n, 6), 10.0 ** -rng.uniform(1, 3)))
+                 for _ in range(3)]
+        r = np.full((n, 1), 1e-6)
+        lams = {m_: rng.standard_normal((n, 2, 2)) for m_ in range(3)}
+        misses, _ = _check_jet(rng, pairs, lams, forms, r, trial % 2 == 0, samples=8)
+        assert misses == 0, trial
 
 
 def _deeponet_cells(seed, n_nu=3, n_x=4, scale=2.0):
     rng = np.random.default_rng(seed)
     model = _net("tanh", seed, width=6, scale=scale)
     plant = plants.exponential()
-    prov = NetworkProvider(model, plant, linear=True, linear_tangent=True)
+    prov = NetworkProvider(model, plant, linear=True, linear_jet=True)
     nu0 = rng.uniform(-0.1, 0.08)
     x0 = rng.uniform(0.0, 0.9)
     ne = np.sort(np.concatenate([[nu0], nu0 + np.cumsum(rng.uniform(0.001, 0.006, n_nu))]))
@@ -178,13 +221,76 @@ def _deeponet_cells(seed, n_nu=3, n_x=4, scale=2.0):
     return model, plant, prov, xe, ne
 
 
-ORDERS = [(0, 0), (0, 1), (1, 0), (1, 1)]
+ORDERS = [(a, b) for a in range(3) for b in range(3)]
+
+
+def _arb_deeponet(model, plant, xs, nus):
+    """{(a, b): list over ν of lists over x of arb} of ∂_x^a ∂_ν^b k̂, a, b ≤ 2, in Arb: the
+    branch along the input jet [u, u_ν, u_νν] (β and its ν-derivatives at the sensors, 1 and 0
+    at ``nu_index``), the trunk along [t, t', 0] — independent of the code under test."""
+    from workbench.certify.enclose.beta import family_functions
+
+    cfg = model.config
+    layers = [[(lin.weight.detach().double().numpy(), lin.bias.detach().double().numpy()) for lin in mlp.linears]
+              for mlp in (model.net.branch, model.net.trunk)]
+    fam, params = beta_family(plant)
+    beta = family_functions(fam, params, max_nu_order=2)
+    grid = [float(v) for v in cfg.grid]
+    bias = arb(float(model.net.b.detach().double()))
+    trunks = []
+    for x in xs:
+        if cfg.output_reversed:
+            t, dt = arb(grid[0] + grid[-1]) - arb(float(x)), arb(-1)
+        else:
+            t, dt = arb(float(x)), arb(1)
+        trunks.append(_arb_jet(layers[1], [[t], [dt], [arb(0)]], True))
+    out = {o: [] for o in ORDERS}
+    for nu in nus:
+        nb = arb(float(nu))
+        u = [[beta[k](arb(s), nb) for s in grid] for k in ("beta", "beta_nu", "beta_nu2")]
+        for k, ins in enumerate((nb, arb(1), arb(0))):
+            u[k].insert(cfg.nu_index, ins)
+        g = _arb_jet(layers[0], u, False)
+        for (a, b) in ORDERS:
+            out[(a, b)].append([sum((g[b][q] * ph[a][q] for q in range(len(g[b]))), bias if a == b == 0 else arb(0))
+                                for ph in trunks])
+    return out
+
+
+def test_the_arb_references_are_the_derivatives():
+    """The test's own Arb references: the MLP jet [y, y', y''] matches central differences of
+    y along the path u + u'δ + ½u''δ² (step 2⁻⁶⁰ at 200 bits), and the DeepONet jet agrees with
+    :class:`ArbNetwork` on the orders that has (≤ (1, 1))."""
+    ctx.prec = 200
+    rng = np.random.default_rng(3)
+    pairs = _random_mlp(rng, "tanh", 3)
+    u = [[arb(float(v)) for v in rng.standard_normal(3)] for _ in range(3)]
+    ys = _arb_jet(pairs, u, True)
+    h = arb(2.0**-60)
+
+    def at(d):
+        return _arb_jet(pairs, [[u[0][j] + u[1][j] * d + u[2][j] * d * d / 2 for j in range(3)]], True)[0]
+
+    yp, y0, ym = at(h), at(arb(0)), at(-h)
+    for q in range(len(y0)):
+        assert abs(float(((yp[q] - ym[q]) / (2 * h) - ys[1][q]).mid())) < 1e-20
+        assert abs(float(((yp[q] - 2 * y0[q] + ym[q]) / (h * h) - ys[2][q]).mid())) < 1e-20
+    model, plant, _, xe, ne = _deeponet_cells(60)
+    fam, params = beta_family(plant)
+    low = [(0, 0), (0, 1), (1, 0), (1, 1)]
+    pts = ArbNetwork(model, fam, params, prec=200).points(xe[:2], ne[:2], low)
+    ref = _arb_deeponet(model, plant, xe[:2], ne[:2])
+    for o in low:
+        for j in range(2):
+            for i in range(2):
+                assert _inside(ref[o][j][i], pts[o][0][j, i], pts[o][1][j, i]), o
 
 
 def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
-    """k̂, k̂_ν, k̂_x, k̂_xν over (ν-cell, x-cell) pairs from the linear bounds alone (not
+    """∂_x^a ∂_ν^b k̂, a, b ≤ 2, over (ν-cell, x-cell) pairs from the linear bounds alone (not
     intersected with the Taylor form) contain the Arb DeepONet at random points of each cell,
     ends included."""
+    ctx.prec = 200
     calls = []
     real = lt.kernel_linear
 
@@ -200,18 +306,46 @@ def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
         prov.cells(xe, ne, ORDERS)
         lin = calls[-1]
         assert sorted(lin) == ORDERS
-        fam, params = beta_family(plant)
-        ref = ArbNetwork(model, fam, params, prec=200)
         rng = np.random.default_rng(seed)
         for j in range(len(ne) - 1):
             nus = np.concatenate([[ne[j], ne[j + 1]], rng.uniform(ne[j], ne[j + 1], 2)])
             for i in range(len(xe) - 1):
                 xs = np.concatenate([[xe[i], xe[i + 1]], rng.uniform(xe[i], xe[i + 1], 2)])
-                pts = ref.points(xs, nus, ORDERS)  # outward floats of the Arb balls
+                ref = _arb_deeponet(model, plant, xs, nus)
                 for o in ORDERS:
                     lo, hi = lin[o]
-                    p_lo, p_hi = pts[o]
-                    assert np.all(lo[j, i] <= p_lo) and np.all(p_hi <= hi[j, i]), (seed, o, j, i)
+                    for row in ref[o]:
+                        for v in row:
+                            assert _inside(v, lo[j, i], hi[j, i]), (seed, o, j, i)
+
+
+def test_points_with_the_linear_jet_contain_the_arb_network_and_are_tighter():
+    """``points`` with ``linear_jet`` (cells of radius 0) contain the Arb DeepONet at every point,
+    orders ≤ (2, 2), on random networks; on the shipped network (large cancelling output weights)
+    their width — all rounding allowance — is ≥ 50× below the interval pass's."""
+    import pathlib
+
+    from workbench.operator.io import load_model
+
+    ctx.prec = 200
+    rng = np.random.default_rng(5)
+    for seed in range(2):
+        model, plant, prov, xe, ne = _deeponet_cells(80 + seed)
+        xs, nus = rng.uniform(0, 1, 3), rng.uniform(-0.1, 0.1, 2)
+        pts = prov.points(xs, nus, ORDERS)
+        ref = _arb_deeponet(model, plant, xs, nus)
+        for o in ORDERS:
+            for j in range(len(nus)):
+                for i in range(len(xs)):
+                    assert _inside(ref[o][j][i], pts[o][0][j, i], pts[o][1][j, i]), (seed, o, j, i)
+    path = pathlib.Path(__file__).resolve().parents[2] / "models" / "chebyshev_g3_fullkernel"
+    model, plant = load_model(path), plants.chebyshev(3.0)
+    xs, nus = np.linspace(0.01, 0.99, 5), np.linspace(-0.09, 0.09, 3)
+    lin = NetworkProvider(model, plant, linear_jet=True).points(xs, nus, ORDERS)
+    base = NetworkProvider(model, plant).points(xs, nus, ORDERS)
+    for o in ORDERS:
+        assert np.all(lin[o][0] >= base[o][0]) and np.all(lin[o][1] <= base[o][1])
+        assert np.median((base[o][1] - base[o][0]) / (lin[o][1] - lin[o][0])) >= 50.0, o
 
 
 def test_kernel_jet_bounds_are_tight_on_small_cells():
@@ -227,7 +361,7 @@ def test_kernel_jet_bounds_are_tight_on_small_cells():
     model, plant = load_model(path), plants.chebyshev(3.0)
     xe = 0.37 + np.arange(5) / 1024
     ne = -0.031 + np.arange(3) / 640
-    lin = NetworkProvider(model, plant, linear=True, linear_tangent=True).cells(xe, ne, ORDERS)
+    lin = NetworkProvider(model, plant, linear=True, linear_jet=True).cells(xe, ne, ORDERS)
     base = NetworkProvider(model, plant, linear=True).cells(xe, ne, ORDERS)
     xs = np.linspace(xe[0], xe[-1], 4 * 8 + 1)
     nus = np.linspace(ne[0], ne[-1], 2 * 8 + 1)
@@ -249,9 +383,9 @@ def test_the_switch_is_off_by_default_and_tanh_only():
     """Off by default (shipped tanh certificates replay with today's bounds); a ReLU network
     ignores it (the tangent planes need σ'')."""
     model, plant, _, _, _ = _deeponet_cells(3)
-    assert not NetworkProvider(model, plant).linear_tangent
-    assert NetworkProvider(model, plant, linear_tangent=True).linear_tangent
+    assert not NetworkProvider(model, plant).linear_jet
+    assert NetworkProvider(model, plant, linear_jet=True).linear_jet
     relu = _net("relu", 3, width=6)
-    assert not NetworkProvider(relu, plant, linear_tangent=True).linear_tangent
+    assert not NetworkProvider(relu, plant, linear_jet=True).linear_jet
     with pytest.raises(ValueError, match="tanh"):
         lt.tangent_relaxation("relu", np.zeros(1), np.ones(1), np.zeros(1), np.ones(1))

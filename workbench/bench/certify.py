@@ -118,7 +118,7 @@ def run_json(quick: bool) -> dict:
 
 
 # ----------------------------------------------------------------------------- issue 21: tightness targets
-def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9, linear_tangent: bool = False,
+def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9, linear_jet: bool = False,
                   timed=None, repeats: int = 3):
     """Median and max of (enclosure width / sampled range) per order over the cells xe × ne, and
     µs per cell of ``NetworkProvider.cells`` for the orders ``timed`` (default: all; a warm
@@ -126,7 +126,7 @@ def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9, linear_
     must lie inside."""
     from ..operator.model import derivatives
 
-    net = NetworkProvider(model, PLANT, linear=linear, linear_tangent=linear_tangent)
+    net = NetworkProvider(model, PLANT, linear=linear, linear_jet=linear_jet)
     timed = orders if timed is None else timed
     net.cells(xe[:3], ne[:3], timed)
     best = math.inf
@@ -162,7 +162,7 @@ def tightness_rows(quick: bool) -> list[dict]:
     ν-width 1/640: median width ratio ≤ 3 for k̂, ≤ 6 for k̂_ν, ≤ 100 µs per cell) and the
     ReLU paper network on coarse 64 × 8 cells (max ratio ≤ 2), each with the linear bounds
     and without (today's Taylor/affine forms alone); for the tanh network also with the linear
-    bounds of the tangents (``NetworkProvider(linear_tangent=True)``: k̂_ν, k̂_x, k̂_xν), whose
+    bounds of k̂ and its tangents (``NetworkProvider(linear_jet=True)``: k̂, k̂_ν, k̂_x, k̂_xν, …), whose
     time per cell is for k̂ and k̂_ν, as in the other rows."""
     from ..operator.io import load_model
 
@@ -174,11 +174,11 @@ def tightness_rows(quick: bool) -> list[dict]:
         xe = 0.37 + np.arange(nx + 1) / 1024
         ne = -0.031 + np.arange(nn + 1) / 640
         orders = [(0, 0), (0, 1), (1, 0), (1, 1)]
-        names = {True: "linear ∩ Taylor bounds for k̂, k̂_ν, k̂_x, k̂_xν (linear_tangent)",
+        names = {True: "linear ∩ Taylor bounds for k̂, k̂_ν, k̂_x, k̂_xν (linear_jet)",
                  False: "linear ∩ Taylor bounds for k̂", None: "Taylor/affine bounds only"}
         for tangent in (True, False, None):
             t0 = time.perf_counter()
-            r, us = _width_ratios(m, xe, ne, orders, tangent is not None, linear_tangent=bool(tangent),
+            r, us = _width_ratios(m, xe, ne, orders, tangent is not None, linear_jet=bool(tangent),
                                   timed=[(0, 0), (0, 1)])
             rows.append({"task": f"tanh fine cells ({nx * nn}, 1/1024 × 1/640): " + names[tangent],
                          "seconds": time.perf_counter() - t0, "target_s": None,

@@ -13,7 +13,10 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   for a ReLU network the ν-derivatives on cells are hulls over the branch's activation
   patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron);
   k̂ itself on cells is also bounded by back-substituted linear relaxations
-  (:func:`.enclose.network.linear.kernel_order0`) and the two enclosures are intersected.
+  (:func:`.enclose.network.linear.kernel_order0`) and the two enclosures are intersected; with
+  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 2, on cells and at
+  points, by the linear bounds through the networks' tangents
+  (:func:`.enclose.network.linear_tangent.kernel_linear`), intersected likewise.
 
 * :class:`SympyProvider` — a closed-form f(x, ν) (e.g. the exponential family's kernel
   k = −a e^{(λ+a)x}): ∂_x^a ∂_ν^b f by sympy differentiation, enclosed by :func:`.enclose.expr.arb_evaluator`
@@ -106,7 +109,7 @@ class NetworkProvider:
     """
 
     def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None,
-                 linear_tangent: bool | None = None):
+                 linear_jet: bool | None = None):
         self.model = model
         # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form).  Default: ReLU
         # only — there k̂'s cell enclosure is the order-0 bound of k̃ that competes with order 1;
@@ -114,12 +117,15 @@ class NetworkProvider:
         # so the (0, 0) enclosure is only the order-0 fallback and the linear pass (≈ 2–3× the
         # cost of a cell) does not pay there (measured in `bench certify`)
         self.linear = (model.config.activation == "relu") if linear is None else bool(linear)
-        # k̂_ν, k̂_x, k̂_xν on cells also by back-substituted linear bounds of the tangents
-        # (enclose.network.linear_tangent; tanh only, ignored otherwise) ∩ the Taylor form, with
-        # k̂ in the same pass when ``linear``.  Off by default: on the fine cells of `bench certify`
-        # it takes k̂_ν's width ratio from ≈ 600 to ≈ 3, but it changes the bounds, so a shipped
-        # tanh certificate would no longer replay (`certify --check`) until it is re-made with it
-        self.linear_tangent = bool(linear_tangent) and model.config.activation == "tanh"
+        # the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 2 (k̂ itself included), also by back-substituted linear
+        # bounds through the networks and their tangents (enclose.network.linear_tangent; tanh only,
+        # ignored otherwise), intersected with the Taylor form, on cells and at points (as cells of
+        # radius 0: at a point the width is the rounding allowance, which the back-substitution keeps
+        # ~300× smaller on the shipped network than the interval pass).  Off by default: on the fine
+        # cells of `bench certify` it takes k̂_ν's width ratio from ≈ 600 to ≈ 3, but it changes the
+        # bounds, so a shipped tanh certificate would no longer replay (`certify --check`) until it
+        # is re-made with it
+        self.linear_jet = bool(linear_jet) and model.config.activation == "tanh"
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
@@ -157,11 +163,10 @@ class NetworkProvider:
             u = nb.branch_input_derivs([bt[m] for m in range(bmax + 1)], nu_lo, nu_hi, idx)
             bj = nb.branch_taylor(self.model, u, order=bmax)
         lin = {}
-        tangent_orders = [o for o in orders if o in ((0, 1), (1, 0), (1, 1))] if cells and self.linear_tangent else []
-        if tangent_orders:
-            # the back-substituted linear bounds of the tangents (enclose.network.linear_tangent), with
-            # k̂ itself in the same pass (one forward pass and one set of relaxations per network)
-            lin_orders = tangent_orders + ([(0, 0)] if self.linear and (0, 0) in orders else [])
+        lin_orders = [o for o in orders if max(o) <= nlt.MAX_JET] if cells and self.linear_jet else []
+        if lin_orders:
+            # the back-substituted linear bounds of k̂ and its tangents (enclose.network.linear_tangent),
+            # one forward pass and one set of relaxations per network for all the orders
             _, nr = nb.cell_center(nu_lo, nu_hi)
             lin = nlt.kernel_linear(self.model, [v._pair() for v in u], [v._pair() for v in uc], nr, x_lo, x_hi,
                                     bj, tj, lin_orders)
@@ -171,7 +176,7 @@ class NetworkProvider:
             if cells and not self.smooth and b >= 1 and self.pattern_hull:
                 # a switching branch neuron: the hull over its states, not a box (see branch_pattern_hull)
                 e = nb.branch_pattern_hull(self.model, u, uc, nu_lo, nu_hi, tj, pats, a, b, e)
-            if cells and (a, b) == (0, 0) and self.linear and (0, 0) not in lin:
+            if cells and (a, b) == (0, 0) and self.linear and not lin:
                 # the back-substituted linear bounds (enclose.network.linear), intersected
                 _, nr = nb.cell_center(nu_lo, nu_hi)
                 lo, hi = nl.kernel_order0(self.model, [v._pair() for v in u], uc[0]._pair(), nr, x_lo, x_hi, bj, tj)
@@ -185,7 +190,8 @@ class NetworkProvider:
     def points(self, xs, nus, orders) -> dict:
         xs = np.asarray(xs, dtype=float)
         nus = np.asarray(nus, dtype=float)
-        return self._jets(xs, xs, nus, nus, orders, cells=False)
+        # with ``linear_jet``: points as cells of radius 0 (the affine and linear passes, ∩ intervals)
+        return self._jets(xs, xs, nus, nus, orders, cells=self.linear_jet)
 
     def precise_points(self, xs, nus, orders) -> dict:
         """Point enclosures from an Arb forward pass (tight even when the float rounding
