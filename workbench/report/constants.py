@@ -358,15 +358,15 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     bad = []
     for base, bnu, c, p_, q_ in R.lemma9:
         md.append(f"| {tuple(round(b, 4) for b in base)} | {bnu:g} | {c:g} | {p_.value} | {p_.verdict.claim_word} | {q_.value} | "
-                  f"{q_.verdict.claim_word} | {p_.printed_log10_eps_star:.4f} | {p_.corrected_log10_eps_star:.4f} |")
+                  f"{q_.verdict.claim_word} | {p_.printed_eps_star.log10:.4f} | {p_.corrected_eps_star.log10:.4f} |")
         if p_.verdict is Verdict.FAIL:
             bad.append(p_)
     md.append("")
     if bad:
         x = bad[0]
         findings.append(f"Lemma 8 (`lemma:lyap_loc_estimate_pbc`) as printed does not establish V̇ ≤ -cV/2: at B̆ = {x.bounds}, B_ν = 100, c = {x.c:g} the "
-                        f"printed (R₀, ε* = 10^{x.printed_log10_eps_star:.4f}) make the (Γ̄₁²-restored) w_x(0)² bracket "
-                        f"{x.value} < 0; the corrected ε* = 10^{x.corrected_log10_eps_star:.4f} restores it. "
+                        f"printed (R₀, ε* = 10^{x.printed_eps_star.log10:.4f}) make the (Γ̄₁²-restored) w_x(0)² bracket "
+                        f"{x.value} < 0; the corrected ε* = 10^{x.corrected_eps_star.log10:.4f} restores it. "
                         f"({len(bad)} of the checked points fail; at the paper's plant the printed values happen to pass.)")
 
     # ------------------------------------------------------------- B_nu trade-off for the plant

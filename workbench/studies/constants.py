@@ -14,6 +14,7 @@ import numpy as np
 
 from ..constants.api import constants
 from ..constants.chain import BOUND_NAMES
+from ..constants.result import Quantity
 from ..verdict import Verdict
 
 KEY = ("eps_star", "R0", "Omega0", "M")
@@ -183,8 +184,8 @@ class BracketCheck:
     bounds: tuple
     value: str
     verdict: Verdict
-    printed_log10_eps_star: float
-    corrected_log10_eps_star: float
+    printed_eps_star: object  # workbench.constants.Quantity (value, log10)
+    corrected_eps_star: object
 
 
 def printed_gain_only_bracket(c, bounds, B_nu, variant: str = "printed") -> BracketCheck:
@@ -203,7 +204,8 @@ def printed_gain_only_bracket(c, bounds, B_nu, variant: str = "printed") -> Brac
         if holds is False and val.contains(0):
             holds = None
         text = val.str(8)
-    return BracketCheck(float(c), tuple(float(b) for b in bounds), text, Verdict.from_decision(holds), r.eps_star.log10, rc.eps_star.log10)
+    return BracketCheck(float(c), tuple(float(b) for b in bounds), text, Verdict.from_decision(holds),
+                        Quantity.of(r.eps_star), Quantity.of(rc.eps_star))
 
 
 @dataclass(frozen=True)
