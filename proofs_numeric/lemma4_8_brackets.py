@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import flint
 
-from workbench.balls import arb_precision, log10_of
+from workbench.balls import arb_precision, log10_of, quantity_json
 
 from . import Claim, Decision, cite, grouped
 from ._common import bounds_of, cases, constants_of
@@ -171,7 +171,7 @@ def _decide(allowed, used_fn, R0, eps_star, where):
     w = dict(where)
     w.update(V_over_R0=float((V / R0).mid()) if R0 > 0 else 0.0, eps_over_eps_star=float((e / eps_star).mid()),
              slack=slack.str(5), slack_at_closed_corner=corner.str(5),
-             log10_R0=log10_of(R0), log10_eps_star=log10_of(eps_star))
+             R0=quantity_json(R0), eps_star=quantity_json(eps_star))
     if used > 0:
         lt = log10_of(used) - log10_of(allowed)
         tight = 10.0**lt if lt > -300 else 0.0

@@ -36,6 +36,7 @@ import numpy as np
 from workbench import kernels
 from workbench.simulate import simulate
 from workbench.simulate.controllers import make
+from workbench.constants.result import Quantity
 from workbench.verdict import Verdict
 
 from . import Claim, Decision, cite, decide_le, grouped
@@ -182,7 +183,7 @@ def check(quick: bool = False) -> list[Claim]:
                     keep = tt > 0
                     meas, err = b[keep], np.abs(a[keep] - b[keep]) + 1e-12 * np.abs(b[keep])
                     where = {"plant": case.name, "state": r, "Omega_u0": float(N2[5][0]),
-                             "log10_Omega0": log_om0, "eps": eps, "kernel_error": kerr}
+                             "Omega0": Quantity.of(cst.Omega0).to_json(), "eps": eps, "kernel_error": kerr}
                     if why:
                         where["outside_because"] = "; ".join(why)
                     if kind == "Om":
@@ -193,7 +194,7 @@ def check(quick: bool = False) -> list[Claim]:
                         d = Decision(d.verdict, 10.0 ** (lm[j] - logM) if lm[j] - logM > -300 else 0.0, d.index,
                                      float(meas[j]), float(err[j]), math.inf, float(lm[j] - logM))
                         where["t"] = float(tt[keep][j])
-                        where["log10_M"] = logM
+                        where["M"] = Quantity.of(cst.M).to_json()
                         decs["T5" if gain_only else "T3"].append((d, where, int(keep.sum())))
                     else:
                         d = decide_le(meas, err, 1.0)
@@ -302,7 +303,8 @@ def _outside(case, cst, shapes, n, T, gain_only, pert, eps_pair, quick=False) ->
     dec = [math.log10(v) - log_om0 for v in thresholds if v is not None]
     lab = "theorem:loc_stability_base_exact_k" if gain_only else "theorem:loc_stability_base"
     B_nu = case.B_nu
-    where = {"plant": case.name, "shapes": S, "T": T, "log10_Omega0": log_om0, "log10_M": logM,
+    where = {"plant": case.name, "shapes": S, "T": T, "Omega0": Quantity.of(cst.Omega0).to_json(),
+             "M": Quantity.of(cst.M).to_json(),
              "log10_Omega_u0_threshold_per_shape": [(">=" if cz else "") + f"{math.log10(v):.3f}" if v else None
                                                     for v, cz in zip(thresholds, censored)],
              "decades_above_Omega0_min": min(dec) if dec else None,

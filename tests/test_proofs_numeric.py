@@ -167,6 +167,11 @@ def test_lemma8_failure_is_a_step_not_a_violation():
     assert printed.word == "holds" and printed.evaluated == "printed"
     assert claims["eq:wx0_pbc_final_bound:gain-only:corrected:derived@others"].evaluated == "corrected"
     assert not any(c.word == "violated" for c in claims.values())
+    # the constants at the worst point are quantities named as everywhere (docs/vocabulary.md)
+    for name in ("R0", "eps_star"):
+        q = bad.worst_at[name]
+        assert set(q) == {"value", "log10"} and float(q["value"]) == pytest.approx(10 ** q["log10"], rel=1e-12)
+    assert not any(k in bad.worst_at for k in ("log10_R0", "log10_eps_star"))
 
 
 def test_numbering_matches_the_latex():

@@ -108,3 +108,9 @@ def log10_json(x):
 
     v = log10_of(x)
     return v if math.isfinite(v) else log10_string(x)
+
+
+def quantity_json(x) -> dict:
+    """A positive ball as the vocabulary's quantity object ``{"value": decimal string, "log10": ...}``
+    (docs/vocabulary.md)."""
+    return {"value": decimal_string(x), "log10": log10_json(x)}

@@ -24,6 +24,8 @@ MD_NAME = "proofs_numeric.md"
 
 
 def _fmt(v) -> str:
+    if isinstance(v, dict) and set(v) == {"value", "log10"}:  # a quantity (docs/vocabulary.md): 10^log10
+        return f"10^{float(v['log10']):.4g}"
     if isinstance(v, float):
         return f"{v:.4g}"
     return str(v)
@@ -126,7 +128,7 @@ def _lemma8_lines(claims) -> list[str]:
         L.append(f"| {cell(w['plant'])}, c = {w['c']:g} | {w['slack_printed']} | {w['slack_rederived']} | "
                  f"{w['slack_Gamma1_only']} | {w['slack_eps2_placement_only']} | {_fmt(w['eps_w_over_eps_star'])} | "
                  f"{_fmt(w['V_max_over_R0'])} | {w['repaired_eps_star']}"
-                 f"{'' if w['repair_needed'] else ' (= ε*, no repair needed)'} | {w['log10_eps_star']:.4f} |")
+                 f"{'' if w['repair_needed'] else ' (= ε*, no repair needed)'} | {float(w['eps_star']['log10']):.4f} |")
     L += ["", "(Each row is the worst object of its group: the paper's plant, and the worst of the other plants and "
           "abstract bound vectors. Slacks at V = R₀, ε = ε*; ≥ 0 is what the proof needs.)"]
     return L
@@ -149,7 +151,7 @@ def _decay_lines(findings) -> list[str]:
         w = c.worst_at
         L.append(f"| {cell(c.lemma)} | {w['shapes']} | {', '.join(str(v) for v in w['log10_Omega_u0_threshold_per_shape'])} "
                  f"| {w['decades_above_Omega0_min']:.2f} – {w['decades_above_Omega0_max']:.2f} "
-                 f"({w['decades_spread']:.2f}) | {w['max_log10_effective_M_converging']:.2f} | {w['log10_M']:.2f} |")
+                 f"({w['decades_spread']:.2f}) | {w['max_log10_effective_M_converging']:.2f} | {float(w['M']['log10']):.2f} |")
     L += ["", "M' = max_t Ω(u(t))e^{ct/2}/Ω(u₀). Every converging run has M' many decades below M, so the comparison "
           "with M is vacuous: \"holds\" means only \"converged by T\"; a run that does not converge breaks the bound "
           "at some finite time beyond T. The two theorems' figures come from the same trajectories (the full-kernel "
@@ -252,6 +254,6 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             head.append([f"finding outside hypotheses: {c.lemma}", f"{w['decades_above_Omega0_min']:.1f}–"
                          f"{w['decades_above_Omega0_max']:.1f} decades above Ω₀ over {w['shapes']} shapes",
                          f"converged by T = {w['T']:g}; max log₁₀ M' of a converging run {w['max_log10_effective_M_converging']:.2f}"
-                         f" vs log₁₀ M = {w['log10_M']:.1f}: the comparison with M is vacuous"])
+                         f" vs log₁₀ M = {float(w['M']['log10']):.1f}: the comparison with M is vacuous"])
     summary.write_text(json.dumps({"headline": head}, indent=1, default=str) + "\n")
     return [md, summary] + ([fig] if fig is not None else [])
