@@ -27,13 +27,14 @@ torch.set_num_threads(1)
 
 
 def _arb_act(z):
+    """tanh, tanh', tanh'', tanh''' on a ball."""
     t = z.tanh()
     q = 1 - t * t
-    return t, q, -2 * t * q
+    return t, q, -2 * t * q, q * (6 * t * t - 2)
 
 
 def _arb_jet(pairs, u, final_act):
-    """[y, y', y''] of the MLP along the Arb input jet u = [u, u', u''] (lists of arb)."""
+    """[y, y', …] of the MLP along the Arb input jet u = [u, u', …] (lists of arb; order ≤ 3)."""
     zs = [arb_mat([[x] for x in v]) for v in u]
     for k, (W, b) in enumerate(pairs):
         Wm = arb_mat([[arb(float(w)) for w in row] for row in W])
@@ -47,6 +48,9 @@ def _arb_jet(pairs, u, final_act):
                 new.append(arb_mat([[s[i][1] * zs[1][i, 0]] for i in rows]))
             if len(zs) > 2:
                 new.append(arb_mat([[s[i][2] * zs[1][i, 0] ** 2 + s[i][1] * zs[2][i, 0]] for i in rows]))
+            if len(zs) > 3:
+                new.append(arb_mat([[s[i][3] * zs[1][i, 0] ** 3 + 3 * s[i][2] * zs[1][i, 0] * zs[2][i, 0]
+                                     + s[i][1] * zs[3][i, 0]] for i in rows]))
             zs = new
     return [[z[i, 0] for i in range(z.nrows())] for z in zs]
 
@@ -77,7 +81,7 @@ def _check_jet(rng, pairs, lams, forms, r, final_act, samples=6):
     return misses, out
 
 
-def _random_forms(rng, d, n, orders=3, big_r=False):
+def _random_forms(rng, d, n, orders=4, big_r=False):
     forms = [(rng.standard_normal((n, d)) * (2 if k == 0 else 1), rng.standard_normal((n, d)),
               np.abs(rng.standard_normal((n, d))) * 10.0 ** rng.uniform(-6, -1)) for k in range(orders)]
     r = 10.0 ** rng.uniform(-4, 0 if big_r else -1, (n, 1))
@@ -86,9 +90,9 @@ def _random_forms(rng, d, n, orders=3, big_r=False):
 
 @pytest.mark.parametrize("final_act", [False, True])
 def test_jet_bounds_contain_exact_values_on_random_cells(final_act):
-    """Value, tangent and second-tangent bounds of random small tanh MLPs (depth 1–3, width
-    2–8, weights up to 3/√fan-in) contain the Arb values at random points of random cells, ends
-    included."""
+    """Bounds of the value and of the tangents of orders 1–3 of random small tanh MLPs (depth
+    1–3, width 2–8, weights up to 3/√fan-in) contain the Arb values at random points of random
+    cells, ends included."""
     ctx.prec = 200
     rng = np.random.default_rng(100 + final_act)
     for trial in range(12):
@@ -99,9 +103,10 @@ def test_jet_bounds_contain_exact_values_on_random_cells(final_act):
         w = pairs[-1][0].shape[0]
         lams = {0: rng.standard_normal((n, int(rng.integers(1, 3)), w)),
                 1: rng.standard_normal((1, int(rng.integers(1, 3)), w)),
-                2: rng.standard_normal((n, int(rng.integers(1, 3)), w))}
+                2: rng.standard_normal((n, int(rng.integers(1, 3)), w)),
+                3: rng.standard_normal((n, int(rng.integers(1, 3)), w))}
         if trial % 4 == 1:
-            del lams[2]  # the order-1 forward pass alone
+            del lams[2], lams[3]  # the order-1 forward pass alone
             forms = forms[:2]
         misses, out = _check_jet(rng, pairs, lams, forms, r, final_act)
         assert misses == 0, (final_act, trial)
@@ -110,7 +115,7 @@ def test_jet_bounds_contain_exact_values_on_random_cells(final_act):
 
 
 def test_planes_hold_on_the_box():
-    """h^{(j)} − Σ_k slope_jk z^{(k)} ∈ [mid − rad, mid + rad], j ≤ 2, at the corners and at
+    """h^{(j)} − Σ_k slope_jk z^{(k)} ∈ [mid − rad, mid + rad], j ≤ 3, at the corners and at
     random points of random boxes (wide, narrow, saturated, straddling 0), decided in Arb;
     :func:`tangent_relaxation` is the j = 1 plane."""
     ctx.prec = 200
@@ -118,28 +123,27 @@ def test_planes_hold_on_the_box():
     n = 60
     c = rng.standard_normal(n) * np.where(rng.random(n) < 0.2, 10.0, 2.0)
     w = 10.0 ** rng.uniform(-8, 0.5, n)
-    dc, ec = rng.standard_normal(n) * 3, rng.standard_normal(n) * 3
-    dw, ew = 10.0 ** rng.uniform(-8, 0.5, n), 10.0 ** rng.uniform(-8, 0.5, n)
-    boxes = [(c - w, c + w), (dc - dw, dc + dw), (ec - ew, ec + ew)]
+    dc, ec, fc = (rng.standard_normal(n) * 3 for _ in range(3))
+    dw, ew, fw = (10.0 ** rng.uniform(-8, 0.5, n) for _ in range(3))
+    boxes = [(c - w, c + w), (dc - dw, dc + dw), (ec - ew, ec + ew), (fc - fw, fc + fw)]
     planes = lt.relax_layer("tanh", boxes)
     al, be, cL, cU = lt.tangent_relaxation("tanh", *boxes[0], *boxes[1])
     assert np.all(al == planes[1]["slopes"][0]) and np.all(be == planes[1]["slopes"][1])
     bad = 0
     for j in range(n):
-        corners = [(a, b, e) for a in boxes[0] for b in boxes[1] for e in boxes[2]]
-        pts = [(v[0][j], v[1][j], v[2][j]) for v in corners]
+        corners = [(a, b, e, f) for a in boxes[0] for b in boxes[1] for e in boxes[2] for f in boxes[3]]
+        pts = [tuple(x[j] for x in v) for v in corners]
         pts += [tuple(rng.uniform(b[0][j], b[1][j]) for b in boxes) for _ in range(6)]
-        for z, zp, zpp in pts:
-            s0, s1, s2 = _arb_act(arb(float(z)))
-            h = [s0, s1 * arb(float(zp)), s2 * arb(float(zp)) ** 2 + s1 * arb(float(zpp))]
+        for pt in pts:
+            z, zp, zpp, z3 = (arb(float(v)) for v in pt)
+            s0, s1, s2, s3 = _arb_act(z)
+            h = [s0, s1 * zp, s2 * zp ** 2 + s1 * zpp, s3 * zp ** 3 + 3 * s2 * zp * zpp + s1 * z3]
             for order, q in enumerate(planes):
-                g = h[order] - sum((arb(float(sl[j])) * arb(float((z, zp, zpp)[k])) for k, sl in q["slopes"].items()),
-                                   arb(0))
+                g = h[order] - sum((arb(float(sl[j])) * (z, zp, zpp, z3)[k] for k, sl in q["slopes"].items()), arb(0))
                 lo = lt.next_down(q["mid"][j] - q["rad"][j])
                 hi = lt.next_up(q["mid"][j] + q["rad"][j])
                 bad += not _inside(g, lo, hi)
-            bad += not _inside(h[1] - arb(float(al[j])) * arb(float(z)) - arb(float(be[j])) * arb(float(zp)),
-                               cL[j], cU[j])
+            bad += not _inside(h[1] - arb(float(al[j])) * z - arb(float(be[j])) * zp, cL[j], cU[j])
     assert bad == 0
     # and the planes are tight: the intercept range is second order in the box (|σ''| ≤ 0.77 on
     # Z·Y, |σ'''|/2 ≤ 1 on Z²·z'), plus rounding
@@ -180,9 +184,9 @@ def test_rounding_is_covered_where_the_float_error_exceeds_the_true_error(monkey
         for _ in range(10):
             pairs, u, v = _cancelling_case(rng, where)
             z = np.zeros((1, 4))
-            forms = [(u[None, :], z, z), (v[None, :], z, z), (v[None, ::-1].copy(), z, z)]
+            forms = [(u[None, :], z, z), (v[None, :], z, z), (v[None, ::-1].copy(), z, z), (-v[None, :], z, z)]
             lam = np.array([[[0.1, -0.1]]])
-            m, _ = _check_jet(rng, pairs, {0: lam, 1: lam, 2: lam}, forms, np.zeros((1, 1)), False, samples=1)
+            m, _ = _check_jet(rng, pairs, {k: lam for k in range(4)}, forms, np.zeros((1, 1)), False, samples=1)
             misses += m
         return misses
 
@@ -202,9 +206,9 @@ def test_a_wide_input_is_bounded_through_the_first_layer():
                  for i, o in zip(sizes, sizes[1:])]
         n = 2
         forms = [(rng.standard_normal((n, 6)), rng.standard_normal((n, 6)), np.full((n, 6), 10.0 ** -rng.uniform(1, 3)))
-                 for _ in range(3)]
+                 for _ in range(4)]
         r = np.full((n, 1), 1e-6)
-        lams = {m_: rng.standard_normal((n, 2, 2)) for m_ in range(3)}
+        lams = {m_: rng.standard_normal((n, 2, 2)) for m_ in range(4)}
         misses, _ = _check_jet(rng, pairs, lams, forms, r, trial % 2 == 0, samples=8)
         assert misses == 0, trial
 
@@ -221,20 +225,21 @@ def _deeponet_cells(seed, n_nu=3, n_x=4, scale=2.0):
     return model, plant, prov, xe, ne
 
 
-ORDERS = [(a, b) for a in range(3) for b in range(3)]
+ORDERS = [(a, b) for a in range(4) for b in range(4)]
 
 
 def _arb_deeponet(model, plant, xs, nus):
-    """{(a, b): list over ν of lists over x of arb} of ∂_x^a ∂_ν^b k̂, a, b ≤ 2, in Arb: the
-    branch along the input jet [u, u_ν, u_νν] (β and its ν-derivatives at the sensors, 1 and 0
-    at ``nu_index``), the trunk along [t, t', 0] — independent of the code under test."""
+    """{(a, b): list over ν of lists over x of arb} of ∂_x^a ∂_ν^b k̂, a, b ≤ 3, in Arb: the
+    branch along the input jet [u, u_ν, u_νν, u_ννν] (β and its ν-derivatives at the sensors,
+    ν, 1, 0, 0 at ``nu_index``), the trunk along [t, t', 0, 0] — independent of the code under
+    test."""
     from workbench.certify.enclose.beta import family_functions
 
     cfg = model.config
     layers = [[(lin.weight.detach().double().numpy(), lin.bias.detach().double().numpy()) for lin in mlp.linears]
               for mlp in (model.net.branch, model.net.trunk)]
     fam, params = beta_family(plant)
-    beta = family_functions(fam, params, max_nu_order=2)
+    beta = family_functions(fam, params, max_nu_order=3)
     grid = [float(v) for v in cfg.grid]
     bias = arb(float(model.net.b.detach().double()))
     trunks = []
@@ -243,12 +248,12 @@ def _arb_deeponet(model, plant, xs, nus):
             t, dt = arb(grid[0] + grid[-1]) - arb(float(x)), arb(-1)
         else:
             t, dt = arb(float(x)), arb(1)
-        trunks.append(_arb_jet(layers[1], [[t], [dt], [arb(0)]], True))
+        trunks.append(_arb_jet(layers[1], [[t], [dt], [arb(0)], [arb(0)]], True))
     out = {o: [] for o in ORDERS}
     for nu in nus:
         nb = arb(float(nu))
-        u = [[beta[k](arb(s), nb) for s in grid] for k in ("beta", "beta_nu", "beta_nu2")]
-        for k, ins in enumerate((nb, arb(1), arb(0))):
+        u = [[beta[k](arb(s), nb) for s in grid] for k in ("beta", "beta_nu", "beta_nu2", "beta_nu3")]
+        for k, ins in enumerate((nb, arb(1), arb(0), arb(0))):
             u[k].insert(cfg.nu_index, ins)
         g = _arb_jet(layers[0], u, False)
         for (a, b) in ORDERS:
@@ -287,7 +292,7 @@ def test_the_arb_references_are_the_derivatives():
 
 
 def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
-    """∂_x^a ∂_ν^b k̂, a, b ≤ 2, over (ν-cell, x-cell) pairs from the linear bounds alone (not
+    """∂_x^a ∂_ν^b k̂, a, b ≤ 3, over (ν-cell, x-cell) pairs from the linear bounds alone (not
     intersected with the Taylor form) contain the Arb DeepONet at random points of each cell,
     ends included."""
     ctx.prec = 200
@@ -321,7 +326,7 @@ def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
 
 def test_points_with_the_linear_jet_contain_the_arb_network_and_are_tighter():
     """``points`` with ``linear_jet`` (cells of radius 0) contain the Arb DeepONet at every point,
-    orders ≤ (2, 2), on random networks; on the shipped network (large cancelling output weights)
+    orders ≤ (3, 3), on random networks; on the shipped network (large cancelling output weights)
     their width — all rounding allowance — is ≥ 50× below the interval pass's."""
     import pathlib
 

@@ -14,7 +14,7 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron);
   k̂ itself on cells is also bounded by back-substituted linear relaxations
   (:func:`.enclose.network.linear.kernel_order0`) and the two enclosures are intersected; with
-  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 2, on cells and at
+  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 3, on cells and at
   points, by the linear bounds through the networks' tangents
   (:func:`.enclose.network.linear_tangent.kernel_linear`), intersected likewise.
 
@@ -117,7 +117,7 @@ class NetworkProvider:
         # so the (0, 0) enclosure is only the order-0 fallback and the linear pass (≈ 2–3× the
         # cost of a cell) does not pay there (measured in `bench certify`)
         self.linear = (model.config.activation == "relu") if linear is None else bool(linear)
-        # the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 2 (k̂ itself included), also by back-substituted linear
+        # the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 3 (k̂ itself included), also by back-substituted linear
         # bounds through the networks and their tangents (enclose.network.linear_tangent; tanh only,
         # ignored otherwise), intersected with the Taylor form, on cells and at points (as cells of
         # radius 0: at a point the width is the rounding allowance, which the back-substitution keeps

@@ -6,7 +6,7 @@
 * :mod:`.float_path`  — the same recursion in plain float64 (sampling only, proves nothing);
 * :mod:`.exact`       — the network and its first derivatives in Arb (a reference, and lower bounds);
 * :mod:`.linear`      — rounding-safe linear relaxation (CROWN-style back-substitution), k̂ on cells.
-* :mod:`.linear_tangent` — the same for the jet (value and tangents in one pass), ∂_x^a ∂_ν^b k̂, a, b ≤ 2.
+* :mod:`.linear_tangent` — the same for the jet (value and tangents in one pass), ∂_x^a ∂_ν^b k̂, a, b ≤ 3.
 """
 
 from ...arith.intervals import Enclosure, matmul

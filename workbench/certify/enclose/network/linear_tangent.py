@@ -1,21 +1,22 @@
 """Rounding-safe linear relaxation of an MLP and of its tangents (CROWN-style back-substitution),
-and the jet ∂_x^a ∂_ν^b k̂, a, b ≤ 2, on cells in one pass.
+and the jet ∂_x^a ∂_ν^b k̂, a, b ≤ 3, on cells in one pass.
 
 What it proves
 --------------
 :func:`mlp_jet_bounds` returns, for every input cell and every weight vector λ given for it,
-floats U ≥ max and L ≤ min over the cell of λᵀy^{(m)}(δ), m ≤ 2, in *real* arithmetic, where
-y = MLP(u) with the MLP's exact float64 weights and y', y'' are its forward-mode tangents along
-the input path, given by its jet u^{(k)}(δ) ∈ c_k + s_k δ + [−e_k, e_k] (|δ| ≤ r,
+floats U ≥ max and L ≤ min over the cell of λᵀy^{(m)}(δ), m ≤ 3, in *real* arithmetic, where
+y = MLP(u) with the MLP's exact float64 weights and y^{(m)} is its m-th forward-mode tangent
+along the input path, given by its jet u^{(k)}(δ) ∈ c_k + s_k δ + [−e_k, e_k] (|δ| ≤ r,
 componentwise), in spite of floating-point rounding.  For the branch, u^{(k)} = ∂_ν^k u (so
-λᵀy^{(m)} = λᵀ∂_ν^m g); for the trunk, t' = dt/dx = ±1 and t'' = 0 (λᵀ∂_x^m φ).
+λᵀy^{(m)} = λᵀ∂_ν^m g); for the trunk, t' = dt/dx = ±1 and t'' = t''' = 0 (λᵀ∂_x^m φ).
 
 How
 ---
 The jet recursion (:mod:`workbench.operator.model`, Faà di Bruno): z_i^{(k)} = W_i h_{i−1}^{(k)}
-(+ b_i for k = 0), h = σ(z), h' = σ'(z) z', h'' = σ''(z) z'² + σ'(z) z'', from h_0^{(k)} = u^{(k)};
+(+ b_i for k = 0), h = σ(z), h' = σ'(z) z', h'' = σ''(z) z'² + σ'(z) z'', h''' = σ'''(z) z'³ +
+3σ''(z) z'z'' + σ'(z) z''', from h_0^{(k)} = u^{(k)};
 the output is z_n^{(m)} (or h_n^{(m)} with a final activation, the trunk).  λᵀy^{(m)} is
-bounded by back-substitution over the jet (h, h', h'') of every layer (Zhang et al., NeurIPS
+bounded by back-substitution over the jet (h, h', h'', h''') of every layer (Zhang et al., NeurIPS
 2018, do it for h alone; bounding a Jacobian by bound propagation: Shi et al., "Efficiently
 computing local Lipschitz constants of neural networks via bound propagation", NeurIPS 2022):
 
@@ -38,7 +39,7 @@ computing local Lipschitz constants of neural networks via bound propagation", N
   weights λ (the other network's centre features) enter at the top *before* any absolute
   value is taken, so the cancellation between large output weights survives;
 * rounding (A1, A2): the computed μ̃_k are any floats, the exact identity is μ̃_kᵀz + (μ_k −
-  μ̃_k)ᵀz; μ_k is a sum of t ≤ 3 products, so |μ_k − μ̃_k| ≤ t 2⁻⁵² Σ_j |Λ_j||α_jk| + 2⁻¹⁰⁷²
+  μ̃_k)ᵀz; μ_k is a sum of t ≤ 4 products, so |μ_k − μ̃_k| ≤ t 2⁻⁵² Σ_j |Λ_j||α_jk| + 2⁻¹⁰⁷²
   (fl(x) = x(1 + δ), |δ| ≤ u, for each of the 2t − 1 operations, plus underflow), weighted by
   max |z^{(k)}| of the forward boxes; |W_iᵀμ − fl(W_iᵀμ)| ≤ γ_k|W_i|ᵀ|μ| + kη weighted by
   max |h_{i−1}^{(k)}|; every dot product with biases and intercepts carries γ_k|·|ᵀ|·| + kη.
@@ -51,7 +52,7 @@ computing local Lipschitz constants of neural networks via bound propagation", N
   included there), which spares the widest products.  A lower bound is −(upper bound for −λ).
 
 :func:`kernel_linear` encloses ∂_x^a ∂_ν^b k̂ = Σ_q g_q^{(b)}(ν) φ_q^{(a)}(x) (+ b for a = b = 0),
-a, b ≤ 2, over (ν-cell, x-cell) pairs by the exact identity Gᵀ P = wᵀG + vᵀP − wᵀv +
+a, b ≤ 3, over (ν-cell, x-cell) pairs by the exact identity Gᵀ P = wᵀG + vᵀP − wᵀv +
 (P − w)ᵀ(G − v), G = g^{(b)}, P = φ^{(a)}, with w, v the float centres of the affine forms of P
 over the x-cell and of G over the ν-cell (as :func:`.linear.kernel_order0` does for k̂): wᵀG
 over the ν-cell and vᵀP over the x-cell by :func:`mlp_jet_bounds` (one forward pass and one set
@@ -89,7 +90,7 @@ from .linear import _bmv_upper, _bmv_upper_nonneg
 from .mlp import Layer, _a_linear, a_act_taylor, a_kernel, a_range, act_taylor, cell_center, layers_of
 
 
-MAX_JET = 2  # orders of the jets bounded here: y, y', y''
+MAX_JET = 3  # orders of the jets bounded here: y, y', y'', y'''
 
 
 def _check_act(act: str) -> None:
@@ -113,72 +114,120 @@ def _sum(*ivs):
     return out
 
 
+def _poly_mul(A: dict, B: dict) -> dict:
+    """Product of polynomials in the offsets with interval coefficients {exponents: (lo, hi)}."""
+    out = {}
+    for ea, ca in A.items():
+        for eb, cb in B.items():
+            e = tuple(x + y for x, y in zip(ea, eb))
+            p = fmul(ca, cb)
+            out[e] = fadd(out[e], p) if e in out else p
+    return out
+
+
+def _poly_add(A: dict, B: dict) -> dict:
+    out = dict(A)
+    for e, c in B.items():
+        out[e] = fadd(out[e], c) if e in out else c
+    return out
+
+
+def _ipow(D, p: int):
+    """An enclosure of {d^p : d ∈ D} (p ≥ 1; even powers ≥ 0)."""
+    if p == 1:
+        return D
+    half = _ipow(D, p // 2)
+    sq = fsq(half)
+    return sq if p % 2 == 0 else fmul(sq, D)
+
+
+# h^{(j)} = Σ_k coefficient · σ^{(k)}(z) · Π z^{(i)} (Faà di Bruno, j ≤ 3): [(coefficient, k, (i, …))]
+_BELL = [
+    [(1.0, 0, ())],
+    [(1.0, 1, (1,))],
+    [(1.0, 2, (1, 1)), (1.0, 1, (2,))],
+    [(1.0, 3, (1, 1, 1)), (3.0, 2, (1, 2)), (1.0, 1, (3,))],
+]
+
+
 def relax_layer(act: str, boxes: list) -> list:
     """The planes of the module docstring for every neuron (elementwise) on the boxes
-    z^{(k)} ∈ ``boxes[k]`` = (lo, hi), k = 0..M (M ≤ 2): for each order j ≤ M a dict with
+    z^{(k)} ∈ ``boxes[k]`` = (lo, hi), k = 0..M (M ≤ 3): for each order j ≤ M a dict with
     ``slopes`` {k: float array} and ``mid``, ``rad`` (float arrays) such that
 
         h^{(j)} − Σ_k slopes[k] z^{(k)} ∈ [mid − rad, mid + rad]
 
-    for every real point of the boxes, h^{(0)} = σ(z), h^{(1)} = σ'(z) z', h^{(2)} = σ''(z) z'² +
-    σ'(z) z''.  Each is proved by Taylor's theorem about the float centre (m, ȳ, w̄) of the boxes,
-    Z = z − m, Y = z' − ȳ, W = z'' − w̄, ξ ∈ [l, u], evaluated in intervals:
+    for every real point of the boxes, h^{(j)} = (σ∘z)^{(j)} = Σ σ^{(k)}(z) B_{jk}(z', z'', …)
+    (Faà di Bruno: h = σ, h' = σ'z', h'' = σ''z'² + σ'z'', h''' = σ'''z'³ + 3σ''z'z'' + σ'z''').
 
-        σ(z)     = σ(m) + σ'(m) Z + ½σ''(ξ) Z²,
-        σ'(z) z' − αZ − βY = σ'(m)ȳ + (σ''(m)ȳ − α) Z + (σ'(m) − β) Y + σ''(m) Z Y + ½σ'''(ξ) Z² z',
-        h'' − αZ − βY − γW = σ''(m)ȳ² + σ'(m)w̄ + (σ'''(m)ȳ² + σ''(m)w̄ − α) Z + (2σ''(m)ȳ − β) Y
-                             + (σ'(m) − γ) W + σ''(m) Y² + σ'''(m) Z (2ȳY + Y²) + ½σ''''(ξ) Z² z'²
-                             + σ''(m) Z W + ½σ'''(ξ') Z² z'',
-
-    (σ^{(k)}(m) enclosed at the float m, σ^{(k)}(ξ) over [l, u]); the slopes are the floats
-    α, β, γ ≈ the partial derivatives at the centre, and the constant is shifted by the slopes
-    times the centre, rounded outward.
+    Proof.  With the offsets Δ_0 = z − m, Δ_i = z^{(i)} − ȳ_i from the float centre of the
+    boxes, Taylor's theorem gives σ^{(k)}(z) = σ^{(k)}(m) + σ^{(k+1)}(m) Δ_0 + ½σ^{(k+2)}(ξ) Δ_0²
+    (ξ ∈ [l, u]; for k + 2 > 4, the mean-value form σ^{(k)}(m) + σ^{(k+1)}(ξ) Δ_0), so at every
+    point of the boxes h^{(j)} is a polynomial in Δ whose coefficients lie in the intervals got
+    by expanding the products above with σ^{(k)}(m) enclosed at the float m and σ^{(k)}(ξ)
+    over [l, u] (:func:`.activations.act_range`).  The slopes are the float midpoints of the
+    coefficients of Δ_k (≈ the partial derivatives at the centre); h^{(j)} − Σ_k α_k Δ_k is then
+    enclosed by the constant term + Σ_k (coefficient − α_k)·Δ_k + every term of degree ≥ 2
+    evaluated over the offset boxes (second order in the box: the McCormick-like excess), and
+    the constant is shifted by −Σ_k α_k ȳ_k, rounded outward.  E.g. for j = 1:
+    σ'(z)z' − αΔ_0 − βΔ_1 = σ'(m)ȳ + (σ''(m)ȳ − α)Δ_0 + (σ'(m) − β)Δ_1 + σ''(m)Δ_0Δ_1 +
+    ½σ'''(ξ)Δ_0²(ȳ + Δ_1).
     """
     _check_act(act)
     M = len(boxes) - 1
+    if M > MAX_JET:
+        raise ValueError(f"planes for orders ≤ {MAX_JET}, not {M}")
     lo, hi = boxes[0]
-    m = np.minimum(np.maximum(_mid(boxes[0]), lo), hi)
-    P = act_points(act, m, M + 2)  # σ^{(k)}(m), k ≤ M + 2
-    R = act_range(act, lo, hi, M + 2)  # σ^{(k)} over [lo, hi] (holds ξ)
-    Z = (next_down(lo - m), next_up(hi - m))
-    Z2 = fsq(Z)
+    ctr = [np.minimum(np.maximum(_mid(b), b[0]), b[1]) for b in boxes]
+    m = ctr[0]
+    top = 4  # σ^{(k)} is ranged over an interval for k ≤ 4 (activations.act_range)
+    P = act_points(act, m, min(M + 1, top))  # σ^{(k)}(m)
+    R = act_range(act, lo, hi, min(M + 2, top))  # σ^{(k)} over [lo, hi] (holds ξ)
+    D = [(next_down(b[0] - c), next_up(b[1] - c)) for b, c in zip(boxes, ctr)]
+    zero = (0,) * (M + 1)
+
+    def unit(i, p=1):
+        return tuple(p if q == i else 0 for q in range(M + 1))
+
+    def sigma(k):
+        if k + 2 <= top:
+            return {zero: P[k], unit(0): P[k + 1], unit(0, 2): fscale(0.5, R[k + 2])}
+        return {zero: P[k], unit(0): R[k + 1]}
+
+    var = [None] + [{zero: _pt(ctr[i]), unit(i): _pt(np.ones_like(ctr[i]))} for i in range(1, M + 1)]
     out = []
-    # order 0
-    a = _mid(P[1])
-    T = _sum(fsub(P[0], fmul(_pt(a), _pt(m))), fmul(fsub(P[1], _pt(a)), Z), fmul(fscale(0.5, R[2]), Z2))
-    out.append(({0: a}, T))
-    if M >= 1:
-        dlo, dhi = boxes[1]
-        y = np.minimum(np.maximum(_mid(boxes[1]), dlo), dhi)
-        Y = (next_down(dlo - y), next_up(dhi - y))
-        Yv = _pt(y)
-        al, be = _mid(P[2]) * y, _mid(P[1])
-        T = _sum(fmul(P[1], Yv), fmul(fsub(fmul(P[2], Yv), _pt(al)), Z), fmul(fsub(P[1], _pt(be)), Y),
-                 fmul(P[2], fmul(Z, Y)), fmul(fmul(fscale(0.5, R[3]), Z2), boxes[1]))
-        out.append(({0: al, 1: be}, fsub(T, fadd(fmul(_pt(al), _pt(m)), fmul(_pt(be), Yv)))))
-    if M >= 2:
-        wlo, whi = boxes[2]
-        w = np.minimum(np.maximum(_mid(boxes[2]), wlo), whi)
-        Wd = (next_down(wlo - w), next_up(whi - w))
-        Wv = _pt(w)
-        y2 = fmul(Yv, Yv)
-        s1, s2, s3 = _mid(P[1]), _mid(P[2]), _mid(P[3])
-        al2 = s3 * (y * y) + s2 * w
-        be2 = (2.0 * s2) * y
-        ga2 = s1
-        Y2 = fsq(Y)
-        T = _sum(fadd(fmul(P[2], y2), fmul(P[1], Wv)),
-                 fmul(fsub(fadd(fmul(P[3], y2), fmul(P[2], Wv)), _pt(al2)), Z),
-                 fmul(fsub(fmul(fscale(2.0, P[2]), Yv), _pt(be2)), Y),
-                 fmul(fsub(P[1], _pt(ga2)), Wd),
-                 fmul(P[2], Y2),
-                 fmul(P[3], fmul(Z, fadd(fmul(_pt(2.0 * y), Y), Y2))),
-                 fmul(fmul(fscale(0.5, R[4]), Z2), fsq(boxes[1])),
-                 fmul(P[2], fmul(Z, Wd)),
-                 fmul(fmul(fscale(0.5, R[3]), Z2), boxes[2]))
-        shift = _sum(fmul(_pt(al2), _pt(m)), fmul(_pt(be2), Yv), fmul(_pt(ga2), Wv))
-        out.append(({0: al2, 1: be2, 2: ga2}, fsub(T, shift)))
-    return [{"slopes": s, "mid": midrad(*iv)[0], "rad": midrad(*iv)[1]} for s, iv in out]
+    for j in range(M + 1):
+        F = {}
+        for coef, k, factors in _BELL[j]:
+            t = sigma(k)
+            for i in factors:
+                t = _poly_mul(t, var[i])
+            if coef != 1.0:
+                t = {e: fscale(coef, c) for e, c in t.items()}
+            F = _poly_add(F, t)
+        slopes = {}
+        T = F[zero]
+        shift = (np.zeros_like(m), np.zeros_like(m))
+        for e, c in F.items():
+            deg = sum(e)
+            if deg == 0:
+                continue
+            if deg == 1:
+                i = e.index(1)
+                a = _mid(c)
+                slopes[i] = a
+                T = fadd(T, fmul(fsub(c, _pt(a)), D[i]))
+                shift = fadd(shift, fmul(_pt(a), _pt(ctr[i])))
+            else:
+                mono = None
+                for i, p in enumerate(e):
+                    if p:
+                        v = _ipow(D[i], p)
+                        mono = v if mono is None else fmul(mono, v)
+                T = fadd(T, fmul(c, mono))
+        mid, rad = midrad(*fsub(T, shift))
+        out.append({"slopes": slopes, "mid": mid, "rad": rad})
+    return out
 
 
 def tangent_relaxation(act: str, lo, hi, dlo, dhi):
@@ -234,7 +283,7 @@ def jet_forward(layers: list[Layer], act: str, iv, aff, r, final_act: bool):
 
 
 # ----------------------------------------------------------------------------- back-substitution
-TINY_ABS = 2.0**-1072  # ≥ the absolute (underflow) error of ≤ 5 correctly rounded operations (5 · 2⁻¹⁰⁷⁵)
+TINY_ABS = 2.0**-1072  # ≥ the absolute (underflow) error of ≤ 7 correctly rounded operations (7 · 2⁻¹⁰⁷⁵)
 
 
 def _up(x):
@@ -285,7 +334,7 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
 
     The state is one coefficient array per order k (None where it is 0).  The rounding terms
     are gathered into per-neuron vectors before the (n, S, width) products: the new coefficient
-    of z^{(k)} is a sum of t ≤ 3 products coef_j∘slope_jk, computed with ≤ 2t − 1 correctly
+    of z^{(k)} is a sum of t ≤ 4 products coef_j∘slope_jk, computed with ≤ 2t − 1 correctly
     rounded operations, so its error is ≤ t·2⁻⁵²·Σ_j |coef_j||slope_jk| + 2⁻¹⁰⁷² (A1); it is
     weighted by max |z^{(k)}| and charged to |coef_j| with the intercept radius of order j."""
     n_layers = len(layers)
@@ -357,7 +406,7 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
 
 def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = False) -> dict:
     """{m: (L, U)}, each (n, S_m): bounds over each of the n cells of λ_sᵀ y^{(m)}(δ) — the
-    MLP's value (m = 0) or its m-th tangent along the input path (m ≤ 2) — for the S_m weight
+    MLP's value (m = 0) or its m-th tangent along the input path (m ≤ 3) — for the S_m weight
     vectors ``lams[m]`` (n or 1, S_m, width_out) of that cell (exact floats), from one forward
     pass and one set of relaxations.  ``iv`` = [(lo, hi) of u^{(k)}] over the cells, each
     (n, d), k ≤ max m; ``aff`` = their affine forms (c, s, e) in δ, |δ| ≤ r (n, 1).  The MLP
@@ -401,7 +450,7 @@ def branch_input_affine_m(u_cells, u_center, r, m: int):
 
 def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet, orders) -> dict:
     """{(a, b): enclosure (lo, hi), shape (n_nu, n_x)} of ∂_x^a ∂_ν^b k̂ over every (ν-cell,
-    x-cell) pair for (a, b) ∈ ``orders`` ⊆ {0, 1, 2}², by the identity of the module docstring
+    x-cell) pair for (a, b) ∈ ``orders`` ⊆ {0, …, 3}², by the identity of the module docstring
     (plus the output bias for (0, 0)), every network pass shared between the orders.
     ``u_cells``: (lo, hi) of ∂_ν^m u over the ν-cells, m ≤ max b + 1; ``u_center``: at the
     centres of :func:`.mlp.cell_center`, m ≤ max b; ``branch_jet`` / ``trunk_jet``: the
@@ -425,7 +474,7 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
     b_aff = [branch_input_affine_m(u_cells, u_center, rn, m) for m in range(mb + 1)]
     blam = {b: np.concatenate([P[a][0] for a, bb in orders if bb == b], axis=0)[None] for b in G}
     Bb = mlp_jet_bounds(blayers, act, b_iv, b_aff, rn, blam)
-    # vᵀφ^{(a)}(x) over each x-cell, v = gc of each ν-cell; t(x) affine in δx, t' = dt, t'' = 0 exactly
+    # vᵀφ^{(a)}(x) over each x-cell, v = gc of each ν-cell; t(x) affine in δx, t' = dt, t'' = t''' = 0
     (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
     xc, _ = cell_center(x_lo, x_hi)
     xc = xc[:, None]
@@ -436,8 +485,8 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
     else:
         t_aff = (xc, np.ones_like(xc), np.zeros_like(xc))
     d, z = np.full_like(xc, dt), np.zeros_like(xc)
-    t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d), (z, z)]
-    t_aff = [t_aff, (d, z, z), (z, z, z)]
+    t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d)] + [(z, z)] * (MAX_JET - 1)
+    t_aff = [t_aff, (d, z, z)] + [(z, z, z)] * (MAX_JET - 1)
     tlam = {a: np.concatenate([G[b][0] for aa, b in orders if aa == a], axis=0)[None] for a in P}
     ma = max(P)
     Tb = mlp_jet_bounds(tlayers, act, t_iv[:ma + 1], t_aff[:ma + 1], rx, tlam, final_act=True)
