@@ -195,3 +195,14 @@ def test_linear_bounds_are_tight_on_small_cells(act):
             v = k[8 * j:8 * j + 9, 8 * i:8 * i + 9]
             assert lo[j, i] <= v.min() and v.max() <= hi[j, i]
             assert hi[j, i] - lo[j, i] <= 3.0 * (v.max() - v.min()) + 1e-12
+
+
+def test_silu_is_refused():
+    """The lines of :func:`linear.relaxation` rest on tanh's convexity pattern (convex on z ≤ 0,
+    concave on z ≥ 0); SiLU is concave–convex–concave, and the same construction misses SiLU's
+    values on about a quarter of random intervals: refused, not silently unsound."""
+    with pytest.raises(ValueError, match="tanh and relu"):
+        linear.relaxation("silu", np.array([-3.0]), np.array([1.0]))
+    with pytest.raises(ValueError, match="tanh and relu"):
+        NetworkProvider(_net("silu", 1, width=4), plants.exponential(), linear=True)
+    NetworkProvider(_net("silu", 1, width=4), plants.exponential())  # the default: no linear bounds

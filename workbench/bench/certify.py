@@ -162,8 +162,9 @@ def tightness_rows(quick: bool) -> list[dict]:
     ν-width 1/640: median width ratio ≤ 3 for k̂, ≤ 6 for k̂_ν, ≤ 100 µs per cell) and the
     ReLU paper network on coarse 64 × 8 cells (max ratio ≤ 2), each with the linear bounds
     and without (today's Taylor/affine forms alone); for the tanh network also with the linear
-    bounds of k̂ and its tangents (``NetworkProvider(linear_jet=True)``: k̂, k̂_ν, k̂_x, k̂_xν, …), whose
-    time per cell is for k̂ and k̂_ν, as in the other rows."""
+    bounds of k̂'s jet (``NetworkProvider(linear_jet=True)``), whose time per cell is for k̂
+    and k̂_ν as in the other rows, and what that buys a certification: the cell upper bounds of
+    the four error terms on one grid, with and without it."""
     from ..operator.io import load_model
 
     rows = []
@@ -188,6 +189,19 @@ def tightness_rows(quick: bool) -> list[dict]:
                                     "k_x median ratio": round(r["k_x"][0], 3),
                                     "k_xnu median ratio": round(r["k_xnu"][0], 3),
                                     "µs per cell (k̂ and k̂_ν)": _target(us, 100.0)}})
+        # what it buys a certification: the cell upper bounds of the four error terms (Taylor order 2)
+        kern = kernel_provider(PLANT, B_NU)
+        n = 64 if quick else 256
+        xg, ng = np.linspace(0.0, 1.0, n + 1), np.linspace(-B_NU, B_NU, n // 4 + 1)
+        terms4 = ("k", "k_nu", "k_x", "k_xnu")
+        grid_bounds(kern, NetworkProvider(m, PLANT), xg[:3], ng[:3], terms4, 2)  # the kernel's one-time tables
+        for lj in (False, True):
+            t0 = time.perf_counter()
+            gb = grid_bounds(kern, NetworkProvider(m, PLANT, linear_jet=lj), xg, ng, terms4, 2)
+            rows.append({"task": f"tanh network: upper bounds of sup |k − k̂| and derivatives on {n} × {n // 4} cells "
+                                 "(Taylor order 2), " + ("linear jet bounds (linear_jet)" if lj else "default bounds"),
+                         "seconds": time.perf_counter() - t0, "target_s": None,
+                         "detail": {t: float(f"{np.max(gb.upper[t]):.4g}") for t in terms4}})
     model, name = _paper_model()
     if model.config.activation == "relu":
         xe, ne = np.linspace(0, 1, 65), np.linspace(-B_NU, B_NU, 9)

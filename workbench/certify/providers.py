@@ -117,6 +117,9 @@ class NetworkProvider:
         # so the (0, 0) enclosure is only the order-0 fallback and the linear pass (≈ 2–3× the
         # cost of a cell) does not pay there (measured in `bench certify`)
         self.linear = (model.config.activation == "relu") if linear is None else bool(linear)
+        if self.linear and model.config.activation not in ("relu", "tanh"):
+            raise ValueError(f"linear bounds are proved for tanh and relu networks only, not "
+                             f"{model.config.activation!r} (enclose.network.linear.relaxation)")
         # the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 3 (k̂ itself included), also by back-substituted linear
         # bounds through the networks and their tangents (enclose.network.linear_tangent; tanh only,
         # ignored otherwise), intersected with the Taylor form, on cells and at points (as cells of

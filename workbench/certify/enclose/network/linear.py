@@ -160,6 +160,10 @@ def relaxation(act: str, lo, hi):
     on a convex piece max ψ is at an end and min ψ ≥ its tangent at any point m; on a
     concave piece the reverse (each ψ, ψ' an enclosure at a float point).  Shapes as ``lo``.
     """
+    if act not in ("tanh", "relu"):
+        # the intercepts rest on tanh's convexity pattern (convex on z ≤ 0, concave on z ≥ 0) or
+        # ReLU's convexity; SiLU is concave–convex–concave, so these lines would not be proved
+        raise ValueError(f"linear relaxations are proved for tanh and relu only, not {act!r}")
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
