@@ -86,7 +86,7 @@ from ...arith.floats import (
 )
 from ...arith.intervals import matmul_exact_right, matmul_intervals
 from .activations import act_points, act_range
-from .linear import _bmv_upper, _bmv_upper_nonneg
+from .linear import _bmv_upper_nonneg
 from .mlp import Layer, _a_linear, a_act_taylor, a_kernel, a_range, act_taylor, cell_center, layers_of
 
 
@@ -302,35 +302,59 @@ def _times_w(M, Wt):
     return (np.ascontiguousarray(M).reshape(n * S, k) @ Wt.T).reshape(n, S, Wt.shape[0])
 
 
-def _dot_up(M, absM, mid, rad):
-    """≥ the exact Σ_j M_j ψ_j for every ψ_j ∈ [mid_j − rad_j, mid_j + rad_j] (exact floats M, mid;
-    ``absM`` = |M|): fl(M·mid) + ↑(|M|·(rad + γ_k|mid|)) + kη (A2)."""
+def _dot_split(M, absM, mid, rad):
+    """(d, e): the float d = fl(M·mid) and e ≥ 0 with Σ_j M_j ψ_j ∈ [d − e, d + e] for every
+    ψ_j ∈ [mid_j − rad_j, mid_j + rad_j] (exact floats M, mid; ``absM`` = |M|):
+    e = ↑(|M|·(rad + γ_k|mid|)) + kη (A2)."""
     k = M.shape[-1]
     v = _up(rad + _up(gamma_up(k) * np.abs(mid)))
-    return _up(_bmv(M, mid) + _up(_bmv_upper_nonneg(absM, v) + k * ETA))
+    return _bmv(M, mid), _up(_bmv_upper_nonneg(absM, v) + k * ETA)
 
 
-def _input_upper(coefs, forms, r):
-    """≥ Σ_k coef_kᵀ v_k over |δ| ≤ r for v_k ∈ c_k + s_k δ + [−e_k, e_k]: one concatenated dot
-    product each for the centres, the slopes (which cancel before |·|) and the radii."""
+def _input_split(coefs, forms, r):
+    """(d, e) with Σ_k coef_kᵀ v_k ∈ [d − e, d + e] over |δ| ≤ r for v_k ∈ c_k + s_k δ + [−e_k,
+    e_k]: one concatenated dot product each for the centres, the slopes (which cancel before
+    |·|) and the radii."""
     if len(forms) < len(coefs):
         raise ValueError(f"the input jet has {len(forms)} orders, the coefficients {len(coefs)}")
     parts = [(c, f) for c, f in zip(coefs, forms) if c is not None]
     L0 = np.concatenate([p[0] for p in parts], axis=-1)
     C, S, E = (np.concatenate([p[1][q] for p in parts], axis=-1) for q in range(3))
     abs0 = np.abs(L0)
-    cu = _bmv_upper(L0, C, abs0)
-    su = _bmv_upper(L0, S, abs0)
-    sl = -_bmv_upper(-L0, S, abs0)
-    smag = np.maximum(np.abs(sl), np.abs(su))
-    eu = _bmv_upper_nonneg(abs0, E)
-    return _up(_up(cu + _up(smag * r)) + eu)
+    d, ec = _dot_split(L0, abs0, C, np.zeros_like(C))
+    s, es = _dot_split(L0, abs0, S, np.zeros_like(S))
+    slope = _up(_up(np.abs(s) + es) * r)  # ≥ |Σ coefᵀ s_exact| r
+    return d, _up(_up(ec + slope) + _bmv_upper_nonneg(abs0, E))
+
+
+class _Acc:
+    """A bound Σ_i d_i ± Σ_i e_i kept as an interval [lo, hi] ∋ Σ d_i (the float sum of the
+    signed parts, rounded outward) and ↑Σ e_i (the non-negative parts): the same for λ and −λ,
+    whose chains are the exact negatives of each other (negation is exact in floats)."""
+
+    def __init__(self, shape):
+        self.lo, self.hi, self.e = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+
+    def add(self, d=None, e=None):
+        if d is not None:
+            self.lo, self.hi = next_down(self.lo + d), next_up(self.hi + d)
+        if e is not None:
+            self.e = _up(self.e + e)
+
+    def bounds(self):
+        return next_down(self.lo - self.e), next_up(self.hi + self.e)
 
 
 def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
-    """Upper bounds over each cell of λᵀy^{(order)}: ``lam`` (n, S, width_out) → (n, S).
+    """(L, U) over each cell of λᵀy^{(order)}: ``lam`` (n, S, width_out) → (n, S) each.
     ``rel``: :func:`relax_layer` of every activated layer; ``pre``, ``mags``, ``first``: of
     :func:`jet_forward`; ``inp``: the input's affine forms.
+
+    One chain serves both bounds: every term of the upper bound is either signed (it changes
+    sign with λ: the dot products with the intercepts' midpoints, the biases and the input
+    centres) or non-negative and the same for ±λ (radii, rounding allowances, |slope|·r), and
+    the chain for −λ computes exactly the negated coefficients, so U = ↑(Σ d + Σ e) and
+    L = ↓(Σ d − Σ e) (:class:`_Acc`).
 
     The state is one coefficient array per order k (None where it is 0).  The rounding terms
     are gathered into per-neuron vectors before the (n, S, width) products: the new coefficient
@@ -338,7 +362,7 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
     rounded operations, so its error is ≤ t·2⁻⁵²·Σ_j |coef_j||slope_jk| + 2⁻¹⁰⁷² (A1); it is
     weighted by max |z^{(k)}| and charged to |coef_j| with the intercept radius of order j."""
     n_layers = len(layers)
-    S0 = lam.shape[:2]
+    acc = _Acc(lam.shape[:2])
 
     def act_step(coefs, i):
         planes = rel[i]
@@ -346,8 +370,7 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
         K = len(zmag)
         terms = [sum(1 for j, c in enumerate(coefs) if c is not None and k in planes[j]["slopes"]) for k in range(K)]
         new = [None] * K
-        c = np.zeros(S0)
-        tiny = np.zeros(S0[0])
+        tiny = np.zeros(lam.shape[0])
         for j, coef in enumerate(coefs):
             if coef is None:
                 continue
@@ -357,11 +380,12 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
                 p = coef * s[:, None, :]
                 new[k] = p if new[k] is None else new[k] + p
                 rad = _up(rad + _up(terms[k] * 2.0**-52 * _up(np.abs(s) * zmag[k])))
-            c = _up(c + _dot_up(coef, np.abs(coef), q["mid"], rad))
+            acc.add(*_dot_split(coef, np.abs(coef), q["mid"], rad))
         for k in range(K):
             if new[k] is not None:
                 tiny = _up(tiny + np.sum(zmag[k], axis=-1))
-        return new, _up(c + _up(TINY_ABS * _up(tiny * (1.0 + 2.0**-40) + 1.0))[:, None])
+        acc.add(e=_up(TINY_ABS * _up(tiny * (1.0 + 2.0**-40) + 1.0))[:, None])
+        return new
 
     def linear_step(coefs, i):
         # Σ_k coef_kᵀ z^{(k)} = Σ_k (Wᵀcoef_k)ᵀh^{(k)} + coef_0ᵀb, rounding γ_k|coef|ᵀ(|W|ᵀ|h|) + kη Σ|h|
@@ -369,7 +393,6 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
         k = layer.Wt.shape[1]
         absW = np.abs(layer.Wt)
         g = gamma_up(k)
-        const = np.zeros(S0)
         new = []
         for order_k, coef in enumerate(coefs):
             if coef is None:
@@ -381,27 +404,23 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
             nterms = 1.0
             if order_k == 0:
                 v = _up(v + _up(g * np.abs(layer.b)))
-                const = _up(const + coef @ layer.b)
+                acc.add(d=coef @ layer.b)
                 nterms = 2.0
             eta = _up(k * ETA * _up(np.sum(hm, axis=-1) * (1.0 + 2.0**-40) + nterms))[:, None]
-            const = _up(const + _up(_bmv_upper_nonneg(np.abs(coef), v) + eta))
-        return new, const
+            acc.add(e=_up(_bmv_upper_nonneg(np.abs(coef), v) + eta))
+        return new
 
-    const = np.zeros(S0)
     coefs = [None] * order + [lam]
     if final_act:
-        coefs, c = act_step(coefs, n_layers - 1)
-        const = _up(const + c)
+        coefs = act_step(coefs, n_layers - 1)
     # the input step at the first layer's z^{(k)} (its affine forms) when that is narrower than u
     at_z1 = layers[0].Wt.shape[0] > layers[0].Wt.shape[1]
     for i in range(n_layers - 1, 0 if at_z1 else -1, -1):
-        coefs, c = linear_step(coefs, i)
-        const = _up(const + c)
+        coefs = linear_step(coefs, i)
         if i > 0:
-            coefs, c = act_step(coefs, i - 1)
-            const = _up(const + c)
-    forms = first if at_z1 else inp
-    return _up(_input_upper(coefs, forms, r) + const)
+            coefs = act_step(coefs, i - 1)
+    acc.add(*_input_split(coefs, first if at_z1 else inp, r))
+    return acc.bounds()
 
 
 def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = False) -> dict:
@@ -424,11 +443,8 @@ def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = F
         pre, mags, first = jet_forward(layers, act, list(iv[:M + 1]), list(aff[:M + 1]), r, final_act)
         rel = [relax_layer(act, boxes) for boxes in pre]
         for m_, lam in sorted(lams.items()):
-            lam = np.broadcast_to(lam, (n,) + lam.shape[1:])
-            S = lam.shape[1]
-            both = np.concatenate([lam, -lam], axis=1)
-            U = _back(layers, rel, pre, mags, first, both, m_, aff, r, final_act)
-            lo, hi = -U[:, S:], U[:, :S]
+            lam = np.ascontiguousarray(np.broadcast_to(lam, (n,) + lam.shape[1:]))
+            lo, hi = _back(layers, rel, pre, mags, first, lam, m_, aff, r, final_act)
             bad = ~(np.isfinite(lo) & np.isfinite(hi))
             out[m_] = (np.where(bad, -np.inf, lo), np.where(bad, np.inf, hi))
     return out
