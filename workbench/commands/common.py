@@ -25,7 +25,7 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
         for prm in fam.parameters:
             if fam.name == "expression":
                 continue
-            kind = float if prm.kind == "float" else str
+            kind = number_or_range if prm.kind == "float" else str
             g.add_argument(f"--{prm.name.replace('_', '-')}", dest=prm.name, type=kind, default=None,
                            help=f"{fam.name}: {prm.help}" + (f" (default {prm.default})" if prm.default is not None else ""))
     g.add_argument("--beta", default=None, metavar="EXPR",
@@ -34,8 +34,55 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
     parser.set_defaults(_plant_default=default)
 
 
+class ParameterRange(tuple):
+    """A plant parameter given as ``LO:HI`` (a family range: ``fit`` and ``certify`` take one)."""
+
+
+def number_or_range(text: str):
+    """argparse type of a float plant parameter: a number, or ``LO:HI`` (a :class:`ParameterRange`)."""
+    if ":" in str(text):
+        try:
+            return ParameterRange(parse_range(text, "a parameter range"))
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or a range LO:HI, got {text!r}") from None
+
+
+def _ranges_given(args) -> dict:
+    return {k: v for k, v in vars(args).items() if isinstance(v, ParameterRange)}
+
+
+def family_from_args(args: argparse.Namespace):
+    """The family range (:class:`workbench.operator.family.FamilyRange`) the plant flags name, or
+    None when every parameter is a number.  At most one parameter may be a range."""
+    ranges = _ranges_given(args)
+    if not ranges:
+        return None
+    if len(ranges) > 1:
+        raise InputError(f"one parameter may be a range, got {', '.join('--' + k.replace('_', '-') for k in ranges)}")
+    if args.beta is not None:
+        raise InputError("--beta with a parameter range: an expression has no named parameter to range over "
+                         "(only --gamma of the chebyshev family: β depends on γ + ν only)")
+    from ..operator.family import FamilyRange
+
+    (name, (lo, hi)), = ranges.items()
+    kind = args.plant or args._plant_default
+    fam = plants.family(kind)
+    fixed = {p.name: getattr(args, p.name) for p in fam.parameters
+             if p.name != name and getattr(args, p.name, None) is not None}
+    return FamilyRange(kind, name, lo, hi, tuple(fixed.items()))
+
+
 def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     """The plant the --plant/--beta arguments name; a parameter of another family is an error."""
+    ranges = _ranges_given(args)
+    if ranges:
+        k = next(iter(ranges))
+        raise InputError(f"--{k.replace('_', '-')} {ranges[k][0]:g}:{ranges[k][1]:g} is a range (a plant family): "
+                         "only `fit` and `certify` take one; give a single number here")
     if args.beta is not None:
         if args.plant is not None:
             raise InputError("give either --plant or --beta, not both")

@@ -1,4 +1,6 @@
-"""``workbench fit OUT``: a certifiable full-kernel DeepONet for one plant (any family, any --beta).
+"""``workbench fit OUT``: a certifiable full-kernel DeepONet for one plant (any family, any --beta),
+or for a plant family (``--plant chebyshev --gamma 3:4``: one network for every γ in the range,
+:mod:`workbench.operator.family`).
 
 The single-plant recipe of :mod:`workbench.operator.single_plant` (smooth random features, the
 exact output-layer least squares, float32 rounding by Babai's nearest plane), for the plant the
@@ -15,7 +17,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..operator.single_plant import fit_single_plant
-from .common import add_plant_arguments, output_dir, plant_from_args, positive_float, print_json, require_smooth
+from .common import (add_plant_arguments, family_from_args, output_dir, plant_from_args, positive_float, print_json,
+                     require_smooth)
 
 
 def register(sub) -> None:
@@ -24,11 +27,13 @@ def register(sub) -> None:
     add_plant_arguments(p)
     p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1, help="scheduling range ν ∈ [−B_ν, B_ν] (default 0.1)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--widths", type=int, nargs="+", default=[31, 31], help="hidden widths, branch and trunk (default 31 31)")
-    p.add_argument("--p", type=int, default=32, help="number of basis functions (default 32)")
+    p.add_argument("--widths", type=int, nargs="+", default=None,
+                   help="hidden widths, branch and trunk (default 31 31; a family: 64 64)")
+    p.add_argument("--p", type=int, default=None, help="number of basis functions (default 32; a family: 64)")
     p.add_argument("--activation", default="tanh", choices=("tanh", "silu"))
     p.add_argument("--n-x", dest="n_x", type=int, default=300, help="training grid x = i/n_x (default 300)")
-    p.add_argument("--n-nu", dest="n_nu", type=int, default=96, help="Chebyshev–Lobatto ν training points (default 96)")
+    p.add_argument("--n-nu", dest="n_nu", type=int, default=None,
+                   help="Chebyshev–Lobatto ν training points (default 96; a family: 192 over the widened range)")
     p.add_argument("--quick", action="store_true", help="a smaller training grid and dense check (n_x 120, n_nu 40, "
                                                         "dense 129 × 129): a first look, seconds not minutes")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -36,20 +41,27 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    plant = plant_from_args(args)
+    fam = family_from_args(args)
+    plant = plant_from_args(args) if fam is None else None
     B = positive_float("--B-nu", args.B_nu)
-    require_smooth(plant, B)
-    if any(w < 1 for w in args.widths) or args.p < 1:
-        raise InputError(f"--widths and --p must be positive integers, got {args.widths} and {args.p}")
+    if plant is not None:
+        require_smooth(plant, B)
+    widths = args.widths or ([31, 31] if fam is None else [64, 64])
+    p = args.p if args.p is not None else (32 if fam is None else 64)
+    if any(w < 1 for w in widths) or p < 1:
+        raise InputError(f"--widths and --p must be positive integers, got {widths} and {p}")
     from ..operator.data import check_seed
 
     check_seed("--seed", args.seed)  # before the training, not when the checkpoint is written
-    n_x, n_nu, eval_n = (120, 40, 129) if args.quick else (args.n_x, args.n_nu, 257)
+    n_nu_default = 96 if fam is None else 192
+    n_x, n_nu, eval_n = (120, 40, 129) if args.quick else (args.n_x, args.n_nu or n_nu_default, 257)
     if n_x < 4 or n_nu < 3:
         raise InputError(f"--n-x must be >= 4 and --n-nu >= 3, got {n_x} and {n_nu}")
     out = output_dir("OUT", args.out)
+    if fam is not None:
+        return _run_family(args, fam, B, out, widths, p, n_x, n_nu, eval_n)
     try:
-        res = fit_single_plant(plant, B, out, seed=args.seed, widths=args.widths, p=args.p, activation=args.activation,
+        res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, p=p, activation=args.activation,
                                n_x=n_x, n_nu=n_nu, eval_n=eval_n, progress=not args.json,
                                command=["workbench", "fit", *sys.argv[2:]])
     except ValueError as exc:
@@ -67,6 +79,24 @@ def run(args) -> int:
         print(f"dense four-term error sup(|k̃|+|k̃_ν|+|k̃_x|+|k̃_xν|) = {dn['four_term']:.3e}, two-term "
               f"{dn['two_term']:.3e}  (k {dn['k']:.2e}, k_ν {dn['k_nu']:.2e}, k_x {dn['k_x']:.2e}, "
               f"k_xν {dn['k_xnu']:.2e}); next: workbench certify {res['out']}")
+    return 0
+
+
+def _run_family(args, fam, B, out, widths, p, n_x, n_nu, eval_n) -> int:
+    from ..operator.family_fit import fit_family
+
+    res = fit_family(fam, B, out, seed=args.seed, widths=widths, p=p, activation=args.activation, n_x=n_x,
+                     n_nu=n_nu, eval_n=eval_n, progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
+    if args.json:
+        print_json(res)
+        return 0
+    dn = res["dense"]
+    print(f"wrote {res['out']} for the {fam.plant} family, {fam.text}, B_ν = {B:g}  "
+          f"({res['seconds']['total']:.1f} s)", file=sys.stderr)
+    print(f"dense four-term error over the whole family: {dn['four_term']:.3e} (k {dn['k']:.2e}, k_ν {dn['k_nu']:.2e}, "
+          f"k_x {dn['k_x']:.2e}, k_xν {dn['k_xnu']:.2e}); at {fam.parameter} = "
+          + ", ".join(f"{g}: {v['four_term']:.2e}" for g, v in res["dense_by_parameter"].items())
+          + f"; next: workbench certify {res['out']}", file=sys.stderr)
     return 0
 
 

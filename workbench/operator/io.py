@@ -319,6 +319,13 @@ def validate_sidecar(side: dict, where="model.json") -> dict:
         S.plain(data, "data")
     if "plant_family" in side:
         S.plant_spec(side["plant_family"], "plant_family")
+    if "family" in side:
+        from .family import FamilyRange
+
+        fam = S.mapping(side["family"], "family", allowed={"plant", "parameter", "range", "fixed", "B_nu"},
+                        required=("plant", "parameter", "range", "fixed", "B_nu"))
+        FamilyRange.from_json({k: fam[k] for k in ("plant", "parameter", "range", "fixed")}, f"{where}: family")
+        S.number(fam["B_nu"], "family.B_nu")
     if "training_ranges" in side:
         tr = S.mapping(side["training_ranges"], "training_ranges", allowed={"gamma", "nu"})
         for k, v in tr.items():

@@ -460,6 +460,19 @@ def _init_trunk(net: DeepONet, gen: torch.Generator, slope: float) -> None:
         first.bias.copy_(-a[:, 0] * centre)
 
 
+def zero_nu_column(net: DeepONet, nu_index: int) -> None:
+    """Set the branch's first-layer weights on the ν entry to 0 (in place).
+
+    Then k̂ depends on ν only through the β samples: k̂(x, ν) = F(x, β(s_1, ν), …, β(s_G, ν)),
+    the operator form β(·, ν) ↦ k(·, ν) itself (the Volterra equation eq. `kernel` at a fixed ν
+    needs nothing but the function β(·, ν)).  For a family β = A cos((γ + ν) arccos x) the
+    network is then a function of (x, γ + ν) alone, which is what family certification uses
+    (:mod:`workbench.certify.family`).
+    """
+    with torch.no_grad():
+        net.branch.linears[0].weight[:, nu_index] = 0.0
+
+
 def _round_hidden_to_float32(net: DeepONet) -> None:
     """Round every parameter except the branch's last layer and b to float32 values (in place)."""
     last = net.branch.linears[-1]
@@ -528,6 +541,7 @@ def train_single_plant(
     ridges: tuple[float, ...] = DEFAULT_RIDGES,
     eval_n: int = 257,
     threads: int | None = 1,
+    nu_input: bool = True,
     log=None,
 ) -> tuple[OperatorModel, dict]:
     """Train a full-kernel DeepONet for one plant on ν ∈ [-B_ν, B_ν] (see the module docstring).
@@ -556,6 +570,8 @@ def train_single_plant(
         raise ValueError(f"ridges must be positive numbers, got {ridges!r}")
     if int(n_x) < 4 or int(n_nu) < 3:
         raise ValueError("n_x must be >= 4 and n_nu >= 3")
+    if not nu_input and int(epochs) > 0:
+        raise ValueError("nu_input=False keeps the branch's ν column at zero: it takes no Adam steps (epochs=0)")
     g = paper_grid() if grid is None else np.asarray(grid, float)
     idx = g.size - 1 if nu_index is None else int(nu_index)
     tw = tuple(widths) if trunk_widths is None else tuple(trunk_widths)
@@ -570,7 +586,7 @@ def train_single_plant(
         widths=list(widths), trunk_widths=list(tw), p=int(p), activation=activation, epochs=int(epochs),
         seconds=seconds, lr=float(lr), lr_final=float(lr_final), ls_every=int(ls_every), seed=int(seed),
         n_x=int(n_x), n_nu=int(n_nu), nu_index=idx, trunk_slope=float(trunk_slope), weights=list(weights),
-        ridges=[float(r) for r in ridges], eval_n=int(eval_n), threads=threads,
+        ridges=[float(r) for r in ridges], eval_n=int(eval_n), threads=threads, nu_input=bool(nu_input),
     )
     say = log or (lambda *a: None)
     with _threads(threads):
@@ -585,6 +601,8 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
     net = DeepONet(config).to(_DTYPE)
     if kw["trunk_slope"] > 0:
         _init_trunk(net, gen, kw["trunk_slope"])
+    if not kw.get("nu_input", True):
+        zero_nu_column(net, config.nu_index)
 
     n_x = kw["n_x"]
     nus_train = chebyshev_lobatto(B_nu, kw["n_nu"])

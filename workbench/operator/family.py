@@ -1,0 +1,143 @@
+"""A plant family as a range of one parameter (issue 22); the network fitted for all of it is
+:mod:`workbench.operator.family_fit`'s.
+
+Shift-invariant families
+------------------------
+The paper trains one DeepONet for the family β(x, ν; γ) = A cos((γ + ν) arccos x), γ ∈ [3, 8]
+(Section V).  There β depends on (γ, ν) only through s = γ + ν, and so does the kernel: the
+Volterra equation eq. `kernel`, k = −β + β∗k at a fixed ν, needs nothing but the function
+β(·, ν), so k(x, ν; γ) = K(x, γ + ν).  A DeepONet whose branch ignores its ν entry (first-layer
+weights 0 there, :func:`workbench.operator.single_plant.zero_nu_column`) is the operator form
+β(·, ν) ↦ k(·, ν) itself, and is a function of (x, γ + ν) as well.  Every ν-derivative at a
+fixed γ is then an s-derivative, and for a parameter box [a, b] (centre γ₀, half-width h)
+
+    {(x, γ + ν) : x ∈ [0, 1], γ ∈ [a, b], |ν| ≤ B_ν} = [0, 1] × [γ₀ − (B_ν + h), γ₀ + (B_ν + h)],
+
+the single plant γ₀ on the widened range |ν'| ≤ B_ν + h.  So the whole box is one single-plant
+problem — exactly, not by sampling γ: the fit is the single-plant recipe at γ₀ on the
+widened range with the ν column held at 0 (:func:`workbench.operator.family_fit.fit_family`), and family certification
+(:mod:`workbench.certify.family`) is single-plant certification of each box on its widened range,
+with ε*(c) of the box from the β bounds on the widened range (they hold for every plant in the
+box) and the constants' own B_ν unchanged.
+
+Families other than these (an expression with a free parameter, the exponential family's
+a₀ … λ₁) have no such reduction: their parameter would need its own search dimension, which is
+not built; a range for them is refused with that reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import InputError
+
+# family → (its shift parameter, the other parameters with their defaults)
+SHIFT_FAMILIES = {"chebyshev": ("gamma", {"amplitude": 5.0})}
+
+
+@dataclass(frozen=True)
+class FamilyRange:
+    """One parameter of a shift-invariant family over [lo, hi], the others fixed."""
+
+    plant: str
+    parameter: str
+    lo: float
+    hi: float
+    fixed: tuple = ()  # ((name, value), ...)
+
+    def __post_init__(self):
+        if self.plant not in SHIFT_FAMILIES:
+            raise InputError(f"a parameter range needs a family whose β depends on (parameter + ν) only; "
+                             f"{self.plant!r} is not one (known: {', '.join(SHIFT_FAMILIES)})")
+        want, defaults = SHIFT_FAMILIES[self.plant]
+        if self.parameter != want:
+            raise InputError(f"--{self.parameter}: only --{want} of the {self.plant} family may be a range "
+                             f"(β depends on {want} + ν only; other parameters have no such reduction)")
+        for v, name in ((self.lo, "lower end"), (self.hi, "upper end")):
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise InputError(f"--{self.parameter} range: the {name} must be a finite number, got {v!r}")
+        if not self.lo < self.hi:
+            raise InputError(f"--{self.parameter} {self.lo:g}:{self.hi:g}: the range needs LO < HI")
+        fixed = dict(defaults) | dict(self.fixed)
+        unknown = set(fixed) - set(defaults)
+        if unknown:
+            raise InputError(f"{self.plant} family: unknown parameters {sorted(unknown)}")
+        object.__setattr__(self, "lo", float(self.lo))
+        object.__setattr__(self, "hi", float(self.hi))
+        object.__setattr__(self, "fixed", tuple(sorted((k, float(v)) for k, v in fixed.items())))
+
+    @property
+    def text(self) -> str:
+        """``gamma 3:8`` (the CLI's form)."""
+        return f"{self.parameter} {self.lo:g}:{self.hi:g}"
+
+    def plant_at(self, value: float):
+        """The single plant at parameter ``value``."""
+        from .. import plants
+
+        return plants.chebyshev(float(value), **dict(self.fixed))
+
+    def box_plant(self, lo: float, hi: float):
+        """(the plant at the box centre γ₀, the half-width h) of the box [lo, hi]: γ₀ is the float
+        nearest the midpoint and h the float ≥ max(γ₀ − lo, hi − γ₀) (exact rational arithmetic),
+        so [γ₀ − h, γ₀ + h] ⊇ [lo, hi] in spite of rounding."""
+        from fractions import Fraction
+
+        g0 = 0.5 * (float(lo) + float(hi))
+        h_exact = max(Fraction(g0) - Fraction(lo), Fraction(hi) - Fraction(g0))
+        h = float(h_exact)
+        if Fraction(h) < h_exact:
+            h = math.nextafter(h, math.inf)
+        return self.plant_at(g0), h
+
+    def boxes(self, n: int) -> list[tuple[float, float]]:
+        """[lo, hi] cut into ``n`` equal boxes (end points exact: lo and hi themselves)."""
+        if not (isinstance(n, int) and 1 <= n <= 1000):
+            raise InputError(f"--boxes must be an integer in [1, 1000], got {n!r}")
+        edges = [self.lo + (self.hi - self.lo) * i / n for i in range(n + 1)]
+        edges[0], edges[-1] = self.lo, self.hi
+        return list(zip(edges[:-1], edges[1:]))
+
+    def contains(self, other: "FamilyRange") -> bool:
+        return (self.plant, self.parameter, self.fixed) == (other.plant, other.parameter, other.fixed) and \
+            self.lo <= other.lo and other.hi <= self.hi
+
+    def to_json(self) -> dict:
+        return {"plant": self.plant, "parameter": self.parameter, "range": [self.lo, self.hi],
+                "fixed": dict(self.fixed)}
+
+    @classmethod
+    def from_json(cls, d, where: str = "family") -> "FamilyRange":
+        if not isinstance(d, dict) or set(d) != {"plant", "parameter", "range", "fixed"}:
+            raise InputError(f"{where}: expected an object with plant, parameter, range and fixed")
+        r, fixed = d["range"], d["fixed"]
+        if not (isinstance(r, list) and len(r) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                            for v in r)):
+            raise InputError(f"{where}.range: expected [LO, HI], two numbers")
+        if not (isinstance(fixed, dict) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                for v in fixed.values())):
+            raise InputError(f"{where}.fixed: expected an object of numbers")
+        if not (isinstance(d["plant"], str) and isinstance(d["parameter"], str)):
+            raise InputError(f"{where}: plant and parameter must be strings")
+        return cls(d["plant"], d["parameter"], float(r[0]), float(r[1]), tuple(fixed.items()))
+
+
+def family_of_model(model) -> FamilyRange | None:
+    """The family a checkpoint was fitted for (its sidecar's ``family``), or None."""
+    meta = getattr(model, "metadata", None) or {}
+    d = meta.get("family")
+    return None if d is None else FamilyRange.from_json({k: d[k] for k in ("plant", "parameter", "range", "fixed")
+                                                         if k in d}, "the sidecar's family")
+
+
+def nu_blind(model) -> bool:
+    """True when the branch's first-layer weights on the ν entry are all exactly 0 (k̂ then
+    depends on ν only through the β samples; see the module docstring)."""
+    import numpy as np
+
+    w = model.net.branch.linears[0].weight.detach().double().numpy()
+    return bool(np.all(w[:, model.config.nu_index] == 0.0))
+
+
+__all__ = ["FamilyRange", "SHIFT_FAMILIES", "family_of_model", "nu_blind"]

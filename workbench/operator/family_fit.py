@@ -1,0 +1,72 @@
+"""One DeepONet fitted for every plant of a shift-invariant family (issue 22).
+
+The reduction is :mod:`workbench.operator.family`'s: for β = A cos((γ + ν) arccos x) and a
+branch that ignores its ν entry, the box γ ∈ [a, b] on |ν| ≤ B_ν is the single plant at the
+centre γ₀ on |ν'| ≤ B_ν + h.  So the fit is the single-plant recipe there, with the branch's ν
+column held at 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import InputError
+from .family import FamilyRange, nu_blind
+
+
+def fit_family(fam: FamilyRange, B_nu: float, out, *, seed: int = 0, widths=(64, 64), p: int = 64,
+               activation: str = "tanh", n_x: int = 300, n_nu: int = 192, eval_n: int = 257,
+               progress: bool = False, command: list[str] | None = None) -> dict:
+    """Fit one DeepONet for every plant of ``fam`` on |ν| ≤ B_ν and save it at ``out``.
+
+    The single-plant recipe (:func:`workbench.operator.single_plant.train_single_plant`) at the
+    range's centre γ₀ on |ν'| ≤ B_ν + h with the branch's ν column held at 0 (module docstring).
+    The sidecar records ``family`` (the range and B_ν) and ``training_ranges`` {γ: [lo, hi],
+    ν: [−B_ν, B_ν]}; the report adds the dense errors at the range's ends and centre, each on
+    its own plant's grid (|ν| ≤ B_ν), which checks the reduction on the saved network.
+    """
+    import sys
+
+    from tqdm import tqdm
+
+    from .single_plant import DEFAULT_RIDGES, TERMS, WEIGHT_MODES, dense_sup_errors, save, train_single_plant
+
+    if not (math.isfinite(B_nu) and B_nu > 0):
+        raise InputError(f"--B-nu must be a positive number, got {B_nu!r}")
+    plant0, h = fam.box_plant(fam.lo, fam.hi)
+    wide = float(B_nu) + h
+    stages = 1 + len(WEIGHT_MODES) * len(DEFAULT_RIDGES) + 1
+    with tqdm(total=stages, disable=not progress, file=sys.stderr, desc=f"fit {fam.text}", unit="stage") as bar:
+        def log(msg: str) -> None:
+            if msg.startswith(("targets:", "solve ")):
+                bar.update(1)
+
+        model, report = train_single_plant(plant0, wide, widths=tuple(widths), p=int(p), activation=activation,
+                                           seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n),
+                                           nu_input=False, log=log)
+        bar.update(stages - bar.n)
+    if not nu_blind(model):
+        raise AssertionError("the fitted branch reads ν: the family reduction does not hold")
+    per = {}
+    for g in (fam.lo, 0.5 * (fam.lo + fam.hi), fam.hi):
+        d = dense_sup_errors(model, fam.plant_at(g), float(B_nu), 129)
+        per[f"{g:g}"] = {k: d[k] for k in (*TERMS, "four_term", "two_term")}
+    meta = model.metadata
+    meta["training_ranges"] = {"nu": [-float(B_nu), float(B_nu)], fam.parameter: [fam.lo, fam.hi]}
+    meta["family"] = fam.to_json() | {"B_nu": float(B_nu)}
+    meta["train"] = dict(meta.get("train") or {}) | {"method": "family_fullkernel", "family": fam.text,
+                                                     "widened_B_nu": wide, "centre_plant": plant0.describe()}
+    meta.pop("plant_family", None)
+    meta["plant"] = {"name": fam.plant, "params": dict(fam.fixed) | {fam.parameter: [fam.lo, fam.hi]}}
+    meta["result"] = dict(meta.get("result") or {}) | {
+        f"dense_four_term_{fam.parameter}_{k}": v["four_term"] for k, v in per.items()}
+    report = dict(report) | {"family": fam.to_json() | {"B_nu": float(B_nu)}, "dense_by_parameter": per}
+    d = save(model, report, out, command)
+    dn = report["dense"]
+    return {"out": str(d), "family": fam.to_json(), "B_nu": float(B_nu),
+            "dense": {k: dn[k] for k in (*TERMS, "four_term", "two_term")}, "dense_by_parameter": per,
+            "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge")},
+            "seconds": report["seconds"]}
+
+
+__all__ = ["fit_family"]
