@@ -40,7 +40,7 @@ LAYERS = {
 }
 # ordered parts inside a package: workbench.<package>.<part>[...]
 SUBLAYERS = {
-    "certify": {"arith": 0, "enclose": 1, "providers": 2, "search": 3, "certificate": 4, "check": 5},
+    "certify": {"arith": 0, "enclose": 1, "providers": 2, "search": 3, "certificate": 4, "family": 5, "check": 6},
 }
 
 

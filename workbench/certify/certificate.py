@@ -295,7 +295,8 @@ class _TerminalBar:
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
             beta_tol: float = 1e-4, progress="auto", seed: int | None = None, scheduler=None,
-            stop_when_decided: bool = True, replay: dict | None = None) -> Certificate:
+            stop_when_decided: bool = True, replay: dict | None = None,
+            family_half_width: float = 0.0, linear_jet: bool | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -333,6 +334,17 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     replay : dict, optional
         {"uniform_cells", "cells"} (from :func:`.check.replay_of`): refine to exactly that
         partition, with no time limit (what ``--check`` does).
+    family_half_width : float, optional
+        h > 0: certify the family box γ ∈ [γ₀ − h, γ₀ + h] of a shift-invariant family, with
+        ``plant`` its centre γ₀ (:mod:`workbench.operator.family`): the network must ignore its
+        ν entry, the enclosures (B̆, kernel, network) run on |ν'| ≤ B_ν + h, which is exactly the
+        set of (x, γ + ν) of the box, and the constants keep B_ν.  Default 0: one plant.
+    linear_jet : bool, optional
+        Bound the network's jet on cells also by rounding-safe linear back-substitution
+        (:mod:`.enclose.network.linear_tangent`, ∩ the Taylor form).  Default (None): on for a
+        tanh network, where it is 10–100× tighter and faster per grid (``bench certify``);
+        other activations ignore it.  Recorded in the certificate, so ``--check`` replays with
+        the same bounds (a file without the field was made without them).
 
     Returns
     -------
@@ -379,11 +391,30 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         raise InputError(f"B_nu must be positive and finite, got {B_nu!r}")
     cs_by = {a: _check_cs(a, cs if a == "full-kernel" else [c for c in cs if float(c) >= 1.0] or cs)
              for a in approaches}
+    try:
+        h = float(family_half_width)
+    except (TypeError, ValueError):
+        raise InputError(f"family_half_width must be a number >= 0, got {family_half_width!r}") from None
+    if not (math.isfinite(h) and h >= 0):
+        raise InputError(f"family_half_width must be finite and >= 0, got {family_half_width!r}")
+    if h > 0:
+        from ..operator.family import SHIFT_FAMILIES, nu_blind
+
+        if plant.name not in SHIFT_FAMILIES:
+            raise InputError(f"a family box needs a family whose β depends on (parameter + ν) only; {plant.name!r} "
+                             f"is not one (known: {', '.join(SHIFT_FAMILIES)})")
+        if not nu_blind(model):
+            raise InputError("a family box needs a network whose branch ignores its ν entry (first-layer weights "
+                             "exactly 0 there: `workbench fit --gamma LO:HI` makes one); this network reads ν, so "
+                             "k̂ is not a function of γ + ν and the box does not reduce to one plant")
+    # the enclosures' ν half-range: B_nu for one plant, B_nu + h rounded up for a box
+    W = B_nu if h == 0 else math.nextafter(B_nu + h, math.inf)
     trained = training_nu_range(model)
     if trained is not None and not (trained[0] <= -B_nu and B_nu <= trained[1]):
         raise InputError(f"B_nu = {B_nu:g}: [-B_nu, B_nu] leaves the model's training range ν ∈ "
                          f"[{trained[0]:g}, {trained[1]:g}]; certify inside it")
     activation = model.config.activation
+    linear_jet = (activation == "tanh") if linear_jet is None else bool(linear_jet) and activation == "tanh"
     notes, refused = [], {}
     if activation == "relu":
         if "full-kernel" in approaches:
@@ -403,17 +434,17 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         taylor = 2
 
     # the cluster first: an unreachable scheduler is reported before any work
-    specs = {"zero": ProviderSpec(None, None, to_spec(plant), B_nu),
-             "network": ProviderSpec(model_path, identity, to_spec(plant), B_nu)} if scheduler is not None else {}
+    specs = {"zero": ProviderSpec(None, None, to_spec(plant), W),
+             "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet)} if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
         from .search.beta_sups import rigorous_bounds
 
         fam, params = beta_family(plant)
-        rb = rigorous_bounds(fam, params, B_nu, tol_rel=beta_tol, lipschitz=False)
+        rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
 
-        kern = kernel_provider(plant, B_nu)
-        net = NetworkProvider(model, plant)
+        kern = kernel_provider(plant, W)
+        net = NetworkProvider(model, plant, linear_jet=linear_jet)
         bound_strings = rb.upper_strings
         beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
                      for n in rb.sups}
@@ -421,7 +452,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         # 5 (first, since ε* depends on it). tightened: the chain's sups from enclosures of the true kernel
         sups = None
         if variant == "tightened":
-            ks = sup_bounds(kern, ZeroProvider(), (-B_nu, B_nu), taylor_order=2, terms=tuple(TERMS), sums={},
+            ks = sup_bounds(kern, ZeroProvider(), (-W, W), taylor_order=2, terms=tuple(TERMS), sums={},
                             start=start, ratio=1.01, local_search=False,
                             max_seconds=max_seconds / 4 if replay is None else REPLAY_SECONDS,
                             runner=runners.get("zero"))
@@ -456,7 +487,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             "max_seconds": REPLAY_SECONDS, "max_uniform_cells": int(replay["uniform_cells"]),
             "max_cells": int(replay["cells"])}
         try:
-            sb = sup_bounds(kern, net, (-B_nu, B_nu), taylor_order=taylor, terms=terms,
+            sb = sup_bounds(kern, net, (-W, W), taylor_order=taylor, terms=terms,
                             sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
                             stop_when=decided if stop_when_decided else None, progress=bar or None,
                             runner=runners.get("network"), **limits)
@@ -464,6 +495,11 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             if isinstance(bar, _TerminalBar):
                 bar.close()
 
+        if h > 0:
+            notes.append(f"family box: every plant with {_shift_parameter(plant)} in [{dict(plant.params)[_shift_parameter(plant)] - h:.17g}, "
+                         f"{dict(plant.params)[_shift_parameter(plant)] + h:.17g}]; β, k and k̂ depend on it through "
+                         f"(parameter + ν) only, so B̆, the kernel and the network are enclosed on |ν'| ≤ B_ν + h = {W:.17g} "
+                         f"(exactly the box) and the constants use B_ν = {B_nu:g}")
         consts = {key: r for key, (r, _) in eps_balls.items()}
         # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower
         # bound is at least the gain-only sum's: FAIL is still decidable
@@ -482,10 +518,17 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             "seed": seed,
             "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
                                "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
-                               "stop_when_decided": bool(stop_when_decided)},
+                               "stop_when_decided": bool(stop_when_decided)}
+                              | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {}),
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
+
+
+def _shift_parameter(plant: Plant) -> str:
+    from ..operator.family import SHIFT_FAMILIES
+
+    return SHIFT_FAMILIES[plant.name][0]
 
 
 def _sha(model) -> str | None:
@@ -531,4 +574,6 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
                                               "start": tuple(inp["start"]),
                                               "stop_when_decided": inp["stop_when_decided"]}
     return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
-                   progress=progress, scheduler=scheduler, replay=None if quick else replay, **kw)
+                   progress=progress, scheduler=scheduler, replay=None if quick else replay,
+                   family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
+                   **kw)

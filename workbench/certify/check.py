@@ -18,6 +18,10 @@ rounded operations, so the difference is ≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.
 changes a printed digit (17 significant digits in the JSON, 4 in the Markdown) is ≥ 1e-12
 relative and is refused; so is any missing, extra or re-typed field or row.
 
+A family certificate (``kind: family-certificate``, :mod:`.family`) is checked the same way box
+by box: each box's certificate is replayed on its recorded partition, the spot checks are re-run
+(their plants are drawn from the recorded seed) and the family verdict re-derived from the boxes'.
+
 Not compared: run times (``seconds`` anywhere) and ``versions`` — measurements and
 provenance of the run, not claims.
 """
@@ -70,6 +74,16 @@ def read_certificate(path) -> dict:
         raise InputError(f"--check {str(path)!r}: not JSON ({exc})") from None
     if not isinstance(obj, dict):
         raise InputError(f"--check {str(path)!r}: not a workbench certificate (not a JSON object)")
+    if "kind" in obj:
+        if obj["kind"] != "family-certificate":
+            raise InputError(f"--check {str(path)!r}: kind {_short(obj['kind'])} is not a workbench certificate kind")
+        if obj.get("format_version") != 1:
+            raise InputError(f"--check {str(path)!r}: family certificate format_version "
+                             f"{_short(obj.get('format_version'))} is not 1 (re-make it with this workbench)")
+        validate(obj, "family_certificate", f"--check {str(path)!r}")
+        for i, box in enumerate(obj["boxes"]):
+            validate(box["certificate"], "certificate", f"--check {str(path)!r}: boxes[{i}].certificate")
+        return obj
     if obj.get("format_version") != 2:
         raise InputError(f"--check {str(path)!r}: format_version {obj.get('format_version')!r} is not 2 "
                          "(re-make the certificate with this workbench)")
@@ -87,6 +101,14 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     from .certificate import recertify
 
     old = read_certificate(path)
+    if old.get("kind") == "family-certificate":
+        from .family import recertify_family
+
+        fam = recertify_family(old, cert_path=path, progress=progress, scheduler=scheduler,
+                               replay=[replay_of(b["certificate"]) for b in old["boxes"]])
+        new = fam.to_json(model=old["model"])  # an input, as recorded
+        found = compare(old, new)
+        return CheckResult(not found, tuple(found), new["verdict"])
     new = recertify(old, cert_path=path, progress=progress, scheduler=scheduler, replay=replay_of(old)).to_json()
     new["model"] = old["model"]  # an input, as recorded
     found = compare(old, new)

@@ -3,6 +3,8 @@
     workbench certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 \\
         --approach both --c 0.5:10:40 --variant printed --json --out cert
     workbench certify --check cert.json
+    workbench certify models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --boxes 4 --out fam
+                                                              # every γ in [3, 4] (a family network)
     workbench certify MODEL ... --scheduler tcp://host:8786     # the cells on a Dask cluster
 
 Writes ``OUT.json`` (the certificate) and ``OUT.md`` (a readable summary) with ``--out``.
@@ -24,7 +26,7 @@ from ..errors import InputError
 from ..verdict import EXIT_FAIL, EXIT_PASS
 
 MAX_CS = 1000  # = workbench.certify.certificate.MAX_CS (not imported: --help stays light)
-from .common import add_plant_arguments, plant_from_args, positive_float, print_json
+from .common import add_plant_arguments, family_from_args, plant_from_args, positive_float, print_json
 
 
 def register(sub) -> None:
@@ -50,6 +52,12 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="PREFIX", help="write PREFIX.json and PREFIX.md")
     p.add_argument("--check", default=None, metavar="CERT.json",
                    help="re-run a certificate and re-derive every number it prints (refused if any differs)")
+    p.add_argument("--boxes", type=int, default=None,
+                   help="a family range (e.g. --gamma 3:8): the number of equal parameter boxes, each certified "
+                        "for every plant in it (default 5); --max-seconds is per box")
+    p.add_argument("--no-linear-jet", dest="linear_jet", action="store_false",
+                   help="bound a tanh network on cells by its Taylor/affine forms only, without the rounding-safe "
+                        "linear back-substitution (on by default: 10-100x tighter; recorded, so --check replays it)")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate the cell partition on this Dask scheduler (tcp://host:8786); the workers must "
@@ -135,11 +143,12 @@ def _progress(row: dict) -> None:
 
 
 def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
-                 tight=False):
+                 tight=False, linear_jet=None):
     from ..certify import certify
 
     return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
-                   start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight)
+                   start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight,
+                   linear_jet=linear_jet)
 
 
 def run(args) -> int:
@@ -149,6 +158,11 @@ def run(args) -> int:
         raise InputError("MODEL (a checkpoint directory) is required, or --check CERT.json")
     if not pathlib.Path(args.model).exists():
         raise InputError(f"MODEL {args.model!r} does not exist")
+    family = family_from_args(args) if not _no_plant_flags(args) else _checkpoint_family(args.model)
+    if family is not None:
+        return _run_family(args, family)
+    if args.boxes is not None:
+        raise InputError("--boxes needs a parameter range (a plant family), e.g. --plant chebyshev --gamma 3:8")
     plant = _checkpoint_plant(args.model) if _no_plant_flags(args) else None
     if plant is not None:
         from ..plants import to_spec
@@ -158,6 +172,29 @@ def run(args) -> int:
     else:
         plant = plant_from_args(args)
     B_nu = positive_float("--B-nu", args.B_nu)
+    approaches, cs, ratio, max_seconds, start = _settings(args)
+    out = _out_prefix(args.out) if args.out else None
+    cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
+                        args.scheduler, args.tight, None if args.linear_jet else False)
+    obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
+    if out is not None:
+        from ..report.certificate import certificate_markdown
+        from ..schemas import validate
+
+        validate(obj, "certificate", "the certificate to write")  # the schema --check reads with
+        jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
+        jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
+        mpath.write_text(certificate_markdown(obj))
+        print(f"wrote {jpath} and {mpath}", file=sys.stderr)
+    if args.json:
+        print_json(obj)
+    else:
+        _summary(obj)
+    return cert.exit_code
+
+
+def _settings(args):
+    """(approaches, cs, ratio, max_seconds, start) from the flags, checked (and --scheduler's address)."""
     approaches = ("full-kernel", "gain-only") if args.approach == "both" else (args.approach,)
     cs = parse_cs(args.c)
     from ..certify.certificate import check_settings
@@ -176,24 +213,76 @@ def run(args) -> int:
         from ..certify import QUICK_SETTINGS as Q
 
         ratio, max_seconds, start = max(ratio, Q["ratio"]), min(max_seconds, Q["max_seconds"]), Q["start"]
-    out = _out_prefix(args.out) if args.out else None
-    cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
-                        args.scheduler, args.tight)
-    obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
-    if out is not None:
-        from ..report.certificate import certificate_markdown
-        from ..schemas import validate
+    return approaches, cs, ratio, max_seconds, start
 
-        validate(obj, "certificate", "the certificate to write")  # the schema --check reads with
+
+def _run_family(args, family) -> int:
+    """``certify MODEL --gamma LO:HI``: every plant of the range, box by box (workbench.certify.family)."""
+    from ..certify.family import certify_family
+
+    B_nu = positive_float("--B-nu", args.B_nu)
+    boxes = 5 if args.boxes is None else args.boxes
+    if not (isinstance(boxes, int) and 1 <= boxes <= 1000):
+        raise InputError(f"--boxes must be an integer in [1, 1000], got {boxes!r}")
+    approaches, cs, ratio, max_seconds, start = _settings(args)
+    out = _out_prefix(args.out) if args.out else None
+
+    def on_box(i, n, lo, hi):
+        if _BAR:
+            _BAR.pop().close()
+        print(f"[certify] box {i + 1}/{n}: {family.parameter} ∈ [{lo:g}, {hi:g}]", file=sys.stderr)
+
+    cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
+                          ratio=ratio, max_seconds=max_seconds, start=start, progress=_progress,
+                          scheduler=args.scheduler, stop_when_decided=not args.tight, on_box=on_box,
+                          linear_jet=None if args.linear_jet else False)
+    if _BAR:
+        _BAR.pop().close()
+    obj = cert.to_json(model=_recorded_model_path(args.model, out))
+    from ..schemas import validate
+
+    validate(obj, "family_certificate", "the family certificate to write")
+    if out is not None:
+        from ..report.family import family_markdown
+
         jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
         jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
-        mpath.write_text(certificate_markdown(obj))
+        mpath.write_text(family_markdown(obj))
         print(f"wrote {jpath} and {mpath}", file=sys.stderr)
     if args.json:
         print_json(obj)
     else:
-        _summary(obj)
+        from ..report.certificate import _g as _g_short
+
+        print(f"family verdict: {obj['verdict']} ({family.plant}, {family.text}, B_ν = {B_nu:g})", file=sys.stderr)
+        for b in obj["boxes"]:
+            c = b["certificate"]
+            sums = "; ".join(f"{a} sum ∈ [{v['lower']:.3g}, {v['upper']:.3g}]" for a, v in c["sums"].items())
+            best = "; ".join(f"{a}: ε* = {_g_short(p['eps_star'])} at c = {p['c']:.3g}" for a, p in c["best"].items() if p)
+            print(f"  {family.parameter} ∈ [{b['range'][0]:g}, {b['range'][1]:g}]: {b['verdict']}  ({sums}; {best})",
+                  file=sys.stderr)
+        for s in obj["spot_checks"]:
+            print(f"  spot check {family.parameter} = {s[family.parameter]:.4g}: dense four-term error "
+                  f"{s['four_term']:.3e} ({'below' if s['consistent'] else 'ABOVE'} the box's certified upper bound)",
+                  file=sys.stderr)
     return cert.exit_code
+
+
+def _checkpoint_family(model: str):
+    """The family a checkpoint was fitted for (its sidecar's ``family``), or None."""
+    from ..operator.family import FamilyRange
+    from ..operator.io import SIDECAR, read_json
+
+    path = pathlib.Path(model)
+    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
+    fam = side.get("family")
+    if not isinstance(fam, dict):
+        return None
+    got = FamilyRange.from_json({k: fam.get(k) for k in ("plant", "parameter", "range", "fixed")},
+                                f"MODEL {model!r}: the sidecar's family")
+    print(f"[certify] family from the checkpoint's sidecar: {got.plant} {got.text} "
+          "(give --plant/--gamma to certify another range or one plant)", file=sys.stderr)
+    return got
 
 
 def _summary(obj: dict) -> None:

@@ -41,6 +41,7 @@ class ProviderSpec:
     model_identity: str | None
     plant_spec: str
     B_nu: float
+    linear_jet: bool = False  # NetworkProvider(linear_jet=...): the certificate's recorded setting
 
 
 @functools.lru_cache(maxsize=4)
@@ -63,7 +64,7 @@ def providers(spec: ProviderSpec):
     if spec.model_identity is not None and ident != spec.model_identity:
         raise InputError(f"worker: model {spec.model_path!r} has identity {ident[:12]}…, the client certifies "
                          f"{spec.model_identity[:12]}…: a different network (weights or architecture)")
-    return kernel, NetworkProvider(load_model(path), plant)
+    return kernel, NetworkProvider(load_model(path), plant, linear_jet=spec.linear_jet)
 
 
 def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order) -> list[dict]:

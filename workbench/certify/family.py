@@ -1,0 +1,262 @@
+"""Certify one network for a whole plant family: every γ of a range, box by box (issue 22).
+
+For a shift-invariant family (β, k and a ν-blind k̂ depend on (γ, ν) through γ + ν only:
+:mod:`workbench.operator.family`), the γ-range [lo, hi] is cut into boxes; a box [a, b] with
+centre γ₀ and half-width h ≥ max(γ₀ − a, b − γ₀) is *exactly* the single plant γ₀ on
+|ν'| ≤ B_ν + h.  Each box is certified by :func:`.certificate.certify` with
+``family_half_width = h``:
+
+* ε*(c) of the box from B̆ enclosed on |ν'| ≤ B_ν + h — upper bounds of β's sups over every
+  plant of the box, hence valid hypotheses of Theorems 3 (`theorem:loc_stability_base`) and 5
+  (`theorem:loc_stability_base_exact_k`) for each of them — with the constants' own B_ν;
+* the true kernel and the network enclosed over (x, ν')-cells, which cover (x, ν, γ) of the box;
+* the box's verdict per (approach, c) as for one plant.
+
+The family verdict is PASS when every box passes (for each box some c and approach), FAIL
+when some box fails — its error's lower bound is at least the box's ε* (a narrower box has a
+larger ε*, up to the single plant's, so FAIL is a statement about the box as cut), and
+UNDECIDED otherwise.
+
+Spot checks (independent of every enclosure): at seeded random γ of the range, the network's
+dense-grid error against the reference kernel solver (:func:`workbench.kernels.solve_kernel`,
+Romberg), each of which must lie below the upper bound of the box holding γ; a violation would
+mean an unsound enclosure and is reported as ``consistent: false`` (and a note).
+
+The JSON (``family_certificate`` schema, format_version 1) embeds each box's certificate
+(``certificate`` schema); ``--check`` re-runs every box on its recorded partition and the spot
+checks, and compares every field (:mod:`.check`).
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..operator.family import FamilyRange, family_of_model, nu_blind
+from ..verdict import Verdict
+from .certificate import Certificate, _versions, certify, model_path_of
+
+FAMILY_FORMAT_VERSION = 1
+SPOT_GRID = 65  # the spot checks' dense grid: x = i/64, ν = linspace(−B_ν, B_ν, 65)
+
+
+@dataclass(frozen=True)
+class FamilyBox:
+    """One γ-box: [lo, hi], the centre plant's γ₀ and half-width h, and its certificate."""
+
+    lo: float
+    hi: float
+    centre: float
+    half_width: float
+    certificate: Certificate
+
+    @property
+    def verdict(self) -> Verdict:
+        return self.certificate.verdict
+
+
+@dataclass(frozen=True)
+class FamilyCertificate:
+    """A network's certificate over a plant family (see the module docstring)."""
+
+    verdict: Verdict
+    family: FamilyRange
+    B_nu: float
+    boxes: tuple[FamilyBox, ...]
+    spot_checks: tuple[dict, ...]
+    provenance: dict
+    notes: tuple[str, ...] = ()
+    seconds: float = 0.0
+
+    @property
+    def exit_code(self) -> int:
+        return self.verdict.exit_code
+
+    def __repr__(self) -> str:
+        counts = {v: sum(b.verdict is v for b in self.boxes) for v in Verdict}
+        return (f"FamilyCertificate({self.verdict}, {self.family.plant} {self.family.text}, B_nu={self.B_nu:g}, "
+                f"boxes: {counts[Verdict.PASS]} PASS, {counts[Verdict.FAIL]} FAIL, "
+                f"{counts[Verdict.UNDECIDED]} UNDECIDED, seconds={self.seconds:.1f})")
+
+    def to_json(self, model: str | None = None) -> dict:
+        """The family certificate file; ``model``: the model path to record (also in every box)."""
+        boxes = []
+        for b in self.boxes:
+            cert = b.certificate.to_json()
+            if model is not None:
+                cert["model"] = model
+            boxes.append({"range": [b.lo, b.hi], "centre": b.centre, "half_width": b.half_width,
+                          "verdict": str(b.verdict), "certificate": cert})
+        out = {"kind": "family-certificate", "format_version": FAMILY_FORMAT_VERSION, "verdict": str(self.verdict),
+               "family": self.family.to_json(), "B_nu": self.B_nu, "boxes": boxes,
+               "spot_checks": [dict(s) for s in self.spot_checks], "notes": list(self.notes),
+               "seconds": self.seconds, **self.provenance}
+        if model is not None:
+            out["model"] = model
+        return out
+
+
+def family_verdict(verdicts) -> Verdict:
+    """PASS if every box passes, FAIL if any fails, UNDECIDED otherwise (no boxes: UNDECIDED)."""
+    verdicts = list(verdicts)
+    if not verdicts:
+        return Verdict.UNDECIDED
+    if any(v is Verdict.FAIL for v in verdicts):
+        return Verdict.FAIL
+    if all(v is Verdict.PASS for v in verdicts):
+        return Verdict.PASS
+    return Verdict.UNDECIDED
+
+
+def spot_gammas(family: FamilyRange, n: int, seed: int) -> list[float]:
+    """``n`` seeded uniform values of the family's parameter (sorted)."""
+    rng = np.random.default_rng([int(seed), 22])
+    return sorted(float(v) for v in rng.uniform(family.lo, family.hi, int(n)))
+
+
+def spot_check(model, family: FamilyRange, B_nu: float, value: float, boxes: tuple[FamilyBox, ...]) -> dict:
+    """The network's dense-grid error at one parameter value, against the reference solver,
+    and whether it lies below the certified upper bounds of the box holding ``value``."""
+    from ..operator.single_plant import dense_sup_errors
+
+    d = dense_sup_errors(model, family.plant_at(value), float(B_nu), SPOT_GRID)
+    box = next(b for b in boxes if b.lo <= value <= b.hi)
+    sums = box.certificate.bounds.sums
+    est = d["reference_error_estimate"]
+    ref_err = float(sum(est.values())) if isinstance(est, dict) else float(est)
+    row = {family.parameter: value, "four_term": float(d["four_term"]), "two_term": float(d["two_term"]),
+           "box": [box.lo, box.hi], "grid": [SPOT_GRID, SPOT_GRID], "reference_error_estimate": ref_err}
+    ok = True
+    for approach, key in (("full-kernel", "four_term"), ("gain-only", "two_term")):
+        if approach in sums:  # the dense error, less the solver's own error, is a lower bound of the sup
+            ok &= row[key] - ref_err <= sums[approach].upper
+    row["consistent"] = bool(ok)
+    return row
+
+
+def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
+                   approaches=("full-kernel", "gain-only"), cs=(1.0,), variant: str = "printed",
+                   ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8), progress="auto",
+                   seed: int = 0, spot_checks: int = 3, scheduler=None, stop_when_decided: bool = True,
+                   replay: list | None = None, on_box=None, linear_jet: bool | None = None) -> FamilyCertificate:
+    """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
+
+    Parameters
+    ----------
+    model : str or path
+        A checkpoint directory whose branch ignores its ν entry (``workbench fit --gamma LO:HI``).
+    family : FamilyRange
+        The parameter range, e.g. ``FamilyRange("chebyshev", "gamma", 3, 8)``.
+    B_nu : float
+        Half-width of the scheduling range (inside the model's training range).
+    boxes : int, optional
+        Number of equal parameter boxes (default 5).
+    max_seconds : float, optional
+        The refinement budget of *each* box (default 600).
+    spot_checks : int, optional
+        Parameter values of the independent dense check (default 3).
+    replay : list of dict, optional
+        Per box, the partition to replay (``--check``).
+    on_box : callable, optional
+        Called as ``on_box(i, n, lo, hi)`` before box ``i`` of ``n`` starts (the CLI's status line).
+
+    Other parameters are :func:`.certificate.certify`'s, used for every box.
+
+    Returns
+    -------
+    FamilyCertificate
+
+    Raises
+    ------
+    InputError
+        A network that reads ν, a range outside the model's training family, a bad setting.
+    """
+    from ..operator.io import load_model, network_identity, weights_sha256
+
+    t0 = time.perf_counter()
+    if not isinstance(family, FamilyRange):
+        raise InputError(f"family must be a FamilyRange, got {type(family).__name__}")
+    path = pathlib.Path(model)
+    if hasattr(model, "config") or not path.exists():
+        raise InputError("certify_family: model must be a checkpoint directory (safetensors + model.json)")
+    loaded = load_model(path)
+    if not nu_blind(loaded):
+        raise InputError(f"MODEL {str(path)!r}: its branch reads ν (first-layer weights on the ν entry are not 0), "
+                         "so k̂ is not a function of γ + ν and a γ-box does not reduce to one plant; certify single "
+                         "plants instead, or fit a family network (`workbench fit --gamma LO:HI`)")
+    trained = family_of_model(loaded)
+    if trained is not None and not trained.contains(family):
+        raise InputError(f"{family.parameter} {family.lo:g}:{family.hi:g} leaves the model's training family "
+                         f"{trained.parameter} {trained.lo:g}:{trained.hi:g} ({trained.plant}, {dict(trained.fixed)})")
+    if not (isinstance(spot_checks, int) and 0 <= spot_checks <= 100):
+        raise InputError(f"spot_checks must be an integer in [0, 100], got {spot_checks!r}")
+    cuts = family.boxes(boxes)
+    if replay is not None and len(replay) != len(cuts):
+        raise InputError(f"replay: {len(replay)} partitions for {len(cuts)} boxes")
+    done = []
+    for i, (lo, hi) in enumerate(cuts):
+        plant0, h = family.box_plant(lo, hi)
+        if on_box is not None:
+            on_box(i, len(cuts), lo, hi)
+        cert = certify(str(path), plant0, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
+                       start=start, progress=progress, seed=seed, scheduler=scheduler,
+                       stop_when_decided=stop_when_decided, replay=None if replay is None else replay[i],
+                       family_half_width=h, linear_jet=linear_jet)
+        done.append(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, cert))
+    done = tuple(done)
+    spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in spot_gammas(family, spot_checks, seed))
+    notes = []
+    if not all(s["consistent"] for s in spots):
+        notes.append("UNSOUND: a spot check's dense error exceeds its box's certified upper bound; report this")
+    prov = {"model_identity": network_identity(path), "model_sha256": weights_sha256(path),
+            "model_activation": loaded.config.activation, "versions": _versions(),
+            "command_inputs": {"B_nu": float(B_nu), "boxes": len(cuts), "approaches": list(approaches),
+                               "cs": [float(c) for c in cs], "variant": variant, "ratio": float(ratio),
+                               "max_seconds": float(max_seconds), "start": list(start),
+                               "stop_when_decided": bool(stop_when_decided), "seed": int(seed),
+                               "spot_checks": int(spot_checks),
+                               "linear_jet": bool(done[0].certificate.provenance["command_inputs"].get("linear_jet", False))}}
+    return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
+                             tuple(notes), time.perf_counter() - t0)
+
+
+def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=None,
+                     replay: list | None = None, on_box=None, linear_jet: bool | None = None) -> FamilyCertificate:
+    """Re-run a family certificate from the inputs it records (``replay``: per box)."""
+    from ..schemas import validate
+
+    validate(cert, "family_certificate", "family certificate" if cert_path is None else f"family certificate {cert_path}")
+    fam = FamilyRange.from_json(cert["family"])
+    inp = cert["command_inputs"]
+    model = model_path_of(cert, cert_path)
+    return certify_family(str(model), fam, inp["B_nu"], boxes=inp["boxes"], approaches=tuple(inp["approaches"]),
+                          cs=inp["cs"], variant=inp["variant"], ratio=inp["ratio"], max_seconds=inp["max_seconds"],
+                          start=tuple(inp["start"]), progress=progress, seed=inp["seed"],
+                          spot_checks=inp["spot_checks"], scheduler=scheduler,
+                          stop_when_decided=inp["stop_when_decided"], replay=replay, on_box=on_box,
+                          linear_jet=inp.get("linear_jet", False))
+
+
+def family_curve(cert: dict) -> list[dict]:
+    """Per box of a family certificate's JSON: the range, the best full-kernel (else gain-only)
+    row's log10 ε* and the sum's certified [lower, upper] — what the report plots against γ."""
+    rows = []
+    for b in cert["boxes"]:
+        c = b["certificate"]
+        for a in ("full-kernel", "gain-only"):
+            best = (c.get("best") or {}).get(a)
+            if best and a in c["sums"]:
+                rows.append({"range": b["range"], "approach": a, "eps_star_log10": best["eps_star_log10"],
+                             "c": best["c"], "lower": c["sums"][a]["lower"], "upper": c["sums"][a]["upper"],
+                             "verdict": best["verdict"]})
+    return rows
+
+
+__all__ = ["FamilyBox", "FamilyCertificate", "certify_family", "family_curve", "family_verdict", "recertify_family",
+           "spot_gammas"]
+del math

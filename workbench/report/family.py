@@ -1,0 +1,78 @@
+"""Markdown and figure of a family certificate (``workbench certify MODEL --gamma LO:HI``).
+
+:func:`family_markdown` renders the family certificate JSON (:mod:`workbench.certify.family`):
+the family verdict, one row per γ-box (its ε* at the best c, the certified [lower, upper] of the
+error sum, the margin), the independent spot checks, and the provenance.  :func:`plot_family`
+draws ε*(γ) of each box against the certified error bounds (a matplotlib Axes; the file is
+the caller's business).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .certificate import _g, _relative_note
+
+
+def family_markdown(obj: dict) -> str:
+    from ..certify.family import family_curve
+
+    fam = obj["family"]
+    p = fam["parameter"]
+    lines = [f"# Family certificate: {obj['verdict']}", "",
+             f"Network `{obj['model']}`{_relative_note(obj['model'])}, {fam['plant']} family, "
+             f"{p} ∈ [{fam['range'][0]:g}, {fam['range'][1]:g}] ({', '.join(f'{k} = {v:g}' for k, v in fam['fixed'].items())}), "
+             f"|ν| ≤ B_ν = {obj['B_nu']:g}, {len(obj['boxes'])} boxes, variant {obj['command_inputs']['variant']}.", "",
+             "Each box [a, b] is certified for every plant in it: β, k and the (ν-blind) network depend on "
+             f"{p} + ν only, so the box is the centre plant on |ν'| ≤ B_ν + h exactly; ε* of the box comes from "
+             "B̆ over the whole box (Theorems 3 and 5). PASS for the family = PASS in every box.", "",
+             f"| {p} box | approach | best c | ε* | certified sum ∈ [lower, upper] | margin (decades) | verdict |",
+             "|---|---|---|---|---|---|---|"]
+    for r in family_curve(obj):
+        eps = None if r["eps_star_log10"] is None else 10 ** r["eps_star_log10"]
+        margin = None if r["eps_star_log10"] is None or r["upper"] <= 0 else r["eps_star_log10"] - math.log10(r["upper"])
+        lines.append(f"| [{r['range'][0]:g}, {r['range'][1]:g}] | {r['approach']} | {r['c']:.4g} | {_g(eps)} | "
+                     f"[{_g(r['lower'])}, {_g(r['upper'])}] | {_g(margin, 3)} | {r['verdict']} |")
+    if obj["spot_checks"]:
+        lines += ["", "Spot checks (independent: the network against the reference kernel solver on a "
+                  f"{obj['spot_checks'][0]['grid'][0]} × {obj['spot_checks'][0]['grid'][1]} grid at seeded random {p}; "
+                  "each must lie below its box's certified upper bound):", "",
+                  f"| {p} | four-term error | two-term error | box | below the certified upper bound |", "|---|---|---|---|---|"]
+        for s in obj["spot_checks"]:
+            lines.append(f"| {s[p]:.6g} | {s['four_term']:.3e} | {s['two_term']:.3e} | [{s['box'][0]:g}, {s['box'][1]:g}] | "
+                         f"{'yes' if s['consistent'] else '**NO**'} |")
+    for n in obj.get("notes", []):
+        lines += ["", f"**Note:** {n}"]
+    lines += ["", f"Re-derive every number: `workbench certify --check <this file's .json>`. "
+              f"Model identity {obj['model_identity'][:16]}…; {obj['seconds']:.0f} s."]
+    return "\n".join(lines) + "\n"
+
+
+def plot_family(obj: dict, ax=None):
+    """ε*(γ) per box (steps) against the certified upper and lower bounds of the error sum, log scale."""
+    import matplotlib.pyplot as plt
+
+    from ..certify.family import family_curve
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 3.8))
+    styles = {"full-kernel": ("C0", "-", "o"), "gain-only": ("C3", "--", "s")}
+    for a, (col, ls, mk) in styles.items():
+        rows = [r for r in family_curve(obj) if r["approach"] == a]
+        for i, r in enumerate(rows):
+            lo, hi = r["range"]
+            lab = (lambda s: s if i == 0 else None)
+            if r["eps_star_log10"] is not None:
+                ax.plot([lo, hi], [10 ** r["eps_star_log10"]] * 2, color=col, ls=ls, lw=2, label=lab(f"ε* ({a}, best c)"))
+            ax.plot([lo, hi], [r["upper"]] * 2, color=col, ls=":", marker=mk, ms=4, label=lab(f"certified upper ({a})"))
+            ax.fill_between([lo, hi], [r["lower"]] * 2, [r["upper"]] * 2, color=col, alpha=0.15,
+                            label=lab(f"[lower, upper] of the error sum ({a})"))
+    p = obj["family"]["parameter"]
+    for s in obj["spot_checks"]:
+        ax.plot([s[p]], [s["four_term"]], "kx", ms=6, label=None)
+    ax.set_yscale("log")
+    ax.set_xlabel({"gamma": "γ"}.get(p, p))
+    ax.set_ylabel("error sum / ε*")
+    ax.set_title(f"family certificate {obj['verdict']}: ε* per box vs the certified error (× = spot checks)", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    return ax
