@@ -49,7 +49,7 @@ def _paper_model():
 def _pass_certificate():
     for f in sorted((ROOT / "models").glob("*/certificate*.json")):
         c = json.loads(f.read_text())
-        if c.get("verdict") == "PASS":
+        if c.get("verdict") == "PASS" and c.get("kind") is None:  # one plant (a family certificate has a kind)
             return f, c
     return None, None
 
@@ -113,7 +113,9 @@ def run_json(quick: bool) -> dict:
                                                   "same bounds as in-process": same}})
     rows.extend(tightness_rows(quick))
     rows.extend(decision_rows(quick))
+    rows.extend(tight_rows(quick))
     rows.extend(own_plant_rows(quick))
+    rows.extend(family_rows(quick))
     return {"rows": rows, "quick": quick}
 
 
@@ -341,7 +343,7 @@ def decision_rows(quick: bool) -> list[dict]:
     eps_lo, eps_hi = (float(flint.arb(s)) for s in best["eps_star_enclosure"])
     eps_lo, eps_hi = np.nextafter(eps_lo, 0.0), np.nextafter(eps_hi, np.inf)
     model = load_model(path)
-    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(model, PLANT)
+    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(model, PLANT, linear_jet=True)  # certify's default
     rows = []
     for frac, want in ((0.9, "PASS"), (1.1, "FAIL")):
         target = frac * float(flint.arb(best["eps_star_enclosure"][0]))
@@ -371,6 +373,27 @@ def decision_rows(quick: bool) -> list[dict]:
                                 # a dense sample is ≤ the sup ≤ upper (the rigorous lower may exceed it)
                                 "dense ≤ upper": bool(dense <= s.upper), "lower / dense": s.lower / dense}})
     return rows
+
+
+def tight_rows(quick: bool) -> list[dict]:
+    """Issue 21: the shipped Chebyshev network (γ = 3) refined as ``certify --tight`` does, with
+    certify's default bounds (linear jet): every one of the four error terms to upper ≤ 1.05 ×
+    lower; target ≤ 10 min (``quick``: 60 s, start 16 × 4)."""
+    from ..certify.search.cells import TERMS
+    from ..operator.io import load_model
+
+    path = ROOT / "models" / "chebyshev_g3_fullkernel"
+    if not (path / "model.json").exists():
+        return []
+    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(load_model(path), PLANT, linear_jet=True)
+    t0 = time.perf_counter()
+    sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS), sums={},
+                    start=(16, 4) if quick else (64, 8), ratio=1.05, max_seconds=60.0 if quick else 600.0)
+    return [{"task": "chebyshev network (γ = 3), all four terms to upper ≤ 1.05 × lower (--tight, linear jet)",
+             "seconds": time.perf_counter() - t0, "target_s": 600.0,
+             "detail": {t: {"lower": float(f"{b.lower:.6g}"), "upper": float(f"{b.upper:.6g}"),
+                            "ratio": round(b.ratio, 4)} for t, b in sb.terms.items()}
+             | {"cells": sb.cells, "converged": sb.converged, "stopped": sb.stopped}}]
 
 
 # ----------------------------------------------------------------------------- issue 20: your own plant
@@ -406,4 +429,53 @@ def own_plant_rows(quick: bool) -> list[dict]:
                      "seconds": time.perf_counter() - t0, "target_s": 300.0,
                      "detail": {"verdict": verdict, "decided": verdict in ("PASS", "FAIL"),
                                 "budget_s": 30.0 if quick else 300.0}})
+    return rows
+
+
+# ----------------------------------------------------------------------------- issue 22: a plant family
+FAMILY_MODEL = ROOT / "models" / "chebyshev_family_g3-4"
+
+
+def family_rows(quick: bool) -> list[dict]:
+    """Issue 22: the shipped family network certified over its range γ ∈ [3, 4] (4 boxes,
+    full-kernel, printed constants, 300 s per box; the issue's target is ≤ 30 min for γ ∈ [3, 8],
+    which no shipped network covers), then the same on a local two-process Dask cluster: the
+    same boxes and bounds when no box's time budget cut either run (then both refine the same
+    cells).  ``quick``: the box [3, 3.25] alone, 60 s, start 16 × 4."""
+    from ..certify.family import certify_family
+    from ..operator.family import FamilyRange
+
+    if not (FAMILY_MODEL / "model.json").exists():
+        return []
+    fam = FamilyRange("chebyshev", "gamma", 3.0, 3.25 if quick else 4.0, (("amplitude", 5.0),))
+    kw = dict(boxes=1 if quick else 4, approaches=("full-kernel",), cs=tuple(np.linspace(0.5, 10, 40)),
+              max_seconds=60.0 if quick else 300.0, start=(16, 4) if quick else (64, 8), progress=None)
+    t0 = time.perf_counter()
+    local = certify_family(str(FAMILY_MODEL), fam, B_NU, **kw)
+    rows = [{"task": f"family certificate, {fam.text}, {kw['boxes']} box(es), full-kernel printed",
+             "seconds": time.perf_counter() - t0, "target_s": 1800.0,
+             "detail": {"verdict": str(local.verdict),
+                        "boxes": [{"range": [b.lo, b.hi], "verdict": str(b.verdict),
+                                   "upper": float(f"{b.certificate.bounds.sums['full-kernel'].upper:.4g}"),
+                                   "cells": b.certificate.bounds.cells, "stopped": b.certificate.bounds.stopped}
+                                  for b in local.boxes]}}]
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=40) as cluster:
+        t0 = time.perf_counter()
+        on = certify_family(str(FAMILY_MODEL), fam, B_NU, scheduler=cluster.scheduler_address, **kw)
+        seconds = time.perf_counter() - t0
+    same = []
+    for a, b in zip(local.boxes, on.boxes):
+        if "budget" in (a.certificate.bounds.stopped, b.certificate.bounds.stopped):
+            same.append("n/a (a time budget ended a run)")
+        else:
+            same.append((a.lo, a.hi) == (b.lo, b.hi) and a.certificate.bounds.cells == b.certificate.bounds.cells
+                        and all(a.certificate.bounds.sums[k].upper == b.certificate.bounds.sums[k].upper
+                                and a.certificate.bounds.sums[k].lower == b.certificate.bounds.sums[k].lower
+                                for k in a.certificate.bounds.sums))
+    rows.append({"task": "the same family certificate on a local Dask cluster (2 worker processes, --scheduler)",
+                 "seconds": seconds, "target_s": None,
+                 "detail": {"verdict": str(on.verdict), "same boxes and bounds as in-process, per box": same}})
     return rows
