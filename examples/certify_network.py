@@ -31,7 +31,7 @@ def main() -> None:
                              **settings)
     print(cert)  # a one-line summary
     for row in cert.per_c:
-        eps = "—" if row.eps_star_log10 is None else f"10^{row.eps_star_log10:.2f}"
+        eps = "—" if row.eps_star.to_json() is None else f"10^{row.eps_star.log10:.2f}"
         print(f"  {row.approach:<12} c = {row.c:g}: {row.verdict}  (ε* = {eps}; {row.reason})")
     for name, b in cert.bounds.sums.items():
         print(f"  sup error sum, {name}: [{b.lower:.3g}, {b.upper:.3g}]")

@@ -36,7 +36,8 @@ def _refused(obj, name):
     assert problems(obj, name), f"schema {name} accepted a corrupted copy"
 
 
-@pytest.mark.parametrize("name", ["certificate", "constants", "roa_record", "simulate", "sidecar"])
+@pytest.mark.parametrize("name", ["certificate", "certificate_v2", "family_certificate", "constants", "roa_record",
+                                  "simulate", "sidecar"])
 def test_every_schema_is_a_valid_draft_2020_12_schema(name):
     sch = load(name)
     assert sch["$schema"] == "https://json-schema.org/draft/2020-12/schema"

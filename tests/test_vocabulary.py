@@ -91,3 +91,36 @@ def test_roa_json_rows_nest_per_approach_and_agree_with_the_jsonl(tmp_path, caps
         want = math.log10(row["Omega0_boundary"]) - th["Omega0"]["log10"]
         assert th["ratio"]["log10"] == pytest.approx(want, abs=1e-12)
         assert float(Decimal(th["ratio"]["value"]).log10()) == pytest.approx(want, abs=1e-9)  # may be 10^700
+
+
+def test_certificates_use_the_vocabulary():
+    """Certificate format 3: the shipped (format 2) files read through the migration, and the schema
+    every written certificate follows, use no retired spelling; β bounds by their four names."""
+    from workbench.certify.check import read_certificate
+    from workbench.schemas import load
+
+    shipped = sorted((ROOT / "models").glob("*/certificate_*.json"))
+    assert shipped
+    for path in shipped:
+        cert = read_certificate(path)
+        if cert.get("kind") == "family-certificate":  # its boxes are certificates
+            for box in cert["boxes"]:
+                assert _bad_keys({k: v for k, v in box["certificate"].items() if k != "versions"}) == []
+            continue
+        assert cert["format_version"] == 3
+        assert _bad_keys({k: v for k, v in cert.items() if k != "versions"}) == []  # package names are not quantities
+        assert list(cert["beta_bounds"]) == ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
+        for row in cert["per_c"] + [b for b in cert["best"].values() if b]:
+            for q in ("eps_star", "Omega0", "Omega0_certified"):
+                assert row[q] is None or set(row[q]) == {"value", "log10"}, (path, q)
+    schema = load("certificate")
+    assert _bad_keys({k: v for k, v in schema.items() if k != "$defs"} | schema["$defs"]) == []
+
+
+def test_the_doc_lists_the_certificate_and_its_migration():
+    text = DOC.read_text()
+    assert "Not yet in this vocabulary" not in text
+    versions = text[text.index("## Versions"):]
+    assert "migrate_certificate_v2" in versions and "read_certificate" in versions
+    table = text[text.index("## Quantities"):text.index("## Verdicts")]
+    assert "Omega0_certified" in table and "PerC" in table

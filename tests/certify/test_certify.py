@@ -83,7 +83,7 @@ def test_a_spoiled_network_fails_with_exit_1(tmp_path):
     json.dumps(js, allow_nan=False)
     assert set(js["terms"]) == set(TERMS) and set(js["sums"]) == {"full-kernel", "gain-only"}
     for p in js["per_c"]:
-        assert isinstance(p["eps_star"], str) and p["margin_decades"] < 0
+        assert isinstance(p["eps_star"]["value"], str) and p["margin_decades"] < 0
 
 
 def test_tight_refines_past_the_decided_verdicts_to_the_ratio(tmp_path):

@@ -232,7 +232,7 @@ def test_outside_the_accurate_part_the_boxes_fail(blind_path, tmp_path):
     # its lower bound is a real error: above the box's best ε*, and at most the dense error seen
     s = cert.spot_checks[0]
     lower = cert.boxes[0].certificate.bounds.sums["full-kernel"].lower
-    assert lower > 10 ** cert.boxes[0].certificate.best["full-kernel"].eps_star_log10
+    assert lower > 10 ** cert.boxes[0].certificate.best["full-kernel"].eps_star.log10
     assert s["four_term"] <= cert.boxes[0].certificate.bounds.sums["full-kernel"].upper
 
 

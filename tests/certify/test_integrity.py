@@ -28,7 +28,8 @@ from workbench.schemas import problems
 from .test_certify import _net
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-SHIPPED = sorted((ROOT / "models").glob("*/certificate_*.json"))
+FILES = sorted((ROOT / "models").glob("*/certificate_*.json"))  # family certificates among them
+SHIPPED = [p for p in FILES if json.loads(p.read_text()).get("kind") != "family-certificate"]  # one plant each
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +164,7 @@ def test_check_refuses_a_forged_file_and_accepts_the_true_one_from_another_folde
     monkeypatch.chdir(elsewhere)
     assert main(["certify", "--check", str(path)]) == 0
     forged = copy.deepcopy(old)
-    forged["per_c"][0]["eps_star_log10"] += 0.5
+    forged["per_c"][0]["eps_star"]["log10"] += 0.5
     fpath = d / "forged.json"
     fpath.write_text(json.dumps(forged))
     assert main(["certify", "--check", str(fpath)]) == 1
@@ -249,7 +250,7 @@ def test_the_cli_and_the_library_share_the_cap_on_c_values():
 
 def test_shipped_certificates_follow_the_schema_and_name_their_own_folder():
     assert SHIPPED
-    for path in SHIPPED:
+    for path in FILES:
         cert = read_certificate(path)
         assert model_path_of(cert, path).resolve() == path.parent.resolve()
 

@@ -332,6 +332,7 @@ def decision_rows(quick: bool) -> list[dict]:
     target: PASS and FAIL, each within 5 min."""
     import flint
 
+    from ..certify.check import read_certificate
     from ..certify.search.cells import SUMS, TERMS
     from ..operator.io import load_model
 
@@ -339,7 +340,7 @@ def decision_rows(quick: bool) -> list[dict]:
     cert = path / "certificate_printed.json"
     if not cert.exists():
         return []
-    best = json.loads(cert.read_text())["best"]["full-kernel"]
+    best = read_certificate(cert)["best"]["full-kernel"]
     eps_lo, eps_hi = (float(flint.arb(s)) for s in best["eps_star_enclosure"])
     eps_lo, eps_hi = np.nextafter(eps_lo, 0.0), np.nextafter(eps_hi, np.inf)
     model = load_model(path)

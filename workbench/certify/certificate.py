@@ -41,7 +41,8 @@ from dataclasses import dataclass, field
 import flint
 
 from ..balls import decide_less, enclosure_strings, log10_of
-from ..constants import constants
+from ..bounds import FUNCTION_BOUNDS, FUNCTIONS
+from ..constants import Quantity, constants
 from ..constants.chain import APPROACHES, VARIANTS
 from ..errors import InputError
 from ..plants import Plant, to_spec
@@ -52,7 +53,11 @@ from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
 
 
-FORMAT_VERSION = 2  # 2: `model` relative to the certificate's folder; `model_identity` (weights + architecture)
+# 2: `model` relative to the certificate's folder; `model_identity` (weights + architecture).
+# 3: the one vocabulary (docs/vocabulary.md): rows' eps_star, Omega0, Omega0_certified as {value, log10};
+#    beta_bounds keyed B_beta, B_beta_nu, B_beta_x, B_beta_xnu (format 2 is read through
+#    check.migrate_certificate_v2)
+FORMAT_VERSION = 3
 C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}
 MAX_CS = 1000  # c values per certificate (each costs one Arb evaluation of the chain per approach)
 MAX_START_CELLS = 2**16  # cells of the start grid (evaluated before the first budget check)
@@ -63,25 +68,52 @@ QUICK_SETTINGS = {"ratio": 1.5, "max_seconds": 60.0, "start": (16, 4)}  # gain-o
 
 @dataclass(frozen=True)
 class PerC:
-    """The verdict of one (approach, c)."""
+    """The verdict of one (approach, c).
+
+    ``eps_star`` and ``Omega0`` are ε*(c) and Ω₀(c) (:class:`~workbench.constants.Quantity`: the
+    ball's midpoint as a decimal string and its log10); ``eps_star_enclosure`` the ends of ε*'s
+    ball; ``Omega0_certified`` the lower end of Ω₀'s ball, the certified region Ω(u₀) ≤ it.  A
+    chain that fails at this c has none of them (``Quantity.none()``, JSON ``null``).
+    """
 
     approach: str
     c: float
-    eps_star: str | None  # decimal string (ball midpoint), None if the chain fails
-    eps_star_log10: float | None
+    eps_star: Quantity
     eps_star_enclosure: tuple[str, str] | None
-    Omega0: str | None
-    Omega0_lower: str | None  # the certified region: Ω(u₀) ≤ this lower end of Ω₀'s ball
-    Omega0_log10: float | None
+    Omega0: Quantity
+    Omega0_certified: Quantity
     verdict: Verdict
     margin_decades: float | None
     reason: str = ""
 
+    def _deprecated(self, old: str, new: str):
+        import warnings
+
+        warnings.warn(f"PerC.{old} is deprecated: use PerC.{new} (certificate format 3)", DeprecationWarning,
+                      stacklevel=3)
+
+    @property
+    def eps_star_log10(self) -> float | None:
+        """Deprecated alias of ``eps_star.log10`` (None for no ε*), the name of certificate format 2."""
+        self._deprecated("eps_star_log10", "eps_star.log10")
+        return self.eps_star.log10 if math.isfinite(self.eps_star.log10) else None
+
+    @property
+    def Omega0_log10(self) -> float | None:
+        """Deprecated alias of ``Omega0.log10`` (None for no Ω₀)."""
+        self._deprecated("Omega0_log10", "Omega0.log10")
+        return self.Omega0.log10 if math.isfinite(self.Omega0.log10) else None
+
+    @property
+    def Omega0_lower(self) -> str | None:
+        """Deprecated alias of ``Omega0_certified.value`` (None for no Ω₀)."""
+        self._deprecated("Omega0_lower", "Omega0_certified.value")
+        return self.Omega0_certified.value if math.isfinite(self.Omega0_certified.log10) else None
+
     def to_json(self) -> dict:
-        return {"c": self.c, "approach": self.approach, "eps_star": self.eps_star,
-                "eps_star_log10": self.eps_star_log10,
+        return {"c": self.c, "approach": self.approach, "eps_star": self.eps_star.to_json(),
                 "eps_star_enclosure": list(self.eps_star_enclosure) if self.eps_star_enclosure else None,
-                "Omega0": self.Omega0, "Omega0_certified": self.Omega0_lower, "Omega0_log10": self.Omega0_log10,
+                "Omega0": self.Omega0.to_json(), "Omega0_certified": self.Omega0_certified.to_json(),
                 "verdict": str(self.verdict), "margin_decades": self.margin_decades, "reason": self.reason}
 
 
@@ -96,7 +128,7 @@ class Certificate:
     approaches: tuple[str, ...]
     variant: str
     B_nu: float
-    beta_bounds: dict  # name → [lower, upper] (floats) and the decimal strings used
+    beta_bounds: dict  # B_beta, B_beta_nu, B_beta_x, B_beta_xnu → {lower, upper} (floats), upper_decimal (used)
     tightened_sups: dict | None
     provenance: dict
     notes: tuple[str, ...] = ()
@@ -219,8 +251,8 @@ def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reaso
     """The verdict of one (approach, c) from the constants ``r`` and the sum's [lower, upper]
     (upper = inf: no sound upper bound, only FAIL can be decided)."""
     if r.failure is not None:
-        return PerC(approach, c, None, None, None, None, None, None, Verdict.FAIL, None,
-                    f"no ε* at this c: {r.failure.message()}")
+        none = Quantity.none()
+        return PerC(approach, c, none, None, none, none, Verdict.FAIL, None, f"no ε* at this c: {r.failure.message()}")
     eps = r.ball("eps_star")
     v, margin = _verdict(upper, lower, eps)
     reason = ""
@@ -228,8 +260,8 @@ def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reaso
         margin, reason = None, undecided_reason
     elif v is Verdict.FAIL and not math.isfinite(upper):
         reason = "lower bound only: already |k̃| + |k̃_ν| ≥ ε*"
-    return PerC(approach, c, r.eps_star.value, r.eps_star.log10, enclosure_strings(eps), r.Omega0.value,
-                enclosure_strings(r.ball("Omega0"))[0], r.Omega0.log10, v, margin, reason)
+    return PerC(approach, c, Quantity.of(r.eps_star), enclosure_strings(eps), Quantity.of(r.Omega0),
+                Quantity.of_decimal(enclosure_strings(r.ball("Omega0"))[0]), v, margin, reason)
 
 
 def verdict_rows(consts: dict, sums: dict, refused: dict) -> list[PerC]:
@@ -350,7 +382,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     -------
     Certificate
         ``verdict``, the bounds of every term, a row per (approach, c) and the provenance;
-        ``to_json()`` is the certificate file (format_version 2).
+        ``to_json()`` is the certificate file (format_version 3).
 
     Raises
     ------
@@ -446,8 +478,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         kern = kernel_provider(plant, W)
         net = NetworkProvider(model, plant, linear_jet=linear_jet)
         bound_strings = rb.upper_strings
-        beta_json = {n: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
-                     for n in rb.sups}
+        beta_json = {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
+                     for n, b in zip(FUNCTIONS, FUNCTION_BOUNDS)}
 
         # 5 (first, since ε* depends on it). tightened: the chain's sups from enclosures of the true kernel
         sups = None
@@ -549,7 +581,7 @@ def _versions() -> dict:
 
 def model_path_of(cert: dict, cert_path=None) -> pathlib.Path:
     """The checkpoint a certificate names: ``model`` as recorded when absolute, else relative to
-    the certificate file's folder (format 2; the working directory when no file is given)."""
+    the certificate file's folder (formats 2 and 3; the working directory when no file is given)."""
     model = pathlib.Path(cert["model"])
     if model.is_absolute() or cert_path is None:
         return model

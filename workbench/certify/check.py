@@ -3,20 +3,22 @@
 What it proves: a certificate that passes :func:`check_certificate` says nothing the
 workbench cannot re-derive from the inputs it records.  The file is read with a size cap and
 validated against the published schema (``workbench/schemas/certificate.schema.json``: types,
-required and unknown fields, no extra rows); the certification is re-run on the checkpoint it
-names (whose identity — weights and architecture — must be the recorded one), from its
-``command_inputs``, *replaying the recorded partition*: the uniform phase is allowed exactly
-the cells it reached and the refinement exactly the recorded number of leaves, with no time
-limit (:func:`replay_of`).  The refinement's choices depend only on the bounds, so the replay
-refines the same cells on any machine, however fast — also for a run that its time budget
-cut, or whose uniform phase the clock ended.  Then the old and new JSON are compared field by
-field (:func:`compare`): strings, integers, booleans, verdicts and decimal strings exactly;
-floats to a relative :data:`FLOAT_REL` = 1e-12.  Justification: on one machine the re-run is
-bit-identical (measured on the shipped certificates); across machines only the BLAS
-summation order and libm's last ulp can differ, and every float here is a chain of ≤ 10^3
-rounded operations, so the difference is ≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.  Any forgery that
-changes a printed digit (17 significant digits in the JSON, 4 in the Markdown) is ≥ 1e-12
-relative and is refused; so is any missing, extra or re-typed field or row.
+required and unknown fields, no extra rows; a format-2 file against the frozen format-2
+schema, then migrated to format 3 by :func:`migrate_certificate_v2`); the certification is
+re-run on the checkpoint it names (whose identity — weights and architecture — must be the
+recorded one), from its ``command_inputs``, *replaying the recorded partition*: the uniform
+phase is allowed exactly the cells it reached and the refinement exactly the recorded number
+of leaves, with no time limit (:func:`replay_of`).  The refinement's choices depend only on
+the bounds, so the replay refines the same cells on any machine, however fast — also for a
+run that its time budget cut, or whose uniform phase the clock ended.  Then the old (format 3,
+migrated if it was 2) and new JSON are compared field by field (:func:`compare`): strings,
+integers, booleans, verdicts and decimal strings exactly; floats to a relative
+:data:`FLOAT_REL` = 1e-12.  Justification: on one machine the re-run is bit-identical
+(measured on the shipped certificates); across machines only the BLAS summation order and
+libm's last ulp can differ, and every float here is a chain of ≤ 10^3 rounded operations, so
+the difference is ≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.  Any forgery that changes a printed digit
+(17 significant digits in the JSON, 4 in the Markdown) is ≥ 1e-12 relative and is refused; so
+is any missing, extra or re-typed field or row.
 
 A family certificate (``kind: family-certificate``, :mod:`.family`) is checked the same way box
 by box: each box's certificate is replayed on its recorded partition, the spot checks are re-run
@@ -28,6 +30,7 @@ provenance of the run, not claims.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import pathlib
@@ -55,7 +58,11 @@ class CheckResult:
 
 
 def read_certificate(path) -> dict:
-    """A certificate file's JSON, validated against the schema (refused with the reason)."""
+    """A certificate file's JSON in the current format (3), validated against the schema, or
+    refused with the reason.  By ``format_version``: 3 as it is; 2 validated against the frozen
+    format-2 schema, then :func:`migrate_certificate_v2`; any other version refused.  A family
+    certificate (``kind: family-certificate``, format_version 1) has its box certificates read
+    the same way."""
     path = pathlib.Path(path)
     try:
         if not path.is_file():
@@ -81,14 +88,80 @@ def read_certificate(path) -> dict:
             raise InputError(f"--check {str(path)!r}: family certificate format_version "
                              f"{_short(obj.get('format_version'))} is not 1 (re-make it with this workbench)")
         validate(obj, "family_certificate", f"--check {str(path)!r}")
-        for i, box in enumerate(obj["boxes"]):
-            validate(box["certificate"], "certificate", f"--check {str(path)!r}: boxes[{i}].certificate")
-        return obj
-    if obj.get("format_version") != 2:
-        raise InputError(f"--check {str(path)!r}: format_version {obj.get('format_version')!r} is not 2 "
-                         "(re-make the certificate with this workbench)")
-    validate(obj, "certificate", f"--check {str(path)!r}")
+        boxes = [b | {"certificate": current_certificate(b["certificate"],
+                                                         f"--check {str(path)!r}: boxes[{i}].certificate")}
+                 for i, b in enumerate(obj["boxes"])]
+        return obj | {"boxes": boxes}
+    return current_certificate(obj, f"--check {str(path)!r}")
+
+
+def current_certificate(obj, what: str) -> dict:
+    """A (box) certificate's JSON object in format 3, validated, going by its ``format_version``:
+    3 as it is, 2 through :func:`migrate_certificate_v2` (validated against the format-2 schema
+    first), any other refused with an :class:`InputError` naming the version; ``what`` names
+    the object in the errors."""
+    version = obj.get("format_version") if isinstance(obj, dict) else None
+    if isinstance(version, bool) or version not in (2, 3):
+        raise InputError(f"{what}: certificate format_version {_short(version)} is not supported: this workbench "
+                         f"reads 3 (and 2, migrated); re-make the certificate with this workbench")
+    if version == 2:
+        validate(obj, "certificate_v2", what)
+        obj = migrate_certificate_v2(obj)
+    validate(obj, "certificate", what)
     return obj
+
+
+# format 2 → 3: β's sups by the vocabulary's names of their bounds
+BETA_BOUND_NAMES_V2 = {"beta": "B_beta", "beta_nu": "B_beta_nu", "beta_x": "B_beta_x", "beta_xnu": "B_beta_xnu"}
+
+
+def migrate_certificate_v2(obj: dict) -> dict:
+    """A format-2 certificate object rebuilt as format 3 (a new dict; ``obj`` is not changed).
+
+    Exactly, field by field (every other field, and the key order, kept as it is):
+
+    * ``format_version``: 2 → 3;
+    * in each ``per_c`` row and each non-null ``best`` row: ``eps_star`` (decimal string) and
+      ``eps_star_log10`` → ``eps_star: {"value": eps_star, "log10": eps_star_log10}``;
+      ``Omega0`` and ``Omega0_log10`` → ``Omega0: {"value": Omega0, "log10": Omega0_log10}``;
+      ``Omega0_certified`` (decimal string) → ``Omega0_certified: {"value": it, "log10": ...}``,
+      its log10 computed from the string by :meth:`workbench.constants.Quantity.of_decimal`
+      (what the format-3 writer records; ``null`` for a string that is not positive); ``null``
+      stays ``null``;
+    * ``beta_bounds``: the keys ``beta, beta_nu, beta_x, beta_xnu`` → ``B_beta, B_beta_nu,
+      B_beta_x, B_beta_xnu`` (each ``{lower, upper, upper_decimal}`` as it is).
+
+    ``obj`` should follow the format-2 schema (``certificate_v2``; :func:`current_certificate`
+    validates it first); a ``format_version`` other than 2 raises :class:`InputError`.
+    """
+    if not isinstance(obj, dict) or obj.get("format_version") != 2 or isinstance(obj.get("format_version"), bool):
+        raise InputError(f"migrate_certificate_v2: format_version "
+                         f"{_short(obj.get('format_version') if isinstance(obj, dict) else None)} is not 2")
+    out = copy.deepcopy(obj)
+    out["format_version"] = 3
+    out["per_c"] = [_migrate_row_v2(p) for p in obj["per_c"]]
+    out["best"] = {a: (None if p is None else _migrate_row_v2(p)) for a, p in obj["best"].items()}
+    out["beta_bounds"] = {BETA_BOUND_NAMES_V2.get(n, n): copy.deepcopy(v) for n, v in obj["beta_bounds"].items()}
+    return out
+
+
+def _migrate_row_v2(p: dict) -> dict:
+    from ..constants import Quantity
+
+    def quantity(value, log10):
+        return None if value is None else {"value": value, "log10": log10}
+
+    row = {}
+    for k, v in p.items():
+        if k == "eps_star":
+            row[k] = quantity(v, p.get("eps_star_log10"))
+        elif k == "Omega0":
+            row[k] = quantity(v, p.get("Omega0_log10"))
+        elif k == "Omega0_certified":
+            row[k] = None if v is None else Quantity.of_decimal(v).to_json()
+        elif k not in ("eps_star_log10", "Omega0_log10"):
+            row[k] = copy.deepcopy(v)
+    return row
 
 
 def _no_constant(name: str):

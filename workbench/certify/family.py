@@ -23,8 +23,9 @@ Romberg), each of which must lie below the upper bound of the box holding γ; a 
 mean an unsound enclosure and is reported as ``consistent: false`` (and a note).
 
 The JSON (``family_certificate`` schema, format_version 1) embeds each box's certificate
-(``certificate`` schema); ``--check`` re-runs every box on its recorded partition and the spot
-checks, and compares every field (:mod:`.check`).
+(``certificate`` schema, format 3; :func:`.check.read_certificate` reads a file whose boxes are
+format 2 through :func:`.check.migrate_certificate_v2`); ``--check`` re-runs every box on its
+recorded partition and the spot checks, and compares every field (:mod:`.check`).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ import numpy as np
 from ..errors import InputError
 from ..operator.family import FamilyRange, family_of_model, nu_blind
 from ..verdict import Verdict
-from .certificate import Certificate, _versions, certify, model_path_of
+from .certificate import FORMAT_VERSION, Certificate, _versions, certify, model_path_of
 
 FAMILY_FORMAT_VERSION = 1
 SPOT_GRID = 65  # the spot checks' dense grid: x = i/64, ν = linspace(−B_ν, B_ν, 65)
@@ -243,17 +244,23 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
 
 
 def family_curve(cert: dict) -> list[dict]:
-    """Per box of a family certificate's JSON: the range, the best full-kernel (else gain-only)
-    row's log10 ε* and the sum's certified [lower, upper] — what the report plots against γ."""
+    """Per box of a family certificate's JSON (boxes in format 3, as :func:`.check.read_certificate`
+    gives them): the range, per approach the best row's c, ε* and certified Ω₀ (``eps_star``,
+    ``Omega0_certified``: ``{value, log10}``, None if none) and the sum's certified [lower, upper]
+    — what the report plots against γ."""
     rows = []
-    for b in cert["boxes"]:
+    for i, b in enumerate(cert["boxes"]):
         c = b["certificate"]
+        if c.get("format_version") != FORMAT_VERSION:
+            raise InputError(f"family_curve: boxes[{i}].certificate is format {c.get('format_version')!r}, not "
+                             f"{FORMAT_VERSION}: read the file with workbench.certify.check.read_certificate "
+                             "(it migrates format 2)")
         for a in ("full-kernel", "gain-only"):
             best = (c.get("best") or {}).get(a)
             if best and a in c["sums"]:
-                rows.append({"range": b["range"], "approach": a, "eps_star_log10": best["eps_star_log10"],
-                             "c": best["c"], "lower": c["sums"][a]["lower"], "upper": c["sums"][a]["upper"],
-                             "verdict": best["verdict"]})
+                rows.append({"range": b["range"], "approach": a, "eps_star": best["eps_star"],
+                             "Omega0_certified": best["Omega0_certified"], "c": best["c"],
+                             "lower": c["sums"][a]["lower"], "upper": c["sums"][a]["upper"], "verdict": best["verdict"]})
     return rows
 
 

@@ -258,7 +258,7 @@ def _run_family(args, family) -> int:
         for b in obj["boxes"]:
             c = b["certificate"]
             sums = "; ".join(f"{a} sum ∈ [{v['lower']:.3g}, {v['upper']:.3g}]" for a, v in c["sums"].items())
-            best = "; ".join(f"{a}: ε* = {_g_short(p['eps_star'])} at c = {p['c']:.3g}" for a, p in c["best"].items() if p)
+            best = "; ".join(f"{a}: ε* = {_g_short(p['eps_star'] and p['eps_star']['value'])} at c = {p['c']:.3g}" for a, p in c["best"].items() if p)
             print(f"  {family.parameter} ∈ [{b['range'][0]:g}, {b['range'][1]:g}]: {b['verdict']}  ({sums}; {best})",
                   file=sys.stderr)
         for s in obj["spot_checks"]:
@@ -293,7 +293,7 @@ def _summary(obj: dict) -> None:
         print(f"  sup|{t}~| in [{b['lower']:.4g}, {b['upper']:.4g}]", file=sys.stderr)
     for a, b in obj["sums"].items():
         best = obj["best"].get(a)
-        extra = (f"; best c = {best['c']:.4g}: ε* = {_g(best['eps_star'])}, {best['verdict']}, "
+        extra = (f"; best c = {best['c']:.4g}: ε* = {_g(best['eps_star'] and best['eps_star']['value'])}, {best['verdict']}, "
                  f"margin {best['margin_decades']:+.2f} decades") if best else ""
         print(f"  {a}: sum in [{b['lower']:.4g}, {b['upper']:.4g}]{extra}", file=sys.stderr)
     for a, why in obj.get("refused", {}).items():

@@ -8,6 +8,8 @@ from ..bounds import BetaBounds
 from ..verdict import Verdict
 from .evaluate import Failure
 
+DECIMAL_LOG10_BITS = 128  # Arb precision of Quantity.of_decimal's log10
+
 
 @dataclass(frozen=True)
 class ConstantValue:
@@ -128,6 +130,25 @@ class Quantity:
         from ..balls import decimal_string
 
         return cls(decimal_string(flint.arb(10) ** flint.arb(log10), digits), float(log10))
+
+    @classmethod
+    def of_decimal(cls, value: str) -> "Quantity":
+        """From a decimal string alone (any exponent; a certificate's rounded-outward ends): the
+        string kept as it is, its log10 evaluated in Arb at :data:`DECIMAL_LOG10_BITS` bits, so
+        the float is the same on every machine.  A string that is not positive is
+        :meth:`none` (no positive quantity)."""
+        import math
+
+        import flint
+
+        from ..balls import arb_precision, log10_of
+
+        with arb_precision(DECIMAL_LOG10_BITS):
+            x = flint.arb(value)
+            if not x > 0:
+                return cls.none()
+            log10 = log10_of(x)
+        return cls(value, log10) if math.isfinite(log10) else cls.none()
 
     @classmethod
     def none(cls) -> "Quantity":

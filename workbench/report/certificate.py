@@ -31,6 +31,12 @@ def _g(v, digits: int = 4) -> str:
 
 
 TERM_LABEL = {"k": "|k̃|", "k_nu": "|k̃_ν|", "k_x": "|k̃_x|", "k_xnu": "|k̃_xν|"}
+BOUND_LABEL = {"B_beta": "B_β", "B_beta_nu": "B_βν", "B_beta_x": "B_βx", "B_beta_xnu": "B_βxν"}
+
+
+def _value(q):
+    """The decimal string of a quantity object ``{value, log10}`` (None for null)."""
+    return None if q is None else q["value"]
 
 
 def _relative_note(model) -> str:
@@ -38,7 +44,8 @@ def _relative_note(model) -> str:
 
 
 def certificate_markdown(obj: dict, title: str | None = None) -> str:
-    """The Markdown page of one certificate JSON object."""
+    """The Markdown page of one certificate JSON object (format 3: read a file with
+    :func:`workbench.certify.check.read_certificate`, which migrates format 2)."""
     plant = obj.get("plant", {})
     L = [f"# {title or 'Network certificate'}", "",
          f"- model: `{obj.get('model', '?')}`{_relative_note(obj.get('model'))} (identity "
@@ -67,7 +74,7 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
           f"{_g(bb.get('seconds'), 3)} s.", ""]
     L += ["## Rigorous β bounds B̆ (Arb branch and bound)", "", "| bound | lower | upper (used) |", "|---|---|---|"]
     for n, v in obj.get("beta_bounds", {}).items():
-        L.append(f"| {n} | {_g(v['lower'], 10)} | {v['upper_decimal']} |")
+        L.append(f"| {BOUND_LABEL.get(n, n)} | {_g(v['lower'], 10)} | {v['upper_decimal']} |")
     if obj.get("tightened_sups"):
         L += ["", "Tightened-chain sups (rigorous upper bounds): " +
               ", ".join(f"{k} ≤ {_g(v, 6)}" for k, v in obj["tightened_sups"].items())]
@@ -76,8 +83,8 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
         best = obj["best"].get(a)
         L += ["", f"## {a}: verdict against c", ""]
         if best:
-            L.append(f"Best c = {best['c']:.4g}: ε* = {_g(best['eps_star'], 6)}, {best['verdict']}, margin "
-                     f"{best['margin_decades']:+.2f} decades, certified Ω₀ = {_g(best['Omega0_certified'], 6)}.")
+            L.append(f"Best c = {best['c']:.4g}: ε* = {_g(_value(best['eps_star']), 6)}, {best['verdict']}, margin "
+                     f"{best['margin_decades']:+.2f} decades, certified Ω₀ = {_g(_value(best['Omega0_certified']), 6)}.")
             L.append("")
         L += ["| c | ε* | log₁₀ ε* | sum (upper) | verdict | margin (decades) | Ω₀ (certified) |",
               "|---|---|---|---|---|---|---|"]
@@ -86,8 +93,8 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
             if p["eps_star"] is None:
                 L.append(f"| {p['c']:.4g} | — | — | {_g(s['upper'])} | {p['verdict']} | — | — ({cell(p['reason'])}) |")
                 continue
-            L.append(f"| {p['c']:.4g} | {_g(p['eps_star'])} | {p['eps_star_log10']:.3f} | {_g(s['upper'])} | "
-                     f"{p['verdict']} | {p['margin_decades']:+.2f} | {_g(p['Omega0_certified'])} |")
+            L.append(f"| {p['c']:.4g} | {_g(p['eps_star']['value'])} | {p['eps_star']['log10']:.3f} | {_g(s['upper'])} | "
+                     f"{p['verdict']} | {p['margin_decades']:+.2f} | {_g(_value(p['Omega0_certified']))} |")
     L += ["", "## Provenance", "", f"- versions: {obj.get('versions')}", f"- inputs: {obj.get('command_inputs')}",
           "- re-check: `workbench certify --check CERT.json` re-runs this certificate and compares.", ""]
     return "\n".join(L)
@@ -154,9 +161,9 @@ def _convergence(ns, out_dir):
         ax.plot(cells, hi, "-." if is_sum else "-", lw=2.2 if is_sum else 1.3, label=BNB_LABEL.get(q, q), **kw)
         ax.plot(cells, lo, ":", lw=1.0, alpha=0.8, **kw)
     for a, b in cert["best"].items():
-        if b and b.get("eps_star_log10") is not None and b["eps_star_log10"] > -300:
-            ax.axhline(10 ** b["eps_star_log10"], color="k", lw=0.8, ls=(0, (1, 3)))
-            ax.annotate(f"ε* {a} ({cert['variant']}, c={b['c']:.3g})", (cells[0], 10 ** b["eps_star_log10"]),
+        if b and b["eps_star"] is not None and b["eps_star"]["log10"] > -300:
+            ax.axhline(10 ** b["eps_star"]["log10"], color="k", lw=0.8, ls=(0, (1, 3)))
+            ax.annotate(f"ε* {a} ({cert['variant']}, c={b['c']:.3g})", (cells[0], 10 ** b["eps_star"]["log10"]),
                         fontsize=7, va="bottom")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -186,11 +193,11 @@ def _per_term_failure(cert) -> list[str]:
     """How many decades each term alone lies above ε* at the best c (a FAIL's anatomy)."""
     L = ["| term | sup lower bound | log₁₀ | decades above ε* (" + cert["variant"] + ", best c) |", "|---|---|---|---|"]
     best = next((b for b in cert["best"].values() if b), None)
-    if not best or best["eps_star_log10"] is None:
+    if not best or best["eps_star"] is None:
         return []
     for t, b in cert["terms"].items():
         lg = math.log10(max(b["lower"], 1e-300))
-        L.append(f"| {cell(TERM_LABEL.get(t, t))} | {_g(b['lower'])} | {lg:.2f} | {lg - best['eps_star_log10']:+.2f} |")
+        L.append(f"| {cell(TERM_LABEL.get(t, t))} | {_g(b['lower'])} | {lg:.2f} | {lg - best['eps_star']['log10']:+.2f} |")
     return L
 
 
@@ -232,16 +239,16 @@ def write(out_dir, quick: bool):
                         b = max(rows, key=lambda p: p["margin_decades"])
                         L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | "
                                  f"≥ {_g(cert['sums']['gain-only']['lower'])} | — (not C¹) | {_g(b['c'])} | "
-                                 f"{_g(b['eps_star'])} | FAIL (lower bound only) | {b['margin_decades']:+.2f} | — |")
+                                 f"{_g(_value(b['eps_star']))} | FAIL (lower bound only) | {b['margin_decades']:+.2f} | — |")
                     else:
                         L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | — | — | — | — | "
                                  f"refused | — | — |")
                     continue
                 s, b = cert["sums"][a], cert["best"].get(a)
                 L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | {_g(s['lower'])} | "
-                         f"{_g(s['upper'])} | {_g(b and b['c'])} | {_g(b and b['eps_star'])} | "
+                         f"{_g(s['upper'])} | {_g(b and b['c'])} | {_g(b and _value(b['eps_star']))} | "
                          f"{b['verdict'] if b else '—'} | {('%+.2f' % b['margin_decades']) if b else '—'} | "
-                         f"{_g(b and b['Omega0_certified'])} |")
+                         f"{_g(b and _value(b['Omega0_certified']))} |")
     for ns in st.networks:
         L += ["", f"## {ns.name}", ""]
         if ns.error_map is not None:
@@ -283,11 +290,12 @@ def _summary(st) -> dict:
                 b = cert["best"].get(a)
                 rows.append({"network": ns.name, "approach": a, "variant": cert["variant"],
                              "verdict": b["verdict"] if b else None, "c": b and b["c"],
-                             "eps_star": b and b["eps_star"], "sum_upper": cert["sums"][a]["upper"],
-                             "margin_decades": b and b["margin_decades"], "Omega0": b and b["Omega0_certified"]})
+                             "eps_star": b and _value(b["eps_star"]), "sum_upper": cert["sums"][a]["upper"],
+                             "margin_decades": b and b["margin_decades"],
+                             "Omega0": b and _value(b["Omega0_certified"])})  # the summary's format, unchanged
                 if b:
                     head.append([f"{ns.name}: {a}, {cert['variant']} constants",
                                  f"**{b['verdict']}** ({b['margin_decades']:+.2f} decades)",
-                                 f"c = {b['c']:.4g}, ε* = {_g(b['eps_star'])}, sum ≤ {_g(cert['sums'][a]['upper'])}, "
-                                 f"certified Ω₀ = {_g(b['Omega0_certified'])} ([certificate](certificate.md))"])
+                                 f"c = {b['c']:.4g}, ε* = {_g(_value(b['eps_star']))}, sum ≤ {_g(cert['sums'][a]['upper'])}, "
+                                 f"certified Ω₀ = {_g(_value(b['Omega0_certified']))} ([certificate](certificate.md))"])
     return {"rows": rows, "headline": head, "reproduction": st.reproduction}

@@ -29,8 +29,8 @@ def family_markdown(obj: dict) -> str:
              f"| {p} box | approach | best c | ε* | certified sum ∈ [lower, upper] | margin (decades) | verdict |",
              "|---|---|---|---|---|---|---|"]
     for r in family_curve(obj):
-        eps = None if r["eps_star_log10"] is None else 10 ** r["eps_star_log10"]
-        margin = None if r["eps_star_log10"] is None or r["upper"] <= 0 else r["eps_star_log10"] - math.log10(r["upper"])
+        eps = r["eps_star"] and r["eps_star"]["value"]
+        margin = None if r["eps_star"] is None or r["upper"] <= 0 else r["eps_star"]["log10"] - math.log10(r["upper"])
         lines.append(f"| [{r['range'][0]:g}, {r['range'][1]:g}] | {r['approach']} | {r['c']:.4g} | {_g(eps)} | "
                      f"[{_g(r['lower'])}, {_g(r['upper'])}] | {_g(margin, 3)} | {r['verdict']} |")
     if obj["spot_checks"]:
@@ -62,8 +62,8 @@ def plot_family(obj: dict, ax=None):
         for i, r in enumerate(rows):
             lo, hi = r["range"]
             lab = (lambda s: s if i == 0 else None)
-            if r["eps_star_log10"] is not None:
-                ax.plot([lo, hi], [10 ** r["eps_star_log10"]] * 2, color=col, ls=ls, lw=2, label=lab(f"ε* ({a}, best c)"))
+            if r["eps_star"] is not None and r["eps_star"]["log10"] > -300:  # a float on the plot
+                ax.plot([lo, hi], [10 ** r["eps_star"]["log10"]] * 2, color=col, ls=ls, lw=2, label=lab(f"ε* ({a}, best c)"))
             ax.plot([lo, hi], [r["upper"]] * 2, color=col, ls=":", marker=mk, ms=4, label=lab(f"certified upper ({a})"))
             ax.fill_between([lo, hi], [r["lower"]] * 2, [r["upper"]] * 2, color=col, alpha=0.15,
                             label=lab(f"[lower, upper] of the error sum ({a})"))

@@ -6,7 +6,11 @@ using a field (``validate``), so a file with a wrong type, a missing or unknown 
 extra row is refused with the JSON path of the first problem.  Validation uses
 ``jsonschema`` (Draft 2020-12).
 
-* ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json``, read by ``--check``.
+* ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json`` (format 3), read by
+  ``--check``; ``certificate_v2`` — format 2, frozen: the reader validates such a file against it
+  before migrating it (``workbench.certify.check.migrate_certificate_v2``).
+* ``family_certificate`` — ``workbench certify MODEL --gamma LO:HI --out PREFIX``; its boxes are
+  certificates.
 * ``constants`` — ``workbench constants --json``: one chain (a single c), a list (``--c LO:HI:N``)
   or the ``--optimize`` object.
 * ``simulate`` — ``workbench simulate --json`` (``SimResult.summary`` plus ``ic``).

@@ -16,7 +16,6 @@ the certified region lies inside the one the closed loop really has).
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 import time
@@ -72,17 +71,21 @@ class CertifyStudy:
 
 
 def shipped_certificates(models_dir: pathlib.Path = MODELS) -> dict[str, list[dict]]:
-    """{model folder name: [certificate JSON, ...]} for every model shipping certificates."""
+    """{model folder name: [certificate JSON, ...]} for every model shipping certificates, each
+    read by :func:`workbench.certify.check.read_certificate` (validated; a format-2 file migrated
+    to format 3), plus its ``file`` and ``path``.  A family certificate is not one of these."""
+    from ..certify.check import read_certificate
+
     out: dict[str, list[dict]] = {}
     if not models_dir.is_dir():
         return out
     for d in sorted(p for p in models_dir.iterdir() if p.is_dir()):
         certs = []
         for f in sorted(d.glob("certificate*.json")):
-            try:
-                certs.append(json.loads(f.read_text()) | {"file": str(f.relative_to(models_dir.parent)), "path": str(f)})
-            except (OSError, json.JSONDecodeError):
+            cert = read_certificate(f)
+            if cert.get("kind") == "family-certificate":
                 continue
+            certs.append(cert | {"file": str(f.relative_to(models_dir.parent)), "path": str(f)})
         if certs:
             out[d.name] = certs
     return out
@@ -107,6 +110,7 @@ def error_map(model, plant, B_nu: float, n_x: int = 129, n_nu: int = 33) -> Erro
 def loop_check(model_path: str, plant, cert: dict, approach: str, quick: bool) -> list[LoopCheck]:
     """Simulate from Ω(u₀) = certified Ω₀ at the best c; bisect the empirical boundary."""
     from ..constants import constants
+    from ..constants.chain import BOUND_NAMES
     from ..roa import RoaPoint, SimSettings, find_boundary
     from ..simulate import controllers as ctl
     from ..simulate import initial, schemes
@@ -116,8 +120,8 @@ def loop_check(model_path: str, plant, cert: dict, approach: str, quick: bool) -
     if not best or best["verdict"] != "PASS":
         return []
     c = float(best["c"])
-    Omega0 = float(best["Omega0_certified"])
-    bounds = tuple(v["upper_decimal"] for v in cert["beta_bounds"].values())
+    Omega0 = float(best["Omega0_certified"]["value"])
+    bounds = tuple(cert["beta_bounds"][n]["upper_decimal"] for n in BOUND_NAMES)
     r = constants(approach, c, bounds, repr(cert["B_nu"]), cert["variant"], cert.get("tightened_sups"))
     M = float(r.M.value)
     n = 100 if quick else 200

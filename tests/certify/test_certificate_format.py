@@ -1,0 +1,231 @@
+"""Certificate format 3 (docs/vocabulary.md) and the migration of format 2.
+
+Format 3 writes the vocabulary's names: each row's ``eps_star``, ``Omega0`` and ``Omega0_certified``
+as ``{value, log10}`` objects and ``beta_bounds`` keyed ``B_beta, B_beta_nu, B_beta_x, B_beta_xnu``.
+Every shipped ``models/*/certificate_*.json`` is format 2: the reader validates it against the
+frozen format-2 schema and migrates it (``migrate_certificate_v2``); any other version is refused.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import pathlib
+from decimal import Decimal
+
+import pytest
+
+from workbench.certify.check import BETA_BOUND_NAMES_V2, migrate_certificate_v2, read_certificate
+from workbench.certify.family import family_curve
+from workbench.constants import Quantity
+from workbench.errors import InputError
+from workbench.report.certificate import BOUND_LABEL, certificate_markdown
+from workbench.report.family import family_markdown
+from workbench.schemas import load, problems
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+FILES = sorted((ROOT / "models").glob("*/certificate_*.json"))
+FAMILIES = [p for p in FILES if json.loads(p.read_text()).get("kind") == "family-certificate"]
+SHIPPED = [p for p in FILES if p not in FAMILIES]  # one network, one plant
+BOUND_NAMES = ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
+
+
+def _v2_row(approach="full-kernel", c=1.0):
+    return {"c": c, "approach": approach, "eps_star": "0.0037154494676412156", "eps_star_log10": -2.4299886409858042,
+            "eps_star_enclosure": ["3.7154494676412152e-3", "3.7154494676412158e-3"],
+            "Omega0": "8.7538711026835464e-715", "Omega0_certified": "8.7538711026835459e-715",
+            "Omega0_log10": -714.0577998524916, "verdict": "PASS", "margin_decades": 1.5246837015408135, "reason": ""}
+
+
+def _v2_failed_row(c=0.25):
+    return {"c": c, "approach": "full-kernel", "eps_star": None, "eps_star_log10": None, "eps_star_enclosure": None,
+            "Omega0": None, "Omega0_certified": None, "Omega0_log10": None, "verdict": "FAIL",
+            "margin_decades": None, "reason": "no ε* at this c: ..."}
+
+
+def _v2_small():
+    """A hand-written format-2 object: the fields the migration touches, and one it must keep."""
+    return {"verdict": "PASS", "per_c": [_v2_failed_row(), _v2_row()],
+            "best": {"full-kernel": _v2_row(), "gain-only": None},
+            "beta_bounds": {"beta": {"lower": 4.99, "upper": 5.0, "upper_decimal": "5.0000000000000001"},
+                            "beta_nu": {"lower": 7.8, "upper": 7.9, "upper_decimal": "7.9"},
+                            "beta_x": {"lower": 48.0, "upper": 48.1, "upper_decimal": "48.100000000000002"},
+                            "beta_xnu": {"lower": 30.9, "upper": 31.0, "upper_decimal": "31"}},
+            "format_version": 2, "model": "."}
+
+
+def test_migrate_certificate_v2_renames_every_field_exactly():
+    old = _v2_small()
+    before = copy.deepcopy(old)
+    new = migrate_certificate_v2(old)
+    assert old == before  # pure: the input is not changed
+    assert new["format_version"] == 3
+    assert new["verdict"] == "PASS" and new["model"] == "."
+    o, n = old["per_c"][1], new["per_c"][1]
+    assert list(n) == ["c", "approach", "eps_star", "eps_star_enclosure", "Omega0", "Omega0_certified", "verdict",
+                       "margin_decades", "reason"]
+    assert n["eps_star"] == {"value": o["eps_star"], "log10": o["eps_star_log10"]}
+    assert n["eps_star"]["value"] == "0.0037154494676412156"
+    assert n["eps_star"]["log10"] == -2.4299886409858042  # the same float, no tolerance
+    assert n["Omega0"] == {"value": "8.7538711026835464e-715", "log10": -714.0577998524916}
+    assert n["Omega0_certified"]["value"] == o["Omega0_certified"] == "8.7538711026835459e-715"
+    # the one new number: log10 of the certified Ω₀'s decimal string, as the writer computes it
+    assert n["Omega0_certified"]["log10"] == Quantity.of_decimal(o["Omega0_certified"]).log10
+    assert n["Omega0_certified"]["log10"] == pytest.approx(float(Decimal(o["Omega0_certified"]).log10()), abs=1e-13)
+    assert n["Omega0_certified"]["log10"] <= n["Omega0"]["log10"]  # a lower end
+    for k in ("c", "approach", "eps_star_enclosure", "verdict", "margin_decades", "reason"):
+        assert n[k] == o[k]
+    # a failed chain's row: null stays null, the log10 fields go
+    assert new["per_c"][0] == {"c": 0.25, "approach": "full-kernel", "eps_star": None, "eps_star_enclosure": None,
+                               "Omega0": None, "Omega0_certified": None, "verdict": "FAIL", "margin_decades": None,
+                               "reason": "no ε* at this c: ..."}
+    assert new["best"] == {"full-kernel": n, "gain-only": None}
+    assert list(new["beta_bounds"]) == BOUND_NAMES
+    for v2, v3 in BETA_BOUND_NAMES_V2.items():
+        assert new["beta_bounds"][v3] == old["beta_bounds"][v2]
+
+
+def test_migrate_certificate_v2_refuses_another_version():
+    for v in (1, 3, 4, None, True):
+        with pytest.raises(InputError, match="format_version"):
+            migrate_certificate_v2(_v2_small() | {"format_version": v})
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[f"{p.parent.name}/{p.name}" for p in SHIPPED])
+def test_each_shipped_certificate_migrates_to_a_valid_format_3(path):
+    raw = json.loads(path.read_text())
+    assert raw["format_version"] == 2
+    assert problems(raw, "certificate_v2") == []
+    new = migrate_certificate_v2(raw)
+    assert problems(new, "certificate") == []
+    assert read_certificate(path) == new  # the reader is the migration
+    for row in new["per_c"] + [b for b in new["best"].values() if b]:
+        old = next(p for p in raw["per_c"] if (p["approach"], p["c"]) == (row["approach"], row["c"]))
+        if old["eps_star"] is None:
+            assert row["eps_star"] is row["Omega0"] is row["Omega0_certified"] is None
+            continue
+        assert row["eps_star"] == {"value": old["eps_star"], "log10": old["eps_star_log10"]}
+        assert row["Omega0"] == {"value": old["Omega0"], "log10": old["Omega0_log10"]}
+        assert row["Omega0_certified"]["value"] == old["Omega0_certified"]
+        assert abs(row["Omega0_certified"]["log10"] - old["Omega0_log10"]) < 1e-12 * max(1.0, abs(old["Omega0_log10"]))
+    assert [new["beta_bounds"][n] for n in BOUND_NAMES] == [raw["beta_bounds"][n] for n in BETA_BOUND_NAMES_V2]
+    # the Markdown written with the file reads the same from the migrated object (β rows by their vocabulary labels)
+    md = path.with_suffix(".md").read_text()
+    for v2, v3 in BETA_BOUND_NAMES_V2.items():
+        md = md.replace(f"\n| {v2} | ", f"\n| {BOUND_LABEL[v3]} | ")
+    assert certificate_markdown(new) == md
+
+
+@pytest.mark.parametrize("path", FAMILIES, ids=[f"{p.parent.name}/{p.name}" for p in FAMILIES])
+def test_each_shipped_family_certificate_reads_its_boxes_in_format_3(path):
+    raw = json.loads(path.read_text())
+    got = read_certificate(path)
+    assert got["format_version"] == raw["format_version"] == 1 and len(got["boxes"]) == len(raw["boxes"])
+    for old, new in zip(raw["boxes"], got["boxes"]):
+        box = old["certificate"]
+        want = migrate_certificate_v2(box) if box["format_version"] == 2 else box
+        assert new == old | {"certificate": want} and problems(want, "certificate") == []
+
+
+def test_other_versions_are_refused_with_the_version_named(tmp_path):
+    raw = json.loads(SHIPPED[0].read_text())
+    for v, shown in ((1, "1"), (4, "4"), ("3", "'3'")):
+        p = tmp_path / f"v{v}.json"
+        p.write_text(json.dumps(raw | {"format_version": v}))
+        with pytest.raises(InputError, match=f"format_version {shown} is not supported"):
+            read_certificate(p)
+    p = tmp_path / "none.json"
+    p.write_text(json.dumps({k: v for k, v in raw.items() if k != "format_version"}))
+    with pytest.raises(InputError, match="format_version null is not supported"):
+        read_certificate(p)
+    # a format-2 file with format-3 fields (or the reverse) is refused by its version's schema
+    p.write_text(json.dumps(migrate_certificate_v2(raw) | {"format_version": 2}))
+    with pytest.raises(InputError, match="certificate_v2"):
+        read_certificate(p)
+    p.write_text(json.dumps(raw | {"format_version": 3}))
+    with pytest.raises(InputError, match="certificate.schema"):
+        read_certificate(p)
+
+
+def _family(box_certificate: dict) -> dict:
+    return {"kind": "family-certificate", "format_version": 1, "verdict": box_certificate["verdict"],
+            "family": {"plant": "chebyshev", "parameter": "gamma", "range": [3.0, 3.2], "fixed": {}},
+            "B_nu": 0.1, "boxes": [{"range": [3.0, 3.2], "centre": 3.1, "half_width": 0.1,
+                                    "verdict": box_certificate["verdict"], "certificate": box_certificate}],
+            "spot_checks": [], "notes": [], "seconds": 1.0, "model_identity": box_certificate["model_identity"],
+            "model_sha256": box_certificate["model_sha256"], "model_activation": "tanh", "versions": {},
+            "command_inputs": {"B_nu": 0.1, "boxes": 1, "approaches": ["full-kernel"], "cs": [1.0],
+                               "variant": "printed", "ratio": 1.05, "max_seconds": 60.0, "start": [64, 8],
+                               "stop_when_decided": True, "seed": 0, "spot_checks": 0, "linear_jet": False},
+            "model": "."}
+
+
+def test_a_family_certificate_with_format_2_boxes_is_read_through_the_migration(tmp_path):
+    path = ROOT / "models" / "chebyshev_g3_fullkernel" / "certificate_printed.json"
+    raw = json.loads(path.read_text())
+    fam = _family(raw)
+    p = tmp_path / "fam.json"
+    p.write_text(json.dumps(fam))
+    got = read_certificate(p)
+    assert got["format_version"] == 1 and got["boxes"][0]["certificate"] == migrate_certificate_v2(raw)
+    assert {k: v for k, v in got.items() if k != "boxes"} == {k: v for k, v in fam.items() if k != "boxes"}
+    (row,) = [r for r in family_curve(got) if r["approach"] == "full-kernel"]
+    assert row["eps_star"] == {"value": raw["best"]["full-kernel"]["eps_star"],
+                               "log10": raw["best"]["full-kernel"]["eps_star_log10"]}
+    assert "| [3, 3.2] | full-kernel |" in family_markdown(got)
+    fam["boxes"][0]["certificate"] = raw | {"format_version": 4}
+    p.write_text(json.dumps(fam))
+    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 4 is not supported"):
+        read_certificate(p)
+
+
+def test_the_schemas_pin_the_versions_the_code_reads_and_writes():
+    from workbench.certify.certificate import FORMAT_VERSION
+
+    assert FORMAT_VERSION == 3
+    assert load("certificate")["properties"]["format_version"] == {"const": 3}
+    assert load("certificate_v2")["properties"]["format_version"] == {"const": 2}
+    assert load("certificate")["properties"]["beta_bounds"]["required"] == BOUND_NAMES
+
+
+def test_quantity_of_decimal_keeps_the_string_and_is_none_for_no_positive_number():
+    q = Quantity.of_decimal("1.2e-100000000000000000000000")
+    assert q.value == "1.2e-100000000000000000000000" and q.log10 == pytest.approx(-1e23)
+    assert Quantity.of_decimal("5.9014390304554000e-72").log10 == pytest.approx(math.log10(5.9014390304554e-72), abs=1e-14)
+    for s in ("0", "-1e-5", "nan", "inf"):
+        assert Quantity.of_decimal(s).to_json() is None, s
+
+
+def test_a_row_writes_quantities_and_the_format_2_names_are_deprecated_aliases():
+    from workbench.certify.certificate import PerC
+    from workbench.verdict import Verdict
+
+    eps, om = Quantity("0.0037154494676412156", -2.4299886409858042), Quantity("1.7746033666745895e-72", -71.75089869889798)
+    cert = Quantity.of_decimal("1.7746033666745893e-72")
+    row = PerC("full-kernel", 1.5, eps, ("3.7e-3", "3.8e-3"), om, cert, Verdict.PASS, 1.2)
+    js = row.to_json()
+    assert js["eps_star"] == {"value": eps.value, "log10": eps.log10} and js["Omega0"] == {"value": om.value, "log10": om.log10}
+    assert js["Omega0_certified"] == {"value": "1.7746033666745893e-72", "log10": cert.log10}
+    import jsonschema
+
+    jsonschema.Draft202012Validator({"$ref": "#/$defs/row", "$defs": load("certificate")["$defs"]}).validate(js)
+    with pytest.warns(DeprecationWarning, match="eps_star.log10"):
+        assert row.eps_star_log10 == eps.log10
+    with pytest.warns(DeprecationWarning, match="Omega0.log10"):
+        assert row.Omega0_log10 == om.log10
+    with pytest.warns(DeprecationWarning, match="Omega0_certified.value"):
+        assert row.Omega0_lower == "1.7746033666745893e-72"
+    none = Quantity.none()
+    failed = PerC("full-kernel", 0.25, none, None, none, none, Verdict.FAIL, None, "no ε*")
+    assert {k: failed.to_json()[k] for k in ("eps_star", "Omega0", "Omega0_certified")} == dict.fromkeys(
+        ("eps_star", "Omega0", "Omega0_certified"))
+    with pytest.warns(DeprecationWarning):
+        assert failed.eps_star_log10 is None
+
+
+def test_family_curve_refuses_boxes_not_read_through_the_migration():
+    raw = json.loads((ROOT / "models" / "chebyshev_g3_fullkernel" / "certificate_printed.json").read_text())
+    with pytest.raises(InputError, match="read_certificate"):
+        family_curve(_family(raw))
+    assert family_curve(_family(migrate_certificate_v2(raw)))
