@@ -18,3 +18,8 @@ for v in printed corrected tightened; do
   $W certify models/paper_notebook --plant chebyshev --gamma 3 --B-nu 0.1 --approach both \
       --c 1:10:37 --variant $v --max-seconds 300 --tight --out models/paper_notebook/certificate_$v || true
 done
+# one network for a plant family (issue 22): fitted by
+#   workbench fit models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --B-nu 0.1 --seed 0   (~20 min)
+# and certified box by box for every γ in [3, 4], full-kernel under the printed constants
+$W certify models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --boxes 4 --B-nu 0.1 --approach full-kernel \
+    --c 0.5:10:40 --variant printed --max-seconds 300 --out models/chebyshev_family_g3-4/certificate_printed || true
