@@ -275,10 +275,61 @@ def write(out_dir, quick: bool):
             L += ["", ("Every run started inside the certified region converged and stayed under the theorem's "
                        "envelope." if not bad else "**Finding:** a run started inside the certified region did not "
                        "converge or left the theorem's envelope — see the rows marked above.")]
+    L += _family_section(quick, out_dir, files)
     md = out_dir / MD_NAME
     md.write_text("\n".join(L) + "\n")
     (out_dir / "certificate_summary.json").write_text(json.dumps(_summary(st), indent=1, allow_nan=False) + "\n")
     return [md, out_dir / "certificate_summary.json", *files]
+
+
+def _family_section(quick: bool, out_dir, files: list) -> list[str]:
+    """The family certificates (issue 22): each one's table, its figure of ε*(γ) against the
+    certified error, and the loop closed per plant at γ = lo, mid, hi next to the certified Ω₀
+    (:mod:`workbench.studies.family`)."""
+    import matplotlib.pyplot as plt
+
+    import pathlib
+
+    from ..studies.family import compute
+    from .family import family_markdown, plot_family
+
+    st = compute(quick)
+    if not st.certificates:
+        return []
+    L = ["", "## One network for a plant family", "",
+         "A family network (`workbench fit --plant chebyshev --gamma LO:HI`: its branch ignores ν, so k̂ depends on "
+         "γ + ν only, like β and k) is certified box by box for every γ of its range "
+         "(`workbench certify MODEL --gamma LO:HI --boxes N`)."]
+    for (file, cert), loops in zip(st.certificates, st.loops):
+        name = pathlib.Path(file).parent.name
+        body = family_markdown(cert, title=file).split("\n")
+        L += [""] + ["##" + line if line.startswith("#") else line for line in body]
+        ax = plot_family(cert)
+        f = out_dir / f"certificate_family_{name}.png"
+        ax.figure.tight_layout()
+        ax.figure.savefig(f, dpi=120)
+        plt.close(ax.figure)
+        files.append(f)
+        L += [f"![family]({f.name})", ""]
+        if loops:
+            L += ["### The loop closed per plant", "",
+                  "Empirical ROA boundary by bisection (accurate scheme; stable = Ω(u(T)) ≤ 0.01 Ω(u₀) at T = 10, no "
+                  "blow-up) with the family network (gs-operator) and with the true kernel (gs-exact), next to the "
+                  "certified Ω₀ of the box holding γ (Theorem 3, full-kernel, best c; a γ on a cut: the larger of the "
+                  "two boxes' Ω₀, both hold)." + (" Quick settings: γ = lo only, const shape, coarse." if quick else ""),
+                  "", "| γ | shape | controller | A* | Ω(u₀)* | box | certified Ω₀ | decades between |",
+                  "|---|---|---|---|---|---|---|---|"]
+            for lp in loops:
+                box = f"[{lp.box[0]:g}, {lp.box[1]:g}]" if lp.box else "— (no PASS box)"
+                om = f"10^{float(lp.Omega0['log10']):.1f}" if lp.Omega0 else "—"
+                gap = lp.ratio_decades
+                L.append(f"| {lp.gamma:g} | {lp.shape} | {lp.controller} | {_g(lp.boundary)} | {_g(lp.Omega_boundary)} | "
+                         f"{box} | {om} | {('%.1f' % gap) if gap is not None else '—'} |")
+            L += ["", "Where the gs-operator boundary is far from gs-exact's, the loop leaves the network's trained range "
+                  "of γ + ν (accurate, and certified, for |ν| ≤ B_ν only): the certificate says nothing there."]
+    for n in st.notes:
+        L.append(f"- {n}")
+    return L
 
 
 def _summary(st) -> dict:

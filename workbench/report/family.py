@@ -14,12 +14,14 @@ import math
 from .certificate import _g, _relative_note
 
 
-def family_markdown(obj: dict) -> str:
+def family_markdown(obj: dict, title: str | None = None) -> str:
+    """The Markdown page of a family certificate (boxes in format 3: read the file with
+    :func:`workbench.certify.check.read_certificate`); ``title``: e.g. the file's path."""
     from ..certify.family import family_curve
 
     fam = obj["family"]
     p = fam["parameter"]
-    lines = [f"# Family certificate: {obj['verdict']}", "",
+    lines = [f"# {title or 'Family certificate'}: {obj['verdict']}", "",
              f"Network `{obj['model']}`{_relative_note(obj['model'])}, {fam['plant']} family, "
              f"{p} ∈ [{fam['range'][0]:g}, {fam['range'][1]:g}] ({', '.join(f'{k} = {v:g}' for k, v in fam['fixed'].items())}), "
              f"|ν| ≤ B_ν = {obj['B_nu']:g}, {len(obj['boxes'])} boxes, variant {obj['command_inputs']['variant']}.", "",
@@ -68,8 +70,8 @@ def plot_family(obj: dict, ax=None):
             ax.fill_between([lo, hi], [r["lower"]] * 2, [r["upper"]] * 2, color=col, alpha=0.15,
                             label=lab(f"[lower, upper] of the error sum ({a})"))
     p = obj["family"]["parameter"]
-    for s in obj["spot_checks"]:
-        ax.plot([s[p]], [s["four_term"]], "kx", ms=6, label=None)
+    for i, s in enumerate(obj["spot_checks"]):  # one plant's error: below its box's lower bound, a sup over the box
+        ax.plot([s[p]], [s["four_term"]], "kx", ms=6, label="dense four-term error at one γ (spot check)" if i == 0 else None)
     ax.set_yscale("log")
     ax.set_xlabel({"gamma": "γ"}.get(p, p))
     ax.set_ylabel("error sum / ε*")

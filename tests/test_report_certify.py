@@ -1,0 +1,35 @@
+"""`workbench report certify --quick` end to end: the shipped certificates, and the family section
+(issue 22) with its figure and the loop closed per plant next to the certified Ω₀ of the box."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+from workbench.certify.check import read_certificate
+from workbench.certify.family import family_curve
+from workbench.cli import main
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+FAMILY = ROOT / "models" / "chebyshev_family_g3-4" / "certificate_printed.json"
+
+
+@pytest.mark.skipif(not FAMILY.exists(), reason="no shipped family certificate")
+def test_report_certify_quick_has_the_family_section(tmp_path):
+    assert main(["report", "certify", "--quick", "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "certificate.md").read_text()
+    section = text[text.index("## One network for a plant family"):]
+    assert (tmp_path / "certificate_family_chebyshev_family_g3-4.png").stat().st_size > 10_000
+    cert = read_certificate(FAMILY)
+    rows = family_curve(cert)
+    assert len(rows) == len(cert["boxes"]) and f"{cert['verdict']}" in section
+    for r in rows:  # every box of the file, with its certified upper bound as the certificate has it
+        assert f"| [{r['range'][0]:g}, {r['range'][1]:g}] | full-kernel |" in section
+    # the loop at γ = lo (quick): both controllers, next to the first box's certified Ω₀
+    first = rows[0]
+    loop = section[section.index("### The loop closed per plant"):]
+    box = f"[{first['range'][0]:g}, {first['range'][1]:g}]"
+    for ctrl in ("gs-operator", "gs-exact"):
+        line = next(ln for ln in loop.splitlines() if f"| {ctrl} |" in ln)
+        assert box in line and f"10^{float(first['Omega0_certified']['log10']):.1f}" in line
