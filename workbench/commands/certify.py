@@ -182,15 +182,20 @@ def run(args) -> int:
         from ..schemas import validate
 
         validate(obj, "certificate", "the certificate to write")  # the schema --check reads with
-        jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
-        jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
-        mpath.write_text(certificate_markdown(obj))
-        print(f"wrote {jpath} and {mpath}", file=sys.stderr)
+        _write_json_and_markdown(out, obj, certificate_markdown(obj))
     if args.json:
         print_json(obj)
     else:
         _summary(obj)
     return cert.exit_code
+
+
+def _write_json_and_markdown(out: pathlib.Path, obj: dict, markdown: str) -> None:
+    """OUT.json (the certificate) and OUT.md (its page); the Markdown is rendered before either is written."""
+    jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
+    jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
+    mpath.write_text(markdown)
+    print(f"wrote {jpath} and {mpath}", file=sys.stderr)
 
 
 def _settings(args):
@@ -245,10 +250,7 @@ def _run_family(args, family) -> int:
     if out is not None:
         from ..report.family import family_markdown
 
-        jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
-        jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
-        mpath.write_text(family_markdown(obj))
-        print(f"wrote {jpath} and {mpath}", file=sys.stderr)
+        _write_json_and_markdown(out, obj, family_markdown(obj))
     if args.json:
         print_json(obj)
     else:
