@@ -7,7 +7,7 @@ verdict table against c for each approach, the refinement history and the proven
 
 from __future__ import annotations
 
-from .markdown import cell
+from .markdown import cell, relative_note, short_number
 
 import json
 import math
@@ -15,19 +15,7 @@ import math
 import numpy as np
 
 
-def _g(v, digits: int = 4) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, str):
-        try:
-            f = float(v)
-        except ValueError:
-            return v
-        mant, _, exp = v.lower().partition("e")
-        if exp and (f == 0 or abs(f) < 1e-300 or not math.isfinite(f)) and mant.strip("+-0.") != "":
-            return f"{float(mant):.{digits}g}e{int(exp):+d}"  # beyond double range: keep the decimal string
-        v = f
-    return f"{v:.{digits}g}"
+_g = short_number  # the report's number format (workbench.report.markdown)
 
 
 TERM_LABEL = {"k": "|k̃|", "k_nu": "|k̃_ν|", "k_x": "|k̃_x|", "k_xnu": "|k̃_xν|"}
@@ -39,8 +27,7 @@ def _value(q):
     return None if q is None else q["value"]
 
 
-def _relative_note(model) -> str:
-    return "" if not isinstance(model, str) or model.startswith("/") else " (relative to this file's folder)"
+_relative_note = relative_note
 
 
 def certificate_markdown(obj: dict, title: str | None = None) -> str:

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 
-from .certificate import _g, _relative_note
+from .markdown import relative_note as _relative_note
+from .markdown import short_number as _g
 
 
 def family_markdown(obj: dict, title: str | None = None) -> str:
