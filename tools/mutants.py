@@ -206,3 +206,17 @@ MUTANTS += [
     m("ltan-bias-rounding-dropped", "rounding: linear jet", LTAN,
       "                v = _up(v + _up(g * np.abs(layer.b)))\n", "                v = v\n", [LTROUND]),
 ]
+
+FAMILYC = "workbench/certify/family.py"
+FAMILYO = "workbench/operator/family.py"
+TFAM = T + "test_family.py"
+MUTANTS += [
+    # --- a plant family, box by box (issue 22) ---------------------------------------------------
+    m("family-box-not-widened", "family: box", CERT,
+      "    W = B_nu if h == 0 else math.nextafter(B_nu + h, math.inf)\n", "    W = B_nu\n",
+      [TFAM + "::test_family_certificate_spot_checks_and_check"]),
+    m("family-half-width-rounded-down", "family: box", FAMILYO, "            h = math.nextafter(h, math.inf)\n",
+      "            h = h\n", [TFAM + "::test_a_box_is_covered_in_exact_arithmetic"]),
+    m("family-pass-if-any-box-passes", "verdict", FAMILYC, "    if all(v is Verdict.PASS for v in verdicts):",
+      "    if any(v is Verdict.PASS for v in verdicts):", [TFAM + "::test_family_verdict_rule"]),
+]

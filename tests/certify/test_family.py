@@ -96,7 +96,9 @@ def test_a_network_that_reads_nu_is_refused(blind_model, tmp_path):
         certify(str(path), plants.chebyshev(3.25), 0.1, family_half_width=0.25, **QUICK)
 
 
-@pytest.mark.parametrize("lo, hi", [(3.0, 8.0), (3.0, 3.1), (0.1, 0.7), (3.3, 3.7000000000000001), (1e-3, 7.123456789)])
+@pytest.mark.parametrize("lo, hi", [(3.0, 8.0), (3.0, 3.1), (0.1, 0.7), (3.3, 3.7000000000000001), (1e-3, 7.123456789),
+                                    # half-widths that round to nearest *below* the exact one: h must be rounded up
+                                    (1.14381, 5.87016), (0.280616, 4.63067), (1.62673, 5.98484)])
 def test_a_box_is_covered_in_exact_arithmetic(lo, hi):
     fam = FamilyRange("chebyshev", "gamma", 0.0, 10.0)
     plant0, h = fam.box_plant(lo, hi)
@@ -180,6 +182,13 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
     assert [(b.lo, b.hi) for b in cert.boxes] == [(3.0, 3.25), (3.25, 3.5)]
     for b in cert.boxes:
         assert b.certificate.provenance["command_inputs"]["family_half_width"] >= 0.125
+        # the box's B̆ bounds β's sups over *every* plant of the box: each edge plant's rigorous lower
+        # bound lies below it (B_βx grows with γ + ν: the upper edge's exceeds the centre plant's own)
+        recorded = b.certificate.to_json()["beta_bounds"]
+        for g in (b.lo, b.hi):
+            edge = rigorous_bounds("chebyshev", {"gamma": g, "amplitude": 5.0}, 0.1, tol_rel=1e-3, lipschitz=False)
+            for n, key in zip(FUNCTIONS, ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")):
+                assert edge.sups[n].lower <= recorded[key]["upper"], (g, key)
     # spot checks: the reference solver's dense error at the seeded γ, recomputed independently here
     gs = spot_gammas(fam, 2, 5)
     assert [s["gamma"] for s in cert.spot_checks] == gs and all(3.0 <= g <= 3.5 for g in gs)
