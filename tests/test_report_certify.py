@@ -10,6 +10,7 @@ import pytest
 from workbench.certify.check import read_certificate
 from workbench.certify.family import family_curve
 from workbench.cli import main
+from workbench.report.markdown import short_number
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FAMILY = ROOT / "models" / "chebyshev_family_g3-4" / "certificate_printed.json"
@@ -25,7 +26,8 @@ def test_report_certify_quick_has_the_family_section(tmp_path):
     rows = family_curve(cert)
     assert len(rows) == len(cert["boxes"]) and f"{cert['verdict']}" in section
     for r in rows:  # every box of the file, with its certified upper bound as the certificate has it
-        assert f"| [{r['range'][0]:g}, {r['range'][1]:g}] | full-kernel |" in section
+        line = next(ln for ln in section.splitlines() if ln.startswith(f"| [{r['range'][0]:g}, {r['range'][1]:g}] | full-kernel |"))
+        assert f"{short_number(r['upper'])}]" in line and r["verdict"] in line
     # the loop at γ = lo (quick): both controllers, next to the first box's certified Ω₀
     first = rows[0]
     loop = section[section.index("### The loop closed per plant"):]

@@ -435,6 +435,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         if plant.name not in SHIFT_FAMILIES:
             raise InputError(f"a family box needs a family whose β depends on (parameter + ν) only; {plant.name!r} "
                              f"is not one (known: {', '.join(SHIFT_FAMILIES)})")
+        shift = SHIFT_FAMILIES[plant.name][0]  # the parameter the box ranges over
         if not nu_blind(model):
             raise InputError("a family box needs a network whose branch ignores its ν entry (first-layer weights "
                              "exactly 0 there: `workbench fit --gamma LO:HI` makes one); this network reads ν, so "
@@ -528,8 +529,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                 bar.close()
 
         if h > 0:
-            notes.append(f"family box: every plant with {_shift_parameter(plant)} in [{dict(plant.params)[_shift_parameter(plant)] - h:.17g}, "
-                         f"{dict(plant.params)[_shift_parameter(plant)] + h:.17g}]; β, k and k̂ depend on it through "
+            g0 = dict(plant.params)[shift]
+            notes.append(f"family box: every plant with {shift} in [{g0 - h:.17g}, {g0 + h:.17g}]; β, k and k̂ depend on it through "
                          f"(parameter + ν) only, so B̆, the kernel and the network are enclosed on |ν'| ≤ B_ν + h = {W:.17g} "
                          f"(exactly the box) and the constants use B_ν = {B_nu:g}")
         consts = {key: r for key, (r, _) in eps_balls.items()}
@@ -555,12 +556,6 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
-
-
-def _shift_parameter(plant: Plant) -> str:
-    from ..operator.family import SHIFT_FAMILIES
-
-    return SHIFT_FAMILIES[plant.name][0]
 
 
 def _sha(model) -> str | None:

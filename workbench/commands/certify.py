@@ -254,7 +254,7 @@ def _run_family(args, family) -> int:
     if args.json:
         print_json(obj)
     else:
-        from ..report.certificate import _g as _g_short
+        from ..report.markdown import short_number as _g_short
 
         print(f"family verdict: {obj['verdict']} ({family.plant}, {family.text}, B_ν = {B_nu:g})", file=sys.stderr)
         for b in obj["boxes"]:

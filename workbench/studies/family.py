@@ -94,19 +94,19 @@ def certified_region(cert: dict, gamma: float, approach: str = "full-kernel") ->
 def loops(model_path: str, cert: dict, quick: bool) -> list[FamilyLoop]:
     """The bisected ROA boundary at γ = lo, mid, hi (quick: lo only, const shape, coarse)."""
     from .. import plants
+    from ..operator.family import FamilyRange
     from ..roa import RoaPoint, SimSettings, roa_sweep
 
-    lo, hi = cert["family"]["range"]
-    fixed = cert["family"]["fixed"]
-    gammas = (lo,) if quick else (lo, (lo + hi) / 2, hi)
+    fam = FamilyRange.from_json(cert["family"])
+    gammas = (fam.lo,) if quick else (fam.lo, (fam.lo + fam.hi) / 2, fam.hi)
     shapes = SHAPES[:1] if quick else SHAPES
     settings = SimSettings("accurate", 60 if quick else 100, model=model_path)
-    points = [RoaPoint(plant=plants.to_spec(plants.chebyshev(g, **fixed)), shape=s, controller=ctrl,
-                       settings=settings, rtol=5e-2 if quick else 1e-2)
-              for g in gammas for s in shapes for ctrl in CONTROLLERS]
-    res = roa_sweep(points, workers=1, progress=False)
+    runs = [(g, RoaPoint(plant=plants.to_spec(fam.plant_at(g)), shape=s, controller=ctrl, settings=settings,
+                         rtol=5e-2 if quick else 1e-2))
+            for g in gammas for s in shapes for ctrl in CONTROLLERS]
+    res = roa_sweep([pt for _, pt in runs], workers=1, progress=False)
     out = []
-    for g, pr in zip([g for g in gammas for _ in shapes for _ in CONTROLLERS], res.results):
+    for (g, _), pr in zip(runs, res.results):
         box, om, c = certified_region(cert, g)
         out.append(FamilyLoop(g, pr.point.shape, pr.point.controller, pr.boundary, pr.Omega0_boundary, box, om, c))
     return out
