@@ -96,6 +96,11 @@ def test_tight_refines_past_the_decided_verdicts_to_the_ratio(tmp_path):
     assert all(b.ratio <= 1.05 for b in list(tight.bounds.terms.values()) + list(tight.bounds.sums.values()))
     assert [p.verdict for p in tight.per_c] == [p.verdict for p in early.per_c]
     assert tight.to_json()["command_inputs"]["stop_when_decided"] is False
+    # the search each ran with is recorded (--check replays it): the verdict steered the first
+    assert early.to_json()["command_inputs"]["search"] == "verdict"
+    assert "search" not in tight.to_json()["command_inputs"]
+    with pytest.raises(InputError, match="search must be one of"):
+        certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], search="best")
 
 
 def test_relu_network_is_refused_for_full_kernel_and_flagged_for_gain_only():

@@ -189,3 +189,52 @@ def test_the_budget_is_checked_inside_the_uniform_phase(monkeypatch):
     sb = sup_bounds(SlowCells(), net, (-0.1, 0.1), start=(16, 4), ratio=1.0, max_seconds=10.0, block_cells=16,
                     local_search=False)
     assert sb.stopped == "budget" and clock["blocks"] >= 10 and clock["late"] == 0, clock
+
+
+# ----------------------------------------------------------------------------- verdict-driven refinement
+class _SplitSpy:
+    """A runner that records each leaf the worst-leaf phase splits (a block of split × split
+    cells) and evaluates the blocks here."""
+
+    def __init__(self, kern, net, split=4):
+        from workbench.certify.search.runners import LocalRunner
+
+        self.inner, self.split, self.leaves = LocalRunner(kern, net), split, []
+        self.preferred_blocks = 1
+
+    def __call__(self, blocks, terms, taylor_order):
+        for xe, ne in blocks:
+            if len(xe) == len(ne) == self.split + 1:
+                self.leaves.append((xe[0], xe[-1], ne[0], ne[-1]))
+        return self.inner(blocks, terms, taylor_order)
+
+
+def _gain_only_run(targets):
+    kern, net = _providers()
+    T = 1.02 * EXACT_SUMS["gain-only"]
+    spy = _SplitSpy(kern, net)
+    sb = sup_bounds(kern, net, (-0.1, 0.1), taylor_order=2, terms=("k", "k_nu"),
+                    sums={"gain-only": ("k", "k_nu")}, start=(8, 2), ratio=1.0001, max_uniform_cells=16,
+                    max_cells=6000, local_search=False, runner=spy, max_seconds=120,
+                    stop_when=lambda s: s["gain-only"][1] < T,
+                    targets=(lambda s: {"gain-only": T}) if targets else None)
+    return sb, spy.leaves, T, kern, net
+
+
+def _leaf_upper(kern, net, leaf):
+    x0, x1, n0, n1 = leaf
+    gb = grid_bounds(kern, net, np.array([x0, x1]), np.array([n0, n1]), ("k", "k_nu"), 2)
+    return float(gb.upper["k"][0, 0]) + float(gb.upper["k_nu"][0, 0])
+
+
+def test_verdict_driven_refinement_splits_only_the_cells_above_the_threshold():
+    """With ``targets`` a leaf is split only when its sum upper bound exceeds the threshold, and
+    the run ends decided, with a sound upper (≥ the exact sup √5 ε); steered by the ratio
+    instead, the same run splits leaves already below the threshold (for the single terms)."""
+    sb, split, T, kern, net = _gain_only_run(targets=True)
+    b = sb.sums["gain-only"]
+    assert sb.stopped == "every verdict decided", (sb.stopped, b, sb.cells)
+    assert EXACT_SUMS["gain-only"] <= b.upper < T
+    assert split and all(_leaf_upper(kern, net, leaf) > T for leaf in split)
+    sb_r, split_r, *_ = _gain_only_run(targets=False)
+    assert any(_leaf_upper(kern, net, leaf) <= T for leaf in split_r)

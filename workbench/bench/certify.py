@@ -363,7 +363,8 @@ def decision_rows(quick: bool) -> list[dict]:
         t0 = time.perf_counter()
         sb = sup_bounds(kern, b, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS),
                         sums={"full-kernel": SUMS["full-kernel"]}, start=(64, 8), ratio=1.0001,
-                        max_seconds=300.0, stop_when=decided)
+                        max_seconds=300.0, stop_when=decided,
+                        targets=lambda summary: {"full-kernel": eps_lo})  # certify's default search, "verdict"
         sec = time.perf_counter() - t0
         s = sb.sums["full-kernel"]
         verdict = "PASS" if s.upper < eps_lo else "FAIL" if s.lower >= eps_hi else "UNDECIDED"

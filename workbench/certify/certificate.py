@@ -63,6 +63,7 @@ MAX_CS = 1000  # c values per certificate (each costs one Arb evaluation of the 
 MAX_START_CELLS = 2**16  # cells of the start grid (evaluated before the first budget check)
 REPLAY_SECONDS = 7 * 86400.0  # a replay (--check) is bounded by the recorded partition, not by time
 # a first look: coarse start, loose ratio, short budget (verdicts stay sound, bounds are looser)
+SEARCHES = ("verdict", "ratio")  # how the refinement picks its cells (certify's ``search``)
 QUICK_SETTINGS = {"ratio": 1.5, "max_seconds": 60.0, "start": (16, 4)}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
 
 
@@ -328,7 +329,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
             beta_tol: float = 1e-4, progress="auto", seed: int | None = None, scheduler=None,
             stop_when_decided: bool = True, replay: dict | None = None,
-            family_half_width: float = 0.0, linear_jet: bool | None = None) -> Certificate:
+            family_half_width: float = 0.0, linear_jet: bool | None = None,
+            search: str | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -377,6 +379,15 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         tanh network, where it is 10–100× tighter and faster per grid (``bench certify``);
         other activations ignore it.  Recorded in the certificate, so ``--check`` replays with
         the same bounds (a file without the field was made without them).
+    search : {"verdict", "ratio"}, optional
+        How the refinement picks the cells to split.  ``"verdict"`` (the default when
+        ``stop_when_decided``): only the leaves whose sum upper bound exceeds the best ε* lower
+        end of an approach still undecided, worst first, so every cell goes to the bound a
+        verdict waits on (the 0.9 ε* and 1.1 ε* networks of ``bench certify`` are decided in
+        seconds instead of staying UNDECIDED); ``"ratio"`` (the default with
+        ``stop_when_decided=False``, i.e. ``--tight``): every term and sum towards upper ≤
+        ``ratio`` × lower.  Recorded in the certificate (``command_inputs.search``, absent for
+        ``"ratio"``, as in files made before the field), so ``--check`` replays the same cells.
 
     Returns
     -------
@@ -395,6 +406,9 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         raise InputError(f"progress must be 'auto', None, False or a callable, got {progress!r}")
     bar = _TerminalBar.when_a_terminal() if isinstance(progress, str) else progress
     ratio, max_seconds, start = check_settings(ratio, max_seconds, tuple(start) if isinstance(start, list) else start)
+    search = ("verdict" if stop_when_decided else "ratio") if search is None else search
+    if search not in SEARCHES:
+        raise InputError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
     sha = None
     model_path = None
     if scheduler is not None and hasattr(model, "config"):
@@ -515,6 +529,21 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                 undecided |= v is Verdict.UNDECIDED
             return all(passing.values()) or not undecided
 
+        def thresholds(summary: dict) -> dict:
+            """search = "verdict": per approach not yet passing, the largest ε* lower end among its
+            undecided c — what the sum's upper bound must get below (a steer, not a verdict)."""
+            out = {}
+            for a in approaches:
+                lo, up = summary[a]
+                rows = [(eps, _verdict(up, lo, eps)[0]) for (b, c), (_, eps) in eps_balls.items()
+                        if b == a and eps is not None]
+                if any(v is Verdict.PASS for _, v in rows):
+                    continue
+                open_los = [float(eps.lower()) for eps, v in rows if v is Verdict.UNDECIDED]
+                if open_los:
+                    out[a] = max(open_los)
+            return out
+
         # 2–4. sup bounds of the error terms
         limits = {"max_seconds": max_seconds} if replay is None else {
             "max_seconds": REPLAY_SECONDS, "max_uniform_cells": int(replay["uniform_cells"]),
@@ -523,6 +552,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             sb = sup_bounds(kern, net, (-W, W), taylor_order=taylor, terms=terms,
                             sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
                             stop_when=decided if stop_when_decided else None, progress=bar or None,
+                            targets=thresholds if search == "verdict" else None,
                             runner=runners.get("network"), **limits)
         finally:
             if isinstance(bar, _TerminalBar):
@@ -552,7 +582,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
                                "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
                                "stop_when_decided": bool(stop_when_decided)}
-                              | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {}),
+                              | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
+                              | ({"search": "verdict"} if search == "verdict" else {}),
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
@@ -603,4 +634,5 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
     return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
                    progress=progress, scheduler=scheduler, replay=None if quick else replay,
                    family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
+                   search=inp.get("search", "ratio"),
                    **kw)

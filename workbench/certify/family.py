@@ -144,7 +144,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    approaches=("full-kernel", "gain-only"), cs=(1.0,), variant: str = "printed",
                    ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8), progress="auto",
                    seed: int = 0, spot_checks: int = 3, scheduler=None, stop_when_decided: bool = True,
-                   replay: list | None = None, on_box=None, linear_jet: bool | None = None) -> FamilyCertificate:
+                   replay: list | None = None, on_box=None, linear_jet: bool | None = None,
+                   search: str | None = None) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -207,7 +208,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
         cert = certify(str(path), plant0, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
                        start=start, progress=progress, seed=seed, scheduler=scheduler,
                        stop_when_decided=stop_when_decided, replay=None if replay is None else replay[i],
-                       family_half_width=h, linear_jet=linear_jet)
+                       family_half_width=h, linear_jet=linear_jet, search=search)
         done.append(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, cert))
     done = tuple(done)
     spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in spot_gammas(family, spot_checks, seed))
@@ -221,7 +222,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                "max_seconds": float(max_seconds), "start": list(start),
                                "stop_when_decided": bool(stop_when_decided), "seed": int(seed),
                                "spot_checks": int(spot_checks),
-                               "linear_jet": bool(done[0].certificate.provenance["command_inputs"].get("linear_jet", False))}}
+                               "linear_jet": bool(done[0].certificate.provenance["command_inputs"].get("linear_jet", False))}
+            | ({"search": "verdict"} if done[0].certificate.provenance["command_inputs"].get("search") == "verdict" else {})}
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
 
@@ -240,7 +242,7 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
                           start=tuple(inp["start"]), progress=progress, seed=inp["seed"],
                           spot_checks=inp["spot_checks"], scheduler=scheduler,
                           stop_when_decided=inp["stop_when_decided"], replay=replay, on_box=on_box,
-                          linear_jet=inp.get("linear_jet", False))
+                          linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"))
 
 
 def family_curve(cert: dict) -> list[dict]:

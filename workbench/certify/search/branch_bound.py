@@ -252,7 +252,7 @@ class _Leaves:
 def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float], *, taylor_order=2,
                terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**20,
                max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
-               local_search: bool = True, stop_when=None, progress=None, runner=None,
+               local_search: bool = True, stop_when=None, targets=None, progress=None, runner=None,
                block_cells: int = 2**15) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
@@ -263,6 +263,13 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     remainder is larger (on a tie, as for an order-0 bound, the direction with fewer cells),
     up to ``max_uniform_cells`` or half the time; then the partition's worst leaves are split
     into ``split`` × ``split`` sub-grids, best-first and to any depth (:class:`_Leaves`).
+    ``targets({quantity: (lower, upper)}) -> {quantity: threshold}`` (verdict-driven
+    refinement): when given, a leaf is worth splitting only if its upper bound of one of the
+    returned quantities exceeds that quantity's threshold (e.g. a sum's ε*), worst
+    (upper / threshold) first; the quantities left out (the single terms, a decided approach)
+    then steer no split, so all the cells go to the bounds a verdict waits on.  Without it a
+    leaf is scored by upper / (``ratio`` × lower) over every quantity.  The thresholds may only
+    grow or drop out as the run goes on (the heap's stale keys stay ≥ the true scores).
     ``progress(round_dict)`` is called after each round (the dict also carries
     ``seconds_left``).  ``runner`` (:mod:`.runners`) evaluates the cell blocks elsewhere,
     e.g. on a Dask cluster; it must hold the same two providers.
@@ -293,11 +300,31 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             return True
         return bool(stop_when and stop_when(summ))
 
+    def denominators(state, leaves=None) -> dict:
+        """What a leaf's upper bound of each quantity is divided by to score it: ratio × lower,
+        or with ``targets`` the quantity's threshold (inf for a quantity that steers no split)."""
+        if targets is None:
+            return {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
+        goal = targets(summary(state, leaves))
+        return {q: float(goal[q]) if q in goal else math.inf for q in quantities}
+
     def record(state, cells, leaves=None):
         row = state.snapshot(cells, time.perf_counter() - t0, leaves)  # not the stale uniform-grid uppers
         rounds.append(row)
         if progress:
             progress(dict(row, seconds_left=max(0.0, deadline - time.perf_counter())))
+
+    def few_bad_cells(state) -> bool:
+        """With ``targets``: at most 1/8 of the cells exceed a threshold, so splitting them 4 × 4
+        (16 per bad cell) costs less than halving every cell (2 per cell): the uniform phase ends."""
+        if targets is None:
+            return False
+        den = denominators(state)
+        bad = np.zeros(state.gb.upper[terms[0]].shape, dtype=bool)
+        for q in quantities:
+            if math.isfinite(den[q]):
+                bad |= state.quantity_upper(q) > den[q]
+        return 8 * int(np.count_nonzero(bad)) <= bad.size
 
     # uniform phase (the first grid is always evaluated whole: it is the coarsest partition)
     gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, block_cells=block_cells, runner=runner)
@@ -307,12 +334,10 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     cells = nx * nn
     record(state, cells)
     while (not done(state) and 2 * nx * nn <= max_uniform_cells
-           and time.perf_counter() - t0 < max_seconds / 2):
+           and time.perf_counter() - t0 < max_seconds / 2 and not few_bad_cells(state)):
         # the worst quantity's worst cell: which direction carries more of its remainder?
-        def badness(q):
-            lo = state.best_lower.get(q, 0.0)
-            return state.max_upper(q) / max(ratio * lo, 1e-300)
-        worst = max(quantities, key=badness)
+        den = denominators(state)
+        worst = max(quantities, key=lambda q: state.max_upper(q) / den[q])
         ts = sums.get(worst, (worst,))
         up = state.quantity_upper(worst)
         j, i = np.unravel_index(int(np.argmax(up)), up.shape)
@@ -335,15 +360,12 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     # worst-leaf phase: split the worst leaves into s × s sub-grids, best-first, to any depth
     leaves = _Leaves(state, terms, sums)
 
-    def denominators():
-        return {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
-
-    leaves.push(np.arange(leaves.n), denominators())
+    leaves.push(np.arange(leaves.n), denominators(state, leaves))
     batch = max(1, int(worst_cells_per_round))
     while (not out_of_time and not done(state, leaves) and leaves.count + split * split - 1 <= max_cells
            and time.perf_counter() < deadline):
         room = (max_cells - leaves.count) // max(split * split - 1, 1)
-        picked = leaves.pop_worst(min(batch, room), denominators())
+        picked = leaves.pop_worst(min(batch, room), denominators(state, leaves))
         if not picked:
             break
         blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
@@ -351,7 +373,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         subs = runner(blocks, terms, taylor_order)
         for i, (xe, ne), sub in zip(picked, blocks, subs):
             state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
-        den = denominators()
+        den = denominators(state, leaves)
         for i, (xe, ne), sub in zip(picked, blocks, subs):
             leaves.push(leaves.replace(i, xe, ne, sub), den)
         record(state, leaves.count, leaves)
