@@ -220,3 +220,18 @@ MUTANTS += [
     m("family-pass-if-any-box-passes", "verdict", FAMILYC, "    if all(v is Verdict.PASS for v in verdicts):",
       "    if any(v is Verdict.PASS for v in verdicts):", [TFAM + "::test_family_verdict_rule"]),
 ]
+
+LTBLOCK = LTT + "::test_blocked_kernel_jet_bounds_contain_the_arb_network"
+MUTANTS += [
+    # --- a refinement round's leaves evaluated together (issue 21) -------------------------------
+    m("blocks-weights-of-another-block", "batched leaves", LTAN,
+      "np.broadcast_to(Wb[:, None], (L, own) + Wb.shape[1:])",
+      "np.broadcast_to(np.roll(Wb, 1, axis=0)[:, None], (L, own) + Wb.shape[1:])", [LTBLOCK]),
+    m("blocks-off-diagonal-pairs", "batched leaves", LTAN,
+      "    return M.reshape(L, n // L, L, m // L)[idx, :, idx, :]",
+      "    return M.reshape(L, n // L, L, m // L)[idx, :, (idx + 1) % L, :]", [LTBLOCK]),
+    m("blocks-first-block-for-all", "batched leaves", CELLSF,
+      "    return [{k: {t: v[t][i] for t in v} for k, v in out.items()} for i in range(len(blocks))]",
+      "    return [{k: {t: v[t][0] for t in v} for k, v in out.items()} for i in range(len(blocks))]",
+      [LTT + "::test_blocks_evaluated_together_give_each_blocks_own_bounds"]),
+]

@@ -98,7 +98,7 @@ def test_tight_refines_past_the_decided_verdicts_to_the_ratio(tmp_path):
     assert tight.to_json()["command_inputs"]["stop_when_decided"] is False
     # the search each ran with is recorded (--check replays it): the verdict steered the first
     assert early.to_json()["command_inputs"]["search"] == "verdict"
-    assert "search" not in tight.to_json()["command_inputs"]
+    assert tight.to_json()["command_inputs"]["search"] == "ratio"
     with pytest.raises(InputError, match="search must be one of"):
         certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], search="best")
 

@@ -394,3 +394,70 @@ def test_the_switch_is_off_by_default_and_tanh_only():
     assert not NetworkProvider(relu, plant, linear_jet=True).linear_jet
     with pytest.raises(ValueError, match="tanh"):
         lt.tangent_relaxation("relu", np.zeros(1), np.ones(1), np.zeros(1), np.ones(1))
+
+
+def _random_blocks(rng, L, sx=2, sn=2):
+    out = []
+    for _ in range(L):
+        x0, n0 = rng.uniform(0.0, 0.9), rng.uniform(-0.1, 0.08)
+        out.append((x0 + np.concatenate([[0.0], np.cumsum(rng.uniform(0.002, 0.02, sx))]),
+                    n0 + np.concatenate([[0.0], np.cumsum(rng.uniform(0.001, 0.005, sn))])))
+    return out
+
+
+def test_blocked_kernel_jet_bounds_contain_the_arb_network(monkeypatch):
+    """The leaves of a refinement round evaluated together (``cells_blocks``: kernel_linear
+    with ``blocks``, each cell's back-substitution carrying only its own block's weight
+    vectors): the linear bounds alone contain the Arb DeepONet at random points of every cell
+    of every block, ends included."""
+    ctx.prec = 200
+    calls = []
+    real = lt.kernel_linear
+
+    def spy(*a, **k):
+        out = real(*a, **k)
+        calls.append((k.get("blocks"), out))
+        return out
+
+    monkeypatch.setattr(lt, "kernel_linear", spy)
+    for seed in range(2):
+        model, plant, prov, _, _ = _deeponet_cells(70 + seed)
+        rng = np.random.default_rng(seed)
+        blocks = _random_blocks(rng, 3)
+        calls.clear()
+        prov.cells_blocks(blocks, ORDERS)
+        L, lin = calls[-1]
+        assert L == 3 and sorted(lin) == ORDERS and lin[(0, 0)][0].shape == (3, 2, 2)
+        for l, (xe, ne) in enumerate(blocks):
+            for j in range(2):
+                nus = np.concatenate([[ne[j], ne[j + 1]], rng.uniform(ne[j], ne[j + 1], 1)])
+                for i in range(2):
+                    xs = np.concatenate([[xe[i], xe[i + 1]], rng.uniform(xe[i], xe[i + 1], 1)])
+                    ref = _arb_deeponet(model, plant, xs, nus)
+                    for o in ORDERS:
+                        lo, hi = lin[o]
+                        for row in ref[o]:
+                            for v in row:
+                                assert _inside(v, lo[l, j, i], hi[l, j, i]), (seed, o, l, j, i)
+
+
+@pytest.mark.parametrize("linear_jet", [True, False])
+def test_blocks_evaluated_together_give_each_blocks_own_bounds(linear_jet):
+    """:func:`blocks_bounds` (one network pass for all the leaves) gives every block the
+    bounds :func:`block_bounds` gives it alone — the same formulas on the same enclosures, so
+    equal but for the rounding of a differently shaped product (here: equal to 1e-13)."""
+    from workbench.certify.providers import kernel_provider
+    from workbench.certify.search.cells import TERMS, block_bounds, blocks_bounds
+
+    model, plant, _, _, _ = _deeponet_cells(80)
+    net = NetworkProvider(model, plant, linear_jet=linear_jet)
+    kern = kernel_provider(plant, 0.1)
+    blocks = _random_blocks(np.random.default_rng(5), 5, sx=4, sn=4)
+    together = blocks_bounds(kern, net, blocks, tuple(TERMS), 2)
+    assert len(together) == len(blocks)
+    for (xe, ne), got in zip(blocks, together):
+        alone = block_bounds(kern, net, xe, ne, tuple(TERMS), 2)
+        for key in ("upper", "lower", "mid", "rem_x", "rem_nu"):
+            for t in TERMS:
+                assert got[key][t].shape == (4, 4)
+                np.testing.assert_allclose(got[key][t], alone[key][t], rtol=1e-13, atol=0)

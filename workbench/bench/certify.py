@@ -296,6 +296,25 @@ class BumpedProvider:
         xe, ne = np.asarray(x_edges, float), np.asarray(nu_edges, float)
         return self._add(self.base.cells(xe, ne, orders), self._bump(xe[:-1], xe[1:], ne[:-1], ne[1:], orders))
 
+    @property
+    def evaluates_blocks(self) -> bool:
+        return getattr(self.base, "evaluates_blocks", False)
+
+    def cells_blocks(self, blocks, orders):
+        """:meth:`cells` of equal-shape blocks at once (the base network's one pass, plus the bump per block)."""
+        base = self.base.cells_blocks(blocks, orders)
+        bumps = [self._bump(xe[:-1], xe[1:], ne[:-1], ne[1:], orders) for xe, ne in
+                 ((np.asarray(x, float), np.asarray(n, float)) for x, n in blocks)]
+        return self._add(base, {o: (np.stack([b[o][0] for b in bumps]), np.stack([b[o][1] for b in bumps]))
+                                for o in orders})
+
+    def points_blocks(self, centres, orders):
+        base = self.base.points_blocks(centres, orders)
+        bumps = [self._bump(xs, xs, ns, ns, orders) for xs, ns in
+                 ((np.asarray(x, float), np.asarray(n, float)) for x, n in centres)]
+        return self._add(base, {o: (np.stack([b[o][0] for b in bumps]), np.stack([b[o][1] for b in bumps]))
+                                for o in orders})
+
     def dense(self, xs, nus):
         """Float values of the bump's four terms (k, k_ν, k_x, k_xν) on a grid (not rigorous)."""
         sx, sn = (xs - self.mx) / self.hx, (nus - self.mn) / self.hn
@@ -364,7 +383,8 @@ def decision_rows(quick: bool) -> list[dict]:
         sb = sup_bounds(kern, b, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS),
                         sums={"full-kernel": SUMS["full-kernel"]}, start=(64, 8), ratio=1.0001,
                         max_seconds=300.0, stop_when=decided,
-                        targets=lambda summary: {"full-kernel": eps_lo})  # certify's default search, "verdict"
+                        targets=lambda summary: {"full-kernel": eps_lo},  # certify's default search, "verdict"
+                        batch_leaves=True, adaptive_uniform=True)
         sec = time.perf_counter() - t0
         s = sb.sums["full-kernel"]
         verdict = "PASS" if s.upper < eps_lo else "FAIL" if s.lower >= eps_hi else "UNDECIDED"
@@ -390,7 +410,8 @@ def tight_rows(quick: bool) -> list[dict]:
     kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(load_model(path), PLANT, linear_jet=True)
     t0 = time.perf_counter()
     sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS), sums={},
-                    start=(16, 4) if quick else (64, 8), ratio=1.05, max_seconds=60.0 if quick else 600.0)
+                    start=(16, 4) if quick else (64, 8), ratio=1.05, max_seconds=60.0 if quick else 600.0,
+                    batch_leaves=True, adaptive_uniform=True)
     return [{"task": "chebyshev network (γ = 3), all four terms to upper ≤ 1.05 × lower (--tight, linear jet)",
              "seconds": time.perf_counter() - t0, "target_s": 600.0,
              "detail": {t: {"lower": float(f"{b.lower:.6g}"), "upper": float(f"{b.upper:.6g}"),

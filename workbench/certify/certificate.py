@@ -330,7 +330,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             beta_tol: float = 1e-4, progress="auto", seed: int | None = None, scheduler=None,
             stop_when_decided: bool = True, replay: dict | None = None,
             family_half_width: float = 0.0, linear_jet: bool | None = None,
-            search: str | None = None) -> Certificate:
+            search: str | None = None, batch_leaves: bool = True) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -386,8 +386,15 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         verdict waits on (the 0.9 ε* and 1.1 ε* networks of ``bench certify`` are decided in
         seconds instead of staying UNDECIDED); ``"ratio"`` (the default with
         ``stop_when_decided=False``, i.e. ``--tight``): every term and sum towards upper ≤
-        ``ratio`` × lower.  Recorded in the certificate (``command_inputs.search``, absent for
-        ``"ratio"``, as in files made before the field), so ``--check`` replays the same cells.
+        ``ratio`` × lower.  Recorded in the certificate (``command_inputs.search``), so
+        ``--check`` replays the same cells.
+    batch_leaves : bool, optional
+        Evaluate each refinement round's split leaves together (one network pass for all of
+        them, ~15–25× faster per leaf; bit-identical bounds on the shipped network), and end
+        the uniform phase once at most 1/8 of its cells still need splitting.  Default True;
+        False only to replay a certificate made before it (one without
+        ``command_inputs.search``: the ratio search, a uniform phase to the cell or time
+        limit, one leaf at a time).
 
     Returns
     -------
@@ -409,6 +416,9 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     search = ("verdict" if stop_when_decided else "ratio") if search is None else search
     if search not in SEARCHES:
         raise InputError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
+    if not batch_leaves and search != "ratio":
+        raise InputError("batch_leaves=False replays a certificate made before command_inputs.search, whose "
+                         "search was 'ratio'")
     sha = None
     model_path = None
     if scheduler is not None and hasattr(model, "config"):
@@ -552,7 +562,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             sb = sup_bounds(kern, net, (-W, W), taylor_order=taylor, terms=terms,
                             sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
                             stop_when=decided if stop_when_decided else None, progress=bar or None,
-                            targets=thresholds if search == "verdict" else None,
+                            targets=thresholds if search == "verdict" else None, batch_leaves=batch_leaves,
+                            adaptive_uniform=batch_leaves,
                             runner=runners.get("network"), **limits)
         finally:
             if isinstance(bar, _TerminalBar):
@@ -583,7 +594,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                                "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
                                "stop_when_decided": bool(stop_when_decided)}
                               | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
-                              | ({"search": "verdict"} if search == "verdict" else {}),
+                              | ({"search": search} if batch_leaves else {}),
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
@@ -634,5 +645,5 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
     return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
                    progress=progress, scheduler=scheduler, replay=None if quick else replay,
                    family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
-                   search=inp.get("search", "ratio"),
+                   search=inp.get("search", "ratio"), batch_leaves="search" in inp,
                    **kw)

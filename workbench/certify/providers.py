@@ -102,6 +102,15 @@ class SeriesKernelProvider:
                                tuple(orders))
 
 
+def _block_edges(blocks):
+    """(L, m) and (L, n) float arrays of the x and ν arrays of L blocks, which must have equal shapes."""
+    xs = [np.asarray(x, dtype=float) for x, _ in blocks]
+    ns = [np.asarray(n, dtype=float) for _, n in blocks]
+    if not xs or len({x.shape for x in xs}) != 1 or len({n.shape for n in ns}) != 1 or xs[0].ndim != 1:
+        raise ValueError("blocks must be a non-empty list of (x array, ν array) pairs of equal 1-D shapes")
+    return np.stack(xs), np.stack(ns)
+
+
 class NetworkProvider:
     """A DeepONet k̂(x, ν) = Σ_q g_q(u(ν)) φ_q(x) + b and its derivatives, enclosed.
 
@@ -141,8 +150,9 @@ class NetworkProvider:
             raise InputError(f"derivatives {bad} of a {self.model.config.activation} network are not enclosed "
                              f"(at most order {self.max_order} in x and in ν)")
 
-    def _jets(self, x_lo, x_hi, nu_lo, nu_hi, orders, cells: bool):
-        """Enclosures of ∂_x^a ∂_ν^b k̂ for every (ν-interval, x-interval) pair.
+    def _jets(self, x_lo, x_hi, nu_lo, nu_hi, orders, cells: bool, blocks: int | None = None):
+        """Enclosures of ∂_x^a ∂_ν^b k̂ for every (ν-interval, x-interval) pair (with ``blocks`` =
+        L: for the pairs inside each of L blocks of consecutive intervals, shape (L, ·, ·)).
 
         On cells the branch runs in the affine mode of :mod:`.enclose.network` (centre values
         plus a mean-value slope over the cell, one more ν-derivative of the inputs), which
@@ -172,7 +182,7 @@ class NetworkProvider:
             # one forward pass and one set of relaxations per network for all the orders
             _, nr = nb.cell_center(nu_lo, nu_hi)
             lin = nlt.kernel_linear(self.model, [v._pair() for v in u], [v._pair() for v in uc], nr, x_lo, x_hi,
-                                    bj, tj, lin_orders)
+                                    bj, tj, lin_orders, blocks=blocks)
         out = {}
         for a, b in orders:
             e = nb.kernel_derivative(bj, tj, a, b)
@@ -184,11 +194,35 @@ class NetworkProvider:
                 _, nr = nb.cell_center(nu_lo, nu_hi)
                 lo, hi = nl.kernel_order0(self.model, [v._pair() for v in u], uc[0]._pair(), nr, x_lo, x_hi, bj, tj)
                 e = nb.Enclosure(np.maximum(e.lo, lo), np.minimum(e.hi, hi))
+            e_lo, e_hi = e.lo, e.hi
+            if blocks is not None:
+                e_lo, e_hi = nlt.diagonal_blocks(e_lo, blocks), nlt.diagonal_blocks(e_hi, blocks)
             if (a, b) in lin:
                 lo, hi = lin[(a, b)]
-                e = nb.Enclosure(np.maximum(e.lo, lo), np.minimum(e.hi, hi))
-            out[(a, b)] = (e.lo, e.hi)
+                e_lo, e_hi = np.maximum(e_lo, lo), np.minimum(e_hi, hi)
+            out[(a, b)] = (e_lo, e_hi)
         return out
+
+    @property
+    def evaluates_blocks(self) -> bool:
+        """Whether :meth:`cells_blocks` / :meth:`points_blocks` evaluate many blocks in one pass
+        (smooth networks; a ReLU network's pattern hull and order-0 linear bounds are per grid)."""
+        return self.smooth
+
+    def cells_blocks(self, blocks, orders) -> dict:
+        """:meth:`cells` of L equal-shape blocks [(x_edges, nu_edges), …] at once: {(a, b): (lo,
+        hi)} of shape (L, n_nu, n_x).  One pass through the networks for all the blocks'
+        intervals, the (ν, x) pairs taken inside each block only (the leaves of the branch and
+        bound: a 4 × 4 block alone costs ~80 ms, mostly fixed overhead)."""
+        xe, ne = _block_edges(blocks)
+        return self._jets(xe[:, :-1].ravel(), xe[:, 1:].ravel(), ne[:, :-1].ravel(), ne[:, 1:].ravel(), orders,
+                          cells=True, blocks=len(blocks))
+
+    def points_blocks(self, centres, orders) -> dict:
+        """:meth:`points` of L equal-shape tensor grids [(xs, nus), …] at once, shape (L, n_nu, n_x)."""
+        xs, ns = _block_edges(centres)
+        xs, ns = xs.ravel(), ns.ravel()
+        return self._jets(xs, xs, ns, ns, orders, cells=self.linear_jet, blocks=len(centres))
 
     def points(self, xs, nus, orders) -> dict:
         xs = np.asarray(xs, dtype=float)

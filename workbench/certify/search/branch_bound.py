@@ -253,7 +253,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
                terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**20,
                max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
                local_search: bool = True, stop_when=None, targets=None, progress=None, runner=None,
-               block_cells: int = 2**15) -> SupBounds:
+               block_cells: int = 2**15, batch_leaves: bool = False, adaptive_uniform: bool = False) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
     Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
@@ -270,6 +270,13 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     then steer no split, so all the cells go to the bounds a verdict waits on.  Without it a
     leaf is scored by upper / (``ratio`` × lower) over every quantity.  The thresholds may only
     grow or drop out as the run goes on (the heap's stale keys stay ≥ the true scores).
+    ``batch_leaves``: each round's split leaves are evaluated together
+    (:func:`.cells.blocks_bounds`, one network pass for all of them: ~30× faster per cell than
+    one leaf at a time on a tanh DeepONet); the bounds are the same formulas, so only their
+    last bits can differ from a run without it (which is why a certificate records it).
+    ``adaptive_uniform``: the uniform phase also ends once at most 1/8 of its cells still need
+    splitting (upper above the quantity's threshold, or above ``ratio`` × lower), as it always
+    does with ``targets``.
     ``progress(round_dict)`` is called after each round (the dict also carries
     ``seconds_left``).  ``runner`` (:mod:`.runners`) evaluates the cell blocks elsewhere,
     e.g. on a Dask cluster; it must hold the same two providers.
@@ -315,9 +322,10 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             progress(dict(row, seconds_left=max(0.0, deadline - time.perf_counter())))
 
     def few_bad_cells(state) -> bool:
-        """With ``targets``: at most 1/8 of the cells exceed a threshold, so splitting them 4 × 4
-        (16 per bad cell) costs less than halving every cell (2 per cell): the uniform phase ends."""
-        if targets is None:
+        """With ``targets`` or ``adaptive_uniform``: at most 1/8 of the cells exceed their
+        quantity's threshold (or ``ratio`` × lower), so splitting them 4 × 4 (16 per bad cell)
+        costs less than halving every cell (2 per cell): the uniform phase ends."""
+        if targets is None and not adaptive_uniform:
             return False
         den = denominators(state)
         bad = np.zeros(state.gb.upper[terms[0]].shape, dtype=bool)
@@ -370,7 +378,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
             break
         blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
                    np.linspace(leaves.edges[i, 2], leaves.edges[i, 3], split + 1)) for i in picked]
-        subs = runner(blocks, terms, taylor_order)
+        subs = runner(blocks, terms, taylor_order, batch=True) if batch_leaves else runner(blocks, terms, taylor_order)
         for i, (xe, ne), sub in zip(picked, blocks, subs):
             state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
         den = denominators(state, leaves)

@@ -110,6 +110,8 @@ class GridBounds:
 
 
 def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
+    """Per-cell bounds of every term on the tensor grid x_edges × nu_edges: {"upper", "lower",
+    "mid", "rem_x", "rem_nu"} → term → (n_nu, n_x) array (see :class:`GridBounds`)."""
     xc = 0.5 * (x_edges[:-1] + x_edges[1:])
     nc = 0.5 * (nu_edges[:-1] + nu_edges[1:])
     rx = up_nonneg(np.maximum(xc - x_edges[:-1], x_edges[1:] - xc))[None, :]
@@ -118,6 +120,55 @@ def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
     pts |= {TERMS[t] for t in terms}
     kp, np_ = kernel.points(xc, nc, sorted(pts)), network.points(xc, nc, sorted(pts))
     kc, nc_ = kernel.cells(x_edges, nu_edges, sorted(cel)), network.cells(x_edges, nu_edges, sorted(cel))
+    return _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order)
+
+
+def blocks_bounds(kernel, network, blocks, terms, taylor_order) -> list[dict]:
+    """:func:`block_bounds` of each block of ``blocks`` [(x_edges, nu_edges), …].  Blocks of
+    equal shape are evaluated together where a provider can (``evaluates_blocks``: one pass
+    through the network for all of them, :meth:`..providers.NetworkProvider.cells_blocks`);
+    every cell's bounds are the same formulas on the same kind of enclosures, so the result is
+    what :func:`block_bounds` gives up to the rounding of a differently shaped product."""
+    blocks = [(np.asarray(xe, dtype=float), np.asarray(ne, dtype=float)) for xe, ne in blocks]
+    same = len({(len(xe), len(ne)) for xe, ne in blocks}) == 1
+    if len(blocks) < 2 or not same or not any(getattr(p, "evaluates_blocks", False) for p in (kernel, network)):
+        return [block_bounds(kernel, network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+    XE = np.stack([xe for xe, _ in blocks])  # (L, sx + 1)
+    NE = np.stack([ne for _, ne in blocks])  # (L, sn + 1)
+    XC = 0.5 * (XE[:, :-1] + XE[:, 1:])
+    NC = 0.5 * (NE[:, :-1] + NE[:, 1:])
+    rx = up_nonneg(np.maximum(XC - XE[:, :-1], XE[:, 1:] - XC))[:, None, :]
+    rn = up_nonneg(np.maximum(NC - NE[:, :-1], NE[:, 1:] - NC))[:, :, None]
+    pts, cel = required_orders(taylor_order, terms)
+    pts |= {TERMS[t] for t in terms}
+    centres = list(zip(XC, NC))
+    # cells first: the kernel's per-ν cell models (the longer ν-series) then serve its points too
+    kc, nc_ = (_cells_blocks(p, blocks, sorted(cel)) for p in (kernel, network))
+    kp, np_ = (_points_blocks(p, centres, sorted(pts)) for p in (kernel, network))
+    out = _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order)
+    return [{k: {t: v[t][i] for t in v} for k, v in out.items()} for i in range(len(blocks))]
+
+
+def _cells_blocks(provider, blocks, orders) -> dict:
+    if getattr(provider, "evaluates_blocks", False):
+        return provider.cells_blocks(blocks, orders)
+    return _stacked([provider.cells(xe, ne, orders) for xe, ne in blocks])
+
+
+def _points_blocks(provider, centres, orders) -> dict:
+    if getattr(provider, "evaluates_blocks", False):
+        return provider.points_blocks(centres, orders)
+    return _stacked([provider.points(xs, ns, orders) for xs, ns in centres])
+
+
+def _stacked(parts: list) -> dict:
+    return {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in parts[0]}
+
+
+def _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order) -> dict:
+    """The per-cell bounds of the module docstring from the point enclosures at the centres
+    (``kp``, ``np_``) and the cell enclosures (``kc``, ``nc_``) of the kernel and the network,
+    and the half-widths rx, rn (broadcastable to the cell arrays)."""
     D = {o: fsub(kp[o], np_[o]) for o in pts}
     C = {o: fsub(kc[o], nc_[o]) for o in cel}
     out = {k: {} for k in ("upper", "lower", "mid", "rem_x", "rem_nu")}
@@ -149,5 +200,3 @@ def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
         out["mid"][name] = np.abs(0.5 * lo + 0.5 * hi)
         out["rem_x"][name], out["rem_nu"][name] = rxp, rnp
     return out
-
-

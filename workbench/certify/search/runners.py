@@ -67,9 +67,9 @@ def providers(spec: ProviderSpec):
     return kernel, NetworkProvider(load_model(path), plant, linear_jet=spec.linear_jet)
 
 
-def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order) -> list[dict]:
+def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order, batch: bool = False) -> list[dict]:
     """The worker task: the blocks of :class:`LocalRunner`, with the spec's providers."""
-    return LocalRunner(*providers(spec))(blocks, terms, taylor_order)
+    return LocalRunner(*providers(spec))(blocks, terms, taylor_order, batch=batch)
 
 
 class LocalRunner:
@@ -80,9 +80,13 @@ class LocalRunner:
     def __init__(self, kernel, network):
         self.kernel, self.network = kernel, network
 
-    def __call__(self, blocks, terms, taylor_order) -> list[dict]:
-        from .cells import block_bounds
+    def __call__(self, blocks, terms, taylor_order, batch: bool = False) -> list[dict]:
+        """Per block, :func:`.cells.block_bounds`; ``batch``: equal-shape blocks together
+        (:func:`.cells.blocks_bounds`, the worst-leaf phase's small sub-grids)."""
+        from .cells import block_bounds, blocks_bounds
 
+        if batch:
+            return blocks_bounds(self.kernel, self.network, blocks, terms, taylor_order)
         return [block_bounds(self.kernel, self.network, xe, ne, terms, taylor_order) for xe, ne in blocks]
 
 
@@ -100,13 +104,13 @@ class DaskRunner:
     def preferred_blocks(self) -> int:
         return self.workers * self.chunks_per_worker
 
-    def __call__(self, blocks, terms, taylor_order) -> list[dict]:
+    def __call__(self, blocks, terms, taylor_order, batch: bool = False) -> list[dict]:
         blocks = list(blocks)
         if not blocks:
             return []
         size = max(1, math.ceil(len(blocks) / self.preferred_blocks))
         chunks = [blocks[i:i + size] for i in range(0, len(blocks), size)]
-        futures = [self.client.submit(evaluate_blocks, self.spec, ch, tuple(terms), taylor_order, pure=False)
+        futures = [self.client.submit(evaluate_blocks, self.spec, ch, tuple(terms), taylor_order, batch, pure=False)
                    for ch in chunks]
         try:
             parts = self.client.gather(futures)

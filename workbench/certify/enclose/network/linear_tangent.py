@@ -464,13 +464,30 @@ def branch_input_affine_m(u_cells, u_center, r, m: int):
     return c, lam, affine_radius(e0 + rho * r)
 
 
-def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet, orders) -> dict:
+def diagonal_blocks(M, blocks: int):
+    """The ``blocks`` diagonal blocks (L, n/L, m/L) of an (n, m) array M (block l: rows and
+    columns l·n/L … (l+1)·n/L − 1 and l·m/L … (l+1)·m/L − 1)."""
+    L = int(blocks)
+    n, m = M.shape
+    idx = np.arange(L)
+    return M.reshape(L, n // L, L, m // L)[idx, :, idx, :]
+
+
+def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet, orders,
+                  blocks: int | None = None) -> dict:
     """{(a, b): enclosure (lo, hi), shape (n_nu, n_x)} of ∂_x^a ∂_ν^b k̂ over every (ν-cell,
     x-cell) pair for (a, b) ∈ ``orders`` ⊆ {0, …, 3}², by the identity of the module docstring
     (plus the output bias for (0, 0)), every network pass shared between the orders.
     ``u_cells``: (lo, hi) of ∂_ν^m u over the ν-cells, m ≤ max b + 1; ``u_center``: at the
     centres of :func:`.mlp.cell_center`, m ≤ max b; ``branch_jet`` / ``trunk_jet``: the
-    affine-mode jets (orders ≥ max b, ≥ max a) on the same cells."""
+    affine-mode jets (orders ≥ max b, ≥ max a) on the same cells.
+
+    ``blocks`` = L: the cells are L blocks (a block: n_nu/L consecutive ν-cells and n_x/L
+    consecutive x-cells), and only the pairs inside a block are wanted (the leaves of the
+    branch and bound, evaluated together): each ν-cell's back-substitution carries the
+    weight vectors of its own block's x-cells only (and each x-cell's those of its block's
+    ν-cells), which spares L − 1 of every L of the costliest work; the result has shape
+    (L, n_nu/L, n_x/L), each pair's bound computed as it is without ``blocks``."""
     from .deeponet import _trunk_coordinate, net_and_config
 
     orders = sorted(set(orders))
@@ -488,7 +505,23 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
     mb = max(G)
     b_iv = [tuple(u_cells[m]) for m in range(mb + 1)]
     b_aff = [branch_input_affine_m(u_cells, u_center, rn, m) for m in range(mb + 1)]
-    blam = {b: np.concatenate([P[a][0] for a, bb in orders if bb == b], axis=0)[None] for b in G}
+    n_nu, n_x = rn.shape[0], rx.shape[0]
+    L = 1 if blocks is None else int(blocks)
+    if n_nu % L or n_x % L:
+        raise ValueError(f"blocks = {L} does not divide the {n_nu} ν-cells and {n_x} x-cells")
+    sn, sx = n_nu // L, n_x // L
+
+    def per_cell(W, own: int, other: int):
+        """Weight vectors (rows of W: the other network's cells, in blocks of ``other``) for
+        each cell of this network (in blocks of ``own``): all of them (1, ·, ·), or with
+        ``blocks`` the rows of the cell's own block (L·own, ·, ·)."""
+        if blocks is None:
+            return W[None]
+        Wb = W.reshape(L, other, W.shape[-1])
+        return np.ascontiguousarray(np.broadcast_to(Wb[:, None], (L, own) + Wb.shape[1:])).reshape(
+            L * own, other, W.shape[-1])
+
+    blam = {b: np.concatenate([per_cell(P[a][0], sn, sx) for a, bb in orders if bb == b], axis=1) for b in G}
     Bb = mlp_jet_bounds(blayers, act, b_iv, b_aff, rn, blam)
     # vᵀφ^{(a)}(x) over each x-cell, v = gc of each ν-cell; t(x) affine in δx, t' = dt, t'' = t''' = 0
     (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
@@ -503,22 +536,29 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
     d, z = np.full_like(xc, dt), np.zeros_like(xc)
     t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d)] + [(z, z)] * (MAX_JET - 1)
     t_aff = [t_aff, (d, z, z)] + [(z, z, z)] * (MAX_JET - 1)
-    tlam = {a: np.concatenate([G[b][0] for aa, b in orders if aa == a], axis=0)[None] for a in P}
+    tlam = {a: np.concatenate([per_cell(G[b][0], sx, sn) for aa, b in orders if aa == a], axis=1) for a in P}
     ma = max(P)
     Tb = mlp_jet_bounds(tlayers, act, t_iv[:ma + 1], t_aff[:ma + 1], rx, tlam, final_act=True)
     out = {}
     bias = float(net.b.detach().cpu().double())
-    n_nu, n_x = rn.shape[0], rx.shape[0]
+    w_x, w_nu = (n_x, n_nu) if blocks is None else (sx, sn)  # weight vectors per cell and order
     for a, b in orders:
         gc, gs, ge = G[b]
         pc, ps, pe = P[a]
         jb = [o for o in orders if o[1] == b].index((a, b))
         ja = [o for o in orders if o[0] == a].index((a, b))
-        B = tuple(v[:, jb * n_x:(jb + 1) * n_x] for v in Bb[b])
-        T = tuple(v[:, ja * n_nu:(ja + 1) * n_nu].T for v in Tb[a])
+        B = tuple(v[:, jb * w_x:(jb + 1) * w_x] for v in Bb[b])
+        T = tuple(v[:, ja * w_nu:(ja + 1) * w_nu] for v in Tb[a])
         # − wᵀv (exact floats) and the cross term (P − w)ᵀ(G − v)
         wv = matmul_intervals((gc, gc), (pc.T, pc.T))
         cross = a_kernel((np.zeros_like(gc), gs, ge), rn, (np.zeros_like(pc), ps, pe), rx)
+        if blocks is None:
+            T = tuple(v.T for v in T)
+        else:  # (L·sn, sx) and (L·sx, sn) → (L, sn, sx); the pairs across blocks are dropped
+            B = tuple(v.reshape(L, sn, sx) for v in B)
+            T = tuple(v.reshape(L, sx, sn).transpose(0, 2, 1) for v in T)
+            wv = tuple(diagonal_blocks(v, L) for v in wv)
+            cross = tuple(diagonal_blocks(v, L) for v in cross)
         e = fadd(fsub(fadd(B, T), wv), cross)
         out[(a, b)] = fadd(e, (bias, bias)) if (a, b) == (0, 0) else e
     return out
