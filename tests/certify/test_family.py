@@ -291,3 +291,19 @@ def test_cli_fit_and_certify_a_family(tmp_path, capsys):
     assert "# Family certificate" in (tmp_path / "cert.md").read_text()
     assert main(["certify", str(out), "--plant", "chebyshev", "--gamma", "3", "--boxes", "2"]) == 3
     assert "--boxes needs a parameter range" in capsys.readouterr().err
+
+
+def test_boxes_run_as_dask_tasks_give_the_local_boxes_and_bounds(blind_path):
+    """With a scheduler each box is one task, certified in a worker process (the certificate
+    pickled back): the boxes, bounds and verdicts are the in-process run's, field by field."""
+    distributed = pytest.importorskip("distributed")
+    fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
+    kw = dict(boxes=2, spot_checks=1, seed=2, progress=None) | QUICK | {"max_seconds": 600, "ratio": 3.0}
+    local = certify_family(blind_path, fam, 0.1, **kw)
+    seen = []
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+        remote = certify_family(blind_path, fam, 0.1, scheduler=client, on_box=lambda *a: seen.append(a), **kw)
+    assert [a[:2] for a in seen] == [(0, 2), (1, 2)]
+    assert compare(local.to_json(model="m"), remote.to_json(model="m")) == []
+    assert [b.certificate.bounds.cells for b in remote.boxes] == [b.certificate.bounds.cells for b in local.boxes]

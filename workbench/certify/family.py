@@ -26,6 +26,11 @@ The JSON (``family_certificate`` schema, format_version 1) embeds each box's cer
 (``certificate`` schema, format 3; :func:`.check.read_certificate` reads a file whose boxes are
 format 2 through :func:`.check.migrate_certificate_v2`); ``--check`` re-runs every box on its
 recorded partition and the spot checks, and compares every field (:mod:`.check`).
+
+Boxes are independent work: with a Dask scheduler (``--scheduler``) each box is one task,
+certified in a worker's process (its cells evaluated there), the boxes in parallel; the client
+refuses a box whose worker read another checkpoint (weights sha256).  A worker runs the same
+code on the same inputs with fresh providers, so the boxes and bounds are the local run's.
 """
 
 from __future__ import annotations
@@ -145,7 +150,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8), progress="auto",
                    seed: int = 0, spot_checks: int = 3, scheduler=None, stop_when_decided: bool = True,
                    replay: list | None = None, on_box=None, linear_jet: bool | None = None,
-                   search: str | None = None) -> FamilyCertificate:
+                   search: str | None = None, batch_leaves: bool = True) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -165,7 +170,11 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     replay : list of dict, optional
         Per box, the partition to replay (``--check``).
     on_box : callable, optional
-        Called as ``on_box(i, n, lo, hi)`` before box ``i`` of ``n`` starts (the CLI's status line).
+        Called as ``on_box(i, n, lo, hi)`` before box ``i`` of ``n`` starts (the CLI's status line;
+        with a scheduler: when the client starts waiting for it).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler: each box is one task there (certified in a worker's process, the boxes
+        in parallel), instead of one box after the other here.
 
     Other parameters are :func:`.certificate.certify`'s, used for every box.
 
@@ -200,17 +209,29 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     cuts = family.boxes(boxes)
     if replay is not None and len(replay) != len(cuts):
         raise InputError(f"replay: {len(replay)} partitions for {len(cuts)} boxes")
-    done = []
+    settings = dict(ratio=ratio, max_seconds=max_seconds, start=start, seed=seed, stop_when_decided=stop_when_decided,
+                    linear_jet=linear_jet, search=search, batch_leaves=batch_leaves)
+    jobs = []
     for i, (lo, hi) in enumerate(cuts):
         plant0, h = family.box_plant(lo, hi)
-        if on_box is not None:
-            on_box(i, len(cuts), lo, hi)
-        cert = certify(str(path), plant0, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
-                       start=start, progress=progress, seed=seed, scheduler=scheduler,
-                       stop_when_decided=stop_when_decided, replay=None if replay is None else replay[i],
-                       family_half_width=h, linear_jet=linear_jet, search=search)
-        done.append(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, cert))
-    done = tuple(done)
+        jobs.append((lo, hi, plant0, h, None if replay is None else replay[i]))
+    if scheduler is None:
+        certs = []
+        for i, (lo, hi, plant0, h, rep_i) in enumerate(jobs):
+            if on_box is not None:
+                on_box(i, len(cuts), lo, hi)
+            certs.append(certify(str(path), plant0, B_nu, approaches, cs, variant, progress=progress,
+                                 family_half_width=h, replay=rep_i, **settings))
+    else:
+        certs = _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, settings, on_box)
+        sha = weights_sha256(path)
+        for (lo, hi, *_), c in zip(jobs, certs):
+            if c.provenance["model_sha256"] != sha:
+                raise InputError(f"--scheduler: the worker that certified the box [{lo:g}, {hi:g}] read another "
+                                 f"checkpoint at {str(path)!r} (weights sha256 {c.provenance['model_sha256'][:12]}…, "
+                                 f"here {sha[:12]}…); give the workers the same file")
+    done = tuple(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, c)
+                 for (lo, hi, plant0, h, _), c in zip(jobs, certs))
     spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in spot_gammas(family, spot_checks, seed))
     notes = []
     if not all(s["consistent"] for s in spots):
@@ -223,9 +244,46 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                "stop_when_decided": bool(stop_when_decided), "seed": int(seed),
                                "spot_checks": int(spot_checks),
                                "linear_jet": bool(done[0].certificate.provenance["command_inputs"].get("linear_jet", False))}
-            | ({"search": "verdict"} if done[0].certificate.provenance["command_inputs"].get("search") == "verdict" else {})}
+            | ({"search": done[0].certificate.provenance["command_inputs"]["search"]} if batch_leaves else {})}
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
+
+
+def certify_box_task(model: str, plant_spec: dict, B_nu: float, approaches, cs, variant: str, h: float,
+                     replay, settings: dict) -> Certificate:
+    """One family box as a Dask task: :func:`.certificate.certify` of the centre plant with
+    ``family_half_width = h``, silent, its cells evaluated in this (the worker's) process."""
+    from ..plants import from_spec
+
+    return certify(model, from_spec(plant_spec), B_nu, tuple(approaches), list(cs), variant, progress=None,
+                   family_half_width=h, replay=replay, **settings)
+
+
+def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, settings, on_box) -> list:
+    """Every box of ``jobs`` as one task on ``scheduler``, results in box order (``on_box`` is
+    called as each is waited for)."""
+    from ..plants import to_spec
+    from ..scheduler import connect
+
+    client, owned = connect(scheduler)
+    try:
+        futures = [client.submit(certify_box_task, model, to_spec(plant0), B_nu, tuple(approaches), list(cs), variant,
+                                 h, rep_i, settings, pure=False) for lo, hi, plant0, h, rep_i in jobs]
+        out = []
+        for i, ((lo, hi, *_), fut) in enumerate(zip(jobs, futures)):
+            if on_box is not None:
+                on_box(i, len(jobs), lo, hi)
+            try:
+                out.append(fut.result())
+            except InputError:
+                raise
+            except Exception as exc:  # KilledWorker, CommClosedError, a worker that cannot read MODEL ...
+                raise RuntimeError(f"family box [{lo:g}, {hi:g}] failed on the Dask cluster: "
+                                   f"{type(exc).__name__}: {exc}") from exc
+        return out
+    finally:
+        if owned:
+            client.close()
 
 
 def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=None,
@@ -242,7 +300,8 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
                           start=tuple(inp["start"]), progress=progress, seed=inp["seed"],
                           spot_checks=inp["spot_checks"], scheduler=scheduler,
                           stop_when_decided=inp["stop_when_decided"], replay=replay, on_box=on_box,
-                          linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"))
+                          linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"),
+                          batch_leaves="search" in inp)
 
 
 def family_curve(cert: dict) -> list[dict]:
