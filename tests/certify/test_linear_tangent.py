@@ -311,17 +311,23 @@ def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
         prov.cells(xe, ne, ORDERS)
         lin = calls[-1]
         assert sorted(lin) == ORDERS
-        rng = np.random.default_rng(seed)
-        for j in range(len(ne) - 1):
-            nus = np.concatenate([[ne[j], ne[j + 1]], rng.uniform(ne[j], ne[j + 1], 2)])
-            for i in range(len(xe) - 1):
-                xs = np.concatenate([[xe[i], xe[i + 1]], rng.uniform(xe[i], xe[i + 1], 2)])
-                ref = _arb_deeponet(model, plant, xs, nus)
-                for o in ORDERS:
-                    lo, hi = lin[o]
-                    for row in ref[o]:
-                        for v in row:
-                            assert _inside(v, lo[j, i], hi[j, i]), (seed, o, j, i)
+        _assert_cells_contain_arb(model, plant, xe, ne, lin, np.random.default_rng(seed), 2, (seed,))
+
+
+def _assert_cells_contain_arb(model, plant, xe, ne, lin, rng, samples, where, block=()):
+    """Every (ν-cell j, x-cell i) of the grid xe × ne: the bounds ``lin[o][…][(*block, j, i)]``
+    contain the Arb DeepONet at the cell's corners and ``samples`` random points per side."""
+    for j in range(len(ne) - 1):
+        nus = np.concatenate([[ne[j], ne[j + 1]], rng.uniform(ne[j], ne[j + 1], samples)])
+        for i in range(len(xe) - 1):
+            xs = np.concatenate([[xe[i], xe[i + 1]], rng.uniform(xe[i], xe[i + 1], samples)])
+            ref = _arb_deeponet(model, plant, xs, nus)
+            for o in ORDERS:
+                lo, hi = lin[o]
+                at = tuple(block) + (j, i)
+                for row in ref[o]:
+                    for v in row:
+                        assert _inside(v, lo[at], hi[at]), (*where, o, at)
 
 
 def test_points_with_the_linear_jet_contain_the_arb_network_and_are_tighter():
@@ -429,16 +435,7 @@ def test_blocked_kernel_jet_bounds_contain_the_arb_network(monkeypatch):
         L, lin = calls[-1]
         assert L == 3 and sorted(lin) == ORDERS and lin[(0, 0)][0].shape == (3, 2, 2)
         for l, (xe, ne) in enumerate(blocks):
-            for j in range(2):
-                nus = np.concatenate([[ne[j], ne[j + 1]], rng.uniform(ne[j], ne[j + 1], 1)])
-                for i in range(2):
-                    xs = np.concatenate([[xe[i], xe[i + 1]], rng.uniform(xe[i], xe[i + 1], 1)])
-                    ref = _arb_deeponet(model, plant, xs, nus)
-                    for o in ORDERS:
-                        lo, hi = lin[o]
-                        for row in ref[o]:
-                            for v in row:
-                                assert _inside(v, lo[l, j, i], hi[l, j, i]), (seed, o, l, j, i)
+            _assert_cells_contain_arb(model, plant, xe, ne, lin, rng, 1, (seed,), block=(l,))
 
 
 @pytest.mark.parametrize("linear_jet", [True, False])
