@@ -344,7 +344,10 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     while (not done(state) and 2 * nx * nn <= max_uniform_cells
            and time.perf_counter() - t0 < max_seconds / 2 and not few_bad_cells(state)):
         # the worst quantity's worst cell: which direction carries more of its remainder?
-        den = denominators(state)
+        # (steered by upper / (ratio × lower) over every quantity, also with ``targets``: on a family
+        # box of the shipped network the sum's own worst cell chose the direction that left the
+        # upper 1.6× higher at the same cell count)
+        den = {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
         worst = max(quantities, key=lambda q: state.max_upper(q) / den[q])
         ts = sums.get(worst, (worst,))
         up = state.quantity_upper(worst)
