@@ -271,7 +271,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     leaf is scored by upper / (``ratio`` × lower) over every quantity.  The thresholds may only
     grow or drop out as the run goes on (the heap's stale keys stay ≥ the true scores).
     ``batch_leaves``: each round's split leaves are evaluated together
-    (:func:`.cells.blocks_bounds`, one network pass for all of them: ~30× faster per cell than
+    (:func:`.cells.blocks_bounds`, one network pass for all of them: 15–26× faster per cell than
     one leaf at a time on a tanh DeepONet); the bounds are the same formulas, so only their
     last bits can differ from a run without it (which is why a certificate records it).
     ``adaptive_uniform``: the uniform phase also ends once at most 1/8 of its cells still need
