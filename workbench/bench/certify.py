@@ -47,8 +47,12 @@ def _paper_model():
 
 
 def _pass_certificate():
+    """The first shipped single-plant PASS certificate, read in the current format (a format-2
+    file migrated: :func:`..certify.check.read_certificate`), and its path."""
+    from ..certify.check import read_certificate
+
     for f in sorted((ROOT / "models").glob("*/certificate*.json")):
-        c = json.loads(f.read_text())
+        c = read_certificate(f)
         if c.get("verdict") == "PASS" and c.get("kind") is None:  # one plant (a family certificate has a kind)
             return f, c
     return None, None
@@ -226,7 +230,9 @@ def run(quick: bool) -> str:
         if r["target_s"] is None:
             target = "—"
         else:
-            target = f"≤ {r['target_s']:g} s " + ("met" if r["seconds"] <= r["target_s"] else "MISSED")
+            # a row whose detail says whether its goal was reached ("met": verdict, ratio) needs that too
+            met = r["seconds"] <= r["target_s"] and r["detail"].get("met", True) is not False
+            target = f"≤ {r['target_s']:g} s " + ("met" if met else "MISSED")
         lines.append(f"| {r['task']} | {r['seconds']:.1f} | {target} | {json.dumps(r['detail'])} |")
     return "\n".join(lines)
 
@@ -416,7 +422,7 @@ def tight_rows(quick: bool) -> list[dict]:
              "seconds": time.perf_counter() - t0, "target_s": 600.0,
              "detail": {t: {"lower": float(f"{b.lower:.6g}"), "upper": float(f"{b.upper:.6g}"),
                             "ratio": round(b.ratio, 4)} for t, b in sb.terms.items()}
-             | {"cells": sb.cells, "converged": sb.converged, "stopped": sb.stopped}}]
+             | {"cells": sb.cells, "converged": sb.converged, "stopped": sb.stopped, "met": sb.converged}}]
 
 
 # ----------------------------------------------------------------------------- issue 20: your own plant
@@ -462,8 +468,8 @@ FAMILY_MODEL = ROOT / "models" / "chebyshev_family_g3-4"
 def family_rows(quick: bool) -> list[dict]:
     """Issue 22: the shipped family network certified over its range γ ∈ [3, 4] (4 boxes,
     full-kernel, printed constants, 300 s per box; the issue's target is ≤ 30 min for γ ∈ [3, 8],
-    which no shipped network covers), then the same on a local two-process Dask cluster: the
-    same boxes and bounds when no box's time budget cut either run (then both refine the same
+    which no shipped network covers), then the same on a local two-process Dask cluster (each
+    box one task): the same boxes and bounds when no box's time budget cut either run (then both refine the same
     cells).  ``quick``: the box [3, 3.25] alone, 60 s, start 16 × 4."""
     from ..certify.family import certify_family
     from ..operator.family import FamilyRange
@@ -477,7 +483,7 @@ def family_rows(quick: bool) -> list[dict]:
     local = certify_family(str(FAMILY_MODEL), fam, B_NU, **kw)
     rows = [{"task": f"family certificate, {fam.text}, {kw['boxes']} box(es), full-kernel printed",
              "seconds": time.perf_counter() - t0, "target_s": 1800.0,
-             "detail": {"verdict": str(local.verdict),
+             "detail": {"verdict": str(local.verdict), "met": str(local.verdict) == "PASS",
                         "boxes": [{"range": [b.lo, b.hi], "verdict": str(b.verdict),
                                    "upper": float(f"{b.certificate.bounds.sums['full-kernel'].upper:.4g}"),
                                    "cells": b.certificate.bounds.cells, "stopped": b.certificate.bounds.stopped}
