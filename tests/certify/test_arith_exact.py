@@ -47,6 +47,57 @@ def test_next_up_and_down_are_the_adjacent_floats(x):
     assert math.nextafter(float(u), -math.inf) == x and math.nextafter(float(d), math.inf) == x
 
 
+def _ulp_stress_array(n=4096, seed=0):
+    """≥ FAST_ULP_SIZE finite floats over every binade: zeros, subnormals, ± powers of two and
+    their neighbours on both sides (the binade edges, where the gap halves), ±max."""
+    rng = np.random.default_rng(seed)
+    special = [0.0, -0.0, TINY, -TINY, 3 * TINY, 2.0**-1022, -2.0**-1022, 2.0**-1022 - TINY, BIG, -BIG,
+               np.finfo(float).max, -np.finfo(float).max, 1.0, -1.0]
+    p2 = 2.0 ** rng.integers(-1074, 1024, 600).astype(float)
+    edges = np.concatenate([p2, np.nextafter(p2, 0.0), np.nextafter(p2, np.inf)])
+    edges = np.concatenate([edges, -edges])
+    mant = rng.uniform(-2, 2, n) * 2.0 ** rng.integers(-1074, 1023, n).astype(float)
+    x = np.concatenate([np.array(special), edges, mant])
+    x = x[np.isfinite(x)]
+    assert x.size >= fl.FAST_ULP_SIZE
+    return x
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fast_next_up_and_down_are_nextafter_bit_for_bit(seed):
+    """The large-array path (Rump et al.'s successor) equals nextafter on every element, the
+    binade edges and the band where the formula alone would step one float too far included;
+    and it is strictly outside x in exact rationals."""
+    x = _ulp_stress_array(seed=seed)
+    x = x[(np.abs(x) < 2.0**-1022) | (np.abs(x) >= 2.0**-1020)]  # the fast path on x alone
+    band = np.linspace(2.0**-1022, 2.0**-1020, fl.FAST_ULP_SIZE)  # the formula's exception
+    for arr in (x, np.concatenate([x, band]), np.concatenate([-band, x])):
+        with np.errstate(over="ignore"):  # nextafter(±max) = ±inf
+            u, d = fl.next_up(arr), fl.next_down(arr)
+            np.testing.assert_array_equal(u, np.nextafter(arr, np.inf))
+            np.testing.assert_array_equal(d, np.nextafter(arr, -np.inf))
+    with np.errstate(over="ignore"):
+        u, d = fl.next_up(x), fl.next_down(x)
+    for i in range(0, x.size, 7):  # strictly outside x, in exact rationals where finite
+        assert d[i] < x[i] < u[i]
+        if math.isfinite(u[i]) and math.isfinite(d[i]):
+            assert Fs(d[i]) < F(float(x[i])) < Fs(u[i])
+
+
+def test_fast_next_up_and_down_special_values():
+    """±inf and NaN in a large array: the same results as nextafter (never NaN from a number)."""
+    x = np.linspace(-3.0, 3.0, 2 * fl.FAST_ULP_SIZE)
+    for special in (np.inf, -np.inf, np.nan):
+        y = x.copy()
+        y[5] = special
+        with np.errstate(over="ignore"):
+            np.testing.assert_array_equal(fl.next_up(y), np.nextafter(y, np.inf))
+            np.testing.assert_array_equal(fl.next_down(y), np.nextafter(y, -np.inf))
+    # float32 takes nextafter (φ = 2^-53 + 2^-105 is below a float32 ulp)
+    z = np.linspace(1.0, 2.0, 2 * fl.FAST_ULP_SIZE, dtype=np.float32)
+    np.testing.assert_array_equal(fl.next_up(z), np.nextafter(z, np.float32(np.inf)))
+
+
 # ----------------------------------------------------------------------------- interval ops
 def _pairs():
     for a in INTERVALS:

@@ -57,14 +57,62 @@ AFFINE_TINY = 2.0**-1000  # A4: ... and its absolute term
 
 
 # ----------------------------------------------------------------------------- one ulp (A1)
-def next_down(x):
-    """The float below ``x`` (elementwise): ≤ the exact value of a correctly rounded result x."""
-    return np.nextafter(x, -np.inf)
+SUCC_PHI = 2.0**-53 + 2.0**-105  # φ = u(1 + 2u) of Rump, Zimmermann, Boldo & Melquiond (BIT 49, 2009)
+SUCC_ETA = 2.0**-1074  # η: the smallest subnormal
+SUCC_EXACT_BELOW = 2.0**-1022  # the formula is exact outside [2^-1022, 2^-1020) in magnitude ...
+SUCC_EXACT_ABOVE = 2.0**-1020  # ... and gives the float after the successor inside it
+FAST_ULP_SIZE = 1024  # float64 arrays at least this large take the fast path
+
+
+def _succ_pred(x, sign):
+    """fl(x ± fl(fl(φ|x|) + η)) for a large float64 array, or None where it is not exactly
+    ``nextafter(x, ±inf)`` (a NaN, an infinity the sum turns to NaN, or |x| in the narrow band
+    [2^-1022, 2^-1020) where it is one float further out: then the caller takes ``nextafter``)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        a = np.abs(x)
+        if np.any((a >= SUCC_EXACT_BELOW) & (a < SUCC_EXACT_ABOVE)):
+            return None
+        a *= SUCC_PHI
+        a += SUCC_ETA
+        if sign > 0:
+            a += x
+        else:
+            np.subtract(x, a, out=a)
+    if np.isnan(a).any():
+        return None
+    return a
 
 
 def next_up(x):
-    """The float above ``x`` (elementwise): ≥ the exact value of a correctly rounded result x."""
+    """The float above ``x`` (elementwise): ≥ the exact value of a correctly rounded result x.
+
+    Exactly ``nextafter(x, +inf)``, bit for bit.  numpy's ``nextafter`` costs about 10 ns per
+    element, so float64 arrays of :data:`FAST_ULP_SIZE` or more elements take Rump, Zimmermann,
+    Boldo & Melquiond's successor in rounding to nearest, succ(x) = fl(x + fl(fl(φ|x|) + η)),
+    φ = 2^-53 + 2^-105, η = 2^-1074 (BIT Numer. Math. 49 (2009) 419–431, Algorithm 2: exact
+    for every finite x outside 2^-1022 ≤ |x| < 2^-1020), about 6× cheaper; an array with an
+    element in that band, a NaN, or an infinity that the sum turns into NaN takes
+    ``nextafter``.  ``tests/certify/test_arith_exact.py`` checks the equality on every binade's
+    edges and on random floats of every exponent.
+    """
+    if getattr(x, "size", 0) >= FAST_ULP_SIZE and x.dtype == np.float64:
+        u = _succ_pred(x, +1)
+        if u is not None:
+            return u
     return np.nextafter(x, np.inf)
+
+
+def next_down(x):
+    """The float below ``x`` (elementwise): ≤ the exact value of a correctly rounded result x.
+
+    Exactly ``nextafter(x, −inf)``; large float64 arrays take the predecessor
+    fl(x − fl(fl(φ|x|) + η)) of the same paper (see :func:`next_up`).
+    """
+    if getattr(x, "size", 0) >= FAST_ULP_SIZE and x.dtype == np.float64:
+        d = _succ_pred(x, -1)
+        if d is not None:
+            return d
+    return np.nextafter(x, -np.inf)
 
 
 # ----------------------------------------------------------------------------- intervals (A1)
@@ -123,14 +171,14 @@ def midrad(lo, hi):
 
 def outward(mid: np.ndarray, rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """[lo, hi] ⊇ [mid − rad, mid + rad] in floats (one ulp outward after rounding)."""
-    lo = np.nextafter(mid - rad, -np.inf)
-    hi = np.nextafter(mid + rad, np.inf)
+    lo = next_down(mid - rad)
+    hi = next_up(mid + rad)
     return lo, hi
 
 
 def scale_interval(lo: np.ndarray, hi: np.ndarray, c: float) -> tuple[np.ndarray, np.ndarray]:
     """[lo, hi]·c for a float c > 0, rounded outward."""
-    return np.nextafter(lo * c, -np.inf), np.nextafter(hi * c, np.inf)
+    return next_down(lo * c), next_up(hi * c)
 
 
 def mag(iv) -> np.ndarray:
@@ -172,7 +220,7 @@ def libm_enclosure(y):
 # ----------------------------------------------------------------------------- non-negative chains (A4)
 def up_nonneg(x):
     """x·(1 + 2^-48), one ulp up: ≥ the exact result of one correctly rounded step on x ≥ 0."""
-    return np.nextafter(np.asarray(x, dtype=float) * UP_NONNEG, np.inf)
+    return next_up(np.asarray(x, dtype=float) * UP_NONNEG)
 
 
 def up_sum(v):
