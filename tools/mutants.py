@@ -238,3 +238,19 @@ MUTANTS += [
       "    return [{k: {t: v[t][0] for t in v} for k, v in out.items()} for i in range(len(blocks))]",
       [LTT + "::test_blocks_evaluated_together_give_each_blocks_own_bounds"]),
 ]
+
+TANCH = T + "test_kernel_anchors.py"
+MUTANTS += [
+    # --- anchored kernel models: the Taylor shift of a lattice model (issue 21) ------------------
+    m("anchor-shift-remainder-dropped", "kernel anchors", KERNEL,
+      "    ker = up_sum(mm_upper(W_abs, A.ker) + next_up(tail[:, None] * R[None, :]))",
+      "    ker = up_sum(mm_upper(W_abs, A.ker))", [TANCH]),
+    m("anchor-shift-remainder-one-power-short", "kernel anchors", KERNEL,
+      "math.nextafter(float(math.comb(LA, m) * abs(s_exact) ** (LA - m)), math.inf)",
+      "math.nextafter(float(math.comb(LA, m) * abs(s_exact) ** (LA - m + 1)), math.inf)", [TANCH]),
+    m("anchor-shift-weights-unsigned", "kernel anchors", KERNEL, "            v = math.comb(r, m) * s_exact ** (r - m)",
+      "            v = math.comb(r, m) * abs(s_exact) ** (r - m)", [TANCH]),
+    m("anchor-model-cached-by-history", "kernel anchors", KERNEL,
+      "        m = _anchored_model(pb, nu)", "        m = _anchored_model(pb, nu) if len(pb._models) % 2 else _build_model(pb, nu, L, a_poly, a_ker)",
+      [TANCH + "::test_anchored_enclosures_do_not_depend_on_call_order"]),
+]

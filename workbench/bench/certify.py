@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import plants
 from ..certify import recertify
+from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
 from ..certify.providers import NetworkProvider, kernel_provider
 from ..certify.search.branch_bound import grid_bounds, sup_bounds
 from ..kernels import solve_kernel
@@ -369,7 +370,9 @@ def decision_rows(quick: bool) -> list[dict]:
     eps_lo, eps_hi = (float(flint.arb(s)) for s in best["eps_star_enclosure"])
     eps_lo, eps_hi = np.nextafter(eps_lo, 0.0), np.nextafter(eps_hi, np.inf)
     model = load_model(path)
-    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(model, PLANT, linear_jet=True)  # certify's default
+    # certify's defaults: anchored kernel models, linear jet
+    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING)
+    net = NetworkProvider(model, PLANT, linear_jet=True)
     rows = []
     for frac, want in ((0.9, "PASS"), (1.1, "FAIL")):
         target = frac * float(flint.arb(best["eps_star_enclosure"][0]))
@@ -405,7 +408,7 @@ def decision_rows(quick: bool) -> list[dict]:
 
 def tight_rows(quick: bool) -> list[dict]:
     """Issue 21: the shipped Chebyshev network (γ = 3) refined as ``certify --tight`` does, with
-    certify's default bounds (linear jet): every one of the four error terms to upper ≤ 1.05 ×
+    certify's default bounds (linear jet, anchored kernel models): every one of the four error terms to upper ≤ 1.05 ×
     lower; target ≤ 10 min (``quick``: 60 s, start 16 × 4)."""
     from ..certify.search.cells import TERMS
     from ..operator.io import load_model
@@ -413,7 +416,8 @@ def tight_rows(quick: bool) -> list[dict]:
     path = ROOT / "models" / "chebyshev_g3_fullkernel"
     if not (path / "model.json").exists():
         return []
-    kern, net = kernel_provider(PLANT, B_NU), NetworkProvider(load_model(path), PLANT, linear_jet=True)
+    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING)  # certify's default
+    net = NetworkProvider(load_model(path), PLANT, linear_jet=True)
     t0 = time.perf_counter()
     sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS), sums={},
                     start=(16, 4) if quick else (64, 8), ratio=1.05, max_seconds=60.0 if quick else 600.0,

@@ -47,6 +47,7 @@ from ..constants.chain import APPROACHES, VARIANTS
 from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
+from .enclose.kernel import DEFAULT_ANCHOR_SPACING
 from .providers import NetworkProvider, beta_family, kernel_provider
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
@@ -330,7 +331,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             beta_tol: float = 1e-4, progress="auto", seed: int | None = None, scheduler=None,
             stop_when_decided: bool = True, replay: dict | None = None,
             family_half_width: float = 0.0, linear_jet: bool | None = None,
-            search: str | None = None, batch_leaves: bool = True) -> Certificate:
+            search: str | None = None, batch_leaves: bool = True,
+            kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -395,6 +397,13 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         False only to replay a certificate made before it (one without
         ``command_inputs.search``: the ratio search, a uniform phase to the cell or time
         limit, one leaf at a time).
+    kernel_anchor_spacing : float or None, optional
+        The true kernel's models come from a ν-lattice of this spacing (a power of two; default
+        2^-8), every other ν by a rigorous Taylor shift of its nearest lattice model
+        (:func:`.enclose.kernel.use_anchors`: ~1 ms instead of ~70 ms per new ν, enclosures
+        wider by ~1e-12).  None: a model of its own at every ν, as certificates made before it
+        (without ``command_inputs.kernel_anchor_spacing``) recorded, so that ``--check`` replays
+        them.  Ignored for a β whose enclosure covers too few ν-orders (the general path).
 
     Returns
     -------
@@ -491,8 +500,9 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         taylor = 2
 
     # the cluster first: an unreachable scheduler is reported before any work
-    specs = {"zero": ProviderSpec(None, None, to_spec(plant), W),
-             "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet)} if scheduler is not None else {}
+    specs = {"zero": ProviderSpec(None, None, to_spec(plant), W, anchor_spacing=kernel_anchor_spacing),
+             "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet,
+                                     anchor_spacing=kernel_anchor_spacing)} if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
         from .search.beta_sups import rigorous_bounds
@@ -500,7 +510,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         fam, params = beta_family(plant)
         rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
 
-        kern = kernel_provider(plant, W)
+        kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing)
         net = NetworkProvider(model, plant, linear_jet=linear_jet)
         bound_strings = rb.upper_strings
         beta_json = {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
@@ -594,7 +604,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                                "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
                                "stop_when_decided": bool(stop_when_decided)}
                               | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
-                              | ({"search": search} if batch_leaves else {}),
+                              | ({"search": search} if batch_leaves else {})
+                              | ({"kernel_anchor_spacing": kern.anchor_spacing} if kern.anchor_spacing is not None else {}),
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
@@ -646,4 +657,4 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
                    progress=progress, scheduler=scheduler, replay=None if quick else replay,
                    family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
                    search=inp.get("search", "ratio"), batch_leaves="search" in inp,
-                   **kw)
+                   kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), **kw)

@@ -46,6 +46,7 @@ from ..errors import InputError
 from ..operator.family import FamilyRange, family_of_model, nu_blind
 from ..verdict import Verdict
 from .certificate import FORMAT_VERSION, Certificate, _versions, certify, model_path_of
+from .enclose.kernel import DEFAULT_ANCHOR_SPACING
 
 FAMILY_FORMAT_VERSION = 1
 SPOT_GRID = 65  # the spot checks' dense grid: x = i/64, ν = linspace(−B_ν, B_ν, 65)
@@ -150,7 +151,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8), progress="auto",
                    seed: int = 0, spot_checks: int = 3, scheduler=None, stop_when_decided: bool = True,
                    replay: list | None = None, on_box=None, linear_jet: bool | None = None,
-                   search: str | None = None, batch_leaves: bool = True) -> FamilyCertificate:
+                   search: str | None = None, batch_leaves: bool = True,
+                   kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -210,7 +212,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     if replay is not None and len(replay) != len(cuts):
         raise InputError(f"replay: {len(replay)} partitions for {len(cuts)} boxes")
     settings = dict(ratio=ratio, max_seconds=max_seconds, start=start, seed=seed, stop_when_decided=stop_when_decided,
-                    linear_jet=linear_jet, search=search, batch_leaves=batch_leaves)
+                    linear_jet=linear_jet, search=search, batch_leaves=batch_leaves,
+                    kernel_anchor_spacing=kernel_anchor_spacing)
     jobs = []
     for i, (lo, hi) in enumerate(cuts):
         plant0, h = family.box_plant(lo, hi)
@@ -244,7 +247,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                "stop_when_decided": bool(stop_when_decided), "seed": int(seed),
                                "spot_checks": int(spot_checks),
                                "linear_jet": bool(done[0].certificate.provenance["command_inputs"].get("linear_jet", False))}
-            | ({"search": done[0].certificate.provenance["command_inputs"]["search"]} if batch_leaves else {})}
+            | ({"search": done[0].certificate.provenance["command_inputs"]["search"]} if batch_leaves else {})
+            | {k: v for k, v in done[0].certificate.provenance["command_inputs"].items() if k == "kernel_anchor_spacing"}}
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
 
@@ -301,7 +305,7 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
                           spot_checks=inp["spot_checks"], scheduler=scheduler,
                           stop_when_decided=inp["stop_when_decided"], replay=replay, on_box=on_box,
                           linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"),
-                          batch_leaves="search" in inp)
+                          batch_leaves="search" in inp, kernel_anchor_spacing=inp.get("kernel_anchor_spacing"))
 
 
 def family_curve(cert: dict) -> list[dict]:

@@ -65,11 +65,15 @@ def beta_family(plant: Plant) -> tuple[str, object]:
     return "expression", plant.sympy_beta
 
 
-def kernel_provider(plant: Plant, B_nu: float, general: bool = False) -> "SeriesKernelProvider":
+def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
+                    anchor_spacing: float | None = None) -> "SeriesKernelProvider":
     """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν].
 
     chebyshev, exponential and polynomial take their fast paths (``general=True`` forces the
     general one, for cross-checks); any other plant with a sympy form takes the general path.
+    ``anchor_spacing``: serve every ν from the Taylor shift of a model on the lattice
+    spacing·ℤ (:func:`.enclose.kernel.use_anchors`); ignored where β's η covers too few
+    ν-orders (the general path), so read the provider's ``anchor_spacing`` for what was applied.
     """
     p = dict(plant.params)
     if general or plant.name not in ("chebyshev", "exponential", "polynomial"):
@@ -85,6 +89,8 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False) -> "Series
         from ..plants.polynomial import parse_coeffs
 
         pb = kb.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
+    if anchor_spacing is not None and (pb.nu_terms is None or pb.nu_terms > ke.ANCHOR_L):
+        ke.use_anchors(pb, float(anchor_spacing))
     return SeriesKernelProvider(pb)
 
 
@@ -93,6 +99,11 @@ class SeriesKernelProvider:
 
     def __init__(self, pb):
         self.pb = pb
+
+    @property
+    def anchor_spacing(self) -> float | None:
+        """The ν-lattice spacing of anchored kernel models, or None (a model at every ν)."""
+        return self.pb.anchor_spacing
 
     def points(self, xs, nus, orders) -> dict:
         return ke.kernel_points(self.pb, np.asarray(xs, dtype=float), np.asarray(nus, dtype=float), tuple(orders))

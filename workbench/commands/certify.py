@@ -58,6 +58,10 @@ def register(sub) -> None:
     p.add_argument("--no-linear-jet", dest="linear_jet", action="store_false",
                    help="bound a tanh network on cells by its Taylor/affine forms only, without the rounding-safe "
                         "linear back-substitution (on by default: 10-100x tighter; recorded, so --check replays it)")
+    p.add_argument("--no-kernel-anchors", dest="kernel_anchors", action="store_false",
+                   help="build the true kernel's series model at every new nu (about 70 ms each) instead of shifting "
+                        "the model of the nearest point of a 2^-8 nu-lattice by a rigorous Taylor step (about 1 ms; "
+                        "enclosures about 1e-12 wider; on by default, recorded, so --check replays it)")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate the cell partition on this Dask scheduler (tcp://host:8786); the workers must "
@@ -143,12 +147,13 @@ def _progress(row: dict) -> None:
 
 
 def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
-                 tight=False, linear_jet=None):
+                 tight=False, linear_jet=None, kernel_anchors=True):
     from ..certify import certify
+    from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
 
     return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
                    start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight,
-                   linear_jet=linear_jet)
+                   linear_jet=linear_jet, kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if kernel_anchors else None)
 
 
 def run(args) -> int:
@@ -175,7 +180,7 @@ def run(args) -> int:
     approaches, cs, ratio, max_seconds, start = _settings(args)
     out = _out_prefix(args.out) if args.out else None
     cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
-                        args.scheduler, args.tight, None if args.linear_jet else False)
+                        args.scheduler, args.tight, None if args.linear_jet else False, args.kernel_anchors)
     obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
     if out is not None:
         from ..report.certificate import certificate_markdown
@@ -223,6 +228,7 @@ def _settings(args):
 
 def _run_family(args, family) -> int:
     """``certify MODEL --gamma LO:HI``: every plant of the range, box by box (workbench.certify.family)."""
+    from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
     from ..certify.family import certify_family
 
     B_nu = positive_float("--B-nu", args.B_nu)
@@ -240,7 +246,8 @@ def _run_family(args, family) -> int:
     cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
                           ratio=ratio, max_seconds=max_seconds, start=start, progress=_progress,
                           scheduler=args.scheduler, stop_when_decided=not args.tight, on_box=on_box,
-                          linear_jet=None if args.linear_jet else False)
+                          linear_jet=None if args.linear_jet else False,
+                          kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if args.kernel_anchors else None)
     if _BAR:
         _BAR.pop().close()
     obj = cert.to_json(model=_recorded_model_path(args.model, out))

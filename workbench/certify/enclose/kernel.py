@@ -61,6 +61,25 @@ with the β bounds taken over the ν-ball: |∂_x^a c_L| ≤ U_a(ρ) ρ^{−L}. 
 the polynomial part g (its derivatives are exact polynomials with rigorous float forms),
 plus the uniform kernel error.  Large cells are split internally and the pieces united.
 
+Anchored models (opt-in, :func:`use_anchors`).  A model costs ~70 ms (Steps 1–3 in Arb), and a
+branch and bound asks for one at every new ν-centre.  With anchors of spacing Δ (a power of two)
+only the lattice points ν_A ∈ Δℤ get a model of their own (length L_A = :data:`ANCHOR_L`); any
+other ν = ν_A + s, |s| ≤ Δ/2, gets the Taylor shift of its nearest anchor's model (≈ 1 ms):
+    c_m(x, ν) = Σ_{j<L_A−m} C(m+j, m) c_{m+j}(x, ν_A) s^j + C(L_A, m) c_{L_A}(x, ξ) s^{L_A−m},
+m < L = :data:`ANCHORED_L` (Taylor in ν with Lagrange remainder, for every x and x-derivative).
+The polynomial part of the shifted model is g_m = Σ_j w_j P_{m+j} (w_j = C(m+j, m) s^j, exact in
+rationals; P the anchor's exact polynomials), stored as the float combination of the anchor's
+float T*-forms; its representation error adds the anchor's, weighted by |w_j|, the error of
+rounding w_j, and γ_{2L_A} Σ|ŵ_j||G| for the float combination; its kernel error adds the
+anchor's kernel errors weighted by |w_j| and C(L_A, m)|s|^{L_A−m} R_a, with R_a the a-priori
+bound of |∂_x^a c_{L_A}| over |ξ − ν_A| ≤ Δ/2 (the cell remainder below).  Every shifted model
+has the same lengths (L, :data:`ANCHORED_A_POLY`, :data:`ANCHORED_A_KER`) whatever was asked, so
+an enclosure does not depend on which models were built before (a Dask worker gets the same
+floats as the client).  A ν whose shift remainder at a point order (m ≤ 2, a ≤ 2) would exceed
+:data:`ANCHOR_TAIL_TOL` × (1 + sup) gets a model of its own instead (a strongly ν-dependent β).
+With L_A = 12, Δ = 2^-8 the remainder is below 1e-12 for m ≤ 2, a ≤ 2 on the paper's plant: far
+below the errors a certificate bounds.
+
 No a-priori bound of the Lemma-1 type enters a point value: the Gronwall factors e^{S_0}
 (≈ e^{7.5} for the paper's plant) only multiply the residual (≈ 1e-40) and η (≈ 1e-25).
 They do enter the ν-Taylor remainder of a cell (Lemma G for c_L), which is why ν-cells are
@@ -75,6 +94,7 @@ API
 * :func:`kernel_cells` (pb, x_edges, nu_edges, orders) → {(a, b): (lo, hi)}, arrays
   (n_nu_cells, n_x_cells).
 Per-ν models are cached on the PolynomialBeta object (reused across calls).
+* :func:`use_anchors` (pb, spacing) turns on anchored models (see above) for that object.
 """
 
 
@@ -82,12 +102,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Iterable
 
 import numpy as np
 from flint import arb, arb_poly, arb_series
 
-from ..arith.floats import next_up, outward, scale_interval, up_sum
+from ..arith.floats import ETA, gamma_up, mm_upper, next_up, outward, scale_interval, up_sum
 from ..arith.arb_float import upper, working_precision
 from .series import cheb01_derivative, cheb_abs_sum, clenshaw, mono_to_cheb01, round_cheb
 from .kernel_beta import CELL_ORDERS, POINT_ORDERS, PolynomialBeta, _RHO_CELL, _RHO_POINT
@@ -286,6 +307,125 @@ def _cell_remainder(pb: PolynomialBeta, nu_c: float, nu_h: float, L: int, a_max:
 
 
 # ---------------------------------------------------------------------------
+# Anchored models: the Taylor shift of a lattice model (module docstring)
+# ---------------------------------------------------------------------------
+
+ANCHOR_L = 12  # ν-Taylor length of an anchor's own model
+ANCHORED_L = 8  # ... and of every model shifted from it (remainder O(s^{ANCHOR_L − m}))
+ANCHORED_A_POLY = 6  # x-derivative orders of the polynomial part: kernel_cells' a ≤ 3, plus 3
+ANCHORED_A_KER = 3  # x-derivative orders of the kernel error bound
+DEFAULT_ANCHOR_SPACING = 2.0**-8
+ANCHOR_TAIL_TOL = 1e-12  # a shift whose Taylor remainder at a point order exceeds this × (1 + sup) is not taken
+
+
+def use_anchors(pb: PolynomialBeta, spacing: float = DEFAULT_ANCHOR_SPACING, tail_tol: float = ANCHOR_TAIL_TOL) -> None:
+    """Serve every ν of ``pb`` from the anchored model of its nearest lattice point ν_A ∈ spacing·ℤ.
+
+    ``spacing``: a power of two in (0, 1/8].  ``tail_tol``: a ν whose shift remainder at a point
+    order exceeds tail_tol × (1 + sup) gets its own model (``inf``: always shift; for tests).
+    Refused for a β whose η covers fewer than ANCHOR_L + 1 ν-orders (``nu_terms``), and on an
+    object that already holds models (their enclosures would mix with the anchored ones, and
+    depend on the order of the calls).
+    """
+    spacing = float(spacing)
+    m, e = math.frexp(spacing)
+    if not (math.isfinite(spacing) and 0 < spacing <= 0.125 and m == 0.5):
+        raise ValueError(f"anchor spacing must be a power of two in (0, 1/8], got {spacing!r}")
+    pb.check_nu_terms(ANCHOR_L + 1)
+    if pb._models:
+        raise ValueError("use_anchors: this PolynomialBeta already holds models; turn anchors on before the first call")
+    if not tail_tol > 0:
+        raise ValueError(f"tail_tol must be > 0, got {tail_tol!r}")
+    pb.anchor_spacing = spacing
+    pb.anchor_tail_tol = float(tail_tol)
+
+
+def anchor_of(nu: float, spacing: float) -> float:
+    """The lattice point nearest ν (ν/spacing and the product are exact: spacing is a power of two)."""
+    return float(round(nu / spacing)) * spacing
+
+
+def _anchor_stack(A: _Model) -> np.ndarray:
+    """The anchor's float T*-forms as one zero-padded array GA[r, a, k] (rows r < A.L, a ≤ A.a_poly)."""
+    D = max(g.size for row in A.G for g in row)
+    GA = np.zeros((A.L, A.a_poly + 1, D))
+    for r, row in enumerate(A.G):
+        for a, g in enumerate(row):
+            GA[r, a, : g.size] = g
+    return GA
+
+
+def _shift_weights(s_exact: Fraction, L: int, LA: int):
+    """Ŵ[m, r] = fl(C(r, m) s^{r−m}) (r ≥ m, else 0), |W| rounded up, and |W − Ŵ| rounded up:
+    the shift's weights (exact in rationals, s is dyadic), m < L, r < LA."""
+    W = np.zeros((L, LA))
+    W_abs = np.zeros((L, LA))
+    W_err = np.zeros((L, LA))
+    for m in range(L):
+        for r in range(m, LA):
+            v = math.comb(r, m) * s_exact ** (r - m)
+            f = float(v)
+            W[m, r] = f
+            W_abs[m, r] = abs(f) if Fraction(f) == v else math.nextafter(abs(f), math.inf)
+            d = abs(Fraction(f) - v)
+            W_err[m, r] = 0.0 if d == 0 else math.nextafter(float(d), math.inf)
+    return W, W_abs, W_err
+
+
+def _shifted_model(nu: float, anchor: float, A: _Model, GA: np.ndarray, R: np.ndarray) -> _Model:
+    """The model at ν = anchor + s from the anchor's model A (length A.L; ``GA`` its
+    :func:`_anchor_stack`) and R[a] ≥ sup over x ∈ [0, 1], |ξ − anchor| ≤ |s| of
+    |∂_x^a c_{A.L}(x, ξ)| (module docstring).  Products of non-negative matrices by
+    :func:`.mm_upper` (A2), the float combination's own rounding by γ_{2·A.L} (A2) per coefficient."""
+    s_exact = Fraction(nu) - Fraction(anchor)
+    L, LA, P, D = ANCHORED_L, A.L, A.a_poly + 1, GA.shape[2]
+    W, W_abs, W_err = _shift_weights(s_exact, L, LA)
+    G2 = GA.reshape(LA, P * D)
+    acc = (W @ G2).reshape(L, P, D)  # the shifted model's float T*-forms
+    acc_abs = mm_upper(np.abs(W), np.abs(G2)).reshape(L, P, D)  # ≥ Σ_r |ŵ_mr| |G_rk|
+    rounding = next_up(gamma_up(2 * LA) * mm_upper(acc_abs.reshape(L * P, D), np.ones((D, 1))).reshape(L, P)
+                       + 2 * LA * D * ETA)
+    conv = up_sum(mm_upper(W_abs, A.conv) + mm_upper(W_err, A.sup) + rounding)
+    sup = mm_upper(W_abs, A.sup)
+    k2 = (np.arange(D, dtype=float) ** 2).reshape(D, 1)
+    lip = mm_upper(np.abs(acc).reshape(L * P, D), k2).reshape(L, P)
+    tail = np.array([math.nextafter(float(math.comb(LA, m) * abs(s_exact) ** (LA - m)), math.inf) for m in range(L)])
+    ker = up_sum(mm_upper(W_abs, A.ker) + next_up(tail[:, None] * R[None, :]))
+    Gs = [[acc[m, a] for a in range(P)] for m in range(L)]
+    diag = dict(A.diag) | {"anchor": anchor, "shift": float(s_exact)}
+    return _Model(nu=float(nu), L=L, a_poly=A.a_poly, a_ker=A.a_ker, G=Gs, conv=np.asarray(conv), sup=np.asarray(sup),
+                  lip=np.asarray(lip), ker=np.asarray(ker), diag=diag)
+
+
+def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
+    """The model at ν under :func:`use_anchors`: the anchor's own (ν on the lattice), or its shift."""
+    spacing = pb.anchor_spacing
+    anchor = anchor_of(nu, spacing)
+    got = pb._anchor_models.get(anchor)
+    if got is None:
+        A = _build_model(pb, anchor, ANCHOR_L, ANCHORED_A_POLY, ANCHORED_A_KER)
+        got = pb._anchor_models[anchor] = (A, _anchor_stack(A))
+    A, GA = got
+    if nu == anchor:
+        return A
+    H = 0.5 * spacing  # exact; ≥ |ν − anchor|
+    key = (anchor, H, ANCHOR_L, ANCHORED_A_KER)
+    R = pb._remainders.get(key)
+    if R is None:
+        R = _cell_remainder(pb, anchor, H, ANCHOR_L, ANCHORED_A_KER)
+        pb._remainders[key] = R
+    # the shift's remainder at the point orders (ν-order m ≤ 2, x-order a ≤ 2) must stay below
+    # ANCHOR_TAIL_TOL × (1 + the anchor's sup): else this ν gets a model of its own (a rule of ν
+    # alone, so the enclosures still do not depend on the order of the calls)
+    s = abs(Fraction(nu) - Fraction(anchor))
+    for m in range(3):
+        tail = float(math.comb(ANCHOR_L, m) * s ** (ANCHOR_L - m))
+        if np.any(tail * R[:3] > pb.anchor_tail_tol * (1.0 + A.sup[m, :3])):
+            return _build_model(pb, nu, ANCHORED_L, ANCHORED_A_POLY, ANCHORED_A_KER)
+    return _shifted_model(nu, anchor, A, GA, R)
+
+
+# ---------------------------------------------------------------------------
 # Public evaluation API
 # ---------------------------------------------------------------------------
 
@@ -300,12 +440,18 @@ def _check_orders(orders, limit):
 
 def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -> _Model:
     """Cached model at ν; a cached model with at least the requested L, a_poly, a_ker is reused
-    (its kernel-error bounds, taken in the larger algebra R_{L'}, remain valid upper bounds)."""
+    (its kernel-error bounds, taken in the larger algebra R_{L'}, remain valid upper bounds).
+    Under :func:`use_anchors` a new ν gets its anchored model (the same lengths for every request
+    up to ANCHORED_L, ANCHORED_A_POLY, ANCHORED_A_KER; a larger request builds its own)."""
     nu = float(nu)
     for m in pb._models.get(nu, ()):
         if m.L >= L and m.a_poly >= a_poly and m.a_ker >= a_ker:
             return m
-    m = _build_model(pb, nu, L, a_poly, a_ker)
+    if (getattr(pb, "anchor_spacing", None) is not None and abs(nu) <= 1e6
+            and L <= ANCHORED_L and a_poly <= ANCHORED_A_POLY and a_ker <= ANCHORED_A_KER):
+        m = _anchored_model(pb, nu)
+    else:
+        m = _build_model(pb, nu, L, a_poly, a_ker)
     if len(pb._models) > 20000:
         pb._models.clear()
     pb._models.setdefault(nu, []).append(m)

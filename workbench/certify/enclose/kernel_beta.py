@@ -95,6 +95,8 @@ class PolynomialBeta:
         self.nu_terms = None if nu_terms is None else int(nu_terms)
         self._models: dict = {}
         self._remainders: dict = {}
+        self.anchor_spacing: float | None = None  # kernel.use_anchors: models from a ν-lattice
+        self._anchor_models: dict = {}
         self._eta_cache: dict = {}
         self._eta_tables: dict = {}
 

@@ -42,6 +42,7 @@ class ProviderSpec:
     plant_spec: str
     B_nu: float
     linear_jet: bool = False  # NetworkProvider(linear_jet=...): the certificate's recorded setting
+    anchor_spacing: float | None = None  # kernel_provider(anchor_spacing=...): likewise
 
 
 @functools.lru_cache(maxsize=4)
@@ -53,7 +54,7 @@ def providers(spec: ProviderSpec):
     from .cells import ZeroProvider
 
     plant = from_spec(spec.plant_spec)
-    kernel = kernel_provider(plant, spec.B_nu)
+    kernel = kernel_provider(plant, spec.B_nu, anchor_spacing=spec.anchor_spacing)
     if spec.model_path is None:
         return kernel, ZeroProvider()
     path = pathlib.Path(spec.model_path)
