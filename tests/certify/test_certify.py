@@ -135,6 +135,12 @@ def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
     assert rc == 1 and js["verdict"] == "FAIL"
     assert (tmp_path / "cert.json").exists() and "| c | ε*" in (tmp_path / "cert.md").read_text()
     assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 0
+    # anchored kernel models by default, recorded; --no-kernel-anchors records none, and replays so
+    assert js["command_inputs"]["kernel_anchor_spacing"] == 2.0**-8
+    rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
+               "--out", str(tmp_path / "direct"), "--json", "--no-kernel-anchors"])
+    assert "kernel_anchor_spacing" not in json.loads(capsys.readouterr().out)["command_inputs"]
+    assert main(["certify", "--check", str(tmp_path / "direct.json")]) == 0
     # a changed model does not reproduce
     save_model(_net("tanh", 7, width=6, scale=2.0), path)
     assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 1
