@@ -158,3 +158,26 @@ def test_use_anchors_refuses_bad_settings():
     ke.kernel_points(pb, [0.5], [0.01])
     with pytest.raises(ValueError, match="already holds models"):
         ke.use_anchors(pb)
+
+
+@pytest.mark.parametrize("params", [EXP, EXP2])
+def test_small_anchored_cells_contain_closed_form(params, rng):
+    """Leaf-sized ν-cells (half-width ≤ 2^-11) take their anchor's cell remainder, over the
+    anchor's ball widened by 2^-11: still an enclosure of the closed form on every cell."""
+    B = 0.1
+    pb = kb.exponential_polynomial_beta(*params, B)
+    ke.use_anchors(pb)
+    x_edges = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 3)]))
+    lo_nu = ke.anchor_of(0.0371, ke.DEFAULT_ANCHOR_SPACING) + 0.49 * ke.DEFAULT_ANCHOR_SPACING
+    nu_edges = lo_nu + np.arange(6) * 2.0**-11  # cells up to and across the half-way point between anchors
+    out = ke.kernel_cells(pb, x_edges, nu_edges)
+    H = 0.5 * ke.DEFAULT_ANCHOR_SPACING + ke.ANCHORED_CELL_H
+    assert any(k[1] == H and k[2] == ke.ANCHORED_L for k in pb._remainders)
+    for (a, b), (lo, hi) in out.items():
+        f = _exp_kernel_fn(*params, a, b)
+        for i in range(nu_edges.size - 1):
+            for j in range(x_edges.size - 1):
+                xx = np.concatenate([rng.uniform(x_edges[j], x_edges[j + 1], 25), x_edges[j : j + 2]])
+                vv = np.concatenate([rng.uniform(nu_edges[i], nu_edges[i + 1], 25), nu_edges[i : i + 2]])
+                vals = f(xx[None, :], vv[:, None])
+                assert lo[i, j] <= vals.min() and vals.max() <= hi[i, j], (a, b, i, j)

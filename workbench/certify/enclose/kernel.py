@@ -315,6 +315,7 @@ ANCHORED_L = 8  # ... and of every model shifted from it (remainder O(s^{ANCHOR_
 ANCHORED_A_POLY = 6  # x-derivative orders of the polynomial part: kernel_cells' a ≤ 3, plus 3
 ANCHORED_A_KER = 3  # x-derivative orders of the kernel error bound
 DEFAULT_ANCHOR_SPACING = 2.0**-8
+ANCHORED_CELL_H = 2.0**-11  # ν-pieces of half-width up to this take their anchor's cell remainder
 ANCHOR_TAIL_TOL = 1e-12  # a shift whose Taylor remainder at a point order exceeds this × (1 + sup) is not taken
 
 
@@ -423,6 +424,30 @@ def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
         if np.any(tail * R[:3] > pb.anchor_tail_tol * (1.0 + A.sup[m, :3])):
             return _build_model(pb, nu, ANCHORED_L, ANCHORED_A_POLY, ANCHORED_A_KER)
     return _shifted_model(nu, anchor, A, GA, R)
+
+
+def _cell_remainder_cached(pb: PolynomialBeta, c: float, h: float, L: int, amax: int) -> np.ndarray:
+    """R[a] ≥ sup over x ∈ [0, 1], |ν − c| ≤ h of |∂_x^a c_L| (a ≤ amax), cached on ``pb``.
+
+    Under :func:`use_anchors` a small ν-piece (h ≤ :data:`ANCHORED_CELL_H`, L = ANCHORED_L)
+    takes its anchor's bound over |ν − ν_A| ≤ Δ/2 + ANCHORED_CELL_H, which contains
+    [c − h, c + h] (|c − ν_A| ≤ Δ/2): one Lemma-G bound per anchor (~12 ms) instead of one per
+    piece; the cell's remainder term is C(L, b) h^{L−b} R, so the larger ball costs nothing seen
+    on such pieces.  Otherwise the bound over the piece itself (keyed by (c, h))."""
+    spacing = getattr(pb, "anchor_spacing", None)
+    if spacing is not None and h <= ANCHORED_CELL_H and L == ANCHORED_L and amax <= ANCHORED_A_KER and abs(c) <= 1e6:
+        anchor = anchor_of(c, spacing)
+        H = 0.5 * spacing + ANCHORED_CELL_H  # exact: two powers of two ≥ 2^-11
+        key = (anchor, H, L, ANCHORED_A_KER)
+        R = pb._remainders.get(key)
+        if R is None:
+            R = pb._remainders[key] = _cell_remainder(pb, anchor, H, L, ANCHORED_A_KER)
+        return R[: amax + 1]
+    key = (c, h, L, amax)
+    R = pb._remainders.get(key)
+    if R is None:
+        R = pb._remainders[key] = _cell_remainder(pb, c, h, L, amax)
+    return R
 
 
 # ---------------------------------------------------------------------------
@@ -564,12 +589,7 @@ def kernel_cells(
     rems = []
     for c, h in zip(nu_c, nu_h):
         models.append(_get_model(pb, c, L, a_poly, amax))
-        key = (float(c), float(h), L, amax)
-        R = pb._remainders.get(key)
-        if R is None:
-            R = _cell_remainder(pb, float(c), float(h), L, amax)
-            pb._remainders[key] = R
-        rems.append(R)
+        rems.append(_cell_remainder_cached(pb, float(c), float(h), L, amax))
     rems = np.array(rems)  # (n_nu_pieces, amax+1)
     h = nu_h.reshape(-1, 1)
     w = x_w.reshape(1, -1)
