@@ -16,7 +16,7 @@ import pytest
 from workbench.certify.enclose import kernel as ke
 from workbench.certify.enclose import kernel_beta as kb
 
-from .test_kernel_enclosure import EXP, EXP2, _exact_inside, _exp_kernel_expr, _exp_kernel_fn
+from .test_kernel_enclosure import EXP, EXP2, _cells_contain_exp_kernel, _exact_inside, _exp_kernel_expr
 
 
 def _nus(rng, B, spacing):
@@ -55,14 +55,7 @@ def test_anchored_cells_contain_closed_form(params, rng):
     x_edges = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 4)]))
     nu_edges = np.sort(np.concatenate([[-B, B], rng.uniform(-B, B, 3)]))
     out = ke.kernel_cells(pb, x_edges, nu_edges)
-    for (a, b), (lo, hi) in out.items():
-        f = _exp_kernel_fn(*params, a, b)
-        for i in range(nu_edges.size - 1):
-            for j in range(x_edges.size - 1):
-                xx = np.concatenate([rng.uniform(x_edges[j], x_edges[j + 1], 30), x_edges[j : j + 2]])
-                vv = np.concatenate([rng.uniform(nu_edges[i], nu_edges[i + 1], 30), nu_edges[i : i + 2]])
-                vals = f(xx[None, :], vv[:, None])
-                assert lo[i, j] <= vals.min() and vals.max() <= hi[i, j], (a, b, i, j)
+    _cells_contain_exp_kernel(out, params, x_edges, nu_edges, rng, 30)
 
 
 def test_anchored_models_next_to_direct_ones(rng):
@@ -173,11 +166,4 @@ def test_small_anchored_cells_contain_closed_form(params, rng):
     out = ke.kernel_cells(pb, x_edges, nu_edges)
     H = 0.5 * ke.DEFAULT_ANCHOR_SPACING + ke.ANCHORED_CELL_H
     assert any(k[1] == H and k[2] == ke.ANCHORED_L for k in pb._remainders)
-    for (a, b), (lo, hi) in out.items():
-        f = _exp_kernel_fn(*params, a, b)
-        for i in range(nu_edges.size - 1):
-            for j in range(x_edges.size - 1):
-                xx = np.concatenate([rng.uniform(x_edges[j], x_edges[j + 1], 25), x_edges[j : j + 2]])
-                vv = np.concatenate([rng.uniform(nu_edges[i], nu_edges[i + 1], 25), nu_edges[i : i + 2]])
-                vals = f(xx[None, :], vv[:, None])
-                assert lo[i, j] <= vals.min() and vals.max() <= hi[i, j], (a, b, i, j)
+    _cells_contain_exp_kernel(out, params, x_edges, nu_edges, rng, 25)

@@ -170,13 +170,19 @@ def test_exponential_cells_contain_closed_form(params, rng):
     x_edges = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 5)]))
     nu_edges = np.sort(np.concatenate([[-B, B], rng.uniform(-B, B, 3)]))
     out = ke.kernel_cells(pb, x_edges, nu_edges)
+    _cells_contain_exp_kernel(out, params, x_edges, nu_edges, rng, 40)
+
+
+def _cells_contain_exp_kernel(out, params, x_edges, nu_edges, rng, n):
+    """Every cell enclosure of ``out`` holds the exponential family's closed-form kernel at n × n
+    random points of the cell and at its corners."""
     for (a, b), (lo, hi) in out.items():
         assert lo.shape == (nu_edges.size - 1, x_edges.size - 1)
         f = _exp_kernel_fn(*params, a, b)
         for i in range(nu_edges.size - 1):
             for j in range(x_edges.size - 1):
-                xx = np.concatenate([rng.uniform(x_edges[j], x_edges[j + 1], 40), x_edges[j : j + 2]])
-                vv = np.concatenate([rng.uniform(nu_edges[i], nu_edges[i + 1], 40), nu_edges[i : i + 2]])
+                xx = np.concatenate([rng.uniform(x_edges[j], x_edges[j + 1], n), x_edges[j : j + 2]])
+                vv = np.concatenate([rng.uniform(nu_edges[i], nu_edges[i + 1], n), nu_edges[i : i + 2]])
                 vals = f(xx[None, :], vv[:, None])
                 assert lo[i, j] <= vals.min() and vals.max() <= hi[i, j], (a, b, i, j)
 
