@@ -167,3 +167,13 @@ def test_small_anchored_cells_contain_closed_form(params, rng):
     H = 0.5 * ke.DEFAULT_ANCHOR_SPACING + ke.ANCHORED_CELL_H
     assert any(k[1] == H and k[2] == ke.ANCHORED_L for k in pb._remainders)
     _cells_contain_exp_kernel(out, params, x_edges, nu_edges, rng, 25)
+
+
+def test_certify_refuses_a_bad_anchor_spacing_by_name():
+    from workbench.certify import certify
+    from workbench.errors import InputError
+
+    from .test_certify import B_NU, PLANT, _net
+
+    with pytest.raises(InputError, match="kernel_anchor_spacing.*power of two"):
+        certify(_net("tanh", 3, width=4), PLANT, B_NU, cs=[1.0], kernel_anchor_spacing=0.1)

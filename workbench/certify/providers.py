@@ -90,7 +90,10 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
 
         pb = kb.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
     if anchor_spacing is not None and (pb.nu_terms is None or pb.nu_terms > ke.ANCHOR_L):
-        ke.use_anchors(pb, float(anchor_spacing))
+        try:
+            ke.use_anchors(pb, float(anchor_spacing))
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"kernel_anchor_spacing: {exc}") from None
     return SeriesKernelProvider(pb)
 
 
