@@ -408,8 +408,8 @@ def decision_rows(quick: bool) -> list[dict]:
 
 def tight_rows(quick: bool) -> list[dict]:
     """Issue 21: the shipped Chebyshev network (γ = 3) refined as ``certify --tight`` does, with
-    certify's default bounds (linear jet, anchored kernel models): every one of the four error terms to upper ≤ 1.05 ×
-    lower; target ≤ 10 min (``quick``: 60 s, start 16 × 4)."""
+    certify's default bounds (linear jet, anchored kernel models): every one of the four error
+    terms to upper ≤ 1.05 × lower; target ≤ 10 min (``quick``: 60 s, start 16 × 4)."""
     from ..certify.search.cells import TERMS
     from ..operator.io import load_model
 

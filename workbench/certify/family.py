@@ -239,6 +239,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     notes = []
     if not all(s["consistent"] for s in spots):
         notes.append("UNSOUND: a spot check's dense error exceeds its box's certified upper bound; report this")
+    first = done[0].certificate.provenance["command_inputs"]
     prov = {"model_identity": network_identity(path), "model_sha256": weights_sha256(path),
             "model_activation": loaded.config.activation, "versions": _versions(),
             "command_inputs": {"B_nu": float(B_nu), "boxes": len(cuts), "approaches": list(approaches),
@@ -246,9 +247,9 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                "max_seconds": float(max_seconds), "start": list(start),
                                "stop_when_decided": bool(stop_when_decided), "seed": int(seed),
                                "spot_checks": int(spot_checks),
-                               "linear_jet": bool(done[0].certificate.provenance["command_inputs"].get("linear_jet", False))}
-            | ({"search": done[0].certificate.provenance["command_inputs"]["search"]} if batch_leaves else {})
-            | {k: v for k, v in done[0].certificate.provenance["command_inputs"].items() if k == "kernel_anchor_spacing"}}
+                               "linear_jet": bool(first.get("linear_jet", False))}
+            | ({"search": first["search"]} if batch_leaves else {})
+            | ({"kernel_anchor_spacing": first["kernel_anchor_spacing"]} if "kernel_anchor_spacing" in first else {})}
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
 

@@ -88,12 +88,20 @@ def next_up(x):
 
     Exactly ``nextafter(x, +inf)``, bit for bit.  numpy's ``nextafter`` costs about 10 ns per
     element, so float64 arrays of :data:`FAST_ULP_SIZE` or more elements take Rump, Zimmermann,
-    Boldo & Melquiond's successor in rounding to nearest, succ(x) = fl(x + fl(fl(φ|x|) + η)),
-    φ = 2^-53 + 2^-105, η = 2^-1074 (BIT Numer. Math. 49 (2009) 419–431, Algorithm 2: exact
-    for every finite x outside 2^-1022 ≤ |x| < 2^-1020), about 6× cheaper; an array with an
-    element in that band, a NaN, or an infinity that the sum turns into NaN takes
-    ``nextafter``.  ``tests/certify/test_arith_exact.py`` checks the equality on every binade's
-    edges and on random floats of every exponent.
+    Boldo & Melquiond's successor in rounding to nearest, u = fl(x + e), e = fl(fl(φ|x|) + η),
+    φ = 2^-53 + 2^-105, η = 2^-1074 (BIT Numer. Math. 49 (2009) 419–431, Algorithm 2), about
+    6× cheaper; an array with an element in the band 2^-1022 ≤ |x| < 2^-1020, a NaN, or an
+    infinity that the sum turns into NaN takes ``nextafter``.
+
+    Soundness does not rest on the equality: u ≥ x⁺ := nextafter(x, +inf) for every finite x.
+    A subnormal or zero x has gap x⁺ − x = η ≤ e.  A normal x, 2^E ≤ |x| < 2^(E+1), has gap
+    g ≤ 2^(E−52), so g/2 ≤ 2^(E−53), and φ|x| ≥ 2^(E−53) + 2^(E−105).  For E ≥ −969 that bound
+    is a float, so by monotonicity of rounding e ≥ 2^(E−53) + 2^(E−105) > g/2; for −1020 ≤ E <
+    −969, fl(φ|x|) ≥ 2^(E−53) is subnormal and adding η to it is exact, so e ≥ 2^(E−53) + η >
+    g/2 (E ≤ −1021 is the band, which takes nextafter).  So x + e lies past the midpoint of x
+    and x⁺ and rounds to x⁺ or beyond.  Equality with x⁺ outside the band is the paper's
+    result, and ``tests/certify/test_arith_exact.py`` checks it on every binade's edges and on
+    random floats of every exponent (``--check`` replays need it).
     """
     if getattr(x, "size", 0) >= FAST_ULP_SIZE and x.dtype == np.float64:
         u = _succ_pred(x, +1)

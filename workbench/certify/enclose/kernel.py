@@ -373,12 +373,11 @@ def _shift_weights(s_exact: Fraction, L: int, LA: int):
     return W, W_abs, W_err
 
 
-def _shifted_model(nu: float, anchor: float, A: _Model, GA: np.ndarray, R: np.ndarray) -> _Model:
-    """The model at ν = anchor + s from the anchor's model A (length A.L; ``GA`` its
+def _shifted_model(nu: float, anchor: float, s_exact: Fraction, A: _Model, GA: np.ndarray, R: np.ndarray) -> _Model:
+    """The model at ν = anchor + s (``s_exact`` = ν − anchor in rationals) from the anchor's model A (length A.L; ``GA`` its
     :func:`_anchor_stack`) and R[a] ≥ sup over x ∈ [0, 1], |ξ − anchor| ≤ |s| of
     |∂_x^a c_{A.L}(x, ξ)| (module docstring).  Products of non-negative matrices by
     :func:`.mm_upper` (A2), the float combination's own rounding by γ_{2·A.L} (A2) per coefficient."""
-    s_exact = Fraction(nu) - Fraction(anchor)
     L, LA, P, D = ANCHORED_L, A.L, A.a_poly + 1, GA.shape[2]
     W, W_abs, W_err = _shift_weights(s_exact, L, LA)
     G2 = GA.reshape(LA, P * D)
@@ -409,21 +408,25 @@ def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
     A, GA = got
     if nu == anchor:
         return A
-    H = 0.5 * spacing  # exact; ≥ |ν − anchor|
-    key = (anchor, H, ANCHOR_L, ANCHORED_A_KER)
-    R = pb._remainders.get(key)
-    if R is None:
-        R = _cell_remainder(pb, anchor, H, ANCHOR_L, ANCHORED_A_KER)
-        pb._remainders[key] = R
+    R = _remainder(pb, anchor, 0.5 * spacing, ANCHOR_L, ANCHORED_A_KER)  # 0.5·spacing ≥ |ν − anchor|, exact
     # the shift's remainder at the point orders (ν-order m ≤ 2, x-order a ≤ 2) must stay below
     # ANCHOR_TAIL_TOL × (1 + the anchor's sup): else this ν gets a model of its own (a rule of ν
     # alone, so the enclosures still do not depend on the order of the calls)
-    s = abs(Fraction(nu) - Fraction(anchor))
+    s_exact = Fraction(nu) - Fraction(anchor)
     for m in range(3):
-        tail = float(math.comb(ANCHOR_L, m) * s ** (ANCHOR_L - m))
+        tail = float(math.comb(ANCHOR_L, m) * abs(s_exact) ** (ANCHOR_L - m))
         if np.any(tail * R[:3] > pb.anchor_tail_tol * (1.0 + A.sup[m, :3])):
             return _build_model(pb, nu, ANCHORED_L, ANCHORED_A_POLY, ANCHORED_A_KER)
-    return _shifted_model(nu, anchor, A, GA, R)
+    return _shifted_model(nu, anchor, s_exact, A, GA, R)
+
+
+def _remainder(pb: PolynomialBeta, c: float, h: float, L: int, amax: int) -> np.ndarray:
+    """:func:`_cell_remainder` (pb, c, h, L, amax), cached on ``pb`` by (c, h, L, amax)."""
+    key = (c, h, L, amax)
+    R = pb._remainders.get(key)
+    if R is None:
+        R = pb._remainders[key] = _cell_remainder(pb, c, h, L, amax)
+    return R
 
 
 def _cell_remainder_cached(pb: PolynomialBeta, c: float, h: float, L: int, amax: int) -> np.ndarray:
@@ -434,20 +437,11 @@ def _cell_remainder_cached(pb: PolynomialBeta, c: float, h: float, L: int, amax:
     [c − h, c + h] (|c − ν_A| ≤ Δ/2): one Lemma-G bound per anchor (~12 ms) instead of one per
     piece; the cell's remainder term is C(L, b) h^{L−b} R, so the larger ball costs nothing seen
     on such pieces.  Otherwise the bound over the piece itself (keyed by (c, h))."""
-    spacing = getattr(pb, "anchor_spacing", None)
+    spacing = pb.anchor_spacing
     if spacing is not None and h <= ANCHORED_CELL_H and L == ANCHORED_L and amax <= ANCHORED_A_KER and abs(c) <= 1e6:
-        anchor = anchor_of(c, spacing)
         H = 0.5 * spacing + ANCHORED_CELL_H  # exact: two powers of two ≥ 2^-11
-        key = (anchor, H, L, ANCHORED_A_KER)
-        R = pb._remainders.get(key)
-        if R is None:
-            R = pb._remainders[key] = _cell_remainder(pb, anchor, H, L, ANCHORED_A_KER)
-        return R[: amax + 1]
-    key = (c, h, L, amax)
-    R = pb._remainders.get(key)
-    if R is None:
-        R = pb._remainders[key] = _cell_remainder(pb, c, h, L, amax)
-    return R
+        return _remainder(pb, anchor_of(c, spacing), H, L, ANCHORED_A_KER)[: amax + 1]
+    return _remainder(pb, c, h, L, amax)
 
 
 # ---------------------------------------------------------------------------
@@ -472,7 +466,7 @@ def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -
     for m in pb._models.get(nu, ()):
         if m.L >= L and m.a_poly >= a_poly and m.a_ker >= a_ker:
             return m
-    if (getattr(pb, "anchor_spacing", None) is not None and abs(nu) <= 1e6
+    if (pb.anchor_spacing is not None and abs(nu) <= 1e6
             and L <= ANCHORED_L and a_poly <= ANCHORED_A_POLY and a_ker <= ANCHORED_A_KER):
         m = _anchored_model(pb, nu)
     else:

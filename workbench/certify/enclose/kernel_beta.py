@@ -96,6 +96,7 @@ class PolynomialBeta:
         self._models: dict = {}
         self._remainders: dict = {}
         self.anchor_spacing: float | None = None  # kernel.use_anchors: models from a ν-lattice
+        self.anchor_tail_tol: float = 0.0  # ... and its tolerance for the shift's remainder
         self._anchor_models: dict = {}
         self._eta_cache: dict = {}
         self._eta_tables: dict = {}
