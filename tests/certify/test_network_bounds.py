@@ -10,6 +10,7 @@ used here catch it.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -40,7 +41,7 @@ ACTS = ("relu", "tanh", "silu")
 
 
 def _max_order(act):
-    return 1 if act == "relu" else 3
+    return {"relu": 1, "tanh": 4, "silu": 3}[act]
 
 
 # ---------------------------------------------------------------------------
@@ -64,16 +65,22 @@ def random_mlp(rng, act, n_in=None):
 
 
 def poly_jet_enclosures(P, s_lo, s_hi):
-    """Rigorous enclosures of z^{(m)}(s), m = 0..3, over [s_lo, s_hi] for z = Σ_k P[k] s^k (k ≤ 3)."""
+    """Rigorous enclosures of z^{(m)}(s), m = 0..max(deg, 5), over [s_lo, s_hi] for z = Σ_k P[k] s^k
+    (k ≤ deg; the derivatives past deg are 0)."""
     n = s_lo.size
     S = Enclosure(s_lo[:, None], s_hi[:, None])
-    c0, c1, c2, c3 = (Enclosure.point(P[k]) for k in range(4))
-    z0 = c0 + S * (c1 + S * (c2 + S * c3))
-    z1 = c1 + S * (c2 * 2.0 + S * (c3 * 3.0))
-    z2 = c2 * 2.0 + S * (c3 * 6.0)
-    z3 = c3 * 6.0
-    z3 = Enclosure(np.broadcast_to(z3.lo, (n, P.shape[1])), np.broadcast_to(z3.hi, (n, P.shape[1])))
-    return [z0, z1, z2, z3]
+    deg = P.shape[0] - 1
+    out = []
+    for m in range(deg + 1):
+        # z^{(m)} = Σ_{k≥m} k!/(k−m)! P[k] s^{k−m}, by Horner in interval arithmetic
+        acc = Enclosure.point(P[deg] * float(math.perm(deg, m)))
+        for k in range(deg - 1, m - 1, -1):
+            acc = Enclosure.point(P[k] * float(math.perm(k, m))) + S * acc
+        if acc.lo.ndim == 1:
+            acc = Enclosure(np.broadcast_to(acc.lo, (n, P.shape[1])).copy(), np.broadcast_to(acc.hi, (n, P.shape[1])).copy())
+        out.append(acc)
+    out += [Enclosure.zeros((n, P.shape[1])) for _ in range(deg + 1, 6)]
+    return out
 
 
 def torch_poly_jets(mlp, P, s, order):
@@ -81,7 +88,7 @@ def torch_poly_jets(mlp, P, s, order):
     s_t = torch.tensor(s, dtype=torch.float64, requires_grad=True)
     Pt = torch.from_numpy(P)
     sc = s_t[:, None]
-    z = Pt[0] + sc * Pt[1] + sc**2 * Pt[2] + sc**3 * Pt[3]
+    z = sum(sc**k * Pt[k] for k in range(Pt.shape[0]))
     cur = mlp(z)
     out = [cur.detach().numpy().copy()]
     for _ in range(order):
@@ -108,7 +115,7 @@ def property_violations(act, n_nets, seed, tol_rel=1e-9):
     for net_i in range(n_nets):
         mlp = random_mlp(rng, act)
         n_in = mlp.linears[0].weight.shape[1]
-        P = rng.standard_normal((4, n_in)) * rng.uniform(0.2, 2.0)
+        P = rng.standard_normal((5, n_in)) * rng.uniform(0.2, 2.0)
         n_cells = 4
         s_lo = rng.uniform(-1.0, 1.0, n_cells)
         h = rng.choice([1e-3, 0.05, 0.3, 1.0], size=n_cells)
@@ -127,7 +134,8 @@ def property_violations(act, n_nets, seed, tol_rel=1e-9):
                 bad.append((net_i, m, float(np.max(np.maximum(lo - ref[m], ref[m] - hi)))))
             # point cell: tight and containing the torch value
             w = e.width()[0]
-            if np.any(w > 1e-10 * (1.0 + e.mag()[0])):
+            # order 4 sums four Faà di Bruno terms that cancel down to ~1e-2 of their size
+            if np.any(w > (1e-10 if m < 4 else 1e-8) * (1.0 + e.mag()[0])):
                 bad.append((net_i, m, "point cell not tight", float(np.max(w))))
         if act == "relu":
             # Clarke/Lebourg: difference quotients over a cell lie in the order-1 enclosure
@@ -311,9 +319,11 @@ def _arb_sigma(act, j, z):
     if act == "tanh":
         t = z.tanh()
         q = 1 - t * t
-        return [t, q, -2 * t * q, -2 * q * q + 4 * t * t * q][j]
+        return [t, q, -2 * t * q, -2 * q * q + 4 * t * t * q, 16 * t * q * q - 8 * t**3 * q,
+                16 * q**3 - 88 * t * t * q * q + 16 * t**4 * q][j]
     s = 1 / (1 + (-z).exp())
-    ds = [s, s - s * s, s - 3 * s * s + 2 * s**3, s - 7 * s * s + 12 * s**3 - 6 * s**4]
+    ds = [s, s - s * s, s - 3 * s * s + 2 * s**3, s - 7 * s * s + 12 * s**3 - 6 * s**4,
+          (s - s * s) * (1 - 14 * s + 36 * s * s - 24 * s**3)]
     return z * s if j == 0 else z * ds[j] + j * ds[j - 1]
 
 
@@ -324,37 +334,41 @@ def test_activation_range_contains_and_is_tight(act, rng):
     centres = np.concatenate([rng.uniform(-6, 6, 30), [c[0] for c in crit], [-50.0, 45.0, -800.0, 0.0]])
     widths = rng.choice([0.0, 1e-6, 1e-2, 0.5, 3.0], size=centres.size)
     lo, hi = centres - widths, centres + widths
-    R = activation_range(act, (lo, hi), 3)
+    top = _max_order(act) + 1  # the affine mode's one order more
+    R = activation_range(act, (lo, hi), _max_order(act))
+    R = [Enclosure(*p) for p in activations.act_range(act, lo, hi, top)]
     n_s = 201
     for i in range(lo.size):
         zs = np.linspace(lo[i], hi[i], n_s)
         ctx.prec = 2500 if abs(centres[i]) > 100 else 256  # resolve tanh(z) = −1 + 2e^{2z} in the tails
-        for j in range(4):
+        for j in range(top + 1):
             vals = [_arb_sigma(act, j, arb(float(z))) for z in zs]
             L, H = arb(float(R[j].lo[i])), arb(float(R[j].hi[i]))
             assert all((v - L) >= 0 and (H - v) >= 0 for v in vals), (act, j, lo[i], hi[i])
             vmin = min(float(v.mid()) for v in vals)
             vmax = max(float(v.mid()) for v in vals)
-            # sample spacing h: the true range exceeds the sampled one by O(h²·|σ^{(j+2)}|)
-            slack = 2.0 * ((hi[i] - lo[i]) / (n_s - 1)) ** 2 * 10.0 + 1e-12 * (1 + abs(vmax) + abs(vmin))
+            # sample spacing h: the true range exceeds the sampled one by ≤ h²/8·max|σ^{(j+2)}|
+            # (≤ 160 for j ≤ 4; tanh^{(7)}(0) = −272 for j = 5)
+            slack = 2.0 * ((hi[i] - lo[i]) / (n_s - 1)) ** 2 * (10.0 if j <= 4 else 40.0) + 1e-12 * (1 + abs(vmax) + abs(vmin))
             assert R[j].hi[i] - vmax <= slack and vmin - R[j].lo[i] <= slack, (act, j, lo[i], hi[i])
 
 
 @pytest.mark.parametrize("act", ["tanh", "silu"])
 def test_arb_derivative_formulas_behind_the_critical_table(act, rng):
-    """The module's arb σ^{(k)}, k ≤ 4 (used to isolate critical points) are the derivatives."""
+    """The module's arb σ^{(k)}, k ≤ order + 2 (used to isolate critical points) are the derivatives."""
     ctx.prec = 300
     h = arb(2) ** -80
+    top = _max_order(act) + 2
     for z in rng.uniform(-12, 12, 25):
         z = arb(float(z))
-        for k in range(4):
+        for k in range(top):
             assert abs(activations._arb_act(act, k, z) - _arb_sigma(act, k, z)) < 1e-60
-        for k in range(4):  # central differences, error O(h²)
+        for k in range(top):  # central differences, error O(h²)
             fd = (activations._arb_act(act, k, z + h) - activations._arb_act(act, k, z - h)) / (2 * h)
             assert abs(activations._arb_act(act, k + 1, z) - fd) < 1e-40
     # sanity of the tail argument: σ^{(k)}, k = 1..4, keeps one certain sign on 40 ≤ |z| ≤ 150
     ctx.prec = 800
-    for k in range(1, 5):
+    for k in range(1, top + 1):
         for side in (-1, 1):
             vals = [activations._arb_act(act, k, arb(side * float(z))) for z in np.geomspace(40, 150, 60)]
             assert all(v > 0 for v in vals) or all(v < 0 for v in vals), (act, k, side)
@@ -441,6 +455,9 @@ def _arb_taylor(layers, act, zjets):
                 z[2][i] = d[2] * y1 * y1 + d[1] * y[2][i]
             if M >= 3:
                 z[3][i] = d[3] * y1**3 + 3 * d[2] * y1 * y[2][i] + d[1] * y[3][i]
+            if M >= 4:
+                y2, y3 = y[2][i], y[3][i]
+                z[4][i] = d[4] * y1**4 + 6 * d[3] * y1 * y1 * y2 + d[2] * (3 * y2 * y2 + 4 * y1 * y3) + d[1] * y[4][i]
     raise AssertionError("unreachable")
 
 
@@ -633,7 +650,7 @@ def test_kernel_enclosures_contain_autograd(act, reversed_):
 @pytest.mark.parametrize("reversed_", [False, True])
 def test_points_path_matches_autograd(act, reversed_):
     rng = np.random.default_rng(31 + ACTS.index(act) + 3 * reversed_)
-    order = _max_order(act)
+    order = min(_max_order(act), 3)  # the (non-rigorous) float path goes to order 3
     model = _small_model(act, reversed_, int(rng.integers(0, len(GRID) + 1)), rng)
     C = rng.standard_normal((4, len(GRID)))
     nus = np.array([-1.2, 0.1, 0.9])
@@ -795,7 +812,7 @@ def test_input_validation():
     with pytest.raises(ValueError):
         trunk_taylor(model, np.array([0.5]), np.array([0.4]), 1)
     with pytest.raises(ValueError):
-        trunk_taylor(model, np.array([0.5]), np.array([0.6]), 4)
+        trunk_taylor(model, np.array([0.5]), np.array([0.6]), 5)
     with pytest.raises(ValueError):
         branch_taylor(model, [Enclosure.point(np.zeros((2, 3)))], 0)
     with pytest.raises(ValueError):

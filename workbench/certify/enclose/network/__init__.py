@@ -10,7 +10,7 @@
 """
 
 from ...arith.intervals import Enclosure, matmul
-from .activations import MAX_ORDER, activation_range
+from .activations import MAX_ORDER, MAX_ORDER_BY_ACTIVATION, activation_range
 from .deeponet import (
     ReluPatterns,
     branch_input_derivs,
@@ -27,5 +27,5 @@ from .mlp import Jet, cell_center, mlp_taylor
 __all__ = [
     "Enclosure", "Jet", "matmul", "activation_range", "mlp_taylor", "trunk_taylor", "branch_taylor",
     "branch_input_derivs", "kernel_derivative", "kernel_enclosures", "kernel_derivatives_points",
-    "ReluPatterns", "branch_pattern_hull", "cell_center", "MAX_ORDER",
+    "ReluPatterns", "branch_pattern_hull", "cell_center", "MAX_ORDER", "MAX_ORDER_BY_ACTIVATION",
 ]

@@ -1,4 +1,7 @@
-"""Activations σ ∈ {tanh, relu, silu} and σ^{(j)}, j ≤ 3: rigorous values at points, ranges over intervals.
+"""Activations σ ∈ {tanh, relu, silu} and σ^{(j)}: rigorous values at points, ranges over intervals.
+
+Jets go to order 4 for tanh, 3 for SiLU and 1 for ReLU (:data:`MAX_ORDER_BY_ACTIVATION`); the
+affine mode needs one order more over intervals, so σ^{(j)} is enclosed for j ≤ 5 (tanh), 4 (SiLU).
 
 What it proves: :func:`activation_range` returns intervals containing σ^{(j)} over each
 pre-activation interval: the hull of the end-point values and of the values at the critical
@@ -20,9 +23,11 @@ from ...arith.arb_float import lower, upper
 from ...arith.intervals import Enclosure
 
 
-TAIL = 40.0  # σ^{(j+1)}, j ≤ 3, has no zero outside [-TAIL, TAIL]
+TAIL = 40.0  # σ^{(k)}, k ≤ 6 (tanh) / 5 (SiLU), has no zero outside [-TAIL, TAIL]
 
-MAX_ORDER = 3
+# the highest jet order per activation (the affine mode uses σ^{(order+1)}, the critical table σ^{(order+2)})
+MAX_ORDER_BY_ACTIVATION = {"relu": 1, "tanh": 4, "silu": 3}
+MAX_ORDER = max(MAX_ORDER_BY_ACTIVATION.values())
 
 _RELU_MSG = (
     "ReLU networks have no enclosure of order >= 2: the second derivative of ReLU is zero "
@@ -62,6 +67,11 @@ def act_points(act: str, x: np.ndarray, M: int):
             out.append(fsub(fscale(4.0, Q), fscale(6.0, fsq(Q))))  # tanh''' = q(6t² − 2) = 4q − 6q²
         if M >= 4:
             out.append(fscale(8.0, fmul(fmul(T, Q), fsub(fscale(3.0, Q), (1.0, 1.0)))))  # 8tq(3q − 1)
+        if M >= 5:  # tanh^(5) = 8q(15q² − 15q + 2) = 8q(2 − 15q(1 − q))
+            inner = fsub((2.0, 2.0), fscale(15.0, fmul(Q, fsub((1.0, 1.0), Q))))
+            out.append(fscale(8.0, fmul(Q, inner)))
+        if M >= 6:
+            raise ValueError("tanh: derivatives of order > 5 are not enclosed at points")
         return out
     if act == "silu":
         # s = sigmoid(x), c = 1 − s, both from e = exp(−|x|) ∈ [0, 1] without cancellation.
@@ -88,17 +98,20 @@ def act_points(act: str, x: np.ndarray, M: int):
                 fmul(X, fmul(CmS, fsub((1.0, 1.0), fscale(12.0, SC)))), fscale(4.0, fsub((1.0, 1.0), fscale(6.0, SC)))
             )
             out.append(fmul(SC, inner))
+        if M >= 5:
+            raise ValueError("silu: derivatives of order > 4 are not enclosed at points")
         return out
     raise ValueError(f"unknown activation {act!r}")
 
 
 def _arb_act(act: str, k: int, z):
-    """σ^{(k)}(z), k = 0..5, in arb ball arithmetic (a rigorous interval extension)."""
+    """σ^{(k)}(z), k = 0..6 (tanh) / 0..5 (SiLU), in arb ball arithmetic (a rigorous interval extension)."""
     if act == "tanh":
         t = z.tanh()
         q = 1 - t * t
         t2 = t * t
-        return [t, q, -2 * t * q, q * (6 * t2 - 2), 8 * t * q * (2 - 3 * t2), 8 * q * (2 - 15 * t2 + 15 * t2 * t2)][k]
+        return [t, q, -2 * t * q, q * (6 * t2 - 2), 8 * t * q * (2 - 3 * t2), 8 * q * (2 - 15 * t2 + 15 * t2 * t2),
+                -16 * t * q * (17 - 60 * t2 + 45 * t2 * t2)][k]
     s = 1 / (1 + (-z).exp())
     c = 1 - s
     sd = [
@@ -114,16 +127,17 @@ def _arb_act(act: str, k: int, z):
 
 @functools.lru_cache(maxsize=None)
 def _critical_table(act: str) -> tuple:
-    """For j = 0..4: clusters (c_lo, c_hi, y_lo, y_hi) of the critical points of σ^{(j)}.
+    """For j ≤ order + 1 (order = :data:`MAX_ORDER_BY_ACTIVATION`): clusters (c_lo, c_hi, y_lo, y_hi)
+    of the critical points of σ^{(j)}.
 
     Every zero of σ^{(j+1)} lies in some [c_lo, c_hi], and σ^{(j)}([c_lo, c_hi]) ⊂
     [y_lo, y_hi].  Found by bisection of [−40, 40] into dyadic pieces with arb ball
     arithmetic: a piece on which the ball value of σ^{(j+1)} excludes 0 has no zero;
     pieces narrower than 2^-40 that are not excluded are kept and merged.
 
-    No zeros outside [−40, 40] (k = j + 1 = 1..5): tanh^{(k)} = (1 − t²) q_k(t) with
+    No zeros outside [−40, 40] (k = j + 1 = 1..6): tanh^{(k)} = (1 − t²) q_k(t) with
     q_1 = 1, q_2 = −2t, q_3 = 6t² − 2, q_4 = 8t(2 − 3t²), q_5 = 8(2 − 15t² + 15t⁴),
-    nonzero for |t| > 0.99.  SiLU: σ^{(k)} = z s^{(k)} + k s^{(k−1)}; for z ≤ −40,
+    q_6 = −16t(17 − 60t² + 45t⁴) (zeros at |t| = 0, 0.639, 0.962), all nonzero for |t| > 0.99.  SiLU: σ^{(k)} = z s^{(k)} + k s^{(k−1)}; for z ≤ −40,
     s^{(k)}(z) = Σ_n (−1)^{n+1} n^k e^{nz} is alternating with decreasing terms
     (e^z < 2^-5), so s^{(k)}/e^z ∈ [1 − 32e^{−40}, 1] and σ^{(k)} ≤ e^z(−40(1 − 32e^{−40})
     + 5) < 0; for z ≥ 40, σ(z) = z + σ(−z) gives σ'(z) = 1 − σ'(−z) > 1 and
@@ -136,7 +150,7 @@ def _critical_table(act: str) -> tuple:
     try:
         table = []
         w0 = 2 * TAIL / 256
-        for j in range(MAX_ORDER + 2):
+        for j in range(MAX_ORDER_BY_ACTIVATION[act] + 2):
             stack = [(-TAIL + i * w0, -TAIL + (i + 1) * w0) for i in range(256)]
             cands = []
             while stack:
@@ -214,12 +228,13 @@ def act_range(act: str, lo: np.ndarray, hi: np.ndarray, M: int, pattern=None):
 
 
 def check_order(order: int, activation: str) -> None:
-    if not isinstance(order, (int, np.integer)) or order < 0 or order > MAX_ORDER:
-        raise ValueError(f"order must be an integer in [0, {MAX_ORDER}], got {order!r}")
-    if activation == "relu" and order >= 2:
-        raise ValueError(_RELU_MSG)
-    if activation not in ("relu", "tanh", "silu"):
+    if activation not in MAX_ORDER_BY_ACTIVATION:
         raise ValueError(f"unknown activation {activation!r}")
+    if activation == "relu" and isinstance(order, (int, np.integer)) and order >= 2:
+        raise ValueError(_RELU_MSG)
+    top = MAX_ORDER_BY_ACTIVATION[activation]
+    if not isinstance(order, (int, np.integer)) or order < 0 or order > top:
+        raise ValueError(f"order must be an integer in [0, {top}] for a {activation} network, got {order!r}")
 
 
 def activation_range(activation: str, z, order: int = 0) -> list[Enclosure]:

@@ -12,7 +12,7 @@ import numpy as np
 
 from ...arith.intervals import Enclosure
 from .activations import _critical_table
-from .activations import MAX_ORDER, check_order
+from .activations import check_order
 from .mlp import Layer, cell_center, layers_of
 from .deeponet import (
     net_and_config,
@@ -69,7 +69,7 @@ def kernel_derivatives_points(model, beta_derivs_at_nu, nus, xs, max_x_order: in
     net, config = net_and_config(model)
     act = config.activation
     B = len(beta_derivs_at_nu) - 1
-    A = (1 if act == "relu" else MAX_ORDER) if max_x_order is None else max_x_order
+    A = (1 if act == "relu" else 3) if max_x_order is None else max_x_order
     check_order(B, act)
     check_order(A, act)
     nus = np.asarray(nus, dtype=np.float64).reshape(-1)

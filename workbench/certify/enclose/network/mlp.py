@@ -1,10 +1,10 @@
 """Taylor-mode enclosures through an MLP, as intervals and as affine forms in the cell offset.
 
 Taylor mode.  Along a scalar parameter s (s = x for the trunk, s = ν for the branch) the
-derivatives z, z', z'', z''' of every layer are propagated as intervals: linear layers
-map every order exactly (y^{(m)} = W z^{(m)}, the bias only on order 0), activations by
-Faà di Bruno, (σ∘z)' = σ'z', (σ∘z)'' = σ''z'² + σ'z'', (σ∘z)''' = σ'''z'³ + 3σ''z'z'' +
-σ'z''', where σ^{(j)} is enclosed over the whole pre-activation interval (range over an
+derivatives z, z', … of every layer (order ≤ 4 for tanh, 3 for SiLU, 1 for ReLU) are propagated
+as intervals: linear layers map every order exactly (y^{(m)} = W z^{(m)}, the bias only on order
+0), activations by Faà di Bruno, (σ∘z)' = σ'z', (σ∘z)'' = σ''z'² + σ'z'', (σ∘z)''' = σ'''z'³ +
+3σ''z'z'' + σ'z''', (σ∘z)⁗ = σ⁗z'⁴ + 6σ'''z'²z'' + σ''(3z''² + 4z'z''') + σ'z⁗, where σ^{(j)} is enclosed over the whole pre-activation interval (range over an
 interval = hull of the endpoint values and of the values at the critical points inside,
 see :func:`activation_range`).  Because each factor encloses the corresponding function
 over the whole cell, the products enclose the derivative at every point of it (the
@@ -26,7 +26,7 @@ grows like the |W|-norm of every layer (the wrapping effect): on the paper-size 
 ≈ 170× the true variation of k̂ over a cell.  In affine mode each Taylor coefficient is
 also carried as c + s·δ + [−e, e] in the cell offset δ (|δ| ≤ r): linear layers map c
 and s exactly, σ^{(j)} is linearised about c with remainder (σ^{(j+1)}(ξ) − σ^{(j+1)}(c))·
-(y − c) (σ^{(j+1)} enclosed as above, hence order-4 ranges for the order-3 jet), ReLU by
+(y − c) (σ^{(j+1)} enclosed as above, hence order-5 ranges for the order-4 jet), ReLU by
 its chord relaxation, and the kernel sum Σ_q g_q φ_q multiplies the affine forms before
 taking the range, so the cancellations of the p-term sum survive.  The width then tends
 to 2 r_ν |∂_ν k̂| + 2 r_x |∂_x k̂| (the true variation) with an O(r²) excess; every
@@ -103,6 +103,12 @@ def act_taylor(act: str, Y: list, pattern=None) -> list:
         t3 = fmul(D[3], fcube(Y[1]))
         t2 = fscale(3.0, fmul(D[2], fmul(Y[1], Y[2])))
         out.append(fadd(fadd(t3, t2), fmul(D[1], Y[3])))
+    if M >= 4:  # σ⁗ y'⁴ + 6 σ‴ y'² y'' + σ''(3 y''² + 4 y' y‴) + σ' y⁗
+        Y1s = fsq(Y[1])
+        t4 = fmul(D[4], fsq(Y1s))
+        t3 = fscale(6.0, fmul(D[3], fmul(Y1s, Y[2])))
+        t2 = fmul(D[2], fadd(fscale(3.0, fsq(Y[2])), fscale(4.0, fmul(Y[1], Y[3]))))
+        out.append(fadd(fadd(fadd(t4, t3), t2), fmul(D[1], Y[4])))
     return out
 
 
@@ -166,11 +172,11 @@ class Jet:
 
 def mlp_taylor(mlp, z_derivs: Sequence, order: int | None = None, activation: str | None = None,
                patterns=None) -> Jet:
-    """Enclosures of y = MLP(z(s)) and y', y'', y''' over parameter intervals.
+    """Enclosures of y = MLP(z(s)) and its derivatives y', y'', … over parameter intervals.
 
     ``mlp``: a :class:`workbench.operator.model.MLP` (or a list of (W, b) with ``activation``).
     ``z_derivs``: enclosures (Enclosure or (lo, hi), shape (n_cells, n_in)) of z, z', …
-    over each parameter interval; ``order`` (default len(z_derivs) − 1) ≤ 3.
+    over each parameter interval; ``order`` (default len(z_derivs) − 1) ≤ 4 (tanh), 3 (SiLU), 1 (ReLU).
     The output is after the last linear layer (no activation).  Plain interval mode.
     """
     act = activation or getattr(mlp, "activation", None)
@@ -293,6 +299,11 @@ def a_act_taylor(act: str, Y: list, r, pattern=None) -> list:
         t3 = _a_mul(D[3], _a_mul(Y11, Y[1], r), r)
         t2 = _a_scale(3.0, _a_mul(D[2], _a_mul(Y[1], Y[2], r), r), r)
         out.append(_a_add(_a_add(t3, t2, r), _a_mul(D[1], Y[3], r), r))
+    if M >= 4:
+        t4 = _a_mul(D[4], _a_mul(Y11, Y11, r), r)
+        t3 = _a_scale(6.0, _a_mul(D[3], _a_mul(Y11, Y[2], r), r), r)
+        inner = _a_add(_a_scale(3.0, _a_mul(Y[2], Y[2], r), r), _a_scale(4.0, _a_mul(Y[1], Y[3], r), r), r)
+        out.append(_a_add(_a_add(_a_add(t4, t3, r), _a_mul(D[2], inner, r), r), _a_mul(D[1], Y[4], r), r))
     return out
 
 
