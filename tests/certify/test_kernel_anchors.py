@@ -177,3 +177,37 @@ def test_certify_refuses_a_bad_anchor_spacing_by_name():
 
     with pytest.raises(InputError, match="kernel_anchor_spacing.*power of two"):
         certify(_net("tanh", 3, width=4), PLANT, B_NU, cs=[1.0], kernel_anchor_spacing=0.1)
+
+
+@pytest.mark.parametrize("params", [EXP, EXP2])
+@pytest.mark.parametrize("anchored", [False, True])
+def test_x_order_four_contains_closed_form(params, anchored, rng):
+    """The orders a ≤ 4, b ≤ 4, a + b ≤ 5 (the third-order Taylor form's cells) contain the closed
+    form, with a model per ν and with anchors of x-order 4 on a coarse lattice (every ν shifted)."""
+    B = 0.2
+    pb = kb.exponential_polynomial_beta(*params, B)
+    if anchored:
+        ke.use_anchors(pb, 0.125, tail_tol=np.inf, x_order=4)
+    new = [o for o in ke.ALL_ORDERS if o not in ke.CELL_ORDERS]
+    assert (4, 1) in new and (1, 4) in new
+    xs = np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 12)])
+    nus = _nus(rng, B, 0.125)
+    out = ke.kernel_points(pb, xs, nus, orders=new)
+    for (a, b), (lo, hi) in out.items():
+        bad = _exact_inside(_exp_kernel_expr(*params, a, b), xs, nus, lo, hi)
+        assert not bad, (anchored, a, b, bad[:3])
+    x_edges = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 3)]))
+    nu_edges = np.sort(np.concatenate([[-B, B], rng.uniform(-B, B, 2)]))
+    cells = ke.kernel_cells(pb, x_edges, nu_edges, orders=ke.ALL_ORDERS)
+    _cells_contain_exp_kernel(cells, params, x_edges, nu_edges, rng, 20)
+    if anchored:
+        assert all(m.a_poly == 7 and m.a_ker == 4 for ms in pb._models.values() for m in ms)
+
+
+def test_x_order_settings_are_refused():
+    pb = kb.exponential_polynomial_beta(*EXP, 0.1)
+    with pytest.raises(ValueError, match="x_order"):
+        ke.use_anchors(pb, x_order=5)
+    pb.max_x_order = 3  # as a general β's (η bounded for a ≤ 3 only)
+    with pytest.raises(ValueError, match="enclosed to order 3"):
+        ke.kernel_cells(pb, np.array([0.0, 1.0]), np.array([-0.1, 0.1]), orders=((4, 0),))

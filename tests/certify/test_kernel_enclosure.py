@@ -29,7 +29,14 @@ def _diff(k, a, b):
     return sp.diff(d, V, b) if b else d
 
 
+def _exact(v: float) -> sp.Rational:
+    """The float v as an exact rational (a sympy Float would round every product of the
+    derivative's constants to 53 bits: 3e-16 off at ∂_x³∂_ν² for λ₀ = 0.7)."""
+    return sp.Rational(*float(v).as_integer_ratio())
+
+
 def _exp_kernel_expr(a0, a1, lam0, lam1, a, b):
+    a0, a1, lam0, lam1 = (_exact(v) for v in (a0, a1, lam0, lam1))
     aa = a0 + a1 * V
     return _diff(-aa * sp.exp((lam0 + lam1 * V + aa) * X), a, b)
 

@@ -111,7 +111,7 @@ from flint import arb, arb_poly, arb_series
 from ..arith.floats import ETA, gamma_up, mm_upper, next_up, outward, scale_interval, up_sum
 from ..arith.arb_float import upper, working_precision
 from .series import cheb01_derivative, cheb_abs_sum, clenshaw, mono_to_cheb01, round_cheb
-from .kernel_beta import CELL_ORDERS, POINT_ORDERS, PolynomialBeta, _RHO_CELL, _RHO_POINT
+from .kernel_beta import ALL_ORDERS, CELL_ORDERS, POINT_ORDERS, PolynomialBeta, _RHO_CELL, _RHO_POINT
 
 
 @dataclass
@@ -314,16 +314,22 @@ ANCHOR_L = 12  # ν-Taylor length of an anchor's own model
 ANCHORED_L = 8  # ... and of every model shifted from it (remainder O(s^{ANCHOR_L − m}))
 ANCHORED_A_POLY = 6  # x-derivative orders of the polynomial part: kernel_cells' a ≤ 3, plus 3
 ANCHORED_A_KER = 3  # x-derivative orders of the kernel error bound
+# ... with ``use_anchors(x_order=4)`` (the certifier's third-order Taylor form): 7 and 4
+ANCHOR_X_ORDERS = (3, 4)
 DEFAULT_ANCHOR_SPACING = 2.0**-8
 ANCHORED_CELL_H = 2.0**-11  # ν-pieces of half-width up to this take their anchor's cell remainder
 ANCHOR_TAIL_TOL = 1e-12  # a shift whose Taylor remainder at a point order exceeds this × (1 + sup) is not taken
 
 
-def use_anchors(pb: PolynomialBeta, spacing: float = DEFAULT_ANCHOR_SPACING, tail_tol: float = ANCHOR_TAIL_TOL) -> None:
+def use_anchors(pb: PolynomialBeta, spacing: float = DEFAULT_ANCHOR_SPACING, tail_tol: float = ANCHOR_TAIL_TOL,
+                x_order: int = ANCHORED_A_KER) -> None:
     """Serve every ν of ``pb`` from the anchored model of its nearest lattice point ν_A ∈ spacing·ℤ.
 
     ``spacing``: a power of two in (0, 1/8].  ``tail_tol``: a ν whose shift remainder at a point
     order exceeds tail_tol × (1 + sup) gets its own model (``inf``: always shift; for tests).
+    ``x_order`` (3 or 4): the highest x-order served from anchored models; every model then has
+    the canonical lengths a_poly = x_order + 3, a_ker = x_order (3: the lengths of certificates
+    made with the second-order Taylor form, which must replay to the bit; 4: cells of x-order 4).
     Refused for a β whose η covers fewer than ANCHOR_L + 1 ν-orders (``nu_terms``), and on an
     object that already holds models (their enclosures would mix with the anchored ones, and
     depend on the order of the calls).
@@ -337,8 +343,12 @@ def use_anchors(pb: PolynomialBeta, spacing: float = DEFAULT_ANCHOR_SPACING, tai
         raise ValueError("use_anchors: this PolynomialBeta already holds models; turn anchors on before the first call")
     if not tail_tol > 0:
         raise ValueError(f"tail_tol must be > 0, got {tail_tol!r}")
+    if x_order not in ANCHOR_X_ORDERS:
+        raise ValueError(f"x_order must be one of {ANCHOR_X_ORDERS}, got {x_order!r}")
     pb.anchor_spacing = spacing
     pb.anchor_tail_tol = float(tail_tol)
+    pb.anchor_a_ker = int(x_order)
+    pb.anchor_a_poly = int(x_order) + 3
 
 
 def anchor_of(nu: float, spacing: float) -> float:
@@ -403,12 +413,12 @@ def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
     anchor = anchor_of(nu, spacing)
     got = pb._anchor_models.get(anchor)
     if got is None:
-        A = _build_model(pb, anchor, ANCHOR_L, ANCHORED_A_POLY, ANCHORED_A_KER)
+        A = _build_model(pb, anchor, ANCHOR_L, pb.anchor_a_poly, pb.anchor_a_ker)
         got = pb._anchor_models[anchor] = (A, _anchor_stack(A))
     A, GA = got
     if nu == anchor:
         return A
-    R = _remainder(pb, anchor, 0.5 * spacing, ANCHOR_L, ANCHORED_A_KER)  # 0.5·spacing ≥ |ν − anchor|, exact
+    R = _remainder(pb, anchor, 0.5 * spacing, ANCHOR_L, pb.anchor_a_ker)  # 0.5·spacing ≥ |ν − anchor|, exact
     # the shift's remainder at the point orders (ν-order m ≤ 2, x-order a ≤ 2) must stay below
     # ANCHOR_TAIL_TOL × (1 + the anchor's sup): else this ν gets a model of its own (a rule of ν
     # alone, so the enclosures still do not depend on the order of the calls)
@@ -416,7 +426,7 @@ def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
     for m in range(3):
         tail = float(math.comb(ANCHOR_L, m) * abs(s_exact) ** (ANCHOR_L - m))
         if np.any(tail * R[:3] > pb.anchor_tail_tol * (1.0 + A.sup[m, :3])):
-            return _build_model(pb, nu, ANCHORED_L, ANCHORED_A_POLY, ANCHORED_A_KER)
+            return _build_model(pb, nu, ANCHORED_L, pb.anchor_a_poly, pb.anchor_a_ker)
     return _shifted_model(nu, anchor, s_exact, A, GA, R)
 
 
@@ -438,9 +448,9 @@ def _cell_remainder_cached(pb: PolynomialBeta, c: float, h: float, L: int, amax:
     piece; the cell's remainder term is C(L, b) h^{L−b} R, so the larger ball costs nothing seen
     on such pieces.  Otherwise the bound over the piece itself (keyed by (c, h))."""
     spacing = pb.anchor_spacing
-    if spacing is not None and h <= ANCHORED_CELL_H and L == ANCHORED_L and amax <= ANCHORED_A_KER and abs(c) <= 1e6:
+    if spacing is not None and h <= ANCHORED_CELL_H and L == ANCHORED_L and amax <= pb.anchor_a_ker and abs(c) <= 1e6:
         H = 0.5 * spacing + ANCHORED_CELL_H  # exact: two powers of two ≥ 2^-11
-        return _remainder(pb, anchor_of(c, spacing), H, L, ANCHORED_A_KER)[: amax + 1]
+        return _remainder(pb, anchor_of(c, spacing), H, L, pb.anchor_a_ker)[: amax + 1]
     return _remainder(pb, c, h, L, amax)
 
 
@@ -461,13 +471,13 @@ def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -
     """Cached model at ν; a cached model with at least the requested L, a_poly, a_ker is reused
     (its kernel-error bounds, taken in the larger algebra R_{L'}, remain valid upper bounds).
     Under :func:`use_anchors` a new ν gets its anchored model (the same lengths for every request
-    up to ANCHORED_L, ANCHORED_A_POLY, ANCHORED_A_KER; a larger request builds its own)."""
+    up to ANCHORED_L, ``pb.anchor_a_poly``, ``pb.anchor_a_ker``; a larger request builds its own)."""
     nu = float(nu)
     for m in pb._models.get(nu, ()):
         if m.L >= L and m.a_poly >= a_poly and m.a_ker >= a_ker:
             return m
     if (pb.anchor_spacing is not None and abs(nu) <= 1e6
-            and L <= ANCHORED_L and a_poly <= ANCHORED_A_POLY and a_ker <= ANCHORED_A_KER):
+            and L <= ANCHORED_L and a_poly <= pb.anchor_a_poly and a_ker <= pb.anchor_a_ker):
         m = _anchored_model(pb, nu)
     else:
         m = _build_model(pb, nu, L, a_poly, a_ker)
@@ -495,13 +505,13 @@ def kernel_points(pb: PolynomialBeta, xs, nus, orders=POINT_ORDERS) -> dict:
     """Rigorous enclosures of ∂_x^a ∂_ν^b k at the tensor grid (ν_i, x_j).
 
     ``xs`` ⊂ [0, 1], ``nus`` (floats, taken as exact points); ``orders``: pairs (a, b),
-    default :data:`POINT_ORDERS` (a ≤ 2, b ≤ 2, a + b ≤ 3); any a ≤ 3, b ≤ 3, a + b ≤ 4 is
-    accepted.  Returns {(a, b): (lo, hi)} with float arrays of shape (len(nus), len(xs))
+    default :data:`POINT_ORDERS` (a ≤ 2, b ≤ 2, a + b ≤ 3); any a ≤ 4, b ≤ 4, a + b ≤ 5 is
+    accepted (:data:`ALL_ORDERS`).  Returns {(a, b): (lo, hi)} with float arrays of shape (len(nus), len(xs))
     such that lo ≤ ∂_x^a ∂_ν^b k(x_j, ν_i) ≤ hi.  The per-ν work (series division, bounds,
     Chebyshev forms) is cached on ``pb`` per ν value; the x-evaluation is one vectorised
     float Clenshaw sweep per order.
     """
-    orders = _check_orders(orders, CELL_ORDERS)
+    orders = _check_orders(orders, ALL_ORDERS)
     xs = np.atleast_1d(np.asarray(xs, dtype=float))
     nus = np.atleast_1d(np.asarray(nus, dtype=float))
     if xs.ndim != 1 or nus.ndim != 1:
@@ -556,12 +566,13 @@ def kernel_cells(
 ) -> dict:
     """Rigorous enclosures of ∂_x^a ∂_ν^b k over the cells [x_j, x_{j+1}] × [ν_i, ν_{i+1}].
 
-    ``orders``: pairs (a, b), a ≤ 3, b ≤ 3, a + b ≤ 4.  Returns {(a, b): (lo, hi)} with
+    ``orders``: pairs (a, b), a ≤ 4, b ≤ 4, a + b ≤ 5 (default :data:`CELL_ORDERS`: a, b ≤ 3,
+    a + b ≤ 4).  Returns {(a, b): (lo, hi)} with
     arrays of shape (len(nu_edges) − 1, len(x_edges) − 1).  ``L``: Taylor length in ν (the
     remainder is O(h^{L−b}) in the ν half-width h); cells wider than ``max_nu_width`` /
     ``max_x_width`` are split internally and the pieces' enclosures united.
     """
-    orders = _check_orders(orders, CELL_ORDERS)
+    orders = _check_orders(orders, ALL_ORDERS)
     x_edges = np.asarray(x_edges, dtype=float)
     nu_edges = np.asarray(nu_edges, dtype=float)
     if x_edges.ndim != 1 or x_edges.size < 2 or np.any(np.diff(x_edges) < 0):
@@ -576,6 +587,9 @@ def kernel_cells(
     bmax = max(b for _, b in orders)
     if L < bmax + 1:
         raise ValueError("L must exceed the highest ν-order")
+    if amax > pb.max_x_order:
+        raise ValueError(f"{pb.name} β: the kernel's x-derivatives are enclosed to order {pb.max_x_order}, "
+                         f"asked for {amax}")
     a_poly = amax + 3
     nu_c, nu_h, nu_own = _split(nu_edges, max_nu_width)
     x_c, x_w, x_own = _split(x_edges, max_x_width)

@@ -22,6 +22,9 @@ from ..arith.arb_float import upper, working_precision
 
 POINT_ORDERS = tuple((a, b) for a in range(3) for b in range(3) if a + b <= 3)
 CELL_ORDERS = tuple((a, b) for a in range(4) for b in range(4) if a + b <= 4)
+# every order the kernel encloses (points and cells): the third-order Taylor form of the
+# certifier's ∂_x∂_ν term asks for (4, 1) and (1, 4)
+ALL_ORDERS = tuple((a, b) for a in range(5) for b in range(5) if a + b <= 5)
 
 DEFAULT_PREC = 256
 _RHO_POINT = tuple(2.0**k for k in range(-6, 3))
@@ -97,6 +100,10 @@ class PolynomialBeta:
         self._remainders: dict = {}
         self.anchor_spacing: float | None = None  # kernel.use_anchors: models from a ν-lattice
         self.anchor_tail_tol: float = 0.0  # ... and its tolerance for the shift's remainder
+        self.anchor_a_poly: int = 6  # ... and the canonical x-lengths of every anchored model
+        self.anchor_a_ker: int = 3
+        # the highest x-order of the kernel this β's η bounds support (general β: kernel_general.A_MAX)
+        self.max_x_order: int = 4
         self._anchor_models: dict = {}
         self._eta_cache: dict = {}
         self._eta_tables: dict = {}

@@ -444,6 +444,7 @@ def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: 
 
     params = {"beta": text, "J": fit.J, "K": fit.K, "boxes": len(boxes), "B_fit": Bp, "m": m, "tol": tol}
     pb = PolynomialBeta("general", params, float(B_nu), fit.J, coeff_fn, eta_fn, None, fit.prec, nu_terms=NU_TERMS)
+    pb.max_x_order = A_MAX  # η is bounded for a ≤ A_MAX only (kernel.kernel_cells refuses more)
     pb.fit = fit
     pb.sup_error = float(Dmax[0, 0])
     return pb
