@@ -254,3 +254,36 @@ MUTANTS += [
       "        m = _anchored_model(pb, nu)", "        m = _anchored_model(pb, nu) if len(pb._models) % 2 else _build_model(pb, nu, L, a_poly, a_ker)",
       [TANCH + "::test_anchored_enclosures_do_not_depend_on_call_order"]),
 ]
+
+NETB = T + "test_network_bounds.py"
+MLPF = "workbench/certify/enclose/network/mlp.py"
+ACTF = "workbench/certify/enclose/network/activations.py"
+MUTANTS += [
+    # --- order-4 network jets and the third-order Taylor form of a cell (issue 21) -------------
+    m("jet4-interval-faa-di-bruno", "third-order form", MLPF,
+      "        t3 = fscale(6.0, fmul(D[3], fmul(Y1s, Y[2])))", "        t3 = fscale(5.0, fmul(D[3], fmul(Y1s, Y[2])))",
+      [NETB + "::test_point_enclosures_contain_exact_values"]),
+    m("jet4-affine-faa-di-bruno", "third-order form", MLPF,
+      "        t3 = _a_scale(6.0, _a_mul(D[3], _a_mul(Y11, Y[2], r), r), r)",
+      "        t3 = _a_scale(5.0, _a_mul(D[3], _a_mul(Y11, Y[2], r), r), r)",
+      [NETB + "::test_kernel_enclosures_contain_autograd"]),
+    m("tanh-fifth-derivative", "third-order form", ACTF,
+      "            inner = fsub((2.0, 2.0), fscale(15.0, fmul(Q, fsub((1.0, 1.0), Q))))",
+      "            inner = fsub((2.0, 2.0), fscale(14.0, fmul(Q, fsub((1.0, 1.0), Q))))",
+      [NETB + "::test_activation_range_contains_and_is_tight"]),
+    m("tanh-sixth-derivative-critical-table", "third-order form", ACTF,
+      "-16 * t * q * (17 - 60 * t2 + 45 * t2 * t2)", "-16 * t * q * (17 - 59 * t2 + 45 * t2 * t2)",
+      [NETB + "::test_arb_derivative_formulas_behind_the_critical_table"]),
+    m("cell-order3-remainder-sixth", "third-order form", CELLSF,
+      "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.5 * q)) + up_nonneg(cub / 6.0))",
+      "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.5 * q)) + up_nonneg(cub / 7.0))", [CELLS]),
+    m("cell-order3-multinomial", "third-order form", CELLSF,
+      "            c21 = up_nonneg(3.0 * up_nonneg(mag(C[(a + 2, b + 1)]) * up_nonneg(rx2 * rn)))",
+      "            c21 = up_nonneg(2.0 * up_nonneg(mag(C[(a + 2, b + 1)]) * up_nonneg(rx2 * rn)))", [CELLS]),
+    m("cell-order3-centre-mixed", "third-order form", CELLSF,
+      "                                    + up_nonneg(2.0 * up_nonneg(mag(D[(a + 1, b + 1)]) * up_nonneg(rx * rn))))",
+      "                                    + up_nonneg(1.0 * up_nonneg(mag(D[(a + 1, b + 1)]) * up_nonneg(rx * rn))))", [CELLS]),
+    m("cell-order3-centre-half", "third-order form", CELLSF,
+      "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.5 * q)) + up_nonneg(cub / 6.0))",
+      "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.4 * q)) + up_nonneg(cub / 6.0))", [CELLS]),
+]

@@ -7,6 +7,7 @@ a cell where the second-order Taylor bound is the exact sup, so any shrunk remai
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction as F
 
 import numpy as np
@@ -85,3 +86,53 @@ def test_second_order_bound_of_x_squared_is_the_exact_sup():
     ups = out["upper"]["k"][0]
     assert [F(u) >= F(b) ** 2 for u, b in zip(ups, (0.25, 0.5, 1.0))] == [True] * 3
     assert [F(v) <= F(c) ** 2 for v, c in zip(out["lower"]["k"][0], (0.125, 0.375, 0.75))] == [True] * 3
+
+
+class CubeOfSum:
+    """f = (x + ν)³ on dyadic points and cells with x + ν ≥ 0 (exact enclosures there):
+    ∂^α f = 3!/(3 − |α|)! (x + ν)^{3−|α|}, increasing in x + ν.  On cells the orders below 3 are
+    widened to [−100, 100] (valid, useless), so that only the order-3 form can be tight."""
+
+    max_order = 9
+
+    @staticmethod
+    def _enc(slo, shi, o):
+        n = o[0] + o[1]
+        if n > 3:
+            return np.zeros_like(slo), np.zeros_like(shi)
+        c = float(math.factorial(3) // math.factorial(3 - n))
+        return c * slo ** (3 - n), c * shi ** (3 - n)
+
+    def points(self, xs, nus, orders):
+        s = np.asarray(nus, dtype=float)[:, None] + np.asarray(xs, dtype=float)[None, :]
+        return {o: self._enc(s, s, o) for o in orders}
+
+    def cells(self, x_edges, nu_edges, orders):
+        xe, ne = np.asarray(x_edges, dtype=float), np.asarray(nu_edges, dtype=float)
+        slo = ne[:-1, None] + xe[None, :-1]
+        shi = ne[1:, None] + xe[None, 1:]
+        wide = (np.full_like(slo, -100.0), np.full_like(shi, 100.0))
+        return {o: self._enc(slo, shi, o) if sum(o) >= 3 else wide for o in orders}
+
+
+def test_third_order_bound_of_a_cube_is_the_exact_sup():
+    """(x + ν)³ on [0, 1]²: 1 + 3·½·2 + ½·6·(¼ + 2·¼ + ¼) + ⅙·6·(⅛ + 3·⅛ + 3·⅛ + ⅛) = 8 = the sup
+    at (1, 1): each of the order-3 form's terms (the centre's second derivatives with their ½ and
+    mixed 2, the remainder's ⅙ and multinomial 3, 3) is needed to reach it.  x³ alone on [0, 1]
+    (ν a point): ⅛ + ⅜ + ⅜ + ⅛ = 1."""
+    out = block_bounds(CubeOfSum(), ZeroProvider(), np.array([0.0, 1.0]), np.array([0.0, 1.0]), ("k",), 3)
+    assert F(out["upper"]["k"][0, 0]) >= 8
+    assert out["upper"]["k"][0, 0] <= 8.0 * (1 + 1e-12)
+    out = block_bounds(CubeOfSum(), ZeroProvider(), np.array([0.0, 1.0]), np.array([0.0, 0.0]), ("k",), 3)
+    assert F(out["upper"]["k"][0, 0]) >= 1 and out["upper"]["k"][0, 0] <= 1.0 + 1e-12
+    # orders 0–2 alone have only the wide enclosures
+    o2 = block_bounds(CubeOfSum(), ZeroProvider(), np.array([0.0, 1.0]), np.array([0.0, 1.0]), ("k",), 2)
+    assert o2["upper"]["k"][0, 0] > 50
+
+
+def test_third_order_needs_the_second_and_third_derivatives():
+    from workbench.certify.search.cells import required_orders
+
+    pts, cel = required_orders(3, ("k_xnu",))
+    assert {(2, 1), (1, 2), (3, 1), (2, 2), (1, 3)} <= pts
+    assert {(4, 1), (3, 2), (2, 3), (1, 4)} <= cel

@@ -123,6 +123,10 @@ def test_bad_inputs_are_refused_with_the_argument_named():
         certify(m, PLANT, -1.0, cs=[1.0])
     with pytest.raises(InputError, match="not C²"):  # a smooth expression plant is certifiable (issue 20)
         certify(m, plants.expression("1/(x - 1/3) + nu"), B_NU, cs=[1.0])
+    with pytest.raises(InputError, match="taylor_order must be 2 or 3"):
+        certify(m, PLANT, B_NU, cs=[1.0], taylor_order=4)
+    with pytest.raises(InputError, match="taylor_order 3 needs a tanh network"):
+        certify(_net("silu", 5), PLANT, B_NU, cs=[1.0], taylor_order=3)
 
 
 def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
@@ -141,6 +145,18 @@ def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
                "--out", str(tmp_path / "direct"), "--json", "--no-kernel-anchors"])
     assert "kernel_anchor_spacing" not in json.loads(capsys.readouterr().out)["command_inputs"]
     assert main(["certify", "--check", str(tmp_path / "direct.json")]) == 0
+    # a tanh network: the third-order Taylor form by default, recorded; --taylor-order 2 records none
+    assert js["command_inputs"]["taylor_order"] == 3
+    rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
+               "--out", str(tmp_path / "second"), "--json", "--taylor-order", "2"])
+    second = json.loads(capsys.readouterr().out)
+    assert "taylor_order" not in second["command_inputs"] and second["branch_and_bound"]["taylor_order"] == 2
+    assert main(["certify", "--check", str(tmp_path / "second.json")]) == 0
+    # the order is part of what --check re-derives: the order-3 file relabelled as order 2 is refused
+    relabelled = json.loads((tmp_path / "cert.json").read_text())
+    del relabelled["command_inputs"]["taylor_order"]
+    (tmp_path / "relabelled.json").write_text(json.dumps(relabelled))
+    assert main(["certify", "--check", str(tmp_path / "relabelled.json")]) == 1
     # a changed model does not reproduce
     save_model(_net("tanh", 7, width=6, scale=2.0), path)
     assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 1

@@ -195,6 +195,7 @@ def test_an_edited_architecture_is_another_network(made, tmp_path, capsys):
     lambda c: c["command_inputs"].__setitem__("cs", [1.0] * (MAX_CS + 1)),
     lambda c: c["command_inputs"].__setitem__("cs", ["1"]),
     lambda c: c["command_inputs"].__setitem__("kernel_anchor_spacing", 0.1),  # not a power of two
+    lambda c: c["command_inputs"].__setitem__("taylor_order", 4),  # only 3 is recorded (absent: 2)
     lambda c: c.__setitem__("format_version", 1),
 ])
 def test_check_validates_the_recorded_inputs_before_any_work(made, tmp_path, monkeypatch, capsys, edit):

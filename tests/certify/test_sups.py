@@ -57,6 +57,27 @@ def test_known_sups_lie_inside_the_bounds_and_refinement_reaches_the_ratio():
     assert all(b.upper <= 1.05 * b.lower for b in list(sb.terms.values()) + list(sb.sums.values()))
 
 
+def test_third_order_bounds_contain_the_known_sups_and_are_tighter():
+    """The order-3 form (centre second derivatives, cell third derivatives) holds the exact sups
+    with no slack and reaches the ratio, and is tighter than the order-2 form on a coarse grid."""
+    kern, net = _providers()
+    runs = {}
+    for order in (2, 3):
+        sb = sup_bounds(kern, net, (-0.1, 0.1), taylor_order=order, start=(16, 4), ratio=1.05, max_seconds=240)
+        for t, v in EXACT.items():
+            b = sb.terms[t]
+            assert b.lower <= v * (1 + 1e-12) and v <= b.upper, (order, t, b, v)
+        for s, v in EXACT_SUMS.items():
+            assert sb.sums[s].lower <= v * (1 + 1e-12) and v <= sb.sums[s].upper, (order, s)
+        assert sb.converged and sb.taylor_order == order
+        gb = grid_bounds(kern, net, np.linspace(0, 1, 17), np.linspace(-0.1, 0.1, 5), tuple(EXACT), order)
+        runs[order] = {t: float(np.max(gb.upper[t])) for t in EXACT}
+    # on the same coarse grid the order-3 form's excess over the exact sup is < ¼ of the order-2
+    # form's for every term (k's and k̂'s curvatures, O(1) each, cancel at the centres; the order-2
+    # remainder adds them up over the cell)
+    assert all(runs[3][t] - v < 0.25 * (runs[2][t] - v) for t, v in EXACT.items()), runs
+
+
 def test_order_zero_and_one_bounds_are_sound_too():
     kern, net = _providers()
     for order in (0, 1):

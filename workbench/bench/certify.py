@@ -239,7 +239,7 @@ def run(quick: bool) -> str:
 
 
 # ----------------------------------------------------------------------------- issue 21: close calls decided
-_P = np.array([1.0, 0.0, -4.0, 0.0, 6.0, 0.0, -4.0, 0.0, 1.0])  # (1 − s²)⁴: exact integer coefficients
+_P = np.array([1.0, 0.0, -5.0, 0.0, 10.0, 0.0, -10.0, 0.0, 5.0, 0.0, -1.0])  # (1 − s²)⁵: exact integers
 
 
 def _poly_range(c, lo, hi):
@@ -252,8 +252,9 @@ def _poly_range(c, lo, hi):
 
 
 def _bump_1d(j: int, s_lo, s_hi):
-    """Enclosure of P^{(j)}(s) over [s_lo, s_hi], P = (1 − s²)⁴ on |s| ≤ 1 and 0 outside
-    (C³: P, …, P''' vanish at ±1, so j ≤ 3 is the derivative of a C³ function)."""
+    """Enclosure of P^{(j)}(s) over [s_lo, s_hi], P = (1 − s²)⁵ on |s| ≤ 1 and 0 outside
+    (C⁴: P, …, P⁗ vanish at ±1, so j ≤ 4 is the derivative of a C⁴ function: the third-order
+    Taylor form of the k_x and k_xν terms asks for x-order 4)."""
     c = np.polynomial.polynomial.polyder(_P, j) if j else _P  # integer coefficients: exact
     lo, hi = np.maximum(s_lo, -1.0), np.minimum(s_hi, 1.0)
     meet = lo <= hi
@@ -264,7 +265,7 @@ def _bump_1d(j: int, s_lo, s_hi):
 
 
 class BumpedProvider:
-    """k̂ + A·P((x − m_x)/h_x)·P((ν − m_ν)/h_ν): a network provider plus a smooth (C³) bump,
+    """k̂ + A·P((x − m_x)/h_x)·P((ν − m_ν)/h_ν): a network provider plus a smooth (C⁴) bump,
     enclosed rigorously (interval Horner on exact integer coefficients; h_x, h_ν powers of 2,
     so s = (x − m)/h and the chain-rule factors h^{-a} are exact up to the rounded x − m)."""
 
@@ -352,10 +353,11 @@ def _dense_sum(model, bump, n_nu=81, n_x=2**14):
     return best
 
 
-def decision_rows(quick: bool) -> list[dict]:
+def decision_rows(quick: bool, taylor_order: int = 3) -> list[dict]:
     """Issue 21: the shipped Chebyshev network plus a bump inside one start cell, its four-term
     error made 0.9 ε* and 1.1 ε* (best c of the shipped certificate) by a dense evaluation;
-    target: PASS and FAIL, each within 5 min."""
+    target: PASS and FAIL, each within 5 min.  ``taylor_order``: the cells' form (certify's
+    default 3; 2 for a comparison)."""
     import flint
 
     from ..certify.check import read_certificate
@@ -370,8 +372,8 @@ def decision_rows(quick: bool) -> list[dict]:
     eps_lo, eps_hi = (float(flint.arb(s)) for s in best["eps_star_enclosure"])
     eps_lo, eps_hi = np.nextafter(eps_lo, 0.0), np.nextafter(eps_hi, np.inf)
     model = load_model(path)
-    # certify's defaults: anchored kernel models, linear jet
-    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING)
+    # certify's defaults: anchored kernel models, linear jet, the third-order Taylor form
+    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING, x_order=4 if taylor_order == 3 else 3)
     net = NetworkProvider(model, PLANT, linear_jet=True)
     rows = []
     for frac, want in ((0.9, "PASS"), (1.1, "FAIL")):
@@ -389,7 +391,7 @@ def decision_rows(quick: bool) -> list[dict]:
             return up < eps_lo or lo >= eps_hi
 
         t0 = time.perf_counter()
-        sb = sup_bounds(kern, b, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS),
+        sb = sup_bounds(kern, b, (-B_NU, B_NU), taylor_order=taylor_order, terms=tuple(TERMS),
                         sums={"full-kernel": SUMS["full-kernel"]}, start=(64, 8), ratio=1.0001,
                         max_seconds=300.0, stop_when=decided,
                         targets=lambda summary: {"full-kernel": eps_lo},  # certify's default search, "verdict"
@@ -408,7 +410,7 @@ def decision_rows(quick: bool) -> list[dict]:
 
 def tight_rows(quick: bool) -> list[dict]:
     """Issue 21: the shipped Chebyshev network (γ = 3) refined as ``certify --tight`` does, with
-    certify's default bounds (linear jet, anchored kernel models): every one of the four error
+    certify's default bounds (linear jet, anchored kernel models, third-order Taylor form): every one of the four error
     terms to upper ≤ 1.05 × lower; target ≤ 10 min (``quick``: 60 s, start 16 × 4)."""
     from ..certify.search.cells import TERMS
     from ..operator.io import load_model
@@ -416,10 +418,10 @@ def tight_rows(quick: bool) -> list[dict]:
     path = ROOT / "models" / "chebyshev_g3_fullkernel"
     if not (path / "model.json").exists():
         return []
-    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING)  # certify's default
+    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING, x_order=4)  # certify's default
     net = NetworkProvider(load_model(path), PLANT, linear_jet=True)
     t0 = time.perf_counter()
-    sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order=2, terms=tuple(TERMS), sums={},
+    sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order=3, terms=tuple(TERMS), sums={},
                     start=(16, 4) if quick else (64, 8), ratio=1.05, max_seconds=60.0 if quick else 600.0,
                     batch_leaves=True, adaptive_uniform=True)
     return [{"task": "chebyshev network (γ = 3), all four terms to upper ≤ 1.05 × lower (--tight, linear jet)",

@@ -48,7 +48,7 @@ from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
 from .enclose.kernel import DEFAULT_ANCHOR_SPACING
-from .providers import NetworkProvider, beta_family, kernel_provider
+from .providers import NetworkProvider, beta_family, kernel_max_x_order, kernel_provider
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
@@ -332,7 +332,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             stop_when_decided: bool = True, replay: dict | None = None,
             family_half_width: float = 0.0, linear_jet: bool | None = None,
             search: str | None = None, batch_leaves: bool = True,
-            kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING) -> Certificate:
+            kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
+            taylor_order: int | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -404,6 +405,13 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         wider by ~1e-12).  None: a model of its own at every ν, as certificates made before it
         (without ``command_inputs.kernel_anchor_spacing``) recorded, so that ``--check`` replays
         them.  Ignored for a β whose enclosure covers too few ν-orders (the general path).
+    taylor_order : {2, 3} or None, optional
+        The order of the Taylor form bounding each cell (:mod:`.search.cells`).  3: the second
+        derivatives of k − k̂ at the cell's centre, the third over the cell (the k and k̂ curvatures
+        cancel at the centre instead of adding up over the cell; needs a tanh network and a
+        kernel enclosed to x-order 4).  None (default): 3 where both allow it, else 2 (a ReLU
+        network: orders 1 and 0).  Recorded as ``command_inputs.taylor_order`` when 3; a file
+        without it was made with 2, and ``--check`` replays it so.
 
     Returns
     -------
@@ -494,15 +502,17 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         notes.append("ReLU network: k̂ is only Lipschitz; the gain-only bounds use Clarke-Jacobian enclosures, "
                      "and Theorem 5 assumes a C¹ gain, so a PASS is flagged as outside the theorem's hypotheses")
     terms = ("k", "k_nu", "k_x", "k_xnu") if "full-kernel" in approaches else ("k", "k_nu")
-    if activation == "relu":
-        taylor = {"k": 1, "k_nu": 0}
-    else:
-        taylor = 2
+    taylor = _taylor_order(taylor_order, activation, plant)
+    kernel_x_order = 4 if taylor == 3 else 3
 
     # the cluster first: an unreachable scheduler is reported before any work
-    specs = {"zero": ProviderSpec(None, None, to_spec(plant), W, anchor_spacing=kernel_anchor_spacing),
+    # both specs build the kernel as `kern` below (the same canonical anchored lengths): a worker's
+    # bounds are the local run's
+    specs = {"zero": ProviderSpec(None, None, to_spec(plant), W, anchor_spacing=kernel_anchor_spacing,
+                                  kernel_x_order=kernel_x_order),
              "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet,
-                                     anchor_spacing=kernel_anchor_spacing)} if scheduler is not None else {}
+                                     anchor_spacing=kernel_anchor_spacing, kernel_x_order=kernel_x_order)
+             } if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
         from .search.beta_sups import rigorous_bounds
@@ -510,7 +520,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         fam, params = beta_family(plant)
         rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
 
-        kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing)
+        kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing, x_order=kernel_x_order)
         net = NetworkProvider(model, plant, linear_jet=linear_jet)
         bound_strings = rb.upper_strings
         beta_json = {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
@@ -605,10 +615,28 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                                "stop_when_decided": bool(stop_when_decided)}
                               | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
                               | ({"search": search} if batch_leaves else {})
-                              | ({"kernel_anchor_spacing": kern.anchor_spacing} if kern.anchor_spacing is not None else {}),
+                              | ({"kernel_anchor_spacing": kern.anchor_spacing} if kern.anchor_spacing is not None else {})
+                              | ({"taylor_order": 3} if taylor == 3 else {}),
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
+
+
+def _taylor_order(asked, activation: str, plant: Plant):
+    """The cells' Taylor order (see :func:`certify`'s ``taylor_order``): a ReLU network's
+    {"k": 1, "k_nu": 0}; otherwise ``asked``, or by default 3 where the network's jets reach
+    order 4 and the kernel's enclosure x-order 4, else 2."""
+    from .enclose.network import MAX_ORDER_BY_ACTIVATION
+
+    if asked is not None and asked not in (2, 3):
+        raise InputError(f"taylor_order must be 2 or 3 (or None: the best available), got {asked!r}")
+    if activation == "relu":
+        return {"k": 1, "k_nu": 0}
+    reach = MAX_ORDER_BY_ACTIVATION.get(activation, 0) >= 4 and kernel_max_x_order(plant) >= 4
+    if asked == 3 and not reach:
+        raise InputError(f"taylor_order 3 needs a tanh network and a plant whose kernel is enclosed to x-order 4 "
+                         f"(this one: {activation} network, kernel to x-order {kernel_max_x_order(plant)})")
+    return asked if asked is not None else (3 if reach else 2)
 
 
 def _sha(model) -> str | None:
@@ -657,4 +685,4 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
                    progress=progress, scheduler=scheduler, replay=None if quick else replay,
                    family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
                    search=inp.get("search", "ratio"), batch_leaves="search" in inp,
-                   kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), **kw)
+                   kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), taylor_order=inp.get("taylor_order", 2), **kw)

@@ -174,6 +174,9 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     from .certificate import recertify
 
     old = read_certificate(path)
+    problem = _identity_problem(old, path)
+    if problem is not None:  # another network: its replay would not even run the recorded settings
+        return CheckResult(False, (problem,), "not re-run")
     if old.get("kind") == "family-certificate":
         from .family import recertify_family
 
@@ -186,6 +189,23 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     new["model"] = old["model"]  # an input, as recorded
     found = compare(old, new)
     return CheckResult(not found, tuple(found), new["verdict"])
+
+
+def _identity_problem(old: dict, path) -> str | None:
+    """The checkpoint the file names, when it is another network (weights or architecture) than
+    the recorded ``model_identity``: checked before any re-run (a recorded setting such as
+    ``taylor_order`` 3 may not apply to it); None when it is the same, or missing (the re-run
+    reports that)."""
+    from ..operator.io import network_identity
+    from .certificate import model_path_of
+
+    model = model_path_of(old, path)
+    if not (model / "model.json").exists():
+        return None
+    ident = network_identity(model)
+    if ident == old.get("model_identity"):
+        return None
+    return f".model_identity: recorded {_short(old.get('model_identity'))}, re-derived {_short(ident)} (another network; not re-run)"
 
 
 def compare(old: dict, new: dict) -> list[str]:

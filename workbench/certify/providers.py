@@ -65,8 +65,17 @@ def beta_family(plant: Plant) -> tuple[str, object]:
     return "expression", plant.sympy_beta
 
 
+FAST_KERNEL_FAMILIES = ("chebyshev", "exponential", "polynomial")  # closed-form series; the rest: general
+
+
+def kernel_max_x_order(plant: Plant, general: bool = False) -> int:
+    """The highest x-order of :func:`kernel_provider`'s enclosures for ``plant``: 4 on the fast
+    paths, :data:`.enclose.kernel_general.A_MAX` (3) on the general one."""
+    return 4 if not general and plant.name in FAST_KERNEL_FAMILIES else kg.A_MAX
+
+
 def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
-                    anchor_spacing: float | None = None) -> "SeriesKernelProvider":
+                    anchor_spacing: float | None = None, x_order: int = 3) -> "SeriesKernelProvider":
     """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν].
 
     chebyshev, exponential and polynomial take their fast paths (``general=True`` forces the
@@ -74,9 +83,12 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
     ``anchor_spacing``: serve every ν from the Taylor shift of a model on the lattice
     spacing·ℤ (:func:`.enclose.kernel.use_anchors`); ignored where β's η covers too few
     ν-orders (the general path), so read the provider's ``anchor_spacing`` for what was applied.
+    ``x_order`` (3 or 4): the highest x-order of the cells asked for (4: the third-order Taylor
+    form of ∂_x k̃ and ∂_x∂_ν k̃); it sets the anchored models' canonical lengths.  Read the
+    provider's ``max_x_order`` for what β's enclosure supports (3 on the general path).
     """
     p = dict(plant.params)
-    if general or plant.name not in ("chebyshev", "exponential", "polynomial"):
+    if general or plant.name not in FAST_KERNEL_FAMILIES:
         if plant.sympy_beta is None:
             raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous kernel enclosure")
         text = str(p.get("beta", plant.sympy_beta))
@@ -91,7 +103,7 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
         pb = kb.polynomial_beta(parse_coeffs(p["coeffs"]), float(B_nu))
     if anchor_spacing is not None and (pb.nu_terms is None or pb.nu_terms > ke.ANCHOR_L):
         try:
-            ke.use_anchors(pb, float(anchor_spacing))
+            ke.use_anchors(pb, float(anchor_spacing), x_order=x_order)
         except (TypeError, ValueError) as exc:
             raise InputError(f"kernel_anchor_spacing: {exc}") from None
     return SeriesKernelProvider(pb)
@@ -102,6 +114,11 @@ class SeriesKernelProvider:
 
     def __init__(self, pb):
         self.pb = pb
+
+    @property
+    def max_x_order(self) -> int:
+        """The highest x-order of the kernel's enclosures (4, or 3 where β's η stops there)."""
+        return self.pb.max_x_order
 
     @property
     def anchor_spacing(self) -> float | None:
@@ -155,7 +172,7 @@ class NetworkProvider:
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
-        self.max_order = 3 if self.smooth else 1
+        self.max_order = nb.MAX_ORDER_BY_ACTIVATION[model.config.activation]
         self.grid = np.asarray(model.config.grid, dtype=float)
 
     def _check(self, orders):

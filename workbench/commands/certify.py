@@ -62,6 +62,11 @@ def register(sub) -> None:
                    help="build the true kernel's series model at every new nu (about 70 ms each) instead of shifting "
                         "the model of the nearest point of a 2^-8 nu-lattice by a rigorous Taylor step (about 1 ms; "
                         "enclosures about 1e-12 wider; on by default, recorded, so --check replays it)")
+    p.add_argument("--taylor-order", type=int, choices=(2, 3), default=None,
+                   help="the Taylor form bounding each cell: 3 (the default for a tanh network on a plant whose "
+                        "kernel is enclosed to x-order 4) takes the second derivatives of k - khat at the cell's "
+                        "centre and the third over the cell, 2 the second over the cell; recorded, so --check "
+                        "replays it")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate the cell partition on this Dask scheduler (tcp://host:8786); the workers must "
@@ -147,13 +152,14 @@ def _progress(row: dict) -> None:
 
 
 def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
-                 tight=False, linear_jet=None, kernel_anchors=True):
+                 tight=False, linear_jet=None, kernel_anchors=True, taylor_order=None):
     from ..certify import certify
     from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
 
     return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
                    start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight,
-                   linear_jet=linear_jet, kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if kernel_anchors else None)
+                   linear_jet=linear_jet, kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if kernel_anchors else None,
+                   taylor_order=taylor_order)
 
 
 def run(args) -> int:
@@ -180,7 +186,8 @@ def run(args) -> int:
     approaches, cs, ratio, max_seconds, start = _settings(args)
     out = _out_prefix(args.out) if args.out else None
     cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
-                        args.scheduler, args.tight, None if args.linear_jet else False, args.kernel_anchors)
+                        args.scheduler, args.tight, None if args.linear_jet else False, args.kernel_anchors,
+                        args.taylor_order)
     obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
     if out is not None:
         from ..report.certificate import certificate_markdown
@@ -247,7 +254,8 @@ def _run_family(args, family) -> int:
                           ratio=ratio, max_seconds=max_seconds, start=start, progress=_progress,
                           scheduler=args.scheduler, stop_when_decided=not args.tight, on_box=on_box,
                           linear_jet=None if args.linear_jet else False,
-                          kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if args.kernel_anchors else None)
+                          kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if args.kernel_anchors else None,
+                          taylor_order=args.taylor_order)
     if _BAR:
         _BAR.pop().close()
     obj = cert.to_json(model=_recorded_model_path(args.model, out))

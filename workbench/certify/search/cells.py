@@ -17,12 +17,22 @@ outward) that contain ∂_x^a ∂_ν^b of the function at every point of the poi
 Upper bound on a cell C with centre p = (x_c, ν_c) and half-widths r = (r_x, r_ν), for
 D = ∂^α k − ∂^α k̂ (Taylor's theorem with the Lagrange remainder, each factor an enclosure):
 
+    order 3:  sup_C |D| ≤ |D(p)| + |D_x(p)| r_x + |D_ν(p)| r_ν
+                          + ½ (|D_xx(p)| r_x² + 2 |D_xν(p)| r_x r_ν + |D_νν(p)| r_ν²)
+                          + ⅙ (sup_C|D_xxx| r_x³ + 3 sup_C|D_xxν| r_x² r_ν
+                               + 3 sup_C|D_xνν| r_x r_ν² + sup_C|D_ννν| r_ν³)
     order 2:  sup_C |D| ≤ |D(p)| + |D_x(p)| r_x + |D_ν(p)| r_ν
                           + ½ (sup_C|D_xx| r_x² + 2 sup_C|D_xν| r_x r_ν + sup_C|D_νν| r_ν²)
     order 1:  sup_C |D| ≤ |D(p)| + sup_C|D_x| r_x + sup_C|D_ν| r_ν        (mean value theorem)
     order 0:  sup_C |D| ≤ max |∂^α k(C) − ∂^α k̂(C)|                          (interval difference)
 
-|·| of an interval is its magnitude (max |end|).  Order 2 needs the derivatives (a+2, b),
+|·| of an interval is its magnitude (max |end|).  Order 3 (the Lagrange remainder of total
+order 3 along the segment from p, its multinomial weights 1, 3, 3, 1) needs the second
+derivatives of D at the centre and the third on cells, i.e. a C³ error: the second
+derivatives of k and k̂ are then taken *together*, at p, where they nearly cancel, and only
+the third are bounded separately over the cell — the order-2 remainder's |k_xx| + |k̂_xx|
+(≈ 2 |k_xx|, hundreds on the paper's plant, against an error of ~1e-7) becomes
+|D_xx(p)| (~the error's own curvature) plus an O(r³) term.  Order 2 needs the derivatives (a+2, b),
 (a+1, b+1), (a, b+2) on cells, i.e. a C² error; order 1 holds for Lipschitz D (Lebourg's
 mean value theorem with Clarke derivatives for a ReLU network, whose enclosures are
 Clarke-generalised); order 0 for any bounded D.  The bound used is the smallest of the
@@ -30,7 +40,7 @@ orders available.  A sum's upper bound on a cell is the sum of its terms' upper 
 and the sup over D is the max over a partition of D into cells (every point of D is in a
 cell, because the cells' edges run from 0 to 1 and from ν_lo to ν_hi).  All float
 arithmetic on these non-negative numbers is rounded upward (×(1 + 2⁻⁴⁸) per step, more
-than the ≤ 2⁻⁵³ relative rounding error of each of the ≤ 12 operations).
+than the ≤ 2⁻⁵³ relative rounding error of each of the ≤ 30 operations).
 
 
 What it assumes: the providers' enclosures and A4 of :mod:`..arith.floats`.
@@ -91,6 +101,9 @@ def required_orders(taylor_order, terms) -> tuple[set, set]:
         if m >= 2:
             pts |= {(a + 1, b), (a, b + 1)}
             cel |= {(a + 2, b), (a + 1, b + 1), (a, b + 2)}
+        if m >= 3:
+            pts |= {(a + 2, b), (a + 1, b + 1), (a, b + 2)}
+            cel |= {(a + 3, b), (a + 2, b + 1), (a + 1, b + 2), (a, b + 3)}
     return pts, cel
 
 
@@ -194,6 +207,25 @@ def _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order) -> dic
             rxp = np.where(better, 0.5 * (hxx + 0.5 * hxn), rxp)
             rnp = np.where(better, 0.5 * (hnn + 0.5 * hxn), rnp)
             u = np.minimum(u, u2)
+        if m >= 3:
+            rx2, rn2 = up_nonneg(rx * rx), up_nonneg(rn * rn)
+            # the centre's second-order terms, ½ (|D_xx| rx² + 2|D_xν| rx rν + |D_νν| rν²)
+            q = up_nonneg(up_nonneg(up_nonneg(mag(D[(a + 2, b)]) * rx2)
+                                    + up_nonneg(2.0 * up_nonneg(mag(D[(a + 1, b + 1)]) * up_nonneg(rx * rn))))
+                          + up_nonneg(mag(D[(a, b + 2)]) * rn2))
+            # the cell's third-order remainder, ⅙ (|D_xxx| rx³ + 3|D_xxν| rx² rν + 3|D_xνν| rx rν² + |D_ννν| rν³)
+            c30 = up_nonneg(mag(C[(a + 3, b)]) * up_nonneg(rx2 * rx))
+            c21 = up_nonneg(3.0 * up_nonneg(mag(C[(a + 2, b + 1)]) * up_nonneg(rx2 * rn)))
+            c12 = up_nonneg(3.0 * up_nonneg(mag(C[(a + 1, b + 2)]) * up_nonneg(rx * rn2)))
+            c03 = up_nonneg(mag(C[(a, b + 3)]) * up_nonneg(rn2 * rn))
+            cub = up_nonneg(up_nonneg(up_nonneg(c30 + c21) + c12) + c03)
+            lin = up_nonneg(up_nonneg(mag(D[(a, b)]) + up_nonneg(mag(D[(a + 1, b)]) * rx)) + up_nonneg(mag(D[(a, b + 1)]) * rn))
+            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.5 * q)) + up_nonneg(cub / 6.0))
+            better = u3 < u
+            # what halving in x / in ν shrinks: the remainder, its mixed terms shared by degree
+            rxp = np.where(better, (c30 + (2.0 / 3.0) * c21 + (1.0 / 3.0) * c12) / 6.0, rxp)
+            rnp = np.where(better, (c03 + (2.0 / 3.0) * c12 + (1.0 / 3.0) * c21) / 6.0, rnp)
+            u = np.where(better, u3, u)  # a NaN (inf·0 of an unbounded enclosure at r = 0) is never taken
         out["upper"][name] = u
         out["lower"][name] = mig(D[(a, b)]) if (a, b) in D else np.zeros_like(u)
         lo, hi = D[(a, b)] if (a, b) in D else (np.zeros_like(u), np.zeros_like(u))

@@ -43,6 +43,7 @@ class ProviderSpec:
     B_nu: float
     linear_jet: bool = False  # NetworkProvider(linear_jet=...): the certificate's recorded setting
     anchor_spacing: float | None = None  # kernel_provider(anchor_spacing=...): likewise
+    kernel_x_order: int = 3  # kernel_provider(x_order=...): 4 for the third-order Taylor form
 
 
 @functools.lru_cache(maxsize=4)
@@ -54,7 +55,7 @@ def providers(spec: ProviderSpec):
     from .cells import ZeroProvider
 
     plant = from_spec(spec.plant_spec)
-    kernel = kernel_provider(plant, spec.B_nu, anchor_spacing=spec.anchor_spacing)
+    kernel = kernel_provider(plant, spec.B_nu, anchor_spacing=spec.anchor_spacing, x_order=spec.kernel_x_order)
     if spec.model_path is None:
         return kernel, ZeroProvider()
     path = pathlib.Path(spec.model_path)
