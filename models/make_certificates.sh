@@ -23,3 +23,7 @@ done
 # and certified box by box for every γ in [3, 4], full-kernel under the printed constants
 $W certify models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --boxes 4 --B-nu 0.1 --approach full-kernel \
     --c 0.5:10:40 --variant printed --max-seconds 300 --out models/chebyshev_family_g3-4/certificate_printed || true
+# the next unit of γ, by the same recipe (`fit ... --gamma 4:5 --seed 0`, ~5 min), certified with the
+# third-order Taylor form (certify's default since command_inputs.taylor_order; ~17 min)
+$W certify models/chebyshev_family_g4-5 --plant chebyshev --gamma 4:5 --boxes 4 --B-nu 0.1 --approach full-kernel \
+    --c 0.5:10:40 --variant printed --max-seconds 300 --out models/chebyshev_family_g4-5/certificate_printed || true
