@@ -84,8 +84,8 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
     spacing·ℤ (:func:`.enclose.kernel.use_anchors`); ignored where β's η covers too few
     ν-orders (the general path), so read the provider's ``anchor_spacing`` for what was applied.
     ``x_order`` (3 or 4): the highest x-order of the cells asked for (4: the third-order Taylor
-    form of ∂_x k̃ and ∂_x∂_ν k̃); it sets the anchored models' canonical lengths.  Read the
-    provider's ``max_x_order`` for what β's enclosure supports (3 on the general path).
+    form of ∂_x k̃ and ∂_x∂_ν k̃); it sets the anchored models' canonical lengths.
+    :func:`kernel_max_x_order` says what β's enclosure supports (3 on the general path).
     """
     p = dict(plant.params)
     if general or plant.name not in FAST_KERNEL_FAMILIES:
@@ -114,11 +114,6 @@ class SeriesKernelProvider:
 
     def __init__(self, pb):
         self.pb = pb
-
-    @property
-    def max_x_order(self) -> int:
-        """The highest x-order of the kernel's enclosures (4, or 3 where β's η stops there)."""
-        return self.pb.max_x_order
 
     @property
     def anchor_spacing(self) -> float | None:

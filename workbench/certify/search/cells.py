@@ -201,8 +201,9 @@ def _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order) -> dic
             hxn = up_nonneg(2.0 * up_nonneg(mag(C[(a + 1, b + 1)]) * up_nonneg(rx * rn)))
             hnn = up_nonneg(mag(C[(a, b + 2)]) * up_nonneg(rn * rn))
             rem = up_nonneg(up_nonneg(hxx + hxn) + hnn)
-            u2 = up_nonneg(up_nonneg(up_nonneg(mag(D[(a, b)]) + up_nonneg(mag(D[(a + 1, b)]) * rx)) + up_nonneg(mag(D[(a, b + 1)]) * rn))
-                     + up_nonneg(0.5 * rem))
+            # the centre's value and gradient terms, |D| + |D_x| rx + |D_ν| rν (orders 2 and 3)
+            lin = up_nonneg(up_nonneg(mag(D[(a, b)]) + up_nonneg(mag(D[(a + 1, b)]) * rx)) + up_nonneg(mag(D[(a, b + 1)]) * rn))
+            u2 = up_nonneg(lin + up_nonneg(0.5 * rem))
             better = u2 < u
             rxp = np.where(better, 0.5 * (hxx + 0.5 * hxn), rxp)
             rnp = np.where(better, 0.5 * (hnn + 0.5 * hxn), rnp)
@@ -219,7 +220,6 @@ def _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order) -> dic
             c12 = up_nonneg(3.0 * up_nonneg(mag(C[(a + 1, b + 2)]) * up_nonneg(rx * rn2)))
             c03 = up_nonneg(mag(C[(a, b + 3)]) * up_nonneg(rn2 * rn))
             cub = up_nonneg(up_nonneg(up_nonneg(c30 + c21) + c12) + c03)
-            lin = up_nonneg(up_nonneg(mag(D[(a, b)]) + up_nonneg(mag(D[(a + 1, b)]) * rx)) + up_nonneg(mag(D[(a, b + 1)]) * rn))
             u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.5 * q)) + up_nonneg(cub / 6.0))
             better = u3 < u
             # what halving in x / in ν shrinks: the remainder, its mixed terms shared by degree
