@@ -211,3 +211,5 @@ def test_x_order_settings_are_refused():
     pb.max_x_order = 3  # as a general β's (η bounded for a ≤ 3 only)
     with pytest.raises(ValueError, match="enclosed to order 3"):
         ke.kernel_cells(pb, np.array([0.0, 1.0]), np.array([-0.1, 0.1]), orders=((4, 0),))
+    with pytest.raises(ValueError, match="enclosed to order 3"):
+        ke.kernel_points(pb, np.array([0.5]), np.array([0.0]), orders=((4, 1),))

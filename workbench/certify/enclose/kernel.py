@@ -467,6 +467,13 @@ def _check_orders(orders, limit):
     return orders
 
 
+def _check_x_order(pb: PolynomialBeta, amax: int) -> None:
+    """Refuse x-orders beyond what β's η bounds (``pb.max_x_order``; 3 for a general β)."""
+    if amax > pb.max_x_order:
+        raise ValueError(f"{pb.name} β: the kernel's x-derivatives are enclosed to order {pb.max_x_order}, "
+                         f"asked for {amax}")
+
+
 def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -> _Model:
     """Cached model at ν; a cached model with at least the requested L, a_poly, a_ker is reused
     (its kernel-error bounds, taken in the larger algebra R_{L'}, remain valid upper bounds).
@@ -522,6 +529,7 @@ def kernel_points(pb: PolynomialBeta, xs, nus, orders=POINT_ORDERS) -> dict:
         raise ValueError("nus must be finite")
     L = max(b for _, b in orders) + 1
     amax = max(a for a, _ in orders)
+    _check_x_order(pb, amax)
     models = [_get_model(pb, nu, L, amax, amax) for nu in nus]
     out = {}
     for a, b in orders:
@@ -587,9 +595,7 @@ def kernel_cells(
     bmax = max(b for _, b in orders)
     if L < bmax + 1:
         raise ValueError("L must exceed the highest ν-order")
-    if amax > pb.max_x_order:
-        raise ValueError(f"{pb.name} β: the kernel's x-derivatives are enclosed to order {pb.max_x_order}, "
-                         f"asked for {amax}")
+    _check_x_order(pb, amax)
     a_poly = amax + 3
     nu_c, nu_h, nu_own = _split(nu_edges, max_nu_width)
     x_c, x_w, x_own = _split(x_edges, max_x_width)
