@@ -137,7 +137,8 @@ def _critical_table(act: str) -> tuple:
 
     No zeros outside [−40, 40] (k = j + 1 = 1..6): tanh^{(k)} = (1 − t²) q_k(t) with
     q_1 = 1, q_2 = −2t, q_3 = 6t² − 2, q_4 = 8t(2 − 3t²), q_5 = 8(2 − 15t² + 15t⁴),
-    q_6 = −16t(17 − 60t² + 45t⁴) (zeros at |t| = 0, 0.639, 0.962), all nonzero for |t| > 0.99.  SiLU: σ^{(k)} = z s^{(k)} + k s^{(k−1)}; for z ≤ −40,
+    q_6 = −16t(17 − 60t² + 45t⁴) (zeros at |t| = 0, 0.639, 0.962), all nonzero for |t| > 0.99.
+    SiLU: σ^{(k)} = z s^{(k)} + k s^{(k−1)}; for z ≤ −40,
     s^{(k)}(z) = Σ_n (−1)^{n+1} n^k e^{nz} is alternating with decreasing terms
     (e^z < 2^-5), so s^{(k)}/e^z ∈ [1 − 32e^{−40}, 1] and σ^{(k)} ≤ e^z(−40(1 − 32e^{−40})
     + 5) < 0; for z ≥ 40, σ(z) = z + σ(−z) gives σ'(z) = 1 − σ'(−z) > 1 and

@@ -23,6 +23,9 @@ from .deeponet import (
 )
 
 
+FLOAT_PATH_MAX_ORDER = 3  # the float recursion's highest order (the rigorous jets go to 4 for tanh)
+
+
 def _act_points_float(act: str, y: np.ndarray, M: int) -> list[np.ndarray]:
     if act == "relu":
         return [np.maximum(y, 0.0), (y > 0).astype(np.float64)][: M + 1]
@@ -69,7 +72,7 @@ def kernel_derivatives_points(model, beta_derivs_at_nu, nus, xs, max_x_order: in
     net, config = net_and_config(model)
     act = config.activation
     B = len(beta_derivs_at_nu) - 1
-    A = (1 if act == "relu" else 3) if max_x_order is None else max_x_order
+    A = (1 if act == "relu" else FLOAT_PATH_MAX_ORDER) if max_x_order is None else max_x_order
     check_order(B, act)
     check_order(A, act)
     nus = np.asarray(nus, dtype=np.float64).reshape(-1)

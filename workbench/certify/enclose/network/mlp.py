@@ -4,7 +4,8 @@ Taylor mode.  Along a scalar parameter s (s = x for the trunk, s = ν for the br
 derivatives z, z', … of every layer (order ≤ 4 for tanh, 3 for SiLU, 1 for ReLU) are propagated
 as intervals: linear layers map every order exactly (y^{(m)} = W z^{(m)}, the bias only on order
 0), activations by Faà di Bruno, (σ∘z)' = σ'z', (σ∘z)'' = σ''z'² + σ'z'', (σ∘z)''' = σ'''z'³ +
-3σ''z'z'' + σ'z''', (σ∘z)⁗ = σ⁗z'⁴ + 6σ'''z'²z'' + σ''(3z''² + 4z'z''') + σ'z⁗, where σ^{(j)} is enclosed over the whole pre-activation interval (range over an
+3σ''z'z'' + σ'z''', (σ∘z)⁗ = σ⁗z'⁴ + 6σ'''z'²z'' + σ''(3z''² + 4z'z''') + σ'z⁗, where
+σ^{(j)} is enclosed over the whole pre-activation interval (range over an
 interval = hull of the endpoint values and of the values at the critical points inside,
 see :func:`activation_range`).  Because each factor encloses the corresponding function
 over the whole cell, the products enclose the derivative at every point of it (the
