@@ -287,3 +287,24 @@ MUTANTS += [
       "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.5 * q)) + up_nonneg(cub / 6.0))",
       "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.4 * q)) + up_nonneg(cub / 6.0))", [CELLS]),
 ]
+
+PROVF = "workbench/certify/providers.py"
+MUTANTS += [
+    # --- order-4 linear jet and Arb centres (issue 21: --tight to 1.05) ---------------------------
+    m("ltan4-bell-six", "order-4 linear jet", LTAN, "(6.0, 3, (1, 1, 2))", "(5.0, 3, (1, 1, 2))",
+      [LTT + "::test_fourth_order_planes_hold_on_the_box"]),
+    m("ltan4-bell-pairs", "order-4 linear jet", LTAN, "(3.0, 2, (2, 2)), (4.0, 2, (1, 3))",
+      "(2.0, 2, (2, 2)), (4.0, 2, (1, 3))", [LTT + "::test_fourth_order_planes_hold_on_the_box"]),
+    m("precise-centre-at-the-edge", "precise centres", CELLSF,
+      "    np_ = _precise_points(network, xc, nc, sorted(pts)) if precise else network.points(xc, nc, sorted(pts))",
+      "    np_ = _precise_points(network, x_edges[:-1], nc, sorted(pts)) if precise else network.points(xc, nc, sorted(pts))",
+      [CELLS + "::test_precise_centres_remove_the_point_allowance"]),
+    m("precise-centres-of-blocks-at-the-edges", "precise centres", CELLSF,
+      "    np_ = network_points(network, centres, sorted(pts))",
+      "    np_ = network_points(network, [(xe[:-1], ne[:-1]) for xe, ne in blocks], sorted(pts))",
+      [CELLS + "::test_precise_centres_remove_the_point_allowance"]),
+    m("precise-points-of-the-wrong-block", "precise centres", PROVF,
+      "            parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres]",
+      "            parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres[::-1]]",
+      [LTT + "::test_precise_points_of_blocks_are_each_blocks_arb_values"]),
+]

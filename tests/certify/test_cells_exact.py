@@ -136,3 +136,55 @@ def test_third_order_needs_the_second_and_third_derivatives():
     pts, cel = required_orders(3, ("k_xnu",))
     assert {(2, 1), (1, 2), (3, 1), (2, 2), (1, 3)} <= pts
     assert {(4, 1), (3, 2), (2, 3), (1, 4)} <= cel
+
+
+class WideSquare(Square):
+    """x² whose float point enclosures are widened by ±½ (a rounding allowance as large as
+    the function), with exact Arb-style ``precise_points`` for the orders up to (1, 1); on
+    cells the order 0 is widened to [−100, 100], so that only the Taylor forms can be tight."""
+
+    def cells(self, x_edges, nu_edges, orders):
+        out = super().cells(x_edges, nu_edges, orders)
+        if (0, 0) in out:
+            lo, hi = out[(0, 0)]
+            out[(0, 0)] = (np.full_like(lo, -100.0), np.full_like(hi, 100.0))
+        return out
+
+    def points(self, xs, nus, orders):
+        out = super().points(xs, nus, orders)
+        return {o: (lo - 0.5, hi + 0.5) for o, (lo, hi) in out.items()}
+
+    def precise_points(self, xs, nus, orders):
+        low = [o for o in orders if max(o) <= 1]
+        out = super().points(xs, nus, low)
+        out.update(self.points(xs, nus, [o for o in orders if o not in out]))
+        return out
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_precise_centres_remove_the_point_allowance(order):
+    """Cells [0, ½] and [½, 1] of x² (as the 'network', the kernel 0): with the centre values
+    from ``precise_points`` the order-1 bounds are |D(c)| + sup|D_x| r, i.e. 1/16 + 1·¼ = 5/16 and
+    9/16 + 2·¼ = 17/16, the order-2 (and so order-3) bounds |D(c)| + |D_x(c)| r + ½ sup|D_xx| r²,
+    the exact sups 1/16 + ⅛ + 1/16 = ¼ and 9/16 + ⅜ + 1/16 = 1; with the widened
+    float points every bound is at least ½ larger, and every lower bound ½ smaller (or 0)."""
+    from workbench.certify.search.cells import blocks_bounds
+
+    xe, ne = np.array([0.0, 0.5, 1.0]), np.array([0.0, 0.0])
+    exact = {1: (F(5, 16), F(17, 16)), 2: (F(1, 4), F(1)), 3: (F(1, 4), F(1))}[order]
+    sharp = block_bounds(ZeroProvider(), WideSquare(), xe, ne, ("k",), order, precise=True)
+    blunt = block_bounds(ZeroProvider(), WideSquare(), xe, ne, ("k",), order)
+    for u, e in zip(sharp["upper"]["k"][0], exact):
+        assert F(u) >= e and u <= float(e) * (1 + 1e-12)
+    for v, e in zip(sharp["lower"]["k"][0], (F(1, 16), F(9, 16))):  # mig of 0 − x², rounded outward
+        assert F(v) <= e and v >= float(e) * (1 - 1e-15)
+    assert np.all(blunt["upper"]["k"][0] >= sharp["upper"]["k"][0] + 0.5)
+    assert blunt["lower"]["k"][0, 0] == 0.0 and F(blunt["lower"]["k"][0, 1]) <= F(9, 16) - F(1, 2)
+    # the batched path takes the same centres
+    two = blocks_bounds(ZeroProvider(), WideSquare(), [(xe, ne), (xe, ne)], ("k",), order, precise=True)
+    assert all(np.array_equal(b["upper"]["k"], sharp["upper"]["k"]) for b in two)
+
+
+def test_precise_centres_need_a_network_with_an_arb_pass():
+    with pytest.raises(ValueError, match="precise_points"):
+        block_bounds(ZeroProvider(), Square(), np.array([0.0, 1.0]), np.array([0.0, 0.0]), ("k",), 2, precise=True)

@@ -30,7 +30,7 @@ def _arb_act(z):
     """tanh, tanh', tanh'', tanh''' on a ball."""
     t = z.tanh()
     q = 1 - t * t
-    return t, q, -2 * t * q, q * (6 * t * t - 2)
+    return t, q, -2 * t * q, q * (6 * t * t - 2), 8 * t * q * (3 * q - 1)  # tanh⁗ = 8tq(3q − 1)
 
 
 def _arb_jet(pairs, u, final_act):
@@ -51,6 +51,10 @@ def _arb_jet(pairs, u, final_act):
             if len(zs) > 3:
                 new.append(arb_mat([[s[i][3] * zs[1][i, 0] ** 3 + 3 * s[i][2] * zs[1][i, 0] * zs[2][i, 0]
                                      + s[i][1] * zs[3][i, 0]] for i in rows]))
+            if len(zs) > 4:  # σ⁗z'⁴ + 6σ'''z'²z'' + σ''(3z''² + 4z'z''') + σ'z⁗
+                new.append(arb_mat([[s[i][4] * zs[1][i, 0] ** 4 + 6 * s[i][3] * zs[1][i, 0] ** 2 * zs[2][i, 0]
+                                     + s[i][2] * (3 * zs[2][i, 0] ** 2 + 4 * zs[1][i, 0] * zs[3][i, 0])
+                                     + s[i][1] * zs[4][i, 0]] for i in rows]))
             zs = new
     return [[z[i, 0] for i in range(z.nrows())] for z in zs]
 
@@ -136,7 +140,7 @@ def test_planes_hold_on_the_box():
         pts += [tuple(rng.uniform(b[0][j], b[1][j]) for b in boxes) for _ in range(6)]
         for pt in pts:
             z, zp, zpp, z3 = (arb(float(v)) for v in pt)
-            s0, s1, s2, s3 = _arb_act(z)
+            s0, s1, s2, s3, _ = _arb_act(z)
             h = [s0, s1 * zp, s2 * zp ** 2 + s1 * zpp, s3 * zp ** 3 + 3 * s2 * zp * zpp + s1 * z3]
             for order, q in enumerate(planes):
                 g = h[order] - sum((arb(float(sl[j])) * (z, zp, zpp, z3)[k] for k, sl in q["slopes"].items()), arb(0))
@@ -148,6 +152,42 @@ def test_planes_hold_on_the_box():
     # and the planes are tight: the intercept range is second order in the box (|σ''| ≤ 0.77 on
     # Z·Y, |σ'''|/2 ≤ 1 on Z²·z'), plus rounding
     assert np.all(cU - cL <= 2 * w * dw + 1.5 * w * w * (np.abs(dc) + dw) + 1e-12)
+
+
+def _faa_di_bruno(s, z):
+    """[h, h', h'', h''', h⁗] of h = σ∘z from s = [σ, σ', …, σ⁗](z) and z = [z, z', …, z⁗] (arb)."""
+    return [s[0], s[1] * z[1], s[2] * z[1] ** 2 + s[1] * z[2],
+            s[3] * z[1] ** 3 + 3 * s[2] * z[1] * z[2] + s[1] * z[3],
+            s[4] * z[1] ** 4 + 6 * s[3] * z[1] ** 2 * z[2] + s[2] * (3 * z[2] ** 2 + 4 * z[1] * z[3]) + s[1] * z[4]]
+
+
+def test_fourth_order_planes_hold_on_the_box():
+    """The planes of a jet to order 4 (M = 4: σ⁗ ranged by σ⁽⁵⁾, the lower orders' σ''' by
+    second-order Taylor with σ⁽⁵⁾): h^{(j)} − Σ_k slope_jk z^{(k)} ∈ [mid − rad, mid + rad],
+    j ≤ 4, at the 32 corners and at random points of random boxes, decided in Arb (200 bits),
+    h⁗ = σ⁗z'⁴ + 6σ'''z'²z'' + σ''(3z''² + 4z'z''') + σ'z⁗ written out here."""
+    import itertools
+
+    ctx.prec = 200
+    rng = np.random.default_rng(17)
+    n = 40
+    cs = [rng.standard_normal(n) * np.where(rng.random(n) < 0.2, 10.0, 2.0)] + [rng.standard_normal(n) * 3
+                                                                                for _ in range(4)]
+    ws = [10.0 ** rng.uniform(-8, 0.5, n) for _ in range(5)]
+    boxes = [(c - w, c + w) for c, w in zip(cs, ws)]
+    planes = lt.relax_layer("tanh", boxes)
+    assert len(planes) == 5 and sorted(planes[4]["slopes"]) == [0, 1, 2, 3, 4]
+    bad = 0
+    for j in range(n):
+        pts = [tuple(b[side][j] for b, side in zip(boxes, sides)) for sides in itertools.product((0, 1), repeat=5)]
+        pts += [tuple(rng.uniform(b[0][j], b[1][j]) for b in boxes) for _ in range(4)]
+        for pt in pts:
+            z = [arb(float(v)) for v in pt]
+            h = _faa_di_bruno(_arb_act(z[0]), z)
+            for order, q in enumerate(planes):
+                g = h[order] - sum((arb(float(sl[j])) * z[k] for k, sl in q["slopes"].items()), arb(0))
+                bad += not _inside(g, lt.next_down(q["mid"][j] - q["rad"][j]), lt.next_up(q["mid"][j] + q["rad"][j]))
+    assert bad == 0
 
 
 def _cancelling_case(rng, where: str):
@@ -228,18 +268,20 @@ def _deeponet_cells(seed, n_nu=3, n_x=4, scale=2.0):
 ORDERS = [(a, b) for a in range(4) for b in range(4)]
 
 
-def _arb_deeponet(model, plant, xs, nus):
-    """{(a, b): list over ν of lists over x of arb} of ∂_x^a ∂_ν^b k̂, a, b ≤ 3, in Arb: the
-    branch along the input jet [u, u_ν, u_νν, u_ννν] (β and its ν-derivatives at the sensors,
-    ν, 1, 0, 0 at ``nu_index``), the trunk along [t, t', 0, 0] — independent of the code under
-    test."""
+def _arb_deeponet(model, plant, xs, nus, orders=None):
+    """{(a, b): list over ν of lists over x of arb} of ∂_x^a ∂_ν^b k̂ for (a, b) in ``orders``
+    (default ORDERS: a, b ≤ 3; up to 4), in Arb: the branch along the input jet [u, u_ν, u_νν, …]
+    (β and its ν-derivatives at the sensors, ν, 1, 0, … at ``nu_index``), the trunk along
+    [t, t', 0, …] — independent of the code under test."""
     from workbench.certify.enclose.beta import family_functions
 
+    orders = ORDERS if orders is None else orders
+    top = max(max(o) for o in orders)
     cfg = model.config
     layers = [[(lin.weight.detach().double().numpy(), lin.bias.detach().double().numpy()) for lin in mlp.linears]
               for mlp in (model.net.branch, model.net.trunk)]
     fam, params = beta_family(plant)
-    beta = family_functions(fam, params, max_nu_order=3)
+    beta = family_functions(fam, params, max_nu_order=max(top, 3))
     grid = [float(v) for v in cfg.grid]
     bias = arb(float(model.net.b.detach().double()))
     trunks = []
@@ -248,15 +290,15 @@ def _arb_deeponet(model, plant, xs, nus):
             t, dt = arb(grid[0] + grid[-1]) - arb(float(x)), arb(-1)
         else:
             t, dt = arb(float(x)), arb(1)
-        trunks.append(_arb_jet(layers[1], [[t], [dt], [arb(0)], [arb(0)]], True))
-    out = {o: [] for o in ORDERS}
+        trunks.append(_arb_jet(layers[1], [[t], [dt]] + [[arb(0)]] * (top - 1), True))
+    out = {o: [] for o in orders}
     for nu in nus:
         nb = arb(float(nu))
-        u = [[beta[k](arb(s), nb) for s in grid] for k in ("beta", "beta_nu", "beta_nu2", "beta_nu3")]
-        for k, ins in enumerate((nb, arb(1), arb(0), arb(0))):
+        u = [[beta[k](arb(s), nb) for s in grid] for k in ["beta", "beta_nu"] + [f"beta_nu{m}" for m in range(2, top + 1)]]
+        for k, ins in enumerate([nb, arb(1)] + [arb(0)] * (top - 1)):
             u[k].insert(cfg.nu_index, ins)
         g = _arb_jet(layers[0], u, False)
-        for (a, b) in ORDERS:
+        for (a, b) in orders:
             out[(a, b)].append([sum((g[b][q] * ph[a][q] for q in range(len(g[b]))), bias if a == b == 0 else arb(0))
                                 for ph in trunks])
     return out
@@ -280,6 +322,22 @@ def test_the_arb_references_are_the_derivatives():
     for q in range(len(y0)):
         assert abs(float(((yp[q] - ym[q]) / (2 * h) - ys[1][q]).mid())) < 1e-20
         assert abs(float(((yp[q] - 2 * y0[q] + ym[q]) / (h * h) - ys[2][q]).mid())) < 1e-20
+    # orders 3 and 4 along u + u'δ + u''δ²/2 + u'''δ³/6 + u⁗δ⁴/24: 5-point stencils, step 2⁻³⁰ (O(h²) ≈ 1e-18)
+    u4 = [[arb(float(v)) for v in rng.standard_normal(3)] for _ in range(5)]
+    ys4 = _arb_jet(pairs, u4, True)
+    h = arb(2.0**-30)
+
+    def at4(d):
+        return _arb_jet(pairs, [[u4[0][j] + u4[1][j] * d + u4[2][j] * d ** 2 / 2 + u4[3][j] * d ** 3 / 6
+                                 + u4[4][j] * d ** 4 / 24 for j in range(3)]], True)[0]
+
+    f = {k: at4(k * h) for k in (-2, -1, 0, 1, 2)}
+    for q in range(len(f[0])):
+        d3 = (f[2][q] - 2 * f[1][q] + 2 * f[-1][q] - f[-2][q]) / (2 * h ** 3)
+        d4 = (f[2][q] - 4 * f[1][q] + 6 * f[0][q] - 4 * f[-1][q] + f[-2][q]) / h ** 4
+        assert abs(float((d3 - ys4[3][q]).mid())) < 1e-15
+        assert abs(float((d4 - ys4[4][q]).mid())) < 1e-15
+        assert abs(float(ys4[4][q].mid())) > 1e-6  # a real fourth derivative, not 0
     model, plant, _, xe, ne = _deeponet_cells(60)
     fam, params = beta_family(plant)
     low = [(0, 0), (0, 1), (1, 0), (1, 1)]
@@ -328,6 +386,65 @@ def _assert_cells_contain_arb(model, plant, xe, ne, lin, rng, samples, where, bl
                 for row in ref[o]:
                     for v in row:
                         assert _inside(v, lo[at], hi[at]), (*where, o, at)
+
+
+ORDERS4 = [(a, b) for a in range(5) for b in range(5)]
+
+
+def test_fourth_order_jet_bounds_contain_exact_values_on_random_cells():
+    """Bounds of the value and of the tangents of orders 1–4 of random small tanh MLPs from one
+    order-4 pass (the planes of :func:`test_fourth_order_planes_hold_on_the_box`) contain the
+    Arb values at random points of random cells, ends included."""
+    ctx.prec = 200
+    rng = np.random.default_rng(400)
+    for trial in range(8):
+        d = int(rng.integers(1, 5))
+        pairs = _random_mlp(rng, "tanh", d)
+        n = int(rng.integers(1, 3))
+        forms, r = _random_forms(rng, d, n, orders=5, big_r=trial % 3 == 0)
+        w = pairs[-1][0].shape[0]
+        lams = {m_: rng.standard_normal((n, int(rng.integers(1, 3)), w)) for m_ in range(5)}
+        misses, out = _check_jet(rng, pairs, lams, forms, r, trial % 2 == 1, samples=4)
+        assert misses == 0, trial
+        for lo, hi in out.values():
+            assert np.all(np.isfinite(lo)) and np.all(lo <= hi)
+
+
+def test_fourth_order_kernel_jet_bounds_contain_the_arb_network(monkeypatch):
+    """With ``linear_jet_order=4`` the linear bounds alone of ∂_x^a ∂_ν^b k̂, a, b ≤ 4 (the
+    third-order form's remainders ∂_ν⁴ k̂, ∂_x⁴ k̂, ∂_x ∂_ν⁴ k̂, …) contain the Arb DeepONet at
+    random points of each cell; the default (3) leaves the orders with a 4 to the Taylor form."""
+    ctx.prec = 200
+    calls = []
+    real = lt.kernel_linear
+
+    def spy(*a, **k):
+        out = real(*a, **k)
+        calls.append(out)
+        return out
+
+    monkeypatch.setattr(lt, "kernel_linear", spy)
+    rng = np.random.default_rng(44)
+    for seed in range(2):
+        model, plant, _, xe, ne = _deeponet_cells(90 + seed, n_nu=2, n_x=2)
+        prov = NetworkProvider(model, plant, linear_jet=True, linear_jet_order=4)
+        calls.clear()
+        prov.cells(xe, ne, ORDERS4)
+        lin = calls[-1]
+        assert sorted(lin) == ORDERS4
+        for j in range(len(ne) - 1):
+            nus = np.concatenate([[ne[j], ne[j + 1]], rng.uniform(ne[j], ne[j + 1], 1)])
+            for i in range(len(xe) - 1):
+                xs = np.concatenate([[xe[i], xe[i + 1]], rng.uniform(xe[i], xe[i + 1], 1)])
+                ref = _arb_deeponet(model, plant, xs, nus, ORDERS4)
+                for o in ORDERS4:
+                    lo, hi = lin[o]
+                    assert all(_inside(v, lo[j, i], hi[j, i]) for row in ref[o] for v in row), (seed, o, j, i)
+        calls.clear()
+        NetworkProvider(model, plant, linear_jet=True).cells(xe, ne, ORDERS4)
+        assert sorted(calls[-1]) == ORDERS
+    with pytest.raises(ValueError, match="linear_jet_order"):
+        NetworkProvider(model, plant, linear_jet=True, linear_jet_order=5)
 
 
 def test_points_with_the_linear_jet_contain_the_arb_network_and_are_tighter():
@@ -458,3 +575,23 @@ def test_blocks_evaluated_together_give_each_blocks_own_bounds(linear_jet):
             for t in TERMS:
                 assert got[key][t].shape == (4, 4)
                 np.testing.assert_allclose(got[key][t], alone[key][t], rtol=1e-13, atol=0)
+
+
+def test_precise_points_of_blocks_are_each_blocks_arb_values():
+    """``precise_points_blocks`` (the leaves' centres in Arb, ``precise_leaves``): block by block
+    the values of ``precise_points`` (orders ≤ (1, 1) from the Arb pass, the others from one
+    float pass), and they contain the independent Arb DeepONet of this test file."""
+    ctx.prec = 200
+    rng = np.random.default_rng(8)
+    model, plant, prov, _, _ = _deeponet_cells(12)
+    centres = [(rng.uniform(0, 1, 2), rng.uniform(-0.1, 0.1, 2)) for _ in range(3)]
+    orders = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (0, 2)]
+    got = prov.precise_points_blocks(centres, orders)
+    for l, (xs, ns) in enumerate(centres):
+        one = prov.precise_points(xs, ns, orders)
+        ref = _arb_deeponet(model, plant, xs, ns, orders)
+        for o in orders:
+            assert np.array_equal(got[o][0][l], one[o][0]) and np.array_equal(got[o][1][l], one[o][1]), (l, o)
+            for j in range(2):
+                for i in range(2):
+                    assert _inside(ref[o][j][i], got[o][0][l, j, i], got[o][1][l, j, i]), (l, o, j, i)

@@ -259,3 +259,58 @@ def test_verdict_driven_refinement_splits_only_the_cells_above_the_threshold():
     assert split and all(_leaf_upper(kern, net, leaf) > T for leaf in split)
     sb_r, split_r, *_ = _gain_only_run(targets=False)
     assert any(_leaf_upper(kern, net, leaf) <= T for leaf in split_r)
+
+
+# ----------------------------------------------------------------------------- precise centres
+class _WidePoints(SympyProvider):
+    """The closed-form 'network' whose point enclosures of the orders ≤ (1, 1) are widened by
+    ±w (a float rounding allowance the size of a tenth of the error), with the exact ones as
+    ``precise_points`` (what NetworkProvider's Arb pass gives)."""
+
+    def __init__(self, expr, w):
+        super().__init__(expr)
+        self.w = float(w)
+        self.precise_calls = 0
+
+    def points(self, xs, nus, orders):
+        out = super().points(xs, nus, orders)
+        return {o: ((lo - self.w, hi + self.w) if max(o) <= 1 else (lo, hi)) for o, (lo, hi) in out.items()}
+
+    def precise_points(self, xs, nus, orders):
+        self.precise_calls += 1
+        return super().points(xs, nus, orders)
+
+
+def _precise_run(precise, uniform=16, max_cells=4000, **kw):
+    kern = SympyProvider(KERNEL)
+    net = _WidePoints(KERNEL + sp.Float(EPS) * sp.sin(3 * X + 2 * NU), 0.1 * EPS)
+    sb = sup_bounds(kern, net, (-0.1, 0.1), taylor_order=2, terms=("k",), sums={}, start=(8, 2), ratio=1.02,
+                    max_uniform_cells=uniform, max_cells=max_cells, local_search=False, max_seconds=120,
+                    batch_leaves=True, precise_leaves=precise, **kw)
+    return sb, net
+
+
+def test_precise_leaves_reach_a_ratio_the_point_allowance_forbids_and_replay_by_cells():
+    """k − k̂ = −ε sin(3x + 2ν), sup ε.  With the centres' allowance ±ε/10, every float-centred
+    upper is ≥ (the centre's |D|) + ε/10, so no refinement reaches upper ≤ 1.02 × lower; with
+    ``precise_leaves`` the split leaves are bounded with exact centres and it does, the bounds
+    still holding the exact sup.  Every round splits, so a run cut early replays bit-identically
+    from its uniform cells and cell count (what ``--check`` gives it)."""
+    from workbench.certify.check import replay_of
+
+    blunt, _ = _precise_run(False)
+    assert not blunt.converged and blunt.terms["k"].upper >= 1.1 * EPS
+    sb, net = _precise_run(True)
+    b = sb.terms["k"]
+    assert sb.converged and b.lower <= EPS * (1 + 1e-12) and EPS <= b.upper <= 1.02 * b.lower, b
+    assert net.precise_calls > 0
+    counts = [r["cells"] for r in sb.rounds]
+    assert all(c1 > c0 for c0, c1 in zip(counts, counts[1:]))  # every round split a leaf
+    assert sb.cells == len(sb.leaves) == counts[-1]
+    # a run cut early (as by its budget) replays to its own partition
+    cut, _ = _precise_run(True, max_cells=sb.cells - 15 * 4)
+    assert not cut.converged and cut.cells < sb.cells
+    rep = replay_of({"branch_and_bound": {"rounds": list(cut.rounds), "cells": cut.cells}})
+    again, _ = _precise_run(True, uniform=rep["uniform_cells"], max_cells=rep["cells"])
+    assert again.cells == cut.cells
+    assert (again.terms["k"].lower, again.terms["k"].upper) == (cut.terms["k"].lower, cut.terms["k"].upper)

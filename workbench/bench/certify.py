@@ -353,11 +353,12 @@ def _dense_sum(model, bump, n_nu=81, n_x=2**14):
     return best
 
 
-def decision_rows(quick: bool, taylor_order: int = 3) -> list[dict]:
+def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | None = None) -> list[dict]:
     """Issue 21: the shipped Chebyshev network plus a bump inside one start cell, its four-term
     error made 0.9 ε* and 1.1 ε* (best c of the shipped certificate) by a dense evaluation;
     target: PASS and FAIL, each within 5 min.  ``taylor_order``: the cells' form (certify's
-    default 3; 2 for a comparison)."""
+    default 3; 2 for a comparison); ``linear_jet_order``: certify's default for the verdict
+    search (3) unless given."""
     import flint
 
     from ..certify.check import read_certificate
@@ -374,7 +375,7 @@ def decision_rows(quick: bool, taylor_order: int = 3) -> list[dict]:
     model = load_model(path)
     # certify's defaults: anchored kernel models, linear jet, the third-order Taylor form
     kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING, x_order=4 if taylor_order == 3 else 3)
-    net = NetworkProvider(model, PLANT, linear_jet=True)
+    net = NetworkProvider(model, PLANT, linear_jet=True, linear_jet_order=linear_jet_order or 3)
     rows = []
     for frac, want in ((0.9, "PASS"), (1.1, "FAIL")):
         target = frac * float(flint.arb(best["eps_star_enclosure"][0]))
@@ -410,8 +411,9 @@ def decision_rows(quick: bool, taylor_order: int = 3) -> list[dict]:
 
 def tight_rows(quick: bool) -> list[dict]:
     """Issue 21: the shipped Chebyshev network (γ = 3) refined as ``certify --tight`` does, with
-    certify's default bounds (linear jet, anchored kernel models, third-order Taylor form): every one of the four error
-    terms to upper ≤ 1.05 × lower; target ≤ 10 min (``quick``: 60 s, start 16 × 4)."""
+    certify's default bounds (linear jet to order 4, anchored kernel models, third-order Taylor form, Arb centres for
+    the split leaves): every one of the four error terms to upper ≤ 1.05 × lower; target ≤ 10 min (``quick``: 60 s,
+    start 16 × 4)."""
     from ..certify.search.cells import TERMS
     from ..operator.io import load_model
 
@@ -419,11 +421,11 @@ def tight_rows(quick: bool) -> list[dict]:
     if not (path / "model.json").exists():
         return []
     kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING, x_order=4)  # certify's default
-    net = NetworkProvider(load_model(path), PLANT, linear_jet=True)
+    net = NetworkProvider(load_model(path), PLANT, linear_jet=True, linear_jet_order=4)
     t0 = time.perf_counter()
     sb = sup_bounds(kern, net, (-B_NU, B_NU), taylor_order=3, terms=tuple(TERMS), sums={},
                     start=(16, 4) if quick else (64, 8), ratio=1.05, max_seconds=60.0 if quick else 600.0,
-                    batch_leaves=True, adaptive_uniform=True)
+                    batch_leaves=True, adaptive_uniform=True, precise_leaves=True)
     return [{"task": "chebyshev network (γ = 3), all four terms to upper ≤ 1.05 × lower (--tight, linear jet)",
              "seconds": time.perf_counter() - t0, "target_s": 600.0,
              "detail": {t: {"lower": float(f"{b.lower:.6g}"), "upper": float(f"{b.upper:.6g}"),

@@ -333,7 +333,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             family_half_width: float = 0.0, linear_jet: bool | None = None,
             search: str | None = None, batch_leaves: bool = True,
             kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
-            taylor_order: int | None = None) -> Certificate:
+            taylor_order: int | None = None, precise_centres: bool | None = None,
+            linear_jet_order: int | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -412,6 +413,21 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         kernel enclosed to x-order 4).  None (default): 3 where both allow it, else 2 (a ReLU
         network: orders 1 and 0).  Recorded as ``command_inputs.taylor_order`` when 3; a file
         without it was made with 2, and ``--check`` replays it so.
+    precise_centres : bool or None, optional
+        The refinement's leaves are bounded with the network's values and first derivatives at
+        their centres from an Arb forward pass instead of its float enclosures
+        (:func:`.search.cells.block_bounds`' ``precise``), whose rounding allowance on a very
+        accurate network is a sizable part of the error itself (it held ``--tight`` at upper /
+        lower ≈ 1.09 on the shipped γ = 3 network).  Default (None): on for the ratio search
+        (``--tight``), off for the verdict search, where the allowance (~1e-9) is far below any
+        ε*.  Recorded as ``command_inputs.precise_centres``; absent: off.
+    linear_jet_order : {3, 4} or None, optional
+        With ``linear_jet``, the orders a, b ≤ this of ∂_x^a ∂_ν^b k̂ get the linear bounds.
+        Default (None): 4 for the ratio search (``--tight``) with the third-order Taylor form
+        (its remainders' ∂_ν⁴ k̂, ∂_x⁴ k̂, … were otherwise interval-bounded: 10³–10⁴× wider on
+        the shipped network's fine cells, which held ``--tight`` above 1.05), else 3 (a cell
+        costs ~1.8× more with 4; the verdict search rarely needs it).  Recorded as
+        ``command_inputs.linear_jet_order`` when 4; absent: 3.
 
     Returns
     -------
@@ -504,6 +520,13 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     terms = ("k", "k_nu", "k_x", "k_xnu") if "full-kernel" in approaches else ("k", "k_nu")
     taylor = _taylor_order(taylor_order, activation, plant)
     kernel_x_order = 4 if taylor == 3 else 3
+    if linear_jet_order is None:
+        linear_jet_order = 4 if (linear_jet and taylor == 3 and search == "ratio") else 3
+    if linear_jet_order not in (3, 4):
+        raise InputError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
+    if linear_jet_order == 4 and not linear_jet:
+        raise InputError("linear_jet_order = 4 needs the linear jet bounds (a tanh network, linear_jet on)")
+    precise_centres = (search == "ratio" and batch_leaves) if precise_centres is None else bool(precise_centres)
 
     # the cluster first: an unreachable scheduler is reported before any work
     # both specs build the kernel as `kern` below (the same canonical anchored lengths): a worker's
@@ -511,7 +534,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     specs = {"zero": ProviderSpec(None, None, to_spec(plant), W, anchor_spacing=kernel_anchor_spacing,
                                   kernel_x_order=kernel_x_order),
              "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet,
-                                     anchor_spacing=kernel_anchor_spacing, kernel_x_order=kernel_x_order)
+                                     anchor_spacing=kernel_anchor_spacing, kernel_x_order=kernel_x_order,
+                                     linear_jet_order=linear_jet_order)
              } if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
@@ -521,7 +545,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
 
         kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing, x_order=kernel_x_order)
-        net = NetworkProvider(model, plant, linear_jet=linear_jet)
+        net = NetworkProvider(model, plant, linear_jet=linear_jet, linear_jet_order=linear_jet_order)
         bound_strings = rb.upper_strings
         beta_json = {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
                      for n, b in zip(FUNCTIONS, FUNCTION_BOUNDS)}
@@ -583,7 +607,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                             sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
                             stop_when=decided if stop_when_decided else None, progress=bar or None,
                             targets=thresholds if search == "verdict" else None, batch_leaves=batch_leaves,
-                            adaptive_uniform=batch_leaves,
+                            adaptive_uniform=batch_leaves, precise_leaves=precise_centres,
                             runner=runners.get("network"), **limits)
         finally:
             if isinstance(bar, _TerminalBar):
@@ -616,7 +640,9 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                               | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
                               | ({"search": search} if batch_leaves else {})
                               | ({"kernel_anchor_spacing": kern.anchor_spacing} if kern.anchor_spacing is not None else {})
-                              | ({"taylor_order": 3} if taylor == 3 else {}),
+                              | ({"taylor_order": 3} if taylor == 3 else {})
+                              | ({"precise_centres": True} if precise_centres else {})
+                              | ({"linear_jet_order": 4} if linear_jet_order == 4 else {}),
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
@@ -685,4 +711,6 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
                    progress=progress, scheduler=scheduler, replay=None if quick else replay,
                    family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
                    search=inp.get("search", "ratio"), batch_leaves="search" in inp,
-                   kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), taylor_order=inp.get("taylor_order", 2), **kw)
+                   kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), taylor_order=inp.get("taylor_order", 2),
+                   precise_centres=inp.get("precise_centres", False), linear_jet_order=inp.get("linear_jet_order", 3),
+                   **kw)

@@ -153,7 +153,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    replay: list | None = None, on_box=None, linear_jet: bool | None = None,
                    search: str | None = None, batch_leaves: bool = True,
                    kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
-                   taylor_order: int | None = None) -> FamilyCertificate:
+                   taylor_order: int | None = None, precise_centres: bool | None = None,
+                   linear_jet_order: int | None = None) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -214,7 +215,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
         raise InputError(f"replay: {len(replay)} partitions for {len(cuts)} boxes")
     settings = dict(ratio=ratio, max_seconds=max_seconds, start=start, seed=seed, stop_when_decided=stop_when_decided,
                     linear_jet=linear_jet, search=search, batch_leaves=batch_leaves,
-                    kernel_anchor_spacing=kernel_anchor_spacing, taylor_order=taylor_order)
+                    kernel_anchor_spacing=kernel_anchor_spacing, taylor_order=taylor_order,
+                    precise_centres=precise_centres, linear_jet_order=linear_jet_order)
     jobs = []
     for i, (lo, hi) in enumerate(cuts):
         plant0, h = family.box_plant(lo, hi)
@@ -251,7 +253,9 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                "linear_jet": bool(first.get("linear_jet", False))}
             | ({"search": first["search"]} if batch_leaves else {})
             | ({"kernel_anchor_spacing": first["kernel_anchor_spacing"]} if "kernel_anchor_spacing" in first else {})
-            | ({"taylor_order": first["taylor_order"]} if "taylor_order" in first else {})}
+            | ({"taylor_order": first["taylor_order"]} if "taylor_order" in first else {})
+            | ({"precise_centres": True} if first.get("precise_centres") else {})
+            | ({"linear_jet_order": first["linear_jet_order"]} if "linear_jet_order" in first else {})}
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
 
@@ -309,7 +313,8 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
                           stop_when_decided=inp["stop_when_decided"], replay=replay, on_box=on_box,
                           linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"),
                           batch_leaves="search" in inp, kernel_anchor_spacing=inp.get("kernel_anchor_spacing"),
-                          taylor_order=inp.get("taylor_order", 2))
+                          taylor_order=inp.get("taylor_order", 2), precise_centres=inp.get("precise_centres", False),
+                          linear_jet_order=inp.get("linear_jet_order", 3))
 
 
 def family_curve(cert: dict) -> list[dict]:

@@ -14,7 +14,7 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron);
   k̂ itself on cells is also bounded by back-substituted linear relaxations
   (:func:`.enclose.network.linear.kernel_order0`) and the two enclosures are intersected; with
-  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ 3, on cells and at
+  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ ``linear_jet_order`` (3 or 4), on cells and at
   points, by the linear bounds through the networks' tangents
   (:func:`.enclose.network.linear_tangent.kernel_linear`), intersected likewise.
 
@@ -144,7 +144,7 @@ class NetworkProvider:
     """
 
     def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None,
-                 linear_jet: bool | None = None):
+                 linear_jet: bool | None = None, linear_jet_order: int = 3):
         self.model = model
         # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form).  Default: ReLU
         # only — there k̂'s cell enclosure is the order-0 bound of k̃ that competes with order 1;
@@ -164,6 +164,12 @@ class NetworkProvider:
         # bounds, so a shipped tanh certificate would no longer replay (`certify --check`) until it
         # is re-made with it
         self.linear_jet = bool(linear_jet) and model.config.activation == "tanh"
+        if linear_jet_order not in (3, 4):
+            raise ValueError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
+        # the orders a, b ≤ linear_jet_order get the linear bounds: 4 since the third-order form
+        # (its remainder's ∂_ν⁴ k̂ and ∂_x⁴ k̂ were interval-bounded before, 10⁴× wider than the
+        # true values on the shipped network's fine cells); 3 replays certificates made before
+        self.linear_jet_order = int(linear_jet_order)
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
         self.smooth = model.config.activation != "relu"
@@ -202,7 +208,7 @@ class NetworkProvider:
             u = nb.branch_input_derivs([bt[m] for m in range(bmax + 1)], nu_lo, nu_hi, idx)
             bj = nb.branch_taylor(self.model, u, order=bmax)
         lin = {}
-        lin_orders = [o for o in orders if max(o) <= nlt.MAX_JET] if cells and self.linear_jet else []
+        lin_orders = [o for o in orders if max(o) <= self.linear_jet_order] if cells and self.linear_jet else []
         if lin_orders:
             # the back-substituted linear bounds of k̂ and its tangents (enclose.network.linear_tangent),
             # one forward pass and one set of relaxations per network for all the orders
@@ -256,18 +262,34 @@ class NetworkProvider:
         # with ``linear_jet``: points as cells of radius 0 (the affine and linear passes, ∩ intervals)
         return self._jets(xs, xs, nus, nus, orders, cells=self.linear_jet)
 
-    def precise_points(self, xs, nus, orders) -> dict:
-        """Point enclosures from an Arb forward pass (tight even when the float rounding
-        allowance is not: used for lower bounds); orders above (1, 1) from :meth:`points`."""
+    def _arb_network(self):
         from .enclose.network.exact import ArbNetwork
 
         if getattr(self, "_arb", None) is None:
             self._arb = ArbNetwork(self.model, self.family, self.params)
+        return self._arb
+
+    def precise_points(self, xs, nus, orders) -> dict:
+        """Point enclosures from an Arb forward pass (tight even when the float rounding
+        allowance is not: used for lower bounds); orders above (1, 1) from :meth:`points`."""
         low = [o for o in orders if max(o) <= 1]
-        out = self._arb.points(np.asarray(xs, dtype=float), np.asarray(nus, dtype=float), low) if low else {}
+        out = self._arb_network().points(np.asarray(xs, dtype=float), np.asarray(nus, dtype=float), low) if low else {}
         rest = [o for o in orders if o not in out]
         if rest:
             out.update(self.points(xs, nus, rest))
+        return out
+
+    def precise_points_blocks(self, centres, orders) -> dict:
+        """:meth:`precise_points` of L equal-shape tensor grids [(xs, nus), …], shape (L, n_nu,
+        n_x): the orders up to (1, 1) in Arb grid by grid, the others from one
+        :meth:`points_blocks` pass."""
+        low = [o for o in orders if max(o) <= 1]
+        rest = [o for o in orders if o not in low]
+        out = self.points_blocks(centres, rest) if rest else {}
+        if low:
+            arb = self._arb_network()
+            parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres]
+            out.update({o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in low})
         return out
 
     def cells(self, x_edges, nu_edges, orders) -> dict:

@@ -43,7 +43,8 @@ def register(sub) -> None:
                    help="refine until upper ≤ RATIO × lower or every verdict is decided (default 1.05)")
     p.add_argument("--tight", action="store_true",
                    help="keep refining after every verdict is decided, to upper ≤ RATIO × lower for every term "
-                        "(or the budget): two-sided bounds of each error term")
+                        "(or the budget): two-sided bounds of each error term; the split cells are bounded with the "
+                        "network's centre values from an Arb pass (recorded, so --check replays it)")
     p.add_argument("--max-seconds", type=float, default=None,
                    help="refinement budget in seconds (default 600; --check replays the recorded partition instead)")
     p.add_argument("--start", default="64:8", metavar="NX:NNU", help="initial cell grid (default 64:8)")
@@ -66,6 +67,11 @@ def register(sub) -> None:
                    help="the Taylor form bounding each cell: 3 (the default for a tanh network on a plant whose "
                         "kernel is enclosed to x-order 4) takes the second derivatives of k - khat at the cell's "
                         "centre and the third over the cell, 2 the second over the cell; recorded, so --check "
+                        "replays it")
+    p.add_argument("--linear-jet-order", type=int, choices=(3, 4), default=None,
+                   help="with the linear jet bounds, the orders a, b <= this of d_x^a d_nu^b khat get them: 4 "
+                        "(the default with --tight and the third-order form) also bounds the form's fourth-order "
+                        "remainder terms so, at ~1.8x the cost per cell; 3 otherwise; recorded, so --check "
                         "replays it")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -152,14 +158,14 @@ def _progress(row: dict) -> None:
 
 
 def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
-                 tight=False, linear_jet=None, kernel_anchors=True, taylor_order=None):
+                 tight=False, linear_jet=None, kernel_anchors=True, taylor_order=None, linear_jet_order=None):
     from ..certify import certify
     from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
 
     return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
                    start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight,
                    linear_jet=linear_jet, kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if kernel_anchors else None,
-                   taylor_order=taylor_order)
+                   taylor_order=taylor_order, linear_jet_order=linear_jet_order)
 
 
 def run(args) -> int:
@@ -187,7 +193,7 @@ def run(args) -> int:
     out = _out_prefix(args.out) if args.out else None
     cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
                         args.scheduler, args.tight, None if args.linear_jet else False, args.kernel_anchors,
-                        args.taylor_order)
+                        args.taylor_order, args.linear_jet_order)
     obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
     if out is not None:
         from ..report.certificate import certificate_markdown
@@ -255,7 +261,7 @@ def _run_family(args, family) -> int:
                           scheduler=args.scheduler, stop_when_decided=not args.tight, on_box=on_box,
                           linear_jet=None if args.linear_jet else False,
                           kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if args.kernel_anchors else None,
-                          taylor_order=args.taylor_order)
+                          taylor_order=args.taylor_order, linear_jet_order=args.linear_jet_order)
     if _BAR:
         _BAR.pop().close()
     obj = cert.to_json(model=_recorded_model_path(args.model, out))

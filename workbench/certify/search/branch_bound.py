@@ -253,7 +253,8 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
                terms=tuple(TERMS), sums=None, start=(64, 8), ratio: float = 1.05, max_uniform_cells: int = 2**20,
                max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
                local_search: bool = True, stop_when=None, targets=None, progress=None, runner=None,
-               block_cells: int = 2**15, batch_leaves: bool = False, adaptive_uniform: bool = False) -> SupBounds:
+               block_cells: int = 2**15, batch_leaves: bool = False, adaptive_uniform: bool = False,
+               precise_leaves: bool = False) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
     Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
@@ -277,6 +278,13 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     ``adaptive_uniform``: the uniform phase also ends once at most 1/8 of its cells still need
     splitting (upper above the quantity's threshold, or above ``ratio`` × lower), as it always
     does with ``targets``.
+    ``precise_leaves``: the worst-leaf phase evaluates the network's values and first
+    derivatives at the sub-cells' centres in Arb (:func:`.cells.block_bounds`' ``precise``),
+    which removes the float rounding allowance from the Taylor form's undivided |D(p)| term
+    (it held ``--tight`` at upper / lower ≈ 1.09 on k_ν of the shipped γ = 3 network).  A
+    uniform-phase leaf gets Arb centres by being split (tried and dropped: bounding it again
+    unsplit first, which refines nothing and costs ~40% of a split).  A round always splits,
+    so a replay by the cell count stays exact.
     ``progress(round_dict)`` is called after each round (the dict also carries
     ``seconds_left``).  ``runner`` (:mod:`.runners`) evaluates the cell blocks elsewhere,
     e.g. on a Dask cluster; it must hold the same two providers.
@@ -379,9 +387,10 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         picked = leaves.pop_worst(min(batch, room), denominators(state, leaves))
         if not picked:
             break
+        extra = ({"batch": True} if batch_leaves else {}) | ({"precise": True} if precise_leaves else {})
         blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
                    np.linspace(leaves.edges[i, 2], leaves.edges[i, 3], split + 1)) for i in picked]
-        subs = runner(blocks, terms, taylor_order, batch=True) if batch_leaves else runner(blocks, terms, taylor_order)
+        subs = runner(blocks, terms, taylor_order, **extra)
         for i, (xe, ne), sub in zip(picked, blocks, subs):
             state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
         den = denominators(state, leaves)

@@ -122,30 +122,41 @@ class GridBounds:
     rem_nu: dict = field(default_factory=dict)
 
 
-def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order):
+def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order, precise: bool = False):
     """Per-cell bounds of every term on the tensor grid x_edges × nu_edges: {"upper", "lower",
-    "mid", "rem_x", "rem_nu"} → term → (n_nu, n_x) array (see :class:`GridBounds`)."""
+    "mid", "rem_x", "rem_nu"} → term → (n_nu, n_x) array (see :class:`GridBounds`).
+
+    ``precise``: the network's values and first derivatives at the centres (the orders up to
+    (1, 1), which carry the Taylor form's |D(p)| term undivided by any cell radius) come from
+    its Arb forward pass (``network.precise_points``) instead of its float enclosures.  The
+    float ones carry an a-priori rounding allowance which, on a very accurate network with
+    large cancelling output weights, is a sizable part of the error itself (4e-9 of k̂_ν's 4.2e-8
+    on the shipped γ = 3 network): every cell's upper then stays ≥ |D| + that allowance, and
+    no refinement can bring upper / lower below ~1.09.  About 0.6 ms per centre."""
     xc = 0.5 * (x_edges[:-1] + x_edges[1:])
     nc = 0.5 * (nu_edges[:-1] + nu_edges[1:])
     rx = up_nonneg(np.maximum(xc - x_edges[:-1], x_edges[1:] - xc))[None, :]
     rn = up_nonneg(np.maximum(nc - nu_edges[:-1], nu_edges[1:] - nc))[:, None]
     pts, cel = required_orders(taylor_order, terms)
     pts |= {TERMS[t] for t in terms}
-    kp, np_ = kernel.points(xc, nc, sorted(pts)), network.points(xc, nc, sorted(pts))
+    kp = kernel.points(xc, nc, sorted(pts))
+    np_ = _precise_points(network, xc, nc, sorted(pts)) if precise else network.points(xc, nc, sorted(pts))
     kc, nc_ = kernel.cells(x_edges, nu_edges, sorted(cel)), network.cells(x_edges, nu_edges, sorted(cel))
     return _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order)
 
 
-def blocks_bounds(kernel, network, blocks, terms, taylor_order) -> list[dict]:
+def blocks_bounds(kernel, network, blocks, terms, taylor_order, precise: bool = False) -> list[dict]:
     """:func:`block_bounds` of each block of ``blocks`` [(x_edges, nu_edges), …].  Blocks of
     equal shape are evaluated together where a provider can (``evaluates_blocks``: one pass
     through the network for all of them, :meth:`..providers.NetworkProvider.cells_blocks`);
     every cell's bounds are the same formulas on the same kind of enclosures, so the result is
-    what :func:`block_bounds` gives up to the rounding of a differently shaped product."""
+    what :func:`block_bounds` gives up to the rounding of a differently shaped product.
+    ``precise``: the network's centre values and first derivatives in Arb (see
+    :func:`block_bounds`)."""
     blocks = [(np.asarray(xe, dtype=float), np.asarray(ne, dtype=float)) for xe, ne in blocks]
     same = len({(len(xe), len(ne)) for xe, ne in blocks}) == 1
     if len(blocks) < 2 or not same or not any(getattr(p, "evaluates_blocks", False) for p in (kernel, network)):
-        return [block_bounds(kernel, network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+        return [block_bounds(kernel, network, xe, ne, terms, taylor_order, precise) for xe, ne in blocks]
     XE = np.stack([xe for xe, _ in blocks])  # (L, sx + 1)
     NE = np.stack([ne for _, ne in blocks])  # (L, sn + 1)
     XC = 0.5 * (XE[:, :-1] + XE[:, 1:])
@@ -157,7 +168,9 @@ def blocks_bounds(kernel, network, blocks, terms, taylor_order) -> list[dict]:
     centres = list(zip(XC, NC))
     # cells first: the kernel's per-ν cell models (the longer ν-series) then serve its points too
     kc, nc_ = (_cells_blocks(p, blocks, sorted(cel)) for p in (kernel, network))
-    kp, np_ = (_points_blocks(p, centres, sorted(pts)) for p in (kernel, network))
+    kp = _points_blocks(kernel, centres, sorted(pts))
+    network_points = _precise_points_blocks if precise else _points_blocks
+    np_ = network_points(network, centres, sorted(pts))
     out = _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order)
     return [{k: {t: v[t][i] for t in v} for k, v in out.items()} for i in range(len(blocks))]
 
@@ -172,6 +185,19 @@ def _points_blocks(provider, centres, orders) -> dict:
     if getattr(provider, "evaluates_blocks", False):
         return provider.points_blocks(centres, orders)
     return _stacked([provider.points(xs, ns, orders) for xs, ns in centres])
+
+
+def _precise_points(network, xs, nus, orders) -> dict:
+    if not hasattr(network, "precise_points"):
+        raise ValueError(f"precise centres need a network with an Arb forward pass (precise_points); "
+                         f"{type(network).__name__} has none")
+    return network.precise_points(xs, nus, orders)
+
+
+def _precise_points_blocks(network, centres, orders) -> dict:
+    if hasattr(network, "precise_points_blocks"):
+        return network.precise_points_blocks(centres, orders)
+    return _stacked([_precise_points(network, xs, ns, orders) for xs, ns in centres])
 
 
 def _stacked(parts: list) -> dict:

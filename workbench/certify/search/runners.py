@@ -44,6 +44,7 @@ class ProviderSpec:
     linear_jet: bool = False  # NetworkProvider(linear_jet=...): the certificate's recorded setting
     anchor_spacing: float | None = None  # kernel_provider(anchor_spacing=...): likewise
     kernel_x_order: int = 3  # kernel_provider(x_order=...): 4 for the third-order Taylor form
+    linear_jet_order: int = 3  # NetworkProvider(linear_jet_order=...): likewise 4 with it
 
 
 @functools.lru_cache(maxsize=4)
@@ -66,12 +67,14 @@ def providers(spec: ProviderSpec):
     if spec.model_identity is not None and ident != spec.model_identity:
         raise InputError(f"worker: model {spec.model_path!r} has identity {ident[:12]}…, the client certifies "
                          f"{spec.model_identity[:12]}…: a different network (weights or architecture)")
-    return kernel, NetworkProvider(load_model(path), plant, linear_jet=spec.linear_jet)
+    return kernel, NetworkProvider(load_model(path), plant, linear_jet=spec.linear_jet,
+                                   linear_jet_order=spec.linear_jet_order)
 
 
-def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order, batch: bool = False) -> list[dict]:
+def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order, batch: bool = False,
+                    precise: bool = False) -> list[dict]:
     """The worker task: the blocks of :class:`LocalRunner`, with the spec's providers."""
-    return LocalRunner(*providers(spec))(blocks, terms, taylor_order, batch=batch)
+    return LocalRunner(*providers(spec))(blocks, terms, taylor_order, batch=batch, precise=precise)
 
 
 class LocalRunner:
@@ -82,14 +85,15 @@ class LocalRunner:
     def __init__(self, kernel, network):
         self.kernel, self.network = kernel, network
 
-    def __call__(self, blocks, terms, taylor_order, batch: bool = False) -> list[dict]:
+    def __call__(self, blocks, terms, taylor_order, batch: bool = False, precise: bool = False) -> list[dict]:
         """Per block, :func:`.cells.block_bounds`; ``batch``: equal-shape blocks together
-        (:func:`.cells.blocks_bounds`, the worst-leaf phase's small sub-grids)."""
+        (:func:`.cells.blocks_bounds`, the worst-leaf phase's small sub-grids); ``precise``:
+        the network's centre values in Arb."""
         from .cells import block_bounds, blocks_bounds
 
         if batch:
-            return blocks_bounds(self.kernel, self.network, blocks, terms, taylor_order)
-        return [block_bounds(self.kernel, self.network, xe, ne, terms, taylor_order) for xe, ne in blocks]
+            return blocks_bounds(self.kernel, self.network, blocks, terms, taylor_order, precise)
+        return [block_bounds(self.kernel, self.network, xe, ne, terms, taylor_order, precise) for xe, ne in blocks]
 
 
 class DaskRunner:
@@ -106,13 +110,14 @@ class DaskRunner:
     def preferred_blocks(self) -> int:
         return self.workers * self.chunks_per_worker
 
-    def __call__(self, blocks, terms, taylor_order, batch: bool = False) -> list[dict]:
+    def __call__(self, blocks, terms, taylor_order, batch: bool = False, precise: bool = False) -> list[dict]:
         blocks = list(blocks)
         if not blocks:
             return []
         size = max(1, math.ceil(len(blocks) / self.preferred_blocks))
         chunks = [blocks[i:i + size] for i in range(0, len(blocks), size)]
-        futures = [self.client.submit(evaluate_blocks, self.spec, ch, tuple(terms), taylor_order, batch, pure=False)
+        futures = [self.client.submit(evaluate_blocks, self.spec, ch, tuple(terms), taylor_order, batch, precise,
+                                     pure=False)
                    for ch in chunks]
         try:
             parts = self.client.gather(futures)

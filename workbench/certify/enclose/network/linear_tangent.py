@@ -1,10 +1,10 @@
 """Rounding-safe linear relaxation of an MLP and of its tangents (CROWN-style back-substitution),
-and the jet ∂_x^a ∂_ν^b k̂, a, b ≤ 3, on cells in one pass.
+and the jet ∂_x^a ∂_ν^b k̂, a, b ≤ 4, on cells in one pass.
 
 What it proves
 --------------
 :func:`mlp_jet_bounds` returns, for every input cell and every weight vector λ given for it,
-floats U ≥ max and L ≤ min over the cell of λᵀy^{(m)}(δ), m ≤ 3, in *real* arithmetic, where
+floats U ≥ max and L ≤ min over the cell of λᵀy^{(m)}(δ), m ≤ 4, in *real* arithmetic, where
 y = MLP(u) with the MLP's exact float64 weights and y^{(m)} is its m-th forward-mode tangent
 along the input path, given by its jet u^{(k)}(δ) ∈ c_k + s_k δ + [−e_k, e_k] (|δ| ≤ r,
 componentwise), in spite of floating-point rounding.  For the branch, u^{(k)} = ∂_ν^k u (so
@@ -14,7 +14,8 @@ How
 ---
 The jet recursion (:mod:`workbench.operator.model`, Faà di Bruno): z_i^{(k)} = W_i h_{i−1}^{(k)}
 (+ b_i for k = 0), h = σ(z), h' = σ'(z) z', h'' = σ''(z) z'² + σ'(z) z'', h''' = σ'''(z) z'³ +
-3σ''(z) z'z'' + σ'(z) z''', from h_0^{(k)} = u^{(k)};
+3σ''(z) z'z'' + σ'(z) z''', h⁗ = σ⁗z'⁴ + 6σ'''z'²z'' + σ''(3z''² + 4z'z''') + σ'z⁗, from
+h_0^{(k)} = u^{(k)};
 the output is z_n^{(m)} (or h_n^{(m)} with a final activation, the trunk).  λᵀy^{(m)} is
 bounded by back-substitution over the jet (h, h', h'', h''') of every layer (Zhang et al., NeurIPS
 2018, do it for h alone; bounding a Jacobian by bound propagation: Shi et al., "Efficiently
@@ -39,8 +40,9 @@ computing local Lipschitz constants of neural networks via bound propagation", N
   weights λ (the other network's centre features) enter at the top *before* any absolute
   value is taken, so the cancellation between large output weights survives;
 * rounding (A1, A2): the computed μ̃_k are any floats, the exact identity is μ̃_kᵀz + (μ_k −
-  μ̃_k)ᵀz; μ_k is a sum of t ≤ 4 products, so |μ_k − μ̃_k| ≤ t 2⁻⁵² Σ_j |Λ_j||α_jk| + 2⁻¹⁰⁷²
-  (fl(x) = x(1 + δ), |δ| ≤ u, for each of the 2t − 1 operations, plus underflow), weighted by
+  μ̃_k)ᵀz; μ_k is a sum of t ≤ M + 1 products, so |μ_k − μ̃_k| ≤ t 2⁻⁵² Σ_j |Λ_j||α_jk| + 2⁻¹⁰⁷²
+  (2⁻¹⁰⁷¹ for M = 4) (fl(x) = x(1 + δ), |δ| ≤ u, for each of the 2t − 1 operations, plus
+  underflow), weighted by
   max |z^{(k)}| of the forward boxes; |W_iᵀμ − fl(W_iᵀμ)| ≤ γ_k|W_i|ᵀ|μ| + kη weighted by
   max |h_{i−1}^{(k)}|; every dot product with biases and intercepts carries γ_k|·|ᵀ|·| + kη.
   These terms are gathered into per-neuron vectors before the products with |Λ_j|, |μ_k| (one
@@ -52,7 +54,7 @@ computing local Lipschitz constants of neural networks via bound propagation", N
   included there), which spares the widest products.  A lower bound is −(upper bound for −λ).
 
 :func:`kernel_linear` encloses ∂_x^a ∂_ν^b k̂ = Σ_q g_q^{(b)}(ν) φ_q^{(a)}(x) (+ b for a = b = 0),
-a, b ≤ 3, over (ν-cell, x-cell) pairs by the exact identity Gᵀ P = wᵀG + vᵀP − wᵀv +
+a, b ≤ 4, over (ν-cell, x-cell) pairs by the exact identity Gᵀ P = wᵀG + vᵀP − wᵀv +
 (P − w)ᵀ(G − v), G = g^{(b)}, P = φ^{(a)}, with w, v the float centres of the affine forms of P
 over the x-cell and of G over the ν-cell (as :func:`.linear.kernel_order0` does for k̂): wᵀG
 over the ν-cell and vᵀP over the x-cell by :func:`mlp_jet_bounds` (one forward pass and one set
@@ -90,7 +92,7 @@ from .linear import _bmv_upper_nonneg
 from .mlp import Layer, _a_linear, a_act_taylor, a_kernel, a_range, act_taylor, cell_center, layers_of
 
 
-MAX_JET = 3  # orders of the jets bounded here: y, y', y'', y'''
+MAX_JET = 4  # orders of the jets bounded here: y, y', y'', y''', y⁗
 
 
 def _check_act(act: str) -> None:
@@ -141,18 +143,19 @@ def _ipow(D, p: int):
     return sq if p % 2 == 0 else fmul(sq, D)
 
 
-# h^{(j)} = Σ_k coefficient · σ^{(k)}(z) · Π z^{(i)} (Faà di Bruno, j ≤ 3): [(coefficient, k, (i, …))]
+# h^{(j)} = Σ_k coefficient · σ^{(k)}(z) · Π z^{(i)} (Faà di Bruno, j ≤ 4): [(coefficient, k, (i, …))]
 _BELL = [
     [(1.0, 0, ())],
     [(1.0, 1, (1,))],
     [(1.0, 2, (1, 1)), (1.0, 1, (2,))],
     [(1.0, 3, (1, 1, 1)), (3.0, 2, (1, 2)), (1.0, 1, (3,))],
+    [(1.0, 4, (1, 1, 1, 1)), (6.0, 3, (1, 1, 2)), (3.0, 2, (2, 2)), (4.0, 2, (1, 3)), (1.0, 1, (4,))],
 ]
 
 
 def relax_layer(act: str, boxes: list) -> list:
     """The planes of the module docstring for every neuron (elementwise) on the boxes
-    z^{(k)} ∈ ``boxes[k]`` = (lo, hi), k = 0..M (M ≤ 3): for each order j ≤ M a dict with
+    z^{(k)} ∈ ``boxes[k]`` = (lo, hi), k = 0..M (M ≤ 4): for each order j ≤ M a dict with
     ``slopes`` {k: float array} and ``mid``, ``rad`` (float arrays) such that
 
         h^{(j)} − Σ_k slopes[k] z^{(k)} ∈ [mid − rad, mid + rad]
@@ -180,7 +183,9 @@ def relax_layer(act: str, boxes: list) -> list:
     lo, hi = boxes[0]
     ctr = [np.minimum(np.maximum(_mid(b), b[0]), b[1]) for b in boxes]
     m = ctr[0]
-    top = 4  # σ^{(k)} is ranged over an interval for k ≤ 4 (activations.act_range)
+    # σ^{(k)}(ξ) is ranged over [l, u] for k ≤ top (activations.act_range): 4 up to M = 3 (the
+    # planes certificates made before M = 4 existed were bounded with), 5 for M = 4 (σ⁗ needs σ⁽⁵⁾)
+    top = 4 if M <= 3 else 5
     P = act_points(act, m, min(M + 1, top))  # σ^{(k)}(m)
     R = act_range(act, lo, hi, min(M + 2, top))  # σ^{(k)} over [lo, hi] (holds ξ)
     D = [(next_down(b[0] - c), next_up(b[1] - c)) for b, c in zip(boxes, ctr)]
@@ -358,8 +363,9 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
 
     The state is one coefficient array per order k (None where it is 0).  The rounding terms
     are gathered into per-neuron vectors before the (n, S, width) products: the new coefficient
-    of z^{(k)} is a sum of t ≤ 4 products coef_j∘slope_jk, computed with ≤ 2t − 1 correctly
-    rounded operations, so its error is ≤ t·2⁻⁵²·Σ_j |coef_j||slope_jk| + 2⁻¹⁰⁷² (A1); it is
+    of z^{(k)} is a sum of t ≤ M + 1 products coef_j∘slope_jk, computed with ≤ 2t − 1 correctly
+    rounded operations, so its error is ≤ t·2⁻⁵²·Σ_j |coef_j||slope_jk| + 2⁻¹⁰⁷² (2⁻¹⁰⁷¹ for
+    M = 4) (A1); it is
     weighted by max |z^{(k)}| and charged to |coef_j| with the intercept radius of order j."""
     n_layers = len(layers)
     acc = _Acc(lam.shape[:2])
@@ -384,7 +390,9 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
         for k in range(K):
             if new[k] is not None:
                 tiny = _up(tiny + np.sum(zmag[k], axis=-1))
-        acc.add(e=_up(TINY_ABS * _up(tiny * (1.0 + 2.0**-40) + 1.0))[:, None])
+        # t ≤ K products: 2K − 1 ≤ 7 operations for K ≤ 4, ≤ 9 < 16 for K = 5 (2 TINY_ABS = 16 · 2⁻¹⁰⁷⁵)
+        tiny_abs = TINY_ABS if K <= 4 else 2.0 * TINY_ABS
+        acc.add(e=_up(tiny_abs * _up(tiny * (1.0 + 2.0**-40) + 1.0))[:, None])
         return new
 
     def linear_step(coefs, i):
@@ -425,7 +433,7 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
 
 def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = False) -> dict:
     """{m: (L, U)}, each (n, S_m): bounds over each of the n cells of λ_sᵀ y^{(m)}(δ) — the
-    MLP's value (m = 0) or its m-th tangent along the input path (m ≤ 3) — for the S_m weight
+    MLP's value (m = 0) or its m-th tangent along the input path (m ≤ 4) — for the S_m weight
     vectors ``lams[m]`` (n or 1, S_m, width_out) of that cell (exact floats), from one forward
     pass and one set of relaxations.  ``iv`` = [(lo, hi) of u^{(k)}] over the cells, each
     (n, d), k ≤ max m; ``aff`` = their affine forms (c, s, e) in δ, |δ| ≤ r (n, 1).  The MLP
@@ -476,7 +484,7 @@ def diagonal_blocks(M, blocks: int):
 def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet, orders,
                   blocks: int | None = None) -> dict:
     """{(a, b): enclosure (lo, hi), shape (n_nu, n_x)} of ∂_x^a ∂_ν^b k̂ over every (ν-cell,
-    x-cell) pair for (a, b) ∈ ``orders`` ⊆ {0, …, 3}², by the identity of the module docstring
+    x-cell) pair for (a, b) ∈ ``orders`` ⊆ {0, …, 4}², by the identity of the module docstring
     (plus the output bias for (0, 0)), every network pass shared between the orders.
     ``u_cells``: (lo, hi) of ∂_ν^m u over the ν-cells, m ≤ max b + 1; ``u_center``: at the
     centres of :func:`.mlp.cell_center`, m ≤ max b; ``branch_jet`` / ``trunk_jet``: the
