@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 
 from workbench import plants
-from workbench.certify.check import check_certificate, compare, replay_of
-from workbench.certify.family import certify_family, family_verdict, recertify_family, spot_gammas
+from workbench.certify.check import check_certificate, compare
+from workbench.certify.family import certify_family, family_verdict, spot_gammas
 from workbench.certify.search.beta_sups import FUNCTIONS, rigorous_bounds
 from workbench.cli import main
 from workbench.constants import constants
@@ -176,7 +176,7 @@ def test_family_verdict_rule():
     assert family_verdict([]) is U
 
 
-def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_path):
+def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_path, monkeypatch):
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
     cert = certify_family(blind_path, fam, 0.1, boxes=2, spot_checks=2, seed=5, progress=None, **QUICK)
     assert [(b.lo, b.hi) for b in cert.boxes] == [(3.0, 3.25), (3.25, 3.5)]
@@ -202,10 +202,14 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
     obj = cert.to_json(model="blind")
     path = tmp_path / "fam.json"
     path.write_text(json.dumps(obj))
+    from workbench.certify import check as check_module
+
+    reruns = []  # the check's own re-run, kept for the forgeries below (one family replay, not two)
+    monkeypatch.setattr(check_module, "compare", lambda old, new: reruns.append(new) or compare(old, new))
     res = check_certificate(path)
     assert res.reproduces, res.problems
-    new = recertify_family(obj, cert_path=path,
-                           replay=[replay_of(b["certificate"]) for b in obj["boxes"]]).to_json(model="blind")
+    assert len(reruns) == 1
+    new = reruns[0]
     assert compare(obj, new) == []
     forgeries = [lambda o: o["boxes"][1]["certificate"]["sums"]["full-kernel"].__setitem__("upper", 1e-9),
                  lambda o: o["spot_checks"][0].__setitem__("four_term", 1e-12),

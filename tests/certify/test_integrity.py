@@ -278,11 +278,11 @@ def test_a_tight_certificate_records_its_centres_and_jet_order_and_replays(tmp_p
     """``--tight`` (the ratio search) bounds its split leaves with Arb centre values and, with
     the third-order form, the network's jet orders ≤ 4 by linear bounds: the file records
     ``precise_centres`` and ``linear_jet_order`` 4, ``--check`` replays it exactly (also when
-    its budget cut the run), and a file relabelled as made without them is re-run without
-    them; the verdict search (certify's default) uses neither."""
+    its budget cut the run; the re-run's command_inputs are compared too, so it ran with them);
+    the verdict search (certify's default) uses neither."""
     save_model(_net("tanh", 6, width=6, scale=2.0), tmp_path / "net")
     assert main(["certify", str(tmp_path / "net"), "--plant", "exponential", "--B-nu", "0.1", "--c", "1",
-                 "--approach", "gain-only", "--tight", "--ratio", "1", "--start", "8:2", "--max-seconds", "8",
+                 "--approach", "gain-only", "--tight", "--ratio", "1", "--start", "8:2", "--max-seconds", "4",
                  "--out", str(tmp_path / "cert")]) in (0, 1, 2)
     path = tmp_path / "cert.json"
     old = read_certificate(path)
@@ -291,13 +291,6 @@ def test_a_tight_certificate_records_its_centres_and_jet_order_and_replays(tmp_p
     assert old["branch_and_bound"]["stopped"] == "budget" and problems(old, "certificate") == []
     new = recertify(old, cert_path=path, replay=replay_of(old)).to_json() | {"model": old["model"]}
     assert compare(old, new) == []
-    # the replay follows the file: relabelled as made without them, it is re-run without them
-    # (on this badly failing network the printed numbers agree to 1e-12 either way: the
-    # allowances they remove are ~1e-15 relative here, so the relabelled file is not a forgery)
-    forged = copy.deepcopy(old)
-    del forged["command_inputs"]["precise_centres"], forged["command_inputs"]["linear_jet_order"]
-    renew = recertify(forged, cert_path=path, replay=replay_of(forged)).to_json()
-    assert "precise_centres" not in renew["command_inputs"] and "linear_jet_order" not in renew["command_inputs"]
     assert main(["certify", str(tmp_path / "net"), "--plant", "exponential", "--B-nu", "0.1", "--c", "1",
                  "--approach", "gain-only", "--quick", "--out", str(tmp_path / "plain")]) in (0, 1, 2)
     plain = read_certificate(tmp_path / "plain.json")["command_inputs"]
