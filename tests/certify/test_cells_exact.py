@@ -138,6 +138,10 @@ def test_third_order_needs_the_second_and_third_derivatives():
     assert {(4, 1), (3, 2), (2, 3), (1, 4)} <= cel
 
 
+def _stack(parts):
+    return {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in parts[0]}
+
+
 class WideSquare(Square):
     """x² whose float point enclosures are widened by ±½ (a rounding allowance as large as
     the function), with exact Arb-style ``precise_points`` for the orders up to (1, 1); on
@@ -149,6 +153,14 @@ class WideSquare(Square):
             lo, hi = out[(0, 0)]
             out[(0, 0)] = (np.full_like(lo, -100.0), np.full_like(hi, 100.0))
         return out
+
+    evaluates_blocks = True  # so that blocks_bounds takes its batched path (a NetworkProvider's)
+
+    def cells_blocks(self, blocks, orders):
+        return _stack([self.cells(xe, ne, orders) for xe, ne in blocks])
+
+    def points_blocks(self, centres, orders):
+        return _stack([self.points(xs, ns, orders) for xs, ns in centres])
 
     def points(self, xs, nus, orders):
         out = super().points(xs, nus, orders)
@@ -180,9 +192,10 @@ def test_precise_centres_remove_the_point_allowance(order):
         assert F(v) <= e and v >= float(e) * (1 - 1e-15)
     assert np.all(blunt["upper"]["k"][0] >= sharp["upper"]["k"][0] + 0.5)
     assert blunt["lower"]["k"][0, 0] == 0.0 and F(blunt["lower"]["k"][0, 1]) <= F(9, 16) - F(1, 2)
-    # the batched path takes the same centres
+    # the batched path (one pass for all blocks) takes the same centres
     two = blocks_bounds(ZeroProvider(), WideSquare(), [(xe, ne), (xe, ne)], ("k",), order, precise=True)
     assert all(np.array_equal(b["upper"]["k"], sharp["upper"]["k"]) for b in two)
+    assert all(np.array_equal(b["lower"]["k"], sharp["lower"]["k"]) for b in two)
 
 
 def test_precise_centres_need_a_network_with_an_arb_pass():
