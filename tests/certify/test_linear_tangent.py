@@ -349,11 +349,9 @@ def test_the_arb_references_are_the_derivatives():
                 assert _inside(ref[o][j][i], pts[o][0][j, i], pts[o][1][j, i]), o
 
 
-def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
-    """∂_x^a ∂_ν^b k̂, a, b ≤ 3, over (ν-cell, x-cell) pairs from the linear bounds alone (not
-    intersected with the Taylor form) contain the Arb DeepONet at random points of each cell,
-    ends included."""
-    ctx.prec = 200
+def _spy_kernel_linear(monkeypatch) -> list:
+    """The results of every ``kernel_linear`` call (the linear bounds alone, before the
+    provider intersects them with the Taylor form), appended as they come."""
     calls = []
     real = lt.kernel_linear
 
@@ -363,6 +361,15 @@ def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
         return out
 
     monkeypatch.setattr(lt, "kernel_linear", spy)
+    return calls
+
+
+def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
+    """∂_x^a ∂_ν^b k̂, a, b ≤ 3, over (ν-cell, x-cell) pairs from the linear bounds alone (not
+    intersected with the Taylor form) contain the Arb DeepONet at random points of each cell,
+    ends included."""
+    ctx.prec = 200
+    calls = _spy_kernel_linear(monkeypatch)
     for seed in range(3):
         model, plant, prov, xe, ne = _deeponet_cells(60 + seed)
         calls.clear()
@@ -415,15 +422,7 @@ def test_fourth_order_kernel_jet_bounds_contain_the_arb_network(monkeypatch):
     third-order form's remainders ∂_ν⁴ k̂, ∂_x⁴ k̂, ∂_x ∂_ν⁴ k̂, …) contain the Arb DeepONet at
     random points of each cell; the default (3) leaves the orders with a 4 to the Taylor form."""
     ctx.prec = 200
-    calls = []
-    real = lt.kernel_linear
-
-    def spy(*a, **k):
-        out = real(*a, **k)
-        calls.append(out)
-        return out
-
-    monkeypatch.setattr(lt, "kernel_linear", spy)
+    calls = _spy_kernel_linear(monkeypatch)
     rng = np.random.default_rng(44)
     for seed in range(2):
         model, plant, _, xe, ne = _deeponet_cells(90 + seed, n_nu=2, n_x=2)
