@@ -14,8 +14,8 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   patterns (:func:`.enclose.network.branch_pattern_hull`: tight across a switching neuron);
   k̂ itself on cells is also bounded by back-substituted linear relaxations
   (:func:`.enclose.network.linear.kernel_order0`) and the two enclosures are intersected; with
-  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ ``linear_jet_order`` (3 or 4), on cells and at
-  points, by the linear bounds through the networks' tangents
+  ``linear_jet`` (tanh; off by default) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤ ``linear_jet_order``
+  (3 or 4), on cells and at points, by the linear bounds through the networks' tangents
   (:func:`.enclose.network.linear_tangent.kernel_linear`), intersected likewise.
 
 * :class:`SympyProvider` — a closed-form f(x, ν) (e.g. the exponential family's kernel
@@ -166,9 +166,10 @@ class NetworkProvider:
         self.linear_jet = bool(linear_jet) and model.config.activation == "tanh"
         if linear_jet_order not in (3, 4):
             raise ValueError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
-        # the orders a, b ≤ linear_jet_order get the linear bounds: 4 since the third-order form
-        # (its remainder's ∂_ν⁴ k̂ and ∂_x⁴ k̂ were interval-bounded before, 10⁴× wider than the
-        # true values on the shipped network's fine cells); 3 replays certificates made before
+        # the orders a, b ≤ linear_jet_order get the linear bounds: 4 also bounds the third-order
+        # form's remainder terms ∂_ν⁴ k̂, ∂_x⁴ k̂, … so (interval-bounded, they were 10⁴× wider than
+        # the true values on the shipped network's fine cells; certify's default with --tight), at
+        # ~1.8× the cost per cell; 3 (the default) as every certificate made before it
         self.linear_jet_order = int(linear_jet_order)
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         self.family, self.params = beta_family(plant)
@@ -285,7 +286,12 @@ class NetworkProvider:
         :meth:`points_blocks` pass."""
         low = [o for o in orders if max(o) <= 1]
         rest = [o for o in orders if o not in low]
-        out = self.points_blocks(centres, rest) if rest else {}
+        out = {}
+        if rest and self.evaluates_blocks:
+            out = self.points_blocks(centres, rest)
+        elif rest:  # a ReLU network's points are per grid
+            parts = [self.points(xs, ns, rest) for xs, ns in centres]
+            out = {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in rest}
         if low:
             arb = self._arb_network()
             parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres]
