@@ -595,17 +595,3 @@ def test_precise_points_of_blocks_are_each_blocks_arb_values():
                 for i in range(2):
                     assert _inside(ref[o][j][i], got[o][0][l, j, i], got[o][1][l, j, i]), (l, o, j, i)
 
-
-def test_precise_points_of_blocks_for_a_relu_network_are_each_blocks():
-    """A ReLU network evaluates its points grid by grid; its precise blocks are still each
-    block's ``precise_points`` (orders above (1, 1) do not exist for it: only ≤ (1, 1) asked)."""
-    model = _net("relu", 7, width=6)
-    prov = NetworkProvider(model, plants.exponential())
-    rng = np.random.default_rng(9)
-    centres = [(rng.uniform(0, 1, 2), rng.uniform(-0.1, 0.1, 2)) for _ in range(2)]
-    orders = [(0, 0), (0, 1)]
-    got = prov.precise_points_blocks(centres, orders)
-    for l, (xs, ns) in enumerate(centres):
-        one = prov.precise_points(xs, ns, orders)
-        for o in orders:
-            assert np.array_equal(got[o][0][l], one[o][0]) and np.array_equal(got[o][1][l], one[o][1])

@@ -137,6 +137,11 @@ def _block_edges(blocks):
     return np.stack(xs), np.stack(ns)
 
 
+def _stack_grids(parts: list, orders) -> dict:
+    """{(a, b): (lo, hi)} of shape (L, n_nu, n_x) from L per-grid results."""
+    return {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in orders}
+
+
 class NetworkProvider:
     """A DeepONet k̂(x, ν) = Σ_q g_q(u(ν)) φ_q(x) + b and its derivatives, enclosed.
 
@@ -286,16 +291,13 @@ class NetworkProvider:
         :meth:`points_blocks` pass."""
         low = [o for o in orders if max(o) <= 1]
         rest = [o for o in orders if o not in low]
-        out = {}
-        if rest and self.evaluates_blocks:
-            out = self.points_blocks(centres, rest)
-        elif rest:  # a ReLU network's points are per grid
-            parts = [self.points(xs, ns, rest) for xs, ns in centres]
-            out = {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in rest}
+        # (rest is empty for a ReLU network, whose orders stop at (1, 1): only smooth networks,
+        # which evaluate blocks, reach points_blocks here)
+        out = self.points_blocks(centres, rest) if rest else {}
         if low:
             arb = self._arb_network()
             parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres]
-            out.update({o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in low})
+            out.update(_stack_grids(parts, low))
         return out
 
     def cells(self, x_edges, nu_edges, orders) -> dict:
