@@ -84,8 +84,12 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     cmd = [sys.executable, "-m", "workbench.cli", "simulate", "--ic", "const:0.1", "--controller", "gs-exact",
            "--scheme", "paper", "--dt", "1e-5", "--T", "5000", "--max-steps", "1000000000", "--json",
            "--save", str(f)]
+    # SIGINT back to its default in the child: a test run started in the background by a
+    # non-interactive shell (``cmd &``) inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler, so the signal this test sends would be dropped
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+                            cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.time()
     # wait until the chunked loop runs (its progress bar shows after 2 s of stepping): in a fresh
     # clone the numba JIT may compile for longer than any fixed sleep, and a signal sent then is
