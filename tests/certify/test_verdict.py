@@ -132,6 +132,35 @@ def test_row_verdicts_on_every_approach_and_variant(chain):
             assert row.margin_decades is None and row.reason == "budget"
 
 
+def test_best_row_of_an_undecided_approach_is_an_undecided_row():
+    """Margins are measured from the upper bound (PASS, UNDECIDED) or the lower one (FAIL), so
+    they do not compare across verdicts: with the sum's lower bound just above ε* at a large c
+    (FAIL there, margin ≈ −0.02) and its upper far above ε* at c = 1.5 (UNDECIDED, margin ≈ −3),
+    the approach is UNDECIDED and its best row must be the c = 1.5 row, not the FAIL one
+    (which had the larger margin and was shown on γ ∈ [7.75, 8])."""
+    from workbench.certify.certificate import best_rows, verdict_rows
+
+    a = "full-kernel"
+    r1 = constants(a, 1.5, BOUNDS, repr(B_NU), "printed", None)
+    r2 = constants(a, 10.0, BOUNDS, repr(B_NU), "printed", None)
+    assert r1.failure is None and r2.failure is None
+    e1, e2 = r1.ball("eps_star"), r2.ball("eps_star")
+    lower, upper = 1.05 * float_up(e2), 1000.0 * float_up(e1)
+    assert lower < float_down(e1), "the test needs ε*(1.5) above the lower bound"
+    rows = verdict_rows({(a, 1.5): r1, (a, 10.0): r2}, {a: (lower, upper)}, {})
+    assert [p.verdict for p in rows] == [UNDECIDED, FAIL]
+    assert rows[1].margin_decades > rows[0].margin_decades  # why the verdict must come first
+    chosen = best_rows(rows, (a,), {})[a]
+    assert chosen is rows[0] and chosen.verdict is UNDECIDED
+    # every row FAIL: the best is the FAIL row closest to passing; one PASS: that row
+    fail_only = verdict_rows({(a, 1.5): r1, (a, 10.0): r2}, {a: (2.0 * float_up(e1), 3.0 * float_up(e1))}, {})
+    assert [p.verdict for p in fail_only] == [FAIL, FAIL]
+    assert best_rows(fail_only, (a,), {})[a] is max(fail_only, key=lambda p: p.margin_decades)
+    one_pass = verdict_rows({(a, 1.5): r1, (a, 10.0): r2}, {a: (lower, 0.5 * float_down(e1))}, {})
+    assert [p.verdict for p in one_pass] == [PASS, FAIL]
+    assert best_rows(one_pass, (a,), {})[a] is one_pass[0]
+
+
 def test_row_of_a_failed_chain_is_fail():
     r = SimpleNamespace(failure=SimpleNamespace(message=lambda: "negative radicand"))
     row = _row("full-kernel", 1.0, r, 0.0, 0.0)

@@ -281,10 +281,20 @@ def verdict_rows(consts: dict, sums: dict, refused: dict) -> list[PerC]:
 
 
 def best_rows(per_c, approaches, refused) -> dict:
-    """Per approach, the row with the largest margin (None for a refused approach or no margin)."""
+    """Per approach, the row that decides its verdict: among the rows whose verdict is the
+    approach's (:func:`workbench.verdict.best` of its rows: PASS if one passes, else UNDECIDED if
+    one is undecided), the one with the largest margin (None for a refused approach or no
+    margin).  The verdict comes first because margins are not comparable across verdicts: a
+    FAIL row's margin is measured from the lower bound, the others' from the upper, so a FAIL at
+    the c of the smallest ε* could out-score every UNDECIDED row and be shown as "best" of an
+    UNDECIDED box (it was, on γ ∈ [7.75, 8]: FAIL at c = 8.78 reported beside ε* = 6.0e-4 at
+    c = 1.72)."""
     best_by = {}
     for a in approaches:
         rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
+        if rows:
+            want = best([p.verdict for p in rows])
+            rows = [p for p in rows if p.verdict is want]
         best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
     for a in refused:
         best_by[a] = None
