@@ -27,3 +27,10 @@ $W certify models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --boxes 4 
 # third-order Taylor form (certify's default since command_inputs.taylor_order; ~17 min)
 $W certify models/chebyshev_family_g4-5 --plant chebyshev --gamma 4:5 --boxes 4 --B-nu 0.1 --approach full-kernel \
     --c 0.5:10:40 --variant printed --max-seconds 300 --out models/chebyshev_family_g4-5/certificate_printed || true
+# two more units of γ, by the same recipe (`fit models/chebyshev_family_g5-6 --plant chebyshev --gamma 5:6
+# --B-nu 0.1 --seed 0`, and 6:7; ~7 min each), certified with 600 s per box: at 300 s per box six of their
+# eight boxes stayed UNDECIDED (uppers 1.005-3.0x their eps*), one uniform doubling short
+for r in 5:6 6:7; do n=${r/:/-}
+  $W certify models/chebyshev_family_g$n --plant chebyshev --gamma $r --boxes 4 --B-nu 0.1 --approach full-kernel \
+      --c 0.5:10:40 --variant printed --max-seconds 600 --out models/chebyshev_family_g$n/certificate_printed || true
+done
