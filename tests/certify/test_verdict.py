@@ -159,6 +159,11 @@ def test_best_row_of_an_undecided_approach_is_an_undecided_row():
     one_pass = verdict_rows({(a, 1.5): r1, (a, 10.0): r2}, {a: (lower, 0.5 * float_down(e1))}, {})
     assert [p.verdict for p in one_pass] == [PASS, FAIL]
     assert best_rows(one_pass, (a,), {})[a] is one_pass[0]
+    # no sound upper bound (inf): the UNDECIDED row has no margin, so no row can stand for the
+    # UNDECIDED approach, and the FAIL row must not
+    no_upper = verdict_rows({(a, 1.5): r1, (a, 10.0): r2}, {a: (lower, math.inf)}, {})
+    assert [p.verdict for p in no_upper] == [UNDECIDED, FAIL] and no_upper[0].margin_decades is None
+    assert best_rows(no_upper, (a,), {})[a] is None
 
 
 def test_row_of_a_failed_chain_is_fail():

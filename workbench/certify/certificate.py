@@ -25,8 +25,8 @@ verdict is an enclosure:
 Verdict per (approach, c): PASS if the sum's upper bound < the lower end of ε*'s ball,
 FAIL if its lower bound ≥ the upper end, UNDECIDED otherwise; a chain whose precondition
 fails (no ε* exists at that c) is FAIL with the reason.  ``margin_decades`` =
-log10 ε* − log10 upper (> 0: room to spare).  ReLU networks: ∂_x∂_ν k̂ is zero almost
-everywhere plus jumps, so the full-kernel condition is refused; the gain-only one is bounded
+log10 ε* − log10 upper (> 0: room to spare; a FAIL row's is log10 ε* − log10 lower, < 0).
+ReLU networks: ∂_x∂_ν k̂ is zero almost everywhere plus jumps, so the full-kernel condition is refused; the gain-only one is bounded
 through Clarke-Jacobian enclosures and flagged (the theorems assume a C¹ gain).
 """
 
@@ -291,10 +291,9 @@ def best_rows(per_c, approaches, refused) -> dict:
     c = 1.72)."""
     best_by = {}
     for a in approaches:
-        rows = [p for p in per_c if p.approach == a and p.margin_decades is not None]
-        if rows:
-            want = best([p.verdict for p in rows])
-            rows = [p for p in rows if p.verdict is want]
+        mine = [p for p in per_c if p.approach == a]
+        want = best([p.verdict for p in mine]) if mine else None
+        rows = [p for p in mine if p.verdict is want and p.margin_decades is not None]
         best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
     for a in refused:
         best_by[a] = None
