@@ -26,8 +26,9 @@ Verdict per (approach, c): PASS if the sum's upper bound < the lower end of ε*'
 FAIL if its lower bound ≥ the upper end, UNDECIDED otherwise; a chain whose precondition
 fails (no ε* exists at that c) is FAIL with the reason.  ``margin_decades`` =
 log10 ε* − log10 upper (> 0: room to spare; a FAIL row's is log10 ε* − log10 lower, < 0).
-ReLU networks: ∂_x∂_ν k̂ is zero almost everywhere plus jumps, so the full-kernel condition is refused; the gain-only one is bounded
-through Clarke-Jacobian enclosures and flagged (the theorems assume a C¹ gain).
+ReLU networks: ∂_x∂_ν k̂ is zero almost everywhere plus jumps, so the full-kernel condition is
+refused; the gain-only one is bounded through Clarke-Jacobian enclosures and flagged (the
+theorems assume a C¹ gain).
 """
 
 from __future__ import annotations

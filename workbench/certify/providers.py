@@ -137,8 +137,10 @@ def _block_edges(blocks):
     return np.stack(xs), np.stack(ns)
 
 
-def _stack_grids(parts: list, orders) -> dict:
-    """{(a, b): (lo, hi)} of shape (L, n_nu, n_x) from L per-grid results."""
+def stack_grids(parts: list, orders=None) -> dict:
+    """{(a, b): (lo, hi)} of shape (L, n_nu, n_x) from L per-grid results (every order of the
+    first part unless ``orders``)."""
+    orders = parts[0] if orders is None else orders
     return {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in orders}
 
 
@@ -297,7 +299,7 @@ class NetworkProvider:
         if low:
             arb = self._arb_network()
             parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres]
-            out.update(_stack_grids(parts, low))
+            out.update(stack_grids(parts, low))
         return out
 
     def cells(self, x_edges, nu_edges, orders) -> dict:

@@ -54,6 +54,7 @@ from typing import Protocol
 import numpy as np
 
 from ..arith.floats import fsub, mag, mig, up_nonneg
+from ..providers import stack_grids
 
 
 TERMS: dict[str, tuple[int, int]] = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}
@@ -178,13 +179,13 @@ def blocks_bounds(kernel, network, blocks, terms, taylor_order, precise: bool = 
 def _cells_blocks(provider, blocks, orders) -> dict:
     if getattr(provider, "evaluates_blocks", False):
         return provider.cells_blocks(blocks, orders)
-    return _stacked([provider.cells(xe, ne, orders) for xe, ne in blocks])
+    return stack_grids([provider.cells(xe, ne, orders) for xe, ne in blocks])
 
 
 def _points_blocks(provider, centres, orders) -> dict:
     if getattr(provider, "evaluates_blocks", False):
         return provider.points_blocks(centres, orders)
-    return _stacked([provider.points(xs, ns, orders) for xs, ns in centres])
+    return stack_grids([provider.points(xs, ns, orders) for xs, ns in centres])
 
 
 def _precise_points(network, xs, nus, orders) -> dict:
@@ -197,11 +198,9 @@ def _precise_points(network, xs, nus, orders) -> dict:
 def _precise_points_blocks(network, centres, orders) -> dict:
     if hasattr(network, "precise_points_blocks"):
         return network.precise_points_blocks(centres, orders)
-    return _stacked([_precise_points(network, xs, ns, orders) for xs, ns in centres])
+    return stack_grids([_precise_points(network, xs, ns, orders) for xs, ns in centres])
 
 
-def _stacked(parts: list) -> dict:
-    return {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in parts[0]}
 
 
 def _term_bounds(kp, np_, kc, nc_, rx, rn, pts, cel, terms, taylor_order) -> dict:
