@@ -180,8 +180,11 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
     cert = certify_family(blind_path, fam, 0.1, boxes=2, spot_checks=2, seed=5, progress=None, **QUICK)
     assert [(b.lo, b.hi) for b in cert.boxes] == [(3.0, 3.25), (3.25, 3.5)]
+    # a family box gets the order-4 linear jet by default (recorded: the replay below uses it)
+    assert cert.provenance["command_inputs"]["linear_jet_order"] == 4
     for b in cert.boxes:
         assert b.certificate.provenance["command_inputs"]["family_half_width"] >= 0.125
+        assert b.certificate.provenance["command_inputs"]["linear_jet_order"] == 4
         # the box's B̆ bounds β's sups over *every* plant of the box: each edge plant's rigorous lower
         # bound lies below it (B_βx grows with γ + ν: the upper edge's exceeds the centre plant's own)
         recorded = b.certificate.to_json()["beta_bounds"]

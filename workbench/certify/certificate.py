@@ -433,10 +433,13 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         ε*.  Recorded as ``command_inputs.precise_centres``; absent: off.
     linear_jet_order : {3, 4} or None, optional
         With ``linear_jet``, the orders a, b ≤ this of ∂_x^a ∂_ν^b k̂ get the linear bounds.
-        Default (None): 4 for the ratio search (``--tight``) with the third-order Taylor form
-        (its remainders' ∂_ν⁴ k̂, ∂_x⁴ k̂, … were otherwise interval-bounded: 10³–10⁴× wider on
-        the shipped network's fine cells, which held ``--tight`` above 1.05), else 3 (a cell
-        costs ~1.8× more with 4; the verdict search rarely needs it).  Recorded as
+        Default (None): 4 with the third-order Taylor form for the ratio search (``--tight``)
+        and for a family box (``family_half_width`` > 0), else 3.  With 3 the remainders'
+        ∂_ν⁴ k̂, ∂_x⁴ k̂, … are interval-bounded: 10³–10⁴× wider on the shipped network's fine
+        cells, which held ``--tight`` above 1.05; on the family box γ ∈ [6.75, 7] of
+        ``chebyshev_family_g6-7`` the sum's upper on a 256 × 32 grid is 6.4 with 3 and 0.54 with
+        4, and the box passes in 94 s (65 k cells) against 286 s (262 k cells).  A cell costs
+        ~1.8× more with 4, which the single-plant verdict search rarely repays.  Recorded as
         ``command_inputs.linear_jet_order`` when 4; absent: 3.
 
     Returns
@@ -531,7 +534,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     taylor = _taylor_order(taylor_order, activation, plant)
     kernel_x_order = 4 if taylor == 3 else 3
     if linear_jet_order is None:
-        linear_jet_order = 4 if (linear_jet and taylor == 3 and search == "ratio") else 3
+        linear_jet_order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or h > 0)) else 3
     if linear_jet_order not in (3, 4):
         raise InputError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
     if linear_jet_order == 4 and not linear_jet:

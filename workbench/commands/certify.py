@@ -70,9 +70,9 @@ def register(sub) -> None:
                         "replays it")
     p.add_argument("--linear-jet-order", type=int, choices=(3, 4), default=None,
                    help="with the linear jet bounds, the orders a, b <= this of d_x^a d_nu^b khat get them: 4 "
-                        "(the default with --tight and the third-order form) also bounds the form's fourth-order "
-                        "remainder terms so, at ~1.8x the cost per cell; 3 otherwise; recorded, so --check "
-                        "replays it")
+                        "(the default with the third-order form under --tight or on a family range's boxes) also "
+                        "bounds the form's fourth-order remainder terms so, at ~1.8x the cost per cell; 3 "
+                        "otherwise; recorded, so --check replays it")
     p.add_argument("--json", action="store_true", help="print the certificate as one JSON object")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate the cell partition on this Dask scheduler (tcp://host:8786); the workers must "
