@@ -226,6 +226,11 @@ MUTANTS += [
       "            h = h\n", [TFAM + "::test_a_box_is_covered_in_exact_arithmetic"]),
     m("family-pass-if-any-box-passes", "verdict", FAMILYC, "    if all(v is Verdict.PASS for v in verdicts):",
       "    if any(v is Verdict.PASS for v in verdicts):", [TFAM + "::test_family_verdict_rule"]),
+    # the independent spot checks drawn over the whole range again: a box may get none
+    m("family-spot-checks-not-per-box", "family: spot checks", FAMILYC,
+      "    draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)\n",
+      "    draws = spot_gammas(family, spot_checks, seed, None)\n",
+      [TFAM + "::test_family_certificate_spot_checks_and_check"]),
 ]
 
 LTBLOCK = LTT + "::test_blocked_kernel_jet_bounds_contain_the_arb_network"

@@ -176,6 +176,34 @@ def test_family_verdict_rule():
     assert family_verdict([]) is U
 
 
+def test_spot_draws_per_box_lie_in_their_boxes_and_the_range_draws_are_the_old_ones():
+    fam = FamilyRange("chebyshev", "gamma", 3.0, 7.0)
+    cuts = fam.boxes(4)
+    per_box = spot_gammas(fam, 3, 0, cuts)
+    for lo, hi in cuts:
+        assert sum(lo <= g < hi for g in per_box) == 3, (lo, hi)
+    # the draws over the whole range (files made before spot_checks_per_box): the same generator,
+    # one uniform sample over [lo, hi) — here recomputed by hand
+    rng = np.random.default_rng([0, 22])
+    assert spot_gammas(fam, 3, 0) == sorted(float(v) for v in 3.0 + 4.0 * rng.random(3))
+
+
+def test_a_file_without_spot_checks_per_box_is_replayed_with_its_range_draws(monkeypatch):
+    """--check of a shipped file made before the per-box draws re-runs *its* draws (over the range)."""
+    from workbench.certify import family as family_module
+    from workbench.certify.check import read_certificate
+
+    obj = read_certificate("models/chebyshev_family_g3-4/certificate_printed.json")
+    assert "spot_checks_per_box" not in obj["command_inputs"]
+    seen = {}
+    monkeypatch.setattr(family_module, "certify_family", lambda *a, **kw: seen.update(kw))
+    family_module.recertify_family(obj, cert_path="models/chebyshev_family_g3-4/certificate_printed.json")
+    assert seen["spot_checks_per_box"] is False
+    obj["command_inputs"]["spot_checks_per_box"] = True
+    family_module.recertify_family(obj, cert_path="models/chebyshev_family_g3-4/certificate_printed.json")
+    assert seen["spot_checks_per_box"] is True
+
+
 def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_path, monkeypatch):
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
     cert = certify_family(blind_path, fam, 0.1, boxes=2, spot_checks=2, seed=5, progress=None, **QUICK)
@@ -193,8 +221,13 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
             for n, key in zip(FUNCTIONS, ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")):
                 assert edge.sups[n].lower <= recorded[key]["upper"], (g, key)
     # spot checks: the reference solver's dense error at the seeded γ, recomputed independently here
-    gs = spot_gammas(fam, 2, 5)
-    assert [s["gamma"] for s in cert.spot_checks] == gs and all(3.0 <= g <= 3.5 for g in gs)
+    gs = spot_gammas(fam, 2, 5, [(3.0, 3.25), (3.25, 3.5)])
+    assert [s["gamma"] for s in cert.spot_checks] == gs
+    # two inside each box (the draws over the whole range could all land in one), each in its own box
+    assert cert.provenance["command_inputs"]["spot_checks_per_box"] is True
+    for b in cert.boxes:
+        inside = [s for s in cert.spot_checks if b.lo <= s["gamma"] < b.hi]
+        assert len(inside) == 2 and all(s["box"] == [b.lo, b.hi] for s in inside), (b.lo, b.hi)
     for s in cert.spot_checks:
         d = dense_sup_errors(blind_model, plants.chebyshev(s["gamma"]), 0.1, 65)
         assert s["four_term"] == d["four_term"] and s["consistent"]

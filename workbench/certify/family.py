@@ -17,10 +17,13 @@ when some box fails — its error's lower bound is at least the box's ε* (a nar
 larger ε*, up to the single plant's, so FAIL is a statement about the box as cut), and
 UNDECIDED otherwise.
 
-Spot checks (independent of every enclosure): at seeded random γ of the range, the network's
-dense-grid error against the reference kernel solver (:func:`workbench.kernels.solve_kernel`,
-Romberg), each of which must lie below the upper bound of the box holding γ; a violation would
-mean an unsound enclosure and is reported as ``consistent: false`` (and a note).
+Spot checks (independent of every enclosure): at seeded random γ — ``spot_checks`` of them
+inside every box (``command_inputs.spot_checks_per_box``; a file without it drew them over the
+whole range, where they could miss boxes: the shipped [3, 7] files' three draws all fell in the
+lower half) — the network's dense-grid error against the reference kernel solver
+(:func:`workbench.kernels.solve_kernel`, Romberg), each of which must lie below the upper bound
+of the box holding γ; a violation would mean an unsound enclosure and is reported as
+``consistent: false`` (and a note).
 
 The JSON (``family_certificate`` schema, format_version 1) embeds each box's certificate
 (``certificate`` schema, format 3; :func:`.check.read_certificate` reads a file whose boxes are
@@ -120,10 +123,14 @@ def family_verdict(verdicts) -> Verdict:
     return Verdict.UNDECIDED
 
 
-def spot_gammas(family: FamilyRange, n: int, seed: int) -> list[float]:
-    """``n`` seeded uniform values of the family's parameter (sorted)."""
+def spot_gammas(family: FamilyRange, n: int, seed: int, boxes=None) -> list[float]:
+    """Seeded uniform values of the family's parameter, sorted: ``n`` over the whole range, or,
+    with ``boxes`` (a sequence of (lo, hi)), ``n`` inside each box — so that every box has its
+    own independent check."""
     rng = np.random.default_rng([int(seed), 22])
-    return sorted(float(v) for v in rng.uniform(family.lo, family.hi, int(n)))
+    if boxes is None:
+        return sorted(float(v) for v in rng.uniform(family.lo, family.hi, int(n)))
+    return sorted(float(v) for lo, hi in boxes for v in rng.uniform(float(lo), float(hi), int(n)))
 
 
 def spot_check(model, family: FamilyRange, B_nu: float, value: float, boxes: tuple[FamilyBox, ...]) -> dict:
@@ -154,7 +161,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    search: str | None = None, batch_leaves: bool = True,
                    kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
                    taylor_order: int | None = None, precise_centres: bool | None = None,
-                   linear_jet_order: int | None = None) -> FamilyCertificate:
+                   linear_jet_order: int | None = None, spot_checks_per_box: bool = True) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -170,7 +177,10 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     max_seconds : float, optional
         The refinement budget of *each* box (default 600).
     spot_checks : int, optional
-        Parameter values of the independent dense check (default 3).
+        Parameter values of the independent dense check (default 3), in every box.
+    spot_checks_per_box : bool, optional
+        True (default): ``spot_checks`` values drawn inside each box; False: over the whole
+        range (how files without ``command_inputs.spot_checks_per_box`` were made).
     replay : list of dict, optional
         Per box, the partition to replay (``--check``).
     on_box : callable, optional
@@ -238,7 +248,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                  f"here {sha[:12]}…); give the workers the same file")
     done = tuple(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, c)
                  for (lo, hi, plant0, h, _), c in zip(jobs, certs))
-    spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in spot_gammas(family, spot_checks, seed))
+    draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)
+    spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in draws)
     notes = []
     if not all(s["consistent"] for s in spots):
         notes.append("UNSOUND: a spot check's dense error exceeds its box's certified upper bound; report this")
@@ -255,7 +266,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
             | ({"kernel_anchor_spacing": first["kernel_anchor_spacing"]} if "kernel_anchor_spacing" in first else {})
             | ({"taylor_order": first["taylor_order"]} if "taylor_order" in first else {})
             | ({"precise_centres": True} if first.get("precise_centres") else {})
-            | ({"linear_jet_order": first["linear_jet_order"]} if "linear_jet_order" in first else {})}
+            | ({"linear_jet_order": first["linear_jet_order"]} if "linear_jet_order" in first else {})
+            | ({"spot_checks_per_box": True} if spot_checks_per_box else {})}
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
 
@@ -314,7 +326,8 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
                           linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"),
                           batch_leaves="search" in inp, kernel_anchor_spacing=inp.get("kernel_anchor_spacing"),
                           taylor_order=inp.get("taylor_order", 2), precise_centres=inp.get("precise_centres", False),
-                          linear_jet_order=inp.get("linear_jet_order", 3))
+                          linear_jet_order=inp.get("linear_jet_order", 3),
+                          spot_checks_per_box=inp.get("spot_checks_per_box", False))
 
 
 def family_curve(cert: dict) -> list[dict]:

@@ -38,7 +38,8 @@ def family_markdown(obj: dict, title: str | None = None) -> str:
                      f"[{_g(r['lower'])}, {_g(r['upper'])}] | {_g(margin, 3)} | {r['verdict']} |")
     if obj["spot_checks"]:
         lines += ["", "Spot checks (independent: the network against the reference kernel solver on a "
-                  f"{obj['spot_checks'][0]['grid'][0]} × {obj['spot_checks'][0]['grid'][1]} grid at seeded random {p}; "
+                  f"{obj['spot_checks'][0]['grid'][0]} × {obj['spot_checks'][0]['grid'][1]} grid at seeded random {p} "
+                  f"{'inside every box' if obj['command_inputs'].get('spot_checks_per_box') else 'over the range'}; "
                   "each must lie below its box's certified upper bound):", "",
                   f"| {p} | four-term error | two-term error | box | below the certified upper bound |", "|---|---|---|---|---|"]
         for s in obj["spot_checks"]:
