@@ -189,12 +189,12 @@ def test_spot_draws_per_box_lie_in_their_boxes_and_the_range_draws_are_the_old_o
 
 
 def test_a_file_without_spot_checks_per_box_is_replayed_with_its_range_draws(monkeypatch):
-    """--check of a shipped file made before the per-box draws re-runs *its* draws (over the range)."""
+    """--check of a file made before the per-box draws re-runs *its* draws (over the range)."""
     from workbench.certify import family as family_module
     from workbench.certify.check import read_certificate
 
     obj = read_certificate("models/chebyshev_family_g3-4/certificate_printed.json")
-    assert "spot_checks_per_box" not in obj["command_inputs"]
+    obj["command_inputs"].pop("spot_checks_per_box", None)  # as in the files of 453b041 and before
     seen = {}
     monkeypatch.setattr(family_module, "certify_family", lambda *a, **kw: seen.update(kw))
     family_module.recertify_family(obj, cert_path="models/chebyshev_family_g3-4/certificate_printed.json")
