@@ -18,19 +18,13 @@ for v in printed corrected tightened; do
   $W certify models/paper_notebook --plant chebyshev --gamma 3 --B-nu 0.1 --approach both \
       --c 1:10:37 --variant $v --max-seconds 300 --tight --out models/paper_notebook/certificate_$v || true
 done
-# one network for a plant family (issue 22): fitted by
-#   workbench fit models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --B-nu 0.1 --seed 0   (~20 min)
-# and certified box by box for every γ in [3, 4], full-kernel under the printed constants
-$W certify models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --boxes 4 --B-nu 0.1 --approach full-kernel \
-    --c 0.5:10:40 --variant printed --max-seconds 300 --out models/chebyshev_family_g3-4/certificate_printed || true
-# the next unit of γ, by the same recipe (`fit ... --gamma 4:5 --seed 0`, ~5 min), certified with the
-# third-order Taylor form (certify's default since command_inputs.taylor_order; ~17 min)
-$W certify models/chebyshev_family_g4-5 --plant chebyshev --gamma 4:5 --boxes 4 --B-nu 0.1 --approach full-kernel \
-    --c 0.5:10:40 --variant printed --max-seconds 300 --out models/chebyshev_family_g4-5/certificate_printed || true
-# two more units of γ, by the same recipe (`fit models/chebyshev_family_g5-6 --plant chebyshev --gamma 5:6
-# --B-nu 0.1 --seed 0`, and 6:7; ~7 min each), certified with 600 s per box: at 300 s per box six of their
-# eight boxes stayed UNDECIDED (uppers 1.005-3.0x their eps*), one uniform doubling short
-for r in 5:6 6:7; do n=${r/:/-}
+# one network per unit of γ for the plant family (issue 22), fitted by
+#   workbench fit models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --B-nu 0.1 --seed 0
+# (~6-20 min each; likewise 4:5, 5:6, 6:7, 7:8), and certified box by box for every γ of its unit,
+# full-kernel under the printed constants, with the defaults of a family range: 600 s per box at most,
+# the third-order Taylor form, the order-4 linear jet bounds and three spot checks inside every box
+# (406, 356, 496, 407 and 1117 s, two at a time on the 2 cores)
+for r in 3:4 4:5 5:6 6:7 7:8; do n=${r/:/-}
   $W certify models/chebyshev_family_g$n --plant chebyshev --gamma $r --boxes 4 --B-nu 0.1 --approach full-kernel \
       --c 0.5:10:40 --variant printed --max-seconds 600 --out models/chebyshev_family_g$n/certificate_printed || true
 done
