@@ -515,4 +515,45 @@ def family_rows(quick: bool) -> list[dict]:
     rows.append({"task": "the same family certificate on a local Dask cluster (2 worker processes, --scheduler)",
                  "seconds": seconds, "target_s": None,
                  "detail": {"verdict": str(on.verdict), "same boxes and bounds as in-process, per box": same}})
+    if not quick:
+        rows.extend(family_chain_rows())
     return rows
+
+
+FAMILY_CHAIN = tuple(f"chebyshev_family_g{g}-{g + 1}" for g in range(3, 8))
+
+
+def family_chain_rows() -> list[dict]:
+    """Issue 22's target, ≤ 30 min for γ ∈ [3, 8] on the 2 cores, measured on what ships: no
+    one network covers [3, 8], so the five unit networks of :data:`FAMILY_CHAIN` are certified
+    over their own ranges (4 boxes each, full-kernel printed, 600 s per box at most, the
+    defaults of ``certify --gamma``), the 20 boxes as tasks on a 2-process Dask cluster.  PASS
+    when every box passes: then every γ ∈ [3, 8] is certified by the network of its unit."""
+    from distributed import LocalCluster
+
+    from ..certify.family import certify_family
+    from ..operator.family import family_of_model
+    from ..operator.io import load_model
+
+    paths = [ROOT / "models" / n for n in FAMILY_CHAIN]
+    if not all((p / "model.json").exists() for p in paths):
+        return []
+    detail, verdicts = [], []
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=40) as cluster:
+        t0 = time.perf_counter()
+        for p in paths:
+            fam = family_of_model(load_model(p))
+            t1 = time.perf_counter()
+            cert = certify_family(str(p), fam, B_NU, boxes=4, approaches=("full-kernel",),
+                                  cs=tuple(np.linspace(0.5, 10, 40)), max_seconds=600.0, progress=None,
+                                  scheduler=cluster.scheduler_address)
+            verdicts.append(str(cert.verdict))
+            detail.append({"network": p.name, "range": [fam.lo, fam.hi], "verdict": str(cert.verdict),
+                           "seconds": round(time.perf_counter() - t1, 1),
+                           "uppers": [float(f"{b.certificate.bounds.sums['full-kernel'].upper:.3g}") for b in cert.boxes]})
+        seconds = time.perf_counter() - t0
+    met = all(v == "PASS" for v in verdicts)
+    return [{"task": "gamma in [3, 8] by the five shipped unit family networks, 20 boxes as Dask tasks "
+                     "(2 worker processes), full-kernel printed",
+             "seconds": seconds, "target_s": 1800.0, "detail": {"met": met, "networks": detail}}]
