@@ -20,10 +20,10 @@ UNDECIDED otherwise.
 Spot checks (independent of every enclosure): at seeded random γ — ``spot_checks`` of them
 inside every box (``command_inputs.spot_checks_per_box``; a file without it drew them over the
 whole range, where they could miss boxes: the [3, 7] certificates of 453b041 had all three
-draws in the lower half of each range) — the network's dense-grid error against the reference kernel solver
-(:func:`workbench.kernels.solve_kernel`, Romberg), each of which must lie below the upper bound
-of the box holding γ; a violation would mean an unsound enclosure and is reported as
-``consistent: false`` (and a note).
+draws in the lower half of each range) — the network's dense-grid error against the reference
+kernel solver (:func:`workbench.kernels.solve_kernel`, Romberg), each of which must lie below
+the upper bound of the box holding γ; a violation would mean an unsound enclosure and is
+reported as ``consistent: false`` (and a note).
 
 The JSON (``family_certificate`` schema, format_version 1) embeds each box's certificate
 (``certificate`` schema, format 3; :func:`.check.read_certificate` reads a file whose boxes are
