@@ -100,10 +100,7 @@ def run_json(quick: bool) -> dict:
                      "target_s": 300.0, "detail": {"verdict": str(new.verdict), "shipped": c["verdict"],
                                                    "sums": {a: [b.lower, b.upper] for a, b in new.bounds.sums.items()}}})
         # 4. the same on a local two-process Dask cluster (the --scheduler path; no target)
-        from distributed import LocalCluster
-
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                          silence_logs=40) as cluster:
+        with _two_worker_cluster() as cluster:
             t0 = time.perf_counter()
             on = recertify(c, quick=quick, cert_path=f, scheduler=cluster.scheduler_address)
             seconds = time.perf_counter() - t0
@@ -122,6 +119,13 @@ def run_json(quick: bool) -> dict:
     rows.extend(own_plant_rows(quick))
     rows.extend(family_rows(quick))
     return {"rows": rows, "quick": quick}
+
+
+def _two_worker_cluster():
+    """The benches' local Dask cluster: 2 worker processes of one thread each (one per core)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40)
 
 
 # ----------------------------------------------------------------------------- issue 21: tightness targets
@@ -496,10 +500,7 @@ def family_rows(quick: bool) -> list[dict]:
                                    "upper": float(f"{b.certificate.bounds.sums['full-kernel'].upper:.4g}"),
                                    "cells": b.certificate.bounds.cells, "stopped": b.certificate.bounds.stopped}
                                   for b in local.boxes]}}]
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=40) as cluster:
+    with _two_worker_cluster() as cluster:
         t0 = time.perf_counter()
         on = certify_family(str(FAMILY_MODEL), fam, B_NU, scheduler=cluster.scheduler_address, **kw)
         seconds = time.perf_counter() - t0
@@ -529,8 +530,6 @@ def family_chain_rows() -> list[dict]:
     over their own ranges (4 boxes each, full-kernel printed, 600 s per box at most, the
     defaults of ``certify --gamma``), the 20 boxes as tasks on a 2-process Dask cluster.  PASS
     when every box passes: then every γ ∈ [3, 8] is certified by the network of its unit."""
-    from distributed import LocalCluster
-
     from ..certify.family import certify_family
     from ..operator.family import family_of_model
     from ..operator.io import load_model
@@ -539,8 +538,7 @@ def family_chain_rows() -> list[dict]:
     if not all((p / "model.json").exists() for p in paths):
         return []
     detail, verdicts = [], []
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=40) as cluster:
+    with _two_worker_cluster() as cluster:
         t0 = time.perf_counter()
         for p in paths:
             fam = family_of_model(load_model(p))
