@@ -193,6 +193,27 @@ def test_saved_model_reloads_and_predicts_identically(quick_run, tmp_path):
     assert again["four_term"] == report["dense"]["four_term"]
 
 
+def test_branch_scale_multiplies_the_first_branch_layer_only(quick_run):
+    """branch_scale 0.5 (a power of two: exact through the float32 rounding) halves the first
+    branch layer of the same draw and leaves every other hidden layer as it was (no Adam steps)."""
+    plant = quick_run[0]
+    kw = QUICK | {"epochs": 0}
+    model, report = sp.train_single_plant(plant, 0.1, seed=3, **kw)
+    half, rep = sp.train_single_plant(plant, 0.1, seed=3, branch_scale=0.5, **kw)
+    assert rep["settings"]["branch_scale"] == 0.5 and report["settings"]["branch_scale"] == 1.0
+    a, b = model.net.state_dict(), half.net.state_dict()
+    for name in ("branch.linears.0.weight", "branch.linears.0.bias"):
+        assert torch.equal(b[name], 0.5 * a[name]), name
+    assert not torch.equal(b["branch.linears.0.weight"], a["branch.linears.0.weight"])
+    last = f"branch.linears.{len(model.net.branch.linears) - 1}."
+    for name in a:
+        if not name.startswith(("branch.linears.0.", last)) and name != "b":
+            assert torch.equal(a[name], b[name]), name
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="branch_scale"):
+            sp.train_single_plant(plant, 0.1, branch_scale=bad, **kw)
+
+
 def test_cli_writes_a_loadable_checkpoint(tmp_path):
     out = tmp_path / "cli"
     rc = sp.main(["--plant", "exponential", "--B-nu", "0.1", "--out", str(out), "--seed", "1",
@@ -228,3 +249,26 @@ def test_trained_artefacts_meet_their_targets(name, plant, bound):
     d = sp.dense_sup_errors(model, plant, B, 129)  # another grid than the one in the report
     assert d["four_term"] < bound
     assert model.metadata["single_plant_report"]["dense"]["four_term"] < bound
+
+
+def test_the_one_network_family_artefact_is_accurate_over_the_whole_range():
+    """models/chebyshev_family_g3-8 (one network for every γ ∈ [3, 8], branch 128 × 128, branch
+    scale 0.5): blind to ν, and at seeded γ over the range and at its ends its dense error against
+    the reference solver, on another grid than its fit's, is below 3e-4 — half the smallest box ε*
+    of the printed full-kernel constants over the range (6.0e-4 at γ ∈ [7.5, 8], c = 1.72)."""
+    from workbench.operator.family import family_of_model, nu_blind
+
+    path = ROOT / "models" / "chebyshev_family_g3-8"
+    if not (path / "model.json").is_file():
+        pytest.skip(f"artefact {path} not built")
+    model = io.load_model(path)
+    assert (path / "weights.safetensors").stat().st_size < 1_000_000
+    assert nu_blind(model)
+    fam = family_of_model(model)
+    assert (fam.plant, fam.parameter, fam.lo, fam.hi) == ("chebyshev", "gamma", 3.0, 8.0)
+    assert model.config.branch == (101, 128, 128, 40) and model.config.trunk == (1, 64, 64, 40)
+    assert model.metadata["single_plant_report"]["settings"]["branch_scale"] == 0.5
+    gammas = [3.0, 8.0, *np.random.default_rng(2208).uniform(3.0, 8.0, 3)]
+    for g in gammas:
+        d = sp.dense_sup_errors(model, plants.chebyshev(float(g)), 0.1, 65)
+        assert d["four_term"] < 3e-4, (g, d["four_term"])

@@ -29,8 +29,13 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--widths", type=int, nargs="+", default=None,
                    help="hidden widths, branch and trunk (default 31 31; a family: 64 64)")
+    p.add_argument("--trunk-widths", dest="trunk_widths", type=int, nargs="+", default=None,
+                   help="hidden widths of the trunk, when they differ from the branch's (default: --widths)")
     p.add_argument("--p", type=int, default=None, help="number of basis functions (default 32; a family: 64)")
     p.add_argument("--activation", default="tanh", choices=("tanh", "silu"))
+    p.add_argument("--branch-scale", dest="branch_scale", type=float, default=1.0,
+                   help="multiply the branch's first layer by this after its Glorot initialisation (default 1; "
+                        "0.1 for a wide family range such as --gamma 3:8, where the default saturates)")
     p.add_argument("--n-x", dest="n_x", type=int, default=300, help="training grid x = i/n_x (default 300)")
     p.add_argument("--n-nu", dest="n_nu", type=int, default=None,
                    help="Chebyshev–Lobatto ν training points (default 96; a family: 192 over the widened range)")
@@ -44,12 +49,15 @@ def run(args) -> int:
     fam = family_from_args(args)
     plant = plant_from_args(args) if fam is None else None
     B = positive_float("--B-nu", args.B_nu)
+    branch_scale = positive_float("--branch-scale", args.branch_scale)
     if plant is not None:
         require_smooth(plant, B)
     widths = args.widths or ([31, 31] if fam is None else [64, 64])
     p = args.p if args.p is not None else (32 if fam is None else 64)
-    if any(w < 1 for w in widths) or p < 1:
-        raise InputError(f"--widths and --p must be positive integers, got {widths} and {p}")
+    trunk_widths = args.trunk_widths or widths
+    if any(w < 1 for w in widths) or any(w < 1 for w in trunk_widths) or p < 1:
+        raise InputError(f"--widths, --trunk-widths and --p must be positive integers, got {widths}, {trunk_widths} "
+                         f"and {p}")
     from ..operator.data import check_seed
 
     check_seed("--seed", args.seed)  # before the training, not when the checkpoint is written
@@ -59,11 +67,11 @@ def run(args) -> int:
         raise InputError(f"--n-x must be >= 4 and --n-nu >= 3, got {n_x} and {n_nu}")
     out = output_dir("OUT", args.out)
     if fam is not None:
-        return _run_family(args, fam, B, out, widths, p, n_x, n_nu, eval_n)
+        return _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale)
     try:
-        res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, p=p, activation=args.activation,
-                               n_x=n_x, n_nu=n_nu, eval_n=eval_n, progress=not args.json,
-                               command=["workbench", "fit", *sys.argv[2:]])
+        res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p, activation=args.activation,
+                               n_x=n_x, n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale,
+                               progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
     except ValueError as exc:
         if isinstance(exc, InputError):
             raise
@@ -82,11 +90,11 @@ def run(args) -> int:
     return 0
 
 
-def _run_family(args, fam, B, out, widths, p, n_x, n_nu, eval_n) -> int:
+def _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale) -> int:
     from ..operator.family_fit import fit_family
 
-    res = fit_family(fam, B, out, seed=args.seed, widths=widths, p=p, activation=args.activation, n_x=n_x,
-                     n_nu=n_nu, eval_n=eval_n, progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
+    res = fit_family(fam, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p, activation=args.activation, n_x=n_x,
+                     n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale, progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
     if args.json:
         print_json(res)
         return 0

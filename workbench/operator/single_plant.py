@@ -22,6 +22,11 @@ Recipe
    x0 ~ U[0, 1]; everything else is DeepXDE's Glorot-normal default.  (The Glorot trunk,
    |a| ≈ 0.25, is far too flat: its features are numerically low-degree polynomials and
    the solve below misses by O(10); |a| ≈ 3 already costs two orders of accuracy.)
+   ``branch_scale`` multiplies the branch's Glorot first layer (default 1).  On one plant's
+   short ν-interval the default is right; on a family's widened range (γ ∈ [3, 8]: s = γ + ν
+   over [2.9, 8.1]) its pre-activations (standard deviation ~3.7) saturate the tanh and the
+   features are near-steps in s: the dense four-term error of the 64-wide family fit is 29.9
+   with scale 1 and 2.9e-2 with scale 0.1 (:mod:`workbench.operator.family_fit`).
    Optionally ``epochs`` steps of full-batch Adam on the *normalised* Sobolev loss
    Σ_q mean((q̂ − q)²)/mean(q²), q ∈ {k, k_ν, k_x, k_xν}, with the exact solve of step 2
    every ``ls_every`` steps (the prototype recipe).  For one plant on a short ν-interval
@@ -460,6 +465,21 @@ def _init_trunk(net: DeepONet, gen: torch.Generator, slope: float) -> None:
         first.bias.copy_(-a[:, 0] * centre)
 
 
+def scale_branch_first_layer(net: DeepONet, scale: float) -> None:
+    """Multiply the branch's first Linear layer (weights and bias) by ``scale`` (in place).
+
+    DeepXDE's Glorot-normal first layer on 100 β samples of size ~5 gives pre-activations of
+    standard deviation ~3.7 over the Chebyshev family's s = γ + ν ∈ [2.9, 8.1]: the tanh
+    saturates and the hidden features are near-steps in s, whose span misses the kernel's
+    s-derivatives (projection residual of k_xν onto the 64 features: 27, against 1e-5 with
+    ``scale`` 0.1 — pre-activation spread ~0.4 — on the same draw).
+    """
+    with torch.no_grad():
+        first = net.branch.linears[0]
+        first.weight.mul_(float(scale))
+        first.bias.mul_(float(scale))
+
+
 def zero_nu_column(net: DeepONet, nu_index: int) -> None:
     """Set the branch's first-layer weights on the ν entry to 0 (in place).
 
@@ -537,6 +557,7 @@ def train_single_plant(
     grid=None,
     nu_index: int | None = None,
     trunk_slope: float = 1.5,
+    branch_scale: float = 1.0,
     weights: tuple[str, ...] = WEIGHT_MODES,
     ridges: tuple[float, ...] = DEFAULT_RIDGES,
     eval_n: int = 257,
@@ -554,6 +575,8 @@ def train_single_plant(
     normalised Sobolev loss (cosine learning rate ``lr`` → ``lr_final``, exact output-
     layer solve every ``ls_every`` steps) before the final solve; ``seconds`` caps the
     Adam phase (then the run is not step-for-step reproducible; leave it None).
+    ``branch_scale``: the branch's first Linear layer (weights and bias) is multiplied by it
+    after the Glorot initialisation (1: DeepXDE's default; see the module docstring, step 1).
     ``weights`` × ``ridges``: the candidates of the final solve, chosen on the validation
     grid after float32 rounding.  Deterministic for a seed (float64; ``threads`` torch
     threads during the call).
@@ -566,6 +589,8 @@ def train_single_plant(
         raise ValueError(f"B_nu must be a positive number, got {B_nu!r}")
     if not weights or any(w not in WEIGHT_MODES for w in weights):
         raise ValueError(f"weights must be a non-empty subset of {WEIGHT_MODES}, got {weights!r}")
+    if not (np.isfinite(branch_scale) and branch_scale > 0):
+        raise ValueError(f"branch_scale must be a positive number, got {branch_scale!r}")
     if not ridges or any(not (np.isfinite(r) and r > 0) for r in ridges):
         raise ValueError(f"ridges must be positive numbers, got {ridges!r}")
     if int(n_x) < 4 or int(n_nu) < 3:
@@ -585,7 +610,8 @@ def train_single_plant(
     kw = dict(
         widths=list(widths), trunk_widths=list(tw), p=int(p), activation=activation, epochs=int(epochs),
         seconds=seconds, lr=float(lr), lr_final=float(lr_final), ls_every=int(ls_every), seed=int(seed),
-        n_x=int(n_x), n_nu=int(n_nu), nu_index=idx, trunk_slope=float(trunk_slope), weights=list(weights),
+        n_x=int(n_x), n_nu=int(n_nu), nu_index=idx, trunk_slope=float(trunk_slope), branch_scale=float(branch_scale),
+        weights=list(weights),
         ridges=[float(r) for r in ridges], eval_n=int(eval_n), threads=threads, nu_input=bool(nu_input),
     )
     say = log or (lambda *a: None)
@@ -601,6 +627,8 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
     net = DeepONet(config).to(_DTYPE)
     if kw["trunk_slope"] > 0:
         _init_trunk(net, gen, kw["trunk_slope"])
+    if kw.get("branch_scale", 1.0) != 1.0:
+        scale_branch_first_layer(net, kw["branch_scale"])
     if not kw.get("nu_input", True):
         zero_nu_column(net, config.nu_index)
 
@@ -784,9 +812,11 @@ def save(model: OperatorModel, report: dict, out, command: list[str] | None = No
     return io.save_model(model, out, extra={"single_plant_report": rep})
 
 
-def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31), p: int = 32,
+def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31), trunk_widths=None,
+                     p: int = 32,
                      activation: str = "tanh", n_x: int = 300, n_nu: int = 96, eval_n: int = 257,
-                     progress: bool = False, command: list[str] | None = None) -> dict:
+                     branch_scale: float = 1.0, progress: bool = False,
+                     command: list[str] | None = None) -> dict:
     """Train (:func:`train_single_plant`) and :func:`save` a full-kernel DeepONet for ``plant`` (any family).
 
     The checkpoint at ``out`` is what ``certify`` takes as it is.  ``progress``: a tqdm bar on
@@ -805,8 +835,11 @@ def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31),
             elif " four-term sup " in msg and bar.n < stages:
                 bar.update(stages - bar.n)
 
-        model, report = train_single_plant(plant, float(B_nu), widths=tuple(widths), p=int(p), activation=activation,
-                                           seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n), log=log)
+        model, report = train_single_plant(plant, float(B_nu), widths=tuple(widths),
+                                           trunk_widths=None if trunk_widths is None else tuple(trunk_widths),
+                                           p=int(p), activation=activation,
+                                           seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n),
+                                           branch_scale=float(branch_scale), log=log)
         bar.update(stages - bar.n)
     d = save(model, report, out, command)
     dn = report["dense"]
