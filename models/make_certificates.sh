@@ -28,3 +28,11 @@ for r in 3:4 4:5 5:6 6:7 7:8; do n=${r/:/-}
   $W certify models/chebyshev_family_g$n --plant chebyshev --gamma $r --boxes 4 --B-nu 0.1 --approach full-kernel \
       --c 0.5:10:40 --variant printed --max-seconds 600 --out models/chebyshev_family_g$n/certificate_printed || true
 done
+# one network for the whole of [3, 8] (issue 22), fitted by
+#   workbench fit models/chebyshev_family_g3-8 --plant chebyshev --gamma 3:8 --B-nu 0.1 --seed 0 \
+#       --widths 128 128 --trunk-widths 64 64 --p 40 --branch-scale 0.5
+# (979 s), certified in two halves of five boxes of width 0.5 each (two processes side by side)
+for r in 3:5.5 5.5:8; do n=${r/:/-}
+  $W certify models/chebyshev_family_g3-8 --plant chebyshev --gamma $r --boxes 5 --B-nu 0.1 --approach full-kernel \
+      --c 0.5:10:40 --variant printed --max-seconds 600 --out models/chebyshev_family_g3-8/certificate_printed_g$n || true
+done
