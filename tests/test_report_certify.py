@@ -10,6 +10,7 @@ import pytest
 from workbench.certify.check import read_certificate
 from workbench.certify.family import family_curve
 from workbench.cli import main
+from workbench.report.certificate import family_figure_name
 from workbench.report.markdown import short_number
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -22,6 +23,12 @@ def test_report_certify_quick_has_the_family_section(tmp_path):
     text = (tmp_path / "certificate.md").read_text()
     section = text[text.index("## One network for a plant family"):]
     assert (tmp_path / "certificate_family_chebyshev_family_g3-4.png").stat().st_size > 10_000
+    # one figure per family certificate file, also for a network certified in several files
+    shipped = sorted(f for f in (ROOT / "models").glob("*/certificate*.json") if '"family-certificate"' in f.read_text())
+    names = {family_figure_name(str(f.relative_to(ROOT))) for f in shipped}
+    assert len(names) == len(shipped)
+    for n in names:
+        assert (tmp_path / n).stat().st_size > 10_000 and f"]({n})" in section, n
     cert = read_certificate(FAMILY)
     rows = family_curve(cert)
     assert len(rows) == len(cert["boxes"]) and f"{cert['verdict']}" in section

@@ -269,13 +269,22 @@ def write(out_dir, quick: bool):
     return [md, out_dir / "certificate_summary.json", *files]
 
 
+def family_figure_name(file: str) -> str:
+    """The figure of the family certificate ``models/NAME/certificate_printed[_TAG].json``:
+    ``certificate_family_NAME[_TAG].png`` — one per file, also where a network has several
+    (``chebyshev_family_g3-8`` is certified in two halves)."""
+    import pathlib
+
+    f = pathlib.Path(file)
+    tag = f.stem.removeprefix("certificate").removeprefix("_printed").lstrip("_")
+    return f"certificate_family_{f.parent.name}" + (f"_{tag}" if tag else "") + ".png"
+
+
 def _family_section(quick: bool, out_dir, files: list) -> list[str]:
     """The family certificates (issue 22): each one's table, its figure of ε*(γ) against the
     certified error, and the loop closed per plant at γ = lo, mid, hi next to the certified Ω₀
     (:mod:`workbench.studies.family`)."""
     import matplotlib.pyplot as plt
-
-    import pathlib
 
     from ..studies.family import compute
     from .family import family_markdown, plot_family
@@ -288,11 +297,10 @@ def _family_section(quick: bool, out_dir, files: list) -> list[str]:
          "γ + ν only, like β and k) is certified box by box for every γ of its range "
          "(`workbench certify MODEL --gamma LO:HI --boxes N`)."]
     for (file, cert), loops in zip(st.certificates, st.loops):
-        name = pathlib.Path(file).parent.name
         body = family_markdown(cert, title=file).split("\n")
         L += [""] + ["##" + line if line.startswith("#") else line for line in body]
         ax = plot_family(cert)
-        f = out_dir / f"certificate_family_{name}.png"
+        f = out_dir / family_figure_name(file)
         ax.figure.tight_layout()
         ax.figure.savefig(f, dpi=120)
         plt.close(ax.figure)
