@@ -517,17 +517,48 @@ def family_rows(quick: bool) -> list[dict]:
                  "seconds": seconds, "target_s": None,
                  "detail": {"verdict": str(on.verdict), "same boxes and bounds as in-process, per box": same}})
     if not quick:
+        rows.extend(family_one_network_rows())
         rows.extend(family_chain_rows())
     return rows
+
+
+FAMILY_ONE_NETWORK = "chebyshev_family_g3-8"
+
+
+def family_one_network_rows() -> list[dict]:
+    """Issue 22's target, ≤ 30 min for γ ∈ [3, 8] on the 2 cores, for the one network of the
+    whole range (:data:`FAMILY_ONE_NETWORK`): 10 boxes of width 0.5, full-kernel printed, 600 s per
+    box at most, the boxes as tasks on a 2-process Dask cluster."""
+    from ..certify.family import certify_family
+    from ..operator.family import family_of_model
+    from ..operator.io import load_model
+
+    path = ROOT / "models" / FAMILY_ONE_NETWORK
+    if not (path / "model.json").exists():
+        return []
+    fam = family_of_model(load_model(path))
+    with _two_worker_cluster() as cluster:
+        t0 = time.perf_counter()
+        cert = certify_family(str(path), fam, B_NU, boxes=10, approaches=("full-kernel",),
+                              cs=tuple(np.linspace(0.5, 10, 40)), max_seconds=600.0, progress=None,
+                              scheduler=cluster.scheduler_address)
+        seconds = time.perf_counter() - t0
+    return [{"task": f"gamma in [3, 8] by one network ({FAMILY_ONE_NETWORK}), 10 boxes as Dask tasks "
+                     "(2 worker processes), full-kernel printed",
+             "seconds": seconds, "target_s": 1800.0,
+             "detail": {"verdict": str(cert.verdict), "met": str(cert.verdict) == "PASS",
+                        "boxes": [{"range": [b.lo, b.hi], "verdict": str(b.verdict),
+                                   "upper": float(f"{b.certificate.bounds.sums['full-kernel'].upper:.3g}"),
+                                   "cells": b.certificate.bounds.cells} for b in cert.boxes]}}]
 
 
 FAMILY_CHAIN = tuple(f"chebyshev_family_g{g}-{g + 1}" for g in range(3, 8))
 
 
 def family_chain_rows() -> list[dict]:
-    """Issue 22's target, ≤ 30 min for γ ∈ [3, 8] on the 2 cores, measured on what ships: no
-    one network covers [3, 8], so the five unit networks of :data:`FAMILY_CHAIN` are certified
-    over their own ranges (4 boxes each, full-kernel printed, 600 s per box at most, the
+    """Issue 22's target, ≤ 30 min for γ ∈ [3, 8] on the 2 cores, for the five unit networks of
+    :data:`FAMILY_CHAIN` (the one network of the whole range: :func:`family_one_network_rows`),
+    each certified over its own range (4 boxes each, full-kernel printed, 600 s per box at most, the
     defaults of ``certify --gamma``), the 20 boxes as tasks on a 2-process Dask cluster.  PASS
     when every box passes: then every γ ∈ [3, 8] is certified by the network of its unit."""
     from ..certify.family import certify_family
