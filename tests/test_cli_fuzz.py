@@ -157,7 +157,8 @@ CASES = {
         [f"{DIR}/f", "--beta", HOSTILE], [f"{DIR}/f", "--beta", "tan(2*x)"], [f"{DIR}/f", "--beta", "1/(x-1/3)"],
         [f"{DIR}/f", "--p", "0"], [f"{DIR}/f", "--widths", "0", "4"], [f"{DIR}/f", "--seed", "-1"],
         [f"{DIR}/f", "--activation", "relu"], [f"{DIR}/f", "--n-x", "1"], [f"{DIR}/f", "--bogus"],
-        [f"{DIR}/f", "--trunk-widths", "4", "0"], [f"{DIR}/f", "--branch-scale", "0"], [f"{DIR}/f", "--branch-scale", "nan"], [f"{DIR}/f", "--branch-scale", "-2"],
+        [f"{DIR}/f", "--trunk-widths", "4", "0"], [f"{DIR}/f", "--branch-scale", "0"],
+        [f"{DIR}/f", "--branch-scale", "nan"], [f"{DIR}/f", "--branch-scale", "-2"],
     ],
     "report": [
         ["nope"], ["--out", FILE], ["--out", f"{FILE}/sub"], ["kernels", "nope"], ["--bogus"], ["--quick", "x"],

@@ -35,7 +35,8 @@ def register(sub) -> None:
     p.add_argument("--activation", default="tanh", choices=("tanh", "silu"))
     p.add_argument("--branch-scale", dest="branch_scale", type=float, default=1.0,
                    help="multiply the branch's first layer by this after its Glorot initialisation (default 1; "
-                        "0.1 for a wide family range such as --gamma 3:8, where the default saturates)")
+                        "a wide family range saturates the default: --gamma 3:8 takes 0.5 with --widths 128 128 "
+                        "--trunk-widths 64 64 --p 40, models/chebyshev_family_g3-8)")
     p.add_argument("--n-x", dest="n_x", type=int, default=300, help="training grid x = i/n_x (default 300)")
     p.add_argument("--n-nu", dest="n_nu", type=int, default=None,
                    help="Chebyshev–Lobatto ν training points (default 96; a family: 192 over the widened range)")
@@ -69,9 +70,10 @@ def run(args) -> int:
     if fam is not None:
         return _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale)
     try:
-        res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p, activation=args.activation,
-                               n_x=n_x, n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale,
-                               progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
+        res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p,
+                               activation=args.activation, n_x=n_x, n_nu=n_nu, eval_n=eval_n,
+                               branch_scale=branch_scale, progress=not args.json,
+                               command=["workbench", "fit", *sys.argv[2:]])
     except ValueError as exc:
         if isinstance(exc, InputError):
             raise
@@ -93,8 +95,9 @@ def run(args) -> int:
 def _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale) -> int:
     from ..operator.family_fit import fit_family
 
-    res = fit_family(fam, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p, activation=args.activation, n_x=n_x,
-                     n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale, progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
+    res = fit_family(fam, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p,
+                     activation=args.activation, n_x=n_x, n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale,
+                     progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
     if args.json:
         print_json(res)
         return 0

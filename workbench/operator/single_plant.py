@@ -610,8 +610,8 @@ def train_single_plant(
     kw = dict(
         widths=list(widths), trunk_widths=list(tw), p=int(p), activation=activation, epochs=int(epochs),
         seconds=seconds, lr=float(lr), lr_final=float(lr_final), ls_every=int(ls_every), seed=int(seed),
-        n_x=int(n_x), n_nu=int(n_nu), nu_index=idx, trunk_slope=float(trunk_slope), branch_scale=float(branch_scale),
-        weights=list(weights),
+        n_x=int(n_x), n_nu=int(n_nu), nu_index=idx, trunk_slope=float(trunk_slope),
+        branch_scale=float(branch_scale), weights=list(weights),
         ridges=[float(r) for r in ridges], eval_n=int(eval_n), threads=threads, nu_input=bool(nu_input),
     )
     say = log or (lambda *a: None)
@@ -813,8 +813,7 @@ def save(model: OperatorModel, report: dict, out, command: list[str] | None = No
 
 
 def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31), trunk_widths=None,
-                     p: int = 32,
-                     activation: str = "tanh", n_x: int = 300, n_nu: int = 96, eval_n: int = 257,
+                     p: int = 32, activation: str = "tanh", n_x: int = 300, n_nu: int = 96, eval_n: int = 257,
                      branch_scale: float = 1.0, progress: bool = False,
                      command: list[str] | None = None) -> dict:
     """Train (:func:`train_single_plant`) and :func:`save` a full-kernel DeepONet for ``plant`` (any family).
