@@ -317,3 +317,25 @@ MUTANTS += [
       "            parts = [arb.points(np.asarray(xs, dtype=float), np.asarray(ns, dtype=float), low) for xs, ns in centres[::-1]]",
       [LTT + "::test_precise_points_of_blocks_are_each_blocks_arb_values"]),
 ]
+
+TBOX = T + "test_parameter_box.py"
+BTAY = "workbench/certify/enclose/beta_taylor.py"
+MUTANTS += [
+    # --- a parameter box: the parameter as an interval through every enclosure (issue 22) --------
+    m("box-ball-is-its-lower-end", "parameter box", ARBF,
+      "        return interval_ball(float(v[0]), float(v[1]))\n", "        return exact_arb(float(v[0]))\n",
+      [TBOX + "::test_chebyshev_box_functions_contain_every_plant_of_the_box",
+       TBOX + "::test_exponential_box_kernel_contains_the_closed_form_of_every_plant"]),
+    m("box-float-interval-is-its-lower-end", "parameter box", ARBF,
+      "    return (float(v[0]), float(v[1])) if is_interval_param(v) else (float(v), float(v))\n",
+      "    return (float(v[0]), float(v[0])) if is_interval_param(v) else (float(v), float(v))\n",
+      [TBOX + "::test_branch_input_box_enclosure_contains_every_plant"]),
+    m("box-gamma-upper-end-dropped", "parameter box", BTAY, "    mhi = next_up(g_hi + nhi)[:, None]",
+      "    mhi = next_up(g_lo + nhi)[:, None]", [TBOX + "::test_branch_input_box_enclosure_contains_every_plant"]),
+    m("box-not-given-to-the-network", "parameter box", PROVF, "        self.family, self.params = beta_family(plant, box)",
+      "        self.family, self.params = beta_family(plant)",
+      [TBOX + "::test_chebyshev_box_kernel_and_network_contain_every_plant_of_the_box"]),
+    m("box-kernel-coefficients-of-the-centre", "parameter box", KBETA, "        c = arb_series([Aball], prec=L)\n",
+      "        c = arb_series([arb(Aball.mid())], prec=L)\n",
+      [TBOX + "::test_chebyshev_box_kernel_and_network_contain_every_plant_of_the_box"]),
+]

@@ -88,8 +88,12 @@ def test_a_network_that_reads_nu_is_refused(blind_model, tmp_path):
     with torch.no_grad():
         reads.net.branch.linears[0].weight[0, reads.config.nu_index] = 1e-30
     path = save_model(reads, tmp_path / "reads")
-    with pytest.raises(InputError, match="reads ν"):
-        certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.5), 0.1, boxes=1, **QUICK)
+    # a γ-range of a network that reads ν does not reduce to one plant: its boxes are parameter boxes
+    # (γ as an interval), never the widened-ν reduction
+    fc = certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.5), 0.1, boxes=1, spot_checks=0, **QUICK)
+    inp = fc.boxes[0].certificate.provenance["command_inputs"]
+    assert inp["parameter_box"] == {"gamma": [3.0, 3.5]} and "family_half_width" not in inp
+    assert fc.verdict is not Verdict.PASS  # γ ∈ [3, 3.5] as an interval is far too wide to pass
     from workbench.certify import certify
 
     with pytest.raises(InputError, match="ignores its ν entry"):
@@ -291,10 +295,10 @@ def test_a_range_outside_the_training_family_is_refused(blind_path):
 
 
 def test_family_range_validation():
-    with pytest.raises(InputError, match="only --gamma"):
-        FamilyRange("chebyshev", "amplitude", 1.0, 2.0)
+    with pytest.raises(InputError, match="not a parameter"):
+        FamilyRange("chebyshev", "A", 1.0, 2.0)
     with pytest.raises(InputError, match="not one"):
-        FamilyRange("exponential", "a0", 1.0, 2.0)
+        FamilyRange("polynomial", "coeffs", 1.0, 2.0)
     with pytest.raises(InputError, match="LO < HI"):
         FamilyRange("chebyshev", "gamma", 4.0, 3.0)
     with pytest.raises(InputError, match="finite"):
@@ -307,7 +311,7 @@ def test_cli_ranges_are_taken_by_fit_and_certify_only(tmp_path, capsys):
     assert main(["simulate", "--plant", "chebyshev", "--gamma", "3:4", "--ic", "const:0.1"]) == 3
     assert "is a range" in capsys.readouterr().err
     assert main(["fit", str(tmp_path / "e"), "--plant", "exponential", "--a0", "1:2", "--quick"]) == 3
-    assert "not one" in capsys.readouterr().err
+    assert "shift parameter" in capsys.readouterr().err
     assert main(["fit", str(tmp_path / "b"), "--beta", "cos(x)", "--gamma", "3:4", "--quick"]) == 3
     assert main(["fit", str(tmp_path / "g"), "--plant", "chebyshev", "--gamma", "4:3", "--quick"]) == 3
     assert "LO < HI" in capsys.readouterr().err

@@ -49,7 +49,7 @@ from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
 from .enclose.kernel import DEFAULT_ANCHOR_SPACING
-from .providers import NetworkProvider, beta_family, kernel_max_x_order, kernel_provider
+from .providers import NetworkProvider, beta_family, check_box, kernel_max_x_order, kernel_provider
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
@@ -344,7 +344,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             search: str | None = None, batch_leaves: bool = True,
             kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
             taylor_order: int | None = None, precise_centres: bool | None = None,
-            linear_jet_order: int | None = None) -> Certificate:
+            linear_jet_order: int | None = None, parameter_box: dict | None = None) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -441,6 +441,15 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         4, and the box passes in 94 s (65 k cells) against 286 s (262 k cells).  A cell costs
         ~1.8× more with 4, which the single-plant verdict search rarely repays.  Recorded as
         ``command_inputs.linear_jet_order`` when 4; absent: 3.
+    parameter_box : dict, optional
+        {name: (lo, hi)}: certify every plant of that box of ``plant``'s parameters (``plant``
+        its centre; :data:`.providers.BOX_PARAMETERS` lists what may be boxed), for any network:
+        B̆, the true kernel and the branch input β(s_j, ν) are enclosed with the boxed parameters
+        as Arb balls / float intervals, so each bound holds for every plant of the box, and the
+        cells are (x, ν)-cells × the box.  The search does not split the parameter: a box must
+        be narrow enough for the enclosures' widths (≈ width × |∂k/∂parameter|) to fit under
+        ε*; :func:`.family.certify_family` cuts a range into such boxes.  Recorded as
+        ``command_inputs.parameter_box``.
 
     Returns
     -------
@@ -499,6 +508,10 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         raise InputError(f"family_half_width must be a number >= 0, got {family_half_width!r}") from None
     if not (math.isfinite(h) and h >= 0):
         raise InputError(f"family_half_width must be finite and >= 0, got {family_half_width!r}")
+    box = check_box(plant, parameter_box)
+    if box and h > 0:
+        raise InputError("give a family box either as family_half_width (a shift parameter) or as parameter_box, "
+                         "not both")
     if h > 0:
         from ..operator.family import SHIFT_FAMILIES, nu_blind
 
@@ -510,6 +523,12 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
             raise InputError("a family box needs a network whose branch ignores its ν entry (first-layer weights "
                              "exactly 0 there: `workbench fit --gamma LO:HI` makes one); this network reads ν, so "
                              "k̂ is not a function of γ + ν and the box does not reduce to one plant")
+    for name, (lo, hi) in box.items():
+        centre = float(dict(plant.params)[name])
+        if not lo <= centre <= hi:
+            raise InputError(f"parameter_box {name} [{lo:g}, {hi:g}]: the plant's {name} = {centre:g} is not in it "
+                             "(give the box's centre plant)")
+    box_spec = tuple((n, lo, hi) for n, (lo, hi) in sorted(box.items()))
     # the enclosures' ν half-range: B_nu for one plant, B_nu + h rounded up for a box
     W = B_nu if h == 0 else math.nextafter(B_nu + h, math.inf)
     trained = training_nu_range(model)
@@ -534,7 +553,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     taylor = _taylor_order(taylor_order, activation, plant)
     kernel_x_order = 4 if taylor == 3 else 3
     if linear_jet_order is None:
-        linear_jet_order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or h > 0)) else 3
+        linear_jet_order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or h > 0 or box)) else 3
     if linear_jet_order not in (3, 4):
         raise InputError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
     if linear_jet_order == 4 and not linear_jet:
@@ -545,20 +564,28 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     # both specs build the kernel as `kern` below (the same canonical anchored lengths): a worker's
     # bounds are the local run's
     specs = {"zero": ProviderSpec(None, None, to_spec(plant), W, anchor_spacing=kernel_anchor_spacing,
-                                  kernel_x_order=kernel_x_order),
+                                  kernel_x_order=kernel_x_order, box=box_spec),
              "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet,
                                      anchor_spacing=kernel_anchor_spacing, kernel_x_order=kernel_x_order,
-                                     linear_jet_order=linear_jet_order)
+                                     linear_jet_order=linear_jet_order, box=box_spec)
              } if scheduler is not None else {}
     with dask_runners(scheduler, specs) as runners:
         # 1. rigorous B̆
         from .search.beta_sups import rigorous_bounds
 
-        fam, params = beta_family(plant)
-        rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
+        fam, params = beta_family(plant, box)
+        if box:
+            # over a parameter box the point lower bounds are the box's lowest values, so the gap
+            # upper/lower stays ≈ 1 + the box's relative width: search to a few times that, on a
+            # fixed budget of boxes (deterministic: --check replays it); the uppers stay valid
+            rel = max((hi - lo) / max(abs(lo), abs(hi), 1e-300) for lo, hi in box.values())
+            rb = rigorous_bounds(fam, params, W, tol_rel=max(beta_tol, 4.0 * rel), lipschitz=False,
+                                 max_boxes=BOX_BETA_MAX_BOXES)
+        else:
+            rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
 
-        kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing, x_order=kernel_x_order)
-        net = NetworkProvider(model, plant, linear_jet=linear_jet, linear_jet_order=linear_jet_order)
+        kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing, x_order=kernel_x_order, box=box)
+        net = NetworkProvider(model, plant, linear_jet=linear_jet, linear_jet_order=linear_jet_order, box=box)
         bound_strings = rb.upper_strings
         beta_json = {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
                      for n, b in zip(FUNCTIONS, FUNCTION_BOUNDS)}
@@ -651,6 +678,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
                                "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
                                "stop_when_decided": bool(stop_when_decided)}
                               | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
+                              | ({"parameter_box": {n: [lo, hi] for n, (lo, hi) in box.items()}} if box else {})
                               | ({"search": search} if batch_leaves else {})
                               | ({"kernel_anchor_spacing": kern.anchor_spacing} if kern.anchor_spacing is not None else {})
                               | ({"taylor_order": 3} if taylor == 3 else {})
@@ -659,6 +687,9 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         }
         return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
                            tuple(notes), time.perf_counter() - t0, refused)
+
+
+BOX_BETA_MAX_BOXES = 20_000  # B̆'s branch and bound over a parameter box: evaluations per function
 
 
 def _taylor_order(asked, activation: str, plant: Plant):
@@ -726,4 +757,4 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
                    search=inp.get("search", "ratio"), batch_leaves="search" in inp,
                    kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), taylor_order=inp.get("taylor_order", 2),
                    precise_centres=inp.get("precise_centres", False), linear_jet_order=inp.get("linear_jet_order", 3),
-                   **kw)
+                   parameter_box={n: tuple(v) for n, v in inp.get("parameter_box", {}).items()} or None, **kw)

@@ -12,6 +12,13 @@ centre γ₀ and half-width h ≥ max(γ₀ − a, b − γ₀) is *exactly* the
 * the true kernel and the network enclosed over (x, ν')-cells, which cover (x, ν, γ) of the box;
 * the box's verdict per (approach, c) as for one plant.
 
+Any other parameter (the amplitude, the exponential family's a₀ … λ₁), or γ with a network that
+reads ν: each box [a, b] is :func:`.certificate.certify` of the plant at the box's centre with
+``parameter_box = {parameter: (a, b)}`` — B̆, the true kernel and the branch input enclosed with
+the parameter as an interval, so every bound holds for each plant of the box (the cells are
+(x, ν)-cells × the box).  Sound, but loose: the intervals forget the parameter's correlation, so
+only very narrow boxes pass (:mod:`workbench.operator.family`).
+
 The family verdict is PASS when every box passes (for each box some c and approach), FAIL
 when some box fails — its error's lower bound is at least the box's ε* (a narrower box has a
 larger ε*, up to the single plant's, so FAIL is a statement about the box as cut), and
@@ -167,7 +174,11 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     Parameters
     ----------
     model : str or path
-        A checkpoint directory whose branch ignores its ν entry (``workbench fit --gamma LO:HI``).
+        A checkpoint directory.  For a shift parameter (chebyshev γ) with a network whose branch
+        ignores its ν entry (``workbench fit --gamma LO:HI``) each box is one plant on a widened
+        ν-range; otherwise (any other parameter, or a network that reads ν) each box is
+        certified with the parameter as an interval (:func:`.certificate.certify`'s
+        ``parameter_box``: sound, but only very narrow boxes pass).
     family : FamilyRange
         The parameter range, e.g. ``FamilyRange("chebyshev", "gamma", 3, 8)``.
     B_nu : float
@@ -210,10 +221,9 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     if hasattr(model, "config") or not path.exists():
         raise InputError("certify_family: model must be a checkpoint directory (safetensors + model.json)")
     loaded = load_model(path)
-    if not nu_blind(loaded):
-        raise InputError(f"MODEL {str(path)!r}: its branch reads ν (first-layer weights on the ν entry are not 0), "
-                         "so k̂ is not a function of γ + ν and a γ-box does not reduce to one plant; certify single "
-                         "plants instead, or fit a family network (`workbench fit --gamma LO:HI`)")
+    # a shift parameter with a ν-blind network: each box is one plant on a widened ν-range (exact);
+    # otherwise each box is the centre plant with the parameter as an interval (parameter_box)
+    shift = family.is_shift and nu_blind(loaded)
     trained = family_of_model(loaded)
     if trained is not None and not trained.contains(family):
         raise InputError(f"{family.parameter} {family.lo:g}:{family.hi:g} leaves the model's training family "
@@ -230,14 +240,16 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     jobs = []
     for i, (lo, hi) in enumerate(cuts):
         plant0, h = family.box_plant(lo, hi)
-        jobs.append((lo, hi, plant0, h, None if replay is None else replay[i]))
+        box = None if shift else {family.parameter: (float(lo), float(hi))}
+        jobs.append((lo, hi, plant0, h, None if replay is None else replay[i], box))
     if scheduler is None:
         certs = []
-        for i, (lo, hi, plant0, h, rep_i) in enumerate(jobs):
+        for i, (lo, hi, plant0, h, rep_i, box) in enumerate(jobs):
             if on_box is not None:
                 on_box(i, len(cuts), lo, hi)
             certs.append(certify(str(path), plant0, B_nu, approaches, cs, variant, progress=progress,
-                                 family_half_width=h, replay=rep_i, **settings))
+                                 family_half_width=h if box is None else 0.0, parameter_box=box, replay=rep_i,
+                                 **settings))
     else:
         certs = _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, settings, on_box)
         sha = weights_sha256(path)
@@ -247,7 +259,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                                  f"checkpoint at {str(path)!r} (weights sha256 {c.provenance['model_sha256'][:12]}…, "
                                  f"here {sha[:12]}…); give the workers the same file")
     done = tuple(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, c)
-                 for (lo, hi, plant0, h, _), c in zip(jobs, certs))
+                 for (lo, hi, plant0, h, *_), c in zip(jobs, certs))
     draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)
     spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in draws)
     notes = []
@@ -273,13 +285,15 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
 
 
 def certify_box_task(model: str, plant_spec: dict, B_nu: float, approaches, cs, variant: str, h: float,
-                     replay, settings: dict) -> Certificate:
+                     replay, settings: dict, parameter_box: dict | None = None) -> Certificate:
     """One family box as a Dask task: :func:`.certificate.certify` of the centre plant with
-    ``family_half_width = h``, silent, its cells evaluated in this (the worker's) process."""
+    ``family_half_width = h`` (or ``parameter_box``), silent, its cells evaluated in this (the
+    worker's) process."""
     from ..plants import from_spec
 
     return certify(model, from_spec(plant_spec), B_nu, tuple(approaches), list(cs), variant, progress=None,
-                   family_half_width=h, replay=replay, **settings)
+                   family_half_width=h if parameter_box is None else 0.0, parameter_box=parameter_box,
+                   replay=replay, **settings)
 
 
 def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, settings, on_box) -> list:
@@ -291,7 +305,7 @@ def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, s
     client, owned = connect(scheduler)
     try:
         futures = [client.submit(certify_box_task, model, to_spec(plant0), B_nu, tuple(approaches), list(cs), variant,
-                                 h, rep_i, settings, pure=False) for lo, hi, plant0, h, rep_i in jobs]
+                                 h, rep_i, settings, box, pure=False) for lo, hi, plant0, h, rep_i, box in jobs]
         out = []
         for i, ((lo, hi, *_), fut) in enumerate(zip(jobs, futures)):
             if on_box is not None:

@@ -23,6 +23,13 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   on Arb balls (a point, or a cell as an exact ball); a non-finite enclosure becomes [−inf, inf].
   It loops in Python (fine for ≤ ~10⁵ evaluations): the tests' independent reference.
 
+A parameter box (``box={name: (lo, hi)}``, :func:`check_box`; issue 22): the chebyshev (γ, A) and
+exponential (a₀, a₁, λ₀, λ₁) parameters may be given as intervals.  They then travel as Arb balls
+(β's functions, the polynomial β_P and tails of the kernel series, the Arb network) and as float
+intervals (the Chebyshev branch-input path; the exponential one takes the Arb path), so every
+enclosure holds for each plant of the box by inclusion — sound, and as loose as interval
+arithmetic over the parameter is (no correlation is kept).
+
 :func:`kernel_provider` and :func:`beta_family` pick the forms for a plant family.  The kernel
 enclosure of any plant with a sympy form (the ``expression`` family and every other one) is the
 general one, :func:`.enclose.kernel_general.general_polynomial_beta` (a Chebyshev surrogate of β
@@ -53,13 +60,43 @@ from .enclose.beta_taylor import beta_nu_taylor
 from .enclose.expr import arb_evaluator
 
 
-def beta_family(plant: Plant) -> tuple[str, object]:
-    """(family, params) in the form :func:`.enclose.beta.family_functions` takes, for a registered plant."""
-    p = dict(plant.params)
+# family → the parameters that may be boxed (given as an interval; see :func:`check_box`)
+BOX_PARAMETERS = {"chebyshev": ("gamma", "amplitude"), "exponential": ("a0", "a1", "lam0", "lam1")}
+
+
+def check_box(plant: Plant, box) -> dict:
+    """A parameter box {name: (lo, hi)} for ``plant``'s family, validated (None: {}).
+
+    A boxed parameter is carried as an interval through every enclosure (β's Arb functions and
+    float enclosures, the polynomial β_P of the kernel series, the branch input), each of which
+    then holds for every plant of the box by inclusion; ``plant`` is the box's centre plant."""
+    if not box:
+        return {}
+    allowed = BOX_PARAMETERS.get(plant.name, ())
+    out = {}
+    for name, v in dict(box).items():
+        if name not in allowed:
+            raise InputError(f"a parameter box over {name!r} of the {plant.name} family is not enclosed "
+                             f"(boxed parameters: {', '.join(f'{f}: {list(n)}' for f, n in BOX_PARAMETERS.items())})")
+        try:
+            lo, hi = (float(e) for e in v)
+        except (TypeError, ValueError):
+            raise InputError(f"parameter box {name}: expected (lo, hi), got {v!r}") from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise InputError(f"parameter box {name}: expected finite lo <= hi, got {v!r}")
+        out[name] = (lo, hi)
+    return out
+
+
+def beta_family(plant: Plant, box=None) -> tuple[str, object]:
+    """(family, params) in the form :func:`.enclose.beta.family_functions` takes, for a registered
+    plant; ``box`` {name: (lo, hi)}: those parameters as intervals (a parameter box)."""
+    p = dict(plant.params) | check_box(plant, box)
+    val = (lambda v: v if isinstance(v, tuple) else float(v))
     if plant.name == "chebyshev":
-        return "chebyshev", {"gamma": float(p["gamma"]), "amplitude": float(p["amplitude"])}
+        return "chebyshev", {"gamma": val(p["gamma"]), "amplitude": val(p["amplitude"])}
     if plant.name == "exponential":
-        return "exponential", {k: float(p[k]) for k in ("a0", "a1", "lam0", "lam1")}
+        return "exponential", {k: val(p[k]) for k in ("a0", "a1", "lam0", "lam1")}
     if plant.sympy_beta is None:
         raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous β enclosure")
     return "expression", plant.sympy_beta
@@ -75,7 +112,7 @@ def kernel_max_x_order(plant: Plant, general: bool = False) -> int:
 
 
 def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
-                    anchor_spacing: float | None = None, x_order: int = 3) -> "SeriesKernelProvider":
+                    anchor_spacing: float | None = None, x_order: int = 3, box=None) -> "SeriesKernelProvider":
     """The rigorous kernel provider for a plant on ν ∈ [-B_ν, B_ν].
 
     chebyshev, exponential and polynomial take their fast paths (``general=True`` forces the
@@ -86,17 +123,24 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
     ``x_order`` (3 or 4): the highest x-order of the cells asked for (4: the third-order Taylor
     form of ∂_x k̃ and ∂_x∂_ν k̃); it sets the anchored models' canonical lengths.
     :func:`kernel_max_x_order` says what β's enclosure supports (3 on the general path).
+    ``box`` {name: (lo, hi)} (:func:`check_box`): the kernel of every plant of that parameter
+    box (chebyshev and exponential fast paths, their parameters as balls).
     """
-    p = dict(plant.params)
+    box = check_box(plant, box)
+    p = dict(plant.params) | box
+    if box and general:
+        raise InputError("a parameter box is enclosed on the fast kernel paths only, not the general one")
     if general or plant.name not in FAST_KERNEL_FAMILIES:
         if plant.sympy_beta is None:
             raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous kernel enclosure")
         text = str(p.get("beta", plant.sympy_beta))
         pb = kg.general_polynomial_beta(plant.sympy_beta, float(B_nu), text=text)
     elif plant.name == "chebyshev":
-        pb = kb.chebyshev_polynomial_beta(float(p["gamma"]), float(p["amplitude"]), float(B_nu))
+        _, q = beta_family(plant, box)
+        pb = kb.chebyshev_polynomial_beta(q["gamma"], q["amplitude"], float(B_nu))
     elif plant.name == "exponential":
-        pb = kb.exponential_polynomial_beta(*(float(p[k]) for k in ("a0", "a1", "lam0", "lam1")), float(B_nu))
+        _, q = beta_family(plant, box)
+        pb = kb.exponential_polynomial_beta(*(q[k] for k in ("a0", "a1", "lam0", "lam1")), float(B_nu))
     elif plant.name == "polynomial":
         from ..plants.polynomial import parse_coeffs
 
@@ -147,11 +191,12 @@ def stack_grids(parts: list, orders=None) -> dict:
 class NetworkProvider:
     """A DeepONet k̂(x, ν) = Σ_q g_q(u(ν)) φ_q(x) + b and its derivatives, enclosed.
 
-    ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted.
+    ``plant`` gives the branch input: β at the model's sensor grid, with ν inserted; with
+    ``box`` (a parameter box, :func:`check_box`), β of every plant of the box.
     """
 
     def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None,
-                 linear_jet: bool | None = None, linear_jet_order: int = 3):
+                 linear_jet: bool | None = None, linear_jet_order: int = 3, box=None):
         self.model = model
         # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form).  Default: ReLU
         # only — there k̂'s cell enclosure is the order-0 bound of k̃ that competes with order 1;
@@ -179,7 +224,8 @@ class NetworkProvider:
         # ~1.8× the cost per cell; 3 (the default) as every certificate made before it
         self.linear_jet_order = int(linear_jet_order)
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
-        self.family, self.params = beta_family(plant)
+        # ``box`` {name: (lo, hi)}: the branch input β(s_j, ν) enclosed over that parameter box too
+        self.family, self.params = beta_family(plant, box)
         self.smooth = model.config.activation != "relu"
         self.max_order = nb.MAX_ORDER_BY_ACTIVATION[model.config.activation]
         self.grid = np.asarray(model.config.grid, dtype=float)

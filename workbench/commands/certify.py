@@ -254,7 +254,7 @@ def _run_family(args, family) -> int:
     def on_box(i, n, lo, hi):
         if _BAR:
             _BAR.pop().close()
-        print(f"[certify] box {i + 1}/{n}: {family.parameter} ∈ [{lo:g}, {hi:g}]", file=sys.stderr)
+        print(f"[certify] box {i + 1}/{n}: {family.parameter} ∈ [{lo:.12g}, {hi:.12g}]", file=sys.stderr)
 
     cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
                           ratio=ratio, max_seconds=max_seconds, start=start, progress=_progress,
@@ -282,10 +282,10 @@ def _run_family(args, family) -> int:
             c = b["certificate"]
             sums = "; ".join(f"{a} sum ∈ [{v['lower']:.3g}, {v['upper']:.3g}]" for a, v in c["sums"].items())
             best = "; ".join(f"{a}: ε* = {_g_short(p['eps_star'] and p['eps_star']['value'])} at c = {p['c']:.3g}" for a, p in c["best"].items() if p)
-            print(f"  {family.parameter} ∈ [{b['range'][0]:g}, {b['range'][1]:g}]: {b['verdict']}  ({sums}; {best})",
+            print(f"  {family.parameter} ∈ [{b['range'][0]:.12g}, {b['range'][1]:.12g}]: {b['verdict']}  ({sums}; {best})",
                   file=sys.stderr)
         for s in obj["spot_checks"]:
-            print(f"  spot check {family.parameter} = {s[family.parameter]:.4g}: dense four-term error "
+            print(f"  spot check {family.parameter} = {s[family.parameter]:.10g}: dense four-term error "
                   f"{s['four_term']:.3e} ({'below' if s['consistent'] else 'ABOVE'} the box's certified upper bound)",
                   file=sys.stderr)
     return cert.exit_code

@@ -64,8 +64,9 @@ def family_from_args(args: argparse.Namespace):
     if len(ranges) > 1:
         raise InputError(f"one parameter may be a range, got {', '.join('--' + k.replace('_', '-') for k in ranges)}")
     if args.beta is not None:
-        raise InputError("--beta with a parameter range: an expression has no named parameter to range over "
-                         "(only --gamma of the chebyshev family: β depends on γ + ν only)")
+        raise InputError("--beta with a parameter range: an expression has no named parameter to range over (the "
+                         "formula parser knows x and nu only); ranges: --plant chebyshev --gamma or --amplitude, "
+                         "--plant exponential --a0, --a1, --lam0 or --lam1")
     from ..operator.family import FamilyRange
 
     (name, (lo, hi)), = ranges.items()

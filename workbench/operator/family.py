@@ -20,9 +20,14 @@ widened range with the ν column held at 0 (:func:`workbench.operator.family_fit
 with ε*(c) of the box from the β bounds on the widened range (they hold for every plant in the
 box) and the constants' own B_ν unchanged.
 
-Families other than these (an expression with a free parameter, the exponential family's
-a₀ … λ₁) have no such reduction: their parameter would need its own search dimension, which is
-not built; a range for them is refused with that reason.
+Other parameters (the amplitude, the exponential family's a₀ … λ₁), and γ for a network that
+reads ν, have no such reduction.  Their boxes are certified with the parameter carried as an
+interval through every enclosure (:func:`workbench.certify.providers.check_box`): sound for every
+plant of the box, but the enclosures lose the parameter's correlation between sensors and
+between series terms, so a box must be very narrow (measured on the shipped γ = 3 network:
+an amplitude box of half-width 10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the
+network's by 3.6e-6) — parameter uncertainty around one plant, not a training range.  An
+expression's free parameter is not supported (the whitelist parser knows x and nu only).
 """
 
 from __future__ import annotations
@@ -34,11 +39,16 @@ from ..errors import InputError
 
 # family → (its shift parameter, the other parameters with their defaults)
 SHIFT_FAMILIES = {"chebyshev": ("gamma", {"amplitude": 5.0})}
+# family → every parameter with its default: each may be a range (a box parameter unless it is
+# the shift parameter of a ν-blind network); keep in step with providers.BOX_PARAMETERS
+RANGE_FAMILIES = {"chebyshev": {"gamma": 3.0, "amplitude": 5.0},
+                  "exponential": {"a0": 1.0, "a1": 0.5, "lam0": -1.0, "lam1": 1.0}}
 
 
 @dataclass(frozen=True)
 class FamilyRange:
-    """One parameter of a shift-invariant family over [lo, hi], the others fixed."""
+    """One parameter of a family over [lo, hi], the others fixed (see the module docstring:
+    :attr:`is_shift` says whether the range reduces to one plant on a widened ν-range)."""
 
     plant: str
     parameter: str
@@ -47,13 +57,13 @@ class FamilyRange:
     fixed: tuple = ()  # ((name, value), ...)
 
     def __post_init__(self):
-        if self.plant not in SHIFT_FAMILIES:
-            raise InputError(f"a parameter range needs a family whose β depends on (parameter + ν) only; "
-                             f"{self.plant!r} is not one (known: {', '.join(SHIFT_FAMILIES)})")
-        want, defaults = SHIFT_FAMILIES[self.plant]
-        if self.parameter != want:
-            raise InputError(f"--{self.parameter}: only --{want} of the {self.plant} family may be a range "
-                             f"(β depends on {want} + ν only; other parameters have no such reduction)")
+        if self.plant not in RANGE_FAMILIES:
+            raise InputError(f"a parameter range needs a family whose β is enclosed over a parameter box; "
+                             f"{self.plant!r} is not one (known: {', '.join(RANGE_FAMILIES)})")
+        if self.parameter not in RANGE_FAMILIES[self.plant]:
+            raise InputError(f"--{self.parameter}: not a parameter of the {self.plant} family "
+                             f"({', '.join(RANGE_FAMILIES[self.plant])})")
+        defaults = {k: v for k, v in RANGE_FAMILIES[self.plant].items() if k != self.parameter}
         for v, name in ((self.lo, "lower end"), (self.hi, "upper end")):
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise InputError(f"--{self.parameter} range: the {name} must be a finite number, got {v!r}")
@@ -68,15 +78,20 @@ class FamilyRange:
         object.__setattr__(self, "fixed", tuple(sorted((k, float(v)) for k, v in fixed.items())))
 
     @property
+    def is_shift(self) -> bool:
+        """Whether the parameter is its family's shift parameter (β depends on it + ν only)."""
+        return SHIFT_FAMILIES.get(self.plant, (None,))[0] == self.parameter
+
+    @property
     def text(self) -> str:
         """``gamma 3:8`` (the CLI's form)."""
-        return f"{self.parameter} {self.lo:g}:{self.hi:g}"
+        return f"{self.parameter} {self.lo:.12g}:{self.hi:.12g}"
 
     def plant_at(self, value: float):
         """The single plant at parameter ``value``."""
         from .. import plants
 
-        return plants.chebyshev(float(value), **dict(self.fixed))
+        return getattr(plants, self.plant)(**(dict(self.fixed) | {self.parameter: float(value)}))
 
     def box_plant(self, lo: float, hi: float):
         """(the plant at the box centre γ₀, the half-width h) of the box [lo, hi]: γ₀ is the float
@@ -140,4 +155,4 @@ def nu_blind(model) -> bool:
     return bool(np.all(w[:, model.config.nu_index] == 0.0))
 
 
-__all__ = ["FamilyRange", "SHIFT_FAMILIES", "family_of_model", "nu_blind"]
+__all__ = ["FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "family_of_model", "nu_blind"]

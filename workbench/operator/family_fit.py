@@ -48,6 +48,9 @@ def fit_family(fam: FamilyRange, B_nu: float, out, *, seed: int = 0, widths=(64,
 
     if not (math.isfinite(B_nu) and B_nu > 0):
         raise InputError(f"--B-nu must be a positive number, got {B_nu!r}")
+    if not fam.is_shift:
+        raise InputError(f"fit --{fam.parameter} {fam.lo:g}:{fam.hi:g}: a family network is fitted over a shift "
+                         f"parameter only (chebyshev --gamma: β depends on γ + ν), not {fam.plant} {fam.parameter}")
     plant0, h = fam.box_plant(fam.lo, fam.hi)
     wide = float(B_nu) + h
     stages = 1 + len(WEIGHT_MODES) * len(DEFAULT_RIDGES) + 1

@@ -15,6 +15,19 @@ from .markdown import relative_note as _relative_note
 from .markdown import short_number as _g
 
 
+def _route_sentence(obj: dict, p: str) -> str:
+    """How the boxes were certified: the shift reduction, or the parameter as an interval."""
+    if any("parameter_box" in b["certificate"]["command_inputs"] for b in obj["boxes"]):
+        return (f"Each box [a, b] is certified for every plant in it with {p} as an interval: B̆, the true kernel "
+                "and the network's branch input β(s_j, ν) are enclosed over the whole box (Arb balls, float "
+                "intervals), so ε* of the box and the error bounds hold for each of its plants (Theorems 3 and 5); "
+                "the intervals forget the correlation in the parameter, so only narrow boxes pass. PASS for the "
+                "family = PASS in every box.")
+    return ("Each box [a, b] is certified for every plant in it: β, k and the (ν-blind) network depend on "
+            f"{p} + ν only, so the box is the centre plant on |ν'| ≤ B_ν + h exactly; ε* of the box comes from "
+            "B̆ over the whole box (Theorems 3 and 5). PASS for the family = PASS in every box.")
+
+
 def family_markdown(obj: dict, title: str | None = None) -> str:
     """The Markdown page of a family certificate (boxes in format 3: read the file with
     :func:`workbench.certify.check.read_certificate`); ``title``: e.g. the file's path."""
@@ -24,17 +37,15 @@ def family_markdown(obj: dict, title: str | None = None) -> str:
     p = fam["parameter"]
     lines = [f"# {title or 'Family certificate'}: {obj['verdict']}", "",
              f"Network `{obj['model']}`{_relative_note(obj['model'])}, {fam['plant']} family, "
-             f"{p} ∈ [{fam['range'][0]:g}, {fam['range'][1]:g}] ({', '.join(f'{k} = {v:g}' for k, v in fam['fixed'].items())}), "
+             f"{p} ∈ [{fam['range'][0]:.12g}, {fam['range'][1]:.12g}] ({', '.join(f'{k} = {v:g}' for k, v in fam['fixed'].items())}), "
              f"|ν| ≤ B_ν = {obj['B_nu']:g}, {len(obj['boxes'])} boxes, variant {obj['command_inputs']['variant']}.", "",
-             "Each box [a, b] is certified for every plant in it: β, k and the (ν-blind) network depend on "
-             f"{p} + ν only, so the box is the centre plant on |ν'| ≤ B_ν + h exactly; ε* of the box comes from "
-             "B̆ over the whole box (Theorems 3 and 5). PASS for the family = PASS in every box.", "",
+             _route_sentence(obj, p), "",
              f"| {p} box | approach | best c | ε* | certified sum ∈ [lower, upper] | margin (decades) | verdict |",
              "|---|---|---|---|---|---|---|"]
     for r in family_curve(obj):
         eps = r["eps_star"] and r["eps_star"]["value"]
         margin = None if r["eps_star"] is None or r["upper"] <= 0 else r["eps_star"]["log10"] - math.log10(r["upper"])
-        lines.append(f"| [{r['range'][0]:g}, {r['range'][1]:g}] | {r['approach']} | {r['c']:.4g} | {_g(eps)} | "
+        lines.append(f"| [{r['range'][0]:.12g}, {r['range'][1]:.12g}] | {r['approach']} | {r['c']:.4g} | {_g(eps)} | "
                      f"[{_g(r['lower'])}, {_g(r['upper'])}] | {_g(margin, 3)} | {r['verdict']} |")
     if obj["spot_checks"]:
         lines += ["", "Spot checks (independent: the network against the reference kernel solver on a "
@@ -43,7 +54,8 @@ def family_markdown(obj: dict, title: str | None = None) -> str:
                   "each must lie below its box's certified upper bound):", "",
                   f"| {p} | four-term error | two-term error | box | below the certified upper bound |", "|---|---|---|---|---|"]
         for s in obj["spot_checks"]:
-            lines.append(f"| {s[p]:.6g} | {s['four_term']:.3e} | {s['two_term']:.3e} | [{s['box'][0]:g}, {s['box'][1]:g}] | "
+            lines.append(f"| {s[p]:.12g} | {s['four_term']:.3e} | {s['two_term']:.3e} | "
+                         f"[{s['box'][0]:.12g}, {s['box'][1]:.12g}] | "
                          f"{'yes' if s['consistent'] else '**NO**'} |")
     for n in obj.get("notes", []):
         lines += ["", f"**Note:** {n}"]

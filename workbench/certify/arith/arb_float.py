@@ -56,6 +56,26 @@ def interval_ball(a: float, b: float) -> arb:
     return arb(dyadic(fm), dyadic(r))
 
 
+def is_interval_param(v) -> bool:
+    """Whether a plant parameter value is an interval ``(lo, hi)`` (a family box's parameter,
+    :mod:`workbench.certify.family`) rather than one float."""
+    return isinstance(v, tuple) and len(v) == 2
+
+
+def param_arb(v) -> arb:
+    """A plant parameter as an Arb ball: a float exactly, an interval ``(lo, hi)`` as the ball
+    :func:`interval_ball` (lo, hi) — which contains every value of the box, so whatever is
+    computed from it in ball arithmetic holds for every plant of the box (inclusion)."""
+    if is_interval_param(v):
+        return interval_ball(float(v[0]), float(v[1]))
+    return exact_arb(float(v))
+
+
+def param_bounds(v) -> tuple[float, float]:
+    """(lo, hi) of a plant parameter: (v, v) for a float."""
+    return (float(v[0]), float(v[1])) if is_interval_param(v) else (float(v), float(v))
+
+
 def float_up(x: arb) -> float:
     """Smallest-ish float ≥ every point of the ball ``x`` (``inf`` if not finite)."""
     if not x.is_finite():

@@ -34,7 +34,7 @@ import sympy as sp
 from flint import arb
 
 from ...balls import arb_precision
-from ..arith.arb_float import exact_arb, float_up
+from ..arith.arb_float import exact_arb, float_up, is_interval_param, param_arb, param_bounds
 from ..arith.arb_interval import (
     ARB_ZERO,
     ball_cos,
@@ -232,8 +232,11 @@ class _Cheb:
         return c[key]
 
 
-def chebyshev_beta_arb(gamma: float, amplitude: float = 5.0, max_nu_order: int = 3) -> dict[str, ArbFn]:
+def chebyshev_beta_arb(gamma, amplitude=5.0, max_nu_order: int = 3) -> dict[str, ArbFn]:
     """Arb functions (x_ball, nu_ball) → ball for the Chebyshev plant β = A cos((γ+ν) arccos x).
+
+    ``gamma``, ``amplitude``: floats, or intervals ``(lo, hi)`` (a parameter box: the balls
+    then contain the value of every plant of the box).
 
     Keys: ``beta, beta_x, beta_nu, beta_xnu`` (B̆), ``beta_xx, beta_nu2, beta_xxnu,
     beta_xnu2`` (for K), and ``beta_nu{k}`` = ∂_ν^k β, ``beta_xnu{k}`` = ∂_ν^k β_x for
@@ -241,11 +244,12 @@ def chebyshev_beta_arb(gamma: float, amplitude: float = 5.0, max_nu_order: int =
     in θ = arccos x (module docstring): finite and tight at x = 1.  x is intersected
     with [0, 1], the domain of arccos.
     """
-    g = float(gamma)
-    a = float(amplitude)
-    if not (math.isfinite(g) and math.isfinite(a)):
-        raise ValueError("gamma and amplitude must be finite")
-    G, A = exact_arb(g), exact_arb(a)
+    for name, v in (("gamma", gamma), ("amplitude", amplitude)):
+        if not all(math.isfinite(e) for e in param_bounds(v)):
+            raise ValueError(f"{name} must be finite, got {v!r}")
+    # a float exactly, or an interval (lo, hi) as a ball: every formula below is algebraic in
+    # (A, γ), so its ball value then contains the derivative of every plant of the box
+    G, A = param_arb(gamma), param_arb(amplitude)
 
     def pieces(x, nu) -> _Cheb:
         x = x if isinstance(x, arb) else exact_arb(x)
@@ -337,28 +341,32 @@ X_SYM = sp.Symbol("x", real=True)
 NU_SYM = sp.Symbol("nu", real=True)
 
 
-def _symbols_of(expr: sp.Expr) -> tuple[sp.Symbol, sp.Symbol]:
-    """The expression's own x and nu symbols (matched by name), or the module's."""
+def _symbols_of(expr: sp.Expr, bound=()) -> tuple[sp.Symbol, sp.Symbol]:
+    """The expression's own x and nu symbols (matched by name), or the module's; any other
+    symbol must be one of the ``bound`` names (parameters bound to balls)."""
     xs, ns = X_SYM, NU_SYM
     for s in expr.free_symbols:
         if s.name == "x":
             xs = s
         elif s.name == "nu":
             ns = s
-        else:
+        elif s.name not in bound:
             raise ValueError(f"unsupported symbol {s.name!r}: only x and nu are allowed")
     return xs, ns
 
 
-def expression_beta_arb(expr: sp.Expr, max_nu_order: int = 3, prec: int = DEFAULT_PREC) -> dict[str, ArbFn]:
+def expression_beta_arb(expr: sp.Expr, max_nu_order: int = 3, prec: int = DEFAULT_PREC,
+                        bindings: Mapping[str, arb] | None = None) -> dict[str, ArbFn]:
     """Arb functions for β given as a sympy expression: derivatives by ``sp.diff``, then compiled.
 
     Same keys as :func:`chebyshev_beta_arb`.  Compilation errors (unsupported nodes) are
-    raised here, eagerly.
+    raised here, eagerly.  ``bindings``: symbols other than x and nu (a parameter box's
+    parameter) by name, each evaluated as the given constant ball.
     """
     if not isinstance(expr, sp.Expr):
         raise ValueError(f"expected a sympy expression, got {type(expr).__name__}")
-    xs, ns = _symbols_of(expr)
+    bindings = dict(bindings or {})
+    xs, ns = _symbols_of(expr, tuple(bindings))
     wanted = dict(DERIVATIVES)
     for k in range(0, int(max_nu_order) + 1):
         wanted[f"beta_nu{k}"] = (0, k)
@@ -372,26 +380,45 @@ def expression_beta_arb(expr: sp.Expr, max_nu_order: int = 3, prec: int = DEFAUL
                 e = sp.diff(e, xs, i)
             if j:
                 e = sp.diff(e, ns, j)
-            cache[(i, j)] = arb_evaluator(e, prec=prec)
+            cache[(i, j)] = arb_evaluator(e, prec=prec, bindings=bindings)
         out[name] = cache[(i, j)]
     return out
 
 
-def _exponential_expr(a0: float, a1: float, lam0: float, lam1: float) -> sp.Expr:
-    r = [sp.Rational(float(v)) for v in (a0, a1, lam0, lam1)]  # exact binary values
+def _exponential_expr(a0, a1, lam0, lam1) -> sp.Expr:
+    """The exponential family's β; a parameter given as an interval stays a symbol of its name."""
+    r = [sp.Symbol(n, real=True) if is_interval_param(v) else sp.Rational(float(v))  # exact binary values
+         for n, v in (("a0", a0), ("a1", a1), ("lam0", lam0), ("lam1", lam1))]
     return (r[0] + r[1] * NU_SYM) * sp.exp((r[2] + r[3] * NU_SYM) * X_SYM)
 
 
-def exponential_beta_arb(a0: float = 1.0, a1: float = 0.5, lam0: float = -1.0, lam1: float = 1.0,
+def exponential_beta_arb(a0=1.0, a1=0.5, lam0=-1.0, lam1=1.0,
                          max_nu_order: int = 3, prec: int = DEFAULT_PREC) -> dict[str, ArbFn]:
-    """Arb functions for β = (a0 + a1 ν) e^{(lam0 + lam1 ν) x} (closed forms by sympy, exact parameters)."""
-    for n, v in (("a0", a0), ("a1", a1), ("lam0", lam0), ("lam1", lam1)):
-        if not math.isfinite(float(v)):
+    """Arb functions for β = (a0 + a1 ν) e^{(lam0 + lam1 ν) x} (closed forms by sympy, exact
+    parameters; a parameter given as an interval (lo, hi) is a symbol bound to its ball)."""
+    given = {"a0": a0, "a1": a1, "lam0": lam0, "lam1": lam1}
+    for n, v in given.items():
+        if not all(math.isfinite(e) for e in param_bounds(v)):
             raise ValueError(f"{n} must be finite, got {v!r}")
-    return expression_beta_arb(_exponential_expr(a0, a1, lam0, lam1), max_nu_order=max_nu_order, prec=prec)
+    with arb_precision(prec):
+        bindings = {n: param_arb(v) for n, v in given.items() if is_interval_param(v)}
+    return expression_beta_arb(_exponential_expr(a0, a1, lam0, lam1), max_nu_order=max_nu_order, prec=prec,
+                               bindings=bindings)
 
 
 _EXP_DEFAULTS = {"a0": 1.0, "a1": 0.5, "lam0": -1.0, "lam1": 1.0}
+
+
+def _param(v, name: str):
+    """A parameter value: a float, or an interval (lo, hi) of floats, lo ≤ hi (a family box)."""
+    if isinstance(v, (tuple, list)):
+        if len(v) != 2:
+            raise ValueError(f"{name}: an interval parameter is (lo, hi), got {v!r}")
+        lo, hi = float(v[0]), float(v[1])
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise ValueError(f"{name}: an interval parameter needs finite lo <= hi, got {v!r}")
+        return (lo, hi) if lo < hi else lo
+    return float(v)
 
 
 def normalise_family(family: str, params) -> tuple[str, dict]:
@@ -402,14 +429,14 @@ def normalise_family(family: str, params) -> tuple[str, dict]:
         unknown = set(p) - {"gamma", "amplitude"}
         if unknown:
             raise ValueError(f"unknown chebyshev params {sorted(unknown)}")
-        return family, {"gamma": float(p["gamma"]), "amplitude": float(p.get("amplitude", 5.0))}
+        return family, {"gamma": _param(p["gamma"], "gamma"), "amplitude": _param(p.get("amplitude", 5.0), "amplitude")}
     if family == "exponential":
         p = dict(_EXP_DEFAULTS)
         given = dict(params or {})
         unknown = set(given) - set(p)
         if unknown:
             raise ValueError(f"unknown exponential params {sorted(unknown)}")
-        p.update({k: float(v) for k, v in given.items()})
+        p.update({k: _param(v, k) for k, v in given.items()})
         return family, p
     if family == "expression":
         if isinstance(params, sp.Basic):

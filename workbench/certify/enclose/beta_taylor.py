@@ -17,7 +17,7 @@ import numpy as np
 from ...balls import arb_precision
 from ..arith.floats import fadd, fmul
 from ..arith.floats import LIBM_EXP_REL, LIBM_MAX_ARG, LIBM_TRIG_ABS, next_down, next_up
-from ..arith.arb_float import exact_arb, float_down, float_up, interval_ball
+from ..arith.arb_float import exact_arb, float_down, float_up, interval_ball, is_interval_param, param_bounds
 from .beta import DEFAULT_PREC, normalise_family, family_functions
 
 
@@ -85,12 +85,13 @@ def _theta_enclosure(s: np.ndarray, prec: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _taylor_chebyshev_float(p: dict, s, nlo, nhi, order: int, prec: int):
-    A = p["amplitude"]
-    g = p["gamma"]
+    # A and γ: floats, or intervals (a parameter box): m = γ + ν over [γ_lo + ν_lo, γ_hi + ν_hi]
+    A = param_bounds(p["amplitude"])
+    g_lo, g_hi = param_bounds(p["gamma"])
     th_lo, th_hi = _theta_enclosure(s, prec)
     th_lo, th_hi = th_lo[None, :], th_hi[None, :]
-    mlo = next_down(g + nlo)[:, None]
-    mhi = next_up(g + nhi)[:, None]
+    mlo = next_down(g_lo + nlo)[:, None]
+    mhi = next_up(g_hi + nhi)[:, None]
     # t = m θ with θ ≥ 0: min at m_lo, max at m_hi (θ at either end)
     tlo = next_down(np.minimum(mlo * th_lo, mlo * th_hi))
     thi = next_up(np.maximum(mhi * th_lo, mhi * th_hi))
@@ -105,7 +106,7 @@ def _taylor_chebyshev_float(p: dict, s, nlo, nhi, order: int, prec: int):
         if k:
             pk_lo, pk_hi = next_down(pk_lo * th_lo), next_up(pk_hi * th_hi)  # θ ≥ 0: monotone
         clo, chi = _cos_deriv_range(k, tlo, thi)
-        alo, ahi = fmul((A, A), (pk_lo, pk_hi))
+        alo, ahi = fmul(A, (pk_lo, pk_hi))
         LO[k], HI[k] = fmul((alo, ahi), (clo, chi))
     return LO, HI
 
@@ -210,7 +211,9 @@ def beta_nu_taylor(
     For Chebyshev ∂_ν^k β = A θ^k cos^{(k)}(mθ) uses the exact range of cos^{(k)} on the
     interval of t = mθ (extrema detected with a conservative margin), so the enclosure is
     essentially tight.  ``method="arb"`` (and every ``expression``) evaluates the Arb
-    functions ball by ball (about 10-30 µs per value).
+    functions ball by ball (about 10-30 µs per value).  A parameter given as an interval
+    (lo, hi) (a family box) is enclosed over the whole interval: on the Chebyshev float
+    path directly, the exponential family's by the Arb path.
     """
     fam, p = normalise_family(family, params)
     s = np.asarray(s_points, dtype=float).reshape(-1)
@@ -230,7 +233,8 @@ def beta_nu_taylor(
     if method not in ("auto", "arb", "float"):
         raise ValueError(f"method must be auto, arb or float, got {method!r}")
     res = None
-    if method in ("auto", "float") and fam in ("chebyshev", "exponential"):
+    boxed = fam == "exponential" and any(is_interval_param(v) for v in p.values())
+    if method in ("auto", "float") and fam in ("chebyshev", "exponential") and not boxed:
         with np.errstate(all="ignore"):
             if fam == "chebyshev":
                 res = _taylor_chebyshev_float(p, s, nlo, nhi, order, prec)

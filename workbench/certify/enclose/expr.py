@@ -144,7 +144,7 @@ def _number(node: sp.Basic) -> arb | None:
     return None
 
 
-def arb_evaluator(expr: sp.Expr, prec: int = DEFAULT_PREC) -> ArbFunction:
+def arb_evaluator(expr: sp.Expr, prec: int = DEFAULT_PREC, bindings=None) -> ArbFunction:
     """Compile a sympy expression in the symbols ``x`` and ``nu`` into an Arb function.
 
     Supported: numbers (Integer, Rational, Float exactly, pi, E, EulerGamma, Catalan,
@@ -153,8 +153,14 @@ def arb_evaluator(expr: sp.Expr, prec: int = DEFAULT_PREC) -> ArbFunction:
     acos, sqrt (a Pow), Abs, sign, Heaviside, DiracDelta, Max, Min.  Symbols are matched
     by name (``x``, ``nu``, whatever their assumptions).  Anything else raises ValueError
     naming the node.  Constants are enclosed at ``prec`` bits; the evaluation runs at the
-    caller's ``flint.ctx.prec`` (``rigorous_sup_abs`` sets it).
+    caller's ``flint.ctx.prec`` (``rigorous_sup_abs`` sets it).  ``bindings``: other symbols by
+    name → an arb ball (a parameter box's parameter), each a constant of the tape, so the
+    function's value contains the expression's for every parameter value in its ball.
     """
+    bindings = dict(bindings or {})
+    for name, ball in bindings.items():
+        if name in ("x", "nu") or not isinstance(ball, arb):
+            raise ValueError(f"bindings: {name!r} must be a parameter name (not x or nu) bound to an arb ball")
     if not isinstance(expr, sp.Basic):
         raise ValueError(f"expected a sympy expression, got {type(expr).__name__}")
     if not isinstance(expr, sp.Expr):
@@ -183,6 +189,8 @@ def arb_evaluator(expr: sp.Expr, prec: int = DEFAULT_PREC) -> ArbFunction:
                 return 0
             if node.name == "nu":
                 return 1
+            if node.name in bindings:
+                return const_slot(bindings[node.name])
             raise ValueError(f"unsupported symbol {node.name!r}: only x and nu are allowed")
         num = _number(node)
         if num is not None:

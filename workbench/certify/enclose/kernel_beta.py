@@ -17,7 +17,7 @@ import numpy as np
 from flint import arb, arb_poly, arb_series
 
 from ..arith.floats import SUM_SLACK
-from ..arith.arb_float import upper, working_precision
+from ..arith.arb_float import param_arb, param_bounds, upper, working_precision
 
 
 POINT_ORDERS = tuple((a, b) for a in range(3) for b in range(3) if a + b <= 3)
@@ -210,13 +210,17 @@ def exponential_polynomial_beta(
                 ≤ ‖a‖ Λ^j Λ^{J−j+1}/(J−j+1)! · e^Λ.
     Sharper bound of β itself: ‖a e^{λx}‖_ρ ≤ ‖a‖ e^{(λ(ν) + |lam1|ρ) x} ≤ ‖a‖ max(1, e^{λ(ν)+|lam1|ρ}).
     """
-    a0, a1, lam0, lam1 = (float(v) for v in (a0, a1, lam0, lam1))
-    if not all(np.isfinite(v) for v in (a0, a1, lam0, lam1)):
+    given = (a0, a1, lam0, lam1)
+    if not all(np.isfinite(e) for v in given for e in param_bounds(v)):
         raise ValueError("parameters must be finite")
+    # floats exactly, or intervals (lo, hi) as balls (a parameter box: every bound below then
+    # holds for each plant of the box, β_P being that plant's Taylor polynomial)
+    A0, A1, L0, L1 = (param_arb(v) for v in given)
+    abs_a1, abs_l1 = A1.abs_upper(), L1.abs_upper()
 
     def eta_fn(a_max: int, rho: arb, nu: arb) -> list:
-        na = (arb(a0) + arb(a1) * nu).abs_upper() + abs(a1) * rho
-        Lam = (arb(lam0) + arb(lam1) * nu).abs_upper() + abs(lam1) * rho
+        na = (A0 + A1 * nu).abs_upper() + abs_a1 * rho
+        Lam = (L0 + L1 * nu).abs_upper() + abs_l1 * rho
         out = []
         for a in range(a_max + 1):
             n0 = JJ - a + 1
@@ -226,8 +230,8 @@ def exponential_polynomial_beta(
         return out
 
     def norm0_fn(rho: arb, nu: arb) -> arb:
-        na = (arb(a0) + arb(a1) * nu).abs_upper() + abs(a1) * rho
-        lam_up = (arb(lam0) + arb(lam1) * nu).upper() + abs(lam1) * rho
+        na = (A0 + A1 * nu).abs_upper() + abs_a1 * rho
+        lam_up = (L0 + L1 * nu).upper() + abs_l1 * rho
         return (na * arb.max(arb(1), lam_up.exp())).upper()
 
     if J is None:
@@ -244,8 +248,8 @@ def exponential_polynomial_beta(
         raise ValueError("J must be >= 8 (derivatives up to order 7 are bounded)")
 
     def coeff_fn(nu: arb, L: int):
-        aser = arb_series([arb(a0) + arb(a1) * nu, arb(a1)], prec=L)
-        lser = arb_series([arb(lam0) + arb(lam1) * nu, arb(lam1)], prec=L)
+        aser = arb_series([A0 + A1 * nu, A1], prec=L)
+        lser = arb_series([L0 + L1 * nu, L1], prec=L)
         term = aser
         cols = []
         for i in range(JJ + 1):
@@ -276,13 +280,17 @@ def chebyshev_polynomial_beta(
     tail ≤ T_{J+1}/(1 − q) when J + 1 ≥ max|m|.  Sharper bound of β itself:
     Σ_b ρ^b |∂_ν^b β|/b! = |A| Σ_b (ρθ)^b |cos^{(b)}(mθ)|/b! ≤ |A| e^{ρθ} ≤ |A| e^{ρπ/2}.
     """
-    gamma = float(gamma)
-    A = float(amplitude)
-    if not (np.isfinite(gamma) and np.isfinite(A)):
+    if not all(np.isfinite(e) for v in (gamma, amplitude) for e in param_bounds(v)):
         raise ValueError("gamma and amplitude must be finite")
+    # floats exactly, or intervals (lo, hi) as balls (a parameter box: each c_j(m) ball contains
+    # every plant's coefficient and the tails bound every plant's, so the kernel series holds for
+    # each plant of the box)
+    G, Aball = param_arb(gamma), param_arb(amplitude)
+    A_abs = Aball.abs_upper()
+    gamma_abs = max(abs(e) for e in param_bounds(gamma))
 
     def eta_fn(a_max: int, rho: arb, nu: arb) -> list:
-        m = arb(gamma) + nu
+        m = G + nu
         mabs = m.abs_upper()
         if JJ + 1 < upper(mabs) or JJ < a_max + 1:
             raise ValueError(f"J={JJ} too small for |m| ≤ {upper(mabs)} and derivative order {a_max}")
@@ -295,18 +303,18 @@ def chebyshev_polynomial_beta(
         j = JJ + 1
         out = []
         for a in range(a_max + 1):
-            T = abs(A) * Mj * (arb.fac_ui(j) / arb.fac_ui(j - a)) * arb(2) ** (-j)
+            T = A_abs * Mj * (arb.fac_ui(j) / arb.fac_ui(j - a)) * arb(2) ** (-j)
             q = arb(JJ + 2) / (2 * (JJ + 2 - a))
             out.append((T / (1 - q)).upper())
         return out
 
     def norm0_fn(rho: arb, nu: arb) -> arb:
-        return (abs(A) * (rho * arb.pi() / 2).exp()).upper()
+        return (A_abs * (rho * arb.pi() / 2).exp()).upper()
 
     if J is None:
         with working_precision(prec, 64):
             ball = _ball(-B_nu, B_nu)
-            JJ = max(20, int(abs(gamma) + B_nu) + 8)
+            JJ = max(20, int(gamma_abs + B_nu) + 8)
             while JJ < 600:
                 if upper(eta_fn(3, arb(1), ball)[3]) < 1e-22:
                     break
@@ -315,10 +323,10 @@ def chebyshev_polynomial_beta(
         JJ = int(J)
 
     def coeff_fn(nu: arb, L: int):
-        mser = arb_series([arb(gamma) + nu, arb(1)], prec=L)
+        mser = arb_series([G + nu, arb(1)], prec=L)
         m2 = mser * mser
         half = arb(1) / 2
-        c = arb_series([arb(A)], prec=L)
+        c = arb_series([Aball], prec=L)
         cols = [_series_coeffs(c, L)]
         for j in range(JJ):
             c = c * (j * j - m2) / ((j + half) * (j + 1))
@@ -330,6 +338,7 @@ def chebyshev_polynomial_beta(
             out.append(_pad(pu(sub).coeffs(), JJ + 1))
         return out
 
-    return PolynomialBeta("chebyshev", {"gamma": gamma, "amplitude": A, "J": JJ}, B_nu, JJ, coeff_fn, eta_fn, norm0_fn, prec)
+    return PolynomialBeta("chebyshev", {"gamma": gamma, "amplitude": amplitude, "J": JJ}, B_nu, JJ, coeff_fn, eta_fn,
+                          norm0_fn, prec)
 
 

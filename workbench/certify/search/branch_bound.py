@@ -192,7 +192,8 @@ class _Leaves:
         self.alive = np.concatenate([self.alive, np.zeros(new - cap, dtype=bool)])
 
     def scores(self, idx, denom: dict) -> np.ndarray:
-        return np.max(np.stack([self.up[q][idx] / denom[q] for q in self.up]), axis=0)
+        with np.errstate(over="ignore"):  # a score past the float range is inf: the worst leaf
+            return np.max(np.stack([self.up[q][idx] / denom[q] for q in self.up]), axis=0)
 
     def push(self, idx, denom: dict):
         for i, s in zip(idx.tolist(), self.scores(idx, denom).tolist()):
@@ -321,7 +322,9 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
         if targets is None:
             return {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
         goal = targets(summary(state, leaves))
-        return {q: float(goal[q]) if q in goal else math.inf for q in quantities}
+        # (an ε* ball whose lower end is 0 — a B̆ so large that ε* is below its enclosure's width —
+        # steers like the smallest positive threshold instead of dividing by 0)
+        return {q: max(float(goal[q]), 1e-300) if q in goal else math.inf for q in quantities}
 
     def record(state, cells, leaves=None):
         row = state.snapshot(cells, time.perf_counter() - t0, leaves)  # not the stale uniform-grid uppers

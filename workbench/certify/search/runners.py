@@ -45,6 +45,7 @@ class ProviderSpec:
     anchor_spacing: float | None = None  # kernel_provider(anchor_spacing=...): likewise
     kernel_x_order: int = 3  # kernel_provider(x_order=...): 4 for the third-order Taylor form
     linear_jet_order: int = 3  # NetworkProvider(linear_jet_order=...): likewise 4 with it
+    box: tuple = ()  # a parameter box ((name, lo, hi), ...): kernel_provider / NetworkProvider(box=...)
 
 
 @functools.lru_cache(maxsize=4)
@@ -56,7 +57,9 @@ def providers(spec: ProviderSpec):
     from .cells import ZeroProvider
 
     plant = from_spec(spec.plant_spec)
-    kernel = kernel_provider(plant, spec.B_nu, anchor_spacing=spec.anchor_spacing, x_order=spec.kernel_x_order)
+    box = {n: (lo, hi) for n, lo, hi in spec.box}
+    kernel = kernel_provider(plant, spec.B_nu, anchor_spacing=spec.anchor_spacing, x_order=spec.kernel_x_order,
+                             box=box)
     if spec.model_path is None:
         return kernel, ZeroProvider()
     path = pathlib.Path(spec.model_path)
@@ -68,7 +71,7 @@ def providers(spec: ProviderSpec):
         raise InputError(f"worker: model {spec.model_path!r} has identity {ident[:12]}…, the client certifies "
                          f"{spec.model_identity[:12]}…: a different network (weights or architecture)")
     return kernel, NetworkProvider(load_model(path), plant, linear_jet=spec.linear_jet,
-                                   linear_jet_order=spec.linear_jet_order)
+                                   linear_jet_order=spec.linear_jet_order, box=box)
 
 
 def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order, batch: bool = False,
