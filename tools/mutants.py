@@ -339,3 +339,16 @@ MUTANTS += [
       "        c = arb_series([arb(Aball.mid())], prec=L)\n",
       [TBOX + "::test_chebyshev_box_kernel_and_network_contain_every_plant_of_the_box"]),
 ]
+JET2 = "workbench/certify/enclose/jet2.py"
+EXPRF = "workbench/certify/enclose/expr.py"
+MUTANTS += [
+    # --- an expression's parameter box: the symbol bound to the box's ball (issue 22) -----------
+    m("box-jet-parameter-at-its-midpoint", "parameter box", JET2,
+      "                return emit(\"const\", (), bindings[node.name])\n",
+      "                return emit(\"const\", (), arb(bindings[node.name].mid()))\n",
+      [TBOX + "::test_an_expression_box_kernel_contains_the_closed_form_of_every_plant"]),
+    m("box-arb-parameter-at-its-midpoint", "parameter box", EXPRF,
+      "                return const_slot(bindings[node.name])\n",
+      "                return const_slot(arb(bindings[node.name].mid()))\n",
+      [TBOX + "::test_an_expression_box_beta_contains_every_plant"]),
+]

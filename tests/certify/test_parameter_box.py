@@ -242,3 +242,89 @@ def test_a_tiny_amplitude_box_passes_and_is_replayed_a_wrong_one_fails(tmp_path,
     c = certify(NET, plants.chebyshev(3.0, 4.5), 0.1, ("full-kernel",), [1.0], "printed", max_seconds=60,
                 progress=None, parameter_box={"amplitude": (4.5 - 5e-10, 4.5 + 5e-10)})
     assert c.verdict.name == "FAIL" and c.bounds.sums["full-kernel"].lower > 1.0
+
+
+# --- an expression's free parameter (--beta-param NAME=VALUE or NAME=LO:HI) ---------------------
+
+EXPR = "a*(1+0.5*nu)*exp((-1+nu)*x)"  # the exponential family's plant at a0 = a, a1 = a/2
+
+
+def test_an_expression_parameter_is_declared_substituted_exactly_and_round_trips_its_spec():
+    p = plants.expression(EXPR, {"a": 1.25})
+    assert dict(p.params) == {"beta": EXPR, "a": 1.25}
+    assert plants.from_spec(plants.to_spec(p)).params == p.params
+    x, nu = np.array([0.3]), np.array([0.05])
+    assert p.beta(x, nu)[0] == pytest.approx(1.25 * 1.025 * np.exp(-0.95 * 0.3), rel=1e-15)
+    with pytest.raises(InputError, match="--beta-param"):
+        plants.expression(EXPR)  # `a` undeclared: the message says how to declare it
+    for bad in ("x", "pi", "exp", "lambda", "1a", "a" * 40):
+        with pytest.raises(InputError, match="parameter name"):
+            plants.expression("cos(x)", {bad: 1.0})
+    with pytest.raises(InputError, match="finite"):
+        plants.expression(EXPR, {"a": float("nan")})
+    with pytest.raises(InputError, match="not a number"):
+        plants.from_spec("expr:a*cos(x);a=__import__")
+
+
+def test_an_expression_box_kernel_contains_the_closed_form_of_every_plant():
+    centre = plants.expression(EXPR, {"a": 1.0})
+    lo, hi = 1.0 - 1e-4, 1.0 + 1e-4
+    kp = kernel_provider(centre, 0.1, box={"a": (lo, hi)})
+    xs, nus = np.array([0.0, 0.3, 1.0]), np.array([-0.1, 0.02, 0.1])
+    orders = [(0, 0), (1, 0), (0, 1), (1, 1)]
+    pts = kp.points(xs, nus, orders)
+    cells = kp.cells(np.linspace(0, 1, 4), np.linspace(-0.1, 0.1, 3), orders)
+    for v in _samples(lo, hi, n=2):
+        p = {"a0": v, "a1": 0.5 * v, "lam0": -1.0, "lam1": 1.0}
+        for o in orders:
+            for j, nu in enumerate(nus):
+                for i, x in enumerate(xs):
+                    ref = float(_exp_kernel_derivative(p, o[0], o[1], x, nu))
+                    assert pts[o][0][j, i] <= ref <= pts[o][1][j, i], (v, o, x, nu)
+            for j, nu in enumerate((-0.1, -0.05, 0.0, 0.1)):  # cell corners and a centre
+                for i, x in enumerate((0.0, 1 / 3, 0.5, 1.0)):
+                    jj, ii = min(int((nu + 0.1) / 0.1), 1), min(int(x * 3), 2)
+                    ref = float(_exp_kernel_derivative(p, o[0], o[1], x, nu))
+                    assert cells[o][0][jj, ii] <= ref <= cells[o][1][jj, ii], (v, o, x, nu)
+
+
+def test_an_expression_box_beta_contains_every_plant():
+    from workbench.certify.providers import beta_family
+    from workbench.certify.enclose.beta import family_functions
+
+    centre = plants.expression(EXPR, {"a": 1.0})
+    fam, params = beta_family(centre, {"a": (0.95, 1.05)})
+    fb = family_functions(fam, params, max_nu_order=3)
+    with arb_precision(128):
+        for v in _samples(0.95, 1.05, n=2):
+            fp = exponential_beta_arb(v, 0.5 * v, -1.0, 1.0, max_nu_order=3)
+            for x, nu in ((0.0, -0.1), (0.6, 0.04), (1.0, 0.1)):
+                for k in KEYS:
+                    assert _inside(fb[k](exact_arb(x), exact_arb(nu)), fp[k](exact_arb(x), exact_arb(nu))), (v, k)
+
+
+def test_an_expression_range_from_the_cli_passes_and_is_replayed(tmp_path, capsys):
+    from workbench.cli import main
+
+    out = tmp_path / "expr"
+    rc = main(["certify", EXP_NET, "--beta", EXPR, "--beta-param", "a=0.99999:1.00001", "--boxes", "1",
+               "--approach", "full-kernel", "--c", "0.5:2:4", "--max-seconds", "120", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    d = json.loads(out.with_suffix(".json").read_text())
+    assert d["verdict"] == "PASS" and d["family"] == {"plant": "expression", "parameter": "a",
+                                                      "range": [0.99999, 1.00001], "fixed": {}, "beta": EXPR}
+    assert d["boxes"][0]["certificate"]["command_inputs"]["parameter_box"] == {"a": [0.99999, 1.00001]}
+    assert all(s["consistent"] and 0.99999 <= s["a"] <= 1.00001 for s in d["spot_checks"])
+    assert main(["certify", "--check", str(out.with_suffix(".json"))]) == 0
+    # a parameter range is for fit and certify only; --beta-param needs --beta
+    assert main(["simulate", "--beta", EXPR, "--beta-param", "a=1:2", "--ic", "const:0.1"]) == 3
+    assert "is a range" in capsys.readouterr().err
+    assert main(["simulate", "--plant", "chebyshev", "--beta-param", "a=1", "--ic", "const:0.1"]) == 3
+    assert "needs --beta" in capsys.readouterr().err
+    assert main(["certify", EXP_NET, "--beta", EXPR, "--beta-param", "a=1:2", "--beta-param", "b=1:2"]) == 3
+    assert "one parameter may be a range" in capsys.readouterr().err
+    with pytest.raises(InputError, match="LO < HI"):
+        FamilyRange("expression", "a", 2.0, 1.0, beta=EXPR)
+    with pytest.raises(InputError, match="unknown symbols"):
+        FamilyRange("expression", "b", 1.0, 2.0, beta=EXPR)  # the formula uses `a`, the range names `b`

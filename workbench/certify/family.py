@@ -12,8 +12,8 @@ centre γ₀ and half-width h ≥ max(γ₀ − a, b − γ₀) is *exactly* the
 * the true kernel and the network enclosed over (x, ν')-cells, which cover (x, ν, γ) of the box;
 * the box's verdict per (approach, c) as for one plant.
 
-Any other parameter (the amplitude, the exponential family's a₀ … λ₁), or γ with a network that
-reads ν: each box [a, b] is :func:`.certificate.certify` of the plant at the box's centre with
+Any other parameter (the amplitude, the exponential family's a₀ … λ₁, a ``--beta`` formula's own
+``--beta-param``), or γ with a network that reads ν: each box [a, b] is :func:`.certificate.certify` of the plant at the box's centre with
 ``parameter_box = {parameter: (a, b)}`` — B̆, the true kernel and the branch input enclosed with
 the parameter as an interval, so every bound holds for each plant of the box (the cells are
 (x, ν)-cells × the box).  Sound, but loose: the intervals forget the parameter's correlation, so

@@ -24,7 +24,9 @@ function at every point of the point / cell (``points(xs, nus, orders)``,
   It loops in Python (fine for ≤ ~10⁵ evaluations): the tests' independent reference.
 
 A parameter box (``box={name: (lo, hi)}``, :func:`check_box`; issue 22): the chebyshev (γ, A) and
-exponential (a₀, a₁, λ₀, λ₁) parameters may be given as intervals.  They then travel as Arb balls
+exponential (a₀, a₁, λ₀, λ₁) parameters, and an expression's own (``--beta-param``; the formula
+re-parsed with them as symbols, :func:`expression_box`, its kernel by the general path with β_P
+fitted at the centre and D_ab proved with the box's jets), may be given as intervals.  They then travel as Arb balls
 (β's functions, the polynomial β_P and tails of the kernel series, the Arb network) and as float
 intervals (the Chebyshev branch-input path; the exponential one takes the Arb path), so every
 enclosure holds for each plant of the box by inclusion — sound, and as loose as interval
@@ -73,11 +75,14 @@ def check_box(plant: Plant, box) -> dict:
     if not box:
         return {}
     allowed = BOX_PARAMETERS.get(plant.name, ())
+    if plant.name == "expression":  # the formula's own parameters (--beta-param)
+        allowed = tuple(k for k, _ in plant.params if k != "beta")
     out = {}
     for name, v in dict(box).items():
         if name not in allowed:
             raise InputError(f"a parameter box over {name!r} of the {plant.name} family is not enclosed "
-                             f"(boxed parameters: {', '.join(f'{f}: {list(n)}' for f, n in BOX_PARAMETERS.items())})")
+                             f"(boxed parameters: {', '.join(f'{f}: {list(n)}' for f, n in BOX_PARAMETERS.items())}, "
+                             "and an expression's own --beta-param names)")
         try:
             lo, hi = (float(e) for e in v)
         except (TypeError, ValueError):
@@ -99,7 +104,23 @@ def beta_family(plant: Plant, box=None) -> tuple[str, object]:
         return "exponential", {k: val(p[k]) for k in ("a0", "a1", "lam0", "lam1")}
     if plant.sympy_beta is None:
         raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous β enclosure")
+    if plant.name == "expression" and box:
+        template, bindings = expression_box(plant, box)
+        return "expression", {"expr": template, "bindings": bindings}
     return "expression", plant.sympy_beta
+
+
+def expression_box(plant: Plant, box) -> tuple:
+    """(the formula with the boxed parameters as symbols — the others at their exact values —,
+    {name: (lo, hi)}) of an expression plant and a parameter box."""
+    from ..plants.expression import parse_beta
+
+    box = check_box(plant, box)
+    p = dict(plant.params)
+    names = tuple(k for k in p if k != "beta")
+    template = parse_beta(p["beta"], names)
+    fixed = {sp.Symbol(k, real=True): sp.Rational(float(p[k])) for k in names if k not in box}
+    return template.subs(fixed), box
 
 
 FAST_KERNEL_FAMILIES = ("chebyshev", "exponential", "polynomial")  # closed-form series; the rest: general
@@ -128,13 +149,20 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
     """
     box = check_box(plant, box)
     p = dict(plant.params) | box
-    if box and general:
+    if box and general and plant.name != "expression":
         raise InputError("a parameter box is enclosed on the fast kernel paths only, not the general one")
     if general or plant.name not in FAST_KERNEL_FAMILIES:
         if plant.sympy_beta is None:
             raise InputError(f"plant {plant.name!r} has no sympy form: no rigorous kernel enclosure")
         text = str(p.get("beta", plant.sympy_beta))
-        pb = kg.general_polynomial_beta(plant.sympy_beta, float(B_nu), text=text)
+        if box:
+            from .arith.arb_float import param_arb
+
+            template, _ = expression_box(plant, box)
+            pb = kg.general_polynomial_beta(plant.sympy_beta, float(B_nu), text=text, box_expr=template,
+                                            bindings={n: param_arb(v) for n, v in box.items()})
+        else:
+            pb = kg.general_polynomial_beta(plant.sympy_beta, float(B_nu), text=text)
     elif plant.name == "chebyshev":
         _, q = beta_family(plant, box)
         pb = kb.chebyshev_polynomial_beta(q["gamma"], q["amplitude"], float(B_nu))

@@ -31,7 +31,29 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
     g.add_argument("--beta", default=None, metavar="EXPR",
                    help='β as a formula in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)": numbers, x, nu, pi, E, '
                         '+ - * / ** and smooth functions (exp, log, sqrt, sin, cos, tanh, acos, ...); never evaluated as code')
+    g.add_argument("--beta-param", dest="beta_params", action="append", default=None, metavar="NAME=VALUE",
+                   help="a free parameter of the --beta formula and its value (repeat for several), e.g. "
+                        "--beta \"a*cos((3+nu)*x)\" --beta-param a=5; VALUE may be a range LO:HI (fit, certify)")
     parser.set_defaults(_plant_default=default)
+
+
+def beta_parameters(args) -> dict:
+    """{NAME: float or ParameterRange} from the repeated ``--beta-param NAME=VALUE`` ({} if none)."""
+    out = {}
+    for item in getattr(args, "beta_params", None) or []:
+        name, eq, value = str(item).partition("=")
+        name = name.strip()
+        if not eq or not name:
+            raise InputError(f"--beta-param {item!r}: expected NAME=VALUE, e.g. a=5 or a=4.9:5.1")
+        if name in out:
+            raise InputError(f"--beta-param {name} is given twice")
+        try:
+            out[name] = number_or_range(value.strip())
+        except argparse.ArgumentTypeError as exc:
+            raise InputError(f"--beta-param {name}: {exc}") from None
+    if out and getattr(args, "beta", None) is None:
+        raise InputError("--beta-param needs --beta (the formula it is a parameter of)")
+    return out
 
 
 class ParameterRange(tuple):
@@ -59,15 +81,22 @@ def family_from_args(args: argparse.Namespace):
     """The family range (:class:`workbench.operator.family.FamilyRange`) the plant flags name, or
     None when every parameter is a number.  At most one parameter may be a range."""
     ranges = _ranges_given(args)
-    if not ranges:
+    bparams = beta_parameters(args)
+    branges = {k: v for k, v in bparams.items() if isinstance(v, ParameterRange)}
+    if not ranges and not branges:
         return None
-    if len(ranges) > 1:
-        raise InputError(f"one parameter may be a range, got {', '.join('--' + k.replace('_', '-') for k in ranges)}")
-    if args.beta is not None:
-        raise InputError("--beta with a parameter range: an expression has no named parameter to range over (the "
-                         "formula parser knows x and nu only); ranges: --plant chebyshev --gamma or --amplitude, "
-                         "--plant exponential --a0, --a1, --lam0 or --lam1")
+    if len(ranges) + len(branges) > 1:
+        names = [f"--{k.replace('_', '-')}" for k in ranges] + [f"--beta-param {k}" for k in branges]
+        raise InputError(f"one parameter may be a range, got {', '.join(names)}")
     from ..operator.family import FamilyRange
+
+    if args.beta is not None:
+        if ranges:
+            raise InputError(f"--beta with --{next(iter(ranges)).replace('_', '-')} LO:HI: an expression's range is "
+                             "over one of its own parameters (--beta-param NAME=LO:HI)")
+        (name, (lo, hi)), = branges.items()
+        fixed = {k: v for k, v in bparams.items() if k != name}
+        return FamilyRange("expression", name, lo, hi, tuple(fixed.items()), beta=args.beta)
 
     (name, (lo, hi)), = ranges.items()
     kind = args.plant or args._plant_default
@@ -98,10 +127,17 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
                 raise InputError(f"--{prm.name.replace('_', '-')} belongs to the {other.name} family, "
                                  f"not to --plant {kind}")
     if kind == "expression":
+        bparams = beta_parameters(args)
+        for k, v in bparams.items():
+            if isinstance(v, ParameterRange):
+                raise InputError(f"--beta-param {k}={v[0]:g}:{v[1]:g} is a range (a plant family): only `fit` and "
+                                 "`certify` take one; give a single number here")
         try:
-            return plants.expression(args.beta)
+            return plants.expression(args.beta, bparams)
         except InputError as exc:
             raise InputError(f"--beta: {exc}") from None
+    elif getattr(args, "beta_params", None):
+        raise InputError("--beta-param needs --beta (the formula it is a parameter of)")
     return fam.build(**{p.name: getattr(args, p.name, None) for p in fam.parameters})
 
 

@@ -26,8 +26,9 @@ interval through every enclosure (:func:`workbench.certify.providers.check_box`)
 plant of the box, but the enclosures lose the parameter's correlation between sensors and
 between series terms, so a box must be very narrow (measured on the shipped γ = 3 network:
 an amplitude box of half-width 10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the
-network's by 3.6e-6) — parameter uncertainty around one plant, not a training range.  An
-expression's free parameter is not supported (the whitelist parser knows x and nu only).
+network's by 3.6e-6) — parameter uncertainty around one plant, not a training range.  So is an
+expression's free parameter (``--beta "a*cos((3+nu)*x)" --beta-param a=LO:HI``): the formula
+parsed with the parameter as a symbol, bound to the box's ball in the Arb and jet evaluators.
 """
 
 from __future__ import annotations
@@ -55,8 +56,14 @@ class FamilyRange:
     lo: float
     hi: float
     fixed: tuple = ()  # ((name, value), ...)
+    beta: str | None = None  # the formula, for plant "expression" (its parameters: --beta-param)
 
     def __post_init__(self):
+        if self.plant == "expression":
+            self._check_expression()
+            return
+        if self.beta is not None:
+            raise InputError(f"a {self.plant} family range takes no formula (beta is for plant 'expression')")
         if self.plant not in RANGE_FAMILIES:
             raise InputError(f"a parameter range needs a family whose β is enclosed over a parameter box; "
                              f"{self.plant!r} is not one (known: {', '.join(RANGE_FAMILIES)})")
@@ -77,6 +84,28 @@ class FamilyRange:
         object.__setattr__(self, "hi", float(self.hi))
         object.__setattr__(self, "fixed", tuple(sorted((k, float(v)) for k, v in fixed.items())))
 
+    def _check_expression(self):
+        """An expression's range: its formula parses with the range's parameter and the fixed
+        ones (:func:`workbench.plants.expression.parse_beta`, never evaluated), ends finite."""
+        from ..plants.expression import check_parameter_names, parse_beta
+
+        if not isinstance(self.beta, str):
+            raise InputError("an expression family range needs its formula (beta)")
+        for v, name in ((self.lo, "lower end"), (self.hi, "upper end")):
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise InputError(f"--beta-param {self.parameter} range: the {name} must be a finite number, got {v!r}")
+        if not self.lo < self.hi:
+            raise InputError(f"--beta-param {self.parameter}={self.lo:g}:{self.hi:g}: the range needs LO < HI")
+        fixed = dict(self.fixed)
+        for k, v in fixed.items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise InputError(f"--beta-param {k}: expected a finite number, got {v!r}")
+        check_parameter_names((self.parameter, *fixed))
+        parse_beta(self.beta, (self.parameter, *fixed))
+        object.__setattr__(self, "lo", float(self.lo))
+        object.__setattr__(self, "hi", float(self.hi))
+        object.__setattr__(self, "fixed", tuple(sorted((k, float(v)) for k, v in fixed.items())))
+
     @property
     def is_shift(self) -> bool:
         """Whether the parameter is its family's shift parameter (β depends on it + ν only)."""
@@ -91,6 +120,8 @@ class FamilyRange:
         """The single plant at parameter ``value``."""
         from .. import plants
 
+        if self.plant == "expression":
+            return plants.expression(self.beta, dict(self.fixed) | {self.parameter: float(value)})
         return getattr(plants, self.plant)(**(dict(self.fixed) | {self.parameter: float(value)}))
 
     def box_plant(self, lo: float, hi: float):
@@ -115,17 +146,21 @@ class FamilyRange:
         return list(zip(edges[:-1], edges[1:]))
 
     def contains(self, other: "FamilyRange") -> bool:
-        return (self.plant, self.parameter, self.fixed) == (other.plant, other.parameter, other.fixed) and \
+        return (self.plant, self.parameter, self.fixed, self.beta) == (other.plant, other.parameter, other.fixed,
+                                                                       other.beta) and \
             self.lo <= other.lo and other.hi <= self.hi
 
     def to_json(self) -> dict:
         return {"plant": self.plant, "parameter": self.parameter, "range": [self.lo, self.hi],
-                "fixed": dict(self.fixed)}
+                "fixed": dict(self.fixed)} | ({"beta": self.beta} if self.beta is not None else {})
 
     @classmethod
     def from_json(cls, d, where: str = "family") -> "FamilyRange":
-        if not isinstance(d, dict) or set(d) != {"plant", "parameter", "range", "fixed"}:
-            raise InputError(f"{where}: expected an object with plant, parameter, range and fixed")
+        if not isinstance(d, dict) or set(d) - {"beta"} != {"plant", "parameter", "range", "fixed"}:
+            raise InputError(f"{where}: expected an object with plant, parameter, range and fixed (and beta for "
+                             "an expression)")
+        if "beta" in d and not isinstance(d["beta"], str):
+            raise InputError(f"{where}.beta: expected the formula as a string")
         r, fixed = d["range"], d["fixed"]
         if not (isinstance(r, list) and len(r) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                                             for v in r)):
@@ -135,7 +170,7 @@ class FamilyRange:
             raise InputError(f"{where}.fixed: expected an object of numbers")
         if not (isinstance(d["plant"], str) and isinstance(d["parameter"], str)):
             raise InputError(f"{where}: plant and parameter must be strings")
-        return cls(d["plant"], d["parameter"], float(r[0]), float(r[1]), tuple(fixed.items()))
+        return cls(d["plant"], d["parameter"], float(r[0]), float(r[1]), tuple(fixed.items()), d.get("beta"))
 
 
 def family_of_model(model) -> FamilyRange | None:

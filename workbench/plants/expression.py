@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import ast
 import cmath
+import keyword
 import math
+import re
 
 import numpy as np
 import sympy as sp
@@ -90,8 +92,9 @@ class _Builder:
     them numerically (``evalf``) in its assumption queries, which never ends.
     """
 
-    def __init__(self, text: str):
+    def __init__(self, text: str, parameters=()):
         self.text = text
+        self.parameters = {n: sp.Symbol(n, real=True) for n in parameters}
         self.nodes = 0
         self.unknown_names: set[str] = set()
         self.unknown_functions: set[str] = set()
@@ -116,6 +119,8 @@ class _Builder:
                 return CONSTANTS[node.id], {"pi": complex(math.pi), "E": complex(math.e)}.get(node.id)
             if node.id in FUNCTIONS or node.id in NON_SMOOTH:
                 raise self.fail(f"{node.id} is a function; write {node.id}(...)")
+            if node.id in self.parameters:  # a declared parameter: a symbol (not a constant node)
+                return self.parameters[node.id], None
             self.unknown_names.add(node.id)
             return sp.Dummy("unknown"), None  # reported after the walk, with every unknown name
         if isinstance(node, ast.UnaryOp):
@@ -226,11 +231,34 @@ def _tree_size(e: sp.Expr) -> int:
     return sum(1 for _ in sp.preorder_traversal(e))
 
 
-def parse_beta(text: str) -> sp.Expr:
+MAX_PARAMETERS = 4
+_PARAMETER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+
+
+def check_parameter_names(names) -> tuple[str, ...]:
+    """Names of a formula's free parameters (``--beta-param NAME=VALUE``), validated: identifiers
+    of at most 32 characters, none of x, nu, pi, E, a function's name or a Python keyword."""
+    names = tuple(names)
+    if len(names) > MAX_PARAMETERS:
+        raise InputError(f"a beta expression takes at most {MAX_PARAMETERS} parameters, got {len(names)}")
+    for n in names:
+        if not (isinstance(n, str) and _PARAMETER_NAME.fullmatch(n)) or keyword.iskeyword(n):
+            raise InputError(f"beta parameter name {n!r}: expected a letter then letters, digits or _ "
+                             "(at most 32 characters)")
+        if n in CONSTANTS or n in FUNCTIONS or n in NON_SMOOTH:
+            raise InputError(f"beta parameter name {n!r} is taken (x, nu, pi, E and the function names are)")
+    if len(set(names)) != len(names):
+        raise InputError(f"beta parameter names repeat: {sorted(names)}")
+    return names
+
+
+def parse_beta(text: str, parameters=()) -> sp.Expr:
     """The sympy expression of a β formula in the symbols x and nu (InputError if it is not one).
 
-    Never evaluates the text (see the module docstring for the accepted grammar).
+    Never evaluates the text (see the module docstring for the accepted grammar).  ``parameters``:
+    names (:func:`check_parameter_names`) that the formula may use as free real symbols.
     """
+    parameters = check_parameter_names(parameters)
     if not isinstance(text, str) or not text.strip():
         raise InputError("beta expression must be a non-empty string in the symbols x and nu")
     if len(text) > MAX_LENGTH:
@@ -243,7 +271,7 @@ def parse_beta(text: str) -> sp.Expr:
     except (SyntaxError, ValueError, RecursionError, MemoryError) as exc:
         msg = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
         raise InputError(f"cannot parse beta expression {_short(text)}: {msg}") from None
-    builder = _Builder(text)
+    builder = _Builder(text, parameters)
     try:
         expr = builder.build(tree.body)
     except RecursionError:
@@ -251,7 +279,9 @@ def parse_beta(text: str) -> sp.Expr:
     if builder.unknown_names:
         raise InputError(
             f"beta expression {_short(text)} uses unknown symbols {sorted(builder.unknown_names)}; "
-            "only x and nu (and the constants pi, E) are allowed")
+            "only x and nu (and the constants pi, E) are allowed"
+            + (f", and the parameters {', '.join(parameters)}" if parameters else
+               " (a free parameter is declared with --beta-param NAME=VALUE)"))
     if builder.unknown_functions:
         raise InputError(
             f"beta expression {_short(text)} uses unknown functions {sorted(builder.unknown_functions)}; "
@@ -287,14 +317,31 @@ def _check_numbers(text: str, expr: sp.Expr, limit: float, what: str) -> None:
                              "it would evaluate as 0 or inf")
 
 
-def expression(text: str) -> Plant:
+def expression(text: str, parameters=None) -> Plant:
     """β given as a formula in ``x`` and ``nu``, e.g. ``"(1+0.5*nu)*exp((-1+nu)*x)"``.
 
     The text goes through :func:`parse_beta` (never evaluated); the derivatives come from
     sympy (symbolic differentiation), lambdified to numpy.  Any other symbol, or a function
-    off the list :data:`FUNCTIONS`, is an error.
+    off the list :data:`FUNCTIONS`, is an error.  ``parameters`` {name: value}: free parameters
+    of the formula (e.g. ``"a*cos((3+nu)*x)"`` with {"a": 5}), each replaced by its float value
+    exactly (a binary rational); they are the plant's params after ``beta`` (a family range may
+    run over one of them: :mod:`workbench.operator.family`).
     """
-    expr = parse_beta(text)
+    parameters = dict(parameters or {})
+    values = {}
+    for n, v in parameters.items():
+        try:
+            values[n] = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"beta parameter {n}: expected a number, got {v!r}") from None
+        if not math.isfinite(values[n]):
+            raise InputError(f"beta parameter {n}: expected a finite number, got {v!r}")
+    template = parse_beta(text, tuple(values))
+    expr = template.subs({sp.Symbol(n, real=True): sp.Rational(v) for n, v in values.items()})
+    if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+        raise InputError(f"beta expression {_short(text)} with {values} is not finite (division by zero?)")
+    if values:
+        _check_numbers(text, expr, MAX_MAGNITUDE, "beta")
     beta_x, beta_nu = sp.diff(expr, X), sp.diff(expr, NU)
     # The mixed derivative grows like (size of a first derivative)^2 / size (a product of m
     # factors: m^3); estimate it before sympy spends minutes on it.
@@ -313,7 +360,7 @@ def expression(text: str) -> Plant:
     fns = {name: lambdify(e) for name, e in derivs.items()}
     return Plant(
         name="expression",
-        params=(("beta", text),),
+        params=(("beta", text), *sorted(values.items())),
         _beta=fns["beta"],
         _beta_x=fns["beta_x"],
         _beta_nu=fns["beta_nu"],
@@ -322,12 +369,34 @@ def expression(text: str) -> Plant:
     )
 
 
+def _parse_spec(rest: str) -> dict:
+    """``EXPRESSION[;NAME=VALUE...]`` (a valid formula never holds ``;``: Python's grammar has no
+    ``;`` inside an expression) → {"beta": EXPRESSION} plus {"parameters": {NAME: VALUE}}."""
+    text, *pairs = rest.split(";")
+    out: dict = {"beta": text}
+    if pairs:
+        params = {}
+        for pair in pairs:
+            name, eq, value = pair.partition("=")
+            if not eq:
+                raise InputError(f"plant spec expr:{_short(rest)}: expected NAME=VALUE after ';', got {pair!r}")
+            try:
+                params[name.strip()] = float(value)
+            except ValueError:
+                raise InputError(f"plant spec expr:{_short(rest)}: {name.strip()} = {value!r} is not a number") from None
+        out["parameters"] = params
+    return out
+
+
 FAMILY = PlantFamily(
     name="expression",
     summary="any formula in x and nu (derivatives by sympy)",
-    parameters=(Parameter("beta", None, 'β as a formula in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)"', kind="text"),),
-    make=lambda beta: expression(beta),
-    parse_spec=lambda rest: {"beta": rest},
-    format_spec=lambda params: str(params["beta"]),
-    spec_usage="expr:EXPRESSION",
+    parameters=(Parameter("beta", None, 'β as a formula in x and nu, e.g. "(1+0.5*nu)*exp((-1+nu)*x)"', kind="text"),
+                Parameter("parameters", {}, "the formula's free parameters {NAME: VALUE} (--beta-param NAME=VALUE)",
+                          kind="map")),
+    make=lambda beta, parameters=None: expression(beta, parameters),
+    parse_spec=lambda rest: _parse_spec(rest),
+    format_spec=lambda params: str(params["beta"]) + "".join(f";{k}={float(v)!r}" for k, v in params.items()
+                                                                if k != "beta"),
+    spec_usage="expr:EXPRESSION[;NAME=VALUE...]",
 )

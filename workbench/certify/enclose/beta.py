@@ -447,6 +447,9 @@ def normalise_family(family: str, params) -> tuple[str, dict]:
             e = None
         if not isinstance(e, sp.Expr):
             raise ValueError("expression family needs a sympy Expr (params=expr or params={'expr': expr})")
+        bindings = dict(params.get("bindings") or {}) if isinstance(params, Mapping) else {}
+        if bindings:  # a parameter box: {name: (lo, hi)} for the formula's free symbols
+            return family, {"expr": e, "bindings": {k: _param(v, k) for k, v in bindings.items()}}
         return family, {"expr": e}
     raise ValueError(f"unknown family {family!r}; expected chebyshev, exponential or expression")
 
@@ -458,5 +461,7 @@ def family_functions(family: str, params, max_nu_order: int = 3, prec: int = DEF
         return chebyshev_beta_arb(p["gamma"], p["amplitude"], max_nu_order=max_nu_order)
     if family == "exponential":
         return exponential_beta_arb(**p, max_nu_order=max_nu_order, prec=prec)
-    return expression_beta_arb(p["expr"], max_nu_order=max_nu_order, prec=prec)
+    with arb_precision(prec):
+        bindings = {k: param_arb(v) for k, v in p.get("bindings", {}).items()}
+    return expression_beta_arb(p["expr"], max_nu_order=max_nu_order, prec=prec, bindings=bindings)
 

@@ -314,14 +314,20 @@ class JetFunction:
         return table
 
 
-def jet_evaluator(expr: sp.Expr) -> JetFunction:
+def jet_evaluator(expr: sp.Expr, bindings=None) -> JetFunction:
     """Compile a sympy expression in ``x`` and ``nu`` (whitelist-parser output) to a :class:`JetFunction`.
 
     Supported: numbers, Add, Mul, Pow (integer, 1/2, −1/2, real constant or non-constant
     exponent) and exp, log, sin, cos, tan, sinh, cosh, tanh, asin, acos, atan, asinh, acosh,
     atanh, erf — the functions :data:`workbench.plants.expression.FUNCTIONS` accepts.  Anything
     else raises ValueError naming the node.  Constants are enclosed at the caller's precision.
+    ``bindings``: other symbols by name → an arb ball (a parameter box's parameter), each a
+    constant of the tape, so every jet contains the jet of every parameter value in its ball.
     """
+    bindings = dict(bindings or {})
+    for name, ball in bindings.items():
+        if name in ("x", "nu") or not isinstance(ball, arb):
+            raise ValueError(f"bindings: {name!r} must be a parameter name (not x or nu) bound to an arb ball")
     if not isinstance(expr, sp.Expr):
         raise ValueError(f"expected a sympy expression, got {type(expr).__name__}")
     tape: list = []
@@ -342,6 +348,8 @@ def jet_evaluator(expr: sp.Expr) -> JetFunction:
                 return 0
             if node.name == "nu":
                 return 1
+            if node.name in bindings:
+                return emit("const", (), bindings[node.name])
             raise ValueError(f"unsupported symbol {node.name!r}: only x and nu are allowed")
         num = _number(node)
         if num is not None:

@@ -347,15 +347,27 @@ def _jets(expr, B_nu: float, text: str, why: str):
 
 
 def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: float = 1e-15, m: int = 16,
-                            max_boxes: int = MAX_BOXES) -> PolynomialBeta:
+                            max_boxes: int = MAX_BOXES, box_expr=None, bindings=None) -> PolynomialBeta:
     """β_P and its proved error for a sympy β (parser output) on D = [0,1] × [−B_ν, B_ν].
 
     ``tol``: the target of sup_D |β − β_P| relative to max(1, sup|β|) (boxes are bisected until
     the Taylor remainder of each is below it); ``m``: the Taylor order of the box bounds.
     Raises :class:`InputError` for a β that cannot be enclosed (see the module docstring).
+
+    A parameter box: ``box_expr`` the formula with the boxed parameters as symbols and
+    ``bindings`` {name: arb ball} their box.  β_P is fitted to ``expr`` (the box's centre plant,
+    a fixed polynomial as always) and every D_ab is proved with the jets of ``box_expr`` on the
+    balls, so the centre term |(β − β_P)_ab(centre)| holds the parameter's variation and η bounds
+    β − β_P for each plant of the box: the kernel series then encloses every plant's kernel.
     """
     text = str(expr) if text is None else text
     f = _jets(expr, B_nu, text, ": no rigorous kernel enclosure")
+    f_box = f
+    if box_expr is not None:
+        try:
+            f_box = jet_evaluator(box_expr, bindings)
+        except ValueError as e:
+            raise InputError(f"beta {text}: {e}: no rigorous kernel enclosure") from None
     # fitted (and bounded) on a ν-range a hair wider than D: the kernel's cell balls round outward
     Bp = float(B_nu) * (1 + 2.0**-20) if B_nu > 0 else 2.0**-10
     _check_c2(f, Bp, text, B_nu)
@@ -369,7 +381,7 @@ def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: 
             raise InputError(f"beta {text}: the error of its polynomial surrogate could not be bounded below "
                              f"{target:.3g} with {max_boxes} boxes (β varies too fast on D): no rigorous kernel enclosure")
         xc, hx, nc, hn = queue.pop()
-        r = _box_bound(f, fit, xc, hx, nc, hn, m)
+        r = _box_bound(f_box, fit, xc, hx, nc, hn, m)
         rem = r.rem_x + r.rem_nu
         if r.bad_order is None and rem <= target:
             boxes.append((nc - hn, nc + hn, r.D))
