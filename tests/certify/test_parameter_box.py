@@ -262,6 +262,11 @@ def test_an_expression_parameter_is_declared_substituted_exactly_and_round_trips
             plants.expression("cos(x)", {bad: 1.0})
     with pytest.raises(InputError, match="finite"):
         plants.expression(EXPR, {"a": float("nan")})
+    # a value is checked like a literal, before sympy sees the number (which would hang evalf)
+    with pytest.raises(InputError, match="double range"):
+        plants.expression("exp(exp(exp(a)))*x", {"a": 100.0})
+    with pytest.raises(InputError, match="divides by zero"):
+        plants.expression("x/(a-1)", {"a": 1.0})
     with pytest.raises(InputError, match="not a number"):
         plants.from_spec("expr:a*cos(x);a=__import__")
 

@@ -92,9 +92,13 @@ class _Builder:
     them numerically (``evalf``) in its assumption queries, which never ends.
     """
 
-    def __init__(self, text: str, parameters=()):
+    def __init__(self, text: str, parameters=(), values=None):
         self.text = text
-        self.parameters = {n: sp.Symbol(n, real=True) for n in parameters}
+        values = dict(values or {})
+        # a declared parameter: a free symbol, or with a value a number node like a literal (so
+        # the constant checks below see it: exp(exp(exp(a))) at a = 100 is refused, not built)
+        self.parameters = {n: (sp.Symbol(n, real=True), None) if n not in values else
+                           (sp.Rational(float(values[n])), complex(float(values[n]))) for n in parameters}
         self.nodes = 0
         self.unknown_names: set[str] = set()
         self.unknown_functions: set[str] = set()
@@ -119,8 +123,8 @@ class _Builder:
                 return CONSTANTS[node.id], {"pi": complex(math.pi), "E": complex(math.e)}.get(node.id)
             if node.id in FUNCTIONS or node.id in NON_SMOOTH:
                 raise self.fail(f"{node.id} is a function; write {node.id}(...)")
-            if node.id in self.parameters:  # a declared parameter: a symbol (not a constant node)
-                return self.parameters[node.id], None
+            if node.id in self.parameters:  # a declared parameter (see __init__)
+                return self.parameters[node.id]
             self.unknown_names.add(node.id)
             return sp.Dummy("unknown"), None  # reported after the walk, with every unknown name
         if isinstance(node, ast.UnaryOp):
@@ -252,11 +256,13 @@ def check_parameter_names(names) -> tuple[str, ...]:
     return names
 
 
-def parse_beta(text: str, parameters=()) -> sp.Expr:
+def parse_beta(text: str, parameters=(), values=None) -> sp.Expr:
     """The sympy expression of a β formula in the symbols x and nu (InputError if it is not one).
 
     Never evaluates the text (see the module docstring for the accepted grammar).  ``parameters``:
-    names (:func:`check_parameter_names`) that the formula may use as free real symbols.
+    names (:func:`check_parameter_names`) that the formula may use as free real symbols;
+    ``values`` {name: float}: those that are numbers instead (exact binary rationals), checked
+    like literals.
     """
     parameters = check_parameter_names(parameters)
     if not isinstance(text, str) or not text.strip():
@@ -271,7 +277,7 @@ def parse_beta(text: str, parameters=()) -> sp.Expr:
     except (SyntaxError, ValueError, RecursionError, MemoryError) as exc:
         msg = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
         raise InputError(f"cannot parse beta expression {_short(text)}: {msg}") from None
-    builder = _Builder(text, parameters)
+    builder = _Builder(text, parameters, values)
     try:
         expr = builder.build(tree.body)
     except RecursionError:
@@ -336,12 +342,7 @@ def expression(text: str, parameters=None) -> Plant:
             raise InputError(f"beta parameter {n}: expected a number, got {v!r}") from None
         if not math.isfinite(values[n]):
             raise InputError(f"beta parameter {n}: expected a finite number, got {v!r}")
-    template = parse_beta(text, tuple(values))
-    expr = template.subs({sp.Symbol(n, real=True): sp.Rational(v) for n, v in values.items()})
-    if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
-        raise InputError(f"beta expression {_short(text)} with {values} is not finite (division by zero?)")
-    if values:
-        _check_numbers(text, expr, MAX_MAGNITUDE, "beta")
+    expr = parse_beta(text, tuple(values), values)
     beta_x, beta_nu = sp.diff(expr, X), sp.diff(expr, NU)
     # The mixed derivative grows like (size of a first derivative)^2 / size (a product of m
     # factors: m^3); estimate it before sympy spends minutes on it.
