@@ -529,27 +529,38 @@ def family_one_network_rows() -> list[dict]:
     """Issue 22's target, ≤ 30 min for γ ∈ [3, 8] on the 2 cores, for the one network of the
     whole range (:data:`FAMILY_ONE_NETWORK`): 10 boxes of width 0.5, full-kernel printed, 600 s per
     box at most, the boxes as tasks on a 2-process Dask cluster."""
-    from ..certify.family import certify_family
-    from ..operator.family import family_of_model
-    from ..operator.io import load_model
-
     path = ROOT / "models" / FAMILY_ONE_NETWORK
     if not (path / "model.json").exists():
         return []
-    fam = family_of_model(load_model(path))
     with _two_worker_cluster() as cluster:
         t0 = time.perf_counter()
-        cert = certify_family(str(path), fam, B_NU, boxes=10, approaches=("full-kernel",),
-                              cs=tuple(np.linspace(0.5, 10, 40)), max_seconds=600.0, progress=None,
-                              scheduler=cluster.scheduler_address)
+        _, cert = _certify_family_printed(path, 10, cluster.scheduler_address)
         seconds = time.perf_counter() - t0
     return [{"task": f"gamma in [3, 8] by one network ({FAMILY_ONE_NETWORK}), 10 boxes as Dask tasks "
                      "(2 worker processes), full-kernel printed",
              "seconds": seconds, "target_s": 1800.0,
              "detail": {"verdict": str(cert.verdict), "met": str(cert.verdict) == "PASS",
-                        "boxes": [{"range": [b.lo, b.hi], "verdict": str(b.verdict),
-                                   "upper": float(f"{b.certificate.bounds.sums['full-kernel'].upper:.3g}"),
+                        "boxes": [{"range": [b.lo, b.hi], "verdict": str(b.verdict), "upper": _box_upper(b),
                                    "cells": b.certificate.bounds.cells} for b in cert.boxes]}}]
+
+
+def _certify_family_printed(path, boxes: int, scheduler):
+    """(the family range of the checkpoint at ``path``, its family certificate): ``boxes`` boxes,
+    full-kernel printed at c ∈ linspace(0.5, 10, 40), 600 s per box at most (``certify --gamma``'s
+    defaults), the boxes as tasks on ``scheduler`` — the family benches' one setting."""
+    from ..certify.family import certify_family
+    from ..operator.family import family_of_model
+    from ..operator.io import load_model
+
+    fam = family_of_model(load_model(path))
+    return fam, certify_family(str(path), fam, B_NU, boxes=boxes, approaches=("full-kernel",),
+                               cs=tuple(np.linspace(0.5, 10, 40)), max_seconds=600.0, progress=None,
+                               scheduler=scheduler)
+
+
+def _box_upper(box) -> float:
+    """A family box's full-kernel upper bound, to 3 significant digits (the bench tables)."""
+    return float(f"{box.certificate.bounds.sums['full-kernel'].upper:.3g}")
 
 
 FAMILY_CHAIN = tuple(f"chebyshev_family_g{g}-{g + 1}" for g in range(3, 8))
@@ -561,10 +572,6 @@ def family_chain_rows() -> list[dict]:
     each certified over its own range (4 boxes each, full-kernel printed, 600 s per box at most, the
     defaults of ``certify --gamma``), the 20 boxes as tasks on a 2-process Dask cluster.  PASS
     when every box passes: then every γ ∈ [3, 8] is certified by the network of its unit."""
-    from ..certify.family import certify_family
-    from ..operator.family import family_of_model
-    from ..operator.io import load_model
-
     paths = [ROOT / "models" / n for n in FAMILY_CHAIN]
     if not all((p / "model.json").exists() for p in paths):
         return []
@@ -572,15 +579,12 @@ def family_chain_rows() -> list[dict]:
     with _two_worker_cluster() as cluster:
         t0 = time.perf_counter()
         for p in paths:
-            fam = family_of_model(load_model(p))
             t1 = time.perf_counter()
-            cert = certify_family(str(p), fam, B_NU, boxes=4, approaches=("full-kernel",),
-                                  cs=tuple(np.linspace(0.5, 10, 40)), max_seconds=600.0, progress=None,
-                                  scheduler=cluster.scheduler_address)
+            fam, cert = _certify_family_printed(p, 4, cluster.scheduler_address)
             verdicts.append(str(cert.verdict))
             detail.append({"network": p.name, "range": [fam.lo, fam.hi], "verdict": str(cert.verdict),
                            "seconds": round(time.perf_counter() - t1, 1),
-                           "uppers": [float(f"{b.certificate.bounds.sums['full-kernel'].upper:.3g}") for b in cert.boxes]})
+                           "uppers": [_box_upper(b) for b in cert.boxes]})
         seconds = time.perf_counter() - t0
     met = all(v == "PASS" for v in verdicts)
     return [{"task": "gamma in [3, 8] by the five shipped unit family networks, 20 boxes as Dask tasks "
