@@ -15,11 +15,15 @@ $(STAMP): pyproject.toml
 report: $(STAMP)
 	$(VENV)/bin/workbench report
 
+# one xdist worker per core; the Dask tests share one worker (--dist loadgroup, xdist_group("dask"));
+# the 15 slowest tests are listed at the end, so that a slow newcomer shows in every CI log
+PYTEST_ARGS ?= -n auto --dist loadgroup --durations=15
+
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q $(PYTEST_ARGS)
 
 test-all: $(STAMP)
-	$(VENV)/bin/python -m pytest -q -m ''
+	$(VENV)/bin/python -m pytest -q -m '' $(PYTEST_ARGS)
 
 bench: $(STAMP)
 	$(VENV)/bin/workbench bench all

@@ -335,7 +335,8 @@ def test_an_expression_range_from_the_cli_passes_and_is_replayed(tmp_path, capsy
         FamilyRange("expression", "b", 1.0, 2.0, beta=EXPR)  # the formula uses `a`, the range names `b`
 
 
-def test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds():
+@pytest.mark.xdist_group("dask")
+def test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds(dask_cluster):
     """Each parameter box as a Dask task (certified in a worker process): the same boxes, bounds
     and verdicts as in-process, field by field (the verdict search stops once decided, well
     inside its budget, so both runs refine the same cells)."""
@@ -346,8 +347,7 @@ def test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds():
     fam = FamilyRange("exponential", "a0", 1.0 - 1e-6, 1.0 + 1e-6)
     kw = dict(boxes=2, approaches=("full-kernel",), cs=[1.0], max_seconds=300, spot_checks=1, progress=None)
     local = certify_family(EXP_NET, fam, 0.1, **kw)
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+    with distributed.Client(dask_cluster) as client:
         remote = certify_family(EXP_NET, fam, 0.1, scheduler=client, **kw)
     assert local.verdict.name == "PASS"
     assert compare(local.to_json(model="m"), remote.to_json(model="m")) == []
