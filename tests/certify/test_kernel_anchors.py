@@ -213,3 +213,37 @@ def test_x_order_settings_are_refused():
         ke.kernel_cells(pb, np.array([0.0, 1.0]), np.array([-0.1, 0.1]), orders=((4, 0),))
     with pytest.raises(ValueError, match="enclosed to order 3"):
         ke.kernel_points(pb, np.array([0.5]), np.array([0.0]), orders=((4, 1),))
+
+
+def test_equal_anchored_providers_share_their_anchor_models_and_give_the_same_enclosures():
+    """kernel_provider shares the anchor models and remainders of an equal provider built earlier
+    in the process (a --check replay, a family's boxes): the second provider's enclosures are the
+    bit-for-bit enclosures of a provider built alone, whatever the first one was asked before,
+    and a provider of another plant, B_ν or lattice shares nothing."""
+    from workbench import plants
+    from workbench.certify import providers as pv
+
+    pv._ANCHOR_CACHES.clear()
+    plant, B = plants.exponential(), 0.02  # a few anchors only
+    xe, ne = np.linspace(0, 1, 5), np.linspace(-B, B, 7)
+    orders = [(0, 0), (0, 1), (1, 0), (1, 1)]
+    alone = pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING)
+    ref_cells = alone.cells(xe, ne, orders)
+    ref_points = alone.points(np.array([0.0, 0.3, 1.0]), np.array([-0.013, 0.002]), orders)
+    pv._ANCHOR_CACHES.clear()
+    first = pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING)
+    first.points(np.array([0.5]), np.linspace(-B, B, 13), orders)  # other ν first: other models cached
+    second = pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING)
+    assert second.pb._anchor_models is first.pb._anchor_models and second.pb._remainders is first.pb._remainders
+    assert second.pb is not first.pb and not second.pb._models  # the per-ν models are not shared
+    got_cells = second.cells(xe, ne, orders)
+    got_points = second.points(np.array([0.0, 0.3, 1.0]), np.array([-0.013, 0.002]), orders)
+    for o in orders:
+        for ref, got in ((ref_cells, got_cells), (ref_points, got_points)):
+            assert np.array_equal(ref[o][0], got[o][0]) and np.array_equal(ref[o][1], got[o][1]), o
+    for other in (pv.kernel_provider(plants.exponential(a0=1.5), B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING),
+                  pv.kernel_provider(plant, 0.03, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING),
+                  pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING / 2),
+                  pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING, x_order=4)):
+        assert other.pb._anchor_models is not first.pb._anchor_models
+    assert len(pv._ANCHOR_CACHES) <= pv._ANCHOR_CACHES_MAX

@@ -178,7 +178,39 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
             ke.use_anchors(pb, float(anchor_spacing), x_order=x_order)
         except (TypeError, ValueError) as exc:
             raise InputError(f"kernel_anchor_spacing: {exc}") from None
+        _share_anchor_models(pb, (plant.name, repr(sorted((k, repr(v)) for k, v in p.items())),
+                                  str(plant.sympy_beta), bool(general)))
     return SeriesKernelProvider(pb)
+
+
+_ANCHOR_CACHES: dict = {}  # key -> (anchor models, remainders) shared by equal anchored kernels
+_ANCHOR_CACHES_MAX = 8
+
+
+def _share_anchor_models(pb, plant_key: tuple) -> None:
+    """Give ``pb`` the anchor models and cell remainders of an earlier provider built from the
+    same inputs in this process (a ``--check`` replay, a family's boxes in one process, the next
+    certify of a report or a test).
+
+    Sound by construction: an anchored kernel serves every ν from the model of its lattice point
+    ν_A (``_anchor_models[ν_A]``, built at the canonical lengths) and Lemma-G remainders keyed by
+    (centre, half-width, L, a) (``_remainders``); each entry is a function of its key and of the
+    β enclosure alone, which is fixed by ``plant_key`` (family, parameters and box, formula),
+    B_ν, the anchor settings and the Arb precision, all in the key here.  So a shared entry is the
+    one this provider would have built, bit for bit, and the enclosures do not depend on what ran
+    before (the per-ν ``_models``, whose reuse of a larger model does depend on the order of the
+    calls, are not shared).  At most :data:`_ANCHOR_CACHES_MAX` kernels are kept (oldest dropped).
+    """
+    key = plant_key + (pb.B_nu, pb.degree, pb.prec, pb.nu_terms, pb.anchor_spacing, pb.anchor_tail_tol,
+                       pb.anchor_a_poly, pb.anchor_a_ker)
+    shared = _ANCHOR_CACHES.pop(key, None)
+    if shared is None:
+        shared = (pb._anchor_models, pb._remainders)
+    else:
+        pb._anchor_models, pb._remainders = shared
+    _ANCHOR_CACHES[key] = shared  # most recent last
+    while len(_ANCHOR_CACHES) > _ANCHOR_CACHES_MAX:
+        _ANCHOR_CACHES.pop(next(iter(_ANCHOR_CACHES)))
 
 
 class SeriesKernelProvider:
