@@ -735,20 +735,25 @@ def model_path_of(cert: dict, cert_path=None) -> pathlib.Path:
 
 
 def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None, scheduler=None,
-              replay: dict | None = None) -> Certificate:
+              replay: dict | None = None, quick_seconds: float | None = None) -> Certificate:
     """Re-run a certificate from the inputs its JSON records (model, plant spec, B_ν, approaches,
     c, variant, refinement settings), after validating the whole file against the published
     schema (``workbench/schemas/certificate.schema.json``).  ``cert_path``: the file it was read
     from (a relative model path is taken from its folder).  ``quick`` uses
-    :data:`QUICK_SETTINGS`; ``replay``: see :func:`certify`."""
+    :data:`QUICK_SETTINGS` (``quick_seconds``: a smaller time budget than its 60 s, for a smoke run such
+    as ``report certify --quick``); ``replay``: see :func:`certify`."""
     from ..plants import from_spec
     from ..schemas import validate
 
+    if quick_seconds is not None and not (quick and 0 < quick_seconds <= QUICK_SETTINGS["max_seconds"]):
+        raise InputError(f"quick_seconds must be in (0, {QUICK_SETTINGS['max_seconds']:g}] and needs quick=True, "
+                         f"got {quick_seconds!r}")
     validate(cert, "certificate", "certificate" if cert_path is None else f"certificate {cert_path}")
     model = model_path_of(cert, cert_path)
     plant = from_spec(cert["plant"]["spec"])
     inp = cert["command_inputs"]
-    kw = dict(QUICK_SETTINGS) if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
+    quick_kw = dict(QUICK_SETTINGS) | ({"max_seconds": float(quick_seconds)} if quick_seconds is not None else {})
+    kw = quick_kw if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
                                               "start": tuple(inp["start"]),
                                               "stop_when_decided": inp["stop_when_decided"]}
     return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],

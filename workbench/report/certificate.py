@@ -311,7 +311,7 @@ def _family_section(quick: bool, out_dir, files: list) -> list[str]:
                   "Empirical ROA boundary by bisection (accurate scheme; stable = Ω(u(T)) ≤ 0.01 Ω(u₀) at T = 10, no "
                   "blow-up) with the family network (gs-operator) and with the true kernel (gs-exact), next to the "
                   "certified Ω₀ of the box holding γ (Theorem 3, full-kernel, best c; a γ on a cut: the larger of the "
-                  "two boxes' Ω₀, both hold)." + (" Quick settings: γ = lo only, const shape, coarse." if quick else ""),
+                  "two boxes' Ω₀, both hold)." + (" Quick settings: the first family file only, γ = lo only, const shape, coarse." if quick else ""),
                   "", "| γ | shape | controller | A* | Ω(u₀)* | box | certified Ω₀ | decades between |",
                   "|---|---|---|---|---|---|---|---|"]
             for lp in loops:

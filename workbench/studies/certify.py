@@ -177,6 +177,9 @@ def compute(quick: bool, models_dir: pathlib.Path = MODELS) -> CertifyStudy:
     return CertifyStudy(tuple(nets), reproduction, tuple(notes))
 
 
+QUICK_REPRODUCTION_SECONDS = 15.0  # report certify --quick: a smoke run of the reproduction, not a measurement
+
+
 def _reproduce(cert: dict, quick: bool) -> dict:
     """Re-certify a shipped PASS certificate from scratch (quick: with the --quick settings)."""
     from ..certify.certificate import model_path_of, recertify
@@ -184,7 +187,8 @@ def _reproduce(cert: dict, quick: bool) -> dict:
     t0 = time.perf_counter()
     path, file = pathlib.Path(cert["path"]), cert["file"]
     cert = {k: v for k, v in cert.items() if k not in ("file", "path")}  # as written (the schema has neither)
-    new = recertify(cert, quick=quick, cert_path=path).to_json()
+    new = recertify(cert, quick=quick, cert_path=path,
+                    quick_seconds=QUICK_REPRODUCTION_SECONDS if quick else None).to_json()
     if quick:  # looser bounds: a sound rerun may be UNDECIDED, but must never flip PASS <-> FAIL
         same = all({a["verdict"], b["verdict"]} != {"PASS", "FAIL"} for a, b in zip(cert["per_c"], new["per_c"]))
     else:

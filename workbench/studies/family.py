@@ -117,9 +117,10 @@ def compute(quick: bool, models_dir: pathlib.Path = MODELS) -> FamilyStudy:
 
     certs = shipped_family_certificates(models_dir)
     all_loops, notes = [], []
-    for file, cert in certs:
+    for i, (file, cert) in enumerate(certs):
         path = model_path_of(cert, models_dir.parent / file)
-        all_loops.append(tuple(loops(str(path), cert, quick)))
+        # quick: the loop of the first family file only (each file's loops cost a bisection per controller)
+        all_loops.append(tuple(loops(str(path), cert, quick)) if not quick or i == 0 else ())
     if not certs:
         notes.append(f"no shipped family certificates under {models_dir}")
     return FamilyStudy(tuple(certs), tuple(all_loops), tuple(notes))
