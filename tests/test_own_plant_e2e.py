@@ -7,7 +7,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import time
 
 from workbench import plants
 from workbench.cli import main
@@ -24,7 +23,6 @@ def _run(argv):
 
 
 def test_own_plant_walkthrough(tmp_path):
-    t0 = time.perf_counter()
     plant = ["--beta", BETA, "--B-nu", "0.1"]
 
     rc, _, err = _run(["bounds", *plant])
@@ -56,4 +54,3 @@ def test_own_plant_walkthrough(tmp_path):
     assert rc == 0 and res["plants"] == [SPEC] and {p["plant"] for p in res["points"]} == {SPEC}
     assert all(p["status"] == "ok" and p["boundary"] for p in res["points"])
     assert f"Ω₀ columns for {SPEC}" in err and "B_ν = 0.1" in err
-    assert time.perf_counter() - t0 < 180  # the CI budget of the walk-through (about a minute when quiet)

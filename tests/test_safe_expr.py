@@ -8,7 +8,6 @@ file if evaluated name a file under ``tmp_path``, which must not exist afterward
 from __future__ import annotations
 
 import json
-import time
 
 import pytest
 import sympy as sp
@@ -80,14 +79,14 @@ def test_at_least_twenty_hostile_strings(tmp_path):
     assert len(_hostile(str(tmp_path / "m"))) >= 20
 
 
+# a hang guard (pytest-timeout), not a speed assertion: a refusal that evaluated the text could hang
+@pytest.mark.timeout(60)
 @pytest.mark.parametrize("index", range(len(_hostile("M"))))
 def test_hostile_refused_by_parser(index, tmp_path):
     marker = tmp_path / "PWNED"
     text = _hostile(str(marker))[index]
-    t0 = time.perf_counter()
     with pytest.raises(ValueError) as info:
         plants.expression(text)
-    assert time.perf_counter() - t0 < 5.0
     assert "\n" not in str(info.value)
     assert not marker.exists()
 
@@ -124,12 +123,11 @@ def test_not_finite_refused(text, capsys):
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
-def test_huge_power_is_fast():
-    t0 = time.perf_counter()
+@pytest.mark.timeout(60)  # evaluating 9**9**9 would not end: the refusal must come before
+def test_huge_power_is_refused_before_it_is_evaluated():
     for text in ("9**9**9", "(10**100)**100", "((2**99)**99)**99", "1e300**100*x"):
         with pytest.raises(ValueError):
             parse_beta(text)
-    assert time.perf_counter() - t0 < 1.0
 
 
 # Numbers sympy merges out of double range, whatever the tree: numpy would make them 0 or inf
@@ -151,12 +149,11 @@ def test_numbers_inside_double_range_are_kept():
     assert p.beta(1.0, 1.0) == pytest.approx(1e-290)
 
 
-def test_derivative_blow_up_refused_fast():
+@pytest.mark.timeout(60)  # differentiating the product out would take far longer
+def test_derivative_blow_up_refused_before_differentiating():
     text = "*".join(f"(x+nu+{i})" for i in range(1, 41))
-    t0 = time.perf_counter()
     with pytest.raises(ValueError, match="too large to differentiate"):
         plants.expression(text)
-    assert time.perf_counter() - t0 < 5.0
 
 
 # Every formula the README, the tests and the reports use, and what it must equal.

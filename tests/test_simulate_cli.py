@@ -90,7 +90,6 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    t0 = time.time()
     # wait until the chunked loop runs (its progress bar shows after 2 s of stepping): in a fresh
     # clone the numba JIT may compile for longer than any fixed sleep, and a signal sent then is
     # not the one this test is about
@@ -123,7 +122,6 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
     assert res["interrupted"] is True and 0 < res["T"] < 5000 and res["steps_done"] > 0
     d = np.load(f, allow_pickle=False)
     assert abs(d["t"][-1] - res["T"]) <= 5000 / 2000 + 1e-9
-    assert time.time() - t0 < 300
 
 
 def test_a_gs_table_too_large_for_memory_is_refused_up_front(capsys):

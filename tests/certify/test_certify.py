@@ -70,6 +70,12 @@ def _property(kern, activation, n):
 
 
 @pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
+def test_upper_bound_never_below_dense_samples_30_networks(kern, activation):
+    _property(kern, activation, 30)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("activation", ["tanh", "silu", "relu"])
 def test_upper_bound_never_below_dense_samples_100_networks(kern, activation):
     _property(kern, activation, 100)
 
@@ -234,6 +240,19 @@ def test_shipped_certificates_are_consistent_with_dense_sampling(path, plant):
     for p in cert["per_c"]:
         if p["verdict"] == "PASS":
             assert cert["sums"][p["approach"]]["upper"] < float(p["eps_star_enclosure"][0])
+
+
+def test_recertify_quick_seconds_is_checked_by_name():
+    import pathlib
+
+    from workbench.certify.certificate import recertify
+    from workbench.certify.check import read_certificate
+
+    path = pathlib.Path(__file__).resolve().parents[2] / SHIPPED[1][0]
+    cert = read_certificate(path)
+    for kw in ({"quick_seconds": 5.0}, {"quick": True, "quick_seconds": 0.0}, {"quick": True, "quick_seconds": 61.0}):
+        with pytest.raises(InputError, match="quick_seconds"):
+            recertify(cert, cert_path=path, **kw)
 
 
 @pytest.mark.slow

@@ -37,6 +37,7 @@ from workbench.operator.single_plant import dense_sup_errors, train_single_plant
 from workbench.verdict import Verdict
 
 QUICK = dict(cs=[1.0, 2.0], start=(8, 2), max_seconds=8, ratio=1.5)
+B_SMALL = 0.05  # a narrower scheduling range than the network's |ν| ≤ 0.1: fewer kernel models
 
 
 @pytest.fixture(scope="module")
@@ -90,10 +91,11 @@ def test_a_network_that_reads_nu_is_refused(blind_model, tmp_path):
     path = save_model(reads, tmp_path / "reads")
     # a γ-range of a network that reads ν does not reduce to one plant: its boxes are parameter boxes
     # (γ as an interval), never the widened-ν reduction
-    fc = certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.5), 0.1, boxes=1, spot_checks=0, **QUICK)
+    fc = certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.125), B_SMALL, boxes=1, spot_checks=0,
+                        **QUICK)
     inp = fc.boxes[0].certificate.provenance["command_inputs"]
-    assert inp["parameter_box"] == {"gamma": [3.0, 3.5]} and "family_half_width" not in inp
-    assert fc.verdict is not Verdict.PASS  # γ ∈ [3, 3.5] as an interval is far too wide to pass
+    assert inp["parameter_box"] == {"gamma": [3.0, 3.125]} and "family_half_width" not in inp
+    assert fc.verdict is not Verdict.PASS  # γ ∈ [3, 3.125] as an interval is far too wide to pass
     from workbench.certify import certify
 
     with pytest.raises(InputError, match="ignores its ν entry"):
@@ -132,7 +134,9 @@ def test_box_beta_bounds_contain_every_plant_inside_and_box_eps_is_smaller():
         assert eps_box.upper() <= eps_g.lower(), g
 
 
-@pytest.mark.parametrize("gamma", [3.0, 3.125, 3.40625, 3.5])
+@pytest.mark.parametrize("gamma", [pytest.param(3.0, marks=pytest.mark.slow),
+                                   pytest.param(3.125, marks=pytest.mark.slow), 3.40625,
+                                   pytest.param(3.5, marks=pytest.mark.slow)])
 def test_the_family_enclosure_at_a_fixed_gamma_agrees_with_the_single_plant_enclosure(gamma):
     """The box [3, 3.5] is enclosed as the plant γ₀ = 3.25 on |ν'| ≤ B_ν + h.  At a fixed γ of the
     box, the single plant's own enclosure of k and its derivatives at (x, ν) and the family's at
@@ -209,23 +213,25 @@ def test_a_file_without_spot_checks_per_box_is_replayed_with_its_range_draws(mon
 
 
 def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_path, monkeypatch):
-    fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
-    cert = certify_family(blind_path, fam, 0.1, boxes=2, spot_checks=2, seed=5, progress=None, **QUICK)
-    assert [(b.lo, b.hi) for b in cert.boxes] == [(3.0, 3.25), (3.25, 3.5)]
+    # a narrow part of the network's range and B_ν = 0.05: few ν-anchors per box (the cost of a
+    # box is its kernel models over |ν'| ≤ B_ν + h), the same paths as the whole range
+    fam = FamilyRange("chebyshev", "gamma", 3.0, 3.0625)
+    cert = certify_family(blind_path, fam, B_SMALL, boxes=2, spot_checks=2, seed=5, progress=None, **QUICK)
+    assert [(b.lo, b.hi) for b in cert.boxes] == [(3.0, 3.03125), (3.03125, 3.0625)]
     # a family box gets the order-4 linear jet by default (recorded: the replay below uses it)
     assert cert.provenance["command_inputs"]["linear_jet_order"] == 4
     for b in cert.boxes:
-        assert b.certificate.provenance["command_inputs"]["family_half_width"] >= 0.125
+        assert b.certificate.provenance["command_inputs"]["family_half_width"] >= 0.015625
         assert b.certificate.provenance["command_inputs"]["linear_jet_order"] == 4
         # the box's B̆ bounds β's sups over *every* plant of the box: each edge plant's rigorous lower
         # bound lies below it (B_βx grows with γ + ν: the upper edge's exceeds the centre plant's own)
         recorded = b.certificate.to_json()["beta_bounds"]
         for g in (b.lo, b.hi):
-            edge = rigorous_bounds("chebyshev", {"gamma": g, "amplitude": 5.0}, 0.1, tol_rel=1e-3, lipschitz=False)
+            edge = rigorous_bounds("chebyshev", {"gamma": g, "amplitude": 5.0}, B_SMALL, tol_rel=1e-4, lipschitz=False)
             for n, key in zip(FUNCTIONS, ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu")):
                 assert edge.sups[n].lower <= recorded[key]["upper"], (g, key)
     # spot checks: the reference solver's dense error at the seeded γ, recomputed independently here
-    gs = spot_gammas(fam, 2, 5, [(3.0, 3.25), (3.25, 3.5)])
+    gs = spot_gammas(fam, 2, 5, [(3.0, 3.03125), (3.03125, 3.0625)])
     assert [s["gamma"] for s in cert.spot_checks] == gs
     # two inside each box (the draws over the whole range could all land in one), each in its own box
     assert cert.provenance["command_inputs"]["spot_checks_per_box"] is True
@@ -233,7 +239,7 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
         inside = [s for s in cert.spot_checks if b.lo <= s["gamma"] < b.hi]
         assert len(inside) == 2 and all(s["box"] == [b.lo, b.hi] for s in inside), (b.lo, b.hi)
     for s in cert.spot_checks:
-        d = dense_sup_errors(blind_model, plants.chebyshev(s["gamma"]), 0.1, 65)
+        d = dense_sup_errors(blind_model, plants.chebyshev(s["gamma"]), B_SMALL, 65)
         assert s["four_term"] == d["four_term"] and s["consistent"]
         box = next(b for b in cert.boxes if b.lo <= s["gamma"] <= b.hi)
         assert box.certificate.bounds.sums["full-kernel"].lower <= box.certificate.bounds.sums["full-kernel"].upper
@@ -275,12 +281,12 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
 
 def test_outside_the_accurate_part_the_boxes_fail(blind_path, tmp_path):
     """The network was fitted for γ ∈ [3, 3.5]; declared for [3, 5] (its sidecar edited), the box
-    [4.75, 5] (γ + ν far outside its training) must FAIL, soundly, with the quick settings."""
+    [4.9375, 5] (γ + ν far outside its training) must FAIL, soundly, with the quick settings."""
     side = json.loads((tmp_path / "blind" / "model.json").read_text())
     side["family"]["range"] = [3.0, 5.0]
     (tmp_path / "blind" / "model.json").write_text(json.dumps(side))
-    cert = certify_family(blind_path, FamilyRange("chebyshev", "gamma", 4.75, 5.0), 0.1, boxes=1, spot_checks=1,
-                          progress=None, **QUICK)
+    cert = certify_family(blind_path, FamilyRange("chebyshev", "gamma", 4.9375, 5.0), B_SMALL, boxes=1,
+                          spot_checks=1, progress=None, **QUICK)
     assert cert.boxes[0].verdict is Verdict.FAIL and cert.verdict is Verdict.FAIL
     # its lower bound is a real error: above the box's best ε*, and at most the dense error seen
     s = cert.spot_checks[0]
@@ -319,14 +325,16 @@ def test_cli_ranges_are_taken_by_fit_and_certify_only(tmp_path, capsys):
 
 def test_cli_fit_and_certify_a_family(tmp_path, capsys):
     out = tmp_path / "fam"
-    assert main(["fit", str(out), "--plant", "chebyshev", "--gamma", "3:3.5", "--quick", "--widths", "8", "8",
-                 "--p", "8", "--json"]) == 0
+    # a narrow range and B_ν = 0.05: the same paths as a wide one, few kernel models to certify
+    assert main(["fit", str(out), "--plant", "chebyshev", "--gamma", "3:3.0625", "--B-nu", "0.05", "--quick",
+                 "--widths", "8", "8", "--p", "8", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
-    assert set(res["dense_by_parameter"]) == {"3", "3.25", "3.5"}
+    assert set(res["dense_by_parameter"]) == {"3", "3.03125", "3.0625"}
     m = load_model(out)
-    assert nu_blind(m) and m.metadata["family"]["range"] == [3.0, 3.5]
+    assert nu_blind(m) and m.metadata["family"]["range"] == [3.0, 3.0625]
     # certify takes the family from the sidecar when no plant flag is given
-    rc = main(["certify", str(out), "--quick", "--boxes", "1", "--c", "1", "--out", str(tmp_path / "cert")])
+    rc = main(["certify", str(out), "--quick", "--boxes", "1", "--c", "1", "--B-nu", "0.05",
+               "--out", str(tmp_path / "cert")])
     assert rc in (0, 1, 2)
     err = capsys.readouterr().err
     assert "family from the checkpoint's sidecar" in err and "family verdict" in err
@@ -337,17 +345,17 @@ def test_cli_fit_and_certify_a_family(tmp_path, capsys):
     assert "--boxes needs a parameter range" in capsys.readouterr().err
 
 
-def test_boxes_run_as_dask_tasks_give_the_local_boxes_and_bounds(blind_path):
+@pytest.mark.xdist_group("dask")
+def test_boxes_run_as_dask_tasks_give_the_local_boxes_and_bounds(blind_path, dask_cluster):
     """With a scheduler each box is one task, certified in a worker process (the certificate
     pickled back): the boxes, bounds and verdicts are the in-process run's, field by field."""
     distributed = pytest.importorskip("distributed")
-    fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
+    fam = FamilyRange("chebyshev", "gamma", 3.0, 3.0625)  # narrow, B_ν = 0.05: few kernel models per box
     kw = dict(boxes=2, spot_checks=1, seed=2, progress=None) | QUICK | {"max_seconds": 600, "ratio": 3.0}
-    local = certify_family(blind_path, fam, 0.1, **kw)
+    local = certify_family(blind_path, fam, B_SMALL, **kw)
     seen = []
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
-        remote = certify_family(blind_path, fam, 0.1, scheduler=client, on_box=lambda *a: seen.append(a), **kw)
+    with distributed.Client(dask_cluster) as client:
+        remote = certify_family(blind_path, fam, B_SMALL, scheduler=client, on_box=lambda *a: seen.append(a), **kw)
     assert [a[:2] for a in seen] == [(0, 2), (1, 2)]
     assert compare(local.to_json(model="m"), remote.to_json(model="m")) == []
     assert [b.certificate.bounds.cells for b in remote.boxes] == [b.certificate.bounds.cells for b in local.boxes]

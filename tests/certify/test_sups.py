@@ -44,9 +44,15 @@ def test_closed_form_provider_encloses_the_exponential_kernel():
         assert np.max(hi - lo) < 1e-12
 
 
-def test_known_sups_lie_inside_the_bounds_and_refinement_reaches_the_ratio():
+# the default run refines to a coarser ratio (the same soundness and convergence, fewer Arb cells);
+# the tight one is behind -m slow
+RATIOS = [1.2, pytest.param(1.05, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_known_sups_lie_inside_the_bounds_and_refinement_reaches_the_ratio(ratio):
     kern, net = _providers()
-    sb = sup_bounds(kern, net, (-0.1, 0.1), start=(16, 4), ratio=1.05, max_seconds=240)
+    sb = sup_bounds(kern, net, (-0.1, 0.1), start=(16, 4), ratio=ratio, max_seconds=1e4)
     for t, v in EXACT.items():
         b = sb.terms[t]
         assert b.lower <= v * (1 + 1e-12) and v <= b.upper, (t, b, v)
@@ -54,16 +60,17 @@ def test_known_sups_lie_inside_the_bounds_and_refinement_reaches_the_ratio():
         b = sb.sums[s]
         assert b.lower <= v * (1 + 1e-12) and v <= b.upper, (s, b, v)
     assert sb.converged, sb.rounds[-1]
-    assert all(b.upper <= 1.05 * b.lower for b in list(sb.terms.values()) + list(sb.sums.values()))
+    assert all(b.upper <= ratio * b.lower for b in list(sb.terms.values()) + list(sb.sums.values()))
 
 
-def test_third_order_bounds_contain_the_known_sups_and_are_tighter():
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_third_order_bounds_contain_the_known_sups_and_are_tighter(ratio):
     """The order-3 form (centre second derivatives, cell third derivatives) holds the exact sups
     with no slack and reaches the ratio, and is tighter than the order-2 form on a coarse grid."""
     kern, net = _providers()
     runs = {}
     for order in (2, 3):
-        sb = sup_bounds(kern, net, (-0.1, 0.1), taylor_order=order, start=(16, 4), ratio=1.05, max_seconds=240)
+        sb = sup_bounds(kern, net, (-0.1, 0.1), taylor_order=order, start=(16, 4), ratio=ratio, max_seconds=1e4)
         for t, v in EXACT.items():
             b = sb.terms[t]
             assert b.lower <= v * (1 + 1e-12) and v <= b.upper, (order, t, b, v)
@@ -104,15 +111,17 @@ def test_the_taylor_remainder_is_what_makes_the_bound_sound():
     assert first_order < 1e-12 < EPS / 4 <= gb.upper["k"][0, 0]
 
 
-def test_zero_network_bounds_the_kernel_sups():
+@pytest.mark.parametrize("ratio", [1.05, pytest.param(1.001, marks=pytest.mark.slow)])
+def test_zero_network_bounds_the_kernel_sups(ratio):
     kern = SympyProvider(KERNEL)
-    sb = sup_bounds(kern, ZeroProvider(), (-0.1, 0.1), start=(16, 4), ratio=1.001, max_seconds=60)
+    sb = sup_bounds(kern, ZeroProvider(), (-0.1, 0.1), start=(16, 4), ratio=ratio, max_seconds=1e4)
+    assert sb.converged, sb.rounds[-1]
     k = plants.exponential(A0, A1, L0, L1).closed_form_kernel
     xs, nus = np.linspace(0, 1, 401), np.linspace(-0.1, 0.1, 41)
     ref = [np.max(np.abs(v)) for v in k(xs[None, :], nus[:, None])]
     for t, r in zip(("k", "k_nu", "k_x", "k_xnu"), ref):
         assert sb.terms[t].lower <= r * (1 + 1e-9) <= sb.terms[t].upper * (1 + 1e-9)
-        assert sb.terms[t].upper <= 1.001 * r + 1e-12
+        assert sb.terms[t].upper <= ratio * r + 1e-12
 
 
 @pytest.mark.parametrize("bad", [(0.1, -0.1), (float("nan"), 0.1), (0.0, float("inf"))])
