@@ -60,7 +60,9 @@ def _env(copy: pathlib.Path) -> dict:
 
 def _pytest(copy: pathlib.Path, tests, timeout: float) -> tuple[str, float, str]:
     """('pass' | 'fail' | 'timeout', seconds, tail of the output)."""
-    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "-m", "", "--timeout",
+    # the default selection (pyproject's ``-m 'not slow'``): a mutant must be killed by the tests
+    # that CI runs, so a killing test moved behind ``-m slow`` shows here as an ERROR (none ran)
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--timeout",
            str(int(timeout)), *tests]
     t0 = time.perf_counter()
     try:
@@ -114,7 +116,8 @@ def _table(rows: list[dict], baseline: float, wall: float) -> str:
     killed = sum(r["result"].startswith("killed") for r in rows)
     lines = ["# Mutation run of the certifier (`make mutate`)", "",
              f"{killed} of {len(rows)} mutants killed; baseline (unmutated copy) {baseline:.0f} s; wall {wall:.0f} s.",
-             "Mutants: `tools/mutants.py`; runner: `tools/mutate.py` (each on a temporary copy of the repository).", "",
+             "Mutants: `tools/mutants.py`; runner: `tools/mutate.py` (each on a temporary copy of the repository; "
+             "the tests with the default markers, as CI runs them: none behind `-m slow`).", "",
              "| # | mutant | class | file | result | tests | s |", "|---|---|---|---|---|---|---|"]
     for i, r in enumerate(rows, 1):
         tests = ", ".join(f"`{t.split('/')[-1]}`" for t in r["tests"])
