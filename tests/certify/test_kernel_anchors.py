@@ -247,3 +247,6 @@ def test_equal_anchored_providers_share_their_anchor_models_and_give_the_same_en
                   pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING, x_order=4)):
         assert other.pb._anchor_models is not first.pb._anchor_models
     assert len(pv._ANCHOR_CACHES) <= pv._ANCHOR_CACHES_MAX
+    pv.clear_shared_kernel_models()  # what a benchmark does before each timed run: a cold start
+    assert pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING).pb._anchor_models is not \
+        first.pb._anchor_models

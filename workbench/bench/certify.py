@@ -24,7 +24,7 @@ import numpy as np
 from .. import plants
 from ..certify import recertify
 from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
-from ..certify.providers import NetworkProvider, kernel_provider
+from ..certify.providers import NetworkProvider, clear_shared_kernel_models, kernel_provider
 from ..certify.search.branch_bound import grid_bounds, sup_bounds
 from ..kernels import solve_kernel
 
@@ -94,6 +94,7 @@ def run_json(quick: bool) -> dict:
     # 3. the shipped PASS certificate from scratch
     f, c = _pass_certificate()
     if c is not None:
+        clear_shared_kernel_models()  # every timed run from a cold start (no models of an earlier one)
         t0 = time.perf_counter()
         new = recertify(c, quick=quick, cert_path=f)
         rows.append({"task": f"re-certify {f.relative_to(ROOT)} from scratch", "seconds": time.perf_counter() - t0,
@@ -101,6 +102,7 @@ def run_json(quick: bool) -> dict:
                                                    "sums": {a: [b.lower, b.upper] for a, b in new.bounds.sums.items()}}})
         # 4. the same on a local two-process Dask cluster (the --scheduler path; no target)
         with _two_worker_cluster() as cluster:
+            clear_shared_kernel_models()
             t0 = time.perf_counter()
             on = recertify(c, quick=quick, cert_path=f, scheduler=cluster.scheduler_address)
             seconds = time.perf_counter() - t0
@@ -491,6 +493,7 @@ def family_rows(quick: bool) -> list[dict]:
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.25 if quick else 4.0, (("amplitude", 5.0),))
     kw = dict(boxes=1 if quick else 4, approaches=("full-kernel",), cs=tuple(np.linspace(0.5, 10, 40)),
               max_seconds=60.0 if quick else 300.0, start=(16, 4) if quick else (64, 8), progress=None)
+    clear_shared_kernel_models()
     t0 = time.perf_counter()
     local = certify_family(str(FAMILY_MODEL), fam, B_NU, **kw)
     rows = [{"task": f"family certificate, {fam.text}, {kw['boxes']} box(es), full-kernel printed",
@@ -501,6 +504,7 @@ def family_rows(quick: bool) -> list[dict]:
                                    "cells": b.certificate.bounds.cells, "stopped": b.certificate.bounds.stopped}
                                   for b in local.boxes]}}]
     with _two_worker_cluster() as cluster:
+        clear_shared_kernel_models()
         t0 = time.perf_counter()
         on = certify_family(str(FAMILY_MODEL), fam, B_NU, scheduler=cluster.scheduler_address, **kw)
         seconds = time.perf_counter() - t0

@@ -213,6 +213,12 @@ def _share_anchor_models(pb, plant_key: tuple) -> None:
         _ANCHOR_CACHES.pop(next(iter(_ANCHOR_CACHES)))
 
 
+def clear_shared_kernel_models() -> None:
+    """Forget the anchor models shared between equal providers (:func:`_share_anchor_models`): a
+    benchmark times each run from a cold start with it."""
+    _ANCHOR_CACHES.clear()
+
+
 class SeriesKernelProvider:
     """The true kernel k (and derivatives) from :mod:`.enclose.kernel`."""
 
