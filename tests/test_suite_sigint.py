@@ -14,6 +14,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 HERE = pathlib.Path(__file__).resolve().parent
 
 SUITE = '''
@@ -64,11 +66,14 @@ def _run_and_interrupt(tmp_path, extra):
     return proc.returncode, out
 
 
-def test_a_sigint_stops_the_suite_although_the_test_swallowed_it(tmp_path):
-    rc, out = _run_and_interrupt(tmp_path, [])
+@pytest.mark.parametrize("extra, said", [([], "interrupted by SIGINT"),
+                                         # make test's way: the signal to the xdist controller
+                                         (["-n", "1"], "KeyboardInterrupt")])
+def test_a_sigint_stops_the_suite_although_the_test_swallowed_it(tmp_path, extra, said):
+    rc, out = _run_and_interrupt(tmp_path, extra)
     assert rc != 0, out
     assert not (tmp_path / "second_ran").exists(), out
-    assert "SIGINT" in out, out
+    assert said in out, out
 
 
 def test_without_the_guard_the_suite_goes_on(tmp_path):
