@@ -111,7 +111,7 @@ def test_dask_certificate_equals_the_local_one(dask_cluster, model_path):
     xs, nus = np.linspace(0, 1, 257), np.linspace(-B_NU, B_NU, 33)
     k = PLANT.closed_form_kernel(xs[None, :], nus[:, None])
     for i, t in enumerate(("k", "k_nu", "k_x", "k_xnu")):
-        assert np.max(np.abs(k[i])) <= t_remote.tightened_sups[t] < np.inf
+        assert np.max(np.abs(k[i])) <= t_remote.tightened_sups[t] and np.isfinite(t_remote.tightened_sups[t])
 
 
 def test_the_runner_splits_a_round_into_blocks_for_the_workers():

@@ -223,14 +223,14 @@ def test_equal_anchored_providers_share_their_anchor_models_and_give_the_same_en
     from workbench import plants
     from workbench.certify import providers as pv
 
-    pv._ANCHOR_CACHES.clear()
+    pv.clear_shared_kernel_models()
     plant, B = plants.exponential(), 0.02  # a few anchors only
     xe, ne = np.linspace(0, 1, 5), np.linspace(-B, B, 7)
     orders = [(0, 0), (0, 1), (1, 0), (1, 1)]
     alone = pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING)
     ref_cells = alone.cells(xe, ne, orders)
     ref_points = alone.points(np.array([0.0, 0.3, 1.0]), np.array([-0.013, 0.002]), orders)
-    pv._ANCHOR_CACHES.clear()
+    pv.clear_shared_kernel_models()
     first = pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING)
     first.points(np.array([0.5]), np.linspace(-B, B, 13), orders)  # other ν first: other models cached
     second = pv.kernel_provider(plant, B, anchor_spacing=ke.DEFAULT_ANCHOR_SPACING)
