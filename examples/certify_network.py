@@ -26,9 +26,13 @@ def main() -> None:
     sidecar = json.loads((MODEL / "model.json").read_text())
     plant = workbench.from_spec(sidecar["plant"]["spec"])
     B_nu = sidecar["training_ranges"]["nu"][1]
-    settings = dict(ratio=1.5, max_seconds=60.0) if args.quick else {}
+    # the recipe (every choice that changes the bounds) and the budget are values; --quick loosens both
+    recipe = workbench.Recipe.for_model(MODEL, plant)
+    budget = workbench.Budget(seconds=600.0)
+    if args.quick:
+        recipe, budget = recipe.quick(), budget.quick()
     cert = workbench.certify(MODEL, plant, B_nu, approaches=("full-kernel", "gain-only"), cs=[1.0, 2.0],
-                             **settings)
+                             recipe=recipe, budget=budget)
     print(cert)  # a one-line summary
     for row in cert.per_c:
         eps = "—" if row.eps_star.to_json() is None else f"10^{row.eps_star.log10:.2f}"

@@ -107,7 +107,8 @@ def test_certify_shows_progress_by_default_on_a_terminal_only(monkeypatch):
     from workbench.certify.certificate import _TerminalBar
 
     model = _tiny_model()
-    kw = dict(approaches=("gain-only",), cs=[1.0], start=(8, 2), max_seconds=20, ratio=1.5)
+    kw = dict(approaches=("gain-only",), cs=[1.0], budget=workbench.Budget(20),
+              recipe=workbench.Recipe.for_model(model, plants.exponential(), start=(8, 2), ratio=1.5))
     tty = _Tty()
     monkeypatch.setattr("sys.stderr", tty)
     cert = workbench.certify(model, plants.exponential(), 0.1, **kw)

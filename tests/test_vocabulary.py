@@ -94,7 +94,7 @@ def test_roa_json_rows_nest_per_approach_and_agree_with_the_jsonl(tmp_path, caps
 
 
 def test_certificates_use_the_vocabulary():
-    """Certificate format 3: the shipped (format 2) files read through the migration, and the schema
+    """Certificate format 4: the shipped (format 2) files read through the migrations, and the schema
     every written certificate follows, use no retired spelling; β bounds by their four names."""
     from workbench.certify.check import read_certificate
     from workbench.schemas import load
@@ -107,7 +107,7 @@ def test_certificates_use_the_vocabulary():
             for box in cert["boxes"]:
                 assert _bad_keys({k: v for k, v in box["certificate"].items() if k != "versions"}) == []
             continue
-        assert cert["format_version"] == 3
+        assert cert["format_version"] == 4
         assert _bad_keys({k: v for k, v in cert.items() if k != "versions"}) == []  # package names are not quantities
         assert list(cert["beta_bounds"]) == ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
         for row in cert["per_c"] + [b for b in cert["best"].values() if b]:

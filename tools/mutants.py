@@ -216,14 +216,24 @@ MUTANTS += [
 
 FAMILYC = "workbench/certify/family.py"
 FAMILYO = "workbench/operator/family.py"
+RECIPEF = "workbench/certify/recipe.py"
 TFAM = T + "test_family.py"
 MUTANTS += [
     # --- a plant family, box by box (issue 22) ---------------------------------------------------
-    m("family-box-not-widened", "family: box", CERT,
-      "    W = B_nu if h == 0 else math.nextafter(B_nu + h, math.inf)\n", "    W = B_nu\n",
+    m("family-box-not-widened", "family: box", RECIPEF,
+      "            return math.nextafter(B_nu + self.half_width, math.inf)\n", "            return B_nu\n",
       [TFAM + "::test_family_certificate_spot_checks_and_check"]),
-    m("family-half-width-rounded-down", "family: box", FAMILYO, "            h = math.nextafter(h, math.inf)\n",
-      "            h = h\n", [TFAM + "::test_a_box_is_covered_in_exact_arithmetic"]),
+    m("family-half-width-rounded-down", "family: box", FAMILYO, "        h = math.nextafter(h, math.inf)\n",
+      "        h = h\n", [TFAM + "::test_a_box_is_covered_in_exact_arithmetic"]),
+    # a recorded (or forged) shift half-width smaller than the box: the replay would enclose fewer plants
+    m("box-recorded-half-width-not-checked", "family: box", RECIPEF,
+      "                and Fraction(h) >= max(Fraction(g0) - Fraction(lo), Fraction(hi) - Fraction(g0))):",
+      "                and True):", [T + "test_recipe.py::test_a_half_width_that_does_not_cover_the_box_is_refused"]),
+    # a format-3 shift box migrated to an interval wider than the one certified
+    m("migrated-box-lower-end-outwards", "family: box", CHECK, "        lo = math.nextafter(lo, math.inf)\n",
+      "        lo = lo\n", [T + "test_certificate_format.py::test_an_inexact_half_width_box_is_recorded_inwards"]),
+    m("migrated-box-upper-end-outwards", "family: box", CHECK, "        hi = math.nextafter(hi, -math.inf)\n",
+      "        hi = hi\n", [T + "test_certificate_format.py::test_an_inexact_half_width_box_is_recorded_inwards"]),
     m("family-pass-if-any-box-passes", "verdict", FAMILYC, "    if all(v is Verdict.PASS for v in verdicts):",
       "    if any(v is Verdict.PASS for v in verdicts):", [TFAM + "::test_family_verdict_rule"]),
     # the independent spot checks drawn over the whole range again: a box may get none
@@ -348,8 +358,7 @@ MUTANTS += [
       "                return emit(\"const\", (), arb(bindings[node.name].mid()))\n",
       [TBOX + "::test_an_expression_box_kernel_contains_the_closed_form_of_every_plant"]),
     m("box-not-sent-to-the-dask-worker", "parameter box", FAMILYC,
-      "                   family_half_width=h if parameter_box is None else 0.0, parameter_box=parameter_box,",
-      "                   family_half_width=h if parameter_box is None else 0.0, parameter_box=None,",
+      "to_spec(box.centre), box.to_json(), B_nu", "to_spec(box.centre), None, B_nu",
       [TBOX + "::test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds"]),
     m("box-arb-parameter-at-its-midpoint", "parameter box", EXPRF,
       "                return const_slot(bindings[node.name])\n",

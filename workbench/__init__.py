@@ -8,7 +8,9 @@ The user API (torch is imported only by the jobs that use a network):
 * :func:`solve_kernel` → :class:`KernelSolution` — eq. `kernel` (``workbench.kernels``);
 * :func:`constants` → :class:`Constants` — Theorems 3 and 5; ε* is the step ``eps_star``
   (``workbench.constants``);
-* :func:`certify` → :class:`Certificate` — a network against ε*(c) (``workbench.certify``);
+* :func:`certify` → :class:`Certificate` — a network against ε*(c) (``workbench.certify``), with
+  the :class:`Recipe` (every choice that changes the bounds), the :class:`Budget` and the
+  :class:`PlantBox` (the plants covered) as values;
 * :func:`simulate` → :class:`SimResult` — the closed loop (``workbench.simulate``);
 * :func:`roa_sweep` → :class:`RoaResult` — empirical regions of attraction (``workbench.roa``);
 * :class:`Verdict` — PASS / FAIL / UNDECIDED and the exit codes (``workbench.verdict``);
@@ -36,14 +38,15 @@ _LAZY = {
     "RoaResult": "roa", "roa_sweep": "roa",
     "Verdict": "verdict",
     "InputError": "errors",
-    "Certificate": "certify", "certify": "certify",
+    "Certificate": "certify", "certify": "certify", "Recipe": "certify", "Budget": "certify", "PlantBox": "certify",
     "plot_trajectory": "simulate.plot", "plot_omega": "simulate.plot",
 }
 
 __all__ = [
     "Plant", "PlantFamily", "CompactSet", "from_spec", "to_spec", "Bounds", "estimate_bounds",
     "KernelSolution", "solve_kernel", "Constants", "constants", "SimResult", "simulate",
-    "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify", "fit_single_plant",
+    "RoaResult", "roa_sweep", "Verdict", "InputError", "Certificate", "certify", "Recipe", "Budget", "PlantBox",
+    "fit_single_plant",
     "plot_trajectory", "plot_omega",
 ]
 

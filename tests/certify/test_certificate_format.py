@@ -1,9 +1,12 @@
-"""Certificate format 3 (docs/vocabulary.md) and the migration of format 2.
+"""Certificate format 4 and the migrations of formats 3 and 2 (and family format 1).
 
-Format 3 writes the vocabulary's names: each row's ``eps_star``, ``Omega0`` and ``Omega0_certified``
-as ``{value, log10}`` objects and ``beta_bounds`` keyed ``B_beta, B_beta_nu, B_beta_x, B_beta_xnu``.
-Every shipped ``models/*/certificate_*.json`` is format 2: the reader validates it against the
-frozen format-2 schema and migrates it (``migrate_certificate_v2``); any other version is refused.
+Format 3 wrote the vocabulary's names (docs/vocabulary.md): each row's ``eps_star``, ``Omega0`` and
+``Omega0_certified`` as ``{value, log10}`` objects and ``beta_bounds`` keyed ``B_beta, B_beta_nu,
+B_beta_x, B_beta_xnu``; format 4 records the recipe, budget and box as one object each
+(docs/recipe.md).  Every shipped single-plant ``models/*/certificate_*.json`` is format 2, every
+family file family format 1 with format-3 boxes: the reader validates each against its frozen
+schema and migrates it (``migrate_certificate_v2``, ``migrate_certificate_v3``,
+``migrate_family_certificate_v1``); any other version is refused.
 """
 
 from __future__ import annotations
@@ -16,8 +19,10 @@ from decimal import Decimal
 
 import pytest
 
-from workbench.certify.check import BETA_BOUND_NAMES_V2, migrate_certificate_v2, read_certificate
+from workbench.certify.check import (BETA_BOUND_NAMES_V2, migrate_certificate_v2, migrate_certificate_v3,
+                                     migrate_family_certificate_v1, read_certificate)
 from workbench.certify.family import family_curve
+from workbench.certify.recipe import Recipe, recipe_of_v3_inputs
 from workbench.constants import Quantity
 from workbench.errors import InputError
 from workbench.report.certificate import BOUND_LABEL, certificate_markdown
@@ -92,14 +97,36 @@ def test_migrate_certificate_v2_refuses_another_version():
             migrate_certificate_v2(_v2_small() | {"format_version": v})
 
 
+def _without_inputs_line(md: str) -> str:
+    """A certificate page without its "- inputs:" line (it prints command_inputs, whose shape is
+    what format 4 changed)."""
+    return "\n".join(line for line in md.splitlines() if not line.startswith("- inputs: "))
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=[f"{p.parent.name}/{p.name}" for p in SHIPPED])
-def test_each_shipped_certificate_migrates_to_a_valid_format_3(path):
+def test_each_shipped_certificate_migrates_to_a_valid_format_4(path):
     raw = json.loads(path.read_text())
     assert raw["format_version"] == 2
     assert problems(raw, "certificate_v2") == []
-    new = migrate_certificate_v2(raw)
+    v3 = migrate_certificate_v2(raw)
+    assert problems(v3, "certificate_v3") == []
+    new = migrate_certificate_v3(v3)
     assert problems(new, "certificate") == []
-    assert read_certificate(path) == new  # the reader is the migration
+    assert read_certificate(path) == new  # the reader is the migrations
+    # 3 → 4 touches command_inputs only (and the version)
+    assert {k: v for k, v in new.items() if k not in ("command_inputs", "format_version")} == \
+        {k: v for k, v in v3.items() if k not in ("command_inputs", "format_version")}
+    inp = raw["command_inputs"]
+    assert new["command_inputs"]["budget"] == {"seconds": inp["max_seconds"], "cells": None}
+    assert {k: new["command_inputs"][k] for k in ("B_nu", "approaches", "cs", "variant")} == \
+        {k: inp[k] for k in ("B_nu", "approaches", "cs", "variant")}
+    # every shipped single-plant file predates every recorded setting: the first algorithm's recipe
+    assert new["command_inputs"]["recipe"] == {
+        "version": 1, "search": "ratio", "stop_when_decided": inp["stop_when_decided"], "ratio": inp["ratio"],
+        "start": inp["start"], "beta_tol": 1e-4, "taylor_order": 2, "linear_jet": False, "linear_jet_order": 3,
+        "batch_leaves": False, "kernel_anchor_spacing": None, "precise_centres": False}
+    assert Recipe.from_certificate(raw) == Recipe.from_certificate(new) == \
+        Recipe.from_json(new["command_inputs"]["recipe"])
     for row in new["per_c"] + [b for b in new["best"].values() if b]:
         old = next(p for p in raw["per_c"] if (p["approach"], p["c"]) == (row["approach"], row["c"]))
         if old["eps_star"] is None:
@@ -112,25 +139,65 @@ def test_each_shipped_certificate_migrates_to_a_valid_format_3(path):
     assert [new["beta_bounds"][n] for n in BOUND_NAMES] == [raw["beta_bounds"][n] for n in BETA_BOUND_NAMES_V2]
     # the Markdown written with the file reads the same from the migrated object (β rows by their vocabulary labels)
     md = path.with_suffix(".md").read_text()
-    for v2, v3 in BETA_BOUND_NAMES_V2.items():
-        md = md.replace(f"\n| {v2} | ", f"\n| {BOUND_LABEL[v3]} | ")
-    assert certificate_markdown(new) == md
+    for v2, v3_name in BETA_BOUND_NAMES_V2.items():
+        md = md.replace(f"\n| {v2} | ", f"\n| {BOUND_LABEL[v3_name]} | ")
+    assert _without_inputs_line(certificate_markdown(new)) == _without_inputs_line(md)
 
 
 @pytest.mark.parametrize("path", FAMILIES, ids=[f"{p.parent.name}/{p.name}" for p in FAMILIES])
-def test_each_shipped_family_certificate_reads_its_boxes_in_format_3(path):
+def test_each_shipped_family_certificate_reads_its_boxes_in_format_4(path):
     raw = json.loads(path.read_text())
+    assert raw["format_version"] == 1 and problems(raw, "family_certificate_v1") == []
     got = read_certificate(path)
-    assert got["format_version"] == raw["format_version"] == 1 and len(got["boxes"]) == len(raw["boxes"])
+    assert got["format_version"] == 2 and len(got["boxes"]) == len(raw["boxes"])
+    assert {k: v for k, v in got.items() if k != "boxes"} == \
+        {k: v for k, v in migrate_family_certificate_v1(raw).items() if k != "boxes"}
+    inp = raw["command_inputs"]
+    assert got["command_inputs"]["recipe"] == recipe_of_v3_inputs(inp).to_json()
+    assert Recipe.from_certificate(raw) == Recipe.from_certificate(got)
     for old, new in zip(raw["boxes"], got["boxes"]):
         box = old["certificate"]
-        want = migrate_certificate_v2(box) if box["format_version"] == 2 else box
+        assert box["format_version"] == 3
+        want = migrate_certificate_v3(box, tuple(old["range"]))
         assert new == old | {"certificate": want} and problems(want, "certificate") == []
+        # the box: the family file's range, the recorded half-width, the shift route; the boxes share the recipe
+        h = box["command_inputs"]["family_half_width"]
+        assert want["command_inputs"]["box"] == {"parameters": {"gamma": old["range"]}, "route": "shift", "half_width": h}
+        assert want["command_inputs"]["recipe"] == got["command_inputs"]["recipe"]
+        # without the family's range, [γ₀ − h, γ₀ + h] rounded inwards: here exact (dyadic)
+        alone = migrate_certificate_v3(box)["command_inputs"]["box"]["parameters"]["gamma"]
+        g0 = box["plant"]["params"]["gamma"]
+        assert alone == [g0 - h, g0 + h] == old["range"]
+
+
+def test_an_inexact_half_width_box_is_recorded_inwards():
+    """[γ₀ − h, γ₀ + h] of a format-3 shift box whose ends are not floats: the migrated interval is
+    the nearest floats inside it (exact rational arithmetic), on 40 seeded (γ₀, h), so that each
+    end is rounded the wrong way by nearest-float at least once."""
+    from fractions import Fraction
+
+    import numpy as np
+
+    raw = json.loads(FAMILIES[0].read_text())["boxes"][0]["certificate"]
+    rounded = {"lo": 0, "hi": 0}
+    for g0, h in np.random.default_rng(7).uniform([3.0, 0.01], [8.0, 0.5], size=(40, 2)):
+        g0, h = float(g0), float(h)
+        box = copy.deepcopy(raw)
+        box["command_inputs"]["family_half_width"] = h
+        box["plant"]["spec"], box["plant"]["params"]["gamma"] = f"chebyshev:{g0!r}:5.0", g0
+        lo, hi = migrate_certificate_v3(box)["command_inputs"]["box"]["parameters"]["gamma"]
+        G, H = Fraction(g0), Fraction(h)
+        assert G - H <= Fraction(lo) and Fraction(hi) <= G + H, (g0, h)
+        # the nearest floats inside: one step outwards leaves the box
+        assert Fraction(math.nextafter(lo, -math.inf)) < G - H and Fraction(math.nextafter(hi, math.inf)) > G + H
+        rounded["lo"] += Fraction(float(G - H)) < G - H
+        rounded["hi"] += Fraction(float(G + H)) > G + H
+    assert rounded["lo"] and rounded["hi"], rounded
 
 
 def test_other_versions_are_refused_with_the_version_named(tmp_path):
     raw = json.loads(SHIPPED[0].read_text())
-    for v, shown in ((1, "1"), (4, "4"), ("3", "'3'")):
+    for v, shown in ((1, "1"), (5, "5"), ("3", "'3'")):
         p = tmp_path / f"v{v}.json"
         p.write_text(json.dumps(raw | {"format_version": v}))
         with pytest.raises(InputError, match=f"format_version {shown} is not supported"):
@@ -139,13 +206,23 @@ def test_other_versions_are_refused_with_the_version_named(tmp_path):
     p.write_text(json.dumps({k: v for k, v in raw.items() if k != "format_version"}))
     with pytest.raises(InputError, match="format_version null is not supported"):
         read_certificate(p)
-    # a format-2 file with format-3 fields (or the reverse) is refused by its version's schema
-    p.write_text(json.dumps(migrate_certificate_v2(raw) | {"format_version": 2}))
+    # a file with the fields of another format than its version's is refused by its version's schema
+    v3 = migrate_certificate_v2(raw)
+    p.write_text(json.dumps(v3 | {"format_version": 2}))
     with pytest.raises(InputError, match="certificate_v2"):
         read_certificate(p)
     p.write_text(json.dumps(raw | {"format_version": 3}))
+    with pytest.raises(InputError, match="certificate_v3"):
+        read_certificate(p)
+    p.write_text(json.dumps(migrate_certificate_v3(v3) | {"format_version": 3}))
+    with pytest.raises(InputError, match="certificate_v3"):
+        read_certificate(p)
+    p.write_text(json.dumps(v3 | {"format_version": 4}))
     with pytest.raises(InputError, match="certificate.schema"):
         read_certificate(p)
+    for v in (2, 4, None, True):
+        with pytest.raises(InputError, match="format_version"):
+            migrate_certificate_v3(v3 | {"format_version": v})
 
 
 def _family(box_certificate: dict) -> dict:
@@ -168,25 +245,45 @@ def test_a_family_certificate_with_format_2_boxes_is_read_through_the_migration(
     p = tmp_path / "fam.json"
     p.write_text(json.dumps(fam))
     got = read_certificate(p)
-    assert got["format_version"] == 1 and got["boxes"][0]["certificate"] == migrate_certificate_v2(raw)
-    assert {k: v for k, v in got.items() if k != "boxes"} == {k: v for k, v in fam.items() if k != "boxes"}
+    assert got["format_version"] == 2
+    assert got["boxes"][0]["certificate"] == migrate_certificate_v3(migrate_certificate_v2(raw), (3.0, 3.2))
+    assert {k: v for k, v in got.items() if k != "boxes"} == \
+        {k: v for k, v in migrate_family_certificate_v1(fam).items() if k != "boxes"}
+    assert got["command_inputs"]["budget"] == {"seconds": 60.0, "cells": None}
     (row,) = [r for r in family_curve(got) if r["approach"] == "full-kernel"]
     assert row["eps_star"] == {"value": raw["best"]["full-kernel"]["eps_star"],
                                "log10": raw["best"]["full-kernel"]["eps_star_log10"]}
     assert "| [3, 3.2] | full-kernel |" in family_markdown(got)
-    fam["boxes"][0]["certificate"] = raw | {"format_version": 4}
+    fam["boxes"][0]["certificate"] = raw | {"format_version": 5}
     p.write_text(json.dumps(fam))
-    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 4 is not supported"):
+    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 5 is not supported"):
         read_certificate(p)
+    fam["boxes"][0]["certificate"] = raw
+    for v in (0, 3, "2"):
+        p.write_text(json.dumps(fam | {"format_version": v}))
+        with pytest.raises(InputError, match="family certificate format_version .* is not supported"):
+            read_certificate(p)
 
 
 def test_the_schemas_pin_the_versions_the_code_reads_and_writes():
     from workbench.certify.certificate import FORMAT_VERSION
+    from workbench.certify.family import FAMILY_FORMAT_VERSION
+    from workbench.certify.recipe import RECIPE_VERSION
 
-    assert FORMAT_VERSION == 3
-    assert load("certificate")["properties"]["format_version"] == {"const": 3}
+    assert FORMAT_VERSION == 4 and FAMILY_FORMAT_VERSION == 2 and RECIPE_VERSION == 1
+    assert load("certificate")["properties"]["format_version"] == {"const": 4}
+    assert load("certificate_v3")["properties"]["format_version"] == {"const": 3}
     assert load("certificate_v2")["properties"]["format_version"] == {"const": 2}
+    assert load("family_certificate")["properties"]["format_version"] == {"const": 2}
+    assert load("family_certificate_v1")["properties"]["format_version"] == {"const": 1}
+    assert load("certificate")["$defs"]["recipe"]["properties"]["version"] == {"const": RECIPE_VERSION}
     assert load("certificate")["properties"]["beta_bounds"]["required"] == BOUND_NAMES
+    # the schema's recipe has exactly the dataclass's fields, all required
+    import dataclasses
+
+    fields = {f.name for f in dataclasses.fields(Recipe)}
+    assert set(load("certificate")["$defs"]["recipe"]["properties"]) == fields
+    assert set(load("certificate")["$defs"]["recipe"]["required"]) == fields
 
 
 def test_quantity_of_decimal_keeps_the_string_and_is_none_for_no_positive_number():
@@ -228,4 +325,6 @@ def test_family_curve_refuses_boxes_not_read_through_the_migration():
     raw = json.loads((ROOT / "models" / "chebyshev_g3_fullkernel" / "certificate_printed.json").read_text())
     with pytest.raises(InputError, match="read_certificate"):
         family_curve(_family(raw))
-    assert family_curve(_family(migrate_certificate_v2(raw)))
+    with pytest.raises(InputError, match="read_certificate"):
+        family_curve(_family(migrate_certificate_v2(raw)))
+    assert family_curve(_family(migrate_certificate_v3(migrate_certificate_v2(raw))))

@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from workbench import plants
-from workbench.certify import certify
+from workbench.certify import Budget, Recipe, certify
 from workbench.certify.providers import NetworkProvider, kernel_provider
 from workbench.certify.search.branch_bound import grid_bounds
 from workbench.certify.search.cells import TERMS
@@ -82,7 +82,8 @@ def test_upper_bound_never_below_dense_samples_100_networks(kern, activation):
 
 def test_a_spoiled_network_fails_with_exit_1(tmp_path):
     m = _net("tanh", 3, width=8, scale=3.0)
-    cert = certify(m, PLANT, B_NU, cs=[1.0, 2.0], start=(8, 2), max_seconds=30, ratio=1.5)
+    cert = certify(m, PLANT, B_NU, cs=[1.0, 2.0], recipe=Recipe.for_model(m, PLANT, start=(8, 2), ratio=1.5),
+                   budget=Budget(30))
     assert cert.verdict is Verdict.FAIL and cert.exit_code == 1
     assert all(p.verdict is Verdict.FAIL for p in cert.per_c)
     js = cert.to_json()
@@ -94,26 +95,28 @@ def test_a_spoiled_network_fails_with_exit_1(tmp_path):
 
 def test_tight_refines_past_the_decided_verdicts_to_the_ratio(tmp_path):
     m = _net("tanh", 3, width=8, scale=3.0)
-    early = certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], start=(8, 2), max_seconds=60, ratio=1.05)
-    tight = certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], start=(8, 2), max_seconds=60, ratio=1.05,
-                    stop_when_decided=False)
+    early = certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], budget=Budget(60),
+                    recipe=Recipe.for_model(m, PLANT, start=(8, 2)))
+    tight = certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], budget=Budget(60),
+                    recipe=Recipe.for_model(m, PLANT, tight=True, start=(8, 2)))
     assert early.bounds.stopped == "every verdict decided" and early.bounds.terms["k_nu"].ratio > 1.05
     assert tight.bounds.stopped == "ratio reached" and tight.bounds.cells > early.bounds.cells
     assert all(b.ratio <= 1.05 for b in list(tight.bounds.terms.values()) + list(tight.bounds.sums.values()))
     assert [p.verdict for p in tight.per_c] == [p.verdict for p in early.per_c]
-    assert tight.to_json()["command_inputs"]["stop_when_decided"] is False
+    assert tight.to_json()["command_inputs"]["recipe"]["stop_when_decided"] is False
     # the search each ran with is recorded (--check replays it): the verdict steered the first
-    assert early.to_json()["command_inputs"]["search"] == "verdict"
-    assert tight.to_json()["command_inputs"]["search"] == "ratio"
-    with pytest.raises(InputError, match="search must be one of"):
-        certify(m, PLANT, B_NU, approaches=("gain-only",), cs=[1.0], search="best")
+    assert early.to_json()["command_inputs"]["recipe"]["search"] == "verdict"
+    assert tight.to_json()["command_inputs"]["recipe"]["search"] == "ratio"
+    with pytest.raises(InputError, match="recipe.search must be one of"):
+        Recipe.for_model(m, PLANT, search="best")
 
 
 def test_relu_network_is_refused_for_full_kernel_and_flagged_for_gain_only():
     m = _net("relu", 4)
     with pytest.raises(InputError, match="ReLU"):
         certify(m, PLANT, B_NU, approaches=("full-kernel",), cs=[1.0])
-    cert = certify(m, PLANT, B_NU, cs=[1.0], start=(8, 2), max_seconds=20, ratio=2.0)
+    cert = certify(m, PLANT, B_NU, cs=[1.0], recipe=Recipe.for_model(m, PLANT, start=(8, 2), ratio=2.0),
+                   budget=Budget(20))
     assert "full-kernel" in cert.refused and cert.approaches == ("gain-only",)
     assert any("Clarke" in n for n in cert.notes)
 
@@ -130,9 +133,18 @@ def test_bad_inputs_are_refused_with_the_argument_named():
     with pytest.raises(InputError, match="not C²"):  # a smooth expression plant is certifiable (issue 20)
         certify(m, plants.expression("1/(x - 1/3) + nu"), B_NU, cs=[1.0])
     with pytest.raises(InputError, match="taylor_order must be 2 or 3"):
-        certify(m, PLANT, B_NU, cs=[1.0], taylor_order=4)
+        Recipe.for_model(m, PLANT, taylor_order=4)
     with pytest.raises(InputError, match="taylor_order 3 needs a tanh network"):
-        certify(_net("silu", 5), PLANT, B_NU, cs=[1.0], taylor_order=3)
+        Recipe.for_model(_net("silu", 5), PLANT, taylor_order=3)
+    # a recipe made for another network is refused when it is used, with the reason
+    with pytest.raises(InputError, match="recipe.linear_jet: the linear jet bounds are proved for tanh"):
+        certify(_net("silu", 5), PLANT, B_NU, cs=[1.0], recipe=Recipe.for_model(m, PLANT))
+    with pytest.raises(InputError, match="taylor_order 3 needs a tanh network"):
+        certify(_net("silu", 5), PLANT, B_NU, cs=[1.0], recipe=Recipe.for_model(m, PLANT, linear_jet=False))
+    with pytest.raises(InputError, match="recipe must be a Recipe"):
+        certify(m, PLANT, B_NU, cs=[1.0], recipe={"ratio": 1.5})
+    with pytest.raises(InputError, match="budget must be a Budget"):
+        certify(m, PLANT, B_NU, cs=[1.0], budget=60)
 
 
 def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
@@ -146,21 +158,21 @@ def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
     assert (tmp_path / "cert.json").exists() and "| c | ε*" in (tmp_path / "cert.md").read_text()
     assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 0
     # anchored kernel models by default, recorded; --no-kernel-anchors records none, and replays so
-    assert js["command_inputs"]["kernel_anchor_spacing"] == 2.0**-8
+    assert js["command_inputs"]["recipe"]["kernel_anchor_spacing"] == 2.0**-8
     rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
                "--out", str(tmp_path / "direct"), "--json", "--no-kernel-anchors"])
-    assert "kernel_anchor_spacing" not in json.loads(capsys.readouterr().out)["command_inputs"]
+    assert json.loads(capsys.readouterr().out)["command_inputs"]["recipe"]["kernel_anchor_spacing"] is None
     assert main(["certify", "--check", str(tmp_path / "direct.json")]) == 0
-    # a tanh network: the third-order Taylor form by default, recorded; --taylor-order 2 records none
-    assert js["command_inputs"]["taylor_order"] == 3
+    # a tanh network: the third-order Taylor form by default, recorded; --taylor-order 2 records 2
+    assert js["command_inputs"]["recipe"]["taylor_order"] == 3
     rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
                "--out", str(tmp_path / "second"), "--json", "--taylor-order", "2"])
     second = json.loads(capsys.readouterr().out)
-    assert "taylor_order" not in second["command_inputs"] and second["branch_and_bound"]["taylor_order"] == 2
+    assert second["command_inputs"]["recipe"]["taylor_order"] == 2 and second["branch_and_bound"]["taylor_order"] == 2
     assert main(["certify", "--check", str(tmp_path / "second.json")]) == 0
     # the order is part of what --check re-derives: the order-3 file relabelled as order 2 is refused
     relabelled = json.loads((tmp_path / "cert.json").read_text())
-    del relabelled["command_inputs"]["taylor_order"]
+    relabelled["command_inputs"]["recipe"]["taylor_order"] = 2
     (tmp_path / "relabelled.json").write_text(json.dumps(relabelled))
     assert main(["certify", "--check", str(tmp_path / "relabelled.json")]) == 1
     # a changed model does not reproduce

@@ -17,6 +17,7 @@ from workbench.certify.search.runners import LocalRunner, ProviderSpec, evaluate
 from workbench.certify.providers import NetworkProvider, kernel_provider
 from workbench.certify.search.branch_bound import grid_bounds, sup_bounds
 from workbench.cli import main
+from workbench.certify.recipe import Budget, Recipe
 from workbench.errors import InputError
 from workbench.operator.io import save_model
 
@@ -24,7 +25,8 @@ from .test_certify import _net
 
 PLANT = plants.exponential()
 B_NU = 0.1
-SETTINGS = dict(cs=[1.0, 2.0], start=(8, 2), max_seconds=60, ratio=1.2)
+RECIPE = Recipe.default("tanh", PLANT, start=(8, 2), ratio=1.2)
+SETTINGS = dict(cs=[1.0, 2.0], recipe=RECIPE, budget=Budget(60))
 
 
 # the cluster is the run's one `dask_cluster` (tests/conftest.py): processes, so the spec and the
@@ -107,7 +109,7 @@ def test_dask_certificate_equals_the_local_one(dask_cluster, model_path):
     # upper bounds of the closed-form kernel's sups (their budget is time, so neither compared with
     # the local run nor held to a tightness: how far they refined depends on the machine's load)
     t_remote = certify(str(model_path), PLANT, B_NU, variant="tightened", scheduler=dask_cluster.scheduler_address,
-                       **(SETTINGS | {"max_seconds": 8}))
+                       **(SETTINGS | {"budget": Budget(8)}))
     xs, nus = np.linspace(0, 1, 257), np.linspace(-B_NU, B_NU, 33)
     k = PLANT.closed_form_kernel(xs[None, :], nus[:, None])
     for i, t in enumerate(("k", "k_nu", "k_x", "k_xnu")):

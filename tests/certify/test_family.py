@@ -25,6 +25,7 @@ import pytest
 
 from workbench import plants
 from workbench.certify.check import check_certificate, compare
+from workbench.certify.recipe import Budget, PlantBox, Recipe
 from workbench.certify.family import certify_family, family_verdict, spot_gammas
 from workbench.certify.search.beta_sups import FUNCTIONS, rigorous_bounds
 from workbench.cli import main
@@ -36,7 +37,8 @@ from workbench.operator.model import derivatives
 from workbench.operator.single_plant import dense_sup_errors, train_single_plant, zero_nu_column
 from workbench.verdict import Verdict
 
-QUICK = dict(cs=[1.0, 2.0], start=(8, 2), max_seconds=8, ratio=1.5)
+QUICK_RECIPE = Recipe.default("tanh", plants.chebyshev(3.0), box=True, start=(8, 2), ratio=1.5)
+QUICK = dict(cs=[1.0, 2.0], recipe=QUICK_RECIPE, budget=Budget(8))
 B_SMALL = 0.05  # a narrower scheduling range than the network's |ν| ≤ 0.1: fewer kernel models
 
 
@@ -94,12 +96,13 @@ def test_a_network_that_reads_nu_is_refused(blind_model, tmp_path):
     fc = certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.125), B_SMALL, boxes=1, spot_checks=0,
                         **QUICK)
     inp = fc.boxes[0].certificate.provenance["command_inputs"]
-    assert inp["parameter_box"] == {"gamma": [3.0, 3.125]} and "family_half_width" not in inp
+    assert inp["box"] == {"parameters": {"gamma": [3.0, 3.125]}, "route": "enclosed"}
     assert fc.verdict is not Verdict.PASS  # γ ∈ [3, 3.125] as an interval is far too wide to pass
     from workbench.certify import certify
 
-    with pytest.raises(InputError, match="ignores its ν entry"):
-        certify(str(path), plants.chebyshev(3.25), 0.1, family_half_width=0.25, **QUICK)
+    plant = plants.chebyshev(3.25)
+    with pytest.raises(InputError, match="route 'shift'.*ignores its ν entry"):
+        certify(str(path), plant, 0.1, box=PlantBox.of(plant, {"gamma": (3.0, 3.5)}, route="shift"), **QUICK)
 
 
 @pytest.mark.parametrize("lo, hi", [(3.0, 8.0), (3.0, 3.1), (0.1, 0.7), (3.3, 3.7000000000000001), (1e-3, 7.123456789),
@@ -219,10 +222,11 @@ def test_family_certificate_spot_checks_and_check(blind_path, blind_model, tmp_p
     cert = certify_family(blind_path, fam, B_SMALL, boxes=2, spot_checks=2, seed=5, progress=None, **QUICK)
     assert [(b.lo, b.hi) for b in cert.boxes] == [(3.0, 3.03125), (3.03125, 3.0625)]
     # a family box gets the order-4 linear jet by default (recorded: the replay below uses it)
-    assert cert.provenance["command_inputs"]["linear_jet_order"] == 4
+    assert cert.provenance["command_inputs"]["recipe"]["linear_jet_order"] == 4
     for b in cert.boxes:
-        assert b.certificate.provenance["command_inputs"]["family_half_width"] >= 0.015625
-        assert b.certificate.provenance["command_inputs"]["linear_jet_order"] == 4
+        box = b.certificate.provenance["command_inputs"]["box"]
+        assert box["route"] == "shift" and box["half_width"] >= 0.015625 and box["parameters"] == {"gamma": [b.lo, b.hi]}
+        assert b.certificate.provenance["command_inputs"]["recipe"]["linear_jet_order"] == 4
         # the box's B̆ bounds β's sups over *every* plant of the box: each edge plant's rigorous lower
         # bound lies below it (B_βx grows with γ + ν: the upper edge's exceeds the centre plant's own)
         recorded = b.certificate.to_json()["beta_bounds"]
@@ -351,7 +355,8 @@ def test_boxes_run_as_dask_tasks_give_the_local_boxes_and_bounds(blind_path, das
     pickled back): the boxes, bounds and verdicts are the in-process run's, field by field."""
     distributed = pytest.importorskip("distributed")
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.0625)  # narrow, B_ν = 0.05: few kernel models per box
-    kw = dict(boxes=2, spot_checks=1, seed=2, progress=None) | QUICK | {"max_seconds": 600, "ratio": 3.0}
+    kw = dict(boxes=2, spot_checks=1, seed=2, progress=None) | QUICK | {"budget": Budget(600),
+                                                                         "recipe": QUICK_RECIPE.replace(ratio=3.0)}
     local = certify_family(blind_path, fam, B_SMALL, **kw)
     seen = []
     with distributed.Client(dask_cluster) as client:

@@ -186,16 +186,24 @@ def test_an_edited_architecture_is_another_network(made, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("edit", [
-    lambda c: c["command_inputs"].__setitem__("start", [60000, 60000]),
-    lambda c: c["command_inputs"].__setitem__("start", [0, 0]),
-    lambda c: c["command_inputs"].__setitem__("start", [-5, 8]),
-    lambda c: c["command_inputs"].__setitem__("start", [4096, 4096]),  # each in range, the product is not
-    lambda c: c["command_inputs"].__setitem__("max_seconds", 1e9),
-    lambda c: c["command_inputs"].__setitem__("ratio", 0.5),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("start", [60000, 60000]),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("start", [0, 0]),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("start", [-5, 8]),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("start", [4096, 4096]),  # each in range, the product is not
+    lambda c: c["command_inputs"]["budget"].__setitem__("seconds", 1e9),
+    lambda c: c["command_inputs"]["budget"].__setitem__("seconds", None),  # with no cells: a budget that never ends
+    lambda c: c["command_inputs"]["recipe"].__setitem__("ratio", 0.5),
     lambda c: c["command_inputs"].__setitem__("cs", [1.0] * (MAX_CS + 1)),
     lambda c: c["command_inputs"].__setitem__("cs", ["1"]),
-    lambda c: c["command_inputs"].__setitem__("kernel_anchor_spacing", 0.1),  # not a power of two
-    lambda c: c["command_inputs"].__setitem__("taylor_order", 4),  # only 3 is recorded (absent: 2)
+    lambda c: c["command_inputs"]["recipe"].__setitem__("kernel_anchor_spacing", 0.1),  # not a power of two
+    lambda c: c["command_inputs"]["recipe"].__setitem__("taylor_order", 4),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("version", 2),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("linear_jet_order", 4) or
+    c["command_inputs"]["recipe"].__setitem__("linear_jet", False),  # each valid, together not
+    lambda c: c["command_inputs"]["recipe"].__setitem__("beta_tol", 0.0),
+    lambda c: c["command_inputs"]["recipe"].pop("search"),
+    lambda c: c["command_inputs"]["recipe"].__setitem__("anchors", True),  # an unknown field
+    lambda c: c["command_inputs"].__setitem__("box", {"parameters": {"a0": [0.9, 1.1]}, "route": "sideways"}),
     lambda c: c.__setitem__("format_version", 1),
 ])
 def test_check_validates_the_recorded_inputs_before_any_work(made, tmp_path, monkeypatch, capsys, edit):
@@ -286,12 +294,12 @@ def test_a_tight_certificate_records_its_centres_and_jet_order_and_replays(tmp_p
                  "--out", str(tmp_path / "cert")]) in (0, 1, 2)
     path = tmp_path / "cert.json"
     old = read_certificate(path)
-    inp = old["command_inputs"]
+    inp = old["command_inputs"]["recipe"]
     assert inp["search"] == "ratio" and inp["precise_centres"] is True and inp["linear_jet_order"] == 4
     assert old["branch_and_bound"]["stopped"] == "budget" and problems(old, "certificate") == []
     new = recertify(old, cert_path=path, replay=replay_of(old)).to_json() | {"model": old["model"]}
     assert compare(old, new) == []
     assert main(["certify", str(tmp_path / "net"), "--plant", "exponential", "--B-nu", "0.1", "--c", "1",
                  "--approach", "gain-only", "--quick", "--out", str(tmp_path / "plain")]) in (0, 1, 2)
-    plain = read_certificate(tmp_path / "plain.json")["command_inputs"]
-    assert "precise_centres" not in plain and "linear_jet_order" not in plain
+    plain = read_certificate(tmp_path / "plain.json")["command_inputs"]["recipe"]
+    assert plain["precise_centres"] is False and plain["linear_jet_order"] == 3

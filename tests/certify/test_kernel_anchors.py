@@ -170,13 +170,14 @@ def test_small_anchored_cells_contain_closed_form(params, rng):
 
 
 def test_certify_refuses_a_bad_anchor_spacing_by_name():
-    from workbench.certify import certify
+    from workbench.certify import Recipe, certify
     from workbench.errors import InputError
 
     from .test_certify import B_NU, PLANT, _net
 
     with pytest.raises(InputError, match="kernel_anchor_spacing.*power of two"):
-        certify(_net("tanh", 3, width=4), PLANT, B_NU, cs=[1.0], kernel_anchor_spacing=0.1)
+        certify(_net("tanh", 3, width=4), PLANT, B_NU, cs=[1.0],
+                recipe=Recipe.for_model(_net("tanh", 3, width=4), PLANT, kernel_anchor_spacing=0.1))
 
 
 @pytest.mark.parametrize("params", [EXP, EXP2])

@@ -199,13 +199,18 @@ def test_box_validation_names_the_argument():
         check_box(plant, {"amplitude": (5.1, 4.9)})
     with pytest.raises(InputError, match="lo <= hi"):
         check_box(plant, {"amplitude": (float("nan"), 5.0)})
-    from workbench.certify import certify
+    from workbench.certify import PlantBox, certify
 
     with pytest.raises(InputError, match="not in it"):
-        certify(NET, plant, 0.1, ("full-kernel",), [1.0], parameter_box={"amplitude": (4.0, 4.5)}, progress=None)
-    with pytest.raises(InputError, match="not both"):
-        certify(NET, plant, 0.1, ("full-kernel",), [1.0], parameter_box={"amplitude": (4.9, 5.1)},
-                family_half_width=0.1, progress=None)
+        PlantBox.of(plant, {"amplitude": (4.0, 4.5)})
+    with pytest.raises(InputError, match="route 'shift'.*one interval, on 'gamma'"):
+        certify(NET, plant, 0.1, ("full-kernel",), [1.0], progress=None,
+                box=PlantBox.of(plant, {"amplitude": (4.9, 5.1)}, route="shift"))
+    with pytest.raises(InputError, match="centre plant .* is not the plant certified"):
+        certify(NET, plants.chebyshev(3.0, 4.95), 0.1, ("full-kernel",), [1.0], progress=None,
+                box=PlantBox.of(plant, {"amplitude": (4.9, 5.1)}))
+    with pytest.raises(InputError, match="box must be a PlantBox"):
+        certify(NET, plant, 0.1, ("full-kernel",), [1.0], progress=None, box={"amplitude": (4.9, 5.1)})
 
 
 def test_family_ranges_of_every_parameter_and_fit_refuses_a_non_shift_one(tmp_path):
@@ -233,14 +238,15 @@ def test_a_tiny_amplitude_box_passes_and_is_replayed_a_wrong_one_fails(tmp_path,
     d = json.loads(out.with_suffix(".json").read_text())
     assert d["verdict"] == "PASS" and d["family"]["parameter"] == "amplitude"
     inp = d["boxes"][0]["certificate"]["command_inputs"]
-    assert inp["parameter_box"] == {"amplitude": [4.9999999995, 5.0000000005]} and "family_half_width" not in inp
+    assert inp["box"] == {"parameters": {"amplitude": [4.9999999995, 5.0000000005]}, "route": "enclosed"}
     assert all(s["consistent"] and 4.9999999995 <= s["amplitude"] <= 5.0000000005 for s in d["spot_checks"])
     assert main(["certify", "--check", str(out.with_suffix(".json"))]) == 0
     # the network was fitted at amplitude 5: around 4.5 its error is ~19, far above ε*
-    from workbench.certify import certify
+    from workbench.certify import Budget, PlantBox, certify
 
-    c = certify(NET, plants.chebyshev(3.0, 4.5), 0.1, ("full-kernel",), [1.0], "printed", max_seconds=60,
-                progress=None, parameter_box={"amplitude": (4.5 - 5e-10, 4.5 + 5e-10)})
+    plant = plants.chebyshev(3.0, 4.5)
+    c = certify(NET, plant, 0.1, ("full-kernel",), [1.0], "printed", budget=Budget(60), progress=None,
+                box=PlantBox.of(plant, {"amplitude": (4.5 - 5e-10, 4.5 + 5e-10)}))
     assert c.verdict.name == "FAIL" and c.bounds.sums["full-kernel"].lower > 1.0
 
 
@@ -319,7 +325,7 @@ def test_an_expression_range_from_the_cli_passes_and_is_replayed(tmp_path, capsy
     d = json.loads(out.with_suffix(".json").read_text())
     assert d["verdict"] == "PASS" and d["family"] == {"plant": "expression", "parameter": "a",
                                                       "range": [0.99999, 1.00001], "fixed": {}, "beta": EXPR}
-    assert d["boxes"][0]["certificate"]["command_inputs"]["parameter_box"] == {"a": [0.99999, 1.00001]}
+    assert d["boxes"][0]["certificate"]["command_inputs"]["box"]["parameters"] == {"a": [0.99999, 1.00001]}
     assert all(s["consistent"] and 0.99999 <= s["a"] <= 1.00001 for s in d["spot_checks"])
     assert main(["certify", "--check", str(out.with_suffix(".json"))]) == 0
     # a parameter range is for fit and certify only; --beta-param needs --beta
@@ -345,11 +351,13 @@ def test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds(dask_cluster):
     from workbench.certify.family import certify_family
 
     fam = FamilyRange("exponential", "a0", 1.0 - 1e-6, 1.0 + 1e-6)
-    kw = dict(boxes=2, approaches=("full-kernel",), cs=[1.0], max_seconds=300, spot_checks=1, progress=None)
+    from workbench.certify import Budget
+
+    kw = dict(boxes=2, approaches=("full-kernel",), cs=[1.0], budget=Budget(300), spot_checks=1, progress=None)
     local = certify_family(EXP_NET, fam, 0.1, **kw)
     with distributed.Client(dask_cluster) as client:
         remote = certify_family(EXP_NET, fam, 0.1, scheduler=client, **kw)
     assert local.verdict.name == "PASS"
     assert compare(local.to_json(model="m"), remote.to_json(model="m")) == []
-    assert [b.certificate.provenance["command_inputs"]["parameter_box"] for b in remote.boxes] == \
+    assert [b.certificate.provenance["command_inputs"]["box"]["parameters"] for b in remote.boxes] == \
         [{"a0": [1.0 - 1e-6, 1.0]}, {"a0": [1.0, 1.0 + 1e-6]}]

@@ -22,6 +22,7 @@ from workbench import plants
 from workbench.certify import certificate
 from workbench.certify.arith.arb_float import exact_arb, float_down, float_up, interval_ball
 from workbench.certify.certificate import _row, sum_verdict
+from workbench.certify.recipe import Budget, Recipe
 from workbench.certify.search.branch_bound import Bound, SupBounds
 from workbench.constants import constants
 from workbench.constants.chain import APPROACHES, VARIANTS
@@ -183,6 +184,10 @@ def _small_model():
     return OperatorModel(cfg, DeepONet(cfg), {})
 
 
+def _small_recipe():
+    return Recipe.default("tanh", PLANT, start=(4, 2))
+
+
 _RB: dict = {}  # rigorous sup|β| bounds per call (the slow part of a certificate)
 
 
@@ -242,7 +247,7 @@ def _straddle(eps_list):
 def test_tightened_chain_reads_upper_bounds(monkeypatch):
     spy = _Spy(monkeypatch, _straddle)
     cert = certificate.certify(_small_model(), PLANT, B_NU, ("full-kernel",), (1.0,), "tightened",
-                               max_seconds=10.0, start=(4, 2))
+                               budget=Budget(10.0), recipe=_small_recipe())
     want = {t: spy.ks.terms[t].upper for t in ("k", "k_nu", "k_x", "k_xnu")}
     want["l"] = spy.rb.sups["beta"].upper
     want["l_nu"] = spy.rb.sups["beta_nu"].upper
@@ -255,7 +260,7 @@ def test_tightened_chain_reads_upper_bounds(monkeypatch):
 def test_an_undecided_certificate_exits_2(monkeypatch, variant):
     _Spy(monkeypatch, _straddle)
     cert = certificate.certify(_small_model(), PLANT, B_NU, ("full-kernel", "gain-only"), (1.0, 2.0), variant,
-                               max_seconds=10.0, start=(4, 2))
+                               budget=Budget(10.0), recipe=_small_recipe())
     assert cert.verdict is UNDECIDED and cert.exit_code == EXIT_UNDECIDED
     assert {p.verdict for p in cert.per_c} == {UNDECIDED}
     js = cert.to_json()
@@ -270,7 +275,7 @@ def test_an_undecided_certificate_exits_2(monkeypatch, variant):
 def test_certificate_verdict_at_the_edges_of_the_ball(monkeypatch, place, expected):
     _Spy(monkeypatch, place)
     cert = certificate.certify(_small_model(), PLANT, B_NU, ("gain-only",), (1.0, 2.0), "corrected",
-                               max_seconds=10.0, start=(4, 2))
+                               budget=Budget(10.0), recipe=_small_recipe())
     assert cert.verdict is expected and cert.exit_code == expected.exit_code
 
 

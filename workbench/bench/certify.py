@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import plants
 from ..certify import recertify
+from ..certify.recipe import Budget, Recipe
 from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
 from ..certify.providers import NetworkProvider, clear_shared_kernel_models, kernel_provider
 from ..certify.search.branch_bound import grid_bounds, sup_bounds
@@ -117,6 +118,7 @@ def run_json(quick: bool) -> dict:
                                                   "same bounds as in-process": same}})
     rows.extend(tightness_rows(quick))
     rows.extend(decision_rows(quick))
+    rows.extend(recipe_rows(quick))
     rows.extend(tight_rows(quick))
     rows.extend(own_plant_rows(quick))
     rows.extend(family_rows(quick))
@@ -359,12 +361,14 @@ def _dense_sum(model, bump, n_nu=81, n_x=2**14):
     return best
 
 
-def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | None = None) -> list[dict]:
+def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | None = None, start=(64, 8),
+                  cases=((0.9, "PASS"), (1.1, "FAIL"))) -> list[dict]:
     """Issue 21: the shipped Chebyshev network plus a bump inside one start cell, its four-term
     error made 0.9 ε* and 1.1 ε* (best c of the shipped certificate) by a dense evaluation;
     target: PASS and FAIL, each within 5 min.  ``taylor_order``: the cells' form (certify's
     default 3; 2 for a comparison); ``linear_jet_order``: certify's default for the verdict
-    search (3) unless given."""
+    search (3) unless given; ``start``: the start grid (the recipe's default (64, 8)); ``cases``:
+    (fraction of ε*, the verdict wanted)."""
     import flint
 
     from ..certify.check import read_certificate
@@ -383,7 +387,7 @@ def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | No
     kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING, x_order=4 if taylor_order == 3 else 3)
     net = NetworkProvider(model, PLANT, linear_jet=True, linear_jet_order=linear_jet_order or 3)
     rows = []
-    for frac, want in ((0.9, "PASS"), (1.1, "FAIL")):
+    for frac, want in cases:
         target = frac * float(flint.arb(best["eps_star_enclosure"][0]))
         A = 1e-6
         for _ in range(3):  # the sum is ≈ affine in A: secant steps on the dense estimate
@@ -399,19 +403,42 @@ def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | No
 
         t0 = time.perf_counter()
         sb = sup_bounds(kern, b, (-B_NU, B_NU), taylor_order=taylor_order, terms=tuple(TERMS),
-                        sums={"full-kernel": SUMS["full-kernel"]}, start=(64, 8), ratio=1.0001,
+                        sums={"full-kernel": SUMS["full-kernel"]}, start=start, ratio=1.0001,
                         max_seconds=300.0, stop_when=decided,
                         targets=lambda summary: {"full-kernel": eps_lo},  # certify's default search, "verdict"
                         batch_leaves=True, adaptive_uniform=True)
         sec = time.perf_counter() - t0
         s = sb.sums["full-kernel"]
         verdict = "PASS" if s.upper < eps_lo else "FAIL" if s.lower >= eps_hi else "UNDECIDED"
-        rows.append({"task": f"chebyshev network + bump, dense four-term sup = {dense / eps_lo:.3f} ε*: {want} wanted",
+        grid = "" if tuple(start) == (64, 8) else f", start {start[0]}×{start[1]}"
+        rows.append({"task": f"chebyshev network + bump, dense four-term sup = {dense / eps_lo:.3f} ε*: {want} wanted"
+                             f"{grid}",
                      "seconds": sec, "target_s": 300.0,
                      "detail": {"verdict": verdict, "met": verdict == want, "lower": s.lower, "upper": s.upper,
                                 "dense": dense, "eps_star": eps_lo, "cells": sb.cells, "stopped": sb.stopped,
                                 # a dense sample is ≤ the sup ≤ upper (the rigorous lower may exceed it)
                                 "dense ≤ upper": bool(dense <= s.upper), "lower / dense": s.lower / dense}})
+    return rows
+
+
+def recipe_rows(quick: bool) -> list[dict]:
+    """docs/recipe.md's two defaults without a figure of their own: the start grid (the 0.9 ε*
+    decision of :func:`decision_rows` from other grids) and β's tolerance (the rigorous B̆ of the
+    paper's plant at three tolerances: time, and ε* at the shipped certificate's best c)."""
+    from ..certify.search.beta_sups import rigorous_bounds
+    from ..constants import constants
+
+    rows = []
+    for tol in (1e-3, 1e-4, 1e-5):
+        t0 = time.perf_counter()
+        rb = rigorous_bounds("chebyshev", {"gamma": 3.0, "amplitude": 5.0}, B_NU, tol_rel=tol, lipschitz=False)
+        seconds = time.perf_counter() - t0
+        r = constants("full-kernel", 1.7179487179487178, rb.upper_strings, repr(B_NU), "printed", None)
+        rows.append({"task": f"rigorous B̆ of chebyshev γ = 3 at beta_tol {tol:g}", "seconds": seconds, "target_s": None,
+                     "detail": {"log10 eps_star (c = 1.718, full-kernel printed)": round(r.eps_star.log10, 6),
+                                "B_beta_x upper": rb.sups["beta_x"].upper}})
+    for start in ([(32, 8)] if quick else [(16, 4), (32, 8), (128, 16)]):
+        rows.extend(decision_rows(quick, start=start, cases=((0.9, "PASS"),)))
     return rows
 
 
@@ -463,9 +490,9 @@ def own_plant_rows(quick: bool) -> list[dict]:
                      "seconds": time.perf_counter() - t0, "target_s": 60.0,
                      "detail": {"dense four-term": res["dense"]["four_term"], "dense two-term": res["dense"]["two_term"]}})
         t0 = time.perf_counter()
-        cert = certify(str(out), plant, B_NU, approaches=("full-kernel",), cs=(1.0,),
-                       ratio=1.5 if quick else 1.05, max_seconds=30.0 if quick else 300.0,
-                       start=(16, 4) if quick else (64, 8), progress=None)
+        recipe = Recipe.for_model(str(out), plant, ratio=1.5 if quick else 1.05, start=(16, 4) if quick else (64, 8))
+        cert = certify(str(out), plant, B_NU, approaches=("full-kernel",), cs=(1.0,), recipe=recipe,
+                       budget=Budget(30.0 if quick else 300.0), progress=None)
         verdict = str(cert.verdict)
         rows.append({"task": f"certify that network, full-kernel, c = 1, to a decided verdict"
                              f"{' (30 s budget)' if quick else ''}",
@@ -491,8 +518,9 @@ def family_rows(quick: bool) -> list[dict]:
     if not (FAMILY_MODEL / "model.json").exists():
         return []
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.25 if quick else 4.0, (("amplitude", 5.0),))
+    recipe = Recipe.for_model(str(FAMILY_MODEL), fam.plant_at(fam.lo), box=True, start=(16, 4) if quick else (64, 8))
     kw = dict(boxes=1 if quick else 4, approaches=("full-kernel",), cs=tuple(np.linspace(0.5, 10, 40)),
-              max_seconds=60.0 if quick else 300.0, start=(16, 4) if quick else (64, 8), progress=None)
+              budget=Budget(60.0 if quick else 300.0), recipe=recipe, progress=None)
     clear_shared_kernel_models()
     t0 = time.perf_counter()
     local = certify_family(str(FAMILY_MODEL), fam, B_NU, **kw)
@@ -558,7 +586,7 @@ def _certify_family_printed(path, boxes: int, scheduler):
 
     fam = family_of_model(load_model(path))
     return fam, certify_family(str(path), fam, B_NU, boxes=boxes, approaches=("full-kernel",),
-                               cs=tuple(np.linspace(0.5, 10, 40)), max_seconds=600.0, progress=None,
+                               cs=tuple(np.linspace(0.5, 10, 40)), budget=Budget(600.0), progress=None,
                                scheduler=scheduler)
 
 

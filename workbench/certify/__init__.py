@@ -10,10 +10,14 @@ flowing one way (a module imports only from its own folder and the folders befor
 2. :mod:`.enclose` — enclosures of β, the true kernel (power series) and the network;
 3. :mod:`.providers` — the kernel and the network of one plant as enclosure providers;
 4. :mod:`.search`  — bounds of sups over D by branch and bound, run here or on Dask;
-5. :mod:`.certificate` — ε*(c) against those bounds: PASS / FAIL / UNDECIDED.
+5. :mod:`.recipe` — the values a certification is made of: the :class:`Recipe` (every choice
+   that changes the bounds, versioned), the :class:`Budget` and the :class:`PlantBox`;
+6. :mod:`.certificate` — ε*(c) against those bounds: PASS / FAIL / UNDECIDED, in the steps of
+   the proof (settings, enclosures, constants, search, verdict, certificate).
 """
 
 from .certificate import QUICK_SETTINGS, Certificate, PerC, certify, recertify
+from .recipe import Budget, PlantBox, Recipe
 
 
-__all__ = ["Certificate", "PerC", "certify", "recertify", "QUICK_SETTINGS"]
+__all__ = ["Budget", "Certificate", "PerC", "PlantBox", "QUICK_SETTINGS", "Recipe", "certify", "recertify"]

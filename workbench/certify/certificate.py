@@ -48,8 +48,8 @@ from ..constants.chain import APPROACHES, VARIANTS
 from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
-from .enclose.kernel import DEFAULT_ANCHOR_SPACING
-from .providers import NetworkProvider, beta_family, check_box, kernel_max_x_order, kernel_provider
+from .providers import NetworkProvider, beta_family, kernel_provider
+from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, Budget, PlantBox, Recipe
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
@@ -59,15 +59,14 @@ from .search.runners import ProviderSpec, dask_runners
 # 3: the one vocabulary (docs/vocabulary.md): rows' eps_star, Omega0, Omega0_certified as {value, log10};
 #    beta_bounds keyed B_beta, B_beta_nu, B_beta_x, B_beta_xnu (format 2 is read through
 #    check.migrate_certificate_v2)
-FORMAT_VERSION = 3
-C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}
+# 4: command_inputs.recipe, .budget and .box, one object each (.recipe), in place of the scattered
+#    ratio, max_seconds, start, stop_when_decided, search, linear_jet, ... (format 3 is read through
+#    check.migrate_certificate_v3)
+FORMAT_VERSION = 4
+C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
 MAX_CS = 1000  # c values per certificate (each costs one Arb evaluation of the chain per approach)
-MAX_START_CELLS = 2**16  # cells of the start grid (evaluated before the first budget check)
-REPLAY_SECONDS = 7 * 86400.0  # a replay (--check) is bounded by the recorded partition, not by time
-# a first look: coarse start, loose ratio, short budget (verdicts stay sound, bounds are looser)
-SEARCHES = ("verdict", "ratio")  # how the refinement picks its cells (certify's ``search``)
-QUICK_SETTINGS = {"ratio": 1.5, "max_seconds": 60.0, "start": (16, 4)}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
-
+# certify --quick: a first look (coarse start, loose ratio, short budget; verdicts stay sound, bounds looser)
+QUICK_SETTINGS = {"ratio": QUICK_RATIO, "max_seconds": QUICK_SECONDS, "start": QUICK_START}
 
 @dataclass(frozen=True)
 class PerC:
@@ -195,26 +194,6 @@ def _check_cs(approach: str, cs) -> list[float]:
     return out
 
 
-def check_settings(ratio, max_seconds, start) -> tuple[float, float, tuple[int, int]]:
-    """The refinement settings, validated: ratio ≥ 1, 0 < max_seconds ≤ 86400, start = (NX, NNU)
-    integers in [1, 4096] with NX·NNU ≤ :data:`MAX_START_CELLS`."""
-    try:
-        ratio, max_seconds = float(ratio), float(max_seconds)
-    except (TypeError, ValueError):
-        raise InputError(f"ratio and max_seconds must be numbers, got {ratio!r}, {max_seconds!r}") from None
-    if not (math.isfinite(ratio) and 1.0 <= ratio <= 1e6):
-        raise InputError(f"ratio must be in [1, 1e6], got {ratio!r}")
-    if not (math.isfinite(max_seconds) and 0 < max_seconds <= 86400):
-        raise InputError(f"max_seconds must be in (0, 86400], got {max_seconds!r}")
-    if (not isinstance(start, (tuple, list)) or len(start) != 2
-            or not all(isinstance(v, int) and not isinstance(v, bool) for v in start)):
-        raise InputError(f"start must be two integers (NX, NNU), got {start!r}")
-    nx, nn = start
-    if not (1 <= nx <= 4096 and 1 <= nn <= 4096 and nx * nn <= MAX_START_CELLS):
-        raise InputError(f"start must have 1 ≤ NX, NNU ≤ 4096 and NX·NNU ≤ {MAX_START_CELLS}, got {nx}:{nn}")
-    return ratio, max_seconds, (int(nx), int(nn))
-
-
 def training_nu_range(model) -> tuple[float, float] | None:
     """The ν-range the model was trained on, from its sidecar (None if not recorded)."""
     meta = model.metadata or {}
@@ -336,159 +315,76 @@ class _TerminalBar:
             self._bar = None
 
 
-def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
-            variant: str = "printed", *, ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8),
-            beta_tol: float = 1e-4, progress="auto", seed: int | None = None, scheduler=None,
-            stop_when_decided: bool = True, replay: dict | None = None,
-            family_half_width: float = 0.0, linear_jet: bool | None = None,
-            search: str | None = None, batch_leaves: bool = True,
-            kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
-            taylor_order: int | None = None, precise_centres: bool | None = None,
-            linear_jet_order: int | None = None, parameter_box: dict | None = None) -> Certificate:
-    """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
-
-    Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
-    sup-norms against ε*(c) of Theorems 3 and 5, each verdict PASS, FAIL or UNDECIDED.
-
-    Parameters
-    ----------
-    model : str, path or OperatorModel
-        A checkpoint directory (safetensors + model.json) or a loaded model.
-    plant : Plant
-    B_nu : float
-        Half-width of the scheduling range (inside the model's training range).
-    approaches : sequence of {"full-kernel", "gain-only"}, optional
-    cs : sequence of float, optional
-        The decay rates to test (gain-only needs c ≥ 1).
-    variant : {"printed", "corrected", "tightened"}, optional
-        The formulas of ε*; ``tightened`` also encloses the true kernel's sups.
-    ratio : float, optional
-        Refine until upper ≤ ratio × lower (default 1.05), or the budget runs out.
-    max_seconds : float, optional
-        The time budget (default 600).
-    start : (int, int), optional
-        The starting grid of cells in (x, ν) (default (64, 8)).
-    beta_tol : float, optional
-        Relative tolerance of the rigorous B̆.
-    progress : "auto", None, False or callable, optional
-        ``"auto"`` (default): a tqdm bar on stderr when stderr is a terminal, silent
-        otherwise; ``None``/``False``: silent; a callable gets each refinement round's dict.
-    seed : int, optional
-        Recorded in the certificate's inputs.
-    scheduler : str or distributed.Client, optional
-        A Dask scheduler on which the cell blocks run (``model`` must then be a path).
-    stop_when_decided : bool, optional
-        Stop refining once every verdict is decided (default); False: go on to ``ratio``.
-    replay : dict, optional
-        {"uniform_cells", "cells"} (from :func:`.check.replay_of`): refine to exactly that
-        partition, with no time limit (what ``--check`` does).
-    family_half_width : float, optional
-        h > 0: certify the family box γ ∈ [γ₀ − h, γ₀ + h] of a shift-invariant family, with
-        ``plant`` its centre γ₀ (:mod:`workbench.operator.family`): the network must ignore its
-        ν entry, the enclosures (B̆, kernel, network) run on |ν'| ≤ B_ν + h, which is exactly the
-        set of (x, γ + ν) of the box, and the constants keep B_ν.  Default 0: one plant.
-    linear_jet : bool, optional
-        Bound the network's jet on cells also by rounding-safe linear back-substitution
-        (:mod:`.enclose.network.linear_tangent`, ∩ the Taylor form).  Default (None): on for a
-        tanh network, where it is 10–100× tighter and faster per grid (``bench certify``);
-        other activations ignore it.  Recorded in the certificate, so ``--check`` replays with
-        the same bounds (a file without the field was made without them).
-    search : {"verdict", "ratio"}, optional
-        How the refinement picks the cells to split.  ``"verdict"`` (the default when
-        ``stop_when_decided``): only the leaves whose sum upper bound exceeds the best ε* lower
-        end of an approach still undecided, worst first, so every cell goes to the bound a
-        verdict waits on (the 0.9 ε* and 1.1 ε* networks of ``bench certify`` are decided in
-        seconds instead of staying UNDECIDED); ``"ratio"`` (the default with
-        ``stop_when_decided=False``, i.e. ``--tight``): every term and sum towards upper ≤
-        ``ratio`` × lower.  Recorded in the certificate (``command_inputs.search``), so
-        ``--check`` replays the same cells.
-    batch_leaves : bool, optional
-        Evaluate each refinement round's split leaves together (one network pass for all of
-        them, ~15–25× faster per leaf; bit-identical bounds on the shipped network), and end
-        the uniform phase once at most 1/8 of its cells still need splitting.  Default True;
-        False only to replay a certificate made before it (one without
-        ``command_inputs.search``: the ratio search, a uniform phase to the cell or time
-        limit, one leaf at a time).
-    kernel_anchor_spacing : float or None, optional
-        The true kernel's models come from a ν-lattice of this spacing (a power of two; default
-        2^-8), every other ν by a rigorous Taylor shift of its nearest lattice model
-        (:func:`.enclose.kernel.use_anchors`: ~1 ms instead of ~70 ms per new ν, enclosures
-        wider by ~1e-12).  None: a model of its own at every ν, as certificates made before it
-        (without ``command_inputs.kernel_anchor_spacing``) recorded, so that ``--check`` replays
-        them.  Ignored for a β whose enclosure covers too few ν-orders (the general path).
-    taylor_order : {2, 3} or None, optional
-        The order of the Taylor form bounding each cell (:mod:`.search.cells`).  3: the second
-        derivatives of k − k̂ at the cell's centre, the third over the cell (the k and k̂ curvatures
-        cancel at the centre instead of adding up over the cell; needs a tanh network and a
-        kernel enclosed to x-order 4).  None (default): 3 where both allow it, else 2 (a ReLU
-        network: orders 1 and 0).  Recorded as ``command_inputs.taylor_order`` when 3; a file
-        without it was made with 2, and ``--check`` replays it so.
-    precise_centres : bool or None, optional
-        The refinement's leaves are bounded with the network's values and first derivatives at
-        their centres from an Arb forward pass instead of its float enclosures
-        (:func:`.search.cells.block_bounds`' ``precise``), whose rounding allowance on a very
-        accurate network is a sizable part of the error itself (it held ``--tight`` at upper /
-        lower ≈ 1.09 on the shipped γ = 3 network).  Default (None): on for the ratio search
-        (``--tight``), off for the verdict search, where the allowance (~1e-9) is far below any
-        ε*.  Recorded as ``command_inputs.precise_centres``; absent: off.
-    linear_jet_order : {3, 4} or None, optional
-        With ``linear_jet``, the orders a, b ≤ this of ∂_x^a ∂_ν^b k̂ get the linear bounds.
-        Default (None): 4 with the third-order Taylor form for the ratio search (``--tight``)
-        and for a family box (``family_half_width`` > 0), else 3.  With 3 the remainders'
-        ∂_ν⁴ k̂, ∂_x⁴ k̂, … are interval-bounded: 10³–10⁴× wider on the shipped network's fine
-        cells, which held ``--tight`` above 1.05; on the family box γ ∈ [6.75, 7] of
-        ``chebyshev_family_g6-7`` the sum's upper on a 256 × 32 grid is 6.4 with 3 and 0.54 with
-        4, and the box passes in 94 s (65 k cells) against 286 s (262 k cells).  A cell costs
-        ~1.8× more with 4, which the single-plant verdict search rarely repays.  Recorded as
-        ``command_inputs.linear_jet_order`` when 4; absent: 3.
-    parameter_box : dict, optional
-        {name: (lo, hi)}: certify every plant of that box of ``plant``'s parameters (``plant``
-        its centre; :data:`.providers.BOX_PARAMETERS` lists what may be boxed), for any network:
-        B̆, the true kernel and the branch input β(s_j, ν) are enclosed with the boxed parameters
-        as Arb balls / float intervals, so each bound holds for every plant of the box, and the
-        cells are (x, ν)-cells × the box.  The search does not split the parameter: a box must
-        be narrow enough for the enclosures' widths (≈ width × |∂k/∂parameter|) to fit under
-        ε*; :func:`.family.certify_family` cuts a range into such boxes.  Recorded as
-        ``command_inputs.parameter_box``.
-
-    Returns
-    -------
-    Certificate
-        ``verdict``, the bounds of every term, a row per (approach, c) and the provenance;
-        ``to_json()`` is the certificate file (format_version 3).
-
-    Raises
-    ------
-    InputError
-        On a bad setting, a ``B_nu`` outside the training range, a ReLU network asked for
-        the full-kernel approach alone, or a β the enclosures cannot handle.
-    """
-    t0 = time.perf_counter()
+def _progress_callback(progress):
+    """``progress`` of :func:`certify` as a callable or None (``"auto"``: a bar on a terminal)."""
     if isinstance(progress, str) and progress != "auto":
         raise InputError(f"progress must be 'auto', None, False or a callable, got {progress!r}")
-    bar = _TerminalBar.when_a_terminal() if isinstance(progress, str) else progress
-    ratio, max_seconds, start = check_settings(ratio, max_seconds, tuple(start) if isinstance(start, list) else start)
-    search = ("verdict" if stop_when_decided else "ratio") if search is None else search
-    if search not in SEARCHES:
-        raise InputError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
-    if not batch_leaves and search != "ratio":
-        raise InputError("batch_leaves=False replays a certificate made before command_inputs.search, whose "
-                         "search was 'ratio'")
-    sha = None
-    model_path = None
+    if isinstance(progress, str):
+        return _TerminalBar.when_a_terminal()
+    if progress is not None and progress is not False and not callable(progress):
+        raise InputError(f"progress must be 'auto', None, False or a callable, got {progress!r}")
+    return progress or None
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Step 1 of :func:`certify`: every input, checked, and what follows from it.
+
+    ``box`` is resolved (its route fixed for the network, :meth:`.recipe.PlantBox.resolve`); ``W``
+    the enclosures' ν half-range (B_ν, or B_ν + h for the shift route); ``approaches`` those
+    certified, ``refused`` {approach: reason} those that cannot be (a ReLU network's full-kernel
+    sum); ``cs_by`` the c values of each approach (gain-only: c ≥ 1)."""
+
+    model: object
+    model_path: str | None
+    identity: str
+    sha: str | None
+    plant: Plant
+    box: PlantBox
+    B_nu: float
+    W: float
+    approaches: tuple
+    refused: dict
+    cs: tuple
+    cs_by: dict
+    variant: str
+    recipe: Recipe
+    budget: Budget
+    seed: int | None
+    notes: tuple
+
+    @property
+    def activation(self) -> str:
+        return self.model.config.activation
+
+    @property
+    def terms(self) -> tuple:
+        return ("k", "k_nu", "k_x", "k_xnu") if "full-kernel" in self.approaches else ("k", "k_nu")
+
+    def provider_specs(self) -> dict:
+        """The Dask workers' :class:`.search.runners.ProviderSpec` of the kernel's own sups
+        ("zero") and of the network: the providers :func:`enclosures` builds here."""
+        plant, box = to_spec(self.plant), tuple(self.box.enclosed_parameters().items())
+        box = tuple((n, lo, hi) for n, (lo, hi) in box)
+        return {"zero": ProviderSpec.for_recipe(None, None, plant, self.W, self.recipe, box),
+                "network": ProviderSpec.for_recipe(self.model_path, self.identity, plant, self.W, self.recipe, box)}
+
+
+def _load_model(model, scheduler):
+    """(the model, its resolved path or None, its identity, its weights' sha256 or None)."""
+    from ..operator.io import load_model, network_identity, weights_sha256
+
     if scheduler is not None and hasattr(model, "config"):
         raise InputError("scheduler: the model must be given as a checkpoint path (the Dask workers load it "
                          "from there), not as an in-memory model")
-    from ..operator.io import load_model, network_identity, weights_sha256
+    if hasattr(model, "config"):
+        return model, None, network_identity(model), None
+    path = pathlib.Path(model)
+    return load_model(path), str(path.resolve()), network_identity(path), weights_sha256(path)
 
-    if not hasattr(model, "config"):
-        path = pathlib.Path(model)
-        model_path = str(path.resolve())
-        identity = network_identity(path)
-        model = load_model(path)
-        sha = weights_sha256(path)
-    else:
-        identity = network_identity(model)
+
+def _check_inputs(approaches, variant, B_nu, cs) -> tuple[tuple, float, dict]:
+    """(approaches, B_ν, c values per approach), checked."""
     approaches = tuple(approaches)
     if not approaches or any(a not in APPROACHES for a in approaches):
         raise InputError(f"approaches must be a non-empty subset of {', '.join(APPROACHES)}, got {approaches!r}")
@@ -502,211 +398,309 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         raise InputError(f"B_nu must be positive and finite, got {B_nu!r}")
     cs_by = {a: _check_cs(a, cs if a == "full-kernel" else [c for c in cs if float(c) >= 1.0] or cs)
              for a in approaches}
-    try:
-        h = float(family_half_width)
-    except (TypeError, ValueError):
-        raise InputError(f"family_half_width must be a number >= 0, got {family_half_width!r}") from None
-    if not (math.isfinite(h) and h >= 0):
-        raise InputError(f"family_half_width must be finite and >= 0, got {family_half_width!r}")
-    box = check_box(plant, parameter_box)
-    if box and h > 0:
-        raise InputError("give a family box either as family_half_width (a shift parameter) or as parameter_box, "
-                         "not both")
-    if h > 0:
-        from ..operator.family import SHIFT_FAMILIES, nu_blind
+    return approaches, B_nu, cs_by
 
-        if plant.name not in SHIFT_FAMILIES:
-            raise InputError(f"a family box needs a family whose β depends on (parameter + ν) only; {plant.name!r} "
-                             f"is not one (known: {', '.join(SHIFT_FAMILIES)})")
-        shift = SHIFT_FAMILIES[plant.name][0]  # the parameter the box ranges over
-        if not nu_blind(model):
-            raise InputError("a family box needs a network whose branch ignores its ν entry (first-layer weights "
-                             "exactly 0 there: `workbench fit --gamma LO:HI` makes one); this network reads ν, so "
-                             "k̂ is not a function of γ + ν and the box does not reduce to one plant")
-    for name, (lo, hi) in box.items():
-        centre = float(dict(plant.params)[name])
-        if not lo <= centre <= hi:
-            raise InputError(f"parameter_box {name} [{lo:g}, {hi:g}]: the plant's {name} = {centre:g} is not in it "
-                             "(give the box's centre plant)")
-    box_spec = tuple((n, lo, hi) for n, (lo, hi) in sorted(box.items()))
-    # the enclosures' ν half-range: B_nu for one plant, B_nu + h rounded up for a box
-    W = B_nu if h == 0 else math.nextafter(B_nu + h, math.inf)
+
+def _resolve_box(box, plant: Plant, model) -> PlantBox:
+    if box is None:
+        return PlantBox(plant)
+    if not isinstance(box, PlantBox):
+        raise InputError(f"box must be a PlantBox (workbench.certify.recipe.PlantBox.of(plant, {{name: (lo, hi)}})), "
+                         f"got {type(box).__name__}")
+    if box.centre != plant:
+        raise InputError(f"box: its centre plant {to_spec(box.centre)} is not the plant certified, {to_spec(plant)}")
+    return box.resolve(model)
+
+
+def _relu_refusals(activation: str, approaches: tuple) -> tuple[tuple, dict, list]:
+    """(approaches certified, {approach: reason} refused, notes) for a network of ``activation``:
+    a ReLU network's ∂_x∂_ν k̂ is zero a.e. plus jumps, so its full-kernel sum has no bound."""
+    if activation != "relu":
+        return approaches, {}, []
+    refused = {}
+    if "full-kernel" in approaches:
+        if approaches == ("full-kernel",):
+            raise InputError("a ReLU network cannot be certified for the full-kernel approach: its ∂_x∂_ν k̂ is "
+                             "zero almost everywhere plus jumps, so the C¹ accuracy of eq. `khat_property` "
+                             "does not exist; use --approach gain-only or a tanh/SiLU network")
+        refused["full-kernel"] = ("ReLU network: ∂_x∂_ν k̂ is zero a.e. plus jumps, the full-kernel condition "
+                                  "(eq. `khat_property`) does not apply")
+        approaches = tuple(a for a in approaches if a != "full-kernel")
+    notes = ["ReLU network: k̂ is only Lipschitz; the gain-only bounds use Clarke-Jacobian enclosures, "
+             "and Theorem 5 assumes a C¹ gain, so a PASS is flagged as outside the theorem's hypotheses"]
+    return approaches, refused, notes
+
+
+def settings(model, plant: Plant, B_nu, approaches, cs, variant, *, budget=None, recipe=None, box=None,
+             scheduler=None, seed=None) -> Settings:
+    """Step 1: the inputs of :func:`certify`, checked; the default recipe
+    (:meth:`.recipe.Recipe.default`) and budget (600 s) where none is given."""
+    if budget is None:
+        budget = Budget()
+    if not isinstance(budget, Budget):
+        raise InputError(f"budget must be a Budget (workbench.certify.recipe.Budget), got {type(budget).__name__}")
+    if recipe is not None and not isinstance(recipe, Recipe):
+        raise InputError(f"recipe must be a Recipe (workbench.certify.recipe.Recipe), got {type(recipe).__name__}")
+    model, model_path, identity, sha = _load_model(model, scheduler)
+    approaches, B_nu, cs_by = _check_inputs(approaches, variant, B_nu, cs)
+    box = _resolve_box(box, plant, model)
     trained = training_nu_range(model)
     if trained is not None and not (trained[0] <= -B_nu and B_nu <= trained[1]):
         raise InputError(f"B_nu = {B_nu:g}: [-B_nu, B_nu] leaves the model's training range ν ∈ "
                          f"[{trained[0]:g}, {trained[1]:g}]; certify inside it")
     activation = model.config.activation
-    linear_jet = (activation == "tanh") if linear_jet is None else bool(linear_jet) and activation == "tanh"
-    notes, refused = [], {}
-    if activation == "relu":
-        if "full-kernel" in approaches:
-            if approaches == ("full-kernel",):
-                raise InputError("a ReLU network cannot be certified for the full-kernel approach: its ∂_x∂_ν k̂ is "
-                                 "zero almost everywhere plus jumps, so the C¹ accuracy of eq. `khat_property` "
-                                 "does not exist; use --approach gain-only or a tanh/SiLU network")
-            refused["full-kernel"] = ("ReLU network: ∂_x∂_ν k̂ is zero a.e. plus jumps, the full-kernel condition "
-                                      "(eq. `khat_property`) does not apply")
-            approaches = tuple(a for a in approaches if a != "full-kernel")
-        notes.append("ReLU network: k̂ is only Lipschitz; the gain-only bounds use Clarke-Jacobian enclosures, "
-                     "and Theorem 5 assumes a C¹ gain, so a PASS is flagged as outside the theorem's hypotheses")
-    terms = ("k", "k_nu", "k_x", "k_xnu") if "full-kernel" in approaches else ("k", "k_nu")
-    taylor = _taylor_order(taylor_order, activation, plant)
-    kernel_x_order = 4 if taylor == 3 else 3
-    if linear_jet_order is None:
-        linear_jet_order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or h > 0 or box)) else 3
-    if linear_jet_order not in (3, 4):
-        raise InputError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
-    if linear_jet_order == 4 and not linear_jet:
-        raise InputError("linear_jet_order = 4 needs the linear jet bounds (a tanh network, linear_jet on)")
-    precise_centres = (search == "ratio" and batch_leaves) if precise_centres is None else bool(precise_centres)
-
-    # the cluster first: an unreachable scheduler is reported before any work
-    # both specs build the kernel as `kern` below (the same canonical anchored lengths): a worker's
-    # bounds are the local run's
-    specs = {"zero": ProviderSpec(None, None, to_spec(plant), W, anchor_spacing=kernel_anchor_spacing,
-                                  kernel_x_order=kernel_x_order, box=box_spec),
-             "network": ProviderSpec(model_path, identity, to_spec(plant), W, linear_jet,
-                                     anchor_spacing=kernel_anchor_spacing, kernel_x_order=kernel_x_order,
-                                     linear_jet_order=linear_jet_order, box=box_spec)
-             } if scheduler is not None else {}
-    with dask_runners(scheduler, specs) as runners:
-        # 1. rigorous B̆
-        from .search.beta_sups import rigorous_bounds
-
-        fam, params = beta_family(plant, box)
-        if box:
-            # over a parameter box the point lower bounds are the box's lowest values, so the gap
-            # upper/lower stays ≈ 1 + the box's relative width: search to a few times that, on a
-            # fixed budget of boxes (deterministic: --check replays it); the uppers stay valid
-            rel = max((hi - lo) / max(abs(lo), abs(hi), 1e-300) for lo, hi in box.values())
-            rb = rigorous_bounds(fam, params, W, tol_rel=max(beta_tol, 4.0 * rel), lipschitz=False,
-                                 max_boxes=BOX_BETA_MAX_BOXES)
-        else:
-            rb = rigorous_bounds(fam, params, W, tol_rel=beta_tol, lipschitz=False)
-
-        kern = kernel_provider(plant, W, anchor_spacing=kernel_anchor_spacing, x_order=kernel_x_order, box=box)
-        net = NetworkProvider(model, plant, linear_jet=linear_jet, linear_jet_order=linear_jet_order, box=box)
-        bound_strings = rb.upper_strings
-        beta_json = {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
-                     for n, b in zip(FUNCTIONS, FUNCTION_BOUNDS)}
-
-        # 5 (first, since ε* depends on it). tightened: the chain's sups from enclosures of the true kernel
-        sups = None
-        if variant == "tightened":
-            ks = sup_bounds(kern, ZeroProvider(), (-W, W), taylor_order=2, terms=tuple(TERMS), sums={},
-                            start=start, ratio=1.01, local_search=False,
-                            max_seconds=max_seconds / 4 if replay is None else REPLAY_SECONDS,
-                            runner=runners.get("zero"))
-            sups = {t: ks.terms[t].upper for t in TERMS}
-            sups["l"] = rb.sups["beta"].upper  # l = -β for the exact kernel (Lemma 7 `lemma_l_bound`)
-            sups["l_nu"] = rb.sups["beta_nu"].upper
-            notes.append("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
-                         "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
-
-        # ε*(c) enclosures, then refine the sups until every verdict is decided (or some c passes
-        # for every approach), or the budget runs out
-        eps_balls = {}
-        for a in approaches:
-            for c in cs_by[a]:
-                r = constants(a, c, bound_strings, repr(B_nu), variant, sups)
-                eps_balls[(a, c)] = (r, None if r.failure is not None else r.ball("eps_star"))
-
-        def decided(summary: dict) -> bool:
-            passing = {a: False for a in approaches}
-            undecided = False
-            for (a, c), (_, eps) in eps_balls.items():
-                if eps is None:
-                    continue
-                lo, up = summary[a]
-                v, _ = _verdict(up, lo, eps)
-                passing[a] |= v is Verdict.PASS
-                undecided |= v is Verdict.UNDECIDED
-            return all(passing.values()) or not undecided
-
-        def thresholds(summary: dict) -> dict:
-            """search = "verdict": per approach not yet passing, the largest ε* lower end among its
-            undecided c — what the sum's upper bound must get below (a steer, not a verdict)."""
-            out = {}
-            for a in approaches:
-                lo, up = summary[a]
-                rows = [(eps, _verdict(up, lo, eps)[0]) for (b, c), (_, eps) in eps_balls.items()
-                        if b == a and eps is not None]
-                if any(v is Verdict.PASS for _, v in rows):
-                    continue
-                open_los = [float(eps.lower()) for eps, v in rows if v is Verdict.UNDECIDED]
-                if open_los:
-                    out[a] = max(open_los)
-            return out
-
-        # 2–4. sup bounds of the error terms
-        limits = {"max_seconds": max_seconds} if replay is None else {
-            "max_seconds": REPLAY_SECONDS, "max_uniform_cells": int(replay["uniform_cells"]),
-            "max_cells": int(replay["cells"])}
-        try:
-            sb = sup_bounds(kern, net, (-W, W), taylor_order=taylor, terms=terms,
-                            sums={a: SUMS[a] for a in approaches}, start=start, ratio=ratio,
-                            stop_when=decided if stop_when_decided else None, progress=bar or None,
-                            targets=thresholds if search == "verdict" else None, batch_leaves=batch_leaves,
-                            adaptive_uniform=batch_leaves, precise_leaves=precise_centres,
-                            runner=runners.get("network"), **limits)
-        finally:
-            if isinstance(bar, _TerminalBar):
-                bar.close()
-
-        if h > 0:
-            g0 = dict(plant.params)[shift]
-            notes.append(f"family box: every plant with {shift} in [{g0 - h:.17g}, {g0 + h:.17g}]; β, k and k̂ depend on it through "
-                         f"(parameter + ν) only, so B̆, the kernel and the network are enclosed on |ν'| ≤ B_ν + h = {W:.17g} "
-                         f"(exactly the box) and the constants use B_ν = {B_nu:g}")
-        consts = {key: r for key, (r, _) in eps_balls.items()}
-        # ReLU: no sound upper bound of the full-kernel sum exists (k̂_xν is not C¹), but its lower
-        # bound is at least the gain-only sum's: FAIL is still decidable
-        consts |= {(a, c): constants(a, c, bound_strings, repr(B_nu), variant, sups) for a in refused
-                   for c in _check_cs(a, cs)}
-        per_c = verdict_rows(consts, {a: (b.lower, b.upper) for a, b in sb.sums.items()}, refused)
-        best_by = best_rows(per_c, approaches, refused)
-        overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
-        prov = {
-            "format_version": FORMAT_VERSION,
-            "model_identity": identity,
-            "model_sha256": sha or _sha(model),
-            "model_activation": activation,
-            "plant": plant.describe() | {"spec": to_spec(plant)},
-            "versions": _versions(),
-            "seed": seed,
-            "command_inputs": {"B_nu": B_nu, "approaches": list(approaches) + list(refused), "cs": [float(c) for c in cs],
-                               "variant": variant, "ratio": ratio, "max_seconds": max_seconds, "start": list(start),
-                               "stop_when_decided": bool(stop_when_decided)}
-                              | ({"linear_jet": True} if linear_jet else {}) | ({"family_half_width": h} if h > 0 else {})
-                              | ({"parameter_box": {n: [lo, hi] for n, (lo, hi) in box.items()}} if box else {})
-                              | ({"search": search} if batch_leaves else {})
-                              | ({"kernel_anchor_spacing": kern.anchor_spacing} if kern.anchor_spacing is not None else {})
-                              | ({"taylor_order": 3} if taylor == 3 else {})
-                              | ({"precise_centres": True} if precise_centres else {})
-                              | ({"linear_jet_order": 4} if linear_jet_order == 4 else {}),
-        }
-        return Certificate(overall, sb, tuple(per_c), best_by, approaches, variant, B_nu, beta_json, sups, prov,
-                           tuple(notes), time.perf_counter() - t0, refused)
+    if recipe is None:
+        recipe = Recipe.default(activation, plant, box=not box.single)
+    else:
+        recipe.check_applies(activation, plant)
+    approaches, refused, notes = _relu_refusals(activation, approaches)
+    return Settings(model, model_path, identity, sha, plant, box, B_nu, box.enclosure_half_range(B_nu), approaches,
+                    refused, tuple(cs), cs_by, variant, recipe, budget, seed, tuple(notes))
 
 
 BOX_BETA_MAX_BOXES = 20_000  # B̆'s branch and bound over a parameter box: evaluations per function
 
 
-def _taylor_order(asked, activation: str, plant: Plant):
-    """The cells' Taylor order (see :func:`certify`'s ``taylor_order``): a ReLU network's
-    {"k": 1, "k_nu": 0}; otherwise ``asked``, or by default 3 where the network's jets reach
-    order 4 and the kernel's enclosure x-order 4, else 2."""
-    from .enclose.network import MAX_ORDER_BY_ACTIVATION
+@dataclass(frozen=True)
+class Enclosures:
+    """Step 2 of :func:`certify`: B̆ (``beta``, :class:`.search.beta_sups.RigorousBounds`), the true
+    kernel's and the network's providers, and under ``tightened`` the chain's sups of the true
+    kernel (``sups``); ``notes`` to add."""
 
-    if asked is not None and asked not in (2, 3):
-        raise InputError(f"taylor_order must be 2 or 3 (or None: the best available), got {asked!r}")
-    if activation == "relu":
-        return {"k": 1, "k_nu": 0}
-    reach = MAX_ORDER_BY_ACTIVATION.get(activation, 0) >= 4 and kernel_max_x_order(plant) >= 4
-    if asked == 3 and not reach:
-        raise InputError(f"taylor_order 3 needs a tanh network and a plant whose kernel is enclosed to x-order 4 "
-                         f"(this one: {activation} network, kernel to x-order {kernel_max_x_order(plant)})")
-    return asked if asked is not None else (3 if reach else 2)
+    beta: object
+    kernel: object
+    network: object
+    sups: dict | None
+    recipe: Recipe  # as applied: the kernel anchors recorded only where the kernel took them
+    notes: tuple
+
+    @property
+    def beta_json(self) -> dict:
+        rb = self.beta
+        return {b: {"lower": rb.sups[n].lower, "upper": rb.sups[n].upper, "upper_decimal": rb.sups[n].upper_decimal}
+                for n, b in zip(FUNCTIONS, FUNCTION_BOUNDS)}
+
+
+def beta_bounds(s: Settings):
+    """Rigorous B̆ on [0, 1] × [-W, W], over the box's enclosed parameters.
+
+    Over an enclosed box the point lower bounds are the box's lowest values, so the gap
+    upper/lower stays ≈ 1 + the box's relative width: search to a few times that, on a fixed
+    budget of boxes (deterministic: ``--check`` replays it); the uppers stay valid."""
+    from .search.beta_sups import rigorous_bounds
+
+    box = s.box.enclosed_parameters()
+    fam, params = beta_family(s.plant, box)
+    if box:
+        rel = max((hi - lo) / max(abs(lo), abs(hi), 1e-300) for lo, hi in box.values())
+        return rigorous_bounds(fam, params, s.W, tol_rel=max(s.recipe.beta_tol, 4.0 * rel), lipschitz=False,
+                               max_boxes=BOX_BETA_MAX_BOXES)
+    return rigorous_bounds(fam, params, s.W, tol_rel=s.recipe.beta_tol, lipschitz=False)
+
+
+def tightened_sups(s: Settings, kern, rb, runner) -> dict:
+    """Under ``tightened``: the chain's sup|k|, |k_ν|, |k_x|, |k_xν| as rigorous upper bounds of the
+    true kernel (branch and bound with the network set to 0), sup|l| = B_β and sup|l_ν| = B_βν
+    (l = -β for the exact kernel, Lemma 7 `lemma_l_bound`)."""
+    ks = sup_bounds(kern, ZeroProvider(), (-s.W, s.W), taylor_order=2, terms=tuple(TERMS), sums={},
+                    start=s.recipe.start, ratio=1.01, local_search=False, max_seconds=s.budget.kernel_sup_seconds(),
+                    runner=runner)
+    sups = {t: ks.terms[t].upper for t in TERMS}
+    sups["l"] = rb.sups["beta"].upper  # l = -β for the exact kernel (Lemma 7 `lemma_l_bound`)
+    sups["l_nu"] = rb.sups["beta_nu"].upper
+    return sups
+
+
+TIGHTENED_NOTE = ("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
+                  "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
+
+
+def enclosures(s: Settings, runners: dict) -> Enclosures:
+    """Step 2: B̆, the true kernel and the network (:mod:`.enclose`), each provider built from the
+    recipe and the box, and the tightened chain's kernel sups."""
+    rb = beta_bounds(s)
+    box = s.box.enclosed_parameters()
+    kern = kernel_provider(s.plant, s.W, anchor_spacing=s.recipe.kernel_anchor_spacing,
+                           x_order=s.recipe.kernel_x_order, box=box)
+    net = NetworkProvider(s.model, s.plant, linear_jet=s.recipe.linear_jet, linear_jet_order=s.recipe.linear_jet_order,
+                          box=box)
+    # the anchors are ignored where β's enclosure covers too few ν-orders (the general path): the
+    # certificate records the recipe as applied, which replays the same
+    applied = s.recipe.replace(kernel_anchor_spacing=kern.anchor_spacing)
+    if s.variant != "tightened":
+        return Enclosures(rb, kern, net, None, applied, ())
+    return Enclosures(rb, kern, net, tightened_sups(s, kern, rb, runners.get("zero")), applied, (TIGHTENED_NOTE,))
+
+
+def chain_constants(s: Settings, enc: Enclosures) -> dict:
+    """Step 3: ε*(c) and Ω₀(c) of each (approach, c) from the constants engine at B̆'s upper
+    decimals (Arb balls): {(approach, c): (result, ε* ball or None where the chain fails)}; a
+    refused approach's rows too (its FAIL can still be decided from the gain-only lower bound)."""
+    bounds = enc.beta.upper_strings
+    out = {}
+    for a in s.approaches:
+        for c in s.cs_by[a]:
+            r = constants(a, c, bounds, repr(s.B_nu), s.variant, enc.sups)
+            out[(a, c)] = (r, None if r.failure is not None else r.ball("eps_star"))
+    for a in s.refused:
+        for c in _check_cs(a, s.cs):
+            out[(a, c)] = (constants(a, c, bounds, repr(s.B_nu), s.variant, enc.sups), None)
+    return out
+
+
+def all_decided(chain: dict, approaches, summary: dict) -> bool:
+    """The verdict search's stop: some c passes for every approach, or no verdict is undecided."""
+    passing = {a: False for a in approaches}
+    undecided = False
+    for (a, c), (_, eps) in chain.items():
+        if eps is None or a not in passing:
+            continue
+        lo, up = summary[a]
+        v, _ = _verdict(up, lo, eps)
+        passing[a] |= v is Verdict.PASS
+        undecided |= v is Verdict.UNDECIDED
+    return all(passing.values()) or not undecided
+
+
+def verdict_targets(chain: dict, approaches, summary: dict) -> dict:
+    """The verdict search's steer: per approach not yet passing, the largest ε* lower end among its
+    undecided c — what the sum's upper bound must get below (a steer, not a verdict)."""
+    out = {}
+    for a in approaches:
+        lo, up = summary[a]
+        rows = [(eps, _verdict(up, lo, eps)[0]) for (b, c), (_, eps) in chain.items() if b == a and eps is not None]
+        if any(v is Verdict.PASS for _, v in rows):
+            continue
+        open_los = [float(eps.lower()) for eps, v in rows if v is Verdict.UNDECIDED]
+        if open_los:
+            out[a] = max(open_los)
+    return out
+
+
+def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBounds:
+    """Step 4: the sups of the error terms and sums by branch and bound (:mod:`.search`), refined
+    until every verdict is decided (``stop_when_decided``), or to ``ratio``, or to the budget."""
+    r = s.recipe
+    live = {key: v for key, v in chain.items() if key[0] in s.approaches}
+    try:
+        return sup_bounds(enc.kernel, enc.network, (-s.W, s.W), taylor_order=r.cell_orders(s.activation),
+                          terms=s.terms, sums={a: SUMS[a] for a in s.approaches}, start=r.start, ratio=r.ratio,
+                          stop_when=(lambda m: all_decided(live, s.approaches, m)) if r.stop_when_decided else None,
+                          progress=bar,
+                          targets=(lambda m: verdict_targets(live, s.approaches, m)) if r.search == "verdict" else None,
+                          batch_leaves=r.batch_leaves, adaptive_uniform=r.batch_leaves, precise_leaves=r.precise_centres,
+                          runner=runner, **s.budget.search_limits())
+    finally:
+        if isinstance(bar, _TerminalBar):
+            bar.close()
+
+
+def verdicts(s: Settings, chain: dict, sb: SupBounds) -> tuple[list, dict, Verdict]:
+    """Step 5: the rows per (approach, c), the row that decides each approach, and the overall verdict."""
+    per_c = verdict_rows({key: r for key, (r, _) in chain.items()},
+                         {a: (b.lower, b.upper) for a, b in sb.sums.items()}, s.refused)
+    overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
+    return per_c, best_rows(per_c, s.approaches, s.refused), overall
+
+
+def _box_note(s: Settings) -> tuple:
+    if s.box.route != "shift":
+        return ()
+    (name, _, _), = s.box.intervals
+    g0, h = dict(s.plant.params)[name], s.box.half_width
+    return (f"family box: every plant with {name} in [{g0 - h:.17g}, {g0 + h:.17g}]; β, k and k̂ depend on it through "
+            f"(parameter + ν) only, so B̆, the kernel and the network are enclosed on |ν'| ≤ B_ν + h = {s.W:.17g} "
+            f"(exactly the box) and the constants use B_ν = {s.B_nu:g}",)
+
+
+def provenance(s: Settings, enc: Enclosures) -> dict:
+    """What the certificate records of its inputs: the network's identity, the plant, the
+    versions, and ``command_inputs`` (B_ν, approaches, c, variant, the budget, the recipe as
+    applied and the box) — everything ``--check`` replays from."""
+    box = s.box.to_json()
+    return {
+        "format_version": FORMAT_VERSION,
+        "model_identity": s.identity,
+        "model_sha256": s.sha or _sha(s.model),
+        "model_activation": s.activation,
+        "plant": s.plant.describe() | {"spec": to_spec(s.plant)},
+        "versions": _versions(),
+        "seed": s.seed,
+        "command_inputs": {"B_nu": s.B_nu, "approaches": list(s.approaches) + list(s.refused),
+                           "cs": [float(c) for c in s.cs], "variant": s.variant, "budget": s.budget.to_json(),
+                           "recipe": enc.recipe.to_json()} | ({"box": box} if box is not None else {}),
+    }
+
+
+def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
+            variant: str = "printed", *, budget: Budget | None = None, recipe: Recipe | None = None,
+            box: PlantBox | None = None, scheduler=None, progress="auto", seed: int | None = None) -> Certificate:
+    """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
+
+    Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
+    sup-norms against ε*(c) of Theorems 3 and 5, each verdict PASS, FAIL or UNDECIDED.  The
+    steps are the proof's: :func:`settings`, :func:`enclosures` (B̆, the true kernel, the
+    network), :func:`chain_constants` (ε*(c)), :func:`search_sups` (the sups), :func:`verdicts`, and
+    the certificate with its :func:`provenance`; ``--check`` (:mod:`.check`) runs the same steps
+    with the recorded recipe, budget and box.
+
+    Parameters
+    ----------
+    model : str, path or OperatorModel
+        A checkpoint directory (safetensors + model.json) or a loaded model.
+    plant : Plant
+        The plant (with ``box``: the box's centre plant).
+    B_nu : float
+        Half-width of the scheduling range (inside the model's training range).
+    approaches : sequence of {"full-kernel", "gain-only"}, optional
+    cs : sequence of float, optional
+        The decay rates to test (gain-only needs c ≥ 1).
+    variant : {"printed", "corrected", "tightened"}, optional
+        The formulas of ε*; ``tightened`` also encloses the true kernel's sups.
+    budget : Budget, optional
+        Seconds and/or cells (:class:`.recipe.Budget`; default 600 s); a replay's budget reaches
+        the recorded partition exactly (:meth:`.recipe.Budget.replaying`).
+    recipe : Recipe, optional
+        Every choice that changes the bounds (:class:`.recipe.Recipe`; default
+        :meth:`.recipe.Recipe.default` for the network and plant).  A setting that cannot apply
+        to the network is refused.
+    box : PlantBox, optional
+        Certify every plant of a box (:class:`.recipe.PlantBox`; its centre must be ``plant``):
+        the exact shift reduction where the family and the network allow it, else the
+        parameters as intervals through every enclosure.  Default: ``plant`` alone.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler on which the cell blocks run (``model`` must then be a path).
+    progress : "auto", None, False or callable, optional
+        ``"auto"`` (default): a tqdm bar on stderr when stderr is a terminal, silent
+        otherwise; ``None``/``False``: silent; a callable gets each refinement round's dict.
+    seed : int, optional
+        Recorded in the certificate.
+
+    Returns
+    -------
+    Certificate
+        ``verdict``, the bounds of every term, a row per (approach, c) and the provenance;
+        ``to_json()`` is the certificate file (format_version 4).
+
+    Raises
+    ------
+    InputError
+        On a bad setting, a ``B_nu`` outside the training range, a ReLU network asked for
+        the full-kernel approach alone, a recipe that cannot apply, or a β the enclosures cannot handle.
+    """
+    t0 = time.perf_counter()
+    bar = _progress_callback(progress)
+    s = settings(model, plant, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
+                 scheduler=scheduler, seed=seed)
+    # the cluster first: an unreachable scheduler is reported before any work
+    with dask_runners(scheduler, s.provider_specs() if scheduler is not None else {}) as runners:
+        enc = enclosures(s, runners)
+        chain = chain_constants(s, enc)
+        sb = search_sups(s, enc, chain, runners.get("network"), bar)
+    per_c, best_by, overall = verdicts(s, chain, sb)
+    notes = s.notes + enc.notes + _box_note(s)
+    return Certificate(overall, sb, tuple(per_c), best_by, s.approaches, s.variant, s.B_nu, enc.beta_json, enc.sups,
+                       provenance(s, enc), notes, time.perf_counter() - t0, s.refused)
 
 
 def _sha(model) -> str | None:
@@ -736,30 +730,30 @@ def model_path_of(cert: dict, cert_path=None) -> pathlib.Path:
 
 def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None, scheduler=None,
               replay: dict | None = None, quick_seconds: float | None = None) -> Certificate:
-    """Re-run a certificate from the inputs its JSON records (model, plant spec, B_ν, approaches,
-    c, variant, refinement settings), after validating the whole file against the published
+    """Re-run a certificate (format 4: read older files with :func:`.check.read_certificate`, which
+    migrates them) from what it records: the model, the plant, B_ν, the approaches, c, the
+    variant, its recipe, budget and box, after validating the whole file against the published
     schema (``workbench/schemas/certificate.schema.json``).  ``cert_path``: the file it was read
-    from (a relative model path is taken from its folder).  ``quick`` uses
-    :data:`QUICK_SETTINGS` (``quick_seconds``: a smaller time budget than its 60 s, for a smoke run such
-    as ``report certify --quick``); ``replay``: see :func:`certify`."""
+    from (a relative model path is taken from its folder).  ``replay`` ({"uniform_cells",
+    "cells"}, :func:`.check.replay_of`): the recorded budget, replaying that partition.
+    ``quick``: a first look at the recorded recipe — start (16, 4), ratio 1.5, stop when decided,
+    60 s (``quick_seconds``: less, for a smoke run such as ``report certify --quick``)."""
     from ..plants import from_spec
     from ..schemas import validate
 
-    if quick_seconds is not None and not (quick and 0 < quick_seconds <= QUICK_SETTINGS["max_seconds"]):
-        raise InputError(f"quick_seconds must be in (0, {QUICK_SETTINGS['max_seconds']:g}] and needs quick=True, "
+    if quick_seconds is not None and not (quick and 0 < quick_seconds <= QUICK_SECONDS):
+        raise InputError(f"quick_seconds must be in (0, {QUICK_SECONDS:g}] and needs quick=True, "
                          f"got {quick_seconds!r}")
     validate(cert, "certificate", "certificate" if cert_path is None else f"certificate {cert_path}")
-    model = model_path_of(cert, cert_path)
     plant = from_spec(cert["plant"]["spec"])
     inp = cert["command_inputs"]
-    quick_kw = dict(QUICK_SETTINGS) | ({"max_seconds": float(quick_seconds)} if quick_seconds is not None else {})
-    kw = quick_kw if quick else {"ratio": inp["ratio"], "max_seconds": inp["max_seconds"],
-                                              "start": tuple(inp["start"]),
-                                              "stop_when_decided": inp["stop_when_decided"]}
-    return certify(str(model), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"], inp["variant"],
-                   progress=progress, scheduler=scheduler, replay=None if quick else replay,
-                   family_half_width=inp.get("family_half_width", 0.0), linear_jet=inp.get("linear_jet", False),
-                   search=inp.get("search", "ratio"), batch_leaves="search" in inp,
-                   kernel_anchor_spacing=inp.get("kernel_anchor_spacing"), taylor_order=inp.get("taylor_order", 2),
-                   precise_centres=inp.get("precise_centres", False), linear_jet_order=inp.get("linear_jet_order", 3),
-                   parameter_box={n: tuple(v) for n, v in inp.get("parameter_box", {}).items()} or None, **kw)
+    recipe = Recipe.from_json(inp["recipe"], "command_inputs.recipe")
+    budget = Budget.from_json(inp["budget"], "command_inputs.budget")
+    if quick:
+        recipe = recipe.replace(ratio=QUICK_RATIO, start=QUICK_START, stop_when_decided=True)
+        budget = Budget(QUICK_SECONDS if quick_seconds is None else float(quick_seconds))
+    elif replay is not None:
+        budget = budget.replaying(replay["uniform_cells"], replay["cells"])
+    return certify(str(model_path_of(cert, cert_path)), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"],
+                   inp["variant"], budget=budget, recipe=recipe, box=PlantBox.from_json(plant, inp.get("box")),
+                   scheduler=scheduler, progress=progress, seed=cert.get("seed"))

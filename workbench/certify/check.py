@@ -3,15 +3,18 @@
 What it proves: a certificate that passes :func:`check_certificate` says nothing the
 workbench cannot re-derive from the inputs it records.  The file is read with a size cap and
 validated against the published schema (``workbench/schemas/certificate.schema.json``: types,
-required and unknown fields, no extra rows; a format-2 file against the frozen format-2
-schema, then migrated to format 3 by :func:`migrate_certificate_v2`); the certification is
-re-run on the checkpoint it names (whose identity — weights and architecture — must be the
-recorded one), from its ``command_inputs``, *replaying the recorded partition*: the uniform
+required and unknown fields, no extra rows; a file of an older format against its frozen schema,
+then migrated: format 2 → 3 by :func:`migrate_certificate_v2`, 3 → 4 by
+:func:`migrate_certificate_v3`, which maps the scattered settings to the recipe that made the
+file); the certification is re-run on the checkpoint it names (whose identity — weights and
+architecture — must be the recorded one) by the same steps as :func:`.certificate.certify`, with
+the recorded recipe, box and budget, the budget *replaying the recorded partition*: the uniform
 phase is allowed exactly the cells it reached and the refinement exactly the recorded number
-of leaves, with no time limit (:func:`replay_of`).  The refinement's choices depend only on
-the bounds, so the replay refines the same cells on any machine, however fast — also for a
-run that its time budget cut, or whose uniform phase the clock ended.  Then the old (format 3,
-migrated if it was 2) and new JSON are compared field by field (:func:`compare`): strings,
+of leaves, with no time limit (:func:`replay_of`, :meth:`.recipe.Budget.replaying`).  The
+refinement's choices depend only on the bounds, so the replay refines the same cells on any
+machine, however fast — also for a run that its time budget cut, or whose uniform phase the
+clock ended.  Then the old (format 4, migrated if it was older) and new JSON are compared field
+by field (:func:`compare`): strings,
 integers, booleans, verdicts and decimal strings exactly; floats to a relative
 :data:`FLOAT_REL` = 1e-12.  Justification: on one machine the re-run is bit-identical
 (measured on the shipped certificates); across machines only the BLAS summation order and
@@ -20,7 +23,8 @@ the difference is ≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.  Any forgery that chan
 (17 significant digits in the JSON, 4 in the Markdown) is ≥ 1e-12 relative and is refused; so
 is any missing, extra or re-typed field or row.
 
-A family certificate (``kind: family-certificate``, :mod:`.family`) is checked the same way box
+A family certificate (``kind: family-certificate``, :mod:`.family`; family format 1 migrated by
+:func:`migrate_family_certificate_v1`) is checked the same way box
 by box: each box's certificate is replayed on its recorded partition, the spot checks are re-run
 (their plants are drawn from the recorded seed) and the family verdict re-derived from the boxes'.
 
@@ -58,11 +62,10 @@ class CheckResult:
 
 
 def read_certificate(path) -> dict:
-    """A certificate file's JSON in the current format (3), validated against the schema, or
-    refused with the reason.  By ``format_version``: 3 as it is; 2 validated against the frozen
-    format-2 schema, then :func:`migrate_certificate_v2`; any other version refused.  A family
-    certificate (``kind: family-certificate``, format_version 1) has its box certificates read
-    the same way."""
+    """A certificate file's JSON in the current format (4), validated against the schema, or
+    refused with the reason (:func:`current_certificate`: older formats migrated, any other
+    version refused).  A family certificate (``kind: family-certificate``) is read by
+    :func:`current_family_certificate`, its box certificates the same way."""
     path = pathlib.Path(path)
     try:
         if not path.is_file():
@@ -84,31 +87,133 @@ def read_certificate(path) -> dict:
     if "kind" in obj:
         if obj["kind"] != "family-certificate":
             raise InputError(f"--check {str(path)!r}: kind {_short(obj['kind'])} is not a workbench certificate kind")
-        if obj.get("format_version") != 1:
-            raise InputError(f"--check {str(path)!r}: family certificate format_version "
-                             f"{_short(obj.get('format_version'))} is not 1 (re-make it with this workbench)")
-        validate(obj, "family_certificate", f"--check {str(path)!r}")
-        boxes = [b | {"certificate": current_certificate(b["certificate"],
-                                                         f"--check {str(path)!r}: boxes[{i}].certificate")}
-                 for i, b in enumerate(obj["boxes"])]
-        return obj | {"boxes": boxes}
+        return current_family_certificate(obj, f"--check {str(path)!r}")
     return current_certificate(obj, f"--check {str(path)!r}")
 
 
-def current_certificate(obj, what: str) -> dict:
-    """A (box) certificate's JSON object in format 3, validated, going by its ``format_version``:
-    3 as it is, 2 through :func:`migrate_certificate_v2` (validated against the format-2 schema
-    first), any other refused with an :class:`InputError` naming the version; ``what`` names
-    the object in the errors."""
+def current_family_certificate(obj: dict, what: str) -> dict:
+    """A family certificate's JSON object in family format 2, validated, going by its
+    ``format_version``: 2 as it is, 1 through :func:`migrate_family_certificate_v1` (validated
+    against the frozen family format-1 schema first), any other refused; each box's certificate
+    read by :func:`current_certificate` (a format-3 box gets its box's recorded range)."""
+    version = obj.get("format_version")
+    if isinstance(version, bool) or version not in (1, 2):
+        raise InputError(f"{what}: family certificate format_version {_short(version)} is not supported: this "
+                         "workbench reads 2 (and 1, migrated); re-make it with this workbench")
+    if version == 1:
+        validate(obj, "family_certificate_v1", what)
+        obj = migrate_family_certificate_v1(obj)
+    validate(obj, "family_certificate", what)
+    boxes = [b | {"certificate": current_certificate(b["certificate"], f"{what}: boxes[{i}].certificate",
+                                                     box_range=tuple(b["range"]))}
+             for i, b in enumerate(obj["boxes"])]
+    return obj | {"boxes": boxes}
+
+
+def current_certificate(obj, what: str, box_range: tuple | None = None) -> dict:
+    """A (box) certificate's JSON object in format 4, validated, going by its ``format_version``:
+    4 as it is, 3 through :func:`migrate_certificate_v3`, 2 through :func:`migrate_certificate_v2`
+    and then 3 (each validated against its frozen schema first), any other refused with an
+    :class:`InputError` naming the version; ``what`` names the object in the errors, ``box_range``
+    is the range a family file records for this box (:func:`migrate_certificate_v3`)."""
     version = obj.get("format_version") if isinstance(obj, dict) else None
-    if isinstance(version, bool) or version not in (2, 3):
+    if isinstance(version, bool) or version not in (2, 3, 4):
         raise InputError(f"{what}: certificate format_version {_short(version)} is not supported: this workbench "
-                         f"reads 3 (and 2, migrated); re-make the certificate with this workbench")
+                         f"reads 4 (and 3 and 2, migrated); re-make the certificate with this workbench")
     if version == 2:
         validate(obj, "certificate_v2", what)
         obj = migrate_certificate_v2(obj)
+    if obj["format_version"] == 3:
+        validate(obj, "certificate_v3", what)
+        obj = migrate_certificate_v3(obj, box_range)
     validate(obj, "certificate", what)
     return obj
+
+
+# format 3 → 4: the scattered settings of command_inputs become one recipe, one budget and one box
+V3_RECIPE_FIELDS = ("ratio", "max_seconds", "start", "stop_when_decided", "linear_jet", "search",
+                    "kernel_anchor_spacing", "taylor_order", "precise_centres", "linear_jet_order",
+                    "family_half_width", "parameter_box")
+
+
+def migrate_certificate_v3(obj: dict, box_range: tuple | None = None) -> dict:
+    """A format-3 certificate object rebuilt as format 4 (a new dict; ``obj`` is not changed).
+
+    Only ``command_inputs`` changes (and ``format_version``: 3 → 4): ``B_nu``, ``approaches``,
+    ``cs``, ``variant`` kept; ``budget`` = {seconds: max_seconds, cells: null}; ``recipe`` =
+    :func:`.recipe.recipe_of_v3_inputs` (each absent field mapped to the algorithm that made the
+    file, so its replay has the same bounds); ``box``:
+
+    * ``family_half_width`` h (a shift box around the plant's γ₀): route "shift", half_width h,
+      the interval ``box_range`` when a family file records it, else [γ₀ − h, γ₀ + h] rounded
+      inwards (a subset of the box certified: the record never claims more than was proved);
+    * ``parameter_box``: route "enclosed", those intervals;
+    * neither: no box (one plant).
+    """
+    from ..operator.family import SHIFT_FAMILIES
+    from .recipe import recipe_of_v3_inputs
+
+    if not isinstance(obj, dict) or obj.get("format_version") != 3 or isinstance(obj.get("format_version"), bool):
+        raise InputError(f"migrate_certificate_v3: format_version "
+                         f"{_short(obj.get('format_version') if isinstance(obj, dict) else None)} is not 3")
+    inp = obj["command_inputs"]
+    new = {k: copy.deepcopy(inp[k]) for k in inp if k not in V3_RECIPE_FIELDS}
+    new["budget"] = {"seconds": inp["max_seconds"], "cells": None}
+    new["recipe"] = recipe_of_v3_inputs(inp).to_json()
+    if "family_half_width" in inp:
+        h = inp["family_half_width"]
+        if obj["plant"].get("name") not in SHIFT_FAMILIES:
+            raise InputError(f"migrate_certificate_v3: a family_half_width on plant {_short(obj['plant'].get('name'))}, "
+                             f"which is not a shift family ({', '.join(SHIFT_FAMILIES)})")
+        name = SHIFT_FAMILIES[obj["plant"]["name"]][0]
+        g0 = _spec_parameter(obj["plant"]["spec"], name)
+        lo, hi = box_range if box_range is not None else _inward(g0, h)
+        new["box"] = {"parameters": {name: [lo, hi]}, "route": "shift", "half_width": h}
+    elif "parameter_box" in inp:
+        new["box"] = {"parameters": copy.deepcopy(inp["parameter_box"]), "route": "enclosed"}
+    out = copy.deepcopy(obj)
+    out["format_version"] = 4
+    out["command_inputs"] = new
+    return out
+
+
+def _spec_parameter(spec: str, name: str) -> float:
+    from ..plants import from_spec
+
+    return float(dict(from_spec(spec).params)[name])
+
+
+def _inward(g0: float, h: float) -> tuple[float, float]:
+    """[g0 − h, g0 + h] rounded inwards to floats (exact rational arithmetic)."""
+    from fractions import Fraction
+
+    lo_x, hi_x = Fraction(g0) - Fraction(h), Fraction(g0) + Fraction(h)
+    lo, hi = float(lo_x), float(hi_x)
+    if Fraction(lo) < lo_x:
+        lo = math.nextafter(lo, math.inf)
+    if Fraction(hi) > hi_x:
+        hi = math.nextafter(hi, -math.inf)
+    return lo, hi
+
+
+# family format 1 → 2: the boxes' scattered settings become one recipe and one budget
+def migrate_family_certificate_v1(obj: dict) -> dict:
+    """A family-format-1 certificate object rebuilt as family format 2 (a new dict): only
+    ``command_inputs`` changes (and ``format_version``: 1 → 2) — ``budget`` = {seconds:
+    max_seconds, cells: null} and ``recipe`` (:func:`.recipe.recipe_of_v3_inputs`) in place of
+    the scattered settings; the boxes' certificates are migrated by :func:`current_certificate`."""
+    from .recipe import recipe_of_v3_inputs
+
+    if not isinstance(obj, dict) or obj.get("format_version") != 1 or isinstance(obj.get("format_version"), bool):
+        raise InputError("migrate_family_certificate_v1: format_version is not 1")
+    inp = obj["command_inputs"]
+    new = {k: copy.deepcopy(inp[k]) for k in inp if k not in V3_RECIPE_FIELDS}
+    new["budget"] = {"seconds": inp["max_seconds"], "cells": None}
+    new["recipe"] = recipe_of_v3_inputs(inp).to_json()
+    out = copy.deepcopy(obj)
+    out["format_version"] = 2
+    out["command_inputs"] = new
+    return out
 
 
 # format 2 → 3: β's sups by the vocabulary's names of their bounds
@@ -180,8 +285,9 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     if old.get("kind") == "family-certificate":
         from .family import recertify_family
 
+        parts = [replay_of(b["certificate"]) for b in old["boxes"]]
         fam = recertify_family(old, cert_path=path, progress=progress, scheduler=scheduler,
-                               replay=[replay_of(b["certificate"]) for b in old["boxes"]])
+                               partitions=[(p["uniform_cells"], p["cells"]) for p in parts])
         new = fam.to_json(model=old["model"])  # an input, as recorded
         found = compare(old, new)
         return CheckResult(not found, tuple(found), new["verdict"])

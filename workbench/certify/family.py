@@ -1,23 +1,24 @@
 """Certify one network for a whole plant family: every γ of a range, box by box (issue 22).
 
-For a shift-invariant family (β, k and a ν-blind k̂ depend on (γ, ν) through γ + ν only:
-:mod:`workbench.operator.family`), the γ-range [lo, hi] is cut into boxes; a box [a, b] with
-centre γ₀ and half-width h ≥ max(γ₀ − a, b − γ₀) is *exactly* the single plant γ₀ on
-|ν'| ≤ B_ν + h.  Each box is certified by :func:`.certificate.certify` with
-``family_half_width = h``:
+Each box [a, b] is :func:`.certificate.certify` of the plant at its centre with the
+:class:`.recipe.PlantBox` {parameter: (a, b)}, whose route is picked from the box and the network:
 
-* ε*(c) of the box from B̆ enclosed on |ν'| ≤ B_ν + h — upper bounds of β's sups over every
-  plant of the box, hence valid hypotheses of Theorems 3 (`theorem:loc_stability_base`) and 5
-  (`theorem:loc_stability_base_exact_k`) for each of them — with the constants' own B_ν;
-* the true kernel and the network enclosed over (x, ν')-cells, which cover (x, ν, γ) of the box;
-* the box's verdict per (approach, c) as for one plant.
+* the shift route — a shift-invariant family (β, k and a ν-blind k̂ depend on (γ, ν) through
+  γ + ν only: :mod:`workbench.operator.family`): a box with centre γ₀ and half-width
+  h ≥ max(γ₀ − a, b − γ₀) is *exactly* the single plant γ₀ on |ν'| ≤ B_ν + h, so
 
-Any other parameter (the amplitude, the exponential family's a₀ … λ₁, a ``--beta`` formula's own
-``--beta-param``), or γ with a network that reads ν: each box [a, b] is :func:`.certificate.certify` of the plant at the box's centre with
-``parameter_box = {parameter: (a, b)}`` — B̆, the true kernel and the branch input enclosed with
-the parameter as an interval, so every bound holds for each plant of the box (the cells are
-(x, ν)-cells × the box).  Sound, but loose: the intervals forget the parameter's correlation, so
-only very narrow boxes pass (:mod:`workbench.operator.family`).
+  * ε*(c) of the box comes from B̆ enclosed on |ν'| ≤ B_ν + h — upper bounds of β's sups over
+    every plant of the box, hence valid hypotheses of Theorems 3 (`theorem:loc_stability_base`)
+    and 5 (`theorem:loc_stability_base_exact_k`) for each of them — with the constants' own B_ν;
+  * the true kernel and the network are enclosed over (x, ν')-cells, which cover (x, ν, γ) of the box;
+  * the box's verdict per (approach, c) is as for one plant;
+
+* the enclosed route — any other parameter (the amplitude, the exponential family's a₀ … λ₁, a
+  ``--beta`` formula's own ``--beta-param``), or γ with a network that reads ν: B̆, the true
+  kernel and the branch input enclosed with the parameter as an interval, so every bound holds
+  for each plant of the box (the cells are (x, ν)-cells × the box).  Sound, but loose: the
+  intervals forget the parameter's correlation, so only very narrow boxes pass
+  (:mod:`workbench.operator.family`).
 
 The family verdict is PASS when every box passes (for each box some c and approach), FAIL
 when some box fails — its error's lower bound is at least the box's ε* (a narrower box has a
@@ -32,9 +33,9 @@ kernel solver (:func:`workbench.kernels.solve_kernel`, Romberg), each of which m
 the upper bound of the box holding γ; a violation would mean an unsound enclosure and is
 reported as ``consistent: false`` (and a note).
 
-The JSON (``family_certificate`` schema, format_version 1) embeds each box's certificate
-(``certificate`` schema, format 3; :func:`.check.read_certificate` reads a file whose boxes are
-format 2 through :func:`.check.migrate_certificate_v2`); ``--check`` re-runs every box on its
+The JSON (``family_certificate`` schema, format_version 2: the boxes' budget and recipe as one
+object each) embeds each box's certificate (``certificate`` schema, format 4;
+:func:`.check.read_certificate` reads older files through the migrations of :mod:`.check`); ``--check`` re-runs every box on its
 recorded partition and the spot checks, and compares every field (:mod:`.check`).
 
 Boxes are independent work: with a Dask scheduler (``--scheduler``) each box is one task,
@@ -53,12 +54,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..operator.family import FamilyRange, family_of_model, nu_blind
+from ..operator.family import FamilyRange, family_of_model
 from ..verdict import Verdict
 from .certificate import FORMAT_VERSION, Certificate, _versions, certify, model_path_of
-from .enclose.kernel import DEFAULT_ANCHOR_SPACING
+from .recipe import Budget, PlantBox, Recipe
 
-FAMILY_FORMAT_VERSION = 1
+FAMILY_FORMAT_VERSION = 2  # 2: command_inputs.budget and .recipe (1: scattered settings; check.migrate_family_certificate_v1)
 SPOT_GRID = 65  # the spot checks' dense grid: x = i/64, ν = linspace(−B_ν, B_ν, 65)
 
 
@@ -162,13 +163,9 @@ def spot_check(model, family: FamilyRange, B_nu: float, value: float, boxes: tup
 
 def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    approaches=("full-kernel", "gain-only"), cs=(1.0,), variant: str = "printed",
-                   ratio: float = 1.05, max_seconds: float = 600.0, start=(64, 8), progress="auto",
-                   seed: int = 0, spot_checks: int = 3, scheduler=None, stop_when_decided: bool = True,
-                   replay: list | None = None, on_box=None, linear_jet: bool | None = None,
-                   search: str | None = None, batch_leaves: bool = True,
-                   kernel_anchor_spacing: float | None = DEFAULT_ANCHOR_SPACING,
-                   taylor_order: int | None = None, precise_centres: bool | None = None,
-                   linear_jet_order: int | None = None, spot_checks_per_box: bool = True) -> FamilyCertificate:
+                   budget: Budget | None = None, recipe: Recipe | None = None, progress="auto", seed: int = 0,
+                   spot_checks: int = 3, scheduler=None, partitions: list | None = None, on_box=None,
+                   spot_checks_per_box: bool = True) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -177,23 +174,25 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
         A checkpoint directory.  For a shift parameter (chebyshev γ) with a network whose branch
         ignores its ν entry (``workbench fit --gamma LO:HI``) each box is one plant on a widened
         ν-range; otherwise (any other parameter, or a network that reads ν) each box is
-        certified with the parameter as an interval (:func:`.certificate.certify`'s
-        ``parameter_box``: sound, but only very narrow boxes pass).
+        certified with the parameter as an interval (:class:`.recipe.PlantBox`'s routes:
+        sound, but only very narrow boxes pass).
     family : FamilyRange
         The parameter range, e.g. ``FamilyRange("chebyshev", "gamma", 3, 8)``.
     B_nu : float
         Half-width of the scheduling range (inside the model's training range).
     boxes : int, optional
         Number of equal parameter boxes (default 5).
-    max_seconds : float, optional
-        The refinement budget of *each* box (default 600).
+    budget : Budget, optional
+        The budget of *each* box (default 600 s).
+    recipe : Recipe, optional
+        The recipe of every box (default :meth:`.recipe.Recipe.default` for a box).
     spot_checks : int, optional
         Parameter values of the independent dense check (default 3), in every box.
     spot_checks_per_box : bool, optional
         True (default): ``spot_checks`` values drawn inside each box; False: over the whole
         range (how files without ``command_inputs.spot_checks_per_box`` were made).
-    replay : list of dict, optional
-        Per box, the partition to replay (``--check``).
+    partitions : list of (int, int), optional
+        Per box, the partition (uniform_cells, cells) to replay (``--check``).
     on_box : callable, optional
         Called as ``on_box(i, n, lo, hi)`` before box ``i`` of ``n`` starts (the CLI's status line;
         with a scheduler: when the client starts waiting for it).
@@ -210,102 +209,103 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     Raises
     ------
     InputError
-        A network that reads ν, a range outside the model's training family, a bad setting.
+        A range outside the model's training family, a bad setting.
     """
-    from ..operator.io import load_model, network_identity, weights_sha256
-
     t0 = time.perf_counter()
-    if not isinstance(family, FamilyRange):
-        raise InputError(f"family must be a FamilyRange, got {type(family).__name__}")
-    path = pathlib.Path(model)
-    if hasattr(model, "config") or not path.exists():
-        raise InputError("certify_family: model must be a checkpoint directory (safetensors + model.json)")
-    loaded = load_model(path)
-    # a shift parameter with a ν-blind network: each box is one plant on a widened ν-range (exact);
-    # otherwise each box is the centre plant with the parameter as an interval (parameter_box)
-    shift = family.is_shift and nu_blind(loaded)
-    trained = family_of_model(loaded)
-    if trained is not None and not trained.contains(family):
-        raise InputError(f"{family.parameter} {family.lo:g}:{family.hi:g} leaves the model's training family "
-                         f"{trained.parameter} {trained.lo:g}:{trained.hi:g} ({trained.plant}, {dict(trained.fixed)})")
+    path, loaded = _family_model(model, family)
     if not (isinstance(spot_checks, int) and 0 <= spot_checks <= 100):
         raise InputError(f"spot_checks must be an integer in [0, 100], got {spot_checks!r}")
+    budget = Budget() if budget is None else budget
     cuts = family.boxes(boxes)
-    if replay is not None and len(replay) != len(cuts):
-        raise InputError(f"replay: {len(replay)} partitions for {len(cuts)} boxes")
-    settings = dict(ratio=ratio, max_seconds=max_seconds, start=start, seed=seed, stop_when_decided=stop_when_decided,
-                    linear_jet=linear_jet, search=search, batch_leaves=batch_leaves,
-                    kernel_anchor_spacing=kernel_anchor_spacing, taylor_order=taylor_order,
-                    precise_centres=precise_centres, linear_jet_order=linear_jet_order)
+    if partitions is not None and len(partitions) != len(cuts):
+        raise InputError(f"partitions: {len(partitions)} partitions for {len(cuts)} boxes")
     jobs = []
     for i, (lo, hi) in enumerate(cuts):
         plant0, h = family.box_plant(lo, hi)
-        box = None if shift else {family.parameter: (float(lo), float(hi))}
-        jobs.append((lo, hi, plant0, h, None if replay is None else replay[i], box))
-    if scheduler is None:
-        certs = []
-        for i, (lo, hi, plant0, h, rep_i, box) in enumerate(jobs):
-            if on_box is not None:
-                on_box(i, len(cuts), lo, hi)
-            certs.append(certify(str(path), plant0, B_nu, approaches, cs, variant, progress=progress,
-                                 family_half_width=h if box is None else 0.0, parameter_box=box, replay=rep_i,
-                                 **settings))
-    else:
-        certs = _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, settings, on_box)
-        sha = weights_sha256(path)
-        for (lo, hi, *_), c in zip(jobs, certs):
-            if c.provenance["model_sha256"] != sha:
-                raise InputError(f"--scheduler: the worker that certified the box [{lo:g}, {hi:g}] read another "
-                                 f"checkpoint at {str(path)!r} (weights sha256 {c.provenance['model_sha256'][:12]}…, "
-                                 f"here {sha[:12]}…); give the workers the same file")
-    done = tuple(FamilyBox(lo, hi, dict(plant0.params)[family.parameter], h, c)
-                 for (lo, hi, plant0, h, *_), c in zip(jobs, certs))
+        box = PlantBox.of(plant0, {family.parameter: (float(lo), float(hi))}).resolve(loaded)
+        jobs.append((lo, hi, h, box, budget if partitions is None else budget.replaying(*partitions[i])))
+    certs = (_boxes_here(str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box)
+             if scheduler is None else
+             _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, on_box))
+    done = tuple(FamilyBox(lo, hi, dict(box.centre.params)[family.parameter], h, c)
+                 for (lo, hi, h, box, _), c in zip(jobs, certs))
     draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)
     spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in draws)
     notes = []
     if not all(s["consistent"] for s in spots):
         notes.append("UNSOUND: a spot check's dense error exceeds its box's certified upper bound; report this")
     first = done[0].certificate.provenance["command_inputs"]
-    prov = {"model_identity": network_identity(path), "model_sha256": weights_sha256(path),
-            "model_activation": loaded.config.activation, "versions": _versions(),
-            "command_inputs": {"B_nu": float(B_nu), "boxes": len(cuts), "approaches": list(approaches),
-                               "cs": [float(c) for c in cs], "variant": variant, "ratio": float(ratio),
-                               "max_seconds": float(max_seconds), "start": list(start),
-                               "stop_when_decided": bool(stop_when_decided), "seed": int(seed),
-                               "spot_checks": int(spot_checks),
-                               "linear_jet": bool(first.get("linear_jet", False))}
-            | ({"search": first["search"]} if batch_leaves else {})
-            | ({"kernel_anchor_spacing": first["kernel_anchor_spacing"]} if "kernel_anchor_spacing" in first else {})
-            | ({"taylor_order": first["taylor_order"]} if "taylor_order" in first else {})
-            | ({"precise_centres": True} if first.get("precise_centres") else {})
-            | ({"linear_jet_order": first["linear_jet_order"]} if "linear_jet_order" in first else {})
-            | ({"spot_checks_per_box": True} if spot_checks_per_box else {})}
+    prov = _family_provenance(path, loaded, B_nu, len(cuts), approaches, cs, variant, seed, spot_checks,
+                              spot_checks_per_box, first)
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
                              tuple(notes), time.perf_counter() - t0)
 
 
-def certify_box_task(model: str, plant_spec: dict, B_nu: float, approaches, cs, variant: str, h: float,
-                     replay, settings: dict, parameter_box: dict | None = None) -> Certificate:
-    """One family box as a Dask task: :func:`.certificate.certify` of the centre plant with
-    ``family_half_width = h`` (or ``parameter_box``), silent, its cells evaluated in this (the
-    worker's) process."""
+def _family_model(model, family: FamilyRange):
+    """(the checkpoint's path, the loaded model), checked against the family it was trained on."""
+    from ..operator.io import load_model
+
+    if not isinstance(family, FamilyRange):
+        raise InputError(f"family must be a FamilyRange, got {type(family).__name__}")
+    path = pathlib.Path(model)
+    if hasattr(model, "config") or not path.exists():
+        raise InputError("certify_family: model must be a checkpoint directory (safetensors + model.json)")
+    loaded = load_model(path)
+    trained = family_of_model(loaded)
+    if trained is not None and not trained.contains(family):
+        raise InputError(f"{family.parameter} {family.lo:g}:{family.hi:g} leaves the model's training family "
+                         f"{trained.parameter} {trained.lo:g}:{trained.hi:g} ({trained.plant}, {dict(trained.fixed)})")
+    return path, loaded
+
+
+def _family_provenance(path, loaded, B_nu, n_boxes, approaches, cs, variant, seed, spot_checks,
+                       spot_checks_per_box, first: dict) -> dict:
+    """The family certificate's record of its inputs; the budget and recipe are the boxes' (as
+    the first box applied them)."""
+    from ..operator.io import network_identity, weights_sha256
+
+    return {"model_identity": network_identity(path), "model_sha256": weights_sha256(path),
+            "model_activation": loaded.config.activation, "versions": _versions(),
+            "command_inputs": {"B_nu": float(B_nu), "boxes": n_boxes, "approaches": list(approaches),
+                               "cs": [float(c) for c in cs], "variant": variant, "seed": int(seed),
+                               "spot_checks": int(spot_checks), "budget": first["budget"], "recipe": first["recipe"]}
+            | ({"spot_checks_per_box": True} if spot_checks_per_box else {})}
+
+
+def _boxes_here(model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box) -> list:
+    """Every box of ``jobs`` certified in this process, one after the other."""
+    certs = []
+    for i, (lo, hi, _, box, budget) in enumerate(jobs):
+        if on_box is not None:
+            on_box(i, len(jobs), lo, hi)
+        certs.append(certify(model, box.centre, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
+                             progress=progress, seed=seed))
+    return certs
+
+
+def certify_box_task(model: str, plant_spec: str, box_json: dict, B_nu: float, approaches, cs, variant: str,
+                     budget: Budget, recipe: Recipe | None, seed) -> Certificate:
+    """One family box as a Dask task: :func:`.certificate.certify` of the box (its centre plant
+    ``plant_spec`` and ``box_json``, :meth:`.recipe.PlantBox.to_json`), silent, its cells
+    evaluated in this (the worker's) process."""
     from ..plants import from_spec
 
-    return certify(model, from_spec(plant_spec), B_nu, tuple(approaches), list(cs), variant, progress=None,
-                   family_half_width=h if parameter_box is None else 0.0, parameter_box=parameter_box,
-                   replay=replay, **settings)
+    plant = from_spec(plant_spec)
+    return certify(model, plant, B_nu, tuple(approaches), list(cs), variant, budget=budget, recipe=recipe,
+                   box=PlantBox.from_json(plant, box_json), progress=None, seed=seed)
 
 
-def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, settings, on_box) -> list:
+def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, on_box) -> list:
     """Every box of ``jobs`` as one task on ``scheduler``, results in box order (``on_box`` is
-    called as each is waited for)."""
+    called as each is waited for); a box whose worker read another checkpoint is refused."""
+    from ..operator.io import weights_sha256
     from ..plants import to_spec
     from ..scheduler import connect
 
     client, owned = connect(scheduler)
     try:
-        futures = [client.submit(certify_box_task, model, to_spec(plant0), B_nu, tuple(approaches), list(cs), variant,
-                                 h, rep_i, settings, box, pure=False) for lo, hi, plant0, h, rep_i, box in jobs]
+        futures = [client.submit(certify_box_task, model, to_spec(box.centre), box.to_json(), B_nu, tuple(approaches),
+                                 list(cs), variant, budget, recipe, seed, pure=False) for lo, hi, _, box, budget in jobs]
         out = []
         for i, ((lo, hi, *_), fut) in enumerate(zip(jobs, futures)):
             if on_box is not None:
@@ -317,35 +317,39 @@ def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, s
             except Exception as exc:  # KilledWorker, CommClosedError, a worker that cannot read MODEL ...
                 raise RuntimeError(f"family box [{lo:g}, {hi:g}] failed on the Dask cluster: "
                                    f"{type(exc).__name__}: {exc}") from exc
-        return out
     finally:
         if owned:
             client.close()
+    sha = weights_sha256(model)
+    for (lo, hi, *_), c in zip(jobs, out):
+        if c.provenance["model_sha256"] != sha:
+            raise InputError(f"--scheduler: the worker that certified the box [{lo:g}, {hi:g}] read another "
+                             f"checkpoint at {model!r} (weights sha256 {c.provenance['model_sha256'][:12]}…, "
+                             f"here {sha[:12]}…); give the workers the same file")
+    return out
 
 
 def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=None,
-                     replay: list | None = None, on_box=None, linear_jet: bool | None = None) -> FamilyCertificate:
-    """Re-run a family certificate from the inputs it records (``replay``: per box)."""
+                     partitions: list | None = None, on_box=None) -> FamilyCertificate:
+    """Re-run a family certificate (family format 2: read older files with
+    :func:`.check.read_certificate`) from the inputs it records (``partitions``: per box, the
+    partition to replay)."""
     from ..schemas import validate
 
     validate(cert, "family_certificate", "family certificate" if cert_path is None else f"family certificate {cert_path}")
     fam = FamilyRange.from_json(cert["family"])
     inp = cert["command_inputs"]
-    model = model_path_of(cert, cert_path)
-    return certify_family(str(model), fam, inp["B_nu"], boxes=inp["boxes"], approaches=tuple(inp["approaches"]),
-                          cs=inp["cs"], variant=inp["variant"], ratio=inp["ratio"], max_seconds=inp["max_seconds"],
-                          start=tuple(inp["start"]), progress=progress, seed=inp["seed"],
-                          spot_checks=inp["spot_checks"], scheduler=scheduler,
-                          stop_when_decided=inp["stop_when_decided"], replay=replay, on_box=on_box,
-                          linear_jet=inp.get("linear_jet", False), search=inp.get("search", "ratio"),
-                          batch_leaves="search" in inp, kernel_anchor_spacing=inp.get("kernel_anchor_spacing"),
-                          taylor_order=inp.get("taylor_order", 2), precise_centres=inp.get("precise_centres", False),
-                          linear_jet_order=inp.get("linear_jet_order", 3),
+    return certify_family(str(model_path_of(cert, cert_path)), fam, inp["B_nu"], boxes=inp["boxes"],
+                          approaches=tuple(inp["approaches"]), cs=inp["cs"], variant=inp["variant"],
+                          budget=Budget.from_json(inp["budget"], "command_inputs.budget"),
+                          recipe=Recipe.from_json(inp["recipe"], "command_inputs.recipe"), progress=progress,
+                          seed=inp["seed"], spot_checks=inp["spot_checks"], scheduler=scheduler,
+                          partitions=partitions, on_box=on_box,
                           spot_checks_per_box=inp.get("spot_checks_per_box", False))
 
 
 def family_curve(cert: dict) -> list[dict]:
-    """Per box of a family certificate's JSON (boxes in format 3, as :func:`.check.read_certificate`
+    """Per box of a family certificate's JSON (boxes in format 4, as :func:`.check.read_certificate`
     gives them): the range, per approach the best row's c, ε* and certified Ω₀ (``eps_star``,
     ``Omega0_certified``: ``{value, log10}``, None if none) and the sum's certified [lower, upper]
     — what the report plots against γ."""
@@ -355,7 +359,7 @@ def family_curve(cert: dict) -> list[dict]:
         if c.get("format_version") != FORMAT_VERSION:
             raise InputError(f"family_curve: boxes[{i}].certificate is format {c.get('format_version')!r}, not "
                              f"{FORMAT_VERSION}: read the file with workbench.certify.check.read_certificate "
-                             "(it migrates format 2)")
+                             "(it migrates formats 2 and 3)")
         for a in ("full-kernel", "gain-only"):
             best = (c.get("best") or {}).get(a)
             if best and a in c["sums"]:

@@ -157,15 +157,31 @@ def _progress(row: dict) -> None:
     bar.update(round(float(row["seconds"]), 1) - bar.n)
 
 
-def _run_certify(model: str, plant, B_nu, approaches, cs, variant, ratio, max_seconds, start, scheduler=None,
-                 tight=False, linear_jet=None, kernel_anchors=True, taylor_order=None, linear_jet_order=None):
-    from ..certify import certify
-    from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
+def _recipe_and_budget(args, model: str, plant, box: bool):
+    """The :class:`~workbench.certify.recipe.Recipe` and :class:`~workbench.certify.recipe.Budget`
+    of the flags: :meth:`Recipe.default` for the network's activation and the plant (``--tight``;
+    ``box``: a family range), with --ratio, --start, --taylor-order, --linear-jet-order,
+    --no-linear-jet and --no-kernel-anchors as overrides; --max-seconds the budget; --quick a
+    first look (start 16:4, ratio ≥ 1.5, ≤ 60 s)."""
+    from ..certify.recipe import Budget, Recipe
 
-    return certify(model, plant, B_nu, approaches, cs, variant, ratio=ratio, max_seconds=max_seconds,
-                   start=start, progress=_progress, scheduler=scheduler, stop_when_decided=not tight,
-                   linear_jet=linear_jet, kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if kernel_anchors else None,
-                   taylor_order=taylor_order, linear_jet_order=linear_jet_order)
+    over = {"ratio": positive_float("--ratio", args.ratio), "start": _start(args.start)}
+    if args.taylor_order is not None:
+        over["taylor_order"] = args.taylor_order
+    if args.linear_jet_order is not None:
+        over["linear_jet_order"] = args.linear_jet_order
+    if not args.linear_jet:
+        over["linear_jet"] = False
+    if not args.kernel_anchors:
+        over["kernel_anchor_spacing"] = None
+    try:
+        recipe = Recipe.for_model(pathlib.Path(model), plant, tight=args.tight, box=box, **over)
+        budget = Budget(positive_float("--max-seconds", 600.0 if args.max_seconds is None else args.max_seconds))
+    except InputError as exc:
+        raise InputError(f"--ratio/--start/--max-seconds/--taylor-order/--linear-jet-order: {exc}") from None
+    if args.quick:
+        recipe, budget = recipe.quick(), budget.quick()
+    return recipe, budget
 
 
 def run(args) -> int:
@@ -188,12 +204,14 @@ def run(args) -> int:
               "(give --plant/--beta to certify another plant)", file=sys.stderr)
     else:
         plant = plant_from_args(args)
+    from ..certify import certify
+
     B_nu = positive_float("--B-nu", args.B_nu)
-    approaches, cs, ratio, max_seconds, start = _settings(args)
+    approaches, cs = _settings(args)
+    recipe, budget = _recipe_and_budget(args, args.model, plant, box=False)
     out = _out_prefix(args.out) if args.out else None
-    cert = _run_certify(args.model, plant, B_nu, approaches, cs, args.variant, ratio, max_seconds, start,
-                        args.scheduler, args.tight, None if args.linear_jet else False, args.kernel_anchors,
-                        args.taylor_order, args.linear_jet_order)
+    cert = certify(args.model, plant, B_nu, approaches, cs, args.variant, budget=budget, recipe=recipe,
+                   scheduler=args.scheduler, progress=_progress)
     obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
     if out is not None:
         from ..report.certificate import certificate_markdown
@@ -217,38 +235,26 @@ def _write_json_and_markdown(out: pathlib.Path, obj: dict, markdown: str) -> Non
 
 
 def _settings(args):
-    """(approaches, cs, ratio, max_seconds, start) from the flags, checked (and --scheduler's address)."""
+    """(approaches, cs) from the flags, checked (and --scheduler's address)."""
     approaches = ("full-kernel", "gain-only") if args.approach == "both" else (args.approach,)
     cs = parse_cs(args.c)
-    from ..certify.certificate import check_settings
-
-    ratio = positive_float("--ratio", args.ratio)
-    max_seconds = positive_float("--max-seconds", 600.0 if args.max_seconds is None else args.max_seconds)
-    try:
-        ratio, max_seconds, start = check_settings(ratio, max_seconds, _start(args.start))
-    except InputError as exc:
-        raise InputError(f"--ratio/--max-seconds/--start: {exc}") from None
     if args.scheduler is not None:
         from ..scheduler import check_address
 
         check_address(args.scheduler)
-    if args.quick:
-        from ..certify import QUICK_SETTINGS as Q
-
-        ratio, max_seconds, start = max(ratio, Q["ratio"]), min(max_seconds, Q["max_seconds"]), Q["start"]
-    return approaches, cs, ratio, max_seconds, start
+    return approaches, cs
 
 
 def _run_family(args, family) -> int:
     """``certify MODEL --gamma LO:HI``: every plant of the range, box by box (workbench.certify.family)."""
-    from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
     from ..certify.family import certify_family
 
     B_nu = positive_float("--B-nu", args.B_nu)
     boxes = 5 if args.boxes is None else args.boxes
     if not (isinstance(boxes, int) and 1 <= boxes <= 1000):
         raise InputError(f"--boxes must be an integer in [1, 1000], got {boxes!r}")
-    approaches, cs, ratio, max_seconds, start = _settings(args)
+    approaches, cs = _settings(args)
+    recipe, budget = _recipe_and_budget(args, args.model, family.plant_at(family.lo), box=True)
     out = _out_prefix(args.out) if args.out else None
 
     def on_box(i, n, lo, hi):
@@ -257,11 +263,7 @@ def _run_family(args, family) -> int:
         print(f"[certify] box {i + 1}/{n}: {family.parameter} ∈ [{lo:.12g}, {hi:.12g}]", file=sys.stderr)
 
     cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
-                          ratio=ratio, max_seconds=max_seconds, start=start, progress=_progress,
-                          scheduler=args.scheduler, stop_when_decided=not args.tight, on_box=on_box,
-                          linear_jet=None if args.linear_jet else False,
-                          kernel_anchor_spacing=DEFAULT_ANCHOR_SPACING if args.kernel_anchors else None,
-                          taylor_order=args.taylor_order, linear_jet_order=args.linear_jet_order)
+                          budget=budget, recipe=recipe, progress=_progress, scheduler=args.scheduler, on_box=on_box)
     if _BAR:
         _BAR.pop().close()
     obj = cert.to_json(model=_recorded_model_path(args.model, out))

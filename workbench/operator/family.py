@@ -128,14 +128,8 @@ class FamilyRange:
         """(the plant at the box centre γ₀, the half-width h) of the box [lo, hi]: γ₀ is the float
         nearest the midpoint and h the float ≥ max(γ₀ − lo, hi − γ₀) (exact rational arithmetic),
         so [γ₀ − h, γ₀ + h] ⊇ [lo, hi] in spite of rounding."""
-        from fractions import Fraction
-
         g0 = 0.5 * (float(lo) + float(hi))
-        h_exact = max(Fraction(g0) - Fraction(lo), Fraction(hi) - Fraction(g0))
-        h = float(h_exact)
-        if Fraction(h) < h_exact:
-            h = math.nextafter(h, math.inf)
-        return self.plant_at(g0), h
+        return self.plant_at(g0), covering_half_width(g0, lo, hi)
 
     def boxes(self, n: int) -> list[tuple[float, float]]:
         """[lo, hi] cut into ``n`` equal boxes (end points exact: lo and hi themselves)."""
@@ -181,6 +175,18 @@ def family_of_model(model) -> FamilyRange | None:
                                                          if k in d}, "the sidecar's family")
 
 
+def covering_half_width(centre: float, lo: float, hi: float) -> float:
+    """The float h ≥ max(centre − lo, hi − centre) in exact rational arithmetic (the nearest one,
+    rounded up), so that [centre − h, centre + h] ⊇ [lo, hi] in spite of rounding."""
+    from fractions import Fraction
+
+    h_exact = max(Fraction(centre) - Fraction(lo), Fraction(hi) - Fraction(centre))
+    h = float(h_exact)
+    if Fraction(h) < h_exact:
+        h = math.nextafter(h, math.inf)
+    return h
+
+
 def nu_blind(model) -> bool:
     """True when the branch's first-layer weights on the ν entry are all exactly 0 (k̂ then
     depends on ν only through the β samples; see the module docstring)."""
@@ -190,4 +196,4 @@ def nu_blind(model) -> bool:
     return bool(np.all(w[:, model.config.nu_index] == 0.0))
 
 
-__all__ = ["FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "family_of_model", "nu_blind"]
+__all__ = ["FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "covering_half_width", "family_of_model", "nu_blind"]

@@ -17,7 +17,7 @@ from .markdown import short_number as _g
 
 def _route_sentence(obj: dict, p: str) -> str:
     """How the boxes were certified: the shift reduction, or the parameter as an interval."""
-    if any("parameter_box" in b["certificate"]["command_inputs"] for b in obj["boxes"]):
+    if any((b["certificate"]["command_inputs"].get("box") or {}).get("route") == "enclosed" for b in obj["boxes"]):
         return (f"Each box [a, b] is certified for every plant in it with {p} as an interval: B̆, the true kernel "
                 "and the network's branch input β(s_j, ν) are enclosed over the whole box (Arb balls, float "
                 "intervals), so ε* of the box and the error bounds hold for each of its plants (Theorems 3 and 5); "

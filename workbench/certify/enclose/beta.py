@@ -232,6 +232,55 @@ class _Cheb:
         return c[key]
 
 
+def _chebyshev_curvatures(pieces):
+    """(β_xx, β_xxν) of the Chebyshev plant, from the θ = arccos x pieces (:class:`_Cheb`): for K."""
+
+    def _P(p: _Cheb) -> arb:
+        m2 = ball_sq(p.m)
+        return (
+            m2 * p.get("Q3_t")
+            - p.get("Q3_th")
+            + m2 * ball_sq(p.th) * (p.get("S3_t") * p.get("C2_th") - p.get("C2_t") * p.get("S3_th"))
+        )
+
+    def beta_xx(x, nu):
+        p = pieces(x, nu)
+        return p.A * ball_sq(p.m) * _P(p) * ball_recip(ball_ipow(p.get("sinc_th"), 3))
+
+    def beta_xxnu(x, nu):
+        p = pieces(x, nu)
+        inner = _P(p) + ball_sq(p.m) * p.get("sinc_th") * p.get("sinc_t") - p.get("Q3_th") * p.get("cos")
+        return p.A * p.m * inner * ball_recip(ball_ipow(p.get("sinc_th"), 3))
+
+    return beta_xx, beta_xxnu
+
+
+def _chebyshev_nu_orders(pieces, beta_x, beta_xnu):
+    """(k ↦ ∂_ν^k β, k ↦ ∂_ν^k β_x) of the Chebyshev plant, from the θ = arccos x pieces."""
+
+    def nu_k(k: int) -> ArbFn:
+        def f(x, nu):
+            p = pieces(x, nu)
+            return p.A * ball_ipow(p.th, k) * _cos_deriv(k, p.t)
+
+        return f
+
+    def x_nu_k(k: int) -> ArbFn:
+        if k == 0:
+            return beta_x
+        if k == 1:
+            return beta_xnu
+
+        def f(x, nu):
+            p = pieces(x, nu)
+            num = p.m * ball_ipow(p.th, k - 1) * _sin_deriv(k, p.t) + k * ball_ipow(p.th, k - 2) * _sin_deriv(k - 1, p.t)
+            return p.A * num * ball_recip(p.get("sinc_th"))
+
+        return f
+
+    return nu_k, x_nu_k
+
+
 def chebyshev_beta_arb(gamma, amplitude=5.0, max_nu_order: int = 3) -> dict[str, ArbFn]:
     """Arb functions (x_ball, nu_ball) → ball for the Chebyshev plant β = A cos((γ+ν) arccos x).
 
@@ -280,43 +329,8 @@ def chebyshev_beta_arb(gamma, amplitude=5.0, max_nu_order: int = 3) -> dict[str,
         p = pieces(x, nu)
         return p.A * (2 * p.get("cos") - p.t * p.get("sin")) * ball_recip(p.get("sinc_th"))
 
-    def _P(p: _Cheb) -> arb:
-        m2 = ball_sq(p.m)
-        return (
-            m2 * p.get("Q3_t")
-            - p.get("Q3_th")
-            + m2 * ball_sq(p.th) * (p.get("S3_t") * p.get("C2_th") - p.get("C2_t") * p.get("S3_th"))
-        )
-
-    def beta_xx(x, nu):
-        p = pieces(x, nu)
-        return p.A * ball_sq(p.m) * _P(p) * ball_recip(ball_ipow(p.get("sinc_th"), 3))
-
-    def beta_xxnu(x, nu):
-        p = pieces(x, nu)
-        inner = _P(p) + ball_sq(p.m) * p.get("sinc_th") * p.get("sinc_t") - p.get("Q3_th") * p.get("cos")
-        return p.A * p.m * inner * ball_recip(ball_ipow(p.get("sinc_th"), 3))
-
-    def nu_k(k: int) -> ArbFn:
-        def f(x, nu):
-            p = pieces(x, nu)
-            return p.A * ball_ipow(p.th, k) * _cos_deriv(k, p.t)
-
-        return f
-
-    def x_nu_k(k: int) -> ArbFn:
-        if k == 0:
-            return beta_x
-        if k == 1:
-            return beta_xnu
-
-        def f(x, nu):
-            p = pieces(x, nu)
-            num = p.m * ball_ipow(p.th, k - 1) * _sin_deriv(k, p.t) + k * ball_ipow(p.th, k - 2) * _sin_deriv(k - 1, p.t)
-            return p.A * num * ball_recip(p.get("sinc_th"))
-
-        return f
-
+    beta_xx, beta_xxnu = _chebyshev_curvatures(pieces)
+    nu_k, x_nu_k = _chebyshev_nu_orders(pieces, beta_x, beta_xnu)
     out: dict[str, ArbFn] = {
         "beta": beta,
         "beta_x": beta_x,

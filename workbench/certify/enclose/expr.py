@@ -144,6 +144,29 @@ def _number(node: sp.Basic) -> arb | None:
     return None
 
 
+def _pow_slot(node: sp.Pow, visit, emit, const_slot) -> int:
+    """The tape slot of base**e (:func:`arb_evaluator`): an integer power, a square root or its
+    reciprocal, a constant real exponent (a non-finite one: NaN), or exp(e·log base)."""
+    base, e = node.args
+    b = visit(base)
+    if isinstance(e, sp.Integer) or (isinstance(e, sp.Float) and float(e).is_integer() and abs(float(e)) < 2**31):
+        n = int(e)
+        return emit(lambda v, n=n: iv_ipow(v, n), [b])
+    if e == sp.Rational(1, 2):
+        return emit(iv_sqrt, [b])
+    if e == sp.Rational(-1, 2):
+        return emit(lambda v: iv_recip(iv_sqrt(v)), [b])
+    ev = _number(e)
+    if ev is not None:
+        if not ev.is_finite():
+            return const_slot(arb.nan())
+        positive = bool(e > 0)
+        return emit(lambda v, ev=ev, p=positive: iv_rpow(v, ev, p), [b])
+    if not isinstance(e, sp.Expr) or e.is_real is False:
+        raise ValueError(f"unsupported exponent in {node}")
+    return emit(iv_pow_general, [b, visit(e)])
+
+
 def arb_evaluator(expr: sp.Expr, prec: int = DEFAULT_PREC, bindings=None) -> ArbFunction:
     """Compile a sympy expression in the symbols ``x`` and ``nu`` into an Arb function.
 
@@ -200,26 +223,7 @@ def arb_evaluator(expr: sp.Expr, prec: int = DEFAULT_PREC, bindings=None) -> Arb
         if isinstance(node, sp.Mul):
             return emit(iv_mul, [visit(a) for a in node.args])
         if isinstance(node, sp.Pow):
-            base, e = node.args
-            b = visit(base)
-            if isinstance(e, sp.Integer) or (
-                isinstance(e, sp.Float) and float(e).is_integer() and abs(float(e)) < 2**31
-            ):
-                n = int(e)
-                return emit(lambda v, n=n: iv_ipow(v, n), [b])
-            if e == sp.Rational(1, 2):
-                return emit(iv_sqrt, [b])
-            if e == sp.Rational(-1, 2):
-                return emit(lambda v: iv_recip(iv_sqrt(v)), [b])
-            ev = _number(e)
-            if ev is not None:
-                if not ev.is_finite():
-                    return const_slot(arb.nan())
-                positive = bool(e > 0)
-                return emit(lambda v, ev=ev, p=positive: iv_rpow(v, ev, p), [b])
-            if not isinstance(e, sp.Expr) or e.is_real is False:
-                raise ValueError(f"unsupported exponent in {node}")
-            return emit(iv_pow_general, [b, visit(e)])
+            return _pow_slot(node, visit, emit, const_slot)
         func = getattr(node, "func", None)
         if func in _UNARY:
             if len(node.args) != 1:

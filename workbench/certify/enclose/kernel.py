@@ -581,16 +581,7 @@ def kernel_cells(
     ``max_x_width`` are split internally and the pieces' enclosures united.
     """
     orders = _check_orders(orders, ALL_ORDERS)
-    x_edges = np.asarray(x_edges, dtype=float)
-    nu_edges = np.asarray(nu_edges, dtype=float)
-    if x_edges.ndim != 1 or x_edges.size < 2 or np.any(np.diff(x_edges) < 0):
-        raise ValueError("x_edges must be a non-decreasing 1-D array of length >= 2")
-    if nu_edges.ndim != 1 or nu_edges.size < 2 or np.any(np.diff(nu_edges) < 0):
-        raise ValueError("nu_edges must be a non-decreasing 1-D array of length >= 2")
-    if not (np.all(np.isfinite(x_edges)) and x_edges[0] >= 0 and x_edges[-1] <= 1):
-        raise ValueError("x_edges must lie in [0, 1]")
-    if not np.all(np.isfinite(nu_edges)):
-        raise ValueError("nu_edges must be finite")
+    x_edges, nu_edges = _checked_edges(x_edges, nu_edges)
     amax = max(a for a, _ in orders)
     bmax = max(b for _, b in orders)
     if L < bmax + 1:
@@ -644,15 +635,35 @@ def kernel_cells(
         lo, hi = outward(v0, rad)
         if b > 1:
             lo, hi = scale_interval(lo, hi, float(math.factorial(b)))
-        # unite the pieces
-        n_nu, n_x = nu_edges.size - 1, x_edges.size - 1
-        LO = np.full((n_nu, n_x), np.inf)
-        HI = np.full((n_nu, n_x), -np.inf)
-        tmp_lo = np.full((n_nu, lo.shape[1]), np.inf)
-        tmp_hi = np.full((n_nu, lo.shape[1]), -np.inf)
-        np.minimum.at(tmp_lo, nu_own, lo)
-        np.maximum.at(tmp_hi, nu_own, hi)
-        np.minimum.at(LO.T, x_own, tmp_lo.T)
-        np.maximum.at(HI.T, x_own, tmp_hi.T)
-        out[(a, b)] = (LO, HI)
+        out[(a, b)] = _unite_pieces(lo, hi, nu_own, x_own, nu_edges.size - 1, x_edges.size - 1)
     return out
+
+
+def _checked_edges(x_edges, nu_edges):
+    """The cell edges of :func:`kernel_cells` as float arrays, checked: non-decreasing 1-D arrays
+    of length ≥ 2, x in [0, 1], ν finite."""
+    x_edges = np.asarray(x_edges, dtype=float)
+    nu_edges = np.asarray(nu_edges, dtype=float)
+    if x_edges.ndim != 1 or x_edges.size < 2 or np.any(np.diff(x_edges) < 0):
+        raise ValueError("x_edges must be a non-decreasing 1-D array of length >= 2")
+    if nu_edges.ndim != 1 or nu_edges.size < 2 or np.any(np.diff(nu_edges) < 0):
+        raise ValueError("nu_edges must be a non-decreasing 1-D array of length >= 2")
+    if not (np.all(np.isfinite(x_edges)) and x_edges[0] >= 0 and x_edges[-1] <= 1):
+        raise ValueError("x_edges must lie in [0, 1]")
+    if not np.all(np.isfinite(nu_edges)):
+        raise ValueError("nu_edges must be finite")
+    return x_edges, nu_edges
+
+
+def _unite_pieces(lo, hi, nu_own, x_own, n_nu: int, n_x: int):
+    """The hull, per cell, of its pieces' enclosures (``nu_own``/``x_own``: the cell of each ν-
+    and x-piece): arrays (n_nu, n_x)."""
+    LO = np.full((n_nu, n_x), np.inf)
+    HI = np.full((n_nu, n_x), -np.inf)
+    tmp_lo = np.full((n_nu, lo.shape[1]), np.inf)
+    tmp_hi = np.full((n_nu, lo.shape[1]), -np.inf)
+    np.minimum.at(tmp_lo, nu_own, lo)
+    np.maximum.at(tmp_hi, nu_own, hi)
+    np.minimum.at(LO.T, x_own, tmp_lo.T)
+    np.maximum.at(HI.T, x_own, tmp_hi.T)
+    return LO, HI

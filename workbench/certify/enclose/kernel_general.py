@@ -346,33 +346,11 @@ def _jets(expr, B_nu: float, text: str, why: str):
         raise InputError(f"beta {text}: {e}{why}") from None
 
 
-def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: float = 1e-15, m: int = 16,
-                            max_boxes: int = MAX_BOXES, box_expr=None, bindings=None) -> PolynomialBeta:
-    """β_P and its proved error for a sympy β (parser output) on D = [0,1] × [−B_ν, B_ν].
-
-    ``tol``: the target of sup_D |β − β_P| relative to max(1, sup|β|) (boxes are bisected until
-    the Taylor remainder of each is below it); ``m``: the Taylor order of the box bounds.
-    Raises :class:`InputError` for a β that cannot be enclosed (see the module docstring).
-
-    A parameter box: ``box_expr`` the formula with the boxed parameters as symbols and
-    ``bindings`` {name: arb ball} their box.  β_P is fitted to ``expr`` (the box's centre plant,
-    a fixed polynomial as always) and every D_ab is proved with the jets of ``box_expr`` on the
-    balls, so the centre term |(β − β_P)_ab(centre)| holds the parameter's variation and η bounds
-    β − β_P for each plant of the box: the kernel series then encloses every plant's kernel.
-    """
-    text = str(expr) if text is None else text
-    f = _jets(expr, B_nu, text, ": no rigorous kernel enclosure")
-    f_box = f
-    if box_expr is not None:
-        try:
-            f_box = jet_evaluator(box_expr, bindings)
-        except ValueError as e:
-            raise InputError(f"beta {text}: {e}: no rigorous kernel enclosure") from None
-    # fitted (and bounded) on a ν-range a hair wider than D: the kernel's cell balls round outward
-    Bp = float(B_nu) * (1 + 2.0**-20) if B_nu > 0 else 2.0**-10
-    _check_c2(f, Bp, text, B_nu)
-    fit, scale = _fit(f, Bp, tol, text)
-    target = tol * scale
+def _proved_boxes(f_box, fit, Bp: float, target: float, m: int, max_boxes: int, text: str, B_nu: float) -> list:
+    """Boxes of D (8 x-strips to start, bisected along the direction of the larger remainder)
+    each with its proved D_ab = sup_box |∂ₓᵃ∂ᵥᵇ(β − β_P)| (:func:`_box_bound`), until every
+    box's Taylor remainder is below ``target``: [(ν_lo, ν_hi, D), …].  Refused (InputError, with
+    the reason) where β is not C², not smooth enough, or varies too fast."""
     n0 = 8
     queue = [((2 * k + 1) / (2 * n0), 1 / (2 * n0), 0.0, Bp) for k in range(n0)]
     boxes = []
@@ -387,17 +365,7 @@ def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: 
             boxes.append((nc - hn, nc + hn, r.D))
             continue
         if hx < MIN_WIDTH and hn < MIN_WIDTH * Bp:
-            where = f"(x, nu) ≈ ({xc:.6g}, {nc:.6g})"
-            if r.bad_order is not None:
-                if r.bad_order <= 2:
-                    raise InputError(f"beta {text} is not C² on D = [0,1]×[−{B_nu:g}, {B_nu:g}]: its derivatives of "
-                                     f"order {r.bad_order} have no finite enclosure near {where} (a pole, branch point "
-                                     "or kink): no rigorous kernel enclosure")
-                raise InputError(f"beta {text} is not smooth enough on D near {where}: its derivatives of order "
-                                 f"{r.bad_order} have no finite enclosure there (the kernel enclosure needs every "
-                                 f"derivative up to order {A_MAX + NU_TERMS - 1 + m} bounded on D)")
-            raise InputError(f"beta {text}: the surrogate error near {where} stays above {target:.3g} "
-                             "after bisection (β varies too fast on D): no rigorous kernel enclosure")
+            raise _unprovable(r, f"(x, nu) ≈ ({xc:.6g}, {nc:.6g})", text, B_nu, target, m)
         split_x = (r.rem_x >= r.rem_nu or hn < MIN_WIDTH * Bp) and hx >= MIN_WIDTH
         if r.bad_order is not None:
             split_x = hx >= MIN_WIDTH and (hx >= hn / Bp or hn < MIN_WIDTH * Bp)
@@ -405,6 +373,27 @@ def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: 
             queue += [(xc - hx / 2, hx / 2, nc, hn), (xc + hx / 2, hx / 2, nc, hn)]
         else:
             queue += [(xc, hx, nc - hn / 2, hn / 2), (xc, hx, nc + hn / 2, hn / 2)]
+    return boxes
+
+
+def _unprovable(r, where: str, text: str, B_nu: float, target: float, m: int) -> InputError:
+    """Why a box at the minimum width still has no bound below the target."""
+    if r.bad_order is not None:
+        if r.bad_order <= 2:
+            return InputError(f"beta {text} is not C² on D = [0,1]×[−{B_nu:g}, {B_nu:g}]: its derivatives of "
+                              f"order {r.bad_order} have no finite enclosure near {where} (a pole, branch point "
+                              "or kink): no rigorous kernel enclosure")
+        return InputError(f"beta {text} is not smooth enough on D near {where}: its derivatives of order "
+                          f"{r.bad_order} have no finite enclosure there (the kernel enclosure needs every "
+                          f"derivative up to order {A_MAX + NU_TERMS - 1 + m} bounded on D)")
+    return InputError(f"beta {text}: the surrogate error near {where} stays above {target:.3g} "
+                      "after bisection (β varies too fast on D): no rigorous kernel enclosure")
+
+
+def _eta_function(fit, boxes: list, Bp: float):
+    """(η(a_max, ρ, ν), D_max): the bound of Σ_b ρᵇ sup|∂ₓᵃ∂ᵥᵇ(β − β_P)| over the boxes meeting the
+    ν-ball (plus the fit's own variation over a ν-ball of positive radius), for a ≤ a_max (inf
+    beyond A_MAX); D_max the maximum over all boxes."""
     nlo = np.array([b[0] for b in boxes])
     nhi = np.array([b[1] for b in boxes])
     Dall = np.array([b[2] for b in boxes])  # (nbox, A_MAX+1, NU_TERMS)
@@ -450,6 +439,38 @@ def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: 
                 p = p * rho
             out.append(s.upper())
         return out
+
+    return eta_fn, Dmax
+
+
+def general_polynomial_beta(expr, B_nu: float, *, text: str | None = None, tol: float = 1e-15, m: int = 16,
+                            max_boxes: int = MAX_BOXES, box_expr=None, bindings=None) -> PolynomialBeta:
+    """β_P and its proved error for a sympy β (parser output) on D = [0,1] × [−B_ν, B_ν].
+
+    ``tol``: the target of sup_D |β − β_P| relative to max(1, sup|β|) (boxes are bisected until
+    the Taylor remainder of each is below it); ``m``: the Taylor order of the box bounds.
+    Raises :class:`InputError` for a β that cannot be enclosed (see the module docstring).
+
+    A parameter box: ``box_expr`` the formula with the boxed parameters as symbols and
+    ``bindings`` {name: arb ball} their box.  β_P is fitted to ``expr`` (the box's centre plant,
+    a fixed polynomial as always) and every D_ab is proved with the jets of ``box_expr`` on the
+    balls, so the centre term |(β − β_P)_ab(centre)| holds the parameter's variation and η bounds
+    β − β_P for each plant of the box: the kernel series then encloses every plant's kernel.
+    """
+    text = str(expr) if text is None else text
+    f = _jets(expr, B_nu, text, ": no rigorous kernel enclosure")
+    f_box = f
+    if box_expr is not None:
+        try:
+            f_box = jet_evaluator(box_expr, bindings)
+        except ValueError as e:
+            raise InputError(f"beta {text}: {e}: no rigorous kernel enclosure") from None
+    # fitted (and bounded) on a ν-range a hair wider than D: the kernel's cell balls round outward
+    Bp = float(B_nu) * (1 + 2.0**-20) if B_nu > 0 else 2.0**-10
+    _check_c2(f, Bp, text, B_nu)
+    fit, scale = _fit(f, Bp, tol, text)
+    boxes = _proved_boxes(f_box, fit, Bp, tol * scale, m, max_boxes, text, B_nu)
+    eta_fn, Dmax = _eta_function(fit, boxes, Bp)
 
     def coeff_fn(nu: arb, L: int):
         return fit.coeffs(nu, L)

@@ -110,125 +110,131 @@ def rigorous_sup_abs(
     if not tol_rel >= 0 or not tol_abs >= 0:
         raise ValueError("tolerances must be >= 0")
     t0 = time.perf_counter()
-    wnu = 2.0 * B_nu if B_nu > 0 else 1.0
-
     with arb_precision(prec):
-        evals = 0
-        best_lo = 0.0
-        best_at = (0.0, 0.0)
-        have_lower = False
-
-        def point(xv: float, nv: float) -> None:
-            nonlocal best_lo, best_at, have_lower
-            v = f_arb(exact_arb(xv), exact_arb(nv))
-            if v.is_finite():
-                lo = float_down(v.abs_lower())
-                if lo > best_lo or not have_lower:
-                    best_lo, best_at, have_lower = max(lo, 0.0), (xv, nv), True
-
-        def box_upper(b: tuple[float, float, float, float]) -> float:
-            v = f_arb(interval_ball(b[0], b[1]), interval_ball(b[2], b[3]))
-            if not v.is_finite():
-                return math.inf
-            return float_up(v.abs_upper())
-
+        search = _SupSearch(f_arb, B_nu, min_width, inf_min_width, max_infinite_boxes)
         starts = [(xv, nv) for xv in (0.0, 0.5, 1.0) for nv in (-B_nu, 0.0, B_nu)]
         for xv, nv in [*starts, *hints]:
             if 0.0 <= xv <= 1.0 and -B_nu <= nv <= B_nu:
-                point(float(xv), float(nv))
-        root = (0.0, 1.0, -B_nu, B_nu)
-        heap: list = []
-        counter = 0
-        u = box_upper(root)
-        evals = 1
-        heap.append((-u, counter, root))
-        dropped_max = -math.inf  # max upper of discarded boxes (all ≤ the lower bound then)
-        stuck_max = -math.inf  # boxes too small to split
-        n_inf = 1 if math.isinf(u) else 0
-        converged = False
-        message = ""
-
-        def current_upper() -> float:
-            top = -heap[0][0] if heap else -math.inf
-            return max(top, dropped_max, stuck_max, best_lo)
-
+                search.point(float(xv), float(nv))
+        search.start()
+        converged, message = False, ""
         while True:
-            U = current_upper()
-            if U <= (1.0 + tol_rel) * best_lo + tol_abs:
+            if search.current_upper() <= (1.0 + tol_rel) * search.best_lo + tol_abs:
                 converged = True
                 break
-            if not heap:  # only stuck boxes remain above the target
+            if not search.heap:  # only stuck boxes remain above the target
                 message = f"boxes reached the minimum width {min_width:g} before the tolerance"
                 break
-            if evals >= max_boxes:
+            if search.evals >= max_boxes:
                 message = f"box budget {max_boxes} used up"
                 break
             if time_limit_s is not None and time.perf_counter() - t0 > time_limit_s:
                 message = f"time limit {time_limit_s:g} s reached"
                 break
-            negu, _, b = heapq.heappop(heap)
-            ub = -negu
-            if ub <= best_lo:
-                dropped_max = max(dropped_max, ub)
-                continue
-            xlo, xhi, nlo, nhi = b
-            wx = xhi - xlo
-            wn = (nhi - nlo) / wnu
-            infinite = math.isinf(ub)
-            if infinite:
-                n_inf -= 1
-            limit = inf_min_width if infinite else min_width
-            if max(wx, wn) < limit:
-                if infinite:
-                    stuck_max = math.inf
-                    message = (
-                        f"enclosure stays infinite on the box x∈[{xlo:.17g}, {xhi:.17g}], "
-                        f"ν∈[{nlo:.17g}, {nhi:.17g}]: f may be singular in D"
-                    )
-                    break
-                stuck_max = max(stuck_max, ub)
-                continue
-            if wx >= wn:
-                c = 0.5 * (xlo + xhi)
-                kids = ((xlo, c, nlo, nhi), (c, xhi, nlo, nhi))
-            else:
-                c = 0.5 * (nlo + nhi)
-                kids = ((xlo, xhi, nlo, c), (xlo, xhi, c, nhi))
-            for k in kids:
-                point(0.5 * (k[0] + k[1]), 0.5 * (k[2] + k[3]))
-            for k in kids:
-                uk = box_upper(k)
-                evals += 1
-                if uk <= best_lo:
-                    dropped_max = max(dropped_max, uk)
-                    continue
-                counter += 1
-                if math.isinf(uk):
-                    # infinite boxes: newest first (depth first), so a genuine singularity
-                    # reaches inf_min_width in ~2·log2(1/inf_min_width) splits
-                    n_inf += 1
-                    heapq.heappush(heap, (-uk, -counter, k))
-                else:
-                    heapq.heappush(heap, (-uk, counter, k))
-            if n_inf > max_infinite_boxes:
-                stuck_max = math.inf
-                message = f"more than {max_infinite_boxes} boxes with infinite enclosures: f may be singular in D"
+            message = search.step()
+            if message:
                 break
-
-        U = current_upper()
+        U = search.current_upper()
     if math.isinf(U):
         converged = False
         if not message:
             message = "infinite enclosure"
-    return SupBound(
-        lower=best_lo,
-        upper=U,
-        argmax=best_at,
-        boxes=evals,
-        converged=converged,
-        message=message,
-        elapsed_s=time.perf_counter() - t0,
-    )
+    return SupBound(lower=search.best_lo, upper=U, argmax=search.best_at, boxes=search.evals, converged=converged,
+                    message=message, elapsed_s=time.perf_counter() - t0)
+
+
+class _SupSearch:
+    """The state of :func:`rigorous_sup_abs`' branch and bound: the best lower bound and where,
+    the heap of live boxes by upper end (infinite ones newest first), the discarded and
+    too-small boxes' maxima, and the evaluation count."""
+
+    def __init__(self, f_arb: ArbFn, B_nu: float, min_width: float, inf_min_width: float, max_infinite_boxes: int):
+        self.f_arb, self.B_nu = f_arb, B_nu
+        self.wnu = 2.0 * B_nu if B_nu > 0 else 1.0
+        self.min_width, self.inf_min_width, self.max_infinite_boxes = min_width, inf_min_width, max_infinite_boxes
+        self.evals, self.best_lo, self.best_at, self.have_lower = 0, 0.0, (0.0, 0.0), False
+        self.heap: list = []
+        self.counter = 0
+        self.dropped_max = -math.inf  # max upper of discarded boxes (all ≤ the lower bound then)
+        self.stuck_max = -math.inf  # boxes too small to split
+        self.n_inf = 0
+
+    def point(self, xv: float, nv: float) -> None:
+        """The Arb lower end of |f| at a point, kept if it is the best."""
+        v = self.f_arb(exact_arb(xv), exact_arb(nv))
+        if v.is_finite():
+            lo = float_down(v.abs_lower())
+            if lo > self.best_lo or not self.have_lower:
+                self.best_lo, self.best_at, self.have_lower = max(lo, 0.0), (xv, nv), True
+
+    def box_upper(self, b: tuple[float, float, float, float]) -> float:
+        v = self.f_arb(interval_ball(b[0], b[1]), interval_ball(b[2], b[3]))
+        if not v.is_finite():
+            return math.inf
+        return float_up(v.abs_upper())
+
+    def start(self) -> None:
+        """The root box D."""
+        root = (0.0, 1.0, -self.B_nu, self.B_nu)
+        u = self.box_upper(root)
+        self.evals = 1
+        self.heap.append((-u, self.counter, root))
+        self.n_inf = 1 if math.isinf(u) else 0
+
+    def current_upper(self) -> float:
+        top = -self.heap[0][0] if self.heap else -math.inf
+        return max(top, self.dropped_max, self.stuck_max, self.best_lo)
+
+    def step(self) -> str:
+        """Bisect the box with the largest upper end along its longer (normalised) side; a
+        message when the search must stop (f may be singular in D), else ""."""
+        negu, _, b = heapq.heappop(self.heap)
+        ub = -negu
+        if ub <= self.best_lo:
+            self.dropped_max = max(self.dropped_max, ub)
+            return ""
+        xlo, xhi, nlo, nhi = b
+        wx, wn = xhi - xlo, (nhi - nlo) / self.wnu
+        infinite = math.isinf(ub)
+        if infinite:
+            self.n_inf -= 1
+        if max(wx, wn) < (self.inf_min_width if infinite else self.min_width):
+            if infinite:
+                self.stuck_max = math.inf
+                return (f"enclosure stays infinite on the box x∈[{xlo:.17g}, {xhi:.17g}], "
+                        f"ν∈[{nlo:.17g}, {nhi:.17g}]: f may be singular in D")
+            self.stuck_max = max(self.stuck_max, ub)
+            return ""
+        if wx >= wn:
+            c = 0.5 * (xlo + xhi)
+            kids = ((xlo, c, nlo, nhi), (c, xhi, nlo, nhi))
+        else:
+            c = 0.5 * (nlo + nhi)
+            kids = ((xlo, xhi, nlo, c), (xlo, xhi, c, nhi))
+        for k in kids:
+            self.point(0.5 * (k[0] + k[1]), 0.5 * (k[2] + k[3]))
+        for k in kids:
+            self.push(k)
+        if self.n_inf > self.max_infinite_boxes:
+            self.stuck_max = math.inf
+            return f"more than {self.max_infinite_boxes} boxes with infinite enclosures: f may be singular in D"
+        return ""
+
+    def push(self, k) -> None:
+        """Evaluate a box: dropped if its upper end is below the lower bound, else on the heap
+        (infinite boxes newest first — depth first — so a genuine singularity reaches
+        inf_min_width in ~2·log2(1/inf_min_width) splits)."""
+        uk = self.box_upper(k)
+        self.evals += 1
+        if uk <= self.best_lo:
+            self.dropped_max = max(self.dropped_max, uk)
+            return
+        self.counter += 1
+        if math.isinf(uk):
+            self.n_inf += 1
+            heapq.heappush(self.heap, (-uk, -self.counter, k))
+        else:
+            heapq.heappush(self.heap, (-uk, self.counter, k))
 
 
 def _grad_norm(fx: ArbFn, fn: ArbFn) -> ArbFn:

@@ -290,137 +290,166 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     ``seconds_left``).  ``runner`` (:mod:`.runners`) evaluates the cell blocks elsewhere,
     e.g. on a Dask cluster; it must hold the same two providers.
     """
-    t0 = time.perf_counter()
-    deadline = t0 + float(max_seconds)
     nu_lo, nu_hi = float(nu_range[0]), float(nu_range[1])
     if not (math.isfinite(nu_lo) and math.isfinite(nu_hi) and nu_lo < nu_hi):
         raise ValueError(f"nu_range must be finite (lo, hi) with lo < hi, got {nu_range!r}")
     terms = tuple(terms)
     sums = {k: v for k, v in SUMS.items() if set(v) <= set(terms)} if sums is None else sums
-    quantities = list(terms) + list(sums)
-    runner = runner or LocalRunner(kernel, network)
-    nx, nn = int(start[0]), int(start[1])
-    rounds = []
-    out_of_time = False
+    run = _Refinement(kernel, network, (nu_lo, nu_hi), terms, sums, taylor_order, ratio, max_seconds, stop_when,
+                      targets, progress, runner or LocalRunner(kernel, network), block_cells, adaptive_uniform)
+    state, gb, out_of_time = run.uniform_phase(start, max_uniform_cells, local_search)
+    leaves, out_of_time = run.leaf_phase(state, out_of_time, max_cells, worst_cells_per_round, split,
+                                         batch_leaves, precise_leaves)
+    if local_search:
+        _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb)
+        run.record(state, leaves.count, leaves)
+    return run.result(state, leaves, gb)
 
-    def grid(nx, nn):
-        return np.linspace(0.0, 1.0, nx + 1), np.linspace(nu_lo, nu_hi, nn + 1)
 
-    def summary(state, leaves=None) -> dict:
+class _Refinement:
+    """The branch and bound of :func:`sup_bounds`: its settings, the rounds recorded so far, and
+    the two phases (uniform grids, then the worst leaves split to any depth)."""
+
+    def __init__(self, kernel, network, nu_range, terms, sums, taylor_order, ratio, max_seconds, stop_when,
+                 targets, progress, runner, block_cells, adaptive_uniform):
+        self.t0 = time.perf_counter()
+        self.deadline = self.t0 + float(max_seconds)
+        self.max_seconds = max_seconds
+        self.kernel, self.network, self.runner = kernel, network, runner
+        self.nu_lo, self.nu_hi = nu_range
+        self.terms, self.sums, self.taylor_order = terms, sums, taylor_order
+        self.quantities = list(terms) + list(sums)
+        self.ratio, self.stop_when, self.targets, self.progress = ratio, stop_when, targets, progress
+        self.block_cells, self.adaptive_uniform = block_cells, adaptive_uniform
+        self.rounds = []
+
+    def grid(self, nx, nn):
+        return np.linspace(0.0, 1.0, nx + 1), np.linspace(self.nu_lo, self.nu_hi, nn + 1)
+
+    def summary(self, state, leaves=None) -> dict:
         src = leaves if leaves is not None else state
-        return {q: (state.best_lower.get(q, 0.0), src.max_upper(q)) for q in quantities}
+        return {q: (state.best_lower.get(q, 0.0), src.max_upper(q)) for q in self.quantities}
 
-    def done(state, leaves=None) -> bool:
-        summ = summary(state, leaves)
-        if all(up <= ratio * lo for lo, up in summ.values()):
+    def done(self, state, leaves=None) -> bool:
+        summ = self.summary(state, leaves)
+        if all(up <= self.ratio * lo for lo, up in summ.values()):
             return True
-        return bool(stop_when and stop_when(summ))
+        return bool(self.stop_when and self.stop_when(summ))
 
-    def denominators(state, leaves=None) -> dict:
+    def denominators(self, state, leaves=None) -> dict:
         """What a leaf's upper bound of each quantity is divided by to score it: ratio × lower,
         or with ``targets`` the quantity's threshold (inf for a quantity that steers no split)."""
-        if targets is None:
-            return {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
-        goal = targets(summary(state, leaves))
+        if self.targets is None:
+            return {q: max(self.ratio * state.best_lower.get(q, 0.0), 1e-300) for q in self.quantities}
+        goal = self.targets(self.summary(state, leaves))
         # (an ε* ball whose lower end is 0 — a B̆ so large that ε* is below its enclosure's width —
         # steers like the smallest positive threshold instead of dividing by 0)
-        return {q: max(float(goal[q]), 1e-300) if q in goal else math.inf for q in quantities}
+        return {q: max(float(goal[q]), 1e-300) if q in goal else math.inf for q in self.quantities}
 
-    def record(state, cells, leaves=None):
-        row = state.snapshot(cells, time.perf_counter() - t0, leaves)  # not the stale uniform-grid uppers
-        rounds.append(row)
-        if progress:
-            progress(dict(row, seconds_left=max(0.0, deadline - time.perf_counter())))
+    def record(self, state, cells, leaves=None):
+        row = state.snapshot(cells, time.perf_counter() - self.t0, leaves)  # not the stale uniform-grid uppers
+        self.rounds.append(row)
+        if self.progress:
+            self.progress(dict(row, seconds_left=max(0.0, self.deadline - time.perf_counter())))
 
-    def few_bad_cells(state) -> bool:
+    def few_bad_cells(self, state) -> bool:
         """With ``targets`` or ``adaptive_uniform``: at most 1/8 of the cells exceed their
         quantity's threshold (or ``ratio`` × lower), so splitting them 4 × 4 (16 per bad cell)
         costs less than halving every cell (2 per cell): the uniform phase ends."""
-        if targets is None and not adaptive_uniform:
+        if self.targets is None and not self.adaptive_uniform:
             return False
-        den = denominators(state)
-        bad = np.zeros(state.gb.upper[terms[0]].shape, dtype=bool)
-        for q in quantities:
+        den = self.denominators(state)
+        bad = np.zeros(state.gb.upper[self.terms[0]].shape, dtype=bool)
+        for q in self.quantities:
             if math.isfinite(den[q]):
                 bad |= state.quantity_upper(q) > den[q]
         return 8 * int(np.count_nonzero(bad)) <= bad.size
 
-    # uniform phase (the first grid is always evaluated whole: it is the coarsest partition)
-    gb = grid_bounds(kernel, network, *grid(nx, nn), terms, taylor_order, block_cells=block_cells, runner=runner)
-    state = _State(gb, terms, sums)
-    if local_search:
-        _precise_lower(kernel, network, state, gb, terms)
-    cells = nx * nn
-    record(state, cells)
-    while (not done(state) and 2 * nx * nn <= max_uniform_cells
-           and time.perf_counter() - t0 < max_seconds / 2 and not few_bad_cells(state)):
-        # the worst quantity's worst cell: which direction carries more of its remainder?
-        # (steered by upper / (ratio × lower) over every quantity, also with ``targets``: on a family
-        # box of the shipped network the sum's own worst cell chose the direction that left the
-        # upper 1.6× higher at the same cell count)
-        den = {q: max(ratio * state.best_lower.get(q, 0.0), 1e-300) for q in quantities}
-        worst = max(quantities, key=lambda q: state.max_upper(q) / den[q])
-        ts = sums.get(worst, (worst,))
+    def finer_grid(self, state, gb, nx, nn) -> tuple[int, int]:
+        """The next uniform grid: the worst quantity's worst cell halved in the direction that
+        carries more of its remainder (steered by upper / (ratio × lower) over every quantity, also
+        with ``targets``: on a family box of the shipped network the sum's own worst cell chose the
+        direction that left the upper 1.6× higher at the same cell count); a tie (an order-0 term
+        carries no direction) halves the direction with fewer cells."""
+        den = {q: max(self.ratio * state.best_lower.get(q, 0.0), 1e-300) for q in self.quantities}
+        worst = max(self.quantities, key=lambda q: state.max_upper(q) / den[q])
+        ts = self.sums.get(worst, (worst,))
         up = state.quantity_upper(worst)
         j, i = np.unravel_index(int(np.argmax(up)), up.shape)
         share_x = sum(float(gb.rem_x[t][j, i]) for t in ts)
         share_n = sum(float(gb.rem_nu[t][j, i]) for t in ts)
-        # a tie (an order-0 term carries no direction) halves the direction with fewer cells
-        mx, mn = (2 * nx, nn) if (share_x > share_n or (share_x == share_n and nx <= nn)) else (nx, 2 * nn)
-        new_gb = grid_bounds(kernel, network, *grid(mx, mn), terms, taylor_order, block_cells=block_cells,
-                             runner=runner, deadline=deadline)
-        if new_gb is None:  # the budget ended inside the grid: keep the last whole partition
-            out_of_time = True
-            break
-        nx, nn, gb = mx, mn, new_gb
-        state = _merge_lower(_State(gb, terms, sums), state)
+        return (2 * nx, nn) if (share_x > share_n or (share_x == share_n and nx <= nn)) else (nx, 2 * nn)
+
+    def uniform_phase(self, start, max_uniform_cells, local_search):
+        """Uniform grids from ``start``, each halved in one direction (the first grid is always
+        evaluated whole: it is the coarsest partition), until done, the cell limit, half the time,
+        or few bad cells; (the state, the last whole grid's bounds, whether the clock ended it)."""
+        kernel, network, terms = self.kernel, self.network, self.terms
+        nx, nn = int(start[0]), int(start[1])
+        gb = grid_bounds(kernel, network, *self.grid(nx, nn), terms, self.taylor_order,
+                         block_cells=self.block_cells, runner=self.runner)
+        state = _State(gb, terms, self.sums)
         if local_search:
             _precise_lower(kernel, network, state, gb, terms)
-        cells = nx * nn
-        record(state, cells)
+        self.record(state, nx * nn)
+        while (not self.done(state) and 2 * nx * nn <= max_uniform_cells
+               and time.perf_counter() - self.t0 < self.max_seconds / 2 and not self.few_bad_cells(state)):
+            mx, mn = self.finer_grid(state, gb, nx, nn)
+            new_gb = grid_bounds(kernel, network, *self.grid(mx, mn), terms, self.taylor_order,
+                                 block_cells=self.block_cells, runner=self.runner, deadline=self.deadline)
+            if new_gb is None:  # the budget ended inside the grid: keep the last whole partition
+                return state, gb, True
+            nx, nn, gb = mx, mn, new_gb
+            state = _merge_lower(_State(gb, terms, self.sums), state)
+            if local_search:
+                _precise_lower(kernel, network, state, gb, terms)
+            self.record(state, nx * nn)
+        return state, gb, False
 
-    # worst-leaf phase: split the worst leaves into s × s sub-grids, best-first, to any depth
-    leaves = _Leaves(state, terms, sums)
-
-    leaves.push(np.arange(leaves.n), denominators(state, leaves))
-    batch = max(1, int(worst_cells_per_round))
-    while (not out_of_time and not done(state, leaves) and leaves.count + split * split - 1 <= max_cells
-           and time.perf_counter() < deadline):
-        room = (max_cells - leaves.count) // max(split * split - 1, 1)
-        picked = leaves.pop_worst(min(batch, room), denominators(state, leaves))
-        if not picked:
-            break
+    def leaf_phase(self, state, out_of_time, max_cells, worst_cells_per_round, split, batch_leaves, precise_leaves):
+        """Split the worst leaves into ``split`` × ``split`` sub-grids, best-first and to any depth,
+        ``worst_cells_per_round`` a round, until done, ``max_cells`` leaves or the deadline; (the
+        leaves, whether the clock ended the run)."""
+        leaves = _Leaves(state, self.terms, self.sums)
+        leaves.push(np.arange(leaves.n), self.denominators(state, leaves))
+        batch = max(1, int(worst_cells_per_round))
         extra = ({"batch": True} if batch_leaves else {}) | ({"precise": True} if precise_leaves else {})
-        blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
-                   np.linspace(leaves.edges[i, 2], leaves.edges[i, 3], split + 1)) for i in picked]
-        subs = runner(blocks, terms, taylor_order, **extra)
-        for i, (xe, ne), sub in zip(picked, blocks, subs):
-            state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
-        den = denominators(state, leaves)
-        for i, (xe, ne), sub in zip(picked, blocks, subs):
-            leaves.push(leaves.replace(i, xe, ne, sub), den)
-        record(state, leaves.count, leaves)
-    cells = leaves.count
-    if time.perf_counter() >= deadline and not done(state, leaves):
-        out_of_time = True
+        while (not out_of_time and not self.done(state, leaves) and leaves.count + split * split - 1 <= max_cells
+               and time.perf_counter() < self.deadline):
+            room = (max_cells - leaves.count) // max(split * split - 1, 1)
+            picked = leaves.pop_worst(min(batch, room), self.denominators(state, leaves))
+            if not picked:
+                break
+            blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
+                       np.linspace(leaves.edges[i, 2], leaves.edges[i, 3], split + 1)) for i in picked]
+            subs = self.runner(blocks, self.terms, self.taylor_order, **extra)
+            for i, (xe, ne), sub in zip(picked, blocks, subs):
+                state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
+            den = self.denominators(state, leaves)
+            for i, (xe, ne), sub in zip(picked, blocks, subs):
+                leaves.push(leaves.replace(i, xe, ne, sub), den)
+            self.record(state, leaves.count, leaves)
+        if time.perf_counter() >= self.deadline and not self.done(state, leaves):
+            out_of_time = True
+        return leaves, out_of_time
 
-    if local_search:
-        _local_search(kernel, network, state, terms, sums, nu_lo, nu_hi, gb)
-        record(state, cells, leaves)
+    def result(self, state, leaves, gb) -> "SupBounds":
+        """The bounds of every term and sum, and why the refinement stopped."""
+        def bound(q):
+            return Bound(state.best_lower.get(q, 0.0), leaves.max_upper(q), state.best_at.get(q, (0.0, 0.0)))
 
-    term_bounds = {t: Bound(state.best_lower.get(t, 0.0), leaves.max_upper(t), state.best_at.get(t, (0.0, 0.0)))
-                   for t in terms}
-    sum_bounds = {s: Bound(state.best_lower.get(s, 0.0), leaves.max_upper(s), state.best_at.get(s, (0.0, 0.0)))
-                  for s in sums}
-    converged = all(b.upper <= ratio * b.lower for b in list(term_bounds.values()) + list(sum_bounds.values()))
-    if converged:
-        stopped = "ratio reached"
-    elif stop_when and stop_when(summary(state, leaves)):
-        stopped = "every verdict decided"
-    else:
-        stopped = "budget"
-    return SupBounds(term_bounds, sum_bounds, cells, tuple(rounds), taylor_order, converged,
-                     time.perf_counter() - t0, gb, stopped, leaves.partition())
+        term_bounds = {t: bound(t) for t in self.terms}
+        sum_bounds = {s: bound(s) for s in self.sums}
+        converged = all(b.upper <= self.ratio * b.lower
+                        for b in list(term_bounds.values()) + list(sum_bounds.values()))
+        if converged:
+            stopped = "ratio reached"
+        elif self.stop_when and self.stop_when(self.summary(state, leaves)):
+            stopped = "every verdict decided"
+        else:
+            stopped = "budget"
+        return SupBounds(term_bounds, sum_bounds, leaves.count, tuple(self.rounds), self.taylor_order, converged,
+                         time.perf_counter() - self.t0, gb, stopped, leaves.partition())
 
 
 def _precise_lower(kernel, network, state, gb: GridBounds, terms, k: int = 8) -> None:

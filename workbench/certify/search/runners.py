@@ -47,6 +47,13 @@ class ProviderSpec:
     linear_jet_order: int = 3  # NetworkProvider(linear_jet_order=...): likewise 4 with it
     box: tuple = ()  # a parameter box ((name, lo, hi), ...): kernel_provider / NetworkProvider(box=...)
 
+    @classmethod
+    def for_recipe(cls, model_path, model_identity, plant_spec: str, B_nu: float, recipe, box: tuple = ()):
+        """The spec of the providers :func:`..certificate.enclosures` builds from ``recipe``
+        (:class:`..recipe.Recipe`), so that a worker's bounds are the local run's."""
+        return cls(model_path, model_identity, plant_spec, B_nu, recipe.linear_jet, recipe.kernel_anchor_spacing,
+                   recipe.kernel_x_order, recipe.linear_jet_order, box)
+
 
 @functools.lru_cache(maxsize=4)
 def providers(spec: ProviderSpec):
