@@ -15,7 +15,7 @@ import pytest
 
 from workbench import plants
 from workbench.certify.arith.floats import mig
-from workbench.certify.providers import kernel_provider
+from workbench.certify.enclose.kernel_provider import kernel_provider
 from workbench.constants.sups import measured_sups
 
 ORDERS = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}

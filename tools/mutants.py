@@ -307,7 +307,7 @@ MUTANTS += [
       "            u3 = up_nonneg(up_nonneg(lin + up_nonneg(0.4 * q)) + up_nonneg(cub / 6.0))", [CELLS]),
 ]
 
-PROVF = "workbench/certify/providers.py"
+PROVF = "workbench/certify/enclose/network/provider.py"
 MUTANTS += [
     # --- order-4 linear jet and Arb centres (issue 21: --tight to 1.05) ---------------------------
     m("ltan4-bell-six", "order-4 linear jet", LTAN, "(6.0, 3, (1, 1, 2))", "(5.0, 3, (1, 1, 2))",

@@ -16,7 +16,8 @@ import torch
 
 from workbench import plants
 from workbench.certify import Budget, Recipe, certify
-from workbench.certify.providers import NetworkProvider, kernel_provider
+from workbench.certify.enclose.kernel_provider import kernel_provider
+from workbench.certify.enclose.network.provider import NetworkProvider
 from workbench.certify.search.branch_bound import grid_bounds
 from workbench.certify.search.cells import TERMS
 from workbench.cli import main

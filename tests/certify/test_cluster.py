@@ -14,7 +14,8 @@ from workbench.certify import certify
 from workbench.certify.search import runners as cluster
 from workbench.operator.io import network_identity
 from workbench.certify.search.runners import LocalRunner, ProviderSpec, evaluate_blocks, providers
-from workbench.certify.providers import NetworkProvider, kernel_provider
+from workbench.certify.enclose.kernel_provider import kernel_provider
+from workbench.certify.enclose.network.provider import NetworkProvider
 from workbench.certify.search.branch_bound import grid_bounds, sup_bounds
 from workbench.cli import main
 from workbench.certify.recipe import Budget, Recipe

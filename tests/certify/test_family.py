@@ -145,7 +145,7 @@ def test_the_family_enclosure_at_a_fixed_gamma_agrees_with_the_single_plant_encl
     box, the single plant's own enclosure of k and its derivatives at (x, ν) and the family's at
     (x, ν' = γ + ν − γ₀) enclose the same true values (dyadic γ, ν: the shift is exact), so the
     two must intersect, each thin; and the family's *cells* contain the single plant's points."""
-    from workbench.certify.providers import kernel_provider
+    from workbench.certify.enclose.kernel_provider import kernel_provider
 
     fam = FamilyRange("chebyshev", "gamma", 3.0, 3.5)
     plant0, h = fam.box_plant(3.0, 3.5)

@@ -222,7 +222,7 @@ def test_equal_anchored_providers_share_their_anchor_models_and_give_the_same_en
     bit-for-bit enclosures of a provider built alone, whatever the first one was asked before,
     and a provider of another plant, B_ν or lattice shares nothing."""
     from workbench import plants
-    from workbench.certify import providers as pv
+    from workbench.certify.enclose import kernel_provider as pv
 
     pv.clear_shared_kernel_models()
     plant, B = plants.exponential(), 0.02  # a few anchors only

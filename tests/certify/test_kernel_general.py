@@ -24,7 +24,8 @@ from workbench.certify.enclose import kernel_beta as kb
 from workbench.certify.enclose import kernel_general as kg
 from workbench.certify.arith.arb_float import working_precision
 from workbench.certify.enclose.jet2 import jet_evaluator
-from workbench.certify.providers import SympyProvider, kernel_provider
+from workbench.certify.enclose.kernel_provider import kernel_provider
+from workbench.certify.enclose.sympy_provider import SympyProvider
 from workbench.errors import InputError
 from workbench.kernels import solve_kernel
 from workbench.plants.expression import expression, parse_beta

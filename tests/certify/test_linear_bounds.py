@@ -17,7 +17,8 @@ from workbench import plants
 from workbench.certify.enclose.network import linear
 from workbench.certify.enclose.network.exact import ArbNetwork
 from workbench.certify.enclose.network.mlp import layers_of
-from workbench.certify.providers import NetworkProvider, beta_family
+from workbench.certify.enclose.network.provider import NetworkProvider
+from workbench.certify.enclose.plant_forms import beta_family
 from workbench.operator.model import MLP
 
 from .test_certify import _net

@@ -18,7 +18,8 @@ from workbench import plants
 from workbench.certify.enclose.network import linear_tangent as lt
 from workbench.certify.enclose.network.exact import ArbNetwork
 from workbench.certify.enclose.network.mlp import layers_of
-from workbench.certify.providers import NetworkProvider, beta_family
+from workbench.certify.enclose.network.provider import NetworkProvider
+from workbench.certify.enclose.plant_forms import beta_family
 
 from .test_certify import _net
 from .test_linear_bounds import _inside, _random_mlp
@@ -559,7 +560,7 @@ def test_blocks_evaluated_together_give_each_blocks_own_bounds(linear_jet):
     """:func:`blocks_bounds` (one network pass for all the leaves) gives every block the
     bounds :func:`block_bounds` gives it alone — the same formulas on the same enclosures, so
     equal but for the rounding of a differently shaped product (here: equal to 1e-13)."""
-    from workbench.certify.providers import kernel_provider
+    from workbench.certify.enclose.kernel_provider import kernel_provider
     from workbench.certify.search.cells import TERMS, block_bounds, blocks_bounds
 
     model, plant, _, _, _ = _deeponet_cells(80)

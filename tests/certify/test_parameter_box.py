@@ -30,7 +30,9 @@ from workbench.balls import arb_precision
 from workbench.certify.arith.arb_float import exact_arb, param_arb
 from workbench.certify.enclose.beta import chebyshev_beta_arb, exponential_beta_arb
 from workbench.certify.enclose.beta_taylor import beta_nu_taylor
-from workbench.certify.providers import NetworkProvider, check_box, kernel_provider
+from workbench.certify.enclose.kernel_provider import kernel_provider
+from workbench.certify.enclose.network.provider import NetworkProvider
+from workbench.certify.enclose.plant_forms import check_box
 from workbench.certify.search.beta_sups import FUNCTIONS, rigorous_bounds
 from workbench.constants import constants
 from workbench.errors import InputError
@@ -300,7 +302,7 @@ def test_an_expression_box_kernel_contains_the_closed_form_of_every_plant():
 
 
 def test_an_expression_box_beta_contains_every_plant():
-    from workbench.certify.providers import beta_family
+    from workbench.certify.enclose.plant_forms import beta_family
     from workbench.certify.enclose.beta import family_functions
 
     centre = plants.expression(EXPR, {"a": 1.0})

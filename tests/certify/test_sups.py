@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 from workbench import plants
-from workbench.certify.providers import SympyProvider
+from workbench.certify.enclose.sympy_provider import SympyProvider
 from workbench.certify.search.branch_bound import grid_bounds, sup_bounds
 from workbench.certify.search.cells import ZeroProvider
 

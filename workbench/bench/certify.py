@@ -25,7 +25,8 @@ from .. import plants
 from ..certify import recertify
 from ..certify.recipe import Budget, Recipe
 from ..certify.enclose.kernel import DEFAULT_ANCHOR_SPACING
-from ..certify.providers import NetworkProvider, clear_shared_kernel_models, kernel_provider
+from ..certify.enclose.kernel_provider import clear_shared_kernel_models, kernel_provider
+from ..certify.enclose.network.provider import NetworkProvider
 from ..certify.search.branch_bound import grid_bounds, sup_bounds
 from ..kernels import solve_kernel
 

@@ -7,12 +7,14 @@ flowing one way (a module imports only from its own folder and the folders befor
 1. :mod:`.arith`   — rounding-safe arithmetic: every outward-rounding float primitive, with
    its assumptions (IEEE-754, BLAS summation order, libm accuracy) stated once in
    :mod:`.arith.floats`; interval arrays; exact float ↔ Arb conversions; Arb intervals;
-2. :mod:`.enclose` — enclosures of β, the true kernel (power series) and the network;
-3. :mod:`.providers` — the kernel and the network of one plant as enclosure providers;
-4. :mod:`.search`  — bounds of sups over D by branch and bound, run here or on Dask;
-5. :mod:`.recipe` — the values a certification is made of: the :class:`Recipe` (every choice
+2. :mod:`.enclose` — enclosures of β, the true kernel (power series) and the network, each
+   module building its own provider from the recipe and the plant box
+   (:mod:`.enclose.kernel_provider`, :mod:`.enclose.network.provider`; the plant's and a box's
+   forms in :mod:`.enclose.plant_forms`);
+3. :mod:`.recipe` — the values a certification is made of: the :class:`Recipe` (every choice
    that changes the bounds, versioned), the :class:`Budget` and the :class:`PlantBox`;
-6. :mod:`.certificate` — ε*(c) against those bounds: PASS / FAIL / UNDECIDED, in the steps of
+4. :mod:`.search`  — bounds of sups over D by branch and bound, run here or on Dask;
+5. :mod:`.certificate` — ε*(c) against those bounds: PASS / FAIL / UNDECIDED, in the steps of
    the proof (settings, enclosures, constants, search, verdict, certificate).
 """
 

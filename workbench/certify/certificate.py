@@ -48,7 +48,9 @@ from ..constants.chain import APPROACHES, VARIANTS
 from ..errors import InputError
 from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
-from .providers import NetworkProvider, beta_family, kernel_provider
+from .enclose.kernel_provider import kernel_provider_for
+from .enclose.network.provider import NetworkProvider
+from .enclose.plant_forms import beta_family
 from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, Budget, PlantBox, Recipe
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
@@ -516,14 +518,13 @@ TIGHTENED_NOTE = ("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper 
 
 
 def enclosures(s: Settings, runners: dict) -> Enclosures:
-    """Step 2: B̆, the true kernel and the network (:mod:`.enclose`), each provider built from the
-    recipe and the box, and the tightened chain's kernel sups."""
+    """Step 2: B̆, the true kernel and the network, each built from the recipe and the box by its
+    own enclosure module (:func:`.enclose.kernel_provider.kernel_provider_for`,
+    :meth:`.enclose.network.provider.NetworkProvider.for_recipe`), and the tightened chain's
+    kernel sups."""
     rb = beta_bounds(s)
-    box = s.box.enclosed_parameters()
-    kern = kernel_provider(s.plant, s.W, anchor_spacing=s.recipe.kernel_anchor_spacing,
-                           x_order=s.recipe.kernel_x_order, box=box)
-    net = NetworkProvider(s.model, s.plant, linear_jet=s.recipe.linear_jet, linear_jet_order=s.recipe.linear_jet_order,
-                          box=box)
+    kern = kernel_provider_for(s.box, s.W, s.recipe)
+    net = NetworkProvider.for_recipe(s.model, s.box, s.recipe)
     # the anchors are ignored where β's enclosure covers too few ν-orders (the general path): the
     # certificate records the recipe as applied, which replays the same
     applied = s.recipe.replace(kernel_anchor_spacing=kern.anchor_spacing)

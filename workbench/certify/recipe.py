@@ -19,7 +19,7 @@ the variant, and three values that say *how*:
   (none: the one plant).  Two routes (:meth:`PlantBox.resolve`): ``"shift"``, the exact
   reduction of a shift-invariant family with a ν-blind network to the centre plant on the
   widened range |ν'| ≤ B_ν + h; ``"enclosed"``, the parameters carried as intervals through
-  every enclosure (:func:`.providers.check_box`).
+  every enclosure (:func:`.enclose.plant_forms.check_box`).
 
 Old certificates (formats 2 and 3 had the recipe as scattered ``command_inputs`` fields, each
 with its own "absent means the old way" rule) are mapped to the recipe that made them by
@@ -210,7 +210,7 @@ class Recipe:
             raise InputError(f"recipe.linear_jet: the linear jet bounds are proved for tanh networks, this one is "
                              f"{activation}; use linear_jet = false")
         if self.taylor_order == 3 and not _reaches_third_order(activation, plant):
-            from .providers import kernel_max_x_order
+            from .enclose.kernel_provider import kernel_max_x_order
 
             raise InputError(f"recipe.taylor_order 3 needs a tanh network and a plant whose kernel is enclosed to "
                              f"x-order 4 (this one: {activation} network, kernel to x-order "
@@ -282,7 +282,7 @@ class Recipe:
 
 def _reaches_third_order(activation: str, plant: Plant) -> bool:
     from .enclose.network import MAX_ORDER_BY_ACTIVATION
-    from .providers import kernel_max_x_order
+    from .enclose.kernel_provider import kernel_max_x_order
 
     return MAX_ORDER_BY_ACTIVATION.get(activation, 0) >= 4 and kernel_max_x_order(plant) >= 4
 
@@ -389,7 +389,7 @@ class PlantBox:
       is *exactly* the centre plant on |ν'| ≤ B_ν + h, h = ``half_width`` ≥ max(γ₀ − lo, hi − γ₀)
       (exact rational arithmetic, rounded up);
     * ``"enclosed"`` — the parameters as intervals through every enclosure (B̆, the kernel, the
-      branch input; :func:`.providers.check_box`): sound for each plant of the box, as loose as
+      branch input; :func:`.enclose.plant_forms.check_box`): sound for each plant of the box, as loose as
       interval arithmetic over the parameter.
     """
 
@@ -402,7 +402,7 @@ class PlantBox:
     def of(cls, plant: Plant, parameters: dict | None = None, route: str | None = None) -> "PlantBox":
         """The box {name: (lo, hi)} around ``plant`` (its centre), checked: a parameter the
         family encloses, finite lo ≤ hi, the centre's value inside."""
-        from .providers import check_box
+        from .enclose.plant_forms import check_box
 
         box = check_box(plant, parameters)
         for name, (lo, hi) in box.items():

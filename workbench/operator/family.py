@@ -22,7 +22,7 @@ box) and the constants' own B_ν unchanged.
 
 Other parameters (the amplitude, the exponential family's a₀ … λ₁), and γ for a network that
 reads ν, have no such reduction.  Their boxes are certified with the parameter carried as an
-interval through every enclosure (:func:`workbench.certify.providers.check_box`): sound for every
+interval through every enclosure (:func:`workbench.certify.enclose.plant_forms.check_box`): sound for every
 plant of the box, but the enclosures lose the parameter's correlation between sensors and
 between series terms, so a box must be very narrow (measured on the shipped γ = 3 network:
 an amplitude box of half-width 10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the

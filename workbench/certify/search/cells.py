@@ -54,7 +54,7 @@ from typing import Protocol
 import numpy as np
 
 from ..arith.floats import fsub, mag, mig, up_nonneg
-from ..providers import stack_grids
+from ..enclose.network.provider import stack_grids
 
 
 TERMS: dict[str, tuple[int, int]] = {"k": (0, 0), "k_nu": (0, 1), "k_x": (1, 0), "k_xnu": (1, 1)}
@@ -149,7 +149,7 @@ def block_bounds(kernel, network, x_edges, nu_edges, terms, taylor_order, precis
 def blocks_bounds(kernel, network, blocks, terms, taylor_order, precise: bool = False) -> list[dict]:
     """:func:`block_bounds` of each block of ``blocks`` [(x_edges, nu_edges), …].  Blocks of
     equal shape are evaluated together where a provider can (``evaluates_blocks``: one pass
-    through the network for all of them, :meth:`..providers.NetworkProvider.cells_blocks`);
+    through the network for all of them, :meth:`..enclose.network.provider.NetworkProvider.cells_blocks`);
     every cell's bounds are the same formulas on the same kind of enclosures, so the result is
     what :func:`block_bounds` gives up to the rounding of a differently shaped product.
     ``precise``: the network's centre values and first derivatives in Arb (see

@@ -60,7 +60,8 @@ def providers(spec: ProviderSpec):
     """(kernel provider, network provider) for ``spec``, built once per worker process."""
     from ...operator.io import load_model, network_identity
     from ...plants import from_spec
-    from ..providers import NetworkProvider, kernel_provider
+    from ..enclose.kernel_provider import kernel_provider
+    from ..enclose.network.provider import NetworkProvider
     from .cells import ZeroProvider
 
     plant = from_spec(spec.plant_spec)
