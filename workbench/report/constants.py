@@ -148,28 +148,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     return render(compute(quick), out_dir)
 
 
-def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
-    """Draw and write ``constants.md`` (+ PNG, + ``constants_summary.json``) from a computed report."""
-    t0 = time.perf_counter()
-    quick = R.quick
-    out_dir = pathlib.Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    files: list[pathlib.Path] = []
-    md: list[str] = ["# Constants of Theorems 3 and 5 against c and the bounds", ""]
-    md += ["Regenerate with `workbench report constants` (`--quick` for a small version). Every number is an exact",
-           "Arb evaluation (≥ 53 correct bits) of the formulas in `workbench/constants/full_kernel.py` and",
-           "`gain_only.py`; variants: **printed** (as typeset), **corrected** (errata below applied),",
-           "**tightened** (corrected chain, a-priori kernel bounds replaced by sharper valid ones and, for a plant,",
-           "by the measured sups of the kernel solver, plus l = -β).", "",
-           "**Sensitivity.** The Arb values are exact (outward-rounded enclosures) and do not change with the machine. "
-           "The measured sups (`tightened` with a plant) come from float64 solves and are stable to ~1e-12 relative; "
-           "the IPOPT optima c* may move in the 4th digit with the BLAS/thread count (the exact re-evaluation at c* "
-           "is what is printed); elasticities are CasADi float64 (≈1e-10). Only the generation time below depends on "
-           "the load.", ""]
-    factors = R.factors
-    findings: list[str] = []
-
-    # ------------------------------------------------------------- bounds check
+def _section_bounds(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "bounds check" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## The bound vector B̆ for the paper's plant", ""]
     md += ["| plant | B_ν | B_β | B_βν | B_βx | B_βxν | K |", "|---|---|---|---|---|---|---|"]
     plant_data = R.plant_data
@@ -190,8 +171,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     for (gamma, B_nu), (b, s) in plant_data.items():
         md.append(f"| γ={gamma:g} | {B_nu:g} | " + " | ".join(f"{s[k]:.6g}" for k in ("k", "k_nu", "k_x", "k_xnu", "l", "l_nu")) + " |")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- headline at c = 1
+
+def _section_headline(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "headline at c = 1" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Headline constants at c = 1 (issue bounds, B_ν = 0.1)", ""]
     md += ["| approach | variant | ε* | R₀ | Ψ₀ | Ω₀ | M | δ | ρ |", "|---|---|---|---|---|---|---|---|---|"]
     for ap in APPROACHES:
@@ -216,8 +201,13 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
             md.append(f"| {ap} | {v} | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |")
     cc = R.cross_checks[("gain-only", "tightened+sups")]
     md += [f"| gain-only | tightened + measured sups (γ=3) | {cc['mpmath_in_enclosure']} | {cc['max_rel_log_casadi']:.1e} | {cc['worst']} |", ""]
+    return md
 
-    # ------------------------------------------------------------- against c
+
+def _section_against_c(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "against c" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
+    plant_data = R.plant_data
     md += ["## Constants against c", ""]
     for (gamma, B_nu) in plant_data:
         curves = R.curves[(gamma, B_nu)]
@@ -229,8 +219,13 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
         if fails:
             md.append(f"{len(fails)} sweep points could not be evaluated, e.g. {fails[0][0]} {fails[0][1]} c={fails[0][2]:.3g}: {fails[0][3]}")
             md.append("")
+    return md
 
-    # ------------------------------------------------------------- against bounds
+
+def _section_against_bounds(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "against bounds" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
+    factors = R.factors
     data = R.bound_data
     name = "constants_vs_bounds.png"
     _plot_vs_bounds(data, factors, out_dir / name, "printed constants at c = 1 when one bound is scaled (γ=3, B_ν=0.1)")
@@ -244,8 +239,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
             md.append(f"| {ap} | {LABEL[n]} | " + " | ".join(
                 _fmt(data[ap][bn][n][i10] - data[ap][bn][n][i1], 2) for bn in BOUND_NAMES) + " |")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- asymptotics
+
+def _section_asymptotics(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "asymptotics" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Claimed large-c orders", "",
            "Fit of ln X = a + b c + p ln c on exact values; claim O(c^{p₀} e^{b₀ c}). Two windows: c ∈ [30, 150]",
            "(practical) and c ∈ [2000, 4000] (asymptotic). For ε*, R₀, Ψ₀, Ω₀ larger is better, so a larger-than-claimed",
@@ -264,8 +263,13 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
                         f"branch and the orders are e^{{-c}}, e^{{-2c}} (the O-claims still hold as upper bounds).")
         md += ["", findings[-1]]
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- optimal c
+
+def _section_optimal_c(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "optimal c" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
+    plant_data = R.plant_data
     md += ["## Optimal c (IPOPT on the CasADi log-domain functions, re-evaluated exactly)", "",
            "| plant | B_ν | approach | variant | c* | log₁₀ Ω₀(c*) | log₁₀ ε*(c*) | IPOPT | grid best c |",
            "|---|---|---|---|---|---|---|---|---|"]
@@ -283,8 +287,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     for ap, eps, o in R.constrained:
         md.append(f"| {ap} | {eps:g} | {o.c:.4g} | {_fmt(o.Omega0.log10)} | {_fmt(o.eps_star.log10)} | {o.solver_status} |")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- elasticities
+
+def _section_elasticities(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "elasticities" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Elasticities ∂ln X/∂ln B_i (which bound drives the conservatism)", "",
            "At the optimal c of each approach (γ = 3, B_ν = 0.1). α = max(B̆) means only the largest bound (B_βx here)",
            "enters k̄_ν, k̄_xν: the others have elasticity 0 through them.", "",
@@ -295,8 +303,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
             md.append(f"| {ap} | {v} | {c_opt:.3g} | {LABEL[n]} | " + " | ".join(f"{e[k]:.4g}" for k in BOUND_NAMES)
                       + f" | {e['c']:.4g} | {e['B_nu']:.4g} |")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- tightening gains
+
+def _section_tightening(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "tightening gains" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Orders of magnitude gained by correcting and tightening (c = 1 and the printed optimal c)", "",
            "| plant | B_ν | approach | c | constant | printed | corrected | tightened | gain (decades) |", "|---|---|---|---|---|---|---|---|---|"]
     for gamma, B_nu, ap, c, t in R.tightening:
@@ -311,8 +323,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
     findings.append(f"The gain-only errata cost {-rho_gap:.1f} decades in M at c = 1 (γ = 3, B_ν = 0.1): ρ with l̄_x² instead of "
                     f"l̄² and the missing factor 4 give M = 10^{t['M']['corrected']:.2f} instead of the printed 10^{t['M']['printed']:.2f}.")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- monotonicity
+
+def _section_monotonicity(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "monotonicity" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Monotonicity in the bounds (bigger bounds must never buy a better guarantee)", ""]
     bases = list(R.mono_bases)
     cs_mono = R.mono_cs
@@ -346,8 +362,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
         findings.append(f"{len(worse)} grid points where tightened is below printed/corrected, e.g. {worse[0]} "
                         f"(the corrected gain-only ε₂ — with the Γ̄₁² term restored — can be smaller than the printed one).")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- proof check of Lemma 8
+
+def _section_lemma8(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "proof check of Lemma 8" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Proof check: Lemma 8's (`lemma:lyap_loc_estimate_pbc`) w_x(0,t)² bracket at the printed constants", "",
            "Restoring the Γ̄₁² that eq. `I21_bound_pbc` drops, the bracket of eq. `wx0_pbc_final_bound` is",
            "c/16 - e^c V (4ε²Γ̄₁² + 2Ω̄²); it must be ≥ 0 for V ≤ R₀, ε ≤ ε*. Evaluated (Arb) at the printed and at",
@@ -368,8 +388,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
                         f"printed (R₀, ε* = 10^{x.printed_eps_star.log10:.4f}) make the (Γ̄₁²-restored) w_x(0)² bracket "
                         f"{x.value} < 0; the corrected ε* = 10^{x.corrected_eps_star.log10:.4f} restores it. "
                         f"({len(bad)} of the checked points fail; at the paper's plant the printed values happen to pass.)")
+    return md
 
-    # ------------------------------------------------------------- B_nu trade-off for the plant
+
+def _section_b_nu(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "B_nu trade-off for the plant" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## B_ν for the paper's plant (bounds re-measured at each B_ν; IPOPT over c)", "",
            "With B̆ fixed, Ω₀ is nondecreasing in B_ν (R₀ = min(R₃, B_ν²/2)); for a plant, a larger B_ν enlarges",
            "B̆ (B_βx = 5(γ+B_ν)² …), so this is the real trade-off:", "",
@@ -383,8 +407,12 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
                             f"({o.best_B_nu:g}, Ω₀ = 10^{o.best_Omega0.log10:.2f} at c = {o.best_c:.3g}): the guaranteed "
                             f"region shrinks as the scheduling range grows, while Ω₀ ≪ B_ν² throughout.")
     md.append("")
+    return md
 
-    # ------------------------------------------------------------- findings, errata, appendix
+
+def _section_findings_errata_appendix(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """The report's "findings, errata, appendix" part (Markdown lines; findings appended in order)."""
+    md: list[str] = []
     md += ["## Findings", ""] + [f"{i + 1}. {f}" for i, f in enumerate(findings)] + [""]
     md += ["## Errata (applied by `corrected` where marked)", "",
            "| eq | approach | printed | corrected | reason | changes | in corrected |", "|---|---|---|---|---|---|---|"]
@@ -400,6 +428,40 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
                 tex = tex.replace("|", r"\vert ")
                 md.append(f"| {n} | `{eq}` | ${tex}$ |")
             md.append("")
+    return md
+
+
+def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
+    """Draw and write ``constants.md`` (+ PNG, + ``constants_summary.json``) from a computed report."""
+    t0 = time.perf_counter()
+    quick = R.quick
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files: list[pathlib.Path] = []
+    md: list[str] = ["# Constants of Theorems 3 and 5 against c and the bounds", ""]
+    md += ["Regenerate with `workbench report constants` (`--quick` for a small version). Every number is an exact",
+           "Arb evaluation (≥ 53 correct bits) of the formulas in `workbench/constants/full_kernel.py` and",
+           "`gain_only.py`; variants: **printed** (as typeset), **corrected** (errata below applied),",
+           "**tightened** (corrected chain, a-priori kernel bounds replaced by sharper valid ones and, for a plant,",
+           "by the measured sups of the kernel solver, plus l = -β).", "",
+           "**Sensitivity.** The Arb values are exact (outward-rounded enclosures) and do not change with the machine. "
+           "The measured sups (`tightened` with a plant) come from float64 solves and are stable to ~1e-12 relative; "
+           "the IPOPT optima c* may move in the 4th digit with the BLAS/thread count (the exact re-evaluation at c* "
+           "is what is printed); elasticities are CasADi float64 (≈1e-10). Only the generation time below depends on "
+           "the load.", ""]
+    findings: list[str] = []
+    md += _section_bounds(R, findings, out_dir, files)
+    md += _section_headline(R, findings, out_dir, files)
+    md += _section_against_c(R, findings, out_dir, files)
+    md += _section_against_bounds(R, findings, out_dir, files)
+    md += _section_asymptotics(R, findings, out_dir, files)
+    md += _section_optimal_c(R, findings, out_dir, files)
+    md += _section_elasticities(R, findings, out_dir, files)
+    md += _section_tightening(R, findings, out_dir, files)
+    md += _section_monotonicity(R, findings, out_dir, files)
+    md += _section_lemma8(R, findings, out_dir, files)
+    md += _section_b_nu(R, findings, out_dir, files)
+    md += _section_findings_errata_appendix(R, findings, out_dir, files)
     md.append(f"_Generated in {R.seconds + time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")
     path = out_dir / "constants.md"
     path.write_text("\n".join(md) + "\n")

@@ -459,11 +459,29 @@ def _findings(d) -> list[str]:
 
 
 def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
+    """Compute (:func:`workbench.studies.roa.compute`) and write ``roa.md``, its figures,
+    ``roa_data.json`` and ``roa_summary.json``."""
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     d = compute(quick)
-    files = []
+    files = _figures(d, out_dir)
+    md = _md_cases(d, quick) + _md_boundaries(d) + _md_theory(d) + _md_jump_and_convergence(d)
+    f = out_dir / "roa.md"
+    f.write_text("\n".join(md) + "\n")
+    files.append(f)
+    data = _data(d)
+    f = out_dir / "roa_data.json"
+    f.write_text(json.dumps(data, allow_nan=False, separators=(",", ":")))
+    files.append(f)
+    f = out_dir / "roa_summary.json"
+    f.write_text(json.dumps({"headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n")
+    files.append(f)
+    return files
 
+
+def _figures(d: dict, out_dir: pathlib.Path) -> list[pathlib.Path]:
+    """The report's figures (drawn from the computed ``d``), in the page's order."""
+    files = []
     f = out_dir / "roa_openloop.png"
     _fig_surfaces(d["open"], [(3.0, 0, "γ = 3, u₀ = 0.38"), (5.0, 0, "γ = 5, u₀ = 0.04")], f,
                   "Open loop (U = 0), paper scheme: a limit cycle")
@@ -495,7 +513,11 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     f = out_dir / "roa_bands.png"
     if _fig_bands(d, f):
         files.append(f)
+    return files
 
+
+def _md_cases(d: dict, quick: bool) -> list[str]:
+    """The page's head, findings, the open loop and the paper's linear / gain-scheduled cases."""
     crit = ("stable = no blow-up (‖u‖_L2 ≤ 100: a grid-independent norm) and Ω(u(T)) ≤ 0.01·Ω(u₀); "
             "a failure is *blew up*, *settled elsewhere* (on another equilibrium) or *not settled*")
     md = ["# Regions of attraction: simulation against Theorems 3 and 5", "",
@@ -516,7 +538,12 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            "![GS](roa_gs_paper_cases.png)", "", "![linear](roa_linear_paper_cases.png)", "",
            "![Ω](roa_cases_omega.png)", "", "Verdict against the horizon T (settle time = last time Ω > 1 % Ω(u₀)):", ""]
     md += _verdict_table(d) + [""]
+    return md
 
+
+def _md_boundaries(d: dict) -> list[str]:
+    """The boundary amplitude against the horizon and the grid (with the bands)."""
+    md = []
     md += ["## Boundary amplitude against the horizon and the grid", "",
            "| γ | scheme | " + " | ".join(f"A*(T={h:g})" for h in d["bvh_horizons"]) + " |",
            "|---|---|" + "---|" * len(d["bvh_horizons"])]
@@ -546,7 +573,12 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                   f"{_band_text(r)} | {_fmt(b.resolution * 100 if b and b.resolution else None, '.2g')} % | "
                   + ", ".join(f"{k}: {v}" for k, v in sorted(outc.items(), key=lambda kv: str(kv[0]))) + " |")
     md += ["", "![bands](roa_bands.png)", ""] + _n_convergence_text(d)
+    return md
 
+
+def _md_theory(d: dict) -> list[str]:
+    """The boundary against γ, and the empirical Ω at the boundary against the theorems' Ω₀."""
+    md = []
     md += ["", "## Boundary amplitude against γ (accurate scheme, n = 100, T = 10, bisection to 1 %)", "",
            "![boundary vs gamma](roa_boundary_vs_gamma.png)", "", "## Empirical against theoretical Ω", "",
            f"Theory: `workbench.constants.optimal_c` (printed constants) at the best c, maximised over "
@@ -570,7 +602,12 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     th_status = {sp: th.get("status") for sp, th in d["theory"].items()}
     if any(s != "ok" for s in th_status.values()):
         md += ["", f"Theory unavailable for some plants: {th_status}"]
+    return md
 
+
+def _md_jump_and_convergence(d: dict) -> list[str]:
+    """The compatibility jump of constant data, the accurate scheme's convergence, blow-up times."""
+    md = []
     j = d["jump"]
     md += ["", "## The compatibility jump of constant initial data", "",
            f"γ = {j.gamma:g}, u₀ = {j.amplitude:g}, {j.controller}: u₀(1) = {j.u0_at_1:g}, U(0) = {j.U0:.6g}. "
@@ -594,11 +631,12 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
            f"γ = {bs.gamma:g}, u₀ = {bs.amplitude:g}, {bs.controller}, accurate scheme:", "",
            f"| n | t (‖u‖_L2 > {bs.blowup_l2:g}) | t (Ω > {bs.blowup_omega:g}, the old rule) |", "|---|---|---|"]
     md += [f"| {n} | {_fmt(a, '.4g')} | {_fmt(b, '.4g')} |" for n, a, b in zip(bs.ns, bs.t_l2, bs.t_omega)]
-    f = out_dir / "roa.md"
-    f.write_text("\n".join(md) + "\n")
-    files.append(f)
+    return md
 
-    data = {"rows": d["rows"], "theory": d["theory"], "theory_tightened": d["theory_tight"],
+
+def _data(d: dict) -> dict:
+    """``roa_data.json``: the rows, the theory and every table's numbers."""
+    return {"rows": d["rows"], "theory": d["theory"], "theory_tightened": d["theory_tight"],
             "case_verdicts": [{"gamma": c.gamma, "amplitude": c.amplitude, "controller": c.controller,
                                "scheme": c.scheme, "horizons": list(c.verdicts.horizons),
                                "stable": list(c.verdicts.stable), "settle_time": c.verdicts.settle_time,
@@ -611,13 +649,6 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
             "outcomes_above_linear_gamma3": [vars(a) for a in d["above"]],
             "convergence_constant_data": [{"name": c.name, "ns": list(c.ns), "differences": list(c.errors),
                                            "orders": list(c.orders)} for c in d["conv_const"]]}
-    f = out_dir / "roa_data.json"
-    f.write_text(json.dumps(data, allow_nan=False, separators=(",", ":")))
-    files.append(f)
-    f = out_dir / "roa_summary.json"
-    f.write_text(json.dumps({"headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n")
-    files.append(f)
-    return files
 
 
 def _headline(rows) -> list[list[str]]:

@@ -278,6 +278,100 @@ def step_count(T: float, dt: float) -> int:
 # ---------------------------------------------------------------------------
 
 
+def _checked(plant, controller, u0, scheme, dt, T, n, engine, record_every, blowup_omega, blowup_l2,
+             converge_fraction, max_steps):
+    """:func:`simulate`'s arguments, checked: (the controller, the grid x and its step h, dt, T,
+    the blow-up thresholds, the convergence fraction, the initial conditions as rows, the step
+    count, the record stride)."""
+    if not isinstance(plant, Plant):
+        raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
+    if isinstance(controller, str):
+        controller = ctl.from_name(controller)
+    if not isinstance(controller, ctl.Controller):
+        raise InputError(f"controller must be a Controller or one of {', '.join(ctl.CONTROLLERS)}, got {controller!r}")
+    if engine not in ENGINES:
+        raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    x = schemes.grid(scheme, n)
+    h = float(x[1] - x[0])
+    dt = _check_dt(scheme, dt, h)
+    T = _positive("T", T)
+    blowup_l2 = _positive("blowup_l2", blowup_l2)
+    blowup_omega = math.inf if blowup_omega is None else _positive("blowup_omega", blowup_omega)
+    converge_fraction = _positive("converge_fraction", converge_fraction)
+    if not converge_fraction < 1.0:
+        raise InputError(f"converge_fraction must lie in (0, 1), got {converge_fraction!r}")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise InputError(f"max_steps must be a positive integer, got {max_steps!r}")
+    u = _check_u0(u0, len(x))
+    if T / dt > max_steps + 1:
+        raise InputError(f"T={T:g} at dt={dt:g} needs {T / dt:.4g} steps, above the cap max_steps = {max_steps} "
+                         f"(--max-steps raises it)")
+    nsteps = step_count(T, dt)
+    if record_every is None:
+        record_every = max(1, int(math.ceil(nsteps / MAX_RECORDS)))
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
+        raise InputError(f"record_every must be a positive integer, got {record_every!r}")
+    return controller, x, h, dt, T, blowup_l2, blowup_omega, converge_fraction, u, nsteps, record_every
+
+
+def _buffers(u, n_rec: int, record_state: bool, nx: int) -> dict:
+    """The run's records (NaN until written) and per-row results, for m = len(u) rows."""
+    m = u.shape[0]
+    return {
+        "rec_omega": np.full((m, n_rec), np.nan),
+        "rec_l2": np.full((m, n_rec), np.nan),
+        "rec_u0": np.full((m, n_rec), np.nan),
+        "rec_U": np.full((m, n_rec), np.nan),
+        "rec_state": np.full((m, n_rec if record_state else 0, nx), np.nan),
+        "blew": np.full(m, np.nan),
+        "omega_max": np.zeros(m),
+        "effort": np.zeros(m),
+        "u_final": u.copy(),
+        "steps_done": np.zeros(m, dtype=np.int64),
+        "jump": np.zeros(m),
+    }
+
+
+def _final_norms(out: dict, scheme: str, done: int, nx: int, h: float):
+    """(Ω(u(T)) per row, ‖u(T)‖ per row, the jump node J and jumps of the accurate scheme); a row
+    that blew up at step k carries the jump of step k, so its Ω is recomputed with its own node."""
+    J = schemes.jump_node(done, nx - 1) if scheme == "accurate" else None
+    Dj = out["jump"] if scheme == "accurate" else None
+    omega_final = schemes.omega(out["u_final"], h, J, Dj)
+    if scheme == "accurate":
+        for r in np.nonzero(out["steps_done"] != done)[0]:
+            Jr = schemes.jump_node(int(out["steps_done"][r]), nx - 1)
+            omega_final[r] = schemes.omega(out["u_final"][r:r + 1], h, Jr, out["jump"][r:r + 1])[0]
+    l2_final = np.sqrt(np.maximum(schemes.l2_squared(out["u_final"], h, J, Dj), 0.0))
+    with np.errstate(invalid="ignore"):
+        l2_final = np.where(np.isfinite(omega_final), l2_final, np.nan)
+    return omega_final, l2_final, J
+
+
+def _record_start(out: dict, u, scheme: str, h: float, beta_at, kernel_at):
+    """Step 0: the record of u₀ and, on the accurate scheme, the jump the feedback puts at
+    x = 1 (u(1⁻, 0) = u₀(1)); returns Ω(u₀) per row."""
+    m = u.shape[0]
+    if scheme == "accurate":
+        k = kernel_at(u[:, 0], beta_at(u[:, 0]))
+        U0 = np.zeros(m) if k is None else schemes.trapezoid_boundary(k, u, h, end=u[:, -1])  # u(1⁻, 0) = u₀(1)
+        out["jump"][:] = schemes.initial_jump(u, U0)
+    else:
+        U0 = u[:, -1]
+    om0 = schemes.omega(u, h)
+    _record_numpy(out, np.arange(m), 0, u, U0, h, None, None)
+    out["omega_max"][:] = om0
+    return om0
+
+
+def _keep_records(out: dict, n_keep: int, record_state: bool) -> int:
+    """An interrupted run's records cut to the ``n_keep`` written; returns n_keep."""
+    for key in ("rec_omega", "rec_l2", "rec_u0", "rec_U"):
+        out[key] = out[key][:, :n_keep]
+    out["rec_state"] = out["rec_state"][:, :n_keep] if record_state else out["rec_state"]
+    return n_keep
+
+
 def simulate(
     plant: Plant,
     controller: ctl.Controller | str,
@@ -343,34 +437,9 @@ def simulate(
         On a bad argument (scheme, dt, sizes, an initial condition of the wrong shape).
     """
     wall0 = time.perf_counter()
-    if not isinstance(plant, Plant):
-        raise InputTypeError(f"plant must be a workbench.plants.Plant, got {type(plant).__name__}")
-    if isinstance(controller, str):
-        controller = ctl.from_name(controller)
-    if not isinstance(controller, ctl.Controller):
-        raise InputError(f"controller must be a Controller or one of {', '.join(ctl.CONTROLLERS)}, got {controller!r}")
-    if engine not in ENGINES:
-        raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    x = schemes.grid(scheme, n)
-    h = float(x[1] - x[0])
-    dt = _check_dt(scheme, dt, h)
-    T = _positive("T", T)
-    blowup_l2 = _positive("blowup_l2", blowup_l2)
-    blowup_omega = math.inf if blowup_omega is None else _positive("blowup_omega", blowup_omega)
-    converge_fraction = _positive("converge_fraction", converge_fraction)
-    if not converge_fraction < 1.0:
-        raise InputError(f"converge_fraction must lie in (0, 1), got {converge_fraction!r}")
-    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-        raise InputError(f"max_steps must be a positive integer, got {max_steps!r}")
-    u = _check_u0(u0, len(x))
-    if T / dt > max_steps + 1:
-        raise InputError(f"T={T:g} at dt={dt:g} needs {T / dt:.4g} steps, above the cap max_steps = {max_steps} "
-                         f"(--max-steps raises it)")
-    nsteps = step_count(T, dt)
-    if record_every is None:
-        record_every = max(1, int(math.ceil(nsteps / MAX_RECORDS)))
-    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
-        raise InputError(f"record_every must be a positive integer, got {record_every!r}")
+    controller, x, h, dt, T, blowup_l2, blowup_omega, converge_fraction, u, nsteps, record_every = _checked(
+        plant, controller, u0, scheme, dt, T, n, engine, record_every, blowup_omega, blowup_l2, converge_fraction,
+        max_steps)
     bound = ctl.bind(controller, plant, scheme, x)
 
     compiled = _compiled_beta(plant) if bound.mode is not ctl.Mode.OPERATOR else None
@@ -379,21 +448,8 @@ def simulate(
                          "open/linear/gs-exact/gs-table; use engine='numpy' or 'auto'")
     use_numba = engine != "numpy" and compiled is not None
 
-    m = u.shape[0]
     n_rec = nsteps // record_every + 1
-    out = {
-        "rec_omega": np.full((m, n_rec), np.nan),
-        "rec_l2": np.full((m, n_rec), np.nan),
-        "rec_u0": np.full((m, n_rec), np.nan),
-        "rec_U": np.full((m, n_rec), np.nan),
-        "rec_state": np.full((m, n_rec if record_state else 0, len(x)), np.nan),
-        "blew": np.full(m, np.nan),
-        "omega_max": np.zeros(m),
-        "effort": np.zeros(m),
-        "u_final": u.copy(),
-        "steps_done": np.zeros(m, dtype=np.int64),
-        "jump": np.zeros(m),
-    }
+    out = _buffers(u, n_rec, record_state, len(x))
     xr = x[None, :]
 
     def beta_at(nu):
@@ -402,16 +458,7 @@ def simulate(
     def kernel_at(nu, b):
         return bound.kernel(nu, b, plant)
 
-    # step 0: the record of u₀, and the jump the feedback puts at x = 1 (accurate scheme)
-    if scheme == "accurate":
-        k = kernel_at(u[:, 0], beta_at(u[:, 0]))
-        U0 = np.zeros(m) if k is None else schemes.trapezoid_boundary(k, u, h, end=u[:, -1])  # u(1⁻, 0) = u₀(1)
-        out["jump"][:] = schemes.initial_jump(u, U0)
-    else:
-        U0 = u[:, -1]
-    om0 = schemes.omega(u, h)
-    _record_numpy(out, np.arange(m), 0, u, U0, h, None, None)
-    out["omega_max"][:] = om0
+    om0 = _record_start(out, u, scheme, h, beta_at, kernel_at)
     args = dict(scheme=scheme, x=x, h=h, dt=dt, nsteps=nsteps, stride=record_every, blowup_l2=blowup_l2,
                 blowup_omega=blowup_omega, progress=progress)
     interrupted = False
@@ -426,23 +473,9 @@ def simulate(
         interrupted = True
     done = int(np.max(out["steps_done"])) if interrupted else nsteps
     if interrupted:
-        n_keep = done // record_every + 1
-        for key in ("rec_omega", "rec_l2", "rec_u0", "rec_U"):
-            out[key] = out[key][:, :n_keep]
-        out["rec_state"] = out["rec_state"][:, :n_keep] if record_state else out["rec_state"]
-        n_rec = n_keep
+        n_rec = _keep_records(out, done // record_every + 1, record_state)
 
-    J = schemes.jump_node(done, len(x) - 1) if scheme == "accurate" else None
-    Dj = out["jump"] if scheme == "accurate" else None
-    omega_final = schemes.omega(out["u_final"], h, J, Dj)
-    # a row that blew up at step k carries the jump of step k: recompute with its own node
-    if scheme == "accurate":
-        for r in np.nonzero(out["steps_done"] != done)[0]:
-            Jr = schemes.jump_node(int(out["steps_done"][r]), len(x) - 1)
-            omega_final[r] = schemes.omega(out["u_final"][r:r + 1], h, Jr, out["jump"][r:r + 1])[0]
-    l2_final = np.sqrt(np.maximum(schemes.l2_squared(out["u_final"], h, J, Dj), 0.0))
-    with np.errstate(invalid="ignore"):
-        l2_final = np.where(np.isfinite(omega_final), l2_final, np.nan)
+    omega_final, l2_final, J = _final_norms(out, scheme, done, len(x), h)
     method = (bound.kernel_method if bound.mode in (ctl.Mode.FIXED, ctl.Mode.SOLVED, ctl.Mode.TABLE)
               else ("operator" if bound.mode is ctl.Mode.OPERATOR else "none"))
     desc = controller.describe()
