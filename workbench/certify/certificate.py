@@ -29,6 +29,12 @@ log10 ε* − log10 upper (> 0: room to spare; a FAIL row's is log10 ε* − log
 ReLU networks: ∂_x∂_ν k̂ is zero almost everywhere plus jumps, so the full-kernel condition is
 refused; the gain-only one is bounded through Clarke-Jacobian enclosures and flagged (the
 theorems assume a C¹ gain).
+
+:func:`certify` runs these as named steps — :func:`settings` (the inputs checked, the recipe
+applied to the network), :func:`enclosures` (1–3 and 5), :func:`chain_constants` (ε*(c)),
+:func:`search_sups` (4), :func:`verdicts`, :func:`provenance` — with the choices that change the
+bounds in one :class:`.recipe.Recipe`, the work in a :class:`.recipe.Budget` and the plants in a
+:class:`.recipe.PlantBox`, all three recorded in the certificate (docs/recipe.md).
 """
 
 from __future__ import annotations
