@@ -372,8 +372,8 @@ class Settings:
     def provider_specs(self) -> dict:
         """The Dask workers' :class:`.search.runners.ProviderSpec` of the kernel's own sups
         ("zero") and of the network: the providers :func:`enclosures` builds here."""
-        plant, box = to_spec(self.plant), tuple(self.box.enclosed_parameters().items())
-        box = tuple((n, lo, hi) for n, (lo, hi) in box)
+        plant = to_spec(self.plant)
+        box = self.box.intervals if self.box.route == "enclosed" else ()
         return {"zero": ProviderSpec.for_recipe(None, None, plant, self.W, self.recipe, box),
                 "network": ProviderSpec.for_recipe(self.model_path, self.identity, plant, self.W, self.recipe, box)}
 

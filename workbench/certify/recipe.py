@@ -251,9 +251,8 @@ class Recipe:
         spacing = obj["kernel_anchor_spacing"]
         if spacing is not None and not _is_number(spacing):
             raise InputError(f"{what}.kernel_anchor_spacing must be null or a number, got {spacing!r}")
-        for name in ("search",):
-            if not isinstance(obj[name], str):
-                raise InputError(f"{what}.{name} must be a string, got {obj[name]!r}")
+        if not isinstance(obj["search"], str):
+            raise InputError(f"{what}.search must be a string, got {obj['search']!r}")
         try:
             return cls(**(obj | {"start": tuple(st)}))
         except InputError as exc:
