@@ -11,7 +11,7 @@ higher one):
 inside functions count too.
 
 Inside a package whose parts are ordered (``SUBLAYERS``: ``certify`` is laid out by what each
-part proves, arith → enclose → recipe → search → certificate), a module may import its own
+part proves, arith → enclose → recipe, sharp → search → certificate), a module may import its own
 part and any lower part, never a higher one.  A second check: the graph of imports between
 modules (inside functions too) has no cycle at all; the only edges left out are a package's
 ``__init__`` importing its own sub-modules (re-exports).  Both checkers are shown to fail on
@@ -40,7 +40,7 @@ LAYERS = {
 }
 # ordered parts inside a package: workbench.<package>.<part>[...]
 SUBLAYERS = {
-    "certify": {"arith": 0, "enclose": 1, "recipe": 2, "search": 3, "certificate": 4, "family": 5, "check": 6},
+    "certify": {"arith": 0, "enclose": 1, "recipe": 2, "sharp": 2, "search": 3, "certificate": 4, "family": 5, "check": 6},
 }
 
 

@@ -13,4 +13,5 @@ BENCHES: dict[str, str] = {
     "certify": "workbench.bench.certify",
     "speedup": "workbench.bench.speedup",
     "startup": "workbench.bench.startup",
+    "sharp": "workbench.bench.sharp",
 }

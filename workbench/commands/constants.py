@@ -32,7 +32,15 @@ MAIN = ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")
 def register(sub) -> None:
     p = sub.add_parser("constants", help="exact constants of Theorems 3 and 5 (ε*, R₀, Ω₀, M, ...)")
     p.add_argument("--approach", choices=APPROACHES, default="full-kernel", help="theorem (default full-kernel)")
-    p.add_argument("--variant", choices=VARIANTS, default="printed", help="formulas as printed, corrected or tightened")
+    p.add_argument("--variant", choices=VARIANTS + ("sharp",), default="printed",
+                   help="formulas as printed, corrected or tightened; sharp: the certified region of Lemma S "
+                        "(docs/sharp_roa.md), with its own (b, c) search")
+    p.add_argument("--eps", default=None,
+                   help="with --variant sharp: the network accuracy ε (each of |k̃|, |k̃_ν|, and for full-kernel "
+                        "|k̃_x|, |k̃_xν| ≤ ε on the scheduling range); default 0, the exact-kernel (gs-exact) loop")
+    p.add_argument("--certificate", default=None, metavar="FILE",
+                   help="with --variant sharp: take ε from this certificate's certified sum for --approach "
+                        "(checked by --check rules first)")
     p.add_argument("--c", default=None,
                    help="decay-rate parameter c, or a sweep LO:HI:N (default 1); with --optimize the search "
                         "range LO:HI[:N] (N grid points, default 200)")
@@ -177,6 +185,10 @@ def _constants_json(r) -> dict:
 
 
 def run(args) -> int:
+    if args.variant == "sharp":
+        return _run_sharp(args)
+    if args.eps is not None or args.certificate is not None:
+        raise InputError("--eps and --certificate are used only with --variant sharp")
     _check_modes(args)
     bounds, sups, plant = _inputs(args)
     B_nu = args.B_nu
@@ -203,6 +215,63 @@ def run(args) -> int:
         for r, _ in results:
             _print_table(r)
     return _exit_code([r for r, _ in results])
+
+
+def _sharp_eps(args, plant, B_nu: float) -> tuple[float, str]:
+    """(ε, where it came from) for --variant sharp; a certificate must be of the same plant and
+    cover the scheduling range."""
+    if args.eps is not None and args.certificate is not None:
+        raise InputError("give either --eps or --certificate, not both")
+    if args.certificate is not None:
+        from .. import plants
+        from ..certify.check import read_certificate
+
+        cert = read_certificate(args.certificate)
+        row = (cert.get("sums") or {}).get(args.approach)
+        if not row or not isinstance(row.get("upper"), (int, float)):
+            raise InputError(f"--certificate {args.certificate}: no certified sum for approach {args.approach!r}")
+        spec = (cert.get("plant") or {}).get("spec")
+        if spec != plants.to_spec(plant):
+            raise InputError(f"--certificate {args.certificate} is for plant {spec!r}, not {plants.to_spec(plant)!r}")
+        if not B_nu <= float(cert["B_nu"]):
+            raise InputError(f"--B-nu {B_nu:g} exceeds the certificate's scheduling range B_nu = {cert['B_nu']}")
+        return float(row["upper"]), f"certificate {args.certificate} ({args.approach} sum bound)"
+    if args.eps is None:
+        return 0.0, "exact kernel (gs-exact)"
+    eps = _float("--eps", args.eps)
+    if not (math.isfinite(eps) and eps >= 0):
+        raise InputError(f"--eps must be a number >= 0, got {args.eps!r}")
+    return eps, "--eps"
+
+
+def _run_sharp(args) -> int:
+    """``--variant sharp``: Lemma S's certified Ω₀ for the plant (docs/sharp_roa.md)."""
+    from ..certify.sharp import sharp_region
+
+    for flag, value in (("--bounds", args.bounds), ("--optimize", args.optimize or None),
+                        ("--elasticities", args.elasticities or None), ("--epsilon", args.epsilon),
+                        ("--c-range", args.c_range), ("--steps", args.steps or None)):
+        if value is not None:
+            raise InputError(f"{flag} is not used with --variant sharp (it needs the plant's kernels, and "
+                             "searches its own (b, c); --c fixes c)")
+    B_nu = positive_float("--B-nu", _float("--B-nu", args.B_nu))
+    c = None if args.c is None else positive_float("--c", _float("--c", args.c))
+    plant = plant_from_args(args)
+    require_smooth(plant, B_nu)
+    eps, source = _sharp_eps(args, plant, B_nu)
+    r = sharp_region(plant, B_nu, args.approach, eps, c=c)
+    obj = r.to_json() | {"plant": plant.describe(), "eps_source": source}
+    if args.json:
+        print_json(obj)
+    else:
+        om = r.Omega0
+        print(f"{r.approach} (sharp, Lemma S) {_plant_text(plant.describe())}, B_nu = {r.B_nu:g}, eps = {r.eps:g} ({source})")
+        print(f"  b = {r.b:.6g}, c = {r.c:.6g}, decay rate of V >= {r.eta * r.c:.3g}")
+        print(f"  level r = {r.level.value} (cap |u(0)| <= B_nu: {r.level_cap.value}; binding: {r.binding})")
+        print(f"  kappa = sup V/Omega(u) <= {r.kappa:.6g}")
+        print(f"  certified Omega0 = {om.value if r.certified else 'none'}"
+              + (f"  (log10 {om.log10:.3f})" if r.certified else ""))
+    return 0 if r.certified else 1
 
 
 def _json_safe(obj, path="result"):
