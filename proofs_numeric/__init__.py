@@ -83,11 +83,13 @@ def cite(label: str) -> str:
     raise KeyError(label)
 
 
-EVALUATED = ("printed", "corrected", "re-derived")
+EVALUATED = ("printed", "corrected", "re-derived", "new lemma")
 """What a claim evaluates: the paper's expression at its printed constants (``printed``), the
 project's corrected constants (``corrected``: the errata of ``workbench.constants``, with the
-re-derived brackets), or an expression the project re-derived from the paper's own
-intermediate bounds, at the printed constants (``re-derived``)."""
+re-derived brackets), an expression the project re-derived from the paper's own
+intermediate bounds, at the printed constants (``re-derived``), or a step or conclusion of
+one of the project's own lemmas, written down in docs/ (``new lemma``: Lemma S,
+docs/sharp_roa.md)."""
 ROLES = ("conclusion", "proof step")
 """A stated conclusion of a lemma or theorem, or a step of its proof."""
 
@@ -331,6 +333,7 @@ MODULES = [
     "proofs_numeric.lemma4_8_brackets",
     "proofs_numeric.agmon",
     "proofs_numeric.lemma6_10_norms",
+    "proofs_numeric.lemma_s_sharp",
     "proofs_numeric.lemma5_9_theorems",
 ]
 

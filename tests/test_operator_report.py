@@ -31,6 +31,6 @@ def test_report_index_headline_and_placeholders(tmp_path):
     text = write_index(tmp_path).read_text()
     assert "2.100e-03" in text and "39.2" in text
     assert "| roa | γ = 3 boundary | 0.37 | vs Ω₀ |" in text
-    assert text.count("**PLACEHOLDER**") == 2  # certificate and proofs
+    assert text.count("**PLACEHOLDER**") == 3  # certificate, proofs and sharp
     assert "[operator](operator.md)" in text and "[operator_kernels.png](operator_kernels.png)" in text
     assert "constants | (not written yet)" in text

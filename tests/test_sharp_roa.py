@@ -91,7 +91,7 @@ def test_eps_shrinks_region_and_refuses_large_eps(paper, region):
 
 
 def test_bounds_hold_on_sampled_states(paper, region):
-    from proofs_numeric.sharp_roa import state_bounds
+    from workbench.studies.sharp_checks import state_bounds
 
     worst = state_bounds(paper[0], region, count=20)
     assert all(0 < v <= 1 for v in worst.values()), worst
@@ -101,14 +101,14 @@ def test_bound_check_can_fail(paper, region):
     """The same check with a halved κ must report a violation (it measures something)."""
     from dataclasses import replace
 
-    from proofs_numeric.sharp_roa import state_bounds
+    from workbench.studies.sharp_checks import state_bounds
 
     worst = state_bounds(paper[0], replace(region, kappa=region.kappa / 20), count=20)
     assert worst["kappa"] > 1
 
 
 def test_runs_from_the_certified_boundary_stay_inside(paper, region):
-    from proofs_numeric.sharp_roa import boundary_runs
+    from workbench.studies.sharp_checks import boundary_runs
 
     out = boundary_runs(paper[0], region, count=3, T=5.0)
     assert out["runs"] == 3
@@ -175,12 +175,79 @@ def test_convolution_norms_bound_the_operator_norm(paper, region):
 def test_bench_rows_below_simulated_boundary():
     """The bench's γ = 3 rows: every certified Ω₀ below the roa report's simulated boundary
     (a certified Ω₀ above it would be a bug), the break-it runs inside the set."""
-    from workbench.bench import sharp as bench
+    from workbench.studies.sharp import compute
 
-    rows = bench.rows(quick=True)
-    assert rows and all(r["Omega0_log10"] > -5 for r in rows)
+    rows = compute(quick=True)
+    assert rows and all(r.Omega0.log10 > -5 for r in rows)
+    assert all("Omega0" in r.to_json() and not any(k.endswith("_log10") for k in r.to_json()) for r in rows)
     for r in rows:
-        if r["gap"] is not None:
-            assert r["gap"] > 0, r
-        if r["break_it"] is not None:
-            assert r["break_it"] <= 1 + 1e-3, r
+        if r.gap is not None:
+            assert r.gap > 0, r
+        if r.break_V_over_r is not None:
+            assert r.break_V_over_r <= 1 + 1e-3 and r.break_decay < 1, r
+
+
+def test_level_matches_the_documented_formula(region):
+    """ε = 0: r*(t) = 2b m/(P² + 2b m e^c ℓ²) with P = N(g)X² + b|g₀|(ν̂²/2 + cX²/2) + b N(g_x)XY,
+    ν̂² = min(θY², 2XY), ℓ = min(L_X X, L_Y Y), m = (1 − η)c, and the cap r_ν = B_ν²/max ν̂²
+    (docs/sharp_roa.md, Lemma S), written out here again and compared with both approaches' code."""
+    S, b, c, eta = region.scalars, region.b, region.c, region.eta
+    th = (1 - math.exp(-c)) / c
+    nu_max = 0.0
+    for t in np.linspace(0, math.pi / 2, 33):
+        X, Y = math.sqrt(2) * math.cos(t), math.sqrt(2 / b) * math.sin(t)
+        nu2 = min(th * Y * Y, 2 * X * Y)
+        nu_max = max(nu_max, nu2)
+        P = S.N_g * X * X + b * S.g0 * (nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y
+        ell = min(S.L_X * X, S.L_Y * Y)
+        m = (1 - eta) * c
+        want = 2 * b * m / (P * P + 2 * b * m * math.exp(c) * ell * ell)
+        G = sharp._Geometry.of(c, sharp._FloatOps)
+        for approach in sharp.APPROACHES:
+            got = sharp._level(approach, S, b, c, 0.0, eta, X, Y, 0.1, sharp._FloatOps)
+            assert got == pytest.approx(want, rel=1e-12), (approach, t)
+            assert sharp._nu_sq(approach, S, 0.0, G, X, Y, sharp._FloatOps) == pytest.approx(nu2, rel=1e-12)
+    assert float(region.level_cap.value) == pytest.approx(B_NU ** 2 / nu_max, rel=1e-2)  # 512 cells vs 33 points
+    kap = sharp._kappa("gain-only", S, b, c, 0.0, sharp._FloatOps)
+    al = np.array([S.norm_phi, S.N_phi])
+    be = np.array([S.norm_k, math.exp(c / 2) * (1 + S.N_k)])
+    assert kap == pytest.approx(np.linalg.eigvalsh(0.5 * np.outer(al, al) + b / 2 * np.outer(be, be)).max(), rel=1e-12)
+
+
+def test_scalars_of_the_constant_one_are_above_their_closed_forms():
+    """Cells enclosing a ≡ 1 exactly: every weighted integral must be ≥ its closed form
+    (E = ∫e^{cs/2}, HS² = ∫(1−s)e^{cs}, θ = ∫e^{−cy}, (e^c − 1)/c = ∫e^{cs}) and close to it."""
+    from workbench.certify.sharp.scalars import KernelCells, scalars
+
+    n = 64
+    one = (np.ones((2, n)), np.ones((2, n)))
+    cells = KernelCells(B_nu=B_NU, n_x=n, beta=one, beta_x=one, beta_nu=one, beta_nu0=(np.ones(2), np.ones(2)),
+                        k=one, k_nu=one, k_xnu=one, g=one, g_x=one, phi=one, gamma_g=one)
+    c = 0.7
+    S = scalars(cells, c)
+    E = 2 * (math.exp(c / 2) - 1) / c
+    HS = math.sqrt((math.exp(c) - 1 - c) / c ** 2)   # ∫₀¹ (1−s) e^{cs} ds = (e^c − 1 − c)/c²
+    th = (1 - math.exp(-c)) / c
+    ec = (math.exp(c) - 1) / c
+    for got, want in ((S.N_g, min(E, HS)), (S.L_X, math.sqrt(th)), (S.norm_k, math.sqrt(ec)), (S.G1, 1.0),
+                      (S.L_Y, math.sqrt(th))):
+        assert want <= got <= want * (1 + 4 * c / n), (got, want)
+    # a = 1 on the first cell only: Young's L¹ form is the smaller one, ∫₀^h e^{cs/2} = 2(e^{ch/2} − 1)/c
+    spike = (np.zeros((2, n)), np.zeros((2, n)))
+    spike[0][:, 0] = spike[1][:, 0] = 1.0
+    S1 = scalars(KernelCells(B_nu=B_NU, n_x=n, beta=one, beta_x=one, beta_nu=one, beta_nu0=(np.ones(2), np.ones(2)),
+                             k=one, k_nu=one, k_xnu=one, g=spike, g_x=one, phi=one, gamma_g=one), c)
+    h = 1.0 / n
+    young = 2 * (math.exp(c * h / 2) - 1) / c
+    assert young <= S1.N_g <= young * (1 + c * h)
+
+
+def test_one_t_cell_takes_the_far_corner(paper, region):
+    """With a single t-cell [0, π/2] the certified level is r* at the corner X = √2, Y = (2/b)^{1/2}."""
+    p, cells = paper
+    one = sharp.certify_region(cells, "gain-only", region.b, region.c, t_cells=1)
+    S = region.scalars
+    corner = sharp._level("gain-only", S, region.b, region.c, 0.0, region.eta, math.sqrt(2), math.sqrt(2 / region.b),
+                          0.1, sharp._FloatOps)
+    assert float(one.level.value) <= corner * (1 + 1e-9)
+    assert float(one.level.value) < float(region.level.value)

@@ -365,3 +365,21 @@ MUTANTS += [
       "                return const_slot(arb(bindings[node.name].mid()))\n",
       [TBOX + "::test_an_expression_box_beta_contains_every_plant"]),
 ]
+SHARPR = "workbench/certify/sharp/region.py"
+SHARPS = "workbench/certify/sharp/scalars.py"
+TSHARP = "tests/test_sharp_roa.py"
+MUTANTS += [
+    # --- the sharp region (Lemma S, docs/sharp_roa.md; issue 39) ------------------------------
+    m("sharp-drops-the-g_x-cross-term", "sharp region", SHARPR, "+ b * S.N_gx * X * Y\n",
+      "+ 0 * S.N_gx * X * Y\n", [TSHARP + "::test_level_matches_the_documented_formula"], count=2),
+    m("sharp-convolution-drops-the-diagonal-cell", "sharp region", SHARPS,
+      "    return fl.fadd((s_lo, s_hi), (diag_lo, diag_hi))\n", "    return s_lo, s_hi\n",
+      [TSHARP + "::test_interval_convolution_closed_form"]),
+    m("sharp-weight-at-the-cell-lower-end", "sharp region", SHARPS,
+      "    w_half = fl.libm_enclosure(np.exp(c * s_hi / 2))[1]", "    w_half = fl.libm_enclosure(np.exp(c * s_lo / 2))[1]",
+      [TSHARP + "::test_scalars_of_the_constant_one_are_above_their_closed_forms"]),
+    m("sharp-t-cell-near-corner", "sharp region", SHARPR,
+      "        X = exact_arb(upper(two.sqrt() * exact_arb(t0).cos()))",
+      "        X = exact_arb(upper(two.sqrt() * exact_arb(t1).cos()))",
+      [TSHARP + "::test_one_t_cell_takes_the_far_corner"]),
+]

@@ -40,7 +40,8 @@ def register(sub) -> None:
                         "|k̃_x|, |k̃_xν| ≤ ε on the scheduling range); default 0, the exact-kernel (gs-exact) loop")
     p.add_argument("--certificate", default=None, metavar="FILE",
                    help="with --variant sharp: take ε from this certificate's certified sum for --approach "
-                        "(checked by --check rules first)")
+                        "(read and validated as --check reads it: schema, version, plant; its numbers are not "
+                        "re-derived here, run `workbench certify --check FILE` for that)")
     p.add_argument("--c", default=None,
                    help="decay-rate parameter c, or a sweep LO:HI:N (default 1); with --optimize the search "
                         "range LO:HI[:N] (N grid points, default 200)")

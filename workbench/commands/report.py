@@ -28,6 +28,7 @@ PLACEHOLDERS = {
     "certificate": "certificate verdicts (PASS / FAIL / UNDECIDED per network and approach)",
     "proofs": "lemma checks (verdict counts)",
     "roa": "ROA boundaries against Ω₀ (per γ and approach)",
+    "sharp": "certified sharp Ω₀ (Lemma S) against the simulated boundary",
 }
 EXTRA_PAGES = ("speedup", "certificate")  # Markdown pages written by another report module or job
 

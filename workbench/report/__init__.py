@@ -14,5 +14,6 @@ REPORTS: dict[str, str] = {
     "proofs": "workbench.report.proofs",
     "operator": "workbench.report.operator",
     "roa": "workbench.report.roa",
+    "sharp": "workbench.report.sharp",
     "certify": "workbench.report.certificate",
 }

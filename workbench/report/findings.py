@@ -51,6 +51,27 @@ def _roa(d: dict) -> str:
             f"[roa](roa.md)).")
 
 
+def _sharp(d: dict) -> str:
+    if d.get("version") != 1:
+        raise ValueError("sharp_summary.json of another version")
+    rows = [r for r in d["rows"] if r["eps"] == 0 and r["approach"] == "gain-only" and r["Omega0"] is not None]
+    if not rows:
+        raise ValueError("no sharp rows")
+    lo, hi = min(r["Omega0"]["log10"] for r in rows), max(r["Omega0"]["log10"] for r in rows)
+    gaps = [r["gap"] for r in rows if r["gap"] is not None]
+    net = [r for r in d["rows"] if r["eps"] > 0 and r["Omega0"] is not None]
+    gammas = ", ".join(format(r["gamma"], "g") for r in rows)
+    text = (f"**A certified region worth having.** Lemma S ([docs/sharp_roa.md](../docs/sharp_roa.md)) certifies "
+            f"Ω₀ = 10^{hi:.1f} … 10^{lo:.1f} for the exact-kernel loop (γ = {gammas}, B_ν = 0.1)")
+    if gaps:
+        text += f", {min(gaps):.1f}–{max(gaps):.1f} decades below the simulated boundary"
+    if net:
+        text += f"; the shipped γ = 3 network with its certified ε keeps 10^{min(r['Omega0']['log10'] for r in net):.1f}"
+    if d.get("bugs"):
+        text += f". BUG: certified above the simulated boundary for {', '.join(d['bugs'])}"
+    return text + " ([sharp](sharp.md))."
+
+
 def _certificates(d: dict) -> str:
     by: dict[str, list[dict]] = {}
     for r in d["rows"]:
@@ -92,7 +113,7 @@ def _proofs(d: dict) -> str:
             + (f" {head[1][0].split(' (')[0][:1].upper()}{head[1][0].split(' (')[0][1:]}." if len(head) > 1 else ""))
 
 
-SENTENCES = (("constants_summary.json", _constants), ("roa_summary.json", _roa),
+SENTENCES = (("constants_summary.json", _constants), ("roa_summary.json", _roa), ("sharp_summary.json", _sharp),
              ("certificate_summary.json", _certificates), ("operator_summary.json", _operator),
              ("speedup.json", _speedup), ("proofs_summary.json", _proofs))
 

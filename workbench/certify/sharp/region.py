@@ -90,16 +90,24 @@ class _Geometry:
                    ec_half=half)
 
 
-def _cap(approach: str, S, b, eps, B_nu, G, ops):
-    """r_ν: the largest level on which |ν| ≤ B_ν (F1; gain-only with |w(1)| = |Γ|)."""
+def _gamma_hat(S, eps, G, X, ops):
+    """|Γ|/V^{1/2} ≤ ε θ^{1/2} m_β X̂ (gain-only: w(1) = Γ)."""
+    return eps * ops.sqrt(G.theta) * (1 + S.N_beta) * X
+
+
+def _nu_sq(approach, S, eps, G, X, Y, ops):
+    """ν̂² ≥ w(0)²/V at the unit-ellipse corner: with w(1) = 0, min(θY², 2XY) (F1, and
+    w(0)² = −2∫w w_x ≤ 2XY); gain-only, min((|Γ| + θ^{1/2}Y)², Γ² + 2XY)."""
     if approach == "gain-only":
-        alpha = eps * ops.sqrt(G.theta) * (1 + S.N_beta)
-        return B_nu * B_nu / (2 * alpha * alpha + 2 * G.theta / b)
-    return b * B_nu * B_nu / (2 * G.theta)
+        gam = _gamma_hat(S, eps, G, X, ops)
+        a = gam + ops.sqrt(G.theta) * Y
+        return ops.min(a * a, gam * gam + 2 * X * Y)
+    return ops.min(G.theta * Y * Y, 2 * X * Y)
 
 
 def _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops):
-    """(P, ℓ, m) of the full-kernel loop at the unit-ellipse corner (X, Y) (docs, ε > 0 part)."""
+    """(P, ℓ, m) of the full-kernel loop at the unit-ellipse corner (X, Y) (docs, ε > 0 part);
+    ``rho`` ≥ V^{1/2} on the certified set (the cubic terms)."""
     mb = 1 + S.N_beta
     q = mb * eps * G.E
     if not q < 1:
@@ -109,46 +117,45 @@ def _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops):
     w2 = mb * (S.M_knu * mb * G.E + ops.sqrt(G.theta)) / (1 - q)
     d0 = 1 + S.beta_L1
     d1 = 1 + S.beta0 + S.beta_x_L1
-    sth = ops.sqrt(G.theta)
+    nu2 = _nu_sq("full-kernel", S, eps, G, X, Y, ops)
+    nu = ops.sqrt(nu2)
     ell = ops.min(S.L_X * X, S.L_Y * Y) + eps * w2 * X
-    P0 = S.N_g * X * X + b * S.g0 * (G.theta * Y * Y / 2 + c * X * X / 2) + b * S.N_gx * X * Y
+    P0 = S.N_g * X * X + b * S.g0 * (nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y
     D1 = eps * (d0 + rho * ell)
-    P = P0 + eps * w0 * X * X + b * eps * w1 * X * Y + b * G.ec * sth * Y * ell * D1
-    nuR = sth * Y * eps * (X * (d0 * G.e_c + rho * (S.N_g + eps * w0) * X)
-                           + b * Y * (d1 * G.e_c + rho * (S.g0 + S.N_gx + eps * w1) * X))
-    m = (1 - eta) * c - nuR - (b / 2) * G.ec * G.theta * Y * Y * D1 * D1
+    P = P0 + eps * w0 * X * X + b * eps * w1 * X * Y + b * G.ec * nu * ell * D1
+    nuR = nu * eps * (X * (d0 * G.e_c + rho * (S.N_g + eps * w0) * X)
+                      + b * Y * (d1 * G.e_c + rho * (S.g0 + S.N_gx + eps * w1) * X))
+    m = (1 - eta) * c - nuR - (b / 2) * G.ec * nu2 * D1 * D1
     return P, ell, m
 
 
 def _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops):
     """(P, ℓ, m) of the gain-only loop at the unit-ellipse corner (X, Y) (docs, ε > 0 part)."""
     sth = ops.sqrt(G.theta)
-    mb = 1 + S.N_beta
-    Gam = eps * sth * mb * X
+    Gam = _gamma_hat(S, eps, G, X, ops)
     T = eps * sth * (Y + (S.beta0 + S.N_beta_x) * X)
-    nu = Gam + sth * Y
-    E1 = T + nu * eps * S.beta_L1
+    nu2 = _nu_sq("gain-only", S, eps, G, X, Y, ops)
+    E1 = T + ops.sqrt(nu2) * eps * S.beta_L1
     ell = ops.min(S.L_X * X, S.L_Y * Y + Gam * S.G1) + Gam
-    P = (S.N_g * X * X + b * S.g0 * (G.ec * Gam * Gam / 2 + nu * nu / 2 + c * X * X / 2) + b * S.N_gx * X * Y
+    P = (S.N_g * X * X + b * S.g0 * (G.ec * Gam * Gam / 2 + nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y
          + b * G.ec * ell * E1)
     m = (1 - eta) * c - (G.ec / 2) * Gam * Gam - (b / 2) * G.ec * E1 * E1
     return P, ell, m
 
 
-def _level(approach, S, b, c, eps, eta, B_nu, X, Y, ops):
+def _level(approach, S, b, c, eps, eta, X, Y, rho, ops):
     """r*(X, Y) = 2bm/(P² + 2bm e^c ℓ²) (0 where m ≤ 0 or the ε-series does not converge)."""
     G = _Geometry.of(c, ops)
-    cap = _cap(approach, S, b, eps, B_nu, G, ops)
     if approach == "full-kernel":
-        out = _direction_full_kernel(S, b, c, eps, eta, G, X, Y, ops.sqrt(cap), ops)
+        out = _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops)
     else:
         out = _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops)
     if out is None:
-        return ops.num(0.0), cap
+        return ops.num(0.0)
     P, ell, m = out
     if not m > 0:
-        return ops.num(0.0), cap
-    return 2 * b * m / (P * P + 2 * b * m * G.ec * ell * ell), cap
+        return ops.num(0.0)
+    return 2 * b * m / (P * P + 2 * b * m * G.ec * ell * ell)
 
 
 def _kappa(approach, S, b, c, eps, ops):
@@ -184,13 +191,11 @@ def surrogate_log10_omega0(cells: KernelCells, approach: str, b: float, c: float
         return -math.inf
     S = scalars(cells, c)
     ops = _FloatOps
-    rs = []
-    cap = None
-    for t in np.linspace(0.0, math.pi / 2, _SURROGATE_T):
-        X, Y = math.sqrt(2) * math.cos(t), math.sqrt(2 / b) * math.sin(t)
-        r, cap = _level(approach, S, b, c, eps, eta, cells.B_nu, X, Y, ops)
-        rs.append(r)
-    r = min(min(rs), cap)
+    G = _Geometry.of(c, ops)
+    ts = np.linspace(0.0, math.pi / 2, _SURROGATE_T)
+    pts = [(math.sqrt(2) * math.cos(t), math.sqrt(2 / b) * math.sin(t)) for t in ts]
+    cap = cells.B_nu ** 2 / max(_nu_sq(approach, S, eps, G, X, Y, ops) for X, Y in pts)
+    r = min(min(_level(approach, S, b, c, eps, eta, X, Y, math.sqrt(cap), ops) for X, Y in pts), cap)
     if not r > 0:
         return -math.inf
     kappa = _kappa(approach, S, b, c, eps, ops)
@@ -247,15 +252,22 @@ def certify_region(cells: KernelCells, approach: str, b: float, c: float, eps: f
     Sa = SharpScalars(**{k: (v if k == "c" else exact_arb(v)) for k, v in S.as_dict().items()})
     edges = np.linspace(0.0, math.pi / 2, t_cells + 1)
     two, two_b = exact_arb(2.0), 2 / bA
-    r_min = None
-    cap = None
-    for t0, t1 in zip(edges[:-1], edges[1:]):
+    last = len(edges) - 2
+    corners = []
+    for j, (t0, t1) in enumerate(zip(edges[:-1], edges[1:])):
+        # the float π/2 is below the true π/2: the last cell takes sin = 1, so no sliver is missed
         X = exact_arb(upper(two.sqrt() * exact_arb(t0).cos()))
-        Y = exact_arb(upper(two_b.sqrt() * exact_arb(t1).sin()))
-        r, cap = _level(approach, Sa, bA, cA, eA, etaA, exact_arb(cells.B_nu), X, Y, ops)
+        Y = exact_arb(upper(two_b.sqrt() * (exact_arb(1.0) if j == last else exact_arb(t1).sin())))
+        corners.append((X, Y))
+    G = _Geometry.of(cA, ops)
+    nu_max = max(upper(_nu_sq(approach, Sa, eA, G, X, Y, ops)) for X, Y in corners)
+    cap_lo = lower(exact_arb(cells.B_nu) ** 2 / exact_arb(nu_max))
+    rho = exact_arb(upper(exact_arb(cap_lo).sqrt()))  # ≥ V^{1/2} on the certified set (level ≤ cap)
+    r_min = None
+    for X, Y in corners:
+        r = _level(approach, Sa, bA, cA, eA, etaA, X, Y, rho, ops)
         lo = lower(r) if isinstance(r, arb) else float(r)
         r_min = lo if r_min is None else min(r_min, lo)
-    cap_lo = lower(cap)
     level = max(0.0, min(r_min, cap_lo))
     kappa = upper(_kappa(approach, Sa, bA, cA, eA, ops))
     if level > 0:

@@ -132,9 +132,26 @@ def _beta_cells(plant: Plant, x_edges: np.ndarray, nu_edges: np.ndarray) -> dict
     return {n: tuple(v) for n, v in out.items()} | {"beta_nu0": tuple(nu0)}
 
 
-def kernel_cells(plant: Plant, B_nu: float, n_x: int = DEFAULT_X_CELLS, nu_width: float = DEFAULT_NU_WIDTH,
-                 progress: bool = False) -> KernelCells:
-    """The cell enclosures of the module docstring on [0, 1] × [−B_ν, B_ν]."""
+_CELLS_CACHE: dict = {}
+_CELLS_CACHE_MAX = 4
+
+
+def kernel_cells(plant: Plant, B_nu: float, n_x: int = DEFAULT_X_CELLS, nu_width: float = DEFAULT_NU_WIDTH) -> KernelCells:
+    """The cell enclosures of the module docstring on [0, 1] × [−B_ν, B_ν].
+
+    Kept per process for the last few (plant spec, B_ν, n_x, ν-width): the enclosures are a
+    function of those alone, so a report, a bench or a test asking again gets the same cells."""
+    from ...plants import to_spec
+
+    key = (to_spec(plant), float(B_nu), int(n_x), float(nu_width))
+    if key not in _CELLS_CACHE:
+        _CELLS_CACHE[key] = _kernel_cells(plant, B_nu, n_x, nu_width)
+        while len(_CELLS_CACHE) > _CELLS_CACHE_MAX:
+            _CELLS_CACHE.pop(next(iter(_CELLS_CACHE)))
+    return _CELLS_CACHE[key]
+
+
+def _kernel_cells(plant: Plant, B_nu: float, n_x: int, nu_width: float) -> KernelCells:
     from ..enclose.kernel_provider import kernel_provider
 
     if not (np.isfinite(B_nu) and B_nu > 0):

@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from workbench import kernels
-from workbench.certify.sharp import region as sharp
+from .. import kernels
+from ..certify.sharp import region as sharp
 
 
 def _trap(f, h):
@@ -67,9 +67,8 @@ def _direction(region, S, X, Y, V):
     G = sharp._Geometry.of(region.c, ops)
     Xh, Yh = X / math.sqrt(V), Y / math.sqrt(V)
     if region.approach == "full-kernel":
-        cap = sharp._cap(region.approach, S, region.b, region.eps, region.B_nu, G, ops)
-        P, ell, _ = sharp._direction_full_kernel(S, region.b, region.c, region.eps, region.eta, G, Xh, Yh,
-                                                 math.sqrt(cap), ops)
+        rho = math.sqrt(float(region.level_cap.value))
+        P, ell, _ = sharp._direction_full_kernel(S, region.b, region.c, region.eps, region.eta, G, Xh, Yh, rho, ops)
     else:
         P, ell, _ = sharp._direction_gain_only(S, region.b, region.c, region.eps, region.eta, G, Xh, Yh, ops)
     return P, ell
@@ -127,11 +126,13 @@ def _worst_direction(plant, region, n):
     return np.concatenate([vecs[:, j], [0.0]])
 
 
-def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, seed: int = 11) -> dict:
+def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, seed: int = 11,
+                  t_after: float = 0.1) -> dict:
     """Simulate gs-exact from compatible states with V(w₀) = r (the certified level): returns
-    max_t V(t)/r, max_t V(t)e^{ηct}/V(0), max_t |u(0,t)|/B_ν over the runs (each ≤ 1 if the
-    lemma holds) and the final V(T)/V(0)."""
-    from workbench.simulate import simulate
+    max_t V(t)/r, max_t V(t)e^{ηct}/V(0) (all t, and over t ≥ ``t_after``, where the lemma's
+    inequality is strict), max_t |u(0,t)|/B_ν over the runs (each ≤ 1 if the lemma holds) and
+    the final V(T)/V(0)."""
+    from ..simulate import simulate
 
     rng = np.random.default_rng(seed)
     r = float(region.level.value)
@@ -139,7 +140,8 @@ def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, s
     x = np.arange(n + 1) / n
     for _ in range(count - 1):
         shapes.append(_random_w(rng, x, rng.uniform(-1, 1)))
-    out = {"V_over_r": 0.0, "decay_ratio": 0.0, "u0_over_B": 0.0, "final": 0.0, "runs": 0}
+    out = {"V_over_r": 0.0, "decay_ratio": 0.0, "decay_ratio_after": 0.0, "u0_over_B": 0.0, "final": 0.0,
+           "runs": 0}
     for w0 in shapes:
         w0 = w0.copy()
         for _ in range(3):  # scale so V(w0) = r; ν = w0(0) moves the kernel, so iterate
@@ -162,7 +164,10 @@ def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, s
             Vt, _, _ = V_of(w, region.b, region.c, h, xg)
             V0 = Vt if V0 is None else V0
             out["V_over_r"] = max(out["V_over_r"], Vt / r)
-            out["decay_ratio"] = max(out["decay_ratio"], Vt * math.exp(region.eta * region.c * times[j]) / V0)
+            ratio = Vt * math.exp(region.eta * region.c * times[j]) / V0
+            out["decay_ratio"] = max(out["decay_ratio"], ratio)
+            if times[j] >= t_after:
+                out["decay_ratio_after"] = max(out["decay_ratio_after"], ratio)
             out["u0_over_B"] = max(out["u0_over_B"], abs(nu_t) / region.B_nu)
         out["final"] = max(out["final"], Vt / V0)
         out["runs"] += 1
