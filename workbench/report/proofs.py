@@ -186,8 +186,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         + (" (this file: `--quick`)." if quick else "."),
         "",
         "Every claim says what was evaluated (*evaluated*: the paper's expression at its printed constants — "
-        "**printed**; the project's corrected constants — **corrected**; or an expression re-derived from the paper's "
-        "own intermediate bounds — **re-derived**), whether it is a stated *conclusion* of the lemma/theorem or a "
+        "**printed**; the project's corrected constants — **corrected**; an expression re-derived from the paper's "
+        "own intermediate bounds — **re-derived**; or a step of the project's own Lemma S, docs/sharp_roa.md — "
+        "**new lemma**), whether it is a stated *conclusion* of the lemma/theorem or a "
         "*proof step* (a bracket, an intermediate bound), at which point (*worst at*), on how many *cases* (plants, "
         "bound vectors, initial states), and whether those satisfy the hypotheses (*inside hyp.*, with the "
         "hypotheses in the details below).",
