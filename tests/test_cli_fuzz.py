@@ -56,6 +56,11 @@ CASES = {
         ["--c-range", "1:2"], ["--optimize", "--c", "1"], ["--optimize", "--epsilon", "-1"],
         ["--optimize", "--c", "2:1"], ["--optimize", "--elasticities"], ["--bounds", "5,7,48,31", "--gamma", "3"],
         ["--bounds", "5,7,48,31", "--plant", "chebyshev"], ["--beta", HOSTILE], ["--beta", "tan(2*x)"],
+        # issue 39: the sharp region's own inputs
+        ["--eps", "1e-3"], ["--variant", "sharp", "--eps", "nan"], ["--variant", "sharp", "--eps", "-1"],
+        ["--variant", "sharp", "--certificate", f"{MISSING}/c.json"], ["--variant", "sharp", "--beta", HOSTILE],
+        ["--variant", "sharp", "--B-nu", "0"], ["--variant", "sharp", "--optimize"],
+        ["--variant", "sharp", "--eps", "1e-3", "--certificate", FILE],
     ],
     "train": [
         [], ["--out", FILE, "--quick"], ["--out", f"{FILE}/sub", "--quick"], ["--out", f"{DIR}/t", "--quick", "--gamma-range", "8:3"],
