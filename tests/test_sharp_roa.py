@@ -251,3 +251,43 @@ def test_one_t_cell_takes_the_far_corner(paper, region):
                           0.1, sharp._FloatOps)
     assert float(one.level.value) <= corner * (1 + 1e-9)
     assert float(one.level.value) < float(region.level.value)
+
+
+def test_eps_terms_match_the_documented_formulas(region):
+    """ε > 0 (docs/sharp_roa.md, "Lemma S with a neural operator"): P_ε, ℓ_ε, m_ε of both approaches
+    written out again from the doc and compared with the code at ε = 10⁻³ on the unit ellipse."""
+    S, b, c, eta, eps = region.scalars, region.b, region.c, region.eta, 1e-3
+    th, E = (1 - math.exp(-c)) / c, 2 * (math.exp(c / 2) - 1) / c
+    e_c, ec, sth = math.sqrt((math.exp(c) - 1) / c), math.exp(c), math.sqrt((1 - math.exp(-c)) / c)
+    mb = 1 + S.N_beta
+    rho = 0.05
+    G = sharp._Geometry.of(c, sharp._FloatOps)
+    for t in np.linspace(0.05, math.pi / 2, 9):
+        X, Y = math.sqrt(2) * math.cos(t), math.sqrt(2 / b) * math.sin(t)
+        # full-kernel
+        q = mb * eps * E
+        w0 = mb * (S.N_knu * mb * E + E) / (1 - q)
+        w1 = mb * ((S.g0 + S.N_kxnu) * mb * E + 1 + E) / (1 - q)
+        w2 = mb * (S.M_knu * mb * E + sth) / (1 - q)
+        d0, d1 = 1 + S.beta_L1, 1 + S.beta0 + S.beta_x_L1
+        nu2 = min(th * Y * Y, 2 * X * Y)
+        ell = min(S.L_X * X, S.L_Y * Y) + eps * w2 * X
+        D1 = eps * (d0 + rho * ell)
+        P = (S.N_g * X * X + b * S.g0 * (nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y + eps * w0 * X * X
+             + b * eps * w1 * X * Y + b * ec * math.sqrt(nu2) * ell * D1)
+        nuR = math.sqrt(nu2) * eps * (X * (d0 * e_c + rho * (S.N_g + eps * w0) * X)
+                                      + b * Y * (d1 * e_c + rho * (S.g0 + S.N_gx + eps * w1) * X))
+        m = (1 - eta) * c - nuR - (b / 2) * ec * nu2 * D1 * D1
+        got = sharp._direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, sharp._FloatOps)
+        assert got == pytest.approx((P, ell, m), rel=1e-12), ("full-kernel", t)
+        # gain-only
+        Gam = eps * sth * mb * X
+        T = eps * sth * (Y + (S.beta0 + S.N_beta_x) * X)
+        nu2 = min((Gam + sth * Y) ** 2, Gam * Gam + 2 * X * Y)
+        E1 = T + math.sqrt(nu2) * eps * S.beta_L1
+        ell = min(S.L_X * X, S.L_Y * Y + Gam * S.G1) + Gam
+        P = (S.N_g * X * X + b * S.g0 * (ec * Gam * Gam / 2 + nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y
+             + b * ec * ell * E1)
+        m = (1 - eta) * c - (ec / 2) * Gam * Gam - (b / 2) * ec * E1 * E1
+        got = sharp._direction_gain_only(S, b, c, eps, eta, G, X, Y, sharp._FloatOps)
+        assert got == pytest.approx((P, ell, m), rel=1e-12), ("gain-only", t)

@@ -383,3 +383,11 @@ MUTANTS += [
       "        X = exact_arb(upper(two.sqrt() * exact_arb(t1).cos()))",
       [TSHARP + "::test_one_t_cell_takes_the_far_corner"]),
 ]
+MUTANTS += [
+    m("sharp-full-kernel-drops-the-nu-R-term", "sharp region", SHARPR,
+      "    m = (1 - eta) * c - nuR - ", "    m = (1 - eta) * c - 0 * nuR - ",
+      [TSHARP + "::test_eps_terms_match_the_documented_formulas"]),
+    m("sharp-gain-only-drops-Gamma-nu-in-ell", "sharp region", SHARPR,
+      "S.L_Y * Y + Gam * S.G1) + Gam\n", "S.L_Y * Y + Gam * S.G1) + 0 * Gam\n",
+      [TSHARP + "::test_eps_terms_match_the_documented_formulas"]),
+]
