@@ -46,40 +46,17 @@ import time
 import numpy as np
 
 from workbench import kernels, plants
+from workbench.studies.sharp_checks import conv, dx, kernel_terms, trap
 from workbench.simulate import grid, simulate
 from workbench.simulate import schemes
 
 _FINE = 4096  # grid for the slope-compatibility coefficient λ (the same w₀ on every grid)
 
 
-def _trap(f: np.ndarray, h: float) -> np.ndarray:
-    """Trapezoid rule over [0, 1] along the last axis."""
-    return h * (np.sum(f, axis=-1) - 0.5 * (f[..., 0] + f[..., -1]))
-
-
-def _conv(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
-    return kernels.trapezoid_convolution(a, b, h)
-
-
-def _dx(w: np.ndarray, h: float) -> np.ndarray:
-    """w_x at the nodes: central differences inside, one-sided second order at the ends."""
-    return np.gradient(w, h, axis=-1, edge_order=2)
-
-
 def _base_w0(x: np.ndarray, amplitude: float) -> tuple[np.ndarray, float]:
     """A(1-x)²(1 + 0.3 sin 2πx) and its exact slope at x = 0."""
     w = amplitude * (1.0 - x) ** 2 * (1.0 + 0.3 * np.sin(2.0 * np.pi * x))
     return w, amplitude * (-2.0 + 0.6 * np.pi)
-
-
-def _g_terms(plant, x: np.ndarray, nus: np.ndarray, h: float):
-    """k, β and g, g_x (module docstring) on the grid x for every ν in ``nus``: arrays (m, n+1)."""
-    n = len(x) - 1
-    k = kernels.solve_kernel(plant, nus, n, quantities=("k",)).k
-    s = plant.samples(x, nus)
-    g = -s["beta_nu"] + _conv(s["beta_nu"], k, h)
-    g_x = -s["beta_xnu"] + s["beta_nu"][:, :1] * k + _conv(s["beta_xnu"], k, h)
-    return k, s["beta"], g, g_x
 
 
 def _slope_coefficient(plant, amplitude: float) -> float:
@@ -89,9 +66,9 @@ def _slope_coefficient(plant, amplitude: float) -> float:
     h = 1.0 / _FINE
     base, p0 = _base_w0(x, amplitude)
     phi = x * x * (x - 1.0)
-    _, _, g, _ = _g_terms(plant, x, np.array([amplitude]), h)
-    om_base = _conv(g, base[None, :], h)[0, -1]
-    om_phi = _conv(g, phi[None, :], h)[0, -1]
+    _, _, g, _ = kernel_terms(plant, x, np.array([amplitude]), h)
+    om_base = conv(g, base[None, :], h)[0, -1]
+    om_phi = conv(g, phi[None, :], h)[0, -1]
     # base_x(1) = 0, φ_x(1) = 1:  λ = p0 (Ω1[base] + λ Ω1[φ])
     return float(p0 * om_base / (1.0 - p0 * om_phi))
 
@@ -104,7 +81,7 @@ def initial_condition(plant, n: int, amplitude: float, lam: float):
     w0 = base + lam * x * x * (x - 1.0)
     nu0 = np.array([w0[0]])
     beta0 = plant.beta(x[None, :], nu0[:, None])
-    u0 = w0 - _conv(beta0, w0[None, :], h)[0]
+    u0 = w0 - conv(beta0, w0[None, :], h)[0]
     k0 = kernels.solve_kernel(plant, nu0, n, quantities=("k",)).k
     u0[-1] = schemes.trapezoid_boundary(k0, u0[None, :], h)[0]  # the simulator's U(0): D = 0
     return u0, w0
@@ -124,19 +101,19 @@ def _one_grid(plant, n, amplitude, lam, a, b, c1, c2, q, T, b_sign, engine):
     dt = res.dt
     u = res.states[0]  # (records, n+1): u(x_i, t_j), x_i = i/n, t_j = j dt
     nus = u[:, 0]
-    k, _, g, g_x = _g_terms(plant, x, nus, h)
-    w = u - _conv(k, u, h)
-    w_x = _dx(w, h)
-    om = _conv(g, w, h)
-    om_x = g[:, :1] * w + _conv(g_x, w, h)
+    k, _, g, g_x = kernel_terms(plant, x, nus, h)
+    w = u - conv(k, u, h)
+    w_x = dx(w, h)
+    om = conv(g, w, h)
+    om_x = g[:, :1] * w + conv(g_x, w, h)
     e1 = np.exp(c1 * x)
     e2 = np.exp(c2 * x)
-    I_w2 = _trap(e1 * w * w, h)
-    I_wx2 = _trap(e2 * w_x * w_x, h)
+    I_w2 = trap(e1 * w * w, h)
+    I_wx2 = trap(e2 * w_x * w_x, h)
     V = 0.5 * a * I_w2 + 0.5 * b * I_wx2 + q * w[:, 0] ** 2
     p = (-3.0 * w[:, 0] + 4.0 * w[:, 1] - w[:, 2]) / (2.0 * h)
     A = 0.5 * b * (1.0 - math.exp(c2) * om[:, -1] ** 2)
-    B = 2.0 * q * w[:, 0] - a * _trap(e1 * w * om, h) - b * _trap(e2 * w_x * om_x, h)
+    B = 2.0 * q * w[:, 0] - a * trap(e1 * w * om, h) - b * trap(e2 * w_x * om_x, h)
     C = -0.5 * a * w[:, 0] ** 2 - 0.5 * a * c1 * I_w2 - 0.5 * b * c2 * I_wx2
     rhs = -A * p * p + b_sign * B * p + C
     dV = (V[2:] - V[:-2]) / (2.0 * dt)

@@ -204,11 +204,11 @@ def test_level_matches_the_documented_formula(region):
         want = 2 * b * m / (P * P + 2 * b * m * math.exp(c) * ell * ell)
         G = sharp._Geometry.of(c, sharp._FloatOps)
         for approach in sharp.APPROACHES:
-            got = sharp._level(approach, S, b, c, 0.0, eta, X, Y, 0.1, sharp._FloatOps)
+            got = sharp._level(approach, S, b, c, 0.0, eta, G, X, Y, 0.1, sharp._FloatOps)
             assert got == pytest.approx(want, rel=1e-12), (approach, t)
             assert sharp._nu_sq(approach, S, 0.0, G, X, Y, sharp._FloatOps) == pytest.approx(nu2, rel=1e-12)
     assert float(region.level_cap.value) == pytest.approx(B_NU ** 2 / nu_max, rel=1e-2)  # 512 cells vs 33 points
-    kap = sharp._kappa("gain-only", S, b, c, 0.0, sharp._FloatOps)
+    kap = sharp._kappa("gain-only", S, b, 0.0, sharp._Geometry.of(c, sharp._FloatOps), sharp._FloatOps)
     al = np.array([S.norm_phi, S.N_phi])
     be = np.array([S.norm_k, math.exp(c / 2) * (1 + S.N_k)])
     assert kap == pytest.approx(np.linalg.eigvalsh(0.5 * np.outer(al, al) + b / 2 * np.outer(be, be)).max(), rel=1e-12)
@@ -247,7 +247,8 @@ def test_one_t_cell_takes_the_far_corner(paper, region):
     p, cells = paper
     one = sharp.certify_region(cells, "gain-only", region.b, region.c, t_cells=1)
     S = region.scalars
-    corner = sharp._level("gain-only", S, region.b, region.c, 0.0, region.eta, math.sqrt(2), math.sqrt(2 / region.b),
+    G = sharp._Geometry.of(region.c, sharp._FloatOps)
+    corner = sharp._level("gain-only", S, region.b, region.c, 0.0, region.eta, G, math.sqrt(2), math.sqrt(2 / region.b),
                           0.1, sharp._FloatOps)
     assert float(one.level.value) <= corner * (1 + 1e-9)
     assert float(one.level.value) < float(region.level.value)

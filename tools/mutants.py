@@ -373,7 +373,7 @@ MUTANTS += [
     m("sharp-drops-the-g_x-cross-term", "sharp region", SHARPR, "+ b * S.N_gx * X * Y\n",
       "+ 0 * S.N_gx * X * Y\n", [TSHARP + "::test_level_matches_the_documented_formula"], count=2),
     m("sharp-convolution-drops-the-diagonal-cell", "sharp region", SHARPS,
-      "    return fl.fadd((s_lo, s_hi), (diag_lo, diag_hi))\n", "    return s_lo, s_hi\n",
+      "    return fl.fadd((lo, hi), _hull0(diag_lo * h, diag_hi * h))\n", "    return lo, hi\n",
       [TSHARP + "::test_interval_convolution_closed_form"]),
     m("sharp-weight-at-the-cell-lower-end", "sharp region", SHARPS,
       "    w_half = fl.libm_enclosure(np.exp(c * s_hi / 2))[1]", "    w_half = fl.libm_enclosure(np.exp(c * s_lo / 2))[1]",

@@ -450,18 +450,10 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
            "is what is printed); elasticities are CasADi float64 (≈1e-10). Only the generation time below depends on "
            "the load.", ""]
     findings: list[str] = []
-    md += _section_bounds(R, findings, out_dir, files)
-    md += _section_headline(R, findings, out_dir, files)
-    md += _section_against_c(R, findings, out_dir, files)
-    md += _section_against_bounds(R, findings, out_dir, files)
-    md += _section_asymptotics(R, findings, out_dir, files)
-    md += _section_optimal_c(R, findings, out_dir, files)
-    md += _section_elasticities(R, findings, out_dir, files)
-    md += _section_tightening(R, findings, out_dir, files)
-    md += _section_monotonicity(R, findings, out_dir, files)
-    md += _section_lemma8(R, findings, out_dir, files)
-    md += _section_b_nu(R, findings, out_dir, files)
-    md += _section_findings_errata_appendix(R, findings, out_dir, files)
+    for section in (_section_bounds, _section_headline, _section_against_c, _section_against_bounds,
+                    _section_asymptotics, _section_optimal_c, _section_elasticities, _section_tightening,
+                    _section_monotonicity, _section_lemma8, _section_b_nu, _section_findings_errata_appendix):
+        md += section(R, findings, out_dir, files)
     md.append(f"_Generated in {R.seconds + time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")
     path = out_dir / "constants.md"
     path.write_text("\n".join(md) + "\n")

@@ -51,9 +51,9 @@ class SharpRow:
 
     def to_json(self) -> dict:
         """The vocabulary's form: each Ω₀ ``{value, log10}`` (null: none / not in the report)."""
-        q = (lambda v: None if v is None or not math.isfinite(v.log10) else {"value": v.value, "log10": v.log10})
         d = asdict(self)
-        d.update(Omega0=q(self.Omega0), printed=q(self.printed), tightened=q(self.tightened), gap=self.gap)
+        d.update({k: None if getattr(self, k) is None else getattr(self, k).to_json()
+                  for k in ("Omega0", "printed", "tightened")}, gap=self.gap)
         return d
 
 

@@ -23,35 +23,45 @@ from .. import kernels
 from ..certify.sharp import region as sharp
 
 
-def _trap(f, h):
+def trap(f, h):
+    """Trapezoid rule over [0, 1] along the last axis."""
     return h * (np.sum(f, axis=-1) - 0.5 * (f[..., 0] + f[..., -1]))
 
 
-def _conv(a, b, h):
+def conv(a, b, h):
+    """(a∗b)(x_i) by the trapezoid rule (rows of a with rows of b)."""
     return kernels.trapezoid_convolution(a, b, h)
 
 
-def _dx(w, h):
+def dx(w, h):
+    """w_x at the nodes: central differences inside, one-sided second order at the ends."""
     return np.gradient(w, h, axis=-1, edge_order=2)
+
+
+def kernel_terms(plant, x, nus, h):
+    """k, β and g = −β_ν + β_ν∗k, g_x = −β_xν + β_ν(0)k + β_xν∗k on the grid x for every ν in
+    ``nus``: arrays (len(nus), len(x)) (one kernel solve for all ν, k only)."""
+    nus = np.atleast_1d(np.asarray(nus, dtype=float))
+    k = kernels.solve_kernel(plant, nus, len(x) - 1, quantities=("k",)).k
+    s = plant.samples(x, nus)
+    g = -s["beta_nu"] + conv(s["beta_nu"], k, h)
+    g_x = -s["beta_xnu"] + s["beta_nu"][:, :1] * k + conv(s["beta_xnu"], k, h)
+    return k, s["beta"], g, g_x
 
 
 def _kernel_at(plant, nu, n):
     x = np.arange(n + 1) / n
     h = 1.0 / n
-    s = plant.samples(x, [nu])
-    k = kernels.solve_kernel(plant, [nu], n).k[0]
-    b_nu, b_xnu = s["beta_nu"][0], s["beta_xnu"][0]
-    g = -b_nu + _conv(b_nu, k, h)
-    g_x = -b_xnu + b_nu[0] * k + _conv(b_xnu, k, h)
-    return x, h, s["beta"][0], k, g, g_x
+    k, beta, g, g_x = kernel_terms(plant, x, [nu], h)
+    return x, h, beta[0], k[0], g[0], g_x[0]
 
 
 def V_of(w, b, c, h, x):
-    """V = ½‖w‖_c² + (b/2)‖w_x‖_c² by quadrature, with X and Y."""
+    """V = ½‖w‖_c² + (b/2)‖w_x‖_c² by quadrature (along the last axis), with X and Y."""
     e = np.exp(c * x)
-    X2 = _trap(e * w * w, h)
-    Y2 = _trap(e * _dx(w, h) ** 2, h)
-    return 0.5 * X2 + 0.5 * b * Y2, math.sqrt(X2), math.sqrt(Y2)
+    X2 = trap(e * w * w, h)
+    Y2 = trap(e * dx(w, h) ** 2, h)
+    return 0.5 * X2 + 0.5 * b * Y2, np.sqrt(X2), np.sqrt(Y2)
 
 
 def _random_w(rng, x, nu):
@@ -87,18 +97,18 @@ def state_bounds(plant, region, count: int = 40, n: int = 400, seed: int = 7) ->
         w = _random_w(rng, x, nu)
         V, X, Y = V_of(w, b, c, h, x)
         e = np.exp(c * x)
-        Om = _conv(g, w, h)
-        Om_x = g[0] * w + _conv(g_x, w, h)
-        Q = _trap(e * w * Om, h) + b * _trap(e * _dx(w, h) * Om_x, h)
+        Om = conv(g, w, h)
+        Om_x = g[0] * w + conv(g_x, w, h)
+        Q = trap(e * w * Om, h) + b * trap(e * dx(w, h) * Om_x, h)
         P, ell = _direction(region, S, X, Y, V)
         worst["Q"] = max(worst["Q"], abs(Q) / (V * P))
         worst["Omega1"] = max(worst["Omega1"], Om[-1] ** 2 / (V * ell * ell))
-        u = w - _conv(beta, w, h)        # the plant state of this w (exact inverse)
+        u = w - conv(beta, w, h)        # the plant state of this w (exact inverse)
         u2 = _random_w(rng, x, nu) + rng.normal() * x  # a plant state with u(1) free
         for uu in (u, u2):
-            ww = uu - _conv(k, uu, h)
+            ww = uu - conv(k, uu, h)
             Vw, _, _ = V_of(ww, b, c, h, x)
-            Om_u = uu[0] ** 2 + _trap(uu * uu, h) + _trap(_dx(uu, h) ** 2, h)
+            Om_u = uu[0] ** 2 + trap(uu * uu, h) + trap(dx(uu, h) ** 2, h)
             worst["kappa"] = max(worst["kappa"], Vw / (region.kappa * Om_u))
     return worst
 
@@ -112,9 +122,9 @@ def _worst_direction(plant, region, n):
     b, c = region.b, region.c
     m = n  # unknowns w_0..w_{n-1}; w_n = 0
     I = np.eye(n + 1)[:, :m]
-    W = np.array([_conv(g, I[:, j], h) for j in range(m)]).T
-    Wx = np.array([g[0] * I[:, j] + _conv(g_x, I[:, j], h) for j in range(m)]).T
-    D = np.array([_dx(I[:, j], h) for j in range(m)]).T
+    W = np.array([conv(g, I[:, j], h) for j in range(m)]).T
+    Wx = np.array([g[0] * I[:, j] + conv(g_x, I[:, j], h) for j in range(m)]).T
+    D = np.array([dx(I[:, j], h) for j in range(m)]).T
     q = np.full(n + 1, h)
     q[0] = q[-1] = h / 2
     E = np.diag(q * np.exp(c * x))
@@ -133,6 +143,7 @@ def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, s
     inequality is strict), max_t |u(0,t)|/B_ν over the runs (each ≤ 1 if the lemma holds) and
     the final V(T)/V(0)."""
     from ..simulate import simulate
+    from ..simulate.schemes import trapezoid_boundary
 
     rng = np.random.default_rng(seed)
     r = float(region.level.value)
@@ -151,24 +162,18 @@ def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, s
             w0 *= math.sqrt(r / V)
         nu = float(w0[0])
         xg, h, beta, k, g, g_x = _kernel_at(plant, nu, n)
-        u0 = w0 - _conv(beta, w0, h)
-        u0[-1] = _trap(k[::-1] * u0, h)  # u0(1) = U(0): compatible with the control
+        u0 = w0 - conv(beta, w0, h)
+        u0[-1] = trapezoid_boundary(k[None, :], u0[None, :], h)[0]  # the simulator's U(0): compatible data
         res = simulate(plant, "gs-exact", u0, scheme="accurate", n=n, T=T, record_state=True, record_every=5)
-        states = np.asarray(res.states)[0]
-        times = np.asarray(res.t)
-        V0 = None
-        for j, u in enumerate(states):
-            nu_t = float(u[0])
-            _, _, _, kt, _, _ = _kernel_at(plant, nu_t, n)
-            w = u - _conv(kt, u, h)
-            Vt, _, _ = V_of(w, region.b, region.c, h, xg)
-            V0 = Vt if V0 is None else V0
-            out["V_over_r"] = max(out["V_over_r"], Vt / r)
-            ratio = Vt * math.exp(region.eta * region.c * times[j]) / V0
-            out["decay_ratio"] = max(out["decay_ratio"], ratio)
-            if times[j] >= t_after:
-                out["decay_ratio_after"] = max(out["decay_ratio_after"], ratio)
-            out["u0_over_B"] = max(out["u0_over_B"], abs(nu_t) / region.B_nu)
-        out["final"] = max(out["final"], Vt / V0)
+        u = np.asarray(res.states)[0]                                # (records, n+1)
+        kt, _, _, _ = kernel_terms(plant, xg, u[:, 0], h)
+        Vt, _, _ = V_of(u - conv(kt, u, h), region.b, region.c, h, xg)
+        ratio = Vt * np.exp(region.eta * region.c * np.asarray(res.t)) / Vt[0]
+        after = np.asarray(res.t) >= t_after
+        out["V_over_r"] = max(out["V_over_r"], float(np.max(Vt)) / r)
+        out["decay_ratio"] = max(out["decay_ratio"], float(np.max(ratio)))
+        out["decay_ratio_after"] = max(out["decay_ratio_after"], float(np.max(ratio[after])))
+        out["u0_over_B"] = max(out["u0_over_B"], float(np.max(np.abs(u[:, 0]))) / region.B_nu)
+        out["final"] = max(out["final"], float(Vt[-1] / Vt[0]))
         out["runs"] += 1
     return out

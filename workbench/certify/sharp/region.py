@@ -143,9 +143,9 @@ def _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops):
     return P, ell, m
 
 
-def _level(approach, S, b, c, eps, eta, X, Y, rho, ops):
-    """r*(X, Y) = 2bm/(P² + 2bm e^c ℓ²) (0 where m ≤ 0 or the ε-series does not converge)."""
-    G = _Geometry.of(c, ops)
+def _level(approach, S, b, c, eps, eta, G, X, Y, rho, ops):
+    """r*(X, Y) = 2bm/(P² + 2bm e^c ℓ²) (0 where m ≤ 0 or the ε-series does not converge);
+    ``G`` the :class:`_Geometry` of c."""
     if approach == "full-kernel":
         out = _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops)
     else:
@@ -158,9 +158,8 @@ def _level(approach, S, b, c, eps, eta, X, Y, rho, ops):
     return 2 * b * m / (P * P + 2 * b * m * G.ec * ell * ell)
 
 
-def _kappa(approach, S, b, c, eps, ops):
+def _kappa(approach, S, b, eps, G, ops):
     """κ ≥ sup V(w)/Ω(u) (Lemma S-κ): top eigenvalue of ½ααᵀ + (b/2)ββᵀ."""
-    G = _Geometry.of(c, ops)
     a1, a2 = ops.num(S.norm_phi), ops.num(S.N_phi)
     b1, b2 = ops.num(S.norm_k), G.ec_half * (1 + S.N_k)
     if approach == "full-kernel" and eps > 0:
@@ -195,10 +194,10 @@ def surrogate_log10_omega0(cells: KernelCells, approach: str, b: float, c: float
     ts = np.linspace(0.0, math.pi / 2, _SURROGATE_T)
     pts = [(math.sqrt(2) * math.cos(t), math.sqrt(2 / b) * math.sin(t)) for t in ts]
     cap = cells.B_nu ** 2 / max(_nu_sq(approach, S, eps, G, X, Y, ops) for X, Y in pts)
-    r = min(min(_level(approach, S, b, c, eps, eta, X, Y, math.sqrt(cap), ops) for X, Y in pts), cap)
+    r = min(min(_level(approach, S, b, c, eps, eta, G, X, Y, math.sqrt(cap), ops) for X, Y in pts), cap)
     if not r > 0:
         return -math.inf
-    kappa = _kappa(approach, S, b, c, eps, ops)
+    kappa = _kappa(approach, S, b, eps, G, ops)
     return math.log10(min(r / kappa, cells.B_nu ** 2))
 
 
@@ -224,12 +223,11 @@ class SharpRegion:
     scalars: SharpScalars
 
     def to_json(self) -> dict:
-        q = (lambda v: None if v.log10 == -math.inf else {"value": v.value, "log10": v.log10})
-        Om = q(self.Omega0)
+        Om = self.Omega0.to_json()
         return {
             "approach": self.approach, "variant": "sharp", "eps": self.eps, "B_nu": self.B_nu,
             "b": self.b, "c": self.c, "eta": self.eta, "decay_rate": self.eta * self.c,
-            "level": q(self.level), "level_cap": q(self.level_cap), "kappa": self.kappa,
+            "level": self.level.to_json(), "level_cap": self.level_cap.to_json(), "kappa": self.kappa,
             "Omega0": None if Om is None else Om | {"certified": self.certified},
             "binding": self.binding, "t_cells": self.t_cells, "scalars": self.scalars.as_dict(),
             "lemma": "docs/sharp_roa.md (Lemma S)",
@@ -239,8 +237,6 @@ class SharpRegion:
 def certify_region(cells: KernelCells, approach: str, b: float, c: float, eps: float = 0.0,
                    eta: float = DEFAULT_ETA, t_cells: int = DEFAULT_T_CELLS) -> SharpRegion:
     """The certified Ω₀ of Lemma S at the given (b, c): Arb on ``t_cells`` cells of [0, π/2]."""
-    from flint import arb
-
     from ..arith.arb_float import exact_arb, lower, upper
 
     _check(approach, eps, eta, cells.B_nu)
@@ -263,13 +259,9 @@ def certify_region(cells: KernelCells, approach: str, b: float, c: float, eps: f
     nu_max = max(upper(_nu_sq(approach, Sa, eA, G, X, Y, ops)) for X, Y in corners)
     cap_lo = lower(exact_arb(cells.B_nu) ** 2 / exact_arb(nu_max))
     rho = exact_arb(upper(exact_arb(cap_lo).sqrt()))  # ≥ V^{1/2} on the certified set (level ≤ cap)
-    r_min = None
-    for X, Y in corners:
-        r = _level(approach, Sa, bA, cA, eA, etaA, X, Y, rho, ops)
-        lo = lower(r) if isinstance(r, arb) else float(r)
-        r_min = lo if r_min is None else min(r_min, lo)
+    r_min = min(lower(_level(approach, Sa, bA, cA, eA, etaA, G, X, Y, rho, ops)) for X, Y in corners)
     level = max(0.0, min(r_min, cap_lo))
-    kappa = upper(_kappa(approach, Sa, bA, cA, eA, ops))
+    kappa = upper(_kappa(approach, Sa, bA, eA, G, ops))
     if level > 0:
         om = exact_arb(level) / exact_arb(kappa)
         om_lo = min(lower(om), lower(exact_arb(cells.B_nu) ** 2))
@@ -289,27 +281,29 @@ def _decimal_down(v: float) -> str:
 
 
 def optimise(cells: KernelCells, approach: str, eps: float = 0.0, eta: float = DEFAULT_ETA,
-             start=((-3.0, 0.7), (-1.0, 0.5), (-4.0, 0.6))) -> tuple[float, float]:
-    """(b, c) maximising the float surrogate of log₁₀ Ω₀: a coarse grid, then Nelder–Mead from
-    the best grid points (log b, c)."""
+             c: float | None = None) -> tuple[float, float]:
+    """(b, c) maximising the float surrogate of log₁₀ Ω₀ (over b alone when ``c`` is given): a
+    coarse grid, then Nelder–Mead in (log b[, c]) from the two best grid points."""
     from scipy.optimize import minimize
 
     _check(approach, eps, eta, cells.B_nu)
+    fixed = c
 
     def f(z):
-        v = surrogate_log10_omega0(cells, approach, math.exp(z[0]), z[1], eps, eta)
+        v = surrogate_log10_omega0(cells, approach, math.exp(z[0]), z[1] if fixed is None else fixed, eps, eta)
         return 1e3 if not math.isfinite(v) else -v
 
-    grid = [(lb, c) for lb in np.linspace(-8, 2, 11) for c in (0.1, 0.3, 0.6, 1.0, 2.0)]
-    grid += [tuple(s) for s in start]
+    cs = (0.1, 0.3, 0.6, 1.0, 2.0) if fixed is None else (fixed,)
+    grid = [(lb, cc) for lb in np.linspace(-8, 2, 11) for cc in cs]
+    grid += [(-3.0, 0.7), (-1.0, 0.5), (-4.0, 0.6)] if fixed is None else []  # seeds near the usual optima
     ranked = sorted(grid, key=f)[:2]
     best = None
     for z0 in ranked:
-        res = minimize(f, np.array(z0, dtype=float), method="Nelder-Mead",
-                       options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 300})
+        z0 = np.array(z0 if fixed is None else z0[:1], dtype=float)
+        res = minimize(f, z0, method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 300})
         if best is None or res.fun < best.fun:
             best = res
-    return math.exp(best.x[0]), float(best.x[1])
+    return math.exp(best.x[0]), float(best.x[1]) if fixed is None else float(fixed)
 
 
 def sharp_region(plant, B_nu: float, approach: str, eps: float = 0.0, *, eta: float = DEFAULT_ETA,
@@ -321,8 +315,8 @@ def sharp_region(plant, B_nu: float, approach: str, eps: float = 0.0, *, eta: fl
 
     _check(approach, eps, eta, B_nu)
     cells = cells if cells is not None else kernel_cells(plant, B_nu)
-    if b is None or c is None:
-        b_opt, c_opt = optimise(cells, approach, eps, eta)
-        b = b_opt if b is None else b
-        c = c_opt if c is None else c
+    if b is None:
+        b, c = optimise(cells, approach, eps, eta, c)
+    elif c is None:
+        raise InputError("give c with b (or neither, to search both)")
     return certify_region(cells, approach, b, c, eps, eta, t_cells)

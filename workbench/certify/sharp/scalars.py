@@ -27,6 +27,7 @@ import numpy as np
 from ...errors import InputError
 from ...plants import Plant
 from ..arith import floats as fl
+from ..arith.intervals import matmul_exact_right, matmul_intervals, rad_stack
 
 DEFAULT_X_CELLS = 128   # x-cells of width 1/128 (exact in binary)
 DEFAULT_NU_WIDTH = 0.004  # the kernel enclosure's own ν-cell width
@@ -52,17 +53,6 @@ class KernelCells:
     gamma_g: tuple
 
 
-def _signed_sum(lo: np.ndarray, hi: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
-    """Σ of intervals along ``axis``, rounded outward: |fl(Σ) − Σ| ≤ γ_n Σ|terms| (Higham 2002, 4.2)."""
-    n = lo.shape[axis]
-    g = fl.gamma_up(n + 1)
-    s_lo = lo.sum(axis=axis)
-    s_hi = hi.sum(axis=axis)
-    pad_lo = fl.next_up(g * np.abs(lo).sum(axis=axis) + n * fl.ETA)
-    pad_hi = fl.next_up(g * np.abs(hi).sum(axis=axis) + n * fl.ETA)
-    return fl.next_down(s_lo - pad_lo), fl.next_up(s_hi + pad_hi)
-
-
 def _hull0(lo, hi):
     """The hull of the interval with 0 (for a partial cell: its length is in [0, h])."""
     return np.minimum(lo, 0.0), np.maximum(hi, 0.0)
@@ -71,36 +61,31 @@ def _hull0(lo, hi):
 def convolution_cells(f: tuple, k: tuple, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Enclosure of (f∗k)(s) = ∫₀ˢ f(s − y) k(y) dy for s in each x-cell (module docstring).
 
-    ``f``, ``k``: (lo, hi) arrays (n_nu, n_x) of cell enclosures; ``h`` the (exact) cell width."""
+    ``f``, ``k``: (lo, hi) arrays (n_nu, n_x) of cell enclosures; ``h`` the (exact) cell width.
+    Per ν-row the sum over i < j is the interval product K · M with M[i, j] = h·hull(F_{j−i−1},
+    F_{j−i}) (0 on and above the diagonal), by :func:`..arith.intervals.matmul_intervals`."""
     f_lo, f_hi = f
-    n_nu, n = f_lo.shape
-    j = np.arange(n).reshape(-1, 1)
-    i = np.arange(n).reshape(1, -1)
-    d = j - i  # ≥ 1 below the diagonal
+    n = f_lo.shape[1]
+    d = np.arange(n).reshape(1, -1) - np.arange(n).reshape(-1, 1)  # d[i, j] = j − i
     below = d >= 1
     dd = np.clip(d, 1, n - 1)
-    # s − y over cells (j−i−1) ∪ (j−i): the hull of the two cell enclosures
-    F_lo = np.minimum(f_lo[:, dd - 1], f_lo[:, dd])
-    F_hi = np.maximum(f_hi[:, dd - 1], f_hi[:, dd])
-    K_lo = np.broadcast_to(k[0][:, None, :], F_lo.shape)
-    K_hi = np.broadcast_to(k[1][:, None, :], F_hi.shape)
-    p_lo, p_hi = fl.fmul((F_lo, F_hi), (K_lo, K_hi))
-    p_lo = np.where(below, p_lo * h, 0.0)  # h = 2^-m: exact scaling
-    p_hi = np.where(below, p_hi * h, 0.0)
-    s_lo, s_hi = _signed_sum(p_lo, p_hi, axis=2)
+    lo, hi = np.empty_like(f_lo), np.empty_like(f_hi)
+    for r in range(f_lo.shape[0]):  # s − y over cells (j−i−1) ∪ (j−i): the hull of the two enclosures
+        M_lo = np.where(below, np.minimum(f_lo[r, dd - 1], f_lo[r, dd]) * h, 0.0)  # h = 2^-m: exact
+        M_hi = np.where(below, np.maximum(f_hi[r, dd - 1], f_hi[r, dd]) * h, 0.0)
+        row_lo, row_hi = matmul_intervals((k[0][r:r + 1], k[1][r:r + 1]), (M_lo, M_hi))
+        lo[r], hi[r] = row_lo[0], row_hi[0]
     diag_lo, diag_hi = fl.fmul((f_lo[:, :1], f_hi[:, :1]), k)  # y in cell j: s − y ∈ [0, h] = cell 0
-    diag_lo, diag_hi = _hull0(diag_lo * h, diag_hi * h)
-    return fl.fadd((s_lo, s_hi), (diag_lo, diag_hi))
+    return fl.fadd((lo, hi), _hull0(diag_lo * h, diag_hi * h))
 
 
 def primitive_cells(f: tuple, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Enclosure of ∫₀ˢ f for s in each x-cell: Σ_{i<j} h F_i + [0, h] F_j."""
+    """Enclosure of ∫₀ˢ f for s in each x-cell: Σ_{i<j} h F_i + [0, h] F_j (the sum as the
+    product with the exact matrix h·[i < j], :func:`..arith.intervals.matmul_exact_right`)."""
     lo, hi = f
     n = lo.shape[1]
-    tri = np.tril(np.ones((n, n)), -1)  # tri[j, i] = 1 for i < j
-    P_lo = np.where(tri[None] > 0, lo[:, None, :] * h, 0.0)
-    P_hi = np.where(tri[None] > 0, hi[:, None, :] * h, 0.0)
-    s = _signed_sum(P_lo, P_hi, axis=2)
+    W = np.triu(np.ones((n, n)), 1) * h  # W[i, j] = h for i < j
+    s = matmul_exact_right(lo, hi, W, rad_stack(W))
     return fl.fadd(s, _hull0(lo * h, hi * h))
 
 
