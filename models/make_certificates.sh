@@ -9,6 +9,10 @@ $W certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1
 # gain-only under the tightened constants (printed ε* ≈ 1e-326 is out of any float network's reach)
 $W certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 --approach gain-only \
     --c 1:10:37 --variant tightened --out models/chebyshev_g3_fullkernel/certificate_tightened || true
+# both approaches under Lemma S (docs/sharp_roa.md): eps* its threshold per c (any c > 0), and each PASS row's
+# certified region for this network's error sum (99 s on the 2 cores: ~70 s of thresholds, 18 s of search)
+$W certify models/chebyshev_g3_fullkernel --plant chebyshev --gamma 3 --B-nu 0.1 --approach both \
+    --c 0.5:10:40 --variant sharp --out models/chebyshev_g3_fullkernel/certificate_sharp || true
 # a plant with small bounds: both approaches under the printed constants
 $W certify models/exponential_fullkernel --plant exponential --B-nu 0.1 --approach both \
     --c 0.5:10:40 --variant printed --out models/exponential_fullkernel/certificate_printed || true

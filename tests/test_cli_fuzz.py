@@ -156,6 +156,9 @@ CASES = {
         [MODEL, "--start", "300:300"], [MODEL, "--start", "0:0"], [MODEL, "--start", "-5:8"], [MODEL, "--out", DIR],
         [MODEL, "--out", f"{DIR}/"], [MODEL, "--out", f"{FILE}/cert"], [MODEL, "--max-seconds", "1e9"],
         [MODEL, "--ratio", "inf"], ["--check", DIR], ["--check", FILE], ["--check", URANDOM],
+        # issue 39: Lemma S's c range, and one plant only
+        [MODEL, "--variant", "sharp", "--c", "300"],
+        [MODEL, "--variant", "sharp", "--plant", "chebyshev", "--gamma", "3:4"],
     ],
     "fit": [
         [], [FILE], [f"{DIR}/f", "--B-nu", "0"], [f"{DIR}/f", "--B-nu", "nan"],

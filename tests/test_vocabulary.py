@@ -107,7 +107,7 @@ def test_certificates_use_the_vocabulary():
             for box in cert["boxes"]:
                 assert _bad_keys({k: v for k, v in box["certificate"].items() if k != "versions"}) == []
             continue
-        assert cert["format_version"] == 4
+        assert cert["format_version"] == 5  # read_certificate migrates the shipped format-4 files
         assert _bad_keys({k: v for k, v in cert.items() if k != "versions"}) == []  # package names are not quantities
         assert list(cert["beta_bounds"]) == ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
         for row in cert["per_c"] + [b for b in cert["best"].values() if b]:

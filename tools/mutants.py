@@ -391,3 +391,19 @@ MUTANTS += [
       "S.L_Y * Y + Gam * S.G1) + Gam\n", "S.L_Y * Y + Gam * S.G1) + 0 * Gam\n",
       [TSHARP + "::test_eps_terms_match_the_documented_formulas"]),
 ]
+SHARPC = "workbench/certify/sharp/chain.py"
+TCSHARP = "tests/test_certify_sharp.py"
+MUTANTS += [
+    # --- certify --variant sharp (docs/sharp_roa.md, "certify --variant sharp"; issue 39) -------
+    m("sharp-row-region-at-eps-zero", "sharp certify", CERT, "        region = region_at(cells, th, upper)\n",
+      "        region = region_at(cells, th, 0.0)\n", [TCSHARP + "::test_rows_follow_the_bracket"]),
+    m("sharp-bisection-swapped", "sharp certify", SHARPC, "        if certified(mid):\n            lo = mid\n",
+      "        if not certified(mid):\n            lo = mid\n",
+      [TCSHARP + "::test_the_bracket_is_certified_below_and_not_above"]),
+    m("sharp-best-row-by-margin", "sharp certify", CERT, "        if by_region and want is Verdict.PASS:\n",
+      "        if False:\n", [TCSHARP + "::test_best_sharp_row_is_the_largest_region_not_the_largest_margin"]),
+    m("sharp-margin-from-the-ball-midpoint", "sharp certify", CERT,
+      "        margin = math.log10(max(th.eps_lo, 1e-300)) - math.log10(max(upper, 1e-300))\n",
+      "        margin = math.log10(max(th.eps_hi, 1e-300)) - math.log10(max(upper, 1e-300))\n",
+      [TCSHARP + "::test_rows_follow_the_bracket"]),
+]

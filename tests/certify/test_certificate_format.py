@@ -20,6 +20,7 @@ from decimal import Decimal
 import pytest
 
 from workbench.certify.check import (BETA_BOUND_NAMES_V2, migrate_certificate_v2, migrate_certificate_v3,
+                                     migrate_certificate_v4,
                                      migrate_family_certificate_v1, read_certificate)
 from workbench.certify.family import family_curve
 from workbench.certify.recipe import Recipe, recipe_of_v3_inputs
@@ -32,7 +33,9 @@ from workbench.schemas import load, problems
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "models").glob("*/certificate_*.json"))
 FAMILIES = [p for p in FILES if json.loads(p.read_text()).get("kind") == "family-certificate"]
-SHIPPED = [p for p in FILES if p not in FAMILIES]  # one network, one plant
+# one network, one plant, written before format 5 (the migrations' inputs); the format-5 ones are read as they are
+SHIPPED = [p for p in FILES if p not in FAMILIES and json.loads(p.read_text())["format_version"] < 5]
+CURRENT = [p for p in FILES if p not in FAMILIES and p not in SHIPPED]
 BOUND_NAMES = ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
 
 
@@ -111,8 +114,10 @@ def test_each_shipped_certificate_migrates_to_a_valid_format_4(path):
     v3 = migrate_certificate_v2(raw)
     assert problems(v3, "certificate_v3") == []
     new = migrate_certificate_v3(v3)
-    assert problems(new, "certificate") == []
-    assert read_certificate(path) == new  # the reader is the migrations
+    assert problems(new, "certificate_v4") == []
+    v5 = migrate_certificate_v4(new)
+    assert problems(v5, "certificate") == [] and v5 == new | {"format_version": 5}  # 4 → 5: the version only
+    assert read_certificate(path) == v5  # the reader is the migrations
     # 3 → 4 touches command_inputs only (and the version)
     assert {k: v for k, v in new.items() if k not in ("command_inputs", "format_version")} == \
         {k: v for k, v in v3.items() if k not in ("command_inputs", "format_version")}
@@ -144,6 +149,13 @@ def test_each_shipped_certificate_migrates_to_a_valid_format_4(path):
     assert _without_inputs_line(certificate_markdown(new)) == _without_inputs_line(md)
 
 
+@pytest.mark.parametrize("path", CURRENT, ids=[f"{p.parent.name}/{p.name}" for p in CURRENT])
+def test_each_shipped_format_5_certificate_is_read_as_it_is(path):
+    raw = json.loads(path.read_text())
+    assert raw["format_version"] == 5 and problems(raw, "certificate") == [] and read_certificate(path) == raw
+    assert problems(raw, "certificate_v4") != []  # format 4's frozen schema refuses it (its version, its fields)
+
+
 @pytest.mark.parametrize("path", FAMILIES, ids=[f"{p.parent.name}/{p.name}" for p in FAMILIES])
 def test_each_shipped_family_certificate_reads_its_boxes_in_format_4(path):
     raw = json.loads(path.read_text())
@@ -158,7 +170,7 @@ def test_each_shipped_family_certificate_reads_its_boxes_in_format_4(path):
     for old, new in zip(raw["boxes"], got["boxes"]):
         box = old["certificate"]
         assert box["format_version"] == 3
-        want = migrate_certificate_v3(box, tuple(old["range"]))
+        want = migrate_certificate_v4(migrate_certificate_v3(box, tuple(old["range"])))
         assert new == old | {"certificate": want} and problems(want, "certificate") == []
         # the box: the family file's range, the recorded half-width, the shift route; the boxes share the recipe
         h = box["command_inputs"]["family_half_width"]
@@ -197,7 +209,7 @@ def test_an_inexact_half_width_box_is_recorded_inwards():
 
 def test_other_versions_are_refused_with_the_version_named(tmp_path):
     raw = json.loads(SHIPPED[0].read_text())
-    for v, shown in ((1, "1"), (5, "5"), ("3", "'3'")):
+    for v, shown in ((1, "1"), (6, "6"), ("3", "'3'")):
         p = tmp_path / f"v{v}.json"
         p.write_text(json.dumps(raw | {"format_version": v}))
         with pytest.raises(InputError, match=f"format_version {shown} is not supported"):
@@ -218,6 +230,9 @@ def test_other_versions_are_refused_with_the_version_named(tmp_path):
     with pytest.raises(InputError, match="certificate_v3"):
         read_certificate(p)
     p.write_text(json.dumps(v3 | {"format_version": 4}))
+    with pytest.raises(InputError, match="certificate_v4"):
+        read_certificate(p)
+    p.write_text(json.dumps(v3 | {"format_version": 5}))
     with pytest.raises(InputError, match="certificate.schema"):
         read_certificate(p)
     for v in (2, 4, None, True):
@@ -246,7 +261,8 @@ def test_a_family_certificate_with_format_2_boxes_is_read_through_the_migration(
     p.write_text(json.dumps(fam))
     got = read_certificate(p)
     assert got["format_version"] == 2
-    assert got["boxes"][0]["certificate"] == migrate_certificate_v3(migrate_certificate_v2(raw), (3.0, 3.2))
+    assert got["boxes"][0]["certificate"] == \
+        migrate_certificate_v4(migrate_certificate_v3(migrate_certificate_v2(raw), (3.0, 3.2)))
     assert {k: v for k, v in got.items() if k != "boxes"} == \
         {k: v for k, v in migrate_family_certificate_v1(fam).items() if k != "boxes"}
     assert got["command_inputs"]["budget"] == {"seconds": 60.0, "cells": None}
@@ -254,9 +270,9 @@ def test_a_family_certificate_with_format_2_boxes_is_read_through_the_migration(
     assert row["eps_star"] == {"value": raw["best"]["full-kernel"]["eps_star"],
                                "log10": raw["best"]["full-kernel"]["eps_star_log10"]}
     assert "| [3, 3.2] | full-kernel |" in family_markdown(got)
-    fam["boxes"][0]["certificate"] = raw | {"format_version": 5}
+    fam["boxes"][0]["certificate"] = raw | {"format_version": 6}
     p.write_text(json.dumps(fam))
-    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 5 is not supported"):
+    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 6 is not supported"):
         read_certificate(p)
     fam["boxes"][0]["certificate"] = raw
     for v in (0, 3, "2"):
@@ -270,8 +286,9 @@ def test_the_schemas_pin_the_versions_the_code_reads_and_writes():
     from workbench.certify.family import FAMILY_FORMAT_VERSION
     from workbench.certify.recipe import RECIPE_VERSION
 
-    assert FORMAT_VERSION == 4 and FAMILY_FORMAT_VERSION == 2 and RECIPE_VERSION == 1
-    assert load("certificate")["properties"]["format_version"] == {"const": 4}
+    assert FORMAT_VERSION == 5 and FAMILY_FORMAT_VERSION == 2 and RECIPE_VERSION == 1
+    assert load("certificate")["properties"]["format_version"] == {"const": 5}
+    assert load("certificate_v4")["properties"]["format_version"] == {"const": 4}
     assert load("certificate_v3")["properties"]["format_version"] == {"const": 3}
     assert load("certificate_v2")["properties"]["format_version"] == {"const": 2}
     assert load("family_certificate")["properties"]["format_version"] == {"const": 2}
@@ -327,4 +344,7 @@ def test_family_curve_refuses_boxes_not_read_through_the_migration():
         family_curve(_family(raw))
     with pytest.raises(InputError, match="read_certificate"):
         family_curve(_family(migrate_certificate_v2(raw)))
-    assert family_curve(_family(migrate_certificate_v3(migrate_certificate_v2(raw))))
+    v4 = migrate_certificate_v3(migrate_certificate_v2(raw))
+    with pytest.raises(InputError, match="read_certificate"):
+        family_curve(_family(v4))
+    assert family_curve(_family(migrate_certificate_v4(v4)))

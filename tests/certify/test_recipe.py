@@ -169,8 +169,8 @@ def test_every_shipped_certificate_has_the_recipe_of_its_migration():
         cur = read_certificate(path)
         r = Recipe.from_certificate(raw)
         assert r == Recipe.from_certificate(cur) == Recipe.from_json(cur["command_inputs"]["recipe"])
-        assert r == recipe_of_v3_inputs(raw["command_inputs"] if "kind" in raw
-                                        else raw["command_inputs"])  # single files: formats 2/3 alike
+        if "kind" in raw or raw["format_version"] < 4:  # a format-5 file records its recipe as it is
+            assert r == recipe_of_v3_inputs(raw["command_inputs"])  # single files: formats 2/3 alike
         for b in cur.get("boxes", []):
             assert Recipe.from_certificate(b["certificate"]) == r  # the family's boxes share it
     with pytest.raises(InputError, match="format_version 7"):

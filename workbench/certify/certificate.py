@@ -70,8 +70,14 @@ from .search.runners import ProviderSpec, dask_runners
 # 4: command_inputs.recipe, .budget and .box, one object each (.recipe), in place of the scattered
 #    ratio, max_seconds, start, stop_when_decided, search, linear_jet, ... (format 3 is read through
 #    check.migrate_certificate_v3)
-FORMAT_VERSION = 4
+# 5: variant "sharp" (Lemma S, docs/sharp_roa.md): command_inputs.sharp {eta, t_cells} and a per_c
+#    row's "sharp" {b, eta, t_cells, eps_bracket, eps, level, kappa, binding}; nothing else changes
+#    (format 4 is read through check.migrate_certificate_v4)
+FORMAT_VERSION = 5
 C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
+SHARP = "sharp"  # Lemma S (docs/sharp_roa.md): any c > 0 for both approaches
+SHARP_ETA, SHARP_T_CELLS, SHARP_C_MAX = 0.01, 512, 100.0  # = sharp.region's DEFAULT_ETA, DEFAULT_T_CELLS, C_MAX (a test)
+CERTIFY_VARIANTS = VARIANTS + (SHARP,)
 MAX_CS = 1000  # c values per certificate (each costs one Arb evaluation of the chain per approach)
 # certify --quick: a first look (coarse start, loose ratio, short budget; verdicts stay sound, bounds looser)
 QUICK_SETTINGS = {"ratio": QUICK_RATIO, "max_seconds": QUICK_SECONDS, "start": QUICK_START}
@@ -95,6 +101,7 @@ class PerC:
     verdict: Verdict
     margin_decades: float | None
     reason: str = ""
+    sharp: dict | None = None  # variant sharp: Lemma S's (b, η, t-cells, ε bracket, ε used, level, κ, binding)
 
     def _deprecated(self, old: str, new: str):
         import warnings
@@ -124,7 +131,8 @@ class PerC:
         return {"c": self.c, "approach": self.approach, "eps_star": self.eps_star.to_json(),
                 "eps_star_enclosure": list(self.eps_star_enclosure) if self.eps_star_enclosure else None,
                 "Omega0": self.Omega0.to_json(), "Omega0_certified": self.Omega0_certified.to_json(),
-                "verdict": str(self.verdict), "margin_decades": self.margin_decades, "reason": self.reason}
+                "verdict": str(self.verdict), "margin_decades": self.margin_decades, "reason": self.reason} \
+            | ({"sharp": self.sharp} if self.sharp is not None else {})
 
 
 @dataclass(frozen=True)
@@ -182,7 +190,7 @@ class Certificate:
         }
 
 
-def _check_cs(approach: str, cs) -> list[float]:
+def _check_cs(approach: str, cs, variant: str = "printed") -> list[float]:
     out = []
     for c in cs:
         try:
@@ -191,7 +199,10 @@ def _check_cs(approach: str, cs) -> list[float]:
             raise InputError(f"c must be positive numbers, got {c!r}") from None
         if not math.isfinite(v) or v <= 0:
             raise InputError(f"c must be positive and finite, got {c!r}")
-        if v < C_MIN[approach]:
+        if variant == SHARP and v > SHARP_C_MAX:
+            raise InputError(f"c = {v:g}: variant sharp takes c ≤ {SHARP_C_MAX:g} (Lemma S's weights e^(cx) stay in "
+                             "double range; its region is ~10^-125 there already)")
+        if variant != SHARP and v < C_MIN[approach]:
             raise InputError(f"c = {v:g} is outside the {approach} approach's domain: it needs c ≥ {C_MIN[approach]:g} "
                              "(Lemma 9 `lemma:loc_exp_stability_target_pbc`)")
         out.append(v)
@@ -268,7 +279,7 @@ def verdict_rows(consts: dict, sums: dict, refused: dict) -> list[PerC]:
     return rows
 
 
-def best_rows(per_c, approaches, refused) -> dict:
+def best_rows(per_c, approaches, refused, by_region: bool = False) -> dict:
     """Per approach, the row that decides its verdict: among the rows whose verdict is the
     approach's (:func:`workbench.verdict.best` of its rows: PASS if one passes, else UNDECIDED if
     one is undecided), the one with the largest margin (None for a refused approach or no
@@ -276,13 +287,17 @@ def best_rows(per_c, approaches, refused) -> dict:
     FAIL row's margin is measured from the lower bound, the others' from the upper, so a FAIL at
     the c of the smallest ε* could out-score every UNDECIDED row and be shown as "best" of an
     UNDECIDED box (it was, on γ ∈ [7.75, 8]: FAIL at c = 8.78 reported beside ε* = 6.0e-4 at
-    c = 1.72)."""
+    c = 1.72).  ``by_region`` (variant sharp): among PASS rows, the one with the largest certified
+    Ω₀ (the region is what Lemma S's row buys; its margin is in ε, which no longer sets Ω₀)."""
     best_by = {}
     for a in approaches:
         mine = [p for p in per_c if p.approach == a]
         want = best([p.verdict for p in mine]) if mine else None
         rows = [p for p in mine if p.verdict is want and p.margin_decades is not None]
-        best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
+        if by_region and want is Verdict.PASS:
+            best_by[a] = max(rows, key=lambda p: (p.Omega0_certified.log10, p.margin_decades)) if rows else None
+        else:
+            best_by[a] = max(rows, key=lambda p: p.margin_decades) if rows else None
     for a in refused:
         best_by[a] = None
     return best_by
@@ -396,15 +411,17 @@ def _check_inputs(approaches, variant, B_nu, cs) -> tuple[tuple, float, dict]:
     approaches = tuple(approaches)
     if not approaches or any(a not in APPROACHES for a in approaches):
         raise InputError(f"approaches must be a non-empty subset of {', '.join(APPROACHES)}, got {approaches!r}")
-    if variant not in VARIANTS:
-        raise InputError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    if variant not in CERTIFY_VARIANTS:
+        raise InputError(f"variant must be one of {', '.join(CERTIFY_VARIANTS)}, got {variant!r}")
     try:
         B_nu = float(B_nu)
     except (TypeError, ValueError):
         raise InputError(f"B_nu must be a positive number, got {B_nu!r}") from None
     if not (math.isfinite(B_nu) and B_nu > 0):
         raise InputError(f"B_nu must be positive and finite, got {B_nu!r}")
-    cs_by = {a: _check_cs(a, cs if a == "full-kernel" else [c for c in cs if float(c) >= 1.0] or cs)
+    # Lemma S has no c ≥ 1 condition: under sharp, gain-only keeps every c
+    cs_by = {a: _check_cs(a, cs if a == "full-kernel" or variant == SHARP else [c for c in cs if float(c) >= 1.0] or cs,
+                          variant)
              for a in approaches}
     return approaches, B_nu, cs_by
 
@@ -452,6 +469,10 @@ def settings(model, plant: Plant, B_nu, approaches, cs, variant, *, budget=None,
     model, model_path, identity, sha = _load_model(model, scheduler)
     approaches, B_nu, cs_by = _check_inputs(approaches, variant, B_nu, cs)
     box = _resolve_box(box, plant, model)
+    if variant == SHARP and not box.single:
+        raise InputError("variant sharp certifies one plant: Lemma S's kernel scalars are enclosed for a single "
+                         "plant, not over a parameter box (use --variant printed, corrected or tightened for a "
+                         "family range)")
     trained = training_nu_range(model)
     if trained is not None and not (trained[0] <= -B_nu and B_nu <= trained[1]):
         raise InputError(f"B_nu = {B_nu:g}: [-B_nu, B_nu] leaves the model's training range ν ∈ "
@@ -481,6 +502,7 @@ class Enclosures:
     sups: dict | None
     recipe: Recipe  # as applied: the kernel anchors recorded only where the kernel took them
     notes: tuple
+    sharp_cells: object = None  # variant sharp: Lemma S's kernel cells (:func:`.sharp.kernel_cells`)
 
     @property
     def beta_json(self) -> dict:
@@ -519,6 +541,9 @@ def tightened_sups(s: Settings, kern, rb, runner) -> dict:
     return sups
 
 
+SHARP_NOTE = ("sharp: ε*(c) is Lemma S's threshold (docs/sharp_roa.md) at the b best for the exact kernel at "
+              "this c, bracketed in Arb [ε_lo, ε_hi]; a PASS row's Omega0 is Lemma S's certified region at ε = "
+              "the sum's certified upper bound (this network's region), other rows have none")
 TIGHTENED_NOTE = ("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper bounds of the true kernel "
                   "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
 
@@ -534,6 +559,10 @@ def enclosures(s: Settings, runners: dict) -> Enclosures:
     # the anchors are ignored where β's enclosure covers too few ν-orders (the general path): the
     # certificate records the recipe as applied, which replays the same
     applied = s.recipe.replace(kernel_anchor_spacing=kern.anchor_spacing)
+    if s.variant == SHARP:
+        from .sharp import kernel_cells
+
+        return Enclosures(rb, kern, net, None, applied, (SHARP_NOTE,), kernel_cells(s.plant, s.B_nu))
     if s.variant != "tightened":
         return Enclosures(rb, kern, net, None, applied, ())
     return Enclosures(rb, kern, net, tightened_sups(s, kern, rb, runners.get("zero")), applied, (TIGHTENED_NOTE,))
@@ -543,6 +572,8 @@ def chain_constants(s: Settings, enc: Enclosures) -> dict:
     """Step 3: ε*(c) and Ω₀(c) of each (approach, c) from the constants engine at B̆'s upper
     decimals (Arb balls): {(approach, c): (result, ε* ball or None where the chain fails)}; a
     refused approach's rows too (its FAIL can still be decided from the gain-only lower bound)."""
+    if s.variant == SHARP:
+        return _sharp_chain(s, enc)
     bounds = enc.beta.upper_strings
     out = {}
     for a in s.approaches:
@@ -553,6 +584,78 @@ def chain_constants(s: Settings, enc: Enclosures) -> dict:
         for c in _check_cs(a, s.cs):
             out[(a, c)] = (constants(a, c, bounds, repr(s.B_nu), s.variant, enc.sups), None)
     return out
+
+
+def _sharp_chain(s: Settings, enc: Enclosures) -> dict:
+    """Step 3 under ``sharp``: {(approach, c): (Lemma S's threshold, its ε ball or None)}
+    (:func:`.sharp.chain.threshold`); a refused approach's rows too."""
+    from .sharp.chain import threshold
+
+    out = {}
+    keys = [(a, c) for a in s.approaches for c in s.cs_by[a]] + [(a, c) for a in s.refused
+                                                                   for c in _check_cs(a, s.cs, SHARP)]
+    for a, c in _sharp_bar(keys):
+        th = threshold(enc.sharp_cells, a, c, SHARP_ETA, SHARP_T_CELLS)
+        out[(a, c)] = (th, None if th.failure is not None or a in s.refused else th.ball())
+    return out
+
+
+def _sharp_bar(keys: list):
+    """``keys`` through a tqdm bar on stderr when it is a terminal (about 0.8 s per (approach, c))."""
+    import sys
+
+    from tqdm import tqdm
+
+    try:
+        tty = sys.stderr is not None and sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        tty = False
+    return tqdm(keys, desc="sharp: Lemma S's ε* per (approach, c)", file=sys.stderr, leave=False, disable=not tty)
+
+
+def _sharp_row(cells, approach: str, c: float, th, lower: float, upper: float, undecided_reason: str = "") -> PerC:
+    """The row of one (approach, c) under ``sharp`` (:mod:`.sharp.chain`): the verdict against
+    the bracket [ε_lo, ε_hi]; a PASS row's region is Lemma S at ε = ``upper`` in Arb (if that is
+    not certified after all, the row is UNDECIDED: never seen, since the level is non-increasing
+    in ε)."""
+    from .sharp.chain import region_at
+
+    info = {"b": th.b, "eta": th.eta, "t_cells": th.t_cells,
+            "eps_bracket": [th.eps_lo, th.eps_hi] if math.isfinite(th.eps_hi) else [th.eps_lo, None],
+            "Omega0_exact_kernel": th.Omega0_exact_kernel.to_json(), "eps": None, "level": None, "kappa": None,
+            "binding": None}
+    none = Quantity.none()
+    if th.failure is not None:  # a FAIL unless the sum could lie below the tiny ε_hi of an exact-kernel-only c
+        v = Verdict.UNDECIDED if lower < th.eps_hi else Verdict.FAIL
+        return PerC(approach, c, none, None, none, none, v, None, f"no ε* at this c: {th.failure}", info)
+    eps = th.ball()
+    v, _ = _verdict(upper, lower, eps)
+    # the margin from the bracket's certified end (ε_lo; a FAIL's from ε_hi), not the ball's midpoint
+    if v is Verdict.FAIL:
+        margin = math.log10(th.eps_hi) - math.log10(max(lower, 1e-300))
+    else:
+        margin = math.log10(max(th.eps_lo, 1e-300)) - math.log10(max(upper, 1e-300))
+    reason = ""
+    if v is Verdict.UNDECIDED and not math.isfinite(upper):
+        margin, reason = None, undecided_reason
+    elif v is Verdict.FAIL and not math.isfinite(upper):
+        reason = "lower bound only: already |k̃| + |k̃_ν| ≥ ε*"
+    Om = none
+    if v is Verdict.PASS:
+        region = region_at(cells, th, upper)
+        if region.certified:
+            Om = region.Omega0
+            info |= {"eps": upper, "level": region.level.to_json(), "kappa": region.kappa, "binding": region.binding}
+        else:
+            v, reason = Verdict.UNDECIDED, f"Lemma S certifies no region at ε = {upper!r} (the sum's upper bound)"
+    return PerC(approach, c, Quantity.of_decimal(_decimal_down(th.eps_lo)), enclosure_strings(eps), Om, Om, v,
+                margin, reason, info)
+
+
+def _decimal_down(v: float) -> str:
+    from .arith.arb_float import decimal_down
+
+    return decimal_down(v, 17)
 
 
 def all_decided(chain: dict, approaches, summary: dict) -> bool:
@@ -602,12 +705,17 @@ def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBo
             bar.close()
 
 
-def verdicts(s: Settings, chain: dict, sb: SupBounds) -> tuple[list, dict, Verdict]:
+def verdicts(s: Settings, chain: dict, sb: SupBounds, enc: Enclosures | None = None) -> tuple[list, dict, Verdict]:
     """Step 5: the rows per (approach, c), the row that decides each approach, and the overall verdict."""
-    per_c = verdict_rows({key: r for key, (r, _) in chain.items()},
-                         {a: (b.lower, b.upper) for a, b in sb.sums.items()}, s.refused)
+    sums = {a: (b.lower, b.upper) for a, b in sb.sums.items()}
+    if s.variant == SHARP:
+        per_c = [_sharp_row(enc.sharp_cells, a, c, th, sums["gain-only"][0], math.inf, s.refused[a])
+                 if a in s.refused else _sharp_row(enc.sharp_cells, a, c, th, *sums[a])
+                 for (a, c), (th, _) in chain.items()]
+    else:
+        per_c = verdict_rows({key: r for key, (r, _) in chain.items()}, sums, s.refused)
     overall = best([p.verdict for p in per_c]) if per_c else Verdict.UNDECIDED
-    return per_c, best_rows(per_c, s.approaches, s.refused), overall
+    return per_c, best_rows(per_c, s.approaches, s.refused, by_region=s.variant == SHARP), overall
 
 
 def _box_note(s: Settings) -> tuple:
@@ -635,7 +743,8 @@ def provenance(s: Settings, enc: Enclosures) -> dict:
         "seed": s.seed,
         "command_inputs": {"B_nu": s.B_nu, "approaches": list(s.approaches) + list(s.refused),
                            "cs": [float(c) for c in s.cs], "variant": s.variant, "budget": s.budget.to_json(),
-                           "recipe": enc.recipe.to_json()} | ({"box": box} if box is not None else {}),
+                           "recipe": enc.recipe.to_json()} | ({"box": box} if box is not None else {})
+                          | ({"sharp": {"eta": SHARP_ETA, "t_cells": SHARP_T_CELLS}} if s.variant == SHARP else {}),
     }
 
 
@@ -662,8 +771,10 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     approaches : sequence of {"full-kernel", "gain-only"}, optional
     cs : sequence of float, optional
         The decay rates to test (gain-only needs c ≥ 1).
-    variant : {"printed", "corrected", "tightened"}, optional
-        The formulas of ε*; ``tightened`` also encloses the true kernel's sups.
+    variant : {"printed", "corrected", "tightened", "sharp"}, optional
+        The formulas of ε*; ``tightened`` also encloses the true kernel's sups; ``sharp`` is
+        Lemma S (docs/sharp_roa.md: ε* its threshold at each c, Ω₀ the region at the network's
+        certified error; one plant only, any c > 0 for both approaches).
     budget : Budget, optional
         Seconds and/or cells (:class:`.recipe.Budget`; default 600 s); a replay's budget reaches
         the recorded partition exactly (:meth:`.recipe.Budget.replaying`).
@@ -687,7 +798,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     -------
     Certificate
         ``verdict``, the bounds of every term, a row per (approach, c) and the provenance;
-        ``to_json()`` is the certificate file (format_version 4).
+        ``to_json()`` is the certificate file (format_version 5).
 
     Raises
     ------
@@ -704,7 +815,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         enc = enclosures(s, runners)
         chain = chain_constants(s, enc)
         sb = search_sups(s, enc, chain, runners.get("network"), bar)
-    per_c, best_by, overall = verdicts(s, chain, sb)
+    per_c, best_by, overall = verdicts(s, chain, sb, enc)
     notes = s.notes + enc.notes + _box_note(s)
     return Certificate(overall, sb, tuple(per_c), best_by, s.approaches, s.variant, s.B_nu, enc.beta_json, enc.sups,
                        provenance(s, enc), notes, time.perf_counter() - t0, s.refused)
@@ -737,7 +848,7 @@ def model_path_of(cert: dict, cert_path=None) -> pathlib.Path:
 
 def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None, scheduler=None,
               replay: dict | None = None, quick_seconds: float | None = None) -> Certificate:
-    """Re-run a certificate (format 4: read older files with :func:`.check.read_certificate`, which
+    """Re-run a certificate (format 5: read older files with :func:`.check.read_certificate`, which
     migrates them) from what it records: the model, the plant, B_ν, the approaches, c, the
     variant, its recipe, budget and box, after validating the whole file against the published
     schema (``workbench/schemas/certificate.schema.json``).  ``cert_path``: the file it was read

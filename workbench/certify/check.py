@@ -6,14 +6,14 @@ validated against the published schema (``workbench/schemas/certificate.schema.j
 required and unknown fields, no extra rows; a file of an older format against its frozen schema,
 then migrated: format 2 → 3 by :func:`migrate_certificate_v2`, 3 → 4 by
 :func:`migrate_certificate_v3`, which maps the scattered settings to the recipe that made the
-file); the certification is re-run on the checkpoint it names (whose identity — weights and
+file, 4 → 5 by :func:`migrate_certificate_v4`); the certification is re-run on the checkpoint it names (whose identity — weights and
 architecture — must be the recorded one) by the same steps as :func:`.certificate.certify`, with
 the recorded recipe, box and budget, the budget *replaying the recorded partition*: the uniform
 phase is allowed exactly the cells it reached and the refinement exactly the recorded number
 of leaves, with no time limit (:func:`replay_of`, :meth:`.recipe.Budget.replaying`).  The
 refinement's choices depend only on the bounds, so the replay refines the same cells on any
 machine, however fast — also for a run that its time budget cut, or whose uniform phase the
-clock ended.  Then the old (format 4, migrated if it was older) and new JSON are compared field
+clock ended.  Then the old (format 5, migrated if it was older) and new JSON are compared field
 by field (:func:`compare`): strings,
 integers, booleans, verdicts and decimal strings exactly; floats to a relative
 :data:`FLOAT_REL` = 1e-12.  Justification: on one machine the re-run is bit-identical
@@ -62,7 +62,7 @@ class CheckResult:
 
 
 def read_certificate(path) -> dict:
-    """A certificate file's JSON in the current format (4), validated against the schema, or
+    """A certificate file's JSON in the current format (5), validated against the schema, or
     refused with the reason (:func:`current_certificate`: older formats migrated, any other
     version refused).  A family certificate (``kind: family-certificate``) is read by
     :func:`current_family_certificate`, its box certificates the same way."""
@@ -111,23 +111,39 @@ def current_family_certificate(obj: dict, what: str) -> dict:
 
 
 def current_certificate(obj, what: str, box_range: tuple | None = None) -> dict:
-    """A (box) certificate's JSON object in format 4, validated, going by its ``format_version``:
-    4 as it is, 3 through :func:`migrate_certificate_v3`, 2 through :func:`migrate_certificate_v2`
-    and then 3 (each validated against its frozen schema first), any other refused with an
+    """A (box) certificate's JSON object in format 5, validated, going by its ``format_version``:
+    5 as it is, 4 through :func:`migrate_certificate_v4`, 3 through :func:`migrate_certificate_v3`
+    and then 4, 2 through :func:`migrate_certificate_v2` and then 3 (each validated against its
+    frozen schema first), any other refused with an
     :class:`InputError` naming the version; ``what`` names the object in the errors, ``box_range``
     is the range a family file records for this box (:func:`migrate_certificate_v3`)."""
     version = obj.get("format_version") if isinstance(obj, dict) else None
-    if isinstance(version, bool) or version not in (2, 3, 4):
+    if isinstance(version, bool) or version not in (2, 3, 4, 5):
         raise InputError(f"{what}: certificate format_version {_short(version)} is not supported: this workbench "
-                         f"reads 4 (and 3 and 2, migrated); re-make the certificate with this workbench")
+                         f"reads 5 (and 4, 3 and 2, migrated); re-make the certificate with this workbench")
     if version == 2:
         validate(obj, "certificate_v2", what)
         obj = migrate_certificate_v2(obj)
     if obj["format_version"] == 3:
         validate(obj, "certificate_v3", what)
         obj = migrate_certificate_v3(obj, box_range)
+    if obj["format_version"] == 4:
+        validate(obj, "certificate_v4", what)
+        obj = migrate_certificate_v4(obj)
     validate(obj, "certificate", what)
     return obj
+
+
+def migrate_certificate_v4(obj: dict) -> dict:
+    """A format-4 certificate object as format 5 (a new dict; ``obj`` is not changed): only
+    ``format_version`` changes (4 → 5).  Format 5 adds the variant ``sharp`` and its optional
+    fields (``command_inputs.sharp``, a row's ``sharp``), which no format-4 file has."""
+    if not isinstance(obj, dict) or obj.get("format_version") != 4 or isinstance(obj.get("format_version"), bool):
+        raise InputError(f"migrate_certificate_v4: format_version "
+                         f"{_short(obj.get('format_version') if isinstance(obj, dict) else None)} is not 4")
+    out = copy.deepcopy(obj)
+    out["format_version"] = 5
+    return out
 
 
 # format 3 → 4: the scattered settings of command_inputs become one recipe, one budget and one box

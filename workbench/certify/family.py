@@ -34,7 +34,7 @@ the upper bound of the box holding γ; a violation would mean an unsound enclosu
 reported as ``consistent: false`` (and a note).
 
 The JSON (``family_certificate`` schema, format_version 2: the boxes' budget and recipe as one
-object each) embeds each box's certificate (``certificate`` schema, format 4;
+object each) embeds each box's certificate (``certificate`` schema, format 5;
 :func:`.check.read_certificate` reads older files through the migrations of :mod:`.check`); ``--check`` re-runs every box on its
 recorded partition and the spot checks, and compares every field (:mod:`.check`).
 
@@ -212,6 +212,10 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
         A range outside the model's training family, a bad setting.
     """
     t0 = time.perf_counter()
+    if variant == "sharp":
+        raise InputError("variant sharp certifies one plant (Lemma S's kernel scalars are enclosed for a single "
+                         "plant, not over a parameter box): certify a family range with --variant printed, "
+                         "corrected or tightened, or one plant of it with --variant sharp")
     path, loaded = _family_model(model, family)
     if not (isinstance(spot_checks, int) and 0 <= spot_checks <= 100):
         raise InputError(f"spot_checks must be an integer in [0, 100], got {spot_checks!r}")
@@ -349,7 +353,7 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
 
 
 def family_curve(cert: dict) -> list[dict]:
-    """Per box of a family certificate's JSON (boxes in format 4, as :func:`.check.read_certificate`
+    """Per box of a family certificate's JSON (boxes in format 5, as :func:`.check.read_certificate`
     gives them): the range, per approach the best row's c, ε* and certified Ω₀ (``eps_star``,
     ``Omega0_certified``: ``{value, log10}``, None if none) and the sum's certified [lower, upper]
     — what the report plots against γ."""
@@ -359,7 +363,7 @@ def family_curve(cert: dict) -> list[dict]:
         if c.get("format_version") != FORMAT_VERSION:
             raise InputError(f"family_curve: boxes[{i}].certificate is format {c.get('format_version')!r}, not "
                              f"{FORMAT_VERSION}: read the file with workbench.certify.check.read_certificate "
-                             "(it migrates formats 2 and 3)")
+                             "(it migrates formats 2, 3 and 4)")
         for a in ("full-kernel", "gain-only"):
             best = (c.get("best") or {}).get(a)
             if best and a in c["sums"]:

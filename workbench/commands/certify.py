@@ -37,8 +37,10 @@ def register(sub) -> None:
     p.add_argument("--approach", choices=["full-kernel", "gain-only", "both"], default="both",
                    help="which theorem's condition (default both)")
     p.add_argument("--c", default="0.5:10:40", help="c values: one number, a comma list, or LO:HI:N (default 0.5:10:40)")
-    p.add_argument("--variant", choices=["printed", "corrected", "tightened"], default="printed",
-                   help="constants as printed in the paper, corrected, or tightened (default printed)")
+    p.add_argument("--variant", choices=["printed", "corrected", "tightened", "sharp"], default="printed",
+                   help="constants as printed in the paper, corrected, or tightened (default printed); sharp: "
+                        "Lemma S of docs/sharp_roa.md (eps* its threshold at each c, any c > 0 for both approaches, "
+                        "and a PASS row's certified region for this network's error; one plant only)")
     p.add_argument("--ratio", type=float, default=1.05,
                    help="refine until upper ≤ RATIO × lower or every verdict is decided (default 1.05)")
     p.add_argument("--tight", action="store_true",
@@ -320,6 +322,8 @@ def _summary(obj: dict) -> None:
         best = obj["best"].get(a)
         extra = (f"; best c = {best['c']:.4g}: ε* = {_g(best['eps_star'] and best['eps_star']['value'])}, {best['verdict']}, "
                  f"margin {best['margin_decades']:+.2f} decades") if best else ""
+        if best and best["verdict"] == "PASS" and best.get("sharp") and best["Omega0_certified"]:
+            extra += f"; certified region Ω(u₀) ≤ {_g(best['Omega0_certified']['value'])} (Lemma S)"
         print(f"  {a}: sum in [{b['lower']:.4g}, {b['upper']:.4g}]{extra}", file=sys.stderr)
     for a, why in obj.get("refused", {}).items():
         print(f"  {a}: refused ({why})", file=sys.stderr)

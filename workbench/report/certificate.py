@@ -80,8 +80,16 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
             if p["eps_star"] is None:
                 L.append(f"| {p['c']:.4g} | — | — | {_g(s['upper'])} | {p['verdict']} | — | — ({cell(p['reason'])}) |")
                 continue
+            margin = "—" if p["margin_decades"] is None else f"{p['margin_decades']:+.2f}"
             L.append(f"| {p['c']:.4g} | {_g(p['eps_star']['value'])} | {p['eps_star']['log10']:.3f} | {_g(s['upper'])} | "
-                     f"{p['verdict']} | {p['margin_decades']:+.2f} | {_g(_value(p['Omega0_certified']))} |")
+                     f"{p['verdict']} | {margin} | {_g(_value(p['Omega0_certified']))} |")
+        if obj.get("variant") == "sharp" and best and best.get("sharp") and best["sharp"].get("eps") is not None:
+            sh = best["sharp"]
+            L += ["", f"Lemma S (docs/sharp_roa.md) at the best c: b = {_g(sh['b'], 6)}, ε used = the sum's upper "
+                  f"bound {_g(sh['eps'], 6)}, ε* bracket [{_g(sh['eps_bracket'][0], 6)}, {_g(sh['eps_bracket'][1], 6)}], "
+                  f"level r = {_g(_value(sh['level']), 6)}, κ = {_g(sh['kappa'], 6)}, binding: {sh['binding']}; "
+                  f"the exact kernel's region at this c is {_g(_value(sh['Omega0_exact_kernel']), 6)}. "
+                  "Every state with Ω(u₀) ≤ the certified Ω₀ keeps |u(0, t)| ≤ B_ν and V(t) ≤ V(0)e^{−ηct}."]
     L += ["", "## Provenance", "", f"- versions: {obj.get('versions')}", f"- inputs: {obj.get('command_inputs')}",
           "- re-check: `workbench certify --check CERT.json` re-runs this certificate and compares.", ""]
     return "\n".join(L)

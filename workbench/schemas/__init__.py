@@ -6,10 +6,10 @@ using a field (``validate``), so a file with a wrong type, a missing or unknown 
 extra row is refused with the JSON path of the first problem.  Validation uses
 ``jsonschema`` (Draft 2020-12).
 
-* ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json`` (format 4), read by
-  ``--check``; ``certificate_v3`` and ``certificate_v2`` — formats 3 and 2, frozen: the reader
+* ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json`` (format 5), read by
+  ``--check``; ``certificate_v4``, ``certificate_v3`` and ``certificate_v2`` — formats 4, 3 and 2, frozen: the reader
   validates such a file against its schema before migrating it
-  (``workbench.certify.check.migrate_certificate_v3`` / ``migrate_certificate_v2``).
+  (``workbench.certify.check.migrate_certificate_v4`` / ``migrate_certificate_v3`` / ``migrate_certificate_v2``).
 * ``family_certificate`` — ``workbench certify MODEL --gamma LO:HI --out PREFIX`` (family format
   2); its boxes are certificates; ``family_certificate_v1`` — family format 1, frozen
   (``migrate_family_certificate_v1``).

@@ -164,6 +164,8 @@ def compute(quick: bool, models_dir: pathlib.Path = MODELS) -> CertifyStudy:
         emap = error_map(model, plant, B_nu, n_x=65 if quick else 129, n_nu=9 if quick else 33)
         loops = []
         for cert in certs:
+            if cert["variant"] == "sharp":  # Lemma S bounds V, not Ω by M·e^{-ct/2}: its own break-it runs (report sharp)
+                continue
             for a in cert["approaches"]:
                 if not loops:
                     loops = loop_check(path, plant, cert, a, quick)

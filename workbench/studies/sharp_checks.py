@@ -137,8 +137,10 @@ def _worst_direction(plant, region, n):
 
 
 def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, seed: int = 11,
-                  t_after: float = 0.1) -> dict:
-    """Simulate gs-exact from compatible states with V(w₀) = r (the certified level): returns
+                  t_after: float = 0.1, model=None) -> dict:
+    """Simulate gs-exact (or, with ``model``, the gs-operator loop of that checkpoint: the network
+    whose certified ε ``region`` was made at; V is then taken with the exact kernel, which is the
+    full-kernel lemma's V up to O(ε)) from compatible states with V(w₀) = r (the certified level): returns
     max_t V(t)/r, max_t V(t)e^{ηct}/V(0) (all t, and over t ≥ ``t_after``, where the lemma's
     inequality is strict), max_t |u(0,t)|/B_ν over the runs (each ≤ 1 if the lemma holds) and
     the final V(T)/V(0)."""
@@ -164,7 +166,12 @@ def boundary_runs(plant, region, count: int = 4, n: int = 200, T: float = 6.0, s
         xg, h, beta, k, g, g_x = _kernel_at(plant, nu, n)
         u0 = w0 - conv(beta, w0, h)
         u0[-1] = trapezoid_boundary(k[None, :], u0[None, :], h)[0]  # the simulator's U(0): compatible data
-        res = simulate(plant, "gs-exact", u0, scheme="accurate", n=n, T=T, record_state=True, record_every=5)
+        controller = "gs-exact"
+        if model is not None:
+            from ..simulate import controllers
+
+            controller = controllers.make("gs-operator", model=str(model))
+        res = simulate(plant, controller, u0, scheme="accurate", n=n, T=T, record_state=True, record_every=5)
         u = np.asarray(res.states)[0]                                # (records, n+1)
         kt, _, _, _ = kernel_terms(plant, xg, u[:, 0], h)
         Vt, _, _ = V_of(u - conv(kt, u, h), region.b, region.c, h, xg)

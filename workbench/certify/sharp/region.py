@@ -34,6 +34,7 @@ from .scalars import KernelCells, SharpScalars, scalars
 APPROACHES = ("full-kernel", "gain-only")
 DEFAULT_ETA = 0.01      # certified decay rate ηc of V
 DEFAULT_T_CELLS = 512   # cells of [0, π/2] in the certified minimum
+C_MAX = 100.0           # the weights e^{cx} stay in double range (at c = 100, Ω₀ is already ~10^-125 at γ = 3)
 _SURROGATE_T = 257      # points of [0, π/2] in the float search
 
 
@@ -240,8 +241,8 @@ def certify_region(cells: KernelCells, approach: str, b: float, c: float, eps: f
     from ..arith.arb_float import exact_arb, lower, upper
 
     _check(approach, eps, eta, cells.B_nu)
-    if not (math.isfinite(b) and b > 0 and math.isfinite(c) and c > 0):
-        raise InputError(f"b and c must be positive numbers, got b={b!r}, c={c!r}")
+    if not (math.isfinite(b) and b > 0 and math.isfinite(c) and 0 < c <= C_MAX):
+        raise InputError(f"b and c must be positive numbers, c ≤ {C_MAX:g}, got b={b!r}, c={c!r}")
     S = scalars(cells, c)
     ops = _ArbOps
     bA, cA, eA, etaA = (exact_arb(v) for v in (b, c, eps, eta))
@@ -287,6 +288,8 @@ def optimise(cells: KernelCells, approach: str, eps: float = 0.0, eta: float = D
     from scipy.optimize import minimize
 
     _check(approach, eps, eta, cells.B_nu)
+    if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and 0 < c <= C_MAX):
+        raise InputError(f"c must be a positive number ≤ {C_MAX:g} (Lemma S's weights e^(cx) in double range), got {c!r}")
     fixed = c
 
     def f(z):
