@@ -106,9 +106,18 @@ def test_report_quick(tmp_path, capsys):
     assert rc == 0
     md = (tmp_path / "constants.md").read_text()
     for section in ("## Errata", "## Claimed large-c orders", "## Optimal c", "## Elasticities", "## Findings",
-                    "## Monotonicity", "eq:epsilon_start_pbc"):
+                    "## Monotonicity", "eq:epsilon_start_pbc", "## The sharp chain (Lemma S)"):
         assert section in md
     assert len(list(tmp_path.glob("*.png"))) >= 2
+    # Lemma S beside the tightened chain: its ε* is larger at every c where both exist, and its best
+    # region is certified (the Arb bracket re-evaluated here by certify_region itself)
+    table = md.split("## The sharp chain (Lemma S)")[1].split("| approach | best (b, c)")[0]
+    rows = [line.split(" | ") for line in table.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert len(rows) == 4
+    for r in rows:
+        for sharp, tight in ((r[1], r[2]), (r[3], r[4])):
+            if tight != "—":
+                assert float(sharp) > float(tight), r
 
 
 def test_bench_quick():

@@ -1,6 +1,7 @@
 """``workbench report roa --quick`` end to end (about 25 s)."""
 
 import json
+import math
 
 from workbench.cli import main
 
@@ -18,3 +19,11 @@ def test_roa_report_quick(tmp_path):
     assert all(r["status"] == "ok" for r in data["rows"])
     # the open loop never stabilizes in the paper's cases; the GS boundary lies in (0, 2)
     assert all(0 < r["boundary"] < 2 for r in data["rows"] if r["controller"] == "gs-exact")
+    # the sharp Ω₀ (Lemma S, certified) sits beside printed and tightened, below every simulated boundary
+    assert "sharp (both)" in md and "gap sharp" in md
+    for spec, th in data["theory_sharp"].items():
+        fk, go = th["full-kernel"]["Omega0"]["log10"], th["gain-only"]["Omega0"]["log10"]
+        assert fk == go and go > data["theory_tightened"][spec]["gain-only"]["Omega0"]["log10"]
+        sims = [r["Omega0_boundary"] for r in data["rows"] if r["plant"] == spec and r["controller"] != "open"
+                and r.get("Omega0_boundary")]
+        assert sims and go < math.log10(min(sims)), spec

@@ -24,6 +24,7 @@ from __future__ import annotations
 from ..verdict import Verdict  # noqa: E402
 
 import json
+import math
 import pathlib
 import time
 
@@ -290,6 +291,46 @@ def _section_optimal_c(R: ConstantsReport, findings: list, out_dir: pathlib.Path
     return md
 
 
+def _section_sharp(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
+    """Lemma S (docs/sharp_roa.md) beside the tightened chain: ε* and Ω₀ against c, and the best region."""
+    md: list[str] = ["## The sharp chain (Lemma S) beside the tightened one", "",
+                     "Lemma S ([docs/sharp_roa.md](../docs/sharp_roa.md)) keeps dV/dt exact in w_x(0, t) and bounds only "
+                     "weighted integrals of this plant's true kernels, rigorously (Arb). Its ε* is the largest network "
+                     "error at which it still certifies a region at c (bracketed in Arb, [ε_lo, ε_hi], ε_hi ≤ 1.01 ε_lo; "
+                     "`certify --variant sharp` uses it); its Ω₀ is the certified region of the exact-kernel loop at the "
+                     "b best for that c. It needs no c ≥ 1 for gain-only. Tightened: the paper's chain with measured sups "
+                     "(— where it needs c ≥ 1).", ""]
+    for (gamma, B_nu), sc in R.sharp.items():
+        md += [f"### γ = {gamma:g}, B_ν = {B_nu:g}", "",
+               "| c | FK sharp log₁₀ ε* | FK tightened log₁₀ ε* | GO sharp log₁₀ ε* | GO tightened log₁₀ ε* | "
+               "sharp log₁₀ Ω₀ (ε = 0) | FK tightened log₁₀ Ω₀ | GO tightened log₁₀ Ω₀ |",
+               "|---|---|---|---|---|---|---|---|"]
+        fk, go = sc.points["full-kernel"], sc.points["gain-only"]
+        tf, tg = sc.tightened["full-kernel"], sc.tightened["gain-only"]
+        for i, c in enumerate(sc.cs):
+            lg = (lambda e: _fmt(math.log10(e)) if e > 0 else "—")
+            md.append(f"| {c:g} | {lg(fk[i][3])} | {_fmt(tf[i][0])} | {lg(go[i][3])} | {_fmt(tg[i][0])} | "
+                      f"{_fmt(go[i][2])} | {_fmt(tf[i][1])} | {_fmt(tg[i][1])} |")
+        md += ["", "| approach | best (b, c) | sharp log₁₀ Ω₀ (certified) | log₁₀ ε* at that c | best tightened log₁₀ Ω₀ "
+               "(IPOPT c*) | decades gained |", "|---|---|---|---|---|---|"]
+        for ap in APPROACHES:
+            b, c, om, eps = sc.best[ap]
+            t = R.optimal[(gamma, B_nu, ap, "tightened")].Omega0.log10
+            md.append(f"| {ap} | ({b:.3g}, {c:.3g}) | {_fmt(om)} | {_fmt(math.log10(eps)) if eps > 0 else '—'} | "
+                      f"{_fmt(t)} | {_fmt(om - t, 1)} |")
+        md.append("")
+    if R.sharp:
+        (g0, b0), sc = next(iter(R.sharp.items()))
+        gains = [sc.best[ap][2] - R.optimal[(g0, b0, ap, "tightened")].Omega0.log10 for ap in APPROACHES]
+        findings.append(f"- **Lemma S** (γ = {g0:g}, B_ν = {b0:g}): certified Ω₀ = 10^{sc.best['gain-only'][2]:.2f} for the "
+                        f"exact-kernel loop, {gains[0]:.0f} (full-kernel) and {gains[1]:.0f} (gain-only) decades above the "
+                        f"best tightened chain; its ε* is 10^{math.log10(max(sc.best['full-kernel'][3], 1e-300)):.1f} "
+                        f"(full-kernel) and 10^{math.log10(max(sc.best['gain-only'][3], 1e-300)):.1f} (gain-only) at the "
+                        "best c ([docs/sharp_roa.md](../docs/sharp_roa.md)).")
+        md += [findings[-1], ""]
+    return md
+
+
 def _section_elasticities(R: ConstantsReport, findings: list, out_dir: pathlib.Path, files: list) -> list[str]:
     """The report's "elasticities" part (Markdown lines; findings appended in order)."""
     md: list[str] = []
@@ -451,7 +492,7 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
            "the load.", ""]
     findings: list[str] = []
     for section in (_section_bounds, _section_headline, _section_against_c, _section_against_bounds,
-                    _section_asymptotics, _section_optimal_c, _section_elasticities, _section_tightening,
+                    _section_asymptotics, _section_optimal_c, _section_sharp, _section_elasticities, _section_tightening,
                     _section_monotonicity, _section_lemma8, _section_b_nu, _section_findings_errata_appendix):
         md += section(R, findings, out_dir, files)
     md.append(f"_Generated in {R.seconds + time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")

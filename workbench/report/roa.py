@@ -147,13 +147,17 @@ def _fig_sweep(d, path):
 
 
 def _tightened_table(d) -> list[str]:
-    """Printed vs tightened theory Ω₀ per plant, against the largest empirical Ω(u₀)* of the sweep."""
-    md = ["", "### Printed against tightened constants", "",
+    """Printed vs tightened vs sharp theory Ω₀ per plant, against the largest empirical Ω(u₀)* of the sweep."""
+    md = ["", "### Printed, tightened and sharp constants", "",
           "Tightened = the corrected chain with the a-priori kernel bounds replaced by the measured sups of "
           f"this plant (and l = -β), `optimal_c(..., variant='tightened')`, best over B_ν ∈ {list(d['B_list_tight'])}. "
+          "Sharp = Lemma S ([docs/sharp_roa.md](../docs/sharp_roa.md)), certified in Arb for the exact kernel "
+          "(gs-exact) at B_ν = 0.1 and its best (b, c); at ε = 0 the two approaches' sharp regions are the same "
+          "(their code paths agree; a test checks it), so one column shows both. "
           "Gap = log10(largest Ω(u₀) at an empirical boundary over shapes and feedback controllers) − log10 Ω₀.", "",
           "| plant | largest Ω(u₀)* (controller, shape) | log10 Ω₀ FK printed | FK tightened | GO printed | "
-          "GO tightened | gap FK tightened | gap GO tightened |", "|---|---|---|---|---|---|---|---|"]
+          "GO tightened | sharp (both) | gap FK tightened | gap GO tightened | gap sharp |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
     for spec, tight in d["theory_tight"].items():
         rows = [r for r in d["rows"] if r["plant"] == spec and r["status"] == "ok" and r["controller"] != "open"
                 and r.get("Omega0_boundary") is not None]
@@ -167,24 +171,30 @@ def _tightened_table(d) -> list[str]:
         emp = None if best is None else math.log10(best["Omega0_boundary"])
         gaps = [None if emp is None or lg(tight, ap) is None else emp - lg(tight, ap)
                 for ap in ("full-kernel", "gain-only")]
+        sharp = lg(d.get("theory_sharp", {}).get(spec), "gain-only")
+        gap_sharp = None if emp is None or sharp is None else emp - sharp
         where = "—" if best is None else f"{_fmt(best['Omega0_boundary'], '.3g')} ({best['controller']}, {best['shape']})"
         md.append(f"| {spec} | {where} | {_fmt(lg(printed, 'full-kernel'), '.2f')} | "
                   f"{_fmt(lg(tight, 'full-kernel'), '.2f')} | {_fmt(lg(printed, 'gain-only'), '.2f')} | "
-                  f"{_fmt(lg(tight, 'gain-only'), '.2f')} | {_fmt(gaps[0], '.1f')} | {_fmt(gaps[1], '.1f')} |")
-    errs = [e for th in d["theory_tight"].values() for e in th.get("errors", [])]
+                  f"{_fmt(lg(tight, 'gain-only'), '.2f')} | {_fmt(sharp, '.2f')} | {_fmt(gaps[0], '.1f')} | "
+                  f"{_fmt(gaps[1], '.1f')} | {_fmt(gap_sharp, '.1f')} |")
+    errs = [e for th in list(d["theory_tight"].values()) + list(d.get("theory_sharp", {}).values())
+            for e in th.get("errors", [])]
     if errs:
-        md += ["", "Tightened chains that failed (recorded, not hidden): " + "; ".join(errs)]
+        md += ["", "Tightened or sharp chains that failed (recorded, not hidden): " + "; ".join(errs)]
     return md
 
 
 def _fig_theory(d, path):
     """The gap in decades, log10 Ω(u₀ at the empirical boundary) − log10 Ω₀, per γ and
     approach: the largest empirical Ω(u₀)* over shapes and feedback controllers (bars span
-    smallest to largest), against printed and tightened constants."""
+    smallest to largest), against printed, tightened and sharp (Lemma S) constants."""
     rows = [r for r in d["rows"] if r["status"] == "ok" and r["Omega0_boundary"] and r["controller"] != "open"]
     gam = sorted({plants.from_spec(r["plant"]).param("gamma") for r in rows})
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
-    for ax, (key, variant) in zip(axes, (("theory", "printed"), ("theory_tight", "tightened"))):
+    panels = (("theory", "printed"), ("theory_tight", "tightened")) + ((("theory_sharp", "sharp"),)
+                                                                         if d.get("theory_sharp") else ())
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.4))
+    for ax, (key, variant) in zip(axes, panels):
         for j, (approach, color) in enumerate((("full-kernel", "tab:blue"), ("gain-only", "tab:orange"))):
             lo, hi, gs = [], [], []
             for g in gam:
@@ -201,12 +211,14 @@ def _fig_theory(d, path):
                 off = (j - 0.5) * 0.25
                 x = np.array(gs) + off
                 ax.bar(x, np.array(hi) - np.array(lo), bottom=lo, width=0.22, color=color, alpha=0.35)
-                ax.plot(x, hi, "o-", color=color, label=f"{approach} (Theorem {'3' if approach == 'full-kernel' else '5'})")
+                which = "Lemma S" if variant == "sharp" else f"Theorem {'3' if approach == 'full-kernel' else '5'}"
+                ax.plot(x, hi, "o-", color=color, label=f"{approach} ({which})")
                 for xi, v in zip(x, hi):
                     ax.annotate(f"{v:.0f}", (xi, v), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
         ax.set_xlabel("γ")
         ax.set_ylabel("gap: log10 Ω(u₀)* − log10 Ω₀  [decades]")
-        ax.set_title(f"{variant} constants (best c, B_ν)", fontsize=9)
+        ax.set_title(f"{variant} constants (best c, B_ν)" if variant != "sharp" else
+                     "sharp (Lemma S, certified, best (b, c), B_ν = 0.1)", fontsize=9)
         ax.set_xticks(gam)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
@@ -637,6 +649,7 @@ def _md_jump_and_convergence(d: dict) -> list[str]:
 def _data(d: dict) -> dict:
     """``roa_data.json``: the rows, the theory and every table's numbers."""
     return {"rows": d["rows"], "theory": d["theory"], "theory_tightened": d["theory_tight"],
+            "theory_sharp": d.get("theory_sharp", {}),
             "case_verdicts": [{"gamma": c.gamma, "amplitude": c.amplitude, "controller": c.controller,
                                "scheme": c.scheme, "horizons": list(c.verdicts.horizons),
                                "stable": list(c.verdicts.stable), "settle_time": c.verdicts.settle_time,

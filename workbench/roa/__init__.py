@@ -39,11 +39,12 @@ from .bisect import band_of, bisect_and_scan
 from .points import Band, Criterion, Evaluation, PointResult, RoaPoint, RoaResult, SimSettings, network_identity
 from .storage import load_results, repair_results
 from .sweep import roa_sweep, sweep_points
-from .theory import format_table, omega0_columns, omega0_columns_text, summary_rows, theory_log10, theory_omega0
+from .theory import (format_table, omega0_columns, omega0_columns_text, summary_rows, theory_log10, theory_omega0,
+                     theory_sharp)
 
 __all__ = [
     "Criterion", "SimSettings", "RoaPoint", "Evaluation", "PointResult", "RoaResult", "HorizonVerdicts", "Band",
     "band_of", "bisect_and_scan", "network_identity",
     "find_boundary", "run_amplitude", "horizon_verdicts", "decay_constant", "load_results", "repair_results",
-    "roa_sweep", "sweep_points", "theory_omega0", "theory_log10", "omega0_columns", "omega0_columns_text", "summary_rows", "format_table",
+    "roa_sweep", "sweep_points", "theory_omega0", "theory_sharp", "theory_log10", "omega0_columns", "omega0_columns_text", "summary_rows", "format_table",
 ]

@@ -48,6 +48,28 @@ def theory_omega0(plant: plants.Plant, B_nu_values=(0.01, 0.05, 0.1, 0.2, 0.5, 1
     return out
 
 
+def theory_sharp(plant: plants.Plant, B_nu: float = 0.1) -> dict:
+    """Lemma S's certified Ω₀ (docs/sharp_roa.md) for the exact kernel (the gs-exact loop, ε = 0)
+    at its best (b, c), per approach, in :func:`theory_omega0`'s shape: ``{"status", "variant":
+    "sharp", "B_nu_values", "errors", "full-kernel": best, "gain-only": best}`` with ``best =
+    {"Omega0": {"value", "log10"}, "c", "b", "B_nu", "binding"}`` (None: no region certified).
+    A plant whose kernel cells cannot be enclosed is recorded in ``errors``."""
+    from ..certify.sharp import kernel_cells, sharp_region
+    from ..errors import InputError
+
+    out: dict = {"status": "ok", "variant": "sharp", "B_nu_values": [float(B_nu)], "errors": []}
+    try:
+        cells = kernel_cells(plant, B_nu)
+    except InputError as exc:
+        out["errors"].append(f"B_nu={B_nu}: {exc}")
+        return out | {"full-kernel": None, "gain-only": None}
+    for approach in ("full-kernel", "gain-only"):
+        r = sharp_region(plant, B_nu, approach, cells=cells)
+        out[approach] = ({"Omega0": r.Omega0.to_json(), "c": r.c, "b": r.b, "B_nu": float(B_nu),
+                          "binding": r.binding} if r.certified else None)
+    return out
+
+
 def omega0_columns(theory: dict) -> dict:
     """plant spec → approach → {"c", "B_nu", "Omega0": {"value", "log10"}}: what the Ω₀ columns show (None: no value)."""
     out = {}

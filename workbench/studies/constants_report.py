@@ -76,7 +76,53 @@ class ConstantsReport:
     lemma9: tuple                  # ((bounds, B_ν, c, printed BracketCheck, corrected BracketCheck), ...)
     b_nus: np.ndarray
     b_nu_opt: dict                 # (approach, variant) -> BnuOptimum
+    sharp: dict                    # (γ, B_ν) -> SharpCurve (Lemma S; the B_ν = 0.1 plants)
     seconds: float
+
+
+@dataclass(frozen=True)
+class SharpCurve:
+    """Lemma S (docs/sharp_roa.md) for one plant: per approach, its ε-threshold and its region for
+    the exact kernel at each c (``points``: approach -> ((c, b, log10 Ω₀, ε_lo, ε_hi), ...)), the
+    tightened chain's log10 ε*(c) and Ω₀(c) at the same c (``tightened``: approach -> ((log10 ε*,
+    log10 Ω₀), ...)), and the best region (``best``: approach -> (b, c, log10 Ω₀, ε-threshold at that c))."""
+
+    cs: tuple
+    points: dict
+    tightened: dict
+    best: dict
+
+
+def sharp_curves(plant_data: dict, quick: bool) -> dict:
+    """:class:`SharpCurve` of each B_ν = 0.1 plant (Lemma S's kernel cells are enclosed for B_ν = 0.1 only
+    here: at B_ν = 0.5 they cost five times as much)."""
+    from ..certify.sharp import kernel_cells, sharp_region
+    from ..certify.sharp.chain import threshold
+
+    cs = (0.5, 1.0, 2.0, 4.0) if quick else (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
+    out = {}
+    for (gamma, B_nu), (b, sups_p) in tqdm([kv for kv in plant_data.items() if kv[0][1] == 0.1],
+                                          desc="constants: Lemma S", file=sys.stderr):
+        plant = plants.chebyshev(gamma)
+        cells = kernel_cells(plant, B_nu)
+        bounds = tuple(float(x) for x in b.upper)
+        points, tight, best = {}, {}, {}
+        for ap in APPROACHES:
+            ths = [threshold(cells, ap, c) for c in cs]
+            points[ap] = tuple((t.c, t.b, t.Omega0_exact_kernel.log10, t.eps_lo, t.eps_hi) for t in ths)
+            rows = []
+            for c in cs:
+                if ap == "gain-only" and c < 1.0:  # the paper's gain-only chain needs c ≥ 1 (Lemma 8); Lemma S does not
+                    rows.append((float("nan"), float("nan")))
+                    continue
+                r = constants(ap, c, bounds, B_nu, "tightened", sups_p)
+                rows.append((r.values["eps_star"].log10, r.values["Omega0"].log10) if r.failure is None
+                            else (float("nan"), float("nan")))
+            tight[ap] = tuple(rows)
+            reg = sharp_region(plant, B_nu, ap, cells=cells)
+            best[ap] = (reg.b, reg.c, reg.Omega0.log10, threshold(cells, ap, reg.c).eps_lo)
+        out[(gamma, B_nu)] = SharpCurve(cs, points, tight, best)
+    return out
 
 
 def compute(quick: bool) -> ConstantsReport:
@@ -184,8 +230,10 @@ def compute(quick: bool) -> ConstantsReport:
         factors=factors, bounds3=bounds3, bound_data=bound_data, windows=windows, fits=tuple(fits),
         r1_crossover=cross, optimal=opt, constrained=constrained, elasticity=elast, tightening=tuple(tightening),
         tightening_go3=t_go3, mono_bases=bases, mono_cs=cs_mono, violations=tuple(viol), worse=tuple(worse),
-        lemma9=tuple(lemma9), b_nus=bnus, b_nu_opt=b_nu_opt, seconds=time.perf_counter() - t0,
+        lemma9=tuple(lemma9), b_nus=bnus, b_nu_opt=b_nu_opt, sharp=sharp_curves(plant_data, quick),
+        seconds=time.perf_counter() - t0,
     )
 
 
-__all__ = ["APPROACHES", "ConstantsReport", "ISSUE_BOUNDS", "VARIANTS", "compute", "configs"]
+__all__ = ["APPROACHES", "ConstantsReport", "ISSUE_BOUNDS", "SharpCurve", "VARIANTS", "compute", "configs",
+           "sharp_curves"]
