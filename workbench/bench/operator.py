@@ -126,12 +126,12 @@ def _speed_variants(data, quick: bool) -> list[tuple[str, float, str]]:
 
 
 def _committed_run() -> dict | None:
-    import json
+    from ..strict_json import loads
 
     path = COMMITTED / "model.json"
     if not path.exists():
         return None
-    meta = json.loads(path.read_text())
+    meta = loads(path.read_text(), str(path))
     return meta.get("metadata", meta)
 
 

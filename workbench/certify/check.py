@@ -40,6 +40,7 @@ import math
 import pathlib
 from dataclasses import dataclass
 
+from .. import strict_json
 from ..errors import InputError
 from ..schemas import validate
 
@@ -62,8 +63,8 @@ class CheckResult:
 
 
 def read_certificate(path) -> dict:
-    """A certificate file's JSON in the current format (4), validated against the schema, or
-    refused with the reason (:func:`current_certificate`: older formats migrated, any other
+    """A certificate file's JSON in the current format (4), parsed by :func:`..strict_json.loads`
+    (duplicate keys and NaN refused) and validated against the schema, or refused with the reason (:func:`current_certificate`: older formats migrated, any other
     version refused).  A family certificate (``kind: family-certificate``) is read by
     :func:`current_family_certificate`, its box certificates the same way."""
     path = pathlib.Path(path)
@@ -76,12 +77,7 @@ def read_certificate(path) -> dict:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"--check {str(path)!r}: cannot read a certificate ({exc})") from None
-    try:
-        obj = json.loads(text, parse_constant=_no_constant)
-    except RecursionError:
-        raise InputError(f"--check {str(path)!r}: nested too deeply to be a certificate") from None
-    except (json.JSONDecodeError, ValueError) as exc:
-        raise InputError(f"--check {str(path)!r}: not JSON ({exc})") from None
+    obj = strict_json.loads(text, f"--check {str(path)!r}")  # duplicate keys, NaN, deep nesting refused
     if not isinstance(obj, dict):
         raise InputError(f"--check {str(path)!r}: not a workbench certificate (not a JSON object)")
     if "kind" in obj:
@@ -97,7 +93,7 @@ def current_family_certificate(obj: dict, what: str) -> dict:
     against the frozen family format-1 schema first), any other refused; each box's certificate
     read by :func:`current_certificate` (a format-3 box gets its box's recorded range)."""
     version = obj.get("format_version")
-    if isinstance(version, bool) or version not in (1, 2):
+    if type(version) is not int or version not in (1, 2):  # 2.0 and true are not 2
         raise InputError(f"{what}: family certificate format_version {_short(version)} is not supported: this "
                          "workbench reads 2 (and 1, migrated); re-make it with this workbench")
     if version == 1:
@@ -117,7 +113,7 @@ def current_certificate(obj, what: str, box_range: tuple | None = None) -> dict:
     :class:`InputError` naming the version; ``what`` names the object in the errors, ``box_range``
     is the range a family file records for this box (:func:`migrate_certificate_v3`)."""
     version = obj.get("format_version") if isinstance(obj, dict) else None
-    if isinstance(version, bool) or version not in (2, 3, 4):
+    if type(version) is not int or version not in (2, 3, 4):  # 3.0 and true are not 3
         raise InputError(f"{what}: certificate format_version {_short(version)} is not supported: this workbench "
                          f"reads 4 (and 3 and 2, migrated); re-make the certificate with this workbench")
     if version == 2:
@@ -267,10 +263,6 @@ def _migrate_row_v2(p: dict) -> dict:
         elif k not in ("eps_star_log10", "Omega0_log10"):
             row[k] = copy.deepcopy(v)
     return row
-
-
-def _no_constant(name: str):
-    raise ValueError(f"{name} is not a JSON number")
 
 
 def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:

@@ -20,6 +20,7 @@ import pathlib
 import sys
 import time
 
+from .. import strict_json
 from ..errors import InputError
 from ..report import REPORTS
 
@@ -107,7 +108,7 @@ def _read(out: pathlib.Path, name: str) -> dict | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
+        return strict_json.loads(path.read_text(), str(path))
     except (OSError, ValueError):
         return None
 

@@ -124,22 +124,17 @@ def _dir_of(path) -> pathlib.Path:
     return p
 
 
-def _no_constant(name: str):
-    raise ValueError(f"{name} is not a JSON number")
-
-
 def read_json(path: pathlib.Path, what: str) -> dict:
     """Parse a JSON object from ``path`` (size-limited), or raise an InputError naming ``what``.
 
-    ``NaN`` / ``Infinity`` literals, nesting too deep for the parser and integers too long to
-    convert are refused as bad input.
+    Parsed by :func:`workbench.strict_json.loads`: duplicate keys, ``NaN`` / ``Infinity``
+    literals, nesting too deep for the parser and integers too long to convert are refused as
+    bad input.
     """
+    from ..strict_json import loads
+
     raw = read_regular(path, what, _MAX_JSON)
-    try:
-        obj = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
-    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(f"{what}: {path} is not valid JSON ({why[:200]})") from None
+    obj = loads(raw, f"{what}: {path}")  # duplicate keys and NaN refused
     if not isinstance(obj, dict):
         raise InputError(f"{what}: {path} must hold a JSON object")
     return obj

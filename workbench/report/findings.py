@@ -5,14 +5,15 @@ is left out, never guessed."""
 
 from __future__ import annotations
 
-import json
 import pathlib
 import re
+
+from .. import strict_json
 
 
 def _read(out: pathlib.Path, name: str):
     try:
-        return json.loads((out / name).read_text())
+        return strict_json.loads((out / name).read_text(), str(out / name))
     except (OSError, ValueError):
         return None
 

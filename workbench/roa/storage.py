@@ -7,6 +7,7 @@ import os
 import pathlib
 import sys
 
+from .. import strict_json
 from ..errors import InputError
 from .points import READ_VERSIONS, RESULT_VERSION, PointResult
 
@@ -50,7 +51,7 @@ def _parse(line: str) -> tuple[str, PointResult | None]:
     point is no longer accepted; a record of version 2 is migrated (:func:`migrate_record`);
     :class:`RecordVersionError` for a record of a version this workbench does not read;
     ValueError / KeyError / TypeError when the line is not a results record."""
-    d = json.loads(line)
+    d = strict_json.loads(line, "results record")  # duplicate keys and NaN refused
     if not isinstance(d, dict) or "key" not in d or "point" not in d:
         raise InputError("not a results record")
     v = d.get("version")

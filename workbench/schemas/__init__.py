@@ -45,11 +45,44 @@ def load(name: str) -> dict:
     return json.loads(path.read_text())
 
 
-def problems(obj, name: str, limit: int = 5) -> list[str]:
-    """Up to ``limit`` violations of schema ``name`` by ``obj``, each as 'PATH: message'."""
+@functools.lru_cache(maxsize=None)
+def _strict_validator_class():
+    """Draft 2020-12 with JSON's own types (issue 38): ``integer`` is an ``int`` only (the
+    draft also counts ``3.0``; a file that writes ``"format_version": 3.0`` has changed the
+    field's type), and a ``const``/``enum`` number matches only a number of the same type
+    (``4.0`` is not the ``const`` 4)."""
     import jsonschema
 
-    validator = jsonschema.Draft202012Validator(load(name))
+    base = jsonschema.Draft202012Validator
+    checker = base.TYPE_CHECKER.redefine(
+        "integer", lambda _checker, v: isinstance(v, int) and not isinstance(v, bool))
+
+    def same_type(a, b) -> bool:
+        if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
+            return type(a) is type(b) and a == b
+        if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+            return type(a) is type(b) and a == b
+        if isinstance(a, dict) and isinstance(b, dict):
+            return a.keys() == b.keys() and all(same_type(a[k], b[k]) for k in a)
+        if isinstance(a, list) and isinstance(b, list):
+            return len(a) == len(b) and all(same_type(x, y) for x, y in zip(a, b))
+        return type(a) is type(b) and a == b
+
+    def const(validator, want, instance, schema):
+        if not same_type(instance, want):
+            yield jsonschema.ValidationError(f"{json.dumps(instance)[:80]} was expected to be {json.dumps(want)}")
+
+    def enum(validator, choices, instance, schema):
+        if not any(same_type(instance, c) for c in choices):
+            yield jsonschema.ValidationError(f"{json.dumps(instance)[:80]} is not one of {json.dumps(choices)[:120]}")
+
+    return jsonschema.validators.extend(base, validators={"const": const, "enum": enum}, type_checker=checker)
+
+
+def problems(obj, name: str, limit: int = 5) -> list[str]:
+    """Up to ``limit`` violations of schema ``name`` by ``obj``, each as 'PATH: message'
+    (JSON's types kept apart: :func:`_strict_validator_class`)."""
+    validator = _strict_validator_class()(load(name))
     out = []
     for err in sorted(validator.iter_errors(obj), key=lambda e: [str(p) for p in e.absolute_path])[:limit]:
         path = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err.absolute_path) or "(top level)"

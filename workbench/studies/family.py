@@ -19,10 +19,11 @@ network is accurate, and certified, on |ν| ≤ B_ν only).
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 from dataclasses import dataclass, field
+
+from .. import strict_json
 
 MODELS = pathlib.Path(__file__).resolve().parents[2] / "models"
 SHAPES = ("const", "sin:1")
@@ -67,8 +68,8 @@ def shipped_family_certificates(models_dir: pathlib.Path = MODELS) -> list[tuple
         return out
     for f in sorted(models_dir.glob("*/certificate*.json")):
         try:
-            obj = json.loads(f.read_text())
-        except (OSError, json.JSONDecodeError):
+            obj = strict_json.loads(f.read_text(), str(f))
+        except (OSError, ValueError):
             continue
         if isinstance(obj, dict) and obj.get("kind") == "family-certificate":
             out.append((str(f.relative_to(models_dir.parent)), read_certificate(f)))
