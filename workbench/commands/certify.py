@@ -130,6 +130,10 @@ def _out_prefix(text: str) -> pathlib.Path:
             pass
     except OSError as exc:
         raise InputError(f"--out {text!r}: cannot write in {str(parent)!r} ({exc.strerror})") from None
+    from ..atomic_write import refuse_non_regular
+
+    for suffix in (".json", ".md"):  # a FIFO there would block the write after all the work
+        refuse_non_regular("--out", out.with_name(out.name + suffix))
     return out
 
 
@@ -227,10 +231,14 @@ def run(args) -> int:
 
 
 def _write_json_and_markdown(out: pathlib.Path, obj: dict, markdown: str) -> None:
-    """OUT.json (the certificate) and OUT.md (its page); the Markdown is rendered before either is written."""
+    """OUT.json (the certificate) and OUT.md (its page), both or neither
+    (:func:`workbench.atomic_write.write_together`); the Markdown is rendered before either is written."""
+    from ..atomic_write import write_together
+
     jpath, mpath = out.with_name(out.name + ".json"), out.with_name(out.name + ".md")
-    jpath.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
-    mpath.write_text(markdown)
+    jtext = (json.dumps(obj, indent=1, allow_nan=False) + "\n").encode("utf-8")
+    mtext = markdown.encode("utf-8")
+    write_together([(jpath, lambda fh: fh.write(jtext)), (mpath, lambda fh: fh.write(mtext))], "--out")
     print(f"wrote {jpath} and {mpath}", file=sys.stderr)
 
 

@@ -232,12 +232,16 @@ def require_memory(what: str, nbytes: float) -> None:
 
 def output_file(name: str, path: str | None, suffixes: tuple[str, ...] = ()) -> pathlib.Path | None:
     """Check, before any work, that ``path`` can be written as a file (its folder exists, it is
-    not a folder, the suffix is one of ``suffixes`` when given); InputError naming ``name``."""
+    not a folder nor any other non-regular file, the suffix is one of ``suffixes`` when given);
+    InputError naming ``name``.  Write it with :mod:`workbench.atomic_write`."""
     if path is None:
         return None
+    from ..atomic_write import refuse_non_regular
+
     p = pathlib.Path(path)
     if str(path) == "" or p.is_dir():
         raise InputError(f"{name} {str(path)!r} is a folder; expected a file path")
+    refuse_non_regular(name, p)  # a FIFO, device or socket: open() would block or write into it
     parent = p.parent if str(p.parent) else pathlib.Path(".")
     if not parent.is_dir():
         raise InputError(f"{name} {str(path)!r}: folder {str(parent)!r} does not exist")

@@ -68,7 +68,9 @@ def run(args) -> int:
                       f"(e.g. {loose[0]}: error {err[loose[0]]:.3g} vs sup {float(np.max(np.abs(one[loose[0]]))):.3g}); "
                       "raise --n or use --method reference", stacklevel=1)
     if out is not None:
-        np.savez(out, **one, nu=np.array(args.nu))
+        from ..atomic_write import write_with
+
+        write_with(out, lambda fh: np.savez(fh, **one, nu=np.array(args.nu)), "--out")
         print(f"wrote {out}", file=sys.stderr)
     if args.plot:
         from ..report.figures import plot_kernel_family

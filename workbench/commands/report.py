@@ -20,6 +20,7 @@ import pathlib
 import sys
 import time
 
+from ..atomic_write import write_text
 from .. import strict_json
 from ..errors import InputError
 from ..report import REPORTS
@@ -279,5 +280,5 @@ def write_index(out: pathlib.Path, seconds: dict[str, float] | None = None) -> p
     if rest:
         L.append("- other: " + ", ".join(f"[{f}]({f})" for f in rest))
     path = out / "README.md"
-    path.write_text("\n".join(L) + "\n", encoding="utf-8")
+    write_text(path, "\n".join(L) + "\n", "report")
     return path

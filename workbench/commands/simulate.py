@@ -87,6 +87,9 @@ def _check_out_path(path: str | None, flag: str, suffix: str) -> None:
         raise InputError(f"{flag} {path} is a directory")
     if not p.parent.exists() or not p.parent.is_dir():
         raise InputError(f"{flag} {path}: the folder {p.parent} does not exist")
+    from ..atomic_write import refuse_non_regular
+
+    refuse_non_regular(flag, p)  # a FIFO: open() would block after the whole run
 
 
 def run(args) -> int:

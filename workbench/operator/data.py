@@ -263,7 +263,7 @@ def generate(config: DataConfig, cache_dir: str | os.PathLike | None = DEFAULT_C
     not match, or that cannot be read, is regenerated and overwritten.
     """
     from safetensors import SafetensorError
-    from safetensors.numpy import load_file, save_file
+    from safetensors.numpy import load_file
 
     if not isinstance(config, DataConfig):
         raise InputTypeError(f"config must be a DataConfig, got {type(config).__name__}")
@@ -284,7 +284,10 @@ def generate(config: DataConfig, cache_dir: str | os.PathLike | None = DEFAULT_C
     arrays = _generate(config, progress)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        save_file(arrays, str(tmp), metadata={"config": json.dumps(config.to_json(), sort_keys=True)})
-        os.replace(tmp, path)
+        from safetensors.numpy import save
+
+        from ..atomic_write import write_bytes
+
+        write_bytes(path, save(arrays, metadata={"config": json.dumps(config.to_json(), sort_keys=True)}),
+                    "dataset cache")
     return _from_arrays(config, arrays)

@@ -363,18 +363,19 @@ def _validate_data_config(S: _Schema, cfg) -> None:
 
 
 def write_json(path: pathlib.Path, obj: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    """Write ``obj`` to ``path`` whole or not at all (:mod:`workbench.atomic_write`)."""
+    from ..atomic_write import write_text
+
+    write_text(path, json.dumps(obj, indent=1, allow_nan=False) + "\n", "checkpoint file")
 
 
 def save_tensors(path: pathlib.Path, tensors: dict[str, torch.Tensor]) -> str:
     """Write tensors with safetensors (atomically); returns the file's sha256."""
-    from safetensors.torch import save_file
+    from safetensors.torch import save
 
-    tmp = path.with_name(path.name + ".tmp")
-    save_file({k: v.detach().contiguous().cpu() for k, v in tensors.items()}, str(tmp))
-    os.replace(tmp, path)
+    from ..atomic_write import write_bytes
+
+    write_bytes(path, save({k: v.detach().contiguous().cpu() for k, v in tensors.items()}), "checkpoint file")
     return sha256_file(path)
 
 

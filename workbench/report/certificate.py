@@ -7,6 +7,7 @@ verdict table against c for each approach, the refinement history and the proven
 
 from __future__ import annotations
 
+from ..atomic_write import save_figure, write_text
 from .markdown import cell, relative_note, short_number
 
 import json
@@ -109,7 +110,7 @@ def _heatmaps(ns, out_dir):
         fig.colorbar(im, ax=ax)
     fig.suptitle(f"{ns.name}: sampled error of each term over [0,1] × [-B_ν, B_ν]")
     path = out_dir / f"certificate_{ns.name}_errors.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
     return path
 
@@ -171,7 +172,7 @@ def _convergence(ns, out_dir):
     axr.grid(alpha=0.3)
     axr.legend(fontsize=7, loc="best")
     path = out_dir / f"certificate_{ns.name}_bnb.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
     return path
 
@@ -264,8 +265,8 @@ def write(out_dir, quick: bool):
                        "converge or left the theorem's envelope — see the rows marked above.")]
     L += _family_section(quick, out_dir, files)
     md = out_dir / MD_NAME
-    md.write_text("\n".join(L) + "\n")
-    (out_dir / "certificate_summary.json").write_text(json.dumps(_summary(st), indent=1, allow_nan=False) + "\n")
+    write_text(md, "\n".join(L) + "\n", "report")
+    write_text((out_dir / "certificate_summary.json"), json.dumps(_summary(st), indent=1, allow_nan=False) + "\n", "report")
     return [md, out_dir / "certificate_summary.json", *files]
 
 
@@ -302,7 +303,7 @@ def _family_section(quick: bool, out_dir, files: list) -> list[str]:
         ax = plot_family(cert)
         f = out_dir / family_figure_name(file)
         ax.figure.tight_layout()
-        ax.figure.savefig(f, dpi=120)
+        save_figure(ax.figure, f, "report", dpi=120)
         plt.close(ax.figure)
         files.append(f)
         L += [f"![family]({f.name})", ""]

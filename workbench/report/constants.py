@@ -21,6 +21,7 @@ writes Markdown, plus ``constants_summary.json`` for the reports index.
 
 from __future__ import annotations
 
+from ..atomic_write import save_figure, write_text
 from ..verdict import Verdict  # noqa: E402
 
 import json
@@ -101,7 +102,7 @@ def _plot_vs_c(curves, path, title):
     fig.suptitle(title + "\narrows: tightened − printed, in decades (one shared y-axis per panel); "
                  "last row: corrected − printed")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    save_figure(fig, path, "report", dpi=90)
     plt.close(fig)
 
 
@@ -121,7 +122,7 @@ def _plot_vs_bounds(data, factors, path, title):
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
 
 
@@ -139,7 +140,7 @@ def _write_summary(R: ConstantsReport, out_dir: pathlib.Path) -> pathlib.Path:
             }
     summary = {"version": SUMMARY_VERSION, "plant": "chebyshev gamma=3, B_nu=0.1", "quick": R.quick, "constants": rows}
     path = out_dir / "constants_summary.json"
-    path.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    write_text(path, json.dumps(summary, indent=1, allow_nan=False) + "\n", "report")
     return path
 
 
@@ -456,7 +457,7 @@ def render(R: ConstantsReport, out_dir: pathlib.Path) -> list[pathlib.Path]:
         md += section(R, findings, out_dir, files)
     md.append(f"_Generated in {R.seconds + time.perf_counter() - t0:.1f} s ({'quick' if quick else 'full'} size)._")
     path = out_dir / "constants.md"
-    path.write_text("\n".join(md) + "\n")
+    write_text(path, "\n".join(md) + "\n", "report")
     files.insert(0, path)
     files.append(_write_summary(R, out_dir))
     return files

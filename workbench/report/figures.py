@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic_write import save_figure  # noqa: E402
+
 
 def plot_kernel_family(sol, path, title: str = "") -> None:
     """k(x, ν) as a surface over (x, ν) and as curves, like the paper's kernel figures."""
@@ -29,7 +31,7 @@ def plot_kernel_family(sol, path, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
 
 
@@ -64,5 +66,5 @@ def plot_convergence(ns, errors: dict, path, title: str = "") -> None:
     if title:
         ax.set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)

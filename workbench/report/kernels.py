@@ -18,6 +18,7 @@ import math
 import pathlib
 
 
+from ..atomic_write import write_text
 from ..studies.kernels import FAMILIES, ISSUE_BOUNDS, compute
 from .figures import plot_convergence, plot_kernel_family
 
@@ -118,6 +119,6 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         L.append(f"| {r['gamma']:g} | {r['nu']:g} | {r['max_err']:.3g} | {r['sup_k']:.4g} | "
                  f"{r['k1_ref']:.6g} | {r['k1_nb']:.6g} |")
     md = out_dir / "kernels.md"
-    md.write_text("\n".join(L) + "\n")
+    write_text(md, "\n".join(L) + "\n", "report")
     files.append(md)
     return files

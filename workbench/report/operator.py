@@ -33,6 +33,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic_write import save_figure, write_text  # noqa: E402
 from .. import plants  # noqa: E402
 from ..operator import data as D  # noqa: E402
 from ..operator.evaluate import default_eval_config, evaluate  # noqa: E402
@@ -123,7 +124,7 @@ def _plot_training(committed, path) -> None:
     ax.legend(fontsize=7)
     ax.set_title("paper-configuration DeepONet, 500 epochs, StepLR 50 / 0.5")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
 
 
@@ -253,7 +254,7 @@ def _plot_speedup(sp: dict, path) -> None:
     a3.set_title("gs-table lookup, zoomed (linear axes)", fontsize=10)
     a2.set_title("error vs time (marker: dx); lower left wins")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
 
 
@@ -320,9 +321,9 @@ def _write_speedup(sp: dict, out_dir: pathlib.Path) -> list[pathlib.Path]:
     fig = out_dir / "speedup_time_error.png"
     _plot_speedup(sp, fig)
     md = out_dir / "speedup.md"
-    md.write_text("\n".join(_speedup_md(sp, fig.name)) + "\n", encoding="utf-8")
+    write_text(md, "\n".join(_speedup_md(sp, fig.name)) + "\n", "report")
     js = out_dir / "speedup.json"
-    js.write_text(json.dumps(sp, allow_nan=False) + "\n")
+    write_text(js, json.dumps(sp, allow_nan=False) + "\n", "report")
     return [md, fig, js]
 
 
@@ -344,7 +345,7 @@ def _plot_cases(cases, path) -> None:
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
 
 
@@ -364,7 +365,7 @@ def _plot_study(study, path) -> None:
             ax.axhline(PAPER_TEST_MSE, color="k", lw=0.8, ls=":", label="paper 2.04e-3")
             ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
 
 
@@ -461,12 +462,12 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
         "",
     ]
     md = out_dir / "operator.md"
-    md.write_text("\n".join(L) + "\n", encoding="utf-8")
+    write_text(md, "\n".join(L) + "\n", "report")
     summary = {"committed": {name: {"path": str(c["path"].relative_to(MODELS.parent)),
                                     "test_mse_k": c["model"].metadata.get("result", {}).get("test_mse_k"),
                                     "fresh_mse_true_k": c["evals"]["solver"].terms["k"].mse}
                              for name, c in r["committed"].items()},
                "paper_test_mse": PAPER_TEST_MSE, "target_gap_mse": gap.mse}
     js = out_dir / "operator_summary.json"
-    js.write_text(json.dumps(summary, allow_nan=False) + "\n")
+    write_text(js, json.dumps(summary, allow_nan=False) + "\n", "report")
     return [md, f_cases, f_study, f_train, js, *_write_speedup(r["speedup"], out_dir)]

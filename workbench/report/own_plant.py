@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from ..atomic_write import write_text
 from .. import plants
 from .markdown import constant_text
 
@@ -108,12 +109,12 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
                f"{failures[0][0]} {failures[0][1]} at c = {failures[0][2]:.3g}: {failures[0][3]}", ""]
     md += [f"Computed in {time.perf_counter() - t0:.1f} s.", ""]
     page = out_dir / f"constants_plant_{name}.md"
-    page.write_text("\n".join(md), encoding="utf-8")
+    write_text(page, "\n".join(md), "report")
     summary = {"plant": spec, "B_nu": B_nu, "quick": bool(quick), "beta_bounds": bounds.to_json(),
                "optimal": {f"{ap}/{v}": {"c": _num(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()}
                            for (ap, v), o in opt.items()}}
     js = out_dir / f"constants_plant_{name}.json"
-    js.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    write_text(js, json.dumps(summary, indent=1, allow_nan=False) + "\n", "report")
     return [page, fig, js]
 
 
@@ -149,10 +150,10 @@ def write_roa(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: flo
           "```", roa.format_table(rows), "```", "", roa.omega0_columns_text(spec, cols.get(spec), B_list), "",
           f"Computed in {time.perf_counter() - t0:.1f} s ({res.reused} points reused, {res.computed} computed).", ""]
     page = out_dir / f"roa_plant_{name}.md"
-    page.write_text("\n".join(md), encoding="utf-8")
+    write_text(page, "\n".join(md), "report")
     js = out_dir / f"roa_plant_{name}.json"
-    js.write_text(json.dumps({"plant": spec, "quick": bool(quick), "B_nu_list": B_list, "omega0_columns": cols,
-                              "points": _finite_json(rows)}, indent=1, allow_nan=False) + "\n")
+    write_text(js, json.dumps({"plant": spec, "quick": bool(quick), "B_nu_list": B_list, "omega0_columns": cols,
+                               "points": _finite_json(rows)}, indent=1, allow_nan=False) + "\n", "report")
     return [page, js, results]
 
 

@@ -14,6 +14,7 @@ the rules are in ``proofs_numeric``'s docstring.
 
 from __future__ import annotations
 
+from ..atomic_write import save_figure, write_text
 from .markdown import cell
 
 import json
@@ -62,7 +63,7 @@ def _figure(claims, out_dir: pathlib.Path) -> pathlib.Path | None:
     fig.suptitle("Lemma 1 (lemma_k_knu) on the paper's plant (Chebyshev γ = 3, B_ν = 0.1)", fontsize=10)
     fig.tight_layout()
     path = pathlib.Path(out_dir) / "proofs_numeric_lemma1.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report", dpi=110)
     plt.close(fig)
     return path
 
@@ -235,7 +236,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     L += [f"| Lemma {n} | `{lab}` |" for lab, n in LEMMAS.items()]
     L += [f"| Theorem {n} | `{lab}` |" for lab, n in THEOREMS.items()]
     md = pathlib.Path(out_dir) / MD_NAME
-    md.write_text("\n".join(L) + "\n")
+    write_text(md, "\n".join(L) + "\n", "report")
     summary = pathlib.Path(out_dir) / "proofs_summary.json"
     head = [["lemma and theorem checks", count_text,
              f"{len(claims)} claims inside their hypotheses on real objects, {len(findings)} findings outside "
@@ -256,5 +257,5 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                          f"{w['decades_above_Omega0_max']:.1f} decades above Ω₀ over {w['shapes']} shapes",
                          f"converged by T = {w['T']:g}; max log₁₀ M' of a converging run {w['max_log10_effective_M_converging']:.2f}"
                          f" vs log₁₀ M = {float(w['M']['log10']):.1f}: the comparison with M is vacuous"])
-    summary.write_text(json.dumps({"headline": head}, indent=1, default=str) + "\n")
+    write_text(summary, json.dumps({"headline": head}, indent=1, default=str) + "\n", "report")
     return [md, summary] + ([fig] if fig is not None else [])

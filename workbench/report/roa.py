@@ -31,6 +31,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic_write import save_figure, write_text  # noqa: E402
 from .. import plants  # noqa: E402
 from ..studies import roa as roa_studies  # noqa: E402
 from ..studies.roa import compute  # noqa: E402
@@ -68,7 +69,7 @@ def _fig_surfaces(runs: dict, labels, path: pathlib.Path, suptitle: str) -> None
     fig.suptitle(suptitle)
     with np.errstate(over="ignore"):  # mplot3d's projection can overflow on degenerate views (seen once)
         fig.tight_layout()
-        fig.savefig(path, dpi=100)
+        save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
 
 
@@ -99,7 +100,7 @@ def _fig_cases(d, path):
     fig.suptitle(f"Ω(u(t)) at the paper's cases. × = blow-up (‖u‖_L2 > 100), where a curve ends; "
                  f"values below {OMEGA_FLOOR:g} (down to exact 0) are drawn at {OMEGA_FLOOR:g}: converged", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
 
 
@@ -142,7 +143,7 @@ def _fig_sweep(d, path):
             handles.setdefault(lb, hd)
     fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.13, 1, 1))
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
 
 
@@ -214,7 +215,7 @@ def _fig_theory(d, path):
     fig.suptitle("How many decades the empirical region (accurate scheme, n = 100, T = 10) exceeds the guaranteed Ω₀; "
                  "dot = largest over shapes/controllers, bar = smallest to largest", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
 
 
@@ -249,7 +250,7 @@ def _fig_bands(d, path):
     fig.suptitle("Scanned boundaries: orange = stable and unstable amplitudes interleave (a band), "
                  "gray = a sharp bracket", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
     return True
 
@@ -273,7 +274,7 @@ def _fig_convergence(d, path):
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, "report", dpi=100)
     plt.close(fig)
 
 
@@ -467,14 +468,14 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     files = _figures(d, out_dir)
     md = _md_cases(d, quick) + _md_boundaries(d) + _md_theory(d) + _md_jump_and_convergence(d)
     f = out_dir / "roa.md"
-    f.write_text("\n".join(md) + "\n")
+    write_text(f, "\n".join(md) + "\n", "report")
     files.append(f)
     data = _data(d)
     f = out_dir / "roa_data.json"
-    f.write_text(json.dumps(data, allow_nan=False, separators=(",", ":")))
+    write_text(f, json.dumps(data, allow_nan=False, separators=(",", ":")), "report")
     files.append(f)
     f = out_dir / "roa_summary.json"
-    f.write_text(json.dumps({"headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n")
+    write_text(f, json.dumps({"headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n", "report")
     files.append(f)
     return files
 

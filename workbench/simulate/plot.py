@@ -109,6 +109,10 @@ def plot_omega(curves, title: str = "", ylabel: str = "Ω(u(t))", *, ax=None):
 def save(axes, path, dpi: int = 110) -> None:
     """Write the figure of ``axes`` (one Axes or a tuple of them) to ``path`` and close it."""
     ax = axes[0] if isinstance(axes, (tuple, list)) else axes
+    from ..atomic_write import save_figure
+
     fig = ax.figure
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, "--plot", dpi=dpi)
+    finally:
+        plt.close(fig)

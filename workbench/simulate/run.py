@@ -209,8 +209,9 @@ class SimResult:
             arrays["u"] = self.states[r, ::states_every]
             arrays["t_u"] = self.t[::states_every]
         arrays["summary"] = np.array(json.dumps(self.summary(r), default=str))
-        with open(path, "wb") as fh:
-            np.savez(fh, **arrays)
+        from ..atomic_write import write_with
+
+        write_with(path, lambda fh: np.savez(fh, **arrays), "--save")
 
 
 # ---------------------------------------------------------------------------
