@@ -18,12 +18,15 @@ import numpy as np
 from ..errors import InputError
 from ..operator.single_plant import fit_single_plant
 from .common import (add_plant_arguments, family_from_args, output_dir, plant_from_args, positive_float, print_json,
-                     require_smooth)
+                     require_memory, require_smooth)
 
 
 def register(sub) -> None:
     p = sub.add_parser("fit", help="train a certifiable full-kernel DeepONet for one plant (single-plant recipe)")
-    p.add_argument("out", metavar="OUT", help="checkpoint directory to write (new, or an empty directory)")
+    p.add_argument("out", metavar="OUT", help="checkpoint directory to write (new, or an empty directory; "
+                                              "see --force)")
+    p.add_argument("--force", action="store_true",
+                   help="write into OUT even when it is not empty (its checkpoint files are replaced)")
     add_plant_arguments(p)
     p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1, help="scheduling range ν ∈ [−B_ν, B_ν] (default 0.1)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -37,13 +40,37 @@ def register(sub) -> None:
                    help="multiply the branch's first layer by this after its Glorot initialisation (default 1; "
                         "a wide family range saturates the default: --gamma 3:8 takes 0.5 with --widths 128 128 "
                         "--trunk-widths 64 64 --p 40, models/chebyshev_family_g3-8)")
-    p.add_argument("--n-x", dest="n_x", type=int, default=300, help="training grid x = i/n_x (default 300)")
+    p.add_argument("--n-x", dest="n_x", type=int, default=None, help="training grid x = i/n_x (default 300)")
     p.add_argument("--n-nu", dest="n_nu", type=int, default=None,
                    help="Chebyshev–Lobatto ν training points (default 96; a family: 192 over the widened range)")
     p.add_argument("--quick", action="store_true", help="a smaller training grid and dense check (n_x 120, n_nu 40, "
                                                         "dense 129 × 129): a first look, seconds not minutes")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+BRANCH_INPUTS = 102  # the paper grid's 101 values of β plus ν (workbench.operator.model.paper_grid)
+
+
+def fit_memory(widths, trunk_widths, p: int, n_x: int, n_nu: int, eval_n: int = 257) -> float:
+    """Bytes a fit of these sizes needs at least (an estimate made before any allocation, so that
+    ``--widths 100000 100000`` or ``--p 1000000000`` is refused up front, not by torch):
+
+    * the network's weights, float64 and float32 copies and the rounding's working copies
+      (4 × the parameter count);
+    * the output layer's exact least squares (:class:`workbench.operator.single_plant.OutputLayerLS`):
+      four blocks of min(n_ν, H+1)·min(n_x+1, p+1) rows × (H+1)·p + 1 columns, H the branch's last
+      width, and their QR (2 ×);
+    * the features and targets on the training grid and the dense check (eval_n² points × p)."""
+    widths, trunk_widths = [int(w) for w in widths], [int(w) for w in trunk_widths]
+    layers = lambda sizes: sum(a * b + b for a, b in zip(sizes, sizes[1:]))  # noqa: E731
+    params = layers([BRANCH_INPUTS, *widths, p]) + layers([1, *trunk_widths, p])
+    H = widths[-1]
+    rows = min(n_nu, H + 1) * min(n_x + 1, p + 1)
+    least_squares = 4 * rows * ((H + 1) * p + 1)
+    features = 2 * (n_nu * H + (n_x + 1) * (p + max(trunk_widths))) + eval_n * eval_n * p
+    targets = 12 * n_nu * (n_x + 1)  # k, k_ν, k_x, k_xν on the training grid and the finer validation grid
+    return 8.0 * (4 * params + 2 * least_squares + 4 * features + targets)
 
 
 def run(args) -> int:
@@ -63,10 +90,20 @@ def run(args) -> int:
 
     check_seed("--seed", args.seed)  # before the training, not when the checkpoint is written
     n_nu_default = 96 if fam is None else 192
-    n_x, n_nu, eval_n = (120, 40, 129) if args.quick else (args.n_x, args.n_nu or n_nu_default, 257)
+    if args.quick and (args.n_x is not None or args.n_nu is not None):
+        given = " and ".join(f for f, v in (("--n-x", args.n_x), ("--n-nu", args.n_nu)) if v is not None)
+        raise InputError(f"--quick sets the training grid (n_x 120, n_nu 40): give either --quick or {given}, "
+                         "not both")
+    n_x, n_nu, eval_n = (120, 40, 129) if args.quick else (300 if args.n_x is None else args.n_x,
+                                                              n_nu_default if args.n_nu is None else args.n_nu, 257)
     if n_x < 4 or n_nu < 3:
         raise InputError(f"--n-x must be >= 4 and --n-nu >= 3, got {n_x} and {n_nu}")
+    require_memory(f"fit --widths {' '.join(map(str, widths))} --trunk-widths {' '.join(map(str, trunk_widths))} "
+                   f"--p {p} --n-x {n_x} --n-nu {n_nu}", fit_memory(widths, trunk_widths, p, n_x, n_nu, eval_n))
     out = output_dir("OUT", args.out)
+    if out.is_dir() and not args.force and any(out.iterdir()):
+        raise InputError(f"OUT {args.out!r} is a folder that is not empty (it may hold a checkpoint): give a new or "
+                         "empty folder, or --force to write into it")
     if fam is not None:
         return _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale)
     try:
