@@ -15,13 +15,23 @@ refinement's choices depend only on the bounds, so the replay refines the same c
 machine, however fast — also for a run that its time budget cut, or whose uniform phase the
 clock ended.  Then the old (format 4, migrated if it was older) and new JSON are compared field
 by field (:func:`compare`): strings,
-integers, booleans, verdicts and decimal strings exactly; floats to a relative
-:data:`FLOAT_REL` = 1e-12.  Justification: on one machine the re-run is bit-identical
-(measured on the shipped certificates); across machines only the BLAS summation order and
-libm's last ulp can differ, and every float here is a chain of ≤ 10^3 rounded operations, so
-the difference is ≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.  Any forgery that changes a printed digit
-(17 significant digits in the JSON, 4 in the Markdown) is ≥ 1e-12 relative and is refused; so
-is any missing, extra or re-typed field or row.
+integers, booleans, verdicts and decimal strings (ε*, Ω₀, the β bounds' ``upper_decimal``: the
+numbers the verdicts are decided on) exactly; floats (JSON numbers with a fraction or exponent)
+to a relative tolerance of :data:`FLOAT_REL` = 1e-12: |old − new| ≤ 1e-12 · max(|old|, |new|).
+Justification: on one machine the re-run is bit-identical (measured on the shipped
+certificates); across machines only the BLAS summation order and libm's last ulp can differ,
+and every float here is a chain of ≤ 10^3 rounded operations, so the difference is
+≤ 10^3 · 2^-53 ≈ 1.1e-13 relative.  So a float is checked to about its 12th significant digit,
+not to all 17 that the JSON prints: a change of less than 1e-12 relative (in the last four or
+five digits) is accepted as within reproducibility — the value's claim holds to 1e-12 relative,
+which no verdict depends on (each is decided on the exact decimal strings and on bounds whose
+rounding is covered).  Any larger change is refused, and so is any missing, extra or re-typed
+field or row.
+
+Before any replay, the file is checked against itself (:mod:`.consistency`: each row's verdict
+and ε* against its own numbers, the verdict rules, and for a family file the box geometry, the
+boxes' inputs, the network the boxes were certified for, and the spot checks' draws), in well
+under a second; a file that contradicts itself is refused without a replay.
 
 A family certificate (``kind: family-certificate``, :mod:`.family`; family format 1 migrated by
 :func:`migrate_family_certificate_v1`) is checked the same way box
@@ -44,7 +54,7 @@ from .. import strict_json
 from ..errors import InputError
 from ..schemas import validate
 
-FLOAT_REL = 1e-12
+FLOAT_REL = 1e-12  # the relative tolerance of printed floats (module docstring): not every one of their 17 digits
 MAX_BYTES = 20_000_000  # a certificate is a few hundred kB; bigger is not one of ours
 NOT_CLAIMS = ("seconds", "versions")
 
@@ -274,6 +284,9 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     problem = _identity_problem(old, path)
     if problem is not None:  # another network: its replay would not even run the recorded settings
         return CheckResult(False, (problem,), "not re-run")
+    found = _self_contradictions(old, path)  # well under a second, before minutes of replay
+    if found:
+        return CheckResult(False, tuple(found), "not re-run")
     if old.get("kind") == "family-certificate":
         from .family import recertify_family
 
@@ -287,6 +300,25 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     new["model"] = old["model"]  # an input, as recorded
     found = compare(old, new)
     return CheckResult(not found, tuple(found), new["verdict"])
+
+
+def _self_contradictions(old: dict, path) -> list[str]:
+    """What the file contradicts in itself (and, for a family file, in the network it names):
+    :mod:`.consistency`, checked before any replay."""
+    from .consistency import certificate_problems, family_problems
+
+    if old.get("kind") != "family-certificate":
+        return certificate_problems(old)
+    from ..operator.family import FamilyRange
+    from .certificate import model_path_of
+    from .family import _family_model
+
+    model = model_path_of(old, path)
+    if not (model / "model.json").exists():
+        return family_problems(old, None)  # the replay reports the missing checkpoint
+    # the range inside the network's training family (InputError otherwise), then the file itself
+    _, loaded = _family_model(model, FamilyRange.from_json(old["family"], f"--check {str(path)!r}: .family"))
+    return family_problems(old, loaded)
 
 
 def _identity_problem(old: dict, path) -> str | None:
@@ -345,7 +377,7 @@ def _diff(a, b, path: str):
             if a != b:
                 yield f"{path}: recorded {a}, re-derived {b}"
         elif not _floats_agree(float(a), float(b)):
-            yield f"{path}: recorded {a!r}, re-derived {b!r}"
+            yield f"{path}: recorded {a!r}, re-derived {b!r} (more than {FLOAT_REL:g} relative apart)"
         return
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):

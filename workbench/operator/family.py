@@ -76,6 +76,7 @@ class FamilyRange:
                 raise InputError(f"--{self.parameter} range: the {name} must be a finite number, got {v!r}")
         if not self.lo < self.hi:
             raise InputError(f"--{self.parameter} {self.lo:g}:{self.hi:g}: the range needs LO < HI")
+        self._check_domain()
         fixed = dict(defaults) | dict(self.fixed)
         unknown = set(fixed) - set(defaults)
         if unknown:
@@ -83,6 +84,23 @@ class FamilyRange:
         object.__setattr__(self, "lo", float(self.lo))
         object.__setattr__(self, "hi", float(self.hi))
         object.__setattr__(self, "fixed", tuple(sorted((k, float(v)) for k, v in fixed.items())))
+
+    def _check_domain(self):
+        """The range lies in the family's supported range of the parameter
+        (:class:`workbench.plants.base.Parameter` ``lo``/``hi``, where the family's code was
+        validated; a single plant outside it only warns, but a range is certified on boxes whose
+        enclosures are only known to hold there — e.g. ``--a0 1:1e308`` overflows the
+        exponential family's series), and its width is a finite double.  Checked here, before
+        any work (issue 38)."""
+        from .. import plants
+
+        prm = {p.name: p for p in plants.family(self.plant).parameters}[self.parameter]
+        flag = f"--{self.parameter.replace('_', '-')} {self.lo:g}:{self.hi:g}"
+        if not (prm.lo <= self.lo and self.hi <= prm.hi):
+            raise InputError(f"{flag}: outside the {self.plant} family's supported range "
+                             f"[{prm.lo:g}, {prm.hi:g}] of {self.parameter} (a range must lie in it)")
+        if not math.isfinite(float(self.hi) - float(self.lo)):
+            raise InputError(f"{flag}: the range's width overflows double range")
 
     def _check_expression(self):
         """An expression's range: its formula parses with the range's parameter and the fixed
@@ -96,6 +114,9 @@ class FamilyRange:
                 raise InputError(f"--beta-param {self.parameter} range: the {name} must be a finite number, got {v!r}")
         if not self.lo < self.hi:
             raise InputError(f"--beta-param {self.parameter}={self.lo:g}:{self.hi:g}: the range needs LO < HI")
+        if not math.isfinite(float(self.hi) - float(self.lo)):
+            raise InputError(f"--beta-param {self.parameter}={self.lo:g}:{self.hi:g}: the range's width "
+                             "overflows double range")
         fixed = dict(self.fixed)
         for k, v in fixed.items():
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
