@@ -260,7 +260,8 @@ def parse_beta(text: str, parameters=(), values=None) -> sp.Expr:
     """The sympy expression of a β formula in the symbols x and nu (InputError if it is not one).
 
     Never evaluates the text (see the module docstring for the accepted grammar).  ``parameters``:
-    names (:func:`check_parameter_names`) that the formula may use as free real symbols;
+    names (:func:`check_parameter_names`) that the formula uses as free real symbols (each must
+    occur in it: an unused one is refused);
     ``values`` {name: float}: those that are numbers instead (exact binary rationals), checked
     like literals.
     """
@@ -288,6 +289,10 @@ def parse_beta(text: str, parameters=(), values=None) -> sp.Expr:
             "only x and nu (and the constants pi, E) are allowed"
             + (f", and the parameters {', '.join(parameters)}" if parameters else
                " (a free parameter is declared with --beta-param NAME=VALUE)"))
+    unused = sorted(set(parameters) - {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)})
+    if unused:  # a parameter the formula never reads is a typo or a stale flag, not a plant
+        raise InputError(f"--beta-param {', '.join(unused)}: not used by the beta expression {_short(text)} "
+                         "(declare only the formula's own free parameters)")
     if builder.unknown_functions:
         raise InputError(
             f"beta expression {_short(text)} uses unknown functions {sorted(builder.unknown_functions)}; "
