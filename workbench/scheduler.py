@@ -3,16 +3,30 @@
 One place for what both need: the address check made before any work, and a client that
 reports an unreachable scheduler as an input error after :data:`CONNECT_TIMEOUT_S`
 (dask's own default is 30 s).
+
+Before a ``tcp://`` address is handed to Dask it is probed (:func:`probe`, issue 38): Dask's
+client trusts the first 8 bytes it reads as a message length, so a server that is not a Dask
+scheduler made it try to allocate exabytes ("Unable to allocate 3.07 EiB", exit 4).  A Dask
+scheduler sends its handshake as soon as a connection is accepted — an 8-byte little-endian
+length, then one small frame block: a frame count, the frames' lengths and a msgpack map with
+``compression``, ``python`` and ``pickle-protocol`` — so the probe reads at most
+:data:`MAX_HANDSHAKE_BYTES` within :data:`CONNECT_TIMEOUT_S` and refuses anything else with an
+:class:`InputError` (exit 3).  Other schemes (``tls://``, ``inproc://``, …) go to Dask as they are.
 """
 
 from __future__ import annotations
 
 import re
+import socket
+import struct
+import time
 
 from .errors import InputError
 
 # a scheduler address that does not answer is reported after this long
 CONNECT_TIMEOUT_S = 10
+# a Dask handshake is about 60 bytes; anything announcing more is not one
+MAX_HANDSHAKE_BYTES = 4096
 
 _ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+]*://)?[A-Za-z0-9._\-\[\]:/]+$")
 
@@ -24,6 +38,53 @@ def check_address(scheduler) -> str:
     return scheduler.strip()
 
 
+def _read_exactly(sock: socket.socket, n: int, deadline: float) -> bytes:
+    data = b""
+    while len(data) < n:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError("timed out")
+        sock.settimeout(left)
+        chunk = sock.recv(n - len(data))
+        if not chunk:
+            raise ConnectionError("the connection was closed")
+        data += chunk
+    return data
+
+
+def probe(address: str, timeout: float | None = None) -> None:
+    """Refuse (:class:`InputError`) a ``tcp://`` address where something answers that is not a
+    Dask scheduler (see the module docstring); an address where nothing listens is left to
+    Dask's own connect (reported by :func:`connect`)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    timeout = CONNECT_TIMEOUT_S if timeout is None else timeout
+    scheme, location = parse_address(address)
+    if scheme != "tcp":
+        return
+    host, port = parse_host_port(location)
+    deadline = time.monotonic() + timeout
+    try:
+        sock = socket.create_connection((host, port), timeout=timeout)
+    except OSError:
+        return  # nothing listens (or unreachable): Dask's connect says so, with its own timeout
+    with sock:
+        try:
+            (total,) = struct.unpack("<Q", _read_exactly(sock, 8, deadline))
+            if not 16 <= total <= MAX_HANDSHAKE_BYTES:
+                raise ValueError(f"it announced a first message of {total} bytes")
+            body = _read_exactly(sock, total, deadline)
+        except (OSError, TimeoutError, ConnectionError, ValueError) as exc:
+            why = str(exc) or type(exc).__name__
+            raise InputError(f"--scheduler {address!r}: something answers there, but not a Dask scheduler "
+                             f"(no Dask handshake within {timeout:g} s: {why[:120]})") from None
+    (frames,) = struct.unpack_from("<Q", body)
+    lengths = struct.unpack_from(f"<{frames}Q", body, 8) if 1 <= frames <= 16 and 8 + 8 * frames <= total else None
+    if lengths is None or 8 + 8 * frames + sum(lengths) != total or b"pickle-protocol" not in body:
+        raise InputError(f"--scheduler {address!r}: something answers there, but not a Dask scheduler (its first "
+                         "message is not a Dask handshake)")
+
+
 def connect(scheduler):
     """(client, owned): a new ``distributed.Client`` for an address (owned: the caller closes
     it), or the ``distributed.Client`` given (not owned)."""
@@ -32,6 +93,7 @@ def connect(scheduler):
     if isinstance(scheduler, Client):
         return scheduler, False
     address = check_address(scheduler)
+    probe(address)
     try:
         return Client(address, timeout=CONNECT_TIMEOUT_S), True
     except (OSError, TimeoutError, ValueError) as exc:
