@@ -3,7 +3,8 @@
 Layers, lowest first (a module may import its own package and any lower layer, never a
 higher one):
 
-    0 errors, timing     1 verdict, balls, scheduler     2 plants     3 bounds, kernels
+    0 errors, timing     1 verdict, balls, scheduler, schemas, strict_json, atomic_write
+    2 plants     3 bounds, kernels
     4 constants, operator         5 simulate, certify
     6 roa     7 studies     8 report, bench     9 commands, cli
 
@@ -28,7 +29,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1] / "workbench"
 LAYERS = {
     "errors": 0, "timing": 0,
-    "verdict": 1, "balls": 1, "scheduler": 1, "schemas": 1,
+    "verdict": 1, "balls": 1, "scheduler": 1, "schemas": 1, "strict_json": 1, "atomic_write": 1,
     "plants": 2,
     "bounds": 3, "kernels": 3,
     "constants": 4, "operator": 4,
@@ -40,7 +41,8 @@ LAYERS = {
 }
 # ordered parts inside a package: workbench.<package>.<part>[...]
 SUBLAYERS = {
-    "certify": {"arith": 0, "enclose": 1, "recipe": 2, "sharp": 2, "search": 3, "certificate": 4, "family": 5, "check": 6},
+    "certify": {"arith": 0, "enclose": 1, "recipe": 2, "sharp": 2, "search": 3, "certificate": 4, "family": 5, "consistency": 6,
+                "check": 7},
 }
 
 
