@@ -149,14 +149,25 @@ def test_a_sharp_certificate_replays_and_a_forged_region_is_refused(written, tmp
     ok = check_certificate(path)
     assert ok.reproduces, ok.problems
     forged = json.loads(path.read_text())
-    forged["per_c"][0]["sharp"]["b"] *= 1.5
-    forged["best"]["gain-only"]["Omega0_certified"]["value"] = "0.5"
+    forged["per_c"][0]["sharp"]["b"] *= 1.5  # only the replay can tell
     bad = tmp_path / "forged.json"
     bad.write_text(json.dumps(forged))
     found = check_certificate(bad)
-    assert not found.reproduces
-    assert any(".per_c[0].sharp.b" in p for p in found.problems)
-    assert any(".best.gain-only.Omega0_certified.value" in p for p in found.problems)
+    assert not found.reproduces and found.verdict == "PASS"
+    assert [p for p in found.problems if ".per_c[0].sharp.b" in p], found.problems
+    # a best row that is not the largest certified region: refused before any replay
+    forged = json.loads(path.read_text())
+    other = next(i for i, p in enumerate(forged["per_c"]) if p["c"] != forged["best"]["gain-only"]["c"])
+    forged["best"]["gain-only"] = forged["per_c"][other]
+    bad.write_text(json.dumps(forged))
+    found = check_certificate(bad)
+    assert found.verdict == "not re-run" and any("largest certified Ω₀" in p for p in found.problems), found.problems
+    # a FAIL-looking row that still carries a region: refused before any replay
+    forged = json.loads(path.read_text())
+    forged["per_c"][0]["verdict"] = "UNDECIDED"
+    bad.write_text(json.dumps(forged))
+    found = check_certificate(bad)
+    assert found.verdict == "not re-run" and any("exactly when it is a PASS" in p for p in found.problems)
 
 
 def test_best_sharp_row_is_the_largest_region_not_the_largest_margin():

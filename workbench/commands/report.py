@@ -20,6 +20,8 @@ import pathlib
 import sys
 import time
 
+from ..atomic_write import write_text
+from .. import strict_json
 from ..errors import InputError
 from ..report import REPORTS
 
@@ -107,7 +109,7 @@ def _read(out: pathlib.Path, name: str) -> dict | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
+        return strict_json.loads(path.read_text(), str(path))
     except (OSError, ValueError):
         return None
 
@@ -278,5 +280,5 @@ def write_index(out: pathlib.Path, seconds: dict[str, float] | None = None) -> p
     if rest:
         L.append("- other: " + ", ".join(f"[{f}]({f})" for f in rest))
     path = out / "README.md"
-    path.write_text("\n".join(L) + "\n", encoding="utf-8")
+    write_text(path, "\n".join(L) + "\n", "report")
     return path

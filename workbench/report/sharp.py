@@ -19,6 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from ..atomic_write import save_figure, write_text  # noqa: E402
 from ..studies.sharp import compute  # noqa: E402
 
 
@@ -58,7 +59,7 @@ def _figure(rows, path: pathlib.Path) -> None:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, "report sharp", dpi=110)
     plt.close(fig)
 
 
@@ -104,9 +105,9 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     _figure(rows, f)
     files.append(f)
     f = out_dir / "sharp.md"
-    f.write_text("\n".join(md) + "\n")
+    write_text(f, "\n".join(md) + "\n", "report sharp")
     files.append(f)
     f = out_dir / "sharp_summary.json"
-    f.write_text(json.dumps(_summary(rows), allow_nan=False, indent=1) + "\n")
+    write_text(f, json.dumps(_summary(rows), allow_nan=False, indent=1) + "\n", "report sharp")
     files.append(f)
     return files

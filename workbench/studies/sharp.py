@@ -7,7 +7,6 @@ the simulated boundary of the roa report, and runs started on the certified boun
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 import time
@@ -59,11 +58,14 @@ class SharpRow:
 
 def roa_columns(roa_data: pathlib.Path) -> dict:
     """{plant spec: (printed Ω₀ {approach}, tightened {approach}, Ω(u₀)*)} of the gs-exact,
-    constant-u₀, accurate-scheme rows of ``roa_data.json`` ({} when it is absent)."""
-    try:
-        d = json.loads(pathlib.Path(roa_data).read_text())
-    except (OSError, ValueError):
+    constant-u₀, accurate-scheme rows of ``roa_data.json`` ({} when it is absent; a file that is
+    there but not strict JSON is refused, naming it: :func:`workbench.strict_json.loads`)."""
+    from .. import strict_json
+
+    path = pathlib.Path(roa_data)
+    if not path.is_file():
         return {}
+    d = strict_json.loads(path.read_text(), str(path))
 
     def lg(th, spec, ap):
         q = ((th.get(spec) or {}).get(ap) or {}).get("Omega0")
