@@ -9,7 +9,9 @@ replays bit for bit under ``--check``, and a forged sharp field is refused.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import json
 import math
 import pathlib
@@ -19,7 +21,6 @@ import pytest
 from workbench import plants
 from workbench.certify import certificate as C
 from workbench.certify.check import check_certificate
-from workbench.certify.recipe import Budget, Recipe
 from workbench.certify.sharp import region as sharp
 from workbench.certify.sharp.chain import BRACKET_REL, threshold
 from workbench.certify.sharp.scalars import kernel_cells
@@ -30,7 +31,7 @@ from workbench.verdict import Verdict
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MODEL = ROOT / "models" / "chebyshev_g3_fullkernel"
 B_NU = 0.1
-pytestmark = pytest.mark.xdist_group("sharp_roa")  # the γ = 3 kernel cells, built once per worker
+pytestmark = pytest.mark.xdist_group("certify_sharp")  # the γ = 3 kernel cells, built once (beside the sharp_roa group)
 
 
 @pytest.fixture(scope="module")
@@ -117,25 +118,34 @@ def test_sharp_keeps_gain_only_below_c_1_and_refuses_a_box():
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
-    """A gain-only sharp certificate of the shipped γ = 3 network (quick recipe: decided in seconds)."""
-    plant = plants.chebyshev(3.0)
-    recipe = Recipe.for_model(MODEL, plant).quick()
-    cert = C.certify(str(MODEL), plant, B_NU, ("gain-only",), (0.5, 0.8), "sharp", budget=Budget(60.0),
-                     recipe=recipe, progress=None)
-    path = tmp_path_factory.mktemp("sharp") / "cert.json"
-    obj = cert.to_json() | {"model": str(MODEL)}
-    path.write_text(json.dumps(obj, indent=1))
-    return cert, obj, path
+    """A gain-only sharp certificate of the shipped γ = 3 network, written by the CLI as a user runs
+    it (``--quick``: decided in seconds), and what it printed on stderr."""
+    from workbench.cli import main
+
+    out = tmp_path_factory.mktemp("sharp") / "cert"
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = main(["certify", str(MODEL), "--plant", "chebyshev", "--gamma", "3", "--approach", "gain-only",
+                   "--c", "0.5,0.8", "--variant", "sharp", "--quick", "--out", str(out)])
+    path = out.with_name("cert.json")
+    return rc, json.loads(path.read_text()), path, err.getvalue()
+
+
+def test_the_cli_writes_a_passing_sharp_certificate_and_names_lemma_s(written):
+    rc, obj, path, err = written
+    assert rc == 0 and path.with_suffix(".md").exists()
+    assert "certified region Ω(u₀) ≤" in err and "(Lemma S)" in err
+    assert "Lemma S (docs/sharp_roa.md) at the best c" in path.with_suffix(".md").read_text()
 
 
 def test_a_sharp_certificate_passes_with_the_networks_region(cells, written):
-    cert, obj, _ = written
+    rc, obj, _, _ = written
     assert problems(obj, "certificate") == [] and obj["format_version"] == 5 and obj["variant"] == "sharp"
     assert obj["command_inputs"]["sharp"] == {"eta": C.SHARP_ETA, "t_cells": C.SHARP_T_CELLS}
     assert [p["c"] for p in obj["per_c"]] == [0.5, 0.8]  # c < 1 kept for gain-only
     up = obj["sums"]["gain-only"]["upper"]
     best = obj["best"]["gain-only"]
-    assert cert.verdict is Verdict.PASS and best["verdict"] == "PASS"
+    assert rc == 0 and obj["verdict"] == "PASS" and best["verdict"] == "PASS"
     # the region is Lemma S at the network's certified error, and at most the exact kernel's
     again = sharp.certify_region(cells, "gain-only", best["sharp"]["b"], best["c"], up)
     assert best["Omega0_certified"] == again.Omega0.to_json() and best["sharp"]["eps"] == up
@@ -145,7 +155,7 @@ def test_a_sharp_certificate_passes_with_the_networks_region(cells, written):
 
 
 def test_a_sharp_certificate_replays_and_a_forged_region_is_refused(written, tmp_path):
-    _, obj, path = written
+    _, obj, path, _ = written
     ok = check_certificate(path)
     assert ok.reproduces, ok.problems
     forged = json.loads(path.read_text())
@@ -180,23 +190,6 @@ def test_best_sharp_row_is_the_largest_region_not_the_largest_margin():
     rows = [row(0.5, 2.0, -4.0), row(0.8, 1.0, -3.5), row(2.0, 3.0, -5.0)]
     assert C.best_rows(rows, ("gain-only",), {}, by_region=True)["gain-only"].c == 0.8
     assert C.best_rows(rows, ("gain-only",), {})["gain-only"].c == 2.0  # the other variants: the margin
-
-
-def test_cli_quick_sharp_json(capsys):
-    """``workbench certify MODEL --variant sharp --quick --json``: the gain-only row below c = 1 passes
-    with a region, and the printed summary names Lemma S."""
-    from workbench.cli import main
-
-    rc = main(["certify", str(MODEL), "--plant", "chebyshev", "--gamma", "3", "--approach", "gain-only",
-               "--c", "0.8", "--variant", "sharp", "--quick", "--json"])
-    out = capsys.readouterr()
-    assert rc == 0, out.err
-    obj = json.loads(out.out)
-    (row,) = obj["per_c"]
-    assert row["verdict"] == "PASS" and row["c"] == 0.8 and row["Omega0_certified"]["log10"] > -4.0
-    rc = main(["certify", str(MODEL), "--plant", "chebyshev", "--gamma", "3", "--approach", "gain-only",
-               "--c", "0.8", "--variant", "sharp", "--quick"])
-    assert rc == 0 and "certified region Ω(u₀) ≤" in capsys.readouterr().err
 
 
 def test_the_shipped_sharp_certificate_holds_in_the_networks_closed_loop(cells):

@@ -113,7 +113,7 @@ def test_report_quick(tmp_path, capsys):
     # region is certified (the Arb bracket re-evaluated here by certify_region itself)
     table = md.split("## The sharp chain (Lemma S)")[1].split("| approach | best (b, c)")[0]
     rows = [line.split(" | ") for line in table.splitlines() if line.startswith("| ") and line[2].isdigit()]
-    assert len(rows) == 4
+    assert len(rows) == 3
     for r in rows:
         for sharp, tight in ((r[1], r[2]), (r[3], r[4])):
             if tight != "—":

@@ -99,7 +99,7 @@ def sharp_curves(plant_data: dict, quick: bool) -> dict:
     from ..certify.sharp import kernel_cells, sharp_region
     from ..certify.sharp.chain import threshold
 
-    cs = (0.5, 1.0, 2.0, 4.0) if quick else (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
+    cs = (0.5, 1.0, 2.0) if quick else (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0)
     out = {}
     for (gamma, B_nu), (b, sups_p) in tqdm([kv for kv in plant_data.items() if kv[0][1] == 0.1],
                                           desc="constants: Lemma S", file=sys.stderr):

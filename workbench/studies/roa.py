@@ -245,7 +245,7 @@ def compute(quick: bool) -> dict:
     d["theory_tight"] = {spec(g): roa.theory_omega0(plants.chebyshev(g), d["B_list_tight"], "tightened")
                          for g in gammas}
     _log("sharp region (Lemma S, docs/sharp_roa.md)")
-    d["theory_sharp"] = {spec(g): roa.theory_sharp(plants.chebyshev(g), 0.1) for g in gammas}
+    d["theory_sharp"] = {spec(g): roa.theory_sharp(plants.chebyshev(g), 0.1) for g in (gammas[:1] if quick else gammas)}
 
     _log("jump and convergence studies")
     d["jump"] = jump_study(ns=(100, 200, 400) if quick else (100, 200, 400, 800))
