@@ -239,6 +239,19 @@ def test_optimize_uses_c_as_search_range_and_warns_at_its_edge(capsys):
     assert d["optimum"]["search_range"] == [1.0, 10.0] and d["optimum"]["grid_points"] == 91
     assert d["optimum"]["c"] == pytest.approx(1.0) and d["optimum"]["at_edge"] == "lower"
     assert "edge" in err and len(err.strip().splitlines()) == 1
+    # the printed line says where the optimum sits (issue 43: it said only "Solve_Succeeded")
+    rc, _, err = _run(capsys, ["constants", "--bounds", ISSUE, "--optimize", "--c", "1:10:91"])
+    assert rc == 0 and "[Solve_Succeeded, at the lower end of the search range [1, 10];" in err
+    rc, _, err = _run(capsys, ["constants", "--bounds", ISSUE, "--optimize", "--c", "0.05:5"])
+    assert rc == 0 and "best c = 0.5" in err and "end of the search range" not in err
+
+
+def test_a_vanishing_beta_derivative_is_named(capsys):
+    """β = x + ν has β_xν ≡ 0: the bound B_βxν is 0, which the chains cannot take; the error names
+    the β property (issue 43: it named only bounds[B_beta_xnu])."""
+    rc, _, err = _run(capsys, ["constants", "--beta", "x+nu"])
+    assert rc == 3 and "β_xν ≡ 0 (B_beta_xnu = 0)" in err and "--bounds" in err
+    assert "β_x ≡ 0" not in err  # β_x = 1 is not the cause
 
 
 def test_optimize_infeasible_gives_json_and_exit_1(capsys):

@@ -57,7 +57,7 @@ from ..verdict import Verdict, best
 from .enclose.kernel_provider import kernel_provider_for
 from .enclose.network.provider import NetworkProvider
 from .enclose.plant_forms import beta_family
-from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, Budget, PlantBox, Recipe
+from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, REPLAY_SECONDS, Budget, PlantBox, Recipe
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
@@ -327,9 +327,13 @@ class _TerminalBar:
                              bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s{postfix}")
         seconds, left = float(row.get("seconds", 0.0)), float(row.get("seconds_left", 0.0))
         parts = [f"{q} [{v[0]:.4g}, {v[1]:.4g}]" for q, v in row.items() if isinstance(v, list) and len(v) == 2]
-        self._bar.total = round(max(seconds + left, 1e-9), 1)
+        replay = left > REPLAY_SECONDS / 2  # --check: bounded by the recorded partition, not by time
+        if replay:
+            self._bar.bar_format = "{desc}: {n:.0f} s{postfix}"
+        self._bar.total = None if replay else round(max(seconds + left, 1e-9), 1)
         self._bar.set_description_str(f"certify {row.get('cells', '?')} cells")
-        self._bar.set_postfix_str("; ".join(parts) + f"; {left:.0f} s left")
+        self._bar.set_postfix_str("; ".join(parts) + ("; replaying the recorded partition (no time limit)" if replay
+                                                      else f"; {left:.0f} s left"))
         self._bar.update(round(seconds, 1) - self._bar.n)
 
     def close(self) -> None:

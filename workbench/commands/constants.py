@@ -156,8 +156,28 @@ def _inputs(args):
     require_smooth(plant, B_nu)
     b = estimate_bounds(plant, B_nu)
     vec = b.upper
+    _refuse_vanishing_bounds(plant, B_nu, vec)
     sups = measured_sups(plant, B_nu) if args.variant == "tightened" else None
     return vec, sups, plant.describe()
+
+
+BOUND_FUNCTION = {"B_beta": "β", "B_beta_nu": "β_ν", "B_beta_x": "β_x", "B_beta_xnu": "β_xν"}
+
+
+def _refuse_vanishing_bounds(plant, B_nu: float, vec) -> None:
+    """A plant whose β (or a derivative) vanishes on [0, 1] × [−B_ν, B_ν] has a bound 0, which
+    the paper's chains (logarithms, quotients of the bounds) cannot take: refused naming the β
+    property that causes it, with the way out (issue 43: the old message named only the bound)."""
+    from ..bounds import FUNCTION_BOUNDS
+    from ..plants import to_spec
+
+    zero = [n for n, v in zip(FUNCTION_BOUNDS, vec) if not float(v) > 0]
+    if zero:
+        which = ", ".join(f"{BOUND_FUNCTION[n]} ≡ 0 ({n} = 0)" for n in zero)
+        raise InputError(f"the plant {to_spec(plant)}: {which} on [0, 1] × [−{B_nu:g}, {B_nu:g}]; the "
+                         "paper's constants need every bound positive (they take logarithms and quotients of them). "
+                         "Any positive number bounds a function that is identically 0: pass the bounds yourself, "
+                         "e.g. --bounds B_beta,B_beta_nu,B_beta_x,B_beta_xnu with a small positive value there")
 
 
 def _check_modes(args) -> None:
@@ -384,8 +404,9 @@ def _optimize(args, bounds, sups, plant) -> int:
     if args.json:
         print_json(_json_safe(obj))
     elif feasible:
+        where = f", at the {edge} end of the search range [{c_lo:g}, {c_hi:g}]" if edge else ""
         print(f"best c = {o.c:.6g}: Ω₀ = {_quantity_text(optimum['Omega0'])}, ε* = {_quantity_text(optimum['eps_star'])} "
-              f"[{o.solver_status}; grid best c = {o.grid_c:.4g}]", file=sys.stderr)
+              f"[{o.solver_status}{where}; grid best c = {o.grid_c:.4g}]", file=sys.stderr)
     else:
         print(f"no optimum: {o.solver_status} (search range [{c_lo:g}, {c_hi:g}])", file=sys.stderr)
     if not feasible:
