@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from workbench.cli import main
 
@@ -34,7 +35,7 @@ def test_simulate_blow_up_and_file_ic(tmp_path, capsys):
 
 
 def test_simulate_bad_arguments(tmp_path, capsys):
-    base = ["simulate", "--gamma", "3", "--T", "0.1"]
+    base = ["simulate", "--gamma", "3", "--T", "0.1", "--scheme", "paper"]  # the paper scheme's dt and grid
     assert main(base + ["--ic", "const:0.1", "--dt", "0"]) == 3
     assert main(base + ["--ic", "const:0.1", "--dt", "0.05"]) == 3  # CFL > 1
     assert main(base + ["--ic", "wave:1"]) == 3
@@ -67,8 +68,25 @@ def test_simulate_step_cap(capsys):
     assert main(["simulate", "--ic", "const:0.1", "--T", "1e9", "--json"]) == 3
     err = capsys.readouterr().err
     assert "max-steps" in err and len(err.strip().splitlines()) == 1
-    assert main(["simulate", "--ic", "const:0.1", "--T", "0.2", "--max-steps", "1000", "--json"]) == 3
-    assert main(["simulate", "--ic", "const:0.1", "--T", "0.05", "--max-steps", "1000", "--json"]) == 1
+    paper = ["--scheme", "paper"]  # dt = 1e-4: T = 0.2 is 2000 steps, T = 0.05 is 500
+    assert main(["simulate", "--ic", "const:0.1", "--T", "0.2", "--max-steps", "1000", "--json", *paper]) == 3
+    assert main(["simulate", "--ic", "const:0.1", "--T", "0.05", "--max-steps", "1000", "--json", *paper]) == 1
+
+
+def test_simulate_defaults_to_the_accurate_scheme_as_roa_does(capsys):
+    """One default scheme (issue 43): the paper scheme (dt = 1e-4 on the numpy loop with a
+    network) made ``simulate`` unusable by default; ``roa`` already defaulted to accurate."""
+    import argparse
+
+    from workbench.commands.roa import register as register_roa
+
+    assert main(["simulate", "--ic", "const:0.1", "--T", "0.5", "--json"]) in (0, 1)
+    out = json.loads(capsys.readouterr().out)
+    assert out["scheme"] == "accurate" and out["steps"] == 50 and out["dt"] == pytest.approx(0.01)  # n = 100
+    sub = argparse.ArgumentParser().add_subparsers()
+    register_roa(sub)
+    roa_parser = sub.choices["roa"]
+    assert roa_parser.get_default("scheme") == "accurate"
 
 
 def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
@@ -125,6 +143,7 @@ def test_simulate_ctrl_c_exits_130_and_keeps_the_run(tmp_path):
 
 
 def test_a_gs_table_too_large_for_memory_is_refused_up_front(capsys):
-    rc = main(["simulate", "--ic", "const:0.1", "--controller", "gs-table", "--table-points", "20000000", "--T", "0.1"])
+    rc = main(["simulate", "--ic", "const:0.1", "--controller", "gs-table", "--table-points", "20000000", "--T", "0.1",
+               "--scheme", "paper"])
     err = capsys.readouterr().err
     assert rc == 3 and "--table-points 20000000 on 100 grid points needs about" in err and "memory" in err

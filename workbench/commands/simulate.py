@@ -35,8 +35,9 @@ def register(sub) -> None:
                    help="initial condition: const:A | sin:M:A | random:SEED:A | file:PATH.npy")
     p.add_argument("--controller", choices=list(ctl.CONTROLLERS), default="gs-exact",
                    help="boundary feedback (default gs-exact)")
-    p.add_argument("--scheme", choices=list(schemes.SCHEMES), default="paper",
-                   help="paper: notebook's Euler/upwind on 100 nodes; accurate: CFL-1 characteristics (default paper)")
+    p.add_argument("--scheme", choices=list(schemes.SCHEMES), default="accurate",
+                   help="accurate: CFL-1 characteristics, second order (default, as for roa); paper: the notebook's "
+                        "Euler/upwind on 100 nodes, dt = 1e-4, to reproduce the paper")
     p.add_argument("--dt", type=float, default=None, help="time step (paper: default 1e-4, CFL <= 1; accurate: must be 1/n)")
     p.add_argument("--T", type=float, default=10.0, help="horizon (default 10)")
     p.add_argument("--n", type=int, default=None, help="accurate scheme: grid x_i = i/n (default 100)")
