@@ -595,11 +595,11 @@ def _md_theory(d: dict) -> list[str]:
     md += ["", "## Boundary amplitude against γ (accurate scheme, n = 100, T = 10, bisection to 1 %)", "",
            "![boundary vs gamma](roa_boundary_vs_gamma.png)", "", "## Empirical against theoretical Ω", "",
            f"Theory: `workbench.constants.optimal_c` (printed constants) at the best c, maximised over "
-           f"B_ν ∈ {list(d['B_list'])}; ratio = log10 Ω(u₀ at A*) − log10 Ω₀. M = smallest constant with "
+           f"B_ν ∈ {list(d['B_list'])}; gap = log10 Ω(u₀ at A*) − log10 Ω₀, in decades. M = smallest constant with "
            "Ω(u(t)) ≤ M Ω(u₀) e^{−ct/2} on the sampled boundary run, at that approach's c.", "",
            "![theory](roa_theory.png)", "",
            "| plant | shape | controller | bracket | A* | Ω(u₀)* | log10 Ω₀ FK (c, B_ν) | log10 Ω₀ GO (c, B_ν) | "
-           "ratio FK | ratio GO | M FK | M GO |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "gap FK (decades) | gap GO (decades) | M FK | M GO |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in d["rows"]:
         if r["status"] != "ok":
             md.append(f"| {r['plant']} | {r['shape']} | {r['controller']} | FAILED: {r['error']} |||||||||")

@@ -163,21 +163,26 @@ def theory_log10(row: dict, approach: str, name: str) -> float | None:
 
 
 def format_table(rows: list[dict]) -> str:
-    """Plain-text table of :func:`summary_rows`."""
+    """Plain-text table of :func:`summary_rows`.  The plant, shape and controller columns are as
+    wide as their longest entry (a user's formula plant is longer than a family's spec); "gap FK
+    dec" is log10 Ω(u₀)* − log10 Ω₀ in decades (the theory's conservatism), per approach."""
 
     def f(v, fmt):
         return "—" if v is None else format(v, fmt)
 
-    head = (f"{'plant':<22} {'shape':<10} {'controller':<9} {'bracket':<16} {'A*':>9} {'Ω(u0)*':>10} "
-            f"{'log10Ω0 FK':>10} {'log10Ω0 GO':>10} {'ratio FK':>9} {'ratio GO':>9}  band")
+    wp = max([22] + [len(str(r["plant"])) for r in rows])
+    ws = max([10] + [len(str(r["shape"])) for r in rows])
+    wc = max([9] + [len(str(r["controller"])) for r in rows])
+    head = (f"{'plant':<{wp}} {'shape':<{ws}} {'controller':<{wc}} {'bracket':<16} {'A*':>9} {'Ω(u0)*':>10} "
+            f"{'log10Ω0 FK':>10} {'log10Ω0 GO':>10} {'gap FK dec':>10} {'gap GO dec':>10}  band")
     lines = [head, "-" * len(head)]
     for r in rows:
         if r["status"] != "ok":
-            lines.append(f"{r['plant']:<22} {r['shape']:<10} {r['controller']:<9} FAILED: {r['error']}")
+            lines.append(f"{r['plant']:<{wp}} {r['shape']:<{ws}} {r['controller']:<{wc}} FAILED: {r['error']}")
             continue
         lines.append(
-            f"{r['plant']:<22} {r['shape']:<10} {r['controller']:<9} {r['bracket']:<16} {f(r['boundary'], '.5g'):>9} "
+            f"{r['plant']:<{wp}} {r['shape']:<{ws}} {r['controller']:<{wc}} {r['bracket']:<16} {f(r['boundary'], '.5g'):>9} "
             f"{f(r['Omega0_boundary'], '.4g'):>10} {f(theory_log10(r, 'full-kernel', 'Omega0'), '.2f'):>10} "
-            f"{f(theory_log10(r, 'gain-only', 'Omega0'), '.2f'):>10} {f(theory_log10(r, 'full-kernel', 'ratio'), '.1f'):>9} "
-            f"{f(theory_log10(r, 'gain-only', 'ratio'), '.1f'):>9}  {band_text(r)}")
+            f"{f(theory_log10(r, 'gain-only', 'Omega0'), '.2f'):>10} {f(theory_log10(r, 'full-kernel', 'ratio'), '.1f'):>10} "
+            f"{f(theory_log10(r, 'gain-only', 'ratio'), '.1f'):>10}  {band_text(r)}")
     return "\n".join(lines)
