@@ -16,8 +16,8 @@ def test_operator_report_quick(tmp_path, monkeypatch):
     assert "Table I" in (tmp_path / "speedup.md").read_text()
 
 
-def test_report_index_headline_and_placeholders(tmp_path):
-    """reports/README.md: rows from the summaries that exist, marked placeholders for the others."""
+def test_report_index_headline_and_no_holes(tmp_path):
+    """reports/README.md: rows from the summaries that exist, the others named once (no placeholder rows)."""
     import json
 
     from workbench.commands.report import write_index
@@ -31,6 +31,12 @@ def test_report_index_headline_and_placeholders(tmp_path):
     text = write_index(tmp_path).read_text()
     assert "2.100e-03" in text and "39.2" in text
     assert "| roa | γ = 3 boundary | 0.37 | vs Ω₀ |" in text
-    assert text.count("**PLACEHOLDER**") == 3  # certificate, proofs and sharp
+    # no holes (issue 43): no placeholder rows; the reports not written here are named once
+    assert "PLACEHOLDER" not in text and "not written yet" not in text
+    assert "Not written in this folder: constants, operator (speedup), certificate, proofs, sharp" in text
     assert "[operator](operator.md)" in text and "[operator_kernels.png](operator_kernels.png)" in text
-    assert "constants | (not written yet)" in text
+    assert "## What the workbench found" in text  # the operator summary makes a finding
+    (tmp_path / "operator_summary.json").unlink()
+    text = write_index(tmp_path).read_text()
+    assert "## What the workbench found" not in text  # a section with nothing to say is left out
+    assert "| roa | γ = 3 boundary | 0.37 | vs Ω₀ |" in text

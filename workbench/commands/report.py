@@ -9,7 +9,8 @@ reports write next to their Markdown, read here if present:
 * ``speedup.json`` (written with report ``operator``): Table I and the equal-accuracy times;
 * ``certificate_summary.json``, ``proofs_summary.json``, ``roa_summary.json``: any report may
   write ``<name>_summary.json`` = ``{"headline": [[quantity, value, note], ...]}``; its rows
-  are shown as they are.  Until those exist the index shows a marked placeholder row.
+  are shown as they are.  A report whose summary is not there has no row (no placeholders, issue
+  43): the index names it once under the table, and leaves out a findings section with nothing in it.
 """
 
 from __future__ import annotations
@@ -25,8 +26,7 @@ from .. import strict_json
 from ..errors import InputError
 from ..report import REPORTS
 
-# reports whose headline rows are written by their owners (placeholders until then)
-PLACEHOLDERS = {
+SUMMARY_REPORTS = {  # reports whose headline rows come from NAME_summary.json (what each holds)
     "certificate": "certificate verdicts (PASS / FAIL / UNDECIDED per network and approach)",
     "proofs": "lemma checks (verdict counts)",
     "roa": "ROA boundaries against Ω₀ (per γ and approach)",
@@ -218,29 +218,32 @@ def _certificate_rows(d: dict) -> list[tuple[str, str, str]]:
     return rows
 
 
-def headline_rows(out: pathlib.Path) -> list[tuple[str, str, str, str]]:
-    """(report, quantity, value, note) rows for the index table."""
+def headline_rows(out: pathlib.Path, missing: list | None = None) -> list[tuple[str, str, str, str]]:
+    """(report, quantity, value, note) rows for the index table, from the summaries that are there;
+    the reports whose summary is not there are appended to ``missing`` (no placeholder rows: a
+    page has no holes, issue 43)."""
     rows: list[tuple[str, str, str, str]] = []
+    missing = [] if missing is None else missing
     readers = (("constants", "constants_summary.json", _constants_rows),
                ("operator", "operator_summary.json", _operator_rows),
                ("speedup", "speedup.json", _speedup_rows))
     for name, fname, fn in readers:
         d = _read(out, fname)
         if d is None:
-            rows.append((name, "(not written yet)", "—", f"run `workbench report {'operator' if name == 'speedup' else name}`"))
+            missing.append("operator (speedup)" if name == "speedup" else name)
             continue
         try:
             got = fn(d) + _generic_rows(d)
         except (KeyError, TypeError, ValueError) as exc:  # a summary of another format: say so, do not fail
             got = [("(unreadable summary)", "—", f"{fname}: {type(exc).__name__} {_cell(exc)}")]
         rows += [(name, *r) for r in got]
-    for name, what in PLACEHOLDERS.items():
+    for name in SUMMARY_REPORTS:
         d = _read(out, f"{name}_summary.json")
         got = (_generic_rows(d) + (_certificate_rows(d) if name == "certificate" else [])) if d else []
         if got:
             rows += [(name, *r) for r in got]
         else:
-            rows.append((name, what, "**PLACEHOLDER**", f"filled from `{name}_summary.json` when the {name} report writes it"))
+            missing.append(name)
     return rows
 
 
@@ -248,15 +251,23 @@ def write_index(out: pathlib.Path, seconds: dict[str, float] | None = None) -> p
     """reports/README.md: the headline table, every report, every figure."""
     L = ["# Workbench reports", "",
          "Regenerate with `workbench report` (or `make report`; `workbench report --quick` for small sizes). "
-         "Each report says which of its numbers are sensitive to rounding, threads or machine load.", "",
-         "## What the workbench found", ""]
+         "Each report says which of its numbers are sensitive to rounding, threads or machine load.", ""]
     from ..report.findings import paragraphs
 
-    for para in paragraphs(out):
-        L += [para, ""]
-    L += ["## Headline numbers", "", "| report | quantity | value | note |", "|---|---|---|---|"]
-    for rep, q, v, note in headline_rows(out):
-        L.append(f"| {rep} | {q} | {v} | {note} |")
+    found = paragraphs(out)
+    if found:  # a section with nothing to say is left out
+        L += ["## What the workbench found", ""]
+        for para in found:
+            L += [para, ""]
+    missing: list = []
+    rows = headline_rows(out, missing)
+    if rows:
+        L += ["## Headline numbers", "", "| report | quantity | value | note |", "|---|---|---|---|"]
+        for rep, q, v, note in rows:
+            L.append(f"| {rep} | {q} | {v} | {note} |")
+    if missing:
+        L += ["", "Not written in this folder: " + ", ".join(missing) + " (`workbench report NAME --out` this folder "
+              "adds them)."]
     L += ["", "## Reports", ""]
     pages = list(REPORTS) + [p for p in EXTRA_PAGES if p not in REPORTS]
     mds = sorted(p.stem for p in out.glob("*.md") if p.name != "README.md")
