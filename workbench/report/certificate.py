@@ -71,8 +71,10 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
         best = obj["best"].get(a)
         L += ["", f"## {a}: verdict against c", ""]
         if best:
+            region = (f"certified Ω₀ = {_g(_value(best['Omega0_certified']), 6)}" if best["verdict"] == "PASS" else
+                      "no region certified (only a PASS certifies one)")
             L.append(f"Best c = {best['c']:.4g}: ε* = {_g(_value(best['eps_star']), 6)}, {best['verdict']}, margin "
-                     f"{best['margin_decades']:+.2f} decades, certified Ω₀ = {_g(_value(best['Omega0_certified']), 6)}.")
+                     f"{best['margin_decades']:+.2f} decades, {region}.")
             L.append("")
         L += ["| c | ε* | log₁₀ ε* | sum (upper) | verdict | margin (decades) | Ω₀ (certified) |",
               "|---|---|---|---|---|---|---|"]
@@ -82,8 +84,9 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
                 L.append(f"| {p['c']:.4g} | — | — | {_g(s['upper'])} | {p['verdict']} | — | — ({cell(p['reason'])}) |")
                 continue
             margin = "—" if p["margin_decades"] is None else f"{p['margin_decades']:+.2f}"
+            region = _g(_value(p["Omega0_certified"])) if p["verdict"] == "PASS" else "— (not a PASS)"
             L.append(f"| {p['c']:.4g} | {_g(p['eps_star']['value'])} | {p['eps_star']['log10']:.3f} | {_g(s['upper'])} | "
-                     f"{p['verdict']} | {margin} | {_g(_value(p['Omega0_certified']))} |")
+                     f"{p['verdict']} | {margin} | {region} |")
         if obj.get("variant") == "sharp" and best and best.get("sharp") and best["sharp"].get("eps") is not None:
             sh = best["sharp"]
             L += ["", f"Lemma S (docs/sharp_roa.md) at the best c: b = {_g(sh['b'], 6)}, ε used = the sum's upper "
@@ -244,7 +247,7 @@ def write(out_dir, quick: bool):
                 L.append(f"| {ns.name} | `{cert['plant']['spec']}` | {a} | {cert['variant']} | {_g(s['lower'])} | "
                          f"{_g(s['upper'])} | {_g(b and b['c'])} | {_g(b and _value(b['eps_star']))} | "
                          f"{b['verdict'] if b else '—'} | {('%+.2f' % b['margin_decades']) if b else '—'} | "
-                         f"{_g(b and _value(b['Omega0_certified']))} |")
+                         f"{_g(_value(b['Omega0_certified'])) if b and b['verdict'] == 'PASS' else '—'} |")
     for ns in st.networks:
         L += ["", f"## {ns.name}", ""]
         if ns.error_map is not None:
@@ -351,6 +354,8 @@ def _summary(st) -> dict:
                 if b:
                     head.append([f"{ns.name}: {a}, {cert['variant']} constants",
                                  f"**{b['verdict']}** ({b['margin_decades']:+.2f} decades)",
-                                 f"c = {b['c']:.4g}, ε* = {_g(_value(b['eps_star']))}, sum ≤ {_g(cert['sums'][a]['upper'])}, "
-                                 f"certified Ω₀ = {_g(_value(b['Omega0_certified']))} ([certificate](certificate.md))"])
+                                 f"c = {b['c']:.4g}, ε* = {_g(_value(b['eps_star']))}, sum ≤ {_g(cert['sums'][a]['upper'])}"
+                                 + (f", certified Ω₀ = {_g(_value(b['Omega0_certified']))}" if b["verdict"] == "PASS" else
+                                    ", no region certified")
+                                 + " ([certificate](certificate.md))"])
     return {"rows": rows, "headline": head, "reproduction": st.reproduction}
