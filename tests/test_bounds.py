@@ -52,3 +52,23 @@ def test_a_B_nu_too_small_to_sample_is_refused(B_nu):
         estimate_bounds(plants.chebyshev(3.0), B_nu)
     b = estimate_bounds(plants.chebyshev(3.0), 2e-9)
     assert all(np.isfinite(v) for v in (*b.upper, b.K))
+
+
+def test_the_cli_prints_one_value_per_bound(monkeypatch, capsys):
+    """``workbench bounds``: the value on each bound's line is the one in the bounds vector (the
+    sampled sup plus its error estimate; issue 43: the two differed whenever the estimate was not 0)."""
+    from workbench.bounds import Bounds
+    from workbench.cli import main
+    from workbench.commands import bounds as bounds_command
+
+    fake = Bounds(5.0, 7.0, 48.0, 31.0, 188.0, 0.1,
+                  errors={"B_beta": 0.5, "B_beta_nu": 0.0, "B_beta_x": 2.0, "B_beta_xnu": 0.25, "K": 1.0})
+    monkeypatch.setattr(bounds_command, "estimate_bounds", lambda *a, **k: fake)
+    assert main(["bounds", "--plant", "chebyshev", "--gamma", "3"]) == 0
+    err = capsys.readouterr().err
+    lines = {ln.split("=")[0].strip(): ln for ln in err.splitlines() if "=" in ln and "sampled" in ln}
+    vector = err.split("--bounds`): ")[1].split()[0].split(",")
+    assert vector == ["5.5", "7", "50", "31.25"]
+    for name, want in zip(("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"), vector):
+        assert lines[name].split("=")[1].split()[0] == want, lines[name]
+    assert lines["K"].split("=")[1].split()[0] == "189"

@@ -35,7 +35,12 @@ def run(args) -> int:
         print_json({"plant": plant.describe(), **b.to_json()})
         return 0
     print(f"plant {plant.describe()}  on [0,1] x [-{b.B_nu:g}, {b.B_nu:g}]", file=sys.stderr)
+    # one value per bound: the upper bound every consumer uses (sampled sup + its error estimate),
+    # with the sampled sup beside it (issue 43: the line and the vector printed two different B_β)
+    upper = dict(zip(("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"), b.upper))
     for name in ("B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu", "K"):
-        print(f"  {name:11s} = {getattr(b, name):.10g}   (refinement moved it by {b.errors[name]:.2g})", file=sys.stderr)
+        value = upper.get(name, getattr(b, name) + b.errors[name])
+        print(f"  {name:11s} = {value:.10g}   (sampled sup {getattr(b, name):.10g} + error estimate "
+              f"{b.errors[name]:.2g})", file=sys.stderr)
     print(f"  bounds vector (for `workbench constants --bounds`): {','.join(f'{v:.10g}' for v in b.upper)}", file=sys.stderr)
     return 0
