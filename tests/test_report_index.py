@@ -24,7 +24,7 @@ def test_the_index_of_the_committed_summaries_opens_with_the_findings(tmp_path):
     found, table = text.index("## What the workbench found"), text.index("## Headline numbers")
     prose = text[found:table]
     assert found < table and prose.count("**") >= 8  # at least four bold-led paragraphs
-    assert "ε* = 10^-2.45" in prose and "4 of 8" in prose and "0.00208" in prose
+    assert "ε* = 10^-2.45" in prose and "6 of 10" in prose and "0.00208" in prose  # the committed summaries
     assert "decades above the full-kernel" not in prose  # the roa summary above is not of that format: left out
     assert "A = 1, B = 2, 3" in text and "{'" not in text
     for name in ("certificate_a_bnb.png", "kernels_x.png"):
