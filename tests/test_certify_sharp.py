@@ -44,10 +44,6 @@ def thresholds(cells):
     return {a: threshold(cells, a, 0.8) for a in ("full-kernel", "gain-only")}
 
 
-def test_the_sharp_settings_are_the_regions_defaults():
-    assert (C.SHARP_ETA, C.SHARP_T_CELLS, C.SHARP_C_MAX) == (sharp.DEFAULT_ETA, sharp.DEFAULT_T_CELLS, sharp.C_MAX)
-
-
 @pytest.mark.parametrize("approach", ["full-kernel", "gain-only"])
 def test_the_bracket_is_certified_below_and_not_above(cells, thresholds, approach):
     th = thresholds[approach]

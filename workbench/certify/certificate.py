@@ -61,6 +61,7 @@ from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, REPLAY_SECONDS, Bud
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
 from .search.runners import ProviderSpec, dask_runners
+from .sharp import region as _sharp_region
 
 
 # 2: `model` relative to the certificate's folder; `model_identity` (weights + architecture).
@@ -76,7 +77,7 @@ from .search.runners import ProviderSpec, dask_runners
 FORMAT_VERSION = 5
 C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
 SHARP = "sharp"  # Lemma S (docs/sharp_roa.md): any c > 0 for both approaches
-SHARP_ETA, SHARP_T_CELLS, SHARP_C_MAX = 0.01, 512, 100.0  # = sharp.region's DEFAULT_ETA, DEFAULT_T_CELLS, C_MAX (a test)
+SHARP_ETA, SHARP_T_CELLS, SHARP_C_MAX = _sharp_region.DEFAULT_ETA, _sharp_region.DEFAULT_T_CELLS, _sharp_region.C_MAX
 CERTIFY_VARIANTS = VARIANTS + (SHARP,)
 MAX_CS = 1000  # c values per certificate (each costs one Arb evaluation of the chain per approach)
 # certify --quick: a first look (coarse start, loose ratio, short budget; verdicts stay sound, bounds looser)
@@ -256,13 +257,20 @@ def _row(approach: str, c: float, r, lower: float, upper: float, undecided_reaso
         return PerC(approach, c, none, None, none, none, Verdict.FAIL, None, f"no ε* at this c: {r.failure.message()}")
     eps = r.ball("eps_star")
     v, margin = _verdict(upper, lower, eps)
-    reason = ""
-    if v is Verdict.UNDECIDED and not math.isfinite(upper):
-        margin, reason = None, undecided_reason
-    elif v is Verdict.FAIL and not math.isfinite(upper):
-        reason = "lower bound only: already |k̃| + |k̃_ν| ≥ ε*"
+    margin, reason = _without_upper(v, upper, margin, undecided_reason)
     return PerC(approach, c, Quantity.of(r.eps_star), enclosure_strings(eps), Quantity.of(r.Omega0),
                 Quantity.of_decimal(enclosure_strings(r.ball("Omega0"))[0]), v, margin, reason)
+
+
+def _without_upper(v: Verdict, upper: float, margin, undecided_reason: str) -> tuple:
+    """(margin, reason) of a row whose sum may have no upper bound (upper = inf: a refused
+    approach): UNDECIDED has no margin and the refusal's reason; FAIL says it came from the lower
+    bound alone."""
+    if v is Verdict.UNDECIDED and not math.isfinite(upper):
+        return None, undecided_reason
+    if v is Verdict.FAIL and not math.isfinite(upper):
+        return margin, "lower bound only: already |k̃| + |k̃_ν| ≥ ε*"
+    return margin, ""
 
 
 def verdict_rows(consts: dict, sums: dict, refused: dict) -> list[PerC]:
@@ -303,6 +311,29 @@ def best_rows(per_c, approaches, refused, by_region: bool = False) -> dict:
     return best_by
 
 
+BAR_FORMAT = "{l_bar}{bar}| {n:.0f}/{total:.0f} s{postfix}"
+
+
+def bar_budget(row: dict) -> tuple:
+    """(total seconds or None, tqdm bar_format, postfix tail) of a refinement round's progress
+    ``row``: the time budget and the seconds left, or, for a replay (``--check``: bounded by the
+    recorded partition, not by time, whose deadline is :data:`.recipe.REPLAY_SECONDS` away), the
+    seconds elapsed and a word that it replays."""
+    seconds, left = float(row.get("seconds", 0.0)), float(row.get("seconds_left", 0.0))
+    if left > REPLAY_SECONDS / 2:
+        return None, "{desc}: {n:.0f} s{postfix}", "; replaying the recorded partition (no time limit)"
+    return round(max(seconds + left, 1e-9), 1), BAR_FORMAT, f"; {left:.0f} s left"
+
+
+def _stderr_is_a_terminal() -> bool:
+    import sys
+
+    try:
+        return sys.stderr is not None and sys.stderr.isatty()
+    except (AttributeError, ValueError):  # a replaced or closed stream
+        return False
+
+
 class _TerminalBar:
     """The default ``progress`` of :func:`certify` on a terminal: a tqdm bar on stderr over the
     time budget, with [lower, upper] per approach, the cell count and the seconds left."""
@@ -314,27 +345,20 @@ class _TerminalBar:
     def when_a_terminal(cls):
         import sys
 
-        try:
-            return cls(sys.stderr) if sys.stderr is not None and sys.stderr.isatty() else None
-        except (AttributeError, ValueError):  # a replaced or closed stream
-            return None
+        return cls(sys.stderr) if _stderr_is_a_terminal() else None
 
     def __call__(self, row: dict) -> None:
         if self._bar is None:
             from tqdm import tqdm
 
             self._bar = tqdm(total=1.0, unit="s", file=self._stream, leave=False, dynamic_ncols=True,
-                             bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s{postfix}")
-        seconds, left = float(row.get("seconds", 0.0)), float(row.get("seconds_left", 0.0))
+                             bar_format=BAR_FORMAT)
         parts = [f"{q} [{v[0]:.4g}, {v[1]:.4g}]" for q, v in row.items() if isinstance(v, list) and len(v) == 2]
-        replay = left > REPLAY_SECONDS / 2  # --check: bounded by the recorded partition, not by time
-        if replay:
-            self._bar.bar_format = "{desc}: {n:.0f} s{postfix}"
-        self._bar.total = None if replay else round(max(seconds + left, 1e-9), 1)
+        total, fmt, tail = bar_budget(row)
+        self._bar.bar_format, self._bar.total = fmt, total
         self._bar.set_description_str(f"certify {row.get('cells', '?')} cells")
-        self._bar.set_postfix_str("; ".join(parts) + ("; replaying the recorded partition (no time limit)" if replay
-                                                      else f"; {left:.0f} s left"))
-        self._bar.update(round(seconds, 1) - self._bar.n)
+        self._bar.set_postfix_str("; ".join(parts) + tail)
+        self._bar.update(round(float(row.get("seconds", 0.0)), 1) - self._bar.n)
 
     def close(self) -> None:
         if self._bar is not None:
@@ -605,16 +629,13 @@ def _sharp_chain(s: Settings, enc: Enclosures) -> dict:
 
 
 def _sharp_bar(keys: list):
-    """``keys`` through a tqdm bar on stderr when it is a terminal (about 0.8 s per (approach, c))."""
+    """``keys`` through a tqdm bar on stderr when it is a terminal (about 0.7 s per (approach, c))."""
     import sys
 
     from tqdm import tqdm
 
-    try:
-        tty = sys.stderr is not None and sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        tty = False
-    return tqdm(keys, desc="sharp: Lemma S's ε* per (approach, c)", file=sys.stderr, leave=False, disable=not tty)
+    return tqdm(keys, desc="sharp: Lemma S's ε* per (approach, c)", file=sys.stderr, leave=False,
+                disable=not _stderr_is_a_terminal())
 
 
 def _sharp_row(cells, approach: str, c: float, th, lower: float, upper: float, undecided_reason: str = "") -> PerC:
@@ -639,11 +660,7 @@ def _sharp_row(cells, approach: str, c: float, th, lower: float, upper: float, u
         margin = math.log10(th.eps_hi) - math.log10(max(lower, 1e-300))
     else:
         margin = math.log10(max(th.eps_lo, 1e-300)) - math.log10(max(upper, 1e-300))
-    reason = ""
-    if v is Verdict.UNDECIDED and not math.isfinite(upper):
-        margin, reason = None, undecided_reason
-    elif v is Verdict.FAIL and not math.isfinite(upper):
-        reason = "lower bound only: already |k̃| + |k̃_ν| ≥ ε*"
+    margin, reason = _without_upper(v, upper, margin, undecided_reason)
     Om = none
     if v is Verdict.PASS:
         region = region_at(cells, th, upper)

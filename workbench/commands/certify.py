@@ -148,24 +148,20 @@ def _progress(row: dict) -> None:
     and says so, instead of a week-long budget."""
     from tqdm import tqdm
 
-    from ..certify.recipe import REPLAY_SECONDS
+    from ..certify.certificate import bar_budget
 
     quantities = [q for q in ("full-kernel", "gain-only") if isinstance(row.get(q), list)]
     quantities = quantities or [q for q, v in row.items() if isinstance(v, list)]
     parts = [f"{q} [{row[q][0]:.4g}, {row[q][1]:.4g}]" for q in quantities]
-    left = float(row.get("seconds_left", 0.0))
-    replay = left > REPLAY_SECONDS / 2
-    total = None if replay else round(max(float(row["seconds"]) + left, 1e-9), 1)
+    total, fmt, tail = bar_budget(row)
     if not _BAR or row["seconds"] < _BAR[0].n:  # a new refinement (or the first)
         if _BAR:
             _BAR.pop().close()
-        fmt = "{desc}: {n:.0f} s{postfix}" if replay else "{l_bar}{bar}| {n:.0f}/{total:.0f} s{postfix}"
         _BAR.append(tqdm(total=total, unit="s", file=sys.stderr, leave=False, dynamic_ncols=True, bar_format=fmt))
     bar = _BAR[0]
     bar.total = total
     bar.set_description_str(f"certify {row['cells']} cells")
-    bar.set_postfix_str("; ".join(parts) + ("; replaying the recorded partition (no time limit)" if replay
-                                            else f"; {left:.0f} s left"))
+    bar.set_postfix_str("; ".join(parts) + tail)
     bar.update(round(float(row["seconds"]), 1) - bar.n)
 
 

@@ -80,18 +80,13 @@ def threshold(cells: KernelCells, approach: str, c: float, eta: float = DEFAULT_
         return SharpThreshold(approach, float(c), b, eta, t_cells, 0.0, 0.0, Quantity.none(),
                               f"Lemma S certifies no region at c = {c:g} even for the exact kernel (ε = 0)")
     # the float threshold: certified (surrogate finite) below, not above; log-bisection
-    lo, hi = _TINY, EPS_CEILING
-    if math.isfinite(surrogate_log10_omega0(cells, approach, b, c, hi, eta)):
-        lo = hi
+    def surrogate_certifies(e):
+        return math.isfinite(surrogate_log10_omega0(cells, approach, b, c, e, eta))
+
+    if surrogate_certifies(EPS_CEILING):
+        lo, hi = EPS_CEILING, EPS_CEILING
     else:
-        for _ in range(_SURROGATE_STEPS):
-            mid = math.sqrt(lo * hi)
-            if math.isfinite(surrogate_log10_omega0(cells, approach, b, c, mid, eta)):
-                lo = mid
-            else:
-                hi = mid
-            if hi <= lo * (1 + BRACKET_REL / 4):
-                break
+        lo, hi = _log_bisect(surrogate_certifies, _TINY, EPS_CEILING, BRACKET_REL / 4, _SURROGATE_STEPS)
     e_lo, e_hi = _arb_bracket(lambda e: _certified(cells, approach, b, c, e, eta, t_cells), lo, hi)
     if e_lo == 0.0:
         return SharpThreshold(approach, float(c), b, eta, t_cells, 0.0, e_hi, at_zero.Omega0,
@@ -115,7 +110,15 @@ def _arb_bracket(certified, lo: float, hi: float) -> tuple[float, float]:
         lo, hi, step = hi, hi * step, step * step
         if hi > _HUGE:
             return lo, math.inf
-    while hi > lo * (1 + BRACKET_REL):
+    return _log_bisect(certified, lo, hi, BRACKET_REL)
+
+
+def _log_bisect(certified, lo: float, hi: float, rel: float, steps: int = 10_000) -> tuple[float, float]:
+    """Halve [lo, hi] in log scale, keeping ``certified(lo)`` and not ``certified(hi)``, until
+    hi ≤ (1 + rel) lo or ``steps`` halvings."""
+    for _ in range(steps):
+        if hi <= lo * (1 + rel):
+            break
         mid = math.sqrt(lo * hi)
         if certified(mid):
             lo = mid

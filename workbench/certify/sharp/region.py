@@ -106,9 +106,10 @@ def _nu_sq(approach, S, eps, G, X, Y, ops):
     return ops.min(G.theta * Y * Y, 2 * X * Y)
 
 
-def _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops):
+def _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops, nu2=None):
     """(P, ℓ, m) of the full-kernel loop at the unit-ellipse corner (X, Y) (docs, ε > 0 part);
-    ``rho`` ≥ V^{1/2} on the certified set (the cubic terms)."""
+    ``rho`` ≥ V^{1/2} on the certified set (the cubic terms); ``nu2``: :func:`_nu_sq` at this
+    corner when the caller has it already (the cap needs it too)."""
     mb = 1 + S.N_beta
     q = mb * eps * G.E
     if not q < 1:
@@ -118,7 +119,7 @@ def _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops):
     w2 = mb * (S.M_knu * mb * G.E + ops.sqrt(G.theta)) / (1 - q)
     d0 = 1 + S.beta_L1
     d1 = 1 + S.beta0 + S.beta_x_L1
-    nu2 = _nu_sq("full-kernel", S, eps, G, X, Y, ops)
+    nu2 = _nu_sq("full-kernel", S, eps, G, X, Y, ops) if nu2 is None else nu2
     nu = ops.sqrt(nu2)
     ell = ops.min(S.L_X * X, S.L_Y * Y) + eps * w2 * X
     P0 = S.N_g * X * X + b * S.g0 * (nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y
@@ -130,12 +131,13 @@ def _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops):
     return P, ell, m
 
 
-def _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops):
-    """(P, ℓ, m) of the gain-only loop at the unit-ellipse corner (X, Y) (docs, ε > 0 part)."""
+def _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops, nu2=None):
+    """(P, ℓ, m) of the gain-only loop at the unit-ellipse corner (X, Y) (docs, ε > 0 part);
+    ``nu2`` as in :func:`_direction_full_kernel`."""
     sth = ops.sqrt(G.theta)
     Gam = _gamma_hat(S, eps, G, X, ops)
     T = eps * sth * (Y + (S.beta0 + S.N_beta_x) * X)
-    nu2 = _nu_sq("gain-only", S, eps, G, X, Y, ops)
+    nu2 = _nu_sq("gain-only", S, eps, G, X, Y, ops) if nu2 is None else nu2
     E1 = T + ops.sqrt(nu2) * eps * S.beta_L1
     ell = ops.min(S.L_X * X, S.L_Y * Y + Gam * S.G1) + Gam
     P = (S.N_g * X * X + b * S.g0 * (G.ec * Gam * Gam / 2 + nu2 / 2 + c * X * X / 2) + b * S.N_gx * X * Y
@@ -144,13 +146,13 @@ def _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops):
     return P, ell, m
 
 
-def _level(approach, S, b, c, eps, eta, G, X, Y, rho, ops):
+def _level(approach, S, b, c, eps, eta, G, X, Y, rho, ops, nu2=None):
     """r*(X, Y) = 2bm/(P² + 2bm e^c ℓ²) (0 where m ≤ 0 or the ε-series does not converge);
-    ``G`` the :class:`_Geometry` of c."""
+    ``G`` the :class:`_Geometry` of c; ``nu2`` :func:`_nu_sq` at (X, Y) if already computed."""
     if approach == "full-kernel":
-        out = _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops)
+        out = _direction_full_kernel(S, b, c, eps, eta, G, X, Y, rho, ops, nu2)
     else:
-        out = _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops)
+        out = _direction_gain_only(S, b, c, eps, eta, G, X, Y, ops, nu2)
     if out is None:
         return ops.num(0.0)
     P, ell, m = out
@@ -194,8 +196,10 @@ def surrogate_log10_omega0(cells: KernelCells, approach: str, b: float, c: float
     G = _Geometry.of(c, ops)
     ts = np.linspace(0.0, math.pi / 2, _SURROGATE_T)
     pts = [(math.sqrt(2) * math.cos(t), math.sqrt(2 / b) * math.sin(t)) for t in ts]
-    cap = cells.B_nu ** 2 / max(_nu_sq(approach, S, eps, G, X, Y, ops) for X, Y in pts)
-    r = min(min(_level(approach, S, b, c, eps, eta, G, X, Y, math.sqrt(cap), ops) for X, Y in pts), cap)
+    nus = [_nu_sq(approach, S, eps, G, X, Y, ops) for X, Y in pts]  # once per point: the cap and the level
+    cap = cells.B_nu ** 2 / max(nus)
+    r = min(min(_level(approach, S, b, c, eps, eta, G, X, Y, math.sqrt(cap), ops, n)
+                for (X, Y), n in zip(pts, nus)), cap)
     if not r > 0:
         return -math.inf
     kappa = _kappa(approach, S, b, eps, G, ops)
@@ -257,10 +261,11 @@ def certify_region(cells: KernelCells, approach: str, b: float, c: float, eps: f
         Y = exact_arb(upper(two_b.sqrt() * (exact_arb(1.0) if j == last else exact_arb(t1).sin())))
         corners.append((X, Y))
     G = _Geometry.of(cA, ops)
-    nu_max = max(upper(_nu_sq(approach, Sa, eA, G, X, Y, ops)) for X, Y in corners)
+    nus = [_nu_sq(approach, Sa, eA, G, X, Y, ops) for X, Y in corners]  # once per corner: the cap and the level
+    nu_max = max(upper(n) for n in nus)
     cap_lo = lower(exact_arb(cells.B_nu) ** 2 / exact_arb(nu_max))
     rho = exact_arb(upper(exact_arb(cap_lo).sqrt()))  # ≥ V^{1/2} on the certified set (level ≤ cap)
-    r_min = min(lower(_level(approach, Sa, bA, cA, eA, etaA, G, X, Y, rho, ops)) for X, Y in corners)
+    r_min = min(lower(_level(approach, Sa, bA, cA, eA, etaA, G, X, Y, rho, ops, n)) for (X, Y), n in zip(corners, nus))
     level = max(0.0, min(r_min, cap_lo))
     kappa = upper(_kappa(approach, Sa, bA, eA, G, ops))
     if level > 0:
