@@ -407,3 +407,21 @@ MUTANTS += [
       "        margin = math.log10(max(th.eps_hi, 1e-300)) - math.log10(max(upper, 1e-300))\n",
       [TCSHARP + "::test_rows_follow_the_bracket"]),
 ]
+FLOATE = "workbench/certify/float_error.py"
+TFLOAT = "tests/test_float_error.py"
+MUTANTS += [
+    # --- the rounding allowance of the deployed network (certify --arithmetic; issue 41) ----------
+    m("float-dot-product-gamma-dropped", "float32 allowance", FLOATE,
+      "    ez = mm_upper(t.ex, aW) + g1 * (mm_upper(xh, aW) + np.abs(b)) + (n + 1) * fmt.eta\n",
+      "    ez = mm_upper(t.ex, aW) + (n + 1) * fmt.eta\n", [TFLOAT + "::test_one_layer_against_exact_rationals"]),
+    m("float-tanh-rounding-dropped", "float32 allowance", FLOATE,
+      "        ea = L * ez + T * u * np.minimum(1.0, wide_mag) + T * eta\n", "        ea = L * ez\n",
+      [TFLOAT + "::test_activation_step_against_torch"]),
+    m("float-tangent-product-rounding-dropped", "float32 allowance", FLOATE,
+      "    eda = es * dzh + sm * edz + u * sh * dzh + eta\n", "    eda = es * dzh + sm * edz + eta\n",
+      [TFLOAT + "::test_activation_step_against_torch"]),
+    m("float-deployed-upper-without-allowance", "float32 allowance", FLOATE,
+      "        return Bound(lo, float(next_up(next_up(b.upper + E))), at)\n",
+      "        return Bound(lo, float(b.upper), at)\n",
+      [TFLOAT + "::test_deployed_bounds_widen_the_upper_and_keep_sound_lowers"]),
+]

@@ -57,6 +57,7 @@ from ..verdict import Verdict, best
 from .enclose.kernel_provider import kernel_provider_for
 from .enclose.network.provider import NetworkProvider
 from .enclose.plant_forms import beta_family
+from .float_error import ARITHMETICS, EXACT
 from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, REPLAY_SECONDS, Budget, PlantBox, Recipe
 from .search.branch_bound import SupBounds, sup_bounds
 from .search.cells import SUMS, TERMS, ZeroProvider
@@ -153,6 +154,7 @@ class Certificate:
     notes: tuple[str, ...] = ()
     seconds: float = 0.0
     refused: dict = field(default_factory=dict)  # approach → reason
+    rounding: dict | None = None  # arithmetic float32/float64: the rounding allowance (:mod:`.float_error`)
 
     @property
     def exit_code(self) -> int:
@@ -187,6 +189,7 @@ class Certificate:
                                  "seconds": self.bounds.seconds},
             "notes": list(self.notes),
             "seconds": self.seconds,
+            **({"rounding": self.rounding} if self.rounding is not None else {}),
             **self.provenance,
         }
 
@@ -403,6 +406,7 @@ class Settings:
     budget: Budget
     seed: int | None
     notes: tuple
+    arithmetic: str = EXACT  # the arithmetic the network's evaluation is certified in (:mod:`.float_error`)
 
     @property
     def activation(self) -> str:
@@ -485,9 +489,11 @@ def _relu_refusals(activation: str, approaches: tuple) -> tuple[tuple, dict, lis
 
 
 def settings(model, plant: Plant, B_nu, approaches, cs, variant, *, budget=None, recipe=None, box=None,
-             scheduler=None, seed=None) -> Settings:
+             scheduler=None, seed=None, arithmetic: str = EXACT) -> Settings:
     """Step 1: the inputs of :func:`certify`, checked; the default recipe
     (:meth:`.recipe.Recipe.default`) and budget (600 s) where none is given."""
+    if arithmetic not in ARITHMETICS:
+        raise InputError(f"arithmetic must be one of {', '.join(ARITHMETICS)}, got {arithmetic!r}")
     if budget is None:
         budget = Budget()
     if not isinstance(budget, Budget):
@@ -511,8 +517,11 @@ def settings(model, plant: Plant, B_nu, approaches, cs, variant, *, budget=None,
     else:
         recipe.check_applies(activation, plant)
     approaches, refused, notes = _relu_refusals(activation, approaches)
+    if arithmetic != EXACT and activation not in ("tanh", "relu"):
+        raise InputError(f"arithmetic {arithmetic}: the rounding analysis (workbench.certify.float_error) covers "
+                         f"tanh and ReLU networks, not {activation!r}; use arithmetic exact")
     return Settings(model, model_path, identity, sha, plant, box, B_nu, box.enclosure_half_range(B_nu), approaches,
-                    refused, tuple(cs), cs_by, variant, recipe, budget, seed, tuple(notes))
+                    refused, tuple(cs), cs_by, variant, recipe, budget, seed, tuple(notes), arithmetic)
 
 
 BOX_BETA_MAX_BOXES = 20_000  # B̆'s branch and bound over a parameter box: evaluations per function
@@ -531,6 +540,8 @@ class Enclosures:
     recipe: Recipe  # as applied: the kernel anchors recorded only where the kernel took them
     notes: tuple
     sharp_cells: object = None  # variant sharp: Lemma S's kernel cells (:func:`.sharp.kernel_cells`)
+    rounding: object = None  # arithmetic float32/float64: the :class:`.float_error.RoundingAllowance`
+    deployed_lowers: dict | None = None  # ... and :func:`.float_error.deployed_lower` (real-float lower bounds)
 
     @property
     def beta_json(self) -> dict:
@@ -576,24 +587,73 @@ TIGHTENED_NOTE = ("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper 
                   "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
 
 
+def rounding(s: Settings, kern, net) -> tuple:
+    """Under a float arithmetic: the network's rounding allowance E_q over the enclosure's range
+    (:func:`.float_error.allowance`) and the real-float lower bounds of the deployed error sups
+    (:func:`.float_error.deployed_lower`, the box's centre plant on |ν| ≤ B_ν); (None, None) for
+    exact arithmetic."""
+    if s.arithmetic == EXACT:
+        return None, None
+    from .float_error import allowance, deployed_lower
+
+    allow = allowance(s.model, net.family, net.params, s.W, s.arithmetic, quantities=s.terms)
+    lowers = deployed_lower(s.model, s.plant, kern, s.B_nu, s.arithmetic, terms=s.terms,
+                            sums={a: SUMS[a] for a in s.approaches})
+    return allow, lowers
+
+
+def arithmetic_note(s: Settings, allow) -> tuple:
+    if allow is None:
+        return ()
+    from .float_error import EVALUATION
+
+    each = ", ".join(f"{q} {v:.3g}" for q, v in allow.allowance.items())
+    return (f"arithmetic {s.arithmetic}: every bound is of the network as run in {s.arithmetic} ({EVALUATION}); "
+            f"each term's upper adds the rigorous rounding allowance ({each}; worst-case forward error "
+            "analysis, workbench.certify.float_error) and its lower is from real evaluations in "
+            f"{s.arithmetic} or the exact network's lower minus the allowance",)
+
+
 def enclosures(s: Settings, runners: dict) -> Enclosures:
     """Step 2: B̆, the true kernel and the network, each built from the recipe and the box by its
     own enclosure module (:func:`.enclose.kernel_provider.kernel_provider_for`,
-    :meth:`.enclose.network.provider.NetworkProvider.for_recipe`), and the tightened chain's
-    kernel sups."""
+    :meth:`.enclose.network.provider.NetworkProvider.for_recipe`), the tightened chain's
+    kernel sups, and under a float arithmetic the network's rounding allowance (:func:`rounding`)."""
     rb = beta_bounds(s)
     kern = kernel_provider_for(s.box, s.W, s.recipe)
     net = NetworkProvider.for_recipe(s.model, s.box, s.recipe)
+    allow, lowers = rounding(s, kern, net)
+    fl = {"rounding": allow, "deployed_lowers": lowers}
+    notes = arithmetic_note(s, allow)
     # the anchors are ignored where β's enclosure covers too few ν-orders (the general path): the
     # certificate records the recipe as applied, which replays the same
     applied = s.recipe.replace(kernel_anchor_spacing=kern.anchor_spacing)
     if s.variant == SHARP:
         from .sharp import kernel_cells
 
-        return Enclosures(rb, kern, net, None, applied, (SHARP_NOTE,), kernel_cells(s.plant, s.B_nu))
+        return Enclosures(rb, kern, net, None, applied, (SHARP_NOTE, *notes), kernel_cells(s.plant, s.B_nu), **fl)
     if s.variant != "tightened":
-        return Enclosures(rb, kern, net, None, applied, ())
-    return Enclosures(rb, kern, net, tightened_sups(s, kern, rb, runners.get("zero")), applied, (TIGHTENED_NOTE,))
+        return Enclosures(rb, kern, net, None, applied, notes, **fl)
+    return Enclosures(rb, kern, net, tightened_sups(s, kern, rb, runners.get("zero")), applied,
+                      (TIGHTENED_NOTE, *notes), **fl)
+
+
+def deployed_summary(enc: Enclosures, summary: dict) -> dict:
+    """The search's {quantity: (lower, upper)} as bounds of the deployed network under a float
+    arithmetic (upper + allowance, lower ≥ the real-float lower; :func:`.float_error.deployed_bounds`'s
+    rule), unchanged for exact arithmetic: what the verdict search steers by."""
+    if enc.rounding is None:
+        return summary
+    E = dict(enc.rounding.allowance)
+    for a, ts in SUMS.items():
+        if all(t in E for t in ts):
+            E[a] = sum(E[t] for t in ts)
+    out = {}
+    for q, (lo, up) in summary.items():
+        e = E.get(q, 0.0)
+        real = (enc.deployed_lowers or {}).get(q, (0.0, None))[0]
+        out[q] = (max(real, lo - e, 0.0), up + e)
+    return out
 
 
 def chain_constants(s: Settings, enc: Enclosures) -> dict:
@@ -713,17 +773,34 @@ def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBo
     until every verdict is decided (``stop_when_decided``), or to ``ratio``, or to the budget."""
     r = s.recipe
     live = {key: v for key, v in chain.items() if key[0] in s.approaches}
+    E = {a: sum(enc.rounding.allowance[t] for t in SUMS[a]) for a in s.approaches} if enc.rounding is not None else {}
+
+    def targets(m):  # the sum's upper must get below ε* less the rounding allowance (none left: no steer)
+        out = {a: t - E.get(a, 0.0) for a, t in verdict_targets(live, s.approaches, deployed_summary(enc, m)).items()}
+        return {a: t for a, t in out.items() if t > 0}
+
+    def decided(m):  # every verdict decided, or (float arithmetic) no c can pass: the allowance alone is ≥ ε*
+        if all_decided(live, s.approaches, deployed_summary(enc, m)):
+            return True
+        return bool(E) and all(all(eps is None or float(eps.upper()) <= E[a] for (b, _), (_, eps) in live.items()
+                                   if b == a) for a in s.approaches)
+
     try:
-        return sup_bounds(enc.kernel, enc.network, (-s.W, s.W), taylor_order=r.cell_orders(s.activation),
+        sb = sup_bounds(enc.kernel, enc.network, (-s.W, s.W), taylor_order=r.cell_orders(s.activation),
                           terms=s.terms, sums={a: SUMS[a] for a in s.approaches}, start=r.start, ratio=r.ratio,
-                          stop_when=(lambda m: all_decided(live, s.approaches, m)) if r.stop_when_decided else None,
+                          stop_when=decided if r.stop_when_decided else None,
                           progress=bar,
-                          targets=(lambda m: verdict_targets(live, s.approaches, m)) if r.search == "verdict" else None,
+                          targets=targets if r.search == "verdict" else None,
                           batch_leaves=r.batch_leaves, adaptive_uniform=r.batch_leaves, precise_leaves=r.precise_centres,
                           runner=runner, **s.budget.search_limits())
     finally:
         if isinstance(bar, _TerminalBar):
             bar.close()
+    if enc.rounding is None:
+        return sb
+    from .float_error import deployed_bounds
+
+    return deployed_bounds(sb, enc.rounding, enc.deployed_lowers, {a: SUMS[a] for a in sb.sums})
 
 
 def verdicts(s: Settings, chain: dict, sb: SupBounds, enc: Enclosures | None = None) -> tuple[list, dict, Verdict]:
@@ -765,13 +842,15 @@ def provenance(s: Settings, enc: Enclosures) -> dict:
         "command_inputs": {"B_nu": s.B_nu, "approaches": list(s.approaches) + list(s.refused),
                            "cs": [float(c) for c in s.cs], "variant": s.variant, "budget": s.budget.to_json(),
                            "recipe": enc.recipe.to_json()} | ({"box": box} if box is not None else {})
+                          | ({"arithmetic": s.arithmetic} if s.arithmetic != EXACT else {})
                           | ({"sharp": {"eta": SHARP_ETA, "t_cells": SHARP_T_CELLS}} if s.variant == SHARP else {}),
     }
 
 
 def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-only"), cs=(1.0,),
             variant: str = "printed", *, budget: Budget | None = None, recipe: Recipe | None = None,
-            box: PlantBox | None = None, scheduler=None, progress="auto", seed: int | None = None) -> Certificate:
+            box: PlantBox | None = None, scheduler=None, progress="auto", seed: int | None = None,
+            arithmetic: str = EXACT) -> Certificate:
     """Certify ``model`` (a checkpoint path, or an ``OperatorModel``) for ``plant`` on ν ∈ [-B_ν, B_ν].
 
     Sound: rigorous enclosures (branch and bound over (x, ν) cells) of the network's error
@@ -814,6 +893,11 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
         otherwise; ``None``/``False``: silent; a callable gets each refinement round's dict.
     seed : int, optional
         Recorded in the certificate.
+    arithmetic : {"exact", "float32", "float64"}, optional
+        The arithmetic the network is certified in: ``exact`` (default) bounds the real-arithmetic
+        network; ``float32`` / ``float64`` the network as run in that format
+        (:mod:`.float_error`: each term's upper adds a rigorous rounding allowance, each lower comes
+        from real evaluations in the format).
 
     Returns
     -------
@@ -830,7 +914,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     t0 = time.perf_counter()
     bar = _progress_callback(progress)
     s = settings(model, plant, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
-                 scheduler=scheduler, seed=seed)
+                 scheduler=scheduler, seed=seed, arithmetic=arithmetic)
     # the cluster first: an unreachable scheduler is reported before any work
     with dask_runners(scheduler, s.provider_specs() if scheduler is not None else {}) as runners:
         enc = enclosures(s, runners)
@@ -839,7 +923,8 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     per_c, best_by, overall = verdicts(s, chain, sb, enc)
     notes = s.notes + enc.notes + _box_note(s)
     return Certificate(overall, sb, tuple(per_c), best_by, s.approaches, s.variant, s.B_nu, enc.beta_json, enc.sups,
-                       provenance(s, enc), notes, time.perf_counter() - t0, s.refused)
+                       provenance(s, enc), notes, time.perf_counter() - t0, s.refused,
+                       None if enc.rounding is None else enc.rounding.to_json())
 
 
 def _sha(model) -> str | None:
@@ -895,4 +980,5 @@ def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None,
         budget = budget.replaying(replay["uniform_cells"], replay["cells"])
     return certify(str(model_path_of(cert, cert_path)), plant, inp["B_nu"], tuple(inp["approaches"]), inp["cs"],
                    inp["variant"], budget=budget, recipe=recipe, box=PlantBox.from_json(plant, inp.get("box")),
-                   scheduler=scheduler, progress=progress, seed=cert.get("seed"))
+                   scheduler=scheduler, progress=progress, seed=cert.get("seed"),
+                   arithmetic=inp.get("arithmetic", EXACT))

@@ -41,6 +41,10 @@ def register(sub) -> None:
                    help="constants as printed in the paper, corrected, or tightened (default printed); sharp: "
                         "Lemma S of docs/sharp_roa.md (eps* its threshold at each c, any c > 0 for both approaches, "
                         "and a PASS row's certified region for this network's error; one plant only)")
+    p.add_argument("--arithmetic", choices=["exact", "float32", "float64"], default="exact",
+                   help="certify the network as it will be run: exact (default; the real-arithmetic network), or "
+                        "float32/float64 inference (each term's upper adds a rigorous rounding allowance of the "
+                        "workbench's evaluation, each lower comes from real evaluations in that format)")
     p.add_argument("--ratio", type=float, default=1.05,
                    help="refine until upper ≤ RATIO × lower or every verdict is decided (default 1.05)")
     p.add_argument("--tight", action="store_true",
@@ -219,7 +223,7 @@ def run(args) -> int:
     recipe, budget = _recipe_and_budget(args, args.model, plant, box=False)
     out = _out_prefix(args.out) if args.out else None
     cert = certify(args.model, plant, B_nu, approaches, cs, args.variant, budget=budget, recipe=recipe,
-                   scheduler=args.scheduler, progress=_progress)
+                   scheduler=args.scheduler, progress=_progress, arithmetic=args.arithmetic)
     obj = cert.to_json() | {"model": _recorded_model_path(args.model, out)}
     if out is not None:
         from ..report.certificate import certificate_markdown

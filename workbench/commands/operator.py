@@ -86,6 +86,9 @@ def register(sub) -> None:
     p.add_argument("model", metavar="MODEL", help="checkpoint directory")
     add_plant_arguments(p)
     p.add_argument("--nu", type=float, required=True, help="scheduling value ν")
+    p.add_argument("--dtype", choices=["float64", "float32"], default="float64",
+                   help="the arithmetic to run the network in (default float64); a warning names the certificates "
+                        "next to MODEL if none covers it (docs/float_arithmetic.md)")
     p.add_argument("--json", action="store_true", help='print {"x": [...], "k": [...]}')
     p.set_defaults(func=run_predict)
 
@@ -217,8 +220,17 @@ def run_predict(args: argparse.Namespace) -> int:
     notes = _outside_training(model, plant, args.nu)
     for note in notes:
         warnings.warn(note, stacklevel=1)
-    k = model.predict_plant(plant, [args.nu])[0]
-    out = {"x": model.grid, "k": k, "nu": args.nu, "in_training_box": not notes, "warnings": notes}
+    from ..operator.coverage import uncovered_warning
+
+    inside = not notes
+    uncovered = uncovered_warning(model.source, args.dtype)
+    if uncovered is not None:
+        notes.append(uncovered)
+        warnings.warn(uncovered, stacklevel=1)
+        model._warned.add(args.dtype)  # said once
+    k = model.predict_plant(plant, [args.nu], dtype=args.dtype)[0]
+    out = {"x": model.grid, "k": k, "nu": args.nu, "dtype": args.dtype, "in_training_box": inside,
+           "warnings": notes}
     if args.json:
         print_json(out)
     else:

@@ -542,7 +542,9 @@ def load_model(path) -> OperatorModel:
     net.load_state_dict({k: v.to(torch.float32) for k, v in state.items()}, strict=True)
     net.eval()
     metadata = {k: v for k, v in sidecar.items() if k not in ("format", "format_version", "architecture", "weights")}
-    return OperatorModel(config, net, metadata)
+    model = OperatorModel(config, net, metadata)
+    model.source = d  # its folder: the certificates next to it say which inference arithmetic is covered
+    return model
 
 
 # ---------------------------------------------------------------------------

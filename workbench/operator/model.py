@@ -219,6 +219,18 @@ class DeepONet(nn.Module):
         return torch.einsum("bi,ni->bn", self.branch(u), self.trunk_features(t)) + self.b
 
 
+DTYPES = ("float64", "float32")
+
+
+def _torch_dtype(dtype: str) -> torch.dtype:
+    """The torch dtype of an evaluation arithmetic name ("float64" or "float32")."""
+    if dtype == "float64":
+        return torch.float64
+    if dtype == "float32":
+        return torch.float32
+    raise InputError(f"dtype must be one of {', '.join(DTYPES)}, got {dtype!r}")
+
+
 def count_parameters(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters())
 
@@ -271,8 +283,10 @@ class OperatorModel:
         self.config = config
         self.net = net if net is not None else DeepONet(config)
         self.metadata = dict(metadata or {})
-        self._net64: DeepONet | None = None
-        self._grid_features: torch.Tensor | None = None
+        self._nets: dict = {}  # dtype name → an evaluation copy (float64 is ``net64()``)
+        self._grid_features: dict = {}
+        self.source = None  # the checkpoint folder it was loaded from (workbench.operator.io.load_model)
+        self._warned: set = set()
 
     @property
     def grid(self) -> np.ndarray:
@@ -280,18 +294,34 @@ class OperatorModel:
         return self.config.grid_array
 
     def refresh(self) -> None:
-        """Rebuild the float64 evaluation copy from ``net``."""
-        self._net64 = None
-        self._grid_features = None
+        """Rebuild the evaluation copies (float64 and any other dtype) from ``net``."""
+        self._nets = {}
+        self._grid_features = {}
 
     def net64(self) -> DeepONet:
-        if self._net64 is None:
-            net = copy.deepcopy(self.net).to(torch.float64)
+        return self.net_in("float64")
+
+    def net_in(self, dtype: str = "float64") -> DeepONet:
+        """An evaluation copy of ``net`` in ``dtype`` ("float64", the default and what a certificate
+        of arithmetic "exact" bounds, or "float32", torch's default: see
+        :mod:`workbench.certify.float_error` for what a certificate covers in each)."""
+        torch_dtype = _torch_dtype(dtype)
+        if dtype not in self._warned:
+            self._warned.add(dtype)
+            from .coverage import uncovered_warning
+
+            text = uncovered_warning(self.source, dtype)
+            if text is not None:
+                import warnings
+
+                warnings.warn(text, stacklevel=3)
+        if dtype not in self._nets:
+            net = copy.deepcopy(self.net).to(torch_dtype)
             net.eval()
             for p in net.parameters():
                 p.requires_grad_(False)
-            self._net64 = net
-        return self._net64
+            self._nets[dtype] = net
+        return self._nets[dtype]
 
     def trunk_points(self, x: np.ndarray) -> np.ndarray:
         """Trunk coordinate t(x): x itself, or s_1 + s_G - x for a reversed-output model."""
@@ -300,14 +330,19 @@ class OperatorModel:
             return (g[0] + g[-1]) - x
         return x
 
-    def _features_on_grid(self) -> torch.Tensor:
-        if self._grid_features is None:
-            grid = torch.as_tensor(self.grid, dtype=torch.float64).reshape(-1, 1)
+    def _features_on_grid(self, dtype: str = "float64") -> torch.Tensor:
+        if dtype not in self._grid_features:
+            grid = torch.as_tensor(self.grid, dtype=torch.float64).reshape(-1, 1).to(_torch_dtype(dtype))
             with torch.no_grad():
-                self._grid_features = self.net64().trunk_features(grid)
-        return self._grid_features
+                self._grid_features[dtype] = self.net_in(dtype).trunk_features(grid)
+        return self._grid_features[dtype]
 
-    def predict(self, beta, nu) -> np.ndarray:
+    def __call__(self, beta, nu, x=None, dtype: str = "float64") -> np.ndarray:
+        """k̂ for each row of β samples: on ``model.grid`` (:meth:`predict`), or at points ``x``
+        (:meth:`predict_at`), evaluated in ``dtype`` ("float64" or "float32")."""
+        return self.predict(beta, nu, dtype=dtype) if x is None else self.predict_at(beta, nu, x, dtype=dtype)
+
+    def predict(self, beta, nu, dtype: str = "float64") -> np.ndarray:
         """k̂ on ``model.grid`` for each row: one batched float64 forward call.
 
         ``beta``: (m, len(grid)) β(grid_j, ν_i) samples; ``nu``: (m,).  ν is inserted into the
@@ -317,31 +352,34 @@ class OperatorModel:
         branch pass and one (m, p)×(p, G) product (≈0.2 ms for m = 1 on one CPU thread).
         For one call per time step on a shared CPU use ``torch.set_num_threads(1)``: a
         2-thread pool stalls on such small products when the other core is busy.
+        ``dtype``: "float64" (default) or "float32" (the inputs are rounded to it; the result is
+        returned as float64 numbers).
         """
         G = len(self.config.grid)
         beta, nu = _check_batch(beta, nu, G)
-        net = self.net64()
-        u = torch.from_numpy(branch_input(beta, nu, self.config.nu_index))
+        net = self.net_in(dtype)
+        u = torch.from_numpy(branch_input(beta, nu, self.config.nu_index)).to(_torch_dtype(dtype))
         with torch.no_grad():
-            out = net.branch(u) @ self._features_on_grid().T + net.b
-        k = out.numpy()
+            out = net.branch(u) @ self._features_on_grid(dtype).T + net.b
+        k = out.double().numpy()
         return np.ascontiguousarray(k[:, ::-1]) if self.config.output_reversed else k
 
-    def predict_at(self, beta, nu, x) -> np.ndarray:
-        """k̂(x_j, ν_i) at arbitrary points x ∈ [0, 1] (the trunk is evaluated at t(x))."""
+    def predict_at(self, beta, nu, x, dtype: str = "float64") -> np.ndarray:
+        """k̂(x_j, ν_i) at arbitrary points x ∈ [0, 1] (the trunk is evaluated at t(x)), in ``dtype``."""
         beta, nu = _check_batch(beta, nu, len(self.config.grid))
         x = _check_points(x)
-        net = self.net64()
-        u = torch.from_numpy(branch_input(beta, nu, self.config.nu_index))
-        t = torch.from_numpy(self.trunk_points(x)).reshape(-1, 1)
+        td = _torch_dtype(dtype)
+        net = self.net_in(dtype)
+        u = torch.from_numpy(branch_input(beta, nu, self.config.nu_index)).to(td)
+        t = torch.from_numpy(self.trunk_points(x)).reshape(-1, 1).to(td)
         with torch.no_grad():
-            return net(u, t).numpy()
+            return net(u, t).double().numpy()
 
-    def predict_plant(self, plant, nus) -> np.ndarray:
-        """k̂ on ``model.grid`` for β = plant.beta(grid, ν) at each ν in ``nus``."""
+    def predict_plant(self, plant, nus, dtype: str = "float64") -> np.ndarray:
+        """k̂ on ``model.grid`` for β = plant.beta(grid, ν) at each ν in ``nus``, in ``dtype``."""
         nus = np.atleast_1d(np.asarray(nus, dtype=float))
         beta = plant.samples(self.grid, nus)["beta"]
-        return self.predict(beta, nus)
+        return self.predict(beta, nus, dtype=dtype)
 
     def describe(self) -> dict:
         return {
@@ -364,8 +402,12 @@ def derivatives(model: OperatorModel, plant, nus, x=None) -> dict[str, np.ndarra
     return derivatives_from_samples(model, s["beta"], s["beta_nu"], nus, x)
 
 
-def derivatives_from_samples(model: OperatorModel, beta, beta_nu, nu, x=None) -> dict[str, np.ndarray]:
-    """As :func:`derivatives`, from β and β_ν samples on ``model.grid`` (arrays (m, G)) and ν (m,)."""
+def derivatives_from_samples(model: OperatorModel, beta, beta_nu, nu, x=None, dtype: str = "float64") -> dict[str, np.ndarray]:
+    """As :func:`derivatives`, from β and β_ν samples on ``model.grid`` (arrays (m, G)) and ν (m,).
+
+    ``dtype`` "float32": the network and its inputs (β, β_ν, ν, the trunk points) rounded to
+    float32 and every operation done in it — the evaluation whose rounding error
+    :func:`workbench.certify.float_error.allowance` bounds; the results are returned as float64."""
     G = len(model.config.grid)
     beta, nu = _check_batch(beta, nu, G)
     beta_nu, _ = _check_batch(beta_nu, nu, G, "beta_nu")
@@ -373,17 +415,19 @@ def derivatives_from_samples(model: OperatorModel, beta, beta_nu, nu, x=None) ->
     idx = model.config.nu_index
     u = branch_input(beta, nu, idx)
     du = branch_input(beta_nu, np.ones_like(nu), idx)
-    net = model.net64()
-    t = torch.from_numpy(model.trunk_points(x)).reshape(-1, 1)
+    td = _torch_dtype(dtype)
+    net = model.net_in(dtype)
+    t = torch.from_numpy(model.trunk_points(x)).reshape(-1, 1).to(td)
     sign = -1.0 if model.config.output_reversed else 1.0
     with torch.no_grad():
-        g, g_nu = net.branch.forward_tangent(torch.from_numpy(u), torch.from_numpy(du))
+        g, g_nu = net.branch.forward_tangent(torch.from_numpy(u).to(td), torch.from_numpy(du).to(td))
         f, f_t = net.trunk_features_tangent(t)
         k = g @ f.T + net.b
         k_nu = g_nu @ f.T
         k_x = sign * (g @ f_t.T)
         k_xnu = sign * (g_nu @ f_t.T)
-    return {"k": k.numpy(), "k_nu": k_nu.numpy(), "k_x": k_x.numpy(), "k_xnu": k_xnu.numpy()}
+    return {"k": k.double().numpy(), "k_nu": k_nu.double().numpy(), "k_x": k_x.double().numpy(),
+            "k_xnu": k_xnu.double().numpy()}
 
 
 def sobolev_outputs(

@@ -31,6 +31,13 @@ def _value(q):
 _relative_note = relative_note
 
 
+def _rounding_text(r: dict) -> str:
+    each = ", ".join(f"{cell(TERM_LABEL.get(q, q))} {_g(v, 3)}" for q, v in r["allowance"].items())
+    return (f"(the network as run in {r['arithmetic']}: every upper bound below adds the rigorous rounding allowance "
+            f"{each}, and every lower bound is a real {r['arithmetic']} evaluation or the exact one less the "
+            "allowance; docs/float_arithmetic.md)")
+
+
 def certificate_markdown(obj: dict, title: str | None = None) -> str:
     """The Markdown page of one certificate JSON object (format 3: read a file with
     :func:`workbench.certify.check.read_certificate`, which migrates format 2)."""
@@ -41,6 +48,8 @@ def certificate_markdown(obj: dict, title: str | None = None) -> str:
          f"activation {obj.get('model_activation')})",
          f"- plant: `{plant.get('spec', plant)}`, scheduling range ν ∈ [-{obj['B_nu']:g}, {obj['B_nu']:g}]",
          f"- constants variant: **{obj['variant']}**; approaches: {', '.join(obj['approaches'])}",
+         *([f"- arithmetic: **{obj['rounding']['arithmetic']}** " + _rounding_text(obj["rounding"])]
+           if obj.get("rounding") else []),
          f"- **verdict: {obj['verdict']}**  (PASS: some requested c is certified; every number behind it is an "
          "enclosure)", ""]
     for a, why in obj.get("refused", {}).items():

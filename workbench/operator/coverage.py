@@ -1,0 +1,68 @@
+"""Which inference arithmetic the certificates next to a checkpoint cover (issue 41).
+
+A certificate (``MODEL/certificate*.json``) records the arithmetic it was made in:
+``command_inputs.arithmetic`` (``float32`` or ``float64``; absent: ``exact``, the
+real-arithmetic network — every certificate made before issue 41), for a family certificate in
+each box's certificate.  What each covers (docs/float_arithmetic.md):
+
+* ``float32`` inference: a ``float32`` certificate only;
+* ``float64`` inference: a ``float64`` certificate, or an ``exact`` one (the float64 rounding
+  of the shipped networks is ≤ 1e-6 in the four-term sum; ``certify --arithmetic float64``
+  bounds it rigorously).
+
+:func:`uncovered_warning` is the text a run in an uncovered arithmetic prints (None: covered,
+or no certificate next to the checkpoint, which then claims nothing).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+COVERS = {"float32": ("float32",), "float64": ("float64", "exact")}
+_MAX_BYTES = 64 * 2**20
+
+
+def _arithmetics(obj) -> set:
+    """Every arithmetic a certificate JSON records (a family certificate: its boxes')."""
+    out = set()
+    if not isinstance(obj, dict):
+        return out
+    inp = obj.get("command_inputs")
+    if isinstance(inp, dict) and "boxes" not in obj:
+        out.add(inp.get("arithmetic", "exact"))
+    for box in obj.get("boxes") or []:
+        if isinstance(box, dict):
+            out |= _arithmetics(box.get("certificate"))
+    return out
+
+
+def certificates_near(model_dir) -> dict:
+    """{certificate file name: the set of arithmetics it records} for ``MODEL/certificate*.json``
+    (files that cannot be read or parsed are skipped: they cover nothing)."""
+    d = pathlib.Path(model_dir)
+    out = {}
+    for f in sorted(d.glob("certificate*.json")) if d.is_dir() else []:
+        try:
+            if not f.is_file() or f.stat().st_size > _MAX_BYTES:
+                continue
+            obj = json.loads(f.read_text(encoding="utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError):
+            continue
+        arith = _arithmetics(obj)
+        if arith:
+            out[f.name] = arith
+    return out
+
+
+def uncovered_warning(model_dir, dtype: str) -> str | None:
+    """A warning naming the certificates next to ``model_dir`` if none covers ``dtype`` inference."""
+    if model_dir is None:
+        return None
+    certs = certificates_near(model_dir)
+    if not certs or any(a in COVERS[dtype] for arith in certs.values() for a in arith):
+        return None
+    named = ", ".join(f"{name} (arithmetic {'/'.join(sorted(a))})" for name, a in certs.items())
+    return (f"running {pathlib.Path(model_dir).name} in {dtype}: no certificate next to it covers {dtype} inference "
+            f"({named}); its certified bounds do not hold for this evaluation (docs/float_arithmetic.md) — "
+            f"certify it with `workbench certify ... --arithmetic {dtype}`")
