@@ -242,3 +242,18 @@ def test_python_model_warns_once_for_an_uncovered_dtype(g3):
         m(s["beta"], np.array([0.0]), dtype="float32")  # once per model and dtype
         k64 = m(s["beta"], np.array([0.0]))
     assert 0 < float(np.max(np.abs(k32 - k64))) < 1e-2
+
+
+def test_fit_selection_for_float32_deployment():
+    """fit --deploy float32: among candidates near the best float32-evaluated error, the most accurate
+    in float64; --deploy float64 (the default): the most accurate as stored."""
+    from workbench.operator.single_plant import select_candidate
+
+    cands = [{"validation_four_term_float32": 4e-7, "validation_four_term_float32_eval": 2e-2},   # shipped-like
+             {"validation_four_term_float32": 3e-4, "validation_four_term_float32_eval": 4.6e-3},
+             {"validation_four_term_float32": 2.3e-3, "validation_four_term_float32_eval": 4.4e-3},
+             {"validation_four_term_float32": 5e-1, "validation_four_term_float32_eval": 5e-1}]
+    assert select_candidate(cands, "float64") == 0
+    assert select_candidate(cands, "float32") == 1  # 4.6e-3 ≤ 1.1 × 4.4e-3, and 3e-4 beats 2.3e-3 in float64
+    with pytest.raises(ValueError, match="deploy"):
+        select_candidate(cands, "float16")

@@ -45,6 +45,10 @@ def register(sub) -> None:
                    help="Chebyshev–Lobatto ν training points (default 96; a family: 192 over the widened range)")
     p.add_argument("--quick", action="store_true", help="a smaller training grid and dense check (n_x 120, n_nu 40, "
                                                         "dense 129 × 129): a first look, seconds not minutes")
+    p.add_argument("--deploy", choices=("float64", "float32"), default="float64",
+                   help="the arithmetic the network will be run in: the final solve's candidate is chosen by its "
+                        "validation error evaluated in it (float32: the smallest float64 error among those within "
+                        "10%% of the best float32 one; docs/float_arithmetic.md). Default float64")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -110,7 +114,7 @@ def run(args) -> int:
         res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p,
                                activation=args.activation, n_x=n_x, n_nu=n_nu, eval_n=eval_n,
                                branch_scale=branch_scale, progress=not args.json,
-                               command=["workbench", "fit", *sys.argv[2:]])
+                               command=["workbench", "fit", *sys.argv[2:]], deploy=args.deploy)
     except ValueError as exc:
         if isinstance(exc, InputError):
             raise
@@ -125,7 +129,9 @@ def run(args) -> int:
               f"({res['seconds']['total']:.1f} s)", file=sys.stderr)
         print(f"dense four-term error sup(|k̃|+|k̃_ν|+|k̃_x|+|k̃_xν|) = {dn['four_term']:.3e}, two-term "
               f"{dn['two_term']:.3e}  (k {dn['k']:.2e}, k_ν {dn['k_nu']:.2e}, k_x {dn['k_x']:.2e}, "
-              f"k_xν {dn['k_xnu']:.2e}); next: workbench certify {res['out']}")
+              f"k_xν {dn['k_xnu']:.2e}); run in float32 (validation grid): four-term "
+              f"{res['final_solve']['validation_four_term_float32_eval']:.3e}, k "
+              f"{res['final_solve']['validation_k_float32_eval']:.3e}; next: workbench certify {res['out']}")
     return 0
 
 
@@ -134,7 +140,7 @@ def _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, b
 
     res = fit_family(fam, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p,
                      activation=args.activation, n_x=n_x, n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale,
-                     progress=not args.json, command=["workbench", "fit", *sys.argv[2:]])
+                     progress=not args.json, command=["workbench", "fit", *sys.argv[2:]], deploy=args.deploy)
     if args.json:
         print_json(res)
         return 0

@@ -31,7 +31,8 @@ from .family import FamilyRange, nu_blind
 
 def fit_family(fam: FamilyRange, B_nu: float, out, *, seed: int = 0, widths=(64, 64), trunk_widths=None,
                p: int = 64, activation: str = "tanh", n_x: int = 300, n_nu: int = 192, eval_n: int = 257,
-               branch_scale: float = 1.0, progress: bool = False, command: list[str] | None = None) -> dict:
+               branch_scale: float = 1.0, progress: bool = False, command: list[str] | None = None,
+               deploy: str = "float64") -> dict:
     """Fit one DeepONet for every plant of ``fam`` on |ν| ≤ B_ν and save it at ``out``.
 
     The single-plant recipe (:func:`workbench.operator.single_plant.train_single_plant`) at the
@@ -63,7 +64,7 @@ def fit_family(fam: FamilyRange, B_nu: float, out, *, seed: int = 0, widths=(64,
                                            trunk_widths=None if trunk_widths is None else tuple(trunk_widths),
                                            p=int(p), activation=activation,
                                            seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n),
-                                           nu_input=False, branch_scale=float(branch_scale), log=log)
+                                           nu_input=False, branch_scale=float(branch_scale), deploy=deploy, log=log)
         bar.update(stages - bar.n)
     if not nu_blind(model):
         raise AssertionError("the fitted branch reads ν: the family reduction does not hold")
@@ -85,7 +86,9 @@ def fit_family(fam: FamilyRange, B_nu: float, out, *, seed: int = 0, widths=(64,
     dn = report["dense"]
     return {"out": str(d), "family": fam.to_json(), "B_nu": float(B_nu),
             "dense": {k: dn[k] for k in (*TERMS, "four_term", "two_term")}, "dense_by_parameter": per,
-            "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge")},
+            "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge", "validation_four_term_float32_eval",
+                                                                 "validation_k_float32_eval", "max_abs_coefficient")},
+            "deploy": deploy,
             "seconds": report["seconds"]}
 
 

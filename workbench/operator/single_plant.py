@@ -77,6 +77,7 @@ Reproduce the artefacts::
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import pathlib
@@ -390,6 +391,36 @@ def _grid_sup(net: DeepONet, G: _Grid) -> dict[str, float]:
     return sup_errors({q: out[q].numpy() for q in TERMS}, G.np)
 
 
+def _grid_sup_float32(net: DeepONet, G: _Grid) -> dict[str, float]:
+    """As :func:`_grid_sup` with the network and its inputs in float32 (the deployed evaluation)."""
+    n32 = copy.deepcopy(net).to(torch.float32)
+    with torch.no_grad():
+        out = outputs(n32, G.u.float(), G.du.float(), G.t.float())
+    return sup_errors({q: out[q].double().numpy() for q in TERMS}, G.np)
+
+
+DEPLOYS = ("float64", "float32")
+FLOAT32_TOLERANCE = 1.1  # deploy float32: candidates within this factor of the best float32 error count as best
+
+
+def select_candidate(candidates: list[dict], deploy: str) -> int:
+    """The index of the final solve's candidate to keep (step 4 of the module docstring).
+
+    ``float64``: the smallest validation four-term sup evaluated in float64 (after float32 rounding of
+    the weights: the network as stored).  ``float32``: among the candidates whose four-term sup
+    *evaluated in float32* is within :data:`FLOAT32_TOLERANCE` of the best, the smallest float64 one —
+    larger ridges trade float64 accuracy for smaller, less cancelling output coefficients, and the
+    float32 error has a floor (docs/float_arithmetic.md), so the float64 accuracy decides among the
+    candidates at that floor."""
+    if deploy not in DEPLOYS:
+        raise ValueError(f"deploy must be one of {DEPLOYS}, got {deploy!r}")
+    if deploy == "float64":
+        return min(range(len(candidates)), key=lambda i: candidates[i]["validation_four_term_float32"])
+    best32 = min(c["validation_four_term_float32_eval"] for c in candidates)
+    near = [i for i, c in enumerate(candidates) if c["validation_four_term_float32_eval"] <= FLOAT32_TOLERANCE * best32]
+    return min(near, key=lambda i: candidates[i]["validation_four_term_float32"])
+
+
 def _term_weights(G: _Grid, mode: str) -> dict[str, float]:
     if mode == "normalised":
         return {q: 1.0 / float(np.mean(G.np[q] ** 2)) for q in TERMS}
@@ -563,6 +594,7 @@ def train_single_plant(
     eval_n: int = 257,
     threads: int | None = 1,
     nu_input: bool = True,
+    deploy: str = "float64",
     log=None,
 ) -> tuple[OperatorModel, dict]:
     """Train a full-kernel DeepONet for one plant on ν ∈ [-B_ν, B_ν] (see the module docstring).
@@ -578,7 +610,8 @@ def train_single_plant(
     ``branch_scale``: the branch's first Linear layer (weights and bias) is multiplied by it
     after the Glorot initialisation (1: DeepXDE's default; see the module docstring, step 1).
     ``weights`` × ``ridges``: the candidates of the final solve, chosen on the validation
-    grid after float32 rounding.  Deterministic for a seed (float64; ``threads`` torch
+    grid after float32 rounding, for the arithmetic the network will be run in (``deploy``,
+    :func:`select_candidate`).  Deterministic for a seed (float64; ``threads`` torch
     threads during the call).
 
     Returns the model (float32 weights: exactly what :func:`save` stores) and a JSON-
@@ -595,6 +628,8 @@ def train_single_plant(
         raise ValueError(f"ridges must be positive numbers, got {ridges!r}")
     if int(n_x) < 4 or int(n_nu) < 3:
         raise ValueError("n_x must be >= 4 and n_nu >= 3")
+    if deploy not in DEPLOYS:
+        raise ValueError(f"deploy must be one of {DEPLOYS}, got {deploy!r}")
     if not nu_input and int(epochs) > 0:
         raise ValueError("nu_input=False keeps the branch's ν column at zero: it takes no Adam steps (epochs=0)")
     g = paper_grid() if grid is None else np.asarray(grid, float)
@@ -613,6 +648,7 @@ def train_single_plant(
         n_x=int(n_x), n_nu=int(n_nu), nu_index=idx, trunk_slope=float(trunk_slope),
         branch_scale=float(branch_scale), weights=list(weights),
         ridges=[float(r) for r in ridges], eval_n=int(eval_n), threads=threads, nu_input=bool(nu_input),
+        deploy=deploy,
     )
     say = log or (lambda *a: None)
     with _threads(threads):
@@ -655,7 +691,7 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
     t_ls0 = time.perf_counter()
     _round_hidden_to_float32(net)
     feats = _features_np(net, G.u, G.du, G.t)
-    candidates, best = [], None
+    candidates, solved = [], []
     for wmode in kw["weights"]:
         ls = OutputLayerLS(*feats, G.np, _term_weights(G, wmode))
         for ridge in kw["ridges"]:
@@ -665,14 +701,18 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
             m32 = babai_round(ls, m64, ridge)
             _set_last_layer(net, *ls.unpack(m32))
             val32 = _grid_sup(net, V)["four_term"]
+            ev32 = _grid_sup_float32(net, V)
             cand = {"weights": wmode, "ridge": ridge, "validation_four_term_float64": val64,
-                    "validation_four_term_float32": val32, "max_abs_coefficient": float(np.abs(m32).max())}
+                    "validation_four_term_float32": val32, "validation_four_term_float32_eval": ev32["four_term"],
+                    "validation_k_float32_eval": ev32["k"], "max_abs_coefficient": float(np.abs(m32).max())}
             candidates.append(cand)
+            solved.append((ls, m32))
             say(f"solve weights={wmode:10s} ridge={ridge:.0e}: validation four-term sup {val64:.3e} (float64), "
-                f"{val32:.3e} (float32, Babai); max |coef| {cand['max_abs_coefficient']:.1e}")
-            if best is None or val32 < best[0]:
-                best = (val32, cand, ls, m32)
-    _, chosen, ls, m32 = best
+                f"{val32:.3e} (float32 weights, Babai), {ev32['four_term']:.3e} (run in float32); "
+                f"max |coef| {cand['max_abs_coefficient']:.1e}")
+    i_best = select_candidate(candidates, kw.get("deploy", "float64"))
+    chosen = candidates[i_best]
+    ls, m32 = solved[i_best]
     _set_last_layer(net, *ls.unpack(m32))
     t_ls = time.perf_counter() - t_ls0
 
@@ -712,6 +752,8 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
     model.metadata["result"] = {
         **{f"dense_{k}": dense[k] for k in (*TERMS, "four_term", "two_term")},
         "fine_four_term": fine["four_term"],
+        "validation_four_term_float32_eval": chosen["validation_four_term_float32_eval"],
+        "validation_k_float32_eval": chosen["validation_k_float32_eval"],
         "seconds": report["seconds"]["total"],
     }
     for name, d in (("dense", dense), ("fine", fine)):
@@ -815,7 +857,7 @@ def save(model: OperatorModel, report: dict, out, command: list[str] | None = No
 def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31), trunk_widths=None,
                      p: int = 32, activation: str = "tanh", n_x: int = 300, n_nu: int = 96, eval_n: int = 257,
                      branch_scale: float = 1.0, progress: bool = False,
-                     command: list[str] | None = None) -> dict:
+                     command: list[str] | None = None, deploy: str = "float64") -> dict:
     """Train (:func:`train_single_plant`) and :func:`save` a full-kernel DeepONet for ``plant`` (any family).
 
     The checkpoint at ``out`` is what ``certify`` takes as it is.  ``progress``: a tqdm bar on
@@ -838,14 +880,15 @@ def fit_single_plant(plant, B_nu: float, out, *, seed: int = 0, widths=(31, 31),
                                            trunk_widths=None if trunk_widths is None else tuple(trunk_widths),
                                            p=int(p), activation=activation,
                                            seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n),
-                                           branch_scale=float(branch_scale), log=log)
+                                           branch_scale=float(branch_scale), deploy=deploy, log=log)
         bar.update(stages - bar.n)
     d = save(model, report, out, command)
     dn = report["dense"]
     return {"out": str(d), "plant": plant.describe() if hasattr(plant, "describe") else str(plant),
             "B_nu": float(B_nu), "dense": {k: dn[k] for k in (*TERMS, "four_term", "two_term")},
-            "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge")},
-            "seconds": report["seconds"]}
+            "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge", "validation_four_term_float32_eval",
+                                                                 "validation_k_float32_eval", "max_abs_coefficient")},
+            "deploy": deploy, "seconds": report["seconds"]}
 
 
 def make_plant(args):
