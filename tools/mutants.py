@@ -425,3 +425,16 @@ MUTANTS += [
       "        return Bound(lo, float(b.upper), at)\n",
       [TFLOAT + "::test_deployed_bounds_widen_the_upper_and_keep_sound_lowers"]),
 ]
+BOXL = "workbench/certify/box_lower.py"
+TBOXL = "tests/certify/test_box_lower.py"
+MUTANTS += [
+    # --- honest lower bounds on a parameter box (issue 40, item 3) ---------------------------------
+    m("box-lower-probes-the-centre-only", "box lower bound", BOXL,
+      "        probes += [{name: lo}, {name: hi}]\n", "        probes += []\n",
+      [TBOXL + "::test_probe_plants_are_the_centre_the_ends_and_the_corners",
+       TBOXL + "::test_box_lower_is_a_real_error_at_a_plant_of_the_box"]),
+    m("box-lower-mignitude-as-magnitude", "box lower bound", BOXL,
+      "            low = {t: mig(fsub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}\n",
+      "            low = {t: np.maximum(np.abs(fsub(kp[TERMS[t]], npt[TERMS[t]])[0]), np.abs(fsub(kp[TERMS[t]], npt[TERMS[t]])[1])) for t in terms}\n",
+      [TBOXL + "::test_box_lower_is_a_real_error_at_a_plant_of_the_box"]),
+]

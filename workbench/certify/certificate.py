@@ -541,7 +541,7 @@ class Enclosures:
     notes: tuple
     sharp_cells: object = None  # variant sharp: Lemma S's kernel cells (:func:`.sharp.kernel_cells`)
     rounding: object = None  # arithmetic float32/float64: the :class:`.float_error.RoundingAllowance`
-    deployed_lowers: dict | None = None  # ... and :func:`.float_error.deployed_lower` (real-float lower bounds)
+    point_lowers: dict | None = None  # lower bounds at real plants and points (:func:`point_lowers`)
 
     @property
     def beta_json(self) -> dict:
@@ -587,19 +587,45 @@ TIGHTENED_NOTE = ("tightened: sup|k|, |k_ν|, |k_x|, |k_xν| are rigorous upper 
                   "(branch and bound with the network set to 0); sup|l| = B_β, sup|l_ν| = B_βν (l = -β)")
 
 
-def rounding(s: Settings, kern, net) -> tuple:
+def rounding(s: Settings, net):
     """Under a float arithmetic: the network's rounding allowance E_q over the enclosure's range
-    (:func:`.float_error.allowance`) and the real-float lower bounds of the deployed error sups
-    (:func:`.float_error.deployed_lower`, the box's centre plant on |ν| ≤ B_ν); (None, None) for
-    exact arithmetic."""
+    (:func:`.float_error.allowance`); None for exact arithmetic."""
     if s.arithmetic == EXACT:
-        return None, None
-    from .float_error import allowance, deployed_lower
+        return None
+    from .float_error import allowance
 
-    allow = allowance(s.model, net.family, net.params, s.W, s.arithmetic, quantities=s.terms)
-    lowers = deployed_lower(s.model, s.plant, kern, s.B_nu, s.arithmetic, terms=s.terms,
-                            sums={a: SUMS[a] for a in s.approaches})
-    return allow, lowers
+    return allowance(s.model, net.family, net.params, s.W, s.arithmetic, quantities=s.terms)
+
+
+def point_lowers(s: Settings, kern) -> dict | None:
+    """Lower bounds from real plants and points, {quantity: (value, (x, ν), parameters)}: on an
+    enclosed parameter box, at the box's probe plants (:func:`.box_lower.box_lowers`: the box's own
+    enclosures give 0 there); under a float arithmetic, the network's real evaluations in the format
+    (:func:`.float_error.deployed_lower`, the centre plant); None otherwise (the search's lowers)."""
+    sums = {a: SUMS[a] for a in s.approaches}
+    if not s.box.single and s.box.route == "enclosed":
+        from .box_lower import box_lowers
+
+        return box_lowers(s.model, s.box, s.B_nu, s.recipe, s.terms, sums, s.arithmetic)
+    if s.arithmetic == EXACT:
+        return None
+    from .float_error import deployed_lower
+
+    return {q: (v, at, {}) for q, (v, at) in
+            deployed_lower(s.model, s.plant, kern, s.B_nu, s.arithmetic, terms=s.terms, sums=sums).items()}
+
+
+def lowers_note(s: Settings, lowers: dict | None) -> tuple:
+    if not lowers or s.box.single or s.box.route != "enclosed":
+        return ()
+    parts = []
+    for q in list(s.approaches) + list(s.terms):
+        if q in lowers:
+            v, (x, nu), params = lowers[q]
+            where = ", ".join(f"{k} = {val:.12g}" for k, val in params.items()) or "the box's centre"
+            parts.append(f"{q} ≥ {v:.4g} at {where}, (x, ν) = ({x:.4g}, {nu:.4g})")
+    return ("lower bounds on the box from real plants inside it (its centre and each parameter's ends, "
+            "workbench.certify.box_lower): " + "; ".join(parts),)
 
 
 def arithmetic_note(s: Settings, allow) -> tuple:
@@ -622,9 +648,10 @@ def enclosures(s: Settings, runners: dict) -> Enclosures:
     rb = beta_bounds(s)
     kern = kernel_provider_for(s.box, s.W, s.recipe)
     net = NetworkProvider.for_recipe(s.model, s.box, s.recipe)
-    allow, lowers = rounding(s, kern, net)
-    fl = {"rounding": allow, "deployed_lowers": lowers}
-    notes = arithmetic_note(s, allow)
+    allow = rounding(s, net)
+    lowers = point_lowers(s, kern)
+    fl = {"rounding": allow, "point_lowers": lowers}
+    notes = arithmetic_note(s, allow) + lowers_note(s, lowers)
     # the anchors are ignored where β's enclosure covers too few ν-orders (the general path): the
     # certificate records the recipe as applied, which replays the same
     applied = s.recipe.replace(kernel_anchor_spacing=kern.anchor_spacing)
@@ -642,16 +669,16 @@ def deployed_summary(enc: Enclosures, summary: dict) -> dict:
     """The search's {quantity: (lower, upper)} as bounds of the deployed network under a float
     arithmetic (upper + allowance, lower ≥ the real-float lower; :func:`.float_error.deployed_bounds`'s
     rule), unchanged for exact arithmetic: what the verdict search steers by."""
-    if enc.rounding is None:
+    if enc.rounding is None and not enc.point_lowers:
         return summary
-    E = dict(enc.rounding.allowance)
+    E = dict(enc.rounding.allowance) if enc.rounding is not None else {}
     for a, ts in SUMS.items():
-        if all(t in E for t in ts):
+        if E and all(t in E for t in ts):
             E[a] = sum(E[t] for t in ts)
     out = {}
     for q, (lo, up) in summary.items():
         e = E.get(q, 0.0)
-        real = (enc.deployed_lowers or {}).get(q, (0.0, None))[0]
+        real = (enc.point_lowers or {}).get(q, (0.0, None))[0]
         out[q] = (max(real, lo - e, 0.0), up + e)
     return out
 
@@ -796,11 +823,11 @@ def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBo
     finally:
         if isinstance(bar, _TerminalBar):
             bar.close()
-    if enc.rounding is None:
+    if enc.rounding is None and not enc.point_lowers:
         return sb
     from .float_error import deployed_bounds
 
-    return deployed_bounds(sb, enc.rounding, enc.deployed_lowers, {a: SUMS[a] for a in sb.sums})
+    return deployed_bounds(sb, enc.rounding, enc.point_lowers or {}, {a: SUMS[a] for a in sb.sums})
 
 
 def verdicts(s: Settings, chain: dict, sb: SupBounds, enc: Enclosures | None = None) -> tuple[list, dict, Verdict]:

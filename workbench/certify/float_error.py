@@ -332,21 +332,25 @@ def deployed_lower(model, plant, kernel, B_nu: float, arithmetic: str, extra_poi
     return out
 
 
-def deployed_bounds(sb, allow: RoundingAllowance, lowers: dict, sums: dict):
+def deployed_bounds(sb, allow, lowers: dict, sums: dict):
     """The :class:`..search.branch_bound.SupBounds` of the deployed network: every term's upper
-    plus E_q (:func:`allowance`), every sum's plus Σ E_q; every lower the larger of the real-float
-    lower (:func:`deployed_lower`) and the exact network's lower minus the allowance (both are
-    lower bounds of the deployed sup: |fl(q̂) − q| ≥ |q̂ − q| − E_q)."""
+    plus E_q (``allow``: a :class:`RoundingAllowance`, or a dict {quantity: E_q}, {} for exact
+    arithmetic), every sum's plus Σ E_q; every lower the larger of the point lower ``lowers``
+    {quantity: (value, (x, ν), ...)} (:func:`deployed_lower`, :func:`..box_lower.box_lowers`) and
+    the exact network's lower minus the allowance (both are lower bounds of the deployed sup:
+    |fl(q̂) − q| ≥ |q̂ − q| − E_q)."""
     from dataclasses import replace
 
     from .search.branch_bound import Bound
 
-    def one(b, E, low):
-        lo_exact = max(0.0, float(b.lower) - E)
-        lo, at = (low[0], low[1]) if low is not None and low[0] >= lo_exact else (lo_exact, tuple(b.argmax))
-        return Bound(lo, float(next_up(next_up(b.upper + E))), at)
+    E = dict(allow.allowance if isinstance(allow, RoundingAllowance) else (allow or {}))
 
-    terms = {q: one(b, allow.allowance[q], lowers.get(q)) for q, b in sb.terms.items()}
-    sums_b = {a: one(b, float(next_up(sum(allow.allowance[t] for t in sums[a]))), lowers.get(a))
+    def one(b, e, low):
+        lo_exact = max(0.0, float(b.lower) - e) if e else float(b.lower)
+        lo, at = (low[0], tuple(low[1])) if low is not None and low[0] > lo_exact else (lo_exact, tuple(b.argmax))
+        return Bound(lo, float(next_up(next_up(b.upper + e))) if e else float(b.upper), at)
+
+    terms = {q: one(b, E.get(q, 0.0), lowers.get(q)) for q, b in sb.terms.items()}
+    sums_b = {a: one(b, float(next_up(sum(E.get(t, 0.0) for t in sums[a]))), lowers.get(a))
               for a, b in sb.sums.items()}
     return replace(sb, terms=terms, sums=sums_b)
