@@ -63,12 +63,12 @@ CASES = {
         ["--variant", "sharp", "--eps", "1e-3", "--certificate", FILE],
     ],
     "train": [
-        [], ["--out", FILE, "--quick"], ["--out", f"{FILE}/sub", "--quick"], ["--out", f"{DIR}/t", "--quick", "--gamma-range", "8:3"],
+        [], ["--out", FILE, "--quick"], ["--out", f"{FILE}/sub", "--quick"], ["--out", f"{DIR}/t", "--quick", "--gamma", "8:3"],
         ["--out", f"{DIR}/t", "--quick", "--branch", "a,b"], ["--out", f"{DIR}/t", "--quick", "--branch", "0,4"],
         ["--out", f"{DIR}/t", "--quick", "--resume"], ["--out", f"{DIR}/t", "--quick", "--epochs", "0"],
         ["--out", f"{DIR}/t", "--quick", "--lr", "-1"], ["--out", f"{DIR}/t", "--quick", "--grid-points", "2"],
-        ["--out", f"{DIR}/t", "--quick", "--family", f"expr:{HOSTILE}"],
-        ["--out", f"{DIR}/t", "--quick", "--family", "nope:1"],
+        ["--out", f"{DIR}/t", "--quick", "--beta", HOSTILE],
+        ["--out", f"{DIR}/t", "--quick", "--plant", "nope"],
         ["--out", f"{DIR}/t", "--quick", "--branch", "100000,100000,100000,64"],
         ["--out", f"{DIR}/t", "--quick", "--loss", "l1"], ["--out", f"{DIR}/t", "--quick", "--n-nu", "0"],
         # issue 18: a sensor grid no checkpoint can hold (was refused after 62 s at 7.3 GB); bad seeds
@@ -76,7 +76,7 @@ CASES = {
         ["--out", f"{DIR}/t", "--quick", "--grid-points", "10001"],
         ["--out", f"{DIR}/t", "--quick", "--seed", "-1"], ["--out", f"{DIR}/t", "--quick", "--data-seed", "-1"],
         ["--out", f"{DIR}/t", "--quick", "--seed", str(2**64)],
-        ["--out", f"{DIR}/t", "--quick", "--family", "expr:1e-200*1e-200*x"],
+        ["--out", f"{DIR}/t", "--quick", "--beta", "1e-200*1e-200*x"],
     ],
     "predict": [
         [], [MODEL], [MODEL, "--nu", "nan"], [MODEL, "--nu", "x"], [MISSING, "--nu", "0"], [FILE, "--nu", "0"],
@@ -116,7 +116,7 @@ CASES = {
         ["--ic", "const:0.1", "--controller", "gs-operator", "--model", ZEROS],
     ],
     "roa": [
-        ["--shapes", "bogus"], ["--controllers", "pid"], ["--gammas", "a,b"], ["--scheme", "exact"],
+        ["--shapes", "bogus"], ["--controllers", "pid"], ["--gamma", "a,b"], ["--scheme", "exact"],
         ["--controllers", "gs-operator"], ["--horizon", "-1"], ["--fraction", "2"], ["--amp-min", "1", "--amp-max", "0.1"],
         ["--beta", HOSTILE], ["--rtol", "-1"], ["--workers", "0"], ["--bogus"], ["--scheduler", "not an address"],
         ["--beta", "1/(x-1/3)", "--results", RESULTS], ["--beta", "tan(2*x)", "--results", RESULTS],

@@ -33,7 +33,8 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
                         '+ - * / ** and smooth functions (exp, log, sqrt, sin, cos, tanh, acos, ...); never evaluated as code')
     g.add_argument("--beta-param", dest="beta_params", action="append", default=None, metavar="NAME=VALUE",
                    help="a free parameter of the --beta formula and its value (repeat for several), e.g. "
-                        "--beta \"a*cos((3+nu)*x)\" --beta-param a=5; VALUE may be a range LO:HI (fit, certify)")
+                        "--beta \"a*cos((3+nu)*x)\" --beta-param a=5; VALUE may be a range LO:HI (fit, certify, train) or a "
+                        "list V1,V2,... (roa)")
     parser.set_defaults(_plant_default=default)
 
 
@@ -57,11 +58,24 @@ def beta_parameters(args) -> dict:
 
 
 class ParameterRange(tuple):
-    """A plant parameter given as ``LO:HI`` (a family range: ``fit`` and ``certify`` take one)."""
+    """A plant parameter given as ``LO:HI`` (a family range: ``fit``, ``certify`` and ``train`` take one)."""
+
+
+class ParameterList(tuple):
+    """A plant parameter given as a comma list ``V1,V2,...`` (a sweep: ``roa`` takes one)."""
 
 
 def number_or_range(text: str):
-    """argparse type of a float plant parameter: a number, or ``LO:HI`` (a :class:`ParameterRange`)."""
+    """argparse type of a float plant parameter: a number, ``LO:HI`` (a :class:`ParameterRange`) or
+    a comma list ``V1,V2,...`` (a :class:`ParameterList`)."""
+    if "," in str(text):
+        try:
+            vals = [float(v) for v in str(text).split(",") if v.strip()]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a comma list of numbers V1,V2,..., got {text!r}") from None
+        if not vals or not all(math.isfinite(v) for v in vals):
+            raise argparse.ArgumentTypeError(f"expected a comma list of finite numbers, got {text!r}")
+        return ParameterList(vals)
     if ":" in str(text):
         try:
             return ParameterRange(parse_range(text, "a parameter range"))
@@ -77,9 +91,50 @@ def _ranges_given(args) -> dict:
     return {k: v for k, v in vars(args).items() if isinstance(v, ParameterRange)}
 
 
+def _lists_given(args) -> dict:
+    return {k: v for k, v in vars(args).items() if isinstance(v, ParameterList)}
+
+
+def _refuse_lists(args, command: str = "this command") -> None:
+    lists = _lists_given(args)
+    lists.update({f"beta-param {k}": v for k, v in beta_parameters(args).items() if isinstance(v, ParameterList)})
+    if lists:
+        k = next(iter(lists))
+        flag = f"--{k.replace('_', '-')}" if not k.startswith("beta-param") else f"--{k}"
+        raise InputError(f"{flag} {','.join(f'{v:g}' for v in lists[k])} is a list (a sweep): only `roa` takes one; "
+                         "give a single number (or a range LO:HI where the command takes a family)")
+
+
+def plants_from_args(args: argparse.Namespace) -> list[plants.Plant]:
+    """The plants the flags name, for a sweep (``roa``): one parameter may be a comma list
+    ``--gamma 3,4,5`` (or ``--beta-param a=1,2``), each value one plant; else the single plant
+    of :func:`plant_from_args`."""
+    lists = dict(_lists_given(args))
+    blists = {k: v for k, v in beta_parameters(args).items() if isinstance(v, ParameterList)}
+    if len(lists) + len(blists) > 1:
+        names = [f"--{k.replace('_', '-')}" for k in lists] + [f"--beta-param {k}" for k in blists]
+        raise InputError(f"one parameter may be a list, got {', '.join(names)}")
+    if not lists and not blists:
+        return [plant_from_args(args)]
+    out = []
+    if lists:
+        (name, vals), = lists.items()
+        for v in vals:
+            one = argparse.Namespace(**(vars(args) | {name: v}))
+            out.append(plant_from_args(one))
+        return out
+    (name, vals), = blists.items()
+    others = [item for item in args.beta_params if str(item).partition("=")[0].strip() != name]
+    for v in vals:
+        one = argparse.Namespace(**(vars(args) | {"beta_params": others + [f"{name}={v!r}"]}))
+        out.append(plant_from_args(one))
+    return out
+
+
 def family_from_args(args: argparse.Namespace):
     """The family range (:class:`workbench.operator.family.FamilyRange`) the plant flags name, or
     None when every parameter is a number.  At most one parameter may be a range."""
+    _refuse_lists(args)
     ranges = _ranges_given(args)
     bparams = beta_parameters(args)
     branges = {k: v for k, v in bparams.items() if isinstance(v, ParameterRange)}
@@ -108,11 +163,12 @@ def family_from_args(args: argparse.Namespace):
 
 def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     """The plant the --plant/--beta arguments name; a parameter of another family is an error."""
+    _refuse_lists(args)
     ranges = _ranges_given(args)
     if ranges:
         k = next(iter(ranges))
         raise InputError(f"--{k.replace('_', '-')} {ranges[k][0]:g}:{ranges[k][1]:g} is a range (a plant family): "
-                         "only `fit` and `certify` take one; give a single number here")
+                         "only `fit`, `certify` and `train` take one; give a single number here")
     if args.beta is not None:
         if args.plant is not None:
             raise InputError("give either --plant or --beta, not both")
@@ -130,8 +186,8 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
         bparams = beta_parameters(args)
         for k, v in bparams.items():
             if isinstance(v, ParameterRange):
-                raise InputError(f"--beta-param {k}={v[0]:g}:{v[1]:g} is a range (a plant family): only `fit` and "
-                                 "`certify` take one; give a single number here")
+                raise InputError(f"--beta-param {k}={v[0]:g}:{v[1]:g} is a range (a plant family): only `fit`, "
+                                 "`certify` and `train` take one; give a single number here")
         try:
             return plants.expression(args.beta, bparams)
         except InputError as exc:
@@ -139,6 +195,12 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     elif getattr(args, "beta_params", None):
         raise InputError("--beta-param needs --beta (the formula it is a parameter of)")
     return fam.build(**{p.name: getattr(args, p.name, None) for p in fam.parameters})
+
+
+def deprecated(old: str, new: str) -> None:
+    """The one-release deprecation message of an old flag spelling, on stderr (issue 43: the old
+    spellings keep working for one release)."""
+    print(f"[deprecated] {old} will be removed in the next release: use {new}", file=sys.stderr)
 
 
 def require_smooth(plant: plants.Plant, B_nu: float) -> None:

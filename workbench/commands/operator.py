@@ -12,7 +12,8 @@ import warnings
 import numpy as np
 
 from ..errors import InputError
-from .common import add_plant_arguments, output_dir, plant_from_args, print_json, require_memory, require_smooth
+from .common import (add_plant_arguments, deprecated, output_dir, plant_from_args, print_json, require_memory,
+                     require_smooth)
 
 # Tiny sizes for --quick (CI / smoke tests): seconds, not minutes.
 QUICK = {"n_gamma": 4, "n_nu": 10, "epochs": 3, "batch_size": 10, "branch": (64, 64), "trunk": (64, 64)}
@@ -44,14 +45,19 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="MODEL", help="checkpoint directory to write")
     p.add_argument("--resume", action="store_true", help="continue from MODEL's last saved epoch")
     p.add_argument("--quick", action="store_true", help="tiny data, network and epoch count (smoke test)")
+    add_plant_arguments(p)
+    p.add_argument("--B-nu", dest="B_nu", type=float, default=None,
+                   help="ν ~ U(−B_ν, B_ν) (default 5, the paper's ν ∈ [−5, 5])")
     g = p.add_argument_group("data")
-    g.add_argument("--family", default="chebyshev",
-                   help="chebyshev (γ drawn from --gamma-range) or a fixed plant spec, e.g. exponential:1,0.5,-1,1")
-    g.add_argument("--gamma-range", default=None, metavar="LO:HI", help="γ ~ U(LO, HI) (default 3:8)")
-    g.add_argument("--n-gamma", type=int, default=None, help="number of γ draws (default 100)")
-    g.add_argument("--nu-range", default="-5:5", metavar="LO:HI", help="ν ~ U(LO, HI) (default -5:5; write --nu-range=-1:1 when LO < 0)")
+    g.add_argument("--n-gamma", type=int, default=None,
+                   help="number of draws of the ranged parameter (default 100; the paper: γ ~ U(3, 8))")
     g.add_argument("--n-nu", type=int, default=None, help="ν draws per γ (default 200)")
-    g.add_argument("--amplitude", type=float, default=None, help="Chebyshev amplitude A (default 5)")
+    g.add_argument("--family", default=None, metavar="SPEC",
+                   help="deprecated (removed in the next release): use --plant FAMILY with its parameter flags, or --beta")
+    g.add_argument("--gamma-range", default=None, metavar="LO:HI",
+                   help="deprecated (removed in the next release): use --gamma LO:HI")
+    g.add_argument("--nu-range", default=None, metavar="LO:HI",
+                   help="deprecated (removed in the next release): use --B-nu B (ν ∈ [−B, B])")
     g.add_argument("--grid-points", type=int, default=100,
                    help="G: sensor/output grid linspace(1/G, 1, G) (default 100, the notebook grid)")
     g.add_argument("--targets", choices=["solver", "notebook"], default="solver",
@@ -149,25 +155,15 @@ def run_train(args: argparse.Namespace) -> int:
         raise InputError(f"--grid-points must be an integer in [3, {_MAX_GRID}] (the checkpoint format's largest "
                          f"sensor grid), got {G}")
     grid = tuple(np.linspace(1.0 / G, 1.0, G).tolist())
-    if args.family != "chebyshev":
-        given = [f for f, v in (("--n-gamma", args.n_gamma), ("--gamma-range", args.gamma_range),
-                                ("--amplitude", args.amplitude)) if v is not None]
-        if given:
-            raise InputError(f"{given[0]} applies to --family chebyshev only; the fixed plant {args.family!r} "
-                             "has no γ to draw")
+    family, gamma_range, amplitude, nu_range = _train_data_flags(args)
     n_gamma = _positive("--n-gamma", args.n_gamma) or quick.get("n_gamma", 100)
-    if args.family != "chebyshev":
+    if family != "chebyshev":
+        if args.n_gamma is not None:
+            raise InputError(f"--n-gamma draws the chebyshev family's γ over --gamma LO:HI; the fixed plant "
+                             f"{family!r} has none to draw")
         n_gamma = 1
-    if args.family != "chebyshev":
-        from .. import plants
-
-        try:
-            plants.from_spec(args.family)
-        except InputError as exc:
-            raise InputError(f"--family: {exc}") from None
     data_cfg = DataConfig(
-        family=args.family, gamma_range=_range(args.gamma_range or "3:8", "--gamma-range"), n_gamma=n_gamma,
-        amplitude=5.0 if args.amplitude is None else args.amplitude, nu_range=_range(args.nu_range, "--nu-range"),
+        family=family, gamma_range=gamma_range, n_gamma=n_gamma, amplitude=amplitude, nu_range=nu_range,
         n_nu=_positive("--n-nu", args.n_nu) or quick.get("n_nu", 200), grid=grid, targets=args.targets,
         seed=args.data_seed,
     )
@@ -204,6 +200,74 @@ def run_train(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}: {res.epochs} epochs in {res.seconds:.1f} s; "
               f"train loss {f['train_loss']:.4g}, test MSE(k) {f['test_mse_k']:.4g}", file=sys.stderr)
     return 0
+
+
+def _train_data_flags(args: argparse.Namespace):
+    """(family, gamma_range, amplitude, nu_range) of :class:`~workbench.operator.data.DataConfig`
+    from the plant flags ``--plant/--gamma LO:HI/--amplitude/--beta/--B-nu`` (as ``fit``,
+    ``certify`` and ``roa`` take them) or, for one release, the old ``--family/--gamma-range/--nu-range``
+    (each with a deprecation message on stderr).
+
+    ``--gamma LO:HI`` (the default 3:8) draws γ over the chebyshev family, the paper's data set;
+    a single plant (``--gamma 4``, another family, ``--beta``) is a fixed plant, only ν drawn."""
+    from .. import plants
+    from .common import ParameterRange, _ranges_given, beta_parameters, positive_float
+
+    plant_given = args.plant is not None or args.beta is not None or any(  # --amplitude: --family chebyshev's too
+        getattr(args, prm.name, None) is not None for fam in plants.FAMILIES.values()
+        for prm in fam.parameters if fam.name != "expression" and prm.name != "amplitude")
+    # ν: --B-nu (new) or --nu-range (old)
+    if args.nu_range is not None:
+        deprecated("train --nu-range LO:HI", "--B-nu B (ν ∈ [−B, B])")
+        if args.B_nu is not None:
+            raise InputError("give either --nu-range (deprecated) or --B-nu, not both")
+        nu_range = _range(args.nu_range, "--nu-range")
+    else:
+        B = 5.0 if args.B_nu is None else positive_float("--B-nu", args.B_nu)
+        nu_range = (-B, B)
+    # the plant: --family SPEC (old) or the plant flags (new)
+    if args.family is not None:
+        deprecated("train --family SPEC", "--plant FAMILY with its parameter flags (e.g. --plant exponential "
+                   "--a0 1), or --beta EXPR; --plant chebyshev --gamma LO:HI for the paper's family")
+        if plant_given:
+            raise InputError("give either --family (deprecated) or the plant flags --plant/--beta/--gamma/..., not both")
+    if args.gamma_range is not None:
+        deprecated("train --gamma-range LO:HI", "--gamma LO:HI")
+        if args.gamma is not None:
+            raise InputError("give either --gamma-range (deprecated) or --gamma, not both")
+        if args.family not in (None, "chebyshev"):
+            raise InputError(f"--gamma-range applies to --family chebyshev only; the fixed plant {args.family!r} "
+                             "has no γ to draw")
+    if args.family is not None and args.family != "chebyshev":
+        if args.amplitude is not None:
+            raise InputError(f"--amplitude applies to --family chebyshev only; the fixed plant {args.family!r} "
+                             "has no γ to draw")
+        try:
+            plants.from_spec(args.family)
+        except InputError as exc:
+            raise InputError(f"--family: {exc}") from None
+        return args.family, (3.0, 8.0), 5.0, nu_range
+    if isinstance(args.amplitude, ParameterRange):
+        raise InputError("--amplitude LO:HI: train draws a range over the chebyshev family's γ only "
+                         "(--gamma LO:HI); give a single --amplitude")
+    amplitude = 5.0 if args.amplitude is None else float(args.amplitude)
+    if args.gamma_range is not None:
+        return "chebyshev", _range(args.gamma_range, "--gamma-range"), amplitude, nu_range
+    if args.plant in (None, "chebyshev") and args.beta is None:
+        if args.gamma is None:  # the paper's data set: γ ~ U(3, 8)
+            return "chebyshev", (3.0, 8.0), amplitude, nu_range
+        if isinstance(args.gamma, ParameterRange):
+            return "chebyshev", tuple(args.gamma), amplitude, nu_range
+    ranges = _ranges_given(args) | {k: v for k, v in beta_parameters(args).items() if isinstance(v, ParameterRange)}
+    if ranges:
+        k = next(iter(ranges))
+        flag = f"--{k.replace('_', '-')}" if k in vars(args) else f"--beta-param {k}"
+        raise InputError(f"{flag} LO:HI: train draws a range over the chebyshev family's γ only "
+                         "(--plant chebyshev --gamma LO:HI); give a single number here, or use `fit` for a "
+                         "certifiable network over another parameter's range")
+    plant = plant_from_args(args)  # a single plant: only ν is drawn
+    require_smooth(plant, max(abs(nu_range[0]), abs(nu_range[1])))
+    return plants.to_spec(plant), (3.0, 8.0), 5.0, nu_range
 
 
 def run_predict(args: argparse.Namespace) -> int:

@@ -15,7 +15,8 @@ from .. import plants, roa
 from ..simulate import controllers as ctl
 from ..simulate import schemes
 from ..simulate.run import DEFAULT_MAX_STEPS
-from .common import parse_range, add_plant_arguments, plant_from_args, print_json, require_memory, require_smooth
+from .common import (add_plant_arguments, deprecated, parse_range, plants_from_args, print_json, require_memory,
+                     require_smooth)
 from .simulate import _TABLE_ARRAYS
 
 
@@ -40,7 +41,8 @@ def register(sub) -> None:
     p = sub.add_parser("roa", help="stability-boundary amplitudes by bisection, vs the theorems' Ω₀")
     add_plant_arguments(p)
     p.add_argument("--gammas", default=None, metavar="G1,G2,...",
-                   help="sweep the Chebyshev plant over these γ (uses --amplitude); default: the single --plant")
+                   help="deprecated (removed in the next release): use --gamma G1,G2,... (any parameter flag, or "
+                        "--beta-param NAME=V1,V2,..., takes a comma list: one plant per value)")
     p.add_argument("--shapes", default="const", help="comma list of shapes: const, sin:M, random:SEED, file:PATH.npy")
     p.add_argument("--controllers", default="linear,gs-exact",
                    help="comma list from open, linear, gs-exact, gs-table, gs-operator (default linear,gs-exact)")
@@ -84,10 +86,13 @@ def run(args) -> int:
         raise InputError(f"--gammas sweeps the chebyshev family's γ and cannot be combined with {given}: "
                          "drop --gammas to sweep the plant given")
     if args.gammas is not None:
+        deprecated("roa --gammas G1,G2,...", "--gamma G1,G2,... (one plant per value)")
+        if args.gamma is not None:
+            raise InputError("give either --gammas (deprecated) or --gamma, not both")
         plant_list = [plants.family("chebyshev").build(gamma=g, amplitude=args.amplitude)
                       for g in _floats(args.gammas, "--gammas")]
     else:
-        plant_list = [plant_from_args(args)]
+        plant_list = plants_from_args(args)
     specs = [plants.to_spec(p) for p in plant_list]
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be a positive integer, got {args.workers}")
