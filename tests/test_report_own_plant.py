@@ -25,6 +25,11 @@ def test_report_constants_and_roa_for_a_beta(tmp_path, capsys):
     assert f"`{spec}`" in cmd and f"β(x, ν) = `{BETA}`" in cmd and "Optimal c" in cmd
     cj = json.loads(next(f for f in files if f.name.startswith("constants_plant_") and f.suffix == ".json").read_text())
     assert cj["plant"] == spec and cj["B_nu"] == 0.1
+    from workbench.report.constants import PLANT_SUMMARY_VERSION
+
+    assert cj["version"] == PLANT_SUMMARY_VERSION == 2  # nested per approach, then variant: no "/" in a key
+    assert set(cj["optimal"]) <= {"full-kernel", "gain-only"} and cj["optimal"]
+    assert all(set(v) <= {"printed", "corrected", "tightened"} for v in cj["optimal"].values())
     assert cj["beta_bounds"] == pytest.approx(estimate_bounds(plants.expression(BETA), 0.1).upper.to_json())
     # the chebyshev default's B̆ is another: the page is not the paper's plant under a new name
     assert cj["beta_bounds"] != pytest.approx(estimate_bounds(plants.chebyshev(3.0), 0.1).upper.to_json())

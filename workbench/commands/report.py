@@ -120,14 +120,12 @@ def _dec(q) -> str:
 
 
 def _constants_rows(d: dict) -> list[tuple[str, str, str]]:
-    from ..report.constants import SUMMARY_VERSION
+    from ..report.constants import read_summary
 
-    if d.get("version") != SUMMARY_VERSION:  # read through the version field, never guessed
-        raise ValueError(f"constants_summary.json version {d.get('version')!r}, not {SUMMARY_VERSION} "
-                         "(rerun `workbench report constants`)")
+    d = read_summary(d)  # read through the version field, never guessed
     rows = []
     for ap in ("full-kernel", "gain-only"):
-        pr, ti = d["constants"].get(f"{ap}/printed"), d["constants"].get(f"{ap}/tightened")
+        pr, ti = d["constants"].get(ap, {}).get("printed"), d["constants"].get(ap, {}).get("tightened")
         if not pr or not ti:
             continue
         rows.append((f"ε* at c = 1, {ap} (printed → tightened)",

@@ -339,6 +339,12 @@ def _family_section(quick: bool, out_dir, files: list) -> list[str]:
     return L
 
 
+# certificate_summary.json: 2 = a version field, each row's quantities under their vocabulary names
+# (eps_star and Omega0_certified as {value, log10}, the plant's spec); 1 (no version field): eps_star and
+# "Omega0" (the certified Ω₀) as bare decimal strings, read through migrate_summary_v1
+SUMMARY_VERSION = 2
+
+
 def _summary(st) -> dict:
     """certificate_summary.json: every shipped certificate, and the index's headline rows."""
     rows, head = [], []
@@ -346,11 +352,11 @@ def _summary(st) -> dict:
         for cert in ns.certificates:
             for a in cert["approaches"]:
                 b = cert["best"].get(a)
-                rows.append({"network": ns.name, "approach": a, "variant": cert["variant"],
-                             "verdict": b["verdict"] if b else None, "c": b and b["c"],
-                             "eps_star": b and _value(b["eps_star"]), "sum_upper": cert["sums"][a]["upper"],
+                rows.append({"network": ns.name, "plant": cert["plant"]["spec"], "approach": a,
+                             "variant": cert["variant"], "verdict": b["verdict"] if b else None, "c": b and b["c"],
+                             "eps_star": b and b["eps_star"], "sum_upper": cert["sums"][a]["upper"],
                              "margin_decades": b and b["margin_decades"],
-                             "Omega0": b and _value(b["Omega0_certified"])})  # the summary's format, unchanged
+                             "Omega0_certified": b["Omega0_certified"] if b and b["verdict"] == "PASS" else None})
                 if b:
                     head.append([f"{ns.name}: {a}, {cert['variant']} constants",
                                  f"**{b['verdict']}** ({b['margin_decades']:+.2f} decades)",
@@ -358,4 +364,38 @@ def _summary(st) -> dict:
                                  + (f", certified Ω₀ = {_g(_value(b['Omega0_certified']))}" if b["verdict"] == "PASS" else
                                     ", no region certified")
                                  + " ([certificate](certificate.md))"])
-    return {"rows": rows, "headline": head, "reproduction": st.reproduction}
+    return {"version": SUMMARY_VERSION, "rows": rows, "headline": head, "reproduction": st.reproduction}
+
+
+def migrate_summary_v1(d: dict) -> dict:
+    """certificate_summary.json 1 (no version field) → 2: a row's ``eps_star`` (a decimal string) →
+    ``{value, log10}``; ``Omega0`` (the certified Ω₀'s decimal string) → ``Omega0_certified: {value,
+    log10}``, null on a row that is not PASS (a region is certified only there); ``plant`` is not
+    recorded in 1 and stays absent.  The numbers are the same strings."""
+    from ..constants import Quantity
+
+    if "version" in d:
+        raise ValueError(f"migrate_summary_v1 takes a summary without a version field, got version {d['version']!r}")
+
+    def q(v):
+        return None if v is None else Quantity.of_decimal(v).to_json()
+
+    rows = []
+    for r in d["rows"]:
+        r = dict(r)
+        om = r.pop("Omega0", None)
+        r["eps_star"] = q(r.get("eps_star"))
+        r["Omega0_certified"] = q(om) if r.get("verdict") == "PASS" else None
+        rows.append(r)
+    return d | {"version": SUMMARY_VERSION, "rows": rows}
+
+
+def read_summary(d: dict) -> dict:
+    """A ``certificate_summary.json`` object at :data:`SUMMARY_VERSION`: 2 as is, 1 (no version
+    field) through :func:`migrate_summary_v1`, any other version refused naming it."""
+    if "version" not in d:
+        return migrate_summary_v1(d)
+    if d["version"] == SUMMARY_VERSION:
+        return d
+    raise ValueError(f"certificate_summary.json version {d['version']!r}, not {SUMMARY_VERSION} "
+                     "(rerun `workbench report certify`)")

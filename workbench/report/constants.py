@@ -39,8 +39,38 @@ from ..constants import ERRATA, Quantity, chain_for  # noqa: E402
 from ..constants.chain import BOUND_NAMES  # noqa: E402
 from ..studies.constants import KEY  # noqa: E402
 from ..studies.constants_report import APPROACHES, ISSUE_BOUNDS, VARIANTS, ConstantsReport, compute  # noqa: E402
-# constants_summary.json: 2 = quantities as {"value", "log10"} under "constants" (1: bare log10 floats under "log10")
-SUMMARY_VERSION = 2
+# constants_summary.json: 3 = nested per approach, then variant: constants.<approach>.<variant> (2: glued keys
+# "full-kernel/printed", read through migrate_summary_v2; 1: bare log10 floats under "log10", no version field)
+SUMMARY_VERSION = 3
+# constants_plant_<slug>.json: 2 = a version field and optimal.<approach>.<variant> (1: no version field, glued
+# keys "full-kernel/printed" under "optimal")
+PLANT_SUMMARY_VERSION = 2
+
+
+def migrate_summary_v2(d: dict) -> dict:
+    """constants_summary.json version 2 → 3: ``constants["full-kernel/printed"]`` →
+    ``constants["full-kernel"]["printed"]`` (the numbers unchanged)."""
+    if d.get("version") != 2:
+        raise ValueError(f"migrate_summary_v2 takes version 2, got {d.get('version')!r}")
+    nested: dict = {}
+    for key, row in d["constants"].items():
+        ap, sep, v = key.partition("/")
+        if not sep:
+            raise ValueError(f"constants_summary.json version 2: key {key!r} is not APPROACH/VARIANT")
+        nested.setdefault(ap, {})[v] = row
+    return d | {"version": SUMMARY_VERSION, "constants": nested}
+
+
+def read_summary(d: dict) -> dict:
+    """A ``constants_summary.json`` object at :data:`SUMMARY_VERSION`: 3 as is, 2 through
+    :func:`migrate_summary_v2`, any other version refused naming it (never guessed from its keys)."""
+    version = d.get("version")
+    if version == SUMMARY_VERSION:
+        return d
+    if version == 2:
+        return migrate_summary_v2(d)
+    raise ValueError(f"constants_summary.json version {version!r}, not {SUMMARY_VERSION} "
+                     "(rerun `workbench report constants`)")
 LABEL = {"eps_star": "ε*", "R0": "R₀", "Omega0": "Ω₀", "M": "M", "Psi0": "Ψ₀"}
 
 def _fmt(x: float, nd: int = 3) -> str:
@@ -129,12 +159,12 @@ def _plot_vs_bounds(data, factors, path, title):
 
 def _write_summary(R: ConstantsReport, out_dir: pathlib.Path) -> pathlib.Path:
     """``constants_summary.json``: the headline numbers the reports index shows (γ = 3, B_ν = 0.1)."""
-    rows = {}
+    rows: dict = {}
     for ap in APPROACHES:
         for v in VARIANTS:
             r = R.headline[(ap, v)]
             o = R.optimal[(3.0, 0.1, ap, v)]
-            rows[f"{ap}/{v}"] = {
+            rows.setdefault(ap, {})[v] = {
                 "c1_issue_bounds": {n: (Quantity.of(r.values[n]).to_json() if n in r.values else None)
                                     for n in ("eps_star", "Omega0")},
                 "optimal_c_measured_bounds": {"c": float(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()},

@@ -19,10 +19,10 @@ def _read(out: pathlib.Path, name: str):
 
 
 def _constants(d: dict) -> str:
-    if d.get("version") != 2:  # constants_summary.json version 2: {"value", "log10"} under "constants"
-        raise ValueError("constants_summary.json of another version")
-    C = d["constants"]
-    fp, gp, gt = C["full-kernel/printed"], C["gain-only/printed"], C["gain-only/tightened"]
+    from .constants import read_summary
+
+    C = read_summary(d)["constants"]  # by its version field (3; 2 migrated), another refused
+    fp, gp, gt = C["full-kernel"]["printed"], C["gain-only"]["printed"], C["gain-only"]["tightened"]
 
     def L(q):  # a quantity's log10 (a float, or a decimal string beyond double range)
         return float(q["log10"])
@@ -74,6 +74,9 @@ def _sharp(d: dict) -> str:
 
 
 def _certificates(d: dict) -> str:
+    from .certificate import read_summary
+
+    d = read_summary(d)  # by its version field (2; 1 migrated), another refused
     by: dict[str, list[dict]] = {}
     for r in d["rows"]:
         by.setdefault(r["network"], []).append(r)

@@ -110,9 +110,13 @@ def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_n
     md += [f"Computed in {time.perf_counter() - t0:.1f} s.", ""]
     page = out_dir / f"constants_plant_{name}.md"
     write_text(page, "\n".join(md), "report")
-    summary = {"plant": spec, "B_nu": B_nu, "quick": bool(quick), "beta_bounds": bounds.to_json(),
-               "optimal": {f"{ap}/{v}": {"c": _num(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()}
-                           for (ap, v), o in opt.items()}}
+    from .constants import PLANT_SUMMARY_VERSION
+
+    optimal: dict = {}
+    for (ap, v), o in opt.items():  # nested per approach, then variant (docs/vocabulary.md: no "/" in keys)
+        optimal.setdefault(ap, {})[v] = {"c": _num(o.c), "Omega0": o.Omega0.to_json(), "eps_star": o.eps_star.to_json()}
+    summary = {"version": PLANT_SUMMARY_VERSION, "plant": spec, "B_nu": B_nu, "quick": bool(quick),
+               "beta_bounds": bounds.to_json(), "optimal": optimal}
     js = out_dir / f"constants_plant_{name}.json"
     write_text(js, json.dumps(summary, indent=1, allow_nan=False) + "\n", "report")
     return [page, fig, js]
