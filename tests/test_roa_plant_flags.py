@@ -113,3 +113,38 @@ def test_roa_family_flags_reach_the_sweep(tmp_path, capsys, flags, spec):
         plants.family("exponential").build(a0=2.0, a1=None, lam0=None, lam1=None))
     assert out["plants"] == [want] and {s["point"]["plant"] for s in stored} == {want}
     assert out["points"][0]["plant"] == want
+
+
+def test_a_record_stores_a_relative_model_path_and_none_for_a_point_without_a_network(tmp_path, capsys, monkeypatch):
+    """No absolute path in a record (issue 43): the gs-operator point stores its checkpoint relative
+    to the results file's folder, a linear point none (nor its identity: its key does not depend on
+    the --model beside it); the reader resolves the path, and a moved pair of folders still resumes."""
+    import json
+    import shutil
+
+    from workbench.cli import main
+    from workbench.roa.storage import load_results
+
+    work = tmp_path / "work"
+    (work / "runs").mkdir(parents=True)
+    _zero_model(work / "net")
+    monkeypatch.chdir(work)
+    argv = ["roa", "--controllers", "linear,gs-operator", "--model", "net", *QUICK, "--no-theory",
+            "--results", "runs/r.jsonl"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    stored = {d["point"]["controller"]: d for d in map(json.loads, (work / "runs/r.jsonl").read_text().splitlines())}
+    assert stored["linear"]["point"]["settings"]["model"] is None
+    assert stored["linear"]["point"]["settings"]["model_sha256"] is None
+    assert stored["gs-operator"]["point"]["settings"]["model"] == "../net"
+    got = load_results(work / "runs/r.jsonl")
+    op = next(r for r in got.values() if r.point.controller == "gs-operator")
+    assert op.point.settings.model == str((work / "net").resolve())
+    # the linear point's key is the one a run without --model makes: reused there
+    assert main(["roa", "--controllers", "linear", *QUICK, "--no-theory", "--results", "runs/r.jsonl"]) == 0
+    assert json.loads(capsys.readouterr().out)["reused"] == 1
+    # move the pair: the relative path resolves against the results file's new folder, every point is reused
+    shutil.move(str(work), str(tmp_path / "moved"))
+    monkeypatch.chdir(tmp_path / "moved")
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["reused"] == 2

@@ -46,11 +46,36 @@ def migrate_record(d: dict) -> dict:
 # ---------------------------------------------------------------------------
 
 
-def _parse(line: str) -> tuple[str, PointResult | None]:
+def stored_model_path(model: str | None, path: pathlib.Path) -> str | None:
+    """The checkpoint path a record in the results file ``path`` stores: relative to the file's
+    folder (the pair can be moved together; no absolute path in a record, docs/vocabulary.md),
+    None where no model is involved.  :func:`resolved_model_path` is its inverse."""
+    if model is None:
+        return None
+    return os.path.relpath(pathlib.Path(model).resolve(), pathlib.Path(path).resolve().parent)
+
+
+def resolved_model_path(model: str | None, path: pathlib.Path) -> str | None:
+    """A record's checkpoint path resolved against the results file's folder (an absolute path,
+    as an older record stores it, is kept)."""
+    if model is None:
+        return None
+    p = pathlib.Path(model)
+    return str(p if p.is_absolute() else (pathlib.Path(path).resolve().parent / p).resolve())
+
+
+def _with_model(d: dict, model: str | None) -> dict:
+    point = dict(d["point"])
+    point["settings"] = dict(point["settings"], model=model)
+    return d | {"point": point}
+
+
+def _parse(line: str, base: pathlib.Path | None = None) -> tuple[str, PointResult | None]:
     """("ok", result) | ("stale", None) for version 1 | ("invalid", None) for a record whose
     point is no longer accepted; a record of version 2 is migrated (:func:`migrate_record`);
     :class:`RecordVersionError` for a record of a version this workbench does not read;
-    ValueError / KeyError / TypeError when the line is not a results record."""
+    ValueError / KeyError / TypeError when the line is not a results record.  ``base``: the
+    results file, against whose folder a relative model path is resolved."""
     d = strict_json.loads(line, "results record")  # duplicate keys and NaN refused
     if not isinstance(d, dict) or "key" not in d or "point" not in d:
         raise InputError("not a results record")
@@ -58,6 +83,9 @@ def _parse(line: str) -> tuple[str, PointResult | None]:
     if v == 1 and not isinstance(v, bool):
         return "stale", None  # the first format (other criterion): recomputed, not reused
     d = migrate_record(d)  # RecordVersionError for a version not read here
+    settings = d["point"].get("settings") if isinstance(d["point"], dict) else None
+    if base is not None and isinstance(settings, dict) and isinstance(settings.get("model"), str):
+        d = _with_model(d, resolved_model_path(settings["model"], base))
     try:
         r = PointResult.from_json(d)
     except InputError:
@@ -95,7 +123,7 @@ def repair_results(path: str | os.PathLike) -> int:
     last = body[cut:]
     try:
         if last.strip():
-            _parse(last.decode("utf-8"))
+            _parse(last.decode("utf-8"), path)
         readable = True
     except (UnicodeDecodeError, ValueError, TypeError, KeyError, AttributeError):
         readable = False
@@ -147,7 +175,7 @@ def load_results(path: str | os.PathLike, quiet: bool = False) -> dict[str, Poin
         if not line.strip():
             continue
         try:
-            kind, r = _parse(line)
+            kind, r = _parse(line, path)
         except RecordVersionError as exc:  # a whole record of another version: never guessed, never skipped
             raise RecordVersionError(f"results file {path}, line {i}: {exc}") from None
         except (ValueError, TypeError, KeyError, AttributeError) as exc:
@@ -175,7 +203,9 @@ def _append(path: pathlib.Path | None, result: PointResult) -> None:
     can still cut the line short; :func:`repair_results` mends that on the next resume."""
     if path is None:
         return
-    data = (json.dumps(result.to_json(), allow_nan=False) + "\n").encode("utf-8")
+    d = result.to_json()
+    d = _with_model(d, stored_model_path(result.point.settings.model, path))
+    data = (json.dumps(d, allow_nan=False) + "\n").encode("utf-8")
     fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
     try:
         view = memoryview(data)
