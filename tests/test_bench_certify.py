@@ -18,5 +18,5 @@ def test_a_row_whose_goal_was_missed_is_missed_in_time_too(monkeypatch):
 
 def test_the_shipped_pass_certificate_is_read_in_the_current_format():
     path, cert = bench._pass_certificate()
-    assert path is not None and cert["format_version"] == 5 and cert["verdict"] == "PASS"
+    assert path is not None and cert["format_version"] == 6 and cert["verdict"] == "PASS"
     assert set(cert["beta_bounds"]) == {"B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"}

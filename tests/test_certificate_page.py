@@ -30,6 +30,6 @@ def test_the_shipped_pages_are_the_renderings_of_their_files():
     with this change: the β labels of the vocabulary and no region on a row that is not a PASS)."""
     for path in sorted((ROOT / "models").glob("*/certificate_*.json")):
         cert = read_certificate(path)
-        if cert.get("kind") == "family-certificate":
+        if cert["kind"] == "family":
             continue
         assert path.with_suffix(".md").read_text() == certificate_markdown(cert), path

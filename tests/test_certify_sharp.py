@@ -136,7 +136,7 @@ def test_the_cli_writes_a_passing_sharp_certificate_and_names_lemma_s(written):
 
 def test_a_sharp_certificate_passes_with_the_networks_region(cells, written):
     rc, obj, _, _ = written
-    assert problems(obj, "certificate") == [] and obj["format_version"] == 5 and obj["variant"] == "sharp"
+    assert problems(obj, "certificate") == [] and obj["format_version"] == 6 and obj["kind"] == "single" and obj["variant"] == "sharp"
     assert obj["command_inputs"]["sharp"] == {"eta": C.SHARP_ETA, "t_cells": C.SHARP_T_CELLS}
     assert [p["c"] for p in obj["per_c"]] == [0.5, 0.8]  # c < 1 kept for gain-only
     up = obj["sums"]["gain-only"]["upper"]

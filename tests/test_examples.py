@@ -44,7 +44,7 @@ def test_certify_network(tmp_path):
     out = _run("certify_network.py", "--out", "cert.json", cwd=tmp_path)
     assert out.startswith("Certificate(PASS")
     cert = json.loads((tmp_path / "cert.json").read_text())
-    assert cert["verdict"] == "PASS" and cert["format_version"] == 5
+    assert cert["verdict"] == "PASS" and cert["format_version"] == 6
 
 
 def test_roa_sweep(tmp_path):

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 import pathlib
 
 import pytest
@@ -24,7 +25,7 @@ def test_report_certify_quick_has_the_family_section(tmp_path):
     section = text[text.index("## One network for a plant family"):]
     assert (tmp_path / "certificate_family_chebyshev_family_g3-4.png").stat().st_size > 10_000
     # one figure per family certificate file, also for a network certified in several files
-    shipped = sorted(f for f in (ROOT / "models").glob("*/certificate*.json") if '"family-certificate"' in f.read_text())
+    shipped = sorted(f for f in (ROOT / "models").glob("*/certificate*.json") if json.loads(f.read_text())["kind"] == "family")
     names = {family_figure_name(str(f.relative_to(ROOT))) for f in shipped}
     assert len(names) == len(shipped)
     for n in names:

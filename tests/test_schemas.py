@@ -36,7 +36,8 @@ def _refused(obj, name):
     assert problems(obj, name), f"schema {name} accepted a corrupted copy"
 
 
-@pytest.mark.parametrize("name", ["certificate", "certificate_v2", "family_certificate", "constants", "roa_record",
+@pytest.mark.parametrize("name", ["certificate", "certificate_v2", "certificate_v3", "certificate_v4", "certificate_v5",
+                                  "family_certificate_v1", "family_certificate_v2", "constants", "roa_record",
                                   "simulate", "sidecar"])
 def test_every_schema_is_a_valid_draft_2020_12_schema(name):
     sch = load(name)

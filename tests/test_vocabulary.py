@@ -103,11 +103,11 @@ def test_certificates_use_the_vocabulary():
     assert shipped
     for path in shipped:
         cert = read_certificate(path)
-        if cert.get("kind") == "family-certificate":  # its boxes are certificates
+        if cert["kind"] == "family":  # its boxes are certificates
             for box in cert["boxes"]:
                 assert _bad_keys({k: v for k, v in box["certificate"].items() if k != "versions"}) == []
             continue
-        assert cert["format_version"] == 5  # read_certificate migrates the shipped format-4 files
+        assert cert["format_version"] == 6  # the shipped files, migrated (tools/migrate_certificates.py)
         assert _bad_keys({k: v for k, v in cert.items() if k != "versions"}) == []  # package names are not quantities
         assert list(cert["beta_bounds"]) == ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
         for row in cert["per_c"] + [b for b in cert["best"].values() if b]:

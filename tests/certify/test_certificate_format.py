@@ -1,12 +1,14 @@
-"""Certificate format 4 and the migrations of formats 3 and 2 (and family format 1).
+"""Certificate format 6 (one format, kind ``single`` or ``family``) and the migrations of the
+older formats: single-plant 5, 4, 3 and 2, family formats 2 and 1 (``kind: family-certificate``).
 
 Format 3 wrote the vocabulary's names (docs/vocabulary.md): each row's ``eps_star``, ``Omega0`` and
 ``Omega0_certified`` as ``{value, log10}`` objects and ``beta_bounds`` keyed ``B_beta, B_beta_nu,
 B_beta_x, B_beta_xnu``; format 4 records the recipe, budget and box as one object each
-(docs/recipe.md).  Every shipped single-plant ``models/*/certificate_*.json`` is format 2, every
-family file family format 1 with format-3 boxes: the reader validates each against its frozen
-schema and migrates it (``migrate_certificate_v2``, ``migrate_certificate_v3``,
-``migrate_family_certificate_v1``); any other version is refused.
+(docs/recipe.md); format 6 adds the kind and joins the family certificate.  Every shipped
+``models/*/certificate_*.json`` is format 6 (migrated by ``tools/migrate_certificates.py``); the
+files as they were shipped before (single-plant format 2 and 5, family format 1 with format-3
+boxes) are kept in ``tests/certify/data/format_history/``: the reader validates each against its
+frozen schema and migrates it step by step; any other version is refused.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from decimal import Decimal
 import pytest
 
 from workbench.certify.check import (BETA_BOUND_NAMES_V2, migrate_certificate_v2, migrate_certificate_v3,
-                                     migrate_certificate_v4,
-                                     migrate_family_certificate_v1, read_certificate)
+                                     migrate_certificate_v4, migrate_certificate_v5,
+                                     migrate_family_certificate_v1, migrate_family_certificate_v2, read_certificate)
 from workbench.certify.family import family_curve
 from workbench.certify.recipe import Recipe, recipe_of_v3_inputs
 from workbench.constants import Quantity
@@ -31,11 +33,12 @@ from workbench.report.family import family_markdown
 from workbench.schemas import load, problems
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-FILES = sorted((ROOT / "models").glob("*/certificate_*.json"))
-FAMILIES = [p for p in FILES if json.loads(p.read_text()).get("kind") == "family-certificate"]
-# one network, one plant, written before format 5 (the migrations' inputs); the format-5 ones are read as they are
-SHIPPED = [p for p in FILES if p not in FAMILIES and json.loads(p.read_text())["format_version"] < 5]
-CURRENT = [p for p in FILES if p not in FAMILIES and p not in SHIPPED]
+FILES = sorted((ROOT / "models").glob("*/certificate_*.json"))  # all format 6
+HISTORY = sorted((ROOT / "tests" / "certify" / "data" / "format_history").glob("*.json"))  # as shipped before 6
+FAMILIES = [p for p in HISTORY if json.loads(p.read_text()).get("kind") == "family-certificate"]
+# one network, one plant, written before format 5 (the migrations' inputs); format 5 is migrated by its kind only
+SHIPPED = [p for p in HISTORY if p not in FAMILIES and json.loads(p.read_text())["format_version"] < 5]
+CURRENT = [p for p in HISTORY if p not in FAMILIES and p not in SHIPPED]
 BOUND_NAMES = ["B_beta", "B_beta_nu", "B_beta_x", "B_beta_xnu"]
 
 
@@ -116,8 +119,10 @@ def test_each_shipped_certificate_migrates_to_a_valid_format_4(path):
     new = migrate_certificate_v3(v3)
     assert problems(new, "certificate_v4") == []
     v5 = migrate_certificate_v4(new)
-    assert problems(v5, "certificate") == [] and v5 == new | {"format_version": 5}  # 4 → 5: the version only
-    assert read_certificate(path) == v5  # the reader is the migrations
+    assert problems(v5, "certificate_v5") == [] and v5 == new | {"format_version": 5}  # 4 → 5: the version only
+    v6 = migrate_certificate_v5(v5)
+    assert problems(v6, "certificate") == [] and v6 == {"kind": "single"} | v5 | {"format_version": 6}
+    assert read_certificate(path) == v6  # the reader is the migrations
     # 3 → 4 touches command_inputs only (and the version)
     assert {k: v for k, v in new.items() if k not in ("command_inputs", "format_version")} == \
         {k: v for k, v in v3.items() if k not in ("command_inputs", "format_version")}
@@ -150,28 +155,36 @@ def test_each_shipped_certificate_migrates_to_a_valid_format_4(path):
 
 
 @pytest.mark.parametrize("path", CURRENT, ids=[f"{p.parent.name}/{p.name}" for p in CURRENT])
-def test_each_shipped_format_5_certificate_is_read_as_it_is(path):
+def test_each_format_5_certificate_gets_its_kind(path):
     raw = json.loads(path.read_text())
-    assert raw["format_version"] == 5 and problems(raw, "certificate") == [] and read_certificate(path) == raw
+    assert raw["format_version"] == 5 and problems(raw, "certificate_v5") == []
+    assert read_certificate(path) == migrate_certificate_v5(raw) == {"kind": "single"} | raw | {"format_version": 6}
+    assert problems(raw, "certificate") != []  # format 6 refuses a file without its kind
     assert problems(raw, "certificate_v4") != []  # format 4's frozen schema refuses it (its version, its fields)
+    with pytest.raises(InputError, match="format_version 6 is not 5"):
+        migrate_certificate_v5(migrate_certificate_v5(raw))
 
 
 @pytest.mark.parametrize("path", FAMILIES, ids=[f"{p.parent.name}/{p.name}" for p in FAMILIES])
-def test_each_shipped_family_certificate_reads_its_boxes_in_format_4(path):
+def test_each_family_certificate_of_family_format_1_migrates_to_format_6(path):
     raw = json.loads(path.read_text())
     assert raw["format_version"] == 1 and problems(raw, "family_certificate_v1") == []
     got = read_certificate(path)
-    assert got["format_version"] == 2 and len(got["boxes"]) == len(raw["boxes"])
+    assert got["format_version"] == 6 and got["kind"] == "family" and len(got["boxes"]) == len(raw["boxes"])
+    assert problems(got, "certificate") == []
+    v2 = migrate_family_certificate_v1(raw)
+    assert v2["format_version"] == 2 and problems(v2, "family_certificate_v2") == []
+    assert migrate_family_certificate_v2(v2) == got  # the reader is the migrations
     assert {k: v for k, v in got.items() if k != "boxes"} == \
-        {k: v for k, v in migrate_family_certificate_v1(raw).items() if k != "boxes"}
+        {k: v for k, v in v2.items() if k != "boxes"} | {"kind": "family", "format_version": 6}
     inp = raw["command_inputs"]
     assert got["command_inputs"]["recipe"] == recipe_of_v3_inputs(inp).to_json()
     assert Recipe.from_certificate(raw) == Recipe.from_certificate(got)
     for old, new in zip(raw["boxes"], got["boxes"]):
         box = old["certificate"]
         assert box["format_version"] == 3
-        want = migrate_certificate_v4(migrate_certificate_v3(box, tuple(old["range"])))
-        assert new == old | {"certificate": want} and problems(want, "certificate") == []
+        want = migrate_certificate_v5(migrate_certificate_v4(migrate_certificate_v3(box, tuple(old["range"]))))
+        assert new == old | {"certificate": want} and problems(want, "certificate") == [] and want["kind"] == "single"
         # the box: the family file's range, the recorded half-width, the shift route; the boxes share the recipe
         h = box["command_inputs"]["family_half_width"]
         assert want["command_inputs"]["box"] == {"parameters": {"gamma": old["range"]}, "route": "shift", "half_width": h}
@@ -209,7 +222,7 @@ def test_an_inexact_half_width_box_is_recorded_inwards():
 
 def test_other_versions_are_refused_with_the_version_named(tmp_path):
     raw = json.loads(SHIPPED[0].read_text())
-    for v, shown in ((1, "1"), (6, "6"), ("3", "'3'")):
+    for v, shown in ((1, "1"), (7, "7"), ("3", "'3'")):
         p = tmp_path / f"v{v}.json"
         p.write_text(json.dumps(raw | {"format_version": v}))
         with pytest.raises(InputError, match=f"format_version {shown} is not supported"):
@@ -233,7 +246,24 @@ def test_other_versions_are_refused_with_the_version_named(tmp_path):
     with pytest.raises(InputError, match="certificate_v4"):
         read_certificate(p)
     p.write_text(json.dumps(v3 | {"format_version": 5}))
+    with pytest.raises(InputError, match="certificate_v5"):
+        read_certificate(p)
+    # format 6 goes by its kind: none, or one it does not have, is refused naming it
+    v6 = read_certificate(SHIPPED[0])
+    p.write_text(json.dumps({k: v for k, v in v6.items() if k != "kind"}))
+    with pytest.raises(InputError, match="certificate kind null is not one of single, family"):
+        read_certificate(p)
+    p.write_text(json.dumps(v6 | {"kind": "box"}))
+    with pytest.raises(InputError, match="certificate kind 'box'"):
+        read_certificate(p)
+    p.write_text(json.dumps(v6 | {"kind": "family"}))  # a single's fields under the family kind
     with pytest.raises(InputError, match="certificate.schema"):
+        read_certificate(p)
+    p.write_text(json.dumps(v3 | {"format_version": 6, "kind": "single"}))  # format 3's fields, version 6
+    with pytest.raises(InputError, match="certificate.schema"):
+        read_certificate(p)
+    p.write_text(json.dumps(raw | {"kind": "single"}))  # a kind on a format before 6
+    with pytest.raises(InputError, match="kind is a field of format 6"):
         read_certificate(p)
     for v in (2, 4, None, True):
         with pytest.raises(InputError, match="format_version"):
@@ -254,25 +284,30 @@ def _family(box_certificate: dict) -> dict:
 
 
 def test_a_family_certificate_with_format_2_boxes_is_read_through_the_migration(tmp_path):
-    path = ROOT / "models" / "chebyshev_g3_fullkernel" / "certificate_printed.json"
-    raw = json.loads(path.read_text())
+    raw = json.loads(SHIPPED[0].read_text())
+    assert raw["format_version"] == 2 and "full-kernel" in raw["best"]
     fam = _family(raw)
     p = tmp_path / "fam.json"
     p.write_text(json.dumps(fam))
     got = read_certificate(p)
-    assert got["format_version"] == 2
-    assert got["boxes"][0]["certificate"] == \
-        migrate_certificate_v4(migrate_certificate_v3(migrate_certificate_v2(raw), (3.0, 3.2)))
+    assert got["format_version"] == 6 and got["kind"] == "family"
+    assert got["boxes"][0]["certificate"] == migrate_certificate_v5(
+        migrate_certificate_v4(migrate_certificate_v3(migrate_certificate_v2(raw), (3.0, 3.2))))
     assert {k: v for k, v in got.items() if k != "boxes"} == \
-        {k: v for k, v in migrate_family_certificate_v1(fam).items() if k != "boxes"}
+        {k: v for k, v in migrate_family_certificate_v1(fam).items() if k != "boxes"} | {"kind": "family",
+                                                                                         "format_version": 6}
     assert got["command_inputs"]["budget"] == {"seconds": 60.0, "cells": None}
     (row,) = [r for r in family_curve(got) if r["approach"] == "full-kernel"]
     assert row["eps_star"] == {"value": raw["best"]["full-kernel"]["eps_star"],
                                "log10": raw["best"]["full-kernel"]["eps_star_log10"]}
     assert "| [3, 3.2] | full-kernel |" in family_markdown(got)
-    fam["boxes"][0]["certificate"] = raw | {"format_version": 6}
+    fam["boxes"][0]["certificate"] = raw | {"format_version": 7}
     p.write_text(json.dumps(fam))
-    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 6 is not supported"):
+    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate format_version 7 is not supported"):
+        read_certificate(p)
+    fam["boxes"][0]["certificate"] = raw | {"format_version": 6}  # a format-2 body under 6, without a kind
+    p.write_text(json.dumps(fam))
+    with pytest.raises(InputError, match=r"boxes\[0\]\.certificate: certificate kind null"):
         read_certificate(p)
     fam["boxes"][0]["certificate"] = raw
     for v in (0, 3, "2"):
@@ -283,18 +318,24 @@ def test_a_family_certificate_with_format_2_boxes_is_read_through_the_migration(
 
 def test_the_schemas_pin_the_versions_the_code_reads_and_writes():
     from workbench.certify.certificate import FORMAT_VERSION
-    from workbench.certify.family import FAMILY_FORMAT_VERSION
+    from workbench.certify.check import CURRENT, KINDS
     from workbench.certify.recipe import RECIPE_VERSION
 
-    assert FORMAT_VERSION == 5 and FAMILY_FORMAT_VERSION == 2 and RECIPE_VERSION == 1
-    assert load("certificate")["properties"]["format_version"] == {"const": 5}
+    assert FORMAT_VERSION == CURRENT == 6 and RECIPE_VERSION == 1 and KINDS == ("single", "family")
+    one = load("certificate")
+    assert one["properties"]["format_version"] == {"const": 6} and one["properties"]["kind"] == {"enum": list(KINDS)}
+    for kind in KINDS:  # each kind's fields pin the same version, and its own kind
+        assert one["$defs"][kind]["properties"]["format_version"] == {"const": 6}
+        assert one["$defs"][kind]["properties"]["kind"] == {"const": kind} and "kind" in one["$defs"][kind]["required"]
+    assert one["$defs"]["family"]["properties"]["boxes"]["items"]["properties"]["certificate"] == {"$ref": "#/$defs/single"}
+    assert load("certificate_v5")["properties"]["format_version"] == {"const": 5}
     assert load("certificate_v4")["properties"]["format_version"] == {"const": 4}
     assert load("certificate_v3")["properties"]["format_version"] == {"const": 3}
     assert load("certificate_v2")["properties"]["format_version"] == {"const": 2}
-    assert load("family_certificate")["properties"]["format_version"] == {"const": 2}
+    assert load("family_certificate_v2")["properties"]["format_version"] == {"const": 2}
     assert load("family_certificate_v1")["properties"]["format_version"] == {"const": 1}
     assert load("certificate")["$defs"]["recipe"]["properties"]["version"] == {"const": RECIPE_VERSION}
-    assert load("certificate")["properties"]["beta_bounds"]["required"] == BOUND_NAMES
+    assert load("certificate")["$defs"]["single"]["properties"]["beta_bounds"]["required"] == BOUND_NAMES
     # the schema's recipe has exactly the dataclass's fields, all required
     import dataclasses
 
@@ -339,7 +380,7 @@ def test_a_row_writes_quantities_and_the_format_2_names_are_deprecated_aliases()
 
 
 def test_family_curve_refuses_boxes_not_read_through_the_migration():
-    raw = json.loads((ROOT / "models" / "chebyshev_g3_fullkernel" / "certificate_printed.json").read_text())
+    raw = json.loads(SHIPPED[0].read_text())
     with pytest.raises(InputError, match="read_certificate"):
         family_curve(_family(raw))
     with pytest.raises(InputError, match="read_certificate"):
@@ -347,4 +388,17 @@ def test_family_curve_refuses_boxes_not_read_through_the_migration():
     v4 = migrate_certificate_v3(migrate_certificate_v2(raw))
     with pytest.raises(InputError, match="read_certificate"):
         family_curve(_family(v4))
-    assert family_curve(_family(migrate_certificate_v4(v4)))
+    with pytest.raises(InputError, match="read_certificate"):
+        family_curve(_family(migrate_certificate_v4(v4)))
+    assert family_curve(_family(migrate_certificate_v5(migrate_certificate_v4(v4))))
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f"{p.parent.name}/{p.name}" for p in FILES])
+def test_each_shipped_certificate_is_format_6_and_its_page_a_fresh_render(path):
+    """The shipped files were migrated (tools/migrate_certificates.py) and their pages re-rendered:
+    the reader takes them as they are, and the page is what the renderer writes from the file now."""
+    raw = json.loads(path.read_text())
+    assert raw["format_version"] == 6 and raw["kind"] in ("single", "family")
+    assert problems(raw, "certificate") == [] and read_certificate(path) == raw
+    page = family_markdown(raw) if raw["kind"] == "family" else certificate_markdown(raw)
+    assert path.with_suffix(".md").read_text() == page

@@ -37,7 +37,7 @@ def _no_replay(*a, **k):
 
 @pytest.fixture(scope="module")
 def original() -> dict:
-    """The shipped family file as written (family format 1), its model path made absolute."""
+    """The shipped family file as written (format 6, kind family), its model path made absolute."""
     obj = json.loads(FAMILY.read_text())
     obj["model"] = str(FAMILY.parent.resolve())
     return obj

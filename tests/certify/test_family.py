@@ -343,7 +343,7 @@ def test_cli_fit_and_certify_a_family(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "family from the checkpoint's sidecar" in err and "family verdict" in err
     obj = json.loads((tmp_path / "cert.json").read_text())
-    assert obj["kind"] == "family-certificate" and obj["model"] == "fam"
+    assert obj["kind"] == "family" and obj["model"] == "fam"
     assert "# Family certificate" in (tmp_path / "cert.md").read_text()
     assert main(["certify", str(out), "--plant", "chebyshev", "--gamma", "3", "--boxes", "2"]) == 3
     assert "--boxes needs a parameter range" in capsys.readouterr().err

@@ -29,7 +29,7 @@ from .test_certify import _net
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "models").glob("*/certificate_*.json"))  # family certificates among them
-SHIPPED = [p for p in FILES if json.loads(p.read_text()).get("kind") != "family-certificate"]  # one plant each
+SHIPPED = [p for p in FILES if json.loads(p.read_text())["kind"] != "family"]  # one plant each
 
 
 @pytest.fixture(scope="module")

@@ -163,13 +163,14 @@ def test_budgets_are_checked_and_a_replay_reaches_the_partition():
 
 
 def test_every_shipped_certificate_has_the_recipe_of_its_migration():
-    assert FILES
-    for path in FILES:
+    history = sorted((ROOT / "tests" / "certify" / "data" / "format_history").glob("*.json"))  # as shipped before 6
+    assert FILES and history
+    for path in FILES + history:
         raw = json.loads(path.read_text())
         cur = read_certificate(path)
         r = Recipe.from_certificate(raw)
         assert r == Recipe.from_certificate(cur) == Recipe.from_json(cur["command_inputs"]["recipe"])
-        if "kind" in raw or raw["format_version"] < 4:  # a format-5 file records its recipe as it is
+        if raw.get("kind") == "family-certificate" or raw["format_version"] < 4:  # 4 and later record it as it is
             assert r == recipe_of_v3_inputs(raw["command_inputs"])  # single files: formats 2/3 alike
         for b in cur.get("boxes", []):
             assert Recipe.from_certificate(b["certificate"]) == r  # the family's boxes share it

@@ -64,8 +64,8 @@ def test_check_refuses_a_certificate_with_a_duplicated_key_before_any_work(tmp_p
 
 def test_check_refuses_a_float_format_version_before_any_work(tmp_path, monkeypatch, capsys):
     text = _shipped_text()
-    assert '"format_version": 2,' in text
-    code, err = _check_exit(tmp_path, text.replace('"format_version": 2,', '"format_version": 2.0,', 1),
+    assert '"format_version": 6,' in text
+    code, err = _check_exit(tmp_path, text.replace('"format_version": 6,', '"format_version": 6.0,', 1),
                             monkeypatch, capsys)
     assert code == 3 and "format_version" in err
 

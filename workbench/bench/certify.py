@@ -50,13 +50,13 @@ def _paper_model():
 
 
 def _pass_certificate():
-    """The first shipped single-plant PASS certificate, read in the current format (a format-2
-    file migrated: :func:`..certify.check.read_certificate`), and its path."""
+    """The first shipped single-plant PASS certificate, read in the current format (an older file
+    migrated: :func:`..certify.check.read_certificate`), and its path."""
     from ..certify.check import read_certificate
 
     for f in sorted((ROOT / "models").glob("*/certificate*.json")):
         c = read_certificate(f)
-        if c.get("verdict") == "PASS" and c.get("kind") is None:  # one plant (a family certificate has a kind)
+        if c.get("verdict") == "PASS" and c["kind"] == "single":  # one plant
             return f, c
     return None, None
 

@@ -74,7 +74,7 @@ from .sharp import region as _sharp_region
 # 5: variant "sharp" (Lemma S, docs/sharp_roa.md): command_inputs.sharp {eta, t_cells} and a per_c
 #    row's "sharp" {b, eta, t_cells, eps_bracket, eps, level, kappa, binding}; nothing else changes
 #    (format 4 is read through check.migrate_certificate_v4)
-FORMAT_VERSION = 5
+FORMAT_VERSION = 6  # 6: one format for both kinds, single and family (5: no kind; check.migrate_certificate_v5)
 C_MIN = {"full-kernel": 0.0, "gain-only": 1.0}  # gain-only needs c ≥ 1 (Lemma 9 `lemma:loc_exp_stability_target_pbc`)
 SHARP = "sharp"  # Lemma S (docs/sharp_roa.md): any c > 0 for both approaches
 SHARP_ETA, SHARP_T_CELLS, SHARP_C_MAX = _sharp_region.DEFAULT_ETA, _sharp_region.DEFAULT_T_CELLS, _sharp_region.C_MAX
@@ -755,6 +755,7 @@ def provenance(s: Settings, enc: Enclosures) -> dict:
     applied and the box) — everything ``--check`` replays from."""
     box = s.box.to_json()
     return {
+        "kind": "single",
         "format_version": FORMAT_VERSION,
         "model_identity": s.identity,
         "model_sha256": s.sha or _sha(s.model),
@@ -819,7 +820,7 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     -------
     Certificate
         ``verdict``, the bounds of every term, a row per (approach, c) and the provenance;
-        ``to_json()`` is the certificate file (format_version 5).
+        ``to_json()`` is the certificate file (format_version 6, kind single).
 
     Raises
     ------
@@ -869,7 +870,7 @@ def model_path_of(cert: dict, cert_path=None) -> pathlib.Path:
 
 def recertify(cert: dict, *, quick: bool = False, cert_path=None, progress=None, scheduler=None,
               replay: dict | None = None, quick_seconds: float | None = None) -> Certificate:
-    """Re-run a certificate (format 5: read older files with :func:`.check.read_certificate`, which
+    """Re-run a certificate (format 6: read older files with :func:`.check.read_certificate`, which
     migrates them) from what it records: the model, the plant, B_ν, the approaches, c, the
     variant, its recipe, budget and box, after validating the whole file against the published
     schema (``workbench/schemas/certificate.schema.json``).  ``cert_path``: the file it was read

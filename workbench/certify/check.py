@@ -6,14 +6,15 @@ validated against the published schema (``workbench/schemas/certificate.schema.j
 required and unknown fields, no extra rows; a file of an older format against its frozen schema,
 then migrated: format 2 → 3 by :func:`migrate_certificate_v2`, 3 → 4 by
 :func:`migrate_certificate_v3`, which maps the scattered settings to the recipe that made the
-file, 4 → 5 by :func:`migrate_certificate_v4`); the certification is re-run on the checkpoint it names (whose identity — weights and
+file, 4 → 5 by :func:`migrate_certificate_v4`, 5 → 6 by :func:`migrate_certificate_v5`, which adds
+``kind: single``); the certification is re-run on the checkpoint it names (whose identity — weights and
 architecture — must be the recorded one) by the same steps as :func:`.certificate.certify`, with
 the recorded recipe, box and budget, the budget *replaying the recorded partition*: the uniform
 phase is allowed exactly the cells it reached and the refinement exactly the recorded number
 of leaves, with no time limit (:func:`replay_of`, :meth:`.recipe.Budget.replaying`).  The
 refinement's choices depend only on the bounds, so the replay refines the same cells on any
 machine, however fast — also for a run that its time budget cut, or whose uniform phase the
-clock ended.  Then the old (format 5, migrated if it was older) and new JSON are compared field
+clock ended.  Then the old (format 6, migrated if it was older) and new JSON are compared field
 by field (:func:`compare`): strings,
 integers, booleans, verdicts and decimal strings (ε*, Ω₀, the β bounds' ``upper_decimal``: the
 numbers the verdicts are decided on) exactly; floats (JSON numbers with a fraction or exponent)
@@ -33,7 +34,8 @@ and ε* against its own numbers, the verdict rules, and for a family file the bo
 boxes' inputs, the network the boxes were certified for, and the spot checks' draws), in well
 under a second; a file that contradicts itself is refused without a replay.
 
-A family certificate (``kind: family-certificate``, :mod:`.family`; family format 1 migrated by
+A family certificate (``kind: family``, :mod:`.family`; the family files before format 6, ``kind:
+family-certificate``, migrated by :func:`migrate_family_certificate_v2` and
 :func:`migrate_family_certificate_v1`) is checked the same way box
 by box: each box's certificate is replayed on its recorded partition, the spot checks are re-run
 (their plants are drawn from the recorded seed) and the family verdict re-derived from the boxes'.
@@ -73,11 +75,11 @@ class CheckResult:
 
 
 def read_certificate(path) -> dict:
-    """A certificate file's JSON in the current format (5), parsed by :func:`..strict_json.loads`
-    (duplicate keys and NaN refused) and validated against the schema, or refused with the reason
-    (:func:`current_certificate`: older formats migrated, any other
-    version refused).  A family certificate (``kind: family-certificate``) is read by
-    :func:`current_family_certificate`, its box certificates the same way."""
+    """A certificate file's JSON in the current format (6, kind ``single`` or ``family``), parsed by
+    :func:`..strict_json.loads` (duplicate keys and NaN refused) and validated against the schema, or
+    refused with the reason: :func:`current_certificate` goes by the ``format_version`` field (and,
+    for a family file of the formats before 6, by its ``kind: family-certificate``): older formats
+    migrated, any other version refused naming it."""
     path = pathlib.Path(path)
     try:
         if not path.is_file():
@@ -91,43 +93,70 @@ def read_certificate(path) -> dict:
     obj = strict_json.loads(text, f"--check {str(path)!r}")  # duplicate keys, NaN, deep nesting refused
     if not isinstance(obj, dict):
         raise InputError(f"--check {str(path)!r}: not a workbench certificate (not a JSON object)")
-    if "kind" in obj:
-        if obj["kind"] != "family-certificate":
-            raise InputError(f"--check {str(path)!r}: kind {_short(obj['kind'])} is not a workbench certificate kind")
-        return current_family_certificate(obj, f"--check {str(path)!r}")
     return current_certificate(obj, f"--check {str(path)!r}")
 
 
+KINDS = ("single", "family")  # format 6's kinds
+OLD_FAMILY_KIND = "family-certificate"  # the kind of a family file before format 6 (family formats 1, 2)
+
+
+def is_family(obj: dict) -> bool:
+    """Whether a certificate object (format 6, or a family file of the formats before 6) is a family's."""
+    return isinstance(obj, dict) and obj.get("kind") in ("family", OLD_FAMILY_KIND)
+
+
 def current_family_certificate(obj: dict, what: str) -> dict:
-    """A family certificate's JSON object in family format 2, validated, going by its
-    ``format_version``: 2 as it is, 1 through :func:`migrate_family_certificate_v1` (validated
-    against the frozen family format-1 schema first), any other refused; each box's certificate
-    read by :func:`current_certificate` (a format-3 box gets its box's recorded range)."""
+    """A family certificate's JSON object in format 6 (kind ``family``), validated, going by its
+    version: format 6 as it is; before 6 (``kind: family-certificate``, its own ``format_version``)
+    family format 2 through :func:`migrate_family_certificate_v2`, 1 through
+    :func:`migrate_family_certificate_v1` and then 2 (each validated against its frozen schema
+    first); any other refused naming it.  Each box's certificate is read by :func:`current_certificate`
+    (a format-3 box gets its box's recorded range)."""
     version = obj.get("format_version")
-    if type(version) is not int or version not in (1, 2):  # 2.0 and true are not 2
-        raise InputError(f"{what}: family certificate format_version {_short(version)} is not supported: this "
-                         "workbench reads 2 (and 1, migrated); re-make it with this workbench")
-    if version == 1:
-        validate(obj, "family_certificate_v1", what)
-        obj = migrate_family_certificate_v1(obj)
-    validate(obj, "family_certificate", what)
-    boxes = [b | {"certificate": current_certificate(b["certificate"], f"{what}: boxes[{i}].certificate",
-                                                     box_range=tuple(b["range"]))}
-             for i, b in enumerate(obj["boxes"])]
-    return obj | {"boxes": boxes}
+    if obj.get("kind") == OLD_FAMILY_KIND:
+        if type(version) is not int or version not in (1, 2):  # 2.0 and true are not 2
+            raise InputError(f"{what}: family certificate format_version {_short(version)} (kind "
+                             f"{OLD_FAMILY_KIND!r}) is not supported: this workbench reads certificate format "
+                             f"{CURRENT} and family formats 2 and 1, migrated; re-make it with this workbench")
+        if version == 1:
+            validate(obj, "family_certificate_v1", what)
+            obj = migrate_family_certificate_v1(obj)
+        validate(obj, "family_certificate_v2", what)
+        obj = migrate_family_certificate_v2(obj, what)
+    elif type(version) is not int or version != CURRENT:
+        raise InputError(f"{what}: certificate format_version {_short(version)} with kind 'family' is not supported: "
+                         f"this workbench reads {CURRENT}; re-make it with this workbench")
+    validate(obj, "certificate", what)
+    return obj
+
+
+CURRENT = 6  # = certificate.FORMAT_VERSION (not imported: this module stays light)
 
 
 def current_certificate(obj, what: str, box_range: tuple | None = None) -> dict:
-    """A (box) certificate's JSON object in format 5, validated, going by its ``format_version``:
-    5 as it is, 4 through :func:`migrate_certificate_v4`, 3 through :func:`migrate_certificate_v3`
-    and then 4, 2 through :func:`migrate_certificate_v2` and then 3 (each validated against its
-    frozen schema first), any other refused with an
-    :class:`InputError` naming the version; ``what`` names the object in the errors, ``box_range``
-    is the range a family file records for this box (:func:`migrate_certificate_v3`)."""
+    """A certificate's JSON object in format 6, validated, going by its ``format_version``: 6 as it
+    is (kind ``single`` or ``family``); a family file before 6 by :func:`current_family_certificate`;
+    a single-plant one: 5 through :func:`migrate_certificate_v5`, 4 through
+    :func:`migrate_certificate_v4` and then 5, 3 through :func:`migrate_certificate_v3` and then 4,
+    2 through :func:`migrate_certificate_v2` and then 3 (each validated against its frozen schema
+    first); any other refused with an :class:`InputError` naming the version; ``what`` names the
+    object in the errors, ``box_range`` is the range a family file records for this box
+    (:func:`migrate_certificate_v3`)."""
+    if is_family(obj):
+        return current_family_certificate(obj, what)
     version = obj.get("format_version") if isinstance(obj, dict) else None
-    if type(version) is not int or version not in (2, 3, 4, 5):  # 3.0 and true are not 3
+    if type(version) is not int or version not in (2, 3, 4, 5, CURRENT):  # 3.0 and true are not 3
         raise InputError(f"{what}: certificate format_version {_short(version)} is not supported: this workbench "
-                         f"reads 5 (and 4, 3 and 2, migrated); re-make the certificate with this workbench")
+                         f"reads {CURRENT} (and 5, 4, 3 and 2, migrated); re-make the certificate with this workbench")
+    if version == CURRENT:
+        kind = obj.get("kind")
+        if kind not in KINDS:
+            raise InputError(f"{what}: certificate kind {_short(kind)} is not one of {', '.join(KINDS)}")
+        validate(obj, "certificate", what)
+        return obj
+    if "kind" in obj:
+        raise InputError(f"{what}: a format-{version} certificate has no kind (got {_short(obj['kind'])}); "
+                         "kind is a field of format 6")
     if version == 2:
         validate(obj, "certificate_v2", what)
         obj = migrate_certificate_v2(obj)
@@ -137,8 +166,39 @@ def current_certificate(obj, what: str, box_range: tuple | None = None) -> dict:
     if obj["format_version"] == 4:
         validate(obj, "certificate_v4", what)
         obj = migrate_certificate_v4(obj)
+    validate(obj, "certificate_v5", what)
+    obj = migrate_certificate_v5(obj)
     validate(obj, "certificate", what)
     return obj
+
+
+def migrate_certificate_v5(obj: dict) -> dict:
+    """A format-5 certificate object as format 6 (a new dict; ``obj`` is not changed): ``kind:
+    "single"`` first, ``format_version`` 5 → 6, every other field (and their order) as it is."""
+    if not isinstance(obj, dict) or obj.get("format_version") != 5 or isinstance(obj.get("format_version"), bool):
+        raise InputError(f"migrate_certificate_v5: format_version "
+                         f"{_short(obj.get('format_version') if isinstance(obj, dict) else None)} is not 5")
+    out = {"kind": "single"} | copy.deepcopy(obj)
+    out["format_version"] = CURRENT
+    return out
+
+
+def migrate_family_certificate_v2(obj: dict, what: str = "family certificate") -> dict:
+    """A family-format-2 certificate object (``kind: family-certificate``) as format 6 (a new dict):
+    ``kind`` → ``"family"``, ``format_version`` 2 → 6, each box's certificate migrated to format 6
+    by :func:`current_certificate` (with its box's recorded range); every other field as it is."""
+    if (not isinstance(obj, dict) or obj.get("kind") != OLD_FAMILY_KIND or obj.get("format_version") != 2
+            or isinstance(obj.get("format_version"), bool)):
+        raise InputError("migrate_family_certificate_v2: not a family format 2 certificate (kind "
+                         f"{_short(obj.get('kind') if isinstance(obj, dict) else None)}, format_version "
+                         f"{_short(obj.get('format_version') if isinstance(obj, dict) else None)})")
+    out = copy.deepcopy(obj)
+    out["kind"] = "family"
+    out["format_version"] = CURRENT
+    out["boxes"] = [b | {"certificate": current_certificate(b["certificate"], f"{what}: boxes[{i}].certificate",
+                                                            box_range=tuple(b["range"]))}
+                    for i, b in enumerate(out["boxes"])]
+    return out
 
 
 def migrate_certificate_v4(obj: dict) -> dict:
@@ -304,7 +364,7 @@ def check_certificate(path, *, progress=None, scheduler=None) -> CheckResult:
     found = _self_contradictions(old, path)  # well under a second, before minutes of replay
     if found:
         return CheckResult(False, tuple(found), "not re-run")
-    if old.get("kind") == "family-certificate":
+    if old["kind"] == "family":
         from .family import recertify_family
 
         parts = [replay_of(b["certificate"]) for b in old["boxes"]]
@@ -324,7 +384,7 @@ def _self_contradictions(old: dict, path) -> list[str]:
     :mod:`.consistency`, checked before any replay."""
     from .consistency import certificate_problems, family_problems
 
-    if old.get("kind") != "family-certificate":
+    if old["kind"] != "family":
         return certificate_problems(old)
     from ..operator.family import FamilyRange
     from .certificate import model_path_of

@@ -122,7 +122,7 @@ def _row_problems(row: dict, sums: dict, refused: dict, where: str, sharp: bool 
 
 
 def certificate_problems(cert: dict, where: str = "") -> list[str]:
-    """Every contradiction of a (format-5) certificate with itself (see the module docstring)."""
+    """Every contradiction of a (format-6, kind single) certificate with itself (see the module docstring)."""
     out = []
     sums, refused = cert.get("sums", {}), cert.get("refused", {}) or {}
     for group in ("terms", "sums"):
@@ -169,7 +169,7 @@ def _same(a, b) -> bool:
 
 
 def family_problems(cert: dict, model=None) -> list[str]:
-    """Every contradiction of a family certificate (family format 2, boxes in format 5) with
+    """Every contradiction of a family certificate (format 6, kind family; its boxes kind single) with
     itself and, with ``model`` (the loaded network it names; None: not checked), with that
     network (see the module docstring)."""
     from ..operator.family import FamilyRange

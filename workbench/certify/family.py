@@ -33,8 +33,8 @@ kernel solver (:func:`workbench.kernels.solve_kernel`, Romberg), each of which m
 the upper bound of the box holding γ; a violation would mean an unsound enclosure and is
 reported as ``consistent: false`` (and a note).
 
-The JSON (``family_certificate`` schema, format_version 2: the boxes' budget and recipe as one
-object each) embeds each box's certificate (``certificate`` schema, format 5;
+The JSON (``certificate`` schema, format_version 6, kind ``family``: the boxes' budget and recipe as
+one object each) embeds each box's certificate (the same schema's kind ``single``;
 :func:`.check.read_certificate` reads older files through the migrations of :mod:`.check`); ``--check`` re-runs every box on its
 recorded partition and the spot checks, and compares every field (:mod:`.check`).
 
@@ -59,7 +59,6 @@ from ..verdict import Verdict
 from .certificate import FORMAT_VERSION, Certificate, _versions, certify, model_path_of
 from .recipe import Budget, PlantBox, Recipe
 
-FAMILY_FORMAT_VERSION = 2  # 2: command_inputs.budget and .recipe (1: scattered settings; check.migrate_family_certificate_v1)
 SPOT_GRID = 65  # the spot checks' dense grid: x = i/64, ν = linspace(−B_ν, B_ν, 65)
 
 
@@ -110,7 +109,7 @@ class FamilyCertificate:
                 cert["model"] = model
             boxes.append({"range": [b.lo, b.hi], "centre": b.centre, "half_width": b.half_width,
                           "verdict": str(b.verdict), "certificate": cert})
-        out = {"kind": "family-certificate", "format_version": FAMILY_FORMAT_VERSION, "verdict": str(self.verdict),
+        out = {"kind": "family", "format_version": FORMAT_VERSION, "verdict": str(self.verdict),
                "family": self.family.to_json(), "B_nu": self.B_nu, "boxes": boxes,
                "spot_checks": [dict(s) for s in self.spot_checks], "notes": list(self.notes),
                "seconds": self.seconds, **self.provenance}
@@ -335,12 +334,12 @@ def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, r
 
 def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=None,
                      partitions: list | None = None, on_box=None) -> FamilyCertificate:
-    """Re-run a family certificate (family format 2: read older files with
+    """Re-run a family certificate (format 6, kind family: read older files with
     :func:`.check.read_certificate`) from the inputs it records (``partitions``: per box, the
     partition to replay)."""
     from ..schemas import validate
 
-    validate(cert, "family_certificate", "family certificate" if cert_path is None else f"family certificate {cert_path}")
+    validate(cert, "certificate", "family certificate" if cert_path is None else f"family certificate {cert_path}")
     fam = FamilyRange.from_json(cert["family"])
     inp = cert["command_inputs"]
     return certify_family(str(model_path_of(cert, cert_path)), fam, inp["B_nu"], boxes=inp["boxes"],
@@ -353,7 +352,7 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
 
 
 def family_curve(cert: dict) -> list[dict]:
-    """Per box of a family certificate's JSON (boxes in format 5, as :func:`.check.read_certificate`
+    """Per box of a family certificate's JSON (boxes in format 6, as :func:`.check.read_certificate`
     gives them): the range, per approach the best row's c, ε* and certified Ω₀ (``eps_star``,
     ``Omega0_certified``: ``{value, log10}``, None if none) and the sum's certified [lower, upper]
     — what the report plots against γ."""
@@ -363,7 +362,7 @@ def family_curve(cert: dict) -> list[dict]:
         if c.get("format_version") != FORMAT_VERSION:
             raise InputError(f"family_curve: boxes[{i}].certificate is format {c.get('format_version')!r}, not "
                              f"{FORMAT_VERSION}: read the file with workbench.certify.check.read_certificate "
-                             "(it migrates formats 2, 3 and 4)")
+                             "(it migrates formats 2 to 5)")
         for a in ("full-kernel", "gain-only"):
             best = (c.get("best") or {}).get(a)
             if best and a in c["sums"]:

@@ -260,7 +260,7 @@ class Recipe:
 
     @classmethod
     def from_certificate(cls, cert: dict) -> "Recipe":
-        """The recipe that made a certificate: a certificate's JSON object (formats 5 and 4: its
+        """The recipe that made a certificate: a certificate's JSON object (formats 6, 5 and 4: its
         ``command_inputs.recipe``; formats 3 and 2: their scattered settings mapped by
         :func:`recipe_of_v3_inputs`, as the migration does) or a family certificate's (family
         format 2: its recipe; 1: mapped likewise).  Checked like any recipe; the rest of the
@@ -269,7 +269,7 @@ class Recipe:
             raise InputError("Recipe.from_certificate: expected a certificate's JSON object (with command_inputs)")
         version, family = cert.get("format_version"), cert.get("kind") == "family-certificate"
         inp = cert["command_inputs"]
-        if (family and version == 2) or (not family and version in (4, 5)):
+        if version == 6 or (family and version == 2) or (not family and version in (4, 5)):
             return cls.from_json(inp.get("recipe"), "command_inputs.recipe")
         if (family and version == 1) or (not family and version in (2, 3)):
             try:

@@ -281,7 +281,7 @@ def _run_family(args, family) -> int:
     obj = cert.to_json(model=_recorded_model_path(args.model, out))
     from ..schemas import validate
 
-    validate(obj, "family_certificate", "the family certificate to write")
+    validate(obj, "certificate", "the family certificate to write")
     if out is not None:
         from ..report.family import family_markdown
 
@@ -307,18 +307,12 @@ def _run_family(args, family) -> int:
 
 def _checkpoint_family(model: str):
     """The family a checkpoint was fitted for (its sidecar's ``family``), or None."""
-    from ..operator.family import FamilyRange
-    from ..operator.io import SIDECAR, read_json
+    from .common import checkpoint_family
 
-    path = pathlib.Path(model)
-    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
-    fam = side.get("family")
-    if not isinstance(fam, dict):
-        return None
-    got = FamilyRange.from_json({k: fam.get(k) for k in ("plant", "parameter", "range", "fixed")},
-                                f"MODEL {model!r}: the sidecar's family")
-    print(f"[certify] family from the checkpoint's sidecar: {got.plant} {got.text} "
-          "(give --plant/--gamma to certify another range or one plant)", file=sys.stderr)
+    got = checkpoint_family(model, "MODEL")
+    if got is not None:
+        print(f"[certify] family from the checkpoint's sidecar: {got.plant} {got.text} "
+              "(give --plant/--gamma to certify another range or one plant)", file=sys.stderr)
     return got
 
 
@@ -340,29 +334,16 @@ def _summary(obj: dict) -> None:
 
 
 def _no_plant_flags(args) -> bool:
-    from .. import plants
+    from .common import plant_flags_given
 
-    names = {prm.name for fam in plants.FAMILIES.values() for prm in fam.parameters}
-    return args.plant is None and args.beta is None and all(getattr(args, n, None) is None for n in names)
+    return not plant_flags_given(args)
 
 
 def _checkpoint_plant(model: str):
-    """The single plant a checkpoint was fitted for (its sidecar's ``plant.spec``), or None
-    (a family network, or no plant recorded): then the command's plant flags decide."""
-    from ..operator.io import SIDECAR, read_json
-    from ..plants import from_spec
+    """The single plant a checkpoint was fitted for (:func:`.common.checkpoint_plant`), or None."""
+    from .common import checkpoint_plant
 
-    path = pathlib.Path(model)
-    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
-    spec = (side.get("plant") or {}).get("spec") if isinstance(side.get("plant"), dict) else None
-    ranges = side.get("training_ranges") or {}
-    single = all(isinstance(v, list) and len(v) == 2 and v[0] == v[1] for k, v in ranges.items() if k != "nu")
-    if not isinstance(spec, str) or not single:
-        return None
-    try:
-        return from_spec(spec)
-    except InputError as exc:
-        raise InputError(f"MODEL {model!r}: the sidecar's plant spec {spec[:80]!r} is not valid ({exc})") from None
+    return checkpoint_plant(model, "MODEL")
 
 
 def _recorded_model_path(model: str, out: pathlib.Path | None) -> str:

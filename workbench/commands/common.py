@@ -197,6 +197,58 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     return fam.build(**{p.name: getattr(args, p.name, None) for p in fam.parameters})
 
 
+def plant_flags_given(args) -> bool:
+    """Whether any plant flag (``--plant``, ``--beta`` or a family parameter) was given."""
+    names = {prm.name for fam in plants.FAMILIES.values() for prm in fam.parameters if fam.name != "expression"}
+    return args.plant is not None or args.beta is not None or any(getattr(args, n, None) is not None for n in names)
+
+
+def _sidecar(model: str) -> dict:
+    from ..operator.io import SIDECAR, read_json
+
+    path = pathlib.Path(model)
+    return read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
+
+
+def checkpoint_plant(model: str, flag: str = "MODEL"):
+    """The single plant a checkpoint was fitted for (its sidecar's ``plant.spec``), or None (a
+    family network, or no plant recorded): then the command's plant flags decide."""
+    side = _sidecar(model)
+    spec = (side.get("plant") or {}).get("spec") if isinstance(side.get("plant"), dict) else None
+    ranges = side.get("training_ranges") or {}
+    single = all(isinstance(v, list) and len(v) == 2 and v[0] == v[1] for k, v in ranges.items() if k != "nu")
+    if not isinstance(spec, str) or not single:
+        return None
+    try:
+        return plants.from_spec(spec)
+    except InputError as exc:
+        raise InputError(f"{flag} {model!r}: the sidecar's plant spec {spec[:80]!r} is not valid ({exc})") from None
+
+
+def checkpoint_family(model: str, flag: str = "MODEL"):
+    """The family range a checkpoint was fitted for (its sidecar's ``family``), or None."""
+    from ..operator.family import FamilyRange
+
+    fam = _sidecar(model).get("family")
+    if not isinstance(fam, dict):
+        return None
+    return FamilyRange.from_json({k: fam.get(k) for k in ("plant", "parameter", "range", "fixed")},
+                                 f"{flag} {model!r}: the sidecar's family")
+
+
+def _checkpoint_plant_or_family(model: str, flag: str):
+    """(plant, None) or (None, family) from a checkpoint's sidecar, or an InputError saying to give
+    the plant flags."""
+    fam = checkpoint_family(model, flag)
+    if fam is not None:
+        return None, fam
+    plant = checkpoint_plant(model, flag)
+    if plant is None:
+        raise InputError(f"{flag} {model!r}: its sidecar records no single plant nor family range; give the plant "
+                         "flags (--plant/--beta/...)")
+    return plant, None
+
+
 def deprecated(old: str, new: str) -> None:
     """The one-release deprecation message of an old flag spelling, on stderr (issue 43: the old
     spellings keep working for one release)."""

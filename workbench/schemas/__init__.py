@@ -6,13 +6,15 @@ using a field (``validate``), so a file with a wrong type, a missing or unknown 
 extra row is refused with the JSON path of the first problem.  Validation uses
 ``jsonschema`` (Draft 2020-12).
 
-* ``certificate`` — ``workbench certify --out PREFIX`` → ``PREFIX.json`` (format 5), read by
-  ``--check``; ``certificate_v4``, ``certificate_v3`` and ``certificate_v2`` — formats 4, 3 and 2, frozen: the reader
-  validates such a file against its schema before migrating it
-  (``workbench.certify.check.migrate_certificate_v4`` / ``migrate_certificate_v3`` / ``migrate_certificate_v2``).
-* ``family_certificate`` — ``workbench certify MODEL --gamma LO:HI --out PREFIX`` (family format
-  2); its boxes are certificates; ``family_certificate_v1`` — family format 1, frozen
-  (``migrate_family_certificate_v1``).
+* ``certificate`` — format 6, one schema with a ``kind``: ``single`` (``workbench certify --out
+  PREFIX`` → ``PREFIX.json``: one plant, or one box of plants) or ``family`` (``workbench certify
+  MODEL --gamma LO:HI --out PREFIX``: a parameter range box by box, each box a ``single``), read by
+  ``--check``.  Frozen, for the migrations (the reader validates an older file against its
+  schema before migrating it, ``workbench.certify.check``): ``certificate_v5``, ``certificate_v4``,
+  ``certificate_v3``, ``certificate_v2`` (single-plant formats 5 … 2: ``migrate_certificate_v5`` …
+  ``migrate_certificate_v2``) and ``family_certificate_v2``, ``family_certificate_v1`` (the family
+  files before format 6, ``kind: family-certificate``: ``migrate_family_certificate_v2``,
+  ``migrate_family_certificate_v1``).
 * ``constants`` — ``workbench constants --json``: one chain (a single c), a list (``--c LO:HI:N``)
   or the ``--optimize`` object.
 * ``simulate`` — ``workbench simulate --json`` (``SimResult.summary`` plus ``ic``).

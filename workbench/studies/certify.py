@@ -83,7 +83,7 @@ def shipped_certificates(models_dir: pathlib.Path = MODELS) -> dict[str, list[di
         certs = []
         for f in sorted(d.glob("certificate*.json")):
             cert = read_certificate(f)
-            if cert.get("kind") == "family-certificate":
+            if cert["kind"] == "family":
                 continue
             certs.append(cert | {"file": str(f.relative_to(models_dir.parent)), "path": str(f)})
         if certs:

@@ -1,7 +1,7 @@
 """The study behind the family section of the ``certify`` report (issue 22).
 
-For each shipped family certificate (``models/NAME/certificate_*.json`` with ``kind:
-family-certificate``, written by ``workbench certify MODEL --gamma LO:HI --out ...``):
+For each shipped family certificate (``models/NAME/certificate_*.json`` with ``kind: family``
+(older files: ``family-certificate``), written by ``workbench certify MODEL --gamma LO:HI --out ...``):
 
 * the certificate itself (its boxes' ε* and certified error bounds, its spot checks: plotted
   against γ by :func:`workbench.report.family.plot_family`);
@@ -61,7 +61,7 @@ class FamilyStudy:
 def shipped_family_certificates(models_dir: pathlib.Path = MODELS) -> list[tuple[str, dict]]:
     """[(file, JSON)] of every family certificate shipped under ``models_dir``, read by
     :func:`workbench.certify.check.read_certificate` (its boxes in the current format)."""
-    from ..certify.check import read_certificate
+    from ..certify.check import is_family, read_certificate
 
     out = []
     if not models_dir.is_dir():
@@ -71,7 +71,7 @@ def shipped_family_certificates(models_dir: pathlib.Path = MODELS) -> list[tuple
             obj = strict_json.loads(f.read_text(), str(f))
         except (OSError, ValueError):
             continue
-        if isinstance(obj, dict) and obj.get("kind") == "family-certificate":
+        if is_family(obj):  # format 6's kind family, or an older family file (migrated by read_certificate)
             out.append((str(f.relative_to(models_dir.parent)), read_certificate(f)))
     return out
 
