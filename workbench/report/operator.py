@@ -323,7 +323,7 @@ def _write_speedup(sp: dict, out_dir: pathlib.Path) -> list[pathlib.Path]:
     md = out_dir / "speedup.md"
     write_text(md, "\n".join(_speedup_md(sp, fig.name)) + "\n", "report")
     js = out_dir / "speedup.json"
-    write_text(js, json.dumps(sp, allow_nan=False) + "\n", "report")
+    write_text(js, json.dumps({"version": 1} | sp, allow_nan=False) + "\n", "report")
     return [md, fig, js]
 
 
@@ -463,7 +463,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     ]
     md = out_dir / "operator.md"
     write_text(md, "\n".join(L) + "\n", "report")
-    summary = {"committed": {name: {"path": str(c["path"].relative_to(MODELS.parent)),
+    summary = {"version": 1, "committed": {name: {"path": str(c["path"].relative_to(MODELS.parent)),
                                     "test_mse_k": c["model"].metadata.get("result", {}).get("test_mse_k"),
                                     "fresh_mse_true_k": c["evals"]["solver"].terms["k"].mse}
                              for name, c in r["committed"].items()},

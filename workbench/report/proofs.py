@@ -257,5 +257,5 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
                          f"{w['decades_above_Omega0_max']:.1f} decades above Ω₀ over {w['shapes']} shapes",
                          f"converged by T = {w['T']:g}; max log₁₀ M' of a converging run {w['max_log10_effective_M_converging']:.2f}"
                          f" vs log₁₀ M = {float(w['M']['log10']):.1f}: the comparison with M is vacuous"])
-    write_text(summary, json.dumps({"headline": head}, indent=1, default=str) + "\n", "report")
+    write_text(summary, json.dumps({"version": 1, "headline": head}, indent=1, default=str) + "\n", "report")
     return [md, summary] + ([fig] if fig is not None else [])

@@ -487,7 +487,7 @@ def write(out_dir: pathlib.Path, quick: bool) -> list[pathlib.Path]:
     write_text(f, json.dumps(data, allow_nan=False, separators=(",", ":")), "report")
     files.append(f)
     f = out_dir / "roa_summary.json"
-    write_text(f, json.dumps({"headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n", "report")
+    write_text(f, json.dumps({"version": 1, "headline": _headline(data["rows"])}, allow_nan=False, indent=1) + "\n", "report")
     files.append(f)
     return files
 
@@ -649,7 +649,7 @@ def _md_jump_and_convergence(d: dict) -> list[str]:
 
 def _data(d: dict) -> dict:
     """``roa_data.json``: the rows, the theory and every table's numbers."""
-    return {"rows": d["rows"], "theory": d["theory"], "theory_tightened": d["theory_tight"],
+    return {"version": 1, "rows": d["rows"], "theory": d["theory"], "theory_tightened": d["theory_tight"],
             "theory_sharp": d.get("theory_sharp", {}),
             "case_verdicts": [{"gamma": c.gamma, "amplitude": c.amplitude, "controller": c.controller,
                                "scheme": c.scheme, "horizons": list(c.verdicts.horizons),
