@@ -46,28 +46,45 @@ def register(sub) -> None:
     add_plant_arguments(p, default=None)
     p.add_argument("--B-nu", dest="B_nu", type=float, default=0.1,
                    help="with plant flags: the scheduling range B_ν of the plant's pages (default 0.1)")
+    p.add_argument("--model", default=None, metavar="DIR",
+                   help="with `report roa` and `report certify`: a network (checkpoint directory, as `roa --model` "
+                        "and `certify MODEL` take it) for the plant's pages: its gs-operator loop on the ROA page, its "
+                        "certificate on the certify page (required there); without plant flags the plant (or range) "
+                        "its sidecar records")
     p.set_defaults(func=run)
 
 
-PLANT_REPORTS = ("constants", "roa")
+PLANT_REPORTS = ("constants", "roa", "certify")
+MODEL_REPORTS = ("roa", "certify")
 
 
 def _own_plant(args):
-    """The plant the flags name, or None when no plant flag was given (the paper's reports)."""
-    from .. import plants
-    from .common import plant_from_args, positive_float
+    """(plant, family, model) for the plant pages: the plant the flags name (or, for ``certify``, the
+    range a ``LO:HI`` parameter names: ``family``), else the one the ``--model``'s sidecar records;
+    (None, None, None) when neither a plant flag nor ``--model`` was given (the paper's reports)."""
+    from .common import _checkpoint_plant_or_family, family_from_args, plant_from_args, positive_float, plant_flags_given
 
-    given = args.plant is not None or args.beta is not None or any(
-        getattr(args, prm.name, None) is not None for fam in plants.FAMILIES.values()
-        for prm in fam.parameters if fam.name != "expression")
-    if not given:
+    given = plant_flags_given(args)
+    if not given and args.model is None:
         if args.B_nu != 0.1:
-            raise InputError("--B-nu is used only with plant flags (--plant/--beta/...)")
-        return None
+            raise InputError("--B-nu is used only with plant flags (--plant/--beta/...) or --model")
+        return None, None, None
+    positive_float("--B-nu", args.B_nu)
+    model = None
+    if args.model is not None:
+        from ..operator.io import load_model
+
+        if not pathlib.Path(args.model).exists():
+            raise InputError(f"--model {args.model!r} does not exist")
+        load_model(args.model)  # refused here, with the loader's message, before any page is written
+        model = args.model
+    if not given:
+        plant, family = _checkpoint_plant_or_family(args.model, "--model")
+        return plant, family, model
     if args.plant is None and args.beta is None:
         args._plant_default = "chebyshev"
-    positive_float("--B-nu", args.B_nu)
-    return plant_from_args(args)
+    family = family_from_args(args)
+    return (plant_from_args(args) if family is None else None), family, model
 
 
 def run(args) -> int:
@@ -75,12 +92,24 @@ def run(args) -> int:
     unknown = [n for n in names if n not in REPORTS]
     if unknown:
         raise InputError(f"unknown report {unknown[0]!r}; expected one of {', '.join(REPORTS)}")
-    plant = _own_plant(args)
-    if plant is not None:
-        other = [n for n in (args.names or ()) if n not in PLANT_REPORTS]
+    if args.model is not None:  # named before the checkpoint is read
+        other = [n for n in (args.names or ()) if n not in MODEL_REPORTS]
         if not args.names or other:
-            raise InputError(f"plant flags apply to the reports {' and '.join(PLANT_REPORTS)} only; name them "
-                             f"(e.g. `workbench report constants --beta ...`){f', not {other[0]!r}' if other else ''}")
+            raise InputError(f"--model applies to the reports {', '.join(MODEL_REPORTS)} only; name them (e.g. "
+                             f"`workbench report roa --beta ... --model DIR`){f', not {other[0]!r}' if other else ''}")
+    plant, family, model = _own_plant(args)
+    if plant is not None or family is not None:
+        allowed = MODEL_REPORTS if model is not None else PLANT_REPORTS
+        other = [n for n in (args.names or ()) if n not in allowed]
+        if not args.names or other:
+            what = "--model applies" if model is not None else "plant flags apply"
+            raise InputError(f"{what} to the reports {', '.join(allowed)} only; name them "
+                             f"(e.g. `workbench report roa --beta ... --model DIR`){f', not {other[0]!r}' if other else ''}")
+        if family is not None and names != ["certify"]:
+            raise InputError(f"a range ({family.parameter} {family.text}) applies to `report certify` only (one "
+                             "network certified box by box); give a single number for the constants and roa pages")
+        if "certify" in names and model is None:
+            raise InputError("`report certify` with plant flags needs --model DIR, the network to certify")
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[str]] = {}
@@ -88,10 +117,13 @@ def run(args) -> int:
     for name in names:
         t0 = time.perf_counter()
         print(f"[report] {name} ...", file=sys.stderr, flush=True)
-        if plant is not None:
+        if plant is not None or family is not None:
             from ..report.own_plant import WRITERS
 
-            files = WRITERS[name](out, args.quick, plant, args.B_nu)
+            if name == "certify":
+                files = WRITERS[name](out, args.quick, plant, args.B_nu, model=model, family=family)
+            else:
+                files = WRITERS[name](out, args.quick, plant, args.B_nu, model=model)
         else:
             files = importlib.import_module(REPORTS[name]).write(out, args.quick)
         written[name] = [str(f) for f in files]

@@ -1,11 +1,15 @@
-"""The constants and ROA reports for a plant of the user's own (``workbench report constants --beta EXPR``).
+"""The constants, ROA and certify reports for a plant of the user's own (``workbench report constants --beta EXPR``).
 
-The paper's reports (:mod:`workbench.report.constants`, :mod:`workbench.report.roa`) are built
-around the Chebyshev family's γ.  With plant flags (``--plant``/``--beta`` and the family
-parameters), ``report constants`` and ``report roa`` write these pages instead, for that one
-plant: ``constants_plant_<slug>.md`` (+ a figure of the constants against c) and
-``roa_plant_<slug>.md``.  ``<slug>`` is made from the plant's spec, so two plants do not
-overwrite each other's pages.
+The paper's reports (:mod:`workbench.report.constants`, :mod:`workbench.report.roa`,
+:mod:`workbench.report.certificate`) are built around the Chebyshev family's γ and the shipped
+networks.  With plant flags (``--plant``/``--beta`` and the family parameters, as ``certify``
+takes them) and ``--model DIR`` (the user's network), ``report constants``, ``report roa`` and
+``report certify`` write these pages instead, for that one plant (or, for ``certify``, that
+parameter range): ``constants_plant_<slug>.md`` (+ a figure of the constants against c),
+``roa_plant_<slug>.md`` (+ a figure of the boundaries against the theorems' Ω₀; with ``--model``
+the network's gs-operator loop beside the exact kernel's) and ``certificate_plant_<slug>.md``
+(the network's certificate, + a figure of ε*(c) against the certified error).  ``<slug>`` is made
+from the plant's spec, so two plants do not overwrite each other's pages.
 """
 
 from __future__ import annotations
@@ -49,7 +53,8 @@ def _f(x, fmt=".3f") -> str:
     return "—" if x is None or not np.isfinite(x) else format(float(x), fmt)
 
 
-def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: float = 0.1) -> list[pathlib.Path]:
+def write_constants(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: float = 0.1,
+                    model: str | None = None) -> list[pathlib.Path]:
     """``constants_plant_<slug>.md`` + ``.png`` + ``.json``: B̆, measured sups, the constants per c and
     the optimal c, per approach and variant, for ``plant`` on [0,1] × [−B_ν, B_ν]."""
     from ..bounds import estimate_bounds
@@ -126,9 +131,11 @@ def _num(x):
     return float(x) if x is not None and np.isfinite(x) else None
 
 
-def write_roa(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: float = 0.1) -> list[pathlib.Path]:
-    """``roa_plant_<slug>.md`` + ``.json``: the empirical boundary per shape × controller for ``plant``,
-    beside the theorems' Ω₀ (best c, best B_ν over a list containing ``B_nu``)."""
+def write_roa(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: float = 0.1,
+              model: str | None = None) -> list[pathlib.Path]:
+    """``roa_plant_<slug>.md`` + ``.png`` + ``.json``: the empirical boundary per shape × controller for
+    ``plant`` (with ``model``, a checkpoint: its gs-operator loop too), beside the theorems' Ω₀ (best c,
+    best B_ν over a list containing ``B_nu``)."""
     from .. import roa
 
     t0 = time.perf_counter()
@@ -136,8 +143,9 @@ def write_roa(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: flo
     out_dir.mkdir(parents=True, exist_ok=True)
     spec, name = plants.to_spec(plant), slug(plant)
     shapes = ("const",) if quick else ("const", "sin:1", "random:0")
-    controllers = ("linear", "gs-exact")
-    settings = roa.SimSettings("accurate", 40 if quick else 100)
+    controllers = ("linear", "gs-exact") + (("gs-operator",) if model is not None else ())
+    settings = roa.SimSettings("accurate", 40 if quick else 100,
+                               model=None if model is None else str(pathlib.Path(model).resolve()))
     crit = roa.Criterion(horizon=4.0 if quick else 10.0)
     B_list = sorted({float(B_nu)} | (set() if quick else {0.01, 0.05, 0.1, 0.2, 0.5, 1.0}))
     pts = roa.sweep_points([spec], shapes, controllers, settings=settings, criterion=crit,
@@ -147,18 +155,175 @@ def write_roa(out_dir: pathlib.Path, quick: bool, plant: plants.Plant, B_nu: flo
     theory = {spec: roa.theory_omega0(plant, B_list)}
     rows = roa.summary_rows(res, theory)
     cols = roa.omega0_columns(theory)
+    fig = out_dir / f"roa_plant_{name}.png"
+    _plot_roa(rows, cols.get(spec) or {}, shapes, controllers, fig, spec)
+    network = (f" The network `{_rel(model, out_dir)}` closes the loop as gs-operator (its kernel k̂ in place of k), beside "
+               "the exact kernel's gs-exact.") if model is not None else ""
     md = [f"# Region of attraction for the plant `{spec}`", "",
           f"Written by `workbench report roa` with plant flags{' (QUICK sizes)' if quick else ''}. "
           f"Scheme accurate, n = {settings.n}; stable = no blow-up and Ω(u(T)) ≤ {crit.fraction:g}·Ω(u₀) at "
-          f"T = {crit.horizon:g}; bisection rtol = {pts[0].rtol:g}. Results file: `{results.name}` (reused on rerun).", "",
+          f"T = {crit.horizon:g}; bisection rtol = {pts[0].rtol:g}. Results file: `{results.name}` (reused on rerun)."
+          + network, "",
           "```", roa.format_table(rows), "```", "", roa.omega0_columns_text(spec, cols.get(spec), B_list), "",
+          "## The boundaries against the theorems' Ω₀", "",
+          f"![boundaries]({fig.name})", "",
+          "Each marker is the empirical boundary Ω(u₀)* of one controller and shape (log₁₀); the lines are the best Ω₀ "
+          "of Theorem 3 (full-kernel) and Theorem 5 (gain-only), drawn within 40 decades of the lowest boundary and "
+          "otherwise named in the legend only.", "",
           f"Computed in {time.perf_counter() - t0:.1f} s ({res.reused} points reused, {res.computed} computed).", ""]
     page = out_dir / f"roa_plant_{name}.md"
     write_text(page, "\n".join(md), "report")
     js = out_dir / f"roa_plant_{name}.json"
-    write_text(js, json.dumps({"plant": spec, "quick": bool(quick), "B_nu_list": B_list, "omega0_columns": cols,
-                               "points": _finite_json(rows)}, indent=1, allow_nan=False) + "\n", "report")
-    return [page, js, results]
+    write_text(js, json.dumps({"version": 1, "plant": spec, "model": _rel(model, out_dir), "quick": bool(quick),
+                               "B_nu_list": B_list, "omega0_columns": cols, "points": _finite_json(rows)},
+                              indent=1, allow_nan=False) + "\n", "report")
+    return [page, fig, js, results]
+
+
+def _rel(path: str | None, folder: pathlib.Path) -> str | None:
+    """``path`` relative to ``folder`` (what a page and its JSON record: no absolute path), or None."""
+    import os
+
+    return None if path is None else os.path.relpath(pathlib.Path(path).resolve(), pathlib.Path(folder).resolve())
+
+
+def _plot_roa(rows, columns: dict, shapes, controllers, path: pathlib.Path, spec: str) -> None:
+    """log₁₀ Ω(u₀)* per shape × controller (markers) and the theorems' best Ω₀ as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..atomic_write import save_figure
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
+    width = 0.8 / max(len(controllers), 1)
+    lows = []
+    for j, ctrl in enumerate(controllers):
+        xs, ys = [], []
+        for i, sh in enumerate(shapes):
+            r = next((r for r in rows if r["shape"] == sh and r["controller"] == ctrl), None)
+            om = r and r.get("Omega0_boundary")
+            if om is not None and om > 0 and math.isfinite(om):
+                xs.append(i + (j - (len(controllers) - 1) / 2) * width)
+                ys.append(math.log10(om))
+        ax.plot(xs, ys, "o", ms=8, label=ctrl, color=f"C{j}")
+        lows += ys
+    bottom = min(lows) - 40 if lows else -40  # a line further below than 40 decades is named, not drawn
+    for ap, style in (("full-kernel", "--"), ("gain-only", ":")):
+        col = columns.get(ap)
+        if not col or col.get("Omega0") is None:
+            continue
+        lg = float(col["Omega0"]["log10"])
+        label = f"Ω₀ {ap} (c = {col['c']:.3g}, B_ν = {col['B_nu']:g}): 10^{lg:.1f}"
+        if lg >= bottom:
+            ax.axhline(lg, color="k", ls=style, lw=1.0, label=label)
+        else:  # far below every boundary: named in the legend, not drawn
+            ax.plot([], [], color="k", ls=style, lw=1.0, label=label + " (below the axis)")
+    ax.set_xticks(range(len(shapes)), shapes)
+    ax.set_ylabel("log₁₀ Ω(u₀)*")
+    ax.set_title(f"{spec}: empirical boundaries against the theorems' Ω₀", fontsize=9)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=7, loc="lower right")
+    save_figure(fig, path, "report", dpi=110)
+    plt.close(fig)
+
+
+def write_certify(out_dir: pathlib.Path, quick: bool, plant: plants.Plant | None, B_nu: float = 0.1,
+                  model: str | None = None, family=None) -> list[pathlib.Path]:
+    """``certificate_plant_<slug>.md`` + ``.png`` + ``.json``: the certificate of the network ``model``
+    for ``plant`` (or, with ``family``, a :class:`workbench.operator.family.FamilyRange`, for every
+    plant of the range, box by box) under the printed constants, both approaches, the default
+    recipe and a 600 s budget per plant or box (``quick``: :meth:`Recipe.quick`, 60 s, fewer c and
+    boxes).  The JSON is the certificate itself (format 6), its model path relative to the page."""
+    from ..certify.recipe import Budget, Recipe
+    from ..commands.certify import parse_cs
+    from .certificate import certificate_markdown
+    from .family import family_markdown
+
+    if model is None:
+        raise ValueError("write_certify needs model, the network to certify")
+    t0 = time.perf_counter()
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cs = parse_cs("0.5:10:10" if quick else "0.5:10:40")
+    budget = Budget(600.0)
+    centre = plant if family is None else family.plant_at(family.lo)
+    recipe = Recipe.for_model(pathlib.Path(model), centre, box=family is not None)
+    if quick:
+        recipe, budget = recipe.quick(), budget.quick()
+    if family is None:
+        from ..certify import certify
+
+        spec, name = plants.to_spec(plant), slug(plant)
+        cert = certify(model, plant, B_nu, ("full-kernel", "gain-only"), cs, "printed", budget=budget, recipe=recipe,
+                       progress=False)
+        obj = cert.to_json() | {"model": _rel(model, out_dir)}
+        body = certificate_markdown(obj)
+        what = f"the plant `{spec}`"
+    else:
+        from ..certify.family import certify_family
+
+        spec = f"{family.plant} {family.text}"
+        name = slug(family.plant_at(family.lo)) + f"_range_{family.parameter}"
+        cert = certify_family(model, family, B_nu, boxes=2 if quick else 5, approaches=("full-kernel", "gain-only"),
+                              cs=cs, variant="printed", budget=budget, recipe=recipe, progress=False)
+        obj = cert.to_json(model=_rel(model, out_dir))
+        body = family_markdown(obj)
+        what = f"every plant of {spec}"
+    from ..schemas import validate
+
+    validate(obj, "certificate", "the certificate to write")
+    fig = out_dir / f"certificate_plant_{name}.png"
+    _plot_certificate(obj, fig)
+    md = [f"# Certificate of `{_rel(model, out_dir)}` for {what}", "",
+          f"Written by `workbench report certify` with plant flags{' (QUICK settings: a first look, bounds looser)' if quick else ''}: "
+          f"the printed constants, both approaches, c ∈ [{cs[0]:g}, {cs[-1]:g}] ({len(cs)} values), B_ν = {B_nu:g}, "
+          f"budget {budget.seconds:g} s{' per box' if family is not None else ''}. The certificate is "
+          f"`{fig.stem}.json`: `workbench certify --check {fig.stem}.json` re-derives every number.", "",
+          f"![certificate]({fig.name})", ""]
+    md += ["#" + line if line.startswith("#") else line for line in body.split("\n")]
+    md += ["", f"Computed in {time.perf_counter() - t0:.1f} s.", ""]
+    page = out_dir / f"certificate_plant_{name}.md"
+    write_text(page, "\n".join(md), "report")
+    js = out_dir / f"certificate_plant_{name}.json"
+    write_text(js, json.dumps(obj, indent=1, allow_nan=False) + "\n", "report")
+    return [page, fig, js]
+
+
+def _plot_certificate(obj: dict, path: pathlib.Path) -> None:
+    """A single certificate: log₁₀ ε*(c) per approach against log₁₀ of the certified upper bound of
+    its error sum (PASS where the curve is above the line); a family: :func:`.family.plot_family`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..atomic_write import save_figure
+
+    if obj["kind"] == "family":
+        from .family import plot_family
+
+        ax = plot_family(obj)
+        fig = ax.figure
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+        for j, ap in enumerate(obj["approaches"]):
+            rows = [r for r in obj["per_c"] if r["approach"] == ap and r["eps_star"] is not None]
+            if rows:
+                ax.plot([r["c"] for r in rows], [float(r["eps_star"]["log10"]) for r in rows], "-o", ms=3,
+                        color=f"C{j}", label=f"log₁₀ ε*(c), {ap} ({obj['variant']})")
+            s = obj["sums"].get(ap)
+            if s and s["upper"] > 0:
+                ax.axhline(math.log10(s["upper"]), color=f"C{j}", ls="--", lw=1,
+                           label=f"log₁₀ certified error sum ≤ {s['upper']:.3g} ({ap})")
+        ax.set_xlabel("c")
+        ax.set_ylabel("log₁₀")
+        ax.set_title(f"{obj['plant']['spec']}: verdict {obj['verdict']} (PASS where ε* is above the sum)", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    save_figure(fig, path, "report", dpi=110)
+    plt.close(fig)
 
 
 def _finite_json(obj):
@@ -172,4 +337,4 @@ def _finite_json(obj):
     return obj
 
 
-WRITERS = {"constants": write_constants, "roa": write_roa}
+WRITERS = {"constants": write_constants, "roa": write_roa, "certify": write_certify}
