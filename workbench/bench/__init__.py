@@ -14,4 +14,5 @@ BENCHES: dict[str, str] = {
     "speedup": "workbench.bench.speedup",
     "startup": "workbench.bench.startup",
     "sharp": "workbench.bench.sharp",
+    "report": "workbench.bench.report",
 }
