@@ -82,6 +82,22 @@ def test_expression_constant_broadcasts():
     assert out.shape == (5, 3) and np.all(out == 0)
 
 
+def test_every_whitelisted_function_evaluates_on_arrays():
+    """Each function of the formula whitelist runs on numpy arrays (erf once printed as math.erf)."""
+    import math
+
+    from workbench.plants.expression import FUNCTIONS
+
+    x = np.linspace(0, 1, 7)
+    arg = "0.3 + 0.2*x"  # inside every domain, acosh's shifted by 1
+    for name in FUNCTIONS:
+        p = plants.expression(f"{name}({'1 + ' if name == 'acosh' else ''}{arg}) * nu")
+        got = p.beta(x, 2.0)
+        ref = [2.0 * getattr(math, {"ln": "log", "arcsin": "asin", "arccos": "acos", "arctan": "atan"}.get(name, name))(
+            (1.0 if name == "acosh" else 0.0) + 0.3 + 0.2 * xi) for xi in x]
+        np.testing.assert_allclose(got, ref, rtol=1e-14, err_msg=name)
+
+
 def test_bad_arguments():
     p = plants.chebyshev(3.0)
     with pytest.raises(ValueError, match="nu must be finite"):

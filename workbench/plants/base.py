@@ -223,8 +223,11 @@ def finite(name: str, value) -> float:
 
 
 def lambdify(e: sp.Expr) -> BetaFn:
-    """A sympy expression in (X, NU) as a broadcasting numpy function."""
-    f = sp.lambdify((X, NU), e, modules="numpy")
+    """A sympy expression in (X, NU) as a broadcasting numpy function (erf from scipy.special:
+    sympy's numpy printer would otherwise print ``math.erf``, which takes no arrays)."""
+    import scipy.special
+
+    f = sp.lambdify((X, NU), e, modules=[{"erf": scipy.special.erf}, "numpy"])
 
     def fn(x, nu):
         return np.broadcast_to(np.asarray(f(x, nu), dtype=float), np.broadcast_shapes(np.shape(x), np.shape(nu)))
