@@ -157,7 +157,8 @@ class BoundController:
     """A controller tied to a plant and a grid.
 
     ``mode`` (:class:`Mode`): OPEN, FIXED (``fixed`` row), SOLVED per step, TABLE (``table``
-    rows at ``table_nu``), OPERATOR (``kernel`` calls ``predict``).
+    rows at ``table_nu``), OPERATOR (``kernel`` calls ``predict`` once for the batch and
+    interpolates every row onto ``x`` with the precomputed ``weights``).
     """
 
     controller: Controller
@@ -167,6 +168,7 @@ class BoundController:
     fixed: np.ndarray | None = None
     table_nu: np.ndarray | None = None
     table: np.ndarray | None = None
+    weights: InterpolationWeights | None = None  # OPERATOR: its grid onto x
 
     def kernel(self, nu: np.ndarray, beta_rows: np.ndarray, plant: Plant) -> np.ndarray | None:
         """k̂(x_i, ν_m) rows (m, N) for the batch; ``beta_rows`` = β(x_i, ν_m). None for open loop."""
@@ -179,7 +181,7 @@ class BoundController:
             return solve_rows(beta_rows, self.kernel_method, self.x[1] - self.x[0])
         if self.mode is Mode.TABLE:
             return table_lookup(self.table_nu, self.table, nu)
-        return operator_rows(self.controller, plant, self.x, nu)
+        return operator_rows(self.controller, plant, self.x, nu, self.weights)
 
 
 def default_kernel(scheme: str) -> str:
@@ -203,7 +205,10 @@ def table_lookup(table_nu: np.ndarray, table: np.ndarray, nu: np.ndarray) -> np.
     return (1.0 - w) * table[j] + w * table[j + 1]
 
 
-def operator_rows(ctrl: Controller, plant: Plant, x: np.ndarray, nu: np.ndarray) -> np.ndarray:
+def operator_rows(ctrl: Controller, plant: Plant, x: np.ndarray, nu: np.ndarray,
+                  weights: "InterpolationWeights | None" = None) -> np.ndarray:
+    """k̂ rows on ``x`` for the batch ``nu``: β sampled on the operator's grid for every row, one
+    ``predict`` call for the whole batch, then one interpolation onto ``x`` for all rows."""
     g = np.asarray(ctrl.grid_x, dtype=float)
     beta = plant.beta(g[None, :], nu[:, None])
     khat = np.asarray(ctrl.predict(beta, np.asarray(nu, dtype=float)), dtype=float)
@@ -211,19 +216,37 @@ def operator_rows(ctrl: Controller, plant: Plant, x: np.ndarray, nu: np.ndarray)
         raise InputError(f"gs-operator predict returned shape {khat.shape}, expected {beta.shape}")
     if not np.all(np.isfinite(khat)):
         raise InputError("gs-operator predict returned NaN or inf")
-    return np.stack([interpolate(x, g, row) for row in khat])
+    return (weights or interpolation_weights(x, g)).apply(khat)
+
+
+@dataclass(frozen=True)
+class InterpolationWeights:
+    """Piecewise-linear interpolation from a grid g onto points x, as index and weight arrays:
+    v(x_i) = (1 - w_i) v[j_i - 1] + w_i v[j_i], w_i = (x_i - g[j_i-1]) / (g[j_i] - g[j_i-1]), with
+    1 ≤ j_i ≤ len(g) - 1, so points beyond g's ends use the end interval (linear extension)."""
+
+    index: np.ndarray
+    weight: np.ndarray
+
+    def apply(self, values: np.ndarray) -> np.ndarray:
+        """Rows of ``values`` (m, len(g)) at the points: (m, len(x)), all rows at once."""
+        return (1.0 - self.weight) * values[:, self.index - 1] + self.weight * values[:, self.index]
+
+
+def interpolation_weights(x: np.ndarray, g: np.ndarray) -> InterpolationWeights:
+    """The weights of :class:`InterpolationWeights` from ``g`` (increasing, ≥ 2 points) onto ``x``
+    (the paper's DeepONet grid, linspace(0.01, 1, 100), omits x = 0: linear extension there)."""
+    x = np.asarray(x, dtype=float)
+    g = np.asarray(g, dtype=float)
+    j = np.clip(np.searchsorted(g, x, side="right"), 1, len(g) - 1)
+    w = (x - g[j - 1]) / (g[j] - g[j - 1])
+    return InterpolationWeights(j, w)
 
 
 def interpolate(x: np.ndarray, g: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Piecewise-linear interpolation of ``values`` on ``g`` at ``x``, extended linearly beyond
-    the end points (the paper's DeepONet grid, linspace(0.01, 1, 100), omits x = 0)."""
-    out = np.interp(x, g, values)
-    lo, hi = x < g[0], x > g[-1]
-    if np.any(lo):
-        out[lo] = values[0] + (x[lo] - g[0]) * (values[1] - values[0]) / (g[1] - g[0])
-    if np.any(hi):
-        out[hi] = values[-1] + (x[hi] - g[-1]) * (values[-1] - values[-2]) / (g[-1] - g[-2])
-    return out
+    """Piecewise-linear interpolation of ``values`` (one row) on ``g`` at ``x``, extended
+    linearly beyond the end points (:class:`InterpolationWeights`)."""
+    return interpolation_weights(x, g).apply(np.asarray(values, dtype=float)[None, :])[0]
 
 
 def bind(ctrl: Controller, plant: Plant, scheme: str, x: np.ndarray) -> BoundController:
@@ -243,4 +266,4 @@ def bind(ctrl: Controller, plant: Plant, scheme: str, x: np.ndarray) -> BoundCon
         nus = np.linspace(ctrl.table_range[0], ctrl.table_range[1], int(ctrl.table_points))
         table = solve_rows(plant.beta(x[None, :], nus[:, None]), method, h)
         return BoundController(ctrl, method, Mode.TABLE, x, table_nu=nus, table=np.ascontiguousarray(table))
-    return BoundController(ctrl, method, Mode.OPERATOR, x)
+    return BoundController(ctrl, method, Mode.OPERATOR, x, weights=interpolation_weights(x, ctrl.grid_x))
