@@ -311,8 +311,8 @@ def test_bad_input_gives_clear_errors(tmp_path):
         simulate(p, "linear", u0, T=float("nan"))
     with pytest.raises(ValueError, match="kernel='notebook'"):
         simulate(p, Controller("linear", kernel="paper"), np.zeros(101), scheme="accurate")
-    with pytest.raises(ValueError, match="engine='numba'"):
-        simulate(plants.expression("x*nu"), "linear", u0, engine="numba")
+    with pytest.raises(ValueError, match="engine='numba' cannot run this case: the gs-operator controller"):
+        simulate(p, Controller("gs-operator", predict=lambda b, nu: b, grid_x=x), u0, T=0.01, engine="numba")
     with pytest.raises(ValueError, match="grid_x"):
         Controller("gs-operator", predict=lambda b, nu: b, grid_x=np.linspace(-0.1, 1, 5))
     with pytest.raises(ValueError, match="predict returned shape"):

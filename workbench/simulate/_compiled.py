@@ -32,6 +32,7 @@ from numba import njit, prange
 
 BETA_CHEBYSHEV = 0  # p = (gamma, amplitude):          β = A cos((γ+ν) arccos x)
 BETA_EXPONENTIAL = 1  # p = (a0, a1, lam0, lam1):      β = (a0+a1ν) exp((lam0+lam1ν) x)
+BETA_PROGRAM = 2  # prog, consts, slots: any formula (``_program.lower``; the stack machine below)
 
 PAPER_KAPPA_STEP = 0.01
 PICARD = 3
@@ -39,9 +40,10 @@ _COS_POLY_MAX = 256.0  # |z| beyond which the vectorisable cos falls back to lib
 
 
 @njit(cache=True, inline="always")
-def _cos_poly(z):
-    """cos z to ≈1e-14 (absolute) for |z| ≤ _COS_POLY_MAX: reduction mod π/2 and Taylor polynomials,
-    branch-free, so numba vectorises a β row (libm's cos is a scalar call)."""
+def _trig_poly(z, shift):
+    """cos(z - shift·π/2) to ≈1e-14 (absolute) for |z| ≤ _COS_POLY_MAX: reduction mod π/2 and
+    Taylor polynomials, branch-free, so numba vectorises a β row (libm's cos is a scalar call).
+    shift = 0: cos z; shift = 1: sin z (the quadrant index moves, the reduced argument is the same)."""
     k = math.floor(z * 0.6366197723675814 + 0.5)
     r = (z - k * 1.5707963267948966) - k * 6.123233995736766e-17
     r2 = r * r
@@ -49,11 +51,18 @@ def _cos_poly(z):
         -1.0 / 3628800 + r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200)))))))
     s = r * (1.0 + r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880 + r2 * (
         -1.0 / 39916800 + r2 * (1.0 / 6227020800 + r2 * (-1.0 / 1307674368000))))))))
-    q = k - 4.0 * math.floor(k * 0.25)  # k mod 4 in {0, 1, 2, 3}
+    kq = k - shift  # cos(r + kπ/2 - shift·π/2)
+    q = kq - 4.0 * math.floor(kq * 0.25)  # kq mod 4 in {0, 1, 2, 3}
     w = q - 2.0 * math.floor(q * 0.5)  # 0: cos-like, 1: sin-like
     h = math.floor((q + 1.0) * 0.5)
     sign = 1.0 - 2.0 * (h - 2.0 * math.floor(h * 0.5))  # + for q = 0, 3; - for q = 1, 2
     return sign * ((1.0 - w) * c + w * s)
+
+
+@njit(cache=True, inline="always")
+def _cos_poly(z):
+    """cos z (see :func:`_trig_poly`)."""
+    return _trig_poly(z, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -63,8 +72,346 @@ def _cos(z):
     return math.cos(z)
 
 
+@njit(cache=True, inline="always")
+def _sin(z):
+    if abs(z) <= _COS_POLY_MAX:
+        return _trig_poly(z, 1.0)
+    return math.sin(z)
+
+
+# ---------------------------------------------------------------------------
+# β as a program (BETA_PROGRAM): a stack machine over rows of x
+# ---------------------------------------------------------------------------
+#
+# A program is an int64 array of (opcode, argument) pairs in postfix order, written by
+# ``_program.lower`` from β's sympy tree.  Each stack entry is a scalar (a function of ν and
+# constants only), a row computed in this evaluation, or a reference to a row that is not
+# copied: x itself or a precomputed ν-free row ``slots[k]`` (e.g. arccos x, evaluated once per
+# run).  Entry p's own row is ``out`` for p = 0 (so the result lands there) and ``work[p]``
+# otherwise.  An operation on scalars costs one flop; a row operation is one loop over the
+# nodes lo ≤ i < hi (a whole row, or one node for the boundary trace's fixed point).
+
+OP_CONST = 0  # push consts[arg]                          (scalar)
+OP_NU = 1  # push ν                                       (scalar)
+OP_X = 2  # push x                                        (row reference)
+OP_SLOT = 3  # push slots[arg]                            (row reference)
+OP_ADD = 10  # a b → a + b
+OP_MUL = 11  # a b → a · b
+OP_DIV = 12  # a b → a / b
+OP_POW = 13  # a b → a ** b  (C pow: NaN for a < 0 and a non-integer b)
+OP_SQUARE = 20  # a → a · a
+OP_SQRT = 21
+OP_EXP = 22
+OP_LOG = 23
+OP_SIN = 24
+OP_COS = 25
+OP_TAN = 26
+OP_SINH = 27
+OP_COSH = 28
+OP_TANH = 29
+OP_ASIN = 30
+OP_ACOS = 31
+OP_ATAN = 32
+OP_ASINH = 33
+OP_ACOSH = 34
+OP_ATANH = 35
+OP_ERF = 36
+OP_FIRST_UNARY = OP_SQUARE
+
+_K_SCALAR = 0
+_K_ROW = 1
+_K_X = 2
+_K_SLOT = 3
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _binary_scalar(op, a, b):
+    if op == OP_ADD:
+        return a + b
+    if op == OP_MUL:
+        return a * b
+    if op == OP_DIV:
+        return a / b
+    return a ** b
+
+
+@njit(cache=True, error_model="numpy")
+def _unary_scalar(op, a):
+    """One of the unary opcodes at a point (libm, or the polynomial cos/sin of the β rows)."""
+    if op == OP_SQUARE:
+        return a * a
+    if op == OP_SQRT:
+        return math.sqrt(a)
+    if op == OP_EXP:
+        return math.exp(a)
+    if op == OP_LOG:
+        return math.log(a)
+    if op == OP_SIN:
+        return _sin(a)
+    if op == OP_COS:
+        return _cos(a)
+    if op == OP_TAN:
+        return math.tan(a)
+    if op == OP_SINH:
+        return math.sinh(a)
+    if op == OP_COSH:
+        return math.cosh(a)
+    if op == OP_TANH:
+        return math.tanh(a)
+    if op == OP_ASIN:
+        return math.asin(a)
+    if op == OP_ACOS:
+        return math.acos(a)
+    if op == OP_ATAN:
+        return math.atan(a)
+    if op == OP_ASINH:
+        return math.asinh(a)
+    if op == OP_ACOSH:
+        return math.acosh(a)
+    if op == OP_ATANH:
+        return math.atanh(a)
+    if op == OP_ERF:
+        return math.erf(a)
+    return math.nan  # not an opcode (programs are checked by ``program_depth``)
+
+
+@njit(cache=True, inline="always")
+def _own_row(p, out, work):
+    if p == 0:
+        return out
+    return work[p]
+
+
+@njit(cache=True, inline="always")
+def _operand(p, kind, ref, out, work, x, slots):
+    """The row an entry stands for (its own row, x, or a precomputed slot)."""
+    k = kind[p]
+    if k == _K_X:
+        return x
+    if k == _K_SLOT:
+        return slots[ref[p]]
+    return _own_row(p, out, work)
+
+
+@njit(cache=True, inline="always", fastmath={"nnan", "ninf", "nsz"})
+def _max_abs(a, lo, hi):
+    m = 0.0
+    for i in range(lo, hi):
+        v = abs(a[i])
+        m = v if v > m else m
+    return m
+
+
+@njit(cache=True, inline="always")
+def _materialise(p, lo, hi, out, work, kind, ref, x, slots):
+    """Entry p as its own row (a copy of x or of a slot), so operations can run in place
+    (an in-place loop reads and writes one array: numba vectorises it with no alias check)."""
+    if kind[p] != _K_ROW:
+        A = _operand(p, kind, ref, out, work, x, slots)
+        dst = _own_row(p, out, work)
+        for i in range(lo, hi):
+            dst[i] = A[i]
+        kind[p] = _K_ROW
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _binary_rows(op, p, lo, hi, out, work, sval, kind, ref, x, slots):
+    """Entries p, p+1 → entry p (at least one of them a row), in p's own row."""
+    q = p + 1
+    dst = _own_row(p, out, work)
+    if kind[p] == _K_SCALAR:  # a ∘ B: B is x, a slot or row q, never p's own row
+        a = sval[p]
+        B = _operand(q, kind, ref, out, work, x, slots)
+        if op == OP_ADD:
+            for i in range(lo, hi):
+                dst[i] = a + B[i]
+        elif op == OP_MUL:
+            for i in range(lo, hi):
+                dst[i] = a * B[i]
+        elif op == OP_DIV:
+            for i in range(lo, hi):
+                dst[i] = a / B[i]
+        else:
+            for i in range(lo, hi):
+                dst[i] = a ** B[i]
+        kind[p] = _K_ROW
+        return
+    _materialise(p, lo, hi, out, work, kind, ref, x, slots)
+    if kind[q] == _K_SCALAR:  # A ∘ b, in place
+        b = sval[q]
+        if op == OP_ADD:
+            for i in range(lo, hi):
+                dst[i] = dst[i] + b
+        elif op == OP_MUL:
+            for i in range(lo, hi):
+                dst[i] = dst[i] * b
+        elif op == OP_DIV:
+            for i in range(lo, hi):
+                dst[i] = dst[i] / b
+        else:
+            for i in range(lo, hi):
+                dst[i] = dst[i] ** b
+    else:  # A ∘ B, in place
+        B = _operand(q, kind, ref, out, work, x, slots)
+        if op == OP_ADD:
+            for i in range(lo, hi):
+                dst[i] = dst[i] + B[i]
+        elif op == OP_MUL:
+            for i in range(lo, hi):
+                dst[i] = dst[i] * B[i]
+        elif op == OP_DIV:
+            for i in range(lo, hi):
+                dst[i] = dst[i] / B[i]
+        else:
+            for i in range(lo, hi):
+                dst[i] = dst[i] ** B[i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _unary_row(op, p, lo, hi, out, work, kind, ref, x, slots):
+    """Entry p (a row) → op(entry p), in place in its own row."""
+    _materialise(p, lo, hi, out, work, kind, ref, x, slots)
+    dst = _own_row(p, out, work)
+    if op == OP_SQUARE:
+        for i in range(lo, hi):
+            dst[i] = dst[i] * dst[i]
+    elif op == OP_SQRT:
+        for i in range(lo, hi):
+            dst[i] = math.sqrt(dst[i])
+    elif (op == OP_COS or op == OP_SIN) and _max_abs(dst, lo, hi) <= _COS_POLY_MAX:
+        shift = 0.0 if op == OP_COS else 1.0
+        for i in range(lo, hi):
+            dst[i] = _trig_poly(dst[i], shift)
+    else:
+        for i in range(lo, hi):
+            dst[i] = _unary_scalar(op, dst[i])
+
+
+@njit(cache=True, error_model="numpy")
+def program_eval(prog, consts, slots, x, nu, lo, hi, out, work, sval, meta):
+    """out[lo:hi] ← the program's value at x[lo:hi] and ν (see the comment above).
+
+    ``work`` (depth, len(x)), ``sval`` (depth,) and ``meta`` (2·depth,) int64 are scratch of at
+    least the program's stack depth (``program_depth``).
+    """
+    depth = sval.shape[0]
+    kind = meta[:depth]
+    ref = meta[depth:]
+    top = -1
+    for pc in range(0, prog.shape[0], 2):
+        op = prog[pc]
+        arg = prog[pc + 1]
+        if op == OP_CONST:
+            top += 1
+            kind[top] = _K_SCALAR
+            sval[top] = consts[arg]
+        elif op == OP_NU:
+            top += 1
+            kind[top] = _K_SCALAR
+            sval[top] = nu
+        elif op == OP_X:
+            top += 1
+            kind[top] = _K_X
+        elif op == OP_SLOT:
+            top += 1
+            kind[top] = _K_SLOT
+            ref[top] = arg
+        elif op < OP_FIRST_UNARY:
+            top -= 1
+            if kind[top] == _K_SCALAR and kind[top + 1] == _K_SCALAR:
+                sval[top] = _binary_scalar(op, sval[top], sval[top + 1])
+            else:
+                _binary_rows(op, top, lo, hi, out, work, sval, kind, ref, x, slots)
+        elif kind[top] == _K_SCALAR:
+            sval[top] = _unary_scalar(op, sval[top])
+        else:
+            _unary_row(op, top, lo, hi, out, work, kind, ref, x, slots)
+    if kind[0] != _K_ROW:  # a scalar, or x / a slot untouched: copy it into out
+        if kind[0] == _K_SCALAR:
+            v = sval[0]
+            for i in range(lo, hi):
+                out[i] = v
+        else:
+            A = _operand(0, kind, ref, out, work, x, slots)
+            for i in range(lo, hi):
+                out[i] = A[i]
+
+
+@njit(cache=True, error_model="numpy")
+def program_point(prog, consts, slots, x, i, nu, sval):
+    """The program's value at the one node x_i (a scalar stack machine; the same operations
+    as :func:`program_eval`'s rows, element for element)."""
+    top = -1
+    for pc in range(0, prog.shape[0], 2):
+        op = prog[pc]
+        arg = prog[pc + 1]
+        if op == OP_CONST:
+            top += 1
+            sval[top] = consts[arg]
+        elif op == OP_NU:
+            top += 1
+            sval[top] = nu
+        elif op == OP_X:
+            top += 1
+            sval[top] = x[i]
+        elif op == OP_SLOT:
+            top += 1
+            sval[top] = slots[arg, i]
+        elif op < OP_FIRST_UNARY:
+            top -= 1
+            sval[top] = _binary_scalar(op, sval[top], sval[top + 1])
+        else:
+            sval[top] = _unary_scalar(op, sval[top])
+    return sval[0]
+
+
 @njit(cache=True)
-def _beta_row(code, p, x, theta, nu, out):
+def program_depth(prog, n_consts, n_slots):
+    """The stack depth a program needs; -1 if it is not a well-formed program (an unknown
+    opcode, an argument out of range, an operation on too few entries, not one result)."""
+    top = 0
+    depth = 0
+    if prog.shape[0] % 2 != 0 or prog.shape[0] == 0:
+        return -1
+    for pc in range(0, prog.shape[0], 2):
+        op = prog[pc]
+        arg = prog[pc + 1]
+        if op == OP_CONST or op == OP_NU or op == OP_X or op == OP_SLOT:
+            if (op == OP_CONST and not 0 <= arg < n_consts) or (op == OP_SLOT and not 0 <= arg < n_slots):
+                return -1
+            top += 1
+        elif OP_ADD <= op <= OP_POW:
+            if top < 2:
+                return -1
+            top -= 1
+        elif OP_FIRST_UNARY <= op <= OP_ERF:
+            if top < 1:
+                return -1
+        else:
+            return -1
+        depth = max(depth, top)
+    return depth if top == 1 else -1
+
+
+@njit(cache=True)
+def _uses_nu(prog):
+    for pc in range(0, prog.shape[0], 2):
+        if prog[pc] == OP_NU:
+            return True
+    return False
+
+
+@njit(cache=True, fastmath={"reassoc"})
+def _finite(a, lo, hi):
+    """All of a[lo:hi] finite: 0·a_i is 0, or NaN for inf and NaN (a reassociated sum, so it vectorises)."""
+    s = 0.0
+    for i in range(lo, hi):
+        s += 0.0 * a[i]
+    return s == 0.0
+
+
+@njit(cache=True)
+def _beta_row(code, p, prog, consts, slots, x, theta, nu, out, work, sval, meta):
     n1 = x.shape[0]
     if code == BETA_CHEBYSHEV:
         m = p[0] + nu
@@ -74,18 +421,23 @@ def _beta_row(code, p, x, theta, nu, out):
         else:
             for i in range(n1):
                 out[i] = p[1] * math.cos(m * theta[i])
-    else:
+    elif code == BETA_EXPONENTIAL:
         a = p[0] + p[1] * nu
         lam = p[2] + p[3] * nu
         for i in range(n1):
             out[i] = a * math.exp(lam * x[i])
+    else:
+        program_eval(prog, consts, slots, x, nu, 0, n1, out, work, sval, meta)
 
 
 @njit(cache=True)
-def _beta_at(code, p, x, theta, i, nu):
+def _beta_at(code, p, prog, consts, slots, x, theta, i, nu, sval):
+    """β(x_i, ν) (``sval``: a program's scratch)."""
     if code == BETA_CHEBYSHEV:
         return p[1] * _cos((p[0] + nu) * theta[i])
-    return (p[0] + p[1] * nu) * math.exp((p[2] + p[3] * nu) * x[i])
+    if code == BETA_EXPONENTIAL:
+        return (p[0] + p[1] * nu) * math.exp((p[2] + p[3] * nu) * x[i])
+    return program_point(prog, consts, slots, x, i, nu, sval)
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
@@ -211,10 +563,17 @@ def _trap_U(kbuf, u, h, J, D, end):
 
 
 @njit(cache=True)
-def _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_nu, table,
+def _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, method, fixed, table_nu, table,
              dt, h, k0, k1, stride, blowup_l2, blowup_omega,
-             rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done):
-    """Row ``r``: steps k0 → k1 (state ``u[r]``, jump ``jump[r]`` updated in place)."""
+             rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done, beta_bad):
+    """Row ``r``: steps k0 → k1 (state ``u[r]``, jump ``jump[r]`` updated in place).
+
+    β(·, ν) is evaluated once per step and ν (the paper scheme: ν = u(0,t); the accurate one:
+    v = u(0,t) and the fixed point v⁺, plus u(0,m⁺) when the jump arrives at x = 0); the fixed
+    point's sweeps need β at x = 0 only.  A program that does not read ν is evaluated once
+    per chunk.  A program's non-finite β (``log x`` at x = 0, say) stops the row and records
+    the time in ``beta_bad[r]`` (the caller raises, as the numpy loop does).
+    """
     n1 = u.shape[1]
     n = n1 - 1
     cur = u[r].copy()
@@ -222,6 +581,19 @@ def _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_n
     b = np.empty(n1)
     b_new = np.empty(n1)
     kbuf = np.empty(n1)
+    program = code == BETA_PROGRAM
+    depth = max(program_depth(prog, consts.shape[0], slots.shape[0]), 1) if program else 1
+    work = np.empty((depth, n1))
+    sval = np.empty(depth)
+    meta = np.zeros(2 * depth, dtype=np.int64)
+    frozen = program and not _uses_nu(prog)  # β(x) alone: one evaluation, b_new = b
+    if frozen:
+        _beta_row(code, p, prog, consts, slots, x, theta, 0.0, b, work, sval, meta)
+        for i in range(n1):
+            b_new[i] = b[i]
+        if not _finite(b, 0, n1):
+            beta_bad[r] = k0 * dt
+            k1 = k0
     D = jump[r]
     inv_h = 1.0 / h
     eff = effort[r]
@@ -230,7 +602,11 @@ def _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_n
     for step in range(k0, k1):
         if scheme == 0:
             nu = cur[0]
-            _beta_row(code, p, x, theta, nu, b)
+            if not frozen:
+                _beta_row(code, p, prog, consts, slots, x, theta, nu, b, work, sval, meta)
+                if program and not _finite(b, 0, n1):
+                    beta_bad[r] = step * dt
+                    break
             U = 0.0
             if mode != 0:
                 if mode == 1:  # the fixed row itself, no copy
@@ -261,12 +637,18 @@ def _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_n
             Urec = U
         else:
             v = cur[0]
-            _beta_row(code, p, x, theta, v, b)
+            if not frozen:
+                _beta_row(code, p, prog, consts, slots, x, theta, v, b, work, sval, meta)
             f0 = b[1] * v
             vn = cur[1] + h * f0
             for _ in range(PICARD):
-                vn = cur[1] + 0.5 * h * (f0 + _beta_at(code, p, x, theta, 0, vn) * vn)
-            _beta_row(code, p, x, theta, vn, b_new)
+                b0 = b[0] if frozen else _beta_at(code, p, prog, consts, slots, x, theta, 0, vn, sval)
+                vn = cur[1] + 0.5 * h * (f0 + b0 * vn)
+            if not frozen:
+                _beta_row(code, p, prog, consts, slots, x, theta, vn, b_new, work, sval, meta)
+                if program and not (_finite(b, 0, n1) and _finite(b_new, 0, n1)):
+                    beta_bad[r] = step * dt
+                    break
             for i in range(n):
                 new[i] = cur[i + 1] + 0.5 * h * (b[i + 1] * v + b_new[i] * vn)
             J = n - (step % n) - 1  # the jump's node after this step
@@ -285,7 +667,11 @@ def _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_n
                 if mode != 0:
                     _kernel_for(mode, method, h, b_new, vn, fixed, table_nu, table, kbuf)
                     Um = _trap_U(kbuf, new, h, 0, 0.0, math.nan)  # kernel at u(0, m⁻)
-                    _beta_row(code, p, x, theta, vp, b_new)
+                    if not frozen:
+                        _beta_row(code, p, prog, consts, slots, x, theta, vp, b_new, work, sval, meta)
+                        if program and not _finite(b_new, 0, n1):
+                            beta_bad[r] = step * dt
+                            break
                     _kernel_for(mode, method, h, b_new, vp, fixed, table_nu, table, kbuf)
                     Up = _trap_U(kbuf, new, h, 0, 0.0, Um)  # u(1⁻, m⁺) = U(m⁻)
                 new[0] = vp
@@ -318,26 +704,27 @@ def _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_n
 
 
 @njit(cache=True)
-def run_chunk_serial(scheme, u, jump, x, theta, code, p, mode, method, fixed, table_nu, table,
+def run_chunk_serial(scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, method, fixed, table_nu, table,
                      dt, h, k0, k1, stride, blowup_l2, blowup_omega,
-                     rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done):
+                     rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done, beta_bad):
     """:func:`run_chunk` on the calling thread only (one row, or a caller that is itself a
     worker thread: numba's default thread pool must not be entered from two threads)."""
     for r in range(u.shape[0]):
-        if math.isnan(blew[r]):
-            _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_nu, table,
-                     dt, h, k0, k1, stride, blowup_l2, blowup_omega,
-                     rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done)
+        if math.isnan(blew[r]) and math.isnan(beta_bad[r]):
+            _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, method, fixed, table_nu,
+                     table, dt, h, k0, k1, stride, blowup_l2, blowup_omega,
+                     rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done, beta_bad)
 
 
 @njit(cache=True, parallel=True)
-def run_chunk(scheme, u, jump, x, theta, code, p, mode, method, fixed, table_nu, table,
+def run_chunk(scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, method, fixed, table_nu, table,
               dt, h, k0, k1, stride, blowup_l2, blowup_omega,
-              rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done):
-    """Advance every live row (``blew[r]`` NaN) of ``u`` from step k0 to k1 (scheme 0 paper, 1 accurate)."""
+              rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done, beta_bad):
+    """Advance every live row (``blew[r]`` and ``beta_bad[r]`` NaN) of ``u`` from step k0 to k1
+    (scheme 0 paper, 1 accurate); β by ``code`` (a family's formula, or ``prog``/``consts``/``slots``)."""
     m = u.shape[0]
     for r in prange(m):
-        if math.isnan(blew[r]):
-            _advance(r, scheme, u, jump, x, theta, code, p, mode, method, fixed, table_nu, table,
-                     dt, h, k0, k1, stride, blowup_l2, blowup_omega,
-                     rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done)
+        if math.isnan(blew[r]) and math.isnan(beta_bad[r]):
+            _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, method, fixed, table_nu,
+                     table, dt, h, k0, k1, stride, blowup_l2, blowup_omega,
+                     rec_omega, rec_l2, rec_u0, rec_U, rec_state, blew, omega_max, effort, steps_done, beta_bad)

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, InputTypeError
-from ..plants import Plant
+from ..plants import NU, Plant
 from . import controllers as ctl
 from . import schemes
 
@@ -99,6 +99,7 @@ class SimResult:
     jump_node: int | None = None
     interrupted: bool = False
     wall_s: float = 0.0
+    engine_note: str = ""  # why the numpy loop ran ("" when the compiled one did)
 
     @property
     def converged(self) -> np.ndarray:
@@ -260,14 +261,32 @@ def _check_u0(u0, n_nodes: int) -> np.ndarray:
     return np.ascontiguousarray(u)
 
 
-def _compiled_beta(plant: Plant):
-    """(code, params) of a β family the compiled loop knows (its ``compiled_code``), or None."""
-    from ..plants import family
+@dataclass(frozen=True)
+class CompiledBeta:
+    """How the compiled loop evaluates β: a family's own ``code`` and parameter vector
+    (chebyshev, exponential), or ``BETA_PROGRAM`` and the lowered ``program`` of its sympy form."""
 
-    fam = family(plant.name)
-    if fam.compiled_code is None:
-        return None
-    return fam.compiled_code, fam.compiled_params(plant)
+    code: int
+    params: np.ndarray
+    program: object | None = None  # _program.BetaProgram
+
+
+def compiled_beta(plant: Plant) -> tuple[CompiledBeta | None, str]:
+    """(how the compiled loop evaluates the plant's β, "") or (None, why it cannot)."""
+    from ..plants import FAMILIES
+    from . import _compiled as cc
+    from ._program import Unsupported, lower
+
+    fam = FAMILIES.get(plant.name)
+    if fam is not None and fam.compiled_code is not None:
+        return CompiledBeta(fam.compiled_code, np.asarray(fam.compiled_params(plant), dtype=float)), ""
+    if plant.sympy_beta is None:
+        return None, f"plant {plant.name!r} has no sympy form of beta to compile"
+    try:
+        program = lower(plant.sympy_beta)
+    except Unsupported as exc:
+        return None, f"plant {plant.name!r}: {exc}"
+    return CompiledBeta(cc.BETA_PROGRAM, np.zeros(1), program), ""
 
 
 def step_count(T: float, dt: float) -> int:
@@ -443,18 +462,18 @@ def simulate(
         max_steps)
     bound = ctl.bind(controller, plant, scheme, x)
 
-    compiled = _compiled_beta(plant) if bound.mode is not ctl.Mode.OPERATOR else None
+    if bound.mode is ctl.Mode.OPERATOR:
+        compiled, why = None, "the gs-operator controller's network runs in torch, outside the compiled loop"
+    else:
+        compiled, why = compiled_beta(plant)
     if engine == "numba" and compiled is None:
-        raise InputError("engine='numba' supports the chebyshev and exponential plants with controllers "
-                         "open/linear/gs-exact/gs-table; use engine='numpy' or 'auto'")
+        raise InputError(f"engine='numba' cannot run this case: {why}; use engine='numpy' or 'auto'")
     use_numba = engine != "numpy" and compiled is not None
+    engine_note = "" if use_numba else (why or "engine='numpy' was asked for")
 
     n_rec = nsteps // record_every + 1
     out = _buffers(u, n_rec, record_state, len(x))
-    xr = x[None, :]
-
-    def beta_at(nu):
-        return plant.beta(xr, nu[:, None])
+    beta_at = _BetaRows(plant, x)
 
     def kernel_at(nu, b):
         return bound.kernel(nu, b, plant)
@@ -465,7 +484,7 @@ def simulate(
     interrupted = False
     try:
         if use_numba:
-            _run_numba(u, bound, compiled, out, **args)
+            _run_numba(u, bound, compiled, out, plant.name, **args)
         else:
             _run_numpy(bound, out, beta_at, kernel_at, **args)
     except KeyboardInterrupt:
@@ -492,7 +511,7 @@ def simulate(
         l2_final=l2_final, effort=out["effort"], blew_up_at=out["blew"], steps_done=out["steps_done"],
         converge_fraction=converge_fraction, blowup_omega=blowup_omega, blowup_l2=blowup_l2,
         jump_final=out["jump"] if scheme == "accurate" else None, jump_node=J, interrupted=interrupted,
-        wall_s=time.perf_counter() - wall0,
+        wall_s=time.perf_counter() - wall0, engine_note=engine_note,
     )
 
 
@@ -504,11 +523,16 @@ def _progress(total: int, enabled: bool, desc: str):
                 unit="step", unit_scale=True)
 
 
-def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blowup_l2, blowup_omega, progress):
+def _run_numba(u, bound, compiled, out, plant_name, *, scheme, x, h, dt, nsteps, stride, blowup_l2, blowup_omega, progress):
     from . import _compiled as cc
+    from ._program import bind
 
-    code, p = compiled
     theta = np.arccos(x)
+    if compiled.program is not None:
+        prog = bind(compiled.program, x)
+        code, consts, slots = prog.code, prog.consts, prog.slots
+    else:
+        code, consts, slots = np.zeros(2, dtype=np.int64), np.zeros(1), np.zeros((1, 1))
     method = 0 if bound.kernel_method == "notebook" else 1
     empty1 = np.zeros(1)
     empty2 = np.zeros((2, 1))
@@ -516,6 +540,7 @@ def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blo
     tnu = bound.table_nu if bound.table_nu is not None else np.zeros(2)
     table = bound.table if bound.table is not None else empty2
     state = out["u_final"]  # advanced in place
+    beta_bad = np.full(state.shape[0], np.nan)  # time at which a program's β was not finite
     sch = 0 if scheme == "paper" else 1
     import threading
 
@@ -527,15 +552,53 @@ def _run_numba(u, bound, compiled, out, *, scheme, x, h, dt, nsteps, stride, blo
         while k0 < nsteps and np.any(np.isnan(out["blew"])):
             k1 = min(nsteps, k0 + chunk)
             t0 = time.perf_counter()
-            kernel(sch, state, out["jump"], x, theta, code, p, int(bound.mode), method, fixed, tnu, table,
-                         dt, h, k0, k1, stride, blowup_l2, blowup_omega,
-                         out["rec_omega"], out["rec_l2"], out["rec_u0"], out["rec_U"], out["rec_state"],
-                         out["blew"], out["omega_max"], out["effort"], out["steps_done"])
+            kernel(sch, state, out["jump"], x, theta, compiled.code, compiled.params, code, consts, slots,
+                   int(bound.mode), method, fixed, tnu, table, dt, h, k0, k1, stride, blowup_l2, blowup_omega,
+                   out["rec_omega"], out["rec_l2"], out["rec_u0"], out["rec_U"], out["rec_state"],
+                   out["blew"], out["omega_max"], out["effort"], out["steps_done"], beta_bad)
+            bad = np.nonzero(~np.isnan(beta_bad))[0]
+            if bad.size:
+                r = int(bad[0])
+                raise InputError(f"plant {plant_name!r} gives non-finite beta on the requested (x, nu) "
+                                 f"(trajectory {r}, t = {beta_bad[r]:.6g}); beta and its derivatives must be "
+                                 "finite on [0,1] x [-B_nu, B_nu]")
             el = time.perf_counter() - t0
             bar.update(k1 - k0)
             k0 = k1
             # aim at chunks of about _CHUNK_SECONDS (Ctrl-C and the progress bar act between chunks)
             chunk = int(min(max(chunk * min(4.0, _CHUNK_SECONDS / max(el, 1e-6)), 64), 10_000_000))
+
+
+class _BetaRows:
+    """β(x_i, ν_m) on the grid for a batch of ν (the numpy loop's ``beta_at``), each distinct
+    ν evaluated once: the last call's rows are reused when ν repeats, and a β that does not
+    read ν (its sympy form has no ν) is evaluated once per run.  ``at_zero(ν)`` = β(0, ν)
+    alone, for the accurate scheme's fixed point (it needs no row)."""
+
+    def __init__(self, plant: Plant, x: np.ndarray):
+        self.plant = plant
+        self.x = x[None, :]
+        self.x0 = x[None, :1]
+        sym = plant.sympy_beta
+        self.frozen = None
+        if sym is not None and NU not in sym.free_symbols:
+            self.frozen = plant.beta(self.x, np.zeros((1, 1)))  # (1, N): β(x) alone
+        self.last_nu = None
+        self.last = None
+
+    def __call__(self, nu: np.ndarray) -> np.ndarray:
+        if self.frozen is not None:
+            return np.broadcast_to(self.frozen, (len(nu), self.x.shape[1]))
+        if self.last_nu is not None and np.array_equal(nu, self.last_nu):
+            return self.last
+        rows = self.plant.beta(self.x, nu[:, None])
+        self.last_nu, self.last = np.array(nu), rows
+        return rows
+
+    def at_zero(self, nu: np.ndarray) -> np.ndarray:
+        if self.frozen is not None:
+            return np.full(len(nu), self.frozen[0, 0])
+        return self.plant.beta(self.x0, nu[:, None])[:, 0]
 
 
 def _record_numpy(out, rows, j, u, U, h, J, D):
@@ -570,7 +633,7 @@ def _run_numpy(bound, out, beta_at, kernel_at, *, scheme, x, h, dt, nsteps, stri
                 J = None
                 Dr = None
             else:
-                new, D, J, U = schemes.accurate_step(state, D, step, beta_at, kernel_at, h)
+                new, D, J, U = schemes.accurate_step(state, D, step, beta_at, kernel_at, h, beta_at.at_zero)
                 Dr = D
             state = new
             done = step + 1

@@ -144,21 +144,25 @@ def paper_step(u: np.ndarray, beta_row: np.ndarray, U: np.ndarray, dt: float, h:
     return new
 
 
-def accurate_interior(u: np.ndarray, beta_at, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def accurate_interior(u: np.ndarray, beta_at, h: float, beta0_at=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Characteristic step for nodes 0..n-1 of the accurate scheme; node n is left for U.
 
     ``beta_at(nu)`` returns β(x_i, ν_m) on the grid for the batch of scheduling values
-    ``nu`` (shape (m,)), as an array (m, n+1).  Returns (new state, β(x_i, v⁺), v⁺), where
-    v⁺ is the trapezoid fixed point for the new boundary trace, on which the controller
-    schedules its kernel.
+    ``nu`` (shape (m,)), as an array (m, n+1); ``beta0_at(nu)``, if given, β(x_0, ν_m) alone
+    (m,), for the fixed-point sweeps (otherwise column 0 of ``beta_at``).  Returns (new
+    state, β(x_i, v⁺), v⁺), where v⁺ is the trapezoid fixed point for the new boundary
+    trace, on which the controller schedules its kernel.
     """
     h_half = 0.5 * h
+    if beta0_at is None:
+        def beta0_at(nu):
+            return beta_at(nu)[:, 0]
     v = u[:, 0]
     b_old = beta_at(v)
     f_old = b_old[:, 1:] * v[:, None]  # f at x_{i+1}, old time, i = 0..n-1
     v_new = u[:, 1] + h * f_old[:, 0]  # explicit predictor
     for _ in range(_PICARD):
-        v_new = u[:, 1] + h_half * (f_old[:, 0] + beta_at(v_new)[:, 0] * v_new)
+        v_new = u[:, 1] + h_half * (f_old[:, 0] + beta0_at(v_new) * v_new)
     b_new = beta_at(v_new)
     new = np.empty_like(u)
     new[:, :-1] = u[:, 1:] + h_half * (f_old + b_new[:, :-1] * v_new[:, None])
@@ -208,15 +212,16 @@ def initial_jump(u: np.ndarray, U0: np.ndarray) -> np.ndarray:
     return np.asarray(U0, dtype=float) - u[:, -1]
 
 
-def accurate_step(state: np.ndarray, D: np.ndarray, step: int, beta_at, kernel_at, h: float):
+def accurate_step(state: np.ndarray, D: np.ndarray, step: int, beta_at, kernel_at, h: float, beta0_at=None):
     """One step of the accurate scheme from step ``step`` with the carried jump ``D``.
 
-    ``kernel_at(nu, beta_rows)`` gives the controller's kernel rows (None = open loop).
+    ``kernel_at(nu, beta_rows)`` gives the controller's kernel rows (None = open loop);
+    ``beta_at``, ``beta0_at``: as in :func:`accurate_interior`.
     Returns (new state, new D, J after the step, U(t+h)); at an arrival of the jump at x = 0
     U is U(t+h⁺) and the state's node 0 holds u(0, t+h⁺) (module docstring).
     """
     n = state.shape[1] - 1
-    new, b_new, v_new = accurate_interior(state, beta_at, h)
+    new, b_new, v_new = accurate_interior(state, beta_at, h, beta0_at)
     J = n - (step % n) - 1
     m = state.shape[0]
     if J >= 1:
