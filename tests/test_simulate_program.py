@@ -60,6 +60,8 @@ def test_program_rows_match_the_numpy_beta(key):
     for nu in (-1.0, -0.3, 0.0, 0.25, 0.8):
         want = p.beta(x, nu)
         np.testing.assert_allclose(pg.evaluate(prog, x, nu), want, rtol=1e-13, atol=1e-14 * np.max(np.abs(want)))
+        for i in (0, 37):  # the one-node path of the accurate scheme's fixed point
+            assert pg.evaluate_point(prog, x, i, nu) == pytest.approx(want[i], rel=1e-13, abs=1e-14)
 
 
 def test_nu_free_subtrees_are_hoisted_out_of_the_step():

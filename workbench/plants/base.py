@@ -6,8 +6,8 @@ Section IV), vectorised with numpy broadcasting over x ∈ [0, 1] and ν ∈ ℝ
 
 A :class:`PlantFamily` is one module of this package: its name, its parameters with their
 defaults and supported ranges, how to build a plant from them, its sympy form (the input of
-rigorous enclosures), and the code the compiled simulator loop knows it by (None: the numpy
-loop runs it).  :class:`CompactSet` is the set a network is trained on and certified over:
+rigorous enclosures), and the code the compiled simulator loop knows it by (None: the loop
+runs its sympy form as a lowered program, ``workbench.simulate._program``).  :class:`CompactSet` is the set a network is trained on and certified over:
 a box of family parameters times the scheduling range ν ∈ [ν_min, ν_max].
 """
 
@@ -147,9 +147,10 @@ class PlantFamily:
 
     ``make(**params) -> Plant``; ``parse_spec(rest) -> params`` reads the part after
     ``NAME:`` of a plant spec and ``format_spec(params) -> rest`` writes it (the round trip of
-    :mod:`workbench.plants.spec`); ``compiled_code`` names its β in the compiled simulator
-    loop (:mod:`workbench.simulate._compiled`), None for the numpy loop; ``compiled_params``
-    gives that loop's parameter vector.
+    :mod:`workbench.plants.spec`); ``compiled_code`` names its β's own code in the compiled
+    simulator loop (:mod:`workbench.simulate._compiled`), None to run its sympy form as a
+    program there (:mod:`workbench.simulate._program`); ``compiled_params`` gives the own
+    code's parameter vector.
     """
 
     name: str

@@ -5,10 +5,15 @@ Why compiled: the exact gain-scheduled run of the paper (n = 100, dt = 1e-5, T =
 Python-level loop spends more than that on call overhead alone.  The loop over time, the
 kernel recursion (the notebook's, or forward substitution of the project's trapezoid
 scheme — the same discrete system ``kernels.kernel_from_samples`` solves by FFT), the
-boundary quadrature and the diagnostics all run here.  β is evaluated in the loop for the
-families whose formula is known here (``BETA_CHEBYSHEV``, ``BETA_EXPONENTIAL``); other
-plants and the ``gs-operator`` controller use the numpy path in ``run.py``, which is also
-the reference these loops are tested against (tests/test_simulate.py).
+boundary quadrature and the diagnostics all run here.  β is evaluated in the loop for
+every plant with a formula: the chebyshev and exponential families by their own code
+(``BETA_CHEBYSHEV``, ``BETA_EXPONENTIAL``), any other sympy form — a ``--beta`` formula, the
+polynomial family — as a program (``BETA_PROGRAM``: ``_program.lower`` writes it, the stack
+machine below runs it over a row of x, its ν-free subtrees evaluated once per run).  Each
+β(·, ν) is evaluated once per step and ν; a β that does not read ν once per chunk.  Only the
+``gs-operator`` controller (a torch network) and a plant with no sympy form use the numpy
+path in ``run.py``, which is also the reference these loops are tested against
+(tests/test_simulate.py, tests/test_simulate_program.py).
 
 The loop is resumable: :func:`run_chunk` advances every live row of the state from global
 step ``k0`` to ``k1`` in place, so ``run.py`` calls it in chunks of a fraction of a second
@@ -84,17 +89,22 @@ def _sin(z):
 # ---------------------------------------------------------------------------
 #
 # A program is an int64 array of (opcode, argument) pairs in postfix order, written by
-# ``_program.lower`` from β's sympy tree.  Each stack entry is a scalar (a function of ν and
-# constants only), a row computed in this evaluation, or a reference to a row that is not
-# copied: x itself or a precomputed ν-free row ``slots[k]`` (e.g. arccos x, evaluated once per
-# run).  Entry p's own row is ``out`` for p = 0 (so the result lands there) and ``work[p]``
-# otherwise.  An operation on scalars costs one flop; a row operation is one loop over the
-# nodes lo ≤ i < hi (a whole row, or one node for the boundary trace's fixed point).
+# ``_program.lower`` from β's sympy tree.  Every row the machine touches lives in one 2-D
+# buffer R (:func:`program_buffer`): rows 0 … s-1 are the precomputed ν-free rows ("slots",
+# e.g. arccos x, evaluated once per run), row s is x, and row base + p = s + 1 + p is stack
+# entry p's own row, so the result lands in R[base].  A stack entry is a scalar (``row[p]``
+# = -1; its value in ``sval[p]``: a function of ν and constants only, one flop per
+# operation) or the index ``row[p]`` of the row it stands for (x, a slot, or its own row).
+# A row operation is one loop over the row, in place in the entry's own row (a reference to
+# x or a slot is copied there first), so each loop reads and writes one row of R and numba
+# vectorises it; nothing inside allocates or makes an array view (in numba each view costs a
+# reference count, about 100 ns per evaluation for this many).  ``program_point`` runs the
+# same operations at one node, on scalars (the accurate scheme's fixed point needs β(0, ·)).
 
 OP_CONST = 0  # push consts[arg]                          (scalar)
 OP_NU = 1  # push ν                                       (scalar)
-OP_X = 2  # push x                                        (row reference)
-OP_SLOT = 3  # push slots[arg]                            (row reference)
+OP_X = 2  # push x                                        (row s)
+OP_SLOT = 3  # push slots[arg]                            (row arg)
 OP_ADD = 10  # a b → a + b
 OP_MUL = 11  # a b → a · b
 OP_DIV = 12  # a b → a / b
@@ -118,11 +128,6 @@ OP_ATANH = 35
 OP_ERF = 36
 OP_FIRST_UNARY = OP_SQUARE
 
-_K_SCALAR = 0
-_K_ROW = 1
-_K_X = 2
-_K_SLOT = 3
-
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _binary_scalar(op, a, b):
@@ -135,7 +140,7 @@ def _binary_scalar(op, a, b):
     return a ** b
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _unary_scalar(op, a):
     """One of the unary opcodes at a point (libm, or the polynomial cos/sin of the β rows)."""
     if op == OP_SQUARE:
@@ -175,172 +180,149 @@ def _unary_scalar(op, a):
     return math.nan  # not an opcode (programs are checked by ``program_depth``)
 
 
-@njit(cache=True, inline="always")
-def _own_row(p, out, work):
-    if p == 0:
-        return out
-    return work[p]
-
-
-@njit(cache=True, inline="always")
-def _operand(p, kind, ref, out, work, x, slots):
-    """The row an entry stands for (its own row, x, or a precomputed slot)."""
-    k = kind[p]
-    if k == _K_X:
-        return x
-    if k == _K_SLOT:
-        return slots[ref[p]]
-    return _own_row(p, out, work)
-
-
 @njit(cache=True, inline="always", fastmath={"nnan", "ninf", "nsz"})
-def _max_abs(a, lo, hi):
+def _max_abs(R, d):
+    """max |R[d, i]| (only chooses between the polynomial cos and libm's: a NaN or inf entry
+    gives NaN either way)."""
     m = 0.0
-    for i in range(lo, hi):
-        v = abs(a[i])
+    for i in range(R.shape[1]):
+        v = abs(R[d, i])
         m = v if v > m else m
     return m
 
 
 @njit(cache=True, inline="always")
-def _materialise(p, lo, hi, out, work, kind, ref, x, slots):
-    """Entry p as its own row (a copy of x or of a slot), so operations can run in place
-    (an in-place loop reads and writes one array: numba vectorises it with no alias check)."""
-    if kind[p] != _K_ROW:
-        A = _operand(p, kind, ref, out, work, x, slots)
-        dst = _own_row(p, out, work)
-        for i in range(lo, hi):
-            dst[i] = A[i]
-        kind[p] = _K_ROW
+def _own(p, base, R, row):
+    """Entry p in its own row base + p (a copy of the x or slot row it refers to); returns that row."""
+    d = base + p
+    src = row[p]
+    if src != d:
+        for i in range(R.shape[1]):
+            R[d, i] = R[src, i]
+        row[p] = d
+    return d
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _binary_rows(op, p, lo, hi, out, work, sval, kind, ref, x, slots):
+def _binary_rows(op, p, base, R, sval, row):
     """Entries p, p+1 → entry p (at least one of them a row), in p's own row."""
-    q = p + 1
-    dst = _own_row(p, out, work)
-    if kind[p] == _K_SCALAR:  # a ∘ B: B is x, a slot or row q, never p's own row
+    n = R.shape[1]
+    q = row[p + 1]  # -1 (a scalar), x, a slot, or row base + p + 1: never p's own row
+    if row[p] < 0:  # a ∘ B
         a = sval[p]
-        B = _operand(q, kind, ref, out, work, x, slots)
+        d = base + p
         if op == OP_ADD:
-            for i in range(lo, hi):
-                dst[i] = a + B[i]
+            for i in range(n):
+                R[d, i] = a + R[q, i]
         elif op == OP_MUL:
-            for i in range(lo, hi):
-                dst[i] = a * B[i]
+            for i in range(n):
+                R[d, i] = a * R[q, i]
         elif op == OP_DIV:
-            for i in range(lo, hi):
-                dst[i] = a / B[i]
+            for i in range(n):
+                R[d, i] = a / R[q, i]
         else:
-            for i in range(lo, hi):
-                dst[i] = a ** B[i]
-        kind[p] = _K_ROW
+            for i in range(n):
+                R[d, i] = a ** R[q, i]
+        row[p] = d
         return
-    _materialise(p, lo, hi, out, work, kind, ref, x, slots)
-    if kind[q] == _K_SCALAR:  # A ∘ b, in place
-        b = sval[q]
+    d = _own(p, base, R, row)
+    if q < 0:  # A ∘ b, in place
+        b = sval[p + 1]
         if op == OP_ADD:
-            for i in range(lo, hi):
-                dst[i] = dst[i] + b
+            for i in range(n):
+                R[d, i] = R[d, i] + b
         elif op == OP_MUL:
-            for i in range(lo, hi):
-                dst[i] = dst[i] * b
+            for i in range(n):
+                R[d, i] = R[d, i] * b
         elif op == OP_DIV:
-            for i in range(lo, hi):
-                dst[i] = dst[i] / b
+            for i in range(n):
+                R[d, i] = R[d, i] / b
         else:
-            for i in range(lo, hi):
-                dst[i] = dst[i] ** b
+            for i in range(n):
+                R[d, i] = R[d, i] ** b
     else:  # A ∘ B, in place
-        B = _operand(q, kind, ref, out, work, x, slots)
         if op == OP_ADD:
-            for i in range(lo, hi):
-                dst[i] = dst[i] + B[i]
+            for i in range(n):
+                R[d, i] = R[d, i] + R[q, i]
         elif op == OP_MUL:
-            for i in range(lo, hi):
-                dst[i] = dst[i] * B[i]
+            for i in range(n):
+                R[d, i] = R[d, i] * R[q, i]
         elif op == OP_DIV:
-            for i in range(lo, hi):
-                dst[i] = dst[i] / B[i]
+            for i in range(n):
+                R[d, i] = R[d, i] / R[q, i]
         else:
-            for i in range(lo, hi):
-                dst[i] = dst[i] ** B[i]
+            for i in range(n):
+                R[d, i] = R[d, i] ** R[q, i]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _unary_row(op, p, lo, hi, out, work, kind, ref, x, slots):
+def _unary_rows(op, p, base, R, row):
     """Entry p (a row) → op(entry p), in place in its own row."""
-    _materialise(p, lo, hi, out, work, kind, ref, x, slots)
-    dst = _own_row(p, out, work)
+    n = R.shape[1]
+    d = _own(p, base, R, row)
     if op == OP_SQUARE:
-        for i in range(lo, hi):
-            dst[i] = dst[i] * dst[i]
+        for i in range(n):
+            R[d, i] = R[d, i] * R[d, i]
     elif op == OP_SQRT:
-        for i in range(lo, hi):
-            dst[i] = math.sqrt(dst[i])
-    elif (op == OP_COS or op == OP_SIN) and _max_abs(dst, lo, hi) <= _COS_POLY_MAX:
+        for i in range(n):
+            R[d, i] = math.sqrt(R[d, i])
+    elif (op == OP_COS or op == OP_SIN) and _max_abs(R, d) <= _COS_POLY_MAX:
         shift = 0.0 if op == OP_COS else 1.0
-        for i in range(lo, hi):
-            dst[i] = _trig_poly(dst[i], shift)
+        for i in range(n):
+            R[d, i] = _trig_poly(R[d, i], shift)
     else:
-        for i in range(lo, hi):
-            dst[i] = _unary_scalar(op, dst[i])
+        for i in range(n):
+            R[d, i] = _unary_scalar(op, R[d, i])
 
 
 @njit(cache=True, error_model="numpy")
-def program_eval(prog, consts, slots, x, nu, lo, hi, out, work, sval, meta):
-    """out[lo:hi] ← the program's value at x[lo:hi] and ν (see the comment above).
+def program_eval(prog, consts, nu, R, base, sval, row):
+    """R[base] ← the program's value on the row x = R[base - 1] at ν (see the comment above).
 
-    ``work`` (depth, len(x)), ``sval`` (depth,) and ``meta`` (2·depth,) int64 are scratch of at
-    least the program's stack depth (``program_depth``).
+    ``R`` from :func:`program_buffer`; ``sval`` (depth,) and ``row`` (depth,) int64 are
+    scratch of at least the program's stack depth (:func:`program_depth`).
     """
-    depth = sval.shape[0]
-    kind = meta[:depth]
-    ref = meta[depth:]
+    n = R.shape[1]
     top = -1
     for pc in range(0, prog.shape[0], 2):
         op = prog[pc]
         arg = prog[pc + 1]
         if op == OP_CONST:
             top += 1
-            kind[top] = _K_SCALAR
+            row[top] = -1
             sval[top] = consts[arg]
         elif op == OP_NU:
             top += 1
-            kind[top] = _K_SCALAR
+            row[top] = -1
             sval[top] = nu
         elif op == OP_X:
             top += 1
-            kind[top] = _K_X
+            row[top] = base - 1
         elif op == OP_SLOT:
             top += 1
-            kind[top] = _K_SLOT
-            ref[top] = arg
+            row[top] = arg
         elif op < OP_FIRST_UNARY:
             top -= 1
-            if kind[top] == _K_SCALAR and kind[top + 1] == _K_SCALAR:
+            if row[top] < 0 and row[top + 1] < 0:
                 sval[top] = _binary_scalar(op, sval[top], sval[top + 1])
             else:
-                _binary_rows(op, top, lo, hi, out, work, sval, kind, ref, x, slots)
-        elif kind[top] == _K_SCALAR:
+                _binary_rows(op, top, base, R, sval, row)
+        elif row[top] < 0:
             sval[top] = _unary_scalar(op, sval[top])
         else:
-            _unary_row(op, top, lo, hi, out, work, kind, ref, x, slots)
-    if kind[0] != _K_ROW:  # a scalar, or x / a slot untouched: copy it into out
-        if kind[0] == _K_SCALAR:
-            v = sval[0]
-            for i in range(lo, hi):
-                out[i] = v
-        else:
-            A = _operand(0, kind, ref, out, work, x, slots)
-            for i in range(lo, hi):
-                out[i] = A[i]
+            _unary_rows(op, top, base, R, row)
+    if row[0] < 0:  # a constant β (or one of ν alone)
+        v = sval[0]
+        for i in range(n):
+            R[base, i] = v
+    else:
+        _own(0, base, R, row)  # x or a slot untouched: copied into R[base]
 
 
 @njit(cache=True, error_model="numpy")
-def program_point(prog, consts, slots, x, i, nu, sval):
-    """The program's value at the one node x_i (a scalar stack machine; the same operations
-    as :func:`program_eval`'s rows, element for element)."""
+def program_point(prog, consts, nu, R, base, i, sval):
+    """The program's value at the one node x_i (the same operations as :func:`program_eval`'s
+    rows, element for element, on scalars)."""
     top = -1
     for pc in range(0, prog.shape[0], 2):
         op = prog[pc]
@@ -353,16 +335,30 @@ def program_point(prog, consts, slots, x, i, nu, sval):
             sval[top] = nu
         elif op == OP_X:
             top += 1
-            sval[top] = x[i]
+            sval[top] = R[base - 1, i]
         elif op == OP_SLOT:
             top += 1
-            sval[top] = slots[arg, i]
+            sval[top] = R[arg, i]
         elif op < OP_FIRST_UNARY:
             top -= 1
             sval[top] = _binary_scalar(op, sval[top], sval[top + 1])
         else:
             sval[top] = _unary_scalar(op, sval[top])
     return sval[0]
+
+
+@njit(cache=True)
+def program_buffer(slots, x, depth):
+    """(R, base) for :func:`program_eval`: R = [slots; x; depth stack rows], base = len(slots) + 1."""
+    s = slots.shape[0]
+    n = x.shape[0]
+    R = np.empty((s + 1 + depth, n))
+    for k in range(s):
+        for i in range(n):
+            R[k, i] = slots[k, i]
+    for i in range(n):
+        R[s, i] = x[i]
+    return R, s + 1
 
 
 @njit(cache=True)
@@ -402,16 +398,17 @@ def _uses_nu(prog):
 
 
 @njit(cache=True, fastmath={"reassoc"})
-def _finite(a, lo, hi):
-    """All of a[lo:hi] finite: 0·a_i is 0, or NaN for inf and NaN (a reassociated sum, so it vectorises)."""
+def _finite(a):
+    """All of a finite: 0·a_i is 0, or NaN for inf and NaN (a reassociated sum, so it vectorises)."""
     s = 0.0
-    for i in range(lo, hi):
+    for i in range(a.shape[0]):
         s += 0.0 * a[i]
     return s == 0.0
 
 
 @njit(cache=True)
-def _beta_row(code, p, prog, consts, slots, x, theta, nu, out, work, sval, meta):
+def _beta_row(code, p, prog, consts, x, theta, nu, out, R, base, sval, row):
+    """out ← β(x_i, ν); for a program ``out`` must be R[base], where its result lands."""
     n1 = x.shape[0]
     if code == BETA_CHEBYSHEV:
         m = p[0] + nu
@@ -427,17 +424,17 @@ def _beta_row(code, p, prog, consts, slots, x, theta, nu, out, work, sval, meta)
         for i in range(n1):
             out[i] = a * math.exp(lam * x[i])
     else:
-        program_eval(prog, consts, slots, x, nu, 0, n1, out, work, sval, meta)
+        program_eval(prog, consts, nu, R, base, sval, row)
 
 
 @njit(cache=True)
-def _beta_at(code, p, prog, consts, slots, x, theta, i, nu, sval):
-    """β(x_i, ν) (``sval``: a program's scratch)."""
+def _beta_at(code, p, prog, consts, x, theta, i, nu, R, base, sval):
+    """β(x_i, ν) (``R``, ``base``, ``sval``: a program's buffer and scratch)."""
     if code == BETA_CHEBYSHEV:
         return p[1] * _cos((p[0] + nu) * theta[i])
     if code == BETA_EXPONENTIAL:
         return (p[0] + p[1] * nu) * math.exp((p[2] + p[3] * nu) * x[i])
-    return program_point(prog, consts, slots, x, i, nu, sval)
+    return program_point(prog, consts, nu, R, base, i, sval)
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
@@ -578,20 +575,22 @@ def _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, m
     n = n1 - 1
     cur = u[r].copy()
     new = np.empty(n1)
-    b = np.empty(n1)
-    b_new = np.empty(n1)
     kbuf = np.empty(n1)
     program = code == BETA_PROGRAM
     depth = max(program_depth(prog, consts.shape[0], slots.shape[0]), 1) if program else 1
-    work = np.empty((depth, n1))
+    # β rows: for a program, the result rows of two buffers (one for ν = v, one for v⁺)
+    Rb, base = program_buffer(slots, x, depth)
+    Rn, _ = program_buffer(slots, x, depth)
+    b = Rb[base]
+    b_new = Rn[base]
     sval = np.empty(depth)
-    meta = np.zeros(2 * depth, dtype=np.int64)
+    row = np.zeros(depth, dtype=np.int64)
     frozen = program and not _uses_nu(prog)  # β(x) alone: one evaluation, b_new = b
     if frozen:
-        _beta_row(code, p, prog, consts, slots, x, theta, 0.0, b, work, sval, meta)
+        _beta_row(code, p, prog, consts, x, theta, 0.0, b, Rb, base, sval, row)
         for i in range(n1):
             b_new[i] = b[i]
-        if not _finite(b, 0, n1):
+        if not _finite(b):
             beta_bad[r] = k0 * dt
             k1 = k0
     D = jump[r]
@@ -603,8 +602,8 @@ def _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, m
         if scheme == 0:
             nu = cur[0]
             if not frozen:
-                _beta_row(code, p, prog, consts, slots, x, theta, nu, b, work, sval, meta)
-                if program and not _finite(b, 0, n1):
+                _beta_row(code, p, prog, consts, x, theta, nu, b, Rb, base, sval, row)
+                if program and not _finite(b):
                     beta_bad[r] = step * dt
                     break
             U = 0.0
@@ -638,15 +637,15 @@ def _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, m
         else:
             v = cur[0]
             if not frozen:
-                _beta_row(code, p, prog, consts, slots, x, theta, v, b, work, sval, meta)
+                _beta_row(code, p, prog, consts, x, theta, v, b, Rb, base, sval, row)
             f0 = b[1] * v
             vn = cur[1] + h * f0
             for _ in range(PICARD):
-                b0 = b[0] if frozen else _beta_at(code, p, prog, consts, slots, x, theta, 0, vn, sval)
+                b0 = b[0] if frozen else _beta_at(code, p, prog, consts, x, theta, 0, vn, Rb, base, sval)
                 vn = cur[1] + 0.5 * h * (f0 + b0 * vn)
             if not frozen:
-                _beta_row(code, p, prog, consts, slots, x, theta, vn, b_new, work, sval, meta)
-                if program and not (_finite(b, 0, n1) and _finite(b_new, 0, n1)):
+                _beta_row(code, p, prog, consts, x, theta, vn, b_new, Rn, base, sval, row)
+                if program and not (_finite(b) and _finite(b_new)):
                     beta_bad[r] = step * dt
                     break
             for i in range(n):
@@ -668,8 +667,8 @@ def _advance(r, scheme, u, jump, x, theta, code, p, prog, consts, slots, mode, m
                     _kernel_for(mode, method, h, b_new, vn, fixed, table_nu, table, kbuf)
                     Um = _trap_U(kbuf, new, h, 0, 0.0, math.nan)  # kernel at u(0, m⁻)
                     if not frozen:
-                        _beta_row(code, p, prog, consts, slots, x, theta, vp, b_new, work, sval, meta)
-                        if program and not _finite(b_new, 0, n1):
+                        _beta_row(code, p, prog, consts, x, theta, vp, b_new, Rn, base, sval, row)
+                        if program and not _finite(b_new):
                             beta_bad[r] = step * dt
                             break
                     _kernel_for(mode, method, h, b_new, vp, fixed, table_nu, table, kbuf)

@@ -240,26 +240,33 @@ def bind(program: BetaProgram, x: np.ndarray) -> BoundProgram:
     """The program on the grid ``x``: its hoisted ν-free subtrees evaluated (once) by the
     interpreter itself, into ``slots`` and ``consts``."""
     x = np.ascontiguousarray(x, dtype=float)
-    n1 = len(x)
     consts = program.consts.copy() if len(program.consts) else np.zeros(1)
-    slots = np.zeros((max(program.n_slots, 1), n1))
-    out = np.empty(n1)
-    for s in program.setup:
-        depth = cc.program_depth(s.code, len(consts), slots.shape[0])
-        cc.program_eval(s.code, consts, slots, x, 0.0, 0, n1, out, np.empty((depth, n1)), np.empty(depth),
-                        np.zeros(2 * depth, dtype=np.int64))
+    slots = np.zeros((max(program.n_slots, 1), len(x)))
+    for s in program.setup:  # a setup program reads x and literal constants only
+        value = _run(s.code, consts, slots, x, 0.0)
         if s.kind == ROW:
-            slots[s.index] = out
+            slots[s.index] = value
         else:
-            consts[s.index] = out[0]
+            consts[s.index] = value[0]
     return BoundProgram(code=program.code, consts=consts, slots=slots)
+
+
+def _run(code, consts, slots, x, nu) -> np.ndarray:
+    depth = cc.program_depth(code, len(consts), slots.shape[0])
+    R, base = cc.program_buffer(slots, x, depth)
+    cc.program_eval(code, consts, float(nu), R, base, np.empty(depth), np.zeros(depth, dtype=np.int64))
+    return R[base].copy()
 
 
 def evaluate(program: BetaProgram, x: np.ndarray, nu: float) -> np.ndarray:
     """β(x, ν) by the compiled interpreter (one row; for tests and checks, not the loop)."""
     b = bind(program, x)
+    return _run(b.code, b.consts, b.slots, np.ascontiguousarray(x, dtype=float), nu)
+
+
+def evaluate_point(program: BetaProgram, x: np.ndarray, i: int, nu: float) -> float:
+    """β(x_i, ν) by the interpreter's one-node path (``program_point``; for tests)."""
+    b = bind(program, x)
     depth = cc.program_depth(b.code, len(b.consts), b.slots.shape[0])
-    out = np.empty(len(x))
-    cc.program_eval(b.code, b.consts, b.slots, np.ascontiguousarray(x, dtype=float), float(nu), 0, len(x), out,
-                    np.empty((depth, len(x))), np.empty(depth), np.zeros(2 * depth, dtype=np.int64))
-    return out
+    R, base = cc.program_buffer(b.slots, np.ascontiguousarray(x, dtype=float), depth)
+    return float(cc.program_point(b.code, b.consts, float(nu), R, base, int(i), np.empty(depth)))

@@ -8,9 +8,18 @@ Two engines compute the same discrete scheme:
 
 * ``numpy``  — a Python loop over time steps, vectorised over the batch (the reference;
                any plant, every controller, including ``gs-operator``);
-* ``numba``  — the compiled loops of ``_compiled.py`` (Chebyshev and exponential plants;
-               controllers open, linear, gs-exact, gs-table).
-* ``auto``   — numba when it applies, numpy otherwise.
+* ``numba``  — the compiled loops of ``_compiled.py`` (every plant with a sympy form: the
+               chebyshev and exponential families by their own code, formula and polynomial
+               plants as a lowered program, ``_program.py``; controllers open, linear,
+               gs-exact, gs-table).
+* ``auto``   — numba when it applies, numpy otherwise; ``SimResult.engine_note`` says why
+               numpy ran (the gs-operator network, a plant with no sympy form, a sympy
+               function the interpreter lacks).
+
+Both evaluate each β(·, ν) once per step and ν (the numpy loop caches the last rows by ν,
+and the accurate scheme's fixed point asks for β(0, ν) alone); a β that does not read ν is
+evaluated once per run.  The gs-operator network is called once per kernel evaluation for
+the whole batch, and its output interpolated onto the grid for all rows at once.
 
 Blow-up is a result, not an exception.  The criterion is grid-independent: a trajectory
 is stopped as blown up when ‖u‖_L2 (trapezoid rule; it converges with the grid, jumps
@@ -532,7 +541,7 @@ def _run_numba(u, bound, compiled, out, plant_name, *, scheme, x, h, dt, nsteps,
         prog = bind(compiled.program, x)
         code, consts, slots = prog.code, prog.consts, prog.slots
     else:
-        code, consts, slots = np.zeros(2, dtype=np.int64), np.zeros(1), np.zeros((1, 1))
+        code, consts, slots = np.zeros(2, dtype=np.int64), np.zeros(1), np.zeros((0, len(x)))  # unused
     method = 0 if bound.kernel_method == "notebook" else 1
     empty1 = np.zeros(1)
     empty2 = np.zeros((2, 1))
