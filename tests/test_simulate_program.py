@@ -163,8 +163,10 @@ def test_an_unsupported_function_falls_back_to_numpy_or_is_refused(monkeypatch, 
     assert main(argv) == 3
     err = capsys.readouterr().err
     assert "engine='numba'" in err and "erf" in err
-    assert main(argv[:-3] + ["--json"]) in (0, 1)  # auto: runs, on numpy
-    assert json.loads(capsys.readouterr().out)["engine"] == "numpy"
+    assert main(argv[:-3] + ["--json"]) in (0, 1)  # auto: runs, on numpy, and says why
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["engine"] == "numpy"
+    assert "the numpy loop ran: plant 'expression': the compiled simulator has no operation for erf" in captured.err
 
 
 def test_a_plant_without_a_formula_is_refused_by_the_compiled_engine():

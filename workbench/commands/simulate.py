@@ -118,6 +118,8 @@ def run(args) -> int:
                    interruptible=True)
     out = res.summary(0)
     out["ic"] = args.ic
+    if res.engine_note and args.engine == "auto":
+        print(f"simulate: the numpy loop ran: {res.engine_note}", file=sys.stderr)
     if res.interrupted:
         print(f"simulate: interrupted at t = {res.T:.6g} of {args.T:g} ({res.steps} of "
               f"{step_count(args.T, res.dt)} steps); the partial run is reported", file=sys.stderr)
