@@ -275,7 +275,7 @@ def _unary_rows(op, p, base, R, row):
             R[d, i] = _unary_scalar(op, R[d, i])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def program_eval(prog, consts, nu, R, base, sval, row):
     """R[base] ← the program's value on the row x = R[base - 1] at ν (see the comment above).
 
@@ -319,7 +319,7 @@ def program_eval(prog, consts, nu, R, base, sval, row):
         _own(0, base, R, row)  # x or a slot untouched: copied into R[base]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def program_point(prog, consts, nu, R, base, i, sval):
     """The program's value at the one node x_i (the same operations as :func:`program_eval`'s
     rows, element for element, on scalars)."""
