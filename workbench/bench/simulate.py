@@ -7,7 +7,12 @@ Targets (issues 11/12; the 2-core development machine):
 * 64 trajectories batched, gs-exact, dt = 1e-4, T = 10: ≤ 10 s (rows run in parallel
   threads of the compiled loop; was 27 s);
 * the paper-scheme ROA sweep of 6 γ × 3 shapes × 4 controllers: ≤ 30 s (was 70 s);
-* the accurate-scheme sweep of the same points: ≤ 600 s (processes and Dask).
+* the accurate-scheme sweep of the same points: ≤ 600 s (processes and Dask);
+* issue 43: the same 64 batched gs-exact trajectories on the accurate scheme (n = 100, T = 10):
+  ≤ 10 s; and a formula plant (``--beta``, the compiled interpreter of ``simulate._program``)
+  within 1.5× of the chebyshev plant's time per step, at n = 100 and n = 800, and at n = 400
+  with T = 5.  The formula is the chebyshev β itself, ``5*cos((3+nu)*acos(x))``, so both runs
+  take the same trajectory and the ratio is the interpreter's cost alone (a second table).
 
 Measured once for issue 23 at full size (2-core machine, load 0.9 → 3.1): 64 batched
 gs-exact trajectories 27.0 s wall, 30.9 s CPU — 4.83 µs CPU per step and trajectory, the same
@@ -114,6 +119,14 @@ def run(quick: bool) -> str:
         per = c / (batch * round(T_b / 1e-4)) * 1e6
         rows.append((f"{batch} trajectories batched, {name}, dt = 1e-4, T = {T_b:g}", t, c, t * scale, target,
                      f"{per:.2f} µs CPU per step and trajectory"))
+    xa = grid("accurate", 100)
+    Ua = np.array([initial_condition(f"random:{s}:0.2", xa) for s in range(batch)])
+    simulate(p3, "gs-exact", Ua[:2], scheme="accurate", n=100, T=0.1)  # warm-up
+    T_a = 2.0 if quick else 10.0
+    t, c = _time(lambda: simulate(p3, "gs-exact", Ua, scheme="accurate", n=100, T=T_a))
+    per = c / (batch * round(T_a * 100)) * 1e6
+    rows.append((f"{batch} trajectories batched, gs-exact, accurate n = 100, T = {T_a:g}", t, c,
+                 t * (64 / batch) * (10.0 / T_a), 10.0, f"{per:.2f} µs CPU per step and trajectory"))
     loads.append(_load())
 
     gammas = (3.0, 5.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
@@ -169,5 +182,50 @@ def run(quick: bool) -> str:
               "note: why a target is met or missed — the work's CPU time divided by the cores it can use says what it "
               "costs; the share of those cores it got (CPU / (cores × wall)) says how much the other jobs took.",
               f"machine: {os.cpu_count()} cores; " + " → ".join(loads) + " (start → after the batched runs → end). "
-              "With other jobs on the cores the wall times are longer than on a quiet machine."]
+              "With other jobs on the cores the wall times are longer than on a quiet machine.", ""]
+    lines += formula_table(quick)
     return "\n".join(lines)
+
+
+FORMULA = "5*cos((3+nu)*acos(x))"  # the chebyshev plant γ = 3, A = 5, as a formula
+# (n, controller, T): n = 100 runs longer, so the run's fixed costs do not swamp 500 short steps
+FORMULA_CASES = ((100, "linear", 20.0), (800, "linear", 5.0), (100, "gs-exact", 20.0), (800, "gs-exact", 5.0),
+                 (400, "linear", 5.0), (400, "gs-exact", 5.0))
+FORMULA_TARGET = 1.5
+
+
+def formula_table(quick: bool) -> list[str]:
+    """A formula plant against the chebyshev plant it equals, one trajectory, accurate scheme:
+    CPU µs per step (best of three runs, the two plants alternating, so a change of load hits
+    both; one trajectory runs on the calling thread, so its CPU time is its own, which other
+    jobs on the cores change less than the wall time)."""
+    cheb = plants.chebyshev(3.0, 5.0)
+    formula = plants.expression(FORMULA)
+    head = (f"formula plant {FORMULA!r} (compiled interpreter) vs the chebyshev plant (its own compiled formula), "
+            "accurate scheme, one trajectory u₀ = sin:1:0.2; CPU µs per step, best of 3 alternating runs; "
+            f"target: ratio ≤ {FORMULA_TARGET:g}")
+    lines = [head, f"{'n':>5}  {'controller':<9}  {'T':>4}  {'steps':>6}  {'chebyshev µs':>12}  {'formula µs':>10}  "
+             f"{'ratio':>6}  {'target':>6}  verdict", "-" * 86]
+    for n, ctrl, T in FORMULA_CASES:
+        T = min(T, 1.0) if quick else T
+        x = grid("accurate", n)
+        u0 = initial_condition("sin:1:0.2", x)
+        best = {"chebyshev": float("inf"), "formula": float("inf")}
+        steps = 0
+        for p in (cheb, formula):
+            simulate(p, ctrl, u0, scheme="accurate", n=n, T=0.05)  # warm-up (the compiled loop's cache)
+        for _ in range(3):
+            for key, p in (("chebyshev", cheb), ("formula", formula)):
+                c0 = time.process_time()
+                r = simulate(p, ctrl, u0, scheme="accurate", n=n, T=T)
+                best[key] = min(best[key], time.process_time() - c0)
+                assert r.engine == "numba", r.engine_note  # a fallback would time the numpy loop
+                steps = r.steps
+        us = {k: v / steps * 1e6 for k, v in best.items()}
+        ratio = us["formula"] / us["chebyshev"]
+        verdict = "met" if ratio <= FORMULA_TARGET else "MISSED"
+        lines.append(f"{n:>5}  {ctrl:<9}  {T:>4g}  {steps:>6}  {us['chebyshev']:>12.2f}  {us['formula']:>10.2f}  "
+                     f"{ratio:>6.2f}  {'≤ ' + format(FORMULA_TARGET, 'g'):>6}  {verdict}")
+    lines += ["", "CPU µs per step include the run's fixed costs (binding the controller, records, the final norms); at "
+              "n = 800 with gs-exact the O(n²) kernel solve dominates both plants. " + _load() + "."]
+    return lines
