@@ -98,8 +98,11 @@ def test_any_degree_in_nu_matches_its_sympy_form():
     assert np.allclose(f(x, nu), p.beta(x, nu), rtol=1e-14, atol=1e-14)
 
 
-def test_polynomial_runs_in_the_simulator_on_the_numpy_loop():
+def test_polynomial_runs_in_the_simulator_on_the_compiled_loop():
+    """Its sympy form is lowered to the compiled loop's program (issue 43), equal to the numpy loop."""
     from workbench.simulate import simulate
 
     r = simulate(plants.polynomial(COEFFS), "gs-exact", np.full(100, 0.05), scheme="paper", T=0.05)
-    assert r.engine == "numpy" and np.all(np.isfinite(r.omega_final))
+    ref = simulate(plants.polynomial(COEFFS), "gs-exact", np.full(100, 0.05), scheme="paper", T=0.05, engine="numpy")
+    assert r.engine == "numba" and np.all(np.isfinite(r.omega_final))
+    np.testing.assert_allclose(r.u_final, ref.u_final, rtol=1e-12, atol=1e-15)
