@@ -257,3 +257,21 @@ def test_fit_selection_for_float32_deployment():
     assert select_candidate(cands, "float32") == 1  # 4.6e-3 ≤ 1.1 × 4.4e-3, and 3e-4 beats 2.3e-3 in float64
     with pytest.raises(ValueError, match="deploy"):
         select_candidate(cands, "float16")
+
+
+@pytest.mark.slow
+def test_family_certify_float32_records_the_arithmetic_and_check_reproduces(tmp_path):
+    """A family range in float32 (about 1 min): every box's certificate and the family's
+    command_inputs record the arithmetic, and --check replays it."""
+    import json
+
+    from workbench.cli import main
+
+    out = tmp_path / "fam"
+    code = main(["certify", "models/chebyshev_family_g3-4", "--plant", "chebyshev", "--gamma", "3:3.25", "--boxes", "1",
+                 "--approach", "full-kernel", "--c", "1.5", "--arithmetic", "float32", "--quick", "--out", str(out)])
+    obj = json.loads((tmp_path / "fam.json").read_text())
+    assert code == 1 and obj["command_inputs"]["arithmetic"] == "float32"
+    box = obj["boxes"][0]["certificate"]
+    assert box["rounding"]["arithmetic"] == "float32" and box["sums"]["full-kernel"]["lower"] > 0.1
+    assert main(["certify", "--check", str(tmp_path / "fam.json")]) == 0

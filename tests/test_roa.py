@@ -329,7 +329,7 @@ def test_a_version_2_record_is_read_through_its_migration(tmp_path):
         assert new.omega0_boundary == new.Omega0_boundary
 
 
-@pytest.mark.parametrize("version", [4, 99, 0, "3", None, True])
+@pytest.mark.parametrize("version", [5, 99, 0, "3", None, True])
 def test_a_record_of_an_unknown_version_is_refused_with_a_clear_error(tmp_path, version):
     from workbench.roa.storage import RecordVersionError
 

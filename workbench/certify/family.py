@@ -164,7 +164,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    approaches=("full-kernel", "gain-only"), cs=(1.0,), variant: str = "printed",
                    budget: Budget | None = None, recipe: Recipe | None = None, progress="auto", seed: int = 0,
                    spot_checks: int = 3, scheduler=None, partitions: list | None = None, on_box=None,
-                   spot_checks_per_box: bool = True) -> FamilyCertificate:
+                   spot_checks_per_box: bool = True, arithmetic: str = "exact") -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -227,9 +227,9 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
         plant0, h = family.box_plant(lo, hi)
         box = PlantBox.of(plant0, {family.parameter: (float(lo), float(hi))}).resolve(loaded)
         jobs.append((lo, hi, h, box, budget if partitions is None else budget.replaying(*partitions[i])))
-    certs = (_boxes_here(str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box)
+    certs = (_boxes_here(str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box, arithmetic)
              if scheduler is None else
-             _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, on_box))
+             _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, on_box, arithmetic))
     done = tuple(FamilyBox(lo, hi, dict(box.centre.params)[family.parameter], h, c)
                  for (lo, hi, h, box, _), c in zip(jobs, certs))
     draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)
@@ -272,22 +272,24 @@ def _family_provenance(path, loaded, B_nu, n_boxes, approaches, cs, variant, see
             "command_inputs": {"B_nu": float(B_nu), "boxes": n_boxes, "approaches": list(approaches),
                                "cs": [float(c) for c in cs], "variant": variant, "seed": int(seed),
                                "spot_checks": int(spot_checks), "budget": first["budget"], "recipe": first["recipe"]}
-            | ({"spot_checks_per_box": True} if spot_checks_per_box else {})}
+            | ({"spot_checks_per_box": True} if spot_checks_per_box else {})
+            | ({"arithmetic": first["arithmetic"]} if "arithmetic" in first else {})}
 
 
-def _boxes_here(model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box) -> list:
+def _boxes_here(model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box,
+                arithmetic: str = "exact") -> list:
     """Every box of ``jobs`` certified in this process, one after the other."""
     certs = []
     for i, (lo, hi, _, box, budget) in enumerate(jobs):
         if on_box is not None:
             on_box(i, len(jobs), lo, hi)
         certs.append(certify(model, box.centre, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
-                             progress=progress, seed=seed))
+                             progress=progress, seed=seed, arithmetic=arithmetic))
     return certs
 
 
 def certify_box_task(model: str, plant_spec: str, box_json: dict, B_nu: float, approaches, cs, variant: str,
-                     budget: Budget, recipe: Recipe | None, seed) -> Certificate:
+                     budget: Budget, recipe: Recipe | None, seed, arithmetic: str = "exact") -> Certificate:
     """One family box as a Dask task: :func:`.certificate.certify` of the box (its centre plant
     ``plant_spec`` and ``box_json``, :meth:`.recipe.PlantBox.to_json`), silent, its cells
     evaluated in this (the worker's) process."""
@@ -295,10 +297,11 @@ def certify_box_task(model: str, plant_spec: str, box_json: dict, B_nu: float, a
 
     plant = from_spec(plant_spec)
     return certify(model, plant, B_nu, tuple(approaches), list(cs), variant, budget=budget, recipe=recipe,
-                   box=PlantBox.from_json(plant, box_json), progress=None, seed=seed)
+                   box=PlantBox.from_json(plant, box_json), progress=None, seed=seed, arithmetic=arithmetic)
 
 
-def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, on_box) -> list:
+def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, on_box,
+                   arithmetic: str = "exact") -> list:
     """Every box of ``jobs`` as one task on ``scheduler``, results in box order (``on_box`` is
     called as each is waited for); a box whose worker read another checkpoint is refused."""
     from ..operator.io import weights_sha256
@@ -308,7 +311,8 @@ def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, r
     client, owned = connect(scheduler)
     try:
         futures = [client.submit(certify_box_task, model, to_spec(box.centre), box.to_json(), B_nu, tuple(approaches),
-                                 list(cs), variant, budget, recipe, seed, pure=False) for lo, hi, _, box, budget in jobs]
+                                 list(cs), variant, budget, recipe, seed, arithmetic, pure=False)
+                   for lo, hi, _, box, budget in jobs]
         out = []
         for i, ((lo, hi, *_), fut) in enumerate(zip(jobs, futures)):
             if on_box is not None:
@@ -348,7 +352,8 @@ def recertify_family(cert: dict, *, cert_path=None, progress=None, scheduler=Non
                           recipe=Recipe.from_json(inp["recipe"], "command_inputs.recipe"), progress=progress,
                           seed=inp["seed"], spot_checks=inp["spot_checks"], scheduler=scheduler,
                           partitions=partitions, on_box=on_box,
-                          spot_checks_per_box=inp.get("spot_checks_per_box", False))
+                          spot_checks_per_box=inp.get("spot_checks_per_box", False),
+                          arithmetic=inp.get("arithmetic", "exact"))
 
 
 def family_curve(cert: dict) -> list[dict]:

@@ -279,7 +279,8 @@ def _run_family(args, family) -> int:
         print(f"[certify] box {i + 1}/{n}: {family.parameter} ∈ [{lo:.12g}, {hi:.12g}]", file=sys.stderr)
 
     cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
-                          budget=budget, recipe=recipe, progress=_progress, scheduler=args.scheduler, on_box=on_box)
+                          budget=budget, recipe=recipe, progress=_progress, scheduler=args.scheduler, on_box=on_box,
+                          arithmetic=args.arithmetic)
     if _BAR:
         _BAR.pop().close()
     obj = cert.to_json(model=_recorded_model_path(args.model, out))

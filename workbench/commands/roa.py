@@ -15,7 +15,8 @@ from .. import plants, roa
 from ..simulate import controllers as ctl
 from ..simulate import schemes
 from ..simulate.run import DEFAULT_MAX_STEPS
-from .common import (add_plant_arguments, deprecated, parse_range, plants_from_args, print_json, require_memory,
+from .common import (add_plant_arguments, deprecated, parse_range, plants_from_args, positive_float, print_json,
+                     require_memory,
                      require_smooth)
 from .simulate import _TABLE_ARRAYS
 
@@ -48,6 +49,10 @@ def register(sub) -> None:
                    help="comma list from open, linear, gs-exact, gs-table, gs-operator (default linear,gs-exact)")
     p.add_argument("--model", default=None, metavar="PATH",
                    help="gs-operator: checkpoint (workbench.operator.io.load_model), loaded once per worker")
+    p.add_argument("--strict-range", dest="strict_range", nargs="?", const="certified", default=None, metavar="B_NU",
+                   help="gs-operator: a run that schedules the network beyond |ν| ≤ B_NU counts as not stable, so the "
+                        "boundary is where the certified loop holds (default B_NU: the B_ν a PASS certificate next to "
+                        "--model certifies for the plants)")
     p.add_argument("--scheme", choices=list(schemes.SCHEMES), default="accurate", help="default accurate")
     p.add_argument("--n", type=int, default=None, help="accurate scheme grid (default 100)")
     p.add_argument("--dt", type=float, default=None, help="paper scheme time step (default 1e-4)")
@@ -78,6 +83,25 @@ def register(sub) -> None:
                    help="B_ν values over which the theory's Ω₀ is maximised (default 0.01,...,1)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def _strict_range(args, plant_list) -> float | None:
+    """``--strict-range``: a number, or ``certified`` — the one B_ν that PASS certificates next to
+    ``--model`` certify for every plant of the sweep."""
+    if args.strict_range is None:
+        return None
+    if args.model is None:
+        raise InputError("--strict-range applies to the gs-operator controller (--model PATH)")
+    if args.strict_range != "certified":
+        return positive_float("--strict-range", args.strict_range)
+    from ..operator.coverage import certified_B_nu
+
+    found = {certified_B_nu(pathlib.Path(args.model), p) for p in plant_list}
+    found = {None if f is None else f[0] for f in found}
+    if None in found or len(found) != 1:
+        raise InputError("--strict-range: no single certified B_ν for the sweep's plants (a PASS certificate next to "
+                         f"--model for each, with one B_ν; found {sorted(found, key=str)}); give it, --strict-range B_NU")
+    return found.pop()
 
 
 def run(args) -> int:
@@ -128,11 +152,13 @@ def run(args) -> int:
         from ..operator.io import load_model
 
         load_model(args.model)  # fail here, with the loader's message, not inside every worker
+    strict = _strict_range(args, plant_list)
     settings = roa.SimSettings(scheme=args.scheme, n=(100 if args.n is None else args.n) if args.scheme == "accurate" else args.n,
                                dt=args.dt, kernel=args.kernel,
                                table_range=parse_range(args.table_range, "--table-range"),
                                table_points=args.table_points,
-                               model=str(pathlib.Path(args.model).resolve()) if args.model else None)
+                               model=str(pathlib.Path(args.model).resolve()) if args.model else None,
+                               strict_range=strict)
     crit = roa.Criterion(args.horizon, args.fraction, args.blowup_omega, args.blowup_l2)
     steps = crit.horizon / settings.dt_effective()
     if steps > DEFAULT_MAX_STEPS + 1:

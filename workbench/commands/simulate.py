@@ -18,7 +18,7 @@ from ..simulate import controllers as ctl
 from ..simulate import initial, schemes
 from ..simulate.run import DEFAULT_BLOWUP_L2, DEFAULT_MAX_STEPS, ENGINES, simulate, step_count
 from ..verdict import EXIT_FAIL, EXIT_INTERRUPTED, EXIT_PASS
-from .common import add_plant_arguments, parse_range, plant_from_args, print_json, require_memory
+from .common import add_plant_arguments, parse_range, plant_from_args, positive_float, print_json, require_memory
 
 # Peak memory of building the gs-table, in float64 arrays of table_points × grid points (measured: ~10).
 _TABLE_ARRAYS = 16
@@ -48,6 +48,10 @@ def register(sub) -> None:
     p.add_argument("--table-range", default="-1:1", metavar="LO:HI", help="gs-table ν-range (default -1:1)")
     p.add_argument("--table-points", type=int, default=201, help="gs-table ν-points (default 201)")
     p.add_argument("--model", default=None, metavar="PATH", help="gs-operator: checkpoint for workbench.operator.io.load_model")
+    p.add_argument("--strict-range", dest="strict_range", nargs="?", const="certified", default=None,
+                   metavar="B_NU",
+                   help="gs-operator: stop the run at the first step whose ν = u(0, t) leaves |ν| ≤ B_NU (default: "
+                        "the B_ν a PASS certificate next to --model certifies for this plant, else its training range)")
     p.add_argument("--engine", choices=list(ENGINES), default="auto", help="numba | numpy | auto (default)")
     p.add_argument("--blowup-l2", type=float, default=DEFAULT_BLOWUP_L2,
                    help=f"blow-up when ‖u‖_L2 exceeds this (default {DEFAULT_BLOWUP_L2:g}; grid-independent)")
@@ -93,6 +97,35 @@ def _check_out_path(path: str | None, flag: str, suffix: str) -> None:
     refuse_non_regular(flag, p)  # a FIFO: open() would block after the whole run
 
 
+def network_ranges(args, plant):
+    """(certified (B_ν, file) or None, training (lo, hi) or None, the strict-range limit or None) of
+    ``--model`` for ``plant`` (gs-operator); the limit from ``--strict-range`` (a number, or
+    ``certified``: the certified B_ν, else the training range's half-width)."""
+    if args.controller != "gs-operator":
+        if args.strict_range is not None:
+            raise InputError("--strict-range applies to --controller gs-operator (a network's certified range)")
+        return None, None, None
+    from ..certify.certificate import training_nu_range
+    from ..operator.coverage import certified_B_nu
+    from ..simulate.controllers import load_operator
+
+    model = load_operator(str(args.model))
+    certified = certified_B_nu(model.source, plant)
+    training = training_nu_range(model)
+    limit = None
+    if args.strict_range == "certified":
+        if certified is not None:
+            limit = certified[0]
+        elif training is not None:
+            limit = min(-training[0], training[1])
+        else:
+            raise InputError("--strict-range: no PASS certificate next to --model certifies this plant and its "
+                             "sidecar records no training range; give the range, --strict-range B_NU")
+    elif args.strict_range is not None:
+        limit = positive_float("--strict-range", args.strict_range)
+    return certified, training, limit
+
+
 def run(args) -> int:
     plant = plant_from_args(args)
     controller = controller_from_args(args)
@@ -111,13 +144,26 @@ def run(args) -> int:
         require_memory(f"--table-points {args.table_points} on {len(x)} grid points",
                        8.0 * args.table_points * len(x) * _TABLE_ARRAYS)
     u0 = initial.initial_condition(args.ic, x)
+    certified, training, limit = network_ranges(args, plant)
     res = simulate(plant, controller, u0, scheme=args.scheme, dt=args.dt, T=args.T, n=args.n,
                    engine=args.engine, record_state=bool(args.plot) or args.save_u is not None,
                    blowup_l2=args.blowup_l2, blowup_omega=args.blowup_omega,
                    converge_fraction=args.converge_fraction, progress=True, max_steps=args.max_steps,
-                   interruptible=True)
+                   interruptible=True, strict_range=limit)
     out = res.summary(0)
     out["ic"] = args.ic
+    if res.nu_max_visited is not None:
+        from ..operator.coverage import range_warning
+
+        nu_max = float(res.nu_max_visited[0])
+        out["certified_B_nu"] = None if certified is None else certified[0]
+        out["left_certified_range"] = bool(certified is not None and nu_max > certified[0])
+        text = range_warning(nu_max, certified, training)
+        if text is not None:
+            print(f"simulate: warning: {text}", file=sys.stderr)
+        if out["left_range_at"] is not None:
+            print(f"simulate: stopped at t = {out['left_range_at']:.6g}: ν left |ν| ≤ {limit:g} (--strict-range)",
+                  file=sys.stderr)
     if res.engine_note and args.engine == "auto":
         print(f"simulate: the numpy loop ran: {res.engine_note}", file=sys.stderr)
     if res.interrupted:

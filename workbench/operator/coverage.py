@@ -66,3 +66,55 @@ def uncovered_warning(model_dir, dtype: str) -> str | None:
     return (f"running {pathlib.Path(model_dir).name} in {dtype}: no certificate next to it covers {dtype} inference "
             f"({named}); its certified bounds do not hold for this evaluation (docs/float_arithmetic.md) — "
             f"certify it with `workbench certify ... --arithmetic {dtype}`")
+
+
+def certified_B_nu(model_dir, plant) -> tuple[float, str] | None:
+    """(the largest B_ν a PASS certificate next to ``model_dir`` certifies for ``plant``, its file name),
+    or None: a single certificate of that plant's spec, or a family certificate with a PASS box whose
+    range holds the plant's parameter (its other parameters the family's fixed ones)."""
+    from ..plants import to_spec
+
+    if model_dir is None:
+        return None
+    d = pathlib.Path(model_dir)
+    spec = to_spec(plant)
+    params = dict(plant.params)
+    best = None
+    for f in sorted(d.glob("certificate*.json")) if d.is_dir() else []:
+        try:
+            if not f.is_file() or f.stat().st_size > _MAX_BYTES:
+                continue
+            obj = json.loads(f.read_text(encoding="utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError):
+            continue
+        if not isinstance(obj, dict) or not isinstance(obj.get("B_nu"), (int, float)):
+            continue
+        ok = False
+        if obj.get("kind") == "family" and isinstance(obj.get("family"), dict):
+            fam = obj["family"]
+            name, fixed = fam.get("parameter"), fam.get("fixed") or {}
+            if fam.get("plant") == plant.name and name in params and all(
+                    params.get(k) == v for k, v in fixed.items()):
+                v = float(params[name])
+                ok = any(isinstance(b, dict) and b.get("verdict") == "PASS"
+                         and b["range"][0] <= v <= b["range"][1] for b in obj.get("boxes") or [])
+        elif obj.get("verdict") == "PASS" and isinstance(obj.get("plant"), dict):
+            ok = obj["plant"].get("spec") == spec and not (obj.get("command_inputs") or {}).get("box")
+        if ok and (best is None or float(obj["B_nu"]) > best[0]):
+            best = (float(obj["B_nu"]), f.name)
+    return best
+
+
+def range_warning(nu_max: float, certified, training) -> str | None:
+    """The once-per-run warning when the loop scheduled the network at |ν| = ``nu_max`` beyond its
+    certified B_ν (``certified``: (B_ν, file) or None) or its training range ``training`` ((lo, hi) or
+    None); None when it stayed inside both (or neither is known)."""
+    parts = []
+    if certified is not None and nu_max > certified[0]:
+        parts.append(f"{nu_max / certified[0]:.3g}× the certified B_ν = {certified[0]:g} ({certified[1]})")
+    if training is not None and not (training[0] <= -nu_max and nu_max <= training[1]):
+        parts.append(f"outside the training range ν ∈ [{training[0]:g}, {training[1]:g}]")
+    if not parts:
+        return None
+    return (f"the loop scheduled the network at |ν| = |u(0, t)| up to {nu_max:.4g}: " + " and ".join(parts)
+            + "; its certified bounds do not hold there (--strict-range stops a run at the first such step)")

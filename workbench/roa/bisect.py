@@ -43,7 +43,8 @@ def run_amplitude(point: RoaPoint, amplitude: float, plant: plants.Plant | None 
     c = point.criterion
     return simulate(plant, _controller(point), u0, scheme=s.scheme, dt=s.dt, T=c.horizon,
                     n=s.n if s.scheme == "accurate" else None,
-                    blowup_omega=c.blowup_omega, blowup_l2=c.blowup_l2, converge_fraction=c.fraction)
+                    blowup_omega=c.blowup_omega, blowup_l2=c.blowup_l2, converge_fraction=c.fraction,
+                    strict_range=s.strict_range)
 
 
 def _evaluation(amplitude: float, r, phase: str = "bisect") -> Evaluation:
@@ -135,8 +136,11 @@ def find_boundary(point: RoaPoint) -> PointResult:
         decay_t: tuple = ()
         decay_om: tuple = ()
         om0 = None
+        nu_max = None
         if lo is not None:
             r = runs[lo]
+            if r.nu_max_visited is not None:
+                nu_max = float(r.nu_max_visited[0])
             om0 = float(r.omega_initial[0])
             idx = np.unique(np.linspace(0, len(r.t) - 1, DECAY_SAMPLES).astype(int))
             decay_t = tuple(float(v) for v in r.t[idx])
@@ -144,11 +148,24 @@ def find_boundary(point: RoaPoint) -> PointResult:
         return PointResult(point=point, status="ok", bracket=bracket, boundary=lo, unstable_at=hi,
                            Omega0_boundary=om0, evaluations=tuple(evals), decay_t=decay_t,
                            decay_omega=decay_om, elapsed_s=time.perf_counter() - t0, band=band,
-                           cpu_s=time.process_time() - c0)
+                           cpu_s=time.process_time() - c0, nu_max_visited=nu_max,
+                           certified_B_nu=_certified_B_nu(point, plant))
     except Exception as exc:  # a failed point is data, the sweep goes on
         return PointResult(point=point, status="failed", error=f"{type(exc).__name__}: {exc}",
                            evaluations=tuple(evals), elapsed_s=time.perf_counter() - t0,
                            cpu_s=time.process_time() - c0)
+
+
+def _certified_B_nu(point: RoaPoint, plant) -> float | None:
+    """The B_ν a PASS certificate next to the point's network certifies for its plant (None: none)."""
+    if point.controller != "gs-operator" or point.settings.model is None:
+        return None
+    import pathlib
+
+    from ..operator.coverage import certified_B_nu
+
+    got = certified_B_nu(pathlib.Path(point.settings.model), plant)
+    return None if got is None else got[0]
 
 
 def _find_boundary_json(point: RoaPoint) -> dict:

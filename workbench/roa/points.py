@@ -11,9 +11,10 @@ from ..simulate import controllers as ctl
 from ..simulate import schemes
 
 
-RESULT_VERSION = 3  # 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by its identity;
+RESULT_VERSION = 4  # 4: nu_max_visited, certified_B_nu, left_certified_range (gs-operator);
+# 2: ‖u‖_L2 blow-up criterion, outcomes, bands, model keyed by its identity;
                     # 3: ``omega0_boundary`` renamed ``Omega0_boundary`` (one vocabulary, docs/vocabulary.md)
-READ_VERSIONS = (2, 3)  # versions load_results reads (2 through migrate_record); 1 is recomputed
+READ_VERSIONS = (2, 3, 4)  # versions load_results reads (2 through migrate_record); 1 is recomputed
 DECAY_SAMPLES = 200
 # Bounds checked when a point is made, so that a sweep refuses a bad setting before any run
 # (and no FAILED row for it reaches the results file):
@@ -76,6 +77,9 @@ class SimSettings:
     # weights and architecture), which is what enters the point's key — the name is kept for the
     # results files' format
     model_sha256: str | None = None
+    # gs-operator: stop a run at the first step whose ν = u(0, t) leaves |ν| ≤ strict_range (the
+    # network's certified B_ν): the boundary is then where the *certified* loop holds (None: off)
+    strict_range: float | None = None
 
     def __post_init__(self):
         if self.scheme not in schemes.SCHEMES:
@@ -104,6 +108,10 @@ class SimSettings:
             raise InputError(f"model must be a checkpoint path (string), got {self.model!r}")
         if self.model is not None and self.model_sha256 is None:
             object.__setattr__(self, "model_sha256", network_identity(self.model))
+        if self.strict_range is not None:
+            _positive_finite("strict_range", self.strict_range)
+            if self.model is None:
+                raise InputError("strict_range applies to the gs-operator controller (its network's certified B_ν)")
 
     def dt_effective(self) -> float:
         """The time step every run of these settings takes (the scheme's default when ``dt`` is None)."""
@@ -164,6 +172,8 @@ class RoaPoint:
         d = asdict(self)
         if d["settings"].get("model_sha256"):
             d["settings"]["model"] = None
+        if d["settings"].get("strict_range") is None:  # off: the key of every point made before it
+            d["settings"].pop("strict_range", None)
         return json.dumps(d, sort_keys=True)
 
 
@@ -175,7 +185,7 @@ class Evaluation:
     omega_final: float | None
     omega_max: float | None
     blew_up_at: float | None
-    outcome: str | None = None  # simulate's outcome: converged | blew_up | settled_elsewhere | not_settled
+    outcome: str | None = None  # simulate's outcome: converged | blew_up | settled_elsewhere | not_settled | left_range
     phase: str = "bisect"  # bisect | scan
 
 
@@ -231,6 +241,17 @@ class PointResult:
     elapsed_s: float = 0.0
     band: Band | None = None
     cpu_s: float = 0.0
+    # gs-operator: max |ν| the network was scheduled at in the run at ``boundary``, and the B_ν that a
+    # PASS certificate next to the network certifies for the point's plant (None: none, or no network)
+    nu_max_visited: float | None = None
+    certified_B_nu: float | None = None
+
+    @property
+    def left_certified_range(self) -> bool | None:
+        """Whether the boundary run scheduled the network beyond its certified B_ν (None: unknown)."""
+        if self.nu_max_visited is None or self.certified_B_nu is None:
+            return None
+        return self.nu_max_visited > self.certified_B_nu
 
     @property
     def omega0_boundary(self) -> float | None:
@@ -242,6 +263,9 @@ class PointResult:
 
     def to_json(self) -> dict:
         d = asdict(self)
+        if d["point"]["settings"].get("strict_range") is None:
+            d["point"]["settings"].pop("strict_range", None)
+        d["left_certified_range"] = self.left_certified_range
         d["key"] = self.point.key
         d["version"] = RESULT_VERSION
         return d
@@ -259,6 +283,7 @@ class PointResult:
             decay_t=tuple(d.get("decay_t", ())), decay_omega=tuple(d.get("decay_omega", ())),
             elapsed_s=float(d.get("elapsed_s", 0.0)),
             band=Band(**d["band"]) if d.get("band") else None, cpu_s=float(d.get("cpu_s", 0.0)),
+            nu_max_visited=d.get("nu_max_visited"), certified_B_nu=d.get("certified_B_nu"),
         )
 
 

@@ -21,7 +21,9 @@ def migrate_record(d: dict) -> dict:
 
     Keyed on the record's ``version`` field, never on which keys it happens to have:
 
-    * version 2 → 3: ``omega0_boundary`` is renamed ``Omega0_boundary`` (nothing else changed).
+    * version 2 → 3: ``omega0_boundary`` is renamed ``Omega0_boundary`` (nothing else changed);
+    * version 3 → 4: ``nu_max_visited``, ``certified_B_nu`` and ``left_certified_range`` are added,
+      null (not recorded then).
 
     A record of version ``RESULT_VERSION`` is returned as it is (a copy).  Any other version
     raises :class:`RecordVersionError`; version 1 (before the ‖u‖_L2 criterion) is not
@@ -37,6 +39,9 @@ def migrate_record(d: dict) -> dict:
             raise InputError("a version 2 results record has omega0_boundary (and no Omega0_boundary)")
         d["Omega0_boundary"] = d.pop("omega0_boundary")
         d["version"] = v = 3
+    if v == 3:
+        d.update(nu_max_visited=None, certified_B_nu=None, left_certified_range=None, version=4)
+        v = 4
     assert v == RESULT_VERSION
     return d
 

@@ -20,12 +20,13 @@ from .storage import _append, load_results, repair_results
 
 def sweep_points(plant_specs, shapes, controllers, **common) -> list[RoaPoint]:
     """The grid of points plant × shape × controller with shared settings; a point whose
-    controller uses no network (all but gs-operator) has no model in its settings (its key and
-    its record do not depend on which ``--model`` was given beside it)."""
+    controller uses no network (all but gs-operator) has no model and no strict range in its
+    settings (its key and its record do not depend on which ``--model`` was given beside it)."""
     import dataclasses
 
     settings = common.pop("settings", None)
-    no_model = None if settings is None else dataclasses.replace(settings, model=None, model_sha256=None)
+    no_model = (None if settings is None else
+                dataclasses.replace(settings, model=None, model_sha256=None, strict_range=None))
 
     def own(c):
         if settings is None:

@@ -121,12 +121,14 @@ def summary_rows(result: RoaResult, theory: dict | None = None) -> list[dict]:
                "Omega0_boundary": r.Omega0_boundary, "evaluations": len(r.evaluations),
                "horizon": p.criterion.horizon, "fraction": p.criterion.fraction, "scheme": p.settings.scheme,
                "n": p.settings.n, "dt": p.settings.dt, "rtol": p.rtol, "blowup_l2": p.criterion.blowup_l2,
-               "amp_min": p.amp_min, "amp_max": p.amp_max}
+               "amp_min": p.amp_min, "amp_max": p.amp_max, "nu_max_visited": r.nu_max_visited,
+               "certified_B_nu": r.certified_B_nu, "left_certified_range": r.left_certified_range,
+               "strict_range": p.settings.strict_range}
         b = r.band
         row.update(band_first_failure=b.first_failure if b else None, band_last_success=b.last_success if b else None,
                    band_interleaved=bool(b.interleaved) if b else False, band_resolution=b.resolution if b else None,
                    outcomes_above={o: sum(1 for e in r.evaluations if not e.stable and e.outcome == o)
-                                   for o in ("blew_up", "settled_elsewhere", "not_settled")})
+                                   for o in ("blew_up", "settled_elsewhere", "not_settled", "left_range")})
         th = (theory or {}).get(p.plant)
         row["theory"] = {}
         for approach in ("full-kernel", "gain-only"):
@@ -165,7 +167,8 @@ def theory_log10(row: dict, approach: str, name: str) -> float | None:
 def format_table(rows: list[dict]) -> str:
     """Plain-text table of :func:`summary_rows`.  The plant, shape and controller columns are as
     wide as their longest entry (a user's formula plant is longer than a family's spec); "gap FK
-    dec" is log10 Ω(u₀)* − log10 Ω₀ in decades (the theory's conservatism), per approach."""
+    dec" is log10 Ω(u₀)* − log10 Ω₀ in decades (the theory's conservatism), per approach.  A* is
+    marked † where the run at the boundary scheduled the network beyond its certified B_ν."""
 
     def f(v, fmt):
         return "—" if v is None else format(v, fmt)
@@ -180,9 +183,22 @@ def format_table(rows: list[dict]) -> str:
         if r["status"] != "ok":
             lines.append(f"{r['plant']:<{wp}} {r['shape']:<{ws}} {r['controller']:<{wc}} FAILED: {r['error']}")
             continue
+        amp = f(r['boundary'], '.5g') + ("†" if r.get("left_certified_range") else "")
         lines.append(
-            f"{r['plant']:<{wp}} {r['shape']:<{ws}} {r['controller']:<{wc}} {r['bracket']:<16} {f(r['boundary'], '.5g'):>9} "
+            f"{r['plant']:<{wp}} {r['shape']:<{ws}} {r['controller']:<{wc}} {r['bracket']:<16} {amp:>9} "
             f"{f(r['Omega0_boundary'], '.4g'):>10} {f(theory_log10(r, 'full-kernel', 'Omega0'), '.2f'):>10} "
             f"{f(theory_log10(r, 'gain-only', 'Omega0'), '.2f'):>10} {f(theory_log10(r, 'full-kernel', 'ratio'), '.1f'):>10} "
             f"{f(theory_log10(r, 'gain-only', 'ratio'), '.1f'):>10}  {band_text(r)}")
+    lines += range_footnotes(rows)
     return "\n".join(lines)
+
+
+def range_footnotes(rows: list[dict]) -> list[str]:
+    """The † note of :func:`format_table` (and the reports): where a boundary run left the range."""
+    out = []
+    for r in rows:
+        if r.get("left_certified_range"):
+            out.append(f"† {r['plant']} {r['shape']}: at A* the loop scheduled the network at |ν| up to "
+                       f"{r['nu_max_visited']:.4g}, beyond its certified B_ν = {r['certified_B_nu']:g} "
+                       "(roa --strict-range finds where the certified loop holds)")
+    return out

@@ -109,10 +109,17 @@ class SimResult:
     interrupted: bool = False
     wall_s: float = 0.0
     engine_note: str = ""  # why the numpy loop ran ("" when the compiled one did)
+    # gs-operator: max |ν| over every ν the network was scheduled at (u(0, t), t ≤ T), per row, and the
+    # time a row was stopped on leaving |ν| ≤ nu_limit (``strict_range``; NaN: not stopped)
+    nu_max_visited: np.ndarray | None = None
+    left_range_at: np.ndarray | None = None
+    nu_limit: float | None = None
 
     @property
     def converged(self) -> np.ndarray:
         ok = np.isnan(self.blew_up_at) & np.isfinite(self.omega_final)
+        if self.left_range_at is not None:
+            ok &= np.isnan(self.left_range_at)
         return ok & (self.omega_final <= self.converge_fraction * self.omega_initial)
 
     @property
@@ -162,7 +169,10 @@ class SimResult:
         return True
 
     def outcome(self, r: int = 0) -> str:
-        """``converged`` | ``blew_up`` | ``settled_elsewhere`` | ``not_settled`` (module docstring)."""
+        """``converged`` | ``blew_up`` | ``settled_elsewhere`` | ``not_settled`` (module docstring), or
+        ``left_range`` (stopped by ``strict_range`` when ν left |ν| ≤ ``nu_limit``)."""
+        if self.left_range_at is not None and not np.isnan(self.left_range_at[r]):
+            return "left_range"
         if not np.isnan(self.blew_up_at[r]) or not np.isfinite(self.omega_final[r]):
             return "blew_up"
         if self.converged[r]:
@@ -203,7 +213,9 @@ class SimResult:
             "converge_fraction": self.converge_fraction,
             "blowup_l2": self.blowup_l2,
             "blowup_omega": num(self.blowup_omega),
-        }
+        } | ({} if self.nu_max_visited is None else {
+            "nu_max_visited": num(self.nu_max_visited[r]), "nu_limit": self.nu_limit,
+            "left_range_at": None if np.isnan(self.left_range_at[r]) else num(self.left_range_at[r])})
 
     def save(self, path, r: int = 0, states_every: int | None = None) -> None:
         """Write row ``r`` to ``path`` (.npz): t, u0 = u(0,t), U, L2, Omega, x, and with
@@ -419,6 +431,7 @@ def simulate(
     progress: bool = False,
     max_steps: int = DEFAULT_MAX_STEPS,
     interruptible: bool = False,
+    strict_range: float | None = None,
 ) -> SimResult:
     """Simulate the closed loop from the rows of ``u0`` (values on ``schemes.grid(scheme, n)``).
 
@@ -455,6 +468,11 @@ def simulate(
         Refuse runs longer than this.
     interruptible : bool, optional
         Ctrl-C returns the partial run (``result.interrupted``) instead of raising.
+    strict_range : float, optional
+        gs-operator only: stop a row at the first step whose scheduling value ν = u(0, t) leaves
+        |ν| ≤ ``strict_range`` (its outcome ``left_range``, not converged) — the network's
+        certified B_ν, so a sweep asks where the *certified* loop holds.  Every gs-operator run
+        records ``nu_max_visited`` (max |ν| the network was evaluated at) either way.
 
     Returns
     -------
@@ -483,8 +501,16 @@ def simulate(
     n_rec = nsteps // record_every + 1
     out = _buffers(u, n_rec, record_state, len(x))
     beta_at = _BetaRows(plant, x)
+    operator = bound.mode is ctl.Mode.OPERATOR
+    if strict_range is not None:
+        if not operator:
+            raise InputError("strict_range applies to the gs-operator controller (a network's certified B_ν)")
+        strict_range = _positive("strict_range", strict_range)
+    track = _NuTrack(u.shape[0]) if operator else None
 
     def kernel_at(nu, b):
+        if track is not None:
+            track.see(nu)
         return bound.kernel(nu, b, plant)
 
     om0 = _record_start(out, u, scheme, h, beta_at, kernel_at)
@@ -495,7 +521,7 @@ def simulate(
         if use_numba:
             _run_numba(u, bound, compiled, out, plant.name, **args)
         else:
-            _run_numpy(bound, out, beta_at, kernel_at, **args)
+            _run_numpy(bound, out, beta_at, kernel_at, track=track, nu_limit=strict_range, **args)
     except KeyboardInterrupt:
         if not interruptible:
             raise
@@ -521,7 +547,26 @@ def simulate(
         converge_fraction=converge_fraction, blowup_omega=blowup_omega, blowup_l2=blowup_l2,
         jump_final=out["jump"] if scheme == "accurate" else None, jump_node=J, interrupted=interrupted,
         wall_s=time.perf_counter() - wall0, engine_note=engine_note,
+        nu_max_visited=None if track is None else track.max.copy(),
+        left_range_at=None if track is None else out["left"], nu_limit=strict_range,
     )
+
+
+class _NuTrack:
+    """max |ν| per row over every ν the gs-operator's network is scheduled at; ``rows`` are the rows
+    still running (the numpy loop drops a row when it blows up or leaves the strict range)."""
+
+    def __init__(self, m: int):
+        self.max = np.zeros(m)
+        self.rows = np.arange(m)
+        self.step = np.zeros(m)  # max |ν| of the current step
+
+    def see(self, nu) -> None:
+        a = np.abs(np.asarray(nu, dtype=float)).reshape(-1)
+        if a.size == self.rows.size:
+            self.max[self.rows] = np.fmax(self.max[self.rows], a)
+        else:  # not one value per live row: charge every live row with the largest
+            self.max[self.rows] = np.fmax(self.max[self.rows], float(np.max(a)) if a.size else 0.0)
 
 
 def _progress(total: int, enabled: bool, desc: str):
@@ -623,11 +668,17 @@ def _record_numpy(out, rows, j, u, U, h, J, D):
 
 
 def _run_numpy(bound, out, beta_at, kernel_at, *, scheme, x, h, dt, nsteps, stride, blowup_l2, blowup_omega,
-               progress):
+               progress, track=None, nu_limit=None):
     m = out["u_final"].shape[0]
     rows = np.arange(m)
+    out["left"] = np.full(m, np.nan)
     state = out["u_final"].copy()
     D = out["jump"].copy()
+    if nu_limit is not None:  # already outside at t = 0 (the initial record scheduled the network there)
+        left0 = track.max > nu_limit
+        out["left"][left0] = 0.0
+        rows, state, D = rows[~left0], state[~left0], D[~left0]
+        track.rows = rows
     bar = _progress(nsteps, progress, f"simulate {scheme}/{bound.controller.kind} (numpy)")
     with bar, np.errstate(over="ignore", invalid="ignore"):
         for step in range(nsteps):
@@ -651,6 +702,10 @@ def _run_numpy(bound, out, beta_at, kernel_at, *, scheme, x, h, dt, nsteps, stri
             l2sq = schemes.l2_squared(state, h, J, Dr)
             out["omega_max"][rows] = np.fmax(out["omega_max"][rows], np.where(np.isfinite(om), om, -np.inf))
             bad = ~((l2sq <= blowup_l2 * blowup_l2) & (om <= blowup_omega))
+            left = np.zeros(len(rows), dtype=bool)
+            if nu_limit is not None:  # stop where ν left the certified range (strict_range)
+                left = track.max[rows] > nu_limit
+                out["left"][rows[left]] = done * dt
             out["u_final"][rows] = state
             out["steps_done"][rows] = done
             out["jump"][rows] = D
@@ -658,9 +713,12 @@ def _run_numpy(bound, out, beta_at, kernel_at, *, scheme, x, h, dt, nsteps, stri
                 keep = ~bad
                 _record_numpy(out, rows[keep], done // stride, state[keep], U[keep], h, J,
                               None if Dr is None else Dr[keep])
-            if np.any(bad):
-                out["blew"][rows[bad]] = done * dt
-                rows = rows[~bad]
-                state = state[~bad]
-                D = D[~bad]
+            if np.any(bad) or np.any(left):
+                out["blew"][rows[bad & ~left]] = done * dt
+                keep = ~(bad | left)
+                rows = rows[keep]
+                state = state[keep]
+                D = D[keep]
+                if track is not None:
+                    track.rows = rows
             bar.update(1)
