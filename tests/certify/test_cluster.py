@@ -70,6 +70,7 @@ def test_a_stale_checkpoint_on_a_worker_is_refused(model_path, tmp_path):
         providers(ProviderSpec(str(tmp_path / "gone"), None, plants.to_spec(PLANT), B_NU))
 
 
+@pytest.mark.slow  # 35 s; the whole certificate on Dask = local: test_dask_certificate_equals_the_local_one
 @DASK
 def test_dask_branch_and_bound_equals_the_local_one(dask_cluster, model_path):
     from distributed import Client
@@ -98,6 +99,7 @@ def test_dask_branch_and_bound_equals_the_local_one(dask_cluster, model_path):
         assert local.sums[q].upper == pytest.approx(remote.sums[q].upper, rel=1e-12)
 
 
+@pytest.mark.slow  # 34 s; Dask = local also by test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds and test_cli_certify_quick_on_a_scheduler
 @DASK
 def test_dask_certificate_equals_the_local_one(dask_cluster, model_path):
     local = certify(str(model_path), PLANT, B_NU, **SETTINGS)

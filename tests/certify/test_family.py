@@ -82,6 +82,23 @@ def test_a_nu_blind_network_is_a_function_of_gamma_plus_nu_bit_for_bit(blind_mod
     assert nu_blind(reads)
 
 
+@pytest.mark.slow  # 19 s: the family run of a network that reads ν (the route itself: the test above)
+def test_a_network_that_reads_nu_certifies_enclosed_boxes(blind_model, tmp_path):
+    import copy
+
+    import torch
+
+    reads = copy.deepcopy(blind_model)
+    with torch.no_grad():
+        reads.net.branch.linears[0].weight[0, reads.config.nu_index] = 1e-30
+    path = save_model(reads, tmp_path / "reads")
+    fc = certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.125), B_SMALL, boxes=1, spot_checks=0,
+                        **QUICK)
+    inp = fc.boxes[0].certificate.provenance["command_inputs"]
+    assert inp["box"] == {"parameters": {"gamma": [3.0, 3.125]}, "route": "enclosed"}
+    assert fc.verdict is not Verdict.PASS  # γ ∈ [3, 3.125] as an interval is far too wide to pass
+
+
 def test_a_network_that_reads_nu_is_refused(blind_model, tmp_path):
     import copy
 
@@ -92,12 +109,10 @@ def test_a_network_that_reads_nu_is_refused(blind_model, tmp_path):
         reads.net.branch.linears[0].weight[0, reads.config.nu_index] = 1e-30
     path = save_model(reads, tmp_path / "reads")
     # a γ-range of a network that reads ν does not reduce to one plant: its boxes are parameter boxes
-    # (γ as an interval), never the widened-ν reduction
-    fc = certify_family(str(path), FamilyRange("chebyshev", "gamma", 3.0, 3.125), B_SMALL, boxes=1, spot_checks=0,
-                        **QUICK)
-    inp = fc.boxes[0].certificate.provenance["command_inputs"]
-    assert inp["box"] == {"parameters": {"gamma": [3.0, 3.125]}, "route": "enclosed"}
-    assert fc.verdict is not Verdict.PASS  # γ ∈ [3, 3.125] as an interval is far too wide to pass
+    # (γ as an interval), never the widened-ν reduction (the whole family run: the slow test below)
+    centre = plants.chebyshev(3.0625)
+    assert PlantBox.of(centre, {"gamma": (3.0, 3.125)}).resolve(reads).route == "enclosed"
+    assert PlantBox.of(centre, {"gamma": (3.0, 3.125)}).resolve(blind_model).route == "shift"
     from workbench.certify import certify
 
     plant = plants.chebyshev(3.25)
@@ -138,7 +153,8 @@ def test_box_beta_bounds_contain_every_plant_inside_and_box_eps_is_smaller():
 
 
 @pytest.mark.parametrize("gamma", [pytest.param(3.0, marks=pytest.mark.slow),
-                                   pytest.param(3.125, marks=pytest.mark.slow), 3.40625,
+                                   pytest.param(3.125, marks=pytest.mark.slow),
+                                   pytest.param(3.40625, marks=pytest.mark.slow),  # 20 s each
                                    pytest.param(3.5, marks=pytest.mark.slow)])
 def test_the_family_enclosure_at_a_fixed_gamma_agrees_with_the_single_plant_enclosure(gamma):
     """The box [3, 3.5] is enclosed as the plant γ₀ = 3.25 on |ν'| ≤ B_ν + h.  At a fixed γ of the
@@ -349,6 +365,7 @@ def test_cli_fit_and_certify_a_family(tmp_path, capsys):
     assert "--boxes needs a parameter range" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # 46 s; Dask = local: tests/certify/test_cluster.py
 @pytest.mark.xdist_group("dask")
 def test_boxes_run_as_dask_tasks_give_the_local_boxes_and_bounds(blind_path, dask_cluster):
     """With a scheduler each box is one task, certified in a worker process (the certificate

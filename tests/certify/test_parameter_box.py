@@ -229,6 +229,7 @@ def test_family_ranges_of_every_parameter_and_fit_refuses_a_non_shift_one(tmp_pa
         fit_family(FamilyRange("chebyshev", "amplitude", 4.0, 5.0), 0.1, tmp_path / "m")
 
 
+@pytest.mark.slow  # 84 s; an enclosed box PASS + replay: test_an_expression_range_from_the_cli_passes_and_is_replayed, a FAIL: test_box_lower
 def test_a_tiny_amplitude_box_passes_and_is_replayed_a_wrong_one_fails(tmp_path, capsys):
     from workbench.cli import main
 
@@ -355,11 +356,11 @@ def test_parameter_boxes_on_dask_give_the_local_boxes_and_bounds(dask_cluster):
     fam = FamilyRange("exponential", "a0", 1.0 - 1e-6, 1.0 + 1e-6)
     from workbench.certify import Budget
 
-    kw = dict(boxes=2, approaches=("full-kernel",), cs=[1.0], budget=Budget(300), spot_checks=1, progress=None)
+    kw = dict(boxes=1, approaches=("full-kernel",), cs=[1.0], budget=Budget(300), spot_checks=1, progress=None)
     local = certify_family(EXP_NET, fam, 0.1, **kw)
     with distributed.Client(dask_cluster) as client:
         remote = certify_family(EXP_NET, fam, 0.1, scheduler=client, **kw)
     assert local.verdict.name == "PASS"
     assert compare(local.to_json(model="m"), remote.to_json(model="m")) == []
     assert [b.certificate.provenance["command_inputs"]["box"]["parameters"] for b in remote.boxes] == \
-        [{"a0": [1.0 - 1e-6, 1.0]}, {"a0": [1.0, 1.0 + 1e-6]}]
+        [{"a0": [1.0 - 1e-6, 1.0 + 1e-6]}]

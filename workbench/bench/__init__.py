@@ -15,4 +15,5 @@ BENCHES: dict[str, str] = {
     "startup": "workbench.bench.startup",
     "sharp": "workbench.bench.sharp",
     "report": "workbench.bench.report",
+    "arithmetic": "workbench.bench.arithmetic",
 }

@@ -89,6 +89,7 @@ class FamilyCertificate:
     provenance: dict
     notes: tuple[str, ...] = ()
     seconds: float = 0.0
+    reused: int = 0  # boxes taken from the box store (not part of the file: --check certifies every box)
 
     @property
     def exit_code(self) -> int:
@@ -164,7 +165,8 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
                    approaches=("full-kernel", "gain-only"), cs=(1.0,), variant: str = "printed",
                    budget: Budget | None = None, recipe: Recipe | None = None, progress="auto", seed: int = 0,
                    spot_checks: int = 3, scheduler=None, partitions: list | None = None, on_box=None,
-                   spot_checks_per_box: bool = True, arithmetic: str = "exact") -> FamilyCertificate:
+                   spot_checks_per_box: bool = True, arithmetic: str = "exact",
+                   boxes_path=None) -> FamilyCertificate:
     """Certify ``model`` for every plant of ``family`` on |ν| ≤ B_ν (see the module docstring).
 
     Parameters
@@ -198,6 +200,10 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     scheduler : str or distributed.Client, optional
         A Dask scheduler: each box is one task there (certified in a worker's process, the boxes
         in parallel), instead of one box after the other here.
+    boxes_path : path, optional
+        A JSONL store of finished boxes (:mod:`.box_store`): each box is appended as it finishes, and
+        a box already there with the same inputs is reused, not certified again (an interrupted run
+        resumes).  Not used when replaying ``partitions``.
 
     Other parameters are :func:`.certificate.certify`'s, used for every box.
 
@@ -227,9 +233,15 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
         plant0, h = family.box_plant(lo, hi)
         box = PlantBox.of(plant0, {family.parameter: (float(lo), float(hi))}).resolve(loaded)
         jobs.append((lo, hi, h, box, budget if partitions is None else budget.replaying(*partitions[i])))
-    certs = (_boxes_here(str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box, arithmetic)
-             if scheduler is None else
-             _boxes_on_dask(scheduler, str(path), jobs, B_nu, approaches, cs, variant, recipe, seed, on_box, arithmetic))
+    store = _Store(boxes_path if partitions is None else None, path, B_nu, approaches, cs, variant, arithmetic,
+                   recipe, seed)
+    todo = [j for j in jobs if store.get(j) is None]
+    fresh = iter(_boxes_here(str(path), todo, B_nu, approaches, cs, variant, recipe, seed, progress, on_box, arithmetic,
+                             store)
+                 if scheduler is None else
+                 _boxes_on_dask(scheduler, str(path), todo, B_nu, approaches, cs, variant, recipe, seed, on_box,
+                                arithmetic, store))
+    certs = [store.get(j) or next(fresh) for j in jobs]
     done = tuple(FamilyBox(lo, hi, dict(box.centre.params)[family.parameter], h, c)
                  for (lo, hi, h, box, _), c in zip(jobs, certs))
     draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)
@@ -241,7 +253,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     prov = _family_provenance(path, loaded, B_nu, len(cuts), approaches, cs, variant, seed, spot_checks,
                               spot_checks_per_box, first)
     return FamilyCertificate(family_verdict(b.verdict for b in done), family, float(B_nu), done, spots, prov,
-                             tuple(notes), time.perf_counter() - t0)
+                             tuple(notes), time.perf_counter() - t0, len(jobs) - len(todo))
 
 
 def _family_model(model, family: FamilyRange):
@@ -276,15 +288,52 @@ def _family_provenance(path, loaded, B_nu, n_boxes, approaches, cs, variant, see
             | ({"arithmetic": first["arithmetic"]} if "arithmetic" in first else {})}
 
 
+class _Store:
+    """The family run's box store (:mod:`.box_store`), or none (``path`` None)."""
+
+    def __init__(self, path, model_path, B_nu, approaches, cs, variant, arithmetic, recipe, seed):
+        from ..operator.io import network_identity
+        from . import box_store
+
+        self.path = None if path is None else pathlib.Path(path)
+        self.identity = network_identity(model_path)
+        self.args = (B_nu, approaches, cs, variant, arithmetic, recipe, seed)
+        self.done = box_store.load(self.path) if self.path is not None else {}
+        self.reused = 0
+
+    def key(self, job) -> str:
+        from .box_store import box_key
+
+        lo, hi, _, box, budget = job
+        B_nu, approaches, cs, variant, arithmetic, recipe, seed = self.args
+        return box_key(self.identity, lo, hi, box.to_json(), B_nu, approaches, cs, variant, arithmetic, recipe,
+                       budget, seed)
+
+    def get(self, job):
+        return self.done.get(self.key(job)) if self.path is not None else None
+
+    def put(self, job, cert) -> None:
+        if self.path is None:
+            return
+        from .box_store import append
+
+        append(self.path, self.key(job), cert.to_json())
+
+
 def _boxes_here(model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, progress, on_box,
-                arithmetic: str = "exact") -> list:
-    """Every box of ``jobs`` certified in this process, one after the other."""
+                arithmetic: str = "exact", store: _Store | None = None) -> list:
+    """Every box of ``jobs`` certified in this process, one after the other (each kept in ``store``
+    as it finishes)."""
     certs = []
-    for i, (lo, hi, _, box, budget) in enumerate(jobs):
+    for i, job in enumerate(jobs):
+        lo, hi, _, box, budget = job
         if on_box is not None:
             on_box(i, len(jobs), lo, hi)
-        certs.append(certify(model, box.centre, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
-                             progress=progress, seed=seed, arithmetic=arithmetic))
+        cert = certify(model, box.centre, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
+                       progress=progress, seed=seed, arithmetic=arithmetic)
+        if store is not None:
+            store.put(job, cert)
+        certs.append(cert)
     return certs
 
 
@@ -301,13 +350,14 @@ def certify_box_task(model: str, plant_spec: str, box_json: dict, B_nu: float, a
 
 
 def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, on_box,
-                   arithmetic: str = "exact") -> list:
+                   arithmetic: str = "exact", store: _Store | None = None) -> list:
     """Every box of ``jobs`` as one task on ``scheduler``, results in box order (``on_box`` is
     called as each is waited for); a box whose worker read another checkpoint is refused."""
     from ..operator.io import weights_sha256
     from ..plants import to_spec
     from ..scheduler import connect
 
+    sha = weights_sha256(model)
     client, owned = connect(scheduler)
     try:
         futures = [client.submit(certify_box_task, model, to_spec(box.centre), box.to_json(), B_nu, tuple(approaches),
@@ -318,21 +368,22 @@ def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, r
             if on_box is not None:
                 on_box(i, len(jobs), lo, hi)
             try:
-                out.append(fut.result())
+                c = fut.result()
             except InputError:
                 raise
             except Exception as exc:  # KilledWorker, CommClosedError, a worker that cannot read MODEL ...
                 raise RuntimeError(f"family box [{lo:g}, {hi:g}] failed on the Dask cluster: "
                                    f"{type(exc).__name__}: {exc}") from exc
+            if c.provenance["model_sha256"] != sha:
+                raise InputError(f"--scheduler: the worker that certified the box [{lo:g}, {hi:g}] read another "
+                                 f"checkpoint at {model!r} (weights sha256 {c.provenance['model_sha256'][:12]}…, "
+                                 f"here {sha[:12]}…); give the workers the same file")
+            if store is not None:
+                store.put(jobs[i], c)
+            out.append(c)
     finally:
         if owned:
             client.close()
-    sha = weights_sha256(model)
-    for (lo, hi, *_), c in zip(jobs, out):
-        if c.provenance["model_sha256"] != sha:
-            raise InputError(f"--scheduler: the worker that certified the box [{lo:g}, {hi:g}] read another "
-                             f"checkpoint at {model!r} (weights sha256 {c.provenance['model_sha256'][:12]}…, "
-                             f"here {sha[:12]}…); give the workers the same file")
     return out
 
 

@@ -280,9 +280,13 @@ def _run_family(args, family) -> int:
 
     cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
                           budget=budget, recipe=recipe, progress=_progress, scheduler=args.scheduler, on_box=on_box,
-                          arithmetic=args.arithmetic)
+                          arithmetic=args.arithmetic,
+                          boxes_path=None if out is None else out.with_name(out.name + ".boxes.jsonl"))
     if _BAR:
         _BAR.pop().close()
+    if cert.reused:
+        print(f"[certify] {cert.reused} finished box(es) reused from {out.name}.boxes.jsonl (move it away to "
+              "certify them again)", file=sys.stderr)
     obj = cert.to_json(model=_recorded_model_path(args.model, out))
     from ..schemas import validate
 

@@ -237,7 +237,6 @@ def write_certify(out_dir: pathlib.Path, quick: bool, plant: plants.Plant | None
     recipe and a 600 s budget per plant or box (``quick``: :meth:`Recipe.quick`, 60 s, fewer c and
     boxes).  The JSON is the certificate itself (format 6), its model path relative to the page."""
     from ..certify.recipe import Budget, Recipe
-    from ..commands.certify import parse_cs
     from .certificate import certificate_markdown
     from .family import family_markdown
 
@@ -246,7 +245,7 @@ def write_certify(out_dir: pathlib.Path, quick: bool, plant: plants.Plant | None
     t0 = time.perf_counter()
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    cs = parse_cs("0.5:10:10" if quick else "0.5:10:40")
+    cs = [float(c) for c in np.linspace(0.5, 10.0, 10 if quick else 40)]  # `--c 0.5:10:N`, certify's default
     budget = Budget(600.0)
     centre = plant if family is None else family.plant_at(family.lo)
     recipe = Recipe.for_model(pathlib.Path(model), centre, box=family is not None)
