@@ -421,7 +421,7 @@ MUTANTS += [
       "    eda = es * dzh + sm * edz + u * sh * dzh + eta\n", "    eda = es * dzh + sm * edz + eta\n",
       [TFLOAT + "::test_activation_step_against_torch"]),
     m("float-deployed-upper-without-allowance", "float32 allowance", FLOATE,
-      "        return Bound(lo, float(next_up(next_up(b.upper + E))), at)\n",
+      "        return Bound(lo, float(next_up(next_up(b.upper + e))) if e else float(b.upper), at)\n",
       "        return Bound(lo, float(b.upper), at)\n",
       [TFLOAT + "::test_deployed_bounds_widen_the_upper_and_keep_sound_lowers"]),
 ]
@@ -433,8 +433,9 @@ MUTANTS += [
       "        probes += [{name: lo}, {name: hi}]\n", "        probes += []\n",
       [TBOXL + "::test_probe_plants_are_the_centre_the_ends_and_the_corners",
        TBOXL + "::test_box_lower_is_a_real_error_at_a_plant_of_the_box"]),
-    m("box-lower-mignitude-as-magnitude", "box lower bound", BOXL,
-      "            low = {t: mig(fsub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}\n",
-      "            low = {t: np.maximum(np.abs(fsub(kp[TERMS[t]], npt[TERMS[t]])[0]), np.abs(fsub(kp[TERMS[t]], npt[TERMS[t]])[1])) for t in terms}\n",
+    # (mig → mag is not a useful mutant here: the point enclosures are ~1e-12 wide, below any reference)
+    m("box-lower-sum-of-maxima-at-different-points", "box lower bound", BOXL,
+      "                low[name] = sum(low[t] for t in ts)\n",
+      "                low[name] = sum(low[t].max() for t in ts) + 0 * low[ts[0]]\n",
       [TBOXL + "::test_box_lower_is_a_real_error_at_a_plant_of_the_box"]),
 ]
