@@ -37,11 +37,10 @@ def _arithmetics(obj) -> set:
     return out
 
 
-def certificates_near(model_dir) -> dict:
-    """{certificate file name: the set of arithmetics it records} for ``MODEL/certificate*.json``
-    (files that cannot be read or parsed are skipped: they cover nothing)."""
+def _certificate_files(model_dir):
+    """(file name, parsed JSON) of every ``MODEL/certificate*.json`` that reads as a JSON object (a file
+    that cannot be read or parsed is skipped: it covers and certifies nothing)."""
     d = pathlib.Path(model_dir)
-    out = {}
     for f in sorted(d.glob("certificate*.json")) if d.is_dir() else []:
         try:
             if not f.is_file() or f.stat().st_size > _MAX_BYTES:
@@ -49,9 +48,17 @@ def certificates_near(model_dir) -> dict:
             obj = json.loads(f.read_text(encoding="utf-8"))
         except (OSError, ValueError, UnicodeDecodeError):
             continue
+        if isinstance(obj, dict):
+            yield f.name, obj
+
+
+def certificates_near(model_dir) -> dict:
+    """{certificate file name: the set of arithmetics it records} for ``MODEL/certificate*.json``."""
+    out = {}
+    for name, obj in _certificate_files(model_dir):
         arith = _arithmetics(obj)
         if arith:
-            out[f.name] = arith
+            out[name] = arith
     return out
 
 
@@ -76,18 +83,11 @@ def certified_B_nu(model_dir, plant) -> tuple[float, str] | None:
 
     if model_dir is None:
         return None
-    d = pathlib.Path(model_dir)
     spec = to_spec(plant)
     params = dict(plant.params)
     best = None
-    for f in sorted(d.glob("certificate*.json")) if d.is_dir() else []:
-        try:
-            if not f.is_file() or f.stat().st_size > _MAX_BYTES:
-                continue
-            obj = json.loads(f.read_text(encoding="utf-8"))
-        except (OSError, ValueError, UnicodeDecodeError):
-            continue
-        if not isinstance(obj, dict) or not isinstance(obj.get("B_nu"), (int, float)):
+    for fname, obj in _certificate_files(model_dir):
+        if not isinstance(obj.get("B_nu"), (int, float)):
             continue
         ok = False
         if obj.get("kind") == "family" and isinstance(obj.get("family"), dict):
@@ -101,7 +101,7 @@ def certified_B_nu(model_dir, plant) -> tuple[float, str] | None:
         elif obj.get("verdict") == "PASS" and isinstance(obj.get("plant"), dict):
             ok = obj["plant"].get("spec") == spec and not (obj.get("command_inputs") or {}).get("box")
         if ok and (best is None or float(obj["B_nu"]) > best[0]):
-            best = (float(obj["B_nu"]), f.name)
+            best = (float(obj["B_nu"]), fname)
     return best
 
 
