@@ -64,3 +64,16 @@ def test_a_network_wrong_over_the_box_fails_at_once():
     box = PlantBox.of(near, {"a0": (1 - 1e-9, 1 + 1e-9)}).resolve(model)
     got = box_lowers(model, box, 0.1, Recipe.for_model(EXP, near, box=True), TERMS, {"full-kernel": TERMS})
     assert 0 < got["full-kernel"][0] < 1e-2
+
+
+def test_certify_says_when_a_formula_plant_gets_the_weaker_taylor_form(capsys):
+    """Issue 40, item 6 (the message part): a --beta plant's kernel is enclosed to x-order 3, so a tanh
+    network's cells use the second-order form — said on stderr; a built-in family says nothing."""
+    from workbench.commands.certify import _say_weaker_form
+
+    formula = plants.expression("a*(1+0.5*nu)*exp((-1+nu)*x)", {"a": 1.0})
+    _say_weaker_form(Recipe.for_model(EXP, formula), formula, EXP)
+    assert "enclosed to x-order 3 only, so the cells use the second-order Taylor form" in capsys.readouterr().err
+    builtin = plants.from_spec("exponential:1,0.5,-1,1")
+    _say_weaker_form(Recipe.for_model(EXP, builtin), builtin, EXP)
+    assert capsys.readouterr().err == ""

@@ -193,7 +193,26 @@ def _recipe_and_budget(args, model: str, plant, box: bool):
         raise InputError(f"--ratio/--start/--max-seconds/--taylor-order/--linear-jet-order: {exc}") from None
     if args.quick:
         recipe, budget = recipe.quick(), budget.quick()
+    _say_weaker_form(recipe, plant, model)
     return recipe, budget
+
+
+def _say_weaker_form(recipe, plant, model: str) -> None:
+    """A tanh network on a plant whose kernel is enclosed to x-order 3 only (a --beta formula or a
+    polynomial: the general enclosure) gets the second-order Taylor form, where a built-in family gets
+    the third: say so on stderr (the bounds are sound either way, only wider)."""
+    if recipe.taylor_order != 2:
+        return
+    from ..certify.enclose.kernel_provider import kernel_max_x_order
+    from ..operator.io import SIDECAR, read_json
+
+    path = pathlib.Path(model)
+    side = read_json((path if path.is_dir() else path.parent) / SIDECAR, "model sidecar")
+    if (side.get("architecture") or {}).get("activation") != "tanh" or kernel_max_x_order(plant) >= 4:
+        return
+    print(f"[certify] the {plant.name} plant's kernel is enclosed to x-order {kernel_max_x_order(plant)} only, "
+          "so the cells use the second-order Taylor form (a built-in family gets the third: tighter, "
+          "fewer cells); the bounds are sound either way", file=sys.stderr)
 
 
 def run(args) -> int:
