@@ -22,6 +22,40 @@ def _run(store, **kw):
     return fam_mod.certify_family(EXP, RANGE, 0.1, **(args | kw))
 
 
+def _fake_certify(calls):
+    """certify's stand-in: a box's certificate as the store keeps it (verdict, sums, provenance),
+    made at once, so the resume logic runs in the default suite (the real boxes: the slow test)."""
+    def fake(model, plant, B_nu, approaches, cs, variant, *, budget, recipe, box, progress, seed, arithmetic):
+        calls.append(box.parameters)
+        lo, hi = box.parameters["a0"]
+        return box_store.StoredBox({"verdict": "FAIL", "sums": {"full-kernel": {"lower": hi, "upper": 2 * hi}},
+                                    "command_inputs": {"budget": budget.to_json(), "recipe": None},
+                                    "model_sha256": "x", "range": [lo, hi]})
+    return fake
+
+
+def test_the_store_resumes_an_interrupted_run_with_the_finished_boxes(tmp_path, monkeypatch):
+    store = tmp_path / "fam.boxes.jsonl"
+    calls = []
+    monkeypatch.setattr(fam_mod, "certify", _fake_certify(calls))
+
+    def stop_at_second(i, n, lo, hi):
+        if i == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(store, on_box=stop_at_second)
+    assert calls == [{"a0": (1.4, 1.5)}] and len(store.read_text().splitlines()) == 1
+    cert = _run(store)
+    assert cert.reused == 1 and calls[1:] == [{"a0": (1.5, 1.6)}]  # only the unfinished box again
+    assert [b.certificate.to_json()["range"] for b in cert.boxes] == [[1.4, 1.5], [1.5, 1.6]]
+    again = _run(store)
+    assert again.reused == 2 and len(calls) == 2  # everything from the store
+    _run(store, cs=(1.0, 2.0))  # other inputs: certified again
+    assert len(calls) == 4
+
+
+@pytest.mark.slow  # ~25 s on a cold clone: two real box certifications (the logic: the test above)
 def test_an_interrupted_family_run_resumes_with_the_finished_boxes_reused(tmp_path, monkeypatch):
     store = tmp_path / "fam.boxes.jsonl"
 

@@ -665,16 +665,21 @@ def enclosures(s: Settings, runners: dict) -> Enclosures:
                       (TIGHTENED_NOTE, *notes), **fl)
 
 
+def allowance_by_quantity(enc: Enclosures) -> dict:
+    """{term or approach: its rounding allowance} (a sum's: Σ of its terms'), {} for exact arithmetic."""
+    if enc.rounding is None:
+        return {}
+    E = dict(enc.rounding.allowance)
+    return E | {a: sum(E[t] for t in ts) for a, ts in SUMS.items() if all(t in E for t in ts)}
+
+
 def deployed_summary(enc: Enclosures, summary: dict) -> dict:
     """The search's {quantity: (lower, upper)} as bounds of the deployed network under a float
     arithmetic (upper + allowance, lower ≥ the real-float lower; :func:`.float_error.deployed_bounds`'s
     rule), unchanged for exact arithmetic: what the verdict search steers by."""
     if enc.rounding is None and not enc.point_lowers:
         return summary
-    E = dict(enc.rounding.allowance) if enc.rounding is not None else {}
-    for a, ts in SUMS.items():
-        if E and all(t in E for t in ts):
-            E[a] = sum(E[t] for t in ts)
+    E = allowance_by_quantity(enc)
     out = {}
     for q, (lo, up) in summary.items():
         e = E.get(q, 0.0)
@@ -800,7 +805,7 @@ def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBo
     until every verdict is decided (``stop_when_decided``), or to ``ratio``, or to the budget."""
     r = s.recipe
     live = {key: v for key, v in chain.items() if key[0] in s.approaches}
-    E = {a: sum(enc.rounding.allowance[t] for t in SUMS[a]) for a in s.approaches} if enc.rounding is not None else {}
+    E = allowance_by_quantity(enc)
 
     def targets(m):  # the sum's upper must get below ε* less the rounding allowance (none left: no steer)
         out = {a: t - E.get(a, 0.0) for a, t in verdict_targets(live, s.approaches, deployed_summary(enc, m)).items()}

@@ -559,7 +559,6 @@ class _NuTrack:
     def __init__(self, m: int):
         self.max = np.zeros(m)
         self.rows = np.arange(m)
-        self.step = np.zeros(m)  # max |ν| of the current step
 
     def see(self, nu) -> None:
         a = np.abs(np.asarray(nu, dtype=float)).reshape(-1)
