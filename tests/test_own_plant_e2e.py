@@ -42,7 +42,7 @@ def test_own_plant_walkthrough(tmp_path):
 
     # the plant comes from the checkpoint's sidecar; a tiny budget may leave it UNDECIDED (exit 2)
     rc, out, err = _run(["certify", str(net), "--quick", "--approach", "full-kernel", "--c", "1",
-                         "--max-seconds", "5", "--json"])
+                         "--max-cells", "600", "--json"])
     cert = json.loads(out)
     assert rc in (0, 2), err
     assert SPEC in err and cert["verdict"] in ("PASS", "UNDECIDED") and SPEC in json.dumps(cert["plant"])

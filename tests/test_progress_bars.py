@@ -38,3 +38,25 @@ def test_the_api_bar_of_a_replay_shows_no_time_budget():
     bar.close()
     text = out.getvalue()
     assert "replaying the recorded partition" in text and "604" not in text and "s left" not in text
+
+
+def test_the_bar_of_a_timed_run_is_its_budget_from_the_start_and_survives_running_past_it():
+    """issue 42: the bar's total is the run's budget from its first row (the kernel's models are a
+    stage of it) and does not jump; a last row a little past the budget keeps the bar printable
+    (tqdm drops a total that the count exceeds, which the bar format cannot print)."""
+    out = io.StringIO()
+    bar = _TerminalBar(out)
+    rows = [{"stage": "kernel models", "done": 3, "total": 50, "seconds": 1.0, "elapsed": 2.0, "budget": 60.0},
+            {"cells": 512, "seconds": 20.0, "elapsed": 21.0, "budget": 60.0, "full-kernel": [1e-7, 2.0]},
+            {"cells": 1024, "seconds": 60.0, "elapsed": 61.3, "budget": 60.0, "full-kernel": [1e-7, 1.0]}]
+    totals = []
+    for row in rows:
+        bar(row)
+        totals.append(bar._bar.total)
+    bar.close()
+    text = out.getvalue()
+    assert "kernel models 3/50" in text and "/60 s" in text and "1024 cells" in text
+    assert totals == [60.0, 60.0, 61.3], totals  # the budget from the start; past it, the time run
+    for row in rows:  # the CLI's own bar, the same rows
+        certify_command._progress(row)
+    certify_command._BAR.pop().close()

@@ -13,3 +13,9 @@ class InputError(ValueError):
 
 class InputTypeError(InputError, TypeError):
     """A bad input of the wrong type (CLI exit 3)."""
+
+
+class BudgetTooSmall(InputError):
+    """A time budget that ended before any bound could be given — a certification's first cell
+    grid, the coarsest partition of D, was not finished — so there is nothing sound to report
+    (CLI exit 3); the message says what was done and about what budget would do it."""

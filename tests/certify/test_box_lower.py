@@ -56,7 +56,7 @@ def test_a_network_wrong_over_the_box_fails_at_once():
     model = load_model(EXP)
     centre = plants.from_spec("exponential:1.5,0.5,-1,1")
     cert = certify(EXP, centre, 0.1, ("full-kernel",), (1.0,), box=PlantBox.of(centre, {"a0": (1.4, 1.6)}),
-                   budget=Budget(5.0), progress=None)
+                   budget=Budget(60.0, 300), progress=None)
     assert str(cert.verdict) == "FAIL"
     s = cert.bounds.sums["full-kernel"]
     assert s.lower > 1.0 and any("lower bounds on the box from real plants" in n for n in cert.notes)

@@ -17,7 +17,7 @@ RANGE = FamilyRange("exponential", "a0", 1.4, 1.6, (("a1", 0.5), ("lam0", -1.0),
 
 
 def _run(store, **kw):
-    args = dict(boxes=2, approaches=("full-kernel",), cs=(1.0,), budget=Budget(2.0), progress=None, spot_checks=0,
+    args = dict(boxes=2, approaches=("full-kernel",), cs=(1.0,), budget=Budget(60.0, 300), progress=None, spot_checks=0,
                 boxes_path=store)
     return fam_mod.certify_family(EXP, RANGE, 0.1, **(args | kw))
 

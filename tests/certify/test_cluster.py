@@ -112,7 +112,7 @@ def test_dask_certificate_equals_the_local_one(dask_cluster, model_path):
     # upper bounds of the closed-form kernel's sups (their budget is time, so neither compared with
     # the local run nor held to a tightness: how far they refined depends on the machine's load)
     t_remote = certify(str(model_path), PLANT, B_NU, variant="tightened", scheduler=dask_cluster.scheduler_address,
-                       **(SETTINGS | {"budget": Budget(8)}))
+                       **(SETTINGS | {"budget": Budget(60, 300)}))
     xs, nus = np.linspace(0, 1, 257), np.linspace(-B_NU, B_NU, 33)
     k = PLANT.closed_form_kernel(xs[None, :], nus[:, None])
     for i, t in enumerate(("k", "k_nu", "k_x", "k_xnu")):

@@ -290,7 +290,7 @@ def test_a_tight_certificate_records_its_centres_and_jet_order_and_replays(tmp_p
     the verdict search (certify's default) uses neither."""
     save_model(_net("tanh", 6, width=6, scale=2.0), tmp_path / "net")
     assert main(["certify", str(tmp_path / "net"), "--plant", "exponential", "--B-nu", "0.1", "--c", "1",
-                 "--approach", "gain-only", "--tight", "--ratio", "1", "--start", "8:2", "--max-seconds", "4",
+                 "--approach", "gain-only", "--tight", "--ratio", "1", "--start", "8:2", "--max-cells", "200",
                  "--out", str(tmp_path / "cert")]) in (0, 1, 2)
     path = tmp_path / "cert.json"
     old = read_certificate(path)

@@ -151,7 +151,10 @@ def test_budgets_are_checked_and_a_replay_reaches_the_partition():
         with pytest.raises(InputError, match="budget"):
             Budget(**bad)
     assert Budget(60).search_limits() == {"max_seconds": 60.0}
-    assert Budget(60, 5000).search_limits() == {"max_seconds": 60.0, "max_cells": 5000}
+    assert Budget(60, 5000).search_limits() == {"max_seconds": 60.0, "max_cells": 5000, "max_uniform_cells": 5000}
+    assert Budget(60).search_limits(123.0) == {"max_seconds": 60.0, "deadline": 123.0}
+    assert Budget(60).deadline(100.0) == 160.0 and Budget(None, 10).deadline(100.0) is None
+    assert Budget(60).replaying(1, 2).deadline(100.0) is None
     rep = Budget(60).replaying(1024, 4321)
     assert rep.to_json() == {"seconds": 60.0, "cells": None}  # what the certificate records: the run's budget
     assert rep.search_limits() == {"max_seconds": 7 * 86400.0, "max_uniform_cells": 1024, "max_cells": 4321}

@@ -192,9 +192,11 @@ def test_cell_counts_are_the_leaves_of_a_partition_of_D():
 
 
 def test_the_budget_is_checked_inside_the_uniform_phase(monkeypatch):
-    """A uniform doubling that would outlast the budget is cut between its blocks: on a fake
-    clock where each block of cells costs one second, no block starts after the deadline (no
-    wall-clock timing in the test)."""
+    """The budget is checked between the blocks of every phase: on a fake clock where each block
+    of cells costs one second, no block starts after the deadline, and the time is used (a uniform
+    doubling that its measured cost says would outlast the budget is not started; the leaves'
+    first round, its cost not yet known, goes in chunks until the deadline; no wall-clock timing
+    in the test)."""
     from workbench.certify.search import branch_bound as bb
 
     kern, net = _providers()
@@ -220,7 +222,7 @@ def test_the_budget_is_checked_inside_the_uniform_phase(monkeypatch):
     monkeypatch.setattr(bb, "time", FakeTime)
     sb = sup_bounds(SlowCells(), net, (-0.1, 0.1), start=(16, 4), ratio=1.0, max_seconds=10.0, block_cells=16,
                     local_search=False)
-    assert sb.stopped == "budget" and clock["blocks"] >= 10 and clock["late"] == 0, clock
+    assert sb.stopped == "budget" and clock["blocks"] >= 8 and clock["late"] == 0 and clock["t"] <= 10.0, clock
 
 
 # ----------------------------------------------------------------------------- verdict-driven refinement

@@ -247,7 +247,7 @@ def _straddle(eps_list):
 def test_tightened_chain_reads_upper_bounds(monkeypatch):
     spy = _Spy(monkeypatch, _straddle)
     cert = certificate.certify(_small_model(), PLANT, B_NU, ("full-kernel",), (1.0,), "tightened",
-                               budget=Budget(10.0), recipe=_small_recipe())
+                               budget=Budget(60.0, 300), recipe=_small_recipe())
     want = {t: spy.ks.terms[t].upper for t in ("k", "k_nu", "k_x", "k_xnu")}
     want["l"] = spy.rb.sups["beta"].upper
     want["l_nu"] = spy.rb.sups["beta_nu"].upper
@@ -260,7 +260,7 @@ def test_tightened_chain_reads_upper_bounds(monkeypatch):
 def test_an_undecided_certificate_exits_2(monkeypatch, variant):
     _Spy(monkeypatch, _straddle)
     cert = certificate.certify(_small_model(), PLANT, B_NU, ("full-kernel", "gain-only"), (1.0, 2.0), variant,
-                               budget=Budget(10.0), recipe=_small_recipe())
+                               budget=Budget(60.0, 300), recipe=_small_recipe())
     assert cert.verdict is UNDECIDED and cert.exit_code == EXIT_UNDECIDED
     assert {p.verdict for p in cert.per_c} == {UNDECIDED}
     js = cert.to_json()
@@ -275,7 +275,7 @@ def test_an_undecided_certificate_exits_2(monkeypatch, variant):
 def test_certificate_verdict_at_the_edges_of_the_ball(monkeypatch, place, expected):
     _Spy(monkeypatch, place)
     cert = certificate.certify(_small_model(), PLANT, B_NU, ("gain-only",), (1.0, 2.0), "corrected",
-                               budget=Budget(10.0), recipe=_small_recipe())
+                               budget=Budget(60.0, 300), recipe=_small_recipe())
     assert cert.verdict is expected and cert.exit_code == expected.exit_code
 
 
@@ -287,6 +287,6 @@ def test_cli_exit_code_of_an_undecided_certificate(monkeypatch, tmp_path, capsys
     save_model(_small_model(), path)
     _Spy(monkeypatch, _straddle)
     rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1", "--approach",
-               "full-kernel", "--max-seconds", "10", "--json"])
+               "full-kernel", "--max-cells", "300", "--json"])
     assert rc == EXIT_UNDECIDED == 2
     assert json.loads(capsys.readouterr().out)["verdict"] == "UNDECIDED"

@@ -16,4 +16,5 @@ BENCHES: dict[str, str] = {
     "sharp": "workbench.bench.sharp",
     "report": "workbench.bench.report",
     "arithmetic": "workbench.bench.arithmetic",
+    "budget": "workbench.bench.budget",
 }

@@ -322,10 +322,45 @@ def bar_budget(row: dict) -> tuple:
     ``row``: the time budget and the seconds left, or, for a replay (``--check``: bounded by the
     recorded partition, not by time, whose deadline is :data:`.recipe.REPLAY_SECONDS` away), the
     seconds elapsed and a word that it replays."""
+    if "budget" in row:  # a row of :func:`certify`'s clock (:func:`_clocked`): the whole run's budget
+        if row["budget"] is None:
+            return None, "{desc}: {n:.0f} s{postfix}", "; replaying the recorded partition (no time limit)"
+        left = max(0.0, float(row["budget"]) - float(row["elapsed"]))
+        # (a run's last moments can pass its budget by a little; tqdm drops a total the count exceeds,
+        # which its bar format cannot print)
+        return round(max(float(row["budget"]), float(row["elapsed"]), 1e-9), 1), BAR_FORMAT, f"; {left:.0f} s left"
     seconds, left = float(row.get("seconds", 0.0)), float(row.get("seconds_left", 0.0))
     if left > REPLAY_SECONDS / 2:
         return None, "{desc}: {n:.0f} s{postfix}", "; replaying the recorded partition (no time limit)"
     return round(max(seconds + left, 1e-9), 1), BAR_FORMAT, f"; {left:.0f} s left"
+
+
+def bar_position(row: dict) -> float:
+    """Where a progress bar over :func:`bar_budget` stands for ``row``: the seconds since the run
+    began (:func:`_clocked`), else since the search began."""
+    return round(float(row.get("elapsed", row.get("seconds", 0.0))), 1)
+
+
+def bar_text(row: dict, quantities=None) -> tuple[str, str]:
+    """(description, postfix) of a progress ``row``: the cells and [lower, upper] of ``quantities``
+    (default: every pair in the row) after a round; the stage and its count while the kernel's models
+    for the first grid are built."""
+    if "stage" in row:
+        return f"certify: {row['stage']} {row['done']}/{row['total']}", ""
+    quantities = [q for q, v in row.items() if isinstance(v, list) and len(v) == 2] if quantities is None else quantities
+    return (f"certify {row.get('cells', '?')} cells",
+            "; ".join(f"{q} [{row[q][0]:.4g}, {row[q][1]:.4g}]" for q in quantities))
+
+
+def _clocked(progress, start: float, seconds: float | None):
+    """``progress`` fed each row with ``elapsed`` (seconds since ``start``, the run's beginning) and
+    ``budget`` (the run's seconds; None for a replay): a bar's total is the budget from the start."""
+    if progress is None:
+        return None
+
+    def fed(row: dict) -> None:
+        progress(dict(row, elapsed=time.perf_counter() - start, budget=seconds))
+    return fed
 
 
 def _stderr_is_a_terminal() -> bool:
@@ -356,12 +391,12 @@ class _TerminalBar:
 
             self._bar = tqdm(total=1.0, unit="s", file=self._stream, leave=False, dynamic_ncols=True,
                              bar_format=BAR_FORMAT)
-        parts = [f"{q} [{v[0]:.4g}, {v[1]:.4g}]" for q, v in row.items() if isinstance(v, list) and len(v) == 2]
+        desc, parts = bar_text(row)
         total, fmt, tail = bar_budget(row)
         self._bar.bar_format, self._bar.total = fmt, total
-        self._bar.set_description_str(f"certify {row.get('cells', '?')} cells")
-        self._bar.set_postfix_str("; ".join(parts) + tail)
-        self._bar.update(round(float(row.get("seconds", 0.0)), 1) - self._bar.n)
+        self._bar.set_description_str(desc)
+        self._bar.set_postfix_str((parts + tail) if parts else tail.lstrip("; "))
+        self._bar.update(bar_position(row) - self._bar.n)
 
     def close(self) -> None:
         if self._bar is not None:
@@ -800,9 +835,12 @@ def verdict_targets(chain: dict, approaches, summary: dict) -> dict:
     return out
 
 
-def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBounds:
+def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar, deadline: float | None = None,
+                start: float | None = None) -> SupBounds:
     """Step 4: the sups of the error terms and sums by branch and bound (:mod:`.search`), refined
-    until every verdict is decided (``stop_when_decided``), or to ``ratio``, or to the budget."""
+    until every verdict is decided (``stop_when_decided``), or to ``ratio``, or to the budget:
+    ``deadline`` the run's (:meth:`.recipe.Budget.deadline`), ``bar`` fed the run's clock from
+    ``start`` (:func:`_clocked`)."""
     r = s.recipe
     live = {key: v for key, v in chain.items() if key[0] in s.approaches}
     E = allowance_by_quantity(enc)
@@ -821,10 +859,11 @@ def search_sups(s: Settings, enc: Enclosures, chain: dict, runner, bar) -> SupBo
         sb = sup_bounds(enc.kernel, enc.network, (-s.W, s.W), taylor_order=r.cell_orders(s.activation),
                           terms=s.terms, sums={a: SUMS[a] for a in s.approaches}, start=r.start, ratio=r.ratio,
                           stop_when=decided if r.stop_when_decided else None,
-                          progress=bar,
+                          progress=_clocked(bar, time.perf_counter() if start is None else start,
+                                            None if s.budget.partition is not None else s.budget.seconds),
                           targets=targets if r.search == "verdict" else None,
                           batch_leaves=r.batch_leaves, adaptive_uniform=r.batch_leaves, precise_leaves=r.precise_centres,
-                          runner=runner, **s.budget.search_limits())
+                          runner=runner, **s.budget.search_limits(deadline))
     finally:
         if isinstance(bar, _TerminalBar):
             bar.close()
@@ -948,11 +987,12 @@ def certify(model, plant: Plant, B_nu: float, approaches=("full-kernel", "gain-o
     bar = _progress_callback(progress)
     s = settings(model, plant, B_nu, approaches, cs, variant, budget=budget, recipe=recipe, box=box,
                  scheduler=scheduler, seed=seed, arithmetic=arithmetic)
+    deadline = s.budget.deadline(t0)  # the whole run's, not only the search's (issue 42)
     # the cluster first: an unreachable scheduler is reported before any work
     with dask_runners(scheduler, s.provider_specs() if scheduler is not None else {}) as runners:
         enc = enclosures(s, runners)
         chain = chain_constants(s, enc)
-        sb = search_sups(s, enc, chain, runners.get("network"), bar)
+        sb = search_sups(s, enc, chain, runners.get("network"), bar, deadline, t0)
     per_c, best_by, overall = verdicts(s, chain, sb, enc)
     notes = s.notes + enc.notes + _box_note(s)
     return Certificate(overall, sb, tuple(per_c), best_by, s.approaches, s.variant, s.B_nu, enc.beta_json, enc.sups,

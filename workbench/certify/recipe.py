@@ -345,14 +345,26 @@ class Budget:
         """``--quick``: at most 60 s."""
         return dataclasses.replace(self, seconds=min(self.seconds or QUICK_SECONDS, QUICK_SECONDS))
 
-    def search_limits(self) -> dict:
-        """The keywords of :func:`.search.branch_bound.sup_bounds` this budget sets."""
+    def deadline(self, start: float) -> float | None:
+        """When a run begun at ``start`` (a ``time.perf_counter()`` value) must have ended: start +
+        ``seconds`` — the whole certification, not only its search (issue 42) —, or None (a replay,
+        or a budget of cells alone)."""
+        if self.partition is not None or self.seconds is None:
+            return None
+        return start + self.seconds
+
+    def search_limits(self, deadline: float | None = None) -> dict:
+        """The keywords of :func:`.search.branch_bound.sup_bounds` this budget sets (``deadline``:
+        :meth:`deadline` of the run, which the search must end by)."""
         if self.partition is not None:
             return {"max_seconds": REPLAY_SECONDS, "max_uniform_cells": self.partition[0],
                     "max_cells": self.partition[1]}
         out = {"max_seconds": REPLAY_SECONDS if self.seconds is None else self.seconds}
-        if self.cells is not None:
+        if deadline is not None:
+            out["deadline"] = deadline
+        if self.cells is not None:  # the final partition has at most this many leaves: the uniform grids too
             out["max_cells"] = self.cells
+            out["max_uniform_cells"] = self.cells
         return out
 
     def kernel_sup_seconds(self) -> float:

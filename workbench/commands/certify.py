@@ -52,16 +52,23 @@ def register(sub) -> None:
                         "(or the budget): two-sided bounds of each error term; the split cells are bounded with the "
                         "network's centre values from an Arb pass (recorded, so --check replays it)")
     p.add_argument("--max-seconds", type=float, default=None,
-                   help="refinement budget in seconds (default 600; --check replays the recorded partition instead)")
+                   help="time budget in seconds of the whole certification, set-up and search, which ends "
+                        "within it (default 600; a family range: the whole run, see --boxes; --check replays the "
+                        "recorded partition instead)")
+    p.add_argument("--max-cells", dest="max_cells", type=int, default=None,
+                   help="also stop at this many cells of the final partition (a budget of work, the same on any "
+                        "machine; recorded, and --check replays the partition reached)")
     p.add_argument("--start", default="64:8", metavar="NX:NNU", help="initial cell grid (default 64:8)")
     p.add_argument("--quick", action="store_true",
-                   help="a first look: start grid 16:4, ratio 1.5, 60 s budget (verdicts stay sound, bounds looser)")
+                   help="a first look: the default recipe within 60 s, the whole run (= --max-seconds 60; it decides "
+                        "what the defaults decide when they decide within that)")
     p.add_argument("--out", default=None, metavar="PREFIX", help="write PREFIX.json and PREFIX.md")
     p.add_argument("--check", default=None, metavar="CERT.json",
                    help="re-run a certificate and re-derive every number it prints (refused if any differs)")
     p.add_argument("--boxes", type=int, default=None,
                    help="a family range (e.g. --gamma 3:8): the number of equal parameter boxes, each certified "
-                        "for every plant in it (default 5); --max-seconds is per box")
+                        "for every plant in it (default 5); an explicit --max-seconds is the whole run's, each "
+                        "box getting an equal share (default: 600 s per box)")
     p.add_argument("--no-linear-jet", dest="linear_jet", action="store_false",
                    help="bound a tanh network on cells by its Taylor/affine forms only, without the rounding-safe "
                         "linear back-substitution (on by default: 10-100x tighter; recorded, so --check replays it)")
@@ -152,30 +159,37 @@ def _progress(row: dict) -> None:
     and says so, instead of a week-long budget."""
     from tqdm import tqdm
 
-    from ..certify.certificate import bar_budget
+    from ..certify.certificate import bar_budget, bar_position, bar_text
 
     quantities = [q for q in ("full-kernel", "gain-only") if isinstance(row.get(q), list)]
     quantities = quantities or [q for q, v in row.items() if isinstance(v, list)]
-    parts = [f"{q} [{row[q][0]:.4g}, {row[q][1]:.4g}]" for q in quantities]
+    desc, parts = bar_text(row, quantities)
     total, fmt, tail = bar_budget(row)
-    if not _BAR or row["seconds"] < _BAR[0].n:  # a new refinement (or the first)
+    if not _BAR or bar_position(row) < _BAR[0].n:  # a new certification (or the first)
         if _BAR:
             _BAR.pop().close()
         _BAR.append(tqdm(total=total, unit="s", file=sys.stderr, leave=False, dynamic_ncols=True, bar_format=fmt))
     bar = _BAR[0]
-    bar.total = total
-    bar.set_description_str(f"certify {row['cells']} cells")
-    bar.set_postfix_str("; ".join(parts) + tail)
-    bar.update(round(float(row["seconds"]), 1) - bar.n)
+    bar.total, bar.bar_format = total, fmt
+    bar.set_description_str(desc)
+    bar.set_postfix_str((parts + tail) if parts else tail.lstrip("; "))
+    bar.update(bar_position(row) - bar.n)
 
 
-def _recipe_and_budget(args, model: str, plant, box: bool):
+def _recipe_and_budget(args, model: str, plant, box: bool, share: int = 1):
     """The :class:`~workbench.certify.recipe.Recipe` and :class:`~workbench.certify.recipe.Budget`
     of the flags: :meth:`Recipe.default` for the network's activation and the plant (``--tight``;
     ``box``: a family range), with --ratio, --start, --taylor-order, --linear-jet-order,
-    --no-linear-jet and --no-kernel-anchors as overrides; --max-seconds the budget; --quick a
-    first look (start 16:4, ratio ≥ 1.5, ≤ 60 s)."""
-    from ..certify.recipe import Budget, Recipe
+    --no-linear-jet and --no-kernel-anchors as overrides; --max-seconds the budget of the whole run
+    (``share`` certifications of it — a family's boxes — get an equal part each; without the flag,
+    600 s each); --quick a first look: the default recipe within 60 s (the whole run).
+
+    --quick used to be a recipe of its own (start 16:4, ratio ≥ 1.5): on a user's network it gave
+    UNDECIDED in 336 s where the defaults gave PASS in 125 s, because the coarse start grid needs
+    many more refinement rounds than the default one decides in (issue 42).  With the default
+    recipe and a budget that holds, it decides what the defaults decide whenever they decide within
+    60 s, and never runs longer."""
+    from ..certify.recipe import QUICK_SECONDS, Budget, Recipe
 
     over = {"ratio": positive_float("--ratio", args.ratio), "start": _start(args.start)}
     if args.taylor_order is not None:
@@ -188,11 +202,14 @@ def _recipe_and_budget(args, model: str, plant, box: bool):
         over["kernel_anchor_spacing"] = None
     try:
         recipe = Recipe.for_model(pathlib.Path(model), plant, tight=args.tight, box=box, **over)
-        budget = Budget(positive_float("--max-seconds", 600.0 if args.max_seconds is None else args.max_seconds))
+        whole = None if args.max_seconds is None else positive_float("--max-seconds", args.max_seconds)
+        if args.quick:
+            whole = QUICK_SECONDS if whole is None else min(whole, QUICK_SECONDS)
+        if args.max_cells is not None and not (isinstance(args.max_cells, int) and args.max_cells >= 1):
+            raise InputError(f"--max-cells must be a positive integer, got {args.max_cells!r}")
+        budget = Budget(600.0 if whole is None else whole / share, args.max_cells)
     except InputError as exc:
         raise InputError(f"--ratio/--start/--max-seconds/--taylor-order/--linear-jet-order: {exc}") from None
-    if args.quick:
-        recipe, budget = recipe.quick(), budget.quick()
     _say_weaker_form(recipe, plant, model)
     return recipe, budget
 
@@ -289,7 +306,7 @@ def _run_family(args, family) -> int:
     if not (isinstance(boxes, int) and 1 <= boxes <= 1000):
         raise InputError(f"--boxes must be an integer in [1, 1000], got {boxes!r}")
     approaches, cs = _settings(args)
-    recipe, budget = _recipe_and_budget(args, args.model, family.plant_at(family.lo), box=True)
+    recipe, budget = _recipe_and_budget(args, args.model, family.plant_at(family.lo), box=True, share=boxes)
     out = _out_prefix(args.out) if args.out else None
 
     def on_box(i, n, lo, hi):

@@ -411,11 +411,7 @@ def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
     """The model at ν under :func:`use_anchors`: the anchor's own (ν on the lattice), or its shift."""
     spacing = pb.anchor_spacing
     anchor = anchor_of(nu, spacing)
-    got = pb._anchor_models.get(anchor)
-    if got is None:
-        A = _build_model(pb, anchor, ANCHOR_L, pb.anchor_a_poly, pb.anchor_a_ker)
-        got = pb._anchor_models[anchor] = (A, _anchor_stack(A))
-    A, GA = got
+    A, GA = _anchor_entry(pb, anchor)
     if nu == anchor:
         return A
     R = _remainder(pb, anchor, 0.5 * spacing, ANCHOR_L, pb.anchor_a_ker)  # 0.5·spacing ≥ |ν − anchor|, exact
@@ -428,6 +424,54 @@ def _anchored_model(pb: PolynomialBeta, nu: float) -> _Model:
         if np.any(tail * R[:3] > pb.anchor_tail_tol * (1.0 + A.sup[m, :3])):
             return _build_model(pb, nu, ANCHORED_L, pb.anchor_a_poly, pb.anchor_a_ker)
     return _shifted_model(nu, anchor, s_exact, A, GA, R)
+
+
+def _anchor_entry(pb: PolynomialBeta, anchor: float) -> tuple:
+    """(the anchor's own model, its stacked Chebyshev form), built once per lattice point at the
+    canonical lengths (a function of the anchor alone: :func:`.kernel_provider._share_anchor_models`)."""
+    got = pb._anchor_models.get(anchor)
+    if got is None:
+        A = _build_model(pb, anchor, ANCHOR_L, pb.anchor_a_poly, pb.anchor_a_ker)
+        got = pb._anchor_models[anchor] = (A, _anchor_stack(A))
+    return got
+
+
+def prepare_cells(pb: PolynomialBeta, nu_edges, orders=CELL_ORDERS, *, deadline: float | None = None,
+                  L: int = 8, max_nu_width: float = 0.004, progress=None) -> tuple[int, int]:
+    """Build, before :func:`kernel_cells` on the cells with these ν-edges, the anchor models and
+    cell remainders it will take, stopping at ``deadline`` (a ``time.perf_counter()`` value);
+    (ν-pieces prepared, ν-pieces in all).  ``progress(done, total)`` after each piece.
+
+    What makes a certification's first cell grid expensive is this part (about 0.1–0.2 s per
+    ν-piece of width ≤ ``max_nu_width``: 175 of them on a family box's widened range), and a
+    budget must be able to end inside it (issue 42).  Only the caches whose entries are functions
+    of their keys are filled — the anchors' own models (:func:`_anchor_entry`) and the Lemma-G
+    remainders (:func:`_remainder`) — never the per-ν models, whose reuse depends on the order of
+    the calls: so the enclosures :func:`kernel_cells` then returns are the ones it returns without
+    this call, bit for bit.  Nothing is prepared (0, 0) without anchors (:func:`use_anchors`)."""
+    import time
+
+    if pb.anchor_spacing is None:
+        return 0, 0
+    orders = _check_orders(orders, ALL_ORDERS)
+    amax = max(a for a, _ in orders)
+    _check_x_order(pb, amax)
+    _, nu_edges = _checked_edges(np.array([0.0, 1.0]), nu_edges)
+    nu_c, nu_h, _ = _split(nu_edges, max_nu_width)
+    total = int(nu_c.size)
+    for done, (c, h) in enumerate(zip(nu_c, nu_h)):
+        if deadline is not None and time.perf_counter() >= deadline:
+            return done, total
+        c = float(c)
+        if abs(c) <= 1e6 and L <= ANCHORED_L and amax + 3 <= pb.anchor_a_poly and amax <= pb.anchor_a_ker:
+            anchor = anchor_of(c, pb.anchor_spacing)
+            _anchor_entry(pb, anchor)
+            if c != anchor:  # the shift's remainder (:func:`_anchored_model`)
+                _remainder(pb, anchor, 0.5 * pb.anchor_spacing, ANCHOR_L, pb.anchor_a_ker)
+        _cell_remainder_cached(pb, c, float(h), L, amax)
+        if progress is not None:
+            progress(done + 1, total)
+    return total, total
 
 
 def _remainder(pb: PolynomialBeta, c: float, h: float, L: int, amax: int) -> np.ndarray:

@@ -134,6 +134,12 @@ class SeriesKernelProvider:
     def points(self, xs, nus, orders) -> dict:
         return ke.kernel_points(self.pb, np.asarray(xs, dtype=float), np.asarray(nus, dtype=float), tuple(orders))
 
+    def prepare(self, nu_edges, orders, deadline=None, progress=None) -> tuple[int, int]:
+        """The expensive, order-independent part of :meth:`cells` on these ν-edges done ahead, up
+        to ``deadline``: (ν-pieces prepared, in all) (:func:`.enclose.kernel.prepare_cells`)."""
+        return ke.prepare_cells(self.pb, np.asarray(nu_edges, dtype=float), tuple(orders), deadline=deadline,
+                                progress=progress)
+
     def cells(self, x_edges, nu_edges, orders) -> dict:
         return ke.kernel_cells(self.pb, np.asarray(x_edges, dtype=float), np.asarray(nu_edges, dtype=float),
                                tuple(orders))

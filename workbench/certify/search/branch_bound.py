@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...errors import BudgetTooSmall
 from ..arith.floats import fsub, mig, up_nonneg
 from .cells import GridBounds, Provider, SUMS, TERMS
 from .runners import LocalRunner
@@ -255,7 +256,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
                max_cells: int = 2**21, worst_cells_per_round: int = 64, split: int = 4, max_seconds: float = 600.0,
                local_search: bool = True, stop_when=None, targets=None, progress=None, runner=None,
                block_cells: int = 2**15, batch_leaves: bool = False, adaptive_uniform: bool = False,
-               precise_leaves: bool = False) -> SupBounds:
+               precise_leaves: bool = False, deadline: float | None = None) -> SupBounds:
     """Lower and upper bounds of each term's and each sum's sup over [0,1] × nu_range.
 
     Refines until every quantity has upper ≤ ``ratio`` × lower, or ``stop_when({quantity:
@@ -287,8 +288,18 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     unsplit first, which refines nothing and costs ~40% of a split).  A round always splits,
     so a replay by the cell count stays exact.
     ``progress(round_dict)`` is called after each round (the dict also carries
-    ``seconds_left``).  ``runner`` (:mod:`.runners`) evaluates the cell blocks elsewhere,
-    e.g. on a Dask cluster; it must hold the same two providers.
+    ``seconds_left``), and ``progress({"stage": ..., "done": i, "total": n})`` while the kernel's
+    models for the first grid are built.  ``runner`` (:mod:`.runners`) evaluates the cell blocks
+    elsewhere, e.g. on a Dask cluster; it must hold the same two providers.
+
+    The budget (issue 42): ``deadline`` (a ``time.perf_counter()`` value; default now +
+    ``max_seconds``) is when the whole search must have ended, its closing local search included.
+    The refinement stops :func:`finish_reserve` before it; a uniform grid is not started, and a
+    round of leaves is cut to the leaves, when the time measured so far says it would not end in
+    time (a cut round is the last: a replay by the cell count reaches the same leaves).  If the
+    deadline comes before the first grid is bounded — on a large ν-range the kernel's models for it
+    take most of a minute, and they are built first (``kernel.prepare``) so that this can be told
+    early — there is no partition of D and no upper bound: :class:`..errors.BudgetTooSmall`.
     """
     nu_lo, nu_hi = float(nu_range[0]), float(nu_range[1])
     if not (math.isfinite(nu_lo) and math.isfinite(nu_hi) and nu_lo < nu_hi):
@@ -296,7 +307,8 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     terms = tuple(terms)
     sums = {k: v for k, v in SUMS.items() if set(v) <= set(terms)} if sums is None else sums
     run = _Refinement(kernel, network, (nu_lo, nu_hi), terms, sums, taylor_order, ratio, max_seconds, stop_when,
-                      targets, progress, runner or LocalRunner(kernel, network), block_cells, adaptive_uniform)
+                      targets, progress, runner or LocalRunner(kernel, network), block_cells, adaptive_uniform,
+                      deadline, local_search)
     state, gb, out_of_time = run.uniform_phase(start, max_uniform_cells, local_search)
     leaves, out_of_time = run.leaf_phase(state, out_of_time, max_cells, worst_cells_per_round, split,
                                          batch_leaves, precise_leaves)
@@ -311,10 +323,12 @@ class _Refinement:
     the two phases (uniform grids, then the worst leaves split to any depth)."""
 
     def __init__(self, kernel, network, nu_range, terms, sums, taylor_order, ratio, max_seconds, stop_when,
-                 targets, progress, runner, block_cells, adaptive_uniform):
+                 targets, progress, runner, block_cells, adaptive_uniform, deadline=None, local_search=True):
         self.t0 = time.perf_counter()
-        self.deadline = self.t0 + float(max_seconds)
-        self.max_seconds = max_seconds
+        self.deadline = self.t0 + float(max_seconds) if deadline is None else float(deadline)
+        self.max_seconds = self.deadline - self.t0
+        # the refinement ends this much before the deadline, for the closing local search
+        self.stop_at = self.deadline - (finish_reserve(self.max_seconds) if local_search else 0.0)
         self.kernel, self.network, self.runner = kernel, network, runner
         self.nu_lo, self.nu_hi = nu_range
         self.terms, self.sums, self.taylor_order = terms, sums, taylor_order
@@ -322,6 +336,51 @@ class _Refinement:
         self.ratio, self.stop_when, self.targets, self.progress = ratio, stop_when, targets, progress
         self.block_cells, self.adaptive_uniform = block_cells, adaptive_uniform
         self.rounds = []
+
+    def prepare_kernel(self, nu_edges) -> None:
+        """The kernel's models for the first grid (:meth:`.enclose.kernel_provider.SeriesKernelProvider.prepare`),
+        built here before it up to the deadline, when the cells are bounded in this process."""
+        prepare = getattr(self.kernel, "prepare", None)
+        if prepare is None or not isinstance(self.runner, LocalRunner):
+            return
+        from .cells import required_orders
+
+        t = time.perf_counter()
+        report = None
+        if self.progress:
+            def report(i, n):
+                self.progress({"stage": "kernel models", "done": i, "total": n,
+                               "seconds": round(time.perf_counter() - self.t0, 3),
+                               "seconds_left": max(0.0, self.deadline - time.perf_counter())})
+        done, total = prepare(nu_edges, sorted(required_orders(self.taylor_order, self.terms)[1]), self.deadline,
+                              report)
+        if done < total:
+            each = (time.perf_counter() - t) / max(done, 1)
+            raise BudgetTooSmall(f"the time budget ({self.max_seconds:.3g} s for the search) ended while the true "
+                                 f"kernel's models for the first cell grid were built ({done} of {total} ν-pieces, "
+                                 f"about {each:.2g} s each), so there is no upper bound to report: give a budget of "
+                                 f"at least about {1.5 * each * total + 10:.0f} s (--max-seconds)")
+
+    def chunks_by_deadline(self, blocks, extra) -> list:
+        """The sub-grids of a round whose cost is not known yet, in growing chunks (1, 2, 4, … leaves,
+        each sized by the cost per leaf measured on the last) until the refinement's stop: the results
+        of the chunks that ended (the leaves they split are the round's; up to the rounding of a
+        differently shaped product, :func:`.cells.blocks_bounds`, what one call gives, and what a
+        replay of that many leaves evaluates in one).  The stop is passed by at most one leaf's cost."""
+        subs, b0, size, each = [], 0, 1, 0.0
+        while b0 < len(blocks):
+            left = self.stop_at - time.perf_counter()
+            if each > 0.0:
+                size = min(size, int(left / (SAFETY * each)))
+            if left <= 0.0 or size < 1:
+                break
+            t = time.perf_counter()
+            part = blocks[b0:b0 + size]
+            subs.extend(self.runner(part, self.terms, self.taylor_order, **extra))
+            each = (time.perf_counter() - t) / len(part)
+            b0 += len(part)
+            size *= 2
+        return subs
 
     def grid(self, nx, nn):
         return np.linspace(0.0, 1.0, nx + 1), np.linspace(self.nu_lo, self.nu_hi, nn + 1)
@@ -386,19 +445,31 @@ class _Refinement:
         or few bad cells; (the state, the last whole grid's bounds, whether the clock ended it)."""
         kernel, network, terms = self.kernel, self.network, self.terms
         nx, nn = int(start[0]), int(start[1])
+        self.prepare_kernel(self.grid(nx, nn)[1])
+        t_grid = time.perf_counter()
         gb = grid_bounds(kernel, network, *self.grid(nx, nn), terms, self.taylor_order,
-                         block_cells=self.block_cells, runner=self.runner)
+                         block_cells=self.block_cells, runner=self.runner, deadline=self.deadline)
+        if gb is None:
+            raise BudgetTooSmall(f"the time budget ({self.max_seconds:.3g} s for the search) ended before the first "
+                                 f"cell grid ({nx} x {nn}) was bounded, so there is no upper bound to report: give a "
+                                 "larger budget (--max-seconds)")
+        grid_seconds = time.perf_counter() - t_grid
         state = _State(gb, terms, self.sums)
         if local_search:
             _precise_lower(kernel, network, state, gb, terms)
         self.record(state, nx * nn)
+        self.per_cell = grid_seconds / (nx * nn)
         while (not self.done(state) and 2 * nx * nn <= max_uniform_cells
-               and time.perf_counter() - self.t0 < self.max_seconds / 2 and not self.few_bad_cells(state)):
+               and time.perf_counter() - self.t0 < self.max_seconds / 2 and not self.few_bad_cells(state)
+               and time.perf_counter() + SAFETY * 2 * grid_seconds < self.stop_at):  # the next grid ends in time
             mx, mn = self.finer_grid(state, gb, nx, nn)
+            t_grid = time.perf_counter()
             new_gb = grid_bounds(kernel, network, *self.grid(mx, mn), terms, self.taylor_order,
-                                 block_cells=self.block_cells, runner=self.runner, deadline=self.deadline)
+                                 block_cells=self.block_cells, runner=self.runner, deadline=self.stop_at)
             if new_gb is None:  # the budget ended inside the grid: keep the last whole partition
                 return state, gb, True
+            grid_seconds = time.perf_counter() - t_grid
+            self.per_cell = grid_seconds / (mx * mn)
             nx, nn, gb = mx, mn, new_gb
             state = _merge_lower(_State(gb, terms, self.sums), state)
             if local_search:
@@ -414,22 +485,47 @@ class _Refinement:
         leaves.push(np.arange(leaves.n), self.denominators(state, leaves))
         batch = max(1, int(worst_cells_per_round))
         extra = ({"batch": True} if batch_leaves else {}) | ({"precise": True} if precise_leaves else {})
+        per_leaf = None  # seconds per leaf, measured on the last round
+        guess = FIRST_ROUND_FACTOR * self.per_cell * split * split  # before any round: from the uniform grid
         while (not out_of_time and not self.done(state, leaves) and leaves.count + split * split - 1 <= max_cells
-               and time.perf_counter() < self.deadline):
+               and time.perf_counter() < self.stop_at):
             room = (max_cells - leaves.count) // max(split * split - 1, 1)
-            picked = leaves.pop_worst(min(batch, room), self.denominators(state, leaves))
+            want = min(batch, room)
+            fits = int((self.stop_at - time.perf_counter()) / max(SAFETY * (per_leaf or guess), 1e-12))
+            if per_leaf is not None and fits < 1:
+                out_of_time = True
+                break
+            # a round predicted to outlast the deadline: cut to what fits (its cost measured), or, before
+            # any round has been timed, evaluated in chunks until the deadline; a cut round is the last
+            chunked = per_leaf is None and fits < want
+            cut = per_leaf is not None and fits < want
+            t_round = time.perf_counter()
+            picked = leaves.pop_worst(min(want, fits) if cut else want, self.denominators(state, leaves))
             if not picked:
                 break
             blocks = [(np.linspace(leaves.edges[i, 0], leaves.edges[i, 1], split + 1),
                        np.linspace(leaves.edges[i, 2], leaves.edges[i, 3], split + 1)) for i in picked]
-            subs = self.runner(blocks, self.terms, self.taylor_order, **extra)
+            if chunked:
+                subs = self.chunks_by_deadline(blocks, extra)
+                if len(subs) < len(picked):  # the deadline came: the leaves not split go back
+                    leaves.push(np.array(picked[len(subs):], dtype=int), self.denominators(state, leaves))
+                    picked, blocks, cut = picked[:len(subs)], blocks[:len(subs)], True
+                if not picked:
+                    out_of_time = True
+                    break
+            else:
+                subs = self.runner(blocks, self.terms, self.taylor_order, **extra)
             for i, (xe, ne), sub in zip(picked, blocks, subs):
                 state._offer(sub["lower"], 0.5 * (xe[:-1] + xe[1:]), 0.5 * (ne[:-1] + ne[1:]))
             den = self.denominators(state, leaves)
             for i, (xe, ne), sub in zip(picked, blocks, subs):
                 leaves.push(leaves.replace(i, xe, ne, sub), den)
             self.record(state, leaves.count, leaves)
-        if time.perf_counter() >= self.deadline and not self.done(state, leaves):
+            per_leaf = (time.perf_counter() - t_round) / len(picked)
+            if cut:
+                out_of_time = True
+                break
+        if time.perf_counter() >= self.stop_at and not self.done(state, leaves):
             out_of_time = True
         return leaves, out_of_time
 
@@ -450,6 +546,20 @@ class _Refinement:
             stopped = "budget"
         return SupBounds(term_bounds, sum_bounds, leaves.count, tuple(self.rounds), self.taylor_order, converged,
                          time.perf_counter() - self.t0, gb, stopped, leaves.partition())
+
+
+SAFETY = 1.25  # a round's or a grid's time is predicted as this × the time measured for its kind of work
+# a leaf's sub-grid costs up to ~10× its cells on a uniform grid (many new ν per sub-grid, small products;
+# measured on the shipped networks): before a round is timed, a round predicted by this to outlast the
+# deadline is evaluated in growing chunks, the deadline checked between them (_Refinement.chunks_by_deadline)
+FIRST_ROUND_FACTOR = 10.0
+
+
+def finish_reserve(window: float) -> float:
+    """Seconds kept at the end of a search window of ``window`` s for its closing local search
+    (:func:`_local_search`: 1–3 s measured on the shipped networks): 4 % of the window, at least 1 s
+    and at most 10 s, never more than a quarter of the window."""
+    return min(max(0.04 * window, 1.0), 10.0, 0.25 * max(window, 0.0))
 
 
 def _precise_lower(kernel, network, state, gb: GridBounds, terms, k: int = 8) -> None:
