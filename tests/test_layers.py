@@ -42,7 +42,7 @@ LAYERS = {
 # ordered parts inside a package: workbench.<package>.<part>[...]
 SUBLAYERS = {
     "certify": {"arith": 0, "enclose": 1, "recipe": 2, "sharp": 2, "box_store": 2, "search": 3, "float_error": 3,
-                "box_lower": 3, "certificate": 4, "family": 5, "consistency": 6, "check": 7},
+                "box_lower": 3, "range_bounds": 3, "certificate": 4, "family": 5, "consistency": 6, "check": 7},
 }
 
 

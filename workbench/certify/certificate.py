@@ -56,7 +56,6 @@ from ..plants import Plant, to_spec
 from ..verdict import Verdict, best
 from .enclose.kernel_provider import kernel_provider_for
 from .enclose.network.provider import NetworkProvider
-from .enclose.plant_forms import beta_family
 from .float_error import ARITHMETICS, EXACT
 from .recipe import QUICK_RATIO, QUICK_SECONDS, QUICK_START, REPLAY_SECONDS, Budget, PlantBox, Recipe
 from .search.branch_bound import SupBounds, sup_bounds
@@ -524,9 +523,6 @@ def settings(model, plant: Plant, B_nu, approaches, cs, variant, *, budget=None,
                     refused, tuple(cs), cs_by, variant, recipe, budget, seed, tuple(notes), arithmetic)
 
 
-BOX_BETA_MAX_BOXES = 20_000  # B̆'s branch and bound over a parameter box: evaluations per function
-
-
 @dataclass(frozen=True)
 class Enclosures:
     """Step 2 of :func:`certify`: B̆ (``beta``, :class:`.search.beta_sups.RigorousBounds`), the true
@@ -551,20 +547,11 @@ class Enclosures:
 
 
 def beta_bounds(s: Settings):
-    """Rigorous B̆ on [0, 1] × [-W, W], over the box's enclosed parameters.
+    """Rigorous B̆ on [0, 1] × [-W, W], over the box's enclosed parameters
+    (:func:`.range_bounds.box_beta_bounds`, the one enclosure ``workbench bounds`` reports over a range)."""
+    from .range_bounds import box_beta_bounds
 
-    Over an enclosed box the point lower bounds are the box's lowest values, so the gap
-    upper/lower stays ≈ 1 + the box's relative width: search to a few times that, on a fixed
-    budget of boxes (deterministic: ``--check`` replays it); the uppers stay valid."""
-    from .search.beta_sups import rigorous_bounds
-
-    box = s.box.enclosed_parameters()
-    fam, params = beta_family(s.plant, box)
-    if box:
-        rel = max((hi - lo) / max(abs(lo), abs(hi), 1e-300) for lo, hi in box.values())
-        return rigorous_bounds(fam, params, s.W, tol_rel=max(s.recipe.beta_tol, 4.0 * rel), lipschitz=False,
-                               max_boxes=BOX_BETA_MAX_BOXES)
-    return rigorous_bounds(fam, params, s.W, tol_rel=s.recipe.beta_tol, lipschitz=False)
+    return box_beta_bounds(s.box, s.B_nu, s.recipe.beta_tol)
 
 
 def tightened_sups(s: Settings, kern, rb, runner) -> dict:

@@ -425,7 +425,9 @@ class PlantBox:
         """This box with its route fixed for ``model`` (and the shift route's half-width): the
         shift route where the box is one interval on the family's shift parameter and the network
         ignores its ν entry (:func:`workbench.operator.family.nu_blind`), else the enclosed one; a
-        route asked for that cannot apply is refused with the reason."""
+        route asked for that cannot apply is refused with the reason.  ``model`` None: no network
+        (β's bounds alone, :mod:`.range_bounds`), so the shift route needs only the family and
+        the interval."""
         if self.single:
             return self
         shift_ok, why = self._shift_applies(model)
@@ -459,7 +461,7 @@ class PlantBox:
         shift = SHIFT_FAMILIES[self.centre.name][0]
         if [n for n, _, _ in self.intervals] != [shift]:
             return False, f"the exact shift reduction takes one interval, on {shift!r}"
-        if not nu_blind(model):
+        if model is not None and not nu_blind(model):
             return False, ("the exact shift reduction needs a network whose branch ignores its ν entry "
                            "(first-layer weights exactly 0 there: `workbench fit --gamma LO:HI` makes one); "
                            "this network reads ν, so k̂ is not a function of γ + ν")
