@@ -109,6 +109,8 @@ def test_the_json_of_quick_commands_and_the_roa_records_follow_the_vocabulary(tm
     monkeypatch.chdir(tmp_path)
     printed = {
         "bounds": _json_of(capsys, ["bounds", "--gamma", "3", "--B-nu", "0.1", "--json"]),
+        "bounds over a range": _json_of(capsys, ["bounds", "--gamma", "3:4", "--nx", "101", "--nnu", "21", "--json"]),
+        "constants over a range": _json_of(capsys, ["constants", "--gamma", "3:4", "--c", "1", "--json"]),
         "constants": _json_of(capsys, ["constants", "--approach", "full-kernel", "--c", "1", "--gamma", "3", "--B-nu",
                                        "0.1", "--json"]),
         "constants --optimize": _json_of(capsys, ["constants", "--approach", "gain-only", "--c", "1:10:10", "--optimize",

@@ -33,7 +33,7 @@ def add_plant_arguments(parser: argparse.ArgumentParser, default: str | None = "
                         '+ - * / ** and smooth functions (exp, log, sqrt, sin, cos, tanh, acos, ...); never evaluated as code')
     g.add_argument("--beta-param", dest="beta_params", action="append", default=None, metavar="NAME=VALUE",
                    help="a free parameter of the --beta formula and its value (repeat for several), e.g. "
-                        "--beta \"a*cos((3+nu)*x)\" --beta-param a=5; VALUE may be a range LO:HI (fit, certify, train) or a "
+                        "--beta \"a*cos((3+nu)*x)\" --beta-param a=5; VALUE may be a range LO:HI (fit, certify, train, bounds, constants) or a "
                         "list V1,V2,... (roa)")
     parser.set_defaults(_plant_default=default)
 
@@ -57,8 +57,11 @@ def beta_parameters(args) -> dict:
     return out
 
 
+RANGE_COMMANDS = "`fit`, `certify`, `train`, `bounds` and `constants`"  # the commands that take a family range
+
+
 class ParameterRange(tuple):
-    """A plant parameter given as ``LO:HI`` (a family range: ``fit``, ``certify`` and ``train`` take one)."""
+    """A plant parameter given as ``LO:HI`` (a family range: :data:`RANGE_COMMANDS` take one)."""
 
 
 class ParameterList(tuple):
@@ -149,16 +152,32 @@ def family_from_args(args: argparse.Namespace):
         if ranges:
             raise InputError(f"--beta with --{next(iter(ranges)).replace('_', '-')} LO:HI: an expression's range is "
                              "over one of its own parameters (--beta-param NAME=LO:HI)")
+        _refuse_other_families(args, "expression")
         (name, (lo, hi)), = branges.items()
         fixed = {k: v for k, v in bparams.items() if k != name}
         return FamilyRange("expression", name, lo, hi, tuple(fixed.items()), beta=args.beta)
 
     (name, (lo, hi)), = ranges.items()
     kind = args.plant or args._plant_default
+    _refuse_other_families(args, kind)
     fam = plants.family(kind)
     fixed = {p.name: getattr(args, p.name) for p in fam.parameters
              if p.name != name and getattr(args, p.name, None) is not None}
     return FamilyRange(kind, name, lo, hi, tuple(fixed.items()))
+
+
+def _refuse_other_families(args, kind: str) -> None:
+    """A parameter flag of another family than ``kind`` is an error (--plant with --beta too)."""
+    if kind == "expression" and args.plant is not None:
+        raise InputError("give either --plant or --beta, not both")
+    own = {p.name for p in plants.family(kind).parameters}
+    for other in plants.FAMILIES.values():
+        for prm in other.parameters:
+            if prm.name not in own and other.name != "expression" and getattr(args, prm.name, None) is not None:
+                raise InputError(f"--{prm.name.replace('_', '-')} belongs to the {other.name} family, "
+                                 f"not to --plant {kind}" if kind != "expression" else
+                                 f"--{prm.name.replace('_', '-')} belongs to the {other.name} family, not to --beta "
+                                 "(give the formula's own parameters with --beta-param NAME=VALUE)")
 
 
 def plant_from_args(args: argparse.Namespace) -> plants.Plant:
@@ -168,7 +187,7 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     if ranges:
         k = next(iter(ranges))
         raise InputError(f"--{k.replace('_', '-')} {ranges[k][0]:g}:{ranges[k][1]:g} is a range (a plant family): "
-                         "only `fit`, `certify` and `train` take one; give a single number here")
+                         f"only {RANGE_COMMANDS} take one; give a single number here")
     if args.beta is not None:
         if args.plant is not None:
             raise InputError("give either --plant or --beta, not both")
@@ -176,18 +195,13 @@ def plant_from_args(args: argparse.Namespace) -> plants.Plant:
     else:
         kind = args.plant or args._plant_default
     fam = plants.family(kind)
-    own = {p.name for p in fam.parameters}
-    for other in plants.FAMILIES.values():
-        for prm in other.parameters:
-            if prm.name not in own and other.name != "expression" and getattr(args, prm.name, None) is not None:
-                raise InputError(f"--{prm.name.replace('_', '-')} belongs to the {other.name} family, "
-                                 f"not to --plant {kind}")
+    _refuse_other_families(args, kind)
     if kind == "expression":
         bparams = beta_parameters(args)
         for k, v in bparams.items():
             if isinstance(v, ParameterRange):
-                raise InputError(f"--beta-param {k}={v[0]:g}:{v[1]:g} is a range (a plant family): only `fit`, "
-                                 "`certify` and `train` take one; give a single number here")
+                raise InputError(f"--beta-param {k}={v[0]:g}:{v[1]:g} is a range (a plant family): only "
+                                 f"{RANGE_COMMANDS} take one; give a single number here")
         try:
             return plants.expression(args.beta, bparams)
         except InputError as exc:

@@ -4,9 +4,16 @@
         --B-nu 0.1 --variant printed --json
     workbench constants --plant chebyshev --gamma 3 --variant tightened --c 0.5:10:96 --json
     workbench constants --approach gain-only --bounds ... --optimize [--epsilon 1e-4] --json
+    workbench constants --plant chebyshev --gamma 3:4 --c 1 --json
 
 ``--bounds`` takes the four numbers as decimals (each enclosed exactly); without it the
-bounds (and, for ``tightened``, the measured kernel sups) come from the plant.  Exit
+bounds (and, for ``tightened``, the measured kernel sups) come from the plant.  With one plant
+parameter given as a range LO:HI, B̆ is the rigorous enclosure over every plant of the range
+(:func:`workbench.certify.range_bounds.range_bounds`, the one ``certify`` takes for a box, box
+by box with ``--boxes``, the max over the boxes): its upper ends are valid hypotheses of
+Theorems 3 and 5 for each plant of the range, so ε*(c) is a valid threshold for every one of
+them.  As ``certify`` does for a box, the constants' own B_ν stays the user's ``--B-nu`` (the
+shift route's widened range B_ν + h is only where β is enclosed).  Exit
 code 0 if every constant could be evaluated, 1 if a precondition fails (which step and
 which inequality is printed), 2 if one cannot be decided, 3 on bad input.
 """
@@ -23,7 +30,8 @@ from ..errors import InputError
 from ..constants import constants, optimal_c
 from ..constants.chain import APPROACHES, BOUND_NAMES, VARIANTS
 from ..verdict import Verdict, combine
-from .common import add_plant_arguments, plant_from_args, positive_float, print_json, require_smooth
+from .bounds import check_route, family_description, range_options, range_text, refuse_range_options, route_text
+from .common import add_plant_arguments, family_from_args, plant_from_args, positive_float, print_json, require_smooth
 from ..report.markdown import constant_text
 
 MAIN = ("eps_star", "R0", "Psi0", "Omega0", "M", "delta", "rho")
@@ -56,6 +64,12 @@ def register(sub) -> None:
     p.add_argument("--steps", action="store_true",
                    help="a sweep --c LO:HI:N prints every step of the chain per c (default: one summary row per c)")
     add_plant_arguments(p)
+    p.add_argument("--boxes", type=int, default=None,
+                   help="with a plant parameter range LO:HI: enclose B̆ on N equal boxes and use the max (tighter "
+                        "for the enclosed route; default 1)")
+    p.add_argument("--route", choices=("shift", "enclosed"), default=None,
+                   help="with a range: how B̆ is enclosed over it, as in `workbench bounds` (default shift for "
+                        "chebyshev --gamma, else enclosed)")
     p.set_defaults(func=run)
 
 
@@ -139,7 +153,8 @@ def _plant_options_given(args) -> list[str]:
 
 
 def _inputs(args):
-    """(bounds, sups, plant description) from --bounds or from the plant."""
+    """(bounds, sups, plant description, extra JSON fields) from --bounds, from the plant or from a
+    plant family range (extra: ``family_range``)."""
     plant_given = args.plant is not None or args.beta is not None
     if args.bounds is not None:
         if plant_given:
@@ -147,7 +162,12 @@ def _inputs(args):
         stray = _plant_options_given(args)
         if stray:
             raise InputError(f"{stray[0]} is a plant parameter; with --bounds no plant is used (drop it or --bounds)")
-        return _parse_bounds(args.bounds), None, None  # decimal strings: each enclosed exactly
+        refuse_range_options(args)
+        return _parse_bounds(args.bounds), None, None, {}  # decimal strings: each enclosed exactly
+    family = family_from_args(args)
+    if family is not None:
+        return _range_inputs(args, family)
+    refuse_range_options(args)
     from ..bounds import estimate_bounds
     from ..constants import measured_sups
 
@@ -158,7 +178,54 @@ def _inputs(args):
     vec = b.upper
     _refuse_vanishing_bounds(plant, B_nu, vec)
     sups = measured_sups(plant, B_nu) if args.variant == "tightened" else None
-    return vec, sups, plant.describe()
+    return vec, sups, plant.describe(), {}
+
+
+TIGHTENED_RANGE_NOTE = ("tightened over a shift range: sup|k|, |k_ν|, |k_x|, |k_xν| measured (sampled, as for one "
+                        "plant) on each box's widened ν range, which covers every plant of the box; sup|l| = B_β, "
+                        "sup|l_ν| = B_βν (l = -β) from the enclosure")
+
+
+def _range_inputs(args, family):
+    """(B̆'s enclosed upper ends over every plant of ``family``, the tightened sups or None, the
+    range's description, {"family_range": ...}): as ``certify`` takes ε*(c) of a box."""
+    B_nu = positive_float("--B-nu", _float("--B-nu", args.B_nu))
+    boxes, route = range_options(args)
+    check_route(route, family)
+    if args.variant == "tightened" and (route or ("shift" if family.is_shift else "enclosed")) != "shift":
+        raise InputError(f"--variant tightened with {family.text} (route enclosed): the chain's kernel sups over "
+                         "every plant of an enclosed range are enclosed only by `certify`; use --variant printed or "
+                         "corrected here (or the shift route, chebyshev --gamma)")
+    from ..certify.range_bounds import range_bounds
+
+    r = range_bounds(family, B_nu, boxes=boxes, route=route, lipschitz=False, sample=False)
+    vec = r.upper_strings
+    zero = [n for n, v in zip(BOUND_NAMES, r.upper) if not v > 0]
+    if zero:
+        raise InputError(f"{family.text}: {', '.join(zero)} = 0 over the range; the paper's constants need every "
+                         "bound positive: pass the bounds yourself (--bounds) with a small positive value there")
+    sups = None
+    if args.variant == "tightened":
+        sups = _range_sups(r)
+    info = {"family": family.to_json(), "route": r.route, "boxes": len(r.boxes),
+            "enclosure_B_nu": max(b.W for b in r.boxes),
+            "beta_bounds_upper_strings": list(vec),
+            "holds_for": f"every plant of {range_text(family)} on |nu| <= {B_nu:g}",
+            "note": route_text(r) + (f"; {TIGHTENED_RANGE_NOTE}" if sups is not None else "")}
+    return vec, sups, family_description(family), {"family_range": info}
+
+
+def _range_sups(r) -> dict:
+    """Under tightened, a shift range: the measured kernel sups of each box's centre plant on its
+    widened ν range (the max over boxes), sup|l| and sup|l_ν| the enclosed B_β and B_βν."""
+    from ..constants import measured_sups
+
+    out = {}
+    for b in r.boxes:
+        m = measured_sups(b.box.centre, b.W)
+        out = {k: max(out.get(k, 0.0), v) for k, v in m.items()}
+    out["l"], out["l_nu"] = float(r.upper[0]), float(r.upper[1])
+    return out
 
 
 BOUND_FUNCTION = {"B_beta": "β", "B_beta_nu": "β_ν", "B_beta_x": "β_x", "B_beta_xnu": "β_xν"}
@@ -211,11 +278,14 @@ def run(args) -> int:
     if args.eps is not None or args.certificate is not None:
         raise InputError("--eps and --certificate are used only with --variant sharp")
     _check_modes(args)
-    bounds, sups, plant = _inputs(args)
+    bounds, sups, plant, extra = _inputs(args)
     B_nu = args.B_nu
     positive_float("--B-nu", _float("--B-nu", B_nu))
+    if extra and not args.json:
+        fr = extra["family_range"]
+        print(f"holds for {fr['holds_for']}: B̆ enclosed over the range ({fr['note']})", file=sys.stderr)
     if args.optimize:
-        return _optimize(args, bounds, sups, plant)
+        return _optimize(args, bounds, sups, plant, extra)
     cs, sweep = _parse_c("1" if args.c is None else args.c)
     results = []
     for c in cs:
@@ -223,6 +293,7 @@ def run(args) -> int:
         obj = _constants_json(r)
         if plant is not None:
             obj["plant"] = plant
+        obj.update(extra)
         if args.elasticities and r.ok:
             from ..constants.casadi_ import elasticities
 
@@ -277,6 +348,12 @@ def _run_sharp(args) -> int:
                              "searches its own (b, c); --c fixes c)")
     B_nu = positive_float("--B-nu", _float("--B-nu", args.B_nu))
     c = None if args.c is None else positive_float("--c", _float("--c", args.c))
+    family = family_from_args(args)
+    if family is not None:
+        raise InputError(f"--variant sharp with {family.text}: Lemma S's kernel scalars are enclosed for one plant, "
+                         "not over a parameter range; give one value (or use --variant printed, corrected or "
+                         "tightened for the range)")
+    refuse_range_options(args)
     plant = plant_from_args(args)
     require_smooth(plant, B_nu)
     eps, source = _sharp_eps(args, plant, B_nu)
@@ -356,7 +433,7 @@ def _quantity_text(q: dict | None) -> str:
     return "—" if q is None else f"{q['value']} (log10 {q['log10']})"
 
 
-def _optimize(args, bounds, sups, plant) -> int:
+def _optimize(args, bounds, sups, plant, extra=None) -> int:
     c_range, n_grid = _search_range(args)
     eps = args.epsilon
     if eps is not None:
@@ -399,6 +476,7 @@ def _optimize(args, bounds, sups, plant) -> int:
            "beta_bounds": BetaBounds(*(float(v) for v in bounds)).to_json(), "optimum": optimum}
     if plant is not None:
         obj["plant"] = plant
+    obj.update(extra or {})
     if o.constants is not None:
         obj["constants_at_optimum"] = _constants_json(o.constants)
     if args.json:
