@@ -16,9 +16,11 @@ length, then one small frame block: a frame count, the frames' lengths and a msg
 
 from __future__ import annotations
 
+import contextlib
 import re
 import socket
 import struct
+import threading
 import time
 
 from .errors import InputError
@@ -99,3 +101,44 @@ def connect(scheduler):
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered within {CONNECT_TIMEOUT_S} s "
                          f"({type(exc).__name__}: {str(exc)[:120]})") from None
+
+
+# a Dask worker's periodic callbacks that cost a long pure-Python task its time (issue 42; one box of
+# chebyshev_family_g3-4 with a budget of 1,500 cells, one thread, a quiet 2-core machine: 30.6 and
+# 31.5 s in a plain process, 36.1 s in a LocalCluster worker (1.17×), 31.4 and 34.0 s with these off
+# (1.03–1.08×)): the sampling profiler (every 10 ms, a walk of every thread's stack under the GIL), the
+# event-loop tick (20 ms), the system monitor (500 ms) and the memory monitor (100 ms; the nanny
+# still enforces the memory limit).  The heartbeat and the rest are left running.
+QUIET_CALLBACKS = ("profile", "tick", "monitor", "memory_monitor")
+_QUIET_LOCK = threading.Lock()
+_QUIET = {"tasks": 0, "stopped": []}
+
+
+@contextlib.contextmanager
+def quiet_worker():
+    """While a long task of ours runs in a Dask worker, its :data:`QUIET_CALLBACKS` are stopped (on
+    the worker's event loop, thread-safely; started again when the worker's last such task ends).
+    Outside a worker: nothing.  The dashboard's profile and the tick's warnings of a blocked event loop
+    are what is given up for those minutes."""
+    try:
+        from distributed import get_worker
+
+        worker = get_worker()
+    except (ImportError, ValueError):
+        yield
+        return
+    with _QUIET_LOCK:
+        _QUIET["tasks"] += 1
+        if _QUIET["tasks"] == 1:
+            stopped = [pc for name, pc in worker.periodic_callbacks.items()
+                       if name in QUIET_CALLBACKS and pc.is_running()]
+            _QUIET["stopped"] = stopped
+            worker.loop.add_callback(lambda: [pc.stop() for pc in stopped])
+    try:
+        yield
+    finally:
+        with _QUIET_LOCK:
+            _QUIET["tasks"] -= 1
+            if _QUIET["tasks"] == 0:
+                again, _QUIET["stopped"] = _QUIET["stopped"], []
+                worker.loop.add_callback(lambda: [pc.start() for pc in again])

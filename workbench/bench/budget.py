@@ -9,6 +9,10 @@ recipe it used to be decided less than the defaults).  A budget too small for th
 grid ends with exit 3 and the budget it would take (:class:`workbench.errors.BudgetTooSmall`),
 which the row shows.
 
+``parity`` (item 4): two family boxes, the same fixed work each (a budget of cells), in two plain
+processes and as two tasks on a 2-worker Dask cluster (target: Dask / plain ≤ 1.1; the worker's
+profiler and monitors are off during our tasks, :func:`workbench.scheduler.quiet_worker`).
+
 Time it on a quiet machine (nothing else running) with ``OPENBLAS_NUM_THREADS=1``.
 """
 
@@ -63,6 +67,12 @@ def rows(quick: bool) -> list[dict]:
 
 
 def run(quick: bool) -> str:
+    if not quick:
+        return budget_table(quick) + "\n\n" + parity_table()
+    return budget_table(quick)
+
+
+def budget_table(quick: bool) -> str:
     lines = [f"| network | flag | wall s | wall / budget (target ≤ {TARGET:g}) | exit | verdict | stopped |",
              "|---|---|---|---|---|---|---|"]
     for r in rows(quick):
@@ -71,4 +81,67 @@ def run(quick: bool) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["NETWORKS", "one", "rows", "run"]
+
+
+# --------------------------------------------------------------------------- Dask at parity (item 4)
+PARITY_MODEL = "models/chebyshev_family_g3-4"
+PARITY_BOXES = ((3.0, 3.25), (3.25, 3.5))
+PARITY_CELLS = 1500  # the same work in both: a budget of cells, not of seconds
+
+
+def _parity_args(lo: float, hi: float) -> tuple:
+    from .. import plants
+    from ..certify.recipe import Budget, PlantBox
+    from ..operator.family import FamilyRange
+    from ..operator.io import load_model
+
+    plant0, _ = FamilyRange("chebyshev", "gamma", 3.0, 4.0).box_plant(lo, hi)
+    box = PlantBox.of(plant0, {"gamma": (lo, hi)}).resolve(load_model(PARITY_MODEL))
+    return (PARITY_MODEL, plants.to_spec(plant0), box.to_json(), 0.1, ("full-kernel",), [1.0], "printed",
+            Budget(None, PARITY_CELLS), None, 0)
+
+
+def parity_box(lo: float, hi: float) -> float:
+    """One box certified here (the plain process of the comparison): its certify seconds."""
+    from ..certify.family import certify_box_task
+
+    return certify_box_task(*_parity_args(lo, hi)).seconds
+
+
+def _warm(sleep: float = 0.0) -> None:
+    import workbench.certify.certificate  # noqa: F401  (a worker's first import, outside the timing)
+
+    time.sleep(sleep)
+
+
+def parity() -> dict:
+    """The two boxes in two plain processes at once, then as two tasks on a 2-worker LocalCluster
+    (one thread each), warmed by one import: wall seconds of each (target ratio ≤ 1.1)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from distributed import Client, LocalCluster
+
+    from ..certify.family import certify_box_task
+
+    with ProcessPoolExecutor(2) as pool:
+        list(pool.map(_warm, (1.0, 1.0)))  # both processes started and warm (each sleeps: both are needed)
+        t0 = time.perf_counter()
+        list(pool.map(parity_box, *zip(*PARITY_BOXES)))
+        plain = time.perf_counter() - t0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=40) as cluster, Client(cluster) as client:
+        client.run(_warm)
+        t0 = time.perf_counter()
+        client.gather([client.submit(certify_box_task, *_parity_args(lo, hi), pure=False) for lo, hi in PARITY_BOXES])
+        dask = time.perf_counter() - t0
+    return {"plain": plain, "dask": dask, "ratio": dask / plain}
+
+
+def parity_table() -> str:
+    r = parity()
+    return ("| two boxes of chebyshev_family_g3-4, 1,500 cells each | wall s |\n|---|---|\n"
+            f"| 2 plain processes | {r['plain']:.1f} |\n| 2-worker Dask LocalCluster | {r['dask']:.1f} |\n"
+            f"| ratio (target ≤ 1.1) | {r['ratio']:.3f} |")
+
+
+__all__ = ["NETWORKS", "one", "parity", "rows", "run"]

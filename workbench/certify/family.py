@@ -343,10 +343,12 @@ def certify_box_task(model: str, plant_spec: str, box_json: dict, B_nu: float, a
     ``plant_spec`` and ``box_json``, :meth:`.recipe.PlantBox.to_json`), silent, its cells
     evaluated in this (the worker's) process."""
     from ..plants import from_spec
+    from ..scheduler import quiet_worker
 
     plant = from_spec(plant_spec)
-    return certify(model, plant, B_nu, tuple(approaches), list(cs), variant, budget=budget, recipe=recipe,
-                   box=PlantBox.from_json(plant, box_json), progress=None, seed=seed, arithmetic=arithmetic)
+    with quiet_worker():  # a worker's profiler and monitors off while the box runs: a plain process's time
+        return certify(model, plant, B_nu, tuple(approaches), list(cs), variant, budget=budget, recipe=recipe,
+                       box=PlantBox.from_json(plant, box_json), progress=None, seed=seed, arithmetic=arithmetic)
 
 
 def _boxes_on_dask(scheduler, model: str, jobs, B_nu, approaches, cs, variant, recipe, seed, on_box,

@@ -84,8 +84,12 @@ def providers(spec: ProviderSpec):
 
 def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order, batch: bool = False,
                     precise: bool = False) -> list[dict]:
-    """The worker task: the blocks of :class:`LocalRunner`, with the spec's providers."""
-    return LocalRunner(*providers(spec))(blocks, terms, taylor_order, batch=batch, precise=precise)
+    """The worker task: the blocks of :class:`LocalRunner`, with the spec's providers (the worker's
+    profiler and monitors off meanwhile, :func:`workbench.scheduler.quiet_worker`)."""
+    from ...scheduler import quiet_worker
+
+    with quiet_worker():
+        return LocalRunner(*providers(spec))(blocks, terms, taylor_order, batch=batch, precise=precise)
 
 
 class LocalRunner:
