@@ -363,17 +363,26 @@ def fit_output_layer(
 
 
 class _Grid:
-    """Branch inputs u(ν), their ν-tangents, trunk points and targets of one tensor grid."""
+    """Branch inputs u, their ν-tangents, trunk points and targets of one tensor grid.
 
-    def __init__(self, plant, config: ModelConfig, tg: dict):
-        s = plant.samples(config.grid_array, tg["nu"])
-        nu = tg["nu"]
-        self.u = torch.from_numpy(branch_input(s["beta"], nu, config.nu_index))
-        self.du = torch.from_numpy(branch_input(s["beta_nu"], np.ones_like(nu), config.nu_index))
-        self.t = torch.from_numpy(tg["x"].reshape(-1, 1).copy())
-        self.y = {q: torch.from_numpy(tg[q]) for q in TERMS}
-        self.np = {q: tg[q] for q in TERMS}
-        self.x, self.nu = tg["x"], nu
+    The rows are (plant, ν) pairs — every ν of ``tgs[0]`` for ``plants[0]``, then the next plant's
+    (one plant: the rows are its ν) — and the columns the points x, which every plant shares:
+    the branch × trunk product structure :class:`OutputLayerLS` reduces holds for any rows."""
+
+    def __init__(self, plants, config: ModelConfig, tgs):
+        x = tgs[0]["x"]
+        if any(not np.array_equal(tg["x"], x) for tg in tgs):
+            raise ValueError("every plant of a grid needs the same points x")
+        s = [p.samples(config.grid_array, tg["nu"]) for p, tg in zip(plants, tgs, strict=True)]
+        nu = np.concatenate([tg["nu"] for tg in tgs])
+        beta, beta_nu = (np.concatenate([si[key] for si in s]) for key in ("beta", "beta_nu"))
+        self.u = torch.from_numpy(branch_input(beta, nu, config.nu_index))
+        self.du = torch.from_numpy(branch_input(beta_nu, np.ones_like(nu), config.nu_index))
+        self.t = torch.from_numpy(x.reshape(-1, 1).copy())
+        self.np = {q: np.concatenate([tg[q] for tg in tgs]) for q in TERMS}
+        self.y = {q: torch.from_numpy(self.np[q]) for q in TERMS}
+        self.x, self.nu = x, nu
+        self.error_estimate = {q: max(tg["error_estimate"][q] for tg in tgs) for q in tgs[0]["error_estimate"]}
 
 
 def sup_errors(pred: dict, ref: dict) -> dict[str, float]:
@@ -596,6 +605,8 @@ def train_single_plant(
     nu_input: bool = True,
     deploy: str = "float64",
     log=None,
+    training_plants=None,
+    validation_plants=None,
 ) -> tuple[OperatorModel, dict]:
     """Train a full-kernel DeepONet for one plant on ν ∈ [-B_ν, B_ν] (see the module docstring).
 
@@ -613,6 +624,12 @@ def train_single_plant(
     grid after float32 rounding, for the arithmetic the network will be run in (``deploy``,
     :func:`select_candidate`).  Deterministic for a seed (float64; ``threads`` torch
     threads during the call).
+
+    ``training_plants`` (default ``(plant,)``): the plants whose (ν, x) grids are stacked as
+    the training rows — (plant, ν) pairs, the same least squares with more branch rows (a
+    family over a parameter that is not a shift: :mod:`workbench.operator.family_fit`);
+    ``validation_plants`` (default ``(plant,)``) likewise for the validation grid.  The dense
+    check of the report is on ``plant``.
 
     Returns the model (float32 weights: exactly what :func:`save` stores) and a JSON-
     ready report; ``report["dense"]`` holds the dense-grid sup errors of each term and of
@@ -652,10 +669,25 @@ def train_single_plant(
     )
     say = log or (lambda *a: None)
     with _threads(threads):
-        return _train(plant, float(B_nu), config, kw, say)
+        return _train(plant, float(B_nu), config, kw, say, training_plants, validation_plants)
 
 
-def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
+def _validation_targets(plant, nus_train, n_x: int) -> dict:
+    """The validation targets of one plant: ν between the training ν, x between the training x
+    (and both ends)."""
+    tv = kernel_targets(plant, _midpoints(nus_train), 2 * n_x)
+    xv = np.r_[0, np.arange(1, 2 * n_x, 2), 2 * n_x]
+    for q in TERMS:
+        tv[q] = np.ascontiguousarray(tv[q][:, xv])
+    tv["x"] = tv["x"][xv]
+    return tv
+
+
+def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say, training=None, validation=None):
+    """The recipe; the training rows are ``training`` × the ν nodes (default the one ``plant``),
+    validated on ``validation`` (default ``plant``); the dense check is on ``plant``."""
+    training = (plant,) if training is None else tuple(training)
+    validation = (plant,) if validation is None else tuple(validation)
     t_start = time.perf_counter()
     seed = kw["seed"]
     torch.manual_seed(seed)
@@ -670,18 +702,13 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
 
     n_x = kw["n_x"]
     nus_train = chebyshev_lobatto(B_nu, kw["n_nu"])
-    tg = kernel_targets(plant, nus_train, n_x)
-    G = _Grid(plant, config, tg)
-    # validation: ν between the training ν, x between the training x (and both ends)
-    tv = kernel_targets(plant, _midpoints(nus_train), 2 * n_x)
-    xv = np.r_[0, np.arange(1, 2 * n_x, 2), 2 * n_x]
-    for q in TERMS:
-        tv[q] = np.ascontiguousarray(tv[q][:, xv])
-    tv["x"] = tv["x"][xv]
-    V = _Grid(plant, config, tv)
+    G = _Grid(training, config, [kernel_targets(p, nus_train, n_x) for p in training])
+    V = _Grid(validation, config, [_validation_targets(p, nus_train, n_x) for p in validation])
     t_data = time.perf_counter() - t_start
-    say(f"targets: {len(nus_train)} x {len(tg['x'])} training, {len(tv['nu'])} x {len(tv['x'])} validation "
-        f"({t_data:.1f} s)")
+    plants_note = "" if len(training) == len(validation) == 1 else \
+        f" ({len(training)} training plants, {len(validation)} validation plants)"
+    say(f"targets: {len(nus_train)} x {len(G.x)} training, {len(nus_train) - 1} x {len(V.x)} validation "
+        f"({t_data:.1f} s){plants_note}")
 
     steps, history, t_adam = 0, [], 0.0
     if kw["epochs"] > 0:
@@ -744,7 +771,7 @@ def _train(plant, B_nu: float, config: ModelConfig, kw: dict, say):
         "validation_grid_sup": _grid_sup(net, V),
         "dense": dense,
         "fine": {k: v for k, v in fine.items() if k != "reference_error_estimate"},
-        "target_error_estimate": tg["error_estimate"],
+        "target_error_estimate": G.error_estimate,
         "kernel_sup": {q: float(np.abs(G.np[q]).max()) for q in TERMS},
         "seconds": {"targets": t_data, "adam": t_adam, "final_solve": t_ls, "dense_eval": t_eval,
                     "total": time.perf_counter() - t_start},
