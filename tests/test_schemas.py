@@ -232,11 +232,24 @@ SIDECAR_CORRUPTIONS = {
     "input_layout extra key": lambda d: d.update(input_layout={"name": "x", "flip": True}),
     "training range": lambda d: d.update(training_ranges={"nu": [0.1]}),
     "training ranges extra key": lambda d: d.update(training_ranges={"mu": [0, 1]}),
+    "training ranges bad parameter name": lambda d: d.update(training_ranges={"beta_param:1a": [0, 1]}),
+    "training ranges parameter range": lambda d: d.update(training_ranges={"beta_param:a": [0, 1, 2]}),
     "data targets": lambda d: d.update(data={"config": {"targets": "exact"}}),
     "seed": lambda d: d.update(seed="0"),
     "result": lambda d: d.update(result={"dense_k": "small"}),
     "parameters": lambda d: d.update(parameters=-1),
 }
+
+
+def test_a_family_parameter_range_and_an_expression_parameter_range_pass_both():
+    """fit over any parameter range records it in training_ranges (issue 40, item 1): a family's
+    parameter by its name, a --beta formula's as beta_param:NAME."""
+    from workbench.operator.family import RANGE_FAMILIES
+
+    side = json.loads(pathlib.Path(SIDECARS[0]).read_text())
+    for name in {k for params in RANGE_FAMILIES.values() for k in params} | {"beta_param:a", "beta_param:k_2"}:
+        side["training_ranges"] = {"nu": [-0.1, 0.1], name: [1.0, 2.0]}
+        assert _side_verdicts(side) == (True, True), name
 
 
 @pytest.mark.parametrize("path", SIDECARS, ids=lambda p: pathlib.Path(p).parent.name)

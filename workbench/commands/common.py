@@ -227,12 +227,12 @@ def checkpoint_plant(model: str, flag: str = "MODEL"):
 
 def checkpoint_family(model: str, flag: str = "MODEL"):
     """The family range a checkpoint was fitted for (its sidecar's ``family``), or None."""
-    from ..operator.family import FamilyRange
+    from ..operator.family import FAMILY_KEYS, FamilyRange
 
     fam = _sidecar(model).get("family")
     if not isinstance(fam, dict):
         return None
-    return FamilyRange.from_json({k: fam.get(k) for k in ("plant", "parameter", "range", "fixed")},
+    return FamilyRange.from_json({k: fam.get(k) for k in FAMILY_KEYS if k != "beta" or k in fam},
                                  f"{flag} {model!r}: the sidecar's family")
 
 

@@ -95,7 +95,7 @@ class FamilyRange:
         from .. import plants
 
         prm = {p.name: p for p in plants.family(self.plant).parameters}[self.parameter]
-        flag = f"--{self.parameter.replace('_', '-')} {self.lo:g}:{self.hi:g}"
+        flag = self.flag
         if not (prm.lo <= self.lo and self.hi <= prm.hi):
             raise InputError(f"{flag}: outside the {self.plant} family's supported range "
                              f"[{prm.lo:g}, {prm.hi:g}] of {self.parameter} (a range must lie in it)")
@@ -131,6 +131,21 @@ class FamilyRange:
     def is_shift(self) -> bool:
         """Whether the parameter is its family's shift parameter (β depends on it + ν only)."""
         return SHIFT_FAMILIES.get(self.plant, (None,))[0] == self.parameter
+
+    @property
+    def flag(self) -> str:
+        """The command-line flag that names this range: ``--amplitude 4.5:5.5``, or ``--beta-param a=1:2``
+        for an expression's parameter."""
+        if self.plant == "expression":
+            return f"--beta-param {self.parameter}={self.lo:g}:{self.hi:g}"
+        return f"--{self.parameter.replace('_', '-')} {self.lo:g}:{self.hi:g}"
+
+    @property
+    def range_key(self) -> str:
+        """The range's key in a sidecar's ``training_ranges``: the parameter's name, or
+        ``beta_param:NAME`` for an expression's (a formula's names are its own: they cannot clash
+        with ``nu`` or a family's parameters there)."""
+        return f"beta_param:{self.parameter}" if self.plant == "expression" else self.parameter
 
     @property
     def text(self) -> str:
@@ -188,12 +203,15 @@ class FamilyRange:
         return cls(d["plant"], d["parameter"], float(r[0]), float(r[1]), tuple(fixed.items()), d.get("beta"))
 
 
+FAMILY_KEYS = ("plant", "parameter", "range", "fixed", "beta")  # a sidecar's family record, less its B_nu
+
+
 def family_of_model(model) -> FamilyRange | None:
     """The family a checkpoint was fitted for (its sidecar's ``family``), or None."""
     meta = getattr(model, "metadata", None) or {}
     d = meta.get("family")
-    return None if d is None else FamilyRange.from_json({k: d[k] for k in ("plant", "parameter", "range", "fixed")
-                                                         if k in d}, "the sidecar's family")
+    return None if d is None else FamilyRange.from_json({k: d[k] for k in FAMILY_KEYS if k in d},
+                                                        "the sidecar's family")
 
 
 def covering_half_width(centre: float, lo: float, hi: float) -> float:
@@ -217,4 +235,5 @@ def nu_blind(model) -> bool:
     return bool(np.all(w[:, model.config.nu_index] == 0.0))
 
 
-__all__ = ["FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "covering_half_width", "family_of_model", "nu_blind"]
+__all__ = ["FAMILY_KEYS", "FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "covering_half_width", "family_of_model",
+           "nu_blind"]

@@ -33,6 +33,7 @@ import math
 import os
 import pathlib
 import platform
+import re
 import stat
 
 import numpy as np
@@ -48,6 +49,7 @@ WEIGHTS = "weights.safetensors"
 STATE = "train_state.safetensors"
 STATE_JSON = "train_state.json"
 _MAX_JSON = 50 * 2**20
+_BETA_PARAM_RANGE = re.compile(r"beta_param:[A-Za-z][A-Za-z0-9_]{0,31}")  # a --beta formula's parameter
 
 
 def versions() -> dict:
@@ -315,14 +317,20 @@ def validate_sidecar(side: dict, where="model.json") -> dict:
     if "plant_family" in side:
         S.plant_spec(side["plant_family"], "plant_family")
     if "family" in side:
-        from .family import FamilyRange
+        from .family import FAMILY_KEYS, FamilyRange
 
-        fam = S.mapping(side["family"], "family", allowed={"plant", "parameter", "range", "fixed", "B_nu"},
+        fam = S.mapping(side["family"], "family", allowed={*FAMILY_KEYS, "B_nu"},
                         required=("plant", "parameter", "range", "fixed", "B_nu"))
-        FamilyRange.from_json({k: fam[k] for k in ("plant", "parameter", "range", "fixed")}, f"{where}: family")
+        FamilyRange.from_json({k: fam[k] for k in FAMILY_KEYS if k in fam}, f"{where}: family")
         S.number(fam["B_nu"], "family.B_nu")
     if "training_ranges" in side:
-        tr = S.mapping(side["training_ranges"], "training_ranges", allowed={"gamma", "nu"})
+        from .family import RANGE_FAMILIES
+
+        known = {"nu", *(k for params in RANGE_FAMILIES.values() for k in params)}
+        tr = S.mapping(side["training_ranges"], "training_ranges")
+        extra = sorted(k for k in tr if k not in known and not _BETA_PARAM_RANGE.fullmatch(k))
+        if extra:
+            raise S.fail("training_ranges", f"an object with keys among {sorted(known)} or beta_param:NAME", extra)
         for k, v in tr.items():
             S.pair(v, f"training_ranges.{k}")
     if "seed" in side:
