@@ -93,8 +93,8 @@ def certified_B_nu(model_dir, plant) -> tuple[float, str] | None:
         if obj.get("kind") == "family" and isinstance(obj.get("family"), dict):
             fam = obj["family"]
             name, fixed = fam.get("parameter"), fam.get("fixed") or {}
-            if fam.get("plant") == plant.name and name in params and all(
-                    params.get(k) == v for k, v in fixed.items()):
+            if fam.get("plant") == plant.name and name in params and fam.get("beta") == params.get("beta") and all(
+                    params.get(k) == v for k, v in fixed.items()):  # an expression's formula is its own
                 v = float(params[name])
                 ok = any(isinstance(b, dict) and b.get("verdict") == "PASS"
                          and b["range"][0] <= v <= b["range"][1] for b in obj.get("boxes") or [])
