@@ -57,14 +57,9 @@ _SHADOWED = frozenset({"constants", "certify", "simulate"})
 
 
 def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
+    from ._lazy import attribute
 
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # the next look-up is a plain attribute
-    return value
+    return attribute(globals(), _LAZY, name)
 
 
 def __dir__():

@@ -336,8 +336,9 @@ def test_family_range_validation():
 def test_cli_ranges_are_taken_by_fit_and_certify_only(tmp_path, capsys):
     assert main(["simulate", "--plant", "chebyshev", "--gamma", "3:4", "--ic", "const:0.1"]) == 3
     assert "is a range" in capsys.readouterr().err
-    assert main(["fit", str(tmp_path / "e"), "--plant", "exponential", "--a0", "1:2", "--quick"]) == 3
-    assert "shift parameter" in capsys.readouterr().err
+    # fit takes any parameter's range (tests/test_fit_param_family.py); its node count is checked first
+    assert main(["fit", str(tmp_path / "e"), "--plant", "exponential", "--a0", "1:2", "--quick", "--n-param", "1"]) == 3
+    assert "--n-param must be" in capsys.readouterr().err
     assert main(["fit", str(tmp_path / "b"), "--beta", "cos(x)", "--gamma", "3:4", "--quick"]) == 3
     assert main(["fit", str(tmp_path / "g"), "--plant", "chebyshev", "--gamma", "4:3", "--quick"]) == 3
     assert "LO < HI" in capsys.readouterr().err

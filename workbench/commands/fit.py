@@ -1,6 +1,8 @@
 """``workbench fit OUT``: a certifiable full-kernel DeepONet for one plant (any family, any --beta),
-or for a plant family (``--plant chebyshev --gamma 3:4``: one network for every γ in the range,
-:mod:`workbench.operator.family`).
+or for a plant family — one network for every plant of a parameter range: ``--plant chebyshev
+--gamma 3:4`` (a shift: the centre plant on a widened ν-range), ``--amplitude 4.5:5.5``,
+``--plant exponential --a0 1:2``, ``--beta "a*(1+0.5*sin(2*x+nu))" --beta-param a=1:2`` (training
+plants at ``--n-param`` values of the parameter; :mod:`workbench.operator.family_fit`).
 
 The single-plant recipe of :mod:`workbench.operator.single_plant` (smooth random features, the
 exact output-layer least squares, float32 rounding by Babai's nearest plane), for the plant the
@@ -16,7 +18,7 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ..operator.single_plant import fit_single_plant
+from ..operator.family_fit import DEFAULT_BRANCH_SCALE, DEFAULT_N_PARAM  # torch-free
 from .common import (add_plant_arguments, family_from_args, output_dir, plant_from_args, positive_float, print_json,
                      require_memory, require_smooth)
 
@@ -36,13 +38,19 @@ def register(sub) -> None:
                    help="hidden widths of the trunk, when they differ from the branch's (default: --widths)")
     p.add_argument("--p", type=int, default=None, help="number of basis functions (default 32; a family: 64)")
     p.add_argument("--activation", default="tanh", choices=("tanh", "silu"))
-    p.add_argument("--branch-scale", dest="branch_scale", type=float, default=1.0,
+    p.add_argument("--branch-scale", dest="branch_scale", type=float, default=None,
                    help="multiply the branch's first layer by this after its Glorot initialisation (default 1; "
                         "a wide family range saturates the default: --gamma 3:8 takes 0.5 with --widths 128 128 "
-                        "--trunk-widths 64 64 --p 40, models/chebyshev_family_g3-8)")
+                        "--trunk-widths 64 64 --p 40, models/chebyshev_family_g3-8; a range of any other parameter: "
+                        f"default {DEFAULT_BRANCH_SCALE})")
     p.add_argument("--n-x", dest="n_x", type=int, default=None, help="training grid x = i/n_x (default 300)")
     p.add_argument("--n-nu", dest="n_nu", type=int, default=None,
-                   help="Chebyshev–Lobatto ν training points (default 96; a family: 192 over the widened range)")
+                   help="Chebyshev–Lobatto ν training points (default 96; a shift family such as --gamma LO:HI: "
+                        "192 over the widened range)")
+    p.add_argument("--n-param", dest="n_param", type=int, default=None,
+                   help="a range of any other parameter (--amplitude LO:HI, --a0 LO:HI, --beta-param NAME=LO:HI, ...): "
+                        f"the Chebyshev–Lobatto values of the parameter whose plants are trained on (default "
+                        f"{DEFAULT_N_PARAM})")
     p.add_argument("--quick", action="store_true", help="a smaller training grid and dense check (n_x 120, n_nu 40, "
                                                         "dense 129 × 129): a first look, seconds not minutes")
     p.add_argument("--deploy", choices=("float64", "float32"), default="float64",
@@ -56,24 +64,34 @@ def register(sub) -> None:
 BRANCH_INPUTS = 102  # the paper grid's 101 values of β plus ν (workbench.operator.model.paper_grid)
 
 
-def fit_memory(widths, trunk_widths, p: int, n_x: int, n_nu: int, eval_n: int = 257) -> float:
+def fit_single_plant(*args, **kw):
+    """:func:`workbench.operator.single_plant.fit_single_plant`, imported on call (torch is loaded then,
+    after the arguments are checked)."""
+    from ..operator.single_plant import fit_single_plant as fit
+
+    return fit(*args, **kw)
+
+
+def fit_memory(widths, trunk_widths, p: int, n_x: int, n_nu: int, eval_n: int = 257, n_plants: int = 1) -> float:
     """Bytes a fit of these sizes needs at least (an estimate made before any allocation, so that
     ``--widths 100000 100000`` or ``--p 1000000000`` is refused up front, not by torch):
 
     * the network's weights, float64 and float32 copies and the rounding's working copies
       (4 × the parameter count);
     * the output layer's exact least squares (:class:`workbench.operator.single_plant.OutputLayerLS`):
-      four blocks of min(n_ν, H+1)·min(n_x+1, p+1) rows × (H+1)·p + 1 columns, H the branch's last
-      width, and their QR (2 ×);
-    * the features and targets on the training grid and the dense check (eval_n² points × p)."""
+      four blocks of min(R, H+1)·min(n_x+1, p+1) rows × (H+1)·p + 1 columns, H the branch's last
+      width, R = n_plants·n_ν the branch rows (a family over a parameter that is not a shift trains
+      on n_plants plants), and their QR (2 ×);
+    * the features and targets on the training grid (R rows) and the dense check (eval_n² points × p)."""
     widths, trunk_widths = [int(w) for w in widths], [int(w) for w in trunk_widths]
     layers = lambda sizes: sum(a * b + b for a, b in zip(sizes, sizes[1:]))  # noqa: E731
     params = layers([BRANCH_INPUTS, *widths, p]) + layers([1, *trunk_widths, p])
     H = widths[-1]
-    rows = min(n_nu, H + 1) * min(n_x + 1, p + 1)
+    R = int(n_plants) * n_nu
+    rows = min(R, H + 1) * min(n_x + 1, p + 1)
     least_squares = 4 * rows * ((H + 1) * p + 1)
-    features = 2 * (n_nu * H + (n_x + 1) * (p + max(trunk_widths))) + eval_n * eval_n * p
-    targets = 12 * n_nu * (n_x + 1)  # k, k_ν, k_x, k_xν on the training grid and the finer validation grid
+    features = 2 * (R * H + (n_x + 1) * (p + max(trunk_widths))) + eval_n * eval_n * p
+    targets = 12 * R * (n_x + 1)  # k, k_ν, k_x, k_xν on the training grid and the finer validation grid
     return 8.0 * (4 * params + 2 * least_squares + 4 * features + targets)
 
 
@@ -81,19 +99,22 @@ def run(args) -> int:
     fam = family_from_args(args)
     plant = plant_from_args(args) if fam is None else None
     B = positive_float("--B-nu", args.B_nu)
-    branch_scale = positive_float("--branch-scale", args.branch_scale)
+    shift = fam is None or fam.is_shift
+    branch_scale = positive_float("--branch-scale", (1.0 if shift else DEFAULT_BRANCH_SCALE)
+                                  if args.branch_scale is None else args.branch_scale)
     if plant is not None:
         require_smooth(plant, B)
+    n_param = _n_param(args, fam)
+    if fam is not None and fam.plant == "expression":
+        for v in (fam.lo, 0.5 * (fam.lo + fam.hi), fam.hi):  # a guard at three plants, not a proof for each
+            require_smooth(fam.plant_at(v), B)
     widths = args.widths or ([31, 31] if fam is None else [64, 64])
     p = args.p if args.p is not None else (32 if fam is None else 64)
     trunk_widths = args.trunk_widths or widths
     if any(w < 1 for w in widths) or any(w < 1 for w in trunk_widths) or p < 1:
         raise InputError(f"--widths, --trunk-widths and --p must be positive integers, got {widths}, {trunk_widths} "
                          f"and {p}")
-    from ..operator.data import check_seed
-
-    check_seed("--seed", args.seed)  # before the training, not when the checkpoint is written
-    n_nu_default = 96 if fam is None else 192
+    n_nu_default = 192 if fam is not None and fam.is_shift else 96
     if args.quick and (args.n_x is not None or args.n_nu is not None):
         given = " and ".join(f for f, v in (("--n-x", args.n_x), ("--n-nu", args.n_nu)) if v is not None)
         raise InputError(f"--quick sets the training grid (n_x 120, n_nu 40): give either --quick or {given}, "
@@ -103,13 +124,17 @@ def run(args) -> int:
     if n_x < 4 or n_nu < 3:
         raise InputError(f"--n-x must be >= 4 and --n-nu >= 3, got {n_x} and {n_nu}")
     require_memory(f"fit --widths {' '.join(map(str, widths))} --trunk-widths {' '.join(map(str, trunk_widths))} "
-                   f"--p {p} --n-x {n_x} --n-nu {n_nu}", fit_memory(widths, trunk_widths, p, n_x, n_nu, eval_n))
+                   f"--p {p} --n-x {n_x} --n-nu {n_nu}" + ("" if n_param is None else f" --n-param {n_param}"),
+                   fit_memory(widths, trunk_widths, p, n_x, n_nu, eval_n, 1 if n_param is None else n_param))
     out = output_dir("OUT", args.out)
     if out.is_dir() and not args.force and any(out.iterdir()):
         raise InputError(f"OUT {args.out!r} is a folder that is not empty (it may hold a checkpoint): give a new or "
                          "empty folder, or --force to write into it")
+    from ..operator.data import check_seed  # the first import of torch: every other check is made
+
+    check_seed("--seed", args.seed)  # before the training, not when the checkpoint is written
     if fam is not None:
-        return _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale)
+        return _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale, n_param)
     try:
         res = fit_single_plant(plant, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p,
                                activation=args.activation, n_x=n_x, n_nu=n_nu, eval_n=eval_n,
@@ -135,21 +160,45 @@ def run(args) -> int:
     return 0
 
 
-def _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale) -> int:
+def _n_param(args, fam):
+    """The number of parameter nodes of a range that is not a shift (None for one plant or a shift
+    range), refused before any work where it does not apply."""
+    if fam is None or fam.is_shift:
+        if args.n_param is not None:
+            what = "one plant" if fam is None else f"the shift range {fam.flag}, fitted at its centre plant on a " \
+                                                   "widened ν-range"
+            raise InputError(f"--n-param {args.n_param} is for a parameter range such as --amplitude LO:HI, --a0 LO:HI "
+                             f"or --beta-param NAME=LO:HI, not for {what}")
+        return None
+    n = DEFAULT_N_PARAM if args.n_param is None else args.n_param
+    if not 2 <= n <= 1000:
+        raise InputError(f"--n-param must be an integer in [2, 1000], got {n}")
+    return n
+
+
+def _run_family(args, fam, B, out, widths, trunk_widths, p, n_x, n_nu, eval_n, branch_scale, n_param) -> int:
     from ..operator.family_fit import fit_family
 
     res = fit_family(fam, B, out, seed=args.seed, widths=widths, trunk_widths=trunk_widths, p=p,
                      activation=args.activation, n_x=n_x, n_nu=n_nu, eval_n=eval_n, branch_scale=branch_scale,
-                     progress=not args.json, command=["workbench", "fit", *sys.argv[2:]], deploy=args.deploy)
+                     n_param=n_param, progress=not args.json, command=["workbench", "fit", *sys.argv[2:]],
+                     deploy=args.deploy)
     if args.json:
         print_json(res)
         return 0
     dn = res["dense"]
+    sec = res["seconds"]
     print(f"wrote {res['out']} for the {fam.plant} family, {fam.text}, B_ν = {B:g}  "
-          f"({res['seconds']['total']:.1f} s)", file=sys.stderr)
-    print(f"dense four-term error over the whole family: {dn['four_term']:.3e} (k {dn['k']:.2e}, k_ν {dn['k_nu']:.2e}, "
-          f"k_x {dn['k_x']:.2e}, k_xν {dn['k_xnu']:.2e}); at {fam.parameter} = "
+          f"({sec['total']:.1f} s, and {sec['dense_by_parameter']:.1f} s for the dense check across the range)",
+          file=sys.stderr)
+    where = "" if fam.parameter not in dn else f", worst at {fam.parameter} = {dn[fam.parameter]:.6g}"
+    sweep = res.get("dense_sweep")
+    print(f"dense four-term error over the whole family: {dn['four_term']:.3e}{where} (k {dn['k']:.2e}, "
+          f"k_ν {dn['k_nu']:.2e}, k_x {dn['k_x']:.2e}, k_xν {dn['k_xnu']:.2e}); at {fam.parameter} = "
           + ", ".join(f"{g}: {v['four_term']:.2e}" for g, v in res["dense_by_parameter"].items())
+          + ("" if sweep is None else f"; worst of {len(sweep['values'])} values across the range "
+             f"({sweep['grid']} × {sweep['grid']} grid each): {sweep['worst']['four_term']:.2e} at "
+             f"{fam.parameter} = {sweep['worst'][fam.parameter]:.6g}")
           + f"; next: workbench certify {res['out']}", file=sys.stderr)
     return 0
 

@@ -21,12 +21,15 @@ with ε*(c) of the box from the β bounds on the widened range (they hold for ev
 box) and the constants' own B_ν unchanged.
 
 Other parameters (the amplitude, the exponential family's a₀ … λ₁), and γ for a network that
-reads ν, have no such reduction.  Their boxes are certified with the parameter carried as an
-interval through every enclosure (:func:`workbench.certify.enclose.plant_forms.check_box`): sound for every
-plant of the box, but the enclosures lose the parameter's correlation between sensors and
-between series terms, so a box must be very narrow (measured on the shipped γ = 3 network:
-an amplitude box of half-width 10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the
-network's by 3.6e-6) — parameter uncertainty around one plant, not a training range.  So is an
+reads ν, have no such reduction.  A network for such a range is fitted on several plants of it
+(the paper's branch input [β(sensors, ν), ν]; :func:`workbench.operator.family_fit.fit_family`);
+its boxes are certified with the parameter carried as an interval through every enclosure
+(:func:`workbench.certify.enclose.plant_forms.check_box`): sound for every plant of the box, but
+the enclosures lose the parameter's correlation between sensors and between series terms, so a
+box must be very narrow (measured on the shipped γ = 3 network: an amplitude box of half-width
+10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the network's by 3.6e-6) — until the
+parameter is enclosed to first order, a fitted range is certified as parameter uncertainty
+around its plants, not as the training range it is.  So is an
 expression's free parameter (``--beta "a*cos((3+nu)*x)" --beta-param a=LO:HI``): the formula
 parsed with the parameter as a symbol, bound to the box's ball in the Arb and jet evaluators.
 """

@@ -24,72 +24,146 @@ How wide a range one network carries is a matter of the branch's features in s =
 from __future__ import annotations
 
 import math
+import time
+
+import numpy as np
 
 from ..errors import InputError
 from .family import FamilyRange, nu_blind
 
+DEFAULT_N_PARAM = 9  # parameter nodes of a non-shift range (module docstring)
+DEFAULT_BRANCH_SCALE = 0.2  # a non-shift range's branch first layer, × its Glorot draw (module docstring)
+SWEEP_GRID = 129  # the parameter sweep's dense grid (x = i/128, 129 ν), at most eval_n
+
+
+def parameter_nodes(fam: FamilyRange, n: int) -> np.ndarray:
+    """n Chebyshev–Lobatto values of the family's parameter on [lo, hi], increasing, both ends exact."""
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and 2 <= n <= 1000):
+        raise InputError(f"--n-param must be an integer in [2, 1000], got {n!r}")
+    v = fam.lo + (fam.hi - fam.lo) * 0.5 * (1.0 - np.cos(np.pi * np.arange(n) / (n - 1)))
+    v[0], v[-1] = fam.lo, fam.hi
+    return v
+
+
+def sweep_values(fam: FamilyRange, n_param: int) -> np.ndarray:
+    """The dense check's parameter values: 4(n − 1) + 1 uniform over [lo, hi] (the ends, the centre,
+    and three between each pair of nodes on average; the nodes are Chebyshev–Lobatto, so only the ends
+    and the centre are among them)."""
+    v = np.linspace(fam.lo, fam.hi, 4 * (int(n_param) - 1) + 1)
+    v[0], v[-1] = fam.lo, fam.hi
+    return v
+
 
 def fit_family(fam: FamilyRange, B_nu: float, out, *, seed: int = 0, widths=(64, 64), trunk_widths=None,
-               p: int = 64, activation: str = "tanh", n_x: int = 300, n_nu: int = 192, eval_n: int = 257,
-               branch_scale: float = 1.0, progress: bool = False, command: list[str] | None = None,
-               deploy: str = "float64") -> dict:
+               p: int = 64, activation: str = "tanh", n_x: int = 300, n_nu: int | None = None, eval_n: int = 257,
+               branch_scale: float | None = None, n_param: int | None = None, progress: bool = False,
+               command: list[str] | None = None, deploy: str = "float64") -> dict:
     """Fit one DeepONet for every plant of ``fam`` on |ν| ≤ B_ν and save it at ``out``.
 
-    The single-plant recipe (:func:`workbench.operator.single_plant.train_single_plant`) at the
-    range's centre γ₀ on |ν'| ≤ B_ν + h with the branch's ν column held at 0 (module docstring).
-    The sidecar records ``family`` (the range and B_ν) and ``training_ranges`` {γ: [lo, hi],
-    ν: [−B_ν, B_ν]}; the report adds the dense errors at the range's ends and centre, each on
-    its own plant's grid (|ν| ≤ B_ν), which checks the reduction on the saved network.
+    A shift range (``fam.is_shift``): the single-plant recipe
+    (:func:`workbench.operator.single_plant.train_single_plant`) at the range's centre γ₀ on
+    |ν'| ≤ B_ν + h with the branch's ν column held at 0; ``n_nu`` (default 192) Chebyshev–Lobatto
+    ν over the widened range; the report adds the dense errors at the range's ends and centre,
+    each on its own plant's grid (|ν| ≤ B_ν), which checks the reduction on the saved network.
+
+    Any other range: the same recipe with the training rows (plant, ν) for ``n_param`` (default
+    :data:`DEFAULT_N_PARAM`) Chebyshev–Lobatto values of the parameter × ``n_nu`` (default 96)
+    Chebyshev–Lobatto ν on |ν| ≤ B_ν, validated on the plants midway between the nodes; the
+    network reads ν (the paper's branch input [β(sensors, ν), ν]); ``branch_scale`` defaults to
+    :data:`DEFAULT_BRANCH_SCALE` (1 for a shift range).  The report adds the dense
+    errors at the ends and the centre (``eval_n`` grid) and over :func:`sweep_values`
+    (:data:`SWEEP_GRID` grid); the summary's ``dense`` is the worst of them.
+
+    The sidecar records ``family`` (the range and B_ν) and ``training_ranges`` {parameter:
+    [lo, hi], ν: [−B_ν, B_ν]} (an expression's parameter as ``beta_param:NAME``).
     """
     import sys
 
     from tqdm import tqdm
 
-    from .single_plant import DEFAULT_RIDGES, TERMS, WEIGHT_MODES, dense_sup_errors, save, train_single_plant
+    from .single_plant import (DEFAULT_RIDGES, TERMS, WEIGHT_MODES, _midpoints, dense_sup_errors, save,
+                               train_single_plant)
 
     if not (math.isfinite(B_nu) and B_nu > 0):
         raise InputError(f"--B-nu must be a positive number, got {B_nu!r}")
-    if not fam.is_shift:
-        raise InputError(f"fit --{fam.parameter} {fam.lo:g}:{fam.hi:g}: a family network is fitted over a shift "
-                         f"parameter only (chebyshev --gamma: β depends on γ + ν), not {fam.plant} {fam.parameter}")
-    plant0, h = fam.box_plant(fam.lo, fam.hi)
-    wide = float(B_nu) + h
+    if fam.is_shift:
+        if n_param is not None:
+            raise InputError(f"--n-param with {fam.flag}: a shift range is fitted at its centre plant on a widened "
+                             "ν-range, without parameter nodes (--n-param is for any other range, e.g. "
+                             "--amplitude LO:HI or --beta-param NAME=LO:HI)")
+        plant0, h = fam.box_plant(fam.lo, fam.hi)
+        B_train, n_nu = float(B_nu) + h, 192 if n_nu is None else n_nu
+        how, sweep = {"nu_input": False}, ()
+        branch_scale = 1.0 if branch_scale is None else branch_scale
+    else:
+        n_param = DEFAULT_N_PARAM if n_param is None else n_param
+        nodes = parameter_nodes(fam, n_param)
+        plant0, B_train, n_nu = fam.plant_at(0.5 * (fam.lo + fam.hi)), float(B_nu), 96 if n_nu is None else n_nu
+        how = {"training_plants": [fam.plant_at(v) for v in nodes],
+               "validation_plants": [fam.plant_at(v) for v in _midpoints(nodes)]}
+        sweep = sweep_values(fam, n_param)
+        branch_scale = DEFAULT_BRANCH_SCALE if branch_scale is None else branch_scale
     stages = 1 + len(WEIGHT_MODES) * len(DEFAULT_RIDGES) + 1
-    with tqdm(total=stages, disable=not progress, file=sys.stderr, desc=f"fit {fam.text}", unit="stage") as bar:
+    with tqdm(total=stages + len(sweep), disable=not progress, file=sys.stderr, desc=f"fit {fam.text}",
+              unit="stage") as bar:
         def log(msg: str) -> None:
             if msg.startswith(("targets:", "solve ")):
                 bar.update(1)
 
-        model, report = train_single_plant(plant0, wide, widths=tuple(widths),
+        model, report = train_single_plant(plant0, B_train, widths=tuple(widths),
                                            trunk_widths=None if trunk_widths is None else tuple(trunk_widths),
                                            p=int(p), activation=activation,
                                            seed=int(seed), n_x=int(n_x), n_nu=int(n_nu), eval_n=int(eval_n),
-                                           nu_input=False, branch_scale=float(branch_scale), deploy=deploy, log=log)
+                                           branch_scale=float(branch_scale), deploy=deploy, log=log, **how)
         bar.update(stages - bar.n)
-    if not nu_blind(model):
-        raise AssertionError("the fitted branch reads ν: the family reduction does not hold")
-    per = {}
-    for g in (fam.lo, 0.5 * (fam.lo + fam.hi), fam.hi):
-        d = dense_sup_errors(model, fam.plant_at(g), float(B_nu), 129)
-        per[f"{g:g}"] = {k: d[k] for k in (*TERMS, "four_term", "two_term")}
+        if fam.is_shift and not nu_blind(model):
+            raise AssertionError("the fitted branch reads ν: the family reduction does not hold")
+
+        def dense_at(value: float, n: int) -> dict:
+            d = dense_sup_errors(model, fam.plant_at(value), float(B_nu), n)
+            return {k: d[k] for k in (*TERMS, "four_term", "two_term")}
+
+        t0 = time.perf_counter()
+        ends = (fam.lo, 0.5 * (fam.lo + fam.hi), fam.hi)
+        per = {f"{g:g}": dense_at(g, 129 if fam.is_shift else int(eval_n)) for g in ends}
+        swept = []
+        for v in sweep:
+            swept.append(dense_at(float(v), min(SWEEP_GRID, int(eval_n))))
+            bar.update(1)
+        seconds = dict(report["seconds"]) | {"dense_by_parameter": time.perf_counter() - t0}
     meta = model.metadata
-    meta["training_ranges"] = {"nu": [-float(B_nu), float(B_nu)], fam.parameter: [fam.lo, fam.hi]}
+    meta["training_ranges"] = {"nu": [-float(B_nu), float(B_nu)], fam.range_key: [fam.lo, fam.hi]}
     meta["family"] = fam.to_json() | {"B_nu": float(B_nu)}
-    meta["train"] = dict(meta.get("train") or {}) | {"method": "family_fullkernel", "family": fam.text,
-                                                     "widened_B_nu": wide, "centre_plant": plant0.describe()}
+    train = {"method": "family_fullkernel", "family": fam.text, "widened_B_nu": B_train,
+             "centre_plant": plant0.describe()} if fam.is_shift else \
+        {"method": "family_fullkernel_nodes", "family": fam.text, "centre_plant": plant0.describe(),
+         "n_param": int(n_param), "parameter_nodes": nodes.tolist()}
+    meta["train"] = dict(meta.get("train") or {}) | train
     meta.pop("plant_family", None)
-    meta["plant"] = {"name": fam.plant, "params": dict(fam.fixed) | {fam.parameter: [fam.lo, fam.hi]}}
+    meta["plant"] = {"name": fam.plant, "params": dict(fam.fixed) | {fam.parameter: [fam.lo, fam.hi]}} \
+        | ({"beta": fam.beta} if fam.beta is not None else {})
     meta["result"] = dict(meta.get("result") or {}) | {
         f"dense_four_term_{fam.parameter}_{k}": v["four_term"] for k, v in per.items()}
-    report = dict(report) | {"family": fam.to_json() | {"B_nu": float(B_nu)}, "dense_by_parameter": per}
+    dense = {k: report["dense"][k] for k in (*TERMS, "four_term", "two_term")}
+    extra = {}
+    if swept:
+        i = int(np.argmax([d["four_term"] for d in swept]))
+        extra["dense_sweep"] = {"grid": min(SWEEP_GRID, int(eval_n)), "values": sweep.tolist(),
+                                "four_term": [d["four_term"] for d in swept],
+                                "worst": {fam.parameter: float(sweep[i])} | swept[i]}
+        meta["result"][f"dense_four_term_{fam.parameter}_sweep_worst"] = swept[i]["four_term"]
+        # the worst of the ends, the centre (eval_n grid) and the sweep
+        dense = max([{fam.parameter: g} | d for g, d in zip(ends, per.values())] + [extra["dense_sweep"]["worst"]],
+                    key=lambda d: d["four_term"])
+    report = dict(report) | {"family": fam.to_json() | {"B_nu": float(B_nu)}, "dense_by_parameter": per} | extra \
+        | {"seconds": seconds}
     d = save(model, report, out, command)
-    dn = report["dense"]
-    return {"out": str(d), "family": fam.to_json(), "B_nu": float(B_nu),
-            "dense": {k: dn[k] for k in (*TERMS, "four_term", "two_term")}, "dense_by_parameter": per,
+    return {"out": str(d), "family": fam.to_json(), "B_nu": float(B_nu), "dense": dense, "dense_by_parameter": per,
+            **extra,
             "final_solve": {k: report["final_solve"][k] for k in ("weights", "ridge", "validation_four_term_float32_eval",
                                                                  "validation_k_float32_eval", "max_abs_coefficient")},
             "deploy": deploy,
             "seconds": report["seconds"]}
 
 
-__all__ = ["fit_family"]
+__all__ = ["DEFAULT_BRANCH_SCALE", "DEFAULT_N_PARAM", "fit_family", "parameter_nodes", "sweep_values"]
