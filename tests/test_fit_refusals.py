@@ -42,10 +42,14 @@ def test_sizes_beyond_memory_are_refused_before_any_allocation(tmp_path, no_trai
 
 
 def test_the_default_sizes_fit_in_memory_by_the_estimate():
-    """The estimate does not refuse what the shipped networks were fitted with (the largest:
-    models/chebyshev_family_g3-8, widths 128 128, trunk 64 64, p 40, n_nu 192)."""
+    """The estimate does not refuse what the shipped networks were fitted with on a machine with
+    16 GiB available (the largest: models/chebyshev_family_g3-8, widths 128 128, trunk 64 64, p 40,
+    n_nu 192; estimate 5.6 GiB), nor the default fit over a parameter range (9 plants: 3.8 GiB, the
+    measured peak 3.9 GiB)."""
     for widths, trunk, p, n_nu in (([31, 31], [31, 31], 32, 96), ([128, 128], [64, 64], 40, 192)):
-        assert fit_command.fit_memory(widths, trunk, p, 300, n_nu) < 4 * 2**30
+        assert fit_command.fit_memory(widths, trunk, p, 300, n_nu) < 8 * 2**30
+    one, nine = (fit_command.fit_memory([64, 64], [64, 64], 64, 300, 96, 257, n) for n in (1, 9))
+    assert one < nine < 8 * 2**30
     assert fit_command.fit_memory([100000, 100000], [100000, 100000], 32, 300, 96) > 2**40
 
 

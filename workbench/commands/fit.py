@@ -72,27 +72,37 @@ def fit_single_plant(*args, **kw):
     return fit(*args, **kw)
 
 
+INTERPRETER_BYTES = 0.3 * 2**30  # Python with torch, numpy, scipy and the workbench imported (0.28 GiB measured)
+
+
 def fit_memory(widths, trunk_widths, p: int, n_x: int, n_nu: int, eval_n: int = 257, n_plants: int = 1) -> float:
-    """Bytes a fit of these sizes needs at least (an estimate made before any allocation, so that
+    """Bytes a fit of these sizes needs (an estimate made before any allocation, so that
     ``--widths 100000 100000`` or ``--p 1000000000`` is refused up front, not by torch):
 
+    * the interpreter with its libraries (:data:`INTERPRETER_BYTES`);
     * the network's weights, float64 and float32 copies and the rounding's working copies
       (4 × the parameter count);
     * the output layer's exact least squares (:class:`workbench.operator.single_plant.OutputLayerLS`):
-      four blocks of min(R, H+1)·min(n_x+1, p+1) rows × (H+1)·p + 1 columns, H the branch's last
-      width, R = n_plants·n_ν the branch rows (a family over a parameter that is not a shift trains
-      on n_plants plants), and their QR (2 ×);
-    * the features and targets on the training grid (R rows) and the dense check (eval_n² points × p)."""
+      four blocks, together r = 4·min(R, H+1)·min(n_x+1, p+1) rows × c = (H+1)·p + 1 columns, H the
+      branch's last width, R = n_plants·n_ν the branch rows (a family over a parameter that is not a
+      shift trains on n_plants plants).  Each weighting's problem stays alive to the end with its
+      R, U and Vᵀ (r·c + 3c² each, two weightings), and the second one's making adds the blocks
+      before stacking, the QR's copy and Q (2r·c) and the SVD's work space (4c²): 4r·c + 10c² in all;
+    * the features and targets on the training grid (R rows) and the dense check (eval_n² points × p).
+
+    Measured peaks (resident set, amplitude 4.5:5.5 with 9 plants): widths = p = 32, --quick:
+    0.56 GiB (estimate 0.54); 48: 1.46 GiB (1.42); 64 with the default grid: 3.9 GiB (3.84)."""
     widths, trunk_widths = [int(w) for w in widths], [int(w) for w in trunk_widths]
     layers = lambda sizes: sum(a * b + b for a, b in zip(sizes, sizes[1:]))  # noqa: E731
     params = layers([BRANCH_INPUTS, *widths, p]) + layers([1, *trunk_widths, p])
     H = widths[-1]
     R = int(n_plants) * n_nu
-    rows = min(R, H + 1) * min(n_x + 1, p + 1)
-    least_squares = 4 * rows * ((H + 1) * p + 1)
+    r = 4 * min(R, H + 1) * min(n_x + 1, p + 1)
+    c = (H + 1) * p + 1
+    least_squares = 4 * r * c + 10 * c * c
     features = 2 * (R * H + (n_x + 1) * (p + max(trunk_widths))) + eval_n * eval_n * p
     targets = 12 * R * (n_x + 1)  # k, k_ν, k_x, k_xν on the training grid and the finer validation grid
-    return 8.0 * (4 * params + 2 * least_squares + 4 * features + targets)
+    return INTERPRETER_BYTES + 8.0 * (4 * params + least_squares + 4 * features + targets)
 
 
 def run(args) -> int:
