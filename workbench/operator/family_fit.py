@@ -1,5 +1,8 @@
-"""One DeepONet fitted for every plant of a shift-invariant family (issue 22).
+"""One DeepONet fitted for every plant of a family range: a shift range (issue 22), or any other
+parameter's (issue 40, item 1).
 
+Shift ranges
+------------
 The reduction is :mod:`workbench.operator.family`'s: for β = A cos((γ + ν) arccos x) and a
 branch that ignores its ν entry, the box γ ∈ [a, b] on |ν| ≤ B_ν is the single plant at the
 centre γ₀ on |ν'| ≤ B_ν + h.  So the fit is the single-plant recipe there, with the branch's ν
@@ -19,6 +22,41 @@ How wide a range one network carries is a matter of the branch's features in s =
   The span of each feature set was measured first: the targets' distance from the span of the
   branch features, with singular values below 1e-9 of the largest dropped, is 1.4e-3 (64 wide,
   best scale 0.2) and 7e-5 … 2e-4 (128 wide, scale 0.3 or 0.5).
+
+Any other parameter
+-------------------
+``--amplitude LO:HI``, the exponential family's ``--a0`` … ``--lam1``, a ``--beta`` formula's
+``--beta-param NAME=LO:HI``: there is no reduction, so the network is the paper's — the branch
+reads [β(sensors, ν), ν] — and it is trained on the plants themselves: the training rows are
+(plant, ν) pairs, ``n_param`` Chebyshev–Lobatto values of the parameter × the ν nodes, targets from
+the reference kernel solver; the least squares is the single-plant one with more branch rows (the
+branch × trunk product structure holds for any rows, and the reduced problem has (H+1)(p+1) rows
+per term however many plants there are, so the fit costs what a single plant of the same widths
+costs, plus the targets).  The validation rows are the plants midway between the nodes.  The
+dense check is on every plant's own grid: the ends and the centre (257 × 257) and a sweep of
+4(n_param − 1) + 1 values over the range (129 × 129 each), whose worst is the fit's dense error.
+
+Measured (seed 0, |ν| ≤ 0.1, one thread; the 2-core machine shared with another job, load 1.5–3.5):
+
+* amplitude ∈ [4.5, 5.5] at γ = 3 with the default recipe (64 × 64, p = 64, 9 nodes, 96 ν,
+  branch scale 0.2): dense four-term error 3.0e-6 / 3.9e-6 / 5.2e-6 at A = 4.5 / 5 / 5.5, the
+  sweep's worst 5.2e-6 (at 5.5), training grid 5.2e-6 and validation (between the nodes) 5.1e-6 —
+  the features, not the nodes, set the error; 10.4 min (603 s of it the final solve), peak memory
+  3.9 GiB.  The box ε* there is ~3e-3 (``certify --quick``: 3.1e-3 on [4.5, 5], 2.9e-3 on [5, 5.5]);
+* a·(1 + 0.5 sin(2x + ν)), a ∈ [1, 2], the same recipe: 9.3e-6 / 1.4e-5 / 8.9e-5 at a = 1 /
+  1.5 / 2, the sweep's worst 8.9e-5 (at 2; the training grid's 8.9e-5 too); 7.0 min.  ε* of the
+  single plants (printed constants, optimal c): 0.044 at a = 1, 0.026 at a = 2.
+
+The branch scale matters as on a wide shift range: DeepXDE's Glorot first layer on β samples
+of size ~5 gives pre-activations of standard deviation ~4, and the tanh features vary little
+across the family.  Amplitude range, 9 nodes: 32 wide, scale 1 / 0.5 / 0.3 / 0.1: 5.1e-3 /
+1.0e-3 / 3.9e-4 / 9.8e-5; 48 wide, scale 1 / 0.3: 7.7e-4 / 9.1e-6.  The expression range: 32
+wide, scale 1 / 0.3 / 0.1: 5.5e-2 / 1.0e-3 / 6.3e-4; 48 wide, scale 0.3 / 0.15: 2.1e-4 / 8.4e-5.
+Hence the default scale 0.2 for these ranges (1 stays the default of a shift range).  More nodes
+do not help once the features are the limit (amplitude, 32 wide: 5 / 9 nodes 5.2e-3 / 5.1e-3 at
+scale 1, 9 / 13 nodes 3.9e-4 / 3.8e-4 at scale 0.3), but the plants of the range are needed: the
+test's small network (16 wide, 5 nodes), off by 0.05 at A = 4.8, is off by 16 there when trained
+on the centre plant alone (tests/test_fit_param_family.py).
 """
 
 from __future__ import annotations
