@@ -104,7 +104,7 @@ def test_an_expression_family_end_to_end_with_the_cli(tmp_path, capsys):
     assert family_of_model(load_model(out)) == FamilyRange("expression", "a", 1.0, 2.0, (), beta=beta)
 
 
-@pytest.mark.slow  # ~25 s: the fit above then two certified boxes (quick budget)
+@pytest.mark.slow  # ~60 s: two certified boxes and one more (quick budget), after the fit above
 def test_certify_takes_the_checkpoint_over_boxes(amplitude_fit, tmp_path, capsys):
     out, _ = amplitude_fit
     rc = main(["certify", str(out), "--amplitude", "4.5:5.5", "--boxes", "2", "--quick", "--c", "1",
@@ -112,6 +112,11 @@ def test_certify_takes_the_checkpoint_over_boxes(amplitude_fit, tmp_path, capsys
     assert rc in (0, 1, 2)
     obj = json.loads((tmp_path / "cert.json").read_text())
     assert obj["kind"] == "family" and len(obj["boxes"]) == 2 and obj["family"]["parameter"] == "amplitude"
+    assert all(b["certificate"]["command_inputs"]["box"] for b in obj["boxes"])  # the enclosed route
+    capsys.readouterr()
+    assert main(["certify", str(out), "--boxes", "1", "--quick", "--c", "1", "--max-seconds", "5"]) in (0, 1, 2)
+    err = capsys.readouterr().err  # the range from the sidecar; the hint names the real flag
+    assert "family from the checkpoint's sidecar: chebyshev amplitude 4.5:5.5" in err and "--amplitude LO:HI" in err
 
 
 def _one_line_error(capsys) -> str:
@@ -155,6 +160,7 @@ def test_a_shift_range_refuses_n_param_naming_real_flags():
     assert "--gamma 3:4" in msg and "--amplitude LO:HI" in msg and "--beta-param NAME=LO:HI" in msg
     assert FamilyRange("expression", "a", 1.0, 2.0, (), beta="a*x").flag == "--beta-param a=1:2"
     assert FamilyRange("exponential", "a0", 1.0, 2.0).flag == "--a0 1:2"
+    assert FamilyRange("expression", "k_2", 1.0, 2.0, (), beta="k_2*x").flag_with("LO:HI") == "--beta-param k_2=LO:HI"
 
 
 def test_a_family_certificate_of_one_formula_does_not_cover_another_formula(tmp_path):

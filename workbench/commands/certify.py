@@ -340,7 +340,7 @@ def _checkpoint_family(model: str):
     got = checkpoint_family(model, "MODEL")
     if got is not None:
         print(f"[certify] family from the checkpoint's sidecar: {got.plant} {got.text} "
-              "(give --plant/--gamma to certify another range or one plant)", file=sys.stderr)
+              f"(give the plant flags, e.g. {got.flag_with('LO:HI')}, to certify another range or one plant)", file=sys.stderr)
     return got
 
 

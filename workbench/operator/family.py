@@ -139,9 +139,13 @@ class FamilyRange:
     def flag(self) -> str:
         """The command-line flag that names this range: ``--amplitude 4.5:5.5``, or ``--beta-param a=1:2``
         for an expression's parameter."""
+        return self.flag_with(f"{self.lo:g}:{self.hi:g}")
+
+    def flag_with(self, value: str) -> str:
+        """The flag of this range's parameter with ``value`` (e.g. ``LO:HI``)."""
         if self.plant == "expression":
-            return f"--beta-param {self.parameter}={self.lo:g}:{self.hi:g}"
-        return f"--{self.parameter.replace('_', '-')} {self.lo:g}:{self.hi:g}"
+            return f"--beta-param {self.parameter}={value}"
+        return f"--{self.parameter.replace('_', '-')} {value}"
 
     @property
     def range_key(self) -> str:
