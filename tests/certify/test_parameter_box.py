@@ -215,7 +215,7 @@ def test_box_validation_names_the_argument():
         certify(NET, plant, 0.1, ("full-kernel",), [1.0], progress=None, box={"amplitude": (4.9, 5.1)})
 
 
-def test_family_ranges_of_every_parameter_and_fit_refuses_a_non_shift_one(tmp_path):
+def test_family_ranges_of_every_parameter(tmp_path):
     assert FamilyRange("chebyshev", "amplitude", 4.0, 5.0).is_shift is False
     assert FamilyRange("chebyshev", "gamma", 3.0, 4.0).is_shift is True
     assert dict(FamilyRange("exponential", "lam1", 0.9, 1.1).plant_at(1.0).params)["lam1"] == 1.0
@@ -225,8 +225,10 @@ def test_family_ranges_of_every_parameter_and_fit_refuses_a_non_shift_one(tmp_pa
         FamilyRange("polynomial", "coeffs", 1.0, 2.0)
     from workbench.operator.family_fit import fit_family
 
-    with pytest.raises(InputError, match="shift parameter"):
-        fit_family(FamilyRange("chebyshev", "amplitude", 4.0, 5.0), 0.1, tmp_path / "m")
+    # fit takes a non-shift range (tests/test_fit_param_family.py), on at least two of its plants
+    with pytest.raises(InputError, match="--n-param must be"):
+        fit_family(FamilyRange("chebyshev", "amplitude", 4.0, 5.0), 0.1, tmp_path / "m", n_param=1)
+    assert not (tmp_path / "m").exists()
 
 
 @pytest.mark.slow  # 84 s; an enclosed box PASS + replay: test_an_expression_range_from_the_cli_passes_and_is_replayed, a FAIL: test_box_lower
