@@ -3,12 +3,11 @@
 Modules: :mod:`.model` (architecture, ``predict``, autograd-free exact derivatives),
 :mod:`.data` (datasets from the kernel solver), :mod:`.train`, :mod:`.evaluate`,
 :mod:`.io` (safetensors + JSON sidecar), :mod:`.deepxde` (import of DeepXDE state_dicts),
-:mod:`.single_plant` (a certifiable full-kernel network for one plant: :func:`fit_single_plant`),
-:mod:`.family` (a plant family as a parameter range: torch-free).
+:mod:`.single_plant` (a certifiable full-kernel network for one plant: :func:`fit_single_plant`).
 
-The names below are imported on first use (PEP 562), so importing a torch-free module of the
-package (``workbench.operator.family``: ``workbench bounds --gamma 3:4`` reads it) does not
-import torch.
+The names below are imported on first use (PEP 562), so that a torch-free module of the package
+(:mod:`.family`: a family range and its checks) loads no torch: the CLI's argument checks run
+before the heavy imports.
 """
 
 from __future__ import annotations
@@ -22,15 +21,6 @@ __all__ = sorted(_LAZY)
 
 
 def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
+    from .._lazy import attribute
 
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+    return attribute(globals(), _LAZY, name)

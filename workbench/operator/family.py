@@ -21,12 +21,15 @@ with ε*(c) of the box from the β bounds on the widened range (they hold for ev
 box) and the constants' own B_ν unchanged.
 
 Other parameters (the amplitude, the exponential family's a₀ … λ₁), and γ for a network that
-reads ν, have no such reduction.  Their boxes are certified with the parameter carried as an
-interval through every enclosure (:func:`workbench.certify.enclose.plant_forms.check_box`): sound for every
-plant of the box, but the enclosures lose the parameter's correlation between sensors and
-between series terms, so a box must be very narrow (measured on the shipped γ = 3 network:
-an amplitude box of half-width 10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the
-network's by 3.6e-6) — parameter uncertainty around one plant, not a training range.  So is an
+reads ν, have no such reduction.  A network for such a range is fitted on several plants of it
+(the paper's branch input [β(sensors, ν), ν]; :func:`workbench.operator.family_fit.fit_family`);
+its boxes are certified with the parameter carried as an interval through every enclosure
+(:func:`workbench.certify.enclose.plant_forms.check_box`): sound for every plant of the box, but
+the enclosures lose the parameter's correlation between sensors and between series terms, so a
+box must be very narrow (measured on the shipped γ = 3 network: an amplitude box of half-width
+10⁻⁸ widens the kernel's point enclosures by 1.8e-4 and the network's by 3.6e-6) — until the
+parameter is enclosed to first order, a fitted range is certified as parameter uncertainty
+around its plants, not as the training range it is.  So is an
 expression's free parameter (``--beta "a*cos((3+nu)*x)" --beta-param a=LO:HI``): the formula
 parsed with the parameter as a symbol, bound to the box's ball in the Arb and jet evaluators.
 """
@@ -95,7 +98,7 @@ class FamilyRange:
         from .. import plants
 
         prm = {p.name: p for p in plants.family(self.plant).parameters}[self.parameter]
-        flag = f"--{self.parameter.replace('_', '-')} {self.lo:g}:{self.hi:g}"
+        flag = self.flag
         if not (prm.lo <= self.lo and self.hi <= prm.hi):
             raise InputError(f"{flag}: outside the {self.plant} family's supported range "
                              f"[{prm.lo:g}, {prm.hi:g}] of {self.parameter} (a range must lie in it)")
@@ -131,6 +134,25 @@ class FamilyRange:
     def is_shift(self) -> bool:
         """Whether the parameter is its family's shift parameter (β depends on it + ν only)."""
         return SHIFT_FAMILIES.get(self.plant, (None,))[0] == self.parameter
+
+    @property
+    def flag(self) -> str:
+        """The command-line flag that names this range: ``--amplitude 4.5:5.5``, or ``--beta-param a=1:2``
+        for an expression's parameter."""
+        return self.flag_with(f"{self.lo:g}:{self.hi:g}")
+
+    def flag_with(self, value: str) -> str:
+        """The flag of this range's parameter with ``value`` (e.g. ``LO:HI``)."""
+        if self.plant == "expression":
+            return f"--beta-param {self.parameter}={value}"
+        return f"--{self.parameter.replace('_', '-')} {value}"
+
+    @property
+    def range_key(self) -> str:
+        """The range's key in a sidecar's ``training_ranges``: the parameter's name, or
+        ``beta_param:NAME`` for an expression's (a formula's names are its own: they cannot clash
+        with ``nu`` or a family's parameters there)."""
+        return f"beta_param:{self.parameter}" if self.plant == "expression" else self.parameter
 
     @property
     def text(self) -> str:
@@ -188,12 +210,15 @@ class FamilyRange:
         return cls(d["plant"], d["parameter"], float(r[0]), float(r[1]), tuple(fixed.items()), d.get("beta"))
 
 
+FAMILY_KEYS = ("plant", "parameter", "range", "fixed", "beta")  # a sidecar's family record, less its B_nu
+
+
 def family_of_model(model) -> FamilyRange | None:
     """The family a checkpoint was fitted for (its sidecar's ``family``), or None."""
     meta = getattr(model, "metadata", None) or {}
     d = meta.get("family")
-    return None if d is None else FamilyRange.from_json({k: d[k] for k in ("plant", "parameter", "range", "fixed")
-                                                         if k in d}, "the sidecar's family")
+    return None if d is None else FamilyRange.from_json({k: d[k] for k in FAMILY_KEYS if k in d},
+                                                        "the sidecar's family")
 
 
 def covering_half_width(centre: float, lo: float, hi: float) -> float:
@@ -217,4 +242,5 @@ def nu_blind(model) -> bool:
     return bool(np.all(w[:, model.config.nu_index] == 0.0))
 
 
-__all__ = ["FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "covering_half_width", "family_of_model", "nu_blind"]
+__all__ = ["FAMILY_KEYS", "FamilyRange", "RANGE_FAMILIES", "SHIFT_FAMILIES", "covering_half_width", "family_of_model",
+           "nu_blind"]
