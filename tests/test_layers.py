@@ -3,7 +3,7 @@
 Layers, lowest first (a module may import its own package and any lower layer, never a
 higher one):
 
-    0 errors, timing     1 verdict, balls, scheduler, schemas, strict_json, atomic_write
+    0 errors, timing, _lazy    1 verdict, balls, scheduler, schemas, strict_json, atomic_write
     2 plants     3 bounds, kernels
     4 constants, operator         5 simulate, certify
     6 roa     7 studies     8 report, bench     9 commands, cli
@@ -28,7 +28,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1] / "workbench"
 LAYERS = {
-    "errors": 0, "timing": 0,
+    "errors": 0, "timing": 0, "_lazy": 0,
     "verdict": 1, "balls": 1, "scheduler": 1, "schemas": 1, "strict_json": 1, "atomic_write": 1,
     "plants": 2,
     "bounds": 3, "kernels": 3,

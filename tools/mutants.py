@@ -439,3 +439,25 @@ MUTANTS += [
       "                low[name] = sum(low[t].max() for t in ts) + 0 * low[ts[0]]\n",
       [TBOXL + "::test_box_lower_is_a_real_error_at_a_plant_of_the_box"]),
 ]
+BB = "workbench/certify/search/branch_bound.py"
+TBUD = "tests/certify/test_budget.py"
+MUTANTS += [
+    # --- budgets that hold (issue 42, item 3): each mutant lets a run outlast its deadline -----------
+    m("budget-measured-round-not-cut", "budget", BB,
+      "            cut = per_leaf is not None and fits < want\n", "            cut = False\n",
+      [TBUD + "::test_a_round_whose_cost_was_measured_is_cut_before_it_starts"]),
+    m("budget-first-round-in-one-call", "budget", BB,
+      "            chunked = per_leaf is None and fits < want\n", "            chunked = False\n",
+      [TBUD + "::test_a_round_of_leaves_is_cut_to_end_by_the_deadline",
+       "tests/certify/test_sups.py::test_the_budget_is_checked_inside_the_uniform_phase"]),
+    m("budget-chunks-not-sized-by-their-cost", "budget", BB,
+      "                size = min(size, int(left / (SAFETY * each)))\n", "                size = size\n",
+      ["tests/certify/test_sups.py::test_the_budget_is_checked_inside_the_uniform_phase"]),
+    m("budget-kernel-models-not-stopped", "budget", BB,
+      "        if done < total:\n", "        if False:\n",
+      [TBUD + "::test_a_budget_that_ends_in_the_kernels_models_is_refused_with_what_it_would_take"]),
+    m("budget-no-finish-reserve", "budget", BB,
+      "        self.stop_at = self.deadline - (finish_reserve(self.max_seconds) if local_search else 0.0)\n",
+      "        self.stop_at = self.deadline\n",
+      [TBUD + "::test_a_round_of_leaves_is_cut_to_end_by_the_deadline"]),
+]
