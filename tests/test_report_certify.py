@@ -43,3 +43,22 @@ def test_report_certify_quick_has_the_family_section(tmp_path):
     for ctrl in ("gs-operator", "gs-exact"):
         line = next(ln for ln in loop.splitlines() if f"| {ctrl} |" in ln)
         assert box in line and f"10^{float(first['Omega0_certified']['log10']):.1f}" in line
+
+
+def test_a_quick_reproduction_that_its_budget_cannot_start_is_said_so_not_a_crash(monkeypatch):
+    """On a slow or busy machine the smoke run's 15 s may end before the first grid is bounded
+    (BudgetTooSmall, issue 42): the reproduction says it was not re-certified, and why; a full (not
+    quick) reproduction still raises."""
+    from workbench.certify import certificate as cert_module
+    from workbench.errors import BudgetTooSmall
+    from workbench.studies import certify as study
+
+    def too_small(*a, **kw):
+        raise BudgetTooSmall("the time budget (15 s) ended while the true kernel's models were built")
+
+    monkeypatch.setattr(cert_module, "recertify", too_small)
+    cert = next(c for cs in study.shipped_certificates().values() for c in cs if c.get("kind") == "single")
+    r = study._reproduce(cert, quick=True)
+    assert "15 s" in r["unfinished"] and r["verdict"] is None and r["matches"] is True
+    with pytest.raises(BudgetTooSmall):
+        study._reproduce(cert, quick=False)

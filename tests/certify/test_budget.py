@@ -192,3 +192,44 @@ def test_the_kernels_models_built_ahead_change_no_enclosure():
     clear_shared_kernel_models()
     plain = kernel_provider(plants.chebyshev(3.0), 0.01, anchor_spacing=None)
     assert ke.prepare_cells(plain.pb, nu_edges) == (0, 0)  # nothing order-independent to build without anchors
+
+
+def test_the_cli_budget_is_the_whole_runs_and_a_familys_boxes_share_it():
+    """--max-seconds T: one certification gets T; a family's n boxes share 0.9 T (a tenth kept for the
+    family's own work); without the flag each box gets the 600 s default; --quick is T = 60 with the
+    default recipe (not the coarse one it used to be); --max-cells is recorded."""
+    from workbench import plants
+    from workbench.certify.recipe import Recipe
+    from workbench.cli import build_parser
+    from workbench.commands.certify import FAMILY_SHARE, _recipe_and_budget
+
+    model, plant = "models/chebyshev_g3_fullkernel", plants.chebyshev(3.0)
+
+    def budget(argv, box=False, share=1):
+        args = build_parser().parse_args(["certify", model, *argv])
+        return _recipe_and_budget(args, model, plant, box=box, share=share)
+
+    assert budget(["--max-seconds", "120"])[1].seconds == 120.0
+    assert budget(["--max-seconds", "120"], box=True, share=5)[1].seconds == pytest.approx(120 * FAMILY_SHARE / 5)
+    assert budget([], box=True, share=5)[1].seconds == 600.0
+    recipe, quick = budget(["--quick"])
+    assert quick.seconds == 60.0 and recipe == Recipe.for_model(model, plant)
+    assert budget(["--quick", "--max-seconds", "30"])[1].seconds == 30.0
+    assert budget(["--max-cells", "5000"])[1].cells == 5000
+    with pytest.raises(Exception, match="--max-cells"):
+        budget(["--max-cells", "0"])
+
+
+def test_a_family_whose_box_share_is_too_small_says_per_box_and_what_to_give(monkeypatch, capsys):
+    from workbench.certify import family as family_module
+    from workbench.cli import main
+
+    def too_small(*a, **kw):
+        raise BudgetTooSmall("the time budget (10.8 s for the search) ended while the true kernel's models were "
+                             "built; give a budget of at least about 47 s (--max-seconds)")
+
+    monkeypatch.setattr(family_module, "certify_family", too_small)
+    rc = main(["certify", "models/chebyshev_family_g3-4", "--plant", "chebyshev", "--gamma", "3:4", "--boxes", "5",
+               "--max-seconds", "60", "--c", "1"])
+    err = capsys.readouterr().err
+    assert rc == 3 and "10.8 s per box (5 boxes sharing the budget)" in err and "multiply by the number of boxes" in err

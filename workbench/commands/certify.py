@@ -176,6 +176,9 @@ def _progress(row: dict) -> None:
     bar.update(bar_position(row) - bar.n)
 
 
+FAMILY_SHARE = 0.9  # of an explicit --max-seconds, what a family's boxes share (bench budget: 1.105× without)
+
+
 def _recipe_and_budget(args, model: str, plant, box: bool, share: int = 1):
     """The :class:`~workbench.certify.recipe.Recipe` and :class:`~workbench.certify.recipe.Budget`
     of the flags: :meth:`Recipe.default` for the network's activation and the plant (``--tight``;
@@ -207,7 +210,10 @@ def _recipe_and_budget(args, model: str, plant, box: bool, share: int = 1):
             whole = QUICK_SECONDS if whole is None else min(whole, QUICK_SECONDS)
         if args.max_cells is not None and not (isinstance(args.max_cells, int) and args.max_cells >= 1):
             raise InputError(f"--max-cells must be a positive integer, got {args.max_cells!r}")
-        budget = Budget(600.0 if whole is None else whole / share, args.max_cells)
+        # a family keeps a tenth of the whole for its own work (the model, the spot checks, the file) and
+        # the boxes' last moments; one certification gets it all
+        budget = Budget(600.0 if whole is None else whole * (1.0 if share == 1 else FAMILY_SHARE) / share,
+                        args.max_cells)
     except InputError as exc:
         raise InputError(f"--ratio/--start/--max-seconds/--taylor-order/--linear-jet-order: {exc}") from None
     _say_weaker_form(recipe, plant, model)
@@ -314,10 +320,19 @@ def _run_family(args, family) -> int:
             _BAR.pop().close()
         print(f"[certify] box {i + 1}/{n}: {family.parameter} ∈ [{lo:.12g}, {hi:.12g}]", file=sys.stderr)
 
-    cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs, variant=args.variant,
-                          budget=budget, recipe=recipe, progress=_progress, scheduler=args.scheduler, on_box=on_box,
-                          arithmetic=args.arithmetic,
-                          boxes_path=None if out is None else out.with_name(out.name + ".boxes.jsonl"))
+    from ..errors import BudgetTooSmall
+
+    try:
+        cert = certify_family(args.model, family, B_nu, boxes=boxes, approaches=approaches, cs=cs,
+                              variant=args.variant, budget=budget, recipe=recipe, progress=_progress,
+                              scheduler=args.scheduler, on_box=on_box, arithmetic=args.arithmetic,
+                              boxes_path=None if out is None else out.with_name(out.name + ".boxes.jsonl"))
+    except BudgetTooSmall as exc:
+        if _BAR:
+            _BAR.pop().close()
+        kept = f"; the boxes finished are kept in {out.name}.boxes.jsonl, and a rerun resumes" if out else ""
+        raise BudgetTooSmall(f"{budget.seconds:.3g} s per box ({boxes} boxes sharing the budget) is too little for one "
+                             f"box: {exc}; for the range, multiply by the number of boxes (or take fewer){kept}") from None
     if _BAR:
         _BAR.pop().close()
     if cert.reused:

@@ -227,7 +227,10 @@ def write(out_dir, quick: bool):
         L.append(f"- {n}")
     if st.reproduction:
         r = st.reproduction
-        if r["quick"]:
+        if r.get("unfinished"):
+            L += [f"Reproduction (quick settings): `{r['file']}` was not re-certified within the smoke run's budget "
+                  f"({r['unfinished']}); `workbench report certify` without --quick re-certifies it in full.", ""]
+        elif r["quick"]:
             L += [f"Reproduction (quick settings, looser bounds): `{r['file']}` re-certified from scratch in "
                   f"{r['seconds']:.1f} s: verdict {r['verdict']}; "
                   f"{'no per-c verdict contradicts' if r['matches'] else '**a per-c verdict CONTRADICTS**'} the "

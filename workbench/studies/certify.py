@@ -186,11 +186,19 @@ def _reproduce(cert: dict, quick: bool) -> dict:
     """Re-certify a shipped PASS certificate from scratch (quick: with the --quick settings)."""
     from ..certify.certificate import model_path_of, recertify
 
+    from ..errors import BudgetTooSmall
+
     t0 = time.perf_counter()
     path, file = pathlib.Path(cert["path"]), cert["file"]
     cert = {k: v for k, v in cert.items() if k not in ("file", "path")}  # as written (the schema has neither)
-    new = recertify(cert, quick=quick, cert_path=path,
-                    quick_seconds=QUICK_REPRODUCTION_SECONDS if quick else None).to_json()
+    try:
+        new = recertify(cert, quick=quick, cert_path=path,
+                        quick_seconds=QUICK_REPRODUCTION_SECONDS if quick else None).to_json()
+    except BudgetTooSmall as exc:  # a quick smoke run on a slow or busy machine: nothing bounded, nothing contradicted
+        if not quick:
+            raise
+        return {"name": model_path_of(cert, path).resolve().name, "file": file, "seconds": time.perf_counter() - t0,
+                "verdict": None, "matches": True, "quick": quick, "sums": {}, "unfinished": str(exc)}
     if quick:  # looser bounds: a sound rerun may be UNDECIDED, but must never flip PASS <-> FAIL
         same = all({a["verdict"], b["verdict"]} != {"PASS", "FAIL"} for a, b in zip(cert["per_c"], new["per_c"]))
     else:
