@@ -81,8 +81,6 @@ def budget_table(quick: bool) -> str:
     return "\n".join(lines)
 
 
-
-
 # --------------------------------------------------------------------------- Dask at parity (item 4)
 PARITY_MODEL = "models/chebyshev_family_g3-4"
 PARITY_BOXES = ((3.0, 3.25), (3.25, 3.5))

@@ -299,7 +299,6 @@ class _Store:
         self.identity = network_identity(model_path)
         self.args = (B_nu, approaches, cs, variant, arithmetic, recipe, seed)
         self.done = box_store.load(self.path) if self.path is not None else {}
-        self.reused = 0
 
     def key(self, job) -> str:
         from .box_store import box_key

@@ -194,6 +194,9 @@ def _recipe_and_budget(args, model: str, plant, box: bool, share: int = 1):
     60 s, and never runs longer."""
     from ..certify.recipe import QUICK_SECONDS, Budget, Recipe
 
+    if args.max_cells is not None and args.max_cells < 1:  # (argparse made it an int)
+        raise InputError(f"--max-cells must be a positive integer, got {args.max_cells!r}")
+
     over = {"ratio": positive_float("--ratio", args.ratio), "start": _start(args.start)}
     if args.taylor_order is not None:
         over["taylor_order"] = args.taylor_order
@@ -208,8 +211,6 @@ def _recipe_and_budget(args, model: str, plant, box: bool, share: int = 1):
         whole = None if args.max_seconds is None else positive_float("--max-seconds", args.max_seconds)
         if args.quick:
             whole = QUICK_SECONDS if whole is None else min(whole, QUICK_SECONDS)
-        if args.max_cells is not None and not (isinstance(args.max_cells, int) and args.max_cells >= 1):
-            raise InputError(f"--max-cells must be a positive integer, got {args.max_cells!r}")
         # a family keeps a tenth of the whole for its own work (the model, the spot checks, the file) and
         # the boxes' last moments; one certification gets it all
         budget = Budget(600.0 if whole is None else whole * (1.0 if share == 1 else FAMILY_SHARE) / share,

@@ -101,6 +101,7 @@ Per-ν models are cached on the PolynomialBeta object (reused across calls).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Iterable
@@ -449,8 +450,6 @@ def prepare_cells(pb: PolynomialBeta, nu_edges, orders=CELL_ORDERS, *, deadline:
     remainders (:func:`_remainder`) — never the per-ν models, whose reuse depends on the order of
     the calls: so the enclosures :func:`kernel_cells` then returns are the ones it returns without
     this call, bit for bit.  Nothing is prepared (0, 0) without anchors (:func:`use_anchors`)."""
-    import time
-
     if pb.anchor_spacing is None:
         return 0, 0
     orders = _check_orders(orders, ALL_ORDERS)
@@ -463,7 +462,7 @@ def prepare_cells(pb: PolynomialBeta, nu_edges, orders=CELL_ORDERS, *, deadline:
         if deadline is not None and time.perf_counter() >= deadline:
             return done, total
         c = float(c)
-        if abs(c) <= 1e6 and L <= ANCHORED_L and amax + 3 <= pb.anchor_a_poly and amax <= pb.anchor_a_ker:
+        if _served_by_anchors(pb, c, L, amax + 3, amax):  # as kernel_cells' _get_model takes it
             anchor = anchor_of(c, pb.anchor_spacing)
             _anchor_entry(pb, anchor)
             if c != anchor:  # the shift's remainder (:func:`_anchored_model`)
@@ -518,6 +517,13 @@ def _check_x_order(pb: PolynomialBeta, amax: int) -> None:
                          f"asked for {amax}")
 
 
+def _served_by_anchors(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -> bool:
+    """Whether a new model at ν with these lengths is its anchor's shift (:func:`use_anchors`):
+    anchors in use, a ν of moderate size, and lengths within the anchored models' canonical ones."""
+    return (pb.anchor_spacing is not None and abs(nu) <= 1e6
+            and L <= ANCHORED_L and a_poly <= pb.anchor_a_poly and a_ker <= pb.anchor_a_ker)
+
+
 def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -> _Model:
     """Cached model at ν; a cached model with at least the requested L, a_poly, a_ker is reused
     (its kernel-error bounds, taken in the larger algebra R_{L'}, remain valid upper bounds).
@@ -527,8 +533,7 @@ def _get_model(pb: PolynomialBeta, nu: float, L: int, a_poly: int, a_ker: int) -
     for m in pb._models.get(nu, ()):
         if m.L >= L and m.a_poly >= a_poly and m.a_ker >= a_ker:
             return m
-    if (pb.anchor_spacing is not None and abs(nu) <= 1e6
-            and L <= ANCHORED_L and a_poly <= pb.anchor_a_poly and a_ker <= pb.anchor_a_ker):
+    if _served_by_anchors(pb, nu, L, a_poly, a_ker):
         m = _anchored_model(pb, nu)
     else:
         m = _build_model(pb, nu, L, a_poly, a_ker)
