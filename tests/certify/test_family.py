@@ -38,7 +38,7 @@ from workbench.operator.single_plant import dense_sup_errors, train_single_plant
 from workbench.verdict import Verdict
 
 QUICK_RECIPE = Recipe.default("tanh", plants.chebyshev(3.0), box=True, start=(8, 2), ratio=1.5)
-QUICK = dict(cs=[1.0, 2.0], recipe=QUICK_RECIPE, budget=Budget(None, 400))  # cells, not seconds: as fast on any machine
+QUICK = dict(cs=[1.0, 2.0], recipe=QUICK_RECIPE, budget=Budget(None, 150))  # cells, not seconds: as fast on any machine
 B_SMALL = 0.05  # a narrower scheduling range than the network's |ν| ≤ 0.1: fewer kernel models
 
 

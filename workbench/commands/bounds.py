@@ -55,10 +55,8 @@ def range_options(args) -> tuple[int, str | None]:
 def check_route(route: str | None, family) -> None:
     """``--route shift`` on a parameter that is not its family's shift parameter is an error."""
     if route == "shift" and not family.is_shift:
-        flag = (f"--beta-param {family.parameter}" if family.plant == "expression"
-                else f"--{family.parameter.replace('_', '-')}")
         raise InputError(f"--route shift: the exact shift reduction (one plant on a widened ν range) holds for a "
-                         f"family whose β depends on parameter + ν only (chebyshev --gamma); {flag} of the "
+                         f"family whose β depends on parameter + ν only (chebyshev --gamma); {family.flag} of the "
                          f"{family.plant} family takes --route enclosed (the default for it)")
 
 
