@@ -461,3 +461,10 @@ MUTANTS += [
       "        self.stop_at = self.deadline\n",
       [TBUD + "::test_a_round_of_leaves_is_cut_to_end_by_the_deadline"]),
 ]
+MUTANTS += [
+    # --- the end of the uniform phase priced (issue 42, item 2) -------------------------------------
+    m("uniform-end-leaf-cells-priced-as-uniform", "search", BB,
+      "        return LEAF_CELL_COST * split * split * int(np.count_nonzero(bad)) <= 2 * bad.size\n",
+      "        return 8 * int(np.count_nonzero(bad)) <= bad.size\n",
+      ["tests/certify/test_sups.py::test_the_uniform_phase_ends_when_the_bad_cells_are_cheaper_as_leaves"]),
+]

@@ -327,3 +327,50 @@ def test_precise_leaves_reach_a_ratio_the_point_allowance_forbids_and_replay_by_
     again, _ = _precise_run(True, uniform=rep["uniform_cells"], max_cells=rep["cells"])
     assert again.cells == cut.cells
     assert (again.terms["k"].lower, again.terms["k"].upper) == (cut.terms["k"].lower, cut.terms["k"].upper)
+
+
+# ----------------------------------------------------------------------------- the end of the uniform phase
+class _GridState:
+    """What _Refinement.few_bad_cells reads of a state: one term's per-cell uppers."""
+
+    def __init__(self, up):
+        from types import SimpleNamespace
+
+        self.up, self.gb, self.best_lower = up, SimpleNamespace(upper={"k": up}), {"k": 1e-9}
+
+    def quantity_upper(self, q):
+        return self.up
+
+    def max_upper(self, q):
+        return float(self.up.max())
+
+
+def _bad_cells(n_bad, n=1000):
+    up = np.full(n, 0.5)
+    up[:n_bad] = 2.0  # above the threshold 1
+    return _GridState(up.reshape(40, 25))
+
+
+@pytest.mark.parametrize("split, n_bad, ends", [
+    (4, 25, True), (4, 26, False),    # 5 × 16 per bad cell against 2 per cell: ≤ 1000 / 40
+    (4, 100, False),                  # 1/10 bad (the γ ∈ [3.5, 4] box at 65 536 cells): another doubling
+    (2, 100, True), (2, 101, False),  # 5 × 4 per bad cell: ≤ 1000 / 10
+    (4, 0, True),
+])
+def test_the_uniform_phase_ends_when_the_bad_cells_are_cheaper_as_leaves(split, n_bad, ends):
+    """The uniform phase ends once splitting the cells above their threshold into split × split
+    leaves, each leaf cell priced at LEAF_CELL_COST uniform cells, costs no more than the next
+    grid (two cells per cell)."""
+    from workbench.certify.search import branch_bound as bb
+
+    assert bb.LEAF_CELL_COST == 5.0  # the priced constant these counts are worked out for
+    run = bb._Refinement(None, None, (-0.1, 0.1), ("k",), {}, 2, 1.05, 10.0, None, lambda m: {"k": 1.0}, None,
+                         None, 1, True)
+    assert run.few_bad_cells(_bad_cells(n_bad), split) is ends
+
+
+def test_without_targets_or_adaptive_uniform_the_uniform_phase_runs_on():
+    from workbench.certify.search import branch_bound as bb
+
+    run = bb._Refinement(None, None, (-0.1, 0.1), ("k",), {}, 2, 1.05, 10.0, None, None, None, None, 1, False)
+    assert run.few_bad_cells(_bad_cells(0), 4) is False

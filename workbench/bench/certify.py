@@ -123,6 +123,7 @@ def run_json(quick: bool) -> dict:
     rows.extend(tight_rows(quick))
     rows.extend(own_plant_rows(quick))
     rows.extend(family_rows(quick))
+    rows.extend(leaf_cost_rows(quick))
     return {"rows": rows, "quick": quick}
 
 
@@ -556,6 +557,67 @@ def family_rows(quick: bool) -> list[dict]:
 
 
 FAMILY_ONE_NETWORK = "chebyshev_family_g3-8"
+
+
+def _default_providers(path, plant, box=None):
+    """The true kernel's and the network's providers of a default certification of the checkpoint
+    at ``path`` (:func:`..certify.certificate.settings` and :func:`..certify.certificate.enclosures`)
+    and the search's Taylor order and ν-range."""
+    from ..certify import certificate as C
+
+    s = C.settings(str(path), plant, B_NU, ("full-kernel",), (1.0,), "printed", box=box)
+    enc = C.enclosures(s, {})
+    return enc.kernel, enc.network, s.recipe.cell_orders(s.activation), s.W
+
+
+def leaf_cost_rows(quick: bool) -> list[dict]:
+    """What a leaf's cell costs against a uniform grid's (:data:`..certify.search.branch_bound.LEAF_CELL_COST`,
+    which prices the end of the uniform phase): on the shipped γ = 3 network (and, without
+    ``quick``, the box γ ∈ [3.5, 4] of the γ ∈ [3, 8] network, whose measurement set it), the
+    seconds per cell of one uniform grid and of 64 of its cells split 4 × 4 as one round of leaves
+    (the kernel's models of the grid's rows built before either is timed)."""
+    from ..certify.recipe import PlantBox
+    from ..certify.search.branch_bound import LEAF_CELL_COST
+    from ..certify.search.cells import required_orders
+    from ..certify.search.runners import LocalRunner
+    from ..operator.family import FamilyRange
+
+    cases = [("chebyshev_g3_fullkernel", PLANT, None, (128, 32) if quick else (256, 64))]
+    fam_path = ROOT / "models" / FAMILY_ONE_NETWORK
+    if not quick and (fam_path / "model.json").exists():
+        fam = FamilyRange("chebyshev", "gamma", 3.0, 8.0, (("amplitude", 5.0),))
+        centre, _ = fam.box_plant(3.5, 4.0)
+        cases.append((FAMILY_ONE_NETWORK, centre, PlantBox.of(centre, {"gamma": (3.5, 4.0)}), (256, 256)))
+    rows, terms = [], ("k", "k_nu", "k_x", "k_xnu")
+    for name, plant, box, (nx, nn) in cases:
+        path = ROOT / "models" / name
+        if not (path / "model.json").exists():
+            continue
+        if box is not None:
+            from ..operator.io import load_model
+
+            box = box.resolve(load_model(path))
+        kern, net, order, W = _default_providers(path, plant, box)
+        xe, ne = np.linspace(0.0, 1.0, nx + 1), np.linspace(-W, W, nn + 1)
+        t_start = time.perf_counter()
+        kern.prepare(ne, sorted(required_orders(order, terms)[1]))
+        t0 = time.perf_counter()
+        grid_bounds(kern, net, xe, ne, terms, order)
+        uniform = (time.perf_counter() - t0) / (nx * nn)
+        rng = np.random.default_rng(0)
+        cells = rng.choice(nx * nn, size=64, replace=False)
+        blocks = [(np.linspace(xe[c % nx], xe[c % nx + 1], 5), np.linspace(ne[c // nx], ne[c // nx + 1], 5))
+                  for c in cells]
+        t0 = time.perf_counter()
+        LocalRunner(kern, net)(blocks, terms, order, batch=True)
+        leaf = (time.perf_counter() - t0) / (64 * 16)
+        rows.append({"task": f"{name}{'' if box is None else ', box gamma in [3.5, 4]'}: a leaf cell against a "
+                             f"uniform {nx} x {nn} grid's cell",
+                     "seconds": time.perf_counter() - t_start, "target_s": None,
+                     "detail": {"uniform ms per cell": round(uniform * 1e3, 3),
+                                "leaf ms per cell": round(leaf * 1e3, 3), "ratio": round(leaf / uniform, 2),
+                                "LEAF_CELL_COST": LEAF_CELL_COST}})
+    return rows
 
 
 def family_one_network_rows() -> list[dict]:

@@ -41,6 +41,7 @@ RECIPE_VERSION = 1
 SEARCHES = ("verdict", "ratio")  # how the refinement picks its cells (Recipe.search)
 MAX_START_CELLS = 2**16  # cells of the start grid (evaluated before the first budget check)
 ANCHOR_SPACINGS = tuple(2.0**-k for k in range(3, 17))  # the kernel anchor lattices a recipe may name
+BOX_ANCHOR_SPACING = 2.0**-7  # the kernel anchors' default lattice for a plant box (Recipe.default)
 MAX_BUDGET_SECONDS = 86400.0
 MAX_BUDGET_CELLS = 2**26
 REPLAY_SECONDS = 7 * 86400.0  # a replay (--check) is bounded by the recorded partition, not by time
@@ -87,8 +88,8 @@ class Recipe:
         With ``linear_jet``, the orders a, b ≤ this of ∂_x^a ∂_ν^b k̂ get the linear bounds.
     batch_leaves : bool
         Evaluate each round's split leaves together (one network pass) and end the uniform
-        phase once ≤ 1/8 of its cells need splitting.  False only replays certificates made
-        before it (the ratio search, one leaf at a time).
+        phase once its bad cells are cheaper split as leaves (≤ 1/40 of them).  False only
+        replays certificates made before it (the ratio search, one leaf at a time).
     kernel_anchor_spacing : float or None
         The true kernel's models from a ν-lattice of this spacing (a power of two in
         [2^-16, 2^-3]; :func:`.enclose.kernel.use_anchors`); None: a model of its own at every ν.
@@ -166,7 +167,12 @@ class Recipe:
           box (where it decides boxes: γ ∈ [6.75, 7] passes in 94 s against 286 s), else 3;
         * precise_centres under ``tight`` (the ratio search; off for the verdict search, whose
           ~1e-9 rounding allowance is far below any ε*);
-        * batch_leaves, kernel anchors on the 2^-8 lattice, start (64, 8), ratio 1.05, beta_tol 1e-4.
+        * kernel anchors on the 2^-8 lattice; for a box 2^-7 (its ν-range is wider: on the box
+          γ ∈ [3, 3.5] of the shipped γ ∈ [3, 8] network the first grid's 176 models took 37.7 s,
+          at 2^-7 21.8 s, the whole box 150 → 137 s, the same upper to 12 digits; 2^-6 and 2^-5
+          were slower, 157 and 188 s, their shifts too long for many ν, which then get models of
+          their own);
+        * batch_leaves, start (64, 8), ratio 1.05, beta_tol 1e-4.
 
         An override is applied before the check, so ``Recipe.default("relu", p, linear_jet=True)``
         is refused with the reason."""
@@ -179,7 +185,8 @@ class Recipe:
         batch = overrides.get("batch_leaves", True)
         order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or box)) else 3
         fields = dict(search=search, stop_when_decided=not tight, taylor_order=taylor, linear_jet=linear_jet,
-                      linear_jet_order=order, precise_centres=search == "ratio" and batch, batch_leaves=batch)
+                      linear_jet_order=order, precise_centres=search == "ratio" and batch, batch_leaves=batch,
+                      kernel_anchor_spacing=BOX_ANCHOR_SPACING if box else cls.kernel_anchor_spacing)
         recipe = cls(**(fields | overrides))
         recipe.check_applies(activation, plant)
         return recipe

@@ -277,9 +277,10 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     (:func:`.cells.blocks_bounds`, one network pass for all of them: 15–26× faster per cell than
     one leaf at a time on a tanh DeepONet); the bounds are the same formulas, so only their
     last bits can differ from a run without it (which is why a certificate records it).
-    ``adaptive_uniform``: the uniform phase also ends once at most 1/8 of its cells still need
-    splitting (upper above the quantity's threshold, or above ``ratio`` × lower), as it always
-    does with ``targets``.
+    ``adaptive_uniform``: the uniform phase also ends once splitting the cells that still need it
+    (upper above the quantity's threshold, or above ``ratio`` × lower) as leaves is predicted to
+    cost no more than the next grid (at most 1/40 of them with ``split`` 4,
+    :meth:`_Refinement.few_bad_cells`), as it always does with ``targets``.
     ``precise_leaves``: the worst-leaf phase evaluates the network's values and first
     derivatives at the sub-cells' centres in Arb (:func:`.cells.block_bounds`' ``precise``),
     which removes the float rounding allowance from the Taylor form's undivided |D(p)| term
@@ -309,7 +310,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     run = _Refinement(kernel, network, (nu_lo, nu_hi), terms, sums, taylor_order, ratio, max_seconds, stop_when,
                       targets, progress, runner or LocalRunner(kernel, network), block_cells, adaptive_uniform,
                       deadline, local_search)
-    state, gb, out_of_time = run.uniform_phase(start, max_uniform_cells, local_search)
+    state, gb, out_of_time = run.uniform_phase(start, max_uniform_cells, local_search, split)
     leaves, out_of_time = run.leaf_phase(state, out_of_time, max_cells, worst_cells_per_round, split,
                                          batch_leaves, precise_leaves)
     if local_search:
@@ -411,10 +412,17 @@ class _Refinement:
         if self.progress:
             self.progress(dict(row, seconds_left=max(0.0, self.deadline - time.perf_counter())))
 
-    def few_bad_cells(self, state) -> bool:
-        """With ``targets`` or ``adaptive_uniform``: at most 1/8 of the cells exceed their
-        quantity's threshold (or ``ratio`` × lower), so splitting them 4 × 4 (16 per bad cell)
-        costs less than halving every cell (2 per cell): the uniform phase ends."""
+    def few_bad_cells(self, state, split: int = 4) -> bool:
+        """With ``targets`` or ``adaptive_uniform``: splitting the cells that exceed their
+        quantity's threshold (or ``ratio`` × lower) as leaves, ``split`` × ``split`` each, is
+        predicted to cost no more than the next uniform grid (2 cells per cell): the uniform phase
+        ends.  A leaf's sub-grid costs :data:`LEAF_CELL_COST` × its cells in uniform-grid cells, so
+        with split 4 this is at most 1/40 of the cells bad.  (It was 1/8, which priced a leaf's
+        cells as a uniform grid's: on the box γ ∈ [3.5, 4] of the shipped γ ∈ [3, 8] network the
+        phase then ended at 65 536 cells with 11 % of them bad, and 105 000 leaf cells took 420 s
+        where one more doubling, 45 s, decides the box.)  The rule only ends the phase later than
+        the old one did, so a replay of a certificate made with it, capped at its recorded uniform
+        count, reaches the same grid."""
         if self.targets is None and not self.adaptive_uniform:
             return False
         den = self.denominators(state)
@@ -422,7 +430,7 @@ class _Refinement:
         for q in self.quantities:
             if math.isfinite(den[q]):
                 bad |= state.quantity_upper(q) > den[q]
-        return 8 * int(np.count_nonzero(bad)) <= bad.size
+        return LEAF_CELL_COST * split * split * int(np.count_nonzero(bad)) <= 2 * bad.size
 
     def finer_grid(self, state, gb, nx, nn) -> tuple[int, int]:
         """The next uniform grid: the worst quantity's worst cell halved in the direction that
@@ -439,10 +447,11 @@ class _Refinement:
         share_n = sum(float(gb.rem_nu[t][j, i]) for t in ts)
         return (2 * nx, nn) if (share_x > share_n or (share_x == share_n and nx <= nn)) else (nx, 2 * nn)
 
-    def uniform_phase(self, start, max_uniform_cells, local_search):
+    def uniform_phase(self, start, max_uniform_cells, local_search, split: int = 4):
         """Uniform grids from ``start``, each halved in one direction (the first grid is always
         evaluated whole: it is the coarsest partition), until done, the cell limit, half the time,
-        or few bad cells; (the state, the last whole grid's bounds, whether the clock ended it)."""
+        or few bad cells (their ``split`` × ``split`` leaves cheaper than the next grid); (the state,
+        the last whole grid's bounds, whether the clock ended it)."""
         kernel, network, terms = self.kernel, self.network, self.terms
         nx, nn = int(start[0]), int(start[1])
         self.prepare_kernel(self.grid(nx, nn)[1])
@@ -460,7 +469,7 @@ class _Refinement:
         self.record(state, nx * nn)
         self.per_cell = grid_seconds / (nx * nn)
         while (not self.done(state) and 2 * nx * nn <= max_uniform_cells
-               and time.perf_counter() - self.t0 < self.max_seconds / 2 and not self.few_bad_cells(state)
+               and time.perf_counter() - self.t0 < self.max_seconds / 2 and not self.few_bad_cells(state, split)
                and time.perf_counter() + SAFETY * 2 * grid_seconds < self.stop_at):  # the next grid ends in time
             mx, mn = self.finer_grid(state, gb, nx, nn)
             t_grid = time.perf_counter()
@@ -553,6 +562,12 @@ SAFETY = 1.25  # a round's or a grid's time is predicted as this × the time mea
 # measured on the shipped networks): before a round is timed, a round predicted by this to outlast the
 # deadline is evaluated in growing chunks, the deadline checked between them (_Refinement.chunks_by_deadline)
 FIRST_ROUND_FACTOR = 10.0
+# what a leaf's split × split sub-grid costs per cell, in cells of a uniform grid: 56 ms a 4 × 4 leaf in
+# the leaf rounds of the box γ ∈ [3.5, 4] of chebyshev_family_g3-8 against 0.7 ms a cell of its 256 × 256
+# grid (the uniform grid shares each ν-cell's and each x-cell's network pass and kernel model with every
+# cell of its row or column; a leaf with 4); the ratio is measured by `workbench bench certify`'s
+# leaf_cost row.  It prices the end of the uniform phase (_Refinement.few_bad_cells).
+LEAF_CELL_COST = 5.0
 
 
 def finish_reserve(window: float) -> float:
