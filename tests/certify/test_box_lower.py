@@ -66,12 +66,19 @@ def test_a_network_wrong_over_the_box_fails_at_once():
     assert 0 < got["full-kernel"][0] < 1e-2
 
 
-def test_certify_says_when_a_formula_plant_gets_the_weaker_taylor_form(capsys):
-    """Issue 40, item 6 (the message part): a --beta plant's kernel is enclosed to x-order 3, so a tanh
-    network's cells use the second-order form — said on stderr; a built-in family says nothing."""
+def test_certify_says_when_a_formula_plant_gets_the_weaker_taylor_form(capsys, monkeypatch):
+    """Issue 40, item 6: a --beta plant's kernel is enclosed to x-order 4, so a tanh network's cells get
+    the third-order form as a built-in family's do, and nothing is said; were its kernel enclosed to
+    x-order 3 only (as before), the second-order form would be used — and said on stderr."""
+    from workbench.certify.enclose import kernel_general
     from workbench.commands.certify import _say_weaker_form
 
     formula = plants.expression("a*(1+0.5*nu)*exp((-1+nu)*x)", {"a": 1.0})
+    recipe = Recipe.for_model(EXP, formula)
+    assert recipe.taylor_order == 3
+    _say_weaker_form(recipe, formula, EXP)
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(kernel_general, "A_MAX", 3)
     _say_weaker_form(Recipe.for_model(EXP, formula), formula, EXP)
     assert "enclosed to x-order 3 only, so the cells use the second-order Taylor form" in capsys.readouterr().err
     builtin = plants.from_spec("exponential:1,0.5,-1,1")

@@ -119,7 +119,8 @@ def test_specialisation_agrees_with_the_exponential_closed_form():
     a, lam = a0 + a1 * NU, l0 + l1 * NU
     closed = SympyProvider(-a * sp.exp((lam + a) * X), prec=128)
     xs, nus = np.linspace(0, 1, 7), np.array([-0.1, 0.02, 0.1])
-    orders = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 1), (0, 3))
+    # x-order 4 too: the third-order Taylor form of k̃_x and k̃_xν asks for it (issue 40, item 6)
+    orders = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 1), (0, 3), (4, 0), (4, 1), (3, 2))
     pts = [p.points(xs, nus, orders) for p in (general, fast, closed)]
     xe, ne = np.linspace(0, 1, 5), np.linspace(-0.1, 0.1, 3)
     cel = [p.cells(xe, ne, orders) for p in (general, fast, closed)]
@@ -130,7 +131,8 @@ def test_specialisation_agrees_with_the_exponential_closed_form():
             assert np.all(gl <= ch) and np.all(cl <= gh), o
             assert np.all(gl <= fh) and np.all(fl <= gh), o
         gl, gh = pts[0][o]
-        assert float(np.max(gh - gl)) < 1e-8, o
+        # thin points (the total orders 5, cell orders of the third-order form: ≤ 9e-8 of values ~1e-2 to 3)
+        assert float(np.max(gh - gl)) < (1e-8 if sum(o) <= 3 else 1e-6), o
 
 
 def test_polynomial_fast_path_and_general_path_agree():

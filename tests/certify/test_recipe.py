@@ -108,12 +108,17 @@ def test_unknown_missing_and_inconsistent_fields_are_refused():
         Recipe.default("tanh", CHEB, anchors=True)
 
 
-def test_a_setting_that_cannot_apply_is_refused_with_its_reason():
+def test_a_setting_that_cannot_apply_is_refused_with_its_reason(monkeypatch):
     with pytest.raises(InputError, match="linear jet bounds are proved for tanh networks, this one is relu"):
         Recipe.default("relu", CHEB, linear_jet=True)
     with pytest.raises(InputError, match="taylor_order 3 needs a tanh network"):
         Recipe.default("relu", CHEB, taylor_order=3)
-    # a general-path kernel (a --beta expression) is enclosed to x-order 3 only
+    # a general-path kernel (a --beta expression) is enclosed to x-order 4 too (issue 40, item 6), but a
+    # plant whose kernel stopped at x-order 3 is refused the third-order form, with the reason
+    assert Recipe.default("tanh", plants.expression("3+2*x*cos(nu)")).taylor_order == 3
+    from workbench.certify.enclose import kernel_general
+
+    monkeypatch.setattr(kernel_general, "A_MAX", 3)
     with pytest.raises(InputError, match="kernel to x-order 3"):
         Recipe.default("tanh", plants.expression("3+2*x*cos(nu)"), taylor_order=3)
     tanh = Recipe.default("tanh", CHEB)
@@ -134,7 +139,7 @@ def test_the_defaults_are_the_documented_ones():
                                                         kernel_anchor_spacing=2.0**-7),
             ("tanh", EXP, False, False): verdict | dict(taylor_order=3, linear_jet=True, linear_jet_order=3),
             ("tanh", plants.expression("3+2*x*cos(nu)"), True, False):
-                tight | dict(taylor_order=2, linear_jet=True, linear_jet_order=3),
+                tight | dict(taylor_order=3, linear_jet=True, linear_jet_order=4),
             ("silu", CHEB, False, False): verdict | dict(taylor_order=2, linear_jet=False, linear_jet_order=3),
             ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=False, linear_jet_order=3,
                                                      kernel_anchor_spacing=2.0**-7)}

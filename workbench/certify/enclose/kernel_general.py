@@ -4,7 +4,7 @@ What it proves: :func:`general_polynomial_beta` returns β_P(x, ν) = Σ_{k≤J,
 (shifted Chebyshev in x ∈ [0, 1], Chebyshev in ν ∈ [−B', B'], B' = B_ν(1 + 2⁻²⁰) or 2⁻¹⁰ when B_ν = 0;
 the c_kj are exact dyadic numbers, so β_P is one fixed polynomial) together with proved bounds
 
-    D_ab(box) ≥ sup_box |∂_x^a ∂_ν^b (β − β_P)| / b!,      a ≤ 3, b < :data:`NU_TERMS`,
+    D_ab(box) ≥ sup_box |∂_x^a ∂_ν^b (β − β_P)| / b!,      a ≤ 4 (:data:`A_MAX`), b < :data:`NU_TERMS`,
 
 on the boxes of a partition of D' = [0, 1] × [−B', B'], from which the η function of the
 kernel series is η_a(ρ, ν-ball) = Σ_{b<NU_TERMS} ρ^b max_{boxes meeting the ball} D_ab.  The
@@ -54,7 +54,9 @@ from .series import cheb01_derivative, cheb_abs_sum
 from .kernel_beta import PolynomialBeta
 
 
-A_MAX = 3  # x-derivative orders of β − β_P bounded (the kernel uses a ≤ 3)
+# x-derivative orders of β − β_P bounded: the kernel's x-order 4, so an own plant's cells get the third-order
+# Taylor form as a built-in family's do (issue 40, item 6; was 3, which kept a --beta plant at the second)
+A_MAX = 4
 NU_TERMS = 9  # ν-Taylor terms bounded: b < 9 (the kernel's cell remainder works in R_{L+1}, L = 8)
 MAX_X_DEGREE = 128
 MAX_NU_DEGREE = 64

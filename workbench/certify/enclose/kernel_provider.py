@@ -29,7 +29,7 @@ FAST_KERNEL_FAMILIES = ("chebyshev", "exponential", "polynomial")  # closed-form
 
 def kernel_max_x_order(plant: Plant, general: bool = False) -> int:
     """The highest x-order of :func:`kernel_provider`'s enclosures for ``plant``: 4 on the fast
-    paths, :data:`.enclose.kernel_general.A_MAX` (3) on the general one."""
+    paths, :data:`.enclose.kernel_general.A_MAX` (4) on the general one."""
     return 4 if not general and plant.name in FAST_KERNEL_FAMILIES else kg.A_MAX
 
 
@@ -44,7 +44,7 @@ def kernel_provider(plant: Plant, B_nu: float, general: bool = False,
     ν-orders (the general path), so read the provider's ``anchor_spacing`` for what was applied.
     ``x_order`` (3 or 4): the highest x-order of the cells asked for (4: the third-order Taylor
     form of ∂_x k̃ and ∂_x∂_ν k̃); it sets the anchored models' canonical lengths.
-    :func:`kernel_max_x_order` says what β's enclosure supports (3 on the general path).
+    :func:`kernel_max_x_order` says what β's enclosure supports (4 on every path).
     ``box`` {name: (lo, hi)} (:func:`check_box`): the kernel of every plant of that parameter
     box (chebyshev and exponential fast paths, their parameters as balls).
     """
