@@ -25,12 +25,13 @@ done
 # one network per unit of γ for the plant family (issue 22), fitted by
 #   workbench fit models/chebyshev_family_g3-4 --plant chebyshev --gamma 3:4 --B-nu 0.1 --seed 0
 # (~6-20 min each; likewise 4:5, 5:6, 6:7, 7:8), and certified box by box for every γ of its unit,
-# full-kernel under the printed constants, with the defaults of a family range: 600 s per box at most,
+# full-kernel under the printed constants, with the defaults of a family range: 600 s per box at most
+# (no --max-seconds: an explicit one is the whole run's, shared by its boxes),
 # the third-order Taylor form, the order-4 linear jet bounds and three spot checks inside every box
 # (406, 356, 496, 407 and 1117 s, two at a time on the 2 cores)
 for r in 3:4 4:5 5:6 6:7 7:8; do n=${r/:/-}
   $W certify models/chebyshev_family_g$n --plant chebyshev --gamma $r --boxes 4 --B-nu 0.1 --approach full-kernel \
-      --c 0.5:10:40 --variant printed --max-seconds 600 --out models/chebyshev_family_g$n/certificate_printed || true
+      --c 0.5:10:40 --variant printed --out models/chebyshev_family_g$n/certificate_printed || true
 done
 # one network for the whole of [3, 8] (issue 22), fitted by
 #   workbench fit models/chebyshev_family_g3-8 --plant chebyshev --gamma 3:8 --B-nu 0.1 --seed 0 \
@@ -38,5 +39,5 @@ done
 # (979 s), certified in two halves of five boxes of width 0.5 each (two processes side by side)
 for r in 3:5.5 5.5:8; do n=${r/:/-}
   $W certify models/chebyshev_family_g3-8 --plant chebyshev --gamma $r --boxes 5 --B-nu 0.1 --approach full-kernel \
-      --c 0.5:10:40 --variant printed --max-seconds 600 --out models/chebyshev_family_g3-8/certificate_printed_g$n || true
+      --c 0.5:10:40 --variant printed --out models/chebyshev_family_g3-8/certificate_printed_g$n || true
 done

@@ -135,14 +135,12 @@ def test_the_defaults_are_the_documented_ones():
     tight = base | dict(search="ratio", stop_when_decided=False, precise_centres=True)
     want = {("tanh", CHEB, False, False): verdict | dict(taylor_order=3, linear_jet=True, linear_jet_order=3),
             ("tanh", CHEB, True, False): tight | dict(taylor_order=3, linear_jet=True, linear_jet_order=4),
-            ("tanh", CHEB, False, True): verdict | dict(taylor_order=3, linear_jet=True, linear_jet_order=4,
-                                                        kernel_anchor_spacing=2.0**-7),
+            ("tanh", CHEB, False, True): verdict | dict(taylor_order=3, linear_jet=True, linear_jet_order=4),
             ("tanh", EXP, False, False): verdict | dict(taylor_order=3, linear_jet=True, linear_jet_order=3),
             ("tanh", plants.expression("3+2*x*cos(nu)"), True, False):
                 tight | dict(taylor_order=3, linear_jet=True, linear_jet_order=4),
             ("silu", CHEB, False, False): verdict | dict(taylor_order=2, linear_jet=False, linear_jet_order=3),
-            ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=False, linear_jet_order=3,
-                                                     kernel_anchor_spacing=2.0**-7)}
+            ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=False, linear_jet_order=3)}
     for (activation, plant, t, b), fields in want.items():
         assert dataclasses.asdict(Recipe.default(activation, plant, tight=t, box=b)) == fields, (activation, t, b)
     assert Recipe.default("relu", CHEB).cell_orders("relu") == {"k": 1, "k_nu": 0}

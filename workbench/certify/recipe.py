@@ -41,7 +41,6 @@ RECIPE_VERSION = 1
 SEARCHES = ("verdict", "ratio")  # how the refinement picks its cells (Recipe.search)
 MAX_START_CELLS = 2**16  # cells of the start grid (evaluated before the first budget check)
 ANCHOR_SPACINGS = tuple(2.0**-k for k in range(3, 17))  # the kernel anchor lattices a recipe may name
-BOX_ANCHOR_SPACING = 2.0**-7  # the kernel anchors' default lattice for a plant box (Recipe.default)
 MAX_BUDGET_SECONDS = 86400.0
 MAX_BUDGET_CELLS = 2**26
 REPLAY_SECONDS = 7 * 86400.0  # a replay (--check) is bounded by the recorded partition, not by time
@@ -167,12 +166,10 @@ class Recipe:
           box (where it decides boxes: γ ∈ [6.75, 7] passes in 94 s against 286 s), else 3;
         * precise_centres under ``tight`` (the ratio search; off for the verdict search, whose
           ~1e-9 rounding allowance is far below any ε*);
-        * kernel anchors on the 2^-8 lattice; for a box 2^-7 (its ν-range is wider: on the box
-          γ ∈ [3, 3.5] of the shipped γ ∈ [3, 8] network the first grid's 176 models took 37.7 s,
-          at 2^-7 21.8 s, the whole box 150 → 137 s, the same upper to 12 digits; 2^-6 and 2^-5
-          were slower, 157 and 188 s, their shifts too long for many ν, which then get models of
-          their own);
-        * batch_leaves, start (64, 8), ratio 1.05, beta_tol 1e-4.
+        * batch_leaves, kernel anchors on the 2^-8 lattice, start (64, 8), ratio 1.05, beta_tol 1e-4
+          (a box too: 2^-7 builds its first grid's models in about half the time, but on γ ∈ [7.5, 8]
+          of the shipped γ ∈ [3, 8] network its shifts fail for so many ν that the box took 257 s
+          against 233 s; docs/recipe.md).
 
         An override is applied before the check, so ``Recipe.default("relu", p, linear_jet=True)``
         is refused with the reason."""
@@ -185,8 +182,7 @@ class Recipe:
         batch = overrides.get("batch_leaves", True)
         order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or box)) else 3
         fields = dict(search=search, stop_when_decided=not tight, taylor_order=taylor, linear_jet=linear_jet,
-                      linear_jet_order=order, precise_centres=search == "ratio" and batch, batch_leaves=batch,
-                      kernel_anchor_spacing=BOX_ANCHOR_SPACING if box else cls.kernel_anchor_spacing)
+                      linear_jet_order=order, precise_centres=search == "ratio" and batch, batch_leaves=batch)
         recipe = cls(**(fields | overrides))
         recipe.check_applies(activation, plant)
         return recipe

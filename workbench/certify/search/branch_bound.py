@@ -565,8 +565,10 @@ FIRST_ROUND_FACTOR = 10.0
 # what a leaf's split × split sub-grid costs per cell, in cells of a uniform grid: 56 ms a 4 × 4 leaf in
 # the leaf rounds of the box γ ∈ [3.5, 4] of chebyshev_family_g3-8 against 0.7 ms a cell of its 256 × 256
 # grid (the uniform grid shares each ν-cell's and each x-cell's network pass and kernel model with every
-# cell of its row or column; a leaf with 4); the ratio is measured by `workbench bench certify`'s
-# leaf_cost row.  It prices the end of the uniform phase (_Refinement.few_bad_cells).
+# cell of its row or column; a leaf with 4).  `workbench bench certify`'s leaf_cost rows, 64 leaves
+# scattered over the grid (more ν-rows, so more kernel shifts, than a round's clustered worst leaves),
+# measure 8.3 on that box and 17.5 on the shipped γ = 3 network: 5 is the lowest measured, so the phase
+# ends no later than the cost says.  It prices the end of the uniform phase (_Refinement.few_bad_cells).
 LEAF_CELL_COST = 5.0
 
 
