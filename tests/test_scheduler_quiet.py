@@ -28,8 +28,13 @@ def _inside_and_after():
 
 
 def test_outside_a_worker_the_context_does_nothing():
+    """The body runs, and no worker's callbacks are counted or held (none to stop)."""
+    from workbench import scheduler
+
+    ran = []
     with quiet_worker():
-        pass
+        ran.append(scheduler._QUIET["tasks"])
+    assert ran == [0] and scheduler._QUIET == {"tasks": 0, "stopped": []}
 
 
 @pytest.mark.xdist_group("dask")

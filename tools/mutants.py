@@ -467,8 +467,6 @@ MUTANTS += [
       "        return LEAF_CELL_COST * split * split * int(np.count_nonzero(bad)) <= 2 * bad.size\n",
       "        return 8 * int(np.count_nonzero(bad)) <= bad.size\n",
       ["tests/certify/test_sups.py::test_the_uniform_phase_ends_when_the_bad_cells_are_cheaper_as_leaves"]),
-]
-MUTANTS += [
     # --- an own plant's kernel to x-order 4 (issue 40, item 6) -------------------------------------
     m("general-kernel-stops-at-x-order-3", "kernel", "workbench/certify/enclose/kernel_general.py",
       "A_MAX = 4\n", "A_MAX = 3\n",

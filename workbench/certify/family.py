@@ -57,6 +57,7 @@ from ..errors import InputError
 from ..operator.family import FamilyRange, family_of_model
 from ..verdict import Verdict
 from .certificate import FORMAT_VERSION, Certificate, _versions, certify, model_path_of
+from .range_bounds import range_boxes
 from .recipe import Budget, PlantBox, Recipe
 
 SPOT_GRID = 65  # the spot checks' dense grid: x = i/64, ν = linspace(−B_ν, B_ν, 65)
@@ -225,14 +226,11 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     if not (isinstance(spot_checks, int) and 0 <= spot_checks <= 100):
         raise InputError(f"spot_checks must be an integer in [0, 100], got {spot_checks!r}")
     budget = Budget() if budget is None else budget
-    cuts = family.boxes(boxes)
+    cuts = range_boxes(family, boxes, model=loaded)
     if partitions is not None and len(partitions) != len(cuts):
         raise InputError(f"partitions: {len(partitions)} partitions for {len(cuts)} boxes")
-    jobs = []
-    for i, (lo, hi) in enumerate(cuts):
-        plant0, h = family.box_plant(lo, hi)
-        box = PlantBox.of(plant0, {family.parameter: (float(lo), float(hi))}).resolve(loaded)
-        jobs.append((lo, hi, h, box, budget if partitions is None else budget.replaying(*partitions[i])))
+    jobs = [(lo, hi, h, box, budget if partitions is None else budget.replaying(*partitions[i]))
+            for i, (lo, hi, h, box) in enumerate(cuts)]
     store = _Store(boxes_path if partitions is None else None, path, B_nu, approaches, cs, variant, arithmetic,
                    recipe, seed)
     todo = [j for j in jobs if store.get(j) is None]
@@ -244,7 +242,7 @@ def certify_family(model, family: FamilyRange, B_nu: float, *, boxes: int = 5,
     certs = [store.get(j) or next(fresh) for j in jobs]
     done = tuple(FamilyBox(lo, hi, dict(box.centre.params)[family.parameter], h, c)
                  for (lo, hi, h, box, _), c in zip(jobs, certs))
-    draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)
+    draws = spot_gammas(family, spot_checks, seed, [(lo, hi) for lo, hi, _, _ in cuts] if spot_checks_per_box else None)
     spots = tuple(spot_check(loaded, family, B_nu, g, done) for g in draws)
     notes = []
     if not all(s["consistent"] for s in spots):

@@ -150,21 +150,23 @@ class RangeBounds:
                 "boxes": [b.to_json(fam.parameter) for b in self.boxes], "elapsed_s": self.elapsed_s}
 
 
-ROUTE_TEXT = {"shift": "shift: each box is its centre plant on the widened ν range B_nu + h (exact)",
-              "enclosed": "enclosed: the parameter as an Arb interval through β's enclosures"}
+ROUTE_TEXT = {"shift": ("shift: each box is its centre plant on the widened ν range |ν'| <= B_nu + h (exact for "
+                        "every plant of the box; β's bounds do not depend on a network)"),
+              "enclosed": "enclosed: the parameter carried as an Arb interval through β's enclosures (sound, looser)"}
 
 
-def range_boxes(family, B_nu: float, boxes: int = 1, route: str | None = None) -> list[tuple[float, float, PlantBox]]:
-    """[(lo, hi, the resolved box)] of ``family`` cut into ``boxes`` equal boxes, each around the
-    plant at its centre (:meth:`workbench.operator.family.FamilyRange.box_plant`), with ``route``
-    (None: shift where it applies, as for a ν-blind network, else enclosed)."""
+def range_boxes(family, boxes: int = 1, route: str | None = None, model=None) -> list[tuple]:
+    """[(lo, hi, h, the resolved box)] of ``family`` cut into ``boxes`` equal boxes, each around the
+    plant at its centre with covering half-width h (:meth:`workbench.operator.family.FamilyRange.box_plant`),
+    with ``route`` (None: shift where it applies — for ``model``, a network, only if it is ν-blind —
+    else enclosed).  ``certify_family`` cuts its range with it too."""
     if route is not None and route not in ROUTES:
         raise InputError(f"route must be one of {', '.join(ROUTES)}, got {route!r}")
     out = []
     for lo, hi in family.boxes(boxes):
-        plant0, _ = family.box_plant(lo, hi)
-        box = PlantBox.of(plant0, {family.parameter: (float(lo), float(hi))}, route).resolve(None)
-        out.append((lo, hi, box))
+        plant0, h = family.box_plant(lo, hi)
+        box = PlantBox.of(plant0, {family.parameter: (float(lo), float(hi))}, route).resolve(model)
+        out.append((lo, hi, h, box))
     return out
 
 
@@ -188,7 +190,7 @@ def range_bounds(family, B_nu: float, *, boxes: int = 1, route: str | None = Non
     if not (isinstance(B_nu, (int, float)) and math.isfinite(B_nu) and B_nu > 0):
         raise InputError(f"B_nu must be a positive finite number, got {B_nu!r}")
     out = []
-    for lo, hi, box in range_boxes(family, float(B_nu), boxes, route):
+    for lo, hi, _, box in range_boxes(family, boxes, route):
         rb = box_beta_bounds(box, float(B_nu), beta_tol, lipschitz=lipschitz)
         if not rb.finite:
             bad = [b for n, b in zip(FUNCTIONS, FUNCTION_BOUNDS) if not rb.sups[n].finite]

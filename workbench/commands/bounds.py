@@ -130,11 +130,10 @@ def range_text(family) -> str:
 
 
 def route_text(r) -> str:
-    """The route in words, with its ν range(s)."""
-    if r.route == "shift":
-        return ("route shift: each box is its centre plant on the widened ν range |ν'| <= B_nu + h (exact for every "
-                "plant of the box; β's bounds do not depend on a network)")
-    return "route enclosed: the parameter carried as an Arb interval through β's enclosures (sound, looser)"
+    """The route in words (:data:`workbench.certify.range_bounds.ROUTE_TEXT`)."""
+    from ..certify.range_bounds import ROUTE_TEXT
+
+    return "route " + ROUTE_TEXT[r.route]
 
 
 def _print_range(r) -> None:

@@ -558,17 +558,19 @@ class _Refinement:
 
 
 SAFETY = 1.25  # a round's or a grid's time is predicted as this × the time measured for its kind of work
-# a leaf's sub-grid costs up to ~10× its cells on a uniform grid (many new ν per sub-grid, small products;
-# measured on the shipped networks): before a round is timed, a round predicted by this to outlast the
-# deadline is evaluated in growing chunks, the deadline checked between them (_Refinement.chunks_by_deadline)
+# A leaf's split × split sub-grid costs 5–17.5× per cell what a cell of a uniform grid does: the uniform
+# grid shares each ν-cell's and each x-cell's network pass and kernel model with its whole row or column, a
+# leaf with its few sub-cells.  Measured: 56 ms a 4 × 4 leaf in the leaf rounds of the box γ ∈ [3.5, 4] of
+# chebyshev_family_g3-8 against 0.7 ms a cell of its 256 × 256 grid (5×); `workbench bench certify`'s
+# leaf_cost rows, 64 leaves scattered over the grid (more ν-rows, so more kernel shifts, than a round's
+# clustered worst leaves), 8.3× on that box and 17.5× on the shipped γ = 3 network.  Two uses of the ratio:
+# FIRST_ROUND_FACTOR predicts the first round of leaves before any is timed; a round it predicts to outlast
+# the deadline is evaluated in growing chunks, the deadline checked between them
+# (_Refinement.chunks_by_deadline).  A leaf costlier than it predicts (up to 17.5× measured) lets that one
+# round run past the stop by the excess.
 FIRST_ROUND_FACTOR = 10.0
-# what a leaf's split × split sub-grid costs per cell, in cells of a uniform grid: 56 ms a 4 × 4 leaf in
-# the leaf rounds of the box γ ∈ [3.5, 4] of chebyshev_family_g3-8 against 0.7 ms a cell of its 256 × 256
-# grid (the uniform grid shares each ν-cell's and each x-cell's network pass and kernel model with every
-# cell of its row or column; a leaf with 4).  `workbench bench certify`'s leaf_cost rows, 64 leaves
-# scattered over the grid (more ν-rows, so more kernel shifts, than a round's clustered worst leaves),
-# measure 8.3 on that box and 17.5 on the shipped γ = 3 network: 5 is the lowest measured, so the phase
-# ends no later than the cost says.  It prices the end of the uniform phase (_Refinement.few_bad_cells).
+# LEAF_CELL_COST, the lowest measured, prices the end of the uniform phase (_Refinement.few_bad_cells), so
+# the phase ends no later than the leaves' cost says.
 LEAF_CELL_COST = 5.0
 
 
