@@ -238,7 +238,7 @@ MUTANTS += [
       "    if any(v is Verdict.PASS for v in verdicts):", [TFAM + "::test_family_verdict_rule"]),
     # the independent spot checks drawn over the whole range again: a box may get none
     m("family-spot-checks-not-per-box", "family: spot checks", FAMILYC,
-      "    draws = spot_gammas(family, spot_checks, seed, cuts if spot_checks_per_box else None)\n",
+      "    draws = spot_gammas(family, spot_checks, seed, [(lo, hi) for lo, hi, _, _ in cuts] if spot_checks_per_box else None)\n",
       "    draws = spot_gammas(family, spot_checks, seed, None)\n",
       [TFAM + "::test_family_certificate_spot_checks_and_check"]),
 ]
