@@ -473,3 +473,22 @@ MUTANTS += [
       ["tests/certify/test_kernel_general.py::test_specialisation_agrees_with_the_exponential_closed_form",
        "tests/certify/test_recipe.py::test_the_defaults_are_the_documented_ones"]),
 ]
+MUTANTS += [
+    # --- two-sided ReLU planes for k̂_ν, k̂_x, k̂_xν (issue 42, item 1) ------------------------------
+    m("relu-planes-sides-swapped", "relaxation", LTAN,
+      "        s = np.where(pos, su[k][:, None, :], sl[k][:, None, :])\n",
+      "        s = np.where(pos, sl[k][:, None, :], su[k][:, None, :])\n",
+      [T + "test_relu_planes.py::test_relu_jet_bounds_contain_exact_values_on_random_cells",
+       T + "test_relu_planes.py::test_relu_derivative_cells_contain_the_arb_network_and_are_tighter"]),
+    m("relu-tangent-lower-intercept-sign", "relaxation", LTAN,
+      "        c_lo = np.where(on | off | dpos | dneg, 0.0, -cl)\n",
+      "        c_lo = np.where(on | off | dpos | dneg, 0.0, cl)\n",
+      [T + "test_relu_planes.py::test_relu_planes_hold_on_the_box"]),
+    m("relu-chord-intercept-one-end", "relaxation", LTAN,
+      "    return a, np.maximum(left, right)\n", "    return a, right\n",
+      [T + "test_relu_planes.py::test_relu_planes_hold_on_the_box"]),
+    m("relu-plane-constant-rounding-dropped", "rounding: linear jet", LTAN,
+      "    v = _up(rad[:, None, :] + _up(gamma_up(w) * np.abs(psi)))\n",
+      "    v = rad[:, None, :]\n",
+      [T + "test_relu_planes.py::test_the_two_sided_constant_covers_its_float_sum_exactly"]),
+]

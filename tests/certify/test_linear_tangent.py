@@ -507,16 +507,19 @@ def test_kernel_jet_bounds_are_tight_on_small_cells():
         assert np.median((bhi - blo) / (hi - lo)) > 20.0, name
 
 
-def test_the_switch_is_off_by_default_and_tanh_only():
-    """Off by default (shipped tanh certificates replay with today's bounds); a ReLU network
-    ignores it (the tangent planes need σ'')."""
+def test_the_switch_is_off_by_default_and_for_tanh_and_relu():
+    """Off by default (shipped certificates replay with today's bounds); a ReLU network takes it
+    (its two-sided planes, tests/certify/test_relu_planes.py), a SiLU one ignores it; the single
+    Taylor plane needs σ'' (tanh), and a ReLU jet stops at order 1."""
     model, plant, _, _, _ = _deeponet_cells(3)
     assert not NetworkProvider(model, plant).linear_jet
     assert NetworkProvider(model, plant, linear_jet=True).linear_jet
-    relu = _net("relu", 3, width=6)
-    assert not NetworkProvider(relu, plant, linear_jet=True).linear_jet
+    assert NetworkProvider(_net("relu", 3, width=6), plant, linear_jet=True).linear_jet
+    assert not NetworkProvider(_net("silu", 3, width=6), plant, linear_jet=True).linear_jet
     with pytest.raises(ValueError, match="tanh"):
         lt.tangent_relaxation("relu", np.zeros(1), np.ones(1), np.zeros(1), np.ones(1))
+    with pytest.raises(ValueError, match=r"ReLU networks \(orders ≤ 1\)"):
+        lt._check_act("relu", 2)
 
 
 def _random_blocks(rng, L, sx=2, sn=2):

@@ -109,8 +109,10 @@ def test_unknown_missing_and_inconsistent_fields_are_refused():
 
 
 def test_a_setting_that_cannot_apply_is_refused_with_its_reason(monkeypatch):
-    with pytest.raises(InputError, match="linear jet bounds are proved for tanh networks, this one is relu"):
-        Recipe.default("relu", CHEB, linear_jet=True)
+    with pytest.raises(InputError, match="linear jet bounds are proved for tanh and ReLU networks, this one is silu"):
+        Recipe.default("silu", CHEB, linear_jet=True)
+    with pytest.raises(InputError, match="linear_jet_order 4 is for tanh networks"):
+        Recipe.default("relu", CHEB, linear_jet_order=4)
     with pytest.raises(InputError, match="taylor_order 3 needs a tanh network"):
         Recipe.default("relu", CHEB, taylor_order=3)
     # a general-path kernel (a --beta expression) is enclosed to x-order 4 too (issue 40, item 6), but a
@@ -140,7 +142,8 @@ def test_the_defaults_are_the_documented_ones():
             ("tanh", plants.expression("3+2*x*cos(nu)"), True, False):
                 tight | dict(taylor_order=3, linear_jet=True, linear_jet_order=4),
             ("silu", CHEB, False, False): verdict | dict(taylor_order=2, linear_jet=False, linear_jet_order=3),
-            ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=False, linear_jet_order=3)}
+            ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=True, linear_jet_order=3),
+            ("relu", CHEB, False, False): verdict | dict(taylor_order=2, linear_jet=True, linear_jet_order=3)}
     for (activation, plant, t, b), fields in want.items():
         assert dataclasses.asdict(Recipe.default(activation, plant, tight=t, box=b)) == fields, (activation, t, b)
     assert Recipe.default("relu", CHEB).cell_orders("relu") == {"k": 1, "k_nu": 0}

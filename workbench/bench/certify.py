@@ -222,6 +222,19 @@ def tightness_rows(quick: bool) -> list[dict]:
     model, name = _paper_model()
     if model.config.activation == "relu":
         xe, ne = np.linspace(0, 1, 65), np.linspace(-B_NU, B_NU, 9)
+        # issue 42's ReLU derivative rows: the two-sided planes (linear_jet) against the interval pass,
+        # the targets auto_LiRPA's CROWN on the same cells (max width ÷ sampled range, the issue's table)
+        crown = {"k_nu": 3.26, "k_x": 1.68, "k_xnu": 3.65}
+        four = [(0, 0), (0, 1), (1, 0), (1, 1)]
+        for lj in (True, False):
+            t0 = time.perf_counter()
+            r, us = _width_ratios(model, xe, ne, four, True, samples=9 if quick else 33, linear_jet=lj)
+            rows.append({"task": f"{name}: coarse 64 × 8 cells, k̂_ν, k̂_x, k̂_xν, "
+                                 + ("two-sided ReLU planes (linear_jet)" if lj else "interval pass ∩ pattern hull"),
+                         "seconds": time.perf_counter() - t0, "target_s": None,
+                         "detail": {**{f"{t} max ratio (CROWN {c})": _target(r[t][1], c) for t, c in crown.items()},
+                                    **{f"{t} median ratio": round(r[t][0], 3) for t in crown},
+                                    "µs per cell (4 orders)": round(us, 1)}})
         for linear in (True, False):
             t0 = time.perf_counter()
             r, us = _width_ratios(model, xe, ne, [(0, 0), (0, 1)], linear, samples=9 if quick else 17)

@@ -82,7 +82,9 @@ class Recipe:
         for it means the orders its derivatives allow (1 for k, 0 for k_ν).
     linear_jet : bool
         Bound the network's jet on cells also by rounding-safe linear back-substitution
-        (:mod:`.enclose.network.linear_tangent`, ∩ the Taylor form); tanh networks only.
+        (:mod:`.enclose.network.linear_tangent`, ∩ the Taylor form): a tanh network's whole jet;
+        a ReLU network's k̂_ν, k̂_x, k̂_xν by two-sided planes (``relax_relu``; False in every
+        ReLU certificate made before them, which so replay unchanged).
     linear_jet_order : {3, 4}
         With ``linear_jet``, the orders a, b ≤ this of ∂_x^a ∂_ν^b k̂ get the linear bounds.
     batch_leaves : bool
@@ -162,7 +164,7 @@ class Recipe:
         * search ``"verdict"`` and stop when decided; ``tight``: ``"ratio"``, no stop;
         * taylor_order 3 where the network's jets reach order 4 (tanh) and the kernel is
           enclosed to x-order 4 (the fast kernel paths), else 2;
-        * linear_jet on for tanh; its order 4 with the third-order form under ``tight`` or for a
+        * linear_jet on for tanh and ReLU (ReLU: the two-sided planes of k̂_ν, k̂_x, k̂_xν on cells); its order 4 with the third-order form under ``tight`` or for a
           box (where it decides boxes: γ ∈ [6.75, 7] passes in 94 s against 286 s), else 3;
         * precise_centres under ``tight`` (the ratio search; off for the verdict search, whose
           ~1e-9 rounding allowance is far below any ε*);
@@ -171,13 +173,13 @@ class Recipe:
           of the shipped γ ∈ [3, 8] network its shifts fail for so many ν that the box took 257 s
           against 233 s; docs/recipe.md).
 
-        An override is applied before the check, so ``Recipe.default("relu", p, linear_jet=True)``
+        An override is applied before the check, so ``Recipe.default("relu", p, taylor_order=3)``
         is refused with the reason."""
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise InputError(f"Recipe.default: unknown recipe field(s) {sorted(unknown)}")
         search = overrides.get("search", "ratio" if tight else "verdict")
-        linear_jet = overrides.get("linear_jet", activation == "tanh")
+        linear_jet = overrides.get("linear_jet", activation in ("tanh", "relu"))
         taylor = overrides.get("taylor_order", 3 if _reaches_third_order(activation, plant) else 2)
         batch = overrides.get("batch_leaves", True)
         order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or box)) else 3
@@ -209,9 +211,12 @@ class Recipe:
         on ``plant``: the linear jet on a non-tanh network, the third-order form without order-4
         jets of the network and x-order 4 of the kernel, or a ReLU network with anything but
         taylor_order 2 (its orders are 1 and 0)."""
-        if self.linear_jet and activation != "tanh":
-            raise InputError(f"recipe.linear_jet: the linear jet bounds are proved for tanh networks, this one is "
-                             f"{activation}; use linear_jet = false")
+        if self.linear_jet and activation not in ("tanh", "relu"):
+            raise InputError(f"recipe.linear_jet: the linear jet bounds are proved for tanh and ReLU networks, this "
+                             f"one is {activation}; use linear_jet = false")
+        if self.linear_jet and activation == "relu" and self.linear_jet_order != 3:
+            raise InputError("recipe.linear_jet_order 4 is for tanh networks (a ReLU network's derivatives stop at "
+                             "order 1); use linear_jet_order 3")
         if self.taylor_order == 3 and not _reaches_third_order(activation, plant):
             from .enclose.kernel_provider import kernel_max_x_order
 

@@ -95,9 +95,12 @@ from .mlp import Layer, _a_linear, a_act_taylor, a_kernel, a_range, act_taylor, 
 MAX_JET = 4  # orders of the jets bounded here: y, y', y'', y''', y⁗
 
 
-def _check_act(act: str) -> None:
+def _check_act(act: str, order: int = MAX_JET) -> None:
+    if act == "relu" and order <= 1:
+        return
     if act != "tanh":
-        raise ValueError(f"linear tangent bounds are proved for tanh networks only, not {act!r}")
+        raise ValueError(f"linear tangent bounds are proved for tanh networks (orders ≤ {MAX_JET}) and ReLU "
+                         f"networks (orders ≤ 1) only, not {act!r} at order {order}")
 
 
 # ----------------------------------------------------------------------------- relaxations
@@ -235,6 +238,68 @@ def relax_layer(act: str, boxes: list) -> list:
     return out
 
 
+def _relu_chord(lo, hi):
+    """(α, c) with relu(z) − αz ≤ c on [lo, hi] (lo < 0 < hi elementwise where used): α the chord's
+    float slope fl(hi/(hi − lo)) clipped to [0, 1], c ≥ max(−α lo, (1 − α) hi) rounded up (ψ = relu − αz
+    is convex and piecewise linear, so its max on [lo, hi] is at an end; any float α ∈ [0, 1] is proved)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.clip(np.where(hi > lo, hi / (hi - lo), 0.5), 0.0, 1.0)
+    a = np.where(np.isfinite(a), a, 0.5)
+    left = next_up(a * -lo)  # −α lo ≥ 0 here
+    right = next_up(hi - next_down(a * hi))  # (1 − α) hi ≤ hi − ↓(α hi)
+    return a, np.maximum(left, right)
+
+
+def relax_relu(boxes: list) -> list:
+    """Two-sided planes for ReLU, orders j ≤ 1, on the boxes z ∈ ``boxes[0]``, z' ∈ ``boxes[1]``:
+    for each j a dict with ``upper`` = (slopes {k: α^U}, c^U) and ``lower`` = (slopes {k: α^L}, c^L)
+    such that, at every real point of the boxes and for every Clarke derivative s ∈ σ'(z),
+
+        h^{(j)} − Σ_k α^U_k z^{(k)} ≤ c^U,        h^{(j)} − Σ_k α^L_k z^{(k)} ≥ c^L,
+
+    with h = relu(z), h' = s z' (s = 1 on z > 0, 0 on z < 0, any s ∈ [0, 1] where the box meets 0).
+    A back-substitution takes the upper plane where a neuron's coefficient is positive and the
+    lower one where it is negative (CROWN: Zhang et al., NeurIPS 2018; for the tangent, bound
+    propagation through the Jacobian: Shi et al., NeurIPS 2022), so the two sides may have
+    different slopes — the single plane of :func:`relax_layer` cannot.  ``slopes`` (the keys of
+    either side) and ``mid`` = ``rad`` = None mark the plane as two-sided.
+
+    Proof, j = 0.  On lo ≥ 0, h = z (α = 1, c = 0); on hi ≤ 0, h = 0 (α = 0, c = 0); otherwise the
+    upper plane is the chord (:func:`_relu_chord`) and the lower one is α^L ∈ {0, 1} (1 where
+    hi ≥ −lo, CROWN's choice) with c^L = 0: relu(z) − αz ≥ 0 for every z and α ∈ [0, 1].
+    Proof, j = 1.  On lo > 0, h' = z'; on hi < 0, h' = 0 (both sides exact).  Otherwise s ∈ [0, 1]
+    gives h' ∈ [min(0, z'), max(0, z')]: with z' ≥ 0 on its box, 0 ≤ h' ≤ z' (α^U = 1, α^L = 0,
+    c = 0); with z' ≤ 0, z' ≤ h' ≤ 0 (α^U = 0, α^L = 1); otherwise h' ≤ relu(z') ≤ α z' + c by the
+    chord of relu on [z'_lo, z'_hi], and h' ≥ min(0, z') = −relu(−z') ≥ −(α' (−z') + c') by the chord
+    of relu on [−z'_hi, −z'_lo]: the lower plane has slope α' and intercept −c'.  Every slope is a
+    float, every intercept an exact 0 or rounded outward.
+    """
+    lo, hi = (np.asarray(v, dtype=np.float64) for v in boxes[0])
+    M = len(boxes) - 1
+    if M > 1:
+        raise ValueError(f"ReLU planes for orders ≤ 1, not {M} (ReLU has no second derivative)")
+    zero, one = np.zeros_like(lo), np.ones_like(lo)
+    pos, neg = lo >= 0, hi <= 0
+    a, c = _relu_chord(lo, hi)
+    up_a = np.where(pos, 1.0, np.where(neg, 0.0, a))
+    up_c = np.where(pos | neg, 0.0, c)
+    lo_a = np.where(pos, 1.0, np.where(neg, 0.0, np.where(hi >= -lo, 1.0, 0.0)))
+    out = [{"slopes": {0: up_a}, "mid": None, "rad": None, "upper": ({0: up_a}, up_c), "lower": ({0: lo_a}, zero)}]
+    if M == 1:
+        dlo, dhi = (np.asarray(v, dtype=np.float64) for v in boxes[1])
+        on, off = lo > 0, hi < 0
+        dpos, dneg = dlo >= 0, dhi <= 0
+        au, cu = _relu_chord(dlo, dhi)  # relu(z') ≤ au z' + cu
+        al, cl = _relu_chord(-dhi, -dlo)  # relu(−z') ≤ al (−z') + cl, i.e. min(0, z') ≥ al z' − cl
+        s_up = np.where(on, one, np.where(off, zero, np.where(dpos, one, np.where(dneg, zero, au))))
+        c_up = np.where(on | off | dpos | dneg, 0.0, cu)
+        s_lo = np.where(on, one, np.where(off, zero, np.where(dpos, zero, np.where(dneg, one, al))))
+        c_lo = np.where(on | off | dpos | dneg, 0.0, -cl)
+        out.append({"slopes": {1: s_up}, "mid": None, "rad": None, "upper": ({1: s_up}, c_up),
+                    "lower": ({1: s_lo}, c_lo)})
+    return out
+
+
 def tangent_relaxation(act: str, lo, hi, dlo, dhi):
     """(α, β, c^L, c^U) with c^L ≤ σ'(z) z' − αz − βz' ≤ c^U for every real (z, z') in
     [lo, hi] × [dlo, dhi] (elementwise; :func:`relax_layer`)."""
@@ -350,6 +415,29 @@ class _Acc:
         return next_down(self.lo - self.e), next_up(self.hi + self.e)
 
 
+def _two_sided(acc, coef, q, terms, zmag, new):
+    """One two-sided plane (:func:`relax_relu`) in the upper-bound chain of :func:`_back`."""
+    # Σ_j C_j h_j ≤ Σ_j C_j (Σ_k α^{s_j}_jk z^{(k)}_j + c^{s_j}_j), s_j = upper where C_j > 0, lower
+    # where C_j < 0: the new coefficients C∘α^s (floats, each within 2⁻⁵³|C α|, charged as above)
+    # and the signed constant Σ_j C_j c^{s_j}_j, its float sum within γ_w Σ|C||c| + wη (A2)
+    pos = coef > 0
+    (su, cu), (sl, cl) = q["upper"], q["lower"]
+    rad = np.zeros_like(cu)
+    for k in su:
+        s = np.where(pos, su[k][:, None, :], sl[k][:, None, :])
+        p = coef * s
+        new[k] = p if new[k] is None else new[k] + p
+        big = np.maximum(np.abs(su[k]), np.abs(sl[k]))
+        rad = _up(rad + _up(terms[k] * 2.0**-52 * _up(big * zmag[k])))
+    psi = np.where(pos, cu[:, None, :], cl[:, None, :])
+    w = coef.shape[-1]
+    absC = np.abs(coef)
+    v = _up(rad[:, None, :] + _up(gamma_up(w) * np.abs(psi)))
+    # ≥ the exact Σ_j |C_j| v_j (non-negative floats, as _bmv_upper_nonneg) plus the sum's underflow wη
+    e = _up(_up(_up(np.sum(absC * v, axis=-1) + w * ETA) * (1.0 + (w + 1) * 2.0**-51)) + w * ETA)
+    acc.add(d=np.sum(coef * psi, axis=-1), e=e)
+
+
 def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
     """(L, U) over each cell of λᵀy^{(order)}: ``lam`` (n, S, width_out) → (n, S) each.
     ``rel``: :func:`relax_layer` of every activated layer; ``pre``, ``mags``, ``first``: of
@@ -381,6 +469,9 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
             if coef is None:
                 continue
             q = planes[j]
+            if "upper" in q:  # a two-sided plane (relax_relu): this chain bounds from above only
+                _two_sided(acc, coef, q, terms, zmag, new)
+                continue
             rad = q["rad"]
             for k, s in q["slopes"].items():
                 p = coef * s[:, None, :]
@@ -438,10 +529,10 @@ def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = F
     pass and one set of relaxations.  ``iv`` = [(lo, hi) of u^{(k)}] over the cells, each
     (n, d), k ≤ max m; ``aff`` = their affine forms (c, s, e) in δ, |δ| ≤ r (n, 1).  The MLP
     is Linear → σ → … → Linear (→ σ if ``final_act``)."""
-    _check_act(act)
     M = max(lams)
     if M > MAX_JET or min(lams) < 0:
         raise ValueError(f"jet orders 0..{MAX_JET}, not {sorted(lams)}")
+    _check_act(act, M)
     if len(iv) <= M or len(aff) <= M:
         raise ValueError(f"order {M} needs the input jet to order {M} (intervals and affine forms)")
     r = np.asarray(r, dtype=np.float64).reshape(-1, 1)
@@ -449,10 +540,15 @@ def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = F
     out = {}
     with np.errstate(over="ignore", invalid="ignore"):
         pre, mags, first = jet_forward(layers, act, list(iv[:M + 1]), list(aff[:M + 1]), r, final_act)
-        rel = [relax_layer(act, boxes) for boxes in pre]
+        relax = relax_relu if act == "relu" else (lambda boxes: relax_layer(act, boxes))
+        rel = [relax(boxes) for boxes in pre]
         for m_, lam in sorted(lams.items()):
             lam = np.ascontiguousarray(np.broadcast_to(lam, (n,) + lam.shape[1:]))
-            lo, hi = _back(layers, rel, pre, mags, first, lam, m_, aff, r, final_act)
+            if act == "relu":  # two-sided planes: one chain per side, L = −(upper bound for −λ)
+                hi = _back(layers, rel, pre, mags, first, lam, m_, aff, r, final_act)[1]
+                lo = -_back(layers, rel, pre, mags, first, -lam, m_, aff, r, final_act)[1]
+            else:
+                lo, hi = _back(layers, rel, pre, mags, first, lam, m_, aff, r, final_act)
             bad = ~(np.isfinite(lo) & np.isfinite(hi))
             out[m_] = (np.where(bad, -np.inf, lo), np.where(bad, np.inf, hi))
     return out
@@ -503,7 +599,7 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
         raise ValueError(f"kernel_linear covers orders in {{0, …, {MAX_JET}}}², not {orders}")
     net, config = net_and_config(model)
     act = config.activation
-    _check_act(act)
+    _check_act(act, max(max(o) for o in orders))
     blayers, tlayers = layers_of(net.branch), layers_of(net.trunk)
     rn = np.asarray(nu_r, dtype=np.float64).reshape(-1, 1)
     rx = trunk_jet.radius

@@ -69,7 +69,12 @@ class NetworkProvider:
         # cells of `bench certify` it takes k̂_ν's width ratio from ≈ 600 to ≈ 3, but it changes the
         # bounds, so a shipped tanh certificate would no longer replay (`certify --check`) until it
         # is re-made with it
-        self.linear_jet = bool(linear_jet) and model.config.activation == "tanh"
+        # A ReLU network (orders ≤ 1): its derivatives k̂_ν, k̂_x, k̂_xν on cells by the two-sided
+        # planes of linear_tangent.relax_relu (σ'·z' bounded by chords of z', not by [0, 1]·z'), k̂
+        # itself keeps linear.kernel_order0; its points keep the interval pass (a ReLU point has no
+        # rounding allowance worth the linear pass).  Coarse 64 × 8 cells of the paper's network,
+        # max width ÷ sampled range: k̂_ν 19.1 → 5.2, k̂_x 8.3 → 3.1, k̂_xν 32 → 6.0 (bench certify)
+        self.linear_jet = bool(linear_jet) and model.config.activation in ("tanh", "relu")
         if linear_jet_order not in (3, 4):
             raise ValueError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
         # the orders a, b ≤ linear_jet_order get the linear bounds: 4 also bounds the third-order
@@ -125,6 +130,8 @@ class NetworkProvider:
             bj = nb.branch_taylor(self.model, u, order=bmax)
         lin = {}
         lin_orders = [o for o in orders if max(o) <= self.linear_jet_order] if cells and self.linear_jet else []
+        if not self.smooth:
+            lin_orders = [o for o in lin_orders if o != (0, 0)]  # k̂ of a ReLU network: kernel_order0 below
         if lin_orders:
             # the back-substituted linear bounds of k̂ and its tangents (enclose.network.linear_tangent),
             # one forward pass and one set of relaxations per network for all the orders
@@ -137,7 +144,7 @@ class NetworkProvider:
             if cells and not self.smooth and b >= 1 and self.pattern_hull:
                 # a switching branch neuron: the hull over its states, not a box (see branch_pattern_hull)
                 e = nb.branch_pattern_hull(self.model, u, uc, nu_lo, nu_hi, tj, pats, a, b, e)
-            if cells and (a, b) == (0, 0) and self.linear and not lin:
+            if cells and (a, b) == (0, 0) and self.linear and (0, 0) not in lin:
                 # the back-substituted linear bounds (enclose.network.linear), intersected
                 _, nr = nb.cell_center(nu_lo, nu_hi)
                 lo, hi = nl.kernel_order0(self.model, [v._pair() for v in u], uc[0]._pair(), nr, x_lo, x_hi, bj, tj)
@@ -170,13 +177,13 @@ class NetworkProvider:
         """:meth:`points` of L equal-shape tensor grids [(xs, nus), …] at once, shape (L, n_nu, n_x)."""
         xs, ns = _block_edges(centres)
         xs, ns = xs.ravel(), ns.ravel()
-        return self._jets(xs, xs, ns, ns, orders, cells=self.linear_jet, blocks=len(centres))
+        return self._jets(xs, xs, ns, ns, orders, cells=self.linear_jet and self.smooth, blocks=len(centres))
 
     def points(self, xs, nus, orders) -> dict:
         xs = np.asarray(xs, dtype=float)
         nus = np.asarray(nus, dtype=float)
         # with ``linear_jet``: points as cells of radius 0 (the affine and linear passes, ∩ intervals)
-        return self._jets(xs, xs, nus, nus, orders, cells=self.linear_jet)
+        return self._jets(xs, xs, nus, nus, orders, cells=self.linear_jet and self.smooth)
 
     def _arb_network(self):
         from .exact import ArbNetwork
