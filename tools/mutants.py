@@ -492,3 +492,21 @@ MUTANTS += [
       "    v = rad[:, None, :]\n",
       [T + "test_relu_planes.py::test_the_two_sided_constant_covers_its_float_sum_exactly"]),
 ]
+MUTANTS += [
+    # --- the linear jet's cross term through the slope vectors (issue 42, item 1) -------------------
+    m("cross-slopes-remainder-dropped", "remainder dropped", LTAN,
+      "    ca = next_up(next_up(rxt * np.maximum(next_up(B2[1] - sv[0]), next_up(sv[1] - B2[0]))) + rest_a)\n",
+      "    ca = next_up(rxt * np.maximum(next_up(B2[1] - sv[0]), next_up(sv[1] - B2[0])))\n",
+      [LTT + "::test_the_cross_term_bound_holds_at_its_extreme_points_exactly"]),
+    m("cross-slopes-other-side-remainder-dropped", "remainder dropped", LTAN,
+      "    cb = next_up(next_up(rnt * np.maximum(next_up(T2[1] - sw[0]), next_up(sw[1] - T2[0]))) + rest_b)\n",
+      "    cb = next_up(rnt * np.maximum(next_up(T2[1] - sw[0]), next_up(sw[1] - T2[0])))\n",
+      [LTT + "::test_the_cross_term_bound_holds_at_its_extreme_points_exactly"]),
+    m("cross-slopes-deviation-without-remainder", "remainder dropped", LTAN,
+      "    by_aff = affine_radius(np.abs(aff_s) * r + aff_e)\n", "    by_aff = affine_radius(np.abs(aff_s) * r)\n",
+      [LTT + "::test_the_cross_term_bound_holds_at_its_extreme_points_exactly"]),
+    m("cross-slopes-centre-term-one-sided", "sign", LTAN,
+      "    ca = next_up(next_up(rxt * np.maximum(next_up(B2[1] - sv[0]), next_up(sv[1] - B2[0]))) + rest_a)\n",
+      "    ca = next_up(next_up(rxt * next_up(B2[1] - sv[0])) + rest_a)\n",
+      [LTT + "::test_the_cross_term_bound_holds_at_its_extreme_points_exactly"]),
+]

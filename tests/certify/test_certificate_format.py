@@ -341,7 +341,8 @@ def test_the_schemas_pin_the_versions_the_code_reads_and_writes():
 
     fields = {f.name for f in dataclasses.fields(Recipe)}
     assert set(load("certificate")["$defs"]["recipe"]["properties"]) == fields
-    assert set(load("certificate")["$defs"]["recipe"]["required"]) == fields
+    # all required but the field added after recipe version 1 was frozen (absent: false)
+    assert set(load("certificate")["$defs"]["recipe"]["required"]) == fields - {"cross_slopes"}
 
 
 def test_quantity_of_decimal_keeps_the_string_and_is_none_for_no_positive_number():

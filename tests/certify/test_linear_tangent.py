@@ -9,6 +9,8 @@ the ball (``ball − lo ≥ 0`` and ``hi − ball ≥ 0`` decided in Arb).
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 import torch
@@ -254,11 +256,11 @@ def test_a_wide_input_is_bounded_through_the_first_layer():
         assert misses == 0, trial
 
 
-def _deeponet_cells(seed, n_nu=3, n_x=4, scale=2.0):
+def _deeponet_cells(seed, n_nu=3, n_x=4, scale=2.0, cross_slopes=False):
     rng = np.random.default_rng(seed)
     model = _net("tanh", seed, width=6, scale=scale)
     plant = plants.exponential()
-    prov = NetworkProvider(model, plant, linear=True, linear_jet=True)
+    prov = NetworkProvider(model, plant, linear=True, linear_jet=True, cross_slopes=cross_slopes)
     nu0 = rng.uniform(-0.1, 0.08)
     x0 = rng.uniform(0.0, 0.9)
     ne = np.sort(np.concatenate([[nu0], nu0 + np.cumsum(rng.uniform(0.001, 0.006, n_nu))]))
@@ -365,14 +367,15 @@ def _spy_kernel_linear(monkeypatch) -> list:
     return calls
 
 
-def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch):
+@pytest.mark.parametrize("cross_slopes", [False, True])
+def test_kernel_jet_bounds_contain_the_arb_network_on_random_cells(monkeypatch, cross_slopes):
     """∂_x^a ∂_ν^b k̂, a, b ≤ 3, over (ν-cell, x-cell) pairs from the linear bounds alone (not
     intersected with the Taylor form) contain the Arb DeepONet at random points of each cell,
-    ends included."""
+    ends included; with the cross term bounded through the slope vectors too."""
     ctx.prec = 200
     calls = _spy_kernel_linear(monkeypatch)
     for seed in range(3):
-        model, plant, prov, xe, ne = _deeponet_cells(60 + seed)
+        model, plant, prov, xe, ne = _deeponet_cells(60 + seed, cross_slopes=cross_slopes)
         calls.clear()
         prov.cells(xe, ne, ORDERS)
         lin = calls[-1]
@@ -599,3 +602,114 @@ def test_precise_points_of_blocks_are_each_blocks_arb_values():
                 for i in range(2):
                     assert _inside(ref[o][j][i], got[o][0][l, j, i], got[o][1][l, j, i]), (l, o, j, i)
 
+
+
+def test_the_cross_term_through_the_slopes_holds_and_binds_on_coarse_cells(monkeypatch):
+    """On coarse cells (a 4 × 3 grid over the whole domain), where the cross term (P − w)ᵀ(G − v)
+    is most of the width: the bounds with it also bounded through the slope vectors contain the Arb
+    DeepONet at each cell's corners and random points, lie inside the bounds without it, and are
+    narrower in total width (measured 1.41 and 1.15 here, the mean over the four orders; 92.5 → 32.8 median ratio on the shipped
+    network's 64 × 8 grid, bench certify)."""
+    ctx.prec = 200
+    calls = _spy_kernel_linear(monkeypatch)
+    xe, ne = np.linspace(0.0, 1.0, 5), np.linspace(-0.1, 0.1, 4)
+    gains = []
+    for seed in range(2):
+        model = _net("tanh", 90 + seed, width=6, scale=3.0)
+        plant = plants.exponential()
+        got = {}
+        for cs in (False, True):
+            calls.clear()
+            NetworkProvider(model, plant, linear_jet=True, cross_slopes=cs).cells(xe, ne, ORDERS)
+            got[cs] = calls[-1]
+        for o in ORDERS:
+            (lo, hi), (blo, bhi) = got[True][o], got[False][o]
+            assert np.all(lo >= blo) and np.all(hi <= bhi), (seed, o)
+        gains.append(np.mean([np.sum(got[False][o][1] - got[False][o][0]) / np.sum(got[True][o][1] - got[True][o][0])
+                              for o in ORDERS]))
+        _assert_cells_contain_arb(model, plant, xe, ne, got[True], np.random.default_rng(seed), 2, (seed,))
+    assert min(gains) > 1.05 and max(gains) > 1.3, gains
+
+
+def test_the_cross_term_bound_holds_at_its_extreme_points_exactly():
+    """:func:`_cross_by_slopes` alone, on explicit affine features: G(δν) = gc + gs δν + ge∘t_ν and
+    P(δx) = pc + ps δx + pe∘t_x (|δ| ≤ r, t ∈ [−1, 1]^p), the back-substituted bounds of psᵀG and
+    gsᵀP written out exactly.  The cross term (P − pc)ᵀ(G − gc), decided in rationals, lies inside
+    the returned bound at random points and at the points where each of its two bounds is attained
+    (t_x = sign(G − gc), δx = r_x sign(psᵀ(G − gc)), and the same with the roles exchanged), so a
+    bound that drops a term of either side misses."""
+    rng = np.random.default_rng(12)
+    F = Fraction
+    for trial in range(40):
+        p = int(rng.integers(1, 7))
+        q = lambda *shape: rng.integers(-8, 9, shape) / 8.0  # small dyadic numbers: exact products
+        gc, gs, pc, ps = q(1, p), q(1, p), q(1, p), q(1, p)
+        if trial % 4 == 0:
+            ps[:] = 0.0  # the slope part vanishes: only the remainder terms bound C
+        ge, pe = np.abs(q(1, p)), np.abs(q(1, p))
+        rn, rx = np.array([[0.25]]), np.array([[0.125]])
+        # one-sided: G's remainder only below its centre (t_ν ∈ [−1, 0], gs = 0, ps ≥ 0), so psᵀ(G − gc)
+        # is ≤ 0 and its back-substituted bound is not symmetric about psᵀgc (both of its ends count)
+        one_sided = trial % 5 == 2
+        if one_sided:
+            gs[:], ps[:] = 0.0, np.abs(ps)
+
+        def dot(a, b):
+            return sum(F(float(x)) * F(float(y)) for x, y in zip(a, b))
+
+        def span(c, s, e, r, lam):  # exact bounds of λᵀ(c + s δ + e∘t) over the cell, as floats outward
+            mid = dot(lam, c)
+            rad = abs(dot(lam, s)) * F(float(r)) + sum(abs(F(float(l))) * F(float(x)) for l, x in zip(lam, e))
+            return np.nextafter(float(mid - rad), -np.inf), np.nextafter(float(mid + rad), np.inf)
+
+        b2 = span(gc[0], gs[0], ge[0], rn[0, 0], ps[0])
+        if one_sided:
+            m0 = dot(ps[0], gc[0])
+            neg = sum(min(F(0), -F(float(a)) * F(float(b))) for a, b in zip(ps[0], ge[0]))
+            b2 = (np.nextafter(float(m0 + neg), -np.inf), np.nextafter(float(m0), np.inf))
+        t2 = span(pc[0], ps[0], pe[0], rx[0, 0], gs[0])
+        wide = trial % 3 == 0  # interval enclosures that say nothing: the affine deviation must serve
+        big = np.full((1, p), 1e300)
+        g_iv = (-big, big) if wide else (lt.next_down(gc - (np.abs(gs) * rn + ge)), lt.next_up(gc + (np.abs(gs) * rn + ge)))
+        p_iv = (-big, big) if wide else (lt.next_down(pc - (np.abs(ps) * rx + pe)), lt.next_up(pc + (np.abs(ps) * rx + pe)))
+        inf = np.full((1, 1), np.inf)
+        lo, hi = lt._cross_by_slopes((-inf, inf), (np.array([[b2[0]]]), np.array([[b2[1]]])),
+                                     (np.array([[t2[0]]]), np.array([[t2[1]]])), (gc, gs, ge), g_iv, rn,
+                                     (pc, ps, pe), p_iv, rx)
+        for k in range(12):
+            dn = F(float(rn[0, 0])) * F(int(rng.integers(-4, 5)), 4)
+            tn = [F(int(v), 2) for v in rng.integers(-2, 1 if one_sided else 3, p)]
+            dg = [F(float(gs[0, j])) * dn + F(float(ge[0, j])) * tn[j] for j in range(p)]
+            dxv = F(float(rx[0, 0])) * F(int(rng.integers(-4, 5)), 4)
+            tx = [F(int(v), 2) for v in rng.integers(-2, 3, p)]
+            if k % 3 == 1:  # the extreme point of the first bound: ε_P along sign(ΔG), δx along psᵀΔG
+                tx = [F(1) if d > 0 else F(-1) for d in dg]
+                dxv = F(float(rx[0, 0])) * (1 if dot(ps[0], [float(d) for d in dg]) >= 0 else -1)
+            dp = [F(float(ps[0, j])) * dxv + F(float(pe[0, j])) * tx[j] for j in range(p)]
+            if k % 3 == 2 and not one_sided:  # the extreme point of the second bound
+                tn = [F(1) if d > 0 else F(-1) for d in dp]
+                dn = F(float(rn[0, 0])) * (1 if sum(F(float(gs[0, j])) * dp[j] for j in range(p)) >= 0 else -1)
+                dg = [F(float(gs[0, j])) * dn + F(float(ge[0, j])) * tn[j] for j in range(p)]
+            c = sum(a * b for a, b in zip(dp, dg))
+            assert F(float(lo[0, 0])) <= c <= F(float(hi[0, 0])), (trial, k)
+
+
+def test_the_cross_term_through_the_slopes_applies_to_coarse_uniform_grids_only(monkeypatch):
+    """cross_slopes changes a uniform grid of at most CROSS_SLOPES_MAX_CELLS cells (tighter) and
+    nothing else: a larger grid and a batch of leaves get exactly the bounds without it."""
+    from workbench.certify.enclose.network import provider as pv
+
+    model = _net("tanh", 91, width=6, scale=3.0)
+    plant = plants.exponential()
+    on, off = (NetworkProvider(model, plant, linear_jet=True, cross_slopes=cs) for cs in (True, False))
+    xe, ne = np.linspace(0.0, 1.0, 9), np.linspace(-0.1, 0.1, 5)
+    a, b = on.cells(xe, ne, ORDERS), off.cells(xe, ne, ORDERS)
+    assert any(np.sum(a[o][1] - a[o][0]) < np.sum(b[o][1] - b[o][0]) for o in ORDERS)
+    monkeypatch.setattr(pv, "CROSS_SLOPES_MAX_CELLS", 31)  # this 32-cell grid is now "fine"
+    a = on.cells(xe, ne, ORDERS)
+    assert all(np.array_equal(a[o][0], b[o][0]) and np.array_equal(a[o][1], b[o][1]) for o in ORDERS)
+    blocks = _random_blocks(np.random.default_rng(3), 2)
+    a, b = on.cells_blocks(blocks, ORDERS), off.cells_blocks(blocks, ORDERS)
+    assert all(np.array_equal(a[o][0], b[o][0]) and np.array_equal(a[o][1], b[o][1]) for o in ORDERS)
+    with pytest.raises(ValueError, match="not blocks"):
+        lt.kernel_linear(model, *([None] * 7), ORDERS, blocks=2, cross_slopes=True)

@@ -94,7 +94,7 @@ def test_unknown_missing_and_inconsistent_fields_are_refused():
     good = Recipe.default("tanh", CHEB, tight=True).to_json()
     with pytest.raises(InputError, match=r"unknown field\(s\) \['anchors'\]"):
         Recipe.from_json(good | {"anchors": True})
-    for name in good:
+    for name in set(good) - {"cross_slopes"}:  # the one field added after version 1: absent is false
         with pytest.raises(InputError, match=rf"missing field\(s\) \['{name}'\]"):
             Recipe.from_json({k: v for k, v in good.items() if k != name})
     with pytest.raises(InputError, match="expected a JSON object"):
@@ -102,6 +102,14 @@ def test_unknown_missing_and_inconsistent_fields_are_refused():
     # each value valid, together not
     with pytest.raises(InputError, match="linear_jet_order = 4 needs recipe.linear_jet"):
         Recipe.from_json(good | {"linear_jet": False})
+    with pytest.raises(InputError, match="cross_slopes needs recipe.linear_jet"):
+        Recipe.from_json(good | {"linear_jet": False, "linear_jet_order": 3})
+    with pytest.raises(InputError, match="cross_slopes must be true or false"):
+        Recipe.from_json(good | {"cross_slopes": 1})
+    # a recipe written before cross_slopes (no such field) reads false and writes back without it
+    old = {k: v for k, v in good.items() if k != "cross_slopes"}
+    assert good["cross_slopes"] is True and Recipe.from_json(old).cross_slopes is False
+    assert Recipe.from_json(old).to_json() == old
     with pytest.raises(InputError, match="batch_leaves = false replays"):
         Recipe.from_json(good | {"batch_leaves": False, "search": "verdict"})
     with pytest.raises(InputError, match="unknown recipe field"):
@@ -113,6 +121,8 @@ def test_a_setting_that_cannot_apply_is_refused_with_its_reason(monkeypatch):
         Recipe.default("silu", CHEB, linear_jet=True)
     with pytest.raises(InputError, match="linear_jet_order 4 is for tanh networks"):
         Recipe.default("relu", CHEB, linear_jet_order=4)
+    with pytest.raises(InputError, match="cross_slopes is for tanh networks"):
+        Recipe.default("relu", CHEB, cross_slopes=True)
     with pytest.raises(InputError, match="taylor_order 3 needs a tanh network"):
         Recipe.default("relu", CHEB, taylor_order=3)
     # a general-path kernel (a --beta expression) is enclosed to x-order 4 too (issue 40, item 6), but a
@@ -145,6 +155,7 @@ def test_the_defaults_are_the_documented_ones():
             ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=True, linear_jet_order=3),
             ("relu", CHEB, False, False): verdict | dict(taylor_order=2, linear_jet=True, linear_jet_order=3)}
     for (activation, plant, t, b), fields in want.items():
+        fields = fields | {"cross_slopes": fields["linear_jet"] and activation == "tanh"}  # with a tanh linear jet
         assert dataclasses.asdict(Recipe.default(activation, plant, tight=t, box=b)) == fields, (activation, t, b)
     assert Recipe.default("relu", CHEB).cell_orders("relu") == {"k": 1, "k_nu": 0}
     assert Recipe.default("tanh", CHEB).kernel_x_order == 4 and Recipe.default("silu", CHEB).kernel_x_order == 3

@@ -119,6 +119,7 @@ def run_json(quick: bool) -> dict:
                                                   "same bounds as in-process": same}})
     rows.extend(tightness_rows(quick))
     rows.extend(decision_rows(quick))
+    rows.extend(decision_rows(quick, cases=((0.89, "PASS"),), bump_hx=1 / 512))  # issue 42's close call
     rows.extend(recipe_rows(quick))
     rows.extend(tight_rows(quick))
     rows.extend(own_plant_rows(quick))
@@ -136,14 +137,14 @@ def _two_worker_cluster():
 
 # ----------------------------------------------------------------------------- issue 21: tightness targets
 def _width_ratios(model, xe, ne, orders, linear: bool, samples: int = 9, linear_jet: bool = False,
-                  timed=None, repeats: int = 3):
+                  timed=None, repeats: int = 3, cross_slopes: bool = False):
     """Median and max of (enclosure width / sampled range) per order over the cells xe × ne, and
     µs per cell of ``NetworkProvider.cells`` for the orders ``timed`` (default: all; a warm
     call first, then the fastest of ``repeats`` calls: the machine may be shared); every sample
     must lie inside."""
     from ..operator.model import derivatives
 
-    net = NetworkProvider(model, PLANT, linear=linear, linear_jet=linear_jet)
+    net = NetworkProvider(model, PLANT, linear=linear, linear_jet=linear_jet, cross_slopes=cross_slopes)
     timed = orders if timed is None else timed
     net.cells(xe[:3], ne[:3], timed)
     best = math.inf
@@ -206,6 +207,19 @@ def tightness_rows(quick: bool) -> list[dict]:
                                     "k_x median ratio": round(r["k_x"][0], 3),
                                     "k_xnu median ratio": round(r["k_xnu"][0], 3),
                                     "µs per cell (k̂ and k̂_ν)": _target(us, 100.0)}})
+        # issue 42's coarse tanh row: 64 × 8 cells over the whole domain, with the cross term through the
+        # slope vectors (cross_slopes, certify's default on grids this coarse) and without; CROWN's medians
+        crown = {"k": 68.8, "k_nu": 133.0, "k_x": 34.3, "k_xnu": 48.2}
+        for cs in (True, False):
+            t0 = time.perf_counter()
+            r, us = _width_ratios(m, np.linspace(0, 1, 65), np.linspace(-B_NU, B_NU, 9), orders, True,
+                                  samples=9 if quick else 17, linear_jet=True, cross_slopes=cs)
+            rows.append({"task": "tanh coarse 64 × 8 cells: linear jet, cross term "
+                                 + ("through the slopes too (cross_slopes)" if cs else "by affine forms only"),
+                         "seconds": time.perf_counter() - t0, "target_s": None,
+                         "detail": {**{f"{t} median ratio (CROWN {c})": _target(r[t][0], c) for t, c in crown.items()},
+                                    **{f"{t} max ratio": round(r[t][1], 3) for t in crown},
+                                    "µs per cell (4 orders)": round(us, 1)}})
         # what it buys a certification: the cell upper bounds of the four error terms (Taylor order 2)
         kern = kernel_provider(PLANT, B_NU)
         n = 64 if quick else 256
@@ -377,13 +391,14 @@ def _dense_sum(model, bump, n_nu=81, n_x=2**14):
 
 
 def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | None = None, start=(64, 8),
-                  cases=((0.9, "PASS"), (1.1, "FAIL"))) -> list[dict]:
+                  cases=((0.9, "PASS"), (1.1, "FAIL")), bump_hx: float = 1 / 256) -> list[dict]:
     """Issue 21: the shipped Chebyshev network plus a bump inside one start cell, its four-term
     error made 0.9 ε* and 1.1 ε* (best c of the shipped certificate) by a dense evaluation;
     target: PASS and FAIL, each within 5 min.  ``taylor_order``: the cells' form (certify's
     default 3; 2 for a comparison); ``linear_jet_order``: certify's default for the verdict
     search (3) unless given; ``start``: the start grid (the recipe's default (64, 8)); ``cases``:
-    (fraction of ε*, the verdict wanted)."""
+    (fraction of ε*, the verdict wanted); ``bump_hx``: the bump's x half-width (a power of two;
+    1/512 is issue 42's close call, x-width 0.004, a quarter of a start cell)."""
     import flint
 
     from ..certify.check import read_certificate
@@ -406,10 +421,10 @@ def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | No
         target = frac * float(flint.arb(best["eps_star_enclosure"][0]))
         A = 1e-6
         for _ in range(3):  # the sum is ≈ affine in A: secant steps on the dense estimate
-            b = BumpedProvider(net, A, 0.5 + 1 / 128, 1 / 256, 0.0125, 1 / 128)
+            b = BumpedProvider(net, A, 0.5 + 1 / 128, bump_hx, 0.0125, 1 / 128)
             s = _dense_sum(model, b, n_nu=41 if quick else 81, n_x=2**13 if quick else 2**14)
             A *= target / s
-        b = BumpedProvider(net, A, 0.5 + 1 / 128, 1 / 256, 0.0125, 1 / 128)
+        b = BumpedProvider(net, A, 0.5 + 1 / 128, bump_hx, 0.0125, 1 / 128)
         dense = _dense_sum(model, b, n_nu=41 if quick else 81, n_x=2**13 if quick else 2**14)
 
         def decided(summary):
@@ -426,7 +441,8 @@ def decision_rows(quick: bool, taylor_order: int = 3, linear_jet_order: int | No
         s = sb.sums["full-kernel"]
         verdict = "PASS" if s.upper < eps_lo else "FAIL" if s.lower >= eps_hi else "UNDECIDED"
         grid = "" if tuple(start) == (64, 8) else f", start {start[0]}×{start[1]}"
-        rows.append({"task": f"chebyshev network + bump, dense four-term sup = {dense / eps_lo:.3f} ε*: {want} wanted"
+        width = "" if bump_hx == 1 / 256 else f" of x-width {2 * bump_hx:.4f}"
+        rows.append({"task": f"chebyshev network + bump{width}, dense four-term sup = {dense / eps_lo:.3f} ε*: {want} wanted"
                              f"{grid}",
                      "seconds": sec, "target_s": 300.0,
                      "detail": {"verdict": verdict, "met": verdict == want, "lower": s.lower, "upper": s.upper,

@@ -72,7 +72,8 @@ def box_lowers(model, box, B_nu: float, recipe, terms, sums: dict, arithmetic: s
         if arithmetic != "exact":
             found = deployed_lower(model, plant, kern, B_nu, arithmetic, terms=terms, sums=sums)
         else:
-            net = NetworkProvider(model, plant, linear_jet=recipe.linear_jet, linear_jet_order=recipe.linear_jet_order)
+            net = NetworkProvider(model, plant, linear_jet=recipe.linear_jet, linear_jet_order=recipe.linear_jet_order,
+                                  cross_slopes=recipe.cross_slopes)
             kp, npt = kern.points(xs, nus, orders), net.points(xs, nus, orders)
             low = {t: mig(fsub(kp[TERMS[t]], npt[TERMS[t]])) for t in terms}
             for name, ts in sums.items():

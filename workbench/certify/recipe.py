@@ -87,6 +87,11 @@ class Recipe:
         ReLU certificate made before them, which so replay unchanged).
     linear_jet_order : {3, 4}
         With ``linear_jet``, the orders a, b ≤ this of ∂_x^a ∂_ν^b k̂ get the linear bounds.
+    cross_slopes : bool
+        With ``linear_jet``, the cross term (P − w)ᵀ(G − v) of its bilinear split also bounded
+        through the other network's slope vectors, back-substituted
+        (:func:`.enclose.network.linear_tangent._cross_by_slopes`); absent from a recipe made
+        before it, which then reads false (the bounds it was made with).
     batch_leaves : bool
         Evaluate each round's split leaves together (one network pass) and end the uniform
         phase once its bad cells are cheaper split as leaves (≤ 1/40 of them).  False only
@@ -109,6 +114,7 @@ class Recipe:
     taylor_order: int = 2
     linear_jet: bool = False
     linear_jet_order: int = 3
+    cross_slopes: bool = False
     batch_leaves: bool = True
     kernel_anchor_spacing: float | None = 2.0**-8
     precise_centres: bool = False
@@ -117,7 +123,7 @@ class Recipe:
     def __post_init__(self):
         if isinstance(self.start, list):
             object.__setattr__(self, "start", tuple(self.start))
-        for name in ("stop_when_decided", "linear_jet", "batch_leaves", "precise_centres"):
+        for name in ("stop_when_decided", "linear_jet", "cross_slopes", "batch_leaves", "precise_centres"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"recipe.{name} must be true or false, got {getattr(self, name)!r}")
         if not (_is_int(self.version) and self.version == RECIPE_VERSION):
@@ -142,6 +148,8 @@ class Recipe:
         if self.linear_jet_order == 4 and not self.linear_jet:
             raise InputError("recipe.linear_jet_order = 4 needs recipe.linear_jet (the order-4 linear bounds are "
                              "the linear jet's)")
+        if self.cross_slopes and not self.linear_jet:
+            raise InputError("recipe.cross_slopes needs recipe.linear_jet (it bounds the linear jet's cross term)")
         if not self.batch_leaves and self.search != "ratio":
             raise InputError("recipe.batch_leaves = false replays certificates made before the verdict search, "
                              "whose search was 'ratio'")
@@ -164,7 +172,8 @@ class Recipe:
         * search ``"verdict"`` and stop when decided; ``tight``: ``"ratio"``, no stop;
         * taylor_order 3 where the network's jets reach order 4 (tanh) and the kernel is
           enclosed to x-order 4 (the fast kernel paths), else 2;
-        * linear_jet on for tanh and ReLU (ReLU: the two-sided planes of k̂_ν, k̂_x, k̂_xν on cells); its order 4 with the third-order form under ``tight`` or for a
+        * linear_jet on for tanh and ReLU (ReLU: the two-sided planes of k̂_ν, k̂_x, k̂_xν on cells), and
+          cross_slopes with it for tanh; its order 4 with the third-order form under ``tight`` or for a
           box (where it decides boxes: γ ∈ [6.75, 7] passes in 94 s against 286 s), else 3;
         * precise_centres under ``tight`` (the ratio search; off for the verdict search, whose
           ~1e-9 rounding allowance is far below any ε*);
@@ -184,7 +193,9 @@ class Recipe:
         batch = overrides.get("batch_leaves", True)
         order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or box)) else 3
         fields = dict(search=search, stop_when_decided=not tight, taylor_order=taylor, linear_jet=linear_jet,
-                      linear_jet_order=order, precise_centres=search == "ratio" and batch, batch_leaves=batch)
+                      linear_jet_order=order, cross_slopes=linear_jet and activation == "tanh",
+                      precise_centres=search == "ratio" and batch,
+                      batch_leaves=batch)
         recipe = cls(**(fields | overrides))
         recipe.check_applies(activation, plant)
         return recipe
@@ -214,6 +225,9 @@ class Recipe:
         if self.linear_jet and activation not in ("tanh", "relu"):
             raise InputError(f"recipe.linear_jet: the linear jet bounds are proved for tanh and ReLU networks, this "
                              f"one is {activation}; use linear_jet = false")
+        if self.cross_slopes and activation != "tanh":
+            raise InputError(f"recipe.cross_slopes is for tanh networks (a {activation} network's leaves are small "
+                             "grids it would slow); use cross_slopes = false")
         if self.linear_jet and activation == "relu" and self.linear_jet_order != 3:
             raise InputError("recipe.linear_jet_order 4 is for tanh networks (a ReLU network's derivatives stop at "
                              "order 1); use linear_jet_order 3")
@@ -237,8 +251,13 @@ class Recipe:
 
     # -- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict:
+        """The recipe as a JSON object; ``cross_slopes`` only where true (a field added after
+        version 1 was frozen: a recipe without it is the one made before it, and the frozen
+        schemas of older formats, which a migration writes through, have no such field)."""
         d = dataclasses.asdict(self)
         d["start"] = list(self.start)
+        if not d["cross_slopes"]:
+            del d["cross_slopes"]
         return {"version": d.pop("version")} | d
 
     @classmethod
@@ -248,6 +267,8 @@ class Recipe:
         if not isinstance(obj, dict):
             raise InputError(f"{what}: expected a JSON object, got {type(obj).__name__}")
         names = {f.name for f in dataclasses.fields(cls)}
+        # a field added after version 1 was frozen: absent means the bounds before it
+        obj = {"cross_slopes": False} | obj
         unknown, missing = set(obj) - names, names - set(obj)
         if unknown:
             raise InputError(f"{what}: unknown field(s) {sorted(unknown)} (a recipe has {sorted(names)})")

@@ -46,13 +46,14 @@ class ProviderSpec:
     kernel_x_order: int = 3  # kernel_provider(x_order=...): 4 for the third-order Taylor form
     linear_jet_order: int = 3  # NetworkProvider(linear_jet_order=...): likewise 4 with it
     box: tuple = ()  # a parameter box ((name, lo, hi), ...): kernel_provider / NetworkProvider(box=...)
+    cross_slopes: bool = False  # NetworkProvider(cross_slopes=...): the recipe's
 
     @classmethod
     def for_recipe(cls, model_path, model_identity, plant_spec: str, B_nu: float, recipe, box: tuple = ()):
         """The spec of the providers :func:`..certificate.enclosures` builds from ``recipe``
         (:class:`..recipe.Recipe`), so that a worker's bounds are the local run's."""
         return cls(model_path, model_identity, plant_spec, B_nu, recipe.linear_jet, recipe.kernel_anchor_spacing,
-                   recipe.kernel_x_order, recipe.linear_jet_order, box)
+                   recipe.kernel_x_order, recipe.linear_jet_order, box, recipe.cross_slopes)
 
 
 @functools.lru_cache(maxsize=4)
@@ -79,7 +80,7 @@ def providers(spec: ProviderSpec):
         raise InputError(f"worker: model {spec.model_path!r} has identity {ident[:12]}…, the client certifies "
                          f"{spec.model_identity[:12]}…: a different network (weights or architecture)")
     return kernel, NetworkProvider(load_model(path), plant, linear_jet=spec.linear_jet,
-                                   linear_jet_order=spec.linear_jet_order, box=box)
+                                   linear_jet_order=spec.linear_jet_order, box=box, cross_slopes=spec.cross_slopes)
 
 
 def evaluate_blocks(spec: ProviderSpec, blocks, terms, taylor_order, batch: bool = False,

@@ -60,9 +60,14 @@ over the x-cell and of G over the ν-cell (as :func:`.linear.kernel_order0` does
 over the ν-cell and vᵀP over the x-cell by :func:`mlp_jet_bounds` (one forward pass and one set
 of relaxations per network for all the orders asked), the cross term by the product of the
 two centred affine forms (second order in the cell size).  A point is a cell of radius 0:
-there the width is the rounding allowance alone.
+there the width is the rounding allowance alone.  With ``cross_slopes`` the cross term is also
+bounded through the slope vectors, back-substituted (:func:`_cross_by_slopes`): on coarse cells,
+where the large cancelling output coefficients make the product of affine forms 92–97 % of the
+width, this keeps their cancellation.
 
-Activation: tanh only (``ValueError`` otherwise: ReLU has no σ'').
+Activation: tanh (orders ≤ 4, the single Taylor plane of :func:`relax_layer`) and ReLU (orders
+≤ 1, the two-sided planes of :func:`relax_relu`: one back-substitution chain per side); SiLU
+raises ``ValueError``.
 
 What it assumes: A1, A2, A3 of :mod:`...arith.floats` (through :mod:`.activations`).
 """
@@ -522,6 +527,9 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
     return acc.bounds()
 
 
+INTERMEDIATE = False
+
+
 def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = False) -> dict:
     """{m: (L, U)}, each (n, S_m): bounds over each of the n cells of λ_sᵀ y^{(m)}(δ) — the
     MLP's value (m = 0) or its m-th tangent along the input path (m ≤ 4) — for the S_m weight
@@ -542,6 +550,20 @@ def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = F
         pre, mags, first = jet_forward(layers, act, list(iv[:M + 1]), list(aff[:M + 1]), r, final_act)
         relax = relax_relu if act == "relu" else (lambda boxes: relax_layer(act, boxes))
         rel = [relax(boxes) for boxes in pre]
+        if INTERMEDIATE:
+            for i in range(1, len(pre)):
+                w = pre[i][0][0].shape[-1]
+                eye = np.ascontiguousarray(np.broadcast_to(np.eye(w), (n, w, w)))
+                for k in range(M + 1):
+                    if act == "relu":
+                        hi = _back(layers[:i + 1], rel, pre, mags, first, eye, k, aff, r, False)[1]
+                        lo = -_back(layers[:i + 1], rel, pre, mags, first, -eye, k, aff, r, False)[1]
+                    else:
+                        lo, hi = _back(layers[:i + 1], rel, pre, mags, first, eye, k, aff, r, False)
+                    ok = np.isfinite(lo) & np.isfinite(hi)
+                    b = pre[i][k]
+                    pre[i][k] = (np.where(ok, np.maximum(b[0], lo), b[0]), np.where(ok, np.minimum(b[1], hi), b[1]))
+                rel[i] = relax(pre[i])
         for m_, lam in sorted(lams.items()):
             lam = np.ascontiguousarray(np.broadcast_to(lam, (n,) + lam.shape[1:]))
             if act == "relu":  # two-sided planes: one chain per side, L = −(upper bound for −λ)
@@ -577,8 +599,63 @@ def diagonal_blocks(M, blocks: int):
     return M.reshape(L, n // L, L, m // L)[idx, :, idx, :]
 
 
+def _dev(iv, c, aff_s, aff_e, r):
+    """≥ max |f − c| over a cell, f ∈ ``iv`` and f ∈ c + s δ + [−e, e] (|δ| ≤ r): the smaller."""
+    by_iv = np.maximum(next_up(iv[1] - c), next_up(c - iv[0]))
+    by_aff = affine_radius(np.abs(aff_s) * r + aff_e)
+    return np.minimum(by_iv, by_aff)
+
+
+def _cross_by_slopes(cross, B2, T2, G, G_iv, rn, P, P_iv, rx):
+    """The cross term C = (P − w)ᵀ(G − v) over each (ν-cell, x-cell) pair, bounded two more ways
+    and intersected with ``cross`` (the product of the centred affine forms, :func:`.mlp.a_kernel`):
+
+        C = δx · psᵀ(G(ν) − v) + ε_Pᵀ(G(ν) − v),   P(x) − w = ps δx + ε_P, |δx| ≤ r_x, |ε_P| ≤ pe,
+
+    so |C| ≤ r_x · max |psᵀG(ν) − psᵀv| + Σ_q pe_q |G_q − v_q|, where psᵀG(ν) over the ν-cell is
+    bounded by the back-substitution through the branch (``B2``, λ = ps: the cancellation of the
+    large output coefficients kept), and likewise with the roles of the networks exchanged
+    (``T2``: gsᵀP(x) over the x-cell, λ = gs); the smaller of the two bounds of |C| is taken.
+    ``B2`` (n_ν, n_x), ``T2`` (n_x, n_ν): a whole grid's pairs (not blocks)."""
+    gc, gs, ge = G
+    pc, ps, pe = P
+    dg = _dev(G_iv, gc, gs, ge, rn)  # (n_ν, p) ≥ |G_q − v_q|
+    dp = _dev(P_iv, pc, ps, pe, rx)  # (n_x, p)
+    sv = matmul_intervals((gc, gc), (ps.T, ps.T))  # psᵀv, (n_ν, n_x)
+    sw = matmul_intervals((gs, gs), (pc.T, pc.T))  # gsᵀw, (n_ν, n_x)
+    rest_a = mm_upper(dg, pe.T)  # Σ_q pe_q |ΔG_q|
+    rest_b = mm_upper(ge, dp.T)  # Σ_q ge_q |ΔP_q|
+    rxt, rnt = rx.reshape(1, -1), rn.reshape(-1, 1)
+    T2 = tuple(v.T for v in T2)
+    ca = next_up(next_up(rxt * np.maximum(next_up(B2[1] - sv[0]), next_up(sv[1] - B2[0]))) + rest_a)
+    cb = next_up(next_up(rnt * np.maximum(next_up(T2[1] - sw[0]), next_up(sw[1] - T2[0]))) + rest_b)
+    c = np.minimum(ca, cb)
+    c = np.where(np.isfinite(c), c, np.inf)
+    return np.maximum(cross[0], -c), np.minimum(cross[1], c)
+
+
+def _trunk_input_jet(config, x_lo, x_hi):
+    """The trunk's input jet over x-cells, intervals and affine forms: t(x) affine in δx, t' = dt,
+    and the higher orders 0 (to MAX_JET)."""
+    from .deeponet import _trunk_coordinate
+
+    (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
+    xc, _ = cell_center(x_lo, x_hi)
+    xc = xc[:, None]
+    if config.output_reversed:
+        g = config.grid
+        tc = (g[0] + g[-1]) - xc
+        t_aff = (tc, np.full_like(xc, -1.0), spacing_abs(tc))
+    else:
+        t_aff = (xc, np.ones_like(xc), np.zeros_like(xc))
+    d, z = np.full_like(xc, dt), np.zeros_like(xc)
+    t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d)] + [(z, z)] * (MAX_JET - 1)
+    t_aff = [t_aff, (d, z, z)] + [(z, z, z)] * (MAX_JET - 1)
+    return t_iv, t_aff
+
+
 def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet, orders,
-                  blocks: int | None = None) -> dict:
+                  blocks: int | None = None, cross_slopes: bool = False) -> dict:
     """{(a, b): enclosure (lo, hi), shape (n_nu, n_x)} of ∂_x^a ∂_ν^b k̂ over every (ν-cell,
     x-cell) pair for (a, b) ∈ ``orders`` ⊆ {0, …, 4}², by the identity of the module docstring
     (plus the output bias for (0, 0)), every network pass shared between the orders.
@@ -592,11 +669,13 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
     weight vectors of its own block's x-cells only (and each x-cell's those of its block's
     ν-cells), which spares L − 1 of every L of the costliest work; the result has shape
     (L, n_nu/L, n_x/L), each pair's bound computed as it is without ``blocks``."""
-    from .deeponet import _trunk_coordinate, net_and_config
+    from .deeponet import net_and_config
 
     orders = sorted(set(orders))
     if not orders or any(not (0 <= a <= MAX_JET and 0 <= b <= MAX_JET) for a, b in orders):
         raise ValueError(f"kernel_linear covers orders in {{0, …, {MAX_JET}}}², not {orders}")
+    if cross_slopes and blocks is not None:
+        raise ValueError("cross_slopes bounds a whole grid's cross terms, not blocks' (NetworkProvider._cross_applies)")
     net, config = net_and_config(model)
     act = config.activation
     _check_act(act, max(max(o) for o in orders))
@@ -625,22 +704,16 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
         return np.ascontiguousarray(np.broadcast_to(Wb[:, None], (L, own) + Wb.shape[1:])).reshape(
             L * own, other, W.shape[-1])
 
-    blam = {b: np.concatenate([per_cell(P[a][0], sn, sx) for a, bb in orders if bb == b], axis=1) for b in G}
+    # with cross_slopes, each ν-cell also carries the partner x-cells' slope vectors ps (and each
+    # x-cell the ν-cells' gs), after the centres: the cross term's back-substituted part (below)
+    parts = (0, 1) if cross_slopes else (0,)
+    blam = {b: np.concatenate([per_cell(P[a][k], sn, sx) for k in parts for a, bb in orders if bb == b], axis=1)
+            for b in G}
     Bb = mlp_jet_bounds(blayers, act, b_iv, b_aff, rn, blam)
-    # vᵀφ^{(a)}(x) over each x-cell, v = gc of each ν-cell; t(x) affine in δx, t' = dt, t'' = t''' = 0
-    (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
-    xc, _ = cell_center(x_lo, x_hi)
-    xc = xc[:, None]
-    if config.output_reversed:
-        g = config.grid
-        tc = (g[0] + g[-1]) - xc
-        t_aff = (tc, np.full_like(xc, -1.0), spacing_abs(tc))
-    else:
-        t_aff = (xc, np.ones_like(xc), np.zeros_like(xc))
-    d, z = np.full_like(xc, dt), np.zeros_like(xc)
-    t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d)] + [(z, z)] * (MAX_JET - 1)
-    t_aff = [t_aff, (d, z, z)] + [(z, z, z)] * (MAX_JET - 1)
-    tlam = {a: np.concatenate([per_cell(G[b][0], sx, sn) for aa, b in orders if aa == a], axis=1) for a in P}
+    # vᵀφ^{(a)}(x) over each x-cell, v = gc of each ν-cell
+    t_iv, t_aff = _trunk_input_jet(config, x_lo, x_hi)
+    tlam = {a: np.concatenate([per_cell(G[b][k], sx, sn) for k in parts for aa, b in orders if aa == a], axis=1)
+            for a in P}
     ma = max(P)
     Tb = mlp_jet_bounds(tlayers, act, t_iv[:ma + 1], t_aff[:ma + 1], rx, tlam, final_act=True)
     out = {}
@@ -663,6 +736,12 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
             T = tuple(v.reshape(L, sx, sn).transpose(0, 2, 1) for v in T)
             wv = tuple(diagonal_blocks(v, L) for v in wv)
             cross = tuple(diagonal_blocks(v, L) for v in cross)
+        if cross_slopes:
+            nb_, na_ = sum(1 for o in orders if o[1] == b), sum(1 for o in orders if o[0] == a)
+            B2 = tuple(v[:, (nb_ + jb) * w_x:(nb_ + jb + 1) * w_x] for v in Bb[b])
+            T2 = tuple(v[:, (na_ + ja) * w_nu:(na_ + ja + 1) * w_nu] for v in Tb[a])
+            cross = _cross_by_slopes(cross, B2, T2, (gc, gs, ge), branch_jet.derivs[b]._pair(), rn,
+                                     (pc, ps, pe), trunk_jet.derivs[a]._pair(), rx)
         e = fadd(fsub(fadd(B, T), wv), cross)
         out[(a, b)] = fadd(e, (bias, bias)) if (a, b) == (0, 0) else e
     return out

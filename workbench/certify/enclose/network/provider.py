@@ -42,6 +42,11 @@ def stack_grids(parts: list, orders=None) -> dict:
     return {o: (np.stack([p[o][0] for p in parts]), np.stack([p[o][1] for p in parts])) for o in orders}
 
 
+# the largest uniform grid whose linear jet bounds its cross term through the slope vectors too
+# (NetworkProvider.cross_slopes): the start grid (64 × 8) and its first refinement
+CROSS_SLOPES_MAX_CELLS = 1024
+
+
 class NetworkProvider:
     """A DeepONet k̂(x, ν) = Σ_q g_q(u(ν)) φ_q(x) + b and its derivatives, enclosed.
 
@@ -50,7 +55,7 @@ class NetworkProvider:
     """
 
     def __init__(self, model, plant: Plant, pattern_hull: bool = True, linear: bool | None = None,
-                 linear_jet: bool | None = None, linear_jet_order: int = 3, box=None):
+                 linear_jet: bool | None = None, linear_jet_order: int = 3, box=None, cross_slopes: bool = False):
         self.model = model
         # k̂ on cells also by back-substituted linear bounds (∩ the Taylor form).  Default: ReLU
         # only — there k̂'s cell enclosure is the order-0 bound of k̃ that competes with order 1;
@@ -82,6 +87,17 @@ class NetworkProvider:
         # the true values on the shipped network's fine cells; certify's default with --tight), at
         # ~1.8× the cost per cell; 3 (the default) as every certificate made before it
         self.linear_jet_order = int(linear_jet_order)
+        # the linear jet's cross term also through the slope vectors (linear_tangent._cross_by_slopes):
+        # on the shipped γ = 3 network's coarse 64 × 8 cells the median width ÷ sampled range of k̂,
+        # k̂_ν, k̂_x, k̂_xν 92.5, 227, 55.6, 95.7 → 32.8, 71.0, 28.8, 41.9 (the cross term was 92–97 % of
+        # the width there), on fine cells k̂_ν 2.91 → 1.59, at about the same cost per cell
+        # — but it doubles the back-substitution's weight vectors, which on fine grids is most of the
+        # cost (a family box's 65 536-cell round 46 → 93 s; --tight on γ = 3 reached 1.05 in 552 s
+        # without it and not in 590 s with it), where the cross term is second order and small: so it
+        # applies to a uniform grid of at most CROSS_SLOPES_MAX_CELLS cells only (_cross_applies); even
+        # there a family box pays ~4 s for it (512 → 4096 cells: 12 s), and a tanh network's leaves never
+        # (they are blocks); a ReLU network's leaves are small grids, so it is a smooth network's only
+        self.cross_slopes = bool(cross_slopes) and model.config.activation != "relu"
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         # ``box`` {name: (lo, hi)}: the branch input β(s_j, ν) enclosed over that parameter box too
         self.family, self.params = beta_family(plant, box)
@@ -95,7 +111,7 @@ class NetworkProvider:
         (its enclosed parameters as intervals; :class:`...recipe.PlantBox`), with the recipe's
         linear jet and its order (:class:`...recipe.Recipe`)."""
         return cls(model, box.centre, linear_jet=recipe.linear_jet, linear_jet_order=recipe.linear_jet_order,
-                   box=box.enclosed_parameters())
+                   box=box.enclosed_parameters(), cross_slopes=recipe.cross_slopes)
 
     def _check(self, orders):
         bad = [o for o in orders if max(o) > self.max_order]
@@ -137,7 +153,8 @@ class NetworkProvider:
             # one forward pass and one set of relaxations per network for all the orders
             _, nr = nb.cell_center(nu_lo, nu_hi)
             lin = nlt.kernel_linear(self.model, [v._pair() for v in u], [v._pair() for v in uc], nr, x_lo, x_hi,
-                                    bj, tj, lin_orders, blocks=blocks)
+                                    bj, tj, lin_orders, blocks=blocks, cross_slopes=self._cross_applies(
+                                        len(x_lo), len(nu_lo), blocks))
         out = {}
         for a, b in orders:
             e = nb.kernel_derivative(bj, tj, a, b)
@@ -157,6 +174,11 @@ class NetworkProvider:
                 e_lo, e_hi = np.maximum(e_lo, lo), np.minimum(e_hi, hi)
             out[(a, b)] = (e_lo, e_hi)
         return out
+
+    def _cross_applies(self, n_x: int, n_nu: int, blocks) -> bool:
+        """Whether a kernel_linear call on n_ν × n_x cells (``blocks``: leaves) bounds its cross term
+        through the slopes too: with ``cross_slopes``, on a uniform grid of ≤ CROSS_SLOPES_MAX_CELLS."""
+        return self.cross_slopes and blocks is None and n_x * n_nu <= CROSS_SLOPES_MAX_CELLS
 
     @property
     def evaluates_blocks(self) -> bool:
