@@ -102,14 +102,15 @@ def test_unknown_missing_and_inconsistent_fields_are_refused():
     # each value valid, together not
     with pytest.raises(InputError, match="linear_jet_order = 4 needs recipe.linear_jet"):
         Recipe.from_json(good | {"linear_jet": False})
+    verdict = Recipe.default("tanh", CHEB).to_json()  # the verdict search: cross_slopes on
     with pytest.raises(InputError, match="cross_slopes needs recipe.linear_jet"):
-        Recipe.from_json(good | {"linear_jet": False, "linear_jet_order": 3})
+        Recipe.from_json(verdict | {"linear_jet": False})
     with pytest.raises(InputError, match="cross_slopes must be true or false"):
-        Recipe.from_json(good | {"cross_slopes": 1})
+        Recipe.from_json(verdict | {"cross_slopes": 1})
     # a recipe written before cross_slopes (no such field) reads false and writes back without it
-    old = {k: v for k, v in good.items() if k != "cross_slopes"}
-    assert good["cross_slopes"] is True and Recipe.from_json(old).cross_slopes is False
-    assert Recipe.from_json(old).to_json() == old
+    old = {k: v for k, v in verdict.items() if k != "cross_slopes"}
+    assert verdict["cross_slopes"] is True and Recipe.from_json(old).cross_slopes is False
+    assert Recipe.from_json(old).to_json() == old and "cross_slopes" not in good
     with pytest.raises(InputError, match="batch_leaves = false replays"):
         Recipe.from_json(good | {"batch_leaves": False, "search": "verdict"})
     with pytest.raises(InputError, match="unknown recipe field"):
@@ -155,7 +156,8 @@ def test_the_defaults_are_the_documented_ones():
             ("relu", CHEB, True, True): tight | dict(taylor_order=2, linear_jet=True, linear_jet_order=3),
             ("relu", CHEB, False, False): verdict | dict(taylor_order=2, linear_jet=True, linear_jet_order=3)}
     for (activation, plant, t, b), fields in want.items():
-        fields = fields | {"cross_slopes": fields["linear_jet"] and activation == "tanh"}  # with a tanh linear jet
+        # with a tanh linear jet of order 3 (the single-plant verdict search)
+        fields = fields | {"cross_slopes": fields["linear_jet"] and activation == "tanh" and fields["linear_jet_order"] == 3}
         assert dataclasses.asdict(Recipe.default(activation, plant, tight=t, box=b)) == fields, (activation, t, b)
     assert Recipe.default("relu", CHEB).cell_orders("relu") == {"k": 1, "k_nu": 0}
     assert Recipe.default("tanh", CHEB).kernel_x_order == 4 and Recipe.default("silu", CHEB).kernel_x_order == 3

@@ -173,7 +173,9 @@ class Recipe:
         * taylor_order 3 where the network's jets reach order 4 (tanh) and the kernel is
           enclosed to x-order 4 (the fast kernel paths), else 2;
         * linear_jet on for tanh and ReLU (ReLU: the two-sided planes of k̂_ν, k̂_x, k̂_xν on cells), and
-          cross_slopes with it for tanh; its order 4 with the third-order form under ``tight`` or for a
+          cross_slopes with it for tanh at linear_jet_order 3 (at order 4 — a box, ``--tight`` — its
+          coarse rounds cost a family box 7–9 s, 180 → 207 s on γ ∈ [3, 3.5], and decided nothing
+          sooner); its order 4 with the third-order form under ``tight`` or for a
           box (where it decides boxes: γ ∈ [6.75, 7] passes in 94 s against 286 s), else 3;
         * precise_centres under ``tight`` (the ratio search; off for the verdict search, whose
           ~1e-9 rounding allowance is far below any ε*);
@@ -193,7 +195,7 @@ class Recipe:
         batch = overrides.get("batch_leaves", True)
         order = 4 if (linear_jet and taylor == 3 and (search == "ratio" or box)) else 3
         fields = dict(search=search, stop_when_decided=not tight, taylor_order=taylor, linear_jet=linear_jet,
-                      linear_jet_order=order, cross_slopes=linear_jet and activation == "tanh",
+                      linear_jet_order=order, cross_slopes=linear_jet and activation == "tanh" and order == 3,
                       precise_centres=search == "ratio" and batch,
                       batch_leaves=batch)
         recipe = cls(**(fields | overrides))

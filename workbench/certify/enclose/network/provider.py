@@ -94,9 +94,9 @@ class NetworkProvider:
         # — but it doubles the back-substitution's weight vectors, which on fine grids is most of the
         # cost (a family box's 65 536-cell round 46 → 93 s; --tight on γ = 3 reached 1.05 in 552 s
         # without it and not in 590 s with it), where the cross term is second order and small: so it
-        # applies to a uniform grid of at most CROSS_SLOPES_MAX_CELLS cells only (_cross_applies); even
-        # there a family box pays ~4 s for it (512 → 4096 cells: 12 s), and a tanh network's leaves never
-        # (they are blocks); a ReLU network's leaves are small grids, so it is a smooth network's only
+        # applies to a uniform grid of at most CROSS_SLOPES_MAX_CELLS cells only (_cross_applies), never to
+        # a tanh network's leaves (they are blocks); a ReLU network's leaves are small grids, so it is a
+        # smooth network's only (the recipe turns it on for the verdict search: docs/recipe.md)
         self.cross_slopes = bool(cross_slopes) and model.config.activation != "relu"
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         # ``box`` {name: (lo, hi)}: the branch input β(s_j, ν) enclosed over that parameter box too
