@@ -36,8 +36,10 @@ def _arb_act(z):
     return t, q, -2 * t * q, q * (6 * t * t - 2), 8 * t * q * (3 * q - 1)  # tanh⁗ = 8tq(3q − 1)
 
 
-def _arb_jet(pairs, u, final_act):
-    """[y, y', …] of the MLP along the Arb input jet u = [u, u', …] (lists of arb; order ≤ 3)."""
+def _arb_jet(pairs, u, final_act, act=None):
+    """[y, y', …] of the MLP along the Arb input jet u = [u, u', …] (lists of arb; order ≤ 4);
+    ``act`` (default tanh, :func:`_arb_act`) maps a ball z to σ and its first four derivatives at z."""
+    act = _arb_act if act is None else act
     zs = [arb_mat([[x] for x in v]) for v in u]
     for k, (W, b) in enumerate(pairs):
         Wm = arb_mat([[arb(float(w)) for w in row] for row in W])
@@ -45,7 +47,7 @@ def _arb_jet(pairs, u, final_act):
         zs[0] = zs[0] + arb_mat([[arb(float(x))] for x in b])
         if k < len(pairs) - 1 or final_act:
             rows = range(zs[0].nrows())
-            s = [_arb_act(zs[0][i, 0]) for i in rows]
+            s = [act(zs[0][i, 0]) for i in rows]
             new = [arb_mat([[s[i][0]] for i in rows])]
             if len(zs) > 1:
                 new.append(arb_mat([[s[i][1] * zs[1][i, 0]] for i in rows]))

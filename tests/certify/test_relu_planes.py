@@ -26,6 +26,7 @@ from workbench.certify.enclose.plant_forms import beta_family
 
 from .test_certify import _net
 from .test_linear_bounds import _inside, _random_mlp
+from .test_linear_tangent import _arb_jet, _box
 
 torch.set_num_threads(1)
 
@@ -83,35 +84,18 @@ def test_relu_planes_hold_on_the_box():
         lt.relax_relu([(lo, hi), (dlo, dhi), (dlo, dhi)])
 
 
+def _arb_relu(z):
+    """relu and its derivatives (0 past the first) at the ball z; raises _Kink where the ball meets 0."""
+    if z > 0:
+        return z, 1, 0, 0, 0
+    if z < 0:
+        return z * 0, 0, 0, 0, 0
+    raise _Kink
+
+
 def _arb_relu_jet(pairs, u, final_act):
-    """[y, y'] of a ReLU MLP along the Arb input jet u = [u, u'] (lists of arb); raises _Kink where
-    a pre-activation ball meets 0."""
-    zs = [arb_mat([[x] for x in v]) for v in u]
-    for k, (W, b) in enumerate(pairs):
-        Wm = arb_mat([[arb(float(w)) for w in row] for row in W])
-        zs = [Wm * z for z in zs]
-        zs[0] = zs[0] + arb_mat([[arb(float(x))] for x in b])
-        if k < len(pairs) - 1 or final_act:
-            rows = range(zs[0].nrows())
-            s = []
-            for i in rows:
-                z = zs[0][i, 0]
-                if z > 0:
-                    s.append(1)
-                elif z < 0:
-                    s.append(0)
-                else:
-                    raise _Kink
-            new = [arb_mat([[zs[0][i, 0] * s[i]] for i in rows])]
-            if len(zs) > 1:
-                new.append(arb_mat([[zs[1][i, 0] * s[i]] for i in rows]))
-            zs = new
-    return [[z[i, 0] for i in range(z.nrows())] for z in zs]
-
-
-def _box(c, s, e, r):
-    w = np.abs(s) * r + e
-    return lt.next_down(c - w), lt.next_up(c + w)
+    """[y, y'] of a ReLU MLP along the Arb input jet u = [u, u'] (lists of arb; raises _Kink)."""
+    return _arb_jet(pairs, u, final_act, act=_arb_relu)
 
 
 @pytest.mark.parametrize("final_act", [False, True])

@@ -221,7 +221,8 @@ class Recipe:
 
     def check_applies(self, activation: str, plant: Plant) -> None:
         """Refuse, with the reason, a setting that cannot apply to a network of ``activation``
-        on ``plant``: the linear jet on a non-tanh network, the third-order form without order-4
+        on ``plant``: the linear jet on a network neither tanh nor ReLU (and its order 4 or the cross
+        slopes on a ReLU one), the third-order form without order-4
         jets of the network and x-order 4 of the kernel, or a ReLU network with anything but
         taylor_order 2 (its orders are 1 and 0)."""
         if self.linear_jet and activation not in ("tanh", "relu"):

@@ -309,12 +309,33 @@ def branch_input_affine(u_cells, u_center, r):
     return c, lam, affine_radius(e0 + rho * r)
 
 
+def trunk_input_jet(config, x_lo, x_hi, order: int = 0):
+    """The trunk's input jet over x-cells to ``order``, as intervals and affine forms in δx: t(x)
+    (affine in δx; reversed, t = g₀ + g_end − x, where the output is reversed), t' = dt, and the
+    higher orders 0."""
+    from .deeponet import _trunk_coordinate
+
+    (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
+    xc, _ = cell_center(x_lo, x_hi)
+    xc = xc[:, None]
+    if config.output_reversed:
+        g = config.grid
+        tc = (g[0] + g[-1]) - xc
+        t_aff = (tc, np.full_like(xc, -1.0), spacing_abs(tc))
+    else:
+        t_aff = (xc, np.ones_like(xc), np.zeros_like(xc))
+    d, z = np.full_like(xc, dt), np.zeros_like(xc)
+    t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d)] + [(z, z)] * (order - 1)
+    t_aff = [t_aff, (d, z, z)] + [(z, z, z)] * (order - 1)
+    return t_iv[:order + 1], t_aff[:order + 1]
+
+
 def kernel_order0(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet):
     """Enclosure (lo, hi), shape (n_nu, n_x), of k̂ over every (ν-cell, x-cell) pair by the
     identity of the module docstring.  ``branch_jet`` / ``trunk_jet``: the affine-mode jets
     of :func:`.deeponet.branch_taylor` / :func:`.deeponet.trunk_taylor` on the same cells
     (their order-0 affine forms give the centres w, v and the cross term)."""
-    from .deeponet import _trunk_coordinate, net_and_config
+    from .deeponet import net_and_config
 
     net, config = net_and_config(model)
     act = config.activation
@@ -327,17 +348,8 @@ def kernel_order0(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
     u_aff = branch_input_affine(u_cells, u_center, rn)
     B_lo, B_hi = mlp_linear_bounds(blayers, act, tuple(u_cells[0]), u_aff, rn, pc[None, :, :])
     # vᵀφ(x) over each x-cell, v = gc of each ν-cell; trunk input t(x) affine in δx
-    (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
-    xc, _ = cell_center(x_lo, x_hi)
-    xc = xc[:, None]
-    if config.output_reversed:
-        g = config.grid
-        tc = (g[0] + g[-1]) - xc
-        t_aff = (tc, np.full_like(xc, -1.0), spacing_abs(tc))
-    else:
-        t_aff = (xc, np.ones_like(xc), np.zeros_like(xc))
-    T_lo, T_hi = mlp_linear_bounds(tlayers, act, (t_lo[:, None], t_hi[:, None]), t_aff, rx, gc[None, :, :],
-                                   final_act=True)
+    (t_iv,), (t_aff,) = trunk_input_jet(config, x_lo, x_hi)
+    T_lo, T_hi = mlp_linear_bounds(tlayers, act, t_iv, t_aff, rx, gc[None, :, :], final_act=True)
     # − wᵀv (exact floats) and the cross term (φ − w)ᵀ(g − v)
     wv = matmul_intervals((gc, gc), (pc.T, pc.T))
     cross = a_kernel((np.zeros_like(gc), gs, ge), rn, (np.zeros_like(pc), ps, pe), rx)

@@ -93,7 +93,7 @@ from ...arith.floats import (
 )
 from ...arith.intervals import matmul_exact_right, matmul_intervals
 from .activations import act_points, act_range
-from .linear import _bmv_upper_nonneg
+from .linear import _bmv_upper_nonneg, trunk_input_jet
 from .mlp import Layer, _a_linear, a_act_taylor, a_kernel, a_range, act_taylor, cell_center, layers_of
 
 
@@ -527,9 +527,6 @@ def _back(layers, rel, pre, mags, first, lam, order: int, inp, r, final_act):
     return acc.bounds()
 
 
-INTERMEDIATE = False
-
-
 def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = False) -> dict:
     """{m: (L, U)}, each (n, S_m): bounds over each of the n cells of λ_sᵀ y^{(m)}(δ) — the
     MLP's value (m = 0) or its m-th tangent along the input path (m ≤ 4) — for the S_m weight
@@ -550,20 +547,6 @@ def mlp_jet_bounds(layers, act: str, iv, aff, r, lams: dict, final_act: bool = F
         pre, mags, first = jet_forward(layers, act, list(iv[:M + 1]), list(aff[:M + 1]), r, final_act)
         relax = relax_relu if act == "relu" else (lambda boxes: relax_layer(act, boxes))
         rel = [relax(boxes) for boxes in pre]
-        if INTERMEDIATE:
-            for i in range(1, len(pre)):
-                w = pre[i][0][0].shape[-1]
-                eye = np.ascontiguousarray(np.broadcast_to(np.eye(w), (n, w, w)))
-                for k in range(M + 1):
-                    if act == "relu":
-                        hi = _back(layers[:i + 1], rel, pre, mags, first, eye, k, aff, r, False)[1]
-                        lo = -_back(layers[:i + 1], rel, pre, mags, first, -eye, k, aff, r, False)[1]
-                    else:
-                        lo, hi = _back(layers[:i + 1], rel, pre, mags, first, eye, k, aff, r, False)
-                    ok = np.isfinite(lo) & np.isfinite(hi)
-                    b = pre[i][k]
-                    pre[i][k] = (np.where(ok, np.maximum(b[0], lo), b[0]), np.where(ok, np.minimum(b[1], hi), b[1]))
-                rel[i] = relax(pre[i])
         for m_, lam in sorted(lams.items()):
             lam = np.ascontiguousarray(np.broadcast_to(lam, (n,) + lam.shape[1:]))
             if act == "relu":  # two-sided planes: one chain per side, L = −(upper bound for −λ)
@@ -634,26 +617,6 @@ def _cross_by_slopes(cross, B2, T2, G, G_iv, rn, P, P_iv, rx):
     return np.maximum(cross[0], -c), np.minimum(cross[1], c)
 
 
-def _trunk_input_jet(config, x_lo, x_hi):
-    """The trunk's input jet over x-cells, intervals and affine forms: t(x) affine in δx, t' = dt,
-    and the higher orders 0 (to MAX_JET)."""
-    from .deeponet import _trunk_coordinate
-
-    (t_lo, t_hi), dt = _trunk_coordinate(config, x_lo, x_hi)
-    xc, _ = cell_center(x_lo, x_hi)
-    xc = xc[:, None]
-    if config.output_reversed:
-        g = config.grid
-        tc = (g[0] + g[-1]) - xc
-        t_aff = (tc, np.full_like(xc, -1.0), spacing_abs(tc))
-    else:
-        t_aff = (xc, np.ones_like(xc), np.zeros_like(xc))
-    d, z = np.full_like(xc, dt), np.zeros_like(xc)
-    t_iv = [(t_lo[:, None], t_hi[:, None]), (d, d)] + [(z, z)] * (MAX_JET - 1)
-    t_aff = [t_aff, (d, z, z)] + [(z, z, z)] * (MAX_JET - 1)
-    return t_iv, t_aff
-
-
 def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_jet, orders,
                   blocks: int | None = None, cross_slopes: bool = False) -> dict:
     """{(a, b): enclosure (lo, hi), shape (n_nu, n_x)} of ∂_x^a ∂_ν^b k̂ over every (ν-cell,
@@ -711,7 +674,7 @@ def kernel_linear(model, u_cells, u_center, nu_r, x_lo, x_hi, branch_jet, trunk_
             for b in G}
     Bb = mlp_jet_bounds(blayers, act, b_iv, b_aff, rn, blam)
     # vᵀφ^{(a)}(x) over each x-cell, v = gc of each ν-cell
-    t_iv, t_aff = _trunk_input_jet(config, x_lo, x_hi)
+    t_iv, t_aff = trunk_input_jet(config, x_lo, x_hi, MAX_JET)
     tlam = {a: np.concatenate([per_cell(G[b][k], sx, sn) for k in parts for aa, b in orders if aa == a], axis=1)
             for a in P}
     ma = max(P)

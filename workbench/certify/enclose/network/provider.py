@@ -6,7 +6,8 @@ over each ν-interval (:func:`..beta_taylor.beta_nu_taylor`); for a ReLU network
 ν-derivatives on cells are hulls over the branch's activation patterns
 (:func:`.deeponet.branch_pattern_hull`: tight across a switching neuron); k̂ itself on cells is
 also bounded by back-substituted linear relaxations (:func:`.linear.kernel_order0`) and the two
-enclosures are intersected; with ``linear_jet`` (tanh) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤
+enclosures are intersected; with ``linear_jet`` (tanh; ReLU: k̂_ν, k̂_x, k̂_xν on cells by
+two-sided planes) the whole jet ∂_x^a ∂_ν^b k̂, a, b ≤
 ``linear_jet_order`` (3 or 4), on cells and at points, by the linear bounds through the
 networks' tangents (:func:`.linear_tangent.kernel_linear`), intersected likewise.
 :meth:`NetworkProvider.for_recipe` builds it from a :class:`...recipe.PlantBox` and a
@@ -78,7 +79,8 @@ class NetworkProvider:
         # planes of linear_tangent.relax_relu (σ'·z' bounded by chords of z', not by [0, 1]·z'), k̂
         # itself keeps linear.kernel_order0; its points keep the interval pass (a ReLU point has no
         # rounding allowance worth the linear pass).  Coarse 64 × 8 cells of the paper's network,
-        # max width ÷ sampled range: k̂_ν 19.1 → 5.2, k̂_x 8.3 → 3.1, k̂_xν 32 → 6.0 (bench certify)
+        # max width ÷ sampled range (33 samples a side): k̂_ν 19.0 → 2.66, k̂_x 8.3 → 2.00, k̂_xν 32.5 →
+        # 5.95 (bench certify)
         self.linear_jet = bool(linear_jet) and model.config.activation in ("tanh", "relu")
         if linear_jet_order not in (3, 4):
             raise ValueError(f"linear_jet_order must be 3 or 4, got {linear_jet_order!r}")
@@ -90,13 +92,12 @@ class NetworkProvider:
         # the linear jet's cross term also through the slope vectors (linear_tangent._cross_by_slopes):
         # on the shipped γ = 3 network's coarse 64 × 8 cells the median width ÷ sampled range of k̂,
         # k̂_ν, k̂_x, k̂_xν 92.5, 227, 55.6, 95.7 → 32.8, 71.0, 28.8, 41.9 (the cross term was 92–97 % of
-        # the width there), on fine cells k̂_ν 2.91 → 1.59, at about the same cost per cell
-        # — but it doubles the back-substitution's weight vectors, which on fine grids is most of the
-        # cost (a family box's 65 536-cell round 46 → 93 s; --tight on γ = 3 reached 1.05 in 552 s
-        # without it and not in 590 s with it), where the cross term is second order and small: so it
-        # applies to a uniform grid of at most CROSS_SLOPES_MAX_CELLS cells only (_cross_applies), never to
-        # a tanh network's leaves (they are blocks); a ReLU network's leaves are small grids, so it is a
-        # smooth network's only (the recipe turns it on for the verdict search: docs/recipe.md)
+        # the width there).  It doubles the back-substitution's weight vectors, most of the cost of a
+        # fine grid, where the cross term is second order and small (a family box's 65 536-cell round
+        # 46 → 93 s; --tight on γ = 3 reached 1.05 in 552 s without it and not in 590 s with it): so it
+        # applies to a uniform grid of at most CROSS_SLOPES_MAX_CELLS cells (_cross_applies), never to
+        # a tanh network's leaves (blocks); a ReLU network's leaves are small grids, so it is a smooth
+        # network's only (the recipe turns it on for the verdict search: docs/recipe.md)
         self.cross_slopes = bool(cross_slopes) and model.config.activation != "relu"
         self.pattern_hull = bool(pattern_hull)  # ReLU: ∂_ν k̂ on cells as a hull over activation patterns
         # ``box`` {name: (lo, hi)}: the branch input β(s_j, ν) enclosed over that parameter box too
