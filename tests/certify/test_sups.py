@@ -331,7 +331,7 @@ def test_precise_leaves_reach_a_ratio_the_point_allowance_forbids_and_replay_by_
 
 # ----------------------------------------------------------------------------- the end of the uniform phase
 class _GridState:
-    """What _Refinement.few_bad_cells reads of a state: one term's per-cell uppers."""
+    """What _Refinement.bad_cells_cheaper_as_leaves reads of a state: one term's per-cell uppers."""
 
     def __init__(self, up):
         from types import SimpleNamespace
@@ -366,11 +366,11 @@ def test_the_uniform_phase_ends_when_the_bad_cells_are_cheaper_as_leaves(split, 
     assert bb.LEAF_CELL_COST == 5.0  # the priced constant these counts are worked out for
     run = bb._Refinement(None, None, (-0.1, 0.1), ("k",), {}, 2, 1.05, 10.0, None, lambda m: {"k": 1.0}, None,
                          None, 1, True)
-    assert run.few_bad_cells(_bad_cells(n_bad), split) is ends
+    assert run.bad_cells_cheaper_as_leaves(_bad_cells(n_bad), split) is ends
 
 
 def test_without_targets_or_adaptive_uniform_the_uniform_phase_runs_on():
     from workbench.certify.search import branch_bound as bb
 
     run = bb._Refinement(None, None, (-0.1, 0.1), ("k",), {}, 2, 1.05, 10.0, None, None, None, None, 1, False)
-    assert run.few_bad_cells(_bad_cells(0), 4) is False
+    assert run.bad_cells_cheaper_as_leaves(_bad_cells(0), 4) is False

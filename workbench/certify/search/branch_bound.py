@@ -280,7 +280,7 @@ def sup_bounds(kernel: Provider, network: Provider, nu_range: tuple[float, float
     ``adaptive_uniform``: the uniform phase also ends once splitting the cells that still need it
     (upper above the quantity's threshold, or above ``ratio`` × lower) as leaves is predicted to
     cost no more than the next grid (at most 1/40 of them with ``split`` 4,
-    :meth:`_Refinement.few_bad_cells`), as it always does with ``targets``.
+    :meth:`_Refinement.bad_cells_cheaper_as_leaves`), as it always does with ``targets``.
     ``precise_leaves``: the worst-leaf phase evaluates the network's values and first
     derivatives at the sub-cells' centres in Arb (:func:`.cells.block_bounds`' ``precise``),
     which removes the float rounding allowance from the Taylor form's undivided |D(p)| term
@@ -412,7 +412,7 @@ class _Refinement:
         if self.progress:
             self.progress(dict(row, seconds_left=max(0.0, self.deadline - time.perf_counter())))
 
-    def few_bad_cells(self, state, split: int = 4) -> bool:
+    def bad_cells_cheaper_as_leaves(self, state, split: int = 4) -> bool:
         """With ``targets`` or ``adaptive_uniform``: splitting the cells that exceed their
         quantity's threshold (or ``ratio`` × lower) as leaves, ``split`` × ``split`` each, is
         predicted to cost no more than the next uniform grid (2 cells per cell): the uniform phase
@@ -469,7 +469,8 @@ class _Refinement:
         self.record(state, nx * nn)
         self.per_cell = grid_seconds / (nx * nn)
         while (not self.done(state) and 2 * nx * nn <= max_uniform_cells
-               and time.perf_counter() - self.t0 < self.max_seconds / 2 and not self.few_bad_cells(state, split)
+               and time.perf_counter() - self.t0 < self.max_seconds / 2
+               and not self.bad_cells_cheaper_as_leaves(state, split)
                and time.perf_counter() + SAFETY * 2 * grid_seconds < self.stop_at):  # the next grid ends in time
             mx, mn = self.finer_grid(state, gb, nx, nn)
             t_grid = time.perf_counter()
@@ -569,7 +570,7 @@ SAFETY = 1.25  # a round's or a grid's time is predicted as this × the time mea
 # (_Refinement.chunks_by_deadline).  A leaf costlier than it predicts (up to 17.5× measured) lets that one
 # round run past the stop by the excess.
 FIRST_ROUND_FACTOR = 10.0
-# LEAF_CELL_COST, the lowest measured, prices the end of the uniform phase (_Refinement.few_bad_cells), so
+# LEAF_CELL_COST, the lowest measured, prices the end of the uniform phase (_Refinement.bad_cells_cheaper_as_leaves), so
 # the phase ends no later than the leaves' cost says.
 LEAF_CELL_COST = 5.0
 
