@@ -208,18 +208,24 @@ def test_relu_derivative_cells_contain_the_arb_network_and_are_tighter(seed):
 
 
 def test_a_relu_recipe_takes_the_planes_and_an_old_one_replays_without():
-    """Recipe.default turns the planes on for a ReLU network; a ReLU certificate made before them
-    records linear_jet false, and its provider keeps the interval pass (the same bounds)."""
-    from workbench.certify.recipe import Recipe
+    """Recipe.default turns the planes on for a ReLU network; the recorded linear_jet is what the
+    certificate's provider applies: a recipe made before them (linear_jet false) gives the interval
+    pass's bounds, unchanged, and today's default recipe the planes' (inside them, and tighter)."""
+    from workbench.certify.recipe import PlantBox, Recipe
 
-    model = _net("relu", 3, width=6)
-    plant = plants.chebyshev(3.0)
-    assert Recipe.default("relu", plant).linear_jet
-    old = Recipe.default("relu", plant, linear_jet=False)
-    a = NetworkProvider(model, plant, linear_jet=old.linear_jet).cells(np.linspace(0, 1, 5), np.linspace(-.1, .1, 3), ORDERS)
-    b = NetworkProvider(model, plant).cells(np.linspace(0, 1, 5), np.linspace(-.1, .1, 3), ORDERS)
+    model = _net("relu", 41, width=16, scale=2.0)
+    plant = plants.exponential()
+    new, old = Recipe.default("relu", plant), Recipe.default("relu", plant, linear_jet=False)
+    assert new.linear_jet and not new.cross_slopes and not old.linear_jet
+    xe, ne = np.linspace(0.0, 1.0, 9), np.linspace(-0.1, 0.1, 5)
+    box = PlantBox.of(plant)
+    a = NetworkProvider.for_recipe(model, box, old).cells(xe, ne, ORDERS)
+    b = NetworkProvider.for_recipe(model, box, new).cells(xe, ne, ORDERS)
+    interval = NetworkProvider(model, plant, linear_jet=False).cells(xe, ne, ORDERS)
     for o in ORDERS:
-        assert np.array_equal(a[o][0], b[o][0]) and np.array_equal(a[o][1], b[o][1])
+        assert np.array_equal(a[o][0], interval[o][0]) and np.array_equal(a[o][1], interval[o][1])
+        assert np.all(b[o][0] >= a[o][0]) and np.all(b[o][1] <= a[o][1])
+    assert any(np.sum(b[o][1] - b[o][0]) < np.sum(a[o][1] - a[o][0]) for o in ORDERS)
 
 
 def test_the_two_sided_constant_covers_its_float_sum_exactly():

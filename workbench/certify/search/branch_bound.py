@@ -570,8 +570,8 @@ SAFETY = 1.25  # a round's or a grid's time is predicted as this × the time mea
 # (_Refinement.chunks_by_deadline).  A leaf costlier than it predicts (up to 17.5× measured) lets that one
 # round run past the stop by the excess.
 FIRST_ROUND_FACTOR = 10.0
-# LEAF_CELL_COST, the lowest measured, prices the end of the uniform phase (_Refinement.bad_cells_cheaper_as_leaves), so
-# the phase ends no later than the leaves' cost says.
+# LEAF_CELL_COST, the lowest measured, prices the end of the uniform phase
+# (_Refinement.bad_cells_cheaper_as_leaves), so the phase ends no later than the leaves' cost says.
 LEAF_CELL_COST = 5.0
 
 
