@@ -247,6 +247,10 @@ def _kernel_error(plant, B_nu, n) -> float:
 LEVELS = [10.0**e for e in (-200, -100, -40, -20, -10, -6, -3)] + [0.01, 0.1, 0.3, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0,
                                                                    64.0, 128.0, 256.0]
 BISECT = 7  # steps on log Ω(u₀) between the last converging and the first non-converging level (factor 2^(1/128))
+# --quick: the decades, and the octaves near the thresholds the full run finds (Ω(u₀) ≈ 5–35 on the
+# paper's plant, reports/proofs_numeric.md), and three bisection steps (factor 2^(1/8)): 13 batched runs per study, not 26
+LEVELS_QUICK = [10.0**e for e in (-20, -3)] + [0.1, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 256.0]
+BISECT_QUICK = 3
 
 
 def _outcome(res, T):
@@ -267,7 +271,8 @@ def _outside(case, cst, shapes, n, T, gain_only, pert, eps_pair, quick=False) ->
     level whose run converges by T.  Reports the spread of that threshold over the shapes and
     the largest M' of any converging run (to compare with M)."""
     logM, log_om0 = cst.M.log10, cst.Omega0.log10
-    levels = [v for v in LEVELS if math.log10(v) > log_om0]
+    levels = [v for v in (LEVELS_QUICK if quick else LEVELS) if math.log10(v) > log_om0]
+    bisect = BISECT_QUICK if quick else BISECT
     T = 3 * T  # long enough for the slow trajectories near the region of attraction to settle
     S = len(shapes)
     runs = {s: [] for s in range(S)}  # per shape: (Ω(u₀), log10 M', converged, max|u(0,t)|)
@@ -280,7 +285,7 @@ def _outside(case, cst, shapes, n, T, gain_only, pert, eps_pair, quick=False) ->
         if first_bad is not None and first_bad > 0:
             lo[s], hi[s] = runs[s][first_bad - 1][0], runs[s][first_bad][0]
     todo = np.isfinite(lo)
-    for _ in range(BISECT if todo.any() else 0):
+    for _ in range(bisect if todo.any() else 0):
         mid = np.where(todo, np.sqrt(lo * hi), 1.0)
         idx = np.flatnonzero(todo)
         res = _run(case.plant, shapes[idx], n, T, gain_only, pert, eps_pair, mid[idx])
@@ -326,7 +331,7 @@ def _outside(case, cst, shapes, n, T, gain_only, pert, eps_pair, quick=False) ->
     tight = 10.0 ** (worst_conv[1][1] - logM) if worst_conv and worst_conv[1][1] - logM > -300 else 0.0
     ctrl = "gs-exact (k̂ = k)" if gain_only else "gs-operator with k̂ = k + (ε*/2)k̃"
     detail = (f"{S} initial target shapes (the first seeded state and 4 more), each swept over Ω(u₀) ∈ "
-              f"{{{', '.join(f'{v:g}' for v in levels)}}} and bisected ({BISECT} steps) for the largest Ω(u₀) that "
+              f"{{{', '.join(f'{v:g}' for v in levels)}}} and bisected ({bisect} steps) for the largest Ω(u₀) that "
               f"converges by T = {T:g} (Ω(T) ≤ 1e-6 Ω(u₀)); {ctrl}, accurate scheme n = {n}. A converging run has "
               "M' = max_t Ω(u(t))e^{ct/2}/Ω(u₀) far below M, so the comparison with M never binds: \"holds\" means "
               "\"converged by T\", and the decades above Ω₀ measure how conservative Ω₀ is, not the controller's "
