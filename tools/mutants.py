@@ -510,3 +510,10 @@ MUTANTS += [
       "    ca = next_up(next_up(rxt * next_up(B2[1] - sv[0])) + rest_a)\n",
       [LTT + "::test_the_cross_term_bound_holds_at_its_extreme_points_exactly"]),
 ]
+MUTANTS += [
+    # --- the Arb network's passes kept per input (the precise centres of --tight) -------------------
+    m("arb-branch-pass-kept-without-its-nu", "precise centres", "workbench/certify/enclose/network/exact.py",
+      '                g, dg = self._kept(("branch", float(nu)), lambda nu=float(nu): self._branch(nu))',
+      '                g, dg = self._kept(("branch",), lambda nu=float(nu): self._branch(nu))',
+      [T + "test_certify.py::test_arb_network_kept_passes_give_what_fresh_passes_give"]),
+]

@@ -158,17 +158,15 @@ def test_cli_certify_quick_end_to_end_and_check(tmp_path, capsys):
     assert rc == 1 and js["verdict"] == "FAIL"
     assert (tmp_path / "cert.json").exists() and "| c | ε*" in (tmp_path / "cert.md").read_text()
     assert main(["certify", "--check", str(tmp_path / "cert.json")]) == 0
-    # anchored kernel models by default, recorded; --no-kernel-anchors records none, and replays so
+    # anchored kernel models and (a tanh network) the third-order Taylor form by default, recorded;
+    # --no-kernel-anchors records none and --taylor-order 2 records 2 (one run with both, to spare
+    # a certification), and the file replays so
     assert js["command_inputs"]["recipe"]["kernel_anchor_spacing"] == 2.0**-8
-    rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
-               "--out", str(tmp_path / "direct"), "--json", "--no-kernel-anchors"])
-    assert json.loads(capsys.readouterr().out)["command_inputs"]["recipe"]["kernel_anchor_spacing"] is None
-    assert main(["certify", "--check", str(tmp_path / "direct.json")]) == 0
-    # a tanh network: the third-order Taylor form by default, recorded; --taylor-order 2 records 2
     assert js["command_inputs"]["recipe"]["taylor_order"] == 3
     rc = main(["certify", str(path), "--plant", "exponential", "--B-nu", "0.1", "--c", "1,2", "--quick",
-               "--out", str(tmp_path / "second"), "--json", "--taylor-order", "2"])
+               "--out", str(tmp_path / "second"), "--json", "--no-kernel-anchors", "--taylor-order", "2"])
     second = json.loads(capsys.readouterr().out)
+    assert second["command_inputs"]["recipe"]["kernel_anchor_spacing"] is None
     assert second["command_inputs"]["recipe"]["taylor_order"] == 2 and second["branch_and_bound"]["taylor_order"] == 2
     assert main(["certify", "--check", str(tmp_path / "second.json")]) == 0
     # the order is part of what --check re-derives: the order-3 file relabelled as order 2 is refused
@@ -219,6 +217,31 @@ def test_arb_network_points_are_thin_and_inside_the_float_enclosures(activation)
         assert np.all(lo <= d[name] + 1e-12 * (1 + np.abs(d[name]))) and np.all(d[name] - 1e-12 * (1 + np.abs(d[name])) <= hi)
         if activation != "relu":
             assert np.max(hi - lo) < 1e-13
+
+
+def test_arb_network_kept_passes_give_what_fresh_passes_give(monkeypatch):
+    """The Arb passes kept per input (exact.PASS_CACHE_SIZE) change no result: points asked again,
+    in another order and mixed with new inputs, equal a fresh network's bit for bit, also when the
+    cache is full and drops its oldest passes; a pass is kept per input value, not per call."""
+    from workbench.certify.enclose.network import exact
+
+    monkeypatch.setattr(exact, "PASS_CACHE_SIZE", 5)
+    m = _net("tanh", 22, width=6, scale=2.0)
+    params = {"a0": 1.0, "a1": 0.5, "lam0": -1.0, "lam1": 1.0}
+    orders = [(0, 0), (0, 1), (1, 0), (1, 1)]
+    kept = exact.ArbNetwork(m, "exponential", params)
+    asks = [(np.array([0.0, 0.3]), np.array([-0.1, 0.02])), (np.array([0.3, 0.9]), np.array([0.02, 0.05])),
+            (np.array([0.9, 0.3, 0.0]), np.array([0.05, -0.1, 0.07])), (np.array([0.0, 0.3]), np.array([-0.1, 0.02]))]
+    for xs, nus in asks:
+        got = kept.points(xs, nus, orders)
+        want = exact.ArbNetwork(m, "exponential", params).points(xs, nus, orders)
+        for o in orders:
+            assert np.array_equal(got[o][0], want[o][0]) and np.array_equal(got[o][1], want[o][1]), o
+        assert len(kept._passes) <= 5
+    # the same ν again is a kept pass, not a new one
+    kept._passes.clear()
+    kept.points(np.array([0.3]), np.array([0.02, 0.02, 0.02]), orders)
+    assert len(kept._passes) == 2  # one trunk pass (x = 0.3), one branch pass (ν = 0.02)
 
 
 SHIPPED = [("models/chebyshev_g3_fullkernel/certificate_printed.json", plants.chebyshev(3.0)),

@@ -13,9 +13,10 @@ ball containing 0: value in [0, max], slope in [0, 1] (Clarke).
 
 from __future__ import annotations
 
+from collections import OrderedDict
 
 import numpy as np
-from flint import arb, arb_mat
+from flint import arb, arb_mat, ctx
 
 from ....balls import arb_precision
 from ...arith.arb_float import float_down, float_up
@@ -51,8 +52,19 @@ def _act(name: str, z: arb) -> tuple[arb, arb]:
     return arb(0).union(hi), arb(0).union(arb(1))
 
 
+# the branch's and the trunk's Arb passes kept per input (ν or x, and the working precision): a
+# ``--tight`` search asks for the same leaf-centre ν again and again (73 % of the branch passes and
+# 85 % of the trunk passes repeat an earlier input in 120 s of it on the shipped γ = 3 network);
+# the least recently used ones are dropped beyond this many (a pass is two columns of balls)
+PASS_CACHE_SIZE = 4096
+
+
 class ArbNetwork:
-    """Exact-weight Arb copy of an OperatorModel's DeepONet (value and first derivatives)."""
+    """Exact-weight Arb copy of an OperatorModel's DeepONet (value and first derivatives).
+
+    The branch's and the trunk's passes are kept per input value and precision
+    (:data:`PASS_CACHE_SIZE`, least recently used dropped): the same computation on the same
+    input gives the same balls, so the cache changes no result."""
 
     def __init__(self, model, family: str, params, prec: int = 128):
         net, cfg = model.net, model.config
@@ -70,6 +82,20 @@ class ArbNetwork:
             self.bias = _exact(float(net.b.detach().cpu().double()))
         self.grid = [float(v) for v in cfg.grid]
         self.beta = family_functions(family, params, max_nu_order=1)
+        self._passes: OrderedDict = OrderedDict()
+
+    def _kept(self, key, compute):
+        """``compute()``, kept under ``key`` and the working precision (the results are not changed by
+        the callers: :meth:`points` only reads them)."""
+        key = key + (ctx.prec,)
+        hit = self._passes.get(key)
+        if hit is not None:
+            self._passes.move_to_end(key)
+            return hit
+        value = self._passes[key] = compute()
+        if len(self._passes) > PASS_CACHE_SIZE:
+            self._passes.popitem(last=False)
+        return value
 
     def _mlp(self, layers, z: arb_mat, dz: arb_mat, final_act: bool):
         n = len(layers)
@@ -109,9 +135,9 @@ class ArbNetwork:
             raise ValueError(f"ArbNetwork gives derivatives up to (1, 1), not {bad}")
         out = {o: (np.empty((len(nus), len(xs))), np.empty((len(nus), len(xs)))) for o in orders}
         with arb_precision(self.prec):
-            trunks = [self._trunk(float(x)) for x in xs]
+            trunks = [self._kept(("trunk", float(x)), lambda x=float(x): self._trunk(x)) for x in xs]
             for j, nu in enumerate(nus):
-                g, dg = self._branch(float(nu))
+                g, dg = self._kept(("branch", float(nu)), lambda nu=float(nu): self._branch(nu))
                 for i, (phi, dphi) in enumerate(trunks):
                     for (a, b) in orders:
                         left = dg if b else g
