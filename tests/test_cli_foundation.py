@@ -117,3 +117,15 @@ def test_proofs_numeric_bad_argument_is_exit_3():
 
     p = subprocess.run([sys.executable, "-m", "proofs_numeric", "--bogus"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 3 and len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+
+
+def test_certify_out_that_names_the_json_file_is_its_prefix(tmp_path):
+    """``--out cert.json`` (or ``cert.md``) writes cert.json and cert.md, not cert.json.json;
+    a plain prefix is kept, and a hidden file named ``.json`` is a prefix of its own."""
+    from workbench.commands.certify import _out_prefix
+
+    assert _out_prefix(str(tmp_path / "cert.json")) == tmp_path / "cert"
+    assert _out_prefix(str(tmp_path / "cert.md")) == tmp_path / "cert"
+    assert _out_prefix(str(tmp_path / "cert")) == tmp_path / "cert"
+    assert _out_prefix(str(tmp_path / "cert.v2")) == tmp_path / "cert.v2"
+    assert _out_prefix(str(tmp_path / ".json")) == tmp_path / ".json"

@@ -62,7 +62,8 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true",
                    help="a first look: the default recipe within 60 s, the whole run (= --max-seconds 60; it decides "
                         "what the defaults decide when they decide within that)")
-    p.add_argument("--out", default=None, metavar="PREFIX", help="write PREFIX.json and PREFIX.md")
+    p.add_argument("--out", default=None, metavar="PREFIX",
+                   help="write PREFIX.json and PREFIX.md (a PREFIX ending in .json or .md: that suffix is dropped)")
     p.add_argument("--check", default=None, metavar="CERT.json",
                    help="re-run a certificate and re-derive every number it prints (refused if any differs)")
     p.add_argument("--boxes", type=int, default=None,
@@ -128,10 +129,15 @@ def _start(text: str) -> tuple[int, int]:
 
 def _out_prefix(text: str) -> pathlib.Path:
     """--out PREFIX: checked before any work (a folder that exists and can be written; PREFIX
-    itself not a folder)."""
+    itself not a folder). A PREFIX that ends in ``.json`` or ``.md`` names one of the two files,
+    so the suffix is dropped: ``--out cert.json`` writes cert.json and cert.md, not cert.json.json."""
     import os
     import tempfile
 
+    for suffix in (".json", ".md"):
+        if text.endswith(suffix) and len(text) > len(suffix) and not text.endswith(("/" + suffix, os.sep + suffix)):
+            text = text[: -len(suffix)]
+            break
     out = pathlib.Path(text)
     if text.endswith(("/", os.sep)) or out.is_dir():
         raise InputError(f"--out {text!r} is a folder: give a file prefix, e.g. {str(out / 'certificate')!r}")
