@@ -125,6 +125,7 @@ def run_json(quick: bool) -> dict:
     rows.extend(own_plant_rows(quick))
     rows.extend(family_rows(quick))
     rows.extend(leaf_cost_rows(quick))
+    rows.extend(remainder_rows(quick))
     return {"rows": rows, "quick": quick}
 
 
@@ -714,3 +715,44 @@ def family_chain_rows() -> list[dict]:
     return [{"task": "gamma in [3, 8] by the five shipped unit family networks, 20 boxes as Dask tasks "
                      "(2 worker processes), full-kernel printed",
              "seconds": seconds, "target_s": 1800.0, "detail": {"met": met, "networks": detail}}]
+
+
+# ----------------------------------------------------------------------------- issue 42: what the fine cells pay for
+REMAINDER_ORDERS = ((4, 1), (3, 2), (2, 3), (1, 4))  # the cubic remainder of k̃_xν (search/cells.py, order 3)
+
+
+def remainder_rows(quick: bool) -> list[dict]:
+    """What bounds a fine cell (issue 42, item 2; docs/cell_bounds.md, section 3): on cells of the
+    256 × 64 grid over x ∈ [0, 1], |ν| ≤ 0.1 (certify's defaults for a box: the anchored kernel to
+    x-order 4, the network's linear jet to order 4), per order of k̃_xν's cubic remainder, the
+    kernel's and the network's cell widths ÷ the range of their rigorous point values sampled on
+    9 × 9 points of the cell, and the remainder's factor sup_C |D| = mag(k(C) − k̂(C)) ÷ the largest
+    sampled |k − k̂| (the points' midpoints).  Medians over the cells, no target: a diagnosis."""
+    from ..operator.io import load_model
+
+    path = ROOT / "models" / "chebyshev_g3_fullkernel"
+    if not (path / "model.json").exists():
+        return []
+    kern = kernel_provider(PLANT, B_NU, anchor_spacing=DEFAULT_ANCHOR_SPACING, x_order=4)
+    net = NetworkProvider(load_model(path), PLANT, linear_jet=True, linear_jet_order=4)
+    xe, ne = np.linspace(0.0, 1.0, 257), np.linspace(-B_NU, B_NU, 65)
+    picks = [(128, 32)] if quick else [(10, 5), (64, 16), (128, 32), (192, 48), (250, 60)]
+    t0 = time.perf_counter()
+    per = {o: {"kernel": [], "network": [], "interval |D| / sampled |D|": []} for o in REMAINDER_ORDERS}
+    for i, j in picks:
+        x_e, n_e = xe[i:i + 2], ne[j:j + 2]
+        kc, nc = kern.cells(x_e, n_e, REMAINDER_ORDERS), net.cells(x_e, n_e, REMAINDER_ORDERS)
+        xs, ns = np.linspace(x_e[0], x_e[1], 9), np.linspace(n_e[0], n_e[1], 9)
+        kp, npt = kern.points(xs, ns, REMAINDER_ORDERS), net.points(xs, ns, REMAINDER_ORDERS)
+        for o in REMAINDER_ORDERS:
+            km, nm = 0.5 * (kp[o][0] + kp[o][1]), 0.5 * (npt[o][0] + npt[o][1])
+            for name, c, m in (("kernel", kc[o], km), ("network", nc[o], nm)):
+                if not (np.all(c[0] <= m.min()) and np.all(m.max() <= c[1])):
+                    raise AssertionError(f"a cell enclosure of order {o} ({name}) misses a sampled value: unsound")
+                per[o][name].append(float((c[1] - c[0]).item() / max(m.max() - m.min(), 1e-300)))
+            mag = max(abs(kc[o][1] - nc[o][0]).item(), abs(kc[o][0] - nc[o][1]).item())
+            per[o]["interval |D| / sampled |D|"].append(mag / max(float(np.abs(km - nm).max()), 1e-300))
+    detail = {f"({a},{b})": {k: float(f"{np.median(v):.3g}") for k, v in d.items()} for (a, b), d in per.items()}
+    return [{"task": "fine cells (256 × 64): the cubic remainder of k̃_xν, width ÷ sampled range (kernel, network) and "
+                     "interval |D| ÷ sampled |D|", "seconds": time.perf_counter() - t0, "target_s": None,
+             "detail": detail | {"cells": len(picks)}}]
