@@ -134,10 +134,6 @@ def _out_prefix(text: str) -> pathlib.Path:
     import os
     import tempfile
 
-    for suffix in (".json", ".md"):
-        if text.endswith(suffix) and len(text) > len(suffix) and not text.endswith(("/" + suffix, os.sep + suffix)):
-            text = text[: -len(suffix)]
-            break
     out = pathlib.Path(text)
     if text.endswith(("/", os.sep)) or out.is_dir():
         raise InputError(f"--out {text!r} is a folder: give a file prefix, e.g. {str(out / 'certificate')!r}")
@@ -151,6 +147,8 @@ def _out_prefix(text: str) -> pathlib.Path:
         raise InputError(f"--out {text!r}: cannot write in {str(parent)!r} ({exc.strerror})") from None
     from ..atomic_write import refuse_non_regular
 
+    if out.suffix in (".json", ".md"):  # names one of the two files (pathlib: ".json" alone has no suffix)
+        out = out.with_suffix("")
     for suffix in (".json", ".md"):  # a FIFO there would block the write after all the work
         refuse_non_regular("--out", out.with_name(out.name + suffix))
     return out
